@@ -1,0 +1,1 @@
+"""The ``skyloc`` command line. The only part of skyloc that prints."""

@@ -1,0 +1,110 @@
+"""The registry of named experiments, one per thesis table or figure (ids like ``fig3.9``, ``tab4.1``).
+
+An experiment is a function ``run(ctx: RunContext) -> Report`` registered with
+:func:`experiment`. It writes its data with ``ctx.write_table`` and its plot with
+``ctx.save_figure`` and returns a :class:`Report` putting the thesis's value or claim beside
+ours. The runner (:mod:`skyloc.experiments.runner`) turns that into ``summary.md``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Callable
+
+from ..exceptions import ParameterError
+
+if TYPE_CHECKING:
+    from .runner import RunContext
+
+__all__ = ["Experiment", "Comparison", "Report", "experiment", "get", "all_experiments"]
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One line of a report: a quantity, the thesis's value or claim, and ours.
+
+    ``holds`` is True/False when the line is a checkable claim, None when it is informative.
+    """
+
+    quantity: str
+    thesis: object
+    ours: object
+    unit: str = ""
+    holds: bool | None = None
+    note: str = ""
+
+
+@dataclass
+class Report:
+    """What an experiment returns: comparisons against the thesis plus free-text notes."""
+
+    comparisons: list[Comparison] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    def add(self, quantity: str, thesis: object, ours: object, unit: str = "",
+            holds: bool | None = None, note: str = "") -> None:
+        self.comparisons.append(Comparison(quantity, thesis, ours, unit, holds, note))
+
+
+@dataclass(frozen=True)
+class Experiment:
+    id: str
+    title: str
+    func: Callable[["RunContext"], Report]
+    chapter: int
+
+    def __lt__(self, other: "Experiment") -> bool:
+        return _sort_key(self.id) < _sort_key(other.id)
+
+
+_REGISTRY: dict[str, Experiment] = {}
+
+
+def _sort_key(exp_id: str) -> tuple:
+    kind, rest = re.match(r"([a-z]+)(.*)", exp_id).groups()
+    nums = tuple(int(p) if p.isdigit() else 0 for p in re.split(r"[.]", rest) if p)
+    return (nums, kind)
+
+
+def experiment(id: str, title: str) -> Callable:
+    """Register ``func`` under ``id`` (``fig<ch>.<n>`` or ``tab<ch>.<n>``)."""
+    m = re.fullmatch(r"(fig|tab)(\d+)\.(\d+)", id)
+    if not m:
+        raise ValueError(f"experiment id {id!r} must look like fig3.9 or tab4.1")
+
+    def deco(func: Callable) -> Callable:
+        if id in _REGISTRY:
+            raise ValueError(f"experiment {id} registered twice")
+        _REGISTRY[id] = Experiment(id, title, func, int(m.group(2)))
+        return func
+
+    return deco
+
+
+def _load_all() -> None:
+    # Experiments live in sibling modules (ch3.py, ch4.py, ...); importing them registers them.
+    import importlib
+    import pkgutil
+
+    from . import __path__ as pkg_path
+
+    for mod in pkgutil.iter_modules(pkg_path):
+        if mod.name.startswith("ch"):
+            importlib.import_module(f"{__package__}.{mod.name}")
+
+
+def all_experiments() -> list[Experiment]:
+    """Every registered experiment, in thesis order."""
+    _load_all()
+    return sorted(_REGISTRY.values())
+
+
+def get(exp_id: str) -> Experiment:
+    """The experiment ``exp_id``; a :class:`ParameterError` lists the known ids otherwise."""
+    _load_all()
+    try:
+        return _REGISTRY[exp_id]
+    except KeyError:
+        known = ", ".join(e.id for e in sorted(_REGISTRY.values()))
+        raise ParameterError(f"Unknown experiment {exp_id!r}; known: {known} (see skyloc reproduce --list).") from None

@@ -1,0 +1,166 @@
+"""Run one experiment into a results folder: data (CSV), plot (PNG), summary (Markdown), metadata.
+
+Layout of ``<out>/<id>/``: ``*.csv`` tables, ``*.png`` figures, ``summary.md`` (thesis beside
+ours), ``meta.json`` (id, seed, quick flag, version, wall time, files). Partial results of long
+campaigns go to ``<out>/<id>/parts/`` through :meth:`RunContext.cached`, so a rerun resumes.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, TypeVar
+
+import numpy as np
+
+from ..seeding import task_generator
+from .registry import Report, get
+
+__all__ = ["RunContext", "RunResult", "run_experiment"]
+
+T = TypeVar("T")
+
+
+def _no_progress(items: Iterable[T], total: int | None = None, description: str = "") -> Iterable[T]:
+    return items
+
+
+@dataclass
+class RunContext:
+    """What an experiment gets: where to write, its seed, reduced size or not, a progress hook."""
+
+    exp_id: str
+    outdir: Path
+    seed: int = 0
+    quick: bool = False
+    progress: Callable[..., Iterable] = _no_progress
+    files: list[str] = field(default_factory=list)
+
+    def rng(self, *task: int) -> np.random.Generator:
+        """The random stream of one task, addressed by integers: reproducible in any order."""
+        return task_generator(self.seed, *task)
+
+    def write_table(self, name: str, table: Any) -> Path:
+        """Write a pandas DataFrame (or dict of columns) to ``<name>.csv``."""
+        import pandas as pd
+
+        df = table if isinstance(table, pd.DataFrame) else pd.DataFrame(table)
+        path = self.outdir / f"{name}.csv"
+        df.to_csv(path, index=False)
+        self._record(path)
+        return path
+
+    def save_figure(self, fig: Any, name: str = "figure") -> Path:
+        """Save a matplotlib figure to ``<name>.png`` and close it."""
+        import matplotlib.pyplot as plt
+
+        path = self.outdir / f"{name}.png"
+        fig.savefig(path, dpi=130, bbox_inches="tight")
+        plt.close(fig)
+        self._record(path)
+        return path
+
+    def cached(self, key: str, compute: Callable[[], T]) -> T:
+        """Return the JSON-able result of ``compute()``, stored under ``parts/<key>.json``.
+
+        A rerun into the same folder with the same seed and size reuses it: this is how long
+        campaigns resume after an interruption.
+        """
+        parts = self.outdir / "parts"
+        parts.mkdir(exist_ok=True)
+        path = parts / f"{key}.json"
+        tag = {"seed": self.seed, "quick": self.quick}
+        if path.is_file():
+            stored = json.loads(path.read_text())
+            if stored.get("tag") == tag:
+                return stored["value"]
+        value = compute()
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"tag": tag, "value": value}))
+        tmp.replace(path)  # atomic: a killed run never leaves a half-written part
+        return value
+
+    def _record(self, path: Path) -> None:
+        if path.name not in self.files:
+            self.files.append(path.name)
+
+
+@dataclass
+class RunResult:
+    exp_id: str
+    title: str
+    outdir: Path
+    report: Report
+    seconds: float
+    files: list[str]
+
+    def to_dict(self) -> dict:
+        return {
+            "id": self.exp_id, "title": self.title, "outdir": str(self.outdir),
+            "seconds": round(self.seconds, 3), "files": self.files,
+            "comparisons": [
+                {"quantity": c.quantity, "thesis": _jsonable(c.thesis), "ours": _jsonable(c.ours),
+                 "unit": c.unit, "holds": c.holds, "note": c.note}
+                for c in self.report.comparisons
+            ],
+            "notes": self.report.notes,
+        }
+
+
+def _jsonable(v: object) -> object:
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return v
+
+
+def _fmt(v: object) -> str:
+    if isinstance(v, (float, np.floating)):
+        return f"{float(v):.6g}"
+    if v is None:
+        return "—"
+    return str(v)
+
+
+def _markdown(exp_id: str, title: str, seed: int, quick: bool, report: Report, files: list[str]) -> str:
+    lines = [f"# {exp_id}: {title}", "",
+             f"seed {seed}{' (quick, reduced size)' if quick else ''}; rerun: "
+             f"`skyloc reproduce {exp_id} --seed {seed}{' --quick' if quick else ''}`", ""]
+    if report.comparisons:
+        lines += ["| quantity | thesis | ours | unit | holds | note |", "|---|---|---|---|---|---|"]
+        for c in report.comparisons:
+            holds = "" if c.holds is None else ("yes" if c.holds else "**no**")
+            lines.append(f"| {c.quantity} | {_fmt(c.thesis)} | {_fmt(c.ours)} | {c.unit} | {holds} | {c.note} |")
+        lines.append("")
+    for n in report.notes:
+        lines += [n, ""]
+    figs = [f for f in files if f.endswith(".png")]
+    for f in figs:
+        lines += [f"![{f}]({f})", ""]
+    data = [f for f in files if f.endswith(".csv")]
+    if data:
+        lines += ["Data: " + ", ".join(f"`{f}`" for f in data), ""]
+    return "\n".join(lines)
+
+
+def run_experiment(exp_id: str, out: str | Path = "results", seed: int = 0, quick: bool = False,
+                   progress: Callable[..., Iterable] = _no_progress) -> RunResult:
+    """Run experiment ``exp_id`` into ``<out>/<exp_id>/`` and write its summary and metadata."""
+    exp = get(exp_id)
+    outdir = Path(out) / exp_id
+    outdir.mkdir(parents=True, exist_ok=True)
+    ctx = RunContext(exp_id, outdir, seed=seed, quick=quick, progress=progress)
+    t0 = time.perf_counter()
+    report = exp.func(ctx)
+    seconds = time.perf_counter() - t0
+    (outdir / "summary.md").write_text(_markdown(exp_id, exp.title, seed, quick, report, ctx.files))
+    from .. import __version__
+
+    meta = {"id": exp_id, "title": exp.title, "seed": seed, "quick": quick, "skyloc": __version__,
+            "python": platform.python_version(), "seconds": round(seconds, 3), "files": ctx.files}
+    (outdir / "meta.json").write_text(json.dumps(meta, indent=2))
+    return RunResult(exp_id, exp.title, outdir, report, seconds, list(ctx.files))

@@ -1,0 +1,1 @@
+"""skyloc.model"""

@@ -1,0 +1,173 @@
+"""Scenario types shared by every planner: area, radio, drone, deployments (Secs. 4.2, 4.4, 7.2).
+
+Units are SI (metres). A deployment is a float array of shape (n, 2) of ground positions.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._validate import check_int, check_nonnegative, check_positive
+from .exceptions import InputFileError, ParameterError
+from .seeding import SeedLike, as_generator
+
+__all__ = [
+    "Area", "Radio", "Drone", "Scenario",
+    "deploy_cells", "deploy_uniform", "load_deployment_csv", "save_deployment_csv",
+    "DEFAULT_CELL",
+]
+
+#: Side (m) of the deployment cells holding at most one sensor.  The thesis says "at most one
+#: sensor in every square of size 25 m" on 500 x 500 with n up to 500; 25 m x 25 m squares would
+#: hold only 400 sensors, so we read it as squares of 25 m^2 (5 m x 5 m). See docs/decisions.md.
+DEFAULT_CELL = 5.0
+
+
+@dataclass(frozen=True)
+class Area:
+    """The rectangular deployment area Q = [0, qx] x [0, qy] (Sec. 4.2)."""
+
+    qx: float
+    qy: float
+
+    def __post_init__(self) -> None:
+        check_positive("qx", self.qx, "Area")
+        check_positive("qy", self.qy, "Area")
+
+    @classmethod
+    def parse(cls, text: str) -> "Area":
+        """Parse ``"500x500"`` (metres) into an :class:`Area`."""
+        m = re.fullmatch(r"\s*([0-9.]+)\s*[xX*]\s*([0-9.]+)\s*", text)
+        if not m:
+            raise ParameterError(f"Area {text!r} is not of the form QXxQY in metres, e.g. 500x500.")
+        return cls(float(m.group(1)), float(m.group(2)))
+
+    def contains(self, points: np.ndarray, tol: float = 0.0) -> np.ndarray:
+        """Boolean mask of the points (n, 2) that lie inside Q (closed, with tolerance)."""
+        p = np.asarray(points, dtype=float)
+        return ((p[:, 0] >= -tol) & (p[:, 0] <= self.qx + tol)
+                & (p[:, 1] >= -tol) & (p[:, 1] <= self.qy + tol))
+
+    def __str__(self) -> str:
+        return f"{self.qx:g}x{self.qy:g}"
+
+
+@dataclass(frozen=True)
+class Radio:
+    """The IR-UWB link: communication range r = min(r_drone, r_node) and slant precision eps_s.
+
+    ``error`` is the distribution of the instrumental error e_s: ``"uniform"`` on
+    [-eps_s, eps_s] as in Secs. 4.4 and 7.5, or ``"gaussian"`` with standard deviation
+    eps_s / 3 (so |e_s| <= eps_s with probability 99.7 %).
+    """
+
+    r: float = 150.0
+    eps_s: float = 0.10
+    error: str = "uniform"
+
+    def __post_init__(self) -> None:
+        check_positive("r", self.r, "Radio")
+        check_nonnegative("eps_s", self.eps_s, "Radio")
+        if self.error not in ("uniform", "gaussian"):
+            raise ParameterError(
+                f"The 'error' parameter of Radio must be 'uniform' or 'gaussian'. Got {self.error!r} instead.")
+
+
+@dataclass(frozen=True)
+class Drone:
+    """The flying anchor: altitude h and its position precisions gamma_d (rolling), gamma_h (altitude), Sec. 3.2."""
+
+    h: float = 15.0
+    gamma_d: float = 0.0
+    gamma_h: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_nonnegative("h", self.h, "Drone")
+        check_nonnegative("gamma_d", self.gamma_d, "Drone")
+        check_nonnegative("gamma_h", self.gamma_h, "Drone")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Area, radio and drone: everything a planner needs except the sensors."""
+
+    area: Area
+    radio: Radio = Radio()
+    drone: Drone = Drone()
+
+    def __post_init__(self) -> None:
+        if self.drone.h >= self.radio.r:
+            raise ParameterError(
+                f"Altitude h = {self.drone.h:g} m is not below the range r = {self.radio.r:g} m: "
+                "no ground point is reachable; fly lower or use a longer-range radio.")
+
+    @property
+    def d_max(self) -> float:
+        """Largest ground distance of a reachable node, d_max = sqrt(r^2 - h^2), Eq. (4.1)."""
+        return math.sqrt(self.radio.r ** 2 - self.drone.h ** 2)
+
+
+def deploy_cells(area: Area, n: int, seed: SeedLike = None, cell: float = DEFAULT_CELL) -> np.ndarray:
+    """The thesis's deployment: n sensors, at most one per ``cell`` x ``cell`` square (Sec. 4.4).
+
+    Chooses n distinct cells of the grid covering Q uniformly at random, then a uniform point in
+    each. Raises :class:`ParameterError` when Q holds fewer than n cells.
+    """
+    n = check_int("n", n, "deploy_cells", 0)
+    cell = check_positive("cell", cell, "deploy_cells")
+    rng = as_generator(seed)
+    nx, ny = int(area.qx // cell), int(area.qy // cell)
+    if nx * ny < n:
+        raise ParameterError(
+            f"Area {area} holds only {nx * ny} cells of {cell:g} m, fewer than n = {n}: "
+            "use a smaller --cell or fewer nodes.")
+    idx = rng.choice(nx * ny, size=n, replace=False)
+    ix, iy = np.divmod(idx, ny)
+    pts = np.column_stack([ix, iy]).astype(float) + rng.random((n, 2))
+    return pts * cell
+
+
+def deploy_uniform(area: Area, n: int, seed: SeedLike = None) -> np.ndarray:
+    """n sensors independently uniform on Q."""
+    n = check_int("n", n, "deploy_uniform", 0)
+    rng = as_generator(seed)
+    return rng.random((n, 2)) * np.array([area.qx, area.qy])
+
+
+def load_deployment_csv(path: str | Path) -> np.ndarray:
+    """Read a deployment from CSV: one ``x,y`` per line, an optional header line ``x,y``."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputFileError(f"Deployment file {path} does not exist.")
+    rows: list[tuple[float, float]] = []
+    with path.open(newline="") as fh:
+        for lineno, row in enumerate(csv.reader(fh), start=1):
+            if not row or all(not c.strip() for c in row) or row[0].lstrip().startswith("#"):
+                continue
+            if lineno == 1 and row[0].strip().lower() == "x":
+                continue
+            if len(row) < 2:
+                raise InputFileError(f"{path}:{lineno}: expected 'x,y', got {','.join(row)!r}.")
+            try:
+                x, y = float(row[0]), float(row[1])
+            except ValueError:
+                raise InputFileError(f"{path}:{lineno}: 'x,y' must be numbers in metres, got {','.join(row)!r}.") from None
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise InputFileError(f"{path}:{lineno}: coordinates must be finite.")
+            rows.append((x, y))
+    if not rows:
+        raise InputFileError(f"{path} holds no 'x,y' rows.")
+    return np.array(rows, dtype=float)
+
+
+def save_deployment_csv(points: np.ndarray, path: str | Path) -> Path:
+    """Write a deployment as CSV with header ``x,y`` (inverse of :func:`load_deployment_csv`)."""
+    path = Path(path)
+    np.savetxt(path, np.asarray(points, dtype=float), delimiter=",", header="x,y", comments="", fmt="%.6f")
+    return path
