@@ -1,7 +1,8 @@
 """Entry point of the ``skyloc`` command: the app, error handling, ``reproduce`` and ``demo``.
 
-Each area of the tool adds its commands from its own module (``plan``, ``secure``, ``mesh``),
-so their owners never edit this file. A :class:`~skyloc.exceptions.SkylocError` becomes one line
+Each area of the tool adds its commands from its own module (``omni``, ``dir``, ``secure``,
+``mesh``), so their owners never edit this file; ``plan`` and ``simulate`` are groups shared by
+the planners (``skyloc plan omni``, ``skyloc plan dir``). A :class:`~skyloc.exceptions.SkylocError` becomes one line
 on stderr and exit code 2; no traceback reaches a user.
 """
 
@@ -14,7 +15,8 @@ from typing import Optional
 import typer
 
 from ..exceptions import SkylocError
-from . import mesh, plan, secure
+from . import dir as dir_cmds
+from . import mesh, omni, secure
 from .output import emit_json, err_console, print_table, progress
 
 app = typer.Typer(
@@ -25,8 +27,14 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-for _module in (plan, secure, mesh):
-    _module.register(app)
+plan_app = typer.Typer(help="Plan a static path that guarantees a precision.", no_args_is_help=True)
+simulate_app = typer.Typer(help="Simulate localization missions on random deployments.", no_args_is_help=True)
+app.add_typer(plan_app, name="plan")
+app.add_typer(simulate_app, name="simulate")
+GROUPS = {"plan": plan_app, "simulate": simulate_app}
+
+for _module in (omni, dir_cmds, secure, mesh):
+    _module.register(app, GROUPS)
 
 
 @app.command()

@@ -1,9 +1,0 @@
-"""CLI commands of this area (registered by :func:`register`)."""
-
-from __future__ import annotations
-
-import typer
-
-
-def register(app: typer.Typer) -> None:
-    """Add this module's commands to the main app."""
