@@ -1,0 +1,50 @@
+"""Statistics over missions: the error bound and its 95 % confidence interval (Sec. 7.5)."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from scipy import stats
+
+__all__ = ["mean_ci95", "summarize_missions"]
+
+
+def mean_ci95(values: Sequence[float]) -> tuple[float, tuple[float, float]]:
+    """Mean and Student-t 95 % confidence interval of ``values`` (NaNs ignored)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return float("nan"), (float("nan"), float("nan"))
+    m = float(v.mean())
+    if v.size == 1:
+        return m, (m, m)
+    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
+    return m, (m - half, m + half)
+
+
+def summarize_missions(results: Sequence, precision: float | None = None) -> dict:
+    """Summary over missions: ``epsilon_L_bar = sum_i eps_L(M_i) / M`` with its CI, Sec. 7.5.
+
+    Returns the JSON keys the CLI publishes: ``mission_worst_errors``, ``mean_worst_error``,
+    ``ci95``, ``localized_fraction``, ``measurements`` (mean per mission), ``precision``,
+    ``all_within_precision``.
+    """
+    worst = [r.worst_error for r in results]
+    mean, ci = mean_ci95(worst)
+    n_nodes = sum(len(r.nodes) for r in results)
+    loc = sum(int(r.localized.sum()) for r in results)
+    out = {
+        "missions": len(results),
+        "mission_worst_errors": worst,
+        "mean_worst_error": mean,
+        "ci95": list(ci),
+        "localized_fraction": loc / n_nodes if n_nodes else 1.0,
+        "measurements": float(np.mean([r.measurements for r in results])) if results else 0.0,
+        "trilaterations_per_node": (float(np.mean(np.concatenate([r.trilaterations for r in results])))
+                                    if n_nodes else 0.0),
+        "precision": precision,
+    }
+    if precision is not None:
+        out["all_within_precision"] = bool(all(np.isnan(w) or w <= precision for w in worst))
+    return out
