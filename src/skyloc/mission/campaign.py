@@ -1,0 +1,57 @@
+"""Many missions over random deployments, shared by every planner (Secs. 4.4, 7.5).
+
+Mission ``i`` of a campaign with master seed ``s`` uses the deployment drawn from
+``task_generator(s, i, 0)`` and the measurement noise keyed by ``task_generator(s, i, 1)``: so
+OMNI and DIR compared on the same seed see the same deployments, and any single mission can
+be recomputed alone.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterable, Protocol
+
+import numpy as np
+
+from ..planning.plan import Plan
+from ..scenario import DEFAULT_CELL, Scenario, deploy_cells, deploy_uniform
+from ..seeding import task_generator
+from .result import MissionResult
+
+__all__ = ["Simulator", "campaign_deployment", "campaign_noise_key", "run_campaign"]
+
+
+class Simulator(Protocol):
+    def __call__(self, plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
+                 **options) -> MissionResult: ...
+
+
+def campaign_deployment(scenario: Scenario, n_nodes: int, seed: int, mission: int,
+                        deployment: str = "cells", cell: float = DEFAULT_CELL) -> np.ndarray:
+    """Deployment of mission ``mission``: ``"cells"`` (Sec. 4.4 rule) or ``"uniform"``."""
+    rng = task_generator(seed, mission, 0)
+    if deployment == "cells":
+        return deploy_cells(scenario.area, n_nodes, rng, cell=cell)
+    if deployment == "uniform":
+        return deploy_uniform(scenario.area, n_nodes, rng)
+    from ..exceptions import ParameterError
+
+    raise ParameterError(f"Unknown deployment {deployment!r}; use 'cells' or 'uniform'.")
+
+
+def campaign_noise_key(seed: int, mission: int) -> int:
+    """Integer key of the measurement noise of mission ``mission``."""
+    return int(task_generator(seed, mission, 1).integers(0, 2**63 - 1))
+
+
+def run_campaign(simulate: Simulator, plan: Plan, scenario: Scenario, n_nodes: int, missions: int,
+                 seed: int = 0, deployment: str = "cells", cell: float = DEFAULT_CELL,
+                 progress: Callable[..., Iterable] | None = None, **options) -> list[MissionResult]:
+    """Run ``missions`` missions of ``simulate`` on fresh deployments of ``n_nodes`` nodes."""
+    it: Iterable[int] = range(missions)
+    if progress is not None:
+        it = progress(it, total=missions, description=f"{plan.algorithm} missions")
+    out = []
+    for i in it:
+        nodes = campaign_deployment(scenario, n_nodes, seed, i, deployment, cell)
+        out.append(simulate(plan, nodes, scenario, campaign_noise_key(seed, i), **options))
+    return out
