@@ -1,0 +1,159 @@
+"""Ground error of a flying anchor and the localization precision it allows (ch. 3).
+
+Notation (Sec. 3.2): a drone nominally at W = (0, 0, h) ranges a ground node P = (d, 0, 0).
+The measured slant distance s' is affected by the instrumental error e_s (|e_s| <= eps_s), by
+rolling (the actual drone is displaced horizontally by up to gamma_d) and by the altitude error
+(up to gamma_h). The ground distance computed by the drone is sqrt(s'^2 - h^2); the ground error
+E_d is its difference from the true d.
+
+Two families of functions live here:
+
+* the thesis's **approximations** (tangent-line linearization), Eqs. (3.1)-(3.7);
+* the **exact worst case** from the geometry, maximizing over the rolling direction psi, the
+  sign of e_s and the sign of the altitude error, so the approximations can be checked.
+
+All functions broadcast over numpy arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "ground_error_instrumental",
+    "ground_error_rolling_exact",
+    "ground_error_rolling_intermediate",
+    "ground_error_rolling_strict",
+    "ground_error_rolling_weak",
+    "ground_error_rolling_tight",
+    "ground_error_altitude",
+    "ground_error_combined",
+    "ground_error_signed",
+    "ground_error_worst",
+    "ground_error_worst_bruteforce",
+    "localization_precision",
+]
+
+
+def ground_error_instrumental(d, h, eps_s):
+    """Instrumental ground error E_d(eps_s) = eps_s * sqrt(1 + h^2/d^2), Eq. (3.1).
+
+    Diverges as d -> 0 when h > 0 (the drone right above the node); at h = 0 it is eps_s.
+    """
+    d = np.asarray(d, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(d > 0, (np.asarray(h, float) / d) ** 2, np.where(np.asarray(h) > 0, np.inf, 0.0))
+    return eps_s * np.sqrt(1.0 + ratio)
+
+
+def ground_error_rolling_exact(d, h, eps_s, gamma_d, psi):
+    """Linearized rolling + instrumental ground error for rolling direction psi (Sec. 3.2.1).
+
+    E_d(gamma_d, eps_s) = |g^2 - 2 d g cos psi| sqrt(h^2+d^2) / ((s' + s) d) + E_d(eps_s), with
+    s = sqrt(h^2+d^2), s' = sqrt(h^2 + d^2 - 2 d g cos psi + g^2): the last line of the
+    derivation before Eq. (3.2). psi = pi means the drone rolls away from P.
+    """
+    d = np.asarray(d, float)
+    s = np.hypot(h, d)
+    sp = np.sqrt(h ** 2 + d ** 2 - 2 * d * gamma_d * np.cos(psi) + gamma_d ** 2)
+    return (np.abs(gamma_d ** 2 - 2 * d * gamma_d * np.cos(psi)) * s / ((sp + s) * d)
+            + ground_error_instrumental(d, h, eps_s))
+
+
+def ground_error_rolling_intermediate(d, h, eps_s, gamma_d):
+    """|gamma_d^2 - 2 d gamma_d| / (2 d) + E_d(eps_s): the bound before Eq. (3.2), for s' > s."""
+    d = np.asarray(d, float)
+    return np.abs(gamma_d ** 2 - 2 * d * gamma_d) / (2 * d) + ground_error_instrumental(d, h, eps_s)
+
+
+def ground_error_rolling_strict(d, h, eps_s, gamma_d):
+    """Strict rolling bound E_d(gamma_d, eps_s) <= |gamma_d| + E_d(eps_s), Eq. (3.2) (gamma_d << d)."""
+    return np.abs(gamma_d) + ground_error_instrumental(d, h, eps_s)
+
+
+def ground_error_rolling_weak(d, h, eps_s, gamma_d):
+    """Weak rolling bound E_d(gamma_d, eps_s) < 2 |gamma_d| + E_d(eps_s), Eq. (3.3) (drone rolls toward P)."""
+    return 2 * np.abs(gamma_d) + ground_error_instrumental(d, h, eps_s)
+
+
+def ground_error_rolling_tight(d, h, eps_s, gamma_d, psi=0.0):
+    """Eq. (3.4): |gamma_d| s / s' + E_d(eps_s), which tends to |gamma_d| + E_d(eps_s) as gamma_d/d -> 0."""
+    d = np.asarray(d, float)
+    s = np.hypot(h, d)
+    sp = np.sqrt(h ** 2 + d ** 2 - 2 * d * gamma_d * np.cos(psi) + gamma_d ** 2)
+    return np.abs(gamma_d) * s / sp + ground_error_instrumental(d, h, eps_s)
+
+
+def ground_error_altitude(d, h, eps_s, gamma_h):
+    """Altitude + instrumental ground error E_d(gamma_h, eps_s) ~ |gamma_h| h/d + E_d(eps_s), Eq. (3.5)."""
+    d = np.asarray(d, float)
+    with np.errstate(divide="ignore"):
+        return np.abs(gamma_h) * h / d + ground_error_instrumental(d, h, eps_s)
+
+
+def ground_error_combined(d, h, eps_s, gamma_d=0.0, gamma_h=0.0):
+    """Combined ground error, Theorem 1, Eq. (3.6); evaluated at d = d_min it is Eq. (3.7).
+
+    E_d(gamma_d, gamma_h, eps_s) ~ |gamma_d| + (h/d)|gamma_h| + |eps_s| sqrt(1 + h^2/d^2).
+    """
+    d = np.asarray(d, float)
+    with np.errstate(divide="ignore"):
+        return (np.abs(gamma_d) + np.abs(gamma_h) * h / d
+                + ground_error_instrumental(d, h, np.abs(eps_s)))
+
+
+def ground_error_signed(d, h, e_s=0.0, offset_x=0.0, offset_y=0.0, offset_h=0.0):
+    """Exact signed ground error for one realization of the errors (no linearization).
+
+    The actual drone is at W~ = (offset_x, offset_y, h + offset_h) while it believes it is at
+    W = (0, 0, h); the node is at P = (d, 0, 0). It measures s' = |W~ P| + e_s and computes the
+    ground distance sqrt(s'^2 - h^2) (Secs. 3.2.1, 3.3.1). Returns that minus d. Where s' < h no
+    ground distance exists; the ground distance is taken as 0 there (error = -d), matching the
+    flag raised by :func:`skyloc.model.ranging.measure`.
+    """
+    d = np.asarray(d, float)
+    s_meas = np.sqrt((d - offset_x) ** 2 + np.asarray(offset_y) ** 2 + (h + np.asarray(offset_h)) ** 2) + e_s
+    return np.sqrt(np.maximum(s_meas ** 2 - h ** 2, 0.0)) - d
+
+
+def ground_error_worst(d, h, eps_s, gamma_d=0.0, gamma_h=0.0):
+    """Exact worst-case |ground error| over all admissible errors (closed form).
+
+    The computed ground distance sqrt(s'^2 - h^2) is increasing in s', so the extremes occur at
+    the extremes of s'. The actual drone lies in the cylinder of radius gamma_d and half-height
+    gamma_h around W (Fig. 3.2), and the distance to P is convex in the drone position, so
+    s'_max = sqrt((d + gamma_d)^2 + (h + gamma_h)^2) + eps_s (rolling away, psi = pi, uplift,
+    e_s = +eps_s) and s'_min = sqrt(max(d - gamma_d, 0)^2 + max(h - gamma_h, 0)^2) - eps_s.
+    Checked against a brute-force maximization in :func:`ground_error_worst_bruteforce`.
+    """
+    d = np.asarray(d, float)
+    s_hi = np.hypot(d + gamma_d, h + gamma_h) + eps_s
+    s_lo = np.hypot(np.maximum(d - gamma_d, 0.0), np.maximum(h - gamma_h, 0.0)) - eps_s
+    s_lo = np.maximum(s_lo, 0.0)
+    g_hi = np.sqrt(np.maximum(s_hi ** 2 - h ** 2, 0.0)) - d
+    g_lo = np.sqrt(np.maximum(s_lo ** 2 - h ** 2, 0.0)) - d
+    return np.maximum(np.abs(g_hi), np.abs(g_lo))
+
+
+def ground_error_worst_bruteforce(d, h, eps_s, gamma_d=0.0, gamma_h=0.0, n_psi=721, n_rad=11):
+    """Reference for :func:`ground_error_worst`: maximize over a grid of psi, radius, and the signs.
+
+    Scalar ``d`` only; slow and obviously correct.
+    """
+    psi = np.linspace(0.0, 2 * np.pi, n_psi)
+    rad = np.linspace(0.0, gamma_d, n_rad)
+    best = 0.0
+    for e_s in (-eps_s, eps_s):
+        for e_h in (-gamma_h, 0.0, gamma_h):
+            for rr in rad:
+                g = ground_error_signed(d, h, e_s, rr * np.cos(psi), rr * np.sin(psi), e_h)
+                best = max(best, float(np.max(np.abs(g))))
+    return best
+
+
+def localization_precision(e_d, beta_min):
+    """Localization precision E_L = E_d / sin(beta_min / 2), Theorem 2, Eq. (3.9).
+
+    ``beta_min`` in radians; the smallest of the three angles beta_1..beta_3 at P (Fig. 2.9).
+    """
+    return np.asarray(e_d, float) / np.sin(np.asarray(beta_min, float) / 2.0)
