@@ -61,9 +61,14 @@ def ground_error_rolling_exact(d, h, eps_s, gamma_d, psi):
 
 
 def ground_error_rolling_intermediate(d, h, eps_s, gamma_d):
-    """|gamma_d^2 - 2 d gamma_d| / (2 d) + E_d(eps_s): the bound before Eq. (3.2), for s' > s."""
+    """(gamma_d^2 + 2 d gamma_d) / (2 d) + E_d(eps_s): the bound before Eq. (3.2), for s' > s.
+
+    The thesis prints the numerator as |gamma_d^2 - 2 d gamma_d|; rolling away from P
+    (cos psi = -1) makes it gamma_d^2 + 2 d gamma_d, so the bound is gamma_d + gamma_d^2/(2d)
+    + E_d(eps_s), which tends to Eq. (3.2) when gamma_d << d (docs/decisions/ch3.md).
+    """
     d = np.asarray(d, float)
-    return np.abs(gamma_d ** 2 - 2 * d * gamma_d) / (2 * d) + ground_error_instrumental(d, h, eps_s)
+    return (gamma_d ** 2 + 2 * d * gamma_d) / (2 * d) + ground_error_instrumental(d, h, eps_s)
 
 
 def ground_error_rolling_strict(d, h, eps_s, gamma_d):

@@ -1,0 +1,297 @@
+"""DIR planning: d_min from the required precision and the static path (Secs. 7.3.1, 7.4, Eq. (7.2)).
+
+The DIR drone carries six directional antennas (:mod:`skyloc.model.antennas`). Given the
+altitude h, the inter-waypoint distance I_w and the required localization precision eps_L, the
+design picks
+
+* d_min by inverting Eq. (7.2) (Theorem 8), the precision guaranteed when every node is
+  trilaterated from three waypoints of different orientation types at ground distance >= d_min;
+* the half beamwidth theta = arctan((I_w / 2) / d_min), Eq. (7.1);
+* vertical scans from x = -F_x to x = Q_x + F_x, F_x = d_min / 2, spaced by the inter-scan
+  distance H that spreads Q_x + 2 F_x evenly over the fewest stripes no wider than
+  (d_max - d_min - 2 I_w) / 2 (Sec. 7.3.1);
+* waypoints every I_w on the vertical scans only, horizontal links on the border of Q, and the
+  flight back from the end E to the start F = (-F_x, 0), which counts in the length.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .._validate import check_nonnegative, check_positive
+from ..exceptions import InfeasibleError, ParameterError
+from ..model.antennas import half_beamwidth
+from ..scenario import Area, Drone, Radio, Scenario
+from .plan import Plan
+
+__all__ = [
+    "DirDesign", "dir_precision", "dir_d_min", "dir_design", "plan_dir",
+    "dir_path_length", "waypoint_path_distance", "max_feasible_i_w", "max_feasible_altitude",
+]
+
+SQRT3 = math.sqrt(3.0)
+
+
+def dir_precision(d_min, h, i_w, eps_s: float = 0.10):
+    """Localization precision eps_L guaranteed by DIR, Eq. (7.2) (Theorem 8).
+
+    eps_L = eps_s * sqrt(1 + h^2/d_min^2) * 2 sqrt(1 + t^2) / (1 - sqrt(3) t),  t = (I_w/2)/d_min,
+
+    i.e. E_d(eps_s) at d_min (Eq. 3.1) over sin(pi/6 - theta) (Eq. 3.9 with Theorem 7's
+    beta_min = pi/3 - 2 theta). Broadcasts; raises :class:`InfeasibleError` when
+    1 - sqrt(3) (I_w/2)/d_min <= 0 (theta >= pi/6: the angle bound of Theorem 7 vanishes).
+    """
+    d = np.asarray(d_min, float)
+    t = (np.asarray(i_w, float) / 2.0) / d
+    den = 1.0 - SQRT3 * t
+    if np.any(den <= 0):
+        raise InfeasibleError(
+            "Eq. (7.2) needs 1 - sqrt(3) I_w/(2 d_min) > 0 (beamwidth below 60 degrees): "
+            "use d_min > sqrt(3) I_w / 2 or a smaller I_w.")
+    out = eps_s * np.sqrt(1.0 + (np.asarray(h, float) / d) ** 2) * 2.0 * np.sqrt(1.0 + t * t) / den
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def dir_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10) -> float:
+    """The smallest d_min for which Eq. (7.2) gives a precision <= ``precision`` (Tab. 7.2).
+
+    Eq. (7.2) decreases strictly in d_min on (sqrt(3) I_w / 2, inf), from +inf to 2 eps_s, so
+    the root is unique; it is found by bracketing (brentq, |error| < 1e-12 m).
+    """
+    where = "dir_d_min"
+    precision = check_positive("precision", precision, where)
+    h = check_nonnegative("h", h, where)
+    i_w = check_positive("i_w", i_w, where)
+    eps_s = check_positive("eps_s", eps_s, where)
+    floor = 2.0 * eps_s
+    if precision <= floor:
+        raise InfeasibleError(
+            f"DIR cannot guarantee eps_L = {precision:g} m: Eq. (7.2) never goes below 2 eps_s = {floor:g} m "
+            "(however large d_min); ask for a coarser precision or use a radio with a smaller eps_s.")
+    lo = SQRT3 * i_w / 2.0
+    f = lambda d: dir_precision(d, h, i_w, eps_s) - precision  # noqa: E731
+    a = lo * (1.0 + 1e-12) + 1e-12
+    b = max(2.0 * lo, 1.0)
+    while f(b) > 0:
+        b *= 2.0
+    return float(brentq(f, a, b, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=500))
+
+
+@dataclass(frozen=True)
+class DirDesign:
+    """Every number of a DIR design (Secs. 7.3-7.4); lengths in m, angles in rad."""
+
+    precision: float
+    i_w: float
+    h: float
+    r: float
+    eps_s: float
+    d_min: float
+    d_max: float
+    theta: float
+    beta_min: float
+    f_x: float
+    stripe_max: float
+    n_stripes: int
+    inter_scan: float
+    scan_x: tuple[float, ...]
+    wp_spacing: float
+    qx: float
+    qy: float
+
+    @property
+    def n_scans(self) -> int:
+        return len(self.scan_x)
+
+    @property
+    def theta_deg(self) -> float:
+        return math.degrees(self.theta)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["scan_x"] = list(self.scan_x)
+        d["n_scans"] = self.n_scans
+        d["theta_deg"] = self.theta_deg
+        return d
+
+
+def _stripe_max(d_max: float, d_min: float, i_w: float) -> float:
+    """Largest stripe (inter-scan) width (d_max - d_min - 2 I_w) / 2, Sec. 7.3.1."""
+    return (d_max - d_min - 2.0 * i_w) / 2.0
+
+
+def _feasible(precision, h, r, i_w, eps_s) -> bool:
+    if h >= r:
+        return False
+    try:
+        dm = dir_d_min(precision, h, i_w, eps_s)
+    except InfeasibleError:
+        return False
+    return _stripe_max(math.sqrt(r * r - h * h), dm, i_w) > 0
+
+
+def max_feasible_i_w(precision: float, h: float, r: float, eps_s: float = 0.10) -> float | None:
+    """Largest I_w with a positive stripe width (d_max - d_min - 2 I_w)/2 > 0 (None if none works)."""
+    lo, hi = 1e-6, 2.0 * r
+    if not _feasible(precision, h, r, lo, eps_s):
+        return None
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _feasible(precision, h, r, mid, eps_s) else (lo, mid)
+    return lo
+
+
+def max_feasible_altitude(precision: float, r: float, i_w: float, eps_s: float = 0.10) -> float | None:
+    """Highest altitude h at which the DIR design is feasible (d_min grows and d_max shrinks with h)."""
+    lo, hi = 0.0, r
+    if not _feasible(precision, lo, r, i_w, eps_s):
+        return None
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _feasible(precision, mid, r, i_w, eps_s) else (lo, mid)
+    return lo
+
+
+def _way_out(precision, h, r, i_w, eps_s) -> str:
+    bits = []
+    iw_ok = max_feasible_i_w(precision, h, r, eps_s)
+    if iw_ok is not None:
+        bits.append(f"an I_w below {math.floor(iw_ok * 100) / 100:g} m")
+    h_ok = max_feasible_altitude(precision, r, i_w, eps_s)
+    if h_ok is not None:
+        bits.append(f"an altitude below {math.floor(h_ok * 100) / 100:g} m")
+    bits.append("a coarser precision or a longer range r")
+    return "use " + ", or ".join(bits)
+
+
+def dir_design(scenario: Scenario, precision: float, i_w: float) -> DirDesign:
+    """The DIR design for ``scenario`` at precision eps_L with inter-waypoint distance I_w (Secs. 7.3-7.4).
+
+    Raises
+    ------
+    InfeasibleError
+        eps_L <= 2 eps_s (Eq. 7.2's floor); no stripe, i.e. (d_max - d_min - 2 I_w)/2 <= 0
+        (Sec. 7.3.1), with the largest I_w and the highest altitude that would work; or an area
+        too short for the up/dw beams to reach nodes near both horizontal borders (Theorem 6
+        needs Q_y >= sqrt(3) times the largest sum of the distances to the scans measuring a node).
+    """
+    where = "dir_design"
+    precision = check_positive("precision", precision, where)
+    i_w = check_positive("i_w", i_w, where)
+    h, r, eps_s = scenario.drone.h, scenario.radio.r, scenario.radio.eps_s
+    if eps_s <= 0:
+        raise ParameterError(f"The 'eps_s' parameter of {where} must be > 0. Got {eps_s!r} instead.")
+    if scenario.drone.gamma_d > 0 or scenario.drone.gamma_h > 0:
+        # Sec. 7.2 assumes gamma_d = gamma_h = 0; Eq. (7.2) accounts for eps_s only.
+        pass
+    d_min = dir_d_min(precision, h, i_w, eps_s)
+    d_max = scenario.d_max
+    stripe = _stripe_max(d_max, d_min, i_w)
+    if stripe <= 0:
+        raise InfeasibleError(
+            f"No DIR stripe: (d_max - d_min - 2 I_w)/2 = ({d_max:.2f} - {d_min:.2f} - {2 * i_w:g})/2 <= 0 m "
+            f"for eps_L = {precision:g} m, I_w = {i_w:g} m, h = {h:g} m, r = {r:g} m (Sec. 7.3.1); "
+            + _way_out(precision, h, r, i_w, eps_s) + ".")
+    qx, qy = scenario.area.qx, scenario.area.qy
+    f_x = d_min / 2.0
+    width = qx + 2.0 * f_x
+    n_stripes = max(1, math.ceil(width / stripe - 1e-12))
+    inter_scan = width / n_stripes
+    scan_x = tuple(float(-f_x + k * inter_scan) for k in range(n_stripes + 1))
+    # Theorem 6 for the up/dw types near the two horizontal borders (Cases 1-2, Fig. 7.7): a node
+    # measured by scans at horizontal distances x (left) and x' (right) needs up+ from below
+    # (y_P >= sqrt(3) x) or up- from above (y_P <= Q_y - sqrt(3) x'), and the same for dw; both
+    # fail somewhere unless Q_y >= sqrt(3) max(x + x'). x, x' lie in [d_min/2, d_min/2 + H) and
+    # x + x' is a multiple of H, so max(x + x') is the largest multiple of H below d_min + 2H.
+    m = math.ceil((d_min + 2 * inter_scan) / inter_scan - 1e-12) - 1
+    need_qy = SQRT3 * m * inter_scan
+    if qy < need_qy:
+        raise InfeasibleError(
+            f"Area too short for DIR: Q_y = {qy:g} m < sqrt(3) * {m} H = {need_qy:.1f} m (H = {inter_scan:.2f} m), "
+            "so up/dw beams cannot reach nodes near both horizontal borders (Theorem 6); rotate the area "
+            "(Q_y is the scan direction), or use a shorter range r or a larger I_w to narrow the stripes.")
+    n_int = max(1, math.ceil(qy / i_w - 1e-9))
+    theta = half_beamwidth(i_w, d_min)
+    return DirDesign(precision=precision, i_w=i_w, h=h, r=r, eps_s=eps_s, d_min=d_min, d_max=d_max,
+                     theta=theta, beta_min=math.pi / 3 - 2 * theta, f_x=f_x, stripe_max=stripe,
+                     n_stripes=n_stripes, inter_scan=inter_scan, scan_x=scan_x, wp_spacing=qy / n_int,
+                     qx=qx, qy=qy)
+
+
+def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
+    """The DIR static path of Sec. 7.3.1 as a :class:`~skyloc.planning.plan.Plan`.
+
+    Scan k (k = 0..K) is the vertical segment x = -F_x + k H, 0 <= y <= Q_y, flown upward for
+    even k and downward for odd k; consecutive scans are linked along the border of Q; the path
+    starts at F = (-F_x, 0), ends at E = (Q_x + F_x, y_E) and flies straight back to F. The
+    waypoints are on the scans only, ``wp_spacing`` <= I_w apart (= I_w when I_w divides Q_y), both
+    ends of every scan included; ``number`` counts them bottom-up from 0.
+    """
+    des = dir_design(scenario, precision, i_w)
+    n_int = int(round(des.qy / des.wp_spacing))
+    ys = np.linspace(0.0, des.qy, n_int + 1)
+    wps, scans, numbers = [], [], []
+    poly = []
+    for k, x in enumerate(des.scan_x):
+        order = np.arange(n_int + 1) if k % 2 == 0 else np.arange(n_int, -1, -1)
+        wps.append(np.column_stack([np.full(order.size, x), ys[order]]))
+        scans.append(np.full(order.size, k))
+        numbers.append(order)
+        y0, y1 = (0.0, des.qy) if k % 2 == 0 else (des.qy, 0.0)
+        poly += [(x, y0), (x, y1)]
+    poly.append(poly[0])  # back home E -> F (Sec. 7.3.1)
+    params = {"area": [des.qx, des.qy], "r": des.r, "eps_s": des.eps_s, "h": des.h, "i_w": des.i_w,
+              "precision": des.precision, "inter_scan": des.inter_scan, "n_scans": des.n_scans,
+              "n_stripes": des.n_stripes, "stripe_max": des.stripe_max, "f_x": des.f_x,
+              "wp_spacing": des.wp_spacing, "theta": des.theta, "theta_deg": des.theta_deg,
+              "gamma_d": scenario.drone.gamma_d, "gamma_h": scenario.drone.gamma_h,
+              "error": scenario.radio.error}
+    guarantee = {"precision": des.precision, "d_min": des.d_min, "d_max": des.d_max, "theta": des.theta,
+                 "beta_min": des.beta_min, "trilaterations_per_node": 1}
+    return Plan(algorithm="dir", waypoints=np.concatenate(wps), scan=np.concatenate(scans),
+                number=np.concatenate(numbers), polyline=np.array(poly, float), altitude=des.h,
+                guarantee=guarantee, params=params)
+
+
+def dir_path_length(qx: float, qy: float, r: float, h: float, precision: float, i_w: float,
+                    eps_s: float = 0.10) -> float:
+    """Length (m) of the DIR static path, flight back included (Sec. 7.3.1, Fig. 7.15)."""
+    sc = Scenario(Area(qx, qy), Radio(r=r, eps_s=eps_s), Drone(h=h))
+    return plan_dir(sc, precision, i_w).length
+
+
+def waypoint_path_distance(plan: Plan) -> np.ndarray:
+    """Distance flown along ``plan.polyline`` from the start to each waypoint (m), in flight order.
+
+    Each waypoint is located on the first polyline segment, at or after the previous waypoint's,
+    that contains it (tolerance 1e-6 m).
+    """
+    poly = np.asarray(plan.polyline, float)
+    wps = np.asarray(plan.waypoints, float)
+    seg = np.diff(poly, axis=0)
+    seg_len = np.hypot(seg[:, 0], seg[:, 1])
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
+    out = np.full(len(wps), np.nan)
+    s = 0
+    for i, w in enumerate(wps):
+        while s < len(seg):
+            a = poly[s]
+            L = seg_len[s]
+            if L == 0:
+                if np.hypot(*(w - a)) <= 1e-6:
+                    out[i] = cum[s]
+                    break
+                s += 1
+                continue
+            u = seg[s] / L
+            t = float(np.dot(w - a, u))
+            perp = abs(float(u[0] * (w - a)[1] - u[1] * (w - a)[0]))
+            if perp <= 1e-6 and -1e-6 <= t <= L + 1e-6:
+                out[i] = cum[s] + min(max(t, 0.0), L)
+                break
+            s += 1
+    return out
