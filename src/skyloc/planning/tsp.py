@@ -139,7 +139,8 @@ def solve_tsp(points, home: int = 0, method: str = "two-opt", seed: SeedLike = 0
         Wall-clock budget in seconds for the anytime backends (``"ortools"``, ``"two-opt"``).
         Results are reproducible only when the backend stops on its own limits first.
     **options
-        Backend specific (``kicks`` for two-opt, default 50; ``runs`` for lkh, default 1).
+        Backend specific (``kicks`` for two-opt, default 50, and ``initial``: an open order starting at home to improve
+        instead of the nearest-neighbour tour; ``runs`` for lkh, default 1).
 
     Returns
     -------
@@ -164,6 +165,14 @@ def solve_tsp(points, home: int = 0, method: str = "two-opt", seed: SeedLike = 0
     # Move home to index 0 so every backend starts there.
     perm = np.concatenate([[home], np.delete(np.arange(m), home)])
     q = p[perm]
+    if options.get("initial") is not None:
+        inv = np.empty(m, int)
+        inv[perm] = np.arange(m)
+        init = np.asarray(options["initial"], int)
+        init = init[:-1] if len(init) == m + 1 else init
+        if len(init) != m or init[0] != home or sorted(init.tolist()) != list(range(m)):
+            raise ParameterError("The 'initial' option of solve_tsp must be a permutation starting at home.")
+        options = {**options, "initial": inv[init]}
     t0 = time.process_time()
     if m <= 3:
         local, optimal = np.arange(m), True
@@ -424,7 +433,9 @@ def _double_bridge(tour: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 @register_tsp("two-opt")
 def _two_opt(q, rng, time_limit, options):
     d = _dist_matrix(q)
-    tour = _local_search(_nearest_neighbour(d), d)
+    init = options.get("initial")
+    start = _nearest_neighbour(d) if init is None else np.asarray(init, np.int64).copy()
+    tour = _local_search(start, d)
     best_len = _closed_len(tour, d)
     kicks = int(options.get("kicks", 50))
     deadline = None if time_limit is None else time.perf_counter() + time_limit
