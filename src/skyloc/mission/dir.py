@@ -1,0 +1,296 @@
+"""The DIR mission: drone and sensor protocols of Algorithms 2 and 3 (Sec. 7.3.2), simulated.
+
+At every waypoint, in flight order, the drone sends a beacon on each of its six orientations
+(Tab. 7.1). A node that is inside a sector (ground direction within theta of psi, Fig. 7.2) and
+within slant range r hears that beacon; if the slot R[d] of its register for that orientation
+is empty it acks, the drone computes the ground distance from the round-trip slant range and
+sends it only if it is >= d_min (Algorithm 2); the node stores it in R[d] (Algorithm 3). The
+node trilaterates **once**, as soon as its register holds measurements of the three
+orientation *types* hor, up and dw (Theorem 7's beta_min >= pi/3 - 2 theta needs three types,
+see docs/decisions/ch7.md), using for each type its earliest stored measurement, and then stops
+listening.
+
+Two implementations see the very same measurements, because the noise of pair (waypoint,
+node) is keyed (:func:`skyloc.model.ranging.measure_keyed`):
+
+* :func:`simulate_dir` — vectorized over (waypoint, node) pairs, chunked over waypoints in
+  flight order, stops as soon as every node is localized;
+* :func:`simulate_dir_reference` — a literal transcription of Algorithms 2-3 looping over
+  waypoints, orientations and nodes (for small cases and the tests).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..exceptions import ParameterError
+from ..model.antennas import N_ORIENTATIONS, ORIENTATIONS, TYPE_INDEX, in_sector, orientation_types, sector_index
+from ..model.ranging import measure_keyed
+from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, trilaterate_reference
+from ..planning.dir import waypoint_path_distance
+from ..planning.plan import Plan
+from ..scenario import Scenario
+from .flight import reach as flight_reach
+from .result import MissionResult
+
+__all__ = ["simulate_dir", "simulate_dir_reference", "DIR_EXTRA_KEYS"]
+
+#: Per-node entries of ``MissionResult.extra`` (besides a few scalars).
+DIR_EXTRA_KEYS = ("orientations_used", "beacons_heard", "acks", "localized_at_waypoint",
+                  "path_distance", "register_filled")
+
+_BIG = np.iinfo(np.int64).max
+_TYPES_OF_SLOT = orientation_types()  # (6,) 0 hor, 1 up, 2 dw
+
+
+def _check(plan: Plan, nodes) -> tuple[np.ndarray, float, float]:
+    if plan.algorithm != "dir":
+        raise ParameterError(f"simulate_dir needs a DIR plan (skyloc plan dir); got a {plan.algorithm!r} plan.")
+    p = np.asarray(nodes, float).reshape(-1, 2)
+    return p, float(plan.guarantee["d_min"]), float(plan.guarantee["theta"])
+
+
+def _choose_slots(slot_wp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per node, the slot of each type (hor, up, dw) with the earliest fill; and the completion waypoint.
+
+    slot_wp : (n, 6) waypoint index of each register fill, _BIG when empty.
+    Returns chosen (n, 3) slot indices and T (n,) = max over types of the earliest fill (_BIG if a type is missing).
+    """
+    n = slot_wp.shape[0]
+    chosen = np.empty((n, 3), np.int64)
+    first = np.empty((n, 3), np.int64)
+    for k in range(3):
+        slots = np.flatnonzero(_TYPES_OF_SLOT == k)  # two slots per type
+        sub = slot_wp[:, slots]
+        j = np.argmin(sub, axis=1)  # ties impossible: one sector per waypoint
+        chosen[:, k] = slots[j]
+        first[:, k] = sub[np.arange(n), j]
+    return chosen, first.max(axis=1)
+
+
+def _finish(plan: Plan, p: np.ndarray, scenario: Scenario, slot_wp, slot_dist, done_at, heard, acks,
+            measurements: int, solver, n_chunks: int | None = None) -> MissionResult:
+    n = len(p)
+    W = np.asarray(plan.waypoints, float)
+    chosen, T = _choose_slots(slot_wp)
+    done = done_at >= 0
+    estimates = np.full((n, 2), np.nan)
+    reason = np.zeros(n, np.int64)
+    used = np.full((n, 3), -1, np.int64)
+    orient = np.full((n, 3), -1, np.int64)
+    trilats = np.zeros(n, np.int64)
+    idx = np.flatnonzero(done)
+    if idx.size:
+        rows = idx[:, None]
+        wsel = slot_wp[rows, chosen[idx]]
+        anchors = W[wsel]
+        ranges = slot_dist[rows, chosen[idx]]
+        res = solver(anchors, ranges)
+        ok = res.status == OK
+        estimates[idx[ok]] = res.position[ok]
+        reason[idx[res.status == COLLINEAR]] = 2
+        reason[idx[res.status == NOT_CONVERGED]] = 5
+        used[idx] = wsel
+        orient[idx] = chosen[idx]
+        trilats[idx] = 1
+    localized = np.zeros(n, bool)
+    localized[idx] = reason[idx] == 0
+    # Never-localized nodes: out of range of every waypoint, or too few orientation types.
+    nd = np.flatnonzero(~done)
+    if nd.size:
+        reach_ = flight_reach(scenario)
+        near = cKDTree(W).query(p[nd], k=1, distance_upper_bound=reach_)[0]
+        reason[nd] = np.where(np.isfinite(near), 1, 4)
+    wdist = waypoint_path_distance(plan)
+    path_distance = np.full(n, np.nan)
+    path_distance[idx] = wdist[done_at[idx]]
+    filled = slot_wp < _BIG
+    extra = {
+        "orientations_used": orient,
+        "beacons_heard": heard,
+        "acks": acks,
+        "localized_at_waypoint": np.where(done, done_at, -1),
+        "path_distance": path_distance,
+        "register_filled": filled,
+        "measurements_per_node": filled.sum(axis=1),
+        "acks_without_distance": int(acks.sum() - measurements),
+        "d_min": float(plan.guarantee["d_min"]),
+        "theta": float(plan.guarantee["theta"]),
+    }
+    if n_chunks is not None:
+        extra["chunks_flown"] = n_chunks
+    return MissionResult(nodes=p, estimates=estimates, localized=localized, reason=reason,
+                         waypoints_used=used, trilaterations=trilats, measurements=int(measurements),
+                         extra=extra)
+
+
+def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoints: int = 256,
+                 solver=trilaterate) -> MissionResult:
+    """Simulate a DIR mission (Algorithms 2-3), vectorized over (waypoint, node) pairs.
+
+    Parameters
+    ----------
+    plan : a DIR :class:`~skyloc.planning.plan.Plan` (``plan_dir``); its guarantee gives d_min and theta.
+    nodes : (n, 2) true node positions.
+    scenario : radio (r, eps_s, error law) and drone (h, gamma_d, gamma_h) of the mission.
+    seed : integer key of the measurement noise (pair (w, P) always gets the same noise).
+    chunk_waypoints : waypoints processed per vectorized step (memory ~ pairs in one chunk).
+    solver : batched trilateration (default :func:`skyloc.model.trilateration.trilaterate`).
+
+    Returns
+    -------
+    MissionResult
+        ``trilaterations`` is 1 for every node that reached three types (0 otherwise);
+        ``extra`` holds per node the orientations (register slots) and waypoints used, the number
+        of beacons heard and acked until localization, the waypoint and path distance at
+        localization, and the final register occupancy.
+    """
+    p, d_min, theta = _check(plan, nodes)
+    n = len(p)
+    W = np.asarray(plan.waypoints, float)
+    m = len(W)
+    key = int(seed)
+    drone, radio = scenario.drone, scenario.radio
+    reach_ = flight_reach(scenario)
+    slot_wp = np.full((n, N_ORIENTATIONS), _BIG, np.int64)
+    slot_dist = np.full((n, N_ORIENTATIONS), np.nan)
+    done_at = np.full(n, -1, np.int64)
+    heard = np.zeros(n, np.int64)
+    acks = np.zeros(n, np.int64)
+    fill_tmp = np.full((n, N_ORIENTATIONS), _BIG, np.int64)
+    measurements = 0
+    active = np.arange(n)
+    tree = cKDTree(p) if n else None
+    tree_size = n
+    local = None  # tree row -> node index, once the tree holds only the nodes still listening
+    chunks = 0
+    for a in range(0, m, chunk_waypoints):
+        if active.size == 0:
+            break
+        chunks += 1
+        if active.size < tree_size // 2:  # rebuild the tree over the nodes still listening
+            tree = cKDTree(p[active])
+            tree_size = active.size
+            local = active
+        block = W[a:a + chunk_waypoints]
+        hits = tree.query_ball_point(block, r=reach_)
+        counts = np.fromiter((len(h) for h in hits), np.int64, len(hits))
+        if counts.sum() == 0:
+            continue
+        wi = np.repeat(np.arange(a, a + len(block)), counts)
+        ni = np.concatenate([np.sort(np.asarray(h, np.int64)) for h in hits if h])
+        if local is not None:
+            ni = local[ni]
+        keep = done_at[ni] < 0
+        wi, ni = wi[keep], ni[keep]
+        # Sector of each pair (nominal waypoint: DIR assumes gamma_d = gamma_h = 0, Sec. 7.2).
+        d = sector_index(W[wi], p[ni], theta)
+        keep = d >= 0
+        wi, ni, d = wi[keep], ni[keep], d[keep]
+        if wi.size == 0:
+            continue
+        meas = measure_keyed(W[wi], p[ni], wi, ni, drone, radio, key)
+        keep = meas.in_range
+        wi, ni, d = wi[keep], ni[keep], d[keep]
+        ground = meas.ground[keep]
+        below = meas.below[keep]
+        # Pairs hitting a slot still empty at the start of the chunk can be acked.
+        empty = slot_wp[ni, d] == _BIG
+        delivered = empty & ~below & (ground >= d_min)
+        keys = ni * N_ORIENTATIONS + d
+        kd = keys[delivered]
+        uk, first = np.unique(kd, return_index=True)  # pairs are in flight order: first = earliest
+        fw = wi[delivered][first]
+        fn, fd = uk // N_ORIENTATIONS, uk % N_ORIENTATIONS
+        fill_dist = ground[delivered][first]
+        slot_wp[fn, fd] = fw
+        slot_dist[fn, fd] = fill_dist
+        # Completion: the first waypoint at which all three types are present.
+        touched = np.unique(fn)
+        if touched.size:
+            chosen, T = _choose_slots(slot_wp[touched])
+            newly = T < _BIG
+            tn, tT = touched[newly], T[newly]
+            done_at[tn] = tT
+            # After localization the node stops listening: drop the fills after T.
+            late = slot_wp[tn] > tT[:, None]
+            late &= slot_wp[tn] < _BIG
+            if late.any():
+                r_, c_ = np.nonzero(late)
+                slot_wp[tn[r_], c_] = _BIG
+                slot_dist[tn[r_], c_] = np.nan
+        # Count beacons heard and acks up to each node's localization.
+        Tn = np.where(done_at[ni] >= 0, done_at[ni], _BIG)
+        listening = wi <= Tn
+        np.add.at(heard, ni[listening], 1)
+        fill_tmp[fn, fd] = fw
+        ackable = empty & listening & (wi <= fill_tmp[ni, d])
+        np.add.at(acks, ni[ackable], 1)
+        fill_tmp[fn, fd] = _BIG
+        ok_fill = fw <= np.where(done_at[fn] >= 0, done_at[fn], _BIG)
+        measurements += int(ok_fill.sum())
+        active = np.flatnonzero(done_at < 0)
+    return _finish(plan, p, scenario, slot_wp, slot_dist, done_at, heard, acks, measurements, solver,
+                   n_chunks=chunks)
+
+
+def simulate_dir_reference(plan: Plan, nodes, scenario: Scenario, seed: int,
+                           solver=trilaterate_reference) -> MissionResult:
+    """Literal transcription of Algorithms 2 (drone) and 3 (sensor), one beacon at a time.
+
+    For every waypoint w in flight order, for every orientation d = 0..5, for every node P still
+    listening (``ranged`` below three types) that is inside the sector (w, psi_d) and in slant
+    range r: P has heard the beacon; if R[d] is empty P acks, the drone measures the slant range
+    and computes the ground distance, and sends it only if it is >= d_min; P stores it. When
+    P's register holds the three types it trilaterates once and stops listening. The candidate
+    nodes of a waypoint are found by brute force (ground distance <= the reach of
+    :func:`skyloc.mission.flight.reach`), a superset of the nodes in slant range.
+    """
+    p, d_min, theta = _check(plan, nodes)
+    n = len(p)
+    W = np.asarray(plan.waypoints, float)
+    key = int(seed)
+    drone, radio = scenario.drone, scenario.radio
+    reach_ = flight_reach(scenario)
+    R = [[None] * N_ORIENTATIONS for _ in range(n)]  # the register: (waypoint, distance) per slot
+    types_seen = [set() for _ in range(n)]
+    done_at = np.full(n, -1, np.int64)
+    heard = np.zeros(n, np.int64)
+    acks = np.zeros(n, np.int64)
+    measurements = 0
+    remaining = n
+    for w_idx in range(len(W)):  # Algorithm 2: for all w in W
+        if remaining == 0:
+            break
+        w = W[w_idx]
+        cand = np.flatnonzero(np.hypot(p[:, 0] - w[0], p[:, 1] - w[1]) <= reach_)
+        for o in ORIENTATIONS:  # SENDBEACON on every orientation d = 0..5
+            for j in cand:
+                if done_at[j] >= 0:  # Algorithm 3's loop has ended: the node no longer listens
+                    continue
+                if not bool(in_sector(w, p[j], o.psi, theta)):
+                    continue
+                mj = measure_keyed(w, p[j], w_idx, j, drone, radio, key)
+                if not bool(mj.in_range):
+                    continue
+                heard[j] += 1  # b = waitBeacon(); d = b.orientation
+                if R[j][o.index] is not None:  # R[d] != 0: ignore the beacon
+                    continue
+                acks[j] += 1  # sendAck; the drone computes grdist
+                grdist = float(mj.ground)
+                if bool(mj.below) or not grdist >= d_min:  # Algorithm 2: send only if grdist >= d_min
+                    continue
+                R[j][o.index] = (w_idx, grdist)  # R[d] <- dist
+                measurements += 1
+                types_seen[j].add(TYPE_INDEX[o.type])
+                if len(types_seen[j]) == 3:  # three types: trilateration, once
+                    done_at[j] = w_idx
+                    remaining -= 1
+    slot_wp = np.full((n, N_ORIENTATIONS), _BIG, np.int64)
+    slot_dist = np.full((n, N_ORIENTATIONS), np.nan)
+    for j in range(n):
+        for d, entry in enumerate(R[j]):
+            if entry is not None:
+                slot_wp[j, d], slot_dist[j, d] = entry
+    return _finish(plan, p, scenario, slot_wp, slot_dist, done_at, heard, acks, measurements, solver)

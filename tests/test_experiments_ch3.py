@@ -1,0 +1,37 @@
+"""Quick runs of the ch. 3 experiments: files written, seeds reproduce, exact bounds never violated."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from skyloc.experiments import all_experiments, run_experiment
+
+
+@pytest.mark.parametrize("exp_id", ["fig3.9", "fig3.10", "fig3.12", "fig3.14"])
+def test_runs_and_writes(exp_id, tmp_path):
+    res = run_experiment(exp_id, out=tmp_path, quick=True, seed=1)
+    out = tmp_path / exp_id
+    assert (out / "summary.md").is_file() and (out / f"{exp_id}.png").is_file()
+    assert json.loads((out / "meta.json").read_text())["seed"] == 1
+    for c in res.report.comparisons:
+        if "exact worst case" in c.quantity or "intended beta_min" in c.quantity:
+            assert c.holds, c
+
+
+def test_rerun_is_identical(tmp_path):
+    run_experiment("fig3.14", out=tmp_path / "a", quick=True, seed=3)
+    run_experiment("fig3.14", out=tmp_path / "b", quick=True, seed=3)
+    a = pd.read_csv(tmp_path / "a" / "fig3.14" / "fig3.14.csv")
+    b = pd.read_csv(tmp_path / "b" / "fig3.14" / "fig3.14.csv")
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_fig3_12_worst_case_and_trends(tmp_path):
+    df = pd.read_csv(run_experiment("fig3.12", out=tmp_path, quick=True).outdir / "fig3.12.csv")
+    assert (df.max_abs_error <= df.exact_worst + 1e-9).all()
+
+
+def test_registry_lists_ch3():
+    ids = [e.id for e in all_experiments()]
+    assert {"fig3.9", "fig3.10", "fig3.12", "fig3.14"} <= set(ids)
