@@ -25,7 +25,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..exceptions import ParameterError
-from ..model.antennas import N_ORIENTATIONS, ORIENTATIONS, TYPE_INDEX, in_sector, orientation_types, sector_index
+from ..model.antennas import (N_ORIENTATIONS, ORIENTATIONS, TYPE_INDEX, in_sector, orientation_angles,
+                              orientation_types, sector_index)
 from ..model.ranging import measure_keyed
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, trilaterate_reference
 from ..planning.dir import waypoint_path_distance
@@ -69,8 +70,70 @@ def _choose_slots(slot_wp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return chosen, first.max(axis=1)
 
 
+def _sided_init(anchors: np.ndarray, ranges: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """Initial guess from the beacons' orientations: mean of w_i + d_i (cos psi_i, sin psi_i)."""
+    u = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
+    return (anchors + ranges[..., None] * u).mean(axis=1)
+
+
+def _sided_gauss_newton(anchors, ranges, x0, iters: int = 50) -> np.ndarray:
+    """Gauss-Newton on Eq. (3.8) from ``x0``, batched; converges to the minimum on x0's side of the anchors' line."""
+    x = x0.copy()
+    for _ in range(iters):
+        diff = x[:, None, :] - anchors
+        dist = np.hypot(diff[..., 0], diff[..., 1])
+        J = diff / dist[..., None]
+        r = dist - ranges
+        h11 = np.sum(J[..., 0] ** 2, 1)
+        h12 = np.sum(J[..., 0] * J[..., 1], 1)
+        h22 = np.sum(J[..., 1] ** 2, 1)
+        g1 = np.sum(J[..., 0] * r, 1)
+        g2 = np.sum(J[..., 1] * r, 1)
+        det = h11 * h22 - h12 * h12
+        dx = -(h22 * g1 - h12 * g2) / det
+        dy = -(h11 * g2 - h12 * g1) / det
+        x = x + np.stack([dx, dy], 1)
+        if np.all(np.hypot(dx, dy) <= 1e-12 * np.maximum(np.abs(anchors).max(), 1.0)):
+            break
+    return x
+
+
+def _sided_reference(anchors, ranges, x0) -> np.ndarray:
+    from scipy.optimize import least_squares
+
+    out = np.empty_like(x0)
+    for i in range(len(x0)):
+        ai, di = anchors[i], ranges[i]
+        out[i] = least_squares(lambda q: np.hypot(*(q - ai).T) - di, x0[i], method="lm",
+                               xtol=1e-14, ftol=1e-14).x
+    return out
+
+
+def _trilaterate_dir(anchors, ranges, psi, reference: bool):
+    """Trilaterate (Eq. 3.8); collinear anchors (three waypoints of one scan) are solved on the beams' side.
+
+    Three waypoints on one vertical scan leave a mirror alias across the scan (Fig. 3.8a), but a
+    DIR node knows the orientation psi of each beacon, hence on which side of the scan it lies:
+    the least-squares minimum is then sought from the beams' side (:func:`_sided_init`).
+    Returns (position (k, 2), status (k,), resolved_collinear (k,) bool).
+    """
+    res = (trilaterate_reference if reference else trilaterate)(anchors, ranges)
+    pos = res.position.copy()
+    status = res.status.copy()
+    col = status == COLLINEAR
+    if col.any():
+        x0 = _sided_init(anchors[col], ranges[col], psi[col])
+        solve = _sided_reference if reference else _sided_gauss_newton
+        x = solve(anchors[col], ranges[col], x0)
+        good = np.all(np.isfinite(x), axis=1)
+        idx = np.flatnonzero(col)
+        pos[idx[good]] = x[good]
+        status[idx[good]] = OK
+    return pos, status, col
+
+
 def _finish(plan: Plan, p: np.ndarray, scenario: Scenario, slot_wp, slot_dist, done_at, heard, acks,
-            measurements: int, solver, n_chunks: int | None = None) -> MissionResult:
+            measurements: int, reference: bool, n_chunks: int | None = None) -> MissionResult:
     n = len(p)
     W = np.asarray(plan.waypoints, float)
     chosen, T = _choose_slots(slot_wp)
@@ -80,17 +143,20 @@ def _finish(plan: Plan, p: np.ndarray, scenario: Scenario, slot_wp, slot_dist, d
     used = np.full((n, 3), -1, np.int64)
     orient = np.full((n, 3), -1, np.int64)
     trilats = np.zeros(n, np.int64)
+    same_scan = np.zeros(n, bool)
     idx = np.flatnonzero(done)
     if idx.size:
         rows = idx[:, None]
         wsel = slot_wp[rows, chosen[idx]]
         anchors = W[wsel]
         ranges = slot_dist[rows, chosen[idx]]
-        res = solver(anchors, ranges)
-        ok = res.status == OK
-        estimates[idx[ok]] = res.position[ok]
-        reason[idx[res.status == COLLINEAR]] = 2
-        reason[idx[res.status == NOT_CONVERGED]] = 5
+        psi = orientation_angles()[chosen[idx]]
+        pos, status, col = _trilaterate_dir(anchors, ranges, psi, reference)
+        ok = status == OK
+        estimates[idx[ok]] = pos[ok]
+        reason[idx[status == COLLINEAR]] = 2
+        reason[idx[status == NOT_CONVERGED]] = 5
+        same_scan[idx] = col
         used[idx] = wsel
         orient[idx] = chosen[idx]
         trilats[idx] = 1
@@ -114,6 +180,7 @@ def _finish(plan: Plan, p: np.ndarray, scenario: Scenario, slot_wp, slot_dist, d
         "path_distance": path_distance,
         "register_filled": filled,
         "measurements_per_node": filled.sum(axis=1),
+        "collinear_waypoints": same_scan,
         "acks_without_distance": int(acks.sum() - measurements),
         "d_min": float(plan.guarantee["d_min"]),
         "theta": float(plan.guarantee["theta"]),
@@ -125,8 +192,7 @@ def _finish(plan: Plan, p: np.ndarray, scenario: Scenario, slot_wp, slot_dist, d
                          extra=extra)
 
 
-def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoints: int = 256,
-                 solver=trilaterate) -> MissionResult:
+def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoints: int = 256) -> MissionResult:
     """Simulate a DIR mission (Algorithms 2-3), vectorized over (waypoint, node) pairs.
 
     Parameters
@@ -136,7 +202,6 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
     scenario : radio (r, eps_s, error law) and drone (h, gamma_d, gamma_h) of the mission.
     seed : integer key of the measurement noise (pair (w, P) always gets the same noise).
     chunk_waypoints : waypoints processed per vectorized step (memory ~ pairs in one chunk).
-    solver : batched trilateration (default :func:`skyloc.model.trilateration.trilaterate`).
 
     Returns
     -------
@@ -231,12 +296,11 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
         ok_fill = fw <= np.where(done_at[fn] >= 0, done_at[fn], _BIG)
         measurements += int(ok_fill.sum())
         active = np.flatnonzero(done_at < 0)
-    return _finish(plan, p, scenario, slot_wp, slot_dist, done_at, heard, acks, measurements, solver,
+    return _finish(plan, p, scenario, slot_wp, slot_dist, done_at, heard, acks, measurements, False,
                    n_chunks=chunks)
 
 
-def simulate_dir_reference(plan: Plan, nodes, scenario: Scenario, seed: int,
-                           solver=trilaterate_reference) -> MissionResult:
+def simulate_dir_reference(plan: Plan, nodes, scenario: Scenario, seed: int) -> MissionResult:
     """Literal transcription of Algorithms 2 (drone) and 3 (sensor), one beacon at a time.
 
     For every waypoint w in flight order, for every orientation d = 0..5, for every node P still
@@ -293,4 +357,4 @@ def simulate_dir_reference(plan: Plan, nodes, scenario: Scenario, seed: int,
         for d, entry in enumerate(R[j]):
             if entry is not None:
                 slot_wp[j, d], slot_dist[j, d] = entry
-    return _finish(plan, p, scenario, slot_wp, slot_dist, done_at, heard, acks, measurements, solver)
+    return _finish(plan, p, scenario, slot_wp, slot_dist, done_at, heard, acks, measurements, True)
