@@ -36,3 +36,13 @@ def test_demo_writes_png(tmp_path):
     assert res.exit_code == 0, res.stdout
     d = json.loads(res.stdout)
     assert d["error_model"] and (tmp_path / "error_model.png").is_file()
+
+
+def test_precision_command_json_and_bad_input():
+    res = runner.invoke(app, ["precision", "--d", "20", "--altitude", "15", "--json"])
+    assert res.exit_code == 0
+    row = json.loads(res.stdout)["rows"][0]
+    assert abs(row["E_d_instrumental"] - 0.125) < 1e-12 and abs(row["E_L"] - 0.25) < 1e-12
+    p = subprocess.run([sys.executable, "-m", "skyloc.cli.main", "precision", "--beta-min", "75"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "beta_min" in p.stderr and "Traceback" not in p.stderr

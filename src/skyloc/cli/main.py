@@ -16,7 +16,7 @@ import typer
 
 from ..exceptions import SkylocError
 from . import dir as dir_cmds
-from . import mesh, omni, secure
+from . import mesh, model, omni, secure
 from .output import emit_json, err_console, print_table, progress
 
 app = typer.Typer(
@@ -33,7 +33,7 @@ app.add_typer(plan_app, name="plan")
 app.add_typer(simulate_app, name="simulate")
 GROUPS = {"plan": plan_app, "simulate": simulate_app}
 
-for _module in (omni, dir_cmds, secure, mesh):
+for _module in (model, omni, dir_cmds, secure, mesh):
     _module.register(app, GROUPS)
 
 
