@@ -1,0 +1,526 @@
+"""Paths for secure localization and verification: LocalizerBee, VerifierBee, PreciseVerifierBee (ch. 5).
+
+* :func:`plan_localizer_bee` (Sec. 5.5): a grid of isosceles verifiable triangles whose union is
+  exactly the area Q, ordered by a TSP tour from the home waypoint in the south-west corner.
+* :func:`plan_verifier_bee` (Sec. 5.6, Algorithm 1) and :func:`plan_precise_verifier_bee`
+  (Sec. 5.7): for prior positions P'_i known within eps_P, a path whose waypoints form, for every
+  node, a verifiable triangle containing the tolerance circle (centre P'_i, radius r_tol = eps_P)
+  with every vertex within d_max = sqrt(r^2 - h^2) - r_tol (Eq. 5.1) of P'_i; the precise variant
+  also keeps every vertex at ground distance >= d_min and the angles beta_i >= beta_min, so that
+  E_L <= eps_L by Eq. (3.9).
+
+The iterative improvement (the thesis leaves its move set open) is documented in
+docs/decisions/ch5.md; :func:`skyloc.secure.verification.check_verification_path` is the
+independent checker the tests run on every returned path.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import check_int, check_nonnegative, check_positive
+from ..exceptions import InfeasibleError, ParameterError
+from ..model.errors import ground_error_instrumental, localization_precision
+from ..model.geometry import beta_min as _beta_min
+from ..scenario import Area
+from ..seeding import SeedLike, as_generator
+from .plan import Plan, polyline_length
+from .tsp import solve_tsp
+
+__all__ = ["LocalizerGrid", "localizer_grid", "plan_localizer_bee", "precise_d_min",
+           "plan_verifier_bee", "plan_precise_verifier_bee", "DEFAULT_BETA_MIN_DEG",
+           "VerifierConstraints", "triangles_feasible"]
+
+#: beta_min used by PreciseVerifierBee when none is given (degrees). The thesis fixes eps_L = 5 eps_s
+#: but not the split of Eq. (3.9) between d_min and beta_min: see docs/decisions/ch5.md.
+DEFAULT_BETA_MIN_DEG = 30.0
+
+
+# ============================================================================================
+# LocalizerBee
+# ============================================================================================
+
+@dataclass(frozen=True)
+class LocalizerGrid:
+    """The waypoint grid of LocalizerBee (Fig. 5.4).
+
+    Attributes
+    ----------
+    l_max, t_x, t_y, t_y_max : float
+        Maximal side L_max = sqrt(r^2 - h^2), base T_x, height T_y and T_y,max (Sec. 5.5).
+    n_x, n_y : int
+        ceil(Q_x / L_max) bases per row and ceil(Q_y / T_y,max) triangle rows.
+    waypoints : (m, 2) array
+        Grid points, line by line from the south.
+    triangles : (k, 3) int array
+        The verifiable triangles (indices into ``waypoints``), halved ones included.
+    """
+
+    l_max: float
+    t_x: float
+    t_y: float
+    t_y_max: float
+    n_x: int
+    n_y: int
+    waypoints: np.ndarray
+    triangles: np.ndarray
+
+
+def localizer_grid(area: Area, r: float, h: float) -> LocalizerGrid:
+    """Grid of isosceles triangles of base T_x and height T_y covering Q exactly (Sec. 5.5, Fig. 5.4).
+
+    L_max = sqrt(r^2 - h^2); T_x = Q_x / ceil(Q_x / L_max); T_y,max = sqrt(L_max^2 - (T_x/2)^2);
+    T_y = Q_y / ceil(Q_y / T_y,max). Horizontal lines y_j = j T_y; even lines hold the points
+    x = 0, T_x, ..., Q_x, odd lines the points x = 0, T_x/2, 3T_x/2, ..., Q_x - T_x/2, Q_x (the end
+    points close the two halved triangles of every row). Each row has 2 n_x - 1 whole triangles
+    plus 2 halved ones.
+    """
+    r = check_positive("r", r, "localizer_grid")
+    h = check_nonnegative("h", h, "localizer_grid")
+    if h >= r:
+        raise InfeasibleError(f"Altitude h = {h:g} m is not below the range r = {r:g} m: no verifiable "
+                              "triangle exists; fly lower or use a longer range.")
+    l_max = math.sqrt(r * r - h * h)
+    n_x = max(1, math.ceil(area.qx / l_max - 1e-12))
+    t_x = area.qx / n_x
+    t_y_max = math.sqrt(l_max ** 2 - (t_x / 2) ** 2)
+    n_y = max(1, math.ceil(area.qy / t_y_max - 1e-12))
+    t_y = area.qy / n_y
+    pts: list[tuple[float, float]] = []
+    line_idx: list[list[int]] = []
+    for j in range(n_y + 1):
+        y = j * t_y
+        if j % 2 == 0:
+            xs = [i * t_x for i in range(n_x + 1)]
+        else:
+            xs = [0.0] + [(i + 0.5) * t_x for i in range(n_x)] + [area.qx]
+        idx = []
+        for x in xs:
+            idx.append(len(pts))
+            pts.append((x, y))
+        line_idx.append(idx)
+    tris: list[tuple[int, int, int]] = []
+    for j in range(n_y):
+        lo, hi = line_idx[j], line_idx[j + 1]
+        even, odd = (lo, hi) if j % 2 == 0 else (hi, lo)
+        # odd line: [0, c_0, ..., c_{n_x-1}, Q_x]; even line: [e_0, ..., e_{n_x}]
+        c = odd[1:-1]
+        tris.append((even[0], odd[0], c[0]))                     # halved, west end
+        for i in range(n_x):
+            tris.append((even[i], even[i + 1], c[i]))            # base on the even line
+            if i + 1 < n_x:
+                tris.append((c[i], c[i + 1], even[i + 1]))       # base on the odd line
+        tris.append((even[-1], odd[-1], c[-1]))                  # halved, east end
+    return LocalizerGrid(l_max, t_x, t_y, t_y_max, n_x, n_y, np.array(pts, float), np.array(tris, int))
+
+
+def plan_localizer_bee(area: Area, r: float, h: float, tsp: str = "two-opt", seed: SeedLike = 0,
+                       time_limit: float | None = None) -> Plan:
+    """LocalizerBee (Sec. 5.5): the triangle grid of :func:`localizer_grid`, then a TSP tour from home.
+
+    The home waypoint is the south-west corner (0, 0), itself a grid point. Every point of Q lies
+    in a verifiable triangle whose sides are <= L_max, hence within range of its three vertices.
+
+    Returns
+    -------
+    Plan
+        ``algorithm="localizer-bee"``; ``params["triangles"]`` holds the verifiable triangles as
+        indices into ``waypoints`` (flight order).
+    """
+    grid = localizer_grid(area, r, h)
+    home = int(np.flatnonzero((grid.waypoints[:, 0] == 0) & (grid.waypoints[:, 1] == 0))[0])
+    t0 = time.perf_counter()
+    tour = solve_tsp(grid.waypoints, home=home, method=tsp, seed=seed, time_limit=time_limit)
+    seconds = time.perf_counter() - t0
+    order = tour.order[:-1]
+    inv = np.empty(len(order), int)
+    inv[order] = np.arange(len(order))
+    wps = grid.waypoints[order]
+    return Plan(
+        algorithm="localizer-bee",
+        waypoints=wps,
+        scan=np.full(len(wps), -1),
+        number=np.full(len(wps), -1),
+        polyline=np.vstack([wps, wps[:1]]),
+        altitude=float(h),
+        guarantee={"verifiable_triangles": "cover Q", "l_max": grid.l_max},
+        params={"area": [area.qx, area.qy], "r": float(r), "h": float(h), "tsp": tsp,
+                "t_x": grid.t_x, "t_y": grid.t_y, "t_y_max": grid.t_y_max, "n_x": grid.n_x,
+                "n_y": grid.n_y, "triangles": inv[grid.triangles].tolist(), "solve_seconds": seconds,
+                "home": [0.0, 0.0]},
+    )
+
+
+# ============================================================================================
+# VerifierBee / PreciseVerifierBee
+# ============================================================================================
+
+def precise_d_min(eps_l: float, eps_s: float, h: float, beta_min: float) -> float:
+    """d_min such that E_L = eps_L at beta_min, from Eq. (3.9) with the instrumental E_d of Eq. (3.1).
+
+    eps_L = eps_s sqrt(1 + h^2/d_min^2) / sin(beta_min/2)  =>  d_min = h / sqrt(k^2 - 1),
+    k = (eps_L / eps_s) sin(beta_min / 2). Raises :class:`InfeasibleError` when k <= 1 (the
+    precision cannot be met at that beta_min even from infinitely far).
+    """
+    k = eps_l / eps_s * math.sin(beta_min / 2) if eps_s > 0 else math.inf
+    if k <= 1.0:
+        raise InfeasibleError(
+            f"Precision eps_L = {eps_l:g} m is unreachable with eps_s = {eps_s:g} m at beta_min = "
+            f"{math.degrees(beta_min):.1f} deg (needs eps_L > eps_s / sin(beta_min/2)); raise eps_L or beta_min.")
+    if h == 0 or math.isinf(k):
+        return 0.0
+    d = h / math.sqrt(k * k - 1.0)
+    # sanity: Eq. (3.9) at d_min gives back eps_L
+    assert abs(float(localization_precision(ground_error_instrumental(d, h, eps_s), beta_min)) - eps_l) < 1e-6 * max(1.0, eps_l)
+    return d
+
+
+@dataclass(frozen=True)
+class VerifierConstraints:
+    """Per-node constraints of a verification path (Secs. 5.6-5.7).
+
+    r_tol : tolerance radius (= eps_P); d_max : Eq. (5.1); d_min, beta_min : PreciseVerifierBee
+    only (0 for VerifierBee).
+    """
+
+    r_tol: float
+    d_max: float
+    d_min: float = 0.0
+    beta_min: float = 0.0
+
+
+def triangles_feasible(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray,
+                       cons: VerifierConstraints, margin: float = 1e-7) -> np.ndarray:
+    """Whether triangle (a, b, c) serves node p (all arrays (..., 2), broadcast): the optimizer's test.
+
+    * every vertex at ground distance <= d_max (Eq. 5.1) and >= d_min;
+    * the tolerance circle (p, r_tol) inside the triangle: p on the inner side of every edge line at
+      distance >= r_tol (this also rules out collinear waypoints);
+    * beta_min(p) >= beta_min (Sec. 5.7; skipped when beta_min = 0).
+    """
+    ok = np.ones(np.broadcast_shapes(p.shape, a.shape, b.shape, c.shape)[:-1], bool)
+    for v in (a, b, c):
+        dist = np.hypot(v[..., 0] - p[..., 0], v[..., 1] - p[..., 1])
+        ok &= dist <= cons.d_max - margin
+        if cons.d_min > 0:
+            ok &= dist >= cons.d_min + margin
+    area2 = (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+    sgn = np.sign(area2)
+    ok &= sgn != 0
+    for u, v in ((a, b), (b, c), (c, a)):
+        ex, ey = v[..., 0] - u[..., 0], v[..., 1] - u[..., 1]
+        ln = np.hypot(ex, ey)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sd = sgn * (ex * (p[..., 1] - u[..., 1]) - ey * (p[..., 0] - u[..., 0])) / ln
+        ok &= np.nan_to_num(sd, nan=-1.0) >= cons.r_tol + margin
+    if cons.beta_min > 0 and ok.any():
+        shape = ok.shape
+        pp = np.broadcast_to(p, shape + (2,))[ok]
+        tri = np.stack([np.broadcast_to(a, shape + (2,))[ok], np.broadcast_to(b, shape + (2,))[ok],
+                        np.broadcast_to(c, shape + (2,))[ok]], axis=1)
+        bm = _beta_min(pp, tri)
+        sub = np.nan_to_num(bm, nan=0.0) >= cons.beta_min + 1e-9
+        ok[ok] = sub
+    return ok
+
+
+def _initial_waypoints(priors: np.ndarray, rho: float) -> np.ndarray:
+    """Vertices of the regular triangle centred on each prior at distance rho (Sec. 5.6), (n, 3, 2)."""
+    ang = np.pi / 2 + np.array([0.0, 2 * np.pi / 3, 4 * np.pi / 3])
+    off = rho * np.stack([np.cos(ang), np.sin(ang)], 1)
+    return priors[:, None, :] + off[None]
+
+
+class _VerifierState:
+    """Waypoints in flight order (index 0 = home, never moved or pruned) and one triangle per node."""
+
+    def __init__(self, w: np.ndarray, tri: np.ndarray, priors: np.ndarray, cons: VerifierConstraints):
+        self.w = w
+        self.tri = tri
+        self.p = priors
+        self.cons = cons
+
+    def length(self) -> float:
+        return polyline_length(np.vstack([self.w, self.w[:1]]))
+
+    def reorder(self, order: np.ndarray) -> None:
+        inv = np.empty(len(order), int)
+        inv[order] = np.arange(len(order))
+        self.w = self.w[order]
+        self.tri = inv[self.tri]
+
+    def compact(self, alive: np.ndarray) -> None:
+        newidx = np.cumsum(alive) - 1
+        self.w = self.w[alive]
+        self.tri = newidx[self.tri]
+
+
+_DIRS = np.deg2rad(np.array([0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0]))
+_STEPS = np.array([1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125])
+
+
+def _round(state: _VerifierState, min_gain: float) -> bool:
+    """One round of batched best-improvement: evaluate every move and every prune, apply the
+    non-interacting improving ones in decreasing order of gain. Returns True if anything changed."""
+    w, tri, p, cons = state.w, state.tri, state.p, state.cons
+    m = len(w)
+    if m <= 1:
+        return False
+    prev = np.roll(np.arange(m), 1)
+    nxt = np.roll(np.arange(m), -1)
+    seg_prev = np.hypot(*(w - w[prev]).T)
+    seg_next = np.hypot(*(w[nxt] - w).T)
+    cur = seg_prev + seg_next
+    n = len(p)
+    flat_wp = tri.ravel()                                      # (3n,) waypoint of (node, slot)
+    flat_node = np.repeat(np.arange(n), 3)
+    flat_slot = np.tile(np.arange(3), n)
+    users = np.bincount(flat_wp, minlength=m)
+
+    # ---- waypoint moving: candidates toward the projection on the segment prev-next --------
+    a, b = w[prev], w[nxt]
+    ab = b - a
+    L2 = np.sum(ab * ab, 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.clip(np.where(L2 > 0, np.sum((w - a) * ab, 1) / L2, 0.0), 0.0, 1.0)
+    target = a + t[:, None] * ab
+    vec = target - w                                           # (m, 2)
+    cosd, sind = np.cos(_DIRS), np.sin(_DIRS)
+    rot = np.stack([vec[:, None, 0] * cosd - vec[:, None, 1] * sind,
+                    vec[:, None, 0] * sind + vec[:, None, 1] * cosd], -1)   # (m, D, 2)
+    cand = w[:, None, None, :] + _STEPS[None, None, :, None] * rot[:, :, None, :]  # (m, D, S, 2)
+    cand = cand.reshape(m, -1, 2)
+    C = cand.shape[1]
+    new_cost = np.hypot(*(cand - a[:, None, :]).transpose(2, 0, 1)) + np.hypot(*(b[:, None, :] - cand).transpose(2, 0, 1))
+    gain = cur[:, None] - new_cost                             # (m, C)
+    feas = np.ones((m, C), bool)
+    feas[0] = False
+    # every (node, slot) using waypoint k must stay feasible with k moved
+    verts = w[tri]                                             # (n, 3, 2)
+    vv = np.broadcast_to(verts[flat_node][:, None, :, :], (len(flat_wp), C, 3, 2)).copy()
+    vv[np.arange(len(flat_wp)), :, flat_slot, :] = cand[flat_wp]
+    okp = triangles_feasible(p[flat_node][:, None, :], vv[..., 0, :], vv[..., 1, :], vv[..., 2, :], cons)
+    bad = np.zeros((m, C), int)
+    np.add.at(bad, flat_wp, (~okp).astype(int))
+    feas &= bad == 0
+    gain = np.where(feas, gain, -np.inf)
+    best_c = np.argmax(gain, 1)
+    move_gain = gain[np.arange(m), best_c]
+
+    # ---- waypoint pruning: every node using k takes another waypoint j in place of k ------
+    prune_gain = cur - np.hypot(*(w[nxt] - w[prev]).T)
+    prune_gain[0] = -np.inf
+    subst: dict[int, list[tuple[int, int, int]]] = {}
+    cand_k = np.flatnonzero((prune_gain > min_gain))
+    # unused waypoints can always go
+    for k in cand_k:
+        if users[k] == 0:
+            subst[int(k)] = []
+    used_k = cand_k[users[cand_k] > 0]
+    if len(used_k):
+        sel = np.isin(flat_wp, used_k)
+        pi, ps, pk = flat_node[sel], flat_slot[sel], flat_wp[sel]
+        vv = np.broadcast_to(verts[pi][:, None, :, :], (len(pi), m, 3, 2)).copy()
+        vv[np.arange(len(pi)), :, ps, :] = w[None, :, :]
+        okj = triangles_feasible(p[pi][:, None, :], vv[..., 0, :], vv[..., 1, :], vv[..., 2, :], cons)
+        okj[:, 0] = False                                       # home does not range
+        okj[np.arange(len(pi)), pk] = False
+        for s in range(3):                                      # j must not be already in the triangle
+            okj[np.arange(len(pi)), tri[pi, s]] = False
+        for k in used_k:
+            rows = np.flatnonzero(pk == k)
+            choice = []
+            for rr in rows:
+                js = np.flatnonzero(okj[rr])
+                if len(js) == 0:
+                    choice = None
+                    break
+                # prefer a substitute already serving many nodes (merges waypoints)
+                j = int(js[np.argmax(users[js] + 1e-9 * np.arange(len(js)))])
+                choice.append((int(pi[rr]), int(ps[rr]), j))
+            if choice is not None:
+                subst[int(k)] = choice
+
+    # ---- apply non-interacting moves, best first ------------------------------------------
+    moves: list[tuple[float, str, int]] = []
+    for k in np.flatnonzero(move_gain > min_gain):
+        moves.append((float(move_gain[k]), "move", int(k)))
+    for k, _ in subst.items():
+        moves.append((float(prune_gain[k]), "prune", int(k)))
+    if not moves:
+        return False
+    moves.sort(key=lambda x: -x[0])
+    locked = np.zeros(m, bool)
+    locked_node = np.zeros(n, bool)
+    alive = np.ones(m, bool)
+    node_of_wp: dict[int, np.ndarray] = {}
+    changed = False
+    for g, kind, k in moves:
+        if locked[k]:
+            continue
+        nodes_k = node_of_wp.get(k)
+        if nodes_k is None:
+            nodes_k = np.unique(flat_node[flat_wp == k])
+            node_of_wp[k] = nodes_k
+        if kind == "move":
+            if locked_node[nodes_k].any():
+                continue
+            state.w[k] = cand[k, best_c[k]]
+            touched_nodes = nodes_k
+        else:
+            js = [j for (_, _, j) in subst[k]]
+            tn = np.array([i for (i, _, _) in subst[k]], int)
+            if locked_node[tn].any() or (js and locked[js].any()):
+                continue
+            for i, s, j in subst[k]:
+                state.tri[i, s] = j
+            alive[k] = False
+            touched_nodes = tn
+            if js:
+                locked[js] = True
+        changed = True
+        # lock: the waypoint, its tour neighbours, every waypoint of the touched nodes
+        locked[[k, prev[k], nxt[k]]] = True
+        if len(touched_nodes):
+            locked_node[touched_nodes] = True
+            locked[state.tri[touched_nodes].ravel()] = True
+    if not alive.all():
+        state.compact(alive)
+    return changed
+
+
+def _improve(state: _VerifierState, min_gain: float, max_rounds: int) -> bool:
+    start = state.length()
+    for _ in range(max_rounds):
+        if not _round(state, min_gain):
+            break
+    return state.length() < start - min_gain
+
+
+def _check_inputs(priors, r, h, eps_p, where):
+    p = np.asarray(priors, float)
+    if p.ndim != 2 or p.shape[1] != 2 or len(p) == 0:
+        raise ParameterError(f"The 'priors' parameter of {where} must have shape (n, 2) with n >= 1. Got {p.shape} instead.")
+    if not np.all(np.isfinite(p)):
+        raise ParameterError(f"The 'priors' parameter of {where} must be finite.")
+    check_positive("r", r, where)
+    check_nonnegative("h", h, where)
+    check_positive("eps_p", eps_p, where)
+    if h >= r:
+        raise InfeasibleError(f"Altitude h = {h:g} m is not below the range r = {r:g} m; fly lower.")
+    return p
+
+
+def _plan_verifier(priors, r, h, eps_p, *, precise: bool, eps_s: float, eps_l: float | None,
+                   beta_min: float | None, home, tsp: str, seed: SeedLike, max_iterations: int,
+                   min_gain: float) -> Plan:
+    where = "plan_precise_verifier_bee" if precise else "plan_verifier_bee"
+    p = _check_inputs(priors, r, h, eps_p, where)
+    check_int("max_iterations", max_iterations, where, 0)
+    r_tol = float(eps_p)
+    d_max = math.sqrt(r * r - h * h) - r_tol                   # Eq. (5.1)
+    d_min = 0.0
+    bmin = 0.0
+    if precise:
+        check_positive("eps_s", eps_s, where)
+        eps_l = 5.0 * eps_s if eps_l is None else check_positive("eps_l", eps_l, where)
+        bmin = math.radians(DEFAULT_BETA_MIN_DEG) if beta_min is None else float(beta_min)
+        if not (0 < bmin <= math.pi / 3):
+            raise ParameterError(f"The 'beta_min' parameter of {where} must be in (0, 60] degrees. "
+                                 f"Got {math.degrees(bmin):g} instead.")
+        d_min = precise_d_min(eps_l, eps_s, h, bmin)
+    rho = max(2 * r_tol, d_min) * (1 + 1e-6) + 1e-6
+    if rho > d_max - 1e-6:
+        raise InfeasibleError(
+            f"The minimal verifiable triangle needs vertices at {rho:.2f} m, beyond d_max = {d_max:.2f} m "
+            "(Eq. 5.1): lower eps_P or the altitude, or use a longer range.")
+    cons = VerifierConstraints(r_tol=r_tol, d_max=d_max, d_min=d_min, beta_min=bmin)
+    rng = as_generator(seed)
+    home = np.asarray([0.0, 0.0] if home is None else home, float).reshape(2)
+    t0 = time.perf_counter()
+    init = _initial_waypoints(p, rho)                           # (n, 3, 2)
+    n = len(p)
+    w = np.vstack([home[None], init.reshape(-1, 2)])
+    tri = 1 + np.arange(3 * n).reshape(n, 3)
+    state = _VerifierState(w, tri, p, cons)
+    tour = solve_tsp(state.w, home=0, method=tsp, seed=rng)
+    state.reorder(tour.order[:-1])
+    history = [state.length()]
+    iterations = 0
+    while iterations < max_iterations:
+        iterations += 1
+        if not _improve(state, min_gain, max_rounds=10_000):
+            break
+        history.append(state.length())
+        before = state.length()
+        opts = {"initial": np.arange(len(state.w))} if tsp == "two-opt" else {}
+        tour = solve_tsp(state.w, home=0, method=tsp, seed=rng, **opts)
+        if tour.length < before - min_gain:
+            state.reorder(tour.order[:-1])
+            history.append(state.length())
+        else:
+            break
+    seconds = time.perf_counter() - t0
+    wps = state.w
+    guarantee = {"r_tol": r_tol, "d_max": d_max}
+    if precise:
+        guarantee.update({"eps_L": eps_l, "d_min": d_min, "beta_min_deg": math.degrees(bmin)})
+    return Plan(
+        algorithm="precise-verifier-bee" if precise else "verifier-bee",
+        waypoints=wps[1:].copy(),
+        scan=np.full(len(wps) - 1, -1),
+        number=np.full(len(wps) - 1, -1),
+        polyline=np.vstack([wps, wps[:1]]),
+        altitude=float(h),
+        guarantee=guarantee,
+        params={"r": float(r), "h": float(h), "eps_p": float(eps_p), "eps_s": float(eps_s),
+                "tsp": tsp, "home": home.tolist(), "priors": p.tolist(),
+                "triangles": (state.tri - 1).tolist(), "solve_seconds": seconds,
+                "iterations": iterations, "length_history": history},
+    )
+
+
+def plan_verifier_bee(priors, r: float, h: float, eps_p: float, home=None, tsp: str = "two-opt",
+                      seed: SeedLike = 0, max_iterations: int = 50, min_gain: float = 1e-3,
+                      eps_s: float = 0.10) -> Plan:
+    """VerifierBee (Sec. 5.6, Algorithm 1): a short path verifying the prior positions.
+
+    Initial path: home plus, for each prior P'_i, the regular triangle centred on it with vertices
+    at 2 r_tol (r_tol = eps_P), ordered by the TSP solver. Then, until the length stops falling:
+    iterative improvement (waypoint moving and pruning, docs/decisions/ch5.md) and TSP reordering.
+
+    Parameters
+    ----------
+    priors : (n, 2) prior positions P'_i (m).
+    r, h : communication range and altitude (m).
+    eps_p : prior position precision eps_P = r_tol (m).
+    home : (2,) home waypoint, default (0, 0) (south-west corner of Q).
+    tsp : TSP backend (:func:`skyloc.planning.tsp.solve_tsp`).
+
+    Returns
+    -------
+    Plan
+        ``waypoints`` are the ranging waypoints in flight order (home excluded; the polyline starts
+        and ends at home); ``params["triangles"]`` gives each node's verifiable triangle as indices
+        into ``waypoints``.
+    """
+    return _plan_verifier(priors, r, h, eps_p, precise=False, eps_s=eps_s, eps_l=None, beta_min=None,
+                          home=home, tsp=tsp, seed=seed, max_iterations=max_iterations, min_gain=min_gain)
+
+
+def plan_precise_verifier_bee(priors, r: float, h: float, eps_p: float, eps_s: float = 0.10,
+                              eps_l: float | None = None, beta_min: float | None = None, home=None,
+                              tsp: str = "two-opt", seed: SeedLike = 0, max_iterations: int = 50,
+                              min_gain: float = 1e-3) -> Plan:
+    """PreciseVerifierBee (Sec. 5.7): VerifierBee plus d >= d_min and beta >= beta_min for every node.
+
+    eps_L defaults to 5 eps_s (Sec. 5.8); beta_min (radians) defaults to
+    :data:`DEFAULT_BETA_MIN_DEG`; d_min follows from Eq. (3.9) by :func:`precise_d_min`. The initial
+    triangles have their vertices at max{2 r_tol, d_min}.
+    """
+    return _plan_verifier(priors, r, h, eps_p, precise=True, eps_s=eps_s, eps_l=eps_l, beta_min=beta_min,
+                          home=home, tsp=tsp, seed=seed, max_iterations=max_iterations, min_gain=min_gain)
