@@ -61,3 +61,19 @@ def test_too_few_and_mask():
     d2 = d.copy()
     d2[0, 1] = np.nan  # unusable range ignored
     assert np.allclose(trilaterate(A, d2).position, P)
+
+
+def test_side_hint_resolves_collinear_alias():
+    # Three anchors on the line x = 0; the node is east of it. Hints on either side pick P or its mirror.
+    A = np.array([[[0, -20], [0, 0], [0, 25.0]]] * 2)
+    P = np.array([[30.0, 4.0]] * 2)
+    d = _ranges(A, P)
+    x0 = np.array([[10.0, 0.0], [-10.0, 0.0]])
+    r = trilaterate(A, d, x0=x0)
+    ref = trilaterate_reference(A, d, x0=x0)
+    assert np.array_equal(r.status, [OK, OK])
+    assert np.allclose(r.position[0], [30, 4], atol=1e-6) and np.allclose(r.position[1], [-30, 4], atol=1e-6)
+    assert np.allclose(r.position, ref.position, atol=1e-6)
+    # Non-collinear nodes ignore the hint.
+    B = np.array([[[0, 0], [50, 0], [0, 50.0]]])
+    assert np.allclose(trilaterate(B, _ranges(B, P[:1]), x0=[[-99.0, -99.0]]).position, P[:1], atol=1e-6)

@@ -109,7 +109,8 @@ def _cost(x, a, d, w):
     return np.sum(r * r, 1), diff, dist, r
 
 
-def trilaterate(anchors, ranges, mask=None, max_iter: int = 100, tol: float = 1e-10) -> TrilaterationResult:
+def trilaterate(anchors, ranges, mask=None, x0=None, max_iter: int = 100,
+                tol: float = 1e-10) -> TrilaterationResult:
     """Batched least-squares trilateration, Eq. (3.8).
 
     Parameters
@@ -117,6 +118,10 @@ def trilaterate(anchors, ranges, mask=None, max_iter: int = 100, tol: float = 1e
     anchors : (n, k, 2) ground waypoints (a single node may be given as (k, 2)).
     ranges : (n, k) ground distances d_i.
     mask : optional (n, k) bool, which ranges to use (default: the finite ones).
+    x0 : optional (n, 2) side hint for collinear anchors. Without it collinear anchors are
+        reported COLLINEAR (the mirror alias of Fig. 3.8a). When the protocol knows on which side
+        of the anchors' line the node lies (DIR: the orientation of each beam), the minimum on
+        ``x0``'s side is the answer: those nodes start from ``x0`` and are solved normally.
     max_iter, tol : Levenberg-Marquardt stopping rules (step below ``tol`` times the anchor scale).
 
     Returns
@@ -128,11 +133,17 @@ def trilaterate(anchors, ranges, mask=None, max_iter: int = 100, tol: float = 1e
     status = np.zeros(n, np.int8)
     few = w.sum(1) < 3
     collinear, mean = _scatter_collinear(a, w)
-    status[collinear] = COLLINEAR
+    hinted = np.zeros(n, bool)
+    if x0 is not None:
+        x0 = np.asarray(x0, float).reshape(n, 2)
+        hinted = collinear & np.isfinite(x0).all(1)
+    status[collinear & ~hinted] = COLLINEAR
     status[few] = TOO_FEW
     active = status == OK
     x = np.full((n, 2), np.nan)
-    x[active] = _linear_guess(a[active], d[active], w[active], mean[active])
+    lin = active & ~hinted
+    x[lin] = _linear_guess(a[lin], d[lin], w[lin], mean[lin])
+    x[active & hinted] = x0[active & hinted]
     scale = np.maximum(np.abs(a).max(axis=(1, 2)), 1.0)
     lam = np.full(n, 1e-3)
     iters = np.zeros(n, np.int32)
@@ -170,10 +181,11 @@ def trilaterate(anchors, ranges, mask=None, max_iter: int = 100, tol: float = 1e
     return TrilaterationResult(position=x, residual=resid, status=status, iterations=iters)
 
 
-def trilaterate_reference(anchors, ranges, mask=None) -> TrilaterationResult:
+def trilaterate_reference(anchors, ranges, mask=None, x0=None) -> TrilaterationResult:
     """One node at a time with ``scipy.optimize.least_squares`` (the oracle for :func:`trilaterate`).
 
-    Starts from the same linear guess, so both converge to the same local minimum of Eq. (3.8).
+    Starts from the same linear guess (or the side hint ``x0`` for collinear anchors), so both
+    converge to the same local minimum of Eq. (3.8).
     """
     from scipy.optimize import least_squares
 
@@ -181,7 +193,11 @@ def trilaterate_reference(anchors, ranges, mask=None) -> TrilaterationResult:
     n = a.shape[0]
     status = np.zeros(n, np.int8)
     collinear, mean = _scatter_collinear(a, w)
-    status[collinear] = COLLINEAR
+    hinted = np.zeros(n, bool)
+    if x0 is not None:
+        x0 = np.asarray(x0, float).reshape(n, 2)
+        hinted = collinear & np.isfinite(x0).all(1)
+    status[collinear & ~hinted] = COLLINEAR
     status[w.sum(1) < 3] = TOO_FEW
     pos = np.full((n, 2), np.nan)
     resid = np.full(n, np.nan)
@@ -191,8 +207,8 @@ def trilaterate_reference(anchors, ranges, mask=None) -> TrilaterationResult:
             continue
         sel = w[i] > 0
         ai, di = a[i][sel], d[i][sel]
-        x0 = _linear_guess(a[i:i + 1], d[i:i + 1], w[i:i + 1], mean[i:i + 1])[0]
-        sol = least_squares(lambda p: np.hypot(*(p - ai).T) - di, x0, method="lm", xtol=1e-14, ftol=1e-14)
+        start = x0[i] if hinted[i] else _linear_guess(a[i:i + 1], d[i:i + 1], w[i:i + 1], mean[i:i + 1])[0]
+        sol = least_squares(lambda p: np.hypot(*(p - ai).T) - di, start, method="lm", xtol=1e-14, ftol=1e-14)
         pos[i] = sol.x
         resid[i] = np.sqrt(np.mean(sol.fun ** 2))
         iters[i] = sol.nfev
