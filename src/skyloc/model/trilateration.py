@@ -143,7 +143,8 @@ def trilaterate(anchors, ranges, mask=None, x0=None, max_iter: int = 100,
     x = np.full((n, 2), np.nan)
     lin = active & ~hinted
     x[lin] = _linear_guess(a[lin], d[lin], w[lin], mean[lin])
-    x[active & hinted] = x0[active & hinted]
+    if hinted.any():
+        x[active & hinted] = x0[active & hinted]
     scale = np.maximum(np.abs(a).max(axis=(1, 2)), 1.0)
     lam = np.full(n, 1e-3)
     iters = np.zeros(n, np.int32)
