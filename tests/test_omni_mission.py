@@ -1,0 +1,104 @@
+"""OMNI mission simulator (Sec. 4.3.3): fast == reference, noise-free exactness, the guarantee."""
+
+import numpy as np
+import pytest
+
+from skyloc.mission.campaign import run_campaign
+from skyloc.mission.metrics import summarize_missions
+from skyloc.mission.omni import (REASON_LOCALIZED, REASON_NOT_FLOWN, REASON_OUT_OF_RANGE,
+                                 simulate_omni, simulate_omni_reference)
+from skyloc.planning.omni import omni_ranging_waypoints, plan_omni, design_from_plan, waypoint_index
+from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
+
+CASES = [((200, 150), 15, 5, 0.6, 0.0), ((200, 150), 15, 2, 0.9, 0.5), ((250, 120), 30, 10, 0.3, 0.0),
+         ((160, 160), 15, 5, 0.3, 2.0)]
+
+
+@pytest.mark.parametrize("area,h,iw,prec,phe", CASES)
+def test_fast_equals_reference(area, h, iw, prec, phe):
+    sc = Scenario(Area(*area), Radio(150, 0.1), Drone(h))
+    plan = plan_omni(sc, prec, iw)
+    nodes = deploy_uniform(sc.area, 30, seed=5)
+    a = simulate_omni(plan, nodes, sc, seed=99, p_hat_err=phe, chunk_waypoints=37)
+    b = simulate_omni_reference(plan, nodes, sc, seed=99, p_hat_err=phe)
+    np.testing.assert_array_equal(a.reason, b.reason)
+    np.testing.assert_array_equal(a.localized, b.localized)
+    np.testing.assert_array_equal(a.waypoints_used, b.waypoints_used)
+    np.testing.assert_array_equal(a.extra["rough_waypoints"], b.extra["rough_waypoints"])
+    np.testing.assert_array_equal(a.extra["case"], b.extra["case"])
+    np.testing.assert_array_equal(a.trilaterations, b.trilaterations)
+    assert a.measurements == b.measurements
+    np.testing.assert_allclose(a.extra["p_hat"], b.extra["p_hat"], atol=1e-6)
+    np.testing.assert_allclose(a.estimates, b.estimates, atol=1e-6)
+    # chunking does not matter
+    c = simulate_omni(plan, nodes, sc, seed=99, p_hat_err=phe, chunk_waypoints=100000)
+    np.testing.assert_array_equal(a.estimates, c.estimates)
+    assert a.measurements == c.measurements
+
+
+def test_noise_free_recovers_positions_exactly():
+    sc = Scenario(Area(300, 200), Radio(150, 0.0), Drone(15))
+    plan = plan_omni(Scenario(Area(300, 200), Radio(150, 0.1), Drone(15)), 0.6, 5)
+    nodes = deploy_uniform(sc.area, 200, seed=1)
+    r = simulate_omni(plan, nodes, sc, seed=0)
+    assert r.localized.all()
+    np.testing.assert_allclose(r.estimates, nodes, atol=1e-6)
+    assert r.extra["same_diamond"].all()
+    # the final waypoints are exactly those of the node's own diamond (Theorem 3 applies)
+    d = design_from_plan(plan)
+    rw = omni_ranging_waypoints(nodes, d)
+    np.testing.assert_array_equal(r.waypoints_used, waypoint_index(d, rw.scan, rw.number))
+    assert (r.trilaterations == 2).all()
+
+
+def test_guarantee_every_mission_within_precision():
+    """Guarantee test (reduced Fig. 4.6): eps_L(M) <= eps_L in every mission, fixed seeds."""
+    for h, iw, prec in [(15, 2, 0.3), (30, 10, 0.6), (15, 5, 0.6)]:
+        sc = Scenario(Area(500, 500), Radio(150, 0.1), Drone(h))
+        plan = plan_omni(sc, prec, iw)
+        res = run_campaign(simulate_omni, plan, sc, 100, 5, seed=2024)
+        s = summarize_missions(res, prec)
+        assert s["all_within_precision"], s["mission_worst_errors"]
+        assert max(s["mission_worst_errors"]) <= prec
+        assert s["localized_fraction"] >= 0.99
+        for r in res:  # each localized node is also within the Eq. (3.9) bound of its own geometry
+            ok = r.localized
+            assert (r.errors[ok] <= r.extra["bound"][ok] + 1e-12).all()
+            assert (r.extra["beta_min"][ok & r.extra["same_diamond"]] >= plan.guarantee["beta_min"] - 1e-9).all()
+
+
+def test_p_hat_err_is_uniform_box_and_keyed():
+    sc = Scenario(Area(300, 200), Radio(150, 0.1), Drone(15))
+    plan = plan_omni(sc, 0.6, 5)
+    nodes = deploy_uniform(sc.area, 300, seed=2)
+    a = simulate_omni(plan, nodes, sc, seed=4)
+    b = simulate_omni(plan, nodes, sc, seed=4, p_hat_err=3.0)
+    diff = b.extra["p_hat"] - a.extra["p_hat"]
+    assert np.nanmax(np.abs(diff)) <= 3.0 and np.nanmax(np.abs(diff)) > 2.0
+    assert (b.extra["same_diamond"].mean() < a.extra["same_diamond"].mean())
+    b2 = simulate_omni(plan, nodes, sc, seed=4, p_hat_err=3.0)
+    np.testing.assert_array_equal(b.estimates, b2.estimates)
+
+
+def test_unreachable_and_outside_nodes_have_reasons():
+    sc = Scenario(Area(300, 200), Radio(150, 0.1), Drone(15))
+    plan = plan_omni(sc, 0.6, 5)
+    nodes = np.array([[150.0, 100.0], [5000.0, 5000.0]])
+    r = simulate_omni(plan, nodes, sc, seed=0)
+    assert r.reason[0] == REASON_LOCALIZED and r.reason[1] == REASON_OUT_OF_RANGE
+    assert not r.localized[1] and np.isnan(r.estimates[1]).all()
+    assert (r.waypoints_used[1] == -1).all()
+    empty = simulate_omni(plan, np.zeros((0, 2)), sc, seed=0)
+    assert empty.estimates.shape == (0, 2) and empty.measurements == 0
+
+
+def test_measurements_stop_once_localized():
+    sc = Scenario(Area(300, 200), Radio(150, 0.1), Drone(15))
+    plan = plan_omni(sc, 0.6, 5)
+    nodes = deploy_uniform(sc.area, 50, seed=3)
+    r = simulate_omni(plan, nodes, sc, seed=1)
+    # a node answers only until its last ranging waypoint: fewer exchanges than all pairs in range
+    w = plan.waypoints
+    in_range = np.hypot(w[:, None, 0] - nodes[None, :, 0], w[:, None, 1] - nodes[None, :, 1]) ** 2 + 15**2 <= 150**2
+    assert 0 < r.measurements < in_range.sum()
+    assert REASON_NOT_FLOWN not in set(r.reason)
