@@ -31,6 +31,7 @@ from .plan import Plan
 __all__ = [
     "DirDesign", "dir_precision", "dir_d_min", "dir_design", "plan_dir",
     "dir_path_length", "waypoint_path_distance", "max_feasible_i_w", "max_feasible_altitude",
+    "dir_coverage_pairs", "dir_coverage",
 ]
 
 SQRT3 = math.sqrt(3.0)
@@ -294,4 +295,39 @@ def waypoint_path_distance(plan: Plan) -> np.ndarray:
                 out[i] = cum[s] + min(max(t, 0.0), L)
                 break
             s += 1
+    return out
+
+
+def dir_coverage_pairs(plan: Plan, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every (point, waypoint, slot) such that the point lies in the sector of that waypoint and
+    orientation and d_min <= |w P| <= d_max (the constraints of Definition 2, noise free).
+
+    This is what Theorem 6 is about; returns index arrays ``(point_idx, wp_idx, slot)``.
+    """
+    from scipy.spatial import cKDTree
+
+    from ..model.antennas import sector_index
+
+    pts = np.asarray(points, float).reshape(-1, 2)
+    W = np.asarray(plan.waypoints, float)
+    d_min, d_max, theta = (float(plan.guarantee[k]) for k in ("d_min", "d_max", "theta"))
+    hits = cKDTree(W).query_ball_point(pts, r=d_max)
+    counts = np.fromiter((len(h) for h in hits), np.int64, len(hits))
+    if counts.sum() == 0:
+        e = np.zeros(0, np.int64)
+        return e, e, e
+    pi = np.repeat(np.arange(len(pts)), counts)
+    wi = np.concatenate([np.asarray(h, np.int64) for h in hits if h])
+    dist = np.hypot(*(pts[pi] - W[wi]).T)
+    slot = sector_index(W[wi], pts[pi], theta)
+    keep = (slot >= 0) & (dist >= d_min) & (dist <= d_max)
+    return pi[keep], wi[keep], slot[keep]
+
+
+def dir_coverage(plan: Plan, points) -> np.ndarray:
+    """(n, 6) bool: which orientations (register slots, Tab. 7.1) can measure each point (Theorem 6)."""
+    pts = np.asarray(points, float).reshape(-1, 2)
+    pi, _, slot = dir_coverage_pairs(plan, pts)
+    out = np.zeros((len(pts), 6), bool)
+    out[pi, slot] = True
     return out
