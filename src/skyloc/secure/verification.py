@@ -1,0 +1,129 @@
+"""Verification missions (Sec. 5.4.1) and independent checkers of the ch. 5 path requirements.
+
+* :func:`verify_priors`: a prior position P' is accepted only if the securely measured position is
+  within eps_P (plus a noise slack) of it; otherwise an attack is detected.
+* :func:`check_verification_path`: for every prior position, searches *all* triples of plan
+  waypoints for a verifiable triangle meeting the requirements of Secs. 5.4.2, 5.6 and 5.7
+  (tolerance circle inside, ground distances <= d_max, and for PreciseVerifierBee >= d_min and
+  beta_min). It shares no code with the optimizer in :mod:`skyloc.planning.bees` (different
+  formulas: barycentric containment, arccos angles), so the tests can trust it.
+* :func:`check_localizer_coverage`: every sample point of Q lies in a triangle of three plan
+  waypoints all within L_max = sqrt(r^2 - h^2) of it (Sec. 5.5).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+__all__ = ["verify_priors", "check_verification_path", "check_localizer_coverage"]
+
+
+def verify_priors(estimates, accepted, priors, eps_p: float, slack: float = 0.0) -> np.ndarray:
+    """Accept prior P'_i iff its secure position was accepted and |P_hat_i - P'_i| <= eps_P + slack (Sec. 5.4.1).
+
+    ``slack`` absorbs the localization error of an honest node (the thesis uses 0: then an honest
+    node at exactly eps_P from its prior is rejected about half of the time).
+    """
+    est = np.asarray(estimates, float)
+    gap = np.hypot(*(est - np.asarray(priors, float)).T)
+    return np.asarray(accepted, bool) & np.isfinite(gap) & (gap <= eps_p + slack)
+
+
+def _triples_ok(p, tri, r_tol, d_max, d_min, beta_min, tol):
+    """Checker for one node p (2,) and triangles tri (T, 3, 2); returns (T,) bool."""
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    # barycentric coordinates of p
+    m = np.stack([b - a, c - a], axis=2)                 # (T, 2, 2) columns b-a, c-a
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    nondeg = np.abs(det) > 1e-9
+    rhs = p[None, :] - a
+    safe = np.where(nondeg, det, 1.0)
+    l1 = (rhs[:, 0] * m[:, 1, 1] - rhs[:, 1] * m[:, 0, 1]) / safe
+    l2 = (m[:, 0, 0] * rhs[:, 1] - m[:, 1, 0] * rhs[:, 0]) / safe
+    l0 = 1 - l1 - l2
+    inside = nondeg & (l0 >= 0) & (l1 >= 0) & (l2 >= 0)
+    # distance of p to each edge line = 2 * area(p, edge) / |edge| = barycentric * height
+    area2 = np.abs(det)
+    dist_edges = []
+    for lam, (u, v) in ((l0, (b, c)), (l1, (c, a)), (l2, (a, b))):
+        dist_edges.append(lam * area2 / np.maximum(np.linalg.norm(v - u, axis=1), 1e-300))
+    circle_in = inside & (np.min(np.stack(dist_edges), axis=0) >= r_tol - tol)
+    dv = np.linalg.norm(tri - p[None, None, :], axis=2)   # (T, 3)
+    ok = circle_in & np.all(dv <= d_max + tol, axis=1)
+    if d_min > 0:
+        ok &= np.all(dv >= d_min - tol, axis=1)
+    if beta_min > 0:
+        uvec = (tri - p[None, None, :]) / np.maximum(dv[..., None], 1e-300)
+        angs = []
+        for i, j in ((0, 1), (1, 2), (0, 2)):
+            cosv = np.clip(np.sum(uvec[:, i] * uvec[:, j], axis=1), -1.0, 1.0)
+            al = np.arccos(cosv)
+            angs.append(np.minimum(al, np.pi - al))
+        ok &= np.min(np.stack(angs), axis=0) >= beta_min - 1e-7
+    return ok
+
+
+def check_verification_path(waypoints, priors, r: float, h: float, r_tol: float, d_min: float = 0.0,
+                            beta_min: float = 0.0, tol: float = 1e-6) -> dict:
+    """Check that every prior position has a verifiable triangle meeting its requirements.
+
+    Parameters
+    ----------
+    waypoints : (m, 2) ranging waypoints of the plan (home excluded unless it ranges too).
+    priors : (n, 2) prior positions P'_i.
+    r, h : range and altitude; d_max = sqrt(r^2 - h^2) - r_tol (Eq. 5.1).
+    r_tol : tolerance radius (eps_P).
+    d_min, beta_min : PreciseVerifierBee constraints (0 to skip); beta_min in radians.
+    tol : numerical tolerance on distances (m).
+
+    Returns
+    -------
+    dict: ``ok`` (bool, all nodes), ``node_ok`` (n,) bool, ``failures`` (indices), ``d_max``.
+    """
+    w = np.asarray(waypoints, float).reshape(-1, 2)
+    p = np.asarray(priors, float).reshape(-1, 2)
+    d_max = math.sqrt(r * r - h * h) - r_tol
+    node_ok = np.zeros(len(p), bool)
+    for i, q in enumerate(p):
+        near = np.flatnonzero(np.linalg.norm(w - q, axis=1) <= d_max + tol)
+        if len(near) < 3:
+            continue
+        combos = np.array(list(itertools.combinations(near, 3)))
+        for lo in range(0, len(combos), 20000):
+            ok = _triples_ok(q, w[combos[lo:lo + 20000]], r_tol, d_max, d_min, beta_min, tol)
+            if ok.any():
+                node_ok[i] = True
+                break
+    return {"ok": bool(node_ok.all()), "node_ok": node_ok, "failures": np.flatnonzero(~node_ok).tolist(),
+            "d_max": d_max}
+
+
+def check_localizer_coverage(waypoints, qx: float, qy: float, r: float, h: float, samples: int = 41,
+                             tol: float = 1e-7) -> dict:
+    """Check that every sample point of Q = [0, qx] x [0, qy] (a ``samples`` x ``samples`` grid,
+    borders included) lies in a triangle of three waypoints all within L_max of it (Sec. 5.5)."""
+    w = np.asarray(waypoints, float).reshape(-1, 2)
+    l_max = math.sqrt(r * r - h * h)
+    xs, ys = np.linspace(0, qx, samples), np.linspace(0, qy, samples)
+    pts = np.array([(x, y) for x in xs for y in ys])
+    covered = np.zeros(len(pts), bool)
+    for i, q in enumerate(pts):
+        near = np.flatnonzero(np.linalg.norm(w - q, axis=1) <= l_max + tol)
+        if len(near) < 3:
+            continue
+        tri = w[np.array(list(itertools.combinations(near, 3)))]
+        a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+
+        def cr(u, v):
+            return (v[:, 0] - u[:, 0]) * (q[1] - u[:, 1]) - (v[:, 1] - u[:, 1]) * (q[0] - u[:, 0])
+
+        area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        s = np.sign(area)
+        scale = np.maximum(np.abs(area), 1e-300)
+        ins = (np.abs(area) > 1e-9) & (s * cr(a, b) / scale >= -tol) & (s * cr(b, c) / scale >= -tol) & (s * cr(c, a) / scale >= -tol)
+        covered[i] = bool(ins.any())
+    return {"ok": bool(covered.all()), "covered_fraction": float(covered.mean()),
+            "uncovered": pts[~covered].tolist(), "l_max": l_max}
