@@ -1,0 +1,196 @@
+"""Chapter 4 experiments: OMNI's d_min table and its Monte Carlo precision (Table 4.1, Figs. 4.6, 4.7).
+
+Every number reported as "ours" is computed here: d_min by inverting Eq. (4.4), the path by
+:func:`~skyloc.planning.omni.plan_omni`, the errors by flying simulated missions
+(:func:`~skyloc.mission.omni.simulate_omni`) over random deployments with at most one sensor per
+5 m cell (docs/decisions/ch4.md). Each configuration's campaign is cached (``ctx.cached``), so
+an interrupted ``skyloc reproduce fig4.6`` resumes.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from ..exceptions import InfeasibleError  # noqa: E402
+from ..mission.campaign import run_campaign  # noqa: E402
+from ..mission.metrics import mean_ci95  # noqa: E402
+from ..mission.omni import simulate_omni  # noqa: E402
+from ..planning.omni import omni_d_min, omni_precision, plan_omni  # noqa: E402
+from ..scenario import Area, Drone, Radio, Scenario  # noqa: E402
+from .registry import Report, experiment  # noqa: E402
+
+__all__ = ["TABLE_4_1", "PATH_LENGTHS_KM", "omni_campaign"]
+
+R, EPS_S, AREA = 150.0, 0.10, (500.0, 500.0)
+
+#: Table 4.1 as printed in the thesis: (h, I_w) -> d_min for eps_L = 0.3, 0.6, 0.9 (thesis values,
+#: shown beside ours; never used as ours).
+TABLE_4_1 = {
+    (15, 2): [19.29, 8.22, 5.83], (15, 5): [27.96, 11.39, 8.16], (15, 10): [43.42, 15.90, 11.22],
+    (30, 2): [32.82, 13.86, 9.63], (30, 5): [41.44, 17.61, 12.55], (30, 10): [55.93, 22.78, 16.32],
+}
+TABLE_4_1_EPS = [0.3, 0.6, 0.9]
+#: OMNI path lengths the thesis reports in Sec. 7.5 (500 x 500, r = 150, h = 15, eps_L = 0.3).
+PATH_LENGTHS_KM = {2: 8.2, 10: 11.3}
+
+
+def _scenario(h: float, area=AREA) -> Scenario:
+    return Scenario(Area(*area), Radio(R, EPS_S), Drone(h))
+
+
+def omni_campaign(h: float, precision: float, i_w: float, n: int, missions: int, seed: int,
+                  area=AREA) -> dict:
+    """One configuration of Sec. 4.4: ``missions`` deployments of ``n`` nodes; JSON-able summary."""
+    sc = _scenario(h, area)
+    plan = plan_omni(sc, precision, i_w)
+    res = run_campaign(simulate_omni, plan, sc, n, missions, seed=seed)
+    worst = [r.worst_error for r in res]
+    mean, ci = mean_ci95(worst)
+    nodes = sum(len(r.nodes) for r in res)
+    return {"h": h, "precision": precision, "i_w": i_w, "n": n, "missions": missions,
+            "d_min": plan.guarantee["d_min"], "worst": worst, "mean": mean, "ci_lo": ci[0], "ci_hi": ci[1],
+            "localized_fraction": sum(int(r.localized.sum()) for r in res) / nodes,
+            "not_localized": nodes - sum(int(r.localized.sum()) for r in res),
+            "mean_error": float(np.nanmean(np.concatenate([r.errors[r.localized] for r in res]))),
+            "measurements": float(np.mean([r.measurements for r in res]))}
+
+
+@experiment("tab4.1", "The values d_min for OMNI (r = 150 m, eps_s = 0.10 m)")
+def tab4_1(ctx) -> Report:
+    rows = []
+    r = Report()
+    matches = 0
+    for (h, iw), printed in TABLE_4_1.items():
+        for eps, thesis in zip(TABLE_4_1_EPS, printed):
+            ours = omni_d_min(eps, h, iw, EPS_S)
+            d_max = float(np.sqrt(R**2 - h**2))
+            ok = f"{ours:.2f}" == f"{thesis:.2f}"
+            matches += ok
+            rows.append({"h": h, "i_w": iw, "eps_L": eps, "d_min_thesis": thesis, "d_min_ours": round(ours, 6),
+                         "match_2dp": ok, "eq4_2_feasible": bool(ours < d_max / 2 - iw),
+                         "precision_check": omni_precision(ours, h, iw, EPS_S)})
+            r.add(f"d_min h={h} I_w={iw} eps_L={eps}", thesis, round(ours, 2), "m", holds=ok)
+    ctx.write_table("tab4.1", pd.DataFrame(rows))
+    r.notes.append(f"{matches}/18 cells of Table 4.1 reproduced to two decimals by inverting Eq. (4.4) with Eq. (4.3).")
+    # The path lengths of Sec. 7.5 for the same design.
+    for iw, km in PATH_LENGTHS_KM.items():
+        plan = plan_omni(_scenario(15.0), 0.3, iw)
+        ours = plan.length / 1000
+        r.add(f"OMNI path length 500x500, h=15, I_w={iw}", km, round(ours, 3), "km", holds=round(ours, 1) == km)
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
+    d = np.linspace(3, 80, 300)
+    for k, h in enumerate((15, 30)):
+        for iw, c in zip((2, 5, 10), ("C0", "C1", "C2")):
+            ax[k].plot(d, omni_precision(d, h, iw, EPS_S), color=c, label=f"I_w = {iw} m, Eq. (4.4)")
+            ax[k].plot(TABLE_4_1[(h, iw)], TABLE_4_1_EPS, "o", mfc="none", color=c)
+        ax[k].set(xlabel="d_min (m)", ylabel="eps_L (m)", ylim=(0.2, 1.2), title=f"h = {h} m (circles: Table 4.1)")
+        ax[k].legend()
+    ctx.save_figure(fig, "tab4.1")
+    return r
+
+
+def _campaigns(ctx, configs, missions: int, tag: str) -> pd.DataFrame:
+    out = []
+    for h, eps, iw, n in ctx.progress(configs, total=len(configs), description=tag):
+        key = f"{tag}_h{h:g}_eps{eps:g}_iw{iw:g}_n{n}_m{missions}"
+        try:
+            out.append(ctx.cached(key, lambda: omni_campaign(h, eps, iw, n, missions, ctx.seed)))
+        except InfeasibleError as exc:
+            out.append({"h": h, "precision": eps, "i_w": iw, "n": n, "missions": 0, "infeasible": str(exc)})
+    return pd.DataFrame(out)
+
+
+def _guarantee_lines(r: Report, df: pd.DataFrame) -> None:
+    feas = df[df.missions > 0]
+    worst = [w for ws in feas.worst for w in ws if w == w]
+    over = [(row.h, row.precision, row.i_w, row.n, w) for row in feas.itertuples() for w in row.worst
+            if w == w and w > row.precision]
+    r.add("eps_L(M) <= eps_L for each individual mission", "yes (Sec. 4.4)",
+          f"{len(worst) - len(over)}/{len(worst)} missions", holds=not over,
+          note="" if not over else f"violations: {over[:5]}")
+    ratio = max(w / row.precision for row in feas.itertuples() for w in row.worst if w == w)
+    r.add("largest eps_L(M) / eps_L over all missions", "<= 1", round(ratio, 4), holds=ratio <= 1)
+    mean_ok = bool((feas["mean"] <= feas["precision"]).all())
+    r.add("eps_L_bar <= eps_L in every configuration", "yes", "yes" if mean_ok else "no", holds=mean_ok)
+    loc = float((feas.localized_fraction * feas.n * feas.missions).sum() / (feas.n * feas.missions).sum())
+    r.add("fraction of nodes localized", "all (implicit)", round(loc, 5), holds=None,
+          note="see docs/decisions/ch4.md: rough estimates from near-tangent first measurements")
+
+
+@experiment("fig4.6", "OMNI: the precision eps_L_bar when r = 150 m (h, eps_L, I_w, n)")
+def fig4_6(ctx) -> Report:
+    if ctx.quick:
+        hs, epss, iws, ns, missions = (15, 30), (0.3, 0.6), (2, 10), (50,), 3
+    else:
+        hs, epss, iws, ns, missions = (15, 30), (0.3, 0.6), (2, 5, 10), (50, 100, 250, 500), 35
+    configs = [(h, e, iw, n) for h in hs for e in epss for iw in iws for n in ns]
+    df = _campaigns(ctx, configs, missions, "fig4.6")
+    table = df.drop(columns=["worst"], errors="ignore")
+    ctx.write_table("fig4.6", table)
+    ctx.write_table("fig4.6_missions", pd.DataFrame(
+        [{"h": row.h, "precision": row.precision, "i_w": row.i_w, "n": row.n, "mission": i, "worst_error": w}
+         for row in df.itertuples() if row.missions > 0 for i, w in enumerate(row.worst)]))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9), squeeze=False)
+    for a, (h, e) in zip(axes.ravel(), [(h, e) for h in hs for e in epss]):
+        sub = df[(df.h == h) & (df.precision == e) & (df.missions > 0)]
+        for k, iw in enumerate(iws):
+            s = sub[sub.i_w == iw].sort_values("n")
+            if len(s):
+                x = np.arange(len(s)) + (k - 1) * 0.12
+                a.errorbar(x, s["mean"], yerr=[s["mean"] - s.ci_lo, s.ci_hi - s["mean"]], fmt="o-", capsize=3,
+                           label=f"I_w = {iw} m (d_min = {s.d_min.iloc[0]:.2f})")
+                a.set_xticks(np.arange(len(s)), [str(v) for v in s.n])
+        a.axhline(e, color="red", ls="--", label=f"eps_L = {e}")
+        a.set(title=f"h = {h} m and eps_L = {e} m", xlabel="n", ylabel="eps_L_bar (m)", ylim=(0, e * 1.1))
+        a.legend(fontsize=8)
+    fig.suptitle(f"Fig. 4.6: mean worst error over {missions} deployments (95 % CI), r = 150 m")
+    ctx.save_figure(fig, "fig4.6")
+    r = Report()
+    _guarantee_lines(r, df)
+    # Trend claim: the gap eps_L - eps_L_bar grows with d_min (and I_w).
+    feas = df[df.missions > 0]
+    trend = []
+    for (h, e, n), g in feas.groupby(["h", "precision", "n"]):
+        g = g.sort_values("d_min")
+        trend.append(bool(np.all(np.diff(e - g["mean"].to_numpy()) >= -1e-3)))
+    r.add("gap eps_L - eps_L_bar grows with d_min (I_w)", "yes", f"{sum(trend)}/{len(trend)} groups",
+          holds=None, note="informative: monotone within 1 mm")
+    r.notes.append(f"{len(feas)} configurations x {missions} missions; deployments: at most one node per 5 m cell.")
+    return r
+
+
+@experiment("fig4.7", "OMNI: the precision eps_L_bar when r = 150 m for different altitudes")
+def fig4_7(ctx) -> Report:
+    if ctx.quick:
+        hs, iws, ns, missions = (10, 30), (5,), (30,), 2
+    else:
+        hs, iws, ns, missions = (5, 10, 15, 20, 25, 30, 35, 40, 45, 50), (2, 5, 10), (100,), 35
+    epss = (0.6, 0.3)
+    configs = [(h, e, iw, n) for h in hs for e in epss for iw in iws for n in ns]
+    df = _campaigns(ctx, configs, missions, "fig4.7")
+    ctx.write_table("fig4.7", df.drop(columns=["worst"], errors="ignore"))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for a, e in zip(axes, epss):
+        for iw in iws:
+            s = df[(df.precision == e) & (df.i_w == iw) & (df.missions > 0)].sort_values("h")
+            if len(s):
+                a.errorbar(s.h, s["mean"], yerr=[s["mean"] - s.ci_lo, s.ci_hi - s["mean"]], fmt="o-", capsize=3,
+                           label=f"I_w = {iw} m")
+        a.axhline(e, color="red", ls="--", label=f"eps_L = {e}")
+        a.set(title=f"eps_L = {e} m (n = {ns[0]})", xlabel="altitude h (m)", ylabel="eps_L_bar (m)", ylim=(0, e * 1.1))
+        a.legend(fontsize=8)
+    fig.suptitle(f"Fig. 4.7: mean worst error over {missions} deployments (95 % CI), r = 150 m")
+    ctx.save_figure(fig, "fig4.7")
+    r = Report()
+    _guarantee_lines(r, df)
+    inf = df[df.missions == 0]
+    if len(inf):
+        r.notes.append(f"{len(inf)} (h, eps_L, I_w) combinations violate Eq. (4.2) and are skipped.")
+    r.notes.append("The thesis does not state I_w and n for Fig. 4.7; we plot I_w in {2, 5, 10} with n = 100 "
+                   "(docs/decisions/ch4.md).")
+    return r
