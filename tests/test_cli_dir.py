@@ -38,7 +38,8 @@ def test_plan_dir_table_and_plot(tmp_path):
 def test_simulate_dir_json():
     out = _json(["simulate", "dir", "--area", "500x500", "--precision", "0.6", "--iw", "5", "--nodes", "40",
                  "--missions", "2", "--seed", "3", "--json"])
-    assert SIM_KEYS | PLAN_KEYS <= set(out)
+    assert SIM_KEYS | {"plan", "theta_deg", "nodes_per_mission", "not_localized"} <= set(out)
+    assert PLAN_KEYS <= set(out["plan"])
     assert len(out["mission_worst_errors"]) == 2 and out["localized_fraction"] == 1.0
     assert out["all_within_precision"] and out["trilaterations_per_node"] == 1.0
     # Same seed, same numbers.
@@ -51,7 +52,7 @@ def test_simulate_dir_nodes_file(tmp_path):
     f = tmp_path / "n.csv"
     f.write_text("x,y\n100,100\n250,250\n499,1\n")
     out = _json(["simulate", "dir", "--nodes-file", str(f), "--missions", "2", "--json"])
-    assert out["nodes"] == 3 and out["localized_fraction"] == 1.0
+    assert out["nodes_per_mission"] == 3 and out["localized_fraction"] == 1.0
 
 
 def test_infeasible_is_exit_code_2(capsys):
@@ -70,7 +71,7 @@ def test_compare_omni_dir_json():
         assert out[name]["localized_fraction"] == 1.0
     assert out["dir"]["trilaterations_per_node"] == 1.0
     assert out["omni"]["path_length_m"] > out["dir"]["path_length_m"]
-    assert 0 < out["dir_path_gain"] < 1
+    assert 0 < out["dir_path_gain"] < 1 and out["omni"]["trilaterations_per_node"] >= 1.0
     res = runner.invoke(app, ["compare", "omni", "dir", "--nodes", "20", "--missions", "1"])
     assert res.exit_code == 0 and "shorter" in res.stdout
 

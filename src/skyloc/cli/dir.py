@@ -25,24 +25,25 @@ PHatOpt = Annotated[float, typer.Option("--p-hat-err", help="OMNI only: extra er
 
 
 def plan_summary(plan) -> dict:
-    """The JSON keys of ``skyloc plan dir`` (shared with ``plan omni``, plus ``theta_deg``)."""
+    """The JSON keys of ``skyloc plan dir``: those of ``plan omni`` (d_min, d_max, inter_scan, scans,
+    waypoints, path_length_m, ...) plus ``theta_deg``, the half beamwidth of Eq. (7.1)."""
+    import numpy as np
+
     g, p = plan.guarantee, plan.params
-    out = {
-        "algorithm": plan.algorithm,
-        "precision": g.get("precision"),
-        "d_min": g.get("d_min"),
-        "d_max": g.get("d_max"),
-        "inter_scan": p.get("inter_scan"),
-        "scans": int(len(set(map(int, plan.scan)))) if len(plan.scan) else 0,
-        "waypoints": plan.n_waypoints,
-        "path_length_m": plan.length,
-        "i_w": p.get("i_w"),
-        "altitude": plan.altitude,
+    qx, qy = p["area"]
+    scans_x = sorted(set(float(x) for x in np.round(np.asarray(plan.waypoints)[:, 0], 9)))
+    return {
+        "precision": g["precision"], "h": plan.altitude, "r": p["r"], "eps_s": p["eps_s"], "i_w": p["i_w"],
+        "qx": qx, "qy": qy, "d_min": g["d_min"], "d_max": g["d_max"],
+        "beta_min": g["beta_min"], "beta_min_deg": math.degrees(g["beta_min"]),
+        "theta": g["theta"], "theta_deg": math.degrees(g["theta"]),
+        "inter_scan": p["inter_scan"], "stripe_max": p["stripe_max"], "f_x": p["f_x"], "scan_length": qy,
+        "scans": int(p["n_scans"]), "scans_x": scans_x,
+        "waypoints_per_scan": int(plan.n_waypoints // max(int(p["n_scans"]), 1)),
+        "wp_spacing": p["wp_spacing"], "waypoints": plan.n_waypoints,
+        "start": [float(v) for v in plan.polyline[0]], "path_length_m": plan.length,
+        "gamma_d": p.get("gamma_d", 0.0), "gamma_h": p.get("gamma_h", 0.0), "algorithm": "dir",
     }
-    if "theta" in g:
-        out["theta_deg"] = math.degrees(g["theta"])
-        out["beta_min_deg"] = math.degrees(g["beta_min"])
-    return out
 
 
 def _nodes_or_none(nodes_file: Optional[Path]):
@@ -62,35 +63,55 @@ def _run(simulate, plan, scenario, nodes, missions, seed, deployment, cell, show
                         progress=progress(show), **opts)
 
 
-def simulate_summary(plan, results) -> dict:
-    """The JSON keys of ``skyloc simulate dir``: :func:`summarize_missions` plus the plan's keys."""
+def simulate_summary(plan, results, plan_json: dict | None = None) -> dict:
+    """The JSON keys of ``skyloc simulate dir``, as ``simulate omni``: :func:`summarize_missions`
+    (mission_worst_errors, mean_worst_error, ci95, localized_fraction, precision, ...), ``plan``,
+    ``nodes_per_mission``, ``not_localized``; plus ``theta_deg`` and per-node protocol counts."""
     import numpy as np
 
     from ..mission.metrics import summarize_missions
+    from ..mission.result import NOT_LOCALIZED_REASONS
 
-    out = plan_summary(plan)
-    out.update(summarize_missions(results, plan.guarantee.get("precision")))
+    out = summarize_missions(results, plan.guarantee.get("precision"))
+    out["plan"] = plan_json if plan_json is not None else plan_summary(plan)
+    if "theta" in plan.guarantee:
+        out["theta_deg"] = math.degrees(plan.guarantee["theta"])
+    out["nodes_per_mission"] = int(len(results[0].nodes)) if results else 0
     n_nodes = sum(len(r.nodes) for r in results)
-    out["nodes"] = int(len(results[0].nodes)) if results else 0
-    out["measurements_per_node"] = (float(sum(r.measurements for r in results) / n_nodes) if n_nodes else 0.0)
+    out["measurements_per_node"] = float(sum(r.measurements for r in results) / n_nodes) if n_nodes else 0.0
     if results and "path_distance" in results[0].extra:
         pd_ = np.concatenate([r.extra["path_distance"] for r in results])
         out["mean_path_distance_at_localization_m"] = float(np.nanmean(pd_)) if np.isfinite(pd_).any() else None
         out["collinear_fraction"] = float(np.mean(np.concatenate([r.extra["collinear_waypoints"] for r in results])))
-    from ..mission.result import NOT_LOCALIZED_REASONS
-
-    reasons = np.concatenate([r.reason for r in results]) if results else np.zeros(0, int)
-    out["not_localized"] = {NOT_LOCALIZED_REASONS.get(int(c), str(c)): int((reasons == c).sum())
-                            for c in np.unique(reasons) if c != 0}
+        out["beacons_heard_per_node"] = float(np.mean(np.concatenate([r.extra["beacons_heard"] for r in results])))
+    reasons: dict[str, int] = {}
+    for r in results:
+        for code in r.reason[~r.localized]:
+            name = NOT_LOCALIZED_REASONS.get(int(code), str(code))
+            reasons[name] = reasons.get(name, 0) + 1
+    out["not_localized"] = reasons
     return out
 
 
 def compare_summary(plans: dict, results: dict) -> dict:
-    """Side-by-side dict of ``skyloc compare``: per algorithm its simulate summary, plus the path gain."""
-    out = {name: simulate_summary(plans[name], results[name]) for name in plans}
+    """Side by side (``skyloc compare``): per planner its simulate summary with the plan's d_min,
+    path_length_m, scans and waypoints lifted to the top, plus DIR's path gain over OMNI."""
+    out = {}
+    for name, plan in plans.items():
+        if name == "omni":
+            from .omni import plan_summary as omni_plan_summary
+
+            pj = omni_plan_summary(plan)
+        else:
+            pj = plan_summary(plan)
+        s = simulate_summary(plan, results[name], pj)
+        for k in ("d_min", "path_length_m", "scans", "waypoints"):
+            s[k] = pj.get(k)
+        out[name] = s
     if "omni" in out and "dir" in out:
         lo, ld = out["omni"]["path_length_m"], out["dir"]["path_length_m"]
         out["dir_path_gain"] = 1.0 - ld / lo
+        out["omni_path_excess"] = lo / ld - 1.0
     return out
 
 
@@ -111,15 +132,21 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         summary = plan_summary(plan)
         if out is not None:
             plan.save(out)
-            summary["plan_file"] = str(out)
+            summary["out"] = str(out)
         if plot is not None:
             _plot(plan, plot)
             summary["plot"] = str(plot)
         if json_:
             emit_json(summary)
             return
-        print_table(f"DIR plan, {area}, h = {altitude:g} m, r = {range_:g} m", ["quantity", "value"],
-                    [(k, v) for k, v in summary.items()])
+        rows = [("precision eps_L", f"{summary['precision']:g} m"), ("d_min (Eq. 7.2)", f"{summary['d_min']:.2f} m"),
+                ("d_max (Eq. 4.1)", f"{summary['d_max']:.2f} m"),
+                ("theta (Eq. 7.1)", f"{summary['theta_deg']:.2f} deg"),
+                ("beta_min (Theorem 7)", f"{summary['beta_min_deg']:.2f} deg"),
+                ("inter-scan H", f"{summary['inter_scan']:.2f} m"), ("F_x", f"{summary['f_x']:.2f} m"),
+                ("scans", summary["scans"]), ("waypoints", summary["waypoints"]),
+                ("path length", f"{summary['path_length_m'] / 1000:.2f} km")]
+        print_table("DIR static path (Sec. 7.3.1)", ["quantity", "value"], rows)
 
     @groups["simulate"].command("dir")
     def simulate_dir_cmd(
@@ -187,7 +214,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         print_table(f"{names[0].upper()} vs {names[1].upper()}: {missions} missions of {nodes} nodes, seed {seed}",
                     ["quantity", *names], [(k, *[_fmt(summary[nm].get(k)) for nm in names]) for k in keys])
         if "dir_path_gain" in summary:
-            typer.echo(f"DIR path is {100 * summary['dir_path_gain']:.1f} % shorter than OMNI's.")
+            typer.echo(f"DIR path is {100 * summary['dir_path_gain']:.1f} % shorter than OMNI's "
+                       f"(OMNI's is {100 * summary['omni_path_excess']:.1f} % longer).")
 
 
 def _planner(name: str, scenario, precision: float, iw: float):
@@ -226,9 +254,21 @@ def _write(out: Optional[Path], summary: dict) -> None:
 
 
 def _print_sim(title: str, s: dict) -> None:
-    keys = ["precision", "d_min", "theta_deg", "path_length_m", "missions", "nodes", "mean_worst_error", "ci95",
-            "localized_fraction", "all_within_precision", "measurements_per_node", "trilaterations_per_node"]
-    print_table(f"{title} missions", ["quantity", "value"], [(k, _fmt(s.get(k))) for k in keys if k in s])
+    p = s["plan"]
+    rows = [("precision eps_L", f"{p['precision']:g} m"), ("d_min (Eq. 7.2)", f"{p['d_min']:.2f} m"),
+            ("theta (Eq. 7.1)", f"{p['theta_deg']:.2f} deg"), ("inter-scan H", f"{p['inter_scan']:.2f} m"),
+            ("scans", p["scans"]), ("waypoints", p["waypoints"]),
+            ("path length", f"{p['path_length_m'] / 1000:.2f} km")]
+    ci = s["ci95"]
+    rows += [("missions", s["missions"]), ("nodes per mission", s["nodes_per_mission"]),
+             ("mean worst error eps_L_bar", f"{s['mean_worst_error']:.4f} m"),
+             ("95 % CI", f"[{ci[0]:.4f}, {ci[1]:.4f}] m"),
+             ("max over missions", f"{max(s['mission_worst_errors']):.4f} m"),
+             ("every mission within eps_L", "yes" if s.get("all_within_precision") else "NO"),
+             ("localized fraction", f"{s['localized_fraction']:.4f}"),
+             ("measurements per node", f"{s['measurements_per_node']:.2f}"),
+             ("trilaterations per node", f"{s['trilaterations_per_node']:.2f}")]
+    print_table(f"{title} missions (Sec. 7.5)", ["quantity", "value"], rows)
     if s.get("not_localized"):
         typer.echo("not localized: " + ", ".join(f"{k}: {v}" for k, v in s["not_localized"].items()))
 
