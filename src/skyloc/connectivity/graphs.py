@@ -227,8 +227,8 @@ class BeamParams:
     """
 
     near: float = 0.55
-    shells: int = 3
-    cell: float = 1.0
+    shells: int = 2
+    cell: float = 2.0
     bins: float = 1.0
     max_slots: int = 1 << 24
 

@@ -170,7 +170,8 @@ def alpha_opt_ideal(theta: float) -> float:
 
 
 def _wrap(a):
-    return (a + np.pi) % (2 * np.pi) - np.pi
+    # leave angles already in [-pi, pi] untouched (bit for bit), wrap the others
+    return np.where(np.abs(a) <= np.pi, a, (a + np.pi) % (2 * np.pi) - np.pi)
 
 
 @dataclass(frozen=True)
