@@ -19,7 +19,7 @@ def test_fast_equals_reference(area, h, iw, prec, phe):
     sc = Scenario(Area(*area), Radio(150, 0.1), Drone(h))
     plan = plan_omni(sc, prec, iw)
     nodes = deploy_uniform(sc.area, 30, seed=5)
-    a = simulate_omni(plan, nodes, sc, seed=99, p_hat_err=phe, chunk_waypoints=37)
+    a = simulate_omni(plan, nodes, sc, seed=99, p_hat_err=phe, chunk_pairs=97)
     b = simulate_omni_reference(plan, nodes, sc, seed=99, p_hat_err=phe)
     np.testing.assert_array_equal(a.reason, b.reason)
     np.testing.assert_array_equal(a.localized, b.localized)
@@ -31,7 +31,7 @@ def test_fast_equals_reference(area, h, iw, prec, phe):
     np.testing.assert_allclose(a.extra["p_hat"], b.extra["p_hat"], atol=1e-6)
     np.testing.assert_allclose(a.estimates, b.estimates, atol=1e-6)
     # chunking does not matter
-    c = simulate_omni(plan, nodes, sc, seed=99, p_hat_err=phe, chunk_waypoints=100000)
+    c = simulate_omni(plan, nodes, sc, seed=99, p_hat_err=phe, chunk_pairs=10**8)
     np.testing.assert_array_equal(a.estimates, c.estimates)
     assert a.measurements == c.measurements
 

@@ -17,8 +17,9 @@ Nodes that cannot be localized get a reason code of
 :data:`~skyloc.mission.result.NOT_LOCALIZED_REASONS`.
 
 :func:`simulate_omni` is vectorized over nodes: it streams (waypoint, node) pairs chunk by chunk
-(:func:`~skyloc.mission.flight.pairs_in_range`) and updates per-node state with array
-operations; the measurement of each pair is keyed (:func:`~skyloc.model.ranging.measure_keyed`)
+scan by scan (on a vertical scan the waypoints within reach of a node are a contiguous run of
+waypoint numbers, so pairs are generated arithmetically, grouped by node, and only for nodes
+that still answer) and updates per-node state with array operations; the measurement of each pair is keyed (:func:`~skyloc.model.ranging.measure_keyed`)
 so it can be recomputed anywhere. :func:`simulate_omni_reference` is the literal loop, waypoint
 by waypoint and node by node, with the brute-force tessellation oracle and scipy trilateration;
 the tests check both give the same estimates.
@@ -38,7 +39,7 @@ from ..planning.omni import (OmniDesign, design_from_plan, omni_ranging_waypoint
                              omni_ranging_waypoints_reference, waypoint_index)
 from ..planning.plan import Plan
 from ..scenario import Scenario
-from .flight import pairs_in_range, reach
+from .flight import reach
 from .result import MissionResult
 
 __all__ = ["simulate_omni", "simulate_omni_reference", "REASON_LOCALIZED", "REASON_TOO_FEW",
@@ -83,7 +84,7 @@ def _diagnostics(nodes, estimates, final_xy, design: OmniDesign, scenario: Scena
 
 
 def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
-                  p_hat_err: float = 0.0, chunk_waypoints: int = 256) -> MissionResult:
+                  p_hat_err: float = 0.0, chunk_pairs: int = 1_000_000) -> MissionResult:
     """Simulate one OMNI mission over ``nodes`` (n, 2); vectorized over nodes.
 
     Parameters
@@ -93,7 +94,7 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
     scenario : the world the drone flies in (radio and drone errors used for the measurements).
     seed : integer key of the measurement noise (pair (waypoint i, node j) always gets the same noise).
     p_hat_err : extra error injected in each rough estimate, uniform in [-p_hat_err, p_hat_err] per coordinate.
-    chunk_waypoints : waypoints processed per step (bounds memory).
+    chunk_pairs : about how many (waypoint, node) pairs are measured per step (bounds memory).
 
     Returns
     -------
@@ -124,7 +125,7 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
     measurements = 0
     ar = np.arange
 
-    for wi, ni in pairs_in_range(wps, nodes, reach(scenario), chunk_waypoints):
+    for wi, ni in _scan_pairs(design, nodes, reach(scenario), done_at, chunk_pairs):
         live = wi <= done_at[ni]
         wi, ni = wi[live], ni[live]
         if wi.size == 0:
@@ -136,8 +137,6 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
         w, i, g = wi[need], ni[need], m.ground[need]
         newly = np.empty(0, np.int64)
         if w.size:
-            o = np.lexsort((w, i))
-            w, i, g = w[o], i[o], g[o]
             first = np.r_[True, i[1:] != i[:-1]]
             rank = ar(len(i)) - np.maximum.accumulate(np.where(first, ar(len(i)), 0))
             slot = k[i] + rank
@@ -205,6 +204,48 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
     reason[pending & heard] = REASON_TOO_FEW
     return _result(nodes, estimates, reason, final_idx, final_xy, picks, p_hat, case, n_tri, measurements,
                    design, scenario)
+
+
+def _scan_pairs(design: OmniDesign, nodes: np.ndarray, reach_: float, done_at: np.ndarray,
+                chunk_pairs: int):
+    """Yield ``(wp_idx, node_idx)`` of the pairs at ground distance <= ``reach_``, scan after scan.
+
+    Within a yielded block the pairs are grouped by node and in flight order for each node;
+    blocks come in flight order of their scan. Nodes whose ``done_at`` (read when the scan is
+    reached, so updates made by the caller in between count) lies before the scan are skipped.
+    Same pairs as :func:`~skyloc.mission.flight.pairs_in_range` (up to a 1e-9 m margin: a superset
+    the caller filters with ``in_range``), found arithmetically instead of with a k-d tree.
+    """
+    if len(nodes) == 0:
+        return
+    m = design.waypoints_per_scan
+    iw, y0 = design.i_w, design.y0
+    order = np.argsort(nodes[:, 0], kind="stable")
+    px = nodes[order, 0]
+    rr = reach_ + 1e-9
+    per_node = int(2 * rr / iw) + 2
+    block = max(1, chunk_pairs // per_node)
+    for k, xk in enumerate(design.scans_x):
+        lo, hi = np.searchsorted(px, xk - rr, "left"), np.searchsorted(px, xk + rr, "right")
+        cand = order[lo:hi]
+        cand = np.sort(cand[done_at[cand] >= k * m])
+        for b in range(0, len(cand), block):
+            ni = cand[b:b + block]
+            c = np.sqrt(np.maximum(rr * rr - (nodes[ni, 0] - xk) ** 2, 0.0))
+            y = nodes[ni, 1] - y0
+            j_lo = np.maximum(np.ceil((y - c) / iw), 0).astype(np.int64)
+            j_hi = np.minimum(np.floor((y + c) / iw), m - 1).astype(np.int64)
+            cnt = np.maximum(j_hi - j_lo + 1, 0)
+            total = int(cnt.sum())
+            if total == 0:
+                continue
+            off = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+            node_idx = np.repeat(ni, cnt)
+            if k % 2 == 0:  # bottom-up: numbers increase along the flight
+                wp_idx = k * m + np.repeat(j_lo, cnt) + off
+            else:           # top-down: number j is flown as index k*m + (m-1-j)
+                wp_idx = k * m + (m - 1 - np.repeat(j_hi, cnt)) + off
+            yield wp_idx, node_idx
 
 
 def _result(nodes, estimates, reason, final_idx, final_xy, picks, p_hat, case, n_tri, measurements,
