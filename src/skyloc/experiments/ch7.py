@@ -1,0 +1,384 @@
+"""Chapter 7 experiments: DIR (directional antennas) and its comparison with OMNI (Sec. 7.5).
+
+* ``tab7.2`` — d_min of DIR from Eq. (7.2), beside the printed table.
+* ``fig7.12`` — eps_L_bar of DIR (a) over eps_L (hence d_min) and I_w, (b) over the altitude at eps_L = 0.6.
+* ``fig7.13`` — OMNI vs DIR at eps_L = 0.3.
+* ``fig7.14`` — OMNI when its first estimate is perturbed by P^_err in {0, I_w, 2 I_w, 3 I_w}; DIR has none.
+* ``fig7.15`` — static path lengths of OMNI and DIR.
+
+Campaigns follow Sec. 7.5: n in {50, 100, 250, 500} sensors on 500 x 500 m (at most one per
+5 m cell), r = 150 m, eps_s = 0.10 m uniform, 35 deployments; eps_L(M) is the worst error of a
+mission, eps_L_bar their mean with a 95 % confidence interval. For a given n every
+configuration and both planners see the same deployments and noise seeds (common random
+numbers). Each configuration is cached (``ctx.cached``) so a long run resumes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from ..exceptions import InfeasibleError  # noqa: E402
+from ..mission.campaign import run_campaign  # noqa: E402
+from ..mission.dir import simulate_dir  # noqa: E402
+from ..mission.metrics import mean_ci95  # noqa: E402
+from ..planning.dir import dir_d_min, plan_dir  # noqa: E402
+from ..scenario import Area, Drone, Radio, Scenario  # noqa: E402
+from .registry import Report, experiment  # noqa: E402
+
+AREA = (500.0, 500.0)
+R = 150.0
+EPS_S = 0.10
+#: Tab. 7.2 as printed (r = 150 m): {(h, I_w): [d_min at eps_L = 0.3, 0.6, 0.9]}.
+THESIS_TAB7_2 = {
+    (15, 2): [16.75, 7.35, 5.33], (15, 5): [22.43, 10.62, 8.31], (15, 10): [33.25, 16.41, 13.43],
+    (30, 2): [30.06, 12.61, 8.72], (30, 5): [35.28, 15.77, 11.64], (30, 10): [44.86, 21.25, 16.62],
+}
+THESIS_EPS = [0.3, 0.6, 0.9]
+#: Sec. 7.5 path lengths (km), h = 15 m, eps_L = 0.3: {(algorithm, I_w): km}.
+THESIS_PATHS_KM = {("omni", 2): 8.2, ("omni", 10): 11.3, ("dir", 2): 6.0, ("dir", 10): 7.7}
+
+
+def _scenario(h: float = 15.0) -> Scenario:
+    return Scenario(Area(*AREA), Radio(R, EPS_S), Drone(h))
+
+
+def _sizes(ctx) -> tuple[list[int], int]:
+    return ([50], 2) if ctx.quick else ([50, 100, 250, 500], 35)
+
+
+def _campaign_seed(ctx, n: int) -> int:
+    """Master seed of the campaigns with n nodes: the same for every configuration and planner."""
+    return int(ctx.rng(7, n).integers(0, 2 ** 31 - 1))
+
+
+def _planner(algo: str):
+    if algo == "dir":
+        return plan_dir, simulate_dir
+    from ..mission.omni import simulate_omni
+    from ..planning.omni import plan_omni
+
+    return plan_omni, simulate_omni
+
+
+def _campaign(ctx, algo: str, h: float, precision: float, i_w: float, n: int, missions: int,
+              p_hat_err: float = 0.0) -> dict | None:
+    """Cached campaign of one configuration; None when the design is infeasible."""
+    key = f"{algo}_h{h:g}_e{precision:g}_iw{i_w:g}_n{n}_m{missions}_p{p_hat_err:g}"
+
+    def compute() -> dict | None:
+        plan_fn, sim = _planner(algo)
+        sc = _scenario(h)
+        try:
+            plan = plan_fn(sc, precision, i_w)
+        except InfeasibleError as exc:
+            return {"infeasible": str(exc)}
+        opts = {"p_hat_err": p_hat_err} if algo == "omni" else {}
+        res = run_campaign(sim, plan, sc, n, missions, seed=_campaign_seed(ctx, n), **opts)
+        worst = [r.worst_error for r in res]
+        out = {
+            "worst": [None if not math.isfinite(w) else w for w in worst],
+            "localized_fraction": float(np.mean([r.localized_fraction for r in res])),
+            "trilaterations_per_node": float(np.mean(np.concatenate([r.trilaterations for r in res]))),
+            "measurements_per_node": float(np.mean([r.measurements / max(len(r.nodes), 1) for r in res])),
+            "path_length_m": plan.length,
+            "d_min": float(plan.guarantee.get("d_min", float("nan"))),
+        }
+        if algo == "dir":
+            out["max_trilaterations"] = int(max(int(r.trilaterations.max()) for r in res))
+            out["collinear_fraction"] = float(np.mean(np.concatenate([r.extra["collinear_waypoints"] for r in res])))
+        if algo == "omni" and res and "bound" in res[0].extra:
+            b = np.concatenate([r.extra["bound"] for r in res])
+            bm = np.concatenate([r.extra["beta_min"] for r in res])
+            out["max_bound"] = float(np.nanmax(b)) if np.isfinite(b).any() else None
+            out["bound_over_precision"] = float(np.mean(np.nan_to_num(b, nan=0.0) > precision))
+            out["min_beta_deg"] = float(np.degrees(np.nanmin(bm))) if np.isfinite(bm).any() else None
+            if "same_diamond" in res[0].extra:
+                out["same_diamond"] = float(np.mean(np.concatenate([r.extra["same_diamond"] for r in res])))
+        return out
+
+    value = ctx.cached(key, compute)
+    return None if value is None or "infeasible" in value else value
+
+
+def _stats(c: dict) -> tuple[float, float, float, float]:
+    w = [x for x in c["worst"] if x is not None]
+    m, (lo, hi) = mean_ci95(w)
+    return m, lo, hi, (max(w) if w else float("nan"))
+
+
+def _row(c: dict, **labels) -> dict:
+    m, lo, hi, mx = _stats(c)
+    return {**labels, "d_min": c["d_min"], "eps_L_bar": m, "ci95_lo": lo, "ci95_hi": hi, "max_eps_L_M": mx,
+            "localized_fraction": c["localized_fraction"], "trilaterations_per_node": c["trilaterations_per_node"],
+            "measurements_per_node": c["measurements_per_node"], "path_length_m": c["path_length_m"],
+            **{k: c[k] for k in ("max_bound", "bound_over_precision", "min_beta_deg", "same_diamond",
+                                 "collinear_fraction") if k in c}}
+
+
+@experiment("tab7.2", "d_min of DIR from Eq. (7.2) for eps_L, h, I_w (r = 150 m)")
+def tab7_2(ctx) -> Report:
+    rep = Report()
+    rows = []
+    exact = 0
+    for (h, iw), printed in THESIS_TAB7_2.items():
+        for e, t in zip(THESIS_EPS, printed):
+            ours = dir_d_min(e, h, iw, EPS_S)
+            ok = f"{ours:.2f}" == f"{t:.2f}"
+            exact += ok
+            rows.append({"h": h, "i_w": iw, "eps_L": e, "d_min_thesis": t, "d_min_ours": ours,
+                         "d_min_ours_2dp": round(ours, 2), "match": ok})
+            rep.add(f"d_min (h={h}, I_w={iw}, eps_L={e})", t, round(ours, 2), "m", holds=ok, note=f"{ours:.6f}")
+    ctx.write_table("tab7.2", pd.DataFrame(rows))
+    fig, ax = plt.subplots(figsize=(6, 4))
+    eps = np.linspace(0.25, 1.0, 60)
+    for (h, iw), printed in THESIS_TAB7_2.items():
+        line, = ax.plot(eps, [dir_d_min(e, h, iw, EPS_S) for e in eps], label=f"h={h}, I_w={iw}")
+        ax.plot(THESIS_EPS, printed, "o", color=line.get_color(), mfc="none")
+    ax.set_xlabel("eps_L (m)")
+    ax.set_ylabel("d_min (m)")
+    ax.set_title("Eq. (7.2) inverted (lines) and Tab. 7.2 (circles)")
+    ax.legend(fontsize=7)
+    ctx.save_figure(fig, "tab7.2")
+    rep.notes.append(f"{exact} of {len(rows)} cells reproduced to two decimals by inverting Eq. (7.2) exactly "
+                     "(brentq; Eq. (7.2) is strictly decreasing in d_min).")
+    return rep
+
+
+@experiment("fig7.12", "Error bound eps_L_bar of DIR over d_min, I_w and altitude")
+def fig7_12(ctx) -> Report:
+    rep = Report()
+    ns, missions = _sizes(ctx)
+    eps_list = [0.3, 0.9] if ctx.quick else [0.3, 0.6, 0.9]
+    iws = [10] if ctx.quick else [2, 5, 10]
+    hs = [15, 60] if ctx.quick else [15, 30, 45, 60]
+    rows_a, rows_b = [], []
+    configs_a = [(e, iw, n) for e in eps_list for iw in iws for n in ns]
+    for e, iw, n in ctx.progress(configs_a, total=len(configs_a), description="fig7.12a"):
+        c = _campaign(ctx, "dir", 15.0, e, iw, n, missions)
+        if c is not None:
+            rows_a.append(_row(c, panel="a", h=15.0, eps_L=e, i_w=iw, n=n))
+    configs_b = [(h, iw, n) for h in hs for iw in iws for n in ns]
+    for h, iw, n in ctx.progress(configs_b, total=len(configs_b), description="fig7.12b"):
+        c = _campaign(ctx, "dir", float(h), 0.6, iw, n, missions)
+        if c is not None:
+            rows_b.append(_row(c, panel="b", h=float(h), eps_L=0.6, i_w=iw, n=n))
+    da, db = pd.DataFrame(rows_a), pd.DataFrame(rows_b)
+    ctx.write_table("fig7.12", pd.concat([da, db], ignore_index=True))
+
+    fig, axes = plt.subplots(1, len(eps_list) + 1, figsize=(4.2 * (len(eps_list) + 1), 3.8))
+    for ax, e in zip(axes, eps_list):
+        sub = da[da.eps_L == e]
+        for iw in iws:
+            s = sub[sub.i_w == iw]
+            if len(s):
+                ax.errorbar(s.n, s.eps_L_bar, yerr=[s.eps_L_bar - s.ci95_lo, s.ci95_hi - s.eps_L_bar], marker="o",
+                            capsize=3, label=f"I_w={iw:g}, d_min={s.d_min.iloc[0]:.2f}")
+        ax.axhline(e, color="k", ls="--", lw=0.8)
+        ax.set_title(f"(a) eps_L = {e:g} m, h = 15 m")
+        ax.set_xlabel("n")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("eps_L_bar (m)")
+    ax = axes[-1]
+    for iw in iws:
+        s = db[db.i_w == iw].groupby("h", as_index=False).eps_L_bar.mean()
+        ax.plot(s.h, s.eps_L_bar, marker="o", label=f"I_w={iw:g}")
+    ax.axhline(0.6, color="k", ls="--", lw=0.8)
+    ax.set_title("(b) eps_L = 0.6 m, r = 150 m (mean over n)")
+    ax.set_xlabel("altitude h (m)")
+    ax.legend(fontsize=7)
+    ctx.save_figure(fig, "fig7.12")
+
+    both = pd.concat([da, db], ignore_index=True)
+    ok_all = bool((both.max_eps_L_M <= both.eps_L).all())
+    rep.add("every mission: eps_L(M) <= eps_L", "yes", "yes" if ok_all else "no", holds=ok_all,
+            note=f"{len(both)} configurations x {missions} missions")
+    loc = bool((both.localized_fraction == 1.0).all() & (both.trilaterations_per_node == 1.0).all())
+    rep.add("every node localized with one trilateration", "yes", "yes" if loc else "no", holds=loc)
+    for e in eps_list:
+        for iw in iws:
+            s = da[(da.eps_L == e) & (da.i_w == iw)]
+            if len(s):
+                rep.add(f"(a) eps_L_bar, eps_L={e:g}, I_w={iw:g} (d_min={s.d_min.iloc[0]:.2f}), mean over n",
+                        f"<= {e:g}", round(float(s.eps_L_bar.mean()), 4), "m", holds=bool(s.max_eps_L_M.max() <= e))
+    if len(db):
+        by_h = db.groupby("h").eps_L_bar.mean()
+        inc = bool(np.all(np.diff(by_h.to_numpy()) > 0))
+        rep.add("(b) eps_L_bar grows with the altitude", "yes", "yes" if inc else "no", holds=inc,
+                note=", ".join(f"h={h:g}: {v:.3f}" for h, v in by_h.items()))
+    if len(da) and len(iws) > 1:
+        g = da.groupby("i_w").eps_L_bar.mean()
+        rep.add("(a) eps_L_bar grows with I_w (at fixed eps_L)", "in general", "yes" if np.all(np.diff(g) > 0) else "no",
+                note=", ".join(f"I_w={k:g}: {v:.3f}" for k, v in g.items()))
+    return rep
+
+
+@experiment("fig7.13", "OMNI vs DIR: error bound eps_L_bar at eps_L = 0.3")
+def fig7_13(ctx) -> Report:
+    rep = Report()
+    ns, missions = _sizes(ctx)
+    iws = [10] if ctx.quick else [2, 5, 10]
+    rows = []
+    configs = [(algo, iw, n) for iw in iws for n in ns for algo in ("omni", "dir")]
+    for algo, iw, n in ctx.progress(configs, total=len(configs), description="fig7.13"):
+        c = _campaign(ctx, algo, 15.0, 0.3, iw, n, missions)
+        if c is not None:
+            rows.append(_row(c, algorithm=algo, h=15.0, eps_L=0.3, i_w=iw, n=n))
+    df = pd.DataFrame(rows)
+    ctx.write_table("fig7.13", df)
+    fig, axes = plt.subplots(1, len(iws), figsize=(4.5 * len(iws), 3.8), squeeze=False)
+    for ax, iw in zip(axes[0], iws):
+        for algo, mk in (("omni", "s"), ("dir", "o")):
+            s = df[(df.i_w == iw) & (df.algorithm == algo)]
+            ax.errorbar(s.n, s.eps_L_bar, yerr=[s.eps_L_bar - s.ci95_lo, s.ci95_hi - s.eps_L_bar], marker=mk,
+                        capsize=3, label=algo.upper())
+        ax.axhline(0.3, color="k", ls="--", lw=0.8)
+        ax.set_title(f"eps_L = 0.3 m, I_w = {iw:g} m")
+        ax.set_xlabel("n")
+        ax.legend()
+    axes[0][0].set_ylabel("eps_L_bar (m)")
+    ctx.save_figure(fig, "fig7.13")
+    for algo in ("omni", "dir"):
+        s = df[df.algorithm == algo]
+        ok = bool((s.max_eps_L_M <= 0.3).all())
+        rep.add(f"{algo.upper()}: every mission eps_L(M) <= 0.3", "yes", "yes" if ok else "no", holds=ok,
+                note=f"eps_L_bar mean {s.eps_L_bar.mean():.4f} m")
+    piv = df.pivot_table(index=["i_w", "n"], columns="algorithm", values="eps_L_bar")
+    if {"omni", "dir"} <= set(piv.columns):
+        frac = float((piv.omni < piv.dir).mean())
+        rep.add("OMNI slightly more precise than DIR", "yes", f"in {100 * frac:.0f} % of configurations",
+                holds=None, note=f"mean eps_L_bar OMNI {piv.omni.mean():.4f}, DIR {piv.dir.mean():.4f} m")
+        tri = df.groupby("algorithm").trilaterations_per_node.mean()
+        rep.add("trilaterations per node (OMNI / DIR)", "2 / 1", f"{tri.get('omni', float('nan')):.2f} / "
+                f"{tri.get('dir', float('nan')):.2f}", holds=bool(tri.get("dir") == 1.0))
+    return rep
+
+
+@experiment("fig7.14", "OMNI with a perturbed first estimate (P^_err = 0..3 I_w) vs DIR")
+def fig7_14(ctx) -> Report:
+    rep = Report()
+    ns, missions = _sizes(ctx)
+    iws = [10] if ctx.quick else [2, 5, 10]
+    mults = [0, 1, 2, 3]
+    rows = []
+    configs = [(iw, n, k) for iw in iws for n in ns for k in mults]
+    for iw, n, k in ctx.progress(configs, total=len(configs), description="fig7.14"):
+        c = _campaign(ctx, "omni", 15.0, 0.3, iw, n, missions, p_hat_err=k * iw)
+        if c is not None:
+            rows.append(_row(c, algorithm="omni", i_w=iw, n=n, p_hat_mult=k, p_hat_err=k * iw))
+        if k == 0:
+            d = _campaign(ctx, "dir", 15.0, 0.3, iw, n, missions)
+            if d is not None:
+                for kk in mults:  # DIR has no first estimate: the same missions for every P^_err
+                    rows.append(_row(d, algorithm="dir", i_w=iw, n=n, p_hat_mult=kk, p_hat_err=kk * iw))
+    df = pd.DataFrame(rows)
+    ctx.write_table("fig7.14", df)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for iw in iws:
+        s = df[(df.i_w == iw)].groupby(["algorithm", "p_hat_mult"], as_index=False).agg(
+            eps_L_bar=("eps_L_bar", "mean"), loc=("localized_fraction", "mean"))
+        for algo, ls in (("omni", "-"), ("dir", ":")):
+            t = s[s.algorithm == algo]
+            axes[0].plot(t.p_hat_mult, t.eps_L_bar, ls, marker="o", label=f"{algo.upper()} I_w={iw:g}")
+            axes[1].plot(t.p_hat_mult, t["loc"], ls, marker="o", label=f"{algo.upper()} I_w={iw:g}")
+    axes[0].axhline(0.3, color="k", ls="--", lw=0.8)
+    axes[0].set_xlabel("P^_err / I_w")
+    axes[0].set_ylabel("eps_L_bar (m)")
+    axes[1].set_xlabel("P^_err / I_w")
+    axes[1].set_ylabel("localized fraction")
+    axes[0].legend(fontsize=7)
+    ctx.save_figure(fig, "fig7.14")
+
+    om = df[df.algorithm == "omni"].groupby("p_hat_mult")
+    agg = om.agg(eps_L_bar=("eps_L_bar", "mean"), max_eps=("max_eps_L_M", "max"),
+                 loc=("localized_fraction", "mean"),
+                 bound=("max_bound", "max") if "max_bound" in df else ("eps_L_bar", "max"))
+    for k, r in agg.iterrows():
+        rep.add(f"OMNI eps_L_bar at P^_err = {k} I_w", "blows up at 3 I_w" if k == 3 else "",
+                round(float(r.eps_L_bar), 4), "m",
+                note=f"max eps_L(M) {r.max_eps:.3f} m, localized {100 * r['loc']:.1f} %, "
+                     f"max Eq. (3.9) bound of the geometry used {r.bound:.3g} m")
+    base, worst = agg.loc[0], agg.loc[3]
+    blow = bool(worst.eps_L_bar > 0.3)
+    rep.add("OMNI eps_L_bar at 3 I_w exceeds eps_L = 0.3", "yes", f"{worst.eps_L_bar:.4f} m", "m", holds=blow,
+            note=f"x{worst.eps_L_bar / base.eps_L_bar:.2f} of P^_err = 0")
+    if "max_bound" in df:
+        lost = bool(worst.bound > 0.3)
+        rep.add("OMNI guarantee lost at 3 I_w (Eq. 3.9 bound of the triple used > eps_L)", "yes",
+                f"{worst.bound:.3g} m (0: {base.bound:.3g} m)", holds=lost)
+    rep.add("OMNI nodes localized at 3 I_w", "—", f"{100 * worst['loc']:.1f} %",
+            note=f"{100 * base['loc']:.1f} % at P^_err = 0")
+    ds = df[(df.algorithm == "dir") & (df.p_hat_mult == 0)]
+    ok = bool((ds.max_eps_L_M <= 0.3).all() and (ds.localized_fraction == 1).all())
+    rep.add("DIR unaffected (no first estimate): every mission <= 0.3, all localized", "yes",
+            f"eps_L_bar {ds.eps_L_bar.mean():.4f} m", holds=ok)
+    rep.notes.append(
+        "OMNI's simulator keeps only distances >= d_min at the three ranging waypoints of the (possibly wrong) "
+        "diamond; a node whose wrong triple fails that is reported not localized instead of being trilaterated "
+        "with a poor measurement. The effect of a wrong diamond therefore shows as lost nodes and a lost a-priori "
+        "bound (beta_min near 0) more than as a large realized error with eps_s = 0.10 m uniform noise.")
+    return rep
+
+
+@experiment("fig7.15", "Static path length of OMNI and DIR")
+def fig7_15(ctx) -> Report:
+    rep = Report()
+    rows = []
+    for h in (15.0, 30.0):
+        for e in THESIS_EPS:
+            for iw in (2, 5, 10):
+                for algo in ("omni", "dir"):
+                    plan_fn, _ = _planner(algo)
+                    try:
+                        plan = plan_fn(_scenario(h), e, iw)
+                    except InfeasibleError:
+                        continue
+                    rows.append({"algorithm": algo, "h": h, "eps_L": e, "i_w": iw,
+                                 "d_min": plan.guarantee.get("d_min"), "path_length_m": plan.length,
+                                 "waypoints": plan.n_waypoints})
+    df = pd.DataFrame(rows)
+    ctx.write_table("fig7.15", df)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    for ax, h in zip(axes, (15.0, 30.0)):
+        s = df[df.h == h]
+        labels = [f"{e:g}/{iw}" for e in THESIS_EPS for iw in (2, 5, 10)]
+        x = np.arange(len(labels))
+        for j, algo in enumerate(("omni", "dir")):
+            vals = [s[(s.algorithm == algo) & (s.eps_L == e) & (s.i_w == iw)].path_length_m.mean()
+                    for e in THESIS_EPS for iw in (2, 5, 10)]
+            ax.bar(x + (j - 0.5) * 0.4, vals, 0.4, label=algo.upper())
+        ax.set_xticks(x, labels, rotation=45, fontsize=7)
+        ax.set_xlabel("eps_L / I_w")
+        ax.set_title(f"h = {h:g} m, r = 150 m, 500 x 500")
+        ax.legend()
+    axes[0].set_ylabel("path length (m)")
+    ctx.save_figure(fig, "fig7.15")
+    for (algo, iw), km in THESIS_PATHS_KM.items():
+        s = df[(df.algorithm == algo) & (df.h == 15.0) & (df.eps_L == 0.3) & (df.i_w == iw)]
+        ours = float(s.path_length_m.iloc[0]) / 1000
+        rep.add(f"{algo.upper()} path, I_w={iw}, d_min={s.d_min.iloc[0]:.2f}", km, round(ours, 3), "km",
+                holds=abs(ours - km) / km <= 0.01,
+                note="printed value = ours truncated to 0.1 km" if math.floor(ours * 10) / 10 == km else "")
+    piv = df.pivot_table(index=["h", "eps_L", "i_w"], columns="algorithm", values="path_length_m").dropna()
+    gain = 1 - piv.dir / piv.omni
+    excess = piv.omni / piv.dir - 1
+    rep.add("DIR path gain vs OMNI (1 - DIR/OMNI), all configurations, min .. max", "above 30 %",
+            f"{100 * gain.min():.1f} .. {100 * gain.max():.1f} %", holds=bool(gain.min() >= 0.30),
+            note=f"as OMNI/DIR - 1: {100 * excess.min():.1f} .. {100 * excess.max():.1f} %")
+    for iw in (2, 10):
+        g = float(gain.loc[(15.0, 0.3, iw)])
+        x = float(excess.loc[(15.0, 0.3, iw)])
+        rep.add(f"DIR path gain, h=15, eps_L=0.3, I_w={iw} (1 - DIR/OMNI; OMNI/DIR - 1)", "above 30 %",
+                f"{100 * g:.1f} %; {100 * x:.1f} %", holds=bool(max(g, x) >= 0.30),
+                note="holds as OMNI/DIR - 1" if g < 0.30 <= x else "")
+    t = THESIS_PATHS_KM
+    rep.notes.append(f"The thesis's own numbers give 1 - 6.0/8.2 = {100 * (1 - t['dir', 2] / t['omni', 2]):.1f} % "
+                     f"and 1 - 7.7/11.3 = {100 * (1 - t['dir', 10] / t['omni', 10]):.1f} %; 'above 30 %' holds "
+                     "for both only as OMNI/DIR - 1 (36.7 % and 46.8 %).")
+    return rep
