@@ -25,15 +25,26 @@ __all__ = ["plot_plan", "save_plan_plot", "plot_mission"]
 
 def _area(plan: Plan, area: Any = None) -> tuple[float, float] | None:
     if area is not None:
-        return (float(area.qx), float(area.qy)) if hasattr(area, "qx") else (float(area[0]), float(area[1]))
+        return (
+            (float(area.qx), float(area.qy))
+            if hasattr(area, "qx")
+            else (float(area[0]), float(area[1]))
+        )
     a = plan.params.get("area") if isinstance(plan.params, dict) else None
     if a is not None and len(a) == 2:
         return float(a[0]), float(a[1])
     return None
 
 
-def plot_plan(plan: Plan, nodes: np.ndarray | None = None, estimates: np.ndarray | None = None,
-              area: Any = None, ax: Any = None, title: str | None = None, max_waypoints: int = 20000):
+def plot_plan(
+    plan: Plan,
+    nodes: np.ndarray | None = None,
+    estimates: np.ndarray | None = None,
+    area: Any = None,
+    ax: Any = None,
+    title: str | None = None,
+    max_waypoints: int = 20000,
+):
     """Draw the area Q, the flown path (start marked), the waypoints and optionally the nodes.
 
     Parameters
@@ -56,50 +67,103 @@ def plot_plan(plan: Plan, nodes: np.ndarray | None = None, estimates: np.ndarray
         fig = ax.figure
     q = _area(plan, area)
     if q is not None:
-        ax.add_patch(Rectangle((0, 0), q[0], q[1], fill=True, facecolor="#eef5ea", edgecolor="green",
-                               lw=1.5, label=f"area Q {q[0]:g} x {q[1]:g} m", zorder=0))
+        ax.add_patch(
+            Rectangle(
+                (0, 0),
+                q[0],
+                q[1],
+                fill=True,
+                facecolor="#eef5ea",
+                edgecolor="green",
+                lw=1.5,
+                label=f"area Q {q[0]:g} x {q[1]:g} m",
+                zorder=0,
+            )
+        )
     poly = np.asarray(plan.polyline, float).reshape(-1, 2)
     if len(poly):
-        ax.plot(poly[:, 0], poly[:, 1], "--", color="0.35", lw=0.8,
-                label=f"path D ({plan.length / 1000:.2f} km)", zorder=1)
+        ax.plot(
+            poly[:, 0],
+            poly[:, 1],
+            "--",
+            color="0.35",
+            lw=0.8,
+            label=f"path D ({plan.length / 1000:.2f} km)",
+            zorder=1,
+        )
         ax.plot(*poly[0], marker="*", color="black", ms=12, ls="none", label="start", zorder=4)
     w = np.asarray(plan.waypoints, float).reshape(-1, 2)
     if len(w):
         step = max(1, int(np.ceil(len(w) / max_waypoints)))
-        ax.plot(w[::step, 0], w[::step, 1], ".", color="tab:blue", ms=2,
-                label=f"{len(w)} waypoints" + (f" (every {step}th drawn)" if step > 1 else ""), zorder=2)
+        ax.plot(
+            w[::step, 0],
+            w[::step, 1],
+            ".",
+            color="tab:blue",
+            ms=2,
+            label=f"{len(w)} waypoints" + (f" (every {step}th drawn)" if step > 1 else ""),
+            zorder=2,
+        )
     if nodes is not None and len(nodes):
         p = np.asarray(nodes, float).reshape(-1, 2)
         if estimates is None:
-            ax.plot(p[:, 0], p[:, 1], "o", color="tab:orange", ms=3, label=f"{len(p)} nodes", zorder=3)
+            ax.plot(
+                p[:, 0], p[:, 1], "o", color="tab:orange", ms=3, label=f"{len(p)} nodes", zorder=3
+            )
         else:
             e = np.asarray(estimates, float).reshape(-1, 2)
             err = np.hypot(*(e - p).T)
             ok = np.isfinite(err)
             if ok.any():
-                sc = ax.scatter(p[ok, 0], p[ok, 1], c=err[ok], s=10, cmap="viridis", zorder=3,
-                                label=f"{ok.sum()} localized (max error {err[ok].max():.3f} m)")
+                sc = ax.scatter(
+                    p[ok, 0],
+                    p[ok, 1],
+                    c=err[ok],
+                    s=10,
+                    cmap="viridis",
+                    zorder=3,
+                    label=f"{ok.sum()} localized (max error {err[ok].max():.3f} m)",
+                )
                 fig.colorbar(sc, ax=ax, shrink=0.8, label="position error (m)")
             if (~ok).any():
-                ax.plot(p[~ok, 0], p[~ok, 1], "x", color="red", ms=6, label=f"{(~ok).sum()} not localized",
-                        zorder=3)
+                ax.plot(
+                    p[~ok, 0],
+                    p[~ok, 1],
+                    "x",
+                    color="red",
+                    ms=6,
+                    label=f"{(~ok).sum()} not localized",
+                    zorder=3,
+                )
     g = plan.guarantee or {}
-    ttl = title or (f"{plan.algorithm.upper()} plan, h = {plan.altitude:g} m"
-                    + (f", eps_L = {g['precision']:g} m" if "precision" in g else "")
-                    + (f", d_min = {g['d_min']:.2f} m" if "d_min" in g else ""))
+    ttl = title or (
+        f"{plan.algorithm.upper()} plan, h = {plan.altitude:g} m"
+        + (f", eps_L = {g['precision']:g} m" if "precision" in g else "")
+        + (f", d_min = {g['d_min']:.2f} m" if "d_min" in g else "")
+    )
     ax.set(xlabel="x (m)", ylabel="y (m)", title=ttl)
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
     return fig
 
 
-def plot_mission(plan: Plan, result: Any, area: Any = None, ax: Any = None, title: str | None = None):
+def plot_mission(
+    plan: Plan, result: Any, area: Any = None, ax: Any = None, title: str | None = None
+):
     """:func:`plot_plan` with the nodes and estimates of a :class:`~skyloc.mission.result.MissionResult`."""
-    return plot_plan(plan, nodes=result.nodes, estimates=result.estimates, area=area, ax=ax, title=title)
+    return plot_plan(
+        plan, nodes=result.nodes, estimates=result.estimates, area=area, ax=ax, title=title
+    )
 
 
-def save_plan_plot(plan: Plan, path: str | Path, nodes: np.ndarray | None = None,
-                   estimates: np.ndarray | None = None, area: Any = None, title: str | None = None) -> Path:
+def save_plan_plot(
+    plan: Plan,
+    path: str | Path,
+    nodes: np.ndarray | None = None,
+    estimates: np.ndarray | None = None,
+    area: Any = None,
+    title: str | None = None,
+) -> Path:
     """Write :func:`plot_plan` to a PNG file and return its path."""
     path = Path(path)
     fig = plot_plan(plan, nodes=nodes, estimates=estimates, area=area, title=title)

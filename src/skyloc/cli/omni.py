@@ -11,15 +11,37 @@ from typing import Annotated, Optional
 
 import typer
 
-from .common import (AltitudeOpt, AreaOpt, CellOpt, DeploymentOpt, EpsSOpt, GammaDOpt, GammaHOpt, IwOpt,
-                     JsonOpt, MissionsOpt, NodesFileOpt, NodesOpt, OutOpt, PlotOpt, PrecisionOpt, RangeOpt,
-                     SeedOpt, build_scenario)
+from .common import (
+    AltitudeOpt,
+    AreaOpt,
+    CellOpt,
+    DeploymentOpt,
+    EpsSOpt,
+    GammaDOpt,
+    GammaHOpt,
+    IwOpt,
+    JsonOpt,
+    MissionsOpt,
+    NodesFileOpt,
+    NodesOpt,
+    OutOpt,
+    PlotOpt,
+    PrecisionOpt,
+    RangeOpt,
+    SeedOpt,
+    build_scenario,
+)
 from .output import emit_json, err_console, print_table, progress
 
 __all__ = ["register", "plan_summary"]
 
-PHatErrOpt = Annotated[float, typer.Option("--p-hat-err", help="Extra error (m) injected in each rough "
-                                                               "estimate, uniform per coordinate (Fig. 7.14).")]
+PHatErrOpt = Annotated[
+    float,
+    typer.Option(
+        "--p-hat-err",
+        help="Extra error (m) injected in each rough estimate, uniform per coordinate (Fig. 7.14).",
+    ),
+]
 
 
 def plan_summary(plan) -> dict:
@@ -41,11 +63,19 @@ def _plan(area, altitude, range_, precision, iw, eps_s, gamma_d=0.0, gamma_h=0.0
 
 
 def _print_plan(s: dict) -> None:
-    rows = [("precision eps_L", f"{s['precision']:g} m"), ("d_min (Eq. 4.4)", f"{s['d_min']:.2f} m"),
-            ("d_max (Eq. 4.1)", f"{s['d_max']:.2f} m"), ("beta_min (Eq. 4.3)", f"{s['beta_min_deg']:.2f} deg"),
-            ("inter-scan H", f"{s['inter_scan']:.2f} m"), ("F_x", f"{s['f_x']:.2f} m"), ("F_y", f"{s['f_y']:.2f} m"),
-            ("scan length L", f"{s['scan_length']:g} m"), ("scans", s["scans"]), ("waypoints", s["waypoints"]),
-            ("path length", f"{s['path_length_m'] / 1000:.2f} km")]
+    rows = [
+        ("precision eps_L", f"{s['precision']:g} m"),
+        ("d_min (Eq. 4.4)", f"{s['d_min']:.2f} m"),
+        ("d_max (Eq. 4.1)", f"{s['d_max']:.2f} m"),
+        ("beta_min (Eq. 4.3)", f"{s['beta_min_deg']:.2f} deg"),
+        ("inter-scan H", f"{s['inter_scan']:.2f} m"),
+        ("F_x", f"{s['f_x']:.2f} m"),
+        ("F_y", f"{s['f_y']:.2f} m"),
+        ("scan length L", f"{s['scan_length']:g} m"),
+        ("scans", s["scans"]),
+        ("waypoints", s["waypoints"]),
+        ("path length", f"{s['path_length_m'] / 1000:.2f} km"),
+    ]
     print_table("OMNI static path (Sec. 4.3.1)", ["quantity", "value"], rows)
 
 
@@ -118,11 +148,24 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if nodes_file is not None:
             pts = load_deployment_csv(nodes_file)
             it = prog(range(missions), total=missions, description="omni missions")
-            results = [simulate_omni(plan, pts, sc, campaign_noise_key(seed, i), p_hat_err=p_hat_err) for i in it]
+            results = [
+                simulate_omni(plan, pts, sc, campaign_noise_key(seed, i), p_hat_err=p_hat_err)
+                for i in it
+            ]
         else:
             check_int("nodes", nodes, "simulate omni", 1)
-            results = run_campaign(simulate_omni, plan, sc, nodes, missions, seed=seed, deployment=deployment,
-                                   cell=cell, progress=prog, p_hat_err=p_hat_err)
+            results = run_campaign(
+                simulate_omni,
+                plan,
+                sc,
+                nodes,
+                missions,
+                seed=seed,
+                deployment=deployment,
+                cell=cell,
+                progress=prog,
+                p_hat_err=p_hat_err,
+            )
         s = summarize_missions(results, precision)
         s["plan"] = plan_summary(plan)
         s["nodes_per_mission"] = int(len(results[0].nodes))
@@ -146,25 +189,41 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if plot is not None:
             from ..plotting import save_plan_plot
 
-            worst = max(range(len(results)), key=lambda i: -1.0 if results[i].worst_error != results[i].worst_error
-                        else results[i].worst_error)
+            worst = max(
+                range(len(results)),
+                key=lambda i: (
+                    -1.0
+                    if results[i].worst_error != results[i].worst_error
+                    else results[i].worst_error
+                ),
+            )
             r = results[worst]
-            s["plot"] = str(save_plan_plot(plan, plot, nodes=r.nodes, estimates=r.estimates,
-                                           title=f"OMNI mission {worst} (worst of {len(results)}): "
-                                                 f"eps_L(M) = {r.worst_error:.3f} m <= {precision:g} m?"))
+            s["plot"] = str(
+                save_plan_plot(
+                    plan,
+                    plot,
+                    nodes=r.nodes,
+                    estimates=r.estimates,
+                    title=f"OMNI mission {worst} (worst of {len(results)}): "
+                    f"eps_L(M) = {r.worst_error:.3f} m <= {precision:g} m?",
+                )
+            )
         if json_:
             emit_json(s)
             return
         _print_plan(s["plan"])
         ci = s["ci95"]
-        rows = [("missions", s["missions"]), ("nodes per mission", s["nodes_per_mission"]),
-                ("mean worst error eps_L_bar", f"{s['mean_worst_error']:.4f} m"),
-                ("95 % CI", f"[{ci[0]:.4f}, {ci[1]:.4f}] m"),
-                ("max over missions", f"{max(s['mission_worst_errors']):.4f} m"),
-                ("guarantee eps_L", f"{precision:g} m"),
-                ("every mission within eps_L", "yes" if s["all_within_precision"] else "NO"),
-                ("localized fraction", f"{s['localized_fraction']:.4f}"),
-                ("measurements per mission", f"{s['measurements']:.0f}")]
+        rows = [
+            ("missions", s["missions"]),
+            ("nodes per mission", s["nodes_per_mission"]),
+            ("mean worst error eps_L_bar", f"{s['mean_worst_error']:.4f} m"),
+            ("95 % CI", f"[{ci[0]:.4f}, {ci[1]:.4f}] m"),
+            ("max over missions", f"{max(s['mission_worst_errors']):.4f} m"),
+            ("guarantee eps_L", f"{precision:g} m"),
+            ("every mission within eps_L", "yes" if s["all_within_precision"] else "NO"),
+            ("localized fraction", f"{s['localized_fraction']:.4f}"),
+            ("measurements per mission", f"{s['measurements']:.0f}"),
+        ]
         print_table("OMNI missions (Sec. 4.4)", ["quantity", "value"], rows)
         if reasons:
             typer.echo("not localized: " + ", ".join(f"{k}: {v}" for k, v in reasons.items()))
@@ -174,9 +233,13 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
 
     @app.command("plot")
     def plot_cmd(
-        plan_file: Path = typer.Argument(..., help="A plan JSON written by `skyloc plan ... --out`."),
+        plan_file: Path = typer.Argument(
+            ..., help="A plan JSON written by `skyloc plan ... --out`."
+        ),
         nodes_file: NodesFileOpt = None,
-        out: Optional[Path] = typer.Option(None, "--out", help="PNG to write (default: beside the plan)."),
+        out: Optional[Path] = typer.Option(
+            None, "--out", help="PNG to write (default: beside the plan)."
+        ),
         json_: JsonOpt = False,
     ) -> None:
         """PNG of a plan (any algorithm): area, path, waypoints, and the nodes of --nodes-file."""
@@ -189,7 +252,13 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         target = out if out is not None else plan_file.with_suffix(".png")
         path = save_plan_plot(plan, target, nodes=pts)
         if json_:
-            emit_json({"plot": str(path), "algorithm": plan.algorithm, "waypoints": plan.n_waypoints,
-                       "path_length_m": plan.length})
+            emit_json(
+                {
+                    "plot": str(path),
+                    "algorithm": plan.algorithm,
+                    "waypoints": plan.n_waypoints,
+                    "path_length_m": plan.length,
+                }
+            )
         else:
             err_console.print(f"wrote {path}")

@@ -16,12 +16,13 @@ keeps only ground distances >= d_min. Per node:
 Nodes that cannot be localized get a reason code of
 :data:`~skyloc.mission.result.NOT_LOCALIZED_REASONS`.
 
-:func:`simulate_omni` is vectorized over nodes: it streams (waypoint, node) pairs chunk by chunk
-scan by scan (on a vertical scan the waypoints within reach of a node are a contiguous run of
-waypoint numbers, so pairs are generated arithmetically, grouped by node, and only for nodes
-that still answer) and updates per-node state with array operations; the measurement of each pair is keyed (:func:`~skyloc.model.ranging.measure_keyed`)
-so it can be recomputed anywhere. :func:`simulate_omni_reference` is the literal loop, waypoint
-by waypoint and node by node, with the brute-force tessellation oracle and scipy trilateration;
+:func:`simulate_omni` is vectorized over nodes: it streams (waypoint, node) pairs scan by scan
+(on a vertical scan the waypoints within reach of a node are a contiguous run of waypoint
+numbers, so pairs are generated arithmetically, grouped by node, and only for nodes that still
+answer) and updates per-node state with array operations. The measurement of each pair is keyed
+(:func:`~skyloc.model.ranging.measure_keyed`), so it can be recomputed anywhere.
+:func:`simulate_omni_reference` is the literal loop, waypoint by waypoint and node by node, with
+the brute-force tessellation oracle and scipy trilateration;
 the tests check both give the same estimates.
 """
 
@@ -34,18 +35,38 @@ import numpy as np
 from ..model.errors import ground_error_instrumental
 from ..model.geometry import beta_min as _beta_min
 from ..model.ranging import keyed_uniforms, measure_keyed
-from ..model.trilateration import COLLINEAR, OK, trilaterate, trilaterate_reference
-from ..planning.omni import (OmniDesign, design_from_plan, omni_ranging_waypoints,
-                             omni_ranging_waypoints_reference, waypoint_index)
+from ..model.trilateration import COLLINEAR, trilaterate, trilaterate_reference
+from ..planning.omni import (
+    OmniDesign,
+    design_from_plan,
+    omni_ranging_waypoints,
+    omni_ranging_waypoints_reference,
+    waypoint_index,
+)
 from ..planning.plan import Plan
 from ..scenario import Scenario
 from .flight import reach
 from .result import MissionResult
 
-__all__ = ["simulate_omni", "simulate_omni_reference", "REASON_LOCALIZED", "REASON_TOO_FEW",
-           "REASON_DEGENERATE", "REASON_NOT_FLOWN", "REASON_OUT_OF_RANGE", "REASON_OTHER"]
+__all__ = [
+    "simulate_omni",
+    "simulate_omni_reference",
+    "REASON_LOCALIZED",
+    "REASON_TOO_FEW",
+    "REASON_DEGENERATE",
+    "REASON_NOT_FLOWN",
+    "REASON_OUT_OF_RANGE",
+    "REASON_OTHER",
+]
 
-REASON_LOCALIZED, REASON_TOO_FEW, REASON_DEGENERATE, REASON_NOT_FLOWN, REASON_OUT_OF_RANGE, REASON_OTHER = range(6)
+(
+    REASON_LOCALIZED,
+    REASON_TOO_FEW,
+    REASON_DEGENERATE,
+    REASON_NOT_FLOWN,
+    REASON_OUT_OF_RANGE,
+    REASON_OTHER,
+) = range(6)
 
 #: Pseudo waypoint index of the keyed stream that draws the injected P^ error (never a real index).
 _PHAT_STREAM = (1 << 62) - 1
@@ -79,12 +100,20 @@ def _diagnostics(nodes, estimates, final_xy, design: OmniDesign, scenario: Scena
         dmin = np.hypot(*(final_xy[has] - nodes[has][:, None, :]).transpose(2, 0, 1)).min(1)
         beta[has] = b
         with np.errstate(divide="ignore", invalid="ignore"):
-            bound[has] = ground_error_instrumental(dmin, scenario.drone.h, scenario.radio.eps_s) / np.sin(b / 2)
+            bound[has] = ground_error_instrumental(
+                dmin, scenario.drone.h, scenario.radio.eps_s
+            ) / np.sin(b / 2)
     return beta, bound
 
 
-def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
-                  p_hat_err: float = 0.0, chunk_pairs: int = 1_000_000) -> MissionResult:
+def simulate_omni(
+    plan: Plan,
+    nodes: np.ndarray,
+    scenario: Scenario,
+    seed: int,
+    p_hat_err: float = 0.0,
+    chunk_pairs: int = 1_000_000,
+) -> MissionResult:
     """Simulate one OMNI mission over ``nodes`` (n, 2); vectorized over nodes.
 
     Parameters
@@ -112,12 +141,12 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
     drone, radio = scenario.drone, scenario.radio
     d_min = design.d_min
 
-    k = np.zeros(n, np.int64)                 # kept measurements picked for P^ (0..3)
-    picks = np.full((n, 3), -1, np.int64)     # their waypoint indices
-    pick_d = np.full((n, 3), np.nan)          # their ground distances
-    done_at = np.full(n, _NEVER, np.int64)    # last waypoint the node answers
-    heard = np.zeros(n, bool)                 # in range of some waypoint
-    reason = np.full(n, -1, np.int64)         # -1: still pending
+    k = np.zeros(n, np.int64)  # kept measurements picked for P^ (0..3)
+    picks = np.full((n, 3), -1, np.int64)  # their waypoint indices
+    pick_d = np.full((n, 3), np.nan)  # their ground distances
+    done_at = np.full(n, _NEVER, np.int64)  # last waypoint the node answers
+    heard = np.zeros(n, bool)  # in range of some waypoint
+    reason = np.full(n, -1, np.int64)  # -1: still pending
     p_hat = np.full((n, 2), np.nan)
     final_idx = np.full((n, 3), -1, np.int64)
     case = np.zeros(n, np.int64)
@@ -202,12 +231,25 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
     pending = reason < 0
     reason[pending & ~heard] = REASON_OUT_OF_RANGE
     reason[pending & heard] = REASON_TOO_FEW
-    return _result(nodes, estimates, reason, final_idx, final_xy, picks, p_hat, case, n_tri, measurements,
-                   design, scenario)
+    return _result(
+        nodes,
+        estimates,
+        reason,
+        final_idx,
+        final_xy,
+        picks,
+        p_hat,
+        case,
+        n_tri,
+        measurements,
+        design,
+        scenario,
+    )
 
 
-def _scan_pairs(design: OmniDesign, nodes: np.ndarray, reach_: float, done_at: np.ndarray,
-                chunk_pairs: int):
+def _scan_pairs(
+    design: OmniDesign, nodes: np.ndarray, reach_: float, done_at: np.ndarray, chunk_pairs: int
+):
     """Yield ``(wp_idx, node_idx)`` of the pairs at ground distance <= ``reach_``, scan after scan.
 
     Within a yielded block the pairs are grouped by node and in flight order for each node;
@@ -230,7 +272,7 @@ def _scan_pairs(design: OmniDesign, nodes: np.ndarray, reach_: float, done_at: n
         cand = order[lo:hi]
         cand = np.sort(cand[done_at[cand] >= k * m])
         for b in range(0, len(cand), block):
-            ni = cand[b:b + block]
+            ni = cand[b : b + block]
             c = np.sqrt(np.maximum(rr * rr - (nodes[ni, 0] - xk) ** 2, 0.0))
             y = nodes[ni, 1] - y0
             j_lo = np.maximum(np.ceil((y - c) / iw), 0).astype(np.int64)
@@ -243,13 +285,25 @@ def _scan_pairs(design: OmniDesign, nodes: np.ndarray, reach_: float, done_at: n
             node_idx = np.repeat(ni, cnt)
             if k % 2 == 0:  # bottom-up: numbers increase along the flight
                 wp_idx = k * m + np.repeat(j_lo, cnt) + off
-            else:           # top-down: number j is flown as index k*m + (m-1-j)
+            else:  # top-down: number j is flown as index k*m + (m-1-j)
                 wp_idx = k * m + (m - 1 - np.repeat(j_hi, cnt)) + off
             yield wp_idx, node_idx
 
 
-def _result(nodes, estimates, reason, final_idx, final_xy, picks, p_hat, case, n_tri, measurements,
-            design, scenario) -> MissionResult:
+def _result(
+    nodes,
+    estimates,
+    reason,
+    final_idx,
+    final_xy,
+    picks,
+    p_hat,
+    case,
+    n_tri,
+    measurements,
+    design,
+    scenario,
+) -> MissionResult:
     localized = reason == REASON_LOCALIZED
     rough_error = np.hypot(*(p_hat - nodes).T)
     ok = np.isfinite(p_hat).all(1)
@@ -259,15 +313,29 @@ def _result(nodes, estimates, reason, final_idx, final_xy, picks, p_hat, case, n
         fi = waypoint_index(design, true_rw.scan, true_rw.number)
         same[ok] = (fi == final_idx[ok]).all(1) & true_rw.valid
     beta, bound = _diagnostics(nodes, estimates, final_xy, design, scenario)
-    return MissionResult(nodes=nodes, estimates=estimates, localized=localized, reason=reason.astype(np.int64),
-                         waypoints_used=np.where(localized[:, None], final_idx, -1),
-                         trilaterations=np.asarray(n_tri, np.int64), measurements=int(measurements),
-                         extra={"p_hat": p_hat, "rough_error": rough_error, "rough_waypoints": picks,
-                                "case": case, "same_diamond": same, "beta_min": beta, "bound": bound})
+    return MissionResult(
+        nodes=nodes,
+        estimates=estimates,
+        localized=localized,
+        reason=reason.astype(np.int64),
+        waypoints_used=np.where(localized[:, None], final_idx, -1),
+        trilaterations=np.asarray(n_tri, np.int64),
+        measurements=int(measurements),
+        extra={
+            "p_hat": p_hat,
+            "rough_error": rough_error,
+            "rough_waypoints": picks,
+            "case": case,
+            "same_diamond": same,
+            "beta_min": beta,
+            "bound": bound,
+        },
+    )
 
 
-def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
-                            p_hat_err: float = 0.0) -> MissionResult:
+def simulate_omni_reference(
+    plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, p_hat_err: float = 0.0
+) -> MissionResult:
     """The literal OMNI mission: waypoint by waypoint, node by node (for small cases and tests).
 
     Same protocol and same keyed measurements as :func:`simulate_omni`; the tessellation by the
@@ -282,7 +350,7 @@ def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, s
     scan_of = [int(s) for s in plan.scan]
     drone, radio = scenario.drone, scenario.radio
     reach_ = reach(scenario)
-    kept: list[dict[int, float]] = [dict() for _ in range(n)]
+    kept: list[dict[int, float]] = [{} for _ in range(n)]
     in_range_at: list[set[int]] = [set() for _ in range(n)]
     picks: list[list[int]] = [[] for _ in range(n)]
     target: list[int | None] = [None] * n
@@ -309,13 +377,31 @@ def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, s
                     if not bool(mm.below) and float(mm.ground) >= design.d_min:
                         kept[i][j] = float(mm.ground)
                         p = picks[i]
-                        if len(p) < 2 or (len(p) == 2 and (scan_of[p[0]] != scan_of[p[1]]
-                                                           or scan_of[j] != scan_of[p[0]])):
+                        if len(p) < 2 or (
+                            len(p) == 2
+                            and (scan_of[p[0]] != scan_of[p[1]] or scan_of[j] != scan_of[p[0]])
+                        ):
                             p.append(j)
                             if len(p) == 3:
                                 n_tri[i] += 1
-                                _rough_reference(i, j, p, kept[i], wps, design, key, p_hat_err, p_hat, case,
-                                                 reason, final, final_idx, final_xy, target, finished)
+                                _rough_reference(
+                                    i,
+                                    j,
+                                    p,
+                                    kept[i],
+                                    wps,
+                                    design,
+                                    key,
+                                    p_hat_err,
+                                    p_hat,
+                                    case,
+                                    reason,
+                                    final,
+                                    final_idx,
+                                    final_xy,
+                                    target,
+                                    finished,
+                                )
             if final[i] is not None and target[i] == j:
                 finished[i] = True
                 f = final[i]
@@ -325,7 +411,11 @@ def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, s
                     reason[i] = REASON_TOO_FEW
                 else:
                     n_tri[i] += 1
-                    tr = trilaterate_reference(wps[f][None], np.array([[kept[i][x] for x in f]]), x0=np.full((1, 2), np.nan))
+                    tr = trilaterate_reference(
+                        wps[f][None],
+                        np.array([[kept[i][x] for x in f]]),
+                        x0=np.full((1, 2), np.nan),
+                    )
                     if tr.ok[0]:
                         estimates[i] = tr.position[0]
                         reason[i] = REASON_LOCALIZED
@@ -335,14 +425,44 @@ def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, s
         if reason[i] < 0:
             reason[i] = REASON_TOO_FEW if in_range_at[i] else REASON_OUT_OF_RANGE
     pk = np.array([p + [-1] * (3 - len(p)) for p in picks], np.int64).reshape(n, 3)
-    return _result(nodes, estimates, reason, final_idx, final_xy, pk, p_hat, case, n_tri, measurements,
-                   design, scenario)
+    return _result(
+        nodes,
+        estimates,
+        reason,
+        final_idx,
+        final_xy,
+        pk,
+        p_hat,
+        case,
+        n_tri,
+        measurements,
+        design,
+        scenario,
+    )
 
 
-def _rough_reference(i, j, p, kept_i, wps, design, key, p_hat_err, p_hat, case, reason, final,
-                     final_idx, final_xy, target, finished) -> None:
+def _rough_reference(
+    i,
+    j,
+    p,
+    kept_i,
+    wps,
+    design,
+    key,
+    p_hat_err,
+    p_hat,
+    case,
+    reason,
+    final,
+    final_idx,
+    final_xy,
+    target,
+    finished,
+) -> None:
     """Rough estimate P^ of node i from its three picks and the choice of its ranging waypoints."""
-    tr = trilaterate_reference(wps[p][None], np.array([[kept_i[x] for x in p]]), x0=np.full((1, 2), np.nan))
+    tr = trilaterate_reference(
+        wps[p][None], np.array([[kept_i[x] for x in p]]), x0=np.full((1, 2), np.nan)
+    )
     if not tr.ok[0]:
         reason[i] = _status_reason(tr.status)[0]
         finished[i] = True

@@ -34,9 +34,19 @@ from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Plan
 
 __all__ = [
-    "OmniDesign", "omni_beta_min", "omni_precision", "omni_d_min", "omni_d_max", "omni_design",
-    "plan_omni", "design_from_plan", "omni_ranging_waypoints", "omni_ranging_waypoints_reference",
-    "omni_diamond", "waypoint_index", "RangingWaypoints",
+    "OmniDesign",
+    "omni_beta_min",
+    "omni_precision",
+    "omni_d_min",
+    "omni_d_max",
+    "omni_design",
+    "plan_omni",
+    "design_from_plan",
+    "omni_ranging_waypoints",
+    "omni_ranging_waypoints_reference",
+    "omni_diamond",
+    "waypoint_index",
+    "RangingWaypoints",
 ]
 
 SQRT3 = math.sqrt(3.0)
@@ -45,6 +55,7 @@ SQRT3 = math.sqrt(3.0)
 # ----------------------------------------------------------------------------------------------
 # Inverse design: Eqs. (4.1)-(4.4)
 # ----------------------------------------------------------------------------------------------
+
 
 def omni_beta_min(d_min, i_w):
     """Smallest angle beta_min guaranteed in a stripe, Eq. (4.3) (radians).
@@ -66,8 +77,8 @@ def omni_precision(d_min, h, i_w, eps_s=0.10, gamma_d=0.0, gamma_h=0.0):
     d = np.asarray(d_min, float)
     t = np.tan(omni_beta_min(d, i_w) / 2.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        e_inst = eps_s * np.sqrt((1.0 + h ** 2 / d ** 2) * (1.0 + t ** 2)) / t
-        extra = (gamma_d + (h / d) * gamma_h) * np.sqrt(1.0 + t ** 2) / t
+        e_inst = eps_s * np.sqrt((1.0 + h**2 / d**2) * (1.0 + t**2)) / t
+        extra = (gamma_d + (h / d) * gamma_h) * np.sqrt(1.0 + t**2) / t
     out = e_inst + extra
     return float(out) if np.ndim(out) == 0 else out
 
@@ -75,12 +86,20 @@ def omni_precision(d_min, h, i_w, eps_s=0.10, gamma_d=0.0, gamma_h=0.0):
 def omni_d_max(r: float, h: float) -> float:
     """Largest measurable ground distance d_max = sqrt(r^2 - h^2), Eq. (4.1)."""
     if h >= r:
-        raise InfeasibleError(f"Altitude h = {h:g} m is not below the range r = {r:g} m: fly lower than r.")
+        raise InfeasibleError(
+            f"Altitude h = {h:g} m is not below the range r = {r:g} m: fly lower than r."
+        )
     return math.sqrt(r * r - h * h)
 
 
-def omni_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10,
-               gamma_d: float = 0.0, gamma_h: float = 0.0) -> float:
+def omni_d_min(
+    precision: float,
+    h: float,
+    i_w: float,
+    eps_s: float = 0.10,
+    gamma_d: float = 0.0,
+    gamma_h: float = 0.0,
+) -> float:
     """The d_min that guarantees ``precision``: the root of Eq. (4.4) (with Eq. 4.3) in d_min.
 
     Eq. (4.4) is strictly decreasing in d_min (both sqrt(1 + h^2/d^2) and 1/sin(beta_min/2)
@@ -104,7 +123,8 @@ def omni_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10,
     if precision <= floor * (1.0 + 1e-12):
         raise InfeasibleError(
             f"Precision {precision:g} m is not above 2*(eps_s + gamma_d) = {floor:g} m, the limit of Eq. (4.4) "
-            "for d_min -> infinity: ask for a coarser precision or use a more precise radio (smaller --eps-s).")
+            "for d_min -> infinity: ask for a coarser precision or use a more precise radio (smaller --eps-s)."
+        )
 
     def f(d: float) -> float:
         return omni_precision(d, h, i_w, eps_s, gamma_d, gamma_h) - precision
@@ -117,9 +137,11 @@ def omni_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10,
     return float(brentq(f, lo, hi, xtol=1e-12, rtol=1e-14, maxiter=500))
 
 
-def _largest_iw(precision: float, h: float, eps_s: float, d_max: float, gamma_d: float,
-                gamma_h: float) -> float | None:
+def _largest_iw(
+    precision: float, h: float, eps_s: float, d_max: float, gamma_d: float, gamma_h: float
+) -> float | None:
     """Largest I_w with d_min(I_w) < d_max/2 - I_w (Eq. 4.2), or None if none."""
+
     def g(iw: float) -> float:
         return omni_d_min(precision, h, iw, eps_s, gamma_d, gamma_h) + iw - d_max / 2.0
 
@@ -129,11 +151,15 @@ def _largest_iw(precision: float, h: float, eps_s: float, d_max: float, gamma_d:
     return float(brentq(g, lo, hi, xtol=1e-9))
 
 
-def _largest_h(precision: float, r: float, i_w: float, eps_s: float, gamma_d: float,
-               gamma_h: float) -> float | None:
+def _largest_h(
+    precision: float, r: float, i_w: float, eps_s: float, gamma_d: float, gamma_h: float
+) -> float | None:
     """Largest altitude h with d_min(h) < sqrt(r^2 - h^2)/2 - I_w (Eq. 4.2), or None if none."""
+
     def g(h: float) -> float:
-        return omni_d_min(precision, h, i_w, eps_s, gamma_d, gamma_h) - (math.sqrt(r * r - h * h) / 2.0 - i_w)
+        return omni_d_min(precision, h, i_w, eps_s, gamma_d, gamma_h) - (
+            math.sqrt(r * r - h * h) / 2.0 - i_w
+        )
 
     if g(0.0) >= 0:
         return None
@@ -206,14 +232,30 @@ class OmniDesign:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "precision": self.precision, "h": self.h, "r": self.r, "eps_s": self.eps_s,
-            "i_w": self.i_w, "qx": self.qx, "qy": self.qy, "d_min": self.d_min, "d_max": self.d_max,
-            "beta_min": self.beta_min, "beta_min_deg": math.degrees(self.beta_min),
-            "inter_scan": self.inter_scan, "f_x": self.f_x, "f_y": self.f_y,
-            "scan_length": self.scan_length, "scans": self.n_scans, "scans_x": list(self.scans_x),
-            "right_margin": self.right_margin, "waypoints_per_scan": self.waypoints_per_scan,
-            "waypoints": self.n_scans * self.waypoints_per_scan, "start": list(self.start),
-            "path_length_m": self.path_length, "gamma_d": self.gamma_d, "gamma_h": self.gamma_h,
+            "precision": self.precision,
+            "h": self.h,
+            "r": self.r,
+            "eps_s": self.eps_s,
+            "i_w": self.i_w,
+            "qx": self.qx,
+            "qy": self.qy,
+            "d_min": self.d_min,
+            "d_max": self.d_max,
+            "beta_min": self.beta_min,
+            "beta_min_deg": math.degrees(self.beta_min),
+            "inter_scan": self.inter_scan,
+            "f_x": self.f_x,
+            "f_y": self.f_y,
+            "scan_length": self.scan_length,
+            "scans": self.n_scans,
+            "scans_x": list(self.scans_x),
+            "right_margin": self.right_margin,
+            "waypoints_per_scan": self.waypoints_per_scan,
+            "waypoints": self.n_scans * self.waypoints_per_scan,
+            "start": list(self.start),
+            "path_length_m": self.path_length,
+            "gamma_d": self.gamma_d,
+            "gamma_h": self.gamma_h,
         }
 
 
@@ -248,7 +290,9 @@ def omni_design(scenario: Scenario, precision: float, i_w: float) -> OmniDesign:
         raise InfeasibleError(
             f"Eq. (4.2) d_min < d_max/2 - I_w fails: d_min = {d_min:.2f} m for precision {precision:g} m, "
             f"but d_max/2 - I_w = {d_max / 2 - i_w:.2f} m (d_max = {d_max:.2f} m, I_w = {i_w:g} m): "
-            + " or ".join(hints) + ".")
+            + " or ".join(hints)
+            + "."
+        )
     qx, qy = scenario.area.qx, scenario.area.qy
     H = (d_max - d_min - 2.0 * i_w) / 2.0
     f_x = d_min / 2.0
@@ -259,15 +303,32 @@ def omni_design(scenario: Scenario, precision: float, i_w: float) -> OmniDesign:
     # S^0, S^1 outside Q (left), then scans every H until one lies within right_margin of Q_x.
     v = max(1, math.ceil((qx - right_margin - x0) / H - 1e-9))
     scans_x = tuple(float(x0 + k * H) for k in range(v + 1))
-    return OmniDesign(precision=precision, h=h, r=r, eps_s=eps_s, i_w=i_w, qx=qx, qy=qy,
-                      d_min=d_min, d_max=d_max, beta_min=float(omni_beta_min(d_min, i_w)),
-                      inter_scan=H, f_x=f_x, f_y=f_y, scan_length=L, scans_x=scans_x,
-                      right_margin=right_margin, gamma_d=gd, gamma_h=gh)
+    return OmniDesign(
+        precision=precision,
+        h=h,
+        r=r,
+        eps_s=eps_s,
+        i_w=i_w,
+        qx=qx,
+        qy=qy,
+        d_min=d_min,
+        d_max=d_max,
+        beta_min=float(omni_beta_min(d_min, i_w)),
+        inter_scan=H,
+        f_x=f_x,
+        f_y=f_y,
+        scan_length=L,
+        scans_x=scans_x,
+        right_margin=right_margin,
+        gamma_d=gd,
+        gamma_h=gh,
+    )
 
 
 # ----------------------------------------------------------------------------------------------
 # The static path, Sec. 4.3.1
 # ----------------------------------------------------------------------------------------------
+
 
 def waypoint_index(design: OmniDesign, scan, number):
     """Index in the plan's flight order of waypoint ``number`` of scan ``scan`` (arrays ok).
@@ -299,32 +360,60 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         numbers.append(num)
         poly += [(x, d.y0), (x, top)] if k % 2 == 0 else [(x, top), (x, d.y0)]
     poly.append(d.start)
-    guarantee = {"precision": d.precision, "d_min": d.d_min, "d_max": d.d_max, "beta_min": d.beta_min,
-                 "theorem": "Theorem 4, Eq. (4.4)"}
-    params = {"area": [d.qx, d.qy], "r": d.r, "h": d.h, "eps_s": d.eps_s, "i_w": d.i_w,
-              "precision": d.precision, "gamma_d": d.gamma_d, "gamma_h": d.gamma_h,
-              "design": d.to_dict()}
-    return Plan(algorithm="omni", waypoints=np.concatenate(wps), scan=np.concatenate(scans),
-                number=np.concatenate(numbers), polyline=np.asarray(poly, float), altitude=d.h,
-                guarantee=guarantee, params=params)
+    guarantee = {
+        "precision": d.precision,
+        "d_min": d.d_min,
+        "d_max": d.d_max,
+        "beta_min": d.beta_min,
+        "theorem": "Theorem 4, Eq. (4.4)",
+    }
+    params = {
+        "area": [d.qx, d.qy],
+        "r": d.r,
+        "h": d.h,
+        "eps_s": d.eps_s,
+        "i_w": d.i_w,
+        "precision": d.precision,
+        "gamma_d": d.gamma_d,
+        "gamma_h": d.gamma_h,
+        "design": d.to_dict(),
+    }
+    return Plan(
+        algorithm="omni",
+        waypoints=np.concatenate(wps),
+        scan=np.concatenate(scans),
+        number=np.concatenate(numbers),
+        polyline=np.asarray(poly, float),
+        altitude=d.h,
+        guarantee=guarantee,
+        params=params,
+    )
 
 
 def design_from_plan(plan: Plan) -> OmniDesign:
     """Rebuild the :class:`OmniDesign` of an OMNI plan (e.g. one loaded from JSON)."""
     if plan.algorithm != "omni":
-        raise ParameterError(f"Plan is a {plan.algorithm!r} plan, not an OMNI plan: plan it with `skyloc plan omni`.")
+        raise ParameterError(
+            f"Plan is a {plan.algorithm!r} plan, not an OMNI plan: plan it with `skyloc plan omni`."
+        )
     p = plan.params
     try:
-        sc = Scenario(Area(*p["area"]), Radio(r=p["r"], eps_s=p["eps_s"]),
-                      Drone(h=p["h"], gamma_d=p.get("gamma_d", 0.0), gamma_h=p.get("gamma_h", 0.0)))
+        sc = Scenario(
+            Area(*p["area"]),
+            Radio(r=p["r"], eps_s=p["eps_s"]),
+            Drone(h=p["h"], gamma_d=p.get("gamma_d", 0.0), gamma_h=p.get("gamma_h", 0.0)),
+        )
         return omni_design(sc, p["precision"], p["i_w"])
     except KeyError as exc:
-        raise ParameterError(f"OMNI plan lacks parameter {exc}; re-plan it with `skyloc plan omni`.") from None
+        raise ParameterError(
+            f"OMNI plan lacks parameter {exc}; re-plan it with `skyloc plan omni`."
+        ) from None
 
 
 # ----------------------------------------------------------------------------------------------
 # Tessellation and ranging waypoints, Secs. 4.3.2-4.3.3
 # ----------------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class RangingWaypoints:
@@ -386,13 +475,28 @@ def omni_ranging_waypoints(points, design: OmniDesign) -> RangingWaypoints:
     scan = np.stack([anchor, anchor - 1, anchor], 1)
     number = np.stack([n1, n2, n3], 1)
     xa = xs[anchor]
-    xy = np.stack([np.stack([xa, n1 * d.i_w + d.y0], 1), np.stack([xs[anchor - 1], n2 * d.i_w + d.y0], 1),
-                   np.stack([xa, n3 * d.i_w + d.y0], 1)], 1)
+    xy = np.stack(
+        [
+            np.stack([xa, n1 * d.i_w + d.y0], 1),
+            np.stack([xs[anchor - 1], n2 * d.i_w + d.y0], 1),
+            np.stack([xa, n3 * d.i_w + d.y0], 1),
+        ],
+        1,
+    )
     vertex = np.stack([xa + (n3 - n1) * d.i_w / (2.0 * SQRT3), n2 * d.i_w + d.y0], 1)
     m = d.waypoints_per_scan
-    valid = (scan.min(1) >= 0) & (scan.max(1) <= v) & (number.min(1) >= 0) & (number.max(1) <= m - 1)
-    return RangingWaypoints(scan=scan, number=number, xy=xy, vertex=vertex,
-                            case=np.where(case45, 45, 46), sigma=sigma, valid=valid)
+    valid = (
+        (scan.min(1) >= 0) & (scan.max(1) <= v) & (number.min(1) >= 0) & (number.max(1) <= m - 1)
+    )
+    return RangingWaypoints(
+        scan=scan,
+        number=number,
+        xy=xy,
+        vertex=vertex,
+        case=np.where(case45, 45, 46),
+        sigma=sigma,
+        valid=valid,
+    )
 
 
 def omni_diamond(vertex, i_w: float) -> np.ndarray:
