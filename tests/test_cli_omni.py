@@ -82,3 +82,23 @@ def test_bad_input_exits_2_with_one_line(args, needle, capsys):
     err = capsys.readouterr().err.strip()
     assert needle in err.replace("\n", " ")
     assert "Traceback" not in err
+
+
+def test_plotting_is_algorithm_agnostic(tmp_path):
+    """A plan of another algorithm (no OMNI params, no area) plots too, with nodes and estimates."""
+    import numpy as np
+
+    from skyloc.planning.plan import Plan
+    from skyloc.plotting import plot_plan, save_plan_plot
+
+    w = np.array([[0.0, 0.0], [50.0, 0.0], [50.0, 50.0], [0.0, 50.0]])
+    plan = Plan(algorithm="dir", waypoints=w, scan=np.full(4, -1), number=np.full(4, -1),
+                polyline=np.vstack([w, w[:1]]), altitude=15.0)
+    nodes = np.array([[10.0, 10.0], [20.0, 30.0]])
+    est = np.array([[10.1, 10.0], [np.nan, np.nan]])
+    path = save_plan_plot(plan, tmp_path / "dir.png", nodes=nodes, estimates=est, area=(60, 60))
+    assert path.stat().st_size > 1000
+    fig = plot_plan(plan)
+    assert fig.axes[0].get_title().startswith("DIR plan")
+    res = runner.invoke(app, ["plot", str(plan.save(tmp_path / "dir.json")), "--json"])
+    assert res.exit_code == 0, res.output
