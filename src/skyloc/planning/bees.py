@@ -37,7 +37,7 @@ __all__ = ["LocalizerGrid", "localizer_grid", "plan_localizer_bee", "precise_d_m
 
 #: beta_min used by PreciseVerifierBee when none is given (degrees). The thesis fixes eps_L = 5 eps_s
 #: but not the split of Eq. (3.9) between d_min and beta_min: see docs/decisions/ch5.md.
-DEFAULT_BETA_MIN_DEG = 30.0
+DEFAULT_BETA_MIN_DEG = 40.0
 
 
 # ============================================================================================

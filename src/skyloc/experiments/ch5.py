@@ -1,0 +1,284 @@
+"""Chapter 5 experiments: TSP backends (Fig. 5.3), the LocalizerBee path (Fig. 5.5) and the three
+bees versus the number of nodes (Fig. 5.7)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..planning.bees import (DEFAULT_BETA_MIN_DEG, localizer_grid, plan_localizer_bee,
+                             plan_precise_verifier_bee, plan_verifier_bee)
+from ..planning.tsp import EXACT_MAX_POINTS, available_tsp_methods, solve_tsp
+from ..scenario import Area, deploy_uniform
+from ..secure.verification import check_localizer_coverage, check_verification_path
+from .registry import Report, experiment
+
+__all__ = ["plot_secure_plan", "FIG57_PARAMS"]
+
+#: The thesis does not print r, h, eps_P for Fig. 5.7; these are ours (docs/decisions/ch5.md).
+FIG57_PARAMS = {"area": (1000.0, 1000.0), "r": 150.0, "h": 30.0, "eps_p": 1.0, "eps_s": 0.10,
+                "eps_l_factor": 5.0, "beta_min_deg": DEFAULT_BETA_MIN_DEG}
+
+
+def plot_secure_plan(plan, ax=None, triangles: bool = True):
+    """Draw a bee plan: path, waypoints, verifiable triangles, prior positions and tolerance circles."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Polygon
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6, 6))
+    else:
+        fig = ax.figure
+    wps = np.asarray(plan.waypoints)
+    tris = np.asarray(plan.params.get("triangles", []), int).reshape(-1, 3)
+    if triangles and len(tris):
+        for t in tris:
+            ax.add_patch(Polygon(wps[t], closed=True, fill=False, lw=0.4, ec="0.7"))
+    poly = np.asarray(plan.polyline)
+    ax.plot(poly[:, 0], poly[:, 1], "-", lw=1.0, color="tab:blue", label=f"path {plan.length / 1000:.2f} km")
+    ax.plot(wps[:, 0], wps[:, 1], "o", ms=3, color="tab:red", label=f"{len(wps)} waypoints")
+    ax.plot(poly[0, 0], poly[0, 1], "s", ms=7, color="k", label="home")
+    pri = np.asarray(plan.params.get("priors", []), float).reshape(-1, 2)
+    if len(pri):
+        ax.plot(pri[:, 0], pri[:, 1], "x", ms=4, color="tab:green", label="prior positions")
+        rt = float(plan.guarantee.get("r_tol", 0.0))
+        for q in pri:
+            ax.add_patch(Circle(q, rt, fill=False, lw=0.5, ec="tab:green"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(plan.algorithm)
+    ax.legend(loc="upper right", fontsize=7)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 5.3
+# --------------------------------------------------------------------------------------------
+
+@experiment("fig5.3", "TSP backends: tour length and CPU time on random waypoints")
+def fig5_3(ctx):
+    import pandas as pd
+
+    sizes = (8, 20) if ctx.quick else (100, 200, 300)
+    deployments = 2 if ctx.quick else 35
+    small_n = EXACT_MAX_POINTS
+    small_sets = 3 if ctx.quick else 35
+    methods = [m for m in available_tsp_methods() if m != "exact"]
+    area = Area(500.0, 500.0)
+    rows = []
+    for n in sizes:
+        for j in ctx.progress(range(deployments), total=deployments, description=f"fig5.3 n={n}"):
+            def compute(n=n, j=j):
+                pts = deploy_uniform(area, n, ctx.rng(n, j))
+                out = {}
+                for m in methods + (["exact"] if n <= EXACT_MAX_POINTS else []):
+                    t = solve_tsp(pts, home=0, method=m, seed=int(ctx.rng(n, j, 1).integers(2**31)))
+                    out[m] = [t.length, t.seconds]
+                return out
+            res = ctx.cached(f"n{n}_d{j}", compute)
+            for m, (length, sec) in res.items():
+                rows.append({"n": n, "deployment": j, "method": m, "length_m": length, "cpu_s": sec})
+    df = pd.DataFrame(rows)
+    ctx.write_table("fig5_3_tours", df)
+    # optimality gap against Held-Karp on instances small enough to solve exactly
+    gaps = []
+    for j in range(small_sets):
+        def compute_small(j=j):
+            pts = deploy_uniform(area, small_n, ctx.rng(small_n, 1000 + j))
+            opt = solve_tsp(pts, method="exact").length
+            return {m: solve_tsp(pts, method=m, seed=j).length / opt - 1.0 for m in methods}
+        g = ctx.cached(f"small_{j}", compute_small)
+        for m, v in g.items():
+            gaps.append({"set": j, "method": m, "gap": v})
+    gdf = pd.DataFrame(gaps)
+    ctx.write_table("fig5_3_gap_vs_exact", gdf)
+
+    summ = df.groupby(["n", "method"]).agg(length_m=("length_m", "mean"), cpu_s=("cpu_s", "mean")).reset_index()
+    ctx.write_table("fig5_3_summary", summ)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for m, g in summ.groupby("method"):
+        axes[0].plot(g["n"], g["length_m"] / 1000, "o-", label=m)
+        axes[1].plot(g["n"], g["cpu_s"], "o-", label=m)
+    axes[0].set_xlabel("waypoints")
+    axes[0].set_ylabel("mean tour length (km)")
+    axes[1].set_xlabel("waypoints")
+    axes[1].set_ylabel("mean CPU time (s)")
+    axes[1].set_yscale("log")
+    axes[0].legend()
+    ctx.save_figure(fig, "fig5_3")
+
+    rep = Report()
+    best = df.groupby(["n", "deployment"])["length_m"].transform("min")
+    df["excess"] = df["length_m"] / best - 1.0
+    for m in methods:
+        worst_gap = float(gdf[gdf.method == m]["gap"].max())
+        rep.add(f"{m}: worst gap to Held-Karp optimum ({small_n} points, {small_sets} sets)", "-",
+                round(100 * worst_gap, 3), unit="%", holds=(worst_gap <= 0.01) if m != "christofides" else None,
+                note="issue asks <= 1 % (Christofides is a 3/2-approximation, not expected to)")
+    if "lkh" in methods:
+        exc = float(df[df.method == "lkh"]["excess"].max())
+        rep.add("LKH (chained Lin-Kernighan) excess over the best tour found, worst case", "0 (matches Concorde)",
+                round(100 * exc, 3), unit="%", holds=exc <= 1e-9,
+                note="no Concorde here: compared with the best of all backends")
+    else:
+        rep.notes.append("elkai (LKH-3) is not installed: pip install elkai to add the Lin-Kernighan backend.")
+    fastest = summ.loc[summ.groupby("n")["cpu_s"].idxmin()]
+    rep.add("fastest backend per size", "Christofides 2", ", ".join(f"{int(r.n)}: {r.method}" for r in fastest.itertuples()),
+            holds=bool((fastest.method == "christofides").all()))
+    for r in summ.itertuples():
+        rep.add(f"mean length n={r.n} {r.method}", None, round(r.length_m, 1), unit="m")
+    rep.notes.append("Integer backends (OR-Tools, LKH) see distances in millimetres; every reported length is "
+                     "re-measured in floating point. OR-Tools runs greedy descent (deterministic) unless a time "
+                     "limit is given.")
+    return rep
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 5.5
+# --------------------------------------------------------------------------------------------
+
+@experiment("fig5.5", "Example LocalizerBee path (Q = 500 x 500, r = 100, h = 30)")
+def fig5_5(ctx):
+    area, r, h = Area(500.0, 500.0), 100.0, 30.0
+    tsp = "lkh" if "lkh" in available_tsp_methods() else "two-opt"
+    t0 = time.perf_counter()
+    plan = plan_localizer_bee(area, r, h, tsp=tsp, seed=ctx.seed)
+    seconds = time.perf_counter() - t0
+    grid = localizer_grid(area, r, h)
+    cov = check_localizer_coverage(plan.waypoints, area.qx, area.qy, r, h, samples=21 if ctx.quick else 101)
+    plan.save(ctx.outdir / "fig5_5_plan.json")
+    ctx.files.append("fig5_5_plan.json")
+    ctx.save_figure(plot_secure_plan(plan), "fig5_5")
+    ctx.write_table("fig5_5_waypoints", {"x": plan.waypoints[:, 0], "y": plan.waypoints[:, 1]})
+    rep = Report()
+    rep.add("T_x", 83.33, round(grid.t_x, 2), unit="m", holds=abs(grid.t_x - 83.33) < 0.01)
+    rep.add("T_y", 83.33, round(grid.t_y, 2), unit="m", holds=abs(grid.t_y - 83.33) < 0.01)
+    rep.add("triangle rows ceil(Q_y/T_y,max)", None, grid.n_y)
+    rep.add("whole triangles per row 2 ceil(Q_x/L_max) - 1", None, 2 * grid.n_x - 1)
+    rep.add("waypoints", None, plan.n_waypoints)
+    rep.add("path length", None, round(plan.length, 1), unit="m", note=f"TSP backend {tsp}")
+    rep.add("planning time", None, round(seconds, 3), unit="s")
+    rep.add("every point of Q in a verifiable triangle (independent check)", True, cov["ok"], holds=cov["ok"])
+    return rep
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 5.7
+# --------------------------------------------------------------------------------------------
+
+@experiment("fig5.7", "LocalizerBee, VerifierBee and PreciseVerifierBee versus the number of nodes")
+def fig5_7(ctx):
+    import pandas as pd
+
+    P = FIG57_PARAMS
+    area = Area(*P["area"])
+    r, h, eps_p, eps_s = P["r"], P["h"], P["eps_p"], P["eps_s"]
+    eps_l = P["eps_l_factor"] * eps_s
+    bmin = math.radians(P["beta_min_deg"])
+    sizes = (4, 8) if ctx.quick else (10, 25, 50, 75, 100, 150, 200)
+    sets = 2 if ctx.quick else 35
+    lb_area = Area(300.0, 300.0) if ctx.quick else area
+    if ctx.quick:
+        area = lb_area
+    t0 = time.process_time()
+    lb = plan_localizer_bee(lb_area, r, h, tsp="two-opt", seed=ctx.seed)
+    lb_seconds = time.process_time() - t0
+    lb_cov = check_localizer_coverage(lb.waypoints, lb_area.qx, lb_area.qy, r, h, samples=21 if ctx.quick else 41)
+    rows = []
+    for n in sizes:
+        for j in ctx.progress(range(sets), total=sets, description=f"fig5.7 n={n}"):
+            def compute(n=n, j=j):
+                pri = deploy_uniform(area, n, ctx.rng(n, j))
+                out = {}
+                for name, fn, kw in (("verifier-bee", plan_verifier_bee, {}),
+                                     ("precise-verifier-bee", plan_precise_verifier_bee,
+                                      {"eps_s": eps_s, "eps_l": eps_l, "beta_min": bmin})):
+                    c0 = time.process_time()
+                    pl = fn(pri, r, h, eps_p, seed=j, **kw)
+                    sec = time.process_time() - c0
+                    g = pl.guarantee
+                    chk = check_verification_path(pl.waypoints, pri, r, h, g["r_tol"], g.get("d_min", 0.0),
+                                                  math.radians(g.get("beta_min_deg", 0.0)))
+                    out[name] = [pl.length, sec, pl.n_waypoints, bool(chk["ok"])]
+                return out
+            res = ctx.cached(f"n{n}_s{j}", compute)
+            for name, (length, sec, nw, ok) in res.items():
+                rows.append({"n": n, "set": j, "planner": name, "length_m": length, "cpu_s": sec,
+                             "waypoints": nw, "constraints_ok": ok})
+            rows.append({"n": n, "set": j, "planner": "localizer-bee", "length_m": lb.length, "cpu_s": lb_seconds,
+                         "waypoints": lb.n_waypoints, "constraints_ok": lb_cov["ok"]})
+    df = pd.DataFrame(rows)
+    ctx.write_table("fig5_7_runs", df)
+    summ = df.groupby(["n", "planner"]).agg(length_m=("length_m", "mean"), length_max=("length_m", "max"),
+                                            cpu_s=("cpu_s", "mean"), waypoints=("waypoints", "mean"),
+                                            constraints_ok=("constraints_ok", "all")).reset_index()
+    ctx.write_table("fig5_7_summary", summ)
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for name, g in summ.groupby("planner"):
+        axes[0].plot(g["n"], g["length_m"] / 1000, "o-", label=name)
+        axes[1].plot(g["n"], g["cpu_s"], "o-", label=name)
+    axes[0].set_xlabel("nodes")
+    axes[0].set_ylabel("mean path length (km)")
+    axes[1].set_xlabel("nodes")
+    axes[1].set_ylabel("mean processing time (s)")
+    axes[0].legend(fontsize=8)
+    ctx.save_figure(fig, "fig5_7")
+
+    rep = Report()
+    rep.notes.append(f"Parameters (not printed in the thesis, ours): Q = {area.qx:g} x {area.qy:g} m, r = {r:g} m, "
+                     f"h = {h:g} m, eps_P = r_tol = {eps_p:g} m, eps_s = {eps_s:g} m, eps_L = {eps_l:g} m, "
+                     f"beta_min = {P['beta_min_deg']:g} deg (d_min from Eq. 3.9), {sets} prior-position sets, "
+                     "TSP backend two-opt. CPU time is process time of one core.")
+    all_ok = bool(df["constraints_ok"].all())
+    rep.add("every path satisfies its constraints (independent checker, all sets)", True, all_ok, holds=all_ok)
+    piv = df.pivot_table(index=["n", "set"], columns="planner", values="length_m")
+    vb_short = bool(((piv["verifier-bee"] <= piv["precise-verifier-bee"] + 1e-6)
+                     & (piv["verifier-bee"] <= piv["localizer-bee"] + 1e-6)).all())
+    rep.add("VerifierBee always shortest", True, vb_short, holds=vb_short)
+    mean = summ.pivot(index="n", columns="planner", values="length_m")
+    over = [int(n) for n in mean.index if mean.loc[n, "precise-verifier-bee"] > mean.loc[n, "localizer-bee"]]
+    rep.add("smallest n where PreciseVerifierBee (mean) is longer than LocalizerBee", "about 100",
+            over[0] if over else f"none up to {max(sizes)}", holds=None,
+            note=f"LocalizerBee: {lb.length:.0f} m on this area")
+    for name in ("verifier-bee", "precise-verifier-bee"):
+        y = mean[name].to_numpy()
+        x = np.log(mean.index.to_numpy(float))
+        if len(x) >= 3:
+            A = np.vstack([np.ones_like(x), x]).T
+            coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+            pred = A @ coef
+            r2 = 1 - np.sum((y - pred) ** 2) / max(np.sum((y - y.mean()) ** 2), 1e-12)
+            rep.add(f"{name}: fit length = a + b ln n, R^2", "grows logarithmically", round(float(r2), 4),
+                    holds=bool(r2 >= 0.95), note=f"a = {coef[0]:.0f} m, b = {coef[1]:.0f} m")
+    if 100 in sizes:
+        pv = df[(df.n == 100) & (df.planner == "precise-verifier-bee")]
+        vb = df[(df.n == 100) & (df.planner == "verifier-bee")]
+        rep.add("PreciseVerifierBee max length at 100 nodes", 8400, round(float(pv.length_m.max()), 0), unit="m",
+                holds=bool(pv.length_m.max() <= 8400))
+        rep.add("PreciseVerifierBee mean time at 100 nodes", 40, round(float(pv.cpu_s.mean()), 2), unit="s",
+                holds=bool(pv.cpu_s.mean() <= 4.0), note="issue target <= 4 s")
+        rep.add("VerifierBee mean time at 100 nodes", None, round(float(vb.cpu_s.mean()), 2), unit="s",
+                holds=bool(vb.cpu_s.mean() <= 4.0), note="issue target <= 4 s")
+        rep.add("VerifierBee slower than PreciseVerifierBee at 100 nodes", True,
+                bool(vb.cpu_s.mean() > pv.cpu_s.mean()), holds=None)
+    rep.add("LocalizerBee planning time", "negligible", round(lb_seconds, 3), unit="s")
+    for rr in summ.itertuples():
+        rep.add(f"mean length n={rr.n} {rr.planner}", None, round(rr.length_m, 0), unit="m")
+    return rep
