@@ -217,7 +217,7 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
     m = len(W)
     key = int(seed)
     drone, radio = scenario.drone, scenario.radio
-    reach_ = flight_reach(scenario)
+    reach_ = flight_reach(scenario) + 1e-9  # a superset; in_range decides
     slot_wp = np.full((n, N_ORIENTATIONS), _BIG, np.int64)
     slot_dist = np.full((n, N_ORIENTATIONS), np.nan)
     done_at = np.full(n, -1, np.int64)
@@ -226,29 +226,29 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
     fill_tmp = np.full((n, N_ORIENTATIONS), _BIG, np.int64)
     measurements = 0
     active = np.arange(n)
-    tree = cKDTree(p) if n else None
-    tree_size = n
-    local = None  # tree row -> node index, once the tree holds only the nodes still listening
+    # Candidate pairs per chunk: only nodes still listening, within the chunk's x-window (the
+    # scans are vertical), paired with a k-d tree; then sorted in flight order (waypoint, node).
+    order = np.argsort(p[:, 0], kind="stable")
+    px = p[order, 0]
     chunks = 0
     for a in range(0, m, chunk_waypoints):
         if active.size == 0:
             break
         chunks += 1
-        if active.size < tree_size // 2:  # rebuild the tree over the nodes still listening
-            tree = cKDTree(p[active])
-            tree_size = active.size
-            local = active
         block = W[a:a + chunk_waypoints]
-        hits = tree.query_ball_point(block, r=reach_)
-        counts = np.fromiter((len(h) for h in hits), np.int64, len(hits))
-        if counts.sum() == 0:
+        lo = np.searchsorted(px, block[:, 0].min() - reach_, "left")
+        hi = np.searchsorted(px, block[:, 0].max() + reach_, "right")
+        cand = order[lo:hi]
+        cand = cand[done_at[cand] < 0]
+        if cand.size == 0:
             continue
-        wi = np.repeat(np.arange(a, a + len(block)), counts)
-        ni = np.concatenate([np.sort(np.asarray(h, np.int64)) for h in hits if h])
-        if local is not None:
-            ni = local[ni]
-        keep = done_at[ni] < 0
-        wi, ni = wi[keep], ni[keep]
+        sdm = cKDTree(block).sparse_distance_matrix(cKDTree(p[cand]), reach_, output_type="ndarray")
+        if sdm.size == 0:
+            continue
+        ni = cand[sdm["j"]]
+        o = np.lexsort((ni, sdm["i"]))
+        wi = a + sdm["i"][o].astype(np.int64)
+        ni = ni[o]
         # Sector of each pair (nominal waypoint: DIR assumes gamma_d = gamma_h = 0, Sec. 7.2).
         d = sector_index(W[wi], p[ni], theta)
         keep = d >= 0
@@ -316,7 +316,7 @@ def simulate_dir_reference(plan: Plan, nodes, scenario: Scenario, seed: int) -> 
     W = np.asarray(plan.waypoints, float)
     key = int(seed)
     drone, radio = scenario.drone, scenario.radio
-    reach_ = flight_reach(scenario)
+    reach_ = flight_reach(scenario) + 1e-9  # a superset; in_range decides
     R = [[None] * N_ORIENTATIONS for _ in range(n)]  # the register: (waypoint, distance) per slot
     types_seen = [set() for _ in range(n)]
     done_at = np.full(n, -1, np.int64)
