@@ -131,3 +131,15 @@ def test_design_fields_sec_4_3_1():
     assert d.scan_length == 2 * 2 * math.ceil((500 + 2 * d.f_y) / 4)
     assert d.inter_scan >= d.d_min / 2  # the assumption behind Eq. (4.2)
     assert d.beta_min == pytest.approx(float(omni_beta_min(d.d_min, 2)))
+
+
+def test_design_with_position_errors():
+    """Extension: gamma_d, gamma_h enter through Eq. (3.7) and a worst-case d_max (docs/decisions/ch4.md)."""
+    sc0 = Scenario(Area(500, 500), Radio(150, 0.1), Drone(15))
+    sc = Scenario(Area(500, 500), Radio(150, 0.1), Drone(15, gamma_d=0.3, gamma_h=0.2))
+    d0, d = omni_design(sc0, 1.0, 2), omni_design(sc, 1.0, 2)
+    assert d.d_max == pytest.approx(math.sqrt(150**2 - 15.2**2) - 0.3)
+    assert d.d_min > d0.d_min
+    assert omni_precision(d.d_min, 15, 2, 0.1, 0.3, 0.2) == pytest.approx(1.0)
+    with pytest.raises(InfeasibleError, match="0.8"):
+        omni_design(sc, 0.8, 2)  # below 2 (eps_s + gamma_d)

@@ -83,13 +83,25 @@ def omni_precision(d_min, h, i_w, eps_s=0.10, gamma_d=0.0, gamma_h=0.0):
     return float(out) if np.ndim(out) == 0 else out
 
 
-def omni_d_max(r: float, h: float) -> float:
-    """Largest measurable ground distance d_max = sqrt(r^2 - h^2), Eq. (4.1)."""
-    if h >= r:
+def omni_d_max(r: float, h: float, gamma_d: float = 0.0, gamma_h: float = 0.0) -> float:
+    """Largest measurable ground distance d_max = sqrt(r^2 - h^2), Eq. (4.1).
+
+    With drone position errors (an extension; ch. 4 assumes gamma = 0) the worst case is used,
+    sqrt(r^2 - (h + gamma_h)^2) - gamma_d, so a nominal waypoint within d_max of a node is in
+    range of it whatever the actual drone position.
+    """
+    hh = h + gamma_h
+    if hh >= r:
         raise InfeasibleError(
-            f"Altitude h = {h:g} m is not below the range r = {r:g} m: fly lower than r."
+            f"Altitude h = {h:g} m (+ gamma_h = {gamma_h:g} m) is not below the range r = {r:g} m: "
+            "fly lower than r."
         )
-    return math.sqrt(r * r - h * h)
+    out = math.sqrt(r * r - hh * hh) - gamma_d
+    if out <= 0:
+        raise InfeasibleError(
+            f"gamma_d = {gamma_d:g} m exceeds the ground reach {out + gamma_d:.2f} m: fly lower."
+        )
+    return out
 
 
 def omni_d_min(
@@ -157,13 +169,13 @@ def _largest_h(
     """Largest altitude h with d_min(h) < sqrt(r^2 - h^2)/2 - I_w (Eq. 4.2), or None if none."""
 
     def g(h: float) -> float:
-        return omni_d_min(precision, h, i_w, eps_s, gamma_d, gamma_h) - (
-            math.sqrt(r * r - h * h) / 2.0 - i_w
-        )
+        d_max = math.sqrt(max(r * r - (h + gamma_h) ** 2, 0.0)) - gamma_d
+        return omni_d_min(precision, h, i_w, eps_s, gamma_d, gamma_h) - (d_max / 2.0 - i_w)
 
-    if g(0.0) >= 0:
+    top = (r - gamma_h) * (1 - 1e-12)
+    if top <= 0 or g(0.0) >= 0:
         return None
-    return float(brentq(g, 0.0, r * (1 - 1e-12), xtol=1e-9))
+    return float(brentq(g, 0.0, top, xtol=1e-9))
 
 
 @dataclass(frozen=True)
@@ -275,7 +287,7 @@ def omni_design(scenario: Scenario, precision: float, i_w: float) -> OmniDesign:
     i_w = check_positive("i_w", i_w, where)
     h, r, eps_s = scenario.drone.h, scenario.radio.r, scenario.radio.eps_s
     gd, gh = scenario.drone.gamma_d, scenario.drone.gamma_h
-    d_max = omni_d_max(r, h)
+    d_max = omni_d_max(r, h, gd, gh)
     d_min = omni_d_min(precision, h, i_w, eps_s, gd, gh)
     if not d_min < d_max / 2.0 - i_w:
         hints = []
