@@ -179,6 +179,11 @@ def dir_design(scenario: Scenario, precision: float, i_w: float) -> DirDesign:
         (Sec. 7.3.1), with the largest I_w and the highest altitude that would work; or an area
         too short for the up/dw beams to reach nodes near both horizontal borders (Theorem 6
         needs Q_y >= sqrt(3) times the largest sum of the distances to the scans measuring a node).
+
+    Notes
+    -----
+    Sec. 7.2 assumes gamma_d = gamma_h = 0: Eq. (7.2) accounts for eps_s only, so the drone's
+    position errors of ``scenario`` are ignored by the design (they still act in simulations).
     """
     where = "dir_design"
     precision = check_positive("precision", precision, where)
@@ -186,9 +191,6 @@ def dir_design(scenario: Scenario, precision: float, i_w: float) -> DirDesign:
     h, r, eps_s = scenario.drone.h, scenario.radio.r, scenario.radio.eps_s
     if eps_s <= 0:
         raise ParameterError(f"The 'eps_s' parameter of {where} must be > 0. Got {eps_s!r} instead.")
-    if scenario.drone.gamma_d > 0 or scenario.drone.gamma_h > 0:
-        # Sec. 7.2 assumes gamma_d = gamma_h = 0; Eq. (7.2) accounts for eps_s only.
-        pass
     d_min = dir_d_min(precision, h, i_w, eps_s)
     d_max = scenario.d_max
     stripe = _stripe_max(d_max, d_min, i_w)
