@@ -36,6 +36,11 @@ def test_demo_writes_png(tmp_path):
     assert res.exit_code == 0, res.stdout
     d = json.loads(res.stdout)
     assert d["error_model"] and (tmp_path / "error_model.png").is_file()
+    # The mission part: OMNI and DIR on the same deployment, both within the promised precision.
+    assert d["omni"]["within_precision"] and d["dir"]["within_precision"]
+    assert d["dir"]["path_length_m"] < d["omni"]["path_length_m"]
+    assert d["dir"]["trilaterations_per_node"] == 1.0
+    assert (tmp_path / "missions.png").is_file()
 
 
 def test_precision_command_json_and_bad_input():

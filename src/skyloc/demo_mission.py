@@ -1,0 +1,61 @@
+"""Mission part of the demo: OMNI and DIR planned for the same requirement, flown on the same deployment."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .mission.campaign import campaign_deployment, campaign_noise_key  # noqa: E402
+from .mission.dir import simulate_dir  # noqa: E402
+from .mission.omni import simulate_omni  # noqa: E402
+from .planning.dir import plan_dir  # noqa: E402
+from .planning.omni import plan_omni  # noqa: E402
+from .plotting import plot_mission  # noqa: E402
+from .scenario import Area, Drone, Radio, Scenario  # noqa: E402
+
+__all__ = ["mission_demo"]
+
+
+def mission_demo(out: Path, c: dict) -> tuple[list, dict, list[str]]:
+    """Plan OMNI and DIR for ``c['precision']`` and fly both over one deployment of ``c['nodes']`` sensors."""
+    scenario = Scenario(Area.parse(c["area"]), Radio(r=c["r"], eps_s=c["eps_s"]), Drone(h=c["h"]))
+    nodes = campaign_deployment(scenario, c["nodes"], c["seed"], 0)
+    key = campaign_noise_key(c["seed"], 0)
+    js = {}
+    labels = [("d_min (m)", "d_min"), ("path length (km)", "path_km"), ("waypoints", "waypoints"),
+              ("measurements", "measurements"), ("trilaterations per node", "trilaterations_per_node"),
+              ("localized fraction", "localized_fraction"), ("mean error (m)", "mean_error"),
+              ("worst error (m)", "worst_error"), ("worst <= precision", "within_precision")]
+    fig, axes = plt.subplots(1, 2, figsize=(14, 6.5))
+    for ax, (name, planner, simulate) in zip(axes, (("omni", plan_omni, simulate_omni), ("dir", plan_dir, simulate_dir))):
+        plan = planner(scenario, c["precision"], c["i_w"])
+        res = simulate(plan, nodes, scenario, key)
+        worst = res.worst_error
+        errs = res.errors[res.localized]
+        entry = {"d_min": float(plan.guarantee["d_min"]), "path_length_m": plan.length,
+                 "waypoints": plan.n_waypoints, "measurements": int(res.measurements),
+                 "trilaterations_per_node": float(np.mean(res.trilaterations)),
+                 "localized_fraction": res.localized_fraction, "worst_error": worst,
+                 "mean_error": float(errs.mean()) if errs.size else float("nan"),
+                 "within_precision": bool(worst <= c["precision"])}
+        js[name] = entry
+        entry_view = dict(entry, path_km=plan.length / 1000)
+        js[name] = entry
+        js.setdefault("_view", {})[name] = entry_view
+        plot_mission(plan, res, ax=ax, title=f"{name.upper()}: {plan.length / 1000:.2f} km, worst error {worst:.3f} m")
+    png = out / "missions.png"
+    fig.savefig(png, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    title = (f"OMNI vs DIR on {c['area']} m, h = {c['h']:g} m, r = {c['r']:g} m, required precision "
+             f"{c['precision']} m, I_w = {c['i_w']:g} m, {c['nodes']} sensors (seed {c['seed']})")
+    view = js.pop("_view")
+    rows = [(label, *(("yes" if view[a][k] else "NO") if isinstance(view[a][k], bool) else view[a][k]
+                      for a in ("omni", "dir"))) for label, k in labels]
+    table = (title, ["", "OMNI", "DIR"], rows)
+    js["mission"] = {"precision": c["precision"], "i_w": c["i_w"], "nodes": c["nodes"], "seed": c["seed"]}
+    return [table], js, [f"mission plot: {png}"]
