@@ -102,6 +102,30 @@ def _linear_guess(a, d, w, mean):
     return np.stack([x, y], 1)
 
 
+def _classify_and_start(a, d, w, x0):
+    """Status per node (TOO_FEW, COLLINEAR unless side-hinted, else OK) and its starting point.
+
+    Starting point: the side hint ``x0`` for hinted collinear nodes, the linear guess otherwise
+    (NaN for nodes that will not be solved). Shared by the batched solver and its reference.
+    """
+    n = a.shape[0]
+    status = np.zeros(n, np.int8)
+    collinear, mean = _scatter_collinear(a, w)
+    hinted = np.zeros(n, bool)
+    if x0 is not None:
+        x0 = np.asarray(x0, float).reshape(n, 2)
+        hinted = collinear & np.isfinite(x0).all(1)
+    status[collinear & ~hinted] = COLLINEAR
+    status[w.sum(1) < 3] = TOO_FEW
+    active = status == OK
+    x = np.full((n, 2), np.nan)
+    lin = active & ~hinted
+    x[lin] = _linear_guess(a[lin], d[lin], w[lin], mean[lin])
+    if hinted.any():
+        x[active & hinted] = x0[active & hinted]
+    return status, x
+
+
 def _cost(x, a, d, w):
     diff = x[:, None, :] - a
     dist = np.hypot(diff[..., 0], diff[..., 1])
@@ -130,21 +154,8 @@ def trilaterate(anchors, ranges, mask=None, x0=None, max_iter: int = 100,
     """
     a, d, w = _prepare(anchors, ranges, mask)
     n = a.shape[0]
-    status = np.zeros(n, np.int8)
-    few = w.sum(1) < 3
-    collinear, mean = _scatter_collinear(a, w)
-    hinted = np.zeros(n, bool)
-    if x0 is not None:
-        x0 = np.asarray(x0, float).reshape(n, 2)
-        hinted = collinear & np.isfinite(x0).all(1)
-    status[collinear & ~hinted] = COLLINEAR
-    status[few] = TOO_FEW
+    status, x = _classify_and_start(a, d, w, x0)
     active = status == OK
-    x = np.full((n, 2), np.nan)
-    lin = active & ~hinted
-    x[lin] = _linear_guess(a[lin], d[lin], w[lin], mean[lin])
-    if hinted.any():
-        x[active & hinted] = x0[active & hinted]
     scale = np.maximum(np.abs(a).max(axis=(1, 2)), 1.0)
     lam = np.full(n, 1e-3)
     iters = np.zeros(n, np.int32)
@@ -192,14 +203,7 @@ def trilaterate_reference(anchors, ranges, mask=None, x0=None) -> TrilaterationR
 
     a, d, w = _prepare(anchors, ranges, mask)
     n = a.shape[0]
-    status = np.zeros(n, np.int8)
-    collinear, mean = _scatter_collinear(a, w)
-    hinted = np.zeros(n, bool)
-    if x0 is not None:
-        x0 = np.asarray(x0, float).reshape(n, 2)
-        hinted = collinear & np.isfinite(x0).all(1)
-    status[collinear & ~hinted] = COLLINEAR
-    status[w.sum(1) < 3] = TOO_FEW
+    status, starts = _classify_and_start(a, d, w, x0)
     pos = np.full((n, 2), np.nan)
     resid = np.full(n, np.nan)
     iters = np.zeros(n, np.int32)
@@ -208,8 +212,7 @@ def trilaterate_reference(anchors, ranges, mask=None, x0=None) -> TrilaterationR
             continue
         sel = w[i] > 0
         ai, di = a[i][sel], d[i][sel]
-        start = x0[i] if hinted[i] else _linear_guess(a[i:i + 1], d[i:i + 1], w[i:i + 1], mean[i:i + 1])[0]
-        sol = least_squares(lambda p: np.hypot(*(p - ai).T) - di, start, method="lm", xtol=1e-14, ftol=1e-14)
+        sol = least_squares(lambda p: np.hypot(*(p - ai).T) - di, starts[i], method="lm", xtol=1e-14, ftol=1e-14)
         pos[i] = sol.x
         resid[i] = np.sqrt(np.mean(sol.fun ** 2))
         iters[i] = sol.nfev
