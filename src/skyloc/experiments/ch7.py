@@ -295,25 +295,33 @@ def fig7_14(ctx) -> Report:
     axes[0].legend(fontsize=7)
     ctx.save_figure(fig, "fig7.14")
 
-    om = df[df.algorithm == "omni"].groupby("p_hat_mult")
-    agg = om.agg(eps_L_bar=("eps_L_bar", "mean"), max_eps=("max_eps_L_M", "max"),
-                 loc=("localized_fraction", "mean"),
-                 bound=("max_bound", "max") if "max_bound" in df else ("eps_L_bar", "max"))
-    for k, r in agg.iterrows():
-        rep.add(f"OMNI eps_L_bar at P^_err = {k} I_w", "blows up at 3 I_w" if k == 3 else "",
-                round(float(r.eps_L_bar), 4), "m",
-                note=f"max eps_L(M) {r.max_eps:.3f} m, localized {100 * r['loc']:.1f} %, "
-                     f"max Eq. (3.9) bound of the geometry used {r.bound:.3g} m")
-    base, worst = agg.loc[0], agg.loc[3]
-    blow = bool(worst.eps_L_bar > 0.3)
-    rep.add("OMNI eps_L_bar at 3 I_w exceeds eps_L = 0.3", "yes", f"{worst.eps_L_bar:.4f} m", "m", holds=blow,
-            note=f"x{worst.eps_L_bar / base.eps_L_bar:.2f} of P^_err = 0")
-    if "max_bound" in df:
-        lost = bool(worst.bound > 0.3)
-        rep.add("OMNI guarantee lost at 3 I_w (Eq. 3.9 bound of the triple used > eps_L)", "yes",
-                f"{worst.bound:.3g} m (0: {base.bound:.3g} m)", holds=lost)
-    rep.add("OMNI nodes localized at 3 I_w", "—", f"{100 * worst['loc']:.1f} %",
-            note=f"{100 * base['loc']:.1f} % at P^_err = 0")
+    om = df[df.algorithm == "omni"]
+    has_bound = "bound_over_precision" in om
+    blow_all, lost_all = True, True
+    for iw in iws:
+        g = om[om.i_w == iw].groupby("p_hat_mult").agg(
+            eps=("eps_L_bar", "mean"), mx=("max_eps_L_M", "max"), loc=("localized_fraction", "mean"),
+            **({"over": ("bound_over_precision", "mean"), "beta": ("min_beta_deg", "min")} if has_bound else {}))
+        if not {0, 3} <= set(g.index):
+            continue
+        seq = " / ".join(f"{v:.4f}" for v in g.eps)
+        rep.add(f"OMNI eps_L_bar, I_w={iw:g}, P^_err = 0/1/2/3 I_w", "blows up at 3 I_w", seq, "m",
+                holds=bool(g.eps.loc[3] > 0.3),
+                note=f"max eps_L(M) {' / '.join(f'{v:.3f}' for v in g.mx)} m")
+        blow_all &= bool(g.eps.loc[3] > 0.3)
+        rep.add(f"OMNI nodes localized, I_w={iw:g}, P^_err = 0/1/2/3 I_w", "",
+                " / ".join(f"{100 * v:.1f}" for v in g["loc"]), "%")
+        if has_bound:
+            lost = bool(g.over.loc[3] > g.over.loc[0])
+            lost_all &= lost
+            rep.add(f"OMNI nodes whose triple's Eq. (3.9) bound > eps_L, I_w={iw:g}, P^_err = 0/1/2/3 I_w",
+                    "guarantee lost", " / ".join(f"{100 * v:.1f}" for v in g.over), "%", holds=lost,
+                    note=f"smallest beta_min {' / '.join(f'{v:.2f}' for v in g.beta)} deg")
+    rep.add("OMNI realized error blows up at 3 I_w (eps_L_bar > eps_L)", "yes", "yes" if blow_all else "no",
+            holds=blow_all)
+    if has_bound:
+        rep.add("OMNI a-priori guarantee lost as P^_err grows (more nodes with bound > eps_L at 3 I_w)", "yes",
+                "yes" if lost_all else "no", holds=lost_all)
     ds = df[(df.algorithm == "dir") & (df.p_hat_mult == 0)]
     ok = bool((ds.max_eps_L_M <= 0.3).all() and (ds.localized_fraction == 1).all())
     rep.add("DIR unaffected (no first estimate): every mission <= 0.3, all localized", "yes",
@@ -322,7 +330,8 @@ def fig7_14(ctx) -> Report:
         "OMNI's simulator keeps only distances >= d_min at the three ranging waypoints of the (possibly wrong) "
         "diamond; a node whose wrong triple fails that is reported not localized instead of being trilaterated "
         "with a poor measurement. The effect of a wrong diamond therefore shows as lost nodes and a lost a-priori "
-        "bound (beta_min near 0) more than as a large realized error with eps_s = 0.10 m uniform noise.")
+        "bound (beta_min near 0) more than as a large realized error: with |e_s| <= 0.10 m uniform the realized "
+        "error of a bad triple rarely reaches its worst case. See docs/decisions/ch7.md.")
     return rep
 
 
