@@ -253,7 +253,7 @@ def fig7_13(ctx) -> Report:
     if {"omni", "dir"} <= set(piv.columns):
         frac = float((piv.omni < piv.dir).mean())
         rep.add("OMNI slightly more precise than DIR", "yes", f"in {100 * frac:.0f} % of configurations",
-                holds=None, note=f"mean eps_L_bar OMNI {piv.omni.mean():.4f}, DIR {piv.dir.mean():.4f} m")
+                holds=bool(frac >= 0.5), note=f"mean eps_L_bar OMNI {piv.omni.mean():.4f}, DIR {piv.dir.mean():.4f} m")
         tri = df.groupby("algorithm").trilaterations_per_node.mean()
         rep.add("trilaterations per node (OMNI / DIR)", "2 / 1", f"{tri.get('omni', float('nan')):.2f} / "
                 f"{tri.get('dir', float('nan')):.2f}", holds=bool(tri.get("dir") == 1.0))
