@@ -95,7 +95,10 @@ def test_theorem_7_beta_min_bound(h, iw, e):
     bound = math.pi / 3 - 2 * theta
     assert math.isclose(plan.guarantee["beta_min"], bound)
     rng = np.random.default_rng(11)
-    pts = _points(rng, 500, 500, n=1500)
+    dm = plan.guarantee["d_min"]
+    corner = rng.random((300, 2)) * [dm / 2, math.sqrt(3) * dm / 2]  # Case 1 regions (Fig. 7.7)
+    pts = np.concatenate([_points(rng, 500, 500, n=1500), corner, 500 - corner,
+                          np.column_stack([corner[:, 0], 500 - corner[:, 1]])])
     pi, wi, slot = dir_coverage_pairs(plan, pts)
     W = plan.waypoints
     worst = np.inf
