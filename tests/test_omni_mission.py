@@ -102,3 +102,28 @@ def test_measurements_stop_once_localized():
     in_range = np.hypot(w[:, None, 0] - nodes[None, :, 0], w[:, None, 1] - nodes[None, :, 1]) ** 2 + 15**2 <= 150**2
     assert 0 < r.measurements < in_range.sum()
     assert REASON_NOT_FLOWN not in set(r.reason)
+
+
+def test_alias_retry_fast_equals_reference_and_recovers_nodes():
+    """Narrow areas make the thesis's rough triple nearly collinear: P^ is sometimes P's mirror.
+
+    With ``alias_retry`` the drone tries the mirror's ranging waypoints once (docs/decisions/ch4.md).
+    """
+    sc = Scenario(Area(20, 300), Radio(150, 0.1), Drone(15))
+    plan = plan_omni(sc, 0.3, 2)
+    nodes = deploy_uniform(sc.area, 80, seed=1)
+    plain = simulate_omni(plan, nodes, sc, seed=5)
+    assert plain.localized_fraction < 1.0  # the failure mode exists ...
+    a = simulate_omni(plan, nodes, sc, seed=5, alias_retry=True)
+    b = simulate_omni_reference(plan, nodes, sc, seed=5, alias_retry=True)
+    assert a.localized_fraction == 1.0  # ... and the retry recovers those nodes
+    assert a.worst_error <= 0.3
+    np.testing.assert_array_equal(a.reason, b.reason)
+    np.testing.assert_array_equal(a.waypoints_used, b.waypoints_used)
+    np.testing.assert_array_equal(a.extra["alias_retry"], b.extra["alias_retry"])
+    np.testing.assert_array_equal(a.trilaterations, b.trilaterations)
+    assert a.measurements == b.measurements > plain.measurements
+    np.testing.assert_allclose(a.estimates, b.estimates, atol=1e-6)
+    # nodes that did not need the retry are untouched
+    same = ~a.extra["alias_retry"]
+    np.testing.assert_array_equal(a.estimates[same], plain.estimates[same])

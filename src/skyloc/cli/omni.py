@@ -35,6 +35,14 @@ from .output import emit_json, err_console, print_table, progress
 
 __all__ = ["register", "plan_summary"]
 
+AliasRetryOpt = Annotated[
+    bool,
+    typer.Option(
+        "--alias-retry/--no-alias-retry",
+        help="If a node's ranging waypoints fail, retry once with those of the mirror of its rough "
+        "estimate (not in the thesis; docs/decisions/ch4.md).",
+    ),
+]
 PHatErrOpt = Annotated[
     float,
     typer.Option(
@@ -129,6 +137,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         cell: CellOpt = 5.0,
         nodes_file: NodesFileOpt = None,
         p_hat_err: PHatErrOpt = 0.0,
+        alias_retry: AliasRetryOpt = False,
         json_: JsonOpt = False,
         out: OutOpt = None,
         plot: PlotOpt = None,
@@ -149,7 +158,14 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             pts = load_deployment_csv(nodes_file)
             it = prog(range(missions), total=missions, description="omni missions")
             results = [
-                simulate_omni(plan, pts, sc, campaign_noise_key(seed, i), p_hat_err=p_hat_err)
+                simulate_omni(
+                    plan,
+                    pts,
+                    sc,
+                    campaign_noise_key(seed, i),
+                    p_hat_err=p_hat_err,
+                    alias_retry=alias_retry,
+                )
                 for i in it
             ]
         else:
@@ -165,12 +181,14 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
                 cell=cell,
                 progress=prog,
                 p_hat_err=p_hat_err,
+                alias_retry=alias_retry,
             )
         s = summarize_missions(results, precision)
         s["plan"] = plan_summary(plan)
         s["nodes_per_mission"] = int(len(results[0].nodes))
         s["seed"] = seed
         s["p_hat_err"] = p_hat_err
+        s["alias_retry"] = alias_retry
         reasons = {}
         from ..mission.result import NOT_LOCALIZED_REASONS
 

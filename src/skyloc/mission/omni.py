@@ -112,6 +112,7 @@ def simulate_omni(
     scenario: Scenario,
     seed: int,
     p_hat_err: float = 0.0,
+    alias_retry: bool = False,
     chunk_pairs: int = 1_000_000,
 ) -> MissionResult:
     """Simulate one OMNI mission over ``nodes`` (n, 2); vectorized over nodes.
@@ -123,6 +124,10 @@ def simulate_omni(
     scenario : the world the drone flies in (radio and drone errors used for the measurements).
     seed : integer key of the measurement noise (pair (waypoint i, node j) always gets the same noise).
     p_hat_err : extra error injected in each rough estimate, uniform in [-p_hat_err, p_hat_err] per coordinate.
+    alias_retry : if the ranging waypoints of P^ cannot localize the node (out of range, distance
+        below d_min, not on the path), try once those of the mirror image of P^ across the line
+        of its three rough anchors (the alias of Fig. 3.8a; docs/decisions/ch4.md). Off by
+        default: the thesis has no such retry.
     chunk_pairs : about how many (waypoint, node) pairs are measured per step (bounds memory).
 
     Returns
@@ -211,27 +216,39 @@ def simulate_omni(
     # recomputing them here gives exactly what the drone measured and kept in flight).
     estimates = np.full((n, 2), np.nan)
     final_xy = np.full((n, 3, 2), np.nan)
+    env = (wps, nodes, drone, radio, key, d_min)
     todo = np.flatnonzero(final_idx[:, 0] >= 0)
     if todo.size:
-        fi = final_idx[todo]
-        mm = measure_keyed(wps[fi], nodes[todo][:, None, :], fi, todo[:, None], drone, radio, key)
-        kept = mm.in_range & ~mm.below & (mm.ground >= d_min)
-        all_in = mm.in_range.all(1)
-        all_kept = kept.all(1)
-        reason[todo[~all_in]] = REASON_OUT_OF_RANGE
-        reason[todo[all_in & ~all_kept]] = REASON_TOO_FEW
-        ready = todo[all_kept]
-        final_xy[todo] = wps[fi]
-        if ready.size:
-            n_tri[ready] += 1
-            tr = _trilaterate(wps[final_idx[ready]], mm.ground[all_kept])
-            estimates[ready[tr.ok]] = tr.position[tr.ok]
-            reason[ready[tr.ok]] = REASON_LOCALIZED
-            reason[ready[~tr.ok]] = _status_reason(tr.status[~tr.ok])
+        final_xy[todo] = wps[final_idx[todo]]
+        reason[todo], estimates[todo], tried = _final_fast(todo, final_idx[todo], *env)
+        n_tri[todo] += tried
+    retried = np.zeros(n, bool)
+    if alias_retry:
+        cand = np.flatnonzero(
+            np.isfinite(p_hat).all(1)
+            & np.isin(reason, [REASON_TOO_FEW, REASON_NOT_FLOWN, REASON_OUT_OF_RANGE])
+        )
+        if cand.size:
+            retried[cand] = True
+            rw = omni_ranging_waypoints(_alias(p_hat[cand], wps[picks[cand]]), design)
+            case[cand] = rw.case
+            reason[cand[~rw.valid]] = REASON_NOT_FLOWN
+            ok = cand[rw.valid]
+            f2 = waypoint_index(design, rw.scan[rw.valid], rw.number[rw.valid])
+            if ok.size:
+                old = done_at[ok].copy()
+                done_at[ok] = np.maximum(old, f2.max(1))
+                measurements += _answers_between(
+                    design, scenario, nodes, wps, key, ok, old, done_at[ok], chunk_pairs
+                )
+                final_idx[ok] = f2
+                final_xy[ok] = wps[f2]
+                reason[ok], estimates[ok], tried = _final_fast(ok, f2, *env)
+                n_tri[ok] += tried
     pending = reason < 0
     reason[pending & ~heard] = REASON_OUT_OF_RANGE
     reason[pending & heard] = REASON_TOO_FEW
-    return _result(
+    res = _result(
         nodes,
         estimates,
         reason,
@@ -245,6 +262,41 @@ def simulate_omni(
         design,
         scenario,
     )
+    res.extra["alias_retry"] = retried
+    return res
+
+
+def _final_fast(idx, fidx, wps, nodes, drone, radio, key, d_min):
+    """Final trilateration of nodes ``idx`` from their ranging waypoints ``fidx`` (m, 3).
+
+    Returns (reason (m,), estimates (m, 2), tried (m,) 0/1 whether a trilateration ran).
+    """
+    mm = measure_keyed(wps[fidx], nodes[idx][:, None, :], fidx, idx[:, None], drone, radio, key)
+    kept = (mm.in_range & ~mm.below & (mm.ground >= d_min)).all(1)
+    all_in = mm.in_range.all(1)
+    reason = np.full(len(idx), REASON_TOO_FEW, np.int64)
+    reason[~all_in] = REASON_OUT_OF_RANGE
+    est = np.full((len(idx), 2), np.nan)
+    if kept.any():
+        tr = _trilaterate(wps[fidx[kept]], mm.ground[kept])
+        e = np.full((int(kept.sum()), 2), np.nan)
+        e[tr.ok] = tr.position[tr.ok]
+        est[kept] = e
+        reason[kept] = np.where(tr.ok, REASON_LOCALIZED, _status_reason(tr.status))
+    return reason, est, kept.astype(np.int64)
+
+
+def _answers_between(design, scenario, nodes, wps, key, idx, after, until, chunk_pairs) -> int:
+    """Exchanges of nodes ``idx`` at waypoints in (after, until] (they answer longer on a retry)."""
+    sub = nodes[idx]
+    count = 0
+    for wi, li in _scan_pairs(design, sub, reach(scenario), until, chunk_pairs):
+        sel = (wi > after[li]) & (wi <= until[li])
+        wi, li = wi[sel], li[sel]
+        if wi.size:
+            m = measure_keyed(wps[wi], sub[li], wi, idx[li], scenario.drone, scenario.radio, key)
+            count += int(np.count_nonzero(m.in_range))
+    return count
 
 
 def _scan_pairs(
@@ -334,7 +386,12 @@ def _result(
 
 
 def simulate_omni_reference(
-    plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, p_hat_err: float = 0.0
+    plan: Plan,
+    nodes: np.ndarray,
+    scenario: Scenario,
+    seed: int,
+    p_hat_err: float = 0.0,
+    alias_retry: bool = False,
 ) -> MissionResult:
     """The literal OMNI mission: waypoint by waypoint, node by node (for small cases and tests).
 
@@ -345,145 +402,163 @@ def simulate_omni_reference(
     design = design_from_plan(plan)
     nodes = np.asarray(nodes, float).reshape(-1, 2)
     n = len(nodes)
-    key = int(seed)
-    wps = np.asarray(plan.waypoints, float)
-    scan_of = [int(s) for s in plan.scan]
-    drone, radio = scenario.drone, scenario.radio
-    reach_ = reach(scenario)
-    kept: list[dict[int, float]] = [{} for _ in range(n)]
-    in_range_at: list[set[int]] = [set() for _ in range(n)]
-    picks: list[list[int]] = [[] for _ in range(n)]
-    target: list[int | None] = [None] * n
-    final: list[list[int] | None] = [None] * n
-    finished = [False] * n
-    reason = np.full(n, -1, np.int64)
-    p_hat = np.full((n, 2), np.nan)
-    case = np.zeros(n, np.int64)
-    estimates = np.full((n, 2), np.nan)
-    final_idx = np.full((n, 3), -1, np.int64)
-    final_xy = np.full((n, 3, 2), np.nan)
-    n_tri = np.zeros(n, np.int64)
-    measurements = 0
-    for j in range(len(wps)):
-        wx, wy = wps[j]
+    sim = _Reference(design, plan, nodes, scenario, int(seed), p_hat_err, alias_retry)
+    for j in range(len(sim.wps)):
+        wx, wy = sim.wps[j]
         for i in range(n):
-            if finished[i]:
+            if sim.finished[i]:
                 continue
-            if math.hypot(nodes[i, 0] - wx, nodes[i, 1] - wy) <= reach_:
-                mm = measure_keyed(wps[j], nodes[i], j, i, drone, radio, key)
-                if bool(mm.in_range):
-                    measurements += 1
-                    in_range_at[i].add(j)
-                    if not bool(mm.below) and float(mm.ground) >= design.d_min:
-                        kept[i][j] = float(mm.ground)
-                        p = picks[i]
-                        if len(p) < 2 or (
-                            len(p) == 2
-                            and (scan_of[p[0]] != scan_of[p[1]] or scan_of[j] != scan_of[p[0]])
-                        ):
-                            p.append(j)
-                            if len(p) == 3:
-                                n_tri[i] += 1
-                                _rough_reference(
-                                    i,
-                                    j,
-                                    p,
-                                    kept[i],
-                                    wps,
-                                    design,
-                                    key,
-                                    p_hat_err,
-                                    p_hat,
-                                    case,
-                                    reason,
-                                    final,
-                                    final_idx,
-                                    final_xy,
-                                    target,
-                                    finished,
-                                )
-            if final[i] is not None and target[i] == j:
-                finished[i] = True
-                f = final[i]
-                if not all(x in in_range_at[i] for x in f):
-                    reason[i] = REASON_OUT_OF_RANGE
-                elif not all(x in kept[i] for x in f):
-                    reason[i] = REASON_TOO_FEW
-                else:
-                    n_tri[i] += 1
-                    tr = trilaterate_reference(
-                        wps[f][None],
-                        np.array([[kept[i][x] for x in f]]),
-                        x0=np.full((1, 2), np.nan),
-                    )
-                    if tr.ok[0]:
-                        estimates[i] = tr.position[0]
-                        reason[i] = REASON_LOCALIZED
-                    else:
-                        reason[i] = _status_reason(tr.status)[0]
+            if math.hypot(nodes[i, 0] - wx, nodes[i, 1] - wy) <= sim.reach:
+                sim.range_pair(j, i)
+            while not sim.finished[i] and sim.final[i] is not None and sim.target[i] == j:
+                sim.finish(j, i)
     for i in range(n):
-        if reason[i] < 0:
-            reason[i] = REASON_TOO_FEW if in_range_at[i] else REASON_OUT_OF_RANGE
-    pk = np.array([p + [-1] * (3 - len(p)) for p in picks], np.int64).reshape(n, 3)
-    return _result(
+        if sim.reason[i] < 0:
+            sim.reason[i] = REASON_TOO_FEW if sim.in_range_at[i] else REASON_OUT_OF_RANGE
+    pk = np.array([p + [-1] * (3 - len(p)) for p in sim.picks], np.int64).reshape(n, 3)
+    res = _result(
         nodes,
-        estimates,
-        reason,
-        final_idx,
-        final_xy,
+        sim.estimates,
+        sim.reason,
+        sim.final_idx,
+        sim.final_xy,
         pk,
-        p_hat,
-        case,
-        n_tri,
-        measurements,
+        sim.p_hat,
+        sim.case,
+        sim.n_tri,
+        sim.measurements,
         design,
         scenario,
     )
+    res.extra["alias_retry"] = np.array(sim.retried, bool)
+    return res
 
 
-def _rough_reference(
-    i,
-    j,
-    p,
-    kept_i,
-    wps,
-    design,
-    key,
-    p_hat_err,
-    p_hat,
-    case,
-    reason,
-    final,
-    final_idx,
-    final_xy,
-    target,
-    finished,
-) -> None:
-    """Rough estimate P^ of node i from its three picks and the choice of its ranging waypoints."""
-    tr = trilaterate_reference(
-        wps[p][None], np.array([[kept_i[x] for x in p]]), x0=np.full((1, 2), np.nan)
-    )
-    if not tr.ok[0]:
-        reason[i] = _status_reason(tr.status)[0]
-        finished[i] = True
-        return
-    ph = tr.position[0]
-    if p_hat_err > 0:
-        ph = ph + _p_hat_noise(key, [i], p_hat_err)[0]
-    p_hat[i] = ph
-    scans, numbers = omni_ranging_waypoints_reference(ph, design)
-    x = min(max(float(ph[0]), 0.0), design.qx)
-    case[i] = 45 if scans[0] != _sigma(x, design) else 46
-    m = design.waypoints_per_scan
-    if min(scans) < 0 or max(scans) >= design.n_scans or min(numbers) < 0 or max(numbers) > m - 1:
-        reason[i] = REASON_NOT_FLOWN
-        finished[i] = True
-        return
-    f = [int(waypoint_index(design, s, q)) for s, q in zip(scans, numbers)]
-    final[i] = f
-    final_idx[i] = f
-    final_xy[i] = wps[f]
-    target[i] = max(max(f), j)
+class _Reference:
+    """Per-node state of the literal simulator (plain Python lists, one node at a time)."""
+
+    def __init__(self, design, plan, nodes, scenario, key, p_hat_err, alias_retry):
+        n = len(nodes)
+        self.design, self.nodes, self.key = design, nodes, key
+        self.p_hat_err, self.alias_retry = p_hat_err, alias_retry
+        self.wps = np.asarray(plan.waypoints, float)
+        self.scan_of = [int(s) for s in plan.scan]
+        self.drone, self.radio = scenario.drone, scenario.radio
+        self.reach = reach(scenario)
+        self.kept = [{} for _ in range(n)]  # waypoint -> kept ground distance
+        self.in_range_at = [set() for _ in range(n)]  # waypoints that heard the node
+        self.picks = [[] for _ in range(n)]  # the rough-estimate measurements
+        self.target = [None] * n  # waypoint at which the node is finished
+        self.final = [None] * n  # its three ranging waypoints
+        self.finished = [False] * n
+        self.retried = [False] * n
+        self.reason = np.full(n, -1, np.int64)
+        self.p_hat = np.full((n, 2), np.nan)
+        self.case = np.zeros(n, np.int64)
+        self.estimates = np.full((n, 2), np.nan)
+        self.final_idx = np.full((n, 3), -1, np.int64)
+        self.final_xy = np.full((n, 3, 2), np.nan)
+        self.n_tri = np.zeros(n, np.int64)
+        self.measurements = 0
+
+    def range_pair(self, j: int, i: int) -> None:
+        """Beacon at waypoint j, node i answers if in range; keep the distance if >= d_min."""
+        mm = measure_keyed(self.wps[j], self.nodes[i], j, i, self.drone, self.radio, self.key)
+        if not bool(mm.in_range):
+            return
+        self.measurements += 1
+        self.in_range_at[i].add(j)
+        if bool(mm.below) or float(mm.ground) < self.design.d_min:
+            return
+        self.kept[i][j] = float(mm.ground)
+        p, sc = self.picks[i], self.scan_of
+        if len(p) < 2 or (len(p) == 2 and (sc[p[0]] != sc[p[1]] or sc[j] != sc[p[0]])):
+            p.append(j)
+            if len(p) == 3:
+                self.rough(j, i)
+
+    def rough(self, j: int, i: int) -> None:
+        """Rough estimate P^ from the three picks, then its ranging waypoints (Eqs. 4.5/4.6)."""
+        p = self.picks[i]
+        self.n_tri[i] += 1
+        tr = trilaterate_reference(
+            self.wps[p][None], np.array([[self.kept[i][x] for x in p]]), x0=np.full((1, 2), np.nan)
+        )
+        if not tr.ok[0]:
+            self.reason[i] = _status_reason(tr.status)[0]
+            self.finished[i] = True
+            return
+        ph = tr.position[0]
+        if self.p_hat_err > 0:
+            ph = ph + _p_hat_noise(self.key, [i], self.p_hat_err)[0]
+        self.p_hat[i] = ph
+        self.choose(j, i, ph)
+
+    def choose(self, j: int, i: int, point) -> None:
+        """Select the ranging waypoints of ``point``; the node is finished once all are flown."""
+        d = self.design
+        scans, numbers = omni_ranging_waypoints_reference(point, d)
+        x = min(max(float(point[0]), 0.0), d.qx)
+        self.case[i] = 45 if scans[0] != _sigma(x, d) else 46
+        m = d.waypoints_per_scan
+        if min(scans) < 0 or max(scans) >= d.n_scans or min(numbers) < 0 or max(numbers) > m - 1:
+            self.fail(j, i, REASON_NOT_FLOWN)
+            return
+        f = [int(waypoint_index(d, s, q)) for s, q in zip(scans, numbers)]
+        self.final[i] = f
+        self.final_idx[i] = f
+        self.final_xy[i] = self.wps[f]
+        self.target[i] = max(max(f), j)
+
+    def fail(self, j: int, i: int, why: int) -> None:
+        """The chosen waypoints cannot localize node i: try the alias of P^ once, or give up."""
+        if self.alias_retry and not self.retried[i]:
+            self.retried[i] = True
+            alias = _alias(self.p_hat[i][None], self.wps[self.picks[i]][None])[0]
+            self.final[i] = None
+            self.choose(j, i, alias)
+            return
+        self.reason[i] = why
+        self.finished[i] = True
+
+    def finish(self, j: int, i: int) -> None:
+        """All three ranging waypoints flown: final trilateration from the kept distances."""
+        f = self.final[i]
+        if not all(x in self.in_range_at[i] for x in f):
+            self.fail(j, i, REASON_OUT_OF_RANGE)
+            return
+        if not all(x in self.kept[i] for x in f):
+            self.fail(j, i, REASON_TOO_FEW)
+            return
+        self.finished[i] = True
+        self.n_tri[i] += 1
+        tr = trilaterate_reference(
+            self.wps[f][None], np.array([[self.kept[i][x] for x in f]]), x0=np.full((1, 2), np.nan)
+        )
+        if tr.ok[0]:
+            self.estimates[i] = tr.position[0]
+            self.reason[i] = REASON_LOCALIZED
+        else:
+            self.reason[i] = _status_reason(tr.status)[0]
+
+
+def _alias(p_hat: np.ndarray, anchors: np.ndarray) -> np.ndarray:
+    """Mirror image of P^ across the principal line of its three rough anchors (Fig. 3.8a alias).
+
+    The first kept measurements of a node are often nearly collinear (two waypoints I_w apart at
+    the far end of the reach and one on the next scan): the least-squares P^ may then be the
+    mirror of P across their line. ``p_hat`` (m, 2), ``anchors`` (m, 3, 2).
+    """
+    c = anchors.mean(axis=1)
+    x = anchors - c[:, None, :]
+    sxx = np.sum(x[..., 0] ** 2, 1)
+    syy = np.sum(x[..., 1] ** 2, 1)
+    sxy = np.sum(x[..., 0] * x[..., 1], 1)
+    theta = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    u = np.stack([np.cos(theta), np.sin(theta)], 1)
+    v = p_hat - c
+    proj = np.sum(v * u, 1)
+    return c + 2.0 * proj[:, None] * u - v
 
 
 def _sigma(x: float, design: OmniDesign) -> int:
