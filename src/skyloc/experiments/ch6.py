@@ -84,12 +84,15 @@ def run_graph(model: str, n: int, m: int, alpha: float | None, c: float, rng) ->
             "seconds": time.perf_counter() - t0}
 
 
-def _job(ctx, exp_code: int, model: str, n: int, m: int, idx: int, rep: int,
+def _job(ctx, exp_code: int, model: str, n: int, m: int, rep: int,
          alpha: float | None, c: float) -> dict:
     """One cached graph. The deployment depends on (experiment, model, n, m, rep) but NOT on the
     power index ``idx``: the points of one curve share their nodes (common random numbers), so a
-    curve is monotone in power by construction and its shape is not blurred by resampling."""
-    key = f"{model}_n{n}_m{m}_i{idx}_r{rep}"
+    curve is monotone in power by construction and its shape is not blurred by resampling.
+    The cache key names the configuration itself (alpha, c), so editing a sweep never reuses a
+    part computed for another value."""
+    a = "opt" if alpha is None else f"{alpha:.9g}"
+    key = f"{model}_n{n}_m{m}_a{a}_c{c:.9g}_r{rep}"
     return ctx.cached(key, lambda: run_graph(model, n, m, alpha, c,
                                              ctx.rng(exp_code, _MODEL_CODE[model], n, m, rep)))
 
@@ -210,8 +213,8 @@ def fig6_3(ctx) -> Report:
 
 def _fig64_sizes(quick: bool):
     if quick:
-        return 2000, (16, 256), (0.5, 1.0, 2.0)
-    return 500_000, (16, 64, 256, 1024, 4096, 8192), (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0)
+        return 2000, (16, 256), (0.2, 1.0, 2.0)
+    return 500_000, (16, 64, 256, 1024, 4096, 8192), (0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0)
 
 
 @experiment("fig6.4", "Connectivity percentage versus alpha in the fading model")
@@ -222,7 +225,7 @@ def fig6_4(ctx) -> Report:
     rows = []
     jobs = [(n, i, f) for n in ns for i, f in enumerate(factors)]
     for n, i, f in ctx.progress(jobs, total=len(jobs), description="fig6.4 graphs"):
-        res = _job(ctx, 64, "fading", n, m, i, 0, f * alpha_opt_fading(n), c)
+        res = _job(ctx, 64, "fading", n, m, 0, f * alpha_opt_fading(n), c)
         rows.append({**res, "factor": f, "alpha_opt": alpha_opt_fading(n)})
     df = pd.DataFrame(rows)
     ctx.write_table("fig6.4", df)
@@ -276,7 +279,7 @@ def fig6_5(ctx) -> Report:
     jobs = [(model, n, j, m, k) for model, n in curves for j, m in enumerate(ms) for k in range(reps(m))]
     rows = []
     for model, n, j, m, k in ctx.progress(jobs, total=len(jobs), description="fig6.5 graphs"):
-        rows.append(_job(ctx, 65, model, n, m, j, k, None, c_reference(m)))
+        rows.append(_job(ctx, 65, model, n, m, k, None, c_reference(m)))
     raw = pd.DataFrame(rows)
     ctx.write_table("fig6.5_raw", raw)
     agg = raw.groupby(["model", "n", "m"], as_index=False).agg(
@@ -358,7 +361,7 @@ def fig6_6(ctx) -> Report:
     jobs = [(model, n, i, c) for model in ("fading", "ideal") for n in ns for i, (_, c) in enumerate(cs)]
     rows = []
     for model, n, i, c in ctx.progress(jobs, total=len(jobs), description="fig6.6 graphs"):
-        res = _job(ctx, 66, model, n, m, i, 0, None, c)
+        res = _job(ctx, 66, model, n, m, 0, None, c)
         rows.append({**res, "c_name": cs[i][0], "F": (L + c) / (L + c_ref)})
     df = pd.DataFrame(rows)
     ctx.write_table("fig6.6", df)
