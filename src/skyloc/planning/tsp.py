@@ -8,7 +8,8 @@ chosen with ``method=`` from a registry (networkx style):
 =================  ===========================================================================
 ``"exact"``        Held-Karp dynamic programming, optimal, for at most :data:`EXACT_MAX_POINTS`
                    points (home included): the optimality reference of the contract tests.
-``"ortools"``      OR-Tools routing (Apache-2.0), guided local search. Its costs are integers:
+``"ortools"``      OR-Tools routing (Apache-2.0), guided local search (50 m solutions or 2 s
+                   without a time limit). Its costs are integers:
                    we scale distances to **millimetres** (``round(1000 * d)``).
 ``"lkh"``          LKH-3 (chained Lin-Kernighan, the thesis's choice for Fig. 5.5) through the
                    optional ``elkai`` package (non-commercial licence: not installed by default,
@@ -292,12 +293,14 @@ def _ortools(q, rng, time_limit, options):
     routing.SetArcCostEvaluatorOfAllVehicles(cb)
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    # Guided local search. Without a time limit it stops after 50 m solutions (deterministic:
+    # reproducible) or after a 2 s safety cap, whichever comes first; with a time limit it runs
+    # until then (anytime, not reproducible across machines).
+    params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     if time_limit is None:
-        # Deterministic: local search (2-opt, Or-opt, relocate, ...) down to a local optimum.
-        params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT
+        params.solution_limit = int(options.get("solution_limit", 50 * m))
+        params.time_limit.FromMilliseconds(2000)
     else:
-        # Anytime: guided local search until the time limit (not reproducible across machines).
-        params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
         params.time_limit.FromMilliseconds(max(1, int(1000 * time_limit)))
     sol = routing.SolveWithParameters(params)
     if sol is None:  # pragma: no cover - OR-Tools always finds a TSP tour

@@ -1,0 +1,82 @@
+"""CLI of ch. 5: secure plan (and plan ...), secure attack, secure tsp; bad input exits with 2."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from skyloc.cli.main import app, main
+from skyloc.planning.plan import Plan
+
+runner = CliRunner()
+
+
+def _json(args):
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout)
+
+
+def test_localizer_bee_fig5_5(tmp_path):
+    out, png = tmp_path / "plan.json", tmp_path / "plan.png"
+    d = _json(["secure", "plan", "localizer-bee", "--area", "500x500", "--range", "100", "--altitude", "30",
+               "--json", "--out", str(out), "--plot", str(png)])
+    for k in ("waypoints", "path_length_m", "solve_seconds", "tsp", "constraints_ok"):
+        assert k in d
+    assert round(d["t_x"], 2) == 83.33 and round(d["t_y"], 2) == 83.33
+    assert d["constraints_ok"] and len(d["waypoints"]) == 52
+    assert Plan.load(out).algorithm == "localizer-bee" and png.stat().st_size > 1000
+    # the same command sits in the shared plan group
+    d2 = _json(["plan", "localizer-bee", "--area", "500x500", "--range", "100", "--altitude", "30", "--json",
+                "--tsp", "ortools"])
+    assert d2["tsp"] == "ortools" and d2["constraints_ok"]
+
+
+def test_verifier_bees_from_file(tmp_path):
+    f = tmp_path / "prior.csv"
+    rng = np.random.default_rng(0)
+    np.savetxt(f, rng.random((12, 2)) * 400, delimiter=",", header="x,y", comments="")
+    v = _json(["plan", "verifier-bee", "--nodes-file", str(f), "--prior-precision", "2", "--json"])
+    p = _json(["secure", "plan", "precise-verifier-bee", "--nodes-file", str(f), "--prior-precision", "2",
+               "--precision-factor", "5", "--json"])
+    assert v["constraints_ok"] and p["constraints_ok"]
+    assert v["nodes"] == p["nodes"] == 12 and v["r_tol"] == 2
+    assert p["eps_L"] == pytest.approx(0.5) and p["d_min"] > 0
+    assert v["path_length_m"] <= p["path_length_m"]
+
+
+def test_attack_json(tmp_path):
+    d = _json(["secure", "attack", "--planner", "localizer-bee", "--attacks", "1200", "--seed", "0", "--json"])
+    for k in ("attacks", "rejected", "accepted_displaced", "accepted_honest"):
+        assert k in d
+    assert d["attacks"] == 1200 and d["accepted_displaced"] == 0
+    out = tmp_path / "p.json"
+    runner.invoke(app, ["secure", "plan", "precise-verifier-bee", "--nodes", "10", "--area", "400x400",
+                        "--out", str(out)])
+    d = _json(["secure", "attack", "--plan", str(out), "--attacks", "600", "--json"])
+    assert d["planner"] == "precise-verifier-bee" and d["accepted_displaced"] == 0
+
+
+def test_tsp_benchmark_json():
+    d = _json(["secure", "tsp", "--points", "9", "--method", "exact", "--method", "two-opt", "--json"])
+    r = {x["method"]: x["length_m"] for x in d["results"]}
+    assert r["two-opt"] == pytest.approx(r["exact"], rel=0.01)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["secure", "plan", "verifier-bee", "--prior-precision", "-1"], "eps_p"),
+    (["secure", "plan", "localizer-bee", "--altitude", "200", "--range", "100"], "Altitude"),
+    (["secure", "plan", "localizer-bee", "--tsp", "concorde"], "Unknown TSP method"),
+    (["secure", "attack", "--planner", "nope"], "Unknown planner"),
+    (["secure", "attack", "--attacks", "0"], "attacks"),
+    (["secure", "plan", "verifier-bee", "--nodes-file", "/nonexistent.csv"], "does not exist"),
+    (["secure", "attack", "--planner", "localizer-bee", "--strategy", "liar", "--attacks", "5"], "does not apply"),
+])
+def test_bad_input_exit_code_2(args, needle, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err.replace("\n", " ")
+    assert "Traceback" not in err

@@ -1,0 +1,40 @@
+"""Quick runs of the ch. 5 experiments."""
+
+import pandas as pd
+import pytest
+
+from skyloc.experiments import all_experiments, run_experiment
+
+
+def test_registry_lists_ch5():
+    assert {"fig5.3", "fig5.5", "fig5.7"} <= {e.id for e in all_experiments()}
+
+
+def test_fig5_5(tmp_path):
+    res = run_experiment("fig5.5", out=tmp_path, quick=True)
+    by = {c.quantity: c for c in res.report.comparisons}
+    assert by["T_x"].holds and by["T_y"].holds
+    assert by["every point of Q in a verifiable triangle (independent check)"].holds
+    assert (res.outdir / "fig5_5.png").is_file() and (res.outdir / "summary.md").is_file()
+
+
+def test_fig5_3(tmp_path):
+    res = run_experiment("fig5.3", out=tmp_path, quick=True)
+    df = pd.read_csv(res.outdir / "fig5_3_tours.csv")
+    assert {"two-opt", "ortools", "christofides"} <= set(df.method)
+    gaps = pd.read_csv(res.outdir / "fig5_3_gap_vs_exact.csv")
+    assert (gaps[gaps.method != "christofides"].gap <= 0.01).all()
+    assert (gaps.gap >= -1e-9).all()
+    # a rerun resumes from the cached parts
+    again = run_experiment("fig5.3", out=tmp_path, quick=True)
+    assert pd.read_csv(again.outdir / "fig5_3_tours.csv")["length_m"].equals(df["length_m"])
+
+
+def test_fig5_7(tmp_path):
+    res = run_experiment("fig5.7", out=tmp_path, quick=True)
+    by = {c.quantity: c for c in res.report.comparisons}
+    assert by["every path satisfies its constraints (independent checker, all sets)"].holds
+    df = pd.read_csv(res.outdir / "fig5_7_runs.csv")
+    assert set(df.planner) == {"localizer-bee", "verifier-bee", "precise-verifier-bee"}
+    assert df.constraints_ok.all()
+    assert (res.outdir / "fig5_7.png").is_file()
