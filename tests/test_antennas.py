@@ -8,8 +8,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from skyloc.exceptions import ParameterError
-from skyloc.model.antennas import (ORIENTATIONS, TYPES, Sector, half_beamwidth, in_sector,
-                                   orientation_angles, orientation_types, sector_index)
+from skyloc.model.antennas import (
+    ORIENTATIONS,
+    TYPES,
+    Sector,
+    half_beamwidth,
+    in_sector,
+    orientation_angles,
+    orientation_types,
+    sector_index,
+)
 
 
 def test_table_7_1():

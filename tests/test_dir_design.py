@@ -9,8 +9,13 @@ import pytest
 
 from skyloc.exceptions import InfeasibleError, ParameterError
 from skyloc.model.errors import ground_error_instrumental, localization_precision
-from skyloc.planning.dir import (dir_d_min, dir_design, dir_precision, max_feasible_altitude,
-                                 max_feasible_i_w)
+from skyloc.planning.dir import (
+    dir_d_min,
+    dir_design,
+    dir_precision,
+    max_feasible_altitude,
+    max_feasible_i_w,
+)
 from skyloc.scenario import Area, Drone, Radio, Scenario
 
 # Tab. 7.2 as printed (r = 150 m, eps_s = 0.10 m); checked against thesis-values.json when present.

@@ -9,17 +9,34 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
 from ..exceptions import ParameterError
-from .common import (AltitudeOpt, AreaOpt, CellOpt, DeploymentOpt, EpsSOpt, GammaDOpt, GammaHOpt, IwOpt,
-                     JsonOpt, MissionsOpt, NodesFileOpt, NodesOpt, OutOpt, PlotOpt, PrecisionOpt, RangeOpt,
-                     SeedOpt, build_scenario)
+from .common import (
+    AltitudeOpt,
+    AreaOpt,
+    CellOpt,
+    DeploymentOpt,
+    EpsSOpt,
+    GammaDOpt,
+    GammaHOpt,
+    IwOpt,
+    JsonOpt,
+    MissionsOpt,
+    NodesFileOpt,
+    NodesOpt,
+    OutOpt,
+    PlotOpt,
+    PrecisionOpt,
+    RangeOpt,
+    SeedOpt,
+    build_scenario,
+)
 from .output import emit_json, print_table, progress, to_jsonable
 
-__all__ = ["register", "plan_summary", "simulate_summary", "compare_summary"]
+__all__ = ["compare_summary", "plan_summary", "register", "simulate_summary"]
 
 PHatOpt = Annotated[float, typer.Option("--p-hat-err", help="OMNI only: extra error (m) on the first estimate (Fig. 7.14).")]
 
@@ -31,7 +48,7 @@ def plan_summary(plan) -> dict:
 
     g, p = plan.guarantee, plan.params
     qx, qy = p["area"]
-    scans_x = sorted(set(float(x) for x in np.round(np.asarray(plan.waypoints)[:, 0], 9)))
+    scans_x = sorted({float(x) for x in np.round(np.asarray(plan.waypoints)[:, 0], 9)})
     return {
         "precision": g["precision"], "h": plan.altitude, "r": p["r"], "eps_s": p["eps_s"], "i_w": p["i_w"],
         "qx": qx, "qy": qy, "d_min": g["d_min"], "d_max": g["d_max"],
@@ -46,7 +63,7 @@ def plan_summary(plan) -> dict:
     }
 
 
-def _nodes_or_none(nodes_file: Optional[Path]):
+def _nodes_or_none(nodes_file: Path | None):
     if nodes_file is None:
         return None
     from ..scenario import load_deployment_csv
@@ -76,7 +93,7 @@ def simulate_summary(plan, results, plan_json: dict | None = None) -> dict:
     out["plan"] = plan_json if plan_json is not None else plan_summary(plan)
     if "theta" in plan.guarantee:
         out["theta_deg"] = math.degrees(plan.guarantee["theta"])
-    out["nodes_per_mission"] = int(len(results[0].nodes)) if results else 0
+    out["nodes_per_mission"] = len(results[0].nodes) if results else 0
     n_nodes = sum(len(r.nodes) for r in results)
     out["measurements_per_node"] = float(sum(r.measurements for r in results) / n_nodes) if n_nodes else 0.0
     if results and "path_distance" in results[0].extra:
@@ -245,7 +262,7 @@ def _fmt(v):
     return "" if v is None else str(v)
 
 
-def _write(out: Optional[Path], summary: dict) -> None:
+def _write(out: Path | None, summary: dict) -> None:
     if out is not None:
         import json
 

@@ -20,17 +20,17 @@ import math
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-from ..exceptions import InfeasibleError  # noqa: E402
-from ..mission.campaign import run_campaign  # noqa: E402
-from ..mission.dir import simulate_dir  # noqa: E402
-from ..mission.metrics import mean_ci95  # noqa: E402
-from ..planning.dir import dir_d_min, plan_dir  # noqa: E402
-from ..scenario import Area, Drone, Radio, Scenario  # noqa: E402
-from .registry import Report, experiment  # noqa: E402
+from ..exceptions import InfeasibleError
+from ..mission.campaign import run_campaign
+from ..mission.dir import simulate_dir
+from ..mission.metrics import mean_ci95
+from ..planning.dir import dir_d_min, plan_dir
+from ..scenario import Area, Drone, Radio, Scenario
+from .registry import Report, experiment
 
 AREA = (500.0, 500.0)
 R = 150.0

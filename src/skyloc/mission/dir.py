@@ -25,8 +25,15 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..exceptions import ParameterError
-from ..model.antennas import (N_ORIENTATIONS, ORIENTATIONS, TYPE_INDEX, in_sector, orientation_angles,
-                              orientation_types, sector_index)
+from ..model.antennas import (
+    N_ORIENTATIONS,
+    ORIENTATIONS,
+    TYPE_INDEX,
+    in_sector,
+    orientation_angles,
+    orientation_types,
+    sector_index,
+)
 from ..model.ranging import measure_keyed
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, trilaterate_reference
 from ..planning.dir import waypoint_path_distance
@@ -35,7 +42,7 @@ from ..scenario import Scenario
 from .flight import reach as flight_reach
 from .result import MissionResult
 
-__all__ = ["simulate_dir", "simulate_dir_reference", "DIR_EXTRA_KEYS"]
+__all__ = ["DIR_EXTRA_KEYS", "simulate_dir", "simulate_dir_reference"]
 
 #: Per-node entries of ``MissionResult.extra`` (besides a few scalars).
 DIR_EXTRA_KEYS = ("orientations_used", "beacons_heard", "acks", "localized_at_waypoint",
@@ -104,7 +111,7 @@ def _sided_reference(anchors, ranges, x0) -> np.ndarray:
     out = np.empty_like(x0)
     for i in range(len(x0)):
         ai, di = anchors[i], ranges[i]
-        out[i] = least_squares(lambda q: np.hypot(*(q - ai).T) - di, x0[i], method="lm",
+        out[i] = least_squares(lambda q, ai=ai, di=di: np.hypot(*(q - ai).T) - di, x0[i], method="lm",
                                xtol=1e-14, ftol=1e-14).x
     return out
 
@@ -136,7 +143,7 @@ def _finish(plan: Plan, p: np.ndarray, scenario: Scenario, slot_wp, slot_dist, d
             measurements: int, reference: bool, n_chunks: int | None = None) -> MissionResult:
     n = len(p)
     W = np.asarray(plan.waypoints, float)
-    chosen, T = _choose_slots(slot_wp)
+    chosen, _ = _choose_slots(slot_wp)
     done = done_at >= 0
     estimates = np.full((n, 2), np.nan)
     reason = np.zeros(n, np.int64)
@@ -274,7 +281,7 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
         # Completion: the first waypoint at which all three types are present.
         touched = np.unique(fn)
         if touched.size:
-            chosen, T = _choose_slots(slot_wp[touched])
+            _, T = _choose_slots(slot_wp[touched])
             newly = T < _BIG
             tn, tT = touched[newly], T[newly]
             done_at[tn] = tT

@@ -25,9 +25,17 @@ import numpy as np
 from .._validate import check_positive, check_range
 
 __all__ = [
-    "Orientation", "ORIENTATIONS", "TYPES", "TYPE_INDEX", "N_ORIENTATIONS",
-    "Sector", "half_beamwidth", "orientation_angles", "orientation_types",
-    "in_sector", "sector_index",
+    "N_ORIENTATIONS",
+    "ORIENTATIONS",
+    "TYPES",
+    "TYPE_INDEX",
+    "Orientation",
+    "Sector",
+    "half_beamwidth",
+    "in_sector",
+    "orientation_angles",
+    "orientation_types",
+    "sector_index",
 ]
 
 

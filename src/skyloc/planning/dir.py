@@ -29,9 +29,17 @@ from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Plan
 
 __all__ = [
-    "DirDesign", "dir_precision", "dir_d_min", "dir_design", "plan_dir",
-    "dir_path_length", "waypoint_path_distance", "max_feasible_i_w", "max_feasible_altitude",
-    "dir_coverage_pairs", "dir_coverage",
+    "DirDesign",
+    "dir_coverage",
+    "dir_coverage_pairs",
+    "dir_d_min",
+    "dir_design",
+    "dir_path_length",
+    "dir_precision",
+    "max_feasible_altitude",
+    "max_feasible_i_w",
+    "plan_dir",
+    "waypoint_path_distance",
 ]
 
 SQRT3 = math.sqrt(3.0)
@@ -74,7 +82,7 @@ def dir_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10) -> fl
             f"DIR cannot guarantee eps_L = {precision:g} m: Eq. (7.2) never goes below 2 eps_s = {floor:g} m "
             "(however large d_min); ask for a coarser precision or use a radio with a smaller eps_s.")
     lo = SQRT3 * i_w / 2.0
-    f = lambda d: dir_precision(d, h, i_w, eps_s) - precision  # noqa: E731
+    f = lambda d: dir_precision(d, h, i_w, eps_s) - precision
     a = lo * (1.0 + 1e-12) + 1e-12
     b = max(2.0 * lo, 1.0)
     while f(b) > 0:
@@ -235,7 +243,7 @@ def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
     ends of every scan included; ``number`` counts them bottom-up from 0.
     """
     des = dir_design(scenario, precision, i_w)
-    n_int = int(round(des.qy / des.wp_spacing))
+    n_int = round(des.qy / des.wp_spacing)
     ys = np.linspace(0.0, des.qy, n_int + 1)
     wps, scans, numbers = [], [], []
     poly = []
