@@ -16,6 +16,7 @@ independent checker the tests run on every returned path.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass
@@ -203,20 +204,22 @@ def triangles_feasible(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarra
     * beta_min(p) >= beta_min (Sec. 5.7; skipped when beta_min = 0).
     """
     ok = np.ones(np.broadcast_shapes(p.shape, a.shape, b.shape, c.shape)[:-1], bool)
+    hi2 = (cons.d_max - margin) ** 2
+    lo2 = (cons.d_min + margin) ** 2
     for v in (a, b, c):
-        dist = np.hypot(v[..., 0] - p[..., 0], v[..., 1] - p[..., 1])
-        ok &= dist <= cons.d_max - margin
+        dist2 = (v[..., 0] - p[..., 0]) ** 2 + (v[..., 1] - p[..., 1]) ** 2
+        ok &= dist2 <= hi2
         if cons.d_min > 0:
-            ok &= dist >= cons.d_min + margin
+            ok &= dist2 >= lo2
     area2 = (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
     sgn = np.sign(area2)
     ok &= sgn != 0
+    need = cons.r_tol + margin
     for u, v in ((a, b), (b, c), (c, a)):
         ex, ey = v[..., 0] - u[..., 0], v[..., 1] - u[..., 1]
-        ln = np.hypot(ex, ey)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            sd = sgn * (ex * (p[..., 1] - u[..., 1]) - ey * (p[..., 0] - u[..., 0])) / ln
-        ok &= np.nan_to_num(sd, nan=-1.0) >= cons.r_tol + margin
+        # signed distance >= need  <=>  sgn * cross >= need * |edge|  (NaN-free, no division)
+        cr = sgn * (ex * (p[..., 1] - u[..., 1]) - ey * (p[..., 0] - u[..., 0]))
+        ok &= cr >= need * np.hypot(ex, ey)
     if cons.beta_min > 0 and ok.any():
         shape = ok.shape
         pp = np.broadcast_to(p, shape + (2,))[ok]
@@ -243,6 +246,18 @@ class _VerifierState:
         self.tri = tri
         self.p = priors
         self.cons = cons
+        # persistent waypoint ids and per-node "neighbourhood versions", so that a failed
+        # re-triangulation is not retried until a waypoint near the node has changed
+        self.ids = np.arange(len(w))
+        self.node_ver = np.zeros(len(priors), np.int64)
+        self.rt_fail: dict[tuple[int, int], int] = {}
+
+    def touch(self, points: np.ndarray) -> None:
+        """Bump the version of every node within d_max of one of ``points`` (k, 2)."""
+        if len(points) == 0:
+            return
+        d2 = ((self.p[:, None, :] - np.asarray(points)[None, :, :]) ** 2).sum(-1)
+        self.node_ver[(d2 <= (self.cons.d_max + 1e-6) ** 2).any(1)] += 1
 
     def length(self) -> float:
         return polyline_length(np.vstack([self.w, self.w[:1]]))
@@ -251,11 +266,13 @@ class _VerifierState:
         inv = np.empty(len(order), int)
         inv[order] = np.arange(len(order))
         self.w = self.w[order]
+        self.ids = self.ids[order]
         self.tri = inv[self.tri]
 
     def compact(self, alive: np.ndarray) -> None:
         newidx = np.cumsum(alive) - 1
         self.w = self.w[alive]
+        self.ids = self.ids[alive]
         self.tri = newidx[self.tri]
 
 
@@ -263,7 +280,40 @@ _DIRS = np.deg2rad(np.array([0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0]))
 _STEPS = np.array([1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125])
 
 
-def _round(state: _VerifierState, min_gain: float) -> bool:
+_NEAREST = 14
+_COMBOS = np.array(list(itertools.combinations(range(_NEAREST), 3)))
+
+
+def _retriangulate(w, pts, ks, cons, users):
+    """For each node pts[r] (R, 2), a feasible triangle among the waypoints in range avoiding
+    ks[r] and home, or -1 rows when none: (R, 3) int.
+
+    Searches the ``_NEAREST`` waypoints closest to the node within d_max and prefers the triangle
+    whose vertices already serve the most nodes (merging)."""
+    R, m = len(pts), len(w)
+    out = np.full((R, 3), -1, int)
+    if R == 0 or m < 4:
+        return out
+    d = np.hypot(w[None, :, 0] - pts[:, None, 0], w[None, :, 1] - pts[:, None, 1])
+    ok = d <= cons.d_max
+    ok[:, 0] = False
+    ok[np.arange(R), ks] = False
+    dm = np.where(ok, d, np.inf)
+    kk = min(_NEAREST, m)
+    idx = np.argsort(dm, axis=1)[:, :kk]
+    valid = np.isfinite(np.take_along_axis(dm, idx, 1))
+    combos = _COMBOS[np.all(_COMBOS < kk, axis=1)]
+    tri = idx[:, combos]                                         # (R, T, 3)
+    v_ok = valid[:, combos].all(-1)
+    feas = v_ok & triangles_feasible(pts[:, None, :], w[tri[..., 0]], w[tri[..., 1]], w[tri[..., 2]], cons)
+    score = np.where(feas, users[tri].sum(-1), -1)
+    best = np.argmax(score, axis=1)
+    has = feas.any(1)
+    out[has] = tri[np.arange(R), best][has]
+    return out
+
+
+def _round(state: _VerifierState, min_gain: float, retriangulate: bool = True) -> bool:
     """One round of batched best-improvement: evaluate every move and every prune, apply the
     non-interacting improving ones in decreasing order of gain. Returns True if anything changed."""
     w, tri, p, cons = state.w, state.tri, state.p, state.cons
@@ -331,17 +381,35 @@ def _round(state: _VerifierState, min_gain: float) -> bool:
         okj[np.arange(len(pi)), pk] = False
         for s in range(3):                                      # j must not be already in the triangle
             okj[np.arange(len(pi)), tri[pi, s]] = False
+        need = np.flatnonzero(~okj.any(1))
+        rt = np.full((len(need), 3), -1, int)
+        if retriangulate and len(need):
+            ids, ver = state.ids, state.node_ver
+            todo = np.array([state.rt_fail.get((int(pi[rr]), int(ids[pk[rr]]))) != ver[pi[rr]] for rr in need], bool)
+            if todo.any():
+                sub = need[todo]
+                rt[todo] = _retriangulate(w, p[pi[sub]], pk[sub], cons, users)
+                for q, rr in zip(np.flatnonzero(todo), sub):
+                    if rt[q, 0] < 0:
+                        state.rt_fail[(int(pi[rr]), int(ids[pk[rr]]))] = int(ver[pi[rr]])
+        rt_map = {int(rr): rt[q] for q, rr in enumerate(need)}
         for k in used_k:
             rows = np.flatnonzero(pk == k)
             choice = []
             for rr in rows:
+                i = int(pi[rr])
                 js = np.flatnonzero(okj[rr])
-                if len(js) == 0:
-                    choice = None
-                    break
-                # prefer a substitute already serving many nodes (merges waypoints)
-                j = int(js[np.argmax(users[js] + 1e-9 * np.arange(len(js)))])
-                choice.append((int(pi[rr]), int(ps[rr]), j))
+                if len(js):
+                    # prefer a substitute already serving many nodes (merges waypoints)
+                    j = int(js[np.argmax(users[js] + 1e-9 * np.arange(len(js)))])
+                    t = tri[i].copy()
+                    t[ps[rr]] = j
+                else:
+                    t = rt_map[int(rr)]
+                    if t[0] < 0:
+                        choice = None
+                        break
+                choice.append((i, tuple(int(v) for v in t)))
             if choice is not None:
                 subst[int(k)] = choice
 
@@ -359,6 +427,7 @@ def _round(state: _VerifierState, min_gain: float) -> bool:
     alive = np.ones(m, bool)
     node_of_wp: dict[int, np.ndarray] = {}
     changed = False
+    changed_pts: list[np.ndarray] = []
     for g, kind, k in moves:
         if locked[k]:
             continue
@@ -369,16 +438,19 @@ def _round(state: _VerifierState, min_gain: float) -> bool:
         if kind == "move":
             if locked_node[nodes_k].any():
                 continue
+            changed_pts.append(state.w[k].copy())
             state.w[k] = cand[k, best_c[k]]
+            changed_pts.append(state.w[k].copy())
             touched_nodes = nodes_k
         else:
-            js = [j for (_, _, j) in subst[k]]
-            tn = np.array([i for (i, _, _) in subst[k]], int)
+            js = sorted({v for (_, t) in subst[k] for v in t})
+            tn = np.array([i for (i, _) in subst[k]], int)
             if locked_node[tn].any() or (js and locked[js].any()):
                 continue
-            for i, s, j in subst[k]:
-                state.tri[i, s] = j
+            for i, t in subst[k]:
+                state.tri[i] = t
             alive[k] = False
+            changed_pts.append(state.w[k].copy())
             touched_nodes = tn
             if js:
                 locked[js] = True
@@ -388,6 +460,7 @@ def _round(state: _VerifierState, min_gain: float) -> bool:
         if len(touched_nodes):
             locked_node[touched_nodes] = True
             locked[state.tri[touched_nodes].ravel()] = True
+    state.touch(np.array(changed_pts).reshape(-1, 2))
     if not alive.all():
         state.compact(alive)
     return changed
