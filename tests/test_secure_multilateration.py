@@ -89,3 +89,24 @@ def test_certified_bound_regular_triangle():
     assert b[0] == pytest.approx(2 * c)
     # two waypoints only: unbounded
     assert np.isinf(certified_bound(est, w, upper, np.array([[True, True, False]]))[0])
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.floats(-140, 140), st.floats(-140, 140), st.floats(-0.1, 0.1),
+                          st.floats(0, 40), st.booleans()), min_size=3, max_size=8),
+       st.floats(0.2, 3.0))
+def test_property_accepted_means_within_bound(rows, bound):
+    """Whatever waypoints, noise, enlargements and suppressions: accepted => |P_hat - P| <= bound."""
+    w = np.array([[x, y] for x, y, *_ in rows])[None]
+    g = np.hypot(w[0, :, 0], w[0, :, 1])
+    s = np.sqrt(g ** 2 + H ** 2) + np.array([e for *_, e, _, _ in rows]) + np.array([d for *_, d, _ in rows])
+    mask = np.array([[keep for *_, keep in rows]])
+    res = verifiable_multilateration(w, s[None], mask, H, EPS, bound)
+    if res.accepted[0]:
+        assert np.hypot(*res.position[0]) <= bound + 1e-9
+    if np.isfinite(res.bound[0]) and np.all(np.isfinite(res.position[0])):
+        assert np.hypot(*res.position[0]) <= res.bound[0] + 1e-7
