@@ -127,3 +127,19 @@ def test_alias_retry_fast_equals_reference_and_recovers_nodes():
     # nodes that did not need the retry are untouched
     same = ~a.extra["alias_retry"]
     np.testing.assert_array_equal(a.estimates[same], plain.estimates[same])
+
+
+def test_final_below_d_min_fast_equals_reference_and_uses_more_nodes():
+    # Fig. 7.14 setting: a perturbed P^ picks wrong diamonds; the drone trilaterates anyway.
+    sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    plan = plan_omni(sc, 0.6, 5)
+    nodes = deploy_uniform(sc.area, 40, seed=8)
+    a = simulate_omni(plan, nodes, sc, seed=3, p_hat_err=15.0, final_below_d_min=True, chunk_pairs=101)
+    b = simulate_omni_reference(plan, nodes, sc, seed=3, p_hat_err=15.0, final_below_d_min=True)
+    np.testing.assert_array_equal(a.reason, b.reason)
+    np.testing.assert_allclose(a.estimates, b.estimates, atol=1e-6)
+    strict = simulate_omni(plan, nodes, sc, seed=3, p_hat_err=15.0)
+    assert a.localized.sum() >= strict.localized.sum()
+    # Where both localize, they used the same waypoints and measurements: same estimates.
+    both = a.localized & strict.localized
+    np.testing.assert_allclose(a.estimates[both], strict.estimates[both], atol=1e-9)

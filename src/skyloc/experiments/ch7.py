@@ -68,9 +68,14 @@ def _planner(algo: str):
 
 
 def _campaign(ctx, algo: str, h: float, precision: float, i_w: float, n: int, missions: int,
-              p_hat_err: float = 0.0) -> dict | None:
-    """Cached campaign of one configuration; None when the design is infeasible."""
-    key = f"{algo}_h{h:g}_e{precision:g}_iw{i_w:g}_n{n}_m{missions}_p{p_hat_err:g}"
+              p_hat_err: float = 0.0, final_below_d_min: bool = False) -> dict | None:
+    """Cached campaign of one configuration; None when the design is infeasible.
+
+    ``final_below_d_min`` (OMNI only): the final trilateration uses every distance measured at the
+    chosen ranging waypoints, as the thesis's drone does (Fig. 7.14 setting).
+    """
+    key = (f"{algo}_h{h:g}_e{precision:g}_iw{i_w:g}_n{n}_m{missions}_p{p_hat_err:g}"
+           + ("_all" if final_below_d_min else ""))
 
     def compute() -> dict | None:
         plan_fn, sim = _planner(algo)
@@ -79,7 +84,7 @@ def _campaign(ctx, algo: str, h: float, precision: float, i_w: float, n: int, mi
             plan = plan_fn(sc, precision, i_w)
         except InfeasibleError as exc:
             return {"infeasible": str(exc)}
-        opts = {"p_hat_err": p_hat_err} if algo == "omni" else {}
+        opts = {"p_hat_err": p_hat_err, "final_below_d_min": final_below_d_min} if algo == "omni" else {}
         res = run_campaign(sim, plan, sc, n, missions, seed=_campaign_seed(ctx, n), **opts)
         worst = [r.worst_error for r in res]
         out = {
@@ -269,7 +274,7 @@ def fig7_14(ctx) -> Report:
     rows = []
     configs = [(iw, n, k) for iw in iws for n in ns for k in mults]
     for iw, n, k in ctx.progress(configs, total=len(configs), description="fig7.14"):
-        c = _campaign(ctx, "omni", 15.0, 0.3, iw, n, missions, p_hat_err=k * iw)
+        c = _campaign(ctx, "omni", 15.0, 0.3, iw, n, missions, p_hat_err=k * iw, final_below_d_min=True)
         if c is not None:
             rows.append(_row(c, algorithm="omni", i_w=iw, n=n, p_hat_mult=k, p_hat_err=k * iw))
         if k == 0:
@@ -327,11 +332,9 @@ def fig7_14(ctx) -> Report:
     rep.add("DIR unaffected (no first estimate): every mission <= 0.3, all localized", "yes",
             f"eps_L_bar {ds.eps_L_bar.mean():.4f} m", holds=ok)
     rep.notes.append(
-        "OMNI's simulator keeps only distances >= d_min at the three ranging waypoints of the (possibly wrong) "
-        "diamond; a node whose wrong triple fails that is reported not localized instead of being trilaterated "
-        "with a poor measurement. The effect of a wrong diamond therefore shows as lost nodes and a lost a-priori "
-        "bound (beta_min near 0) more than as a large realized error: with |e_s| <= 0.10 m uniform the realized "
-        "error of a bad triple rarely reaches its worst case. See docs/decisions/ch7.md.")
+        "As the thesis's drone, OMNI here trilaterates with every distance it measured at the three ranging "
+        "waypoints of the (possibly wrong) diamond, even below d_min (simulate_omni(final_below_d_min=True)); "
+        "nodes a wrong triple cannot reach at all are reported not localized. See docs/decisions/ch7.md.")
     return rep
 
 

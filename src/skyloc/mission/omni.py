@@ -113,6 +113,7 @@ def simulate_omni(
     seed: int,
     p_hat_err: float = 0.0,
     alias_retry: bool = False,
+    final_below_d_min: bool = False,
     chunk_pairs: int = 1_000_000,
 ) -> MissionResult:
     """Simulate one OMNI mission over ``nodes`` (n, 2); vectorized over nodes.
@@ -128,6 +129,11 @@ def simulate_omni(
         below d_min, not on the path), try once those of the mirror image of P^ across the line
         of its three rough anchors (the alias of Fig. 3.8a; docs/decisions/ch4.md). Off by
         default: the thesis has no such retry.
+    final_below_d_min : the final trilateration uses whatever ground distances the drone measured
+        at the three ranging waypoints, even below d_min (it "locally saves all the ground distance
+        measurements for the nodes not yet localized", Sec. 4.3.3). With a correct diamond this
+        changes nothing (Theorem 3 guarantees d >= d_min there); with a wrong one (a perturbed P^,
+        Fig. 7.14) it trilaterates with bad geometry instead of giving up. Off by default.
     chunk_pairs : about how many (waypoint, node) pairs are measured per step (bounds memory).
 
     Returns
@@ -216,7 +222,7 @@ def simulate_omni(
     # recomputing them here gives exactly what the drone measured and kept in flight).
     estimates = np.full((n, 2), np.nan)
     final_xy = np.full((n, 3, 2), np.nan)
-    env = (wps, nodes, drone, radio, key, d_min)
+    env = (wps, nodes, drone, radio, key, 0.0 if final_below_d_min else d_min)
     todo = np.flatnonzero(final_idx[:, 0] >= 0)
     if todo.size:
         final_xy[todo] = wps[final_idx[todo]]
@@ -268,6 +274,8 @@ def simulate_omni(
 
 def _final_fast(idx, fidx, wps, nodes, drone, radio, key, d_min):
     """Final trilateration of nodes ``idx`` from their ranging waypoints ``fidx`` (m, 3).
+
+    Distances below ``d_min`` are not used (pass 0 to use every measured ground distance).
 
     Returns (reason (m,), estimates (m, 2), tried (m,) 0/1 whether a trilateration ran).
     """
@@ -392,6 +400,7 @@ def simulate_omni_reference(
     seed: int,
     p_hat_err: float = 0.0,
     alias_retry: bool = False,
+    final_below_d_min: bool = False,
 ) -> MissionResult:
     """The literal OMNI mission: waypoint by waypoint, node by node (for small cases and tests).
 
@@ -402,7 +411,7 @@ def simulate_omni_reference(
     design = design_from_plan(plan)
     nodes = np.asarray(nodes, float).reshape(-1, 2)
     n = len(nodes)
-    sim = _Reference(design, plan, nodes, scenario, int(seed), p_hat_err, alias_retry)
+    sim = _Reference(design, plan, nodes, scenario, int(seed), p_hat_err, alias_retry, final_below_d_min)
     for j in range(len(sim.wps)):
         wx, wy = sim.wps[j]
         for i in range(n):
@@ -437,15 +446,17 @@ def simulate_omni_reference(
 class _Reference:
     """Per-node state of the literal simulator (plain Python lists, one node at a time)."""
 
-    def __init__(self, design, plan, nodes, scenario, key, p_hat_err, alias_retry):
+    def __init__(self, design, plan, nodes, scenario, key, p_hat_err, alias_retry, final_below_d_min):
         n = len(nodes)
+        self.final_below_d_min = final_below_d_min
         self.design, self.nodes, self.key = design, nodes, key
         self.p_hat_err, self.alias_retry = p_hat_err, alias_retry
         self.wps = np.asarray(plan.waypoints, float)
         self.scan_of = [int(s) for s in plan.scan]
         self.drone, self.radio = scenario.drone, scenario.radio
         self.reach = reach(scenario)
-        self.kept = [{} for _ in range(n)]  # waypoint -> kept ground distance
+        self.kept = [{} for _ in range(n)]  # waypoint -> kept ground distance (>= d_min)
+        self.measured = [{} for _ in range(n)]  # waypoint -> any ground distance measured
         self.in_range_at = [set() for _ in range(n)]  # waypoints that heard the node
         self.picks = [[] for _ in range(n)]  # the rough-estimate measurements
         self.target = [None] * n  # waypoint at which the node is finished
@@ -468,6 +479,8 @@ class _Reference:
             return
         self.measurements += 1
         self.in_range_at[i].add(j)
+        if not bool(mm.below):
+            self.measured[i][j] = float(mm.ground)
         if bool(mm.below) or float(mm.ground) < self.design.d_min:
             return
         self.kept[i][j] = float(mm.ground)
@@ -527,13 +540,14 @@ class _Reference:
         if not all(x in self.in_range_at[i] for x in f):
             self.fail(j, i, REASON_OUT_OF_RANGE)
             return
-        if not all(x in self.kept[i] for x in f):
+        store = self.measured[i] if self.final_below_d_min else self.kept[i]
+        if not all(x in store for x in f):
             self.fail(j, i, REASON_TOO_FEW)
             return
         self.finished[i] = True
         self.n_tri[i] += 1
         tr = trilaterate_reference(
-            self.wps[f][None], np.array([[self.kept[i][x] for x in f]]), x0=np.full((1, 2), np.nan)
+            self.wps[f][None], np.array([[store[x] for x in f]]), x0=np.full((1, 2), np.nan)
         )
         if tr.ok[0]:
             self.estimates[i] = tr.position[0]
