@@ -200,7 +200,7 @@ def fig6_3(ctx) -> Report:
           holds=bool(np.all(np.diff(af) < 0)), note="alpha_f* ~ pi/(2n): slope -> -1")
     r.add("alpha_i*(theta) increasing in theta", "yes", bool(np.all(np.diff(ai) > 0)),
           holds=bool(np.all(np.diff(ai) > 0)))
-    r.add("alpha_i*(90 deg)", None, round(ai[-1], 4), note="pi^2/4 / (pi/2)^2 ... = 1: omni-like power")
+    r.add("alpha_i*(90 deg)", None, round(ai[-1], 4), note="(pi (1 - cos 90deg) / (2 pi/2))^2 = 1: a half-plane sector needs the omni power")
     r.add("theta(n) range over Table 6.1 (deg)", "[0.74, 16.74]", f"[{min(tn):.3f}, {max(tn):.3f}]",
           holds=abs(min(tn) - 0.74) < 0.01 and abs(max(tn) - 16.74) < 0.01)
     ratios = [a / b for a, b in zip([alpha_opt_fading(n) for n in TABLE_6_1_N], ai_n)]
@@ -292,7 +292,7 @@ def fig6_5(ctx) -> Report:
             f"fading n = {n}" if model == "fading" else f"ideal theta({n}) = {math.degrees(theta_of_n(n)):.2f} deg")
         ax.semilogx(d.m, 100 * d.largest, "-" if model != "ideal" else "--",
                     marker="o" if model == "fading" else ("s" if model == "ideal" else "^"), ms=3, label=label,
-                    color="k" if model == "omni" else None)
+                    color="k" if model == "omni" else f"C{ns.index(n)}")
     ax.set_xlabel("m (nodes)")
     ax.set_ylabel("connectivity (%) at alpha*")
     ax.set_title("Connectivity at the optimal power, c(m) = log log m")
@@ -369,7 +369,7 @@ def fig6_6(ctx) -> Report:
     for model in ("fading", "ideal"):
         for n in ns:
             d = df[(df.model == model) & (df.n == n)].sort_values("c")
-            ax.plot(d.c, 100 * d.largest, "-o" if model == "fading" else "--s", ms=4,
+            ax.plot(d.c, 100 * d.largest, "-o" if model == "fading" else "--s", ms=4, color=f"C{ns.index(n)}",
                     label=f"{model} n = {n}" if model == "fading" else f"ideal theta({n})")
     ax.set_xlabel("c(m)")
     ax.set_ylabel("connectivity (%) at F alpha*")
