@@ -15,6 +15,8 @@ def test_fig5_5(tmp_path):
     by = {c.quantity: c for c in res.report.comparisons}
     assert by["T_x"].holds and by["T_y"].holds
     assert by["every point of Q in a verifiable triangle (independent check)"].holds
+    sec = [c for c in res.report.comparisons if "accepted although displaced" in c.quantity]
+    assert sec and all(c.holds and c.ours == 0 for c in sec)
     assert (res.outdir / "fig5_5.png").is_file() and (res.outdir / "summary.md").is_file()
 
 
@@ -37,4 +39,6 @@ def test_fig5_7(tmp_path):
     df = pd.read_csv(res.outdir / "fig5_7_runs.csv")
     assert set(df.planner) == {"localizer-bee", "verifier-bee", "precise-verifier-bee"}
     assert df.constraints_ok.all()
+    sec = [c for c in res.report.comparisons if "accepted although displaced" in c.quantity]
+    assert len(sec) == 2 and all(c.holds for c in sec)
     assert (res.outdir / "fig5_7.png").is_file()

@@ -170,7 +170,24 @@ def fig5_5(ctx):
     rep.add("path length", None, round(plan.length, 1), unit="m", note=f"TSP backend {tsp}")
     rep.add("planning time", None, round(seconds, 3), unit="s")
     rep.add("every point of Q in a verifiable triangle (independent check)", True, cov["ok"], holds=cov["ok"])
+    _security_lines(rep, plan, 500 if ctx.quick else 10_000, ctx.seed)
     return rep
+
+
+def _security_lines(rep: Report, plan, attacks: int, seed: int) -> dict:
+    """Run an attack campaign on ``plan`` and add the security property to the report."""
+    from ..secure.attack import simulate_attacks
+
+    res = simulate_attacks(plan, attacks=attacks, seed=seed)
+    name = plan.algorithm
+    rep.add(f"{name}: attacks accepted although displaced > {res['error_bound_m']:g} m "
+            f"({res['attacks']} attacks, {len(res['strategies'])} strategies)", 0, res["accepted_displaced"],
+            holds=res["accepted_displaced"] == 0,
+            note=f"rejected {res['rejected']}, accepted within the bound {res['accepted_honest']}; "
+                 f"the thesis's rules alone would accept {res['thesis_rule_accepted_displaced']} displaced")
+    rep.add(f"{name}: honest nodes accepted (error bound {res['error_bound_m']:g} m)", None,
+            round(100 * res["honest"]["accepted_rate"], 2), unit="%")
+    return res
 
 
 # --------------------------------------------------------------------------------------------
@@ -279,6 +296,11 @@ def fig5_7(ctx):
         rep.add("VerifierBee slower than PreciseVerifierBee at 100 nodes", True,
                 bool(vb.cpu_s.mean() > pv.cpu_s.mean()), holds=None)
     rep.add("LocalizerBee planning time", "negligible", round(lb_seconds, 3), unit="s")
+    # the security property on one prior-position set of the largest size up to 100 nodes
+    n_sec = max(n for n in sizes if n <= 100)
+    pri = deploy_uniform(area, n_sec, ctx.rng(n_sec, 0))
+    for fn, kw in ((plan_verifier_bee, {}), (plan_precise_verifier_bee, {"eps_s": eps_s, "eps_l": eps_l, "beta_min": bmin})):
+        _security_lines(rep, fn(pri, r, h, eps_p, seed=0, **kw), 300 if ctx.quick else 10_000, ctx.seed)
     for rr in summ.itertuples():
         rep.add(f"mean length n={rr.n} {rr.planner}", None, round(rr.length_m, 0), unit="m")
     return rep
