@@ -56,6 +56,8 @@ def test_attack_json(tmp_path):
                         "--out", str(out)])
     d = _json(["secure", "attack", "--plan", str(out), "--attacks", "600", "--json"])
     assert d["planner"] == "precise-verifier-bee" and d["accepted_displaced"] == 0
+    c = _json(["secure", "check", str(out), "--json"])
+    assert c["constraints_ok"] and c["nodes"] == 10
 
 
 def test_tsp_benchmark_json():

@@ -6,6 +6,7 @@
 * ``secure attack``: attack campaign against a plan; counts ``attacks``, ``rejected``,
   ``accepted_displaced`` (the security property: 0) and ``accepted_honest``.
 * ``secure tsp``: compare the TSP backends on random waypoints.
+* ``secure check plan.json``: re-run the independent checker on a saved bee plan.
 """
 
 from __future__ import annotations
@@ -215,6 +216,24 @@ def cmd_tsp(
                 [tuple(r.values()) for r in rows])
 
 
+def cmd_check(
+    plan_file: Annotated[Path, typer.Argument(help="A bee plan (JSON from secure plan --out).")],
+    json_: JsonOpt = False,
+) -> None:
+    """Re-check a saved bee plan with the independent checker (coverage or per-node triangles)."""
+    from ..planning.plan import Plan
+
+    plan = Plan.load(plan_file)
+    if plan.algorithm not in ("localizer-bee", "verifier-bee", "precise-verifier-bee"):
+        raise InputFileError(f"{plan_file} is a {plan.algorithm} plan; secure check needs a bee plan.")
+    payload = plan_payload(plan, float(plan.params.get("solve_seconds", 0.0)))
+    payload.pop("waypoints")
+    if json_:
+        emit_json(payload)
+        return
+    print_table(f"check of {plan_file}", ["quantity", "value"], list(payload.items()))
+
+
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     """``skyloc secure plan|attack|tsp`` and the bees in the shared ``skyloc plan`` group."""
     secure = typer.Typer(help="Secure localization and verification (ch. 5).", no_args_is_help=True)
@@ -226,4 +245,5 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     secure.add_typer(plan, name="plan")
     secure.command("attack")(cmd_attack)
     secure.command("tsp")(cmd_tsp)
+    secure.command("check")(cmd_check)
     app.add_typer(secure, name="secure")
