@@ -35,7 +35,7 @@ from ..model.antennas import (
     sector_index,
 )
 from ..model.ranging import measure_keyed
-from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, trilaterate_reference
+from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, anchors_collinear, trilaterate, trilaterate_reference
 from ..planning.dir import waypoint_path_distance
 from ..planning.plan import Plan
 from ..scenario import Scenario
@@ -83,60 +83,17 @@ def _sided_init(anchors: np.ndarray, ranges: np.ndarray, psi: np.ndarray) -> np.
     return (anchors + ranges[..., None] * u).mean(axis=1)
 
 
-def _sided_gauss_newton(anchors, ranges, x0, iters: int = 50) -> np.ndarray:
-    """Gauss-Newton on Eq. (3.8) from ``x0``, batched; converges to the minimum on x0's side of the anchors' line."""
-    x = x0.copy()
-    for _ in range(iters):
-        diff = x[:, None, :] - anchors
-        dist = np.hypot(diff[..., 0], diff[..., 1])
-        J = diff / dist[..., None]
-        r = dist - ranges
-        h11 = np.sum(J[..., 0] ** 2, 1)
-        h12 = np.sum(J[..., 0] * J[..., 1], 1)
-        h22 = np.sum(J[..., 1] ** 2, 1)
-        g1 = np.sum(J[..., 0] * r, 1)
-        g2 = np.sum(J[..., 1] * r, 1)
-        det = h11 * h22 - h12 * h12
-        dx = -(h22 * g1 - h12 * g2) / det
-        dy = -(h11 * g2 - h12 * g1) / det
-        x = x + np.stack([dx, dy], 1)
-        if np.all(np.hypot(dx, dy) <= 1e-12 * np.maximum(np.abs(anchors).max(), 1.0)):
-            break
-    return x
-
-
-def _sided_reference(anchors, ranges, x0) -> np.ndarray:
-    from scipy.optimize import least_squares
-
-    out = np.empty_like(x0)
-    for i in range(len(x0)):
-        ai, di = anchors[i], ranges[i]
-        out[i] = least_squares(lambda q, ai=ai, di=di: np.hypot(*(q - ai).T) - di, x0[i], method="lm",
-                               xtol=1e-14, ftol=1e-14).x
-    return out
-
-
 def _trilaterate_dir(anchors, ranges, psi, reference: bool):
     """Trilaterate (Eq. 3.8); collinear anchors (three waypoints of one scan) are solved on the beams' side.
 
     Three waypoints on one vertical scan leave a mirror alias across the scan (Fig. 3.8a), but a
     DIR node knows the orientation psi of each beacon, hence on which side of the scan it lies:
-    the least-squares minimum is then sought from the beams' side (:func:`_sided_init`).
-    Returns (position (k, 2), status (k,), resolved_collinear (k,) bool).
+    :func:`_sided_init` is the side hint ``x0`` of :func:`~skyloc.model.trilateration.trilaterate`.
+    Returns (position (k, 2), status (k,), collinear (k,) bool).
     """
-    res = (trilaterate_reference if reference else trilaterate)(anchors, ranges)
-    pos = res.position.copy()
-    status = res.status.copy()
-    col = status == COLLINEAR
-    if col.any():
-        x0 = _sided_init(anchors[col], ranges[col], psi[col])
-        solve = _sided_reference if reference else _sided_gauss_newton
-        x = solve(anchors[col], ranges[col], x0)
-        good = np.all(np.isfinite(x), axis=1)
-        idx = np.flatnonzero(col)
-        pos[idx[good]] = x[good]
-        status[idx[good]] = OK
-    return pos, status, col
+    solve = trilaterate_reference if reference else trilaterate
+    res = solve(anchors, ranges, x0=_sided_init(anchors, ranges, psi))
+    return res.position, res.status, anchors_collinear(anchors)
 
 
 def _finish(plan: Plan, p: np.ndarray, scenario: Scenario, slot_wp, slot_dist, done_at, heard, acks,

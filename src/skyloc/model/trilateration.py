@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["TrilaterationResult", "trilaterate", "trilaterate_reference",
+__all__ = ["TrilaterationResult", "trilaterate", "trilaterate_reference", "anchors_collinear",
            "OK", "COLLINEAR", "NOT_CONVERGED", "TOO_FEW", "STATUS_NAMES"]
 
 OK, COLLINEAR, NOT_CONVERGED, TOO_FEW = 0, 1, 2, 3
@@ -81,6 +81,12 @@ def _scatter_collinear(a, w):
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.sqrt(np.maximum(lmin, 0.0) / lmax)
     return ~(ratio > COLLINEAR_TOL), mean
+
+
+def anchors_collinear(anchors, mask=None) -> np.ndarray:
+    """True per node where its (masked) anchors are collinear by the test :func:`trilaterate` uses."""
+    a, d, w = _prepare(anchors, np.zeros(np.shape(anchors)[:-1]), mask)
+    return _scatter_collinear(a, w)[0]
 
 
 def _solve2(a11, a12, a22, b1, b2):
