@@ -62,7 +62,7 @@ def main(argv=None) -> int:
         for gain in (FadingGain(n), IdealGain.matching(n)):
             label = f"fading n={n}" if gain.kind == "fading" else f"ideal theta({n})={math.degrees(gain.theta):.2f}deg"
 
-            def run_big():
+            def run_big(gain=gain):
                 mesh = sample_mesh(m, gain, None, c=c, seed=args.seed)
                 return connectivity(m, iter_edges(mesh, "fast"))
 
@@ -76,8 +76,8 @@ def main(argv=None) -> int:
                 m_small = int(m_small / 1.25)
             cs = math.log(math.log(m_small))
             small = sample_mesh(m_small, gain, None, c=cs, seed=args.seed + 1)
-            e_naive, t_naive = timed(lambda: edges_naive(small))
-            e_fast, t_fast = timed(lambda: edges_fast(small))
+            e_naive, t_naive = timed(lambda small=small: edges_naive(small))
+            e_fast, t_fast = timed(lambda small=small: edges_fast(small))
             same = bool(np.array_equal(e_naive, e_fast))
             cand_small = m_small * min(m_small, (math.log(m_small) + cs) / gain.gamma) / 2
             cand_big = m * min(m, (math.log(m) + c) / gain.gamma) / 2

@@ -9,11 +9,24 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skyloc.connectivity import (DISC_RADIUS, BeamParams, component_labels, component_labels_reference,
-                                 connectivity, df_rgg, di_rgg, edges_brute, edges_fast, edges_naive,
-                                 iter_edges, largest_component_fraction, link_mask_reference, omni_rgg)
+from skyloc.connectivity import (
+    DISC_RADIUS,
+    BeamParams,
+    component_labels,
+    component_labels_reference,
+    connectivity,
+    df_rgg,
+    di_rgg,
+    edges_brute,
+    edges_fast,
+    edges_naive,
+    iter_edges,
+    largest_component_fraction,
+    link_mask_reference,
+    omni_rgg,
+)
 from skyloc.exceptions import ParameterError
-from skyloc.model.gain import FadingGain, alpha_opt_fading, theta_of_n
+from skyloc.model.gain import alpha_opt_fading, theta_of_n
 
 
 def _same(mesh, params=None):

@@ -12,8 +12,17 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["MODEL_OMNI", "MODEL_FADING", "MODEL_IDEAL", "linked", "brute_pairs", "grid_pairs",
-           "beam_pairs", "union_edges", "find_roots"]
+__all__ = [
+    "MODEL_FADING",
+    "MODEL_IDEAL",
+    "MODEL_OMNI",
+    "beam_pairs",
+    "brute_pairs",
+    "find_roots",
+    "grid_pairs",
+    "linked",
+    "union_edges",
+]
 
 MODEL_OMNI = 0
 MODEL_FADING = 1
@@ -229,10 +238,8 @@ def beam_pairs(xs, ys, oxs, oys, xis, ids, start, g0x, cell, nxc, nyc, nbins,
                 k1 = nbins - 1
             ix0 = int(math.floor((pxmin - g0x) / cell))
             ix1 = int(math.floor((pxmax - g0x) / cell))
-            if ix0 < 0:
-                ix0 = 0
-            if ix1 > nxc - 1:
-                ix1 = nxc - 1
+            ix0 = max(ix0, 0)
+            ix1 = min(ix1, nxc - 1)
             for ix in range(ix0, ix1 + 1):
                 xa = g0x + ix * cell
                 ylo, yhi = _clip_y(px, py, xa, xa + cell)
@@ -240,10 +247,8 @@ def beam_pairs(xs, ys, oxs, oys, xis, ids, start, g0x, cell, nxc, nyc, nbins,
                     continue
                 iy0 = int(math.floor((ylo - g0x) / cell))
                 iy1 = int(math.floor((yhi - g0x) / cell))
-                if iy0 < 0:
-                    iy0 = 0
-                if iy1 > nyc - 1:
-                    iy1 = nyc - 1
+                iy0 = max(iy0, 0)
+                iy1 = min(iy1, nyc - 1)
                 if iy0 > iy1:
                     continue
                 for kk in range(k0, k1 + 1):

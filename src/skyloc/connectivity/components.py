@@ -8,15 +8,21 @@ scipy.sparse.csgraph cross-check.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
 
 import numpy as np
 
 from . import _kernels as K
 
-__all__ = ["UnionFind", "component_labels", "component_labels_reference", "largest_component_fraction",
-           "ConnectivityResult", "connectivity"]
+__all__ = [
+    "ConnectivityResult",
+    "UnionFind",
+    "component_labels",
+    "component_labels_reference",
+    "connectivity",
+    "largest_component_fraction",
+]
 
 
 class UnionFind:

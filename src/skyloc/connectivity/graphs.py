@@ -24,8 +24,8 @@ theta``, ``|xi_v - xi_u - pi| <= 2 theta``, ``d <= R``.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Iterator
 
 import numpy as np
 
@@ -35,9 +35,22 @@ from ..model.gain import FadingGain, IdealGain, OmniGain, omni_radius
 from ..seeding import SeedLike, as_generator
 from . import _kernels as K
 
-__all__ = ["DISC_RADIUS", "Mesh", "BeamParams", "sample_mesh", "df_rgg", "di_rgg", "omni_rgg",
-           "edges_brute", "edges_naive", "edges_fast", "iter_edges", "link_mask_reference",
-           "canonical_edges", "BUILDERS"]
+__all__ = [
+    "BUILDERS",
+    "DISC_RADIUS",
+    "BeamParams",
+    "Mesh",
+    "canonical_edges",
+    "df_rgg",
+    "di_rgg",
+    "edges_brute",
+    "edges_fast",
+    "edges_naive",
+    "iter_edges",
+    "link_mask_reference",
+    "omni_rgg",
+    "sample_mesh",
+]
 
 #: Radius of the unit-area disc of the Gupta–Kumar setting.
 DISC_RADIUS = 1.0 / math.sqrt(math.pi)

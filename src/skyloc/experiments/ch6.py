@@ -18,16 +18,25 @@ import time
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-from ..connectivity import mesh_connectivity, sample_mesh  # noqa: E402
-from ..model.gain import (TABLE_6_1_N, FadingGain, IdealGain, OmniGain, alpha_opt_fading,  # noqa: E402
-                          alpha_opt_ideal, fading_g0, table_6_1, theta_of_n)
-from .registry import Report, experiment  # noqa: E402
+from ..connectivity import mesh_connectivity, sample_mesh
+from ..model.gain import (
+    TABLE_6_1_N,
+    FadingGain,
+    IdealGain,
+    OmniGain,
+    alpha_opt_fading,
+    alpha_opt_ideal,
+    fading_g0,
+    table_6_1,
+    theta_of_n,
+)
+from .registry import Report, experiment
 
-__all__ = ["TABLE_6_1", "G0_PRINTED", "FIG_6_6_F", "c_reference", "run_graph", "RULE_OF_THUMB_LIMIT"]
+__all__ = ["FIG_6_6_F", "G0_PRINTED", "RULE_OF_THUMB_LIMIT", "TABLE_6_1", "c_reference", "run_graph"]
 
 #: Table 6.1 as printed (thesis values shown beside ours, never used as ours):
 #: n -> (theta_deg, gamma_ideal, alpha_ideal, gamma_fading, alpha_fading).
@@ -346,7 +355,6 @@ def fig6_6(ctx) -> Report:
     L = math.log(m)
     c_ref = cs[0][1]
     # F = (r / r_o)^2 = (log m + c) / (log m + c_ref): the power scale of the directional alpha*
-    Fs = [(L + c) / (L + c_ref) for _, c in cs[1:]]
     L5 = math.log(500_000)
     F5 = [(L5 + c) / (L5 + math.log(L5)) for c in (-math.log(L5), -math.log(L5) ** 2, -2 * math.sqrt(L5))]
     L1 = math.log(100_000)

@@ -39,22 +39,22 @@ from .._validate import check_int, check_positive, check_range
 from ..exceptions import ParameterError
 
 __all__ = [
+    "TABLE_6_1_N",
     "FadingGain",
     "IdealGain",
     "OmniGain",
+    "alpha_opt_fading",
+    "alpha_opt_ideal",
     "fading_g0",
     "fading_gain",
     "fading_gamma",
+    "half_power_beamwidth",
     "ideal_g0",
     "ideal_gain",
-    "half_power_beamwidth",
-    "theta_of_n",
-    "omni_radius",
     "max_range",
-    "alpha_opt_fading",
-    "alpha_opt_ideal",
+    "omni_radius",
     "table_6_1",
-    "TABLE_6_1_N",
+    "theta_of_n",
 ]
 
 #: The rows of Table 6.1.
@@ -282,7 +282,7 @@ class IdealGain:
     kind = "ideal"
 
     @classmethod
-    def matching(cls, n: int) -> "IdealGain":
+    def matching(cls, n: int) -> IdealGain:
         """The ideal sector of half-width ``theta(n)`` associated with the fading gain ``n``."""
         return cls(theta_of_n(n))
 
