@@ -7,7 +7,8 @@ For each fading parameter n (and the matching ideal sector theta(n)) it times, i
    Eq. (6.7) filter) and the fast builder on the SAME graph at a size the naive one can finish
    (about ``--budget`` candidate pairs); both edge sets are checked identical and the speed
    ratio naive/fast is printed, plus the naive time extrapolated (linearly in candidate pairs) to
-   ``--nodes``.
+   ``--nodes``; for the n of ``--naive-full`` (default 16, the widest beam) the naive builder is
+   also run at ``--nodes`` itself, so one ratio is measured at full size.
 
 Peak memory is the process's ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` (an upper bound for
 every configuration). Target of issue 6: <= 60 s and <= 8 GiB per configuration at m = 5e5.
@@ -45,10 +46,12 @@ def main(argv=None) -> int:
     ap.add_argument("--nodes", type=int, default=500_000)
     ap.add_argument("--ns", default="16,32,64,128,256,512,1024")
     ap.add_argument("--budget", type=float, default=1.5e8, help="candidate pairs for the naive run")
+    ap.add_argument("--naive-full", default="16", help="n's for which naive also runs at --nodes")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     ns = [int(t) for t in args.ns.split(",")]
+    naive_full = {int(t) for t in args.naive_full.split(",") if t.strip()}
     m = args.nodes
     c = math.log(math.log(m))  # the CLI's and experiments' default c(m)
 
@@ -90,13 +93,25 @@ def main(argv=None) -> int:
                    "identical_edges": same,
                    "naive_seconds_extrapolated": t_naive * cand_big / cand_small,
                    "speedup_extrapolated": t_naive * cand_big / cand_small / t_big}
+            if n in naive_full:
+                def run_naive_big(gain=gain):
+                    mesh = sample_mesh(m, gain, None, c=c, seed=args.seed)
+                    return connectivity(m, iter_edges(mesh, "naive"))
+
+                res_nb, t_nb = timed(run_naive_big)
+                row["naive_seconds_full"] = t_nb
+                row["speedup_full"] = t_nb / t_big
+                row["identical_edges"] = same and res_nb.edges == res.edges and (
+                    res_nb.largest_component_fraction == res.largest_component_fraction)
             rows.append(row)
             if not args.json:
                 print(f"{label:28s} m={m}: {t_big:6.2f} s, {res.edges:9d} edges, largest "
                       f"{100 * res.largest_component_fraction:6.2f} %, peak {row['peak_mib']:7.0f} MiB | "
                       f"naive m={m_small}: {t_naive:6.2f} s vs fast {t_fast:5.3f} s "
                       f"(x{row['speedup_same_graph']:.0f}, identical={same}); naive at m={m} "
-                      f"~{row['naive_seconds_extrapolated']:.0f} s (x{row['speedup_extrapolated']:.0f})",
+                      f"~{row['naive_seconds_extrapolated']:.0f} s (x{row['speedup_extrapolated']:.0f})"
+                      + (f"; measured {row['naive_seconds_full']:.1f} s (x{row['speedup_full']:.1f})"
+                         if "naive_seconds_full" in row else ""),
                       flush=True)
     worst = max(r["seconds"] for r in rows)
     ok = worst <= 60 and peak_mib() <= 8 * 1024 and all(r["identical_edges"] for r in rows)

@@ -59,9 +59,11 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             emit_json(rows)
             return
         cols = ["n", "theta_deg", "g0_fading", "gamma_ideal", "alpha_ideal", "gamma_fading", "alpha_fading"]
+        heads = ["n", "theta°", "G_f(0)", "gamma_i", "alpha_i*", "gamma_f", "alpha_f*"]
         if numeric:
             cols += ["gamma_fading_numeric"]
-        print_table("Table 6.1 (theta in degrees; gamma_f in closed form)", cols,
+            heads += ["gamma_f quad"]
+        print_table("Table 6.1 (gamma_f in closed form)", heads,
                     [[r["n"]] + [f"{r[c]:.4g}" for c in cols[1:]] for r in rows])
 
     @app.command("connectivity")
