@@ -127,19 +127,15 @@ def test_rule_of_thumb_ratio():
 
 
 def test_table_6_1_against_thesis_and_the_misprint():
-    """Every cell within its printed precision (or 0.2 %), except gamma_fading at n = 256."""
-    t = _thesis_table()
+    """Every cell within one unit of its printed last digit (or 0.2 %), except gamma_f at n = 256."""
+    from skyloc.experiments.ch6 import _COLS, _TABLE_6_1_DECIMALS, TABLE_6_1
+
     ours = {r["n"]: r for r in G.table_6_1()}
     bad = []
-    for row in t["rows"]:
-        n = row[0]
-        for col, v in zip(t["columns"][1:], row[1:]):
+    for n, printed in TABLE_6_1.items():
+        for col, v, dec in zip(_COLS, printed, _TABLE_6_1_DECIMALS[n]):
             o = ours[n][col]
-            unit = 10.0 ** -len(repr(float(v)).split("e")[0].split(".")[1].rstrip("0") or "0")
-            if "e" in repr(float(v)):
-                mant, ex = repr(float(v)).split("e")
-                unit = 10.0 ** (int(ex) - len(mant.split(".")[1]) if "." in mant else int(ex))
-            if abs(o - v) > max(unit, 2e-3 * abs(v)):
+            if abs(o - v) > max(10.0 ** -dec, 2e-3 * abs(v)):
                 bad.append((n, col, v, o))
     assert [(n, col) for n, col, *_ in bad] == [(256, "gamma_fading")]
     _, _, printed, right = bad[0]
@@ -147,6 +143,14 @@ def test_table_6_1_against_thesis_and_the_misprint():
     assert right == pytest.approx(6.2049e-4, rel=1e-4)
     # the neighbours halve with each doubling of n, as the misprinted cell does not
     assert ours[128]["gamma_fading"] / right == pytest.approx(2.0, rel=1e-2)
+
+
+def test_table_constant_is_the_printed_table():
+    """The experiment's copy of Table 6.1 equals the spec's thesis-values.json."""
+    from skyloc.experiments.ch6 import TABLE_6_1
+
+    t = _thesis_table()
+    assert {row[0]: tuple(row[1:]) for row in t["rows"]} == TABLE_6_1
 
 
 @pytest.mark.parametrize("bad", [0, 3, -2, 2.5])
