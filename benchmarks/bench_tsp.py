@@ -17,7 +17,10 @@ import numpy as np
 from skyloc.planning.bees import plan_localizer_bee, plan_precise_verifier_bee, plan_verifier_bee
 from skyloc.planning.tsp import EXACT_MAX_POINTS, available_tsp_methods, solve_tsp
 from skyloc.scenario import Area, deploy_uniform
-from skyloc.secure.multilateration import verifiable_multilateration, verifiable_multilateration_reference
+from skyloc.secure.multilateration import (
+    verifiable_multilateration,
+    verifiable_multilateration_reference,
+)
 from skyloc.secure.verification import check_verification_path
 
 

@@ -8,8 +8,14 @@ import pytest
 
 from skyloc.exceptions import InfeasibleError, ParameterError
 from skyloc.model.errors import ground_error_instrumental, localization_precision
-from skyloc.planning.bees import (DEFAULT_BETA_MIN_DEG, localizer_grid, plan_localizer_bee,
-                                  plan_precise_verifier_bee, plan_verifier_bee, precise_d_min)
+from skyloc.planning.bees import (
+    DEFAULT_BETA_MIN_DEG,
+    localizer_grid,
+    plan_localizer_bee,
+    plan_precise_verifier_bee,
+    plan_verifier_bee,
+    precise_d_min,
+)
 from skyloc.planning.plan import Plan
 from skyloc.scenario import Area, deploy_uniform
 from skyloc.secure.verification import check_localizer_coverage, check_verification_path

@@ -1,7 +1,6 @@
 """Quick runs of the ch. 5 experiments."""
 
 import pandas as pd
-import pytest
 
 from skyloc.experiments import all_experiments, run_experiment
 

@@ -4,8 +4,14 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skyloc.secure.bounding import (SPEED_OF_LIGHT, bounded_slant, delay_to_distance, ground_from_slant,
-                                    ground_upper_bound, relay_enlargement)
+from skyloc.secure.bounding import (
+    SPEED_OF_LIGHT,
+    bounded_slant,
+    delay_to_distance,
+    ground_from_slant,
+    ground_upper_bound,
+    relay_enlargement,
+)
 
 
 def test_delay_to_distance():

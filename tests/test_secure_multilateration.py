@@ -4,8 +4,14 @@ and the certified bound."""
 import numpy as np
 import pytest
 
-from skyloc.secure.multilateration import (ACCEPTED, REJ_OUTSIDE, REJ_TRILATERATION, certified_bound,
-                                           verifiable_multilateration, verifiable_multilateration_reference)
+from skyloc.secure.multilateration import (
+    ACCEPTED,
+    REJ_OUTSIDE,
+    REJ_TRILATERATION,
+    certified_bound,
+    verifiable_multilateration,
+    verifiable_multilateration_reference,
+)
 
 H, EPS = 30.0, 0.1
 
@@ -22,7 +28,7 @@ def _random_case(n, k, seed, eps=EPS, spread=60.0):
 
 @pytest.mark.parametrize("certify", [True, False])
 def test_fast_matches_reference(certify):
-    p, w, s, mask = _random_case(300, 6, 1)
+    _, w, s, mask = _random_case(300, 6, 1)
     rng = np.random.default_rng(2)
     s = s + np.where(rng.random(s.shape) < 0.3, rng.uniform(0, 20, s.shape), 0.0)
     a = verifiable_multilateration(w, s, mask, H, EPS, 1.0, certify=certify)
@@ -91,8 +97,8 @@ def test_certified_bound_regular_triangle():
     assert np.isinf(certified_bound(est, w, upper, np.array([[True, True, False]]))[0])
 
 
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 @settings(max_examples=150, deadline=None)

@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 from skyloc.exceptions import ParameterError
-from skyloc.planning.tsp import (EXACT_MAX_POINTS, MM_PER_M, held_karp, solve_tsp, tour_length,
-                                 tsp_methods)
+from skyloc.planning.tsp import (
+    EXACT_MAX_POINTS,
+    MM_PER_M,
+    held_karp,
+    solve_tsp,
+    tour_length,
+    tsp_methods,
+)
 
 BACKENDS = tsp_methods()
 

@@ -14,12 +14,22 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Annotated, List, Optional
+from typing import Annotated
 
 import typer
 
 from ..exceptions import InputFileError, ParameterError
-from .common import AltitudeOpt, AreaOpt, EpsSOpt, JsonOpt, NodesFileOpt, OutOpt, PlotOpt, RangeOpt, SeedOpt
+from .common import (
+    AltitudeOpt,
+    AreaOpt,
+    EpsSOpt,
+    JsonOpt,
+    NodesFileOpt,
+    OutOpt,
+    PlotOpt,
+    RangeOpt,
+    SeedOpt,
+)
 from .output import emit_json, print_table
 
 TspOpt = Annotated[str, typer.Option("--tsp", help="TSP backend: two-opt, ortools, lkh (needs elkai), christofides, exact.")]
@@ -36,7 +46,7 @@ def _parse_home(text: str) -> tuple[float, float]:
     return x, y
 
 
-def _priors(nodes_file: Optional[Path], n: int, area: str, seed: int):
+def _priors(nodes_file: Path | None, n: int, area: str, seed: int):
     from ..scenario import Area, deploy_uniform, load_deployment_csv
 
     if nodes_file is not None:
@@ -74,8 +84,9 @@ def _emit_plan(plan, seconds, json_, out, plot):
     if out is not None:
         plan.save(out)
     if plot is not None:
-        from ..experiments.ch5 import plot_secure_plan
         import matplotlib.pyplot as plt
+
+        from ..experiments.ch5 import plot_secure_plan
 
         fig = plot_secure_plan(plan)
         fig.savefig(plot, dpi=130, bbox_inches="tight")
@@ -121,7 +132,7 @@ def cmd_precise_verifier_bee(
     prior_precision: PriorOpt = 1.0, altitude: AltitudeOpt = 30.0, range_: RangeOpt = 150.0,
     eps_s: EpsSOpt = 0.10,
     precision_factor: Annotated[float, typer.Option("--precision-factor", help="eps_L = factor x eps_s (thesis: 5).")] = 5.0,
-    beta_min: Annotated[Optional[float], typer.Option("--beta-min", help="beta_min in degrees (d_min follows from Eq. 3.9).")] = None,
+    beta_min: Annotated[float | None, typer.Option("--beta-min", help="beta_min in degrees (d_min follows from Eq. 3.9).")] = None,
     home: HomeOpt = "0,0", tsp: TspOpt = "two-opt", seed: SeedOpt = 0, json_: JsonOpt = False,
     out: OutOpt = None, plot: PlotOpt = None,
 ) -> None:
@@ -141,15 +152,15 @@ def cmd_precise_verifier_bee(
 
 def cmd_attack(
     planner: Annotated[str, typer.Option("--planner", help="localizer-bee, verifier-bee or precise-verifier-bee.")] = "localizer-bee",
-    plan_file: Annotated[Optional[Path], typer.Option("--plan", help="Attack this plan (JSON from secure plan --out) instead of planning one.")] = None,
-    area: Annotated[Optional[str], typer.Option("--area", help="Area QXxQY (default 500x500 for localizer-bee, 1000x1000 otherwise).")] = None,
+    plan_file: Annotated[Path | None, typer.Option("--plan", help="Attack this plan (JSON from secure plan --out) instead of planning one.")] = None,
+    area: Annotated[str | None, typer.Option("--area", help="Area QXxQY (default 500x500 for localizer-bee, 1000x1000 otherwise).")] = None,
     altitude: AltitudeOpt = 30.0,
-    range_: Annotated[Optional[float], typer.Option("--range", "-r", help="Range r (default 100 for localizer-bee, 150 otherwise).")] = None,
+    range_: Annotated[float | None, typer.Option("--range", "-r", help="Range r (default 100 for localizer-bee, 150 otherwise).")] = None,
     nodes: NNodesOpt = 50, nodes_file: NodesFileOpt = None, prior_precision: PriorOpt = 1.0,
     eps_s: EpsSOpt = 0.10,
     attacks: Annotated[int, typer.Option("--attacks", help="Number of attacks.")] = 10_000,
     error_bound: Annotated[float, typer.Option("--error-bound", help="Displacement (m) tolerated on an accepted position.")] = 1.0,
-    strategy: Annotated[Optional[List[str]], typer.Option("--strategy", help="Attack strategy (repeat); default all.")] = None,
+    strategy: Annotated[list[str] | None, typer.Option("--strategy", help="Attack strategy (repeat); default all.")] = None,
     thesis_rule: Annotated[bool, typer.Option("--thesis-rule", help="Accept on the thesis's rules only (no certified bound).")] = False,
     seed: SeedOpt = 0, json_: JsonOpt = False,
 ) -> None:
@@ -193,8 +204,8 @@ def cmd_attack(
 def cmd_tsp(
     points: Annotated[int, typer.Option("--points", help="Random waypoints (home included).")] = 100,
     area: AreaOpt = "500x500",
-    method: Annotated[Optional[List[str]], typer.Option("--method", help="Backend (repeat); default all available.")] = None,
-    time_limit: Annotated[Optional[float], typer.Option("--time-limit", help="Seconds per solve (anytime backends).")] = None,
+    method: Annotated[list[str] | None, typer.Option("--method", help="Backend (repeat); default all available.")] = None,
+    time_limit: Annotated[float | None, typer.Option("--time-limit", help="Seconds per solve (anytime backends).")] = None,
     seed: SeedOpt = 0, json_: JsonOpt = False,
 ) -> None:
     """Compare TSP backends on random waypoints: closed tour length from home and CPU time."""

@@ -8,14 +8,19 @@ import time
 
 import numpy as np
 
-from ..planning.bees import (DEFAULT_BETA_MIN_DEG, localizer_grid, plan_localizer_bee,
-                             plan_precise_verifier_bee, plan_verifier_bee)
+from ..planning.bees import (
+    DEFAULT_BETA_MIN_DEG,
+    localizer_grid,
+    plan_localizer_bee,
+    plan_precise_verifier_bee,
+    plan_verifier_bee,
+)
 from ..planning.tsp import EXACT_MAX_POINTS, available_tsp_methods, solve_tsp
 from ..scenario import Area, deploy_uniform
 from ..secure.verification import check_localizer_coverage, check_verification_path
 from .registry import Report, experiment
 
-__all__ = ["plot_secure_plan", "FIG57_PARAMS"]
+__all__ = ["FIG57_PARAMS", "plot_secure_plan"]
 
 #: The thesis does not print r, h, eps_P for Fig. 5.7; these are ours (docs/decisions/ch5.md).
 FIG57_PARAMS = {"area": (1000.0, 1000.0), "r": 150.0, "h": 30.0, "eps_p": 1.0, "eps_s": 0.10,

@@ -32,9 +32,17 @@ from ..seeding import SeedLike, as_generator
 from .plan import Plan, polyline_length
 from .tsp import solve_tsp
 
-__all__ = ["LocalizerGrid", "localizer_grid", "plan_localizer_bee", "precise_d_min",
-           "plan_verifier_bee", "plan_precise_verifier_bee", "DEFAULT_BETA_MIN_DEG",
-           "VerifierConstraints", "triangles_feasible"]
+__all__ = [
+    "DEFAULT_BETA_MIN_DEG",
+    "LocalizerGrid",
+    "VerifierConstraints",
+    "localizer_grid",
+    "plan_localizer_bee",
+    "plan_precise_verifier_bee",
+    "plan_verifier_bee",
+    "precise_d_min",
+    "triangles_feasible",
+]
 
 #: beta_min used by PreciseVerifierBee when none is given (degrees). The thesis fixes eps_L = 5 eps_s
 #: but not the split of Eq. (3.9) between d_min and beta_min: see docs/decisions/ch5.md.
@@ -365,7 +373,7 @@ def _round(state: _VerifierState, min_gain: float, retriangulate: bool = True) -
     prune_gain = cur - np.hypot(*(w[nxt] - w[prev]).T)
     prune_gain[0] = -np.inf
     subst: dict[int, list[tuple[int, int, int]]] = {}
-    cand_k = np.flatnonzero((prune_gain > min_gain))
+    cand_k = np.flatnonzero(prune_gain > min_gain)
     # unused waypoints can always go
     for k in cand_k:
         if users[k] == 0:
@@ -417,7 +425,7 @@ def _round(state: _VerifierState, min_gain: float, retriangulate: bool = True) -
     moves: list[tuple[float, str, int]] = []
     for k in np.flatnonzero(move_gain > min_gain):
         moves.append((float(move_gain[k]), "move", int(k)))
-    for k, _ in subst.items():
+    for k in subst:
         moves.append((float(prune_gain[k]), "prune", int(k)))
     if not moves:
         return False

@@ -28,8 +28,8 @@ the Euclidean length of the closed polyline, never the integer objective of a ba
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -37,8 +37,17 @@ from .._validate import check_int, check_nonnegative
 from ..exceptions import ParameterError
 from ..seeding import SeedLike, as_generator
 
-__all__ = ["Tour", "solve_tsp", "tour_length", "register_tsp", "tsp_methods", "available_tsp_methods",
-           "held_karp", "EXACT_MAX_POINTS", "MM_PER_M"]
+__all__ = [
+    "EXACT_MAX_POINTS",
+    "MM_PER_M",
+    "Tour",
+    "available_tsp_methods",
+    "held_karp",
+    "register_tsp",
+    "solve_tsp",
+    "tour_length",
+    "tsp_methods",
+]
 
 #: Held-Karp is O(2^N N^2) in time and O(2^N N) in memory: 12 points (home included) is instant.
 EXACT_MAX_POINTS = 12

@@ -11,6 +11,16 @@ from .bounding import bounded_slant, delay_to_distance, ground_from_slant, groun
 from .multilateration import SecureResult, certified_bound, verifiable_multilateration
 from .verification import check_localizer_coverage, check_verification_path, verify_priors
 
-__all__ = ["simulate_attacks", "bounded_slant", "delay_to_distance", "ground_from_slant",
-           "ground_upper_bound", "SecureResult", "certified_bound", "verifiable_multilateration",
-           "check_localizer_coverage", "check_verification_path", "verify_priors"]
+__all__ = [
+           "SecureResult",
+           "bounded_slant",
+           "certified_bound",
+           "check_localizer_coverage",
+           "check_verification_path",
+           "delay_to_distance",
+           "ground_from_slant",
+           "ground_upper_bound",
+           "simulate_attacks",
+           "verifiable_multilateration",
+           "verify_priors",
+]

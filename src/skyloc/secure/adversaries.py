@@ -38,8 +38,14 @@ import numpy as np
 
 from .bounding import delay_to_distance, relay_enlargement
 
-__all__ = ["AttackBatch", "STRATEGIES", "attack_random", "attack_late_reply", "attack_relay",
-           "best_response"]
+__all__ = [
+    "STRATEGIES",
+    "AttackBatch",
+    "attack_late_reply",
+    "attack_random",
+    "attack_relay",
+    "best_response",
+]
 
 
 @dataclass

@@ -26,12 +26,18 @@ from .._validate import check_int, check_nonnegative, check_positive
 from ..exceptions import ParameterError
 from ..planning.plan import Plan
 from ..seeding import SeedLike, as_generator
-from .adversaries import (STRATEGIES, AttackBatch, attack_late_reply, attack_random, attack_relay,
-                          best_response)
+from .adversaries import (
+    STRATEGIES,
+    AttackBatch,
+    attack_late_reply,
+    attack_random,
+    attack_relay,
+    best_response,
+)
 from .multilateration import ACCEPTED, REJ_UNCERTIFIED, verifiable_multilateration
 from .verification import verify_priors
 
-__all__ = ["simulate_attacks", "localization_strategies", "verification_strategies"]
+__all__ = ["localization_strategies", "simulate_attacks", "verification_strategies"]
 
 
 def localization_strategies() -> tuple[str, ...]:

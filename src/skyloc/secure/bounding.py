@@ -18,8 +18,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SPEED_OF_LIGHT", "delay_to_distance", "bounded_slant", "ground_from_slant",
-           "ground_upper_bound", "relay_enlargement"]
+__all__ = [
+    "SPEED_OF_LIGHT",
+    "bounded_slant",
+    "delay_to_distance",
+    "ground_from_slant",
+    "ground_upper_bound",
+    "relay_enlargement",
+]
 
 #: m/s; a reply late by tau enlarges the one-way distance by c tau / 2.
 SPEED_OF_LIGHT = 299_792_458.0

@@ -40,9 +40,19 @@ from ..model.errors import ground_error_instrumental
 from ..model.trilateration import trilaterate
 from .bounding import ground_from_slant, ground_upper_bound
 
-__all__ = ["SecureResult", "verifiable_multilateration", "verifiable_multilateration_reference",
-           "certified_bound", "inside_verifiable_triangle", "ACCEPTED", "REJ_TRILATERATION",
-           "REJ_OUTSIDE", "REJ_INCONSISTENT", "REJ_UNCERTIFIED", "REASON_NAMES"]
+__all__ = [
+    "ACCEPTED",
+    "REASON_NAMES",
+    "REJ_INCONSISTENT",
+    "REJ_OUTSIDE",
+    "REJ_TRILATERATION",
+    "REJ_UNCERTIFIED",
+    "SecureResult",
+    "certified_bound",
+    "inside_verifiable_triangle",
+    "verifiable_multilateration",
+    "verifiable_multilateration_reference",
+]
 
 ACCEPTED, REJ_TRILATERATION, REJ_OUTSIDE, REJ_INCONSISTENT, REJ_UNCERTIFIED = 0, 1, 2, 3, 4
 REASON_NAMES = {ACCEPTED: "accepted", REJ_TRILATERATION: "no trilateration (fewer than 3 ranges or collinear)",
@@ -247,7 +257,7 @@ def verifiable_multilateration_reference(waypoints, slant, mask, h: float, eps_s
             up = math.sqrt(max((s[i, j] + eps_s) ** 2 - h * h, 0.0))
             cs.append((dvec / dd, (up * up - dd * dd) / (2 * dd)))
         angles = sorted(math.atan2(u[1], u[0]) for u, _ in cs)
-        gaps = [b - a for a, b in zip(angles, angles[1:])] + ([2 * math.pi - (angles[-1] - angles[0])] if angles else [])
+        gaps = [b - a for a, b in itertools.pairwise(angles)] + ([2 * math.pi - (angles[-1] - angles[0])] if angles else [])
         best = -math.inf
         if len(cs) >= 3 and max(gaps) < math.pi - 1e-9:
             for (u1, c1), (u2, c2) in itertools.combinations(cs, 2):

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-__all__ = ["verify_priors", "check_verification_path", "check_localizer_coverage"]
+__all__ = ["check_localizer_coverage", "check_verification_path", "verify_priors"]
 
 
 def verify_priors(estimates, accepted, priors, eps_p: float, slack: float = 0.0) -> np.ndarray:
@@ -117,7 +117,7 @@ def check_localizer_coverage(waypoints, qx: float, qy: float, r: float, h: float
         tri = w[np.array(list(itertools.combinations(near, 3)))]
         a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
 
-        def cr(u, v):
+        def cr(u, v, q=q):
             return (v[:, 0] - u[:, 0]) * (q[1] - u[:, 1]) - (v[:, 1] - u[:, 1]) * (q[0] - u[:, 0])
 
         area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
