@@ -72,12 +72,10 @@ def _nodes_or_none(nodes_file: Path | None):
 
 
 def _run(simulate, plan, scenario, nodes, missions, seed, deployment, cell, show, fixed_nodes=None, **opts):
-    from ..mission.campaign import campaign_noise_key, run_campaign
+    from ..mission.campaign import run_campaign
 
-    if fixed_nodes is not None:
-        return [simulate(plan, fixed_nodes, scenario, campaign_noise_key(seed, i), **opts) for i in range(missions)]
     return run_campaign(simulate, plan, scenario, nodes, missions, seed=seed, deployment=deployment, cell=cell,
-                        progress=progress(show), **opts)
+                        progress=progress(show), fixed_nodes=fixed_nodes, **opts)
 
 
 def simulate_summary(plan, results, plan_json: dict | None = None) -> dict:
@@ -87,26 +85,16 @@ def simulate_summary(plan, results, plan_json: dict | None = None) -> dict:
     import numpy as np
 
     from ..mission.metrics import summarize_missions
-    from ..mission.result import NOT_LOCALIZED_REASONS
 
     out = summarize_missions(results, plan.guarantee.get("precision"))
     out["plan"] = plan_json if plan_json is not None else plan_summary(plan)
     if "theta" in plan.guarantee:
         out["theta_deg"] = math.degrees(plan.guarantee["theta"])
-    out["nodes_per_mission"] = len(results[0].nodes) if results else 0
-    n_nodes = sum(len(r.nodes) for r in results)
-    out["measurements_per_node"] = float(sum(r.measurements for r in results) / n_nodes) if n_nodes else 0.0
     if results and "path_distance" in results[0].extra:
         pd_ = np.concatenate([r.extra["path_distance"] for r in results])
         out["mean_path_distance_at_localization_m"] = float(np.nanmean(pd_)) if np.isfinite(pd_).any() else None
         out["collinear_fraction"] = float(np.mean(np.concatenate([r.extra["collinear_waypoints"] for r in results])))
         out["beacons_heard_per_node"] = float(np.mean(np.concatenate([r.extra["beacons_heard"] for r in results])))
-    reasons: dict[str, int] = {}
-    for r in results:
-        for code in r.reason[~r.localized]:
-            name = NOT_LOCALIZED_REASONS.get(int(code), str(code))
-            reasons[name] = reasons.get(name, 0) + 1
-    out["not_localized"] = reasons
     return out
 
 

@@ -144,7 +144,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     ) -> None:
         """Fly OMNI missions on random deployments (Sec. 4.4): per-mission worst error, mean, 95 % CI."""
         from .._validate import check_int, check_nonnegative
-        from ..mission.campaign import campaign_noise_key, run_campaign
+        from ..mission.campaign import run_campaign
         from ..mission.metrics import summarize_missions
         from ..mission.omni import simulate_omni
         from ..scenario import load_deployment_csv
@@ -153,50 +153,28 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         check_nonnegative("p_hat_err", p_hat_err, "simulate omni")
         sc, plan = _plan(area, altitude, range_, precision, iw, eps_s, gamma_d, gamma_h)
         # the plan is designed for the instrumental error only (ch. 4), unless gammas are given
-        prog = progress(not json_)
-        if nodes_file is not None:
-            pts = load_deployment_csv(nodes_file)
-            it = prog(range(missions), total=missions, description="omni missions")
-            results = [
-                simulate_omni(
-                    plan,
-                    pts,
-                    sc,
-                    campaign_noise_key(seed, i),
-                    p_hat_err=p_hat_err,
-                    alias_retry=alias_retry,
-                )
-                for i in it
-            ]
-        else:
+        fixed = load_deployment_csv(nodes_file) if nodes_file is not None else None
+        if fixed is None:
             check_int("nodes", nodes, "simulate omni", 1)
-            results = run_campaign(
-                simulate_omni,
-                plan,
-                sc,
-                nodes,
-                missions,
-                seed=seed,
-                deployment=deployment,
-                cell=cell,
-                progress=prog,
-                p_hat_err=p_hat_err,
-                alias_retry=alias_retry,
-            )
+        results = run_campaign(
+            simulate_omni,
+            plan,
+            sc,
+            nodes,
+            missions,
+            seed=seed,
+            deployment=deployment,
+            cell=cell,
+            progress=progress(not json_),
+            fixed_nodes=fixed,
+            p_hat_err=p_hat_err,
+            alias_retry=alias_retry,
+        )
         s = summarize_missions(results, precision)
         s["plan"] = plan_summary(plan)
-        s["nodes_per_mission"] = int(len(results[0].nodes))
         s["seed"] = seed
         s["p_hat_err"] = p_hat_err
         s["alias_retry"] = alias_retry
-        reasons = {}
-        from ..mission.result import NOT_LOCALIZED_REASONS
-
-        for r in results:
-            for code in r.reason[~r.localized]:
-                name = NOT_LOCALIZED_REASONS.get(int(code), str(code))
-                reasons[name] = reasons.get(name, 0) + 1
-        s["not_localized"] = reasons
         if out is not None:
             import json
 

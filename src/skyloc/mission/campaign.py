@@ -45,13 +45,19 @@ def campaign_noise_key(seed: int, mission: int) -> int:
 
 def run_campaign(simulate: Simulator, plan: Plan, scenario: Scenario, n_nodes: int, missions: int,
                  seed: int = 0, deployment: str = "cells", cell: float = DEFAULT_CELL,
-                 progress: Callable[..., Iterable] | None = None, **options) -> list[MissionResult]:
-    """Run ``missions`` missions of ``simulate`` on fresh deployments of ``n_nodes`` nodes."""
+                 progress: Callable[..., Iterable] | None = None, fixed_nodes: np.ndarray | None = None,
+                 **options) -> list[MissionResult]:
+    """Run ``missions`` missions of ``simulate`` on fresh deployments of ``n_nodes`` nodes.
+
+    With ``fixed_nodes`` (e.g. a deployment read from CSV) every mission flies over those nodes
+    and only the measurement noise changes from mission to mission.
+    """
     it: Iterable[int] = range(missions)
     if progress is not None:
         it = progress(it, total=missions, description=f"{plan.algorithm} missions")
     out = []
     for i in it:
-        nodes = campaign_deployment(scenario, n_nodes, seed, i, deployment, cell)
+        nodes = (np.asarray(fixed_nodes, float) if fixed_nodes is not None
+                 else campaign_deployment(scenario, n_nodes, seed, i, deployment, cell))
         out.append(simulate(plan, nodes, scenario, campaign_noise_key(seed, i), **options))
     return out

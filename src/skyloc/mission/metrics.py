@@ -27,9 +27,12 @@ def summarize_missions(results: Sequence, precision: float | None = None) -> dic
     """Summary over missions: ``epsilon_L_bar = sum_i eps_L(M_i) / M`` with its CI, Sec. 7.5.
 
     Returns the JSON keys the CLI publishes: ``mission_worst_errors``, ``mean_worst_error``,
-    ``ci95``, ``localized_fraction``, ``measurements`` (mean per mission), ``precision``,
-    ``all_within_precision``.
+    ``ci95``, ``localized_fraction``, ``measurements`` (mean per mission),
+    ``measurements_per_node``, ``nodes_per_mission``, ``not_localized`` (count per reason),
+    ``precision``, ``all_within_precision``.
     """
+    from .result import NOT_LOCALIZED_REASONS
+
     worst = [r.worst_error for r in results]
     mean, ci = mean_ci95(worst)
     n_nodes = sum(len(r.nodes) for r in results)
@@ -43,8 +46,17 @@ def summarize_missions(results: Sequence, precision: float | None = None) -> dic
         "measurements": float(np.mean([r.measurements for r in results])) if results else 0.0,
         "trilaterations_per_node": (float(np.mean(np.concatenate([r.trilaterations for r in results])))
                                     if n_nodes else 0.0),
+        "measurements_per_node": (sum(r.measurements for r in results) / n_nodes) if n_nodes else 0.0,
+        "nodes_per_mission": int(len(results[0].nodes)) if results else 0,
         "precision": precision,
     }
+    reasons: dict[str, int] = {}
+    for r in results:
+        codes, counts = np.unique(r.reason[~r.localized], return_counts=True)
+        for code, cnt in zip(codes, counts):
+            name = NOT_LOCALIZED_REASONS.get(int(code), str(code))
+            reasons[name] = reasons.get(name, 0) + int(cnt)
+    out["not_localized"] = reasons
     if precision is not None:
         out["all_within_precision"] = bool(all(np.isnan(w) or w <= precision for w in worst))
     return out
