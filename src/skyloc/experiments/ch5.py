@@ -292,8 +292,12 @@ def fig5_7(ctx):
     if 100 in sizes:
         pv = df[(df.n == 100) & (df.planner == "precise-verifier-bee")]
         vb = df[(df.n == 100) & (df.planner == "verifier-bee")]
-        rep.add("PreciseVerifierBee max length at 100 nodes", 8400, round(float(pv.length_m.max()), 0), unit="m",
-                holds=bool(pv.length_m.max() <= 8400))
+        # Fig. 5.7a plots average lengths; "max 8.4 km with PreciseVerifierBee and 100 nodes" is
+        # its highest point, i.e. the mean at 100 nodes (docs/decisions/ch5.md).
+        rep.add("PreciseVerifierBee mean length at 100 nodes (highest point of Fig. 5.7a)", 8400,
+                round(float(pv.length_m.mean()), 0), unit="m", holds=bool(pv.length_m.mean() <= 8400))
+        rep.add("PreciseVerifierBee longest path over the sets at 100 nodes", None,
+                round(float(pv.length_m.max()), 0), unit="m")
         rep.add("PreciseVerifierBee mean time at 100 nodes", 40, round(float(pv.cpu_s.mean()), 2), unit="s",
                 holds=bool(pv.cpu_s.mean() <= 4.0), note="issue target <= 4 s")
         rep.add("VerifierBee mean time at 100 nodes", None, round(float(vb.cpu_s.mean()), 2), unit="s",
