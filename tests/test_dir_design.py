@@ -10,6 +10,7 @@ import pytest
 from skyloc.exceptions import InfeasibleError, ParameterError
 from skyloc.model.errors import ground_error_instrumental, localization_precision
 from skyloc.planning.dir import (
+    plan_dir,
     dir_d_min,
     dir_design,
     dir_precision,
@@ -101,8 +102,22 @@ def test_no_stripe_names_constraint_and_way_out():
 
 
 def test_area_too_short():
+    # 500 x 50: most of Q cannot see the up/dw beams of its neighbouring scans.
     with pytest.raises(InfeasibleError, match="Area too short"):
-        dir_design(Scenario(Area(500, 100)), 0.3, 2)
+        plan_dir(Scenario(Area(500, 50)), 0.3, 2)
+
+
+def test_short_but_coverable_area_is_accepted():
+    # Below the sufficient height of the border cases, yet every point gets the three types
+    # (farther scans serve the border nodes): the plan is built and its missions localize all.
+    from skyloc.mission.dir import simulate_dir
+    from skyloc.scenario import deploy_uniform
+
+    sc = Scenario(Area(300, 100), Radio(150, 0.1), Drone(15))
+    assert dir_design(sc, 0.6, 10).short_area
+    plan = plan_dir(sc, 0.6, 10)
+    res = simulate_dir(plan, deploy_uniform(sc.area, 400, seed=1), sc, seed=2)
+    assert res.localized.all() and res.worst_error <= 0.6
 
 
 def test_design_numbers():

@@ -143,3 +143,16 @@ def test_final_below_d_min_fast_equals_reference_and_uses_more_nodes():
     # Where both localize, they used the same waypoints and measurements: same estimates.
     both = a.localized & strict.localized
     np.testing.assert_allclose(a.estimates[both], strict.estimates[both], atol=1e-9)
+
+
+def test_stale_plan_file_is_refused():
+    import dataclasses
+
+    from skyloc.exceptions import InputFileError
+
+    sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    plan = plan_omni(sc, 0.6, 5)
+    moved = plan.waypoints.copy()
+    moved[10] += 3.0
+    with pytest.raises(InputFileError, match="do not match"):
+        simulate_omni(dataclasses.replace(plan, waypoints=moved), deploy_uniform(sc.area, 5, seed=0), sc, seed=1)

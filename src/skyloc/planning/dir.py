@@ -111,6 +111,9 @@ class DirDesign:
     wp_spacing: float
     qx: float
     qy: float
+    #: Q_y is below the sufficient height of the border cases (see :func:`dir_design`): the plan
+    #: checks coverage numerically and refuses only if some point cannot get all three types.
+    short_area: bool = False
 
     @property
     def n_scans(self) -> int:
@@ -184,9 +187,8 @@ def dir_design(scenario: Scenario, precision: float, i_w: float) -> DirDesign:
     ------
     InfeasibleError
         eps_L <= 2 eps_s (Eq. 7.2's floor); no stripe, i.e. (d_max - d_min - 2 I_w)/2 <= 0
-        (Sec. 7.3.1), with the largest I_w and the highest altitude that would work; or an area
-        too short for the up/dw beams to reach nodes near both horizontal borders (Theorem 6
-        needs Q_y >= sqrt(3) times the largest sum of the distances to the scans measuring a node).
+        (Sec. 7.3.1), with the largest I_w and the highest altitude that would work. (An area too
+        short for the up/dw beams near both horizontal borders is detected by :func:`plan_dir`.)
 
     Notes
     -----
@@ -218,19 +220,38 @@ def dir_design(scenario: Scenario, precision: float, i_w: float) -> DirDesign:
     # (y_P >= sqrt(3) x) or up- from above (y_P <= Q_y - sqrt(3) x'), and the same for dw; both
     # fail somewhere unless Q_y >= sqrt(3) max(x + x'). x, x' lie in [d_min/2, d_min/2 + H) and
     # x + x' is a multiple of H, so max(x + x') is the largest multiple of H below d_min + 2H.
+    # This is sufficient, not necessary (farther scans within d_max may still serve a node), so a
+    # shorter area is only flagged here and checked numerically by plan_dir.
     m = math.ceil((d_min + 2 * inter_scan) / inter_scan - 1e-12) - 1
-    need_qy = SQRT3 * m * inter_scan
-    if qy < need_qy:
-        raise InfeasibleError(
-            f"Area too short for DIR: Q_y = {qy:g} m < sqrt(3) * {m} H = {need_qy:.1f} m (H = {inter_scan:.2f} m), "
-            "so up/dw beams cannot reach nodes near both horizontal borders (Theorem 6); rotate the area "
-            "(Q_y is the scan direction), or use a shorter range r or a larger I_w to narrow the stripes.")
+    short_area = qy < SQRT3 * m * inter_scan
     n_int = max(1, math.ceil(qy / i_w - 1e-9))
     theta = half_beamwidth(i_w, d_min)
     return DirDesign(precision=precision, i_w=i_w, h=h, r=r, eps_s=eps_s, d_min=d_min, d_max=d_max,
                      theta=theta, beta_min=math.pi / 3 - 2 * theta, f_x=f_x, stripe_max=stripe,
                      n_stripes=n_stripes, inter_scan=inter_scan, scan_x=scan_x, wp_spacing=qy / n_int,
-                     qx=qx, qy=qy)
+                     qx=qx, qy=qy, short_area=short_area)
+
+
+def _check_short_area(plan: Plan, des: DirDesign, max_points: int = 20_000) -> None:
+    """Theorem 6 checked numerically on a grid of Q when Q_y is below the sufficient height.
+
+    Raises InfeasibleError if some grid point cannot be measured by the three orientation types.
+    """
+    from ..model.antennas import orientation_types
+
+    nx = max(2, int(math.sqrt(max_points * des.qx / des.qy)))
+    ny = max(2, max_points // nx)
+    gx, gy = np.meshgrid(np.linspace(0.0, des.qx, nx), np.linspace(0.0, des.qy, ny))
+    pts = np.column_stack([gx.ravel(), gy.ravel()])
+    cov = dir_coverage(plan, pts)
+    types = orientation_types()
+    ok = np.stack([cov[:, types == k].any(1) for k in range(3)], 1).all(1)
+    if not ok.all():
+        bad = pts[~ok][0]
+        raise InfeasibleError(
+            f"Area too short for DIR: {100 * (~ok).mean():.1f} % of Q (e.g. ({bad[0]:.1f}, {bad[1]:.1f})) cannot be "
+            f"measured by the hor, up and dw beams (Theorem 6) with Q_y = {des.qy:g} m and H = {des.inter_scan:.2f} m; "
+            "rotate the area (Q_y is the scan direction), or use a shorter range r or a larger I_w.")
 
 
 def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
@@ -263,9 +284,12 @@ def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
               "error": scenario.radio.error}
     guarantee = {"precision": des.precision, "d_min": des.d_min, "d_max": des.d_max, "theta": des.theta,
                  "beta_min": des.beta_min, "trilaterations_per_node": 1}
-    return Plan(algorithm="dir", waypoints=np.concatenate(wps), scan=np.concatenate(scans),
+    plan = Plan(algorithm="dir", waypoints=np.concatenate(wps), scan=np.concatenate(scans),
                 number=np.concatenate(numbers), polyline=np.array(poly, float), altitude=des.h,
                 guarantee=guarantee, params=params)
+    if des.short_area:
+        _check_short_area(plan, des)
+    return plan
 
 
 def dir_path_length(qx: float, qy: float, r: float, h: float, precision: float, i_w: float,

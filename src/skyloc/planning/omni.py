@@ -29,7 +29,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .._validate import check_nonnegative, check_positive
-from ..exceptions import InfeasibleError, ParameterError
+from ..exceptions import InfeasibleError, InputFileError, ParameterError
 from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Plan
 
@@ -415,11 +415,21 @@ def design_from_plan(plan: Plan) -> OmniDesign:
             Radio(r=p["r"], eps_s=p["eps_s"]),
             Drone(h=p["h"], gamma_d=p.get("gamma_d", 0.0), gamma_h=p.get("gamma_h", 0.0)),
         )
-        return omni_design(sc, p["precision"], p["i_w"])
+        design = omni_design(sc, p["precision"], p["i_w"])
     except KeyError as exc:
         raise ParameterError(
             f"OMNI plan lacks parameter {exc}; re-plan it with `skyloc plan omni`."
         ) from None
+    # The simulators address waypoints by index in the rebuilt design: an edited or stale plan
+    # file whose waypoints differ would silently range from the wrong places.
+    if plan.waypoints.shape != (design.n_scans * design.waypoints_per_scan, 2) or not np.allclose(
+        plan.waypoints, plan_omni(sc, p["precision"], p["i_w"]).waypoints, atol=1e-6
+    ):
+        raise InputFileError(
+            "OMNI plan's waypoints do not match its parameters (edited or stale file); "
+            "re-plan it with `skyloc plan omni`."
+        )
+    return design
 
 
 # ----------------------------------------------------------------------------------------------
