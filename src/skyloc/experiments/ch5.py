@@ -130,7 +130,7 @@ def fig5_3(ctx):
         worst_gap = float(gdf[gdf.method == m]["gap"].max())
         rep.add(f"{m}: worst gap to Held-Karp optimum ({small_n} points, {small_sets} sets)", "-",
                 round(100 * worst_gap, 3), unit="%", holds=(worst_gap <= 0.01) if m != "christofides" else None,
-                note="issue asks <= 1 % (Christofides is a 3/2-approximation, not expected to)")
+                note="3/2-approximation: not expected within 1 %" if m == "christofides" else "target <= 1 %")
     if "lkh" in methods:
         exc = float(df[df.method == "lkh"]["excess"].max())
         rep.add("LKH (chained Lin-Kernighan) excess over the best tour found, worst case", "0 (matches Concorde)",
@@ -144,8 +144,8 @@ def fig5_3(ctx):
     for r in summ.itertuples():
         rep.add(f"mean length n={r.n} {r.method}", None, round(r.length_m, 1), unit="m")
     rep.notes.append("Integer backends (OR-Tools, LKH) see distances in millimetres; every reported length is "
-                     "re-measured in floating point. OR-Tools runs greedy descent (deterministic) unless a time "
-                     "limit is given.")
+                     "re-measured in floating point. OR-Tools runs guided local search up to 50 m solutions "
+                     "(2 s cap). CPU time is process time.")
     return rep
 
 
