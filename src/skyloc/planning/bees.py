@@ -284,8 +284,10 @@ class _VerifierState:
         self.tri = newidx[self.tri]
 
 
-_DIRS = np.deg2rad(np.array([0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0]))
-_STEPS = np.array([1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125])
+#: Waypoint-moving candidates: directions relative to the way to the projection on the segment
+#: between the tour neighbours, and fractions of that way (docs/decisions/ch5.md).
+_DIRS = np.deg2rad(np.array([0.0, 45.0, -45.0, 90.0, -90.0]))
+_STEPS = np.array([1.0, 0.5, 0.25, 0.125, 0.0625])
 
 
 _NEAREST = 14
