@@ -78,6 +78,58 @@ def test_fast_equals_brute_any_tuning(n, logf, c, seed, near, shells, cell, bins
     assert np.array_equal(edges_brute(mesh), edges_fast(mesh, p))
 
 
+@settings(max_examples=20, deadline=None)
+@given(model=st.sampled_from(["ideal", "omni"]), n=st.sampled_from([4, 64, 1024]), logf=st.floats(-1.5, 1.5),
+       seed=st.integers(0, 2 ** 31 - 1), cell=st.floats(0.3, 4.0), bins=st.floats(0.3, 3.0),
+       slots=st.sampled_from([4096, 1 << 14, 1 << 24]))
+def test_fast_equals_brute_ideal_omni_and_small_grids(model, n, logf, seed, cell, bins, slots):
+    """Same for the ideal and omni models, including grids coarsened by a small max_slots."""
+    if model == "ideal":
+        th = theta_of_n(n)
+        from skyloc.model.gain import alpha_opt_ideal
+
+        mesh = di_rgg(400, th, alpha=math.exp(logf) * alpha_opt_ideal(th), seed=seed)
+    else:
+        mesh = omni_rgg(400, alpha=math.exp(logf), seed=seed)
+    p = BeamParams(cell=cell, bins=bins, max_slots=slots)
+    assert np.array_equal(edges_brute(mesh), edges_fast(mesh, p))
+
+
+def test_coarsening_terminates_for_narrow_beams_and_tiny_budget():
+    # Found in review: with the bin count at 1 the loop used to stop shrinking the grid.
+    mesh = di_rgg(300, 0.0063, alpha=3.4e-6, seed=1)
+    assert np.array_equal(edges_brute(mesh), edges_fast(mesh, BeamParams(max_slots=4096)))
+
+
+def test_orientations_are_wrapped_and_points_checked():
+    from skyloc.connectivity.graphs import Mesh
+
+    base = df_rgg(600, 16, seed=4)
+    for shift in (2 * math.pi, -4 * math.pi):
+        moved = Mesh(base.points, base.orientations + shift, base.gain, base.alpha, base.r_o, base.c)
+        assert np.array_equal(edges_brute(moved), edges_fast(moved))
+    signed = Mesh(base.points, np.where(base.orientations > math.pi, base.orientations - 2 * math.pi,
+                                        base.orientations), base.gain, base.alpha, base.r_o, base.c)
+    assert np.array_equal(edges_fast(signed), edges_brute(base))
+    with pytest.raises(ParameterError, match="unit-area disc"):
+        Mesh(base.points * 1.5, base.orientations, base.gain, base.alpha, base.r_o, base.c)
+
+
+def test_omni_pair_exactly_at_range_is_linked():
+    # Found in review: sqrt(r2max)**2 can round below r2max; the full-range pass must not skip the pair.
+    from skyloc.connectivity.graphs import Mesh
+
+    base = omni_rgg(10, seed=0)
+    found = 0
+    for k in range(200):
+        d = math.sqrt(base.r2max) * (1 - k * 1e-17)
+        mesh = Mesh(np.array([[0.0, 0.0], [d, 0.0]]), np.zeros(2), base.gain, base.alpha, base.r_o, base.c)
+        eb, ef = edges_brute(mesh), edges_fast(mesh)
+        assert np.array_equal(eb, ef) and np.array_equal(eb, edges_naive(mesh))
+        found += len(eb)
+    assert found > 0
+
+
 def test_small_buffers_resume_exactly():
     """Chunked builders (tiny buffers force many restarts) lose and repeat nothing."""
     mesh = df_rgg(3000, 64, alpha=3 * alpha_opt_fading(64), seed=3)

@@ -73,7 +73,9 @@ def test_gamma_closed_form_equals_numerical_integration(n):
 def test_gamma_ideal():
     gi = G.IdealGain(0.3)
     assert gi.gamma == pytest.approx(0.09 / math.pi ** 2)
-    assert gi.gamma_numeric() == pytest.approx(gi.gamma)
+    # Numerical Eq. (6.11) from the gain function and the link rule, not from the closed form.
+    assert gi.gamma_numeric() == pytest.approx(gi.gamma, rel=1e-3)
+    assert G.IdealGain(0.05).gamma_numeric() == pytest.approx(0.0025 / math.pi ** 2, rel=1e-3)
 
 
 def test_gamma_asymptotic():

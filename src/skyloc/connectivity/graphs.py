@@ -73,6 +73,19 @@ class Mesh:
     c: float = 0.0
     seed: object = field(default=None, compare=False)
 
+    def __post_init__(self) -> None:
+        # The fast builder bins orientations on [0, 2 pi) and space on the disc's bounding box:
+        # wrap the first and refuse points outside the disc rather than silently miss edges.
+        pts = np.asarray(self.points, dtype=np.float64).reshape(-1, 2)
+        xi = np.mod(np.asarray(self.orientations, dtype=np.float64).reshape(-1), 2 * math.pi)
+        if len(xi) != len(pts):
+            raise ParameterError(f"Mesh needs one orientation per node: {len(pts)} points, {len(xi)} orientations.")
+        if len(pts) and np.max(np.hypot(pts[:, 0], pts[:, 1])) > DISC_RADIUS * (1 + 1e-9):
+            raise ParameterError(f"Mesh points must lie in the unit-area disc of radius {DISC_RADIUS:.6f} "
+                                 "centred at the origin (Sec. 6.3.3); rescale the deployment.")
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "orientations", xi)
+
     @property
     def m(self) -> int:
         return int(self.points.shape[0])
@@ -219,7 +232,8 @@ def _iter_grid(mesh: Mesh, rho: float, cap: int, max_cells: int = 4096):
     order, start = _grid_sort(x, y, cell, lo, ncell)
     xs, ys, oxs, oys = x[order], y[order], ox[order], oy[order]
     ids = order.astype(np.int64)
-    rho2 = rho * rho
+    # A full-range pass must use the link threshold itself: sqrt(r2max)**2 may round below it.
+    rho2 = mesh.r2max if rho >= math.sqrt(mesh.r2max) else rho * rho
     r2 = mesh.r2max
 
     def kernel(b, e, oi, oj):
@@ -290,7 +304,7 @@ def _iter_fast(mesh: Mesh, cap: int, params: BeamParams | None = None):
     nbins = int(min(4096, max(1, math.ceil(2 * math.pi / (float(np.min(dori)) / p.bins)))))
     ncell = max(1, math.ceil(span / cell))
     while nbins * ncell * ncell > p.max_slots:  # bounded memory: coarsen the grid
-        if ncell > 64:
+        if ncell > 64 or nbins == 1:
             ncell = max(1, int(ncell / 1.25))
         else:
             nbins = max(1, int(nbins / 1.25))

@@ -312,10 +312,24 @@ class IdealGain:
         out = np.where((r > 0) & (r <= rmax), self.gamma, 0.0)
         return out if out.ndim else float(out)
 
-    def gamma_numeric(self) -> float:
-        """Eq. (6.11) integrated numerically with Eq. (6.10) (checks the closed form)."""
-        v, _ = integrate.quad(lambda s: self.gamma * 2 * s, 0.0, 1.0)
-        return v
+    def gamma_numeric(self, n_psi: int = 100_000, n_s: int = 400) -> float:
+        """Eq. (6.11) evaluated from the gain function itself (checks the closed form theta^2/pi^2).
+
+        A pair at normalized distance s = r / r_i(alpha) links when G(psi_1) G(psi_2) >= (s G(0))^2
+        (Eq. (6.7)); with independent uniform orientations its probability is the share of
+        (psi_1, psi_2) pairs doing so, computed on a midpoint grid of psi by sorting, and
+        integrated over s with the weight 2 s of Eq. (6.11).
+        """
+        psi = (np.arange(n_psi) + 0.5) / n_psi * 2 * math.pi - math.pi
+        g = np.sort(np.asarray(self(psi), float) / self.g0)
+        pos = g[g > 0]
+        s = (np.arange(n_s) + 0.5) / n_s
+        prob = np.empty(n_s)
+        for k, sk in enumerate(s):
+            # P(g1 g2 >= sk^2) = mean over g1 > 0 of P(g2 >= sk^2 / g1)
+            need = sk * sk / pos
+            prob[k] = np.sum(n_psi - np.searchsorted(g, need * (1 - 1e-12), side="left")) / n_psi ** 2
+        return float(np.sum(prob * 2 * s) / n_s)
 
     def max_range(self, alpha: float, r_o: float) -> float:
         """``r_i(alpha)`` (Eq. (6.8))."""
