@@ -38,7 +38,7 @@ def test_fast_equals_reference(seed, error, n, iw, e):
     sc = Scenario(SMALL.area, Radio(60, 0.10, error=error), SMALL.drone)
     plan = plan_dir(sc, e, iw)
     nodes = deploy_uniform(sc.area, n, seed)
-    fast = simulate_dir(plan, nodes, sc, seed * 7919, chunk_waypoints=17)
+    fast = simulate_dir(plan, nodes, sc, seed * 7919, chunk_pairs=17)
     ref = simulate_dir_reference(plan, nodes, sc, seed * 7919)
     _same(fast, ref)
     assert fast.localized.all()
@@ -49,7 +49,7 @@ def test_fast_equals_reference_with_nodes_outside_and_noisy_drone():
     sc = Scenario(SMALL.area, Radio(60, 0.3), Drone(15, gamma_d=0.5, gamma_h=0.3))
     plan = plan_dir(Scenario(SMALL.area, Radio(60, 0.3), Drone(15)), 1.0, 2)
     nodes = np.concatenate([deploy_uniform(sc.area, 30, 5), [[-500.0, -500.0], [100.0, 300.0]]])
-    fast = simulate_dir(plan, nodes, sc, 99, chunk_waypoints=50)
+    fast = simulate_dir(plan, nodes, sc, 99, chunk_pairs=50)
     ref = simulate_dir_reference(plan, nodes, sc, 99)
     _same(fast, ref)
     assert fast.reason[-2] == 4  # out of range of every waypoint
@@ -59,8 +59,8 @@ def test_fast_equals_reference_with_nodes_outside_and_noisy_drone():
 def test_chunking_does_not_matter():
     plan = plan_dir(SMALL, 0.3, 2)
     nodes = deploy_uniform(SMALL.area, 80, 4)
-    a = simulate_dir(plan, nodes, SMALL, 5, chunk_waypoints=1)
-    b = simulate_dir(plan, nodes, SMALL, 5, chunk_waypoints=10_000)
+    a = simulate_dir(plan, nodes, SMALL, 5, chunk_pairs=1)
+    b = simulate_dir(plan, nodes, SMALL, 5, chunk_pairs=10_000)
     _same(a, b)
     assert np.array_equal(a.estimates, b.estimates, equal_nan=True)
 
@@ -109,7 +109,7 @@ def test_stops_early_when_all_localized():
     sc = Scenario(Area(500, 500), Radio(150, 0.10), Drone(15))
     plan = plan_dir(sc, 0.3, 10)
     nodes = np.array([[50.0, 250.0], [60.0, 260.0]])
-    res = simulate_dir(plan, nodes, sc, 1, chunk_waypoints=20)
+    res = simulate_dir(plan, nodes, sc, 1, chunk_pairs=20)
     assert res.localized.all()
     assert res.extra["chunks_flown"] * 20 < plan.n_waypoints / 2
 

@@ -39,6 +39,7 @@ from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, anchors_collinea
 from ..planning.dir import waypoint_path_distance
 from ..planning.plan import Plan
 from ..scenario import Scenario
+from .flight import ScanLayout, scan_pairs
 from .flight import reach as flight_reach
 from .result import MissionResult
 
@@ -156,7 +157,7 @@ def _finish(plan: Plan, p: np.ndarray, scenario: Scenario, slot_wp, slot_dist, d
                          extra=extra)
 
 
-def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoints: int = 256) -> MissionResult:
+def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: int = 1_000_000) -> MissionResult:
     """Simulate a DIR mission (Algorithms 2-3), vectorized over (waypoint, node) pairs.
 
     Parameters
@@ -165,7 +166,7 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
     nodes : (n, 2) true node positions.
     scenario : radio (r, eps_s, error law) and drone (h, gamma_d, gamma_h) of the mission.
     seed : integer key of the measurement noise (pair (w, P) always gets the same noise).
-    chunk_waypoints : waypoints processed per vectorized step (memory ~ pairs in one chunk).
+    chunk_pairs : about how many (waypoint, node) pairs are processed per vectorized step (bounds memory).
 
     Returns
     -------
@@ -178,7 +179,6 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
     p, d_min, theta = _check(plan, nodes)
     n = len(p)
     W = np.asarray(plan.waypoints, float)
-    m = len(W)
     key = int(seed)
     drone, radio = scenario.drone, scenario.radio
     reach_ = flight_reach(scenario) + 1e-9  # a superset; in_range decides
@@ -189,30 +189,13 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
     acks = np.zeros(n, np.int64)
     fill_tmp = np.full((n, N_ORIENTATIONS), _BIG, np.int64)
     measurements = 0
-    active = np.arange(n)
-    # Candidate pairs per chunk: only nodes still listening, within the chunk's x-window (the
-    # scans are vertical), paired with a k-d tree; then sorted in flight order (waypoint, node).
-    order = np.argsort(p[:, 0], kind="stable")
-    px = p[order, 0]
+    # Pairs scan by scan, only for nodes still listening (answer_until is updated after every
+    # block); within a block each node's pairs come in flight order, which is all the register
+    # logic below needs (the earliest fill of a slot wins).
+    answer_until = np.full(n, _BIG, np.int64)
     chunks = 0
-    for a in range(0, m, chunk_waypoints):
-        if active.size == 0:
-            break
+    for wi, ni in scan_pairs(ScanLayout.of(plan), p, reach_, answer_until, chunk_pairs):
         chunks += 1
-        block = W[a:a + chunk_waypoints]
-        lo = np.searchsorted(px, block[:, 0].min() - reach_, "left")
-        hi = np.searchsorted(px, block[:, 0].max() + reach_, "right")
-        cand = order[lo:hi]
-        cand = cand[done_at[cand] < 0]
-        if cand.size == 0:
-            continue
-        sdm = cKDTree(block).sparse_distance_matrix(cKDTree(p[cand]), reach_, output_type="ndarray")
-        if sdm.size == 0:
-            continue
-        ni = cand[sdm["j"]]
-        o = np.lexsort((ni, sdm["i"]))
-        wi = a + sdm["i"][o].astype(np.int64)
-        ni = ni[o]
         # Sector of each pair (nominal waypoint: DIR assumes gamma_d = gamma_h = 0, Sec. 7.2).
         d = sector_index(W[wi], p[ni], theta)
         keep = d >= 0
@@ -242,6 +225,7 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
             newly = T < _BIG
             tn, tT = touched[newly], T[newly]
             done_at[tn] = tT
+            answer_until[tn] = tT
             # After localization the node stops listening: drop the fills after T.
             late = slot_wp[tn] > tT[:, None]
             late &= slot_wp[tn] < _BIG
@@ -259,7 +243,6 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_waypoin
         fill_tmp[fn, fd] = _BIG
         ok_fill = fw <= np.where(done_at[fn] >= 0, done_at[fn], _BIG)
         measurements += int(ok_fill.sum())
-        active = np.flatnonzero(done_at < 0)
     return _finish(plan, p, scenario, slot_wp, slot_dist, done_at, heard, acks, measurements, False,
                    n_chunks=chunks)
 

@@ -45,7 +45,7 @@ from ..planning.omni import (
 )
 from ..planning.plan import Plan
 from ..scenario import Scenario
-from .flight import reach
+from .flight import ScanLayout, reach, scan_pairs
 from .result import MissionResult
 
 __all__ = [
@@ -165,7 +165,7 @@ def simulate_omni(
     measurements = 0
     ar = np.arange
 
-    for wi, ni in _scan_pairs(design, nodes, reach(scenario), done_at, chunk_pairs):
+    for wi, ni in scan_pairs(_layout(design), nodes, reach(scenario), done_at, chunk_pairs):
         live = wi <= done_at[ni]
         wi, ni = wi[live], ni[live]
         if wi.size == 0:
@@ -272,6 +272,11 @@ def simulate_omni(
     return res
 
 
+def _layout(design: OmniDesign) -> ScanLayout:
+    """The vertical-scan layout of an OMNI design (waypoint numbers counted from y = -F_y)."""
+    return ScanLayout(np.asarray(design.scans_x, float), design.y0, design.i_w, design.waypoints_per_scan)
+
+
 def _final_fast(idx, fidx, wps, nodes, drone, radio, key, d_min):
     """Final trilateration of nodes ``idx`` from their ranging waypoints ``fidx`` (m, 3).
 
@@ -298,56 +303,13 @@ def _answers_between(design, scenario, nodes, wps, key, idx, after, until, chunk
     """Exchanges of nodes ``idx`` at waypoints in (after, until] (they answer longer on a retry)."""
     sub = nodes[idx]
     count = 0
-    for wi, li in _scan_pairs(design, sub, reach(scenario), until, chunk_pairs):
+    for wi, li in scan_pairs(_layout(design), sub, reach(scenario), until, chunk_pairs):
         sel = (wi > after[li]) & (wi <= until[li])
         wi, li = wi[sel], li[sel]
         if wi.size:
             m = measure_keyed(wps[wi], sub[li], wi, idx[li], scenario.drone, scenario.radio, key)
             count += int(np.count_nonzero(m.in_range))
     return count
-
-
-def _scan_pairs(
-    design: OmniDesign, nodes: np.ndarray, reach_: float, done_at: np.ndarray, chunk_pairs: int
-):
-    """Yield ``(wp_idx, node_idx)`` of the pairs at ground distance <= ``reach_``, scan after scan.
-
-    Within a yielded block the pairs are grouped by node and in flight order for each node;
-    blocks come in flight order of their scan. Nodes whose ``done_at`` (read when the scan is
-    reached, so updates made by the caller in between count) lies before the scan are skipped.
-    Same pairs as :func:`~skyloc.mission.flight.pairs_in_range` (up to a 1e-9 m margin: a superset
-    the caller filters with ``in_range``), found arithmetically instead of with a k-d tree.
-    """
-    if len(nodes) == 0:
-        return
-    m = design.waypoints_per_scan
-    iw, y0 = design.i_w, design.y0
-    order = np.argsort(nodes[:, 0], kind="stable")
-    px = nodes[order, 0]
-    rr = reach_ + 1e-9
-    per_node = int(2 * rr / iw) + 2
-    block = max(1, chunk_pairs // per_node)
-    for k, xk in enumerate(design.scans_x):
-        lo, hi = np.searchsorted(px, xk - rr, "left"), np.searchsorted(px, xk + rr, "right")
-        cand = order[lo:hi]
-        cand = np.sort(cand[done_at[cand] >= k * m])
-        for b in range(0, len(cand), block):
-            ni = cand[b : b + block]
-            c = np.sqrt(np.maximum(rr * rr - (nodes[ni, 0] - xk) ** 2, 0.0))
-            y = nodes[ni, 1] - y0
-            j_lo = np.maximum(np.ceil((y - c) / iw), 0).astype(np.int64)
-            j_hi = np.minimum(np.floor((y + c) / iw), m - 1).astype(np.int64)
-            cnt = np.maximum(j_hi - j_lo + 1, 0)
-            total = int(cnt.sum())
-            if total == 0:
-                continue
-            off = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-            node_idx = np.repeat(ni, cnt)
-            if k % 2 == 0:  # bottom-up: numbers increase along the flight
-                wp_idx = k * m + np.repeat(j_lo, cnt) + off
-            else:  # top-down: number j is flown as index k*m + (m-1-j)
-                wp_idx = k * m + (m - 1 - np.repeat(j_hi, cnt)) + off
-            yield wp_idx, node_idx
 
 
 def _result(
