@@ -35,3 +35,16 @@ def test_fig3_12_worst_case_and_trends(tmp_path):
 def test_registry_lists_ch3():
     ids = [e.id for e in all_experiments()]
     assert {"fig3.9", "fig3.10", "fig3.12", "fig3.14"} <= set(ids)
+
+
+def test_cached_parts_resume_and_are_tied_to_code(tmp_path, monkeypatch):
+    from skyloc.experiments import runner
+
+    ctx = runner.RunContext("x", tmp_path, seed=1)
+    calls = []
+    assert ctx.cached("k", lambda: calls.append(1) or 41) == 41
+    assert ctx.cached("k", lambda: calls.append(1) or 42) == 41  # resumed, not recomputed
+    assert len(calls) == 1
+    monkeypatch.setattr(runner, "code_fingerprint", lambda: "other-code")
+    assert ctx.cached("k", lambda: 43) == 43  # different code: recomputed
+    assert runner.RunContext("x", tmp_path, seed=2).cached("k", lambda: 44) == 44  # different seed

@@ -7,10 +7,12 @@ campaigns go to ``<out>/<id>/parts/`` through :meth:`RunContext.cached`, so a re
 
 from __future__ import annotations
 
+import hashlib
 import json
 import platform
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable, Iterable, TypeVar
 
@@ -66,13 +68,14 @@ class RunContext:
     def cached(self, key: str, compute: Callable[[], T]) -> T:
         """Return the JSON-able result of ``compute()``, stored under ``parts/<key>.json``.
 
-        A rerun into the same folder with the same seed and size reuses it: this is how long
-        campaigns resume after an interruption.
+        A rerun into the same folder with the same seed, size and code reuses it: this is how
+        long campaigns resume after an interruption. Parts computed by other code (any change
+        under ``src/skyloc``) are recomputed, never silently reused.
         """
         parts = self.outdir / "parts"
         parts.mkdir(exist_ok=True)
         path = parts / f"{key}.json"
-        tag = {"seed": self.seed, "quick": self.quick}
+        tag = {"seed": self.seed, "quick": self.quick, "code": code_fingerprint()}
         if path.is_file():
             stored = json.loads(path.read_text())
             if stored.get("tag") == tag:
@@ -108,6 +111,17 @@ class RunResult:
             ],
             "notes": self.report.notes,
         }
+
+
+@lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """Short hash of skyloc's own source files: cached experiment parts are tied to it."""
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*.py")):
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def _jsonable(v: object) -> object:
@@ -161,6 +175,7 @@ def run_experiment(exp_id: str, out: str | Path = "results", seed: int = 0, quic
     from .. import __version__
 
     meta = {"id": exp_id, "title": exp.title, "seed": seed, "quick": quick, "skyloc": __version__,
+            "code": code_fingerprint(),
             "python": platform.python_version(), "seconds": round(seconds, 3), "files": ctx.files}
     (outdir / "meta.json").write_text(json.dumps(meta, indent=2))
     return RunResult(exp_id, exp.title, outdir, report, seconds, list(ctx.files))
