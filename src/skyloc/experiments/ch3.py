@@ -127,7 +127,8 @@ def fig3_10(ctx) -> Report:
     ctx.save_figure(fig, "fig3.10")
     r.notes.append("Eqs. (3.2)-(3.7) are first-order in gamma/d. Expanding the exact conversion shows the "
                    "second-order terms they drop: rolling away adds gamma_d^2/(2d) to Eq. (3.2), an uplift adds "
-                   "gamma_h^2/(2d) to Eq. (3.5). With the 1 m displacements of this setup and d <= 20 m these terms "
+                   "gamma_h^2/(2d) to Eq. (3.5), and even the instrumental error alone, when it underestimates, exceeds the "
+                   "tangent-line Eq. (3.1) by a second-order term (0.1424 vs 0.1414 m at d = h = 5 m). With the 1 m displacements of this setup and d <= 20 m these terms "
                    "(0.025-0.1 m at d = 5-20 m) exceed the instrumental error, so the simulated maximum can sit "
                    "above Eqs. (3.2), (3.5), (3.7) while never exceeding the exact worst case. The thesis reports its "
                    "measured curves as 'satisfactorily' close, which is what we see for the mean.")
