@@ -157,3 +157,36 @@ def test_bad_inputs():
         plan_precise_verifier_bee([[1, 2]], 150, 30, 1.0, beta_min=math.radians(80))
     with pytest.raises(InfeasibleError):
         localizer_grid(Area(100, 100), 30, 30)
+
+
+def test_precise_guarantee_holds_anywhere_in_the_tolerance_circle():
+    """Found in review: checking d_min and beta_min only at the prior let E_L exceed eps_L nearby."""
+    from skyloc.model.errors import ground_error_instrumental, localization_precision
+    from skyloc.model.geometry import beta_min
+
+    r, h, eps_p, eps_s = 150.0, 30.0, 1.0, 0.1
+    pri = deploy_uniform(Area(600, 600), 40, 5)
+    plan = plan_precise_verifier_bee(pri, r, h, eps_p, eps_s=eps_s, seed=0)
+    tri = np.asarray(plan.params["triangles"])
+    w = plan.waypoints
+    ang = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    worst = 0.0
+    for rad in (0.0, 0.5, 1.0):
+        for a in ang:
+            q = pri + rad * eps_p * np.array([np.cos(a), np.sin(a)])
+            W = w[tri]
+            d = np.hypot(*(W - q[:, None, :]).transpose(2, 0, 1)).min(1)
+            el = localization_precision(ground_error_instrumental(d, h, eps_s), beta_min(q, W))
+            worst = max(worst, float(el.max()))
+    assert worst <= plan.guarantee["eps_L"] + 1e-9, worst
+
+
+def test_checker_rejects_a_triangle_good_only_at_the_prior():
+    from skyloc.secure.verification import check_verification_path
+
+    d_min = 20.0
+    p = np.array([[0.0, 0.0]])
+    ang = np.pi / 2 + np.array([0, 2, 4]) * np.pi / 3
+    tri = d_min * 1.0001 * np.stack([np.cos(ang), np.sin(ang)], 1)  # d = d_min at p, less nearby
+    assert check_verification_path(tri, p, 150, 30, 1.0, d_min=d_min - 1.01, beta_min=np.radians(40))["ok"]
+    assert not check_verification_path(tri, p, 150, 30, 1.0, d_min=d_min, beta_min=np.radians(40))["ok"]

@@ -112,3 +112,11 @@ def test_two_opt_initial_tour_never_gets_worse():
     init = np.arange(80)
     t = solve_tsp(p, method="two-opt", kicks=0, initial=init)
     assert t.length <= tour_length(p, list(init) + [0]) + 1e-9
+
+
+def test_lkh_long_distances_do_not_overflow():
+    """Found in review: millimetres times LKH's internal x100 overflow 32 bits beyond ~21 km."""
+    pytest.importorskip("elkai")
+    rng = np.random.default_rng(0)
+    pts = rng.random((11, 2)) * 42_000
+    assert solve_tsp(pts, method="lkh").length == pytest.approx(solve_tsp(pts, method="exact").length, rel=1e-9)

@@ -118,7 +118,7 @@ def cmd_verifier_bee(
     home: HomeOpt = "0,0", tsp: TspOpt = "two-opt", seed: SeedOpt = 0, json_: JsonOpt = False,
     out: OutOpt = None, plot: PlotOpt = None,
 ) -> None:
-    """VerifierBee (Sec. 5.6): a short path verifying prior positions known within eps_P."""
+    """VerifierBee (Sec. 5.6): shortest path verifying priors known within eps_P; no precision guarantee, so many honest nodes are rejected (prefer precise-verifier-bee in the field)."""
     from ..planning.bees import plan_verifier_bee
 
     pri = _priors(nodes_file, nodes, area, seed)

@@ -206,14 +206,20 @@ def triangles_feasible(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarra
                        cons: VerifierConstraints, margin: float = 1e-7) -> np.ndarray:
     """Whether triangle (a, b, c) serves node p (all arrays (..., 2), broadcast): the optimizer's test.
 
-    * every vertex at ground distance <= d_max (Eq. 5.1) and >= d_min;
+    * every vertex at ground distance <= d_max (Eq. 5.1) and >= d_min + r_tol;
     * the tolerance circle (p, r_tol) inside the triangle: p on the inner side of every edge line at
       distance >= r_tol (this also rules out collinear waypoints);
-    * beta_min(p) >= beta_min (Sec. 5.7; skipped when beta_min = 0).
+    * beta_min(p) >= beta_min + 2 asin(r_tol / d) with d the nearest vertex (Sec. 5.7; skipped
+      when beta_min = 0).
+
+    The node may be anywhere in its tolerance circle, so the precise constraints must hold for
+    every point of it, as Eq. (5.1) already does for d_max: a point q within r_tol of p is at least
+    d - r_tol from each vertex, and each line q-v turns by at most asin(r_tol / |v - p|) from p-v,
+    so each beta_i moves by at most twice that.
     """
     ok = np.ones(np.broadcast_shapes(p.shape, a.shape, b.shape, c.shape)[:-1], bool)
     hi2 = (cons.d_max - margin) ** 2
-    lo2 = (cons.d_min + margin) ** 2
+    lo2 = (cons.d_min + cons.r_tol + margin) ** 2
     for v in (a, b, c):
         dist2 = (v[..., 0] - p[..., 0]) ** 2 + (v[..., 1] - p[..., 1]) ** 2
         ok &= dist2 <= hi2
@@ -234,7 +240,9 @@ def triangles_feasible(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarra
         tri = np.stack([np.broadcast_to(a, shape + (2,))[ok], np.broadcast_to(b, shape + (2,))[ok],
                         np.broadcast_to(c, shape + (2,))[ok]], axis=1)
         bm = _beta_min(pp, tri)
-        sub = np.nan_to_num(bm, nan=0.0) >= cons.beta_min + 1e-9
+        dnear = np.min(np.hypot(*(tri - pp[:, None, :]).transpose(2, 0, 1)), axis=1)
+        slack = 2 * np.arcsin(np.minimum(1.0, cons.r_tol / np.maximum(dnear, 1e-300)))
+        sub = np.nan_to_num(bm, nan=0.0) >= cons.beta_min + slack + 1e-9
         ok[ok] = sub
     return ok
 
@@ -516,7 +524,9 @@ def _plan_verifier(priors, r, h, eps_p, *, precise: bool, eps_s: float, eps_l: f
             raise ParameterError(f"The 'beta_min' parameter of {where} must be in (0, 60] degrees. "
                                  f"Got {math.degrees(bmin):g} instead.")
         d_min = precise_d_min(eps_l, eps_s, h, bmin)
-    rho = max(2 * r_tol, d_min) * (1 + 1e-6) + 1e-6
+    # Initial regular triangle (Algorithm 1): its inradius rho/2 must hold the tolerance circle, and
+    # (precise) every point of that circle must stay >= d_min from the vertices.
+    rho = max(2 * r_tol, d_min + r_tol if precise else 0.0) * (1 + 1e-6) + 1e-6
     if rho > d_max - 1e-6:
         raise InfeasibleError(
             f"The minimal verifiable triangle needs vertices at {rho:.2f} m, beyond d_max = {d_max:.2f} m "

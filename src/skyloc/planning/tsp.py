@@ -54,6 +54,8 @@ EXACT_MAX_POINTS = 12
 
 #: Integer backends (OR-Tools, LKH) see distances in millimetres: ``round(MM_PER_M * d)``.
 MM_PER_M = 1000.0
+#: Largest integer weight handed to LKH (its internal x100 must stay within 32-bit integers).
+LKH_MAX_WEIGHT = 2.0e7
 
 
 @dataclass(frozen=True)
@@ -333,8 +335,12 @@ def _lkh(q, rng, time_limit, options):
     except ImportError:
         raise ParameterError("The 'lkh' TSP needs the optional package elkai (non-commercial licence): "
                              "pip install elkai, or use --tsp ortools.") from None
-    # LKH silently rounds weights to integers: hand it millimetres.
-    cost = np.rint(_dist_matrix(q) * MM_PER_M).astype(np.int64)
+    # LKH silently rounds weights to integers: hand it millimetres. It also multiplies weights by
+    # 100 internally in 32-bit integers, so beyond ~21 km between two waypoints millimetres would
+    # overflow (a wrong tour or an abort): then use the finest unit that keeps weights <= 2e7.
+    dist = _dist_matrix(q)
+    scale = min(MM_PER_M, LKH_MAX_WEIGHT / max(float(dist.max()), 1e-9))
+    cost = np.rint(dist * scale).astype(np.int64)
     cycle = elkai.DistanceMatrix(cost.tolist()).solve_tsp(runs=int(options.get("runs", 1)))
     cycle = list(cycle)
     if len(cycle) == len(q) + 1:

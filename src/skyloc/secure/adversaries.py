@@ -28,6 +28,10 @@ manipulate, the whole plan and the acceptance rule.
 ``liar``           (verification missions) a node that moved away from its prior position P' and
                    best-responds toward F = P'.
 =================  ============================================================================
+
+For the three strategies with a fake position F, half of the attacks are the strongest the threat
+model allows: the adversary also chooses each instrumental error within [-eps_s, eps_s] and keeps
+every exchange (measured = max(distance to F, true - eps_s)); see :mod:`skyloc.secure.attack`.
 """
 
 from __future__ import annotations

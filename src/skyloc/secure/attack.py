@@ -160,7 +160,16 @@ def simulate_attacks(plan: Plan, attacks: int = 10_000, seed: SeedLike = 0, eps_
         elif kind == "relay":
             enl, drop = attack_relay(batch, rng)
         else:
+            # Half of these adversaries are the strongest the threat model allows: they also pick the
+            # instrumental error of every exchange within [-eps_s, eps_s] (the only reduction
+            # distance bounding leaves) and keep every exchange, so each measured distance is
+            # max(distance to F, true - eps_s) clipped above by enlargement (found in review).
+            strong = rng.random(n) < 0.5
+            s_f = np.sqrt(np.hypot(w[..., 0] - fake[:, None, 0], w[..., 1] - fake[:, None, 1]) ** 2 + h * h)
+            e_s = np.where(strong[:, None], np.clip(s_f - s_true, -eps_s, eps_s), e_s)
+            batch = AttackBatch(p=p, w=w, mask=mask, s_true=s_true, e_s=e_s, h=h)
             enl, drop = best_response(batch, fake)
+            drop &= ~strong[:, None]
         meas = s_true + e_s + np.maximum(enl, 0.0)      # distance bounding: never below s_true - eps_s
         use = mask & ~drop
         res = verifiable_multilateration(w, meas, use, h, eps_s, error_bound, certify=certify)

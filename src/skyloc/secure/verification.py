@@ -32,8 +32,38 @@ def verify_priors(estimates, accepted, priors, eps_p: float, slack: float = 0.0)
     return np.asarray(accepted, bool) & np.isfinite(gap) & (gap <= eps_p + slack)
 
 
+def _disc_samples(p, r_tol, rings=(0.5, 1.0), per_ring=32):
+    """p and points on rings of its tolerance circle: where the node may really be."""
+    pts = [np.asarray(p, float)]
+    for f in rings:
+        ang = np.arange(per_ring) * (2 * np.pi / per_ring)
+        pts += list(np.asarray(p, float) + f * r_tol * np.stack([np.cos(ang), np.sin(ang)], 1))
+    return np.array(pts)
+
+
+def _precise_ok(q, tri, d_min, beta_min, tol):
+    """d >= d_min and beta_min >= beta_min at point q for triangles tri (T, 3, 2) (arccos angles)."""
+    dv = np.linalg.norm(tri - q[None, None, :], axis=2)
+    ok = np.ones(len(tri), bool)
+    if d_min > 0:
+        ok &= np.all(dv >= d_min - tol, axis=1)
+    if beta_min > 0:
+        uvec = (tri - q[None, None, :]) / np.maximum(dv[..., None], 1e-300)
+        angs = []
+        for i, j in ((0, 1), (1, 2), (0, 2)):
+            cosv = np.clip(np.sum(uvec[:, i] * uvec[:, j], axis=1), -1.0, 1.0)
+            al = np.arccos(cosv)
+            angs.append(np.minimum(al, np.pi - al))
+        ok &= np.min(np.stack(angs), axis=0) >= beta_min - 1e-7
+    return ok
+
+
 def _triples_ok(p, tri, r_tol, d_max, d_min, beta_min, tol):
-    """Checker for one node p (2,) and triangles tri (T, 3, 2); returns (T,) bool."""
+    """Checker for one node p (2,) and triangles tri (T, 3, 2); returns (T,) bool.
+
+    The precise constraints (d_min, beta_min) are checked at p and at sample points of its
+    tolerance circle, where the node may really be (Sec. 5.7).
+    """
     a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
     # barycentric coordinates of p
     m = np.stack([b - a, c - a], axis=2)                 # (T, 2, 2) columns b-a, c-a
@@ -53,16 +83,15 @@ def _triples_ok(p, tri, r_tol, d_max, d_min, beta_min, tol):
     circle_in = inside & (np.min(np.stack(dist_edges), axis=0) >= r_tol - tol)
     dv = np.linalg.norm(tri - p[None, None, :], axis=2)   # (T, 3)
     ok = circle_in & np.all(dv <= d_max + tol, axis=1)
-    if d_min > 0:
-        ok &= np.all(dv >= d_min - tol, axis=1)
-    if beta_min > 0:
-        uvec = (tri - p[None, None, :]) / np.maximum(dv[..., None], 1e-300)
-        angs = []
-        for i, j in ((0, 1), (1, 2), (0, 2)):
-            cosv = np.clip(np.sum(uvec[:, i] * uvec[:, j], axis=1), -1.0, 1.0)
-            al = np.arccos(cosv)
-            angs.append(np.minimum(al, np.pi - al))
-        ok &= np.min(np.stack(angs), axis=0) >= beta_min - 1e-7
+    if (d_min > 0 or beta_min > 0) and ok.any():
+        idx = np.flatnonzero(ok)
+        for q in _disc_samples(p, r_tol):
+            sub = _precise_ok(q, tri[idx], d_min, beta_min, tol)
+            idx = idx[sub]
+            if idx.size == 0:
+                break
+        ok[:] = False
+        ok[idx] = True
     return ok
 
 
