@@ -102,3 +102,12 @@ def test_plotting_is_algorithm_agnostic(tmp_path):
     assert fig.axes[0].get_title().startswith("DIR plan")
     res = runner.invoke(app, ["plot", str(plan.save(tmp_path / "dir.json")), "--json"])
     assert res.exit_code == 0, res.output
+
+
+def test_simulate_omni_table_output_lists_unlocalized_reasons():
+    # Human-readable path (no --json), with nodes that cannot all be localized (tiny range).
+    res = runner.invoke(app, ["simulate", "omni", "--area", "150x150", "--altitude", "15", "--range", "150",
+                              "--precision", "0.6", "--iw", "5", "--nodes", "30", "--missions", "2",
+                              "--deployment", "uniform"])
+    assert res.exit_code == 0, res.output
+    assert "OMNI missions" in res.output

@@ -221,6 +221,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             ("measurements per mission", f"{s['measurements']:.0f}"),
         ]
         print_table("OMNI missions (Sec. 4.4)", ["quantity", "value"], rows)
+        reasons = s["not_localized"]
         if reasons:
             typer.echo("not localized: " + ", ".join(f"{k}: {v}" for k, v in reasons.items()))
         for k in ("out", "plot"):
