@@ -130,3 +130,20 @@ def test_cells_deployment_500():
     res = simulate_dir(plan, nodes, sc, 3)
     assert res.localized.all() and res.worst_error <= 0.3
     assert math.isclose(res.extra["d_min"], plan.guarantee["d_min"])
+
+
+def test_used_triples_meet_theorem_7_on_the_thesis_setup():
+    """Review: check the guarantee's geometry (not only the small realized errors) at r = 150."""
+    sc = Scenario(Area(500, 500), Radio(150, 0.10), Drone(15))
+    for iw in (2, 10):
+        plan = plan_dir(sc, 0.3, iw)
+        nodes = deploy_cells(sc.area, 300, 4)
+        res = simulate_dir(plan, nodes, sc, 9)
+        assert res.localized.all()
+        W = plan.waypoints[res.waypoints_used]
+        b = beta_min(nodes, W)
+        assert np.all(b >= plan.guarantee["beta_min"] - 1e-9)
+        d = np.hypot(*(W - nodes[:, None, :]).transpose(2, 0, 1))
+        assert np.all(d >= plan.guarantee["d_min"] - 0.2)  # measured (noisy) ground distance >= d_min
+        types = orientation_types()[np.asarray(res.extra["orientations_used"])]
+        assert np.all(np.sort(types, axis=1) == [0, 1, 2])
