@@ -106,22 +106,8 @@ def fig5_3(ctx):
 
     summ = df.groupby(["n", "method"]).agg(length_m=("length_m", "mean"), cpu_s=("cpu_s", "mean")).reset_index()
     ctx.write_table("fig5_3_summary", summ)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for m, g in summ.groupby("method"):
-        axes[0].plot(g["n"], g["length_m"] / 1000, "o-", label=m)
-        axes[1].plot(g["n"], g["cpu_s"], "o-", label=m)
-    axes[0].set_xlabel("waypoints")
-    axes[0].set_ylabel("mean tour length (km)")
-    axes[1].set_xlabel("waypoints")
-    axes[1].set_ylabel("mean CPU time (s)")
-    axes[1].set_yscale("log")
-    axes[0].legend()
-    ctx.save_figure(fig, "fig5_3")
+    _length_time_figure(ctx, summ, "method", "waypoints", "mean tour length (km)", "mean CPU time (s)",
+                        "fig5_3", log_time=True)
 
     rep = Report()
     best = df.groupby(["n", "deployment"])["length_m"].transform("min")
@@ -247,21 +233,8 @@ def fig5_7(ctx):
                                             constraints_ok=("constraints_ok", "all")).reset_index()
     ctx.write_table("fig5_7_summary", summ)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for name, g in summ.groupby("planner"):
-        axes[0].plot(g["n"], g["length_m"] / 1000, "o-", label=name)
-        axes[1].plot(g["n"], g["cpu_s"], "o-", label=name)
-    axes[0].set_xlabel("nodes")
-    axes[0].set_ylabel("mean path length (km)")
-    axes[1].set_xlabel("nodes")
-    axes[1].set_ylabel("mean processing time (s)")
-    axes[0].legend(fontsize=8)
-    ctx.save_figure(fig, "fig5_7")
+    _length_time_figure(ctx, summ, "planner", "nodes", "mean path length (km)", "mean processing time (s)",
+                        "fig5_7")
 
     rep = Report()
     rep.notes.append(f"Parameters (not printed in the thesis, ours): Q = {area.qx:g} x {area.qy:g} m, r = {r:g} m, "
@@ -313,3 +286,23 @@ def fig5_7(ctx):
     for rr in summ.itertuples():
         rep.add(f"mean length n={rr.n} {rr.planner}", None, round(rr.length_m, 0), unit="m")
     return rep
+
+
+def _length_time_figure(ctx, summ, by: str, xlabel: str, length_label: str, time_label: str, name: str,
+                        log_time: bool = False) -> None:
+    """Two panels shared by Figs. 5.3 and 5.7: mean length (km) and mean time versus n, one line per ``by``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for label, g in summ.groupby(by):
+        axes[0].plot(g["n"], g["length_m"] / 1000, "o-", label=label)
+        axes[1].plot(g["n"], g["cpu_s"], "o-", label=label)
+    axes[0].set(xlabel=xlabel, ylabel=length_label)
+    axes[1].set(xlabel=xlabel, ylabel=time_label)
+    if log_time:
+        axes[1].set_yscale("log")
+    axes[0].legend(fontsize=8)
+    ctx.save_figure(fig, name)
