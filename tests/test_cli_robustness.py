@@ -38,7 +38,7 @@ FOLDER_OUTPUTS = {("reproduce", "out"), ("demo", "out")}
 #: Options of the registry-generated commands that the same code handles for every planner.
 SHARED = {"area", "h", "r", "eps_s", "gamma_d", "gamma_h", "nodes", "missions", "seed", "deployment", "cell",
           "nodes_file", "out", "plot", "export", "log_out", "origin", "heading", "json_", "require_battery",
-          "scan_direction", "field", "recover", "alias_retry"}
+          "scan_direction", "field", "recover", "alias_retry", "battery_m", "drones", "home"}
 #: The threat-model and plan options of ``skyloc secure``: one definition, one parser (``_model``) for
 #: every secure command, exercised on the first command that has them.
 SECURE_SHARED = {"threat", "eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction", "error_bound",
@@ -76,6 +76,8 @@ def _base(path: tuple, f: dict) -> list[str]:
     """Arguments that make ``path`` a small valid run (the case then changes one option)."""
     tmp = f["dir"]
     head = path[0]
+    if path == ("plan", "auto"):  # a small search, a short check
+        return ["--area", "200x150", "--search-seconds", "0.5", "--verify", "1", "--verify-nodes", "10"]
     if head == "plan" and path[1] in ("localizer-bee", "verifier-bee", "precise-verifier-bee") or head == "secure" \
             and path[1] == "plan":
         return ["--area", "300x300", "--honest-nodes", "10"] + (["--nodes", "4"] if "verifier" in path[-1] else [])

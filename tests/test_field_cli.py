@@ -273,3 +273,41 @@ def test_real_entry_point_exit_2_one_line(tmp_path, plan_files):
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and "ALT_AMSL" in p.stderr
     assert not out.exists()
+
+
+def test_plan_splits_into_sorties_that_each_fit_the_battery(tmp_path):
+    """``plan dir --battery-m`` splits the path; one mission file per sortie, each within the charge."""
+    from skyloc.cli.main import app as main_app
+
+    out = tmp_path / "p.json"
+    res = runner.invoke(main_app, ["plan", "dir", "--area", "1000x1000", "--battery-m", "6000",
+                                   "--export", str(tmp_path / "m.plan"), "--origin", ORIGIN,
+                                   "--json", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    payload = json.loads(out.read_text())
+    sorties = payload["sorties"]["sorties"]
+    assert len(sorties) > 1 and payload["battery_ok"]
+    assert all(s["length_m"] <= 6000 + 1e-6 for s in sorties)
+    files = payload["exports"]
+    assert len(files) == len(sorties) and payload["export"] == files[0]
+    for f in files:
+        mission = json.loads(open(f["path"]).read())
+        assert mission["fileType"] == "Plan" and mission["mission"]["items"]
+
+
+def test_scan_plans_hold_their_guarantee_under_drone_position_error():
+    """``--gamma-d/--gamma-h`` on scan planners: scans come closer (Eq. 3.7) and the check still passes."""
+    from skyloc.cli.main import app as main_app
+
+    d = {}
+    for g in (["--gamma-d", "0", "--gamma-h", "0"], ["--gamma-d", "0.5", "--gamma-h", "0.2"]):
+        res = runner.invoke(main_app, ["plan", "dir", "--area", "500x500", "--precision", "1.5", "--json", *g])
+        assert res.exit_code == 0, res.output
+        payload = json.loads(res.output)
+        d[g[1]] = payload["inter_scan"]
+        assert payload["guarantee"]["d_min"] > 0
+        assert payload["check"]["ok"]
+    assert d["0.5"] < d["0"]
+    res = runner.invoke(main_app, ["plan", "dir", "--area", "500x500", "--precision", "1.0",
+                                   "--gamma-d", "0.5", "--gamma-h", "0.2"])
+    assert res.exit_code != 0

@@ -55,8 +55,19 @@ _FIELD_OPTS = (
      None),
     ("require_battery", Annotated[bool, typer.Option(
         "--require-battery", help="Exit 2 (nothing written) when one battery does not suffice.")], False),
+    ("battery_m", Annotated[Optional[float], typer.Option(
+        "--battery-m", min=1.0, max=1e6,
+        help="Distance one charge flies (m); when the plan does not fit, it is split into sorties that each do "
+             "(one mission file each with --export).")], None),
+    ("drones", Annotated[int, typer.Option(
+        "--drones", min=1, max=100, help="Drones flying the sorties at once (the split minimizes the makespan).")],
+     1),
+    ("home", Annotated[Optional[str], typer.Option(
+        "--home", help="X,Y (m) where every sortie takes off and lands [default: the path's start].")], None),
 )
 _PLAN_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S)
+#: plan commands also take the drone position errors the guarantee must hold under (Eq. 3.7)
+_PLAN_WORLD = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
 _WORLD_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
 
 
@@ -150,8 +161,11 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     for path, opt, suf in ((out, "--out", ()), (plot, "--plot", (".png",)), (fld["export"], "--export", ())):
         if path is not None:
             check_writable(path, opt, suf)
-    sc = _checked(_split(kw, [p.name for p in _PLAN_SCENARIO]), _PLAN_SCENARIO)
-    scenario = build_scenario(sc["area"], sc["h"], sc["r"], sc["eps_s"])
+    world = entry.has("scan")  # the scan planners' guarantees account for drone position errors
+    params = _PLAN_WORLD if world else _PLAN_SCENARIO
+    sc = _checked(_split(kw, [p.name for p in params]), params)
+    scenario = build_scenario(sc["area"], sc["h"], sc["r"], sc["eps_s"], sc.get("gamma_d", 0.0),
+                              sc.get("gamma_h", 0.0))
     fld["heading"] = HEADING.check(fld["heading"])
     _load_field(kw, fld["origin"], fld["heading"])
     plan, check = checked_plan(entry, scenario, kw)
@@ -159,6 +173,15 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     flight = _flight(plan, scenario.drone)
     verdict = flight.pop("_summary")
     payload.update(flight)
+    sorties = None
+    if fld["battery_m"] is not None or fld["drones"] > 1:
+        from ..planning.catalog import parse_home
+        from ..planning.sorties import split_plan
+
+        sorties = split_plan(plan, scenario.drone, battery_m=fld["battery_m"], drones=fld["drones"],
+                             home=parse_home(fld["home"]))
+        payload["sorties"] = sorties.to_dict()
+        flight["battery_ok"] = payload["battery_ok"] = True  # every sortie fits (split_plan checked it)
     if fld["require_battery"] and not flight["battery_ok"]:
         from ..exceptions import InfeasibleError
 
@@ -166,13 +189,18 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
                               "(skyloc plan auto), raise --iw or plan a smaller field.", constraint="battery")
     written = []
     if fld["export"] is not None:
-        from ..field.export import export_plan
+        from ..field.export import export_plan, export_plans
         from .export import resolve_frame
 
-        res = export_plan(plan, resolve_frame(plan, fld["origin"], fld["heading"]), None, fld["export"],
-                          drone=scenario.drone)
-        payload["export"] = {"path": str(fld["export"]), "format": res.format, "altitude_line": res.altitude_line()}
-        written.append(Path(fld["export"]))
+        frame = resolve_frame(plan, fld["origin"], fld["heading"])
+        if sorties is not None and len(sorties) > 1:  # one mission file per sortie
+            results = export_plans(sorties.plans, frame, None, fld["export"], drone=scenario.drone)
+        else:
+            results = [export_plan(plan, frame, None, fld["export"], drone=scenario.drone)]
+        files = [{"path": str(r.path), "format": r.format, "altitude_line": r.altitude_line()} for r in results]
+        payload["export"] = files[0]  # the plan's file (the first sortie's when split), as before sorties
+        payload["exports"] = files  # every file written, one per sortie
+        written += [Path(r.path) for r in results]
     if out is not None:
         written.append(write_json(out, payload))
     if plot is not None:
@@ -185,6 +213,12 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         print_table(f"{entry.title} ({entry.section})", ["quantity", "value"],
                     entry.plan_rows(payload) + _field_rows(payload)
                     + [("independent check", f"passed on {check.samples} points"), ("flight", verdict)])
+        if sorties is not None:
+            d = sorties.to_dict()
+            print_table(f"{len(sorties)} sorties ({d.get('method', '')}), makespan {d.get('makespan_s', 0):.0f} s",
+                        ["sortie", "drone", "length (km)", "flight time (s)"],
+                        [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}", f"{x['flight_time_s']:.0f}")
+                         for i, x in enumerate(d["sorties"])])
     if not flight["battery_ok"]:
         from .output import err_console
 
@@ -413,7 +447,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if entry.has("secure"):
             continue  # the bees have their own commands (cli/secure.py)
         mine = [_option(p) for p in entry.params]
-        plan_params = ([_option(p) for p in _PLAN_SCENARIO] + mine + [_fixed(*o) for o in _FIELD_OPTS]
+        scen = _PLAN_WORLD if entry.has("scan") else _PLAN_SCENARIO
+        plan_params = ([_option(p) for p in scen] + mine + [_fixed(*o) for o in _FIELD_OPTS]
                        + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT)])
         groups["plan"].command(entry.name)(_command(
             lambda e=entry, **kw: _plan_run(e, kw), plan_params,
