@@ -112,6 +112,12 @@ class LocalFrame:
         ``"aeqd"`` (default, the one used everywhere) or ``"enu"`` (topocentric tangent plane, kept
         for the measured comparison of docs/decisions/field.md).
 
+    Raises
+    ------
+    ParameterError
+        Latitude or longitude out of range, an origin within 1 degree of a pole, a non-finite
+        heading or origin altitude, an unknown projection.
+
     Examples
     --------
     >>> f = LocalFrame(43.0921, 12.3884, 185.0)
@@ -220,6 +226,7 @@ class LocalFrame:
 
     # ------------------------------------------------------------------ (de)serialization
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form (a plan's ``params["frame"]``, the export reports)."""
         return {
             "origin_lat": float(self.origin_lat),
             "origin_lon": float(self.origin_lon),
@@ -231,7 +238,8 @@ class LocalFrame:
         }
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "LocalFrame":
+    def from_dict(cls, d: dict[str, Any]) -> LocalFrame:
+        """Inverse of :meth:`to_dict`; :class:`ParameterError` when ``d`` is not a frame."""
         try:
             return cls(
                 float(d["origin_lat"]),
@@ -247,12 +255,13 @@ class LocalFrame:
             ) from None
 
     @classmethod
-    def parse(cls, origin: str, heading_deg: float = 90.0) -> "LocalFrame":
+    def parse(cls, origin: str, heading_deg: float = 90.0) -> LocalFrame:
         """Frame from the CLI's ``--origin LAT,LON[,ALT_AMSL]`` and ``--heading DEG``."""
         lat, lon, alt = parse_origin(origin)
         return cls(lat, lon, alt, float(heading_deg))
 
     def describe(self) -> str:
+        """The frame in words: origin, ground altitude, bearing of the x axis."""
         alt = "unknown" if self.origin_alt_amsl is None else f"{self.origin_alt_amsl:g} m AMSL"
         return (
             f"origin {self.origin_lat:.7f}, {self.origin_lon:.7f} (ground {alt}); x axis at bearing "
