@@ -31,7 +31,7 @@ _EXITS = tuple({typer.Exit, getattr(_click_exc, "Exit", typer.Exit)})
 _ABORTS = tuple({typer.Abort, getattr(_click_exc, "Abort", typer.Abort)})
 
 #: Modules whose ``register(app, groups)`` adds commands.
-COMMAND_MODULES = ["model", "planners", "plot", "secure", "mesh", "reproduce", "export", "localize", "view"]
+COMMAND_MODULES = ["model", "planners", "auto", "plot", "secure", "mesh", "reproduce", "export", "localize", "view"]
 
 _CONTEXT = {"help_option_names": ["-h", "--help"]}
 
@@ -87,7 +87,12 @@ def main(argv: list[str] | None = None) -> int:
     """Console-script entry point: run the app, turn every user error into one line and exit 2."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # the command draws files, never windows
     try:
-        app(args=argv, standalone_mode=False)
+        rc = app(args=argv, standalone_mode=False)
+        # outside standalone mode typer *returns* the code of an Exit (Ctrl-C becomes Exit(130))
+        if isinstance(rc, int) and rc == 130:
+            raise KeyboardInterrupt
+        if isinstance(rc, int) and rc:
+            sys.exit(rc)
     except SkylocError as exc:
         err_console.print(f"[red]error:[/red] {_one_line(exc)}", highlight=False, soft_wrap=True)
         sys.exit(2)

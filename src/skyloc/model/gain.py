@@ -344,14 +344,17 @@ class OmniGain:
 
     @property
     def g0(self) -> float:
+        """G(0) = 1."""
         return 1.0
 
     def __call__(self, psi):
+        """G(psi) = 1 for every angle psi (float or array)."""
         out = np.ones_like(np.asarray(psi, dtype=float))
         return out if out.ndim else float(out)
 
     @property
     def gamma(self) -> float:
+        """gamma_G = 1: every node within the radius is linked."""
         return 1.0
 
     @property
@@ -360,6 +363,7 @@ class OmniGain:
         return 1.0
 
     def max_range(self, alpha: float, r_o: float) -> float:
+        """r_G(alpha) = sqrt(alpha) r_o, Eq. (6.8) with G(0) = 1."""
         return max_range(alpha, 1.0, r_o)
 
 
