@@ -25,6 +25,8 @@ replayed range log. Two implementations see the very same ranges:
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from ..exceptions import ParameterError
@@ -50,6 +52,8 @@ DIR_EXTRA_KEYS = ("orientations_used", "beacons_heard", "acks", "localized_at_wa
                   "path_distance", "register_filled")
 
 _BIG = np.iinfo(np.int64).max
+#: Nodes per step of :func:`_finish` (temporaries stay in cache).
+_BLOCK = 1 << 15
 _TYPES_OF_SLOT = orientation_types()  # (6,) 0 hor, 1 up, 2 dw
 
 
@@ -99,35 +103,22 @@ def _trilaterate_dir(anchors, ranges, psi, reference: bool):
 def _finish(plan: Plan, n: int, slot_wp, slot_dist, done_at, heard, acks, measurements: int, reference: bool,
             n_chunks: int | None = None) -> Localization:
     """The trilateration of every node whose register holds the three types, and the outcome of the others."""
-    W = plan.waypoints
-    chosen, _ = _choose_slots(slot_wp)
-    done = done_at >= 0
     estimates = np.full((n, 2), np.nan)
     reason = np.full(n, Reason.LOCALIZED, np.int64)
     used = np.full((n, 3), -1, np.int64)
     orient = np.full((n, 3), -1, np.int64)
     trilats = np.zeros(n, np.int64)
     same_scan = np.zeros(n, bool)
+    done = done_at >= 0
+    for b in range(0, n, _BLOCK):   # blocks: the temporaries stay in cache
+        blk = slice(b, min(b + _BLOCK, n))
+        _finish_block(plan.waypoints, b + np.flatnonzero(done[blk]), slot_wp, slot_dist, reference, estimates,
+                      reason, used, orient, trilats, same_scan)
     idx = np.flatnonzero(done)
-    if idx.size:
-        rows = idx[:, None]
-        wsel = slot_wp[rows, chosen[idx]]
-        anchors = W[wsel]
-        ranges = slot_dist[rows, chosen[idx]]
-        psi = orientation_angles()[chosen[idx]]
-        pos, status, col = _trilaterate_dir(anchors, ranges, psi, reference)
-        ok = status == OK
-        estimates[idx[ok]] = pos[ok]
-        reason[idx[status == COLLINEAR]] = Reason.DEGENERATE
-        reason[idx[status == NOT_CONVERGED]] = Reason.NOT_CONVERGED
-        same_scan[idx] = col
-        used[idx] = wsel
-        orient[idx] = chosen[idx]
-        trilats[idx] = 1
     # Never-localized nodes: no beacon heard at all, or too few orientation types.
     nd = ~done
     reason[nd] = np.where(heard[nd] > 0, Reason.TOO_FEW, Reason.OUT_OF_RANGE)
-    wdist = waypoint_path_distance(plan)
+    wdist = _path_distance(plan)
     path_distance = np.full(n, np.nan)
     path_distance[idx] = wdist[done_at[idx]]
     filled = slot_wp < _BIG
@@ -148,6 +139,49 @@ def _finish(plan: Plan, n: int, slot_wp, slot_dist, done_at, heard, acks, measur
         extra["chunks_flown"] = n_chunks
     return Localization(estimates=estimates, reason=reason, waypoints_used=used, trilaterations=trilats,
                         measurements=int(measurements), extra=extra)
+
+
+def _finish_block(W, idx, slot_wp, slot_dist, reference: bool, estimates, reason, used, orient, trilats,
+                  same_scan) -> None:
+    """Trilaterate the nodes ``idx`` (all with three types) from their chosen register slots."""
+    if not idx.size:
+        return
+    chosen, _ = _choose_slots(slot_wp[idx])
+    rows = idx[:, None]
+    wsel = slot_wp[rows, chosen]
+    anchors = W[wsel]
+    ranges = slot_dist[rows, chosen]
+    psi = orientation_angles()[chosen]
+    pos, status, col = _trilaterate_dir(anchors, ranges, psi, reference)
+    ok = status == OK
+    estimates[idx[ok]] = pos[ok]
+    reason[idx[status == COLLINEAR]] = Reason.DEGENERATE
+    reason[idx[status == NOT_CONVERGED]] = Reason.NOT_CONVERGED
+    same_scan[idx] = col
+    used[idx] = wsel
+    orient[idx] = chosen
+    trilats[idx] = 1
+
+
+_PATH_DISTANCE: dict = {}
+
+
+def _path_distance(plan: Plan) -> np.ndarray:
+    """:func:`~skyloc.planning.dir.waypoint_path_distance`, remembered for the last few plans (a
+    mission run in parts asks it once per part; it is a Python loop over the waypoints)."""
+    h = hashlib.blake2b(digest_size=16)
+    for a in (plan.waypoints, plan.polyline):
+        a = np.ascontiguousarray(a, float)
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    key = h.digest()
+    if key not in _PATH_DISTANCE:
+        if len(_PATH_DISTANCE) >= 4:
+            _PATH_DISTANCE.pop(next(iter(_PATH_DISTANCE)))
+        wdist = waypoint_path_distance(plan)
+        wdist.setflags(write=False)  # shared between the parts
+        _PATH_DISTANCE[key] = wdist
+    return _PATH_DISTANCE[key]
 
 
 def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: int = 1_000_000,

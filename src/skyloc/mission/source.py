@@ -187,7 +187,16 @@ def _slots_from_angles(ang, dx, dy, theta, out):
     two_pi = 2 * np.pi
     for t in range(ang.shape[0]):
         d = np.int64(np.rint(ang[t] / step)) % 6
-        dev = abs((ang[t] - d * step + np.pi) % two_pi - np.pi)
+        a = ang[t] - d * step + np.pi
+        # a mod 2 pi with numpy's (floor) semantics; |a| < 2 pi here, where fmod(a, 2 pi) = a exactly,
+        # so the shortcut gives the same bits as the general case (kept for the others)
+        if 0.0 <= a < two_pi:
+            r = a
+        elif -two_pi < a < 0.0:
+            r = a + two_pi
+        else:
+            r = a % two_pi
+        dev = abs(r - np.pi)
         out[t] = d if (dev <= theta and (dx[t] != 0 or dy[t] != 0)) else -1
 
 
