@@ -100,3 +100,18 @@ def test_bad_parameters_raise_parameter_error(name):
         for bad in (bound - 1.0, float("nan"), float("inf"), "abc"):
             with pytest.raises(ParameterError, match=p.option):
                 entry.make_plan(sc, **{**params, p.name: bad})
+
+
+def test_registry_order_does_not_depend_on_what_was_imported_first():
+    """``planner_names()`` follows ENTRY_MODULES even when a baseline module is imported first."""
+    import subprocess
+    import sys
+
+    code = ("import skyloc.planning.baselines\n"
+            "from skyloc.planning.registry import planner_names\n"
+            "print(','.join(planner_names()))")
+    first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    from skyloc.planning.registry import planner_names
+
+    assert first.stdout.strip() == ",".join(planner_names())
+    assert planner_names()[:2] == ["omni", "dir"]

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -359,6 +360,7 @@ class PlannerEntry:
 
 
 _REGISTRY: dict[str, PlannerEntry] = {}
+_ORIGIN: dict[str, str] = {}
 _loaded = False
 
 
@@ -383,6 +385,8 @@ def register_planner(entry: PlannerEntry) -> PlannerEntry:
     if entry.name in _REGISTRY and _REGISTRY[entry.name] is not entry:
         raise ValueError(f"planner {entry.name!r} registered twice")
     _REGISTRY[entry.name] = entry
+    # the registering module, so that the order of the registry is ENTRY_MODULES' whatever was imported first
+    _ORIGIN[entry.name] = sys._getframe(1).f_globals.get("__name__", "")
     return entry
 
 
@@ -397,6 +401,10 @@ def _load() -> None:
         except ModuleNotFoundError as exc:  # an entry module not written yet
             if exc.name != mod:
                 raise
+    rank = {m: i for i, m in enumerate(ENTRY_MODULES)}
+    ordered = sorted(_REGISTRY.items(), key=lambda kv: rank.get(_ORIGIN.get(kv[0], ""), len(rank)))
+    _REGISTRY.clear()
+    _REGISTRY.update(ordered)  # sorted() is stable: a module's own order is kept
 
 
 def planner_names(tag: str | None = None) -> list[str]:
