@@ -41,7 +41,13 @@ from ..model.errors import ground_error_combined
 from ..model.geometry import beta_min as _beta_min
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, trilaterate_reference
 from ..reasons import Reason
-from .certify import annulus_bounds, best_triple_kernel, build_constraints, region_kernel, region_reference
+from .certify import (
+    annulus_bounds,
+    best_triple_kernel,
+    build_constraints,
+    region_kernel,
+    region_reference,
+)
 from .outliers import N_BINS, provably_long, select_certifying
 from .rangelog import RECORD_DTYPE, BadRow, RangeLogReader, bad_rows_error, find_duplicates
 
@@ -221,8 +227,9 @@ def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions):
 
 
 def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chunk: int = 2000):
-    """Per node the triple of kept certifying ranges with the smallest Eq. (3.9) value at ``ref``
-    (numpy over every triple, with :func:`skyloc.model.geometry.beta_min`: the oracle).
+    """Per node the triple of kept certifying ranges with the smallest Eq. (3.9) value at ``ref``.
+
+    Numpy over every triple, with :func:`skyloc.model.geometry.beta_min`: the oracle.
 
     Returns (rows (n, 3) range indices or -1, beta_min (n,), d_min (n,), eq39 (n,), E_d max (n,)).
     """
@@ -418,9 +425,11 @@ class _Env:
 
 
 def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
-    """One pass over the nodes ``ok`` (in place): certifying set around ``pos``, consensus,
-    estimate from the consistent certifying ranges, ranges outside the set proved too long or too
-    short, least squares again over every range not an outlier.
+    """One pass of certification and outlier rejection over the nodes ``ok`` (in place).
+
+    Certifying set around ``pos``, consensus, estimate from the consistent certifying ranges,
+    ranges outside the set proved too long or too short, least squares again over every range not
+    an outlier.
 
     Outliers found in a pass stay outliers (each was proved inconsistent under the model);
     ``sel`` and ``omask`` hold the last pass's certifying set and its outliers.
@@ -707,8 +716,34 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
                  frame=None) -> LocalizeResult:
     """Localize every node of a range log (streamed; memory bounded by ``chunk_rows`` and ``bucket_rows``).
 
-    ``frame``: the :class:`~skyloc.field.geodesy.LocalFrame` of a WGS84 log; the nodes then also get
-    ``lat``/``lon``.
+    Per node: least-squares trilateration of the ground distances (Eq. 3.8) over every range not
+    proved an outlier, and a certified error bound under the error model of Sec. 3.2 (eps_s,
+    gamma_d, gamma_h; :mod:`skyloc.localize.certify`); the triple of ranges with the best
+    Eq. (3.9) value is reported with its beta_min and d_min.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The range log (format: :mod:`skyloc.localize.rangelog`).
+    opts : LocalizeOptions, optional
+        Error model and rules (default: eps_s = 0.10 m, no drone error).
+    skip_bad_rows : bool, default False
+        Localize from the good rows and report the bad ones, instead of raising.
+    chunk_rows, bucket_rows : int
+        Rows read per chunk and rows per node bucket (bounded memory).
+    progress : callable, optional
+        Called with a one-line progress message (the CLI prints it on stderr).
+    check_sample : int, default 100
+        Nodes whose certified bound is re-checked independently (:func:`check_bounds`).
+    frame : LocalFrame, optional
+        The :class:`~skyloc.field.geodesy.LocalFrame` of a WGS84 log; the nodes then also get
+        ``lat``/``lon``.
+
+    Returns
+    -------
+    LocalizeResult
+        ``nodes``: one dict per node (``x``, ``y``, ``bound_m``, ``reason``, ``outliers``,
+        ``triple``, ...), the bad rows and counts.
 
     Raises
     ------
@@ -717,6 +752,23 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
         ``skip_bad_rows`` (the exception carries them: ``exc.bad_rows``, ``exc.n_bad``).
     CheckFailedError
         a certified bound failed its independent re-check (:func:`check_bounds`).
+
+    Examples
+    --------
+    Six waypoints 30 m around a node at (50, 40), the drone at 15 m, exact ranges:
+
+    >>> import os, tempfile
+    >>> from skyloc.localize import write_range_log
+    >>> ang = np.radians(np.arange(0, 360, 60))
+    >>> wx, wy = 50 + 30 * np.cos(ang), 40 + 30 * np.sin(ang)
+    >>> path = os.path.join(tempfile.mkdtemp(), "ranges.csv")
+    >>> _ = write_range_log(path, np.arange(6.0), ["A"] * 6, wx, wy, np.full(6, 15.0),
+    ...                     np.hypot(30.0, 15.0) * np.ones(6))
+    >>> node = localize_log(path).nodes[0]
+    >>> node["node"], round(node["x"], 3), round(node["y"], 3), node["reason"]
+    ('A', 50.0, 40.0, 'localized')
+    >>> round(node["triple"]["eq39_m"], 4), round(node["bound_m"], 3)    # Eq. (3.9); certified
+    (0.2236, 0.129)
     """
     opts = opts or LocalizeOptions()
     path = Path(path)
