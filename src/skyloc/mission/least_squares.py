@@ -3,37 +3,77 @@
 The baseline protocol against which OMNI and DIR are measured (Secs. 2.2.1, 7.5): the drone
 ranges every node in range at every waypoint of the plan; each node's position is the
 least-squares solution of Eq. (3.8) over all its ground distances (optionally only those at
-d >= d_min, the distances the ch. 3 model trusts). No guarantee is claimed.
+d >= d_min, the distances the ch. 3 model trusts, Definition 1). No guarantee is claimed.
 
-:func:`localize_least_squares` reads the ranges from any :class:`~skyloc.mission.source.RangeSource`
-(simulated or replayed); :func:`simulate_least_squares` runs it on simulated ranges. It reuses the
-shared pair generator, the keyed ranging and the batched trilateration.
+Two implementations compute the very same numbers (``tests/test_least_squares_mission.py``
+checks they are bit-identical):
+
+* :func:`localize_least_squares` -- the protocol, literally, on any
+  :class:`~skyloc.mission.source.RangeSource` (simulated or a replayed log): every candidate pair
+  of the source's pair generator, measured, filtered, collected, then one ragged batch of
+  trilaterations (:func:`trilaterate_ragged`). It holds every range of the mission at once; it
+  is the reference, and the path for logs. :func:`simulate_least_squares_reference` runs it on a
+  :class:`~skyloc.mission.source.SimulatedSource`.
+* :func:`simulate_least_squares` -- the simulator, streaming in blocks of nodes: the candidate
+  pairs of a block come node after node, each node's in flight order (:func:`pairs_by_node`,
+  a grid over the waypoints, the node-major counterpart of
+  :func:`~skyloc.mission.flight.pairs_in_range`), are measured by the source's keyed model
+  (:meth:`~skyloc.mission.source.SimulatedSource.measure`: the same noise per pair whatever the
+  batching), compacted into CSR form by a small kernel, and solved by the fused CSR kernel
+  :func:`~skyloc.model.trilateration.trilaterate_csr`. Memory is bounded by ``chunk_pairs``
+  pairs, never (nodes x waypoints); each node's ranges meet the kernel in the same order as in
+  the reference, so the estimates do not depend on the block size.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterator
+
 import numpy as np
 
-from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, TOO_FEW, trilaterate
+from ..model.ranging import LazyKernels
+from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, TOO_FEW, trilaterate, trilaterate_csr
 from ..planning.plan import Plan
 from ..reasons import Reason
 from ..scenario import Scenario
+from .flight import reach
 from .result import Localization, MissionResult
 from .source import RangeSource, SimulatedSource
 
-__all__ = ["localize_least_squares", "simulate_least_squares", "trilaterate_ragged"]
+__all__ = ["localize_least_squares", "simulate_least_squares", "simulate_least_squares_reference",
+           "trilaterate_ragged", "pairs_by_node", "LS_NODE_EXTRAS"]
 
-_STATUS_REASON = {OK: Reason.LOCALIZED, COLLINEAR: Reason.DEGENERATE, NOT_CONVERGED: Reason.NOT_CONVERGED,
-                  TOO_FEW: Reason.TOO_FEW}
+#: Trilateration status -> Reason, as a lookup array indexed by the status code.
+_REASON_OF_STATUS = np.empty(4, np.int64)
+_REASON_OF_STATUS[[OK, COLLINEAR, NOT_CONVERGED, TOO_FEW]] = [Reason.LOCALIZED, Reason.DEGENERATE,
+                                                               Reason.NOT_CONVERGED, Reason.TOO_FEW]
 
+#: Candidate pairs are a superset of those in range by this margin (m); ``measure`` decides.
+_PAD = 1e-9
+
+#: Per-node entries of the Localization's ``extra``.
+LS_NODE_EXTRAS = ("ranges_used",)
+
+
+def _outcome(status: np.ndarray, heard: np.ndarray) -> np.ndarray:
+    """Reason per node: from the trilateration status; no range at all is OUT_OF_RANGE."""
+    reason = _REASON_OF_STATUS[status.astype(np.int64)]
+    reason[(status == TOO_FEW) & ~heard] = Reason.OUT_OF_RANGE
+    return reason
+
+
+# ----------------------------------------------------------------------------------------------
+# The reference: the protocol on any RangeSource, everything collected, then solved
+# ----------------------------------------------------------------------------------------------
 
 def trilaterate_ragged(anchors: np.ndarray, ranges: np.ndarray, node: np.ndarray, n: int):
     """Eq. (3.8) for nodes with different numbers of ranges.
 
-    ``anchors`` (m, 2), ``ranges`` (m,) and ``node`` (m,) list the ranges of all nodes (any order).
-    Nodes with the same number of ranges k are solved together as one dense (n_k, k) batch, so no
-    padding is wasted. Returns ``(position (n, 2), status (n,), count (n,))``; nodes without a
-    range get status ``TOO_FEW``.
+    ``anchors`` (m, 2), ``ranges`` (m,) and ``node`` (m,) list the ranges of all nodes (any order;
+    a node's ranges keep their relative order). Nodes with the same number of ranges k are solved
+    together as one dense (n_k, k) batch, so no padding is wasted. Returns ``(position (n, 2),
+    status (n,), count (n,))``; nodes without a range get status ``TOO_FEW``.
     """
     order = np.argsort(node, kind="stable")
     a, d, nd = anchors[order], ranges[order], node[order]
@@ -67,7 +107,7 @@ def localize_least_squares(plan: Plan, source: RangeSource, d_min: float | None 
     heard = np.zeros(n, bool)
     measurements = 0
     always = np.full(n, np.iinfo(np.int64).max, np.int64)
-    for wi, ni in source.pairs(always):
+    for wi, ni in source.pairs(always, pad=_PAD):
         m = source.measure(wi, ni)
         heard[ni[m.in_range]] = True
         measurements += int(np.count_nonzero(m.in_range))
@@ -81,19 +121,252 @@ def localize_least_squares(plan: Plan, source: RangeSource, d_min: float | None 
     nd = np.concatenate(keep_n) if keep_n else np.zeros(0, np.int64)
     d = np.concatenate(keep_d) if keep_d else np.zeros(0)
     pos, status, count = trilaterate_ragged(plan.waypoints[w], d, nd, n)
-    reason = np.array([_STATUS_REASON[int(s)] for s in status], np.int64) if n else np.zeros(0, np.int64)
-    reason[(status == TOO_FEW) & ~heard] = Reason.OUT_OF_RANGE
-    return Localization(estimates=pos, reason=reason, waypoints_used=np.full((n, 3), -1, np.int64),
+    return Localization(estimates=pos, reason=_outcome(status, heard), waypoints_used=np.full((n, 3), -1, np.int64),
                         trilaterations=(count >= 3).astype(np.int64), measurements=measurements,
                         extra={"ranges_used": count})
 
 
-def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
-                           d_min: float | None = None, source: SimulatedSource | None = None) -> MissionResult:
-    """Simulate the generic mission over ``nodes`` (n, 2): :func:`localize_least_squares` on simulated ranges.
+def simulate_least_squares_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
+                                     d_min: float | None = None) -> MissionResult:
+    """:func:`localize_least_squares` on a :class:`SimulatedSource` (the reference of :func:`simulate_least_squares`)."""
+    nodes = np.asarray(nodes, float).reshape(-1, 2)
+    return MissionResult.of(localize_least_squares(plan, SimulatedSource(plan, nodes, scenario, seed), d_min), nodes)
 
-    ``seed`` keys the measurement noise (pair (waypoint, node) always gets the same noise).
+
+# ----------------------------------------------------------------------------------------------
+# Node-major candidate pairs: a grid over the waypoints
+# ----------------------------------------------------------------------------------------------
+
+#: Grid cells per reach: a node's candidates are the waypoints of the cells its reach disc
+#: touches, (2 + 2/K)^2 reach^2 of area against the disc's pi reach^2 (K = 2: 2x the pairs kept).
+_CELLS_PER_REACH = 2
+
+#: At most this many grid cells (a plan with far outliers gets coarser cells, not a huge grid).
+_MAX_CELLS = 1 << 22
+
+
+class _WaypointGrid:
+    """The waypoints bucketed in square cells of side ``cell``, column-major, each cell's in
+    flight order (a stable sort by cell), so that the candidates of a column of cells are one
+    contiguous run (CSR ``start``)."""
+
+    def __init__(self, waypoints: np.ndarray, radius: float):
+        w = np.ascontiguousarray(waypoints, dtype=float).reshape(-1, 2)
+        self.lo = w.min(axis=0) if len(w) else np.zeros(2)
+        span = (w.max(axis=0) - self.lo) if len(w) else np.zeros(2)
+        cell = max(radius / _CELLS_PER_REACH, 1e-9)
+        while (math.floor(span[0] / cell) + 1) * (math.floor(span[1] / cell) + 1) > _MAX_CELLS:
+            cell *= 2.0
+        self.cell = cell
+        self.nx, self.ny = int(span[0] // cell) + 1, int(span[1] // cell) + 1
+        cx = np.minimum(((w[:, 0] - self.lo[0]) // cell).astype(np.int64), self.nx - 1)
+        cy = np.minimum(((w[:, 1] - self.lo[1]) // cell).astype(np.int64), self.ny - 1)
+        cid = cx * self.ny + cy
+        self.order = np.argsort(cid, kind="stable")                 # waypoint indices, cell by cell
+        self.xy = np.ascontiguousarray(w[self.order])
+        self.start = np.searchsorted(cid[self.order], np.arange(self.nx * self.ny + 1)).astype(np.int64)
+
+    def args(self) -> tuple:
+        return (self.xy, self.order, self.start, float(self.lo[0]), float(self.lo[1]), 1.0 / self.cell,
+                self.nx, self.ny)
+
+    def node_order(self, nodes: np.ndarray) -> np.ndarray:
+        """The nodes column of cells by column, by y within a column: consecutive nodes share candidates."""
+        cx = np.clip((nodes[:, 0] - self.lo[0]) // self.cell, -1, self.nx).astype(np.int64)
+        return np.lexsort((nodes[:, 1], cx))
+
+
+def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
+                  order: np.ndarray | None = None) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Yield the pairs (waypoint, node) at ground distance <= ``radius``, node after node, in blocks.
+
+    Each block is ``(who, offsets, wp_idx, node_idx)``: the nodes ``who`` (in ``order``, default a
+    spatial order), and their pairs, node ``who[t]`` owning ``offsets[t]:offsets[t + 1]`` in
+    increasing waypoint index (flight order). A block holds about ``chunk_pairs`` pairs (at least
+    one node). The same pairs as :func:`~skyloc.mission.flight.pairs_in_range` (the tests compare
+    them with its brute-force oracle), found by a grid over the waypoints instead of a k-d tree
+    over the nodes, so that a node's ranges come together and no Python list is built.
+    """
+    W = np.ascontiguousarray(waypoints, dtype=float).reshape(-1, 2)
+    P = np.ascontiguousarray(nodes, dtype=float).reshape(-1, 2)
+    if len(W) == 0 or len(P) == 0:
+        return
+    grid = _WaypointGrid(W, radius)
+    order = grid.node_order(P) if order is None else np.ascontiguousarray(order, np.int64)
+    _KERNELS.ensure()
+    g = grid.args()
+    counts = np.empty(len(order), np.int64)
+    _count_pairs(*g, P, order, float(radius), counts)
+    ends = np.cumsum(counts)
+    a = 0
+    while a < len(order):
+        base = ends[a] - counts[a]
+        b = max(int(np.searchsorted(ends, base + chunk_pairs, "right")), a + 1)
+        who = order[a:b]
+        offsets = np.empty(b - a + 1, np.int64)
+        offsets[0] = 0
+        np.cumsum(counts[a:b], out=offsets[1:])
+        wp_idx = np.empty(int(offsets[-1]), np.int64)
+        _fill_pairs(*g, P, who, float(radius), offsets, wp_idx)
+        yield who, offsets, wp_idx, np.repeat(who, counts[a:b])
+        a = b
+
+
+_KERNELS = LazyKernels(globals())
+
+
+@_KERNELS.register(inline="always")
+def _cell_range(p, lo, inv_cell, radius, n_cells):
+    """First and last cell index (clipped to the grid) touched by [p - radius, p + radius]."""
+    a = max(math.floor((p - radius - lo) * inv_cell), 0.0)
+    b = min(math.floor((p + radius - lo) * inv_cell), n_cells - 1.0)
+    return np.int64(a), np.int64(b)
+
+
+@_KERNELS.register(nogil=True)
+def _count_pairs(xy, wp_of, start, x0, y0, inv_cell, nx, ny, P, who, radius, counts):
+    """counts[t] = number of waypoints within ``radius`` of node who[t]."""
+    r2 = radius * radius
+    for t in range(who.shape[0]):
+        px = P[who[t], 0]
+        py = P[who[t], 1]
+        ax, bx = _cell_range(px, x0, inv_cell, radius, nx)
+        ay, by = _cell_range(py, y0, inv_cell, radius, ny)
+        c = 0
+        for cx in range(ax, bx + 1):
+            for q in range(start[cx * ny + ay], start[cx * ny + by + 1]):
+                dx = px - xy[q, 0]
+                dy = py - xy[q, 1]
+                if dx * dx + dy * dy <= r2:
+                    c += 1
+        counts[t] = c
+
+
+@_KERNELS.register(nogil=True)
+def _fill_pairs(xy, wp_of, start, x0, y0, inv_cell, nx, ny, P, who, radius, offsets, wp_idx):
+    """The waypoints of :func:`_count_pairs`, node who[t]'s in wp_idx[offsets[t]:offsets[t + 1]], sorted."""
+    r2 = radius * radius
+    for t in range(who.shape[0]):
+        px = P[who[t], 0]
+        py = P[who[t], 1]
+        ax, bx = _cell_range(px, x0, inv_cell, radius, nx)
+        ay, by = _cell_range(py, y0, inv_cell, radius, ny)
+        k = offsets[t]
+        for cx in range(ax, bx + 1):
+            for q in range(start[cx * ny + ay], start[cx * ny + by + 1]):
+                dx = px - xy[q, 0]
+                dy = py - xy[q, 1]
+                if dx * dx + dy * dy <= r2:
+                    wp_idx[k] = wp_of[q]
+                    k += 1
+        wp_idx[offsets[t]:k].sort()  # flight order: the cells' runs interleave
+
+
+@_KERNELS.register(nogil=True)
+def _compact(W, offsets, wp_idx, in_range, below, ground, d_min, anchors, dist, out_offsets, heard):
+    """Keep the usable ranges (in range, s' >= h, d >= d_min) of each node, in order, with their
+    waypoints as anchors (CSR ``out_offsets``); ``heard[t]`` counts node t's pairs in range.
+    Returns the number kept."""
+    m = 0
+    for t in range(offsets.shape[0] - 1):
+        out_offsets[t] = m
+        h = 0
+        for q in range(offsets[t], offsets[t + 1]):
+            if in_range[q]:
+                h += 1
+                if not below[q] and ground[q] >= d_min:
+                    anchors[m, 0] = W[wp_idx[q], 0]
+                    anchors[m, 1] = W[wp_idx[q], 1]
+                    dist[m] = ground[q]
+                    m += 1
+        heard[t] = h
+    out_offsets[offsets.shape[0] - 1] = m
+    return m
+
+
+# ----------------------------------------------------------------------------------------------
+# The streaming simulator
+# ----------------------------------------------------------------------------------------------
+
+def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
+                           d_min: float | None = None, source: SimulatedSource | None = None,
+                           chunk_pairs: int = 1_000_000) -> MissionResult:
+    """Simulate the generic mission: every waypoint ranges every node in range, Eq. (3.8) over all.
+
+    Each node's estimate is the least-squares solution of Eq. (3.8) (Sec. 3.2.2) over all its
+    ground distances d = sqrt(s'^2 - h^2) (Sec. 3.2), or only those with d >= ``d_min``; ranges
+    with s' < h have no ground distance and are dropped (Sec. 3.3.2). Streams in blocks of nodes
+    (module docstring); bit-identical to :func:`simulate_least_squares_reference` for every
+    ``chunk_pairs``.
+
+    Parameters
+    ----------
+    plan : Plan
+        Any plan; every waypoint is a ranging point.
+    nodes : (n, 2) array_like
+        True node positions (m).
+    scenario : Scenario
+        Radio (r, eps_s, error law) and drone (h, gamma_d, gamma_h) of the mission.
+    seed : int
+        Key of the measurement noise: pair (waypoint, node) always gets the same noise.
+    d_min : float, optional
+        Use only ground distances >= ``d_min`` (m); default all.
+    source : SimulatedSource, optional
+        A prepared source (e.g. recording the ranges for a log), used as it is by the reference
+        protocol :func:`localize_least_squares` (not streamed).
+    chunk_pairs : int, default 1_000_000
+        About how many candidate pairs one block holds (bounds memory; the results do not depend on it).
+
+    Returns
+    -------
+    MissionResult
+        Per node the estimate and its :class:`~skyloc.reasons.Reason` (``OUT_OF_RANGE`` when no
+        waypoint heard it, ``TOO_FEW`` below three usable ranges, ``DEGENERATE`` for collinear
+        waypoints); ``measurements`` counts the ranges answered (in range), ``trilaterations``
+        is 1 per node with at least three usable ranges, ``extra["ranges_used"]`` the usable
+        ranges per node. ``waypoints_used`` is -1 (all ranges are used, not three).
+
+    Examples
+    --------
+    Four SCAN lines over a 300 m x 300 m area, a range every 10 m; noise-free ranges give the
+    nodes back:
+
+    >>> from skyloc.planning.baselines import plan_scan
+    >>> from skyloc.scenario import Area, Drone, Radio, Scenario
+    >>> sc = Scenario(Area(300.0, 300.0), Radio(150.0, 0.0), Drone(15.0))
+    >>> plan = plan_scan(sc, spacing=75.0, beacon_interval=10.0)
+    >>> nodes = np.array([[40.0, 50.0], [260.0, 200.0]])
+    >>> res = simulate_least_squares(plan, nodes, sc, seed=1)
+    >>> res.estimates.round(6), res.localized_fraction
+    (array([[ 40.,  50.],
+           [260., 200.]]), 1.0)
+    >>> bool(res.extra["ranges_used"].min() > 3)
+    True
     """
     nodes = np.asarray(nodes, float).reshape(-1, 2)
-    src = source if source is not None else SimulatedSource(plan, nodes, scenario, seed)
-    return MissionResult.of(localize_least_squares(plan, src, d_min), nodes)
+    if source is not None:
+        return MissionResult.of(localize_least_squares(plan, source, d_min), nodes)
+    return MissionResult.of(_localize_streaming(plan, nodes, scenario, seed, d_min, chunk_pairs), nodes)
+
+
+def _localize_streaming(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, d_min: float | None,
+                        chunk_pairs: int) -> Localization:
+    n = len(nodes)
+    W = np.ascontiguousarray(plan.waypoints, dtype=float).reshape(-1, 2)
+    src = SimulatedSource(plan, nodes, scenario, seed)
+    pos = np.full((n, 2), np.nan)
+    status = np.full(n, TOO_FEW, np.int8)
+    used = np.zeros(n, np.int64)
+    heard = np.zeros(n, np.int64)
+    lower = -math.inf if d_min is None else float(d_min)
+    for who, offsets, wi, ni in pairs_by_node(W, nodes, reach(scenario) + _PAD, max(int(chunk_pairs), 1)):
+        m = src.measure(wi, ni)
+        anchors, dist = np.empty((len(wi), 2)), np.empty(len(wi))
+        off, h = np.empty(len(who) + 1, np.int64), np.empty(len(who), np.int64)
+        k = _compact(W, offsets, wi, m.in_range, m.below, m.ground, lower, anchors, dist, off, h)
+        res = trilaterate_csr(anchors[:k], dist[:k], off)
+        pos[who], status[who] = res.position, res.status
+        used[who], heard[who] = np.diff(off), h
+    return Localization(estimates=pos, reason=_outcome(status, heard > 0),
+                        waypoints_used=np.full((n, 3), -1, np.int64), trilaterations=(used >= 3).astype(np.int64),
+                        measurements=int(heard.sum()), extra={"ranges_used": used})
