@@ -148,7 +148,13 @@ _MAX_CELLS = 1 << 22
 class _WaypointGrid:
     """The waypoints bucketed in square cells of side ``cell``, column-major, each cell's in
     flight order (a stable sort by cell), so that the candidates of a column of cells are one
-    contiguous run (CSR ``start``)."""
+    contiguous run (CSR ``start``).
+
+    Within a cell the waypoints form *pieces*: maximal runs of consecutive waypoint numbers (the
+    path cut where it crosses a cell border; CSR ``piece_start`` per cell, ``piece_end`` into the
+    sorted arrays). Pieces are disjoint intervals of waypoint numbers, so a node's hits, piece by
+    piece, are put in flight order by sorting its pieces alone (a few per cell), not its hits.
+    """
 
     def __init__(self, waypoints: np.ndarray, radius: float):
         w = np.ascontiguousarray(waypoints, dtype=float).reshape(-1, 2)
@@ -164,11 +170,20 @@ class _WaypointGrid:
         cid = cx * self.ny + cy
         self.order = np.argsort(cid, kind="stable")                 # waypoint indices, cell by cell
         self.xy = np.ascontiguousarray(w[self.order])
-        self.start = np.searchsorted(cid[self.order], np.arange(self.nx * self.ny + 1)).astype(np.int64)
+        scid = cid[self.order]
+        self.start = np.searchsorted(scid, np.arange(self.nx * self.ny + 1)).astype(np.int64)
+        new = np.ones(len(w), bool)                                  # a piece starts here
+        new[1:] = (scid[1:] != scid[:-1]) | (self.order[1:] != self.order[:-1] + 1)
+        first = np.flatnonzero(new)
+        self.piece_end = np.append(first[1:], len(w)).astype(np.int64)
+        self.piece_start = np.searchsorted(first, self.start).astype(np.int64)   # per cell, into pieces
 
     def args(self) -> tuple:
         return (self.xy, self.order, self.start, float(self.lo[0]), float(self.lo[1]), 1.0 / self.cell,
                 self.nx, self.ny)
+
+    def pieces(self) -> tuple:
+        return self.piece_start, self.piece_end
 
     def node_order(self, nodes: np.ndarray) -> np.ndarray:
         """The nodes column of cells by column, by y within a column: consecutive nodes share candidates."""
@@ -207,7 +222,7 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
         offsets[0] = 0
         np.cumsum(counts[a:b], out=offsets[1:])
         wp_idx = np.empty(int(offsets[-1]), np.int64)
-        _fill_pairs(*g, P, who, float(radius), offsets, wp_idx)
+        _fill_pairs(*g, *grid.pieces(), P, who, float(radius), offsets, wp_idx)
         yield who, offsets, wp_idx, np.repeat(who, counts[a:b])
         a = b
 
@@ -243,23 +258,53 @@ def _count_pairs(xy, wp_of, start, x0, y0, inv_cell, nx, ny, P, who, radius, cou
 
 
 @_KERNELS.register(nogil=True)
-def _fill_pairs(xy, wp_of, start, x0, y0, inv_cell, nx, ny, P, who, radius, offsets, wp_idx):
-    """The waypoints of :func:`_count_pairs`, node who[t]'s in wp_idx[offsets[t]:offsets[t + 1]], sorted."""
+def _fill_pairs(xy, wp_of, start, x0, y0, inv_cell, nx, ny, piece_start, piece_end, P, who, radius, offsets,
+                wp_idx):
+    """The waypoints of :func:`_count_pairs`, node who[t]'s in wp_idx[offsets[t]:offsets[t + 1]],
+    in increasing number: gathered piece by piece (each piece in order), then the pieces sorted
+    by their first waypoint number (they are disjoint intervals of numbers)."""
     r2 = radius * radius
+    n_max = 0
+    for t in range(who.shape[0]):
+        n_max = max(n_max, offsets[t + 1] - offsets[t])
+    seg_key = np.empty(n_max, np.int64)      # a node has at most as many non-empty pieces as hits
+    seg_pos = np.empty(n_max, np.int64)
+    seg_len = np.empty(n_max, np.int64)
+    tmp = np.empty(n_max, np.int64)
     for t in range(who.shape[0]):
         px = P[who[t], 0]
         py = P[who[t], 1]
         ax, bx = _cell_range(px, x0, inv_cell, radius, nx)
         ay, by = _cell_range(py, y0, inv_cell, radius, ny)
-        k = offsets[t]
+        base = offsets[t]
+        k = base
+        n_seg = 0
+        ordered = True
         for cx in range(ax, bx + 1):
-            for q in range(start[cx * ny + ay], start[cx * ny + by + 1]):
-                dx = px - xy[q, 0]
-                dy = py - xy[q, 1]
-                if dx * dx + dy * dy <= r2:
-                    wp_idx[k] = wp_of[q]
-                    k += 1
-        wp_idx[offsets[t]:k].sort()  # flight order: the cells' runs interleave
+            for pc in range(piece_start[cx * ny + ay], piece_start[cx * ny + by + 1]):
+                k0 = k
+                for q in range(piece_end[pc - 1] if pc > 0 else 0, piece_end[pc]):
+                    dx = px - xy[q, 0]
+                    dy = py - xy[q, 1]
+                    if dx * dx + dy * dy <= r2:
+                        wp_idx[k] = wp_of[q]
+                        k += 1
+                if k > k0:
+                    if n_seg and wp_idx[k0] < seg_key[n_seg - 1]:
+                        ordered = False
+                    seg_key[n_seg] = wp_idx[k0]
+                    seg_pos[n_seg] = k0
+                    seg_len[n_seg] = k - k0
+                    n_seg += 1
+        if not ordered:
+            perm = np.argsort(seg_key[:n_seg])
+            c = 0
+            for s in range(n_seg):
+                g = perm[s]
+                for u in range(seg_len[g]):
+                    tmp[c] = wp_idx[seg_pos[g] + u]
+                    c += 1
+            wp_idx[base:k] = tmp[:c]
 
 
 @_KERNELS.register(nogil=True)
