@@ -29,10 +29,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.ranging import LazyKernels
+from ..model.ranging import LazyKernels, _parallel_lock, serial_kernels
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, TOO_FEW, trilaterate, trilaterate_csr
 from ..planning.plan import Plan
 from ..reasons import Reason
@@ -42,7 +43,7 @@ from .result import Localization, MissionResult
 from .source import RangeSource, SimulatedSource
 
 __all__ = ["localize_least_squares", "simulate_least_squares", "simulate_least_squares_reference",
-           "trilaterate_ragged", "pairs_by_node", "LS_NODE_EXTRAS"]
+           "trilaterate_ragged", "pairs_by_node", "PairBlock", "LS_NODE_EXTRAS"]
 
 #: Trilateration status -> Reason, as a lookup array indexed by the status code.
 _REASON_OF_STATUS = np.empty(4, np.int64)
@@ -146,14 +147,13 @@ _MAX_CELLS = 1 << 22
 
 
 class _WaypointGrid:
-    """The waypoints bucketed in square cells of side ``cell``, column-major, each cell's in
-    flight order (a stable sort by cell), so that the candidates of a column of cells are one
-    contiguous run (CSR ``start``).
+    """The path cut into *pieces* at the borders of square cells of side ``cell``.
 
-    Within a cell the waypoints form *pieces*: maximal runs of consecutive waypoint numbers (the
-    path cut where it crosses a cell border; CSR ``piece_start`` per cell, ``piece_end`` into the
-    sorted arrays). Pieces are disjoint intervals of waypoint numbers, so a node's hits, piece by
-    piece, are put in flight order by sorting its pieces alone (a few per cell), not its hits.
+    A piece is a maximal run of consecutive waypoint numbers in one cell (``first[p]`` to
+    ``first[p + 1]``); the pieces are numbered in flight order and listed cell by cell, column-
+    major (``cell_pieces``, CSR ``cell_start``), so that the pieces of a column of cells are one
+    contiguous run. A node's candidates are the pieces of the cells its reach touches; visited in
+    increasing piece number, their hits come in flight order without sorting the hits.
     """
 
     def __init__(self, waypoints: np.ndarray, radius: float):
@@ -168,22 +168,17 @@ class _WaypointGrid:
         cx = np.minimum(((w[:, 0] - self.lo[0]) // cell).astype(np.int64), self.nx - 1)
         cy = np.minimum(((w[:, 1] - self.lo[1]) // cell).astype(np.int64), self.ny - 1)
         cid = cx * self.ny + cy
-        self.order = np.argsort(cid, kind="stable")                 # waypoint indices, cell by cell
-        self.xy = np.ascontiguousarray(w[self.order])
-        scid = cid[self.order]
-        self.start = np.searchsorted(scid, np.arange(self.nx * self.ny + 1)).astype(np.int64)
-        new = np.ones(len(w), bool)                                  # a piece starts here
-        new[1:] = (scid[1:] != scid[:-1]) | (self.order[1:] != self.order[:-1] + 1)
-        first = np.flatnonzero(new)
-        self.piece_end = np.append(first[1:], len(w)).astype(np.int64)
-        self.piece_start = np.searchsorted(first, self.start).astype(np.int64)   # per cell, into pieces
+        new = np.ones(len(w), bool)
+        new[1:] = cid[1:] != cid[:-1]
+        self.first = np.append(np.flatnonzero(new), len(w)).astype(np.int64)     # piece p: first[p]:first[p+1]
+        pcell = cid[self.first[:-1]]
+        self.cell_pieces = np.argsort(pcell, kind="stable").astype(np.int64)    # increasing within a cell
+        self.cell_start = np.searchsorted(pcell[self.cell_pieces], np.arange(self.nx * self.ny + 1)).astype(np.int64)
+        self.xy = w
 
     def args(self) -> tuple:
-        return (self.xy, self.order, self.start, float(self.lo[0]), float(self.lo[1]), 1.0 / self.cell,
-                self.nx, self.ny)
-
-    def pieces(self) -> tuple:
-        return self.piece_start, self.piece_end
+        return (self.xy, self.first, self.cell_pieces, self.cell_start, float(self.lo[0]), float(self.lo[1]),
+                1.0 / self.cell, self.nx, self.ny)
 
     def node_order(self, nodes: np.ndarray) -> np.ndarray:
         """The nodes column of cells by column, by y within a column: consecutive nodes share candidates."""
@@ -192,15 +187,17 @@ class _WaypointGrid:
 
 
 def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
-                  order: np.ndarray | None = None) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+                  order: np.ndarray | None = None) -> Iterator[PairBlock]:
     """Yield the pairs (waypoint, node) at ground distance <= ``radius``, node after node, in blocks.
 
-    Each block is ``(who, offsets, wp_idx, node_idx)``: the nodes ``who`` (in ``order``, default a
-    spatial order), and their pairs, node ``who[t]`` owning ``offsets[t]:offsets[t + 1]`` in
-    increasing waypoint index (flight order). A block holds about ``chunk_pairs`` pairs (at least
-    one node). The same pairs as :func:`~skyloc.mission.flight.pairs_in_range` (the tests compare
-    them with its brute-force oracle), found by a grid over the waypoints instead of a k-d tree
-    over the nodes, so that a node's ranges come together and no Python list is built.
+    Each :class:`PairBlock` holds whole nodes ``who`` (in ``order``, default a spatial order) and
+    their pairs, node ``who[t]`` owning ``offsets[t]:offsets[t + 1]`` in increasing waypoint
+    number (flight order), with the waypoints' coordinates. A block holds about ``chunk_pairs``
+    pairs (at least one node); its arrays are views of buffers that the next block overwrites
+    (copy what must outlive the iteration). The same pairs as :func:`~skyloc.mission.flight.pairs_in_range`
+    (the tests compare them with its brute-force oracle), found by a grid over the waypoints
+    instead of a k-d tree over the nodes, so that a node's ranges come together and no Python
+    list is built.
     """
     W = np.ascontiguousarray(waypoints, dtype=float).reshape(-1, 2)
     P = np.ascontiguousarray(nodes, dtype=float).reshape(-1, 2)
@@ -211,23 +208,59 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
     _KERNELS.ensure()
     g = grid.args()
     counts = np.empty(len(order), np.int64)
-    _count_pairs(*g, P, order, float(radius), counts)
+    _launch(_count_serial, _count_parallel, len(order), *g, P, order, float(radius), counts)
     ends = np.cumsum(counts)
-    a = 0
-    while a < len(order):
-        base = ends[a] - counts[a]
-        b = max(int(np.searchsorted(ends, base + chunk_pairs, "right")), a + 1)
+    bounds = [0]
+    while bounds[-1] < len(order):
+        a = bounds[-1]
+        bounds.append(max(int(np.searchsorted(ends, ends[a] - counts[a] + chunk_pairs, "right")), a + 1))
+    cap = int(np.diff(np.concatenate([[0], ends])[np.array(bounds)]).max())   # the largest block's pairs
+    # one set of buffers for all blocks: fresh pages for every block would cost more than filling them
+    wp_buf, node_buf, anchor_buf = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty((cap, 2))
+    for a, b in zip(bounds[:-1], bounds[1:]):
         who = order[a:b]
         offsets = np.empty(b - a + 1, np.int64)
         offsets[0] = 0
         np.cumsum(counts[a:b], out=offsets[1:])
-        wp_idx = np.empty(int(offsets[-1]), np.int64)
-        _fill_pairs(*g, *grid.pieces(), P, who, float(radius), offsets, wp_idx)
-        yield who, offsets, wp_idx, np.repeat(who, counts[a:b])
-        a = b
+        m = int(offsets[-1])
+        wp_idx, node_idx, anchors = wp_buf[:m], node_buf[:m], anchor_buf[:m]
+        _launch(_fill_serial, _fill_parallel, len(who), *g, P, who, float(radius), offsets, wp_idx, node_idx, anchors)
+        yield PairBlock(who, offsets, wp_idx, node_idx, anchors)
+
+
+@dataclass(frozen=True)
+class PairBlock:
+    """Candidate pairs of whole nodes (:func:`pairs_by_node`).
+
+    who : (k,) the nodes; offsets : (k + 1,) CSR bounds of each node's pairs; wp_idx, node_idx :
+    (m,) the pairs, node-major, flight order within a node; anchors : (m, 2) ``waypoints[wp_idx]``.
+    """
+
+    who: np.ndarray
+    offsets: np.ndarray
+    wp_idx: np.ndarray
+    node_idx: np.ndarray
+    anchors: np.ndarray
 
 
 _KERNELS = LazyKernels(globals())
+_prange = range
+
+#: Below this many nodes a kernel runs serially (a parallel launch costs more than it saves).
+PARALLEL_MIN_NODES = 2048
+
+#: Nodes per task of the parallel fill (each task allocates its scratch arrays once).
+_FILL_GROUP = 256
+
+
+def _launch(serial, parallel, n_items: int, *args) -> None:
+    """Run ``parallel`` (launches serialized, see :class:`~skyloc.model.ranging.LazyKernels`) for
+    large jobs outside the worker threads of a parallel mission, else ``serial``."""
+    if n_items >= PARALLEL_MIN_NODES and not serial_kernels():
+        with _parallel_lock():
+            parallel(*args)
+    else:
+        serial(*args)
 
 
 @_KERNELS.register(inline="always")
@@ -238,95 +271,115 @@ def _cell_range(p, lo, inv_cell, radius, n_cells):
     return np.int64(a), np.int64(b)
 
 
-@_KERNELS.register(nogil=True)
-def _count_pairs(xy, wp_of, start, x0, y0, inv_cell, nx, ny, P, who, radius, counts):
-    """counts[t] = number of waypoints within ``radius`` of node who[t]."""
+@_KERNELS.register(inline="always")
+def _count_node(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, px, py, radius):
+    """Number of waypoints within ``radius`` of (px, py): the candidates of the touched cells."""
     r2 = radius * radius
-    for t in range(who.shape[0]):
-        px = P[who[t], 0]
-        py = P[who[t], 1]
-        ax, bx = _cell_range(px, x0, inv_cell, radius, nx)
-        ay, by = _cell_range(py, y0, inv_cell, radius, ny)
-        c = 0
-        for cx in range(ax, bx + 1):
-            for q in range(start[cx * ny + ay], start[cx * ny + by + 1]):
+    ax, bx = _cell_range(px, x0, inv_cell, radius, nx)
+    ay, by = _cell_range(py, y0, inv_cell, radius, ny)
+    c = 0
+    for cx in range(ax, bx + 1):
+        for s in range(cell_start[cx * ny + ay], cell_start[cx * ny + by + 1]):
+            pc = cell_pieces[s]
+            for q in range(first[pc], first[pc + 1]):
                 dx = px - xy[q, 0]
                 dy = py - xy[q, 1]
                 if dx * dx + dy * dy <= r2:
                     c += 1
-        counts[t] = c
+    return c
 
 
 @_KERNELS.register(nogil=True)
-def _fill_pairs(xy, wp_of, start, x0, y0, inv_cell, nx, ny, piece_start, piece_end, P, who, radius, offsets,
-                wp_idx):
-    """The waypoints of :func:`_count_pairs`, node who[t]'s in wp_idx[offsets[t]:offsets[t + 1]],
-    in increasing number: gathered piece by piece (each piece in order), then the pieces sorted
-    by their first waypoint number (they are disjoint intervals of numbers)."""
+def _count_serial(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, counts):
+    for t in range(who.shape[0]):
+        counts[t] = _count_node(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P[who[t], 0],
+                                P[who[t], 1], radius)
+
+
+@_KERNELS.register(parallel=True)
+def _count_parallel(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, counts):
+    for t in _prange(who.shape[0]):
+        counts[t] = _count_node(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P[who[t], 0],
+                                P[who[t], 1], radius)
+
+
+@_KERNELS.register(nogil=True)
+def _fill_group(t0, t1, xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, offsets,
+                wp_idx, node_idx, anchors):
+    """Nodes who[t0:t1]: the waypoints counted by :func:`_count_node` at offsets[t]:offsets[t + 1],
+    in flight order: the candidate pieces sorted by number (pieces are disjoint runs of
+    consecutive waypoint numbers, numbered in flight order), then scanned in that order."""
     r2 = radius * radius
-    n_max = 0
-    for t in range(who.shape[0]):
-        n_max = max(n_max, offsets[t + 1] - offsets[t])
-    seg_key = np.empty(n_max, np.int64)      # a node has at most as many non-empty pieces as hits
-    seg_pos = np.empty(n_max, np.int64)
-    seg_len = np.empty(n_max, np.int64)
-    tmp = np.empty(n_max, np.int64)
-    for t in range(who.shape[0]):
-        px = P[who[t], 0]
-        py = P[who[t], 1]
+    pieces = np.empty(cell_pieces.shape[0], np.int64)
+    for t in range(t0, t1):
+        j = who[t]
+        px = P[j, 0]
+        py = P[j, 1]
         ax, bx = _cell_range(px, x0, inv_cell, radius, nx)
         ay, by = _cell_range(py, y0, inv_cell, radius, ny)
-        base = offsets[t]
-        k = base
-        n_seg = 0
-        ordered = True
+        n_p = 0
         for cx in range(ax, bx + 1):
-            for pc in range(piece_start[cx * ny + ay], piece_start[cx * ny + by + 1]):
-                k0 = k
-                for q in range(piece_end[pc - 1] if pc > 0 else 0, piece_end[pc]):
-                    dx = px - xy[q, 0]
-                    dy = py - xy[q, 1]
-                    if dx * dx + dy * dy <= r2:
-                        wp_idx[k] = wp_of[q]
-                        k += 1
-                if k > k0:
-                    if n_seg and wp_idx[k0] < seg_key[n_seg - 1]:
-                        ordered = False
-                    seg_key[n_seg] = wp_idx[k0]
-                    seg_pos[n_seg] = k0
-                    seg_len[n_seg] = k - k0
-                    n_seg += 1
-        if not ordered:
-            perm = np.argsort(seg_key[:n_seg])
-            c = 0
-            for s in range(n_seg):
-                g = perm[s]
-                for u in range(seg_len[g]):
-                    tmp[c] = wp_idx[seg_pos[g] + u]
-                    c += 1
-            wp_idx[base:k] = tmp[:c]
+            for s in range(cell_start[cx * ny + ay], cell_start[cx * ny + by + 1]):
+                pieces[n_p] = cell_pieces[s]
+                n_p += 1
+        pieces[:n_p].sort()
+        k = offsets[t]
+        for i in range(n_p):
+            pc = pieces[i]
+            for q in range(first[pc], first[pc + 1]):
+                dx = px - xy[q, 0]
+                dy = py - xy[q, 1]
+                if dx * dx + dy * dy <= r2:
+                    wp_idx[k] = q
+                    node_idx[k] = j
+                    anchors[k, 0] = xy[q, 0]
+                    anchors[k, 1] = xy[q, 1]
+                    k += 1
 
 
 @_KERNELS.register(nogil=True)
-def _compact(W, offsets, wp_idx, in_range, below, ground, d_min, anchors, dist, out_offsets, heard):
-    """Keep the usable ranges (in range, s' >= h, d >= d_min) of each node, in order, with their
-    waypoints as anchors (CSR ``out_offsets``); ``heard[t]`` counts node t's pairs in range.
-    Returns the number kept."""
-    m = 0
+def _fill_serial(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, offsets, wp_idx,
+                 node_idx, anchors):
+    _fill_group(0, who.shape[0], xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius,
+                offsets, wp_idx, node_idx, anchors)
+
+
+@_KERNELS.register(parallel=True)
+def _fill_parallel(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, offsets, wp_idx,
+                   node_idx, anchors):
+    n = who.shape[0]
+    for g in _prange((n + _FILL_GROUP - 1) // _FILL_GROUP):
+        _fill_group(g * _FILL_GROUP, min(n, (g + 1) * _FILL_GROUP), xy, first, cell_pieces, cell_start, x0, y0,
+                    inv_cell, nx, ny, P, who, radius, offsets, wp_idx, node_idx, anchors)
+
+
+@_KERNELS.register(inline="always")
+def _usable_node(t, offsets, in_range, below, ground, d_min, dist, heard, used):
+    """Node t's usable ranges (in range, s' >= h, d >= d_min) kept in ``dist``, the others NaN
+    (which the CSR trilateration kernel skips); counts the pairs in range and the usable ones."""
+    h = 0
+    u = 0
+    for q in range(offsets[t], offsets[t + 1]):
+        dist[q] = math.nan
+        if in_range[q]:
+            h += 1
+            if not below[q] and ground[q] >= d_min:
+                dist[q] = ground[q]
+                u += 1
+    heard[t] = h
+    used[t] = u
+
+
+@_KERNELS.register(nogil=True)
+def _usable_serial(offsets, in_range, below, ground, d_min, dist, heard, used):
     for t in range(offsets.shape[0] - 1):
-        out_offsets[t] = m
-        h = 0
-        for q in range(offsets[t], offsets[t + 1]):
-            if in_range[q]:
-                h += 1
-                if not below[q] and ground[q] >= d_min:
-                    anchors[m, 0] = W[wp_idx[q], 0]
-                    anchors[m, 1] = W[wp_idx[q], 1]
-                    dist[m] = ground[q]
-                    m += 1
-        heard[t] = h
-    out_offsets[offsets.shape[0] - 1] = m
-    return m
+        _usable_node(t, offsets, in_range, below, ground, d_min, dist, heard, used)
+
+
+@_KERNELS.register(parallel=True)
+def _usable_parallel(offsets, in_range, below, ground, d_min, dist, heard, used):
+    for t in _prange(offsets.shape[0] - 1):
+        _usable_node(t, offsets, in_range, below, ground, d_min, dist, heard, used)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -397,21 +450,23 @@ def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, se
 def _localize_streaming(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, d_min: float | None,
                         chunk_pairs: int) -> Localization:
     n = len(nodes)
-    W = np.ascontiguousarray(plan.waypoints, dtype=float).reshape(-1, 2)
     src = SimulatedSource(plan, nodes, scenario, seed)
     pos = np.full((n, 2), np.nan)
     status = np.full(n, TOO_FEW, np.int8)
     used = np.zeros(n, np.int64)
     heard = np.zeros(n, np.int64)
     lower = -math.inf if d_min is None else float(d_min)
-    for who, offsets, wi, ni in pairs_by_node(W, nodes, reach(scenario) + _PAD, max(int(chunk_pairs), 1)):
-        m = src.measure(wi, ni)
-        anchors, dist = np.empty((len(wi), 2)), np.empty(len(wi))
-        off, h = np.empty(len(who) + 1, np.int64), np.empty(len(who), np.int64)
-        k = _compact(W, offsets, wi, m.in_range, m.below, m.ground, lower, anchors, dist, off, h)
-        res = trilaterate_csr(anchors[:k], dist[:k], off)
-        pos[who], status[who] = res.position, res.status
-        used[who], heard[who] = np.diff(off), h
+    dist_buf = np.empty(0)
+    for blk in pairs_by_node(plan.waypoints, nodes, reach(scenario) + _PAD, max(int(chunk_pairs), 1)):
+        m = src.measure(blk.wp_idx, blk.node_idx)
+        if len(dist_buf) < len(blk.wp_idx):
+            dist_buf = np.empty(len(blk.wp_idx))
+        dist = dist_buf[:len(blk.wp_idx)]
+        h, u = np.empty(len(blk.who), np.int64), np.empty(len(blk.who), np.int64)
+        _launch(_usable_serial, _usable_parallel, len(blk.who), blk.offsets, m.in_range, m.below, m.ground, lower,
+                dist, h, u)
+        res = trilaterate_csr(blk.anchors, dist, blk.offsets)
+        pos[blk.who], status[blk.who], used[blk.who], heard[blk.who] = res.position, res.status, u, h
     return Localization(estimates=pos, reason=_outcome(status, heard > 0),
                         waypoints_used=np.full((n, 3), -1, np.int64), trilaterations=(used >= 3).astype(np.int64),
                         measurements=int(heard.sum()), extra={"ranges_used": used})
