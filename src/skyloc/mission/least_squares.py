@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..exceptions import ParameterError
 from ..model.ranging import LazyKernels, _parallel_lock, serial_kernels
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, TOO_FEW, trilaterate, trilaterate_csr
 from ..planning.plan import Plan
@@ -129,7 +130,8 @@ def localize_least_squares(plan: Plan, source: RangeSource, d_min: float | None 
 
 def simulate_least_squares_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
                                      d_min: float | None = None) -> MissionResult:
-    """:func:`localize_least_squares` on a :class:`SimulatedSource` (the reference of :func:`simulate_least_squares`)."""
+    """:func:`localize_least_squares` on a :class:`SimulatedSource`: the reference of
+    :func:`simulate_least_squares` (same parameters but ``source`` and ``chunk_pairs``)."""
     nodes = np.asarray(nodes, float).reshape(-1, 2)
     return MissionResult.of(localize_least_squares(plan, SimulatedSource(plan, nodes, scenario, seed), d_min), nodes)
 
@@ -158,12 +160,17 @@ class _WaypointGrid:
 
     def __init__(self, waypoints: np.ndarray, radius: float):
         w = np.ascontiguousarray(waypoints, dtype=float).reshape(-1, 2)
+        if not (np.isfinite(w).all() and math.isfinite(radius)):
+            raise ParameterError("The plan has a waypoint with a non-finite coordinate; re-plan or fix the plan file.")
         self.lo = w.min(axis=0) if len(w) else np.zeros(2)
         span = (w.max(axis=0) - self.lo) if len(w) else np.zeros(2)
         cell = max(radius / _CELLS_PER_REACH, 1e-9)
         while (math.floor(span[0] / cell) + 1) * (math.floor(span[1] / cell) + 1) > _MAX_CELLS:
             cell *= 2.0
         self.cell = cell
+        # the nodes' cell ranges reach this much further than ``radius``: a waypoint at exactly
+        # ``radius`` whose cell rounding disagrees with the node's is still a candidate
+        self.margin = 1e-9 * (1.0 + radius + float(np.abs(w).max(initial=0.0)))
         self.nx, self.ny = int(span[0] // cell) + 1, int(span[1] // cell) + 1
         cx = np.minimum(((w[:, 0] - self.lo[0]) // cell).astype(np.int64), self.nx - 1)
         cy = np.minimum(((w[:, 1] - self.lo[1]) // cell).astype(np.int64), self.ny - 1)
@@ -177,8 +184,9 @@ class _WaypointGrid:
         self.xy = w
 
     def args(self) -> tuple:
+        """The grid as the kernels read it: (xy, first, cell_pieces, cell_start, x0, y0, 1 / cell, margin, nx, ny)."""
         return (self.xy, self.first, self.cell_pieces, self.cell_start, float(self.lo[0]), float(self.lo[1]),
-                1.0 / self.cell, self.nx, self.ny)
+                1.0 / self.cell, self.margin, int(self.nx), int(self.ny))
 
     def node_order(self, nodes: np.ndarray) -> np.ndarray:
         """The nodes column of cells by column, by y within a column: consecutive nodes share candidates."""
@@ -208,7 +216,7 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
     _KERNELS.ensure()
     g = grid.args()
     counts = np.empty(len(order), np.int64)
-    _launch(_count_serial, _count_parallel, len(order), *g, P, order, float(radius), counts)
+    _launch(_count_serial, _count_parallel, len(order), g, P, order, float(radius), counts)
     ends = np.cumsum(counts)
     bounds = [0]
     while bounds[-1] < len(order):
@@ -224,7 +232,7 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
         np.cumsum(counts[a:b], out=offsets[1:])
         m = int(offsets[-1])
         wp_idx, node_idx, anchors = wp_buf[:m], node_buf[:m], anchor_buf[:m]
-        _launch(_fill_serial, _fill_parallel, len(who), *g, P, who, float(radius), offsets, wp_idx, node_idx, anchors)
+        _launch(_fill_serial, _fill_parallel, len(who), g, P, who, float(radius), offsets, wp_idx, node_idx, anchors)
         yield PairBlock(who, offsets, wp_idx, node_idx, anchors)
 
 
@@ -264,19 +272,37 @@ def _launch(serial, parallel, n_items: int, *args) -> None:
 
 
 @_KERNELS.register(inline="always")
-def _cell_range(p, lo, inv_cell, radius, n_cells):
-    """First and last cell index (clipped to the grid) touched by [p - radius, p + radius]."""
-    a = max(math.floor((p - radius - lo) * inv_cell), 0.0)
-    b = min(math.floor((p + radius - lo) * inv_cell), n_cells - 1.0)
+def _cell_range(p, lo, inv_cell, reach_cells, n_cells):
+    """First and last cell index (clipped to the grid; empty for a non-finite p) touched by
+    [p - reach_cells, p + reach_cells]; clipped before the conversion to an integer."""
+    a = math.floor((p - reach_cells - lo) * inv_cell)
+    b = math.floor((p + reach_cells - lo) * inv_cell)
+    if not a >= 0.0:
+        a = 0.0
+    if a > n_cells:
+        a = float(n_cells)
+    if not b >= -1.0:
+        b = -1.0
+    if b > n_cells - 1.0:
+        b = n_cells - 1.0
     return np.int64(a), np.int64(b)
 
 
 @_KERNELS.register(inline="always")
-def _count_node(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, px, py, radius):
-    """Number of waypoints within ``radius`` of (px, py): the candidates of the touched cells."""
+def _node_cells(G, px, py, radius):
+    """The cell columns ax..bx and rows ay..by that the reach disc of (px, py) touches."""
+    ax, bx = _cell_range(px, G[4], G[6], radius + G[7], G[8])
+    ay, by = _cell_range(py, G[5], G[6], radius + G[7], G[9])
+    return ax, bx, ay, by
+
+
+@_KERNELS.register(inline="always")
+def _count_node(G, px, py, radius):
+    """Number of waypoints within ``radius`` of (px, py): the candidates of the touched cells.
+    ``G`` is :meth:`_WaypointGrid.args`."""
+    xy, first, cell_pieces, cell_start, ny = G[0], G[1], G[2], G[3], G[9]
     r2 = radius * radius
-    ax, bx = _cell_range(px, x0, inv_cell, radius, nx)
-    ay, by = _cell_range(py, y0, inv_cell, radius, ny)
+    ax, bx, ay, by = _node_cells(G, px, py, radius)
     c = 0
     for cx in range(ax, bx + 1):
         for s in range(cell_start[cx * ny + ay], cell_start[cx * ny + by + 1]):
@@ -290,33 +316,30 @@ def _count_node(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, px
 
 
 @_KERNELS.register(nogil=True)
-def _count_serial(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, counts):
+def _count_serial(G, P, who, radius, counts):
     for t in range(who.shape[0]):
-        counts[t] = _count_node(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P[who[t], 0],
-                                P[who[t], 1], radius)
+        counts[t] = _count_node(G, P[who[t], 0], P[who[t], 1], radius)
 
 
 @_KERNELS.register(parallel=True)
-def _count_parallel(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, counts):
+def _count_parallel(G, P, who, radius, counts):
     for t in _prange(who.shape[0]):
-        counts[t] = _count_node(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P[who[t], 0],
-                                P[who[t], 1], radius)
+        counts[t] = _count_node(G, P[who[t], 0], P[who[t], 1], radius)
 
 
 @_KERNELS.register(nogil=True)
-def _fill_group(t0, t1, xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, offsets,
-                wp_idx, node_idx, anchors):
+def _fill_group(t0, t1, G, P, who, radius, offsets, wp_idx, node_idx, anchors):
     """Nodes who[t0:t1]: the waypoints counted by :func:`_count_node` at offsets[t]:offsets[t + 1],
     in flight order: the candidate pieces sorted by number (pieces are disjoint runs of
     consecutive waypoint numbers, numbered in flight order), then scanned in that order."""
+    xy, first, cell_pieces, cell_start, ny = G[0], G[1], G[2], G[3], G[9]
     r2 = radius * radius
     pieces = np.empty(cell_pieces.shape[0], np.int64)
     for t in range(t0, t1):
         j = who[t]
         px = P[j, 0]
         py = P[j, 1]
-        ax, bx = _cell_range(px, x0, inv_cell, radius, nx)
-        ay, by = _cell_range(py, y0, inv_cell, radius, ny)
+        ax, bx, ay, by = _node_cells(G, px, py, radius)
         n_p = 0
         for cx in range(ax, bx + 1):
             for s in range(cell_start[cx * ny + ay], cell_start[cx * ny + by + 1]):
@@ -338,19 +361,16 @@ def _fill_group(t0, t1, xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx
 
 
 @_KERNELS.register(nogil=True)
-def _fill_serial(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, offsets, wp_idx,
-                 node_idx, anchors):
-    _fill_group(0, who.shape[0], xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius,
-                offsets, wp_idx, node_idx, anchors)
+def _fill_serial(G, P, who, radius, offsets, wp_idx, node_idx, anchors):
+    _fill_group(0, who.shape[0], G, P, who, radius, offsets, wp_idx, node_idx, anchors)
 
 
 @_KERNELS.register(parallel=True)
-def _fill_parallel(xy, first, cell_pieces, cell_start, x0, y0, inv_cell, nx, ny, P, who, radius, offsets, wp_idx,
-                   node_idx, anchors):
+def _fill_parallel(G, P, who, radius, offsets, wp_idx, node_idx, anchors):
     n = who.shape[0]
     for g in _prange((n + _FILL_GROUP - 1) // _FILL_GROUP):
-        _fill_group(g * _FILL_GROUP, min(n, (g + 1) * _FILL_GROUP), xy, first, cell_pieces, cell_start, x0, y0,
-                    inv_cell, nx, ny, P, who, radius, offsets, wp_idx, node_idx, anchors)
+        _fill_group(g * _FILL_GROUP, min(n, (g + 1) * _FILL_GROUP), G, P, who, radius, offsets, wp_idx, node_idx,
+                    anchors)
 
 
 @_KERNELS.register(inline="always")
