@@ -45,7 +45,7 @@ PENDING = {
     "measure", "measure_keyed", "omni_d_min", "plan_omni", "dir_d_min", "plan_dir",
     "simulate_omni", "simulate_dir", "run_campaign", "summarize_missions", "MissionResult",
     "all_experiments", "run_experiment", "SimulatedSource", "ReplaySource", "localize_omni",
-    "localize_dir", "Localization", "simulate_least_squares",
+    "localize_dir", "Localization",
 }
 
 
