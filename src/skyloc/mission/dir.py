@@ -213,8 +213,9 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: 
     nodes = np.asarray(nodes, float).reshape(-1, 2)
     if source is not None:
         return MissionResult.of(localize_dir(plan, source, chunk_pairs), nodes)
-    loc = localize_in_parts(lambda src: localize_dir(plan, src, chunk_pairs), SimulatedSource(plan, nodes, scenario, seed),
-                            DIR_NODE_EXTRAS, DIR_SUM_EXTRAS, threads=threads)
+    loc = localize_in_parts(lambda src: localize_dir(plan, src, chunk_pairs),
+                            SimulatedSource(plan, nodes, scenario, seed), DIR_NODE_EXTRAS,
+                            DIR_SUM_EXTRAS, threads=threads)
     return MissionResult.of(loc, nodes)
 
 

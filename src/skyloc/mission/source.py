@@ -31,7 +31,6 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..exceptions import InputFileError
-from ..model.antennas import sector_index
 from ..model.ranging import LazyKernels, measure_keyed_at, serial_kernels_here
 from ..planning.plan import Plan
 from ..scenario import Scenario
