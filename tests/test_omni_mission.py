@@ -190,3 +190,43 @@ def test_recovery_fast_equals_reference_and_loses_no_node(area, h, iw, prec, phe
     # nodes the thesis's protocol localized in their own diamond are untouched
     fine = thesis.localized & thesis.extra["same_diamond"] & (a.extra["recovered"] == 0)
     np.testing.assert_array_equal(a.estimates[fine], thesis.estimates[fine])
+
+
+def test_recovery_waits_for_the_next_scan_when_the_rough_triple_is_mirrored():
+    """Regression (issue 10, "lose no node"): on a plan designed for GPS errors, a node whose rough
+    triple (one waypoint of a scan, two of the next) is nearly collinear gets a mirrored P^ ~265 m
+    off; its diamond was flown long ago, so it fails at once, and the distances stored then are
+    that triple only: an immediate re-estimate is P^ again and the node was lost. Re-estimated at
+    the end of the next scan, it is localized within the plan's precision; fast == literal."""
+    from skyloc.mission.campaign import campaign_deployment, campaign_noise_key
+    from skyloc.mission.omni import localize_omni, localize_omni_reference
+    from skyloc.mission.source import SimulatedSource
+
+    world = Scenario(Area(500, 500), Radio(150, 0.1), Drone(15, 0.6, 0.1))
+    plan = plan_omni(world, 2.0, 2)
+    node = campaign_deployment(world, 500, 2026, 5)[[420]]   # bench_omni_recovery.py's mission 5
+
+    def source():
+        return SimulatedSource(plan, node, world, campaign_noise_key(2026, 5), node_keys=np.array([420]))
+
+    thesis = localize_omni(plan, source(), recover=False)
+    assert np.hypot(*(thesis.extra["p_hat"][0] - node[0])) > 100   # the mirrored rough estimate
+    assert thesis.reason[0] == REASON_OUT_OF_RANGE
+    a = localize_omni(plan, source())
+    b = localize_omni_reference(plan, source())
+    assert a.reason[0] == b.reason[0] == REASON_LOCALIZED
+    assert np.hypot(*(a.estimates[0] - node[0])) <= 2.0
+    np.testing.assert_allclose(a.estimates, b.estimates, atol=1e-6)
+    np.testing.assert_array_equal(a.trilaterations, b.trilaterations)
+    assert a.measurements == b.measurements > thesis.measurements
+
+
+def test_next_scan_end_is_its_literal_statement():
+    from skyloc.mission.omni import _Reference, next_scan_end
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        scan = np.concatenate([np.full(rng.integers(1, 4), s) for s in rng.integers(0, 4, size=rng.integers(1, 7))])
+        ref = _Reference.__new__(_Reference)
+        ref.scan_of = [int(s) for s in scan]
+        np.testing.assert_array_equal(next_scan_end(scan), [ref.next_end(j) for j in range(scan.size)])

@@ -23,7 +23,11 @@ a final estimate P_f falls in another diamond than the one that was used (a neig
 choice from an inaccurate P^, outside Theorem 3's premise), the node is re-localized from the
 ranging waypoints of P_f's diamond (keeping P_f should that fail). At most
 :data:`RECOVERY_ROUNDS` such re-choices per node; the node keeps answering until their waypoints
-are flown.
+are flown. A failed node is re-estimated at the end of the scan flown after the one it failed on
+(:func:`next_scan_end`), not at once: the distances stored when it fails are often only its rough
+triple, nearly collinear, whose least squares is P^ again, mirrored across the triple's line
+(found on GPS-designed plans: 44 of 10^6 nodes lost that way, docs/decisions/perf.md); the next
+scan adds distances off that line.
 
 :func:`localize_omni` is the protocol, vectorized over nodes, in stages over one small state
 object (:class:`_OmniState`): the rough pass streams (waypoint, node) pairs scan by scan from a
@@ -162,6 +166,7 @@ class _OmniState:
     fallback: np.ndarray = field(init=False)     # a final estimate kept while its diamond is re-checked
     fallback_idx: np.ndarray = field(init=False)  # ... and the waypoints it came from
     checked: np.ndarray = field(init=False)      # final estimate found in the diamond that was used
+    given_up: np.ndarray = field(init=False)     # the recovery found no estimate from the stored distances
     measurements: int = 0
 
     def __post_init__(self) -> None:
@@ -182,6 +187,7 @@ class _OmniState:
         self.fallback = np.full((n, 2), np.nan)
         self.fallback_idx = np.full((n, 3), -1, np.int64)
         self.checked = np.zeros(n, bool)
+        self.given_up = np.zeros(n, bool)
 
 
 @dataclass(frozen=True)
@@ -200,6 +206,21 @@ class _Mission:
     #: d_min less the worst ground error at d_min (Eqs. 3.1-3.7 exact): a distance measured at or
     #: above it is consistent with a true distance >= d_min, so the recovery's triples accept it
     recover_d_min: float = 0.0
+    #: per waypoint, where a node failing there is re-estimated (:func:`next_scan_end`)
+    next_end: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+
+
+def next_scan_end(scan_of: np.ndarray) -> np.ndarray:
+    """Per waypoint j (flight order), the last waypoint of the scan flown after j's; the last
+    waypoint of the flight when j's scan is the last one. ``scan_of`` (n_wp,): the scan of each
+    waypoint; a scan is a run of equal values. (The literal statement: :meth:`_Reference.next_end`.)"""
+    scan_of = np.asarray(scan_of)
+    if not scan_of.size:
+        return np.zeros(0, np.int64)
+    change = np.diff(scan_of) != 0
+    run_end = np.append(np.flatnonzero(change), scan_of.size - 1)  # last waypoint of each run
+    run = np.concatenate([[0], np.cumsum(change)])                  # run of each waypoint
+    return run_end[np.minimum(run + 1, run_end.size - 1)].astype(np.int64)
 
 
 def localize_omni(plan: Plan, source: RangeSource, perturb=None, alias_retry: bool = False,
@@ -229,7 +250,8 @@ def localize_omni(plan: Plan, source: RangeSource, perturb=None, alias_retry: bo
     """
     cplan, design, layout, lattice = _setup(plan)
     m = _Mission(design, layout, lattice, cplan.waypoints, cplan.scan, source, perturb,
-                 0.0 if final_below_d_min else design.d_min, chunk_pairs, _recover_d_min(design, final_below_d_min))
+                 0.0 if final_below_d_min else design.d_min, chunk_pairs, _recover_d_min(design, final_below_d_min),
+                 next_scan_end(cplan.scan))
     st = _OmniState(source.n_nodes)
     _rough_pass(st, m)
     _final_pass(st, m, np.flatnonzero(st.final_idx[:, 0] >= 0))
@@ -427,9 +449,14 @@ def _recovery_round(st: _OmniState, m: _Mission) -> bool:
     st.checked[loc] = True
     st.fallback[wrong] = st.estimates[wrong]
     st.fallback_idx[wrong] = st.final_idx[wrong]
-    # (a) a failed (or, at the end of the flight, still pending) node: re-estimate from its stored distances
-    failed = np.flatnonzero(can & st.heard & ((st.reason < 0) | np.isin(st.reason, _RECOVERABLE)))
+    # (a) a failed (or, at the end of the flight, still pending) node keeps answering to the end of
+    # the next scan, then is re-estimated from its stored distances (module docstring)
+    failed = np.flatnonzero(can & st.heard & ~st.given_up & ((st.reason < 0) | np.isin(st.reason, _RECOVERABLE)))
+    before = st.done_at[failed]
+    st.done_at[failed] = m.next_end[np.minimum(before, m.next_end.size - 1)]
+    st.measurements += _answers_between(st, m, failed, before)
     est, ok = _stored_estimates(st, m, failed)
+    st.given_up[failed[~ok]] = True
     failed, est = failed[ok], est[ok]
     todo = np.concatenate([wrong, failed])
     if not todo.size:
@@ -616,17 +643,14 @@ def localize_omni_reference(plan: Plan, source: RangeSource, perturb=None, alias
             if sim.finished[i]:
                 continue
             sim.range_pair(j, i)
-            while not sim.finished[i] and sim.final[i] is not None and sim.target[i] == j:
-                sim.finish(j, i)
+            sim.advance(j, i)
         for i in range(n):  # nodes whose last ranging waypoint is here but that this waypoint cannot hear
-            while not sim.finished[i] and sim.final[i] is not None and sim.target[i] == j:
-                sim.finish(j, i)
+            sim.advance(j, i)
     last = plan.n_waypoints - 1
     for i in range(n):  # the end of the flight: still pending nodes, with whatever was stored
-        if not sim.finished[i] and sim.final[i] is None and sim.in_range_at[i]:
+        if not sim.finished[i] and sim.final[i] is None and sim.recover_at[i] is None and sim.in_range_at[i]:
             sim.fail(last, i, -1)
-        while not sim.finished[i] and sim.final[i] is not None and sim.target[i] == last:
-            sim.finish(last, i)
+        sim.advance(last, i)
     for i in range(n):
         if sim.reason[i] < 0:
             sim.reason[i] = Reason.TOO_FEW if sim.in_range_at[i] else Reason.OUT_OF_RANGE
@@ -652,6 +676,8 @@ class _Reference:
         self.recover_d_min = _recover_d_min(design, final_below_d_min)
         self.rechoices = np.zeros(n, np.int64)
         self.fallback: list = [None] * n
+        self.recover_at: list = [None] * n  # waypoint at which a failed node is re-estimated
+        self.why = [-1] * n  # ... and why it failed
         self.design, self.source, self.perturb, self.alias_retry = design, source, perturb, alias_retry
         self.lattice = lattice
         self.wps = plan.waypoints
@@ -736,15 +762,46 @@ class _Reference:
             self.finished[i] = True
             return
         if self.recover and self.rechoices[i] < RECOVERY_ROUNDS:
-            est = self.stored_estimate(i)
-            if est is not None:
-                self.rechoices[i] += 1
-                self.final[i] = None
-                self.final_idx[i] = -1
-                self.choose(j, i, est)
-                return
+            self.final[i] = None  # it keeps answering to the end of the next scan
+            self.recover_at[i] = self.next_end(j)
+            self.why[i] = why
+            return
         self.reason[i] = why
         self.finished[i] = True
+
+    def next_end(self, j: int) -> int:
+        """The last waypoint of the scan flown after waypoint j's (the flight's last if none)."""
+        sc, last, k = self.scan_of, len(self.scan_of) - 1, j
+        while k < last and sc[k + 1] == sc[j]:
+            k += 1
+        if k == last:
+            return last
+        k += 1
+        while k < last and sc[k + 1] == sc[k]:
+            k += 1
+        return k
+
+    def advance(self, j: int, i: int) -> None:
+        """At waypoint j, after its ranging: node i's due re-estimate and final trilaterations."""
+        while not self.finished[i]:
+            if self.recover_at[i] == j:
+                self.recover_at[i] = None
+                self.recovery(j, i)
+            elif self.final[i] is not None and self.target[i] == j:
+                self.finish(j, i)
+            else:
+                return
+
+    def recovery(self, j: int, i: int) -> None:
+        """Re-estimate failed node i from every distance stored up to waypoint j, then choose again."""
+        est = self.stored_estimate(i)
+        if est is None:
+            self.reason[i] = self.why[i]
+            self.finished[i] = True
+            return
+        self.rechoices[i] += 1
+        self.final_idx[i] = -1
+        self.choose(j, i, est)
 
     def stored_estimate(self, i: int):
         """Least squares of every distance >= d_min stored for node i (in flight order), or None."""
