@@ -209,6 +209,16 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: 
         ``extra`` holds per node the orientations (register slots) and waypoints used, the number
         of beacons heard and acked until localization, the waypoint and path distance at
         localization, and the final register occupancy.
+
+    Examples
+    --------
+    Eq. (7.2)'s guarantee: every node localized once, within eps_L of the truth:
+
+    >>> from skyloc import Area, Drone, Radio, Scenario, deploy_uniform, plan_dir, simulate_dir
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> res = simulate_dir(plan_dir(sc, 0.6, 5), deploy_uniform(sc.area, 20, seed=1), sc, seed=7)
+    >>> bool(res.localized.all()), bool(res.worst_error <= 0.6), int(res.trilaterations.sum())
+    (True, True, 20)
     """
     nodes = np.asarray(nodes, float).reshape(-1, 2)
     if source is not None:
@@ -227,8 +237,41 @@ DIR_SUM_EXTRAS = ("acks_without_distance", "chunks_flown")
 def localize_dir(plan: Plan, source: RangeSource, chunk_pairs: int = 1_000_000) -> Localization:
     """The DIR protocol (Algorithms 2-3) on the ranges of ``source``, vectorized over (waypoint, node) pairs.
 
-    The geometry (orientations of Table 7.1, scan layout) is that of the plan's canonical frame
+    At each waypoint the drone beams the six orientations of Table 7.1; a node in a sector whose
+    register slot is empty acks, and keeps the ground distance when it is >= d_min. Once its
+    register holds the three types (hor, up, dw) the node trilaterates once, Eq. (3.8) with the
+    side hint of the beams, within Eq. (7.2)'s precision, and stops listening. The geometry
+    (orientations, scan layout) is that of the plan's canonical frame
     (:func:`skyloc.planning.frames.canonical`); the estimates are returned in the plan's frame.
+
+    Parameters
+    ----------
+    plan : Plan
+        A DIR plan (:func:`~skyloc.planning.dir.plan_dir`); its guarantee gives d_min and theta.
+    source : RangeSource
+        Where the ranges come from (simulated or replayed), see :mod:`skyloc.mission.source`.
+    chunk_pairs : int, default 1_000_000
+        About how many (waypoint, node) pairs are processed per vectorized step (bounds memory).
+
+    Returns
+    -------
+    Localization
+        ``extra`` holds per node the orientations (register slots) and waypoints used, the beacons
+        heard and acked until localization, the waypoint and path distance at localization, and
+        the final register occupancy.
+
+    Examples
+    --------
+    The same ranges give the same estimates as :func:`simulate_dir`:
+
+    >>> from skyloc import (Area, Drone, Radio, Scenario, SimulatedSource, deploy_uniform,
+    ...                     localize_dir, plan_dir, simulate_dir)
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> plan = plan_dir(sc, 0.6, 5)
+    >>> nodes = deploy_uniform(sc.area, 20, seed=1)
+    >>> loc = localize_dir(plan, SimulatedSource(plan, nodes, sc, key=7))
+    >>> bool(np.array_equal(loc.estimates, simulate_dir(plan, nodes, sc, seed=7).estimates))
+    True
     """
     d_min, theta = _check(plan)
     area_plan, plan = plan, canonical(plan)

@@ -247,6 +247,21 @@ def localize_omni(plan: Plan, source: RangeSource, perturb=None, alias_retry: bo
     Localization with ``extra``: ``p_hat`` (n, 2), ``rough_waypoints`` (n, 3), ``case`` (n,) 45/46
     (Eq. 4.5 or 4.6, 0 if none), ``alias_retry`` (n,) whether the retry ran, ``recovered`` (n,) the
     recovery's re-choices.
+
+    Examples
+    --------
+    The protocol reads only the source's ranges: on a simulated source it gives what
+    :func:`simulate_omni` gives, and the final estimates are Eq. (3.8)'s least squares within
+    the plan's precision:
+
+    >>> from skyloc import (Area, Drone, Radio, Scenario, SimulatedSource, deploy_uniform,
+    ...                     localize_omni, plan_omni)
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> plan = plan_omni(sc, 0.6, 5)
+    >>> nodes = deploy_uniform(sc.area, 20, seed=1)
+    >>> loc = localize_omni(plan, SimulatedSource(plan, nodes, sc, key=7))
+    >>> bool(loc.localized.all()), bool(np.hypot(*(loc.estimates - nodes).T).max() <= 0.6)
+    (True, True)
     """
     cplan, design, layout, lattice = _setup(plan)
     m = _Mission(design, layout, lattice, cplan.waypoints, cplan.scan, source, perturb,
@@ -556,6 +571,16 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, 
     ``alias_retry``) and the truth-side ``rough_error`` (n,), ``same_diamond`` (n,) whether P^ and P
     select the same ranging waypoints, ``beta_min`` (n,) and ``bound`` (n,) of the final geometry at
     the true position (Eq. 3.9 at the smallest of the three ground distances).
+
+    Examples
+    --------
+    Theorem 3's guarantee: every node within eps_L of the truth (eps_L(M) <= 0.6 m here):
+
+    >>> from skyloc import Area, Drone, Radio, Scenario, deploy_uniform, plan_omni, simulate_omni
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> res = simulate_omni(plan_omni(sc, 0.6, 5), deploy_uniform(sc.area, 20, seed=1), sc, seed=7)
+    >>> bool(res.localized.all()), bool(res.worst_error <= 0.6)
+    (True, True)
     """
     nodes = np.asarray(nodes, float).reshape(-1, 2)
 

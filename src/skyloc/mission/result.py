@@ -29,12 +29,29 @@ class Localization:
 
     Attributes
     ----------
-    estimates : (n, 2) final estimates (NaN where not localized).
-    reason : (n,) int codes of :class:`~skyloc.reasons.Reason`.
-    waypoints_used : (n, 3) int indices into ``plan.waypoints`` of the final trilateration (-1 if none).
-    trilaterations : (n,) int, how many trilaterations each node performed.
-    measurements : int, ranging exchanges (beacon answered and distance delivered) in the mission.
-    extra : dict of per-node or scalar arrays specific to the protocol (e.g. OMNI's rough estimates).
+    estimates : (n, 2) float
+        Final estimates, the least squares of Eq. (3.8) on the protocol's ranging waypoints (NaN
+        where not localized).
+    reason : (n,) int
+        Codes of :class:`~skyloc.reasons.Reason` (``LOCALIZED`` or why not).
+    waypoints_used : (n, 3) int
+        Indices into ``plan.waypoints`` of the final trilateration (-1 if none).
+    trilaterations : (n,) int
+        How many trilaterations each node performed.
+    measurements : int
+        Ranging exchanges (beacon answered and distance delivered) in the mission.
+    extra : dict
+        Per-node or scalar arrays specific to the protocol (e.g. OMNI's rough estimates).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skyloc import Localization
+    >>> loc = Localization(estimates=np.array([[1.0, 2.0], [np.nan, np.nan]]), reason=np.array([0, 4]),
+    ...                    waypoints_used=np.array([[0, 1, 2], [-1, -1, -1]]),
+    ...                    trilaterations=np.array([1, 0]), measurements=3)
+    >>> loc.localized, loc.n_nodes
+    (array([ True, False]), 2)
     """
 
     estimates: np.ndarray
@@ -58,13 +75,31 @@ class Localization:
 class MissionResult:
     """A simulated mission: the protocol's :class:`Localization` and the true node positions.
 
+    The experimental precision of a node is eps_L(P) = |P - P'| and that of the mission
+    eps_L(M) = max over the localized nodes of eps_L(P) (:attr:`worst_error`, Secs. 4.4, 7.5).
+
     Attributes
     ----------
-    nodes : (n, 2) true positions.
-    localization : what the protocol produced (its fields are also attributes of this object:
-        ``estimates``, ``reason``, ``localized``, ``waypoints_used``, ``trilaterations``, ``measurements``).
-    extra : the protocol's extra entries plus truth-side diagnostics of the simulator
-        (e.g. OMNI's rough-estimate error).
+    nodes : (n, 2) float
+        True positions.
+    localization : Localization
+        What the protocol produced (its fields are also attributes of this object:
+        ``estimates``, ``reason``, ``localized``, ``waypoints_used``, ``trilaterations``,
+        ``measurements``).
+    extra : dict
+        The protocol's extra entries plus truth-side diagnostics of the simulator (e.g. OMNI's
+        rough-estimate error).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skyloc import Localization, MissionResult
+    >>> loc = Localization(estimates=np.array([[3.0, 4.0], [np.nan, np.nan]]), reason=np.array([0, 4]),
+    ...                    waypoints_used=np.array([[0, 1, 2], [-1, -1, -1]]),
+    ...                    trilaterations=np.array([1, 0]), measurements=3)
+    >>> res = MissionResult.of(loc, np.array([[0.0, 0.0], [9.0, 9.0]]))
+    >>> res.errors, res.worst_error, res.localized_fraction
+    (array([ 5., nan]), 5.0, 0.5)
     """
 
     nodes: np.ndarray

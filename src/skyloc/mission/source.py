@@ -213,6 +213,22 @@ class SimulatedSource:
         The index each node's noise is keyed by (default 0..n-1). A source over a part of a
         deployment (:meth:`subset`) keys its nodes by their indices in the whole one, so every
         pair keeps its noise.
+
+    Examples
+    --------
+    A protocol runs on it without seeing the truth (the noise model of Secs. 3.2, 4.4, 7.5, whose
+    ground error Eqs. 3.1-3.7 bound); with ``record=True`` it keeps the ranges the protocol asked
+    for, the content of a range log (:class:`ReplaySource`):
+
+    >>> from skyloc import Area, Drone, Radio, Scenario, SimulatedSource, localize_omni, plan_omni
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> plan = plan_omni(sc, 0.6, 5)
+    >>> src = SimulatedSource(plan, np.array([[50.0, 60.0], [120.0, 30.0]]), sc, key=7, record=True)
+    >>> bool(localize_omni(plan, src).localized.all())
+    True
+    >>> log = src.record()
+    >>> int(log.wp.size) > 0, float(log.altitude)
+    (True, 15.0)
     """
 
     def __init__(self, plan: Plan, nodes: np.ndarray, scenario: Scenario, key: int, record: bool = False,
@@ -333,8 +349,22 @@ class ReplaySource:
     record : the logged pairs (waypoint index, node index, slant range, orientation slot).
     n_nodes : number of nodes (default: largest node index + 1).
 
-    The ground distance is computed as in flight, ``sqrt(s'^2 - h^2)`` with the logged altitude.
-    Pairs absent from the log were not in range.
+    The ground distance is computed as in flight, ``sqrt(s'^2 - h^2)`` with the logged altitude
+    (the conversion whose error Eqs. 3.1-3.7 bound). Pairs absent from the log were not in range.
+
+    Examples
+    --------
+    A protocol replayed on the log of a simulated flight gives the flight's estimates:
+
+    >>> from skyloc import (Area, Drone, Radio, ReplaySource, Scenario, SimulatedSource,
+    ...                     localize_omni, plan_omni)
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> plan = plan_omni(sc, 0.6, 5)
+    >>> src = SimulatedSource(plan, np.array([[50.0, 60.0], [120.0, 30.0]]), sc, key=7, record=True)
+    >>> flown = localize_omni(plan, src)
+    >>> replayed = localize_omni(plan, ReplaySource(plan, src.record(), n_nodes=2))
+    >>> bool(np.allclose(replayed.estimates, flown.estimates))
+    True
     """
 
     def __init__(self, plan: Plan, record: RangeRecord, n_nodes: int | None = None):

@@ -91,9 +91,50 @@ def _split(points) -> tuple[np.ndarray, np.ndarray]:
 
 
 def measure(waypoints_xy, nodes_xy, drone: Drone, radio: Radio, rng: np.random.Generator) -> Measurements:
-    """Simulate the measurement of every pair (waypoint, node); inputs broadcast over leading axes.
+    """Simulate the measurement of every pair (waypoint, node), the model of Secs. 3.2, 4.4, 7.5.
 
-    ``waypoints_xy`` and ``nodes_xy`` are (..., 2) ground positions. Draws from ``rng``.
+    The drone at waypoint W = (w, h) really is at W~ = W + (rolling offset uniform in the disc of
+    radius gamma_d) + (0, 0, altitude offset uniform in [-gamma_h, gamma_h]); it measures the
+    slant s' = |W~ P| + e_s (e_s uniform in [-eps_s, eps_s], or Gaussian with sigma eps_s / 3)
+    and converts it with its nominal altitude, d = sqrt(s'^2 - h^2): the ground distance whose
+    error Eqs. (3.1)-(3.7) bound. The pair talks when |W~ P| <= r.
+
+    Parameters
+    ----------
+    waypoints_xy : (..., 2) float
+        Ground positions of the waypoints (m).
+    nodes_xy : (..., 2) float
+        Ground positions of the nodes (m); broadcast against ``waypoints_xy`` over leading axes.
+    drone : Drone
+        Altitude h and position errors gamma_d, gamma_h.
+    radio : Radio
+        Range r, instrumental error eps_s and its law.
+    rng : numpy.random.Generator
+        Source of the four uniforms of each pair (rolling radius and angle, altitude, e_s).
+
+    Returns
+    -------
+    Measurements
+        ``slant``, ``ground`` (0 where ``below``: s' < h, no ground distance), ``below``,
+        ``true_ground`` |w P| and ``in_range``, each of the broadcast shape.
+
+    See Also
+    --------
+    measure_keyed : The same model with the noise of each pair fixed by (key, waypoint, node).
+
+    Examples
+    --------
+    A node 50 m from the waypoint, h = 15 m, eps_s = 0.1 m: the ground distance is within the
+    instrumental bound of Eq. (3.1), eps_s sqrt(d^2 + h^2) / d, of the truth:
+
+    >>> import numpy as np
+    >>> from skyloc import Drone, Radio, measure
+    >>> m = measure(np.array([[0.0, 0.0]]), np.array([[30.0, 40.0]]), Drone(15), Radio(150, 0.1),
+    ...             np.random.default_rng(0))
+    >>> m.in_range, m.below, m.true_ground
+    (array([ True]), array([False]), array([50.]))
+    >>> bool(abs(m.ground[0] - 50.0) <= 0.1 * np.hypot(50.0, 15.0) / 50.0)
+    True
     """
     wx, wy = _split(waypoints_xy)
     px, py = _split(nodes_xy)
@@ -147,10 +188,49 @@ def measure_keyed_reference(waypoints_xy, nodes_xy, wp_index, node_index, drone:
 
 def measure_keyed(waypoints_xy, nodes_xy, wp_index, node_index, drone: Drone, radio: Radio,
                   key: int) -> Measurements:
-    """Like :func:`measure`, but pair (wp_index, node_index) always gets the same noise for ``key``.
+    """The measurement model of :func:`measure` (Secs. 3.2, 4.4, 7.5; Eqs. 3.1-3.7 bound its
+    ground error), with the noise of pair (``wp_index``, ``node_index``) a pure function of ``key``.
 
-    Inputs broadcast over their leading axes (``waypoints_xy``, ``nodes_xy``: (..., 2)). The fused
-    kernel; bit-identical to :func:`measure_keyed_reference`.
+    A vectorized simulator and a literal loop-by-loop reference thus see the very same
+    measurement of each pair, whatever their order or batching. The fused kernel (one pass per
+    pair, parallel over pairs); bit-identical to :func:`measure_keyed_reference`, the numpy
+    statement. The Gaussian error law takes the numpy path.
+
+    Parameters
+    ----------
+    waypoints_xy : (..., 2) float
+        Ground positions of the waypoints (m).
+    nodes_xy : (..., 2) float
+        Ground positions of the nodes (m).
+    wp_index : int array
+        The waypoint index each pair's noise is keyed by.
+    node_index : int array
+        The node index each pair's noise is keyed by; all four inputs broadcast over their
+        leading axes.
+    drone : Drone
+        Altitude h and position errors gamma_d, gamma_h.
+    radio : Radio
+        Range r, instrumental error eps_s and its law.
+    key : int
+        The mission's noise key (e.g. :func:`~skyloc.mission.campaign.campaign_noise_key`).
+
+    Returns
+    -------
+    Measurements
+        ``slant``, ``ground``, ``below``, ``true_ground``, ``in_range`` of the broadcast shape.
+
+    Examples
+    --------
+    The same pair and key always give the same range; another key gives another draw:
+
+    >>> from skyloc import Drone, Radio, measure_keyed
+    >>> a = measure_keyed([[0.0, 0.0]], [[30.0, 40.0]], [3], [8], Drone(15), Radio(150, 0.1), key=5)
+    >>> b = measure_keyed([[0.0, 0.0]], [[30.0, 40.0]], [3], [8], Drone(15), Radio(150, 0.1), key=5)
+    >>> c = measure_keyed([[0.0, 0.0]], [[30.0, 40.0]], [3], [8], Drone(15), Radio(150, 0.1), key=6)
+    >>> bool(a.slant[0] == b.slant[0]), bool(a.slant[0] == c.slant[0])
+    (True, False)
+    >>> bool(abs(a.slant[0] - 52.2015) <= 0.1 + 1e-4)   # |W P| = sqrt(50^2 + 15^2)
+    True
     """
     if radio.error != "uniform":
         return measure_keyed_reference(waypoints_xy, nodes_xy, wp_index, node_index, drone, radio, key)
