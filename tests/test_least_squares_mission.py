@@ -119,7 +119,7 @@ def _generated(waypoints, nodes, radius, chunk):
     largest = 0
     for who, off, w, n, a in blocks:
         largest = max(largest, int(np.diff(off).max()))
-        assert len(w) <= max(chunk, largest)                               # memory bounded by the block
+        assert len(w) <= max(2 * chunk, largest)                           # memory bounded by the block
         assert np.array_equal(n, np.repeat(who, np.diff(off)))             # whole nodes, node-major
         for t in range(len(who)):
             assert np.all(np.diff(w[off[t]:off[t + 1]]) > 0)              # flight order within a node

@@ -36,6 +36,7 @@ import numpy as np
 from ..exceptions import ParameterError
 from ..model.ranging import LazyKernels, _parallel_lock, serial_kernels
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, TOO_FEW, trilaterate, trilaterate_csr
+from ..model.trilateration import PARALLEL_MIN_NODES as TRILATERATION_PARALLEL_MIN_NODES
 from ..planning.plan import Plan
 from ..reasons import Reason
 from ..scenario import Scenario
@@ -201,7 +202,8 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
     Each :class:`PairBlock` holds whole nodes ``who`` (in ``order``, default a spatial order) and
     their pairs, node ``who[t]`` owning ``offsets[t]:offsets[t + 1]`` in increasing waypoint
     number (flight order), with the waypoints' coordinates. A block holds about ``chunk_pairs``
-    pairs (at least one node); its arrays are views of buffers that the next block overwrites
+    pairs (at least one node; up to twice as many to reach the trilateration kernel's parallel
+    threshold of nodes); its arrays are views of buffers that the next block overwrites
     (copy what must outlive the iteration). The same pairs as :func:`~skyloc.mission.flight.pairs_in_range`
     (the tests compare them with its brute-force oracle), found by a grid over the waypoints
     instead of a k-d tree over the nodes, so that a node's ranges come together and no Python
@@ -221,7 +223,11 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
     bounds = [0]
     while bounds[-1] < len(order):
         a = bounds[-1]
-        bounds.append(max(int(np.searchsorted(ends, ends[a] - counts[a] + chunk_pairs, "right")), a + 1))
+        base = ends[a] - counts[a]
+        b = max(int(np.searchsorted(ends, base + chunk_pairs, "right")), a + 1)
+        # at least the trilateration kernel's parallel threshold of nodes, within twice the budget
+        b2 = int(np.searchsorted(ends, base + 2 * chunk_pairs, "right"))
+        bounds.append(max(b, min(a + TRILATERATION_PARALLEL_MIN_NODES, b2, len(order))))
     cap = int(np.diff(np.concatenate([[0], ends])[np.array(bounds)]).max())   # the largest block's pairs
     # one set of buffers for all blocks: fresh pages for every block would cost more than filling them
     wp_buf, node_buf, anchor_buf = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty((cap, 2))

@@ -1,0 +1,119 @@
+"""The generic least-squares mission on SCAN against the DIR mission, same deployment, in one run.
+
+    python benchmarks/bench_generic_mission.py [--nodes 100000] [--side 2000] [--iw 2] [--repeat 3]
+                                               [--threads 0] [--chunk-pairs 1000000] [--profile 12]
+                                               [--check-nodes 2000]
+
+Deploys ``--nodes`` sensors uniformly on a ``--side`` x ``--side`` area (r = 150 m, h = 15 m,
+eps_s = 0.10 m), plans DIR (eps_L = 0.3 m, I_w = ``--iw``) and SCAN (default spacing
+sqrt(r^2 - h^2) / 2, a ranging waypoint every I_w metres: the same ranging density), and times
+:func:`skyloc.mission.dir.simulate_dir` and :func:`skyloc.mission.least_squares.simulate_least_squares`
+on the same nodes, alternately, ``--repeat`` times. The machine is shared, so both the wall time
+and the CPU time of the process (all its threads) are printed, with the load average; the ratio
+SCAN / DIR of the best of each is the result (target <= 2 in wall time). ``--threads N`` sets
+numba's thread count (0: numba's default, i.e. all cores); with 1 the wall and CPU ratios both
+measure the work. Before timing, the streaming mission is checked bit for bit against its
+collecting reference on ``--check-nodes`` nodes (exit 1 if they differ). ``--profile K``
+prints the top K entries (by own time) of a cProfile of one more SCAN run. Reports the peak RSS.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import os
+import pstats
+import resource
+import time
+
+import numpy as np
+
+from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
+
+
+def _peak_gib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2 ** 20  # KiB on Linux
+
+
+def _time(fn) -> tuple[float, float, object]:
+    w0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return time.perf_counter() - w0, time.process_time() - c0, out
+
+
+def _load() -> str:
+    return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--nodes", type=int, default=100_000)
+    ap.add_argument("--side", type=float, default=2000.0)
+    ap.add_argument("--iw", type=float, default=2.0)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--chunk-pairs", type=int, default=1_000_000)
+    ap.add_argument("--profile", type=int, default=12)
+    ap.add_argument("--check-nodes", type=int, default=2000)
+    a = ap.parse_args(argv)
+
+    import numba
+
+    from skyloc.mission.dir import simulate_dir
+    from skyloc.mission.least_squares import simulate_least_squares, simulate_least_squares_reference
+    from skyloc.planning.baselines import plan_scan
+    from skyloc.planning.dir import plan_dir
+
+    if a.threads:
+        numba.set_num_threads(a.threads)
+    sc = Scenario(Area(a.side, a.side), Radio(150.0, 0.10), Drone(15.0))
+    dplan = plan_dir(sc, 0.3, a.iw)
+    splan = plan_scan(sc, beacon_interval=a.iw)
+    nodes = deploy_uniform(sc.area, a.nodes, a.seed)
+    print(f"{a.nodes} nodes on {a.side:g} x {a.side:g} m, r = 150 m, h = 15 m; DIR eps_L = 0.3 m, I_w = {a.iw:g} m: "
+          f"{dplan.n_waypoints} waypoints, {dplan.length / 1000:.1f} km; SCAN spacing "
+          f"{splan.params['spacing']:.2f} m, a waypoint every {a.iw:g} m: {splan.n_waypoints} waypoints, "
+          f"{splan.length / 1000:.1f} km; numba threads {numba.get_num_threads()}; {_load()}", flush=True)
+
+    sub = nodes[: a.check_nodes]
+    fast = simulate_least_squares(splan, sub, sc, a.seed, chunk_pairs=a.chunk_pairs)   # also compiles
+    ref = simulate_least_squares_reference(splan, sub, sc, a.seed)
+    same = (np.array_equal(fast.estimates, ref.estimates, equal_nan=True) and np.array_equal(fast.reason, ref.reason)
+            and fast.measurements == ref.measurements)
+    print(f"streaming == collecting reference on {len(sub)} nodes, bit for bit: {same}", flush=True)
+    simulate_dir(dplan, sub, sc, a.seed)   # compile DIR's kernels outside the timings
+
+    t_dir, t_scan = [], []
+    for k in range(a.repeat):
+        wd, cd, rd = _time(lambda: simulate_dir(dplan, nodes, sc, a.seed))
+        ws, cs, rs = _time(lambda: simulate_least_squares(splan, nodes, sc, a.seed, chunk_pairs=a.chunk_pairs))
+        t_dir.append((wd, cd))
+        t_scan.append((ws, cs))
+        print(f"  run {k + 1}: DIR {wd:6.2f} s wall {cd:6.2f} s cpu ({rd.measurements / a.nodes:.1f} ranges/node, "
+              f"eps_L(M) {rd.worst_error:.4f} m) | SCAN least squares {ws:6.2f} s wall {cs:6.2f} s cpu "
+              f"({rs.measurements / a.nodes:.0f} ranges/node, eps_L(M) {rs.worst_error:.4f} m, "
+              f"localized {100 * rs.localized_fraction:.2f} %); {_load()}", flush=True)
+    d, s = np.array(t_dir), np.array(t_scan)
+    ratio = s[:, 0].min() / d[:, 0].min()
+    cpu_ratio = s[:, 1].min() / d[:, 1].min()
+    print(f"best of {a.repeat}: DIR {d[:, 0].min():.2f} s wall / {d[:, 1].min():.2f} s cpu, SCAN {s[:, 0].min():.2f} s "
+          f"wall / {s[:, 1].min():.2f} s cpu -> ratio SCAN / DIR = {ratio:.2f} wall "
+          f"(target <= 2: {'met' if ratio <= 2 else 'MISSED'}), {cpu_ratio:.2f} cpu; "
+          f"peak memory {_peak_gib():.2f} GiB", flush=True)
+
+    if a.profile:
+        prof = cProfile.Profile()
+        prof.enable()
+        simulate_least_squares(splan, nodes, sc, a.seed, chunk_pairs=a.chunk_pairs)
+        prof.disable()
+        buf = io.StringIO()
+        pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(a.profile)
+        print("profile of one SCAN run (own time):")
+        print("\n".join(line for line in buf.getvalue().splitlines() if line.strip())[:6000])
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
