@@ -2,7 +2,7 @@
 
     python benchmarks/bench_generic_mission.py [--nodes 100000] [--side 2000] [--iw 2] [--repeat 3]
                                                [--threads 0] [--chunk-pairs 1000000] [--profile 12]
-                                               [--check-nodes 2000]
+                                               [--check-nodes 2000] [--time-reference]
 
 Deploys ``--nodes`` sensors uniformly on a ``--side`` x ``--side`` area (r = 150 m, h = 15 m,
 eps_s = 0.10 m), plans DIR (eps_L = 0.3 m, I_w = ``--iw``) and SCAN (default spacing
@@ -14,7 +14,9 @@ SCAN / DIR of the best of each is the result (target <= 2 in wall time). ``--thr
 numba's thread count (0: numba's default, i.e. all cores); with 1 the wall and CPU ratios both
 measure the work. Before timing, the streaming mission is checked bit for bit against its
 collecting reference on ``--check-nodes`` nodes (exit 1 if they differ). ``--profile K``
-prints the top K entries (by own time) of a cProfile of one more SCAN run. Reports the peak RSS.
+prints the top K entries (by own time) of a cProfile of one more SCAN run. ``--time-reference``
+also times the collecting reference (the implementation before the streaming one) once on all
+nodes, last (it holds every range at once: several GiB at 10^5 nodes). Reports the peak RSS.
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--chunk-pairs", type=int, default=1_000_000)
     ap.add_argument("--profile", type=int, default=12)
     ap.add_argument("--check-nodes", type=int, default=2000)
+    ap.add_argument("--time-reference", action="store_true")
     a = ap.parse_args(argv)
 
     import numba
@@ -112,6 +115,10 @@ def main(argv: list[str] | None = None) -> int:
         pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(a.profile)
         print("profile of one SCAN run (own time):")
         print("\n".join(line for line in buf.getvalue().splitlines() if line.strip())[:6000])
+    if a.time_reference:
+        wr, cr, _ = _time(lambda: simulate_least_squares_reference(splan, nodes, sc, a.seed))
+        print(f"collecting reference on all nodes: {wr:.2f} s wall, {cr:.2f} s cpu -> streaming is "
+              f"{wr / s[:, 0].min():.1f}x faster (wall); peak memory now {_peak_gib():.2f} GiB; {_load()}")
     return 0 if same else 1
 
 

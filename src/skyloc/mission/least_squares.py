@@ -19,10 +19,14 @@ checks they are bit-identical):
   a grid over the waypoints, the node-major counterpart of
   :func:`~skyloc.mission.flight.pairs_in_range`), are measured by the source's keyed model
   (:meth:`~skyloc.mission.source.SimulatedSource.measure`: the same noise per pair whatever the
-  batching), compacted into CSR form by a small kernel, and solved by the fused CSR kernel
-  :func:`~skyloc.model.trilateration.trilaterate_csr`. Memory is bounded by ``chunk_pairs``
-  pairs, never (nodes x waypoints); each node's ranges meet the kernel in the same order as in
-  the reference, so the estimates do not depend on the block size.
+  batching), the unusable ones set to NaN by a small kernel (the CSR trilateration kernel skips
+  them in every loop, so no compaction pass is needed), and solved by the fused CSR kernel
+  :func:`~skyloc.model.trilateration.trilaterate_csr`. Memory is bounded by about
+  ``chunk_pairs`` pairs, never (nodes x waypoints) nor the whole mission's ranges; each node's
+  usable ranges meet the kernel in the same order as in the reference, so the estimates do not
+  depend on the block size.
+
+docs/decisions/baselines.md (sec. 10) gives the design, the benchmark and what dominates its time.
 """
 
 from __future__ import annotations
@@ -141,8 +145,9 @@ def simulate_least_squares_reference(plan: Plan, nodes: np.ndarray, scenario: Sc
 # Node-major candidate pairs: a grid over the waypoints
 # ----------------------------------------------------------------------------------------------
 
-#: Grid cells per reach: a node's candidates are the waypoints of the cells its reach disc
-#: touches, (2 + 2/K)^2 reach^2 of area against the disc's pi reach^2 (K = 2: 2x the pairs kept).
+#: Grid cells per reach K (cells of side reach / K): a node's candidates are the waypoints of the
+#: cells its reach disc touches, about (2 + 1/K)^2 reach^2 of area against the disc's pi reach^2
+#: (K = 2: twice the pairs kept; finer cells give more pieces per node to sort, for little gain).
 _CELLS_PER_REACH = 2
 
 #: At most this many grid cells (a plan with far outliers gets coarser cells, not a huge grid).
