@@ -111,21 +111,31 @@ def _alarm(*_):
 
 
 def _run(argv: list[str]) -> tuple[int, str, str]:
-    """Run the real entry point in-process; (exit code, stdout, stderr)."""
+    """Run the real entry point in-process; (exit code, stdout, stderr).
+
+    Numerical warnings (overflow, invalid value) are written to stderr as Python would print them
+    to a user's terminal: a value that overflows the arithmetic is a silently wrong answer.
+    """
     import contextlib
     import io
+    import warnings
 
     out, err = io.StringIO(), io.StringIO()
     old = signal.signal(signal.SIGALRM, _alarm)
     signal.alarm(CASE_SECONDS)
     try:
         # the CLI's consoles write to whatever sys.stdout / sys.stderr are when they print
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+                warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
             try:
                 main(argv)
                 code = 0
             except SystemExit as exc:
                 code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        for w in caught:
+            if issubclass(w.category, RuntimeWarning):
+                err.write(f"{w.filename}:{w.lineno}: RuntimeWarning: {w.message}\n")
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
@@ -221,6 +231,7 @@ def test_bad_input_is_one_line_and_exit_2(path, opt, kind, label, files, tmp_pat
         code, _, err = _run(argv)
         assert "Traceback" not in err, argv
         assert code in (0, 2), (argv, code, err)
+        assert "RuntimeWarning" not in err, (argv, "the arithmetic overflowed: refuse the value", err)
         if label in MUST_REFUSE:
             assert code == 2, (argv, "silently accepted")
         if code == 2:

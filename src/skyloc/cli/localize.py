@@ -69,12 +69,12 @@ def localize_cmd(
     secure: Annotated[bool, typer.Option(
         "--secure", help="Add the verifiable-multilateration verdict of ch. 5 (distance-bounded ranges).")] = False,
     error_bound: Annotated[float, typer.Option(
-        "--error-bound", help="--secure: displacement (m) tolerated on an accepted position.")] = 1.0,
+        "--error-bound", max=1e4, help="--secure: displacement (m) tolerated on an accepted position.")] = 1.0,
     node_height_max: Annotated[float, typer.Option(
-        "--node-height-max", "--z-max",
+        "--node-height-max", "--z-max", max=1e3,
         help="--secure: a node's antenna may be anywhere from the ground to this height (m).")] = 2.0,
     distance_reduction: Annotated[float, typer.Option(
-        "--distance-reduction", "--delta-r",
+        "--distance-reduction", "--delta-r", max=1e3,
         help="--secure: how much a PHY-level attack may shorten a distance-bounded range (m).")] = 0.30,
     skip_bad_rows: Annotated[bool, typer.Option(
         "--skip-bad-rows", help="Leave out unusable rows (reported) instead of stopping.")] = False,

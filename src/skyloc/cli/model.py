@@ -13,7 +13,7 @@ from .output import emit_json, print_table
 
 __all__ = ["precision", "register"]
 
-_D = Param("d", "--ground-distance", float, None, "Ground distance d (m).", "m", ge=0, le=1e6)
+_D = Param("d", "--ground-distance", float, None, "Ground distance d (m).", "m", gt=0, le=1e6)
 _H = Param("h", "--altitude", float, 15.0, "Flight altitude h (m).", "m", ge=0, le=1e4)
 _BETA = Param("beta_min", "--beta-min", float, 60.0, "Smallest angle at the node (deg).", "deg", gt=0, le=60)
 _EPS = Param("eps_s", "--eps-s", float, 0.10, "Instrumental slant precision eps_s (m).", "m", ge=0, le=100)

@@ -62,15 +62,15 @@ ThreatOpt = Annotated[str, typer.Option(
     "--threat-model", "--preset",
     help="Threat model preset: 'field' (default; antennas up to 2 m, drone errors 1 m, PHY gain 0.3 m) or "
          "'thesis' (ground nodes, exact drone, ideal distance bounding: the reproduction). Flags below override it.")]
-EpsSOpt = Annotated[float | None, typer.Option("--eps-s", help="Instrumental slant precision eps_s (m); preset: 0.1.")]
+EpsSOpt = Annotated[float | None, typer.Option("--eps-s", max=100.0, help="Instrumental slant precision eps_s (m); preset: 0.1.")]
 NodeHeightOpt = Annotated[float | None, typer.Option(
-    "--node-height-max", "--z-max", help="Highest antenna of a node above the ground z_max (m); field 2, thesis 0.")]
+    "--node-height-max", "--z-max", max=1e3, help="Highest antenna of a node above the ground z_max (m); field 2, thesis 0.")]
 GammaDOpt = Annotated[float | None, typer.Option(
-    "--gamma-d", help="Drone horizontal (GPS) precision gamma_d (m); field 1, thesis 0.")]
+    "--gamma-d", max=1e3, help="Drone horizontal (GPS) precision gamma_d (m); field 1, thesis 0.")]
 GammaHOpt = Annotated[float | None, typer.Option(
-    "--gamma-h", help="Drone altitude precision gamma_h (m); field 1, thesis 0.")]
+    "--gamma-h", max=1e3, help="Drone altitude precision gamma_h (m); field 1, thesis 0.")]
 ReductionOpt = Annotated[float | None, typer.Option(
-    "--distance-reduction", "--delta-r",
+    "--distance-reduction", "--delta-r", max=1e3,
     help="PHY-level distance reduction budget delta_r (m): how much an attack on the radio can shorten a "
          "distance-bounding measurement; field 0.3 (one 2 ns pulse), thesis 0. Set it from your radio's "
          "security analysis.")]
