@@ -42,7 +42,7 @@ def test_ruff_check_src_has_no_findings():
 #: the lead completes them and removes each name from this set (the test fails while a listed
 #: name is already complete, so the set cannot go stale).
 PENDING = {
-    "measure", "measure_keyed", "omni_d_min", "plan_omni", "dir_d_min", "plan_dir",
+    "measure", "measure_keyed",
     "simulate_omni", "simulate_dir", "run_campaign", "summarize_missions", "MissionResult",
     "all_experiments", "run_experiment", "SimulatedSource", "ReplaySource", "localize_omni",
     "localize_dir", "Localization", "simulate_least_squares",

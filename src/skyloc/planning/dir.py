@@ -190,10 +190,33 @@ def dir_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10, gamma
     2 (eps_s + gamma_d) (:func:`precision_floor`); E_d, theta_c and delta all decrease in d_min, so the
     root is unique too.
 
+    Parameters
+    ----------
+    precision : float
+        Required localization precision eps_L (m).
+    h : float
+        Flight altitude (m).
+    i_w : float
+        Inter-waypoint distance I_w (m).
+    eps_s : float, optional
+        Instrumental slant precision eps_s (m).
+    gamma_d, gamma_h : float, optional
+        Drone horizontal and vertical position errors (m), Eq. (3.7).
+
+    Returns
+    -------
+    float
+        The smallest ground distance d_min (m) at which Eq. (7.2) is within ``precision``.
+
     Raises
     ------
     InfeasibleError
         precision <= 2 (eps_s + gamma_d): no ground distance achieves it (Theorem 1).
+
+    Examples
+    --------
+    >>> round(dir_d_min(0.3, h=15, i_w=2.0), 2)   # Table 7.2
+    16.75
     """
     where = "dir_d_min"
     precision = check_positive("precision", precision, where)
@@ -436,6 +459,33 @@ def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
     starts at F = (-F_x, 0), ends at E = (Q_x + F_x, y_E) and flies straight back to F. The
     waypoints are on the scans only, ``wp_spacing`` <= I_w apart (= I_w when I_w divides Q_y), both
     ends of every scan included; ``number`` counts them bottom-up from 0.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Area, radio range, eps_s and altitude (and the drone's position errors, Eq. 3.7).
+    precision : float
+        Required localization precision eps_L (m), guaranteed by Theorem 8 (Eq. 7.2).
+    i_w : float
+        Largest distance I_w (m) between consecutive waypoints of a scan.
+
+    Returns
+    -------
+    Plan
+        Waypoints in flight order with their scan and number, the polyline flown, and the
+        guarantee (d_min, d_max, beta_min, theta, the precision).
+
+    Raises
+    ------
+    InfeasibleError
+        The precision cannot be met (Eq. 7.2) or the range is too short for the layout.
+
+    Examples
+    --------
+    >>> from skyloc import Area, Drone, Radio, Scenario
+    >>> plan = plan_dir(Scenario(Area(500, 500), Radio(r=150), Drone(h=15)), 0.3, 2.0)
+    >>> round(plan.length), len(plan.waypoints), round(plan.guarantee.d_min, 2)
+    (6033, 2510, 16.75)
     """
     des = dir_design(scenario, precision, i_w)
     n_int = round(des.qy / des.wp_spacing)

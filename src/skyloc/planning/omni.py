@@ -119,12 +119,35 @@ def omni_d_min(
     2 (eps_s + gamma_d) as d_min -> inf (beta_min -> pi/3). So a root exists iff
     ``precision > 2 (eps_s + gamma_d)``; it is found with Brent's method.
 
+    Parameters
+    ----------
+    precision : float
+        Required localization precision eps_L (m).
+    h : float
+        Flight altitude (m).
+    i_w : float
+        Inter-waypoint distance I_w (m), which sets beta_min through Eq. (4.3).
+    eps_s : float, optional
+        Instrumental slant precision eps_s (m).
+    gamma_d, gamma_h : float, optional
+        Drone horizontal and vertical position errors (m), Eq. (3.7).
+
+    Returns
+    -------
+    float
+        The smallest ground distance d_min (m) at which Eq. (4.4) is within ``precision``.
+
     Raises
     ------
     ParameterError
         non-positive precision or I_w, negative h or eps_s.
     InfeasibleError
         precision <= 2 (eps_s + gamma_d): no ground distance achieves it.
+
+    Examples
+    --------
+    >>> round(omni_d_min(0.3, h=15, i_w=2.0), 2)   # Table 4.1
+    19.29
     """
     where = "omni_d_min"
     precision = check_positive("precision", precision, where)
@@ -369,6 +392,33 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
     The drone starts at S = (-F_x - H, -F_y), flies scan S^0 bottom-up, moves right by H, flies
     S^1 top-down, and so on; after S^v it flies straight back to S (counted in the length).
     Waypoints every I_w on the scans, numbered bottom-up from 0, listed in flight order.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Area, radio range, eps_s and altitude (and the drone's position errors, Eq. 3.7).
+    precision : float
+        Required localization precision eps_L (m), guaranteed by Eq. (4.4).
+    i_w : float
+        Inter-waypoint distance I_w (m).
+
+    Returns
+    -------
+    Plan
+        Waypoints in flight order with their scan and number, the polyline flown, and the
+        guarantee (d_min, d_max, beta_min, the precision).
+
+    Raises
+    ------
+    InfeasibleError
+        The precision cannot be met (Eq. 4.4) or the area does not admit the layout.
+
+    Examples
+    --------
+    >>> from skyloc import Area, Drone, Radio, Scenario
+    >>> plan = plan_omni(Scenario(Area(500, 500), Radio(r=150), Drone(h=15)), 0.3, 2.0)
+    >>> round(plan.length), len(plan.waypoints), round(plan.guarantee.d_min, 2)
+    (8216, 3411, 19.29)
     """
     d = omni_design(scenario, precision, i_w)
     check_waypoints(d.n_scans * d.waypoints_per_scan, "The OMNI plan")
