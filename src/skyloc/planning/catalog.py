@@ -7,7 +7,9 @@ JSON summary of its plans (the keys ``skyloc plan NAME --json`` publishes).
 
 from __future__ import annotations
 
+import importlib
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -34,6 +36,15 @@ __all__ = ["omni_summary", "dir_summary", "bee_summary", "parse_home"]
 # ---------------------------------------------------------------------------------------------
 # OMNI (ch. 4)
 # ---------------------------------------------------------------------------------------------
+
+def _lazy(module: str, name: str) -> Callable[..., Any]:
+    """``module.name``, imported on first call: registering a planner must not import its mission code."""
+    def call(*args: Any, **kwargs: Any) -> Any:
+        return getattr(importlib.import_module(module, __package__), name)(*args, **kwargs)
+
+    call.__name__ = call.__qualname__ = name
+    return call
+
 
 def _omni_plan(scenario, precision: float, i_w: float, scan_direction: str = "auto", field=None) -> Plan:
     from .fields import plan_over_field
@@ -99,29 +110,13 @@ def _omni_table(s: dict) -> list[tuple[str, str]]:
             ("waypoints", str(s["n_waypoints"])), ("path length", f"{s['path_length_m'] / 1000:.2f} km")]
 
 
-def _omni_check(plan: Plan, samples: int = 2000, seed: int = 0) -> CheckResult:
-    from .coverage import check_omni_plan
-
-    return check_omni_plan(plan, samples=samples, seed=seed)
-
-
-def _omni_simulate(plan, nodes, scenario, seed, **options):
-    from ..mission.omni import simulate_omni
-
-    return simulate_omni(plan, nodes, scenario, seed, **options)
-
-
-def _omni_localize(plan, source, **options):
-    from ..mission.omni import localize_omni
-
-    return localize_omni(plan, source, **options)
-
-
 OMNI = register_planner(PlannerEntry(
     name="omni", title="OMNI: precision-guaranteed path, omnidirectional antenna", section="ch. 4",
-    params=(PRECISION, IW, SCAN_DIRECTION, FIELD), plan=_omni_plan, design=_omni_design, check=_omni_check,
+    params=(PRECISION, IW, SCAN_DIRECTION, FIELD), plan=_omni_plan, design=_omni_design,
+    check=_lazy(".coverage", "check_omni_plan"),
     summary=omni_summary,
-    simulate=_omni_simulate, localize=_omni_localize, table=_omni_table,
+    simulate=_lazy("..mission.omni", "simulate_omni"),
+    localize=_lazy("..mission.omni", "localize_omni"), table=_omni_table,
     sim_params=(
         Param("p_hat_err", "--p-hat-err", float, 0.0,
               "Extra error (m) injected in each rough estimate, uniform per coordinate (Fig. 7.14).", "m", ge=0),
@@ -209,29 +204,13 @@ def dir_campaign_summary(plan: Plan, results: list) -> dict[str, Any]:
     return out
 
 
-def _dir_check(plan: Plan, samples: int = 2000, seed: int = 0) -> CheckResult:
-    from .coverage import check_dir_plan
-
-    return check_dir_plan(plan, samples=samples, seed=seed)
-
-
-def _dir_simulate(plan, nodes, scenario, seed, **options):
-    from ..mission.dir import simulate_dir
-
-    return simulate_dir(plan, nodes, scenario, seed, **options)
-
-
-def _dir_localize(plan, source, **options):
-    from ..mission.dir import localize_dir
-
-    return localize_dir(plan, source, **options)
-
-
 DIR = register_planner(PlannerEntry(
     name="dir", title="DIR: precision-guaranteed path, six directional antennas", section="ch. 7",
-    params=(PRECISION, IW, SCAN_DIRECTION, FIELD), plan=_dir_plan, design=_dir_design, check=_dir_check,
+    params=(PRECISION, IW, SCAN_DIRECTION, FIELD), plan=_dir_plan, design=_dir_design,
+    check=_lazy(".coverage", "check_dir_plan"),
     summary=dir_summary,
-    simulate=_dir_simulate, localize=_dir_localize, table=_dir_table, campaign_summary=dir_campaign_summary,
+    simulate=_lazy("..mission.dir", "simulate_dir"),
+    localize=_lazy("..mission.dir", "localize_dir"), table=_dir_table, campaign_summary=dir_campaign_summary,
     tags=frozenset({"guaranteed", "scan", "needs_directional_antennas"}),
     example=lambda: (dict(area=(200.0, 150.0), h=15.0, r=150.0), dict(precision=0.6, i_w=5.0)),
 ))
