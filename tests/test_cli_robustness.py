@@ -42,7 +42,8 @@ SHARED = {"area", "h", "r", "eps_s", "gamma_d", "gamma_h", "nodes", "missions", 
 #: The threat-model and plan options of ``skyloc secure``: one definition, one parser (``_model``) for
 #: every secure command, exercised on the first command that has them.
 SECURE_SHARED = {"threat", "eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction", "error_bound",
-                 "honest_nodes", "seed", "tsp", "altitude", "range_", "area", "out", "plot", "nodes", "nodes_file"}
+                 "honest_nodes", "seed", "tsp", "altitude", "range_", "area", "out", "plot", "nodes", "nodes_file",
+                 "battery_m", "drones"}
 CASE_SECONDS = 60
 
 
@@ -150,7 +151,7 @@ def _option_cases():
         if id(fn) in seen_callbacks:  # an alias (plan localizer-bee = secure plan localizer-bee)
             continue
         seen_callbacks.add(id(fn))
-        generated = path[0] in ("plan", "simulate") and len(path) == 2
+        generated = path[0] in ("plan", "simulate") and len(path) == 2 and not fn.__module__.endswith("cli.secure")
         for p in cmd.params:
             if getattr(p, "is_flag", False) or not p.opts or not p.opts[0].startswith("-"):
                 continue

@@ -128,3 +128,14 @@ def test_help_states_the_threat_model():
         text = " ".join(res.output.split())
         assert res.exit_code == 0 and "--node-height-max" in text and "--distance-reduction" in text
         assert "cannot shorten more" in text and "move during the flight" in text
+
+
+def test_bee_waypoints_routed_into_sorties_that_fit_the_battery():
+    """``--battery-m`` on a bee plan: every waypoint flown once, each sortie within the charge (issue 16)."""
+    out = _json(["plan", "verifier-bee", "--nodes", "20", "--area", "1000x1000", "--battery-m", "4000",
+                 "--honest-nodes", "0", "--json"])
+    sorties = out["sorties"]["sorties"]
+    assert len(sorties) > 1
+    assert all(s["length_m"] <= 4000 + 1e-6 for s in sorties)
+    assert sum(s["n_waypoints"] for s in sorties) == out["n_waypoints"]
+    assert out["sorties"]["check"]["ok"] and out["sorties"]["total_length_m"] >= out["path_length_m"]

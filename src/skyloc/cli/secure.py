@@ -156,13 +156,20 @@ def plan_payload(plan, seconds: float, chk: dict | None = None) -> dict:
             "home": prm["home"]}
 
 
-def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed):
+def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed, battery_m=None, drones=1):
     from ..secure.attack import honest_acceptance
 
     chk = check_plan(plan)
     if not chk["ok"]:
         _refuse(plan, chk, "secure plan")
     payload = plan_payload(plan, seconds, chk)
+    sorties = None
+    if battery_m is not None or drones > 1:  # a capacitated routing of the waypoints (planning/sorties.py)
+        from ..planning.sorties import split_plan
+        from ..scenario import Drone
+
+        sorties = split_plan(plan, Drone(h=plan.altitude), battery_m=battery_m, drones=drones, seed=seed)
+        payload["sorties"] = sorties.to_dict()
     if honest_nodes > 0:
         payload["honest"] = honest_acceptance(plan, honest_nodes, seed, error_bound, model=model)
     payload["assumptions"] = model.assumptions()
@@ -179,6 +186,12 @@ def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes
         rows.append((f"honest nodes accepted (error bound {h['error_bound_m']:g} m)", f"{100 * h['accepted_rate']:.1f} %"))
     rows.append(("threat model", model.name))
     print_table(f"{plan.algorithm} plan", ["quantity", "value"], rows)
+    if sorties is not None:
+        d = payload["sorties"]
+        print_table(f"{len(sorties)} sorties, makespan {d.get('makespan_s', 0):.0f} s",
+                    ["sortie", "drone", "length (km)", "flight time (s)"],
+                    [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}", f"{x['flight_time_s']:.0f}")
+                     for i, x in enumerate(d["sorties"])])
 
 
 def _save_plot(plan, plot: Path) -> None:
@@ -206,6 +219,10 @@ def _check_outputs(out, plot):
 
 
 HonestOpt = Annotated[int, typer.Option("--honest-nodes", help="Honest nodes simulated to report the acceptance (0: skip).")]
+BatteryOpt = Annotated[float | None, typer.Option(
+    "--battery-m", min=1.0, max=1e6,
+    help="Distance one charge flies (m): the waypoints are routed into sorties that each fit, from --home.")]
+DronesOpt = Annotated[int, typer.Option("--drones", min=1, max=100, help="Drones flying the sorties at once.")]
 
 
 def cmd_localizer_bee(
@@ -214,6 +231,7 @@ def cmd_localizer_bee(
     plot: PlotOpt = None, threat: ThreatOpt = "field", eps_s: EpsSOpt = None, node_height_max: NodeHeightOpt = None,
     gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None, distance_reduction: ReductionOpt = None,
     error_bound: ErrorBoundOpt = None, honest_nodes: HonestOpt = 2000,
+    battery_m: BatteryOpt = None, drones: DronesOpt = 1,
 ) -> None:
     """LocalizerBee (Sec. 5.5): verifiable triangles covering Q, home in the south-west corner."""
     from ..planning.bees import plan_localizer_bee
@@ -223,7 +241,8 @@ def cmd_localizer_bee(
     _check_outputs(out, plot)
     t0 = time.perf_counter()
     plan = plan_localizer_bee(Area.parse(area), range_, altitude, tsp=tsp, seed=seed)
-    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed)
+    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed,
+               battery_m, drones)
 
 
 def cmd_verifier_bee(
@@ -233,6 +252,7 @@ def cmd_verifier_bee(
     out: OutOpt = None, plot: PlotOpt = None, threat: ThreatOpt = "field", eps_s: EpsSOpt = None,
     node_height_max: NodeHeightOpt = None, gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None,
     distance_reduction: ReductionOpt = None, error_bound: ErrorBoundOpt = None, honest_nodes: HonestOpt = 2000,
+    battery_m: BatteryOpt = None, drones: DronesOpt = 1,
 ) -> None:
     """VerifierBee (Sec. 5.6): shortest path verifying priors known within eps_P; no precision guarantee, so many honest nodes are rejected (prefer precise-verifier-bee in the field)."""
     from ..planning.bees import plan_verifier_bee
@@ -243,7 +263,8 @@ def cmd_verifier_bee(
     t0 = time.perf_counter()
     plan = plan_verifier_bee(pri, range_, altitude, prior_precision, home=_parse_home(home), tsp=tsp, seed=seed,
                              eps_s=model.eps_s)
-    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed)
+    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed,
+               battery_m, drones)
 
 
 def cmd_precise_verifier_bee(
@@ -255,6 +276,7 @@ def cmd_precise_verifier_bee(
     out: OutOpt = None, plot: PlotOpt = None, threat: ThreatOpt = "field", eps_s: EpsSOpt = None,
     node_height_max: NodeHeightOpt = None, gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None,
     distance_reduction: ReductionOpt = None, error_bound: ErrorBoundOpt = None, honest_nodes: HonestOpt = 2000,
+    battery_m: BatteryOpt = None, drones: DronesOpt = 1,
 ) -> None:
     """PreciseVerifierBee (Sec. 5.7): VerifierBee plus d_min and beta_min, so E_L <= eps_L (Eq. 3.9, with the thesis's instrumental error on ground nodes; the certified bound of the verification covers the threat model)."""
     from ..planning.bees import plan_precise_verifier_bee
@@ -270,7 +292,8 @@ def cmd_precise_verifier_bee(
                                      eps_l=precision_factor * model.eps_s,
                                      beta_min=None if beta_min is None else math.radians(beta_min),
                                      home=_parse_home(home), tsp=tsp, seed=seed)
-    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed)
+    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed,
+               battery_m, drones)
 
 
 def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, prior_precision, eps_s, seed, tsp):
