@@ -5,8 +5,12 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
+
+#: the console script a user runs (``pip install`` writes it beside the interpreter)
+SKYLOC = str(Path(sys.executable).with_name("skyloc"))
 
 
 @pytest.mark.parametrize("args", [
@@ -16,14 +20,31 @@ import pytest
 def test_ctrl_c_exits_130_with_one_line(args, tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg"}
     # a background job may inherit SIGINT ignored: give the child the default, as a terminal would
-    p = subprocess.Popen([sys.executable, "-m", "skyloc.cli.main", *args], stdout=subprocess.PIPE,
+    p = subprocess.Popen([SKYLOC, *args], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(4.0)  # past the imports and the numba compilation, inside the work
+    time.sleep(4.0)  # past the imports and the numba compilation, inside the work (or not, on a loaded machine:
+    # a Ctrl-C during start-up must give the same exit and line)
     assert p.poll() is None, p.communicate()
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, (p.returncode, err)
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip() and "done" not in ln]  # progress lines aside
+    assert len(lines) == 1 and "interrupted" in lines[0], err
+
+
+@pytest.mark.parametrize("delay", [0.3, 0.8, 1.5])
+def test_ctrl_c_while_starting_is_one_line_too(delay, tmp_path):
+    """A Ctrl-C during the imports (before any command runs) exits 130 with one line, no traceback."""
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    p = subprocess.Popen([SKYLOC, "simulate", "dir", "--nodes", "500", "--missions", "400"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(delay)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, (p.returncode, err)
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip() and "done" not in ln]
     assert len(lines) == 1 and "interrupted" in lines[0], err

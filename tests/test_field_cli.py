@@ -286,7 +286,7 @@ def test_plan_splits_into_sorties_that_each_fit_the_battery(tmp_path):
     assert res.exit_code == 0, res.output
     payload = json.loads(out.read_text())
     sorties = payload["sorties"]["sorties"]
-    assert len(sorties) > 1 and payload["battery_ok"]
+    assert len(sorties) > 1 and payload["battery_ok"] and not payload["single_charge_ok"]
     assert all(s["length_m"] <= 6000 + 1e-6 for s in sorties)
     files = payload["exports"]
     assert len(files) == len(sorties) and payload["export"] == files[0]

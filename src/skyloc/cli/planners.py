@@ -181,6 +181,9 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         sorties = split_plan(plan, scenario.drone, battery_m=fld["battery_m"], drones=fld["drones"],
                              home=parse_home(fld["home"]))
         payload["sorties"] = sorties.to_dict()
+        # the whole plan on one battery (the flight model's, and --battery-m's distance)
+        payload["single_charge_ok"] = bool(flight["battery_ok"] and (fld["battery_m"] is None
+                                                                     or plan.length <= fld["battery_m"]))
         flight["battery_ok"] = payload["battery_ok"] = True  # every sortie fits (split_plan checked it)
     if fld["require_battery"] and not flight["battery_ok"]:
         from ..exceptions import InfeasibleError

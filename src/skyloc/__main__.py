@@ -1,0 +1,5 @@
+"""``python -m skyloc``: the same as the ``skyloc`` command."""
+
+from .cli.entry import main
+
+main()
