@@ -42,8 +42,7 @@ def test_ruff_check_src_has_no_findings():
 #: the lead completes them and removes each name from this set (the test fails while a listed
 #: name is already complete, so the set cannot go stale).
 PENDING = {
-    "omni_d_min", "plan_omni", "dir_d_min", "plan_dir", "run_campaign", "summarize_missions",
-    "all_experiments", "run_experiment",
+    "run_campaign", "summarize_missions", "all_experiments", "run_experiment",
 }
 
 
