@@ -590,13 +590,24 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, 
 
     if source is not None:
         loc = run(source)
-    else:
-        loc = localize_in_parts(run, SimulatedSource(plan, nodes, scenario, seed), OMNI_NODE_EXTRAS, threads=threads)
-    return _with_truth(loc, nodes, plan, scenario)
+        return MissionResult.of(loc, nodes, **_truth(loc, nodes, plan, scenario))
+
+    def run_with_truth(src: SimulatedSource) -> Localization:
+        # the truth-side diagnostics are per node: computed in each part, on its thread
+        loc = run(src)
+        loc.extra.update(_truth(loc, nodes[src.node_keys], plan, scenario))
+        return loc
+
+    loc = localize_in_parts(run_with_truth, SimulatedSource(plan, nodes, scenario, seed),
+                            OMNI_NODE_EXTRAS + _TRUTH_EXTRAS, threads=threads)
+    truth = {k: loc.extra.pop(k) for k in _TRUTH_EXTRAS}
+    return MissionResult.of(loc, nodes, **truth)
 
 
 #: The per-node entries of an OMNI Localization's ``extra``.
 OMNI_NODE_EXTRAS = ("p_hat", "rough_waypoints", "case", "alias_retry", "final_waypoints", "recovered")
+#: The truth-side entries a simulated OMNI mission adds (:func:`_truth`).
+_TRUTH_EXTRAS = ("rough_error", "same_diamond", "beta_min", "bound")
 
 
 def _perturbation(seed: int, source, p_hat_err: float):
@@ -609,7 +620,8 @@ def _perturbation(seed: int, source, p_hat_err: float):
     return lambda idx: p_hat_noise(int(seed), keys[idx], p_hat_err)
 
 
-def _with_truth(loc: Localization, nodes, plan: Plan, scenario: Scenario) -> MissionResult:
+def _truth(loc: Localization, nodes, plan: Plan, scenario: Scenario) -> dict:
+    """The truth-side diagnostics of :func:`simulate_omni` (``_TRUTH_EXTRAS``, per node of ``loc``)."""
     _, design, _, lattice = _setup(plan)
     p_hat, final_idx = loc.extra["p_hat"], loc.extra["final_waypoints"]
     n = len(nodes)
@@ -632,8 +644,7 @@ def _with_truth(loc: Localization, nodes, plan: Plan, scenario: Scenario) -> Mis
             beta[has] = b
             with np.errstate(divide="ignore", invalid="ignore"):
                 bound[has] = ground_error_instrumental(dmin, scenario.drone.h, scenario.radio.eps_s) / np.sin(b / 2)
-    return MissionResult.of(loc, nodes, rough_error=np.hypot(*(p_hat - nodes).T), same_diamond=same,
-                            beta_min=beta, bound=bound)
+    return {"rough_error": np.hypot(*(p_hat - nodes).T), "same_diamond": same, "beta_min": beta, "bound": bound}
 
 
 def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, p_hat_err: float = 0.0,
@@ -644,7 +655,7 @@ def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, s
     src = SimulatedSource(plan, nodes, scenario, seed)
     loc = localize_omni_reference(plan, src, _perturbation(seed, src, p_hat_err), alias_retry, final_below_d_min,
                                   recover)
-    return _with_truth(loc, nodes, plan, scenario)
+    return MissionResult.of(loc, nodes, **_truth(loc, nodes, plan, scenario))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -297,7 +297,7 @@ def _solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
     return x + cx, y + cy, math.sqrt(c / k), status, it
 
 
-@_lazy_njit()
+@_lazy_njit(nogil=True)   # GIL-free: the strips of a mission run it on several threads
 def _solve_serial(a, d, offsets, hint, max_iter, tol, pos, resid, status, iters):
     has_hint = hint.shape[0] > 0
     for j in range(offsets.shape[0] - 1):
@@ -380,7 +380,11 @@ def trilaterate_csr(anchors, ranges, offsets, x0=None, max_iter: int = 500,
     if n:
         _compiled()
         args = (a, d, off, hint, int(max_iter), float(tol), pos, resid, status, iters)
-        if n >= PARALLEL_MIN_NODES:
+        from .ranging import serial_kernels
+
+        # a strip of a mission on its own thread (serial_kernels_here) runs the serial kernel:
+        # the parallel one would queue the strips behind _PARALLEL_LOCK
+        if n >= PARALLEL_MIN_NODES and not serial_kernels():
             with _PARALLEL_LOCK:
                 _solve_parallel(*args)
         else:
