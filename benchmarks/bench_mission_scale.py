@@ -9,8 +9,9 @@ mission runs in a fresh process (after a small warm-up mission, so numba's compi
 timed) that reports its wall time and its own peak resident memory. With ``--baseline-src`` the
 same missions are run with another checkout of the library (e.g. main:
 ``git archive main src | tar -x -C /tmp/skyloc-main``, then ``--baseline-src /tmp/skyloc-main/src``),
-measured in the same run, and the table prints the ratio baseline / this tree and whether both
-give the same results (a fingerprint of estimates, reasons, waypoints used and measurements).
+measured in the same run, and the table prints the ratio baseline / this tree, the nodes each
+leaves not localized, and whether both give the same results (a fingerprint of estimates,
+reasons, waypoints used and measurements; a protocol change such as OMNI's recovery makes it differ).
 The targets: 10^6 nodes in <= 8 s (OMNI), <= 5 s (DIR), <= 4 GiB. ``--threads-check N`` also
 runs N nodes with 1 and with 2 threads and checks the results are bit-identical (and prints
 numba's threading layer). The machine is shared: repeat (``--repeat``, the best is kept) and read
@@ -56,13 +57,15 @@ h = hashlib.sha256()
 for a in (r.estimates, r.reason, r.waypoints_used):
     h.update(np.ascontiguousarray(a).tobytes())
 h.update(str(r.measurements).encode())
+import numba
 try:
-    import numba
     layer = str(numba.threading_layer())
-except Exception as e:  # no parallel kernel ran yet
-    layer = type(e).__name__
+except ValueError:  # no parallel kernel ran in this process (the strips run the serial ones)
+    layer = "none ran"
+layer += f" (configured {numba.config.THREADING_LAYER!r})"
 print(json.dumps({"time": t, "rss_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20,
                   "fingerprint": h.hexdigest()[:16], "localized": float(r.localized.mean()),
+                  "lost": int((~r.localized).sum()),
                   "worst": float(r.worst_error), "waypoints": int(plan.n_waypoints), "layer": layer}))
 """
 
@@ -108,17 +111,17 @@ def main(argv: list[str] | None = None) -> int:
     met = True
     for alg in a.algorithms.split(","):
         print(f"\n{alg.upper()}  (eps_L = 0.3 m, I_w = 10 m, density 0.025 / m^2)")
-        head = f"{'n':>8} {'side m':>7} {'time s':>8} {'peak GiB':>8} {'localized':>9}"
+        head = f"{'n':>8} {'side m':>7} {'time s':>8} {'peak GiB':>8} {'lost':>5}"
         if a.baseline_src:
-            head += f" {'base s':>8} {'base GiB':>8} {'ratio':>6} {'same':>5}"
+            head += f" {'base s':>8} {'base GiB':>8} {'lost':>5} {'ratio':>6} {'same':>5}"
         print(head, flush=True)
         for n in sizes:
             t0 = time.perf_counter()
             r = best_of(alg, n, None, a.repeat)
-            line = f"{n:>8d} {side_of(n):>7.0f} {r['time']:>8.2f} {r['rss_gib']:>8.2f} {100 * r['localized']:>8.2f}%"
+            line = f"{n:>8d} {side_of(n):>7.0f} {r['time']:>8.2f} {r['rss_gib']:>8.2f} {r['lost']:>5d}"
             if a.baseline_src:
                 b = best_of(alg, n, a.baseline_src, a.repeat)
-                line += (f" {b['time']:>8.2f} {b['rss_gib']:>8.2f} {b['time'] / r['time']:>5.2f}x"
+                line += (f" {b['time']:>8.2f} {b['rss_gib']:>8.2f} {b['lost']:>5d} {b['time'] / r['time']:>5.2f}x"
                          f" {str(b['fingerprint'] == r['fingerprint']):>5}")
             if n >= 1_000_000:
                 ok = r["time"] <= TARGETS[alg] and r["rss_gib"] <= 4.0
@@ -131,7 +134,8 @@ def main(argv: list[str] | None = None) -> int:
             same = one["fingerprint"] == two["fingerprint"]
             met &= same
             print(f"threads: {a.threads_check} nodes, 1 thread {one['time']:.2f} s, 2 threads {two['time']:.2f} s,"
-                  f" identical results: {same}; numba threading layer: {two['layer']}", flush=True)
+                  f" identical results: {same}; numba threading layer with 1 thread: {one['layer']},"
+                  f" with 2: {two['layer']}", flush=True)
     return 0 if met else 1
 
 
