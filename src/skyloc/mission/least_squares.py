@@ -49,7 +49,7 @@ from .result import Localization, MissionResult
 from .source import RangeSource, SimulatedSource
 
 __all__ = ["localize_least_squares", "simulate_least_squares", "simulate_least_squares_reference",
-           "trilaterate_ragged", "pairs_by_node", "PairBlock", "LS_NODE_EXTRAS"]
+           "trilaterate_ragged", "pairs_by_node", "PairBlock"]
 
 #: Trilateration status -> Reason, as a lookup array indexed by the status code.
 _REASON_OF_STATUS = np.empty(4, np.int64)
@@ -58,9 +58,6 @@ _REASON_OF_STATUS[[OK, COLLINEAR, NOT_CONVERGED, TOO_FEW]] = [Reason.LOCALIZED, 
 
 #: Candidate pairs are a superset of those in range by this margin (m); ``measure`` decides.
 _PAD = 1e-9
-
-#: Per-node entries of the Localization's ``extra``.
-LS_NODE_EXTRAS = ("ranges_used",)
 
 
 def _outcome(status: np.ndarray, heard: np.ndarray) -> np.ndarray:
