@@ -2,7 +2,7 @@
 
     python benchmarks/bench_generic_mission.py [--nodes 100000] [--side 2000] [--iw 2] [--repeat 3]
                                                [--threads 0] [--chunk-pairs 1000000] [--profile 12]
-                                               [--check-nodes 2000] [--time-reference]
+                                               [--check-nodes 2000] [--time-reference] [--stages]
 
 Deploys ``--nodes`` sensors uniformly on a ``--side`` x ``--side`` area (r = 150 m, h = 15 m,
 eps_s = 0.10 m), plans DIR (eps_L = 0.3 m, I_w = ``--iw``) and SCAN (default spacing
@@ -16,7 +16,10 @@ measure the work. Before timing, the streaming mission is checked bit for bit ag
 collecting reference on ``--check-nodes`` nodes (exit 1 if they differ). ``--profile K``
 prints the top K entries (by own time) of a cProfile of one more SCAN run. ``--time-reference``
 also times the collecting reference (the implementation before the streaming one) once on all
-nodes, last (it holds every range at once: several GiB at 10^5 nodes). Reports the peak RSS.
+nodes, last (it holds every range at once: several GiB at 10^5 nodes). ``--stages`` times the
+stages of one streaming run (process CPU: pairs, measurement, usable ranges, trilateration) by
+driving its building blocks the way :func:`simulate_least_squares` does, and checks that this
+replay gives the same estimates. Reports the peak RSS.
 """
 
 from __future__ import annotations
@@ -48,6 +51,46 @@ def _load() -> str:
     return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
+def _stages(plan, nodes, sc, seed, chunk_pairs, dir_cpu) -> None:
+    """Process CPU of each stage of one streaming run (the loop of ``_localize_streaming``)."""
+    from skyloc.mission import least_squares as ls
+    from skyloc.mission.flight import reach
+    from skyloc.mission.source import SimulatedSource
+    from skyloc.model.trilateration import trilaterate_csr
+
+    clock = time.process_time
+    spent = dict.fromkeys(("pairs_by_node", "measure_keyed_at", "usable ranges", "trilaterate_csr"), 0.0)
+    src = SimulatedSource(plan, nodes, sc, seed)
+    pos = np.full((len(nodes), 2), np.nan)
+    blocks = ls.pairs_by_node(plan.waypoints, nodes, reach(sc) + ls._PAD, chunk_pairs)
+    t0 = clock()
+    while True:
+        t = clock()
+        blk = next(blocks, None)
+        spent["pairs_by_node"] += clock() - t
+        if blk is None:
+            break
+        t = clock()
+        m = src.measure(blk.wp_idx, blk.node_idx)
+        spent["measure_keyed_at"] += clock() - t
+        t = clock()
+        dist = np.empty(len(blk.wp_idx))
+        h, u = np.empty(len(blk.who), np.int64), np.empty(len(blk.who), np.int64)
+        ls._launch(ls._usable_serial, ls._usable_parallel, len(blk.who), blk.offsets, m.in_range, m.below,
+                   m.ground, -np.inf, dist, h, u)
+        spent["usable ranges"] += clock() - t
+        t = clock()
+        pos[blk.who] = trilaterate_csr(blk.anchors, dist, blk.offsets).position
+        spent["trilaterate_csr"] += clock() - t
+    total = clock() - t0
+    same = np.array_equal(pos, ls.simulate_least_squares(plan, nodes, sc, seed, chunk_pairs=chunk_pairs).estimates,
+                          equal_nan=True)
+    print(f"stages of one SCAN run (process cpu; DIR's whole mission {dir_cpu:.2f} s cpu), replay == mission: {same}")
+    for k, v in spent.items():
+        print(f"  {k:18s} {v:6.2f} s  {100 * v / total:4.0f} %  {v / dir_cpu:4.2f} x DIR")
+    print(f"  {'total':18s} {total:6.2f} s        {total / dir_cpu:4.2f} x DIR")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--nodes", type=int, default=100_000)
@@ -60,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--profile", type=int, default=12)
     ap.add_argument("--check-nodes", type=int, default=2000)
     ap.add_argument("--time-reference", action="store_true")
+    ap.add_argument("--stages", action="store_true")
     a = ap.parse_args(argv)
 
     import numba
@@ -115,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
         pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(a.profile)
         print("profile of one SCAN run (own time):")
         print("\n".join(line for line in buf.getvalue().splitlines() if line.strip())[:6000])
+    if a.stages:
+        _stages(splan, nodes, sc, a.seed, a.chunk_pairs, float(d[:, 1].min()))
     if a.time_reference:
         wr, cr, _ = _time(lambda: simulate_least_squares_reference(splan, nodes, sc, a.seed))
         print(f"collecting reference on all nodes: {wr:.2f} s wall, {cr:.2f} s cpu -> streaming is "
