@@ -185,11 +185,18 @@ class _WaypointGrid:
         self.cell_pieces = np.argsort(pcell, kind="stable").astype(np.int64)    # increasing within a cell
         self.cell_start = np.searchsorted(pcell[self.cell_pieces], np.arange(self.nx * self.ny + 1)).astype(np.int64)
         self.xy = w
+        # each piece's bounding box: pieces wholly inside or outside a node's disc skip the point tests
+        self.box = np.zeros((len(pcell), 4))
+        if len(w):
+            lo = self.first[:-1]
+            for col, (fn, axis) in enumerate(((np.minimum, 0), (np.maximum, 0), (np.minimum, 1), (np.maximum, 1))):
+                self.box[:, col] = fn.reduceat(w[:, axis], lo)
 
     def args(self) -> tuple:
-        """The grid as the kernels read it: (xy, first, cell_pieces, cell_start, x0, y0, 1 / cell, margin, nx, ny)."""
+        """The grid as the kernels read it: (xy, first, cell_pieces, cell_start, x0, y0, 1 / cell, margin,
+        nx, ny, box)."""
         return (self.xy, self.first, self.cell_pieces, self.cell_start, float(self.lo[0]), float(self.lo[1]),
-                1.0 / self.cell, self.margin, int(self.nx), int(self.ny))
+                1.0 / self.cell, self.margin, int(self.nx), int(self.ny), self.box)
 
     def node_order(self, nodes: np.ndarray) -> np.ndarray:
         """The nodes column of cells by column, by y within a column: consecutive nodes share candidates."""
@@ -305,6 +312,27 @@ def _node_cells(G, px, py, radius):
 
 
 @_KERNELS.register(inline="always")
+def _piece_side(box, pc, px, py, r2):
+    """1 if every waypoint of piece pc passes the test dx^2 + dy^2 <= r2, -1 if none does, 0 if
+    the points must be tested: from the farthest and nearest points of its bounding box. Exact
+    in floating point (subtraction, squares and sums are monotonic), so the three cases give
+    the very pairs of the point-by-point test."""
+    x0 = box[pc, 0]
+    x1 = box[pc, 1]
+    y0 = box[pc, 2]
+    y1 = box[pc, 3]
+    fx = max(abs(px - x0), abs(px - x1))
+    fy = max(abs(py - y0), abs(py - y1))
+    if fx * fx + fy * fy <= r2:
+        return 1
+    nx = max(x0 - px, px - x1, 0.0)
+    ny = max(y0 - py, py - y1, 0.0)
+    if nx * nx + ny * ny > r2:
+        return -1
+    return 0
+
+
+@_KERNELS.register(inline="always")
 def _count_node(G, px, py, radius):
     """Number of waypoints within ``radius`` of (px, py): the candidates of the touched cells.
     ``G`` is :meth:`_WaypointGrid.args`."""
@@ -315,11 +343,15 @@ def _count_node(G, px, py, radius):
     for cx in range(ax, bx + 1):
         for s in range(cell_start[cx * ny + ay], cell_start[cx * ny + by + 1]):
             pc = cell_pieces[s]
-            for q in range(first[pc], first[pc + 1]):
-                dx = px - xy[q, 0]
-                dy = py - xy[q, 1]
-                if dx * dx + dy * dy <= r2:
-                    c += 1
+            side = _piece_side(G[10], pc, px, py, r2)
+            if side > 0:
+                c += first[pc + 1] - first[pc]
+            elif side == 0:
+                for q in range(first[pc], first[pc + 1]):
+                    dx = px - xy[q, 0]
+                    dy = py - xy[q, 1]
+                    if dx * dx + dy * dy <= r2:
+                        c += 1
     return c
 
 
@@ -357,15 +389,20 @@ def _fill_group(t0, t1, G, P, who, radius, offsets, wp_idx, node_idx, anchors):
         k = offsets[t]
         for i in range(n_p):
             pc = pieces[i]
+            side = _piece_side(G[10], pc, px, py, r2)
+            if side < 0:
+                continue
             for q in range(first[pc], first[pc + 1]):
-                dx = px - xy[q, 0]
-                dy = py - xy[q, 1]
-                if dx * dx + dy * dy <= r2:
-                    wp_idx[k] = q
-                    node_idx[k] = j
-                    anchors[k, 0] = xy[q, 0]
-                    anchors[k, 1] = xy[q, 1]
-                    k += 1
+                if side == 0:
+                    dx = px - xy[q, 0]
+                    dy = py - xy[q, 1]
+                    if not dx * dx + dy * dy <= r2:
+                        continue
+                wp_idx[k] = q
+                node_idx[k] = j
+                anchors[k, 0] = xy[q, 0]
+                anchors[k, 1] = xy[q, 1]
+                k += 1
 
 
 @_KERNELS.register(nogil=True)
