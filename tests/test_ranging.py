@@ -72,3 +72,15 @@ def test_gaussian_option():
     p = np.column_stack([np.full(20000, 50.0), np.zeros(20000)])
     m = measure(np.zeros(2), p, Drone(h=0), Radio(eps_s=0.3, error="gaussian"), rng)
     assert np.std(m.slant - 50) == pytest.approx(0.1, rel=0.05)
+
+
+def test_measure_keyed_at_refuses_indices_out_of_bounds():
+    """The bounds are checked before the kernel runs (not per pair inside it), for every index."""
+    from skyloc.model.ranging import measure_keyed_at
+
+    W, P = np.zeros((4, 2)), np.ones((3, 2))
+    ok = measure_keyed_at(W, P, [0, 3], [2, 0], Drone(15), Radio(150, 0.1), key=1)
+    assert ok.slant.shape == (2,)
+    for wi, ni in (([0, 4], [0, 0]), ([-1, 0], [0, 0]), ([0, 0], [3, 0]), ([0, 0], [0, -2])):
+        with pytest.raises(IndexError, match="1 waypoint or node indices are out of bounds"):
+            measure_keyed_at(W, P, wi, ni, Drone(15), Radio(150, 0.1), key=1)

@@ -400,11 +400,9 @@ def _pair(wx, wy, px, py, base, gd, gh, h, eps, r):
 
 @_KERNELS.register(inline="always")
 def _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true, want_true):
-    """Pair t; returns 1 (and writes nothing) if its waypoint or node index is out of bounds."""
+    """Pair t (its indices are in bounds: :func:`_run_kernel` checked them)."""
     w = wi[t]
     j = ni[t]
-    if w < 0 or w >= W.shape[0] or j < 0 or j >= P.shape[0]:
-        return 1
     wx = W[w, 0]
     wy = W[w, 1]
     px = P[j, 0]
@@ -419,27 +417,20 @@ def _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground,
     inr[t] = ok
     if want_true:
         true[t] = math.hypot(px - wx, py - wy)
-    return 0
 
 
 @_KERNELS.register(nogil=True)
 def _measure_serial(W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true,
                     want_true):
-    bad = 0
     for t in range(wi.shape[0]):
-        bad += _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true,
-                    want_true)
-    return bad
+        _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true, want_true)
 
 
 @_KERNELS.register(parallel=True)
 def _measure_parallel(W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true,
                       want_true):
-    bad = 0
     for t in _prange(wi.shape[0]):
-        bad += _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true,
-                    want_true)
-    return bad
+        _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true, want_true)
 
 
 def key_hash(key: int) -> np.uint64:
@@ -454,16 +445,19 @@ def _run_kernel(W, P, wi, ni, wkeys, nkeys, drone: Drone, radio: Radio, key: int
     slant, ground, true = np.empty(m), np.empty(m), np.empty(m if true_ground else 0)
     below, inr = np.empty(m, np.bool_), np.empty(m, np.bool_)
     if m:
+        # the bounds are checked here, not per pair in the kernel: an early return inside the
+        # inlined pair function made the loop ~5x slower (benchmarks/bench_mission_scale.py)
+        if wi.min() < 0 or wi.max() >= W.shape[0] or ni.min() < 0 or ni.max() >= P.shape[0]:
+            bad = int(np.count_nonzero((wi < 0) | (wi >= W.shape[0]) | (ni < 0) | (ni >= P.shape[0])))
+            raise IndexError(f"measure_keyed_at: {bad} waypoint or node indices are out of bounds")
         _KERNELS.ensure()
         args = (W, P, wi, ni, wkeys, nkeys, key_hash(key), float(drone.gamma_d), float(drone.gamma_h),
                 float(drone.h), float(radio.eps_s), float(radio.r), slant, ground, below, inr, true, bool(true_ground))
         if m >= PARALLEL_MIN_PAIRS and not serial_kernels():
             with _parallel_lock():
-                bad = _measure_parallel(*args)
+                _measure_parallel(*args)
         else:
-            bad = _measure_serial(*args)
-        if bad:
-            raise IndexError(f"measure_keyed_at: {bad} waypoint or node indices are out of bounds")
+            _measure_serial(*args)
     return slant, ground, below, true, inr
 
 
