@@ -26,7 +26,9 @@ stays bounded whatever the size of the log; :func:`read_range_log` reads a whole
 
 from __future__ import annotations
 
+import io
 import os
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -123,16 +125,19 @@ class RangeLogReader:
     Parameters
     ----------
     path : the CSV log.
-    chunk_rows : rows parsed per pandas chunk (bounds memory).
+    chunk_rows : about this many rows are parsed at a time (bounds memory).
     frame : :class:`skyloc.field.geodesy.LocalFrame` of a WGS84 log (``--origin``): lat, lon become
         local x, y; ``alt`` is metres above mean sea level when the frame knows the ground's AMSL
         altitude at the origin (``--origin LAT,LON,ALT``), else metres above the ground (like z).
+    engine : ``"auto"`` (pyarrow for blocks without a bad row, pandas for the others; see
+        :meth:`chunks`) or ``"pandas"`` (the reference reader alone).
 
     Attributes (valid once :meth:`chunks` is exhausted)
     ----------
     bad_rows : list of :class:`BadRow` (the first :data:`MAX_LISTED`), ``n_bad`` all of them.
     node_names : node id strings, indexed by the integer ``node`` of the records.
-    rows : data rows read (blank lines excluded), ``n_good`` usable ones.
+    rows : data rows read (blank lines excluded), ``n_good`` usable ones, ``n_fast_rows`` of them
+        read by pyarrow.
 
     Raises
     ------
@@ -146,6 +151,7 @@ class RangeLogReader:
     path: Path
     chunk_rows: int = 1_000_000
     frame: object = None
+    engine: str = "auto"
     columns: list[str] = field(init=False)
     kind: str = field(init=False)
     bad_rows: list[BadRow] = field(init=False, default_factory=list)
@@ -153,8 +159,11 @@ class RangeLogReader:
     node_names: list[str] = field(init=False, default_factory=list)
     rows: int = field(init=False, default=0)
     n_good: int = field(init=False, default=0)
+    n_fast_rows: int = field(init=False, default=0)
 
     def __post_init__(self) -> None:
+        if self.engine not in ("auto", "pandas"):
+            raise ParameterError(f"RangeLogReader: engine {self.engine!r} is not 'auto' or 'pandas'.")
         self.path = Path(self.path)
         self.columns, self.kind = _header(self.path)
         self._ids: dict[str, int] = {}
@@ -172,33 +181,91 @@ class RangeLogReader:
                 self.bad_rows.append(BadRow(int(ln), str(why)))
 
     def chunks(self) -> Iterator[np.ndarray]:
-        """Yield arrays of :data:`RECORD_DTYPE` (the usable rows of each chunk, in file order)."""
+        """Yield arrays of :data:`RECORD_DTYPE` (the usable rows of each chunk, in file order).
+
+        The file is cut into blocks of whole lines (about ``chunk_rows`` rows each). A block is
+        parsed by pyarrow's multithreaded CSV reader (:meth:`_arrow_block`) and accepted only if
+        every one of its rows passes every check; any block with something to report (a bad
+        row, a blank line, a quoted line end, an ISO time, ...) is parsed again by the pandas
+        reader (:meth:`_pandas_block`, the reference), which lists each bad row with its reason.
+        ``engine="pandas"`` uses the reference for every block.
+        """
         if self.kind != "local" and self.frame is None:
             raise InputFileError(
                 f"{self.path} is a WGS84 log (lat,lon,alt): give --origin LAT,LON[,ALT_AMSL] of the local frame "
                 "(and --heading), or convert it to local metres (time,node,x,y,z,range).")
-        names = self.columns + [f"_extra{i}" for i in range(_EXTRA)]
-        reader = pd.read_csv(
-            self.path, header=None, skiprows=1, names=names, dtype={"node": str},
-            chunksize=self.chunk_rows, skip_blank_lines=False, keep_default_na=False,
-            na_values=[""], encoding="utf-8", encoding_errors="replace", low_memory=False)
+        arrow = _arrow_options(self.columns) if self.engine != "pandas" else None
         # a file whose last line has no line end was cut short (a copy or a logger interrupted): its
         # last row may be a prefix of the real one, so it is a bad row, not data
-        truncated = self.path.stat().st_size > 0 and _last_byte(self.path) not in (b"\n", b"\r")
-        start = 0
+        truncated = _last_byte(self.path) not in (b"\n", b"\r")
+        for block, first_line, n_lines, last in _line_blocks(self.path, max(1, self.chunk_rows) * _BYTES_PER_ROW):
+            rec = None
+            if arrow is not None and not (last and truncated):
+                rec = self._arrow_block(block, first_line, n_lines, arrow)
+            if rec is None:
+                rec = self._pandas_block(block, first_line, truncated and last)
+            else:
+                self.n_fast_rows += len(rec)
+            yield rec
+
+    def _pandas_block(self, block: bytes, first_line: int, truncated: bool) -> np.ndarray:
+        """The reference reader of one block of lines: pandas' C parser, every check of :meth:`_chunk`."""
+        names = self.columns + [f"_extra{i}" for i in range(_EXTRA)]
         try:
-            prev = None
-            for df in reader:  # one chunk of look-ahead: the last chunk holds the last line
-                if prev is not None:
-                    yield self._chunk(prev, 2 + start + np.arange(len(prev), dtype=np.int64))
-                    start += len(prev)
-                prev = df
-            if prev is not None:
-                yield self._chunk(prev, 2 + start + np.arange(len(prev), dtype=np.int64), truncated)
+            df = pd.read_csv(
+                io.BytesIO(block), header=None, names=names, dtype={"node": str}, skip_blank_lines=False,
+                keep_default_na=False, na_values=[""], encoding="utf-8", encoding_errors="replace",
+                low_memory=False)
+        except pd.errors.EmptyDataError:
+            return np.empty(0, RECORD_DTYPE)
         except pd.errors.ParserError as exc:
+            # pandas counts the lines of the block: name the line of the file
+            msg = re.sub(r"line (\d+)", lambda m: f"line {int(m.group(1)) + first_line - 1}", str(exc))
             raise InputFileError(
-                f"{self.path}: {exc}; every line needs the {len(self.columns)} fields of the header "
+                f"{self.path}: {msg}; every line needs the {len(self.columns)} fields of the header "
                 f"{','.join(self.columns)}.".replace("Error tokenizing data. C error: ", "")) from None
+        return self._chunk(df, first_line + np.arange(len(df), dtype=np.int64), truncated)
+
+    def _arrow_block(self, block: bytes, first_line: int, n_lines: int, arrow) -> np.ndarray | None:
+        """One block by pyarrow, or None unless every line is a row that passes every check.
+
+        The acceptance test is the conjunction of the reference's checks (:meth:`_chunk`), so an
+        accepted block is one where the reference reports no bad row; pyarrow refuses (raises
+        on) non-numbers, wrong field counts and bytes that are not UTF-8, and skips blank lines
+        (caught by the row count), all of which go to the reference.
+        """
+        pa, pacsv, read_opts, parse_opts, convert_opts = arrow
+        try:
+            tab = pacsv.read_csv(pa.py_buffer(block), read_options=read_opts, parse_options=parse_opts,
+                                 convert_options=convert_opts)
+        except pa.ArrowInvalid:
+            return None
+        if tab.num_rows != n_lines:
+            return None
+        if any(tab.column(c).null_count for c in self.columns if c not in OPTIONAL_COLUMNS):
+            return None  # a missing value
+        node = tab.column("node").combine_chunks()
+        if len(node) and pa.compute.any(pa.compute.match_substring(node, "\ufffd")).as_py():
+            return None  # U+FFFD: the reference reports it as bytes that are not UTF-8
+        values = {c: tab.column(c).to_numpy() for c in self.columns if c != "node"}
+        present = {c: ~tab.column(c).is_null().to_numpy(zero_copy_only=False) for c in values
+                   if c in OPTIONAL_COLUMNS}
+        ok = _usable(values, present, self.kind, self.frame)
+        if ok is None:
+            return None
+        n = tab.num_rows
+        rec = np.empty(n, RECORD_DTYPE)
+        rec["line"] = first_line + np.arange(n, dtype=np.int64)
+        enc = node.dictionary_encode()
+        rec["node"] = self._map_ids(enc.indices.to_numpy(), enc.dictionary.to_pylist())
+        for c in ("time", "x", "y", "z", "range"):
+            rec[c] = ok[c] + 0.0  # -0.0 becomes 0.0: equal values, equal bits (duplicates hash the bits)
+        o = values.get("orientation")
+        rec["orientation"] = np.nan_to_num(o, nan=-1).astype(np.int8) if o is not None else -1
+        rec["quality"] = values["quality"] + 0.0 if "quality" in values else np.nan
+        self.rows += n
+        self.n_good += n
+        return rec
 
     # -- one chunk -------------------------------------------------------------------------
     def _chunk(self, df: pd.DataFrame, line: np.ndarray, truncated: bool = False) -> np.ndarray:
@@ -271,10 +338,10 @@ class RangeLogReader:
             values["x"], values["y"] = np.zeros(n), np.zeros(n)
             values["x"][good], values["y"][good] = xy[:, 0], xy[:, 1]
         for c in ("time", "x", "y", "z", "range"):
-            rec[c] = values[c][good]
+            rec[c] = values[c][good] + 0.0  # -0.0 becomes 0.0: equal values, equal bits (see _row_hash)
         rec["orientation"] = (np.nan_to_num(values["orientation"][good], nan=-1).astype(np.int8)
                               if "orientation" in values else -1)
-        rec["quality"] = values["quality"][good] if "quality" in values else np.nan
+        rec["quality"] = values["quality"][good] + 0.0 if "quality" in values else np.nan
         return rec
 
     @staticmethod
@@ -299,6 +366,10 @@ class RangeLogReader:
 
     def _node_ids(self, s: pd.Series) -> np.ndarray:
         codes, uniques = pd.factorize(s.to_numpy(dtype=object))
+        return self._map_ids(codes, uniques)
+
+    def _map_ids(self, codes: np.ndarray, uniques) -> np.ndarray:
+        """Integer ids of the names ``uniques[codes]`` (stripped), new names numbered in order of appearance."""
         ids = self._ids
         table = np.empty(len(uniques), np.int32)
         for j, name in enumerate(uniques):
@@ -309,6 +380,94 @@ class RangeLogReader:
                 self.node_names.append(name)
             table[j] = k
         return table[codes] if len(codes) else np.empty(0, np.int32)
+
+
+def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
+    """The block's time, x, y, z, range if *every* row passes every value check of the reference, else None.
+
+    The checks are those of :meth:`RangeLogReader._chunk` (finite values; latitude, longitude in
+    range; range and altitude not negative; range not shorter than the altitude; orientation a
+    register 0..5 of Tab. 7.1), here only as one yes/no per block.
+    """
+    for c, v in values.items():
+        fin = np.isfinite(v)
+        if c in present:
+            fin |= ~present[c]  # an empty optional field: no orientation, no quality
+        if not fin.all():
+            return None
+    if kind == "wgs84":
+        if (np.abs(values["lat"]) > 90).any() or (np.abs(values["lon"]) > 180).any():
+            return None
+        alt0 = getattr(frame, "origin_alt_amsl", None)
+        z = values["alt"] - (alt0 if alt0 is not None else 0.0)
+    else:
+        z = values["z"]
+    s = values["range"]
+    if (s < 0).any() or (z < 0).any() or (s < z).any():
+        return None
+    if "orientation" in values:
+        o = values["orientation"]
+        good = ~present["orientation"] | ((o == np.round(o)) & (o >= 0) & (o < N_ORIENTATIONS))
+        if not good.all():
+            return None
+    out = {"time": values["time"], "z": z, "range": s}
+    if kind == "wgs84":
+        xy = frame.from_wgs84(values["lat"], values["lon"]) if len(s) else np.zeros((0, 2))
+        out["x"], out["y"] = xy[:, 0], xy[:, 1]
+    else:
+        out["x"], out["y"] = values["x"], values["y"]
+    return out
+
+
+#: Bytes per row assumed when cutting the file into blocks of about ``chunk_rows`` rows.
+_BYTES_PER_ROW = 48
+
+
+def _line_blocks(path: Path, size: int) -> Iterator[tuple[bytes, int, int, bool]]:
+    """Cut the data lines of ``path`` (all but the header) into blocks of whole lines of about ``size`` bytes.
+
+    Yields ``(block, first line number, lines in it, is the last block)``. Lines end with LF (or
+    CR LF); the last line may have no line end.
+    """
+    eol = b"\n"
+    with path.open("rb") as fh:
+        fh.readline()  # the header (checked by _header)
+        line = 2
+        pending = b""
+        while True:
+            data = fh.read(size)
+            buf = pending + data
+            if not data:  # end of file: the rest is the last block
+                if buf:
+                    yield buf, line, buf.count(eol) + (not buf.endswith(eol)), True
+                return
+            cut = buf.rfind(eol) + 1
+            if cut == 0:  # one line longer than the block: read on
+                pending = buf
+                continue
+            block, pending = buf[:cut], buf[cut:]
+            if not pending and not fh.peek(1):
+                yield block, line, block.count(eol), True
+                return
+            n = block.count(eol)
+            yield block, line, n, False
+            line += n
+
+
+def _arrow_options(columns: list[str]):
+    """The pyarrow CSV reader set up for the log's columns, or None where pyarrow is not installed."""
+    try:
+        import pyarrow as pa
+        import pyarrow.compute  # noqa: F401  (pa.compute)
+        import pyarrow.csv as pacsv
+    except ImportError:  # pragma: no cover - pyarrow is a dependency; the reference reads alone
+        return None
+    types = {c: (pa.string() if c == "node" else pa.float64()) for c in columns}
+    return (pa, pacsv,
+            pacsv.ReadOptions(column_names=columns, use_threads=True, block_size=1 << 22),
+            pacsv.ParseOptions(newlines_in_values=False),
+            pacsv.ConvertOptions(column_types=types, null_values=[""], strings_can_be_null=True,
+                                 quoted_strings_can_be_null=True, check_utf8=True))
 
 
 def _last_byte(path: Path) -> bytes:
@@ -397,9 +556,10 @@ class RangeLog:
     rows: int
 
 
-def read_range_log(path: str | os.PathLike, chunk_rows: int = 1_000_000, frame=None) -> RangeLog:
+def read_range_log(path: str | os.PathLike, chunk_rows: int = 1_000_000, frame=None,
+                   engine: str = "auto") -> RangeLog:
     """Read a whole range log: usable records, node names and the bad rows (duplicates included)."""
-    reader = RangeLogReader(Path(path), chunk_rows, frame)
+    reader = RangeLogReader(Path(path), chunk_rows, frame, engine)
     parts = list(reader.chunks())
     rec = np.concatenate(parts) if parts else np.empty(0, RECORD_DTYPE)
     dup, first = find_duplicates(rec)
