@@ -1,13 +1,15 @@
 """Localizing a large range log: time and peak memory (issue 13: 1e7 rows in <= 60 s, bounded memory).
 
-    python benchmarks/bench_localize.py [rows] [ranges_per_node] [--keep]
+    python benchmarks/bench_localize.py [rows] [ranges_per_node] [--keep] [--repeat N] [--workers W]
 
 Writes a synthetic log (nodes on 2 km x 2 km, each ranged from ``ranges_per_node`` waypoints of
 vertical scans within 120 m, drone errors gamma_d = 0.5, gamma_h = 0.2, eps_s = 0.1, 1 % of the
 ranges lengthened by 1-20 m), then localizes it in a fresh process (``skyloc.localize.localize_log``)
-and prints its wall time, its peak resident memory, and as the reference measured in the same run
-the time and memory of just *reading* the log with pandas in one piece (``pandas.read_csv``).
-Every node's truth is checked against its certified bound.
+and prints its wall time, its peak resident memory (the process, and the largest of the worker
+processes that solve buckets in parallel), and as the reference measured in the same run the
+time and memory of just *reading* the log with pandas in one piece (``pandas.read_csv``), before
+and after each localization (the machine is shared: the ratio is the number to compare, with the
+load average printed beside it). Every node's truth is checked against its certified bound.
 """
 
 from __future__ import annotations
@@ -27,7 +29,9 @@ import json, resource, sys, time
 t = time.perf_counter()
 if sys.argv[1] == "localize":
     from skyloc.localize import LocalizeOptions, localize_log
-    res = localize_log(sys.argv[2], LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2), skip_bad_rows=False)
+    workers = None if sys.argv[4] == "auto" else int(sys.argv[4])
+    res = localize_log(sys.argv[2], LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2), skip_bad_rows=False,
+                       workers=workers)
     truth = json.load(open(sys.argv[3]))
     worst, loc, viol = 0.0, 0, 0
     for d in res.nodes:
@@ -46,6 +50,9 @@ else:
     out = {"rows": len(df)}
 out["seconds"] = time.perf_counter() - t
 out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+out["peak_rss_worker_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+out["cpu_s"] = sum(resource.getrusage(w).ru_utime + resource.getrusage(w).ru_stime
+                   for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
 print(json.dumps(out))
 """
 
@@ -89,14 +96,16 @@ def make_log(path: Path, truth_path: Path, rows: int, per_node: int, seed: int =
     return {"nodes": n, "rows": n * per_node, "nlos": nlos_total}  # rows: before the below-altitude ones
 
 
-def run(kind: str, log: Path, truth: Path) -> dict:
-    r = subprocess.run([sys.executable, "-c", CHILD, kind, str(log), str(truth)], capture_output=True, text=True)
+def run(kind: str, log: Path, truth: Path, workers: str = "auto") -> dict:
+    r = subprocess.run([sys.executable, "-c", CHILD, kind, str(log), str(truth), workers], capture_output=True,
+                       text=True)
     if r.returncode:
         raise SystemExit(r.stderr)
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False) -> None:
+def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False, repeat: int = 1,
+         workers: str = "auto") -> None:
     folder = Path(tempfile.gettempdir()) / "skyloc-bench-localize"
     folder.mkdir(exist_ok=True)
     log, truth = folder / f"log_{rows}_{per_node}.csv", folder / f"truth_{rows}_{per_node}.json"
@@ -105,19 +114,31 @@ def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False) -> Non
         info = make_log(log, truth, rows, per_node)
         print(f"wrote {log} ({info['rows']:,} rows, {info['nodes']:,} nodes, {info['nlos']:,} NLOS) "
               f"in {time.perf_counter() - t:.0f} s; {log.stat().st_size / 1e6:.0f} MB")
-    ref = run("read", log, truth)
-    loc = run("localize", log, truth)
-    print(f"pandas.read_csv (whole file) : {ref['seconds']:7.1f} s, peak RSS {ref['peak_rss_mb']:7.0f} MB")
-    print(f"skyloc localize_log          : {loc['seconds']:7.1f} s, peak RSS {loc['peak_rss_mb']:7.0f} MB")
-    print(f"  {loc['localized']:,}/{loc['nodes']:,} nodes localized, {loc['outliers']:,} outliers found, "
-          f"{loc['violations']} truths outside their bound, worst bound {loc['worst_bound_m']:.3f} m, "
-          f"{loc['rechecked']} bounds re-checked")
-    print(f"  time ratio localize/read: {loc['seconds'] / ref['seconds']:.1f}x; "
-          f"memory ratio: {loc['peak_rss_mb'] / ref['peak_rss_mb']:.2f}x; target <= 60 s")
+    for rep in range(repeat):
+        load0 = os.getloadavg()[0]
+        ref = run("read", log, truth)
+        loc = run("localize", log, truth, workers)
+        ref2 = run("read", log, truth)
+        read_s = (ref["seconds"] + ref2["seconds"]) / 2
+        print(f"run {rep + 1}/{repeat}, load average {load0:.1f} -> {os.getloadavg()[0]:.1f} (2 cores shared)")
+        print(f"  pandas.read_csv (whole file) : {ref['seconds']:7.1f} s before, {ref2['seconds']:.1f} s after, "
+              f"peak RSS {ref['peak_rss_mb']:7.0f} MB")
+        print(f"  skyloc localize_log          : {loc['seconds']:7.1f} s ({loc['cpu_s']:.1f} s CPU), peak RSS "
+              f"{loc['peak_rss_mb']:7.0f} MB + largest worker {loc['peak_rss_worker_mb']:.0f} MB (workers={workers})")
+        print(f"  {loc['localized']:,}/{loc['nodes']:,} nodes localized, {loc['outliers']:,} outliers found, "
+              f"{loc['violations']} truths outside their bound, worst bound {loc['worst_bound_m']:.3f} m, "
+              f"{loc['rechecked']} bounds re-checked")
+        print(f"  time ratio localize/read: {loc['seconds'] / read_s:.2f}x; "
+              f"memory ratio: {loc['peak_rss_mb'] / ref['peak_rss_mb']:.2f}x; target <= 60 s")
+        if loc["violations"]:
+            raise SystemExit("a truth lies outside its certified bound")
     if not keep:
         os.unlink(log)
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    main(int(args[0]) if args else 10_000_000, int(args[1]) if len(args) > 1 else 300, "--keep" in sys.argv)
+    argv = sys.argv[1:]
+    opt = {k: argv[i + 1] for i, k in enumerate(argv[:-1]) if k in ("--repeat", "--workers")}
+    args = [a for i, a in enumerate(argv) if not a.startswith("--") and (i == 0 or argv[i - 1] not in opt)]
+    main(int(args[0]) if args else 10_000_000, int(args[1]) if len(args) > 1 else 300, "--keep" in argv,
+         int(opt.get("--repeat", 1)), opt.get("--workers", "auto"))

@@ -626,7 +626,7 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
         return 0
     rng = np.random.default_rng(seed)
     pick = [loc[i] for i in rng.choice(len(loc), size=min(sample, len(loc)), replace=False)]
-    ids = {name: i for i, name in enumerate(node_names)}
+    ids = {node_names[int(i)]: int(i) for i in np.unique(rec["node"])}
     wanted = np.array([ids[d["node"]] for d in pick], np.int64)
     sub = rec[np.isin(rec["node"], wanted)]
     for d in pick:
@@ -698,22 +698,79 @@ class _Buckets:
                 with open(self.paths[i], "ab") as fh:
                     part.tofile(fh)
 
-    def __iter__(self):
+    def parts(self) -> list:
+        """Each bucket: its records (in memory) or the path of its spill file (read by the solver)."""
         if self.dir is None:
-            yield np.concatenate(self.mem) if self.mem else np.empty(0, RECORD_DTYPE)
-            return
-        for p in self.paths:
-            yield np.fromfile(p, RECORD_DTYPE) if os.path.exists(p) else np.empty(0, RECORD_DTYPE)
+            return [np.concatenate(self.mem) if self.mem else np.empty(0, RECORD_DTYPE)]
+        return list(self.paths)
 
     def close(self) -> None:
         if self.dir is not None:
             self.dir.cleanup()
 
 
+class _Strided:
+    """The names of bucket ``b`` of ``n`` (node ids b, b + n, b + 2n, ...) indexed by node id."""
+
+    def __init__(self, names: list[str], b: int, n: int):
+        self.names, self.b, self.n = names, b, n
+
+    def __getitem__(self, i: int) -> str:
+        return self.names[(int(i) - self.b) // self.n]
+
+
+def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]:
+    """Deduplicate and localize one bucket (in a worker process or inline).
+
+    ``task`` = (records or the bucket's spill file, bucket index, buckets, the bucket's node names
+    (ids b, b + n, ...), options, solve, check sample). Returns the duplicates' lines and the
+    lines they repeat, the nodes' results (None when not solved: bad rows stop the run unless
+    skipped, and a bucket with duplicates is not solved then) and how many bounds were re-checked.
+    """
+    part, b, n, names, opts, solve, skip_bad_rows, sample = task
+    if isinstance(part, str):
+        part = np.fromfile(part, RECORD_DTYPE) if os.path.exists(part) else np.empty(0, RECORD_DTYPE)
+    dup, first = find_duplicates(part)
+    dup_lines, first_lines = part["line"][dup], first[dup]
+    if not solve or (dup.any() and not skip_bad_rows):
+        return dup_lines, first_lines, None, 0
+    part = part[~dup]
+    names = _Strided(names, b, n) if n > 1 else names
+    res = localize_records(part, opts, names)
+    checked = check_bounds(part, res, opts, names, sample=sample) if sample else 0
+    return dup_lines, first_lines, res, checked
+
+
+def _warm_up() -> None:
+    """Load the numba kernels in a fresh worker (from numba's cache) while the parent reads the log."""
+    ang = np.radians(np.arange(0, 360, 60))
+    rec = np.zeros(6, RECORD_DTYPE)
+    rec["line"] = np.arange(2, 8)
+    rec["x"], rec["y"] = 50 + 30 * np.cos(ang), 40 + 30 * np.sin(ang)
+    rec["z"], rec["range"], rec["orientation"], rec["quality"] = 15.0, math.hypot(30.0, 15.0), -1, np.nan
+    try:
+        check_bounds(rec, localize_records(rec, LocalizeOptions(), ["A"]), LocalizeOptions(), ["A"], sample=1)
+    except Exception:  # noqa: BLE001 - only a warm-up: a real failure surfaces in the real task
+        pass
+
+
+def _pool(workers: int):
+    """A pool of ``workers`` processes forked now (before pyarrow starts its threads), or None.
+
+    Fork, not spawn: the workers need no import of the caller's main module (a script without a
+    ``__main__`` guard works) and start in milliseconds; they use numpy and numba only.
+    """
+    import multiprocessing as mp
+
+    if workers < 2 or "fork" not in mp.get_all_start_methods():
+        return None
+    return mp.get_context("fork").Pool(workers, initializer=_warm_up)
+
+
 def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, skip_bad_rows: bool = False,
                  chunk_rows: int = 500_000, bucket_rows: int = 1_000_000,
                  progress: Callable[[str], None] | None = None, check_sample: int = 100,
-                 frame=None) -> LocalizeResult:
+                 frame=None, workers: int | None = None) -> LocalizeResult:
     """Localize every node of a range log (streamed; memory bounded by ``chunk_rows`` and ``bucket_rows``).
 
     Per node: least-squares trilateration of the ground distances (Eq. 3.8) over every range not
@@ -738,6 +795,9 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
     frame : LocalFrame, optional
         The :class:`~skyloc.field.geodesy.LocalFrame` of a WGS84 log; the nodes then also get
         ``lat``/``lon``.
+    workers : int, optional
+        Processes solving buckets in parallel (default: the machine's cores, at most the number
+        of buckets; 1 solves in this process). A log of one bucket is always solved here.
 
     Returns
     -------
@@ -775,6 +835,8 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
     reader = RangeLogReader(path, chunk_rows, frame)
     est_rows = max(1, path.stat().st_size // 40)
     buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None)
+    n_workers = min(buckets.n, os.cpu_count() or 1) if workers is None else min(buckets.n, int(workers))
+    pool = _pool(n_workers) if buckets.n > 1 else None
     try:
         for rec in reader.chunks():
             buckets.add(rec)
@@ -783,25 +845,27 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
         results: list[dict] = []
         checked = 0
         per_bucket = max(1, math.ceil(check_sample / buckets.n)) if check_sample else 0
-        for part in buckets:
-            dup, first = find_duplicates(part)
-            if dup.any():
-                reader.add_bad(part["line"][dup], [f"duplicate of line {f}" for f in first[dup]])
-            part = part[~dup]
-            if reader.n_bad and not skip_bad_rows:
-                continue  # keep scanning for duplicates, solve nothing
-            res = localize_records(part, opts, reader.node_names)
-            if per_bucket:
-                checked += check_bounds(part, res, opts, reader.node_names, sample=per_bucket)
-            results += res
-            if progress:
-                progress(f"localized {len(results):,} nodes")
+        solve = skip_bad_rows or not reader.n_bad  # else keep scanning for duplicates, solve nothing
+        tasks = [(part, b, buckets.n, reader.node_names[b::buckets.n] if buckets.n > 1 else reader.node_names,
+                  opts, solve, skip_bad_rows, per_bucket) for b, part in enumerate(buckets.parts())]
+        done = pool.imap(_solve_bucket, tasks) if pool is not None else map(_solve_bucket, tasks)
+        for dup_lines, first_lines, res, n_checked in done:
+            if len(dup_lines):
+                reader.add_bad(dup_lines, [f"duplicate of line {f}" for f in first_lines])
+            if res is not None and not (reader.n_bad and not skip_bad_rows):
+                results += res
+                checked += n_checked
+                if progress:
+                    progress(f"localized {len(results):,} nodes")
         bad = sorted(reader.bad_rows, key=lambda b: b.line)
         if reader.n_bad and not skip_bad_rows:
             exc = bad_rows_error(path, bad, reader.n_bad)
             exc.bad_rows, exc.n_bad = bad, reader.n_bad
             raise exc
     finally:
+        if pool is not None:
+            pool.terminate()
+            pool.join()
         buckets.close()
     order = {name: i for i, name in enumerate(reader.node_names)}
     results.sort(key=lambda d: order[d["node"]])
