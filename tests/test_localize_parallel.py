@@ -1,0 +1,39 @@
+"""Buckets solved by worker processes give exactly the results of one process and of one bucket."""
+
+from pathlib import Path
+
+import pytest
+
+from skyloc.exceptions import InputFileError
+from skyloc.localize import LocalizeOptions, localize_log
+from skyloc.localize.simlog import EXAMPLE
+
+LOG = Path(__file__).resolve().parents[1] / "examples" / "range_log.csv"
+OPTS = LocalizeOptions(eps_s=EXAMPLE["eps_s"], gamma_d=EXAMPLE["gamma_d"], gamma_h=EXAMPLE["gamma_h"])
+
+
+def test_workers_and_buckets_do_not_change_any_result():
+    one = localize_log(LOG, OPTS)                                   # one bucket, in memory
+    serial = localize_log(LOG, OPTS, bucket_rows=60, workers=1)     # spilled buckets, this process
+    par = localize_log(LOG, OPTS, bucket_rows=60, workers=2)        # spilled buckets, two workers
+    assert one.nodes == serial.nodes == par.nodes
+    assert serial.checked == par.checked > 0 and par.rows == one.rows
+
+
+def test_bad_rows_and_duplicates_across_buckets_are_all_reported(tmp_path):
+    lines = LOG.read_text().splitlines()
+    body = lines[1:]
+    bad = body[:40] + [body[7]] + body[40:90] + [body[3].rsplit(",", 1)[0] + ",-4"] + body[90:] + [body[100]]
+    p = tmp_path / "log.csv"
+    p.write_text("\n".join([lines[0]] + bad) + "\n")
+    with pytest.raises(InputFileError, match="3 bad rows") as ei:
+        localize_log(p, OPTS, bucket_rows=60, workers=2)
+    assert [(b.line, b.reason.split(" of ")[0]) for b in ei.value.bad_rows] == [
+        (42, "duplicate"), (93, "range -4 m is negative"), (len(bad) + 1, "duplicate")]
+    skip2 = localize_log(p, OPTS, skip_bad_rows=True, bucket_rows=60, workers=2)
+    skip1 = localize_log(p, OPTS, skip_bad_rows=True)
+    assert skip2.nodes == skip1.nodes and skip2.n_bad == skip1.n_bad == 3
+    # the usable rows are the clean log's (the extra ones are refused): same positions and bounds
+    clean = localize_log(LOG, OPTS)
+    key = [(d["node"], d["x"], d["y"], d["bound_m"], d["ranges_used"]) for d in clean.nodes]
+    assert [(d["node"], d["x"], d["y"], d["bound_m"], d["ranges_used"]) for d in skip1.nodes] == key
