@@ -357,9 +357,139 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     trip, beta, tdmin, eq39, edmax = best_triples(np.where(loc[:, None], pos, 0.0), sel, keep_s & loc[:, None],
                                                    wx, wy, z, opts)
     secure = _secure(rec, sel, keep_s, loc, opts) if opts.secure else None
-    names = node_names
+    out = _Out(ids=ids, names=node_names, k=k, offsets=offsets, line=rec["line"], wx=wx, wy=wy, z=z,
+               reason=reason, why=why, is_out=is_out, loc=loc, pos=pos, bound=bound, n_used=n_used, rms=rms,
+               sel=sel, keep_s=keep_s, trip=trip, beta=beta, tdmin=tdmin, eq39=eq39, edmax=edmax,
+               secure=secure, opts=opts)
+    return node_dicts(out)
+
+
+@dataclass(frozen=True)
+class _Out:
+    """Per-node results of :func:`localize_records` (arrays over the batch's nodes) to turn into dicts."""
+
+    ids: np.ndarray
+    names: object
+    k: np.ndarray
+    offsets: np.ndarray
+    line: np.ndarray
+    wx: np.ndarray
+    wy: np.ndarray
+    z: np.ndarray
+    reason: np.ndarray
+    why: dict
+    is_out: np.ndarray
+    loc: np.ndarray
+    pos: np.ndarray
+    bound: np.ndarray
+    n_used: np.ndarray
+    rms: np.ndarray
+    sel: np.ndarray
+    keep_s: np.ndarray
+    trip: np.ndarray
+    beta: np.ndarray
+    tdmin: np.ndarray
+    eq39: np.ndarray
+    edmax: np.ndarray
+    secure: list | None
+    opts: LocalizeOptions
+
+
+def _flag_masks(o: _Out) -> list[tuple[str, np.ndarray]]:
+    """The flags of every node, in the order they are listed, as (name, mask over the nodes)."""
+    opts = o.opts
+    loc = o.loc
+    n_out = np.add.reduceat(o.is_out.astype(np.int64), o.offsets[:-1]) if len(o.is_out) else np.zeros(len(o.k), int)
+    no_trip = o.trip[:, 0] < 0
+    flags = [("too_few_ranges", o.reason == Reason.TOO_FEW), ("degenerate_geometry", o.reason == Reason.DEGENERATE),
+             ("inconsistent", o.reason == Reason.INCONSISTENT), ("outliers", n_out > 0),
+             ("degenerate_geometry", loc & no_trip)]
+    if opts.precision is not None:
+        with np.errstate(invalid="ignore"):
+            below = no_trip | (o.edmax > opts.precision * math.sin(math.pi / 6) * (1 + 1e-12))
+            flags += [("below_d_min", loc & below), ("above_precision", loc & (o.bound > opts.precision))]
+    if o.secure is not None:
+        flags.append(("secure_rejected", np.array([not d["accepted"] for d in o.secure], bool)))
+    return flags
+
+
+def node_dicts(o: _Out) -> list[dict]:
+    """The result dict of every node (see :func:`localize_records`), built from whole arrays.
+
+    Every per-node quantity is computed over all nodes at once (counts by ``reduceat``, line
+    lists by one ``tolist`` and slices, flags as masks, ``implied_d_min`` on the array of
+    altitudes); only the dicts themselves are made one by one. :func:`node_dicts_reference`, the
+    per-node loop it replaces, is its oracle (tests compare them).
+    """
+    n = len(o.k)
+    opts = o.opts
+    names = o.names
+    node = ([names[int(i)] for i in o.ids] if names is not None else [str(int(i)) for i in o.ids])
+    labels = {int(r): r.label for r in Reason}
+    reason = [labels[int(r)] for r in o.reason]
+    loc = o.loc.tolist()
+    x, y = o.pos[:, 0].tolist(), o.pos[:, 1].tolist()
+    bound, rms = o.bound.tolist(), o.rms.tolist()
+    k = o.k.tolist()
+    n_used = o.n_used.astype(np.int64).tolist()
+    out_lines = o.line[o.is_out].tolist()
+    n_out = np.add.reduceat(o.is_out.astype(np.int64), o.offsets[:-1]) if len(o.is_out) else np.zeros(n, np.int64)
+    out_off = np.r_[0, np.cumsum(n_out)].tolist()
+    cert = o.line[o.sel[o.keep_s & o.loc[:, None]]].tolist()
+    cert_off = np.r_[0, np.cumsum((o.keep_s & o.loc[:, None]).sum(1))].tolist()
+    t = np.maximum(o.trip, 0)
+    has_trip = (o.trip[:, 0] >= 0).tolist()
+    t_lines = o.line[t].tolist()
+    t_way = np.stack([o.wx[t], o.wy[t]], -1).tolist()
+    t_beta = [math.degrees(v) for v in o.beta.tolist()]
+    t_dmin, t_eq39 = o.tdmin.tolist(), o.eq39.tolist()
+    flag_lists = [[] for _ in range(n)]
+    masks = _flag_masks(o)
+    for j in np.flatnonzero(np.any(np.column_stack([m for _, m in masks]), axis=1)) if n else []:
+        flag_lists[j] = [name for name, m in masks if m[j]]
+    dmin_imp = None
+    if opts.precision is not None:
+        zt = np.full(n, np.nan)
+        tr = o.trip[:, 0] >= 0
+        zt[tr] = o.z[o.trip[tr]].max(1)
+        for j in np.flatnonzero(o.loc & ~tr):
+            zt[j] = float(np.median(o.z[o.offsets[j]:o.offsets[j + 1]]))
+        dmin_imp = np.full(n, np.nan)
+        dmin_imp[o.loc] = implied_d_min(opts.precision, zt[o.loc], opts.eps_s, opts.gamma_d, opts.gamma_h)
+        dmin_imp = dmin_imp.tolist()
     out = []
-    line = rec["line"]
+    why = o.why
+    for j in range(n):
+        lj = loc[j]
+        d = {"node": node[j], "x": x[j] if lj else None, "y": y[j] if lj else None,
+             "bound_m": bound[j] if lj else None, "ranges": k[j], "ranges_used": n_used[j] if lj else 0,
+             "outliers": out_off[j + 1] - out_off[j], "outlier_lines": out_lines[out_off[j]:out_off[j + 1]],
+             "reason": reason[j], "residual_rms_m": rms[j] if lj else None}
+        if j in why:
+            d["why"] = why[j]
+        if lj:
+            d["certifying_lines"] = cert[cert_off[j]:cert_off[j + 1]]
+            if has_trip[j]:
+                d["triple"] = {"lines": t_lines[j], "waypoints": t_way[j], "beta_min_deg": t_beta[j],
+                               "d_min_m": t_dmin[j], "eq39_m": t_eq39[j]}
+            if dmin_imp is not None:
+                d["d_min_implied_m"] = dmin_imp[j]
+        if o.secure is not None:
+            d["secure"] = o.secure[j]
+        d["flags"] = flag_lists[j]
+        out.append(d)
+    return out
+
+
+def node_dicts_reference(o: _Out) -> list[dict]:
+    """The result dict of every node, one node at a time (the oracle of :func:`node_dicts`)."""
+    opts = o.opts
+    names, ids, k, offsets, line = o.names, o.ids, o.k, o.offsets, o.line
+    reason, why, is_out, loc, pos, bound = o.reason, o.why, o.is_out, o.loc, o.pos, o.bound
+    n_used, rms, sel, keep_s, trip, wx, wy, z = o.n_used, o.rms, o.sel, o.keep_s, o.trip, o.wx, o.wy, o.z
+    beta, tdmin, eq39, edmax, secure = o.beta, o.tdmin, o.eq39, o.edmax, o.secure
+    n = len(k)
+    out = []
     for j in range(n):
         flags = []
         rj = Reason(int(reason[j]))

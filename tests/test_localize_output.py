@@ -1,0 +1,55 @@
+"""The per-node result dicts built from whole arrays equal the per-node loop they replace."""
+
+import numpy as np
+import pytest
+
+import skyloc.localize.solve as solve
+from skyloc.localize import LocalizeOptions, read_range_log, write_range_log
+from skyloc.mission.campaign import campaign_deployment
+from skyloc.localize.simlog import simulate_log
+from skyloc.planning.dir import plan_dir
+from skyloc.planning.omni import plan_omni
+from skyloc.scenario import Area, Drone, Radio, Scenario
+
+
+def _records(tmp_path, protocol, nlos, extra_rows=True):
+    world = Scenario(Area(150, 110), Radio(r=80, eps_s=0.1), Drone(h=15, gamma_d=0.3, gamma_h=0.1))
+    planner = plan_omni if protocol == "omni" else plan_dir
+    plan = planner(world if protocol == "omni" else Scenario(world.area, world.radio, Drone(15)), 3.0, 5)
+    log = simulate_log(plan, campaign_deployment(world, 25, 5, 0), world, 17, protocol, nlos, seed=4)
+    a = {k: np.asarray(v) for k, v in log.arrays.items()}
+    if extra_rows:  # a node of 2 ranges, a node of 3 collinear ones, a node with an impossible range
+        n0 = len(a["time"])
+        add = {"time": np.arange(8.0) + 1e4, "node": ["few"] * 2 + ["line"] * 3 + ["bad"] * 3,
+               "x": [0, 10, 0, 10, 20, 0, 40, 20], "y": [0, 0, 0, 0, 0, 0, 0, 40], "z": [15.0] * 8,
+               "range_": [20, 20, 20, 18, 20, 25, 25, 60]}
+        if "orientation" in a:
+            add["orientation"] = [0] * 8
+        a = {k: np.r_[a[k], np.asarray(add[k], dtype=a[k].dtype if k != "node" else object)] for k in add}
+        assert len(a["time"]) == n0 + 8
+    p = tmp_path / f"{protocol}.csv"
+    write_range_log(p, a["time"], a["node"], a["x"], a["y"], a["z"], a["range_"], a.get("orientation"))
+    return read_range_log(p)
+
+
+@pytest.mark.parametrize("protocol, nlos, kw", [
+    ("omni", 0.08, dict(precision=0.85)),
+    ("dir", 0.05, dict(precision=1.3, secure=True)),
+    ("omni", 0.0, dict(secure=True)),
+])
+def test_node_dicts_equal_the_per_node_reference(tmp_path, monkeypatch, protocol, nlos, kw):
+    log = _records(tmp_path, protocol, nlos)
+    opts = LocalizeOptions(eps_s=0.1, gamma_d=0.3, gamma_h=0.1, **kw)
+    seen = []
+    fast = solve.node_dicts
+    monkeypatch.setattr(solve, "node_dicts", lambda o: seen.append(o) or fast(o))
+    got = solve.localize_records(log.records, opts, log.node_names)
+    ref = solve.node_dicts_reference(seen[0])
+    assert got == ref
+    flags = {f for d in got for f in d["flags"]}
+    reasons = {d["reason"] for d in got}
+    assert {"outliers" if nlos else "too_few_ranges", "too_few_ranges"} <= flags and len(reasons) >= 3
+    if "precision" in kw:
+        assert {"below_d_min", "above_precision"} & flags
+    if kw.get("secure"):
+        assert all("secure" in d for d in got)
