@@ -53,3 +53,21 @@ def test_node_dicts_equal_the_per_node_reference(tmp_path, monkeypatch, protocol
         assert {"below_d_min", "above_precision"} & flags
     if kw.get("secure"):
         assert all("secure" in d for d in got)
+
+
+def test_sort_and_duplicate_shortcuts_equal_the_general_sorts():
+    from skyloc.localize.rangelog import RECORD_DTYPE, find_duplicates
+
+    rng = np.random.default_rng(3)
+    r = np.zeros(3000, RECORD_DTYPE)
+    r["line"] = np.cumsum(rng.integers(1, 3, len(r)))
+    r["node"] = rng.integers(0, 40, len(r))
+    r["range"] = rng.integers(0, 5, len(r))  # many equal rows
+    r["quality"] = np.where(rng.random(len(r)) < 0.5, np.nan, 1.0)
+    assert np.array_equal(solve._by_node_then_line(r), np.lexsort((r["line"], r["node"])))
+    shuffled = rng.permutation(len(r))
+    dup, first = find_duplicates(r)                # rows in file order: the stable hash sort
+    dup2, first2 = find_duplicates(r[shuffled])    # any order: the lexsort
+    assert dup.sum() > 100
+    assert np.array_equal(dup[shuffled], dup2) and np.array_equal(first[shuffled][dup2], first2[dup2])
+    assert np.array_equal(solve._by_node_then_line(r[shuffled]), np.lexsort((r["line"][shuffled], r["node"][shuffled])))

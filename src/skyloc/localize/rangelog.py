@@ -519,7 +519,9 @@ def find_duplicates(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if n < 2:
         return dup, first
     h = _row_hash(rec)
-    order = np.lexsort((rec["line"], h))
+    line = rec["line"]
+    # rows in file order (as the reader yields them) need only a stable sort by hash
+    order = (np.argsort(h, kind="stable") if np.all(line[1:] > line[:-1]) else np.lexsort((line, h)))
     hs = h[order]
     cand = np.flatnonzero(hs[1:] == hs[:-1]) + 1      # positions (in order) equal-hash to the previous
     if cand.size == 0:

@@ -269,6 +269,18 @@ def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chu
 # ---------------------------------------------------------------------------------------------
 # one batch of complete nodes
 
+def _by_node_then_line(rec: np.ndarray) -> np.ndarray:
+    """The order of ``rec`` by node, then line: ``np.lexsort((line, node))``.
+
+    Rows spilled in file order already ascend by line; then a stable sort by node alone gives
+    the same order, at a fraction of the cost.
+    """
+    line = rec["line"]
+    if len(line) > 1 and np.all(line[1:] > line[:-1]):
+        return np.argsort(rec["node"], kind="stable")
+    return np.lexsort((line, rec["node"]))
+
+
 def _bits(mask: np.ndarray, s: int) -> np.ndarray:
     """(n, s) bool of the bits of each int64 mask."""
     return ((mask[:, None] >> np.arange(s)[None, :]) & 1).astype(bool)
@@ -284,12 +296,15 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     ``precision``), ``secure`` (with ``opts.secure``).
     """
     if len(rec):
-        rec = rec[np.lexsort((rec["line"], rec["node"]))]
-    ids, start, k = np.unique(rec["node"], return_index=True, return_counts=True)
+        rec = rec[_by_node_then_line(rec)]
+    node_col = rec["node"]
+    start = np.flatnonzero(np.r_[True, node_col[1:] != node_col[:-1]]) if len(rec) else np.zeros(0, np.int64)
+    ids = node_col[start]
     n = len(ids)
     if n == 0:
         return []
     offsets = np.r_[start, len(rec)].astype(np.int64)
+    k = np.diff(offsets)
     node_of = np.repeat(np.arange(n), k)
     wx, wy, z, s, o = (np.ascontiguousarray(rec[f]) for f in ("x", "y", "z", "range", "orientation"))
     o = o.astype(np.int64)
@@ -819,8 +834,8 @@ class _Buckets:
         if self.dir is None:
             self.mem.append(rec)
             return
-        b = rec["node"] % self.n
-        order = np.argsort(b, kind="stable")
+        b = (rec["node"] % self.n).astype(np.uint16 if self.n < 1 << 16 else np.int64)
+        order = np.argsort(b, kind="stable")  # a radix sort for 16-bit keys; stable keeps the file order
         bounds = np.searchsorted(b[order], np.arange(self.n + 1))
         for i in range(self.n):
             part = rec[order[bounds[i]:bounds[i + 1]]]
@@ -864,7 +879,8 @@ def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]
     dup_lines, first_lines = part["line"][dup], first[dup]
     if not solve or (dup.any() and not skip_bad_rows):
         return dup_lines, first_lines, None, 0
-    part = part[~dup]
+    if dup.any():
+        part = part[~dup]
     names = _Strided(names, b, n) if n > 1 else names
     res = localize_records(part, opts, names)
     checked = check_bounds(part, res, opts, names, sample=sample) if sample else 0
