@@ -32,8 +32,8 @@ N_BINS = 12
 
 
 def _keys(node_of, wx, wy, low, up, ground, ref):
-    dx = ref[node_of, 0] - wx
-    dy = ref[node_of, 1] - wy
+    dx = ref[:, 0][node_of] - wx  # = ref[node_of, 0] - wx; one-axis gathers are faster
+    dy = ref[:, 1][node_of] - wy
     dist = np.hypot(dx, dy)
     ang = np.mod(np.arctan2(dy, dx), 2 * math.pi)
     b = np.minimum((ang / (2 * math.pi / N_BINS)).astype(np.int64), N_BINS - 1)

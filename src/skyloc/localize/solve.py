@@ -185,6 +185,8 @@ def solve_least_squares(wx, wy, ground, offsets, x0, max_batch: int = 2_000_000)
 def _sided_hint(node_of, n, wx, wy, ground, orientation):
     """Mean of w_i + d_i (cos psi_i, sin psi_i) over a node's oriented ranges (NaN if none)."""
     o = orientation >= 0
+    if not o.any():  # an OMNI log: no oriented range, no hint (and no trigonometry over every row)
+        return np.full((n, 2), np.nan)
     psi = orientation.astype(float) * (math.pi / 3)
     px = np.where(o, wx + ground * np.cos(psi), 0.0)
     py = np.where(o, wy + ground * np.sin(psi), 0.0)
@@ -584,16 +586,15 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     rows_ok = _sub_csr(e.offsets, ok)[1]
     local = np.repeat(np.arange(ok.size), e.k[ok])
     live = ~is_out[rows_ok]
-    ssel = select_certifying(local[live], e.wx[rows_ok][live], e.wy[rows_ok][live], e.low[rows_ok][live],
-                             e.up[rows_ok][live], e.ground[rows_ok][live], pos[ok], opts.per_bin,
+    rl, local = rows_ok[live], local[live]  # the live rows of the nodes ok: gathered once
+    ssel = select_certifying(local, e.wx[rl], e.wy[rl], e.low[rl], e.up[rl], e.ground[rl], pos[ok], opts.per_bin,
                              opts.off_line)
-    rl = rows_ok[live]
     sel[ok] = np.where(ssel >= 0, rl[np.maximum(ssel, 0)], -1)
     cons = build_constraints(e.wx, e.wy, e.low, e.up, e.o, sel[ok], opts.gamma_d)
     b0, om, uniq, _ = region_kernel(*cons, pos[ok], np.zeros(ok.size, np.int64), np.zeros(ok.size, bool),
                                     opts.tolerate, TAU)
     n_sel = (sel[ok] >= 0).sum(1)
-    kept = n_sel - np.array([bin(int(v)).count("1") for v in om], np.int64)
+    kept = n_sel - _bits(om, s_cols).sum(1)  # popcount of each outlier mask
     bad = (b0 < 0) | ~uniq | (kept < 3)
     for j, b_, u_ in zip(ok[bad], b0[bad], uniq[bad]):
         why[int(j)] = ("no position lies within every range's upper bound: ranges shorter than the error "
