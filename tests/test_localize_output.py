@@ -71,3 +71,20 @@ def test_sort_and_duplicate_shortcuts_equal_the_general_sorts():
     assert dup.sum() > 100
     assert np.array_equal(dup[shuffled], dup2) and np.array_equal(first[shuffled][dup2], first2[dup2])
     assert np.array_equal(solve._by_node_then_line(r[shuffled]), np.lexsort((r["line"][shuffled], r["node"][shuffled])))
+
+
+def test_duplicate_kernel_equals_the_sort_reference():
+    from skyloc.localize.rangelog import RECORD_DTYPE, find_duplicates, find_duplicates_reference
+
+    rng = np.random.default_rng(11)
+    for trial in range(6):
+        m = int(rng.integers(2, 4000))
+        r = np.zeros(m, RECORD_DTYPE)
+        r["line"] = rng.permutation(m) + 2 if trial % 2 else np.arange(m) + 2
+        for f, top in (("node", 5), ("time", 3), ("x", 3), ("range", 4), ("orientation", 2)):
+            r[f] = rng.integers(-1 if f == "orientation" else 0, top, m)
+        r["quality"] = np.where(rng.random(m) < 0.5, np.nan, rng.integers(0, 2, m))
+        dup, first = find_duplicates(r)
+        dup_r, first_r = find_duplicates_reference(r)
+        assert dup.sum() > 0 or m < 50
+        assert np.array_equal(dup, dup_r) and np.array_equal(first[dup], first_r[dup_r])

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from .._io import atomic_output
 from ..exceptions import InputFileError, ParameterError
@@ -48,6 +49,7 @@ __all__ = [
     "RangeLogReader",
     "WGS84_COLUMNS",
     "find_duplicates",
+    "find_duplicates_reference",
     "read_range_log",
     "write_range_log",
 ]
@@ -510,8 +512,73 @@ def find_duplicates(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows equal in every field to an earlier row (by line): their mask and the line they repeat.
 
     Returns ``(dup, first_line)`` over ``rec`` (any order); ``first_line[i]`` is the line of the
+    earliest equal row (meaningful where ``dup``). NaN qualities compare equal. One pass in line
+    order over a hash table of the rows seen (:func:`_dup_kernel`, linear time; equal hashes
+    confirmed field by field); :func:`find_duplicates_reference` (sort by hash) is its oracle.
+    """
+    n = len(rec)
+    dup = np.zeros(n, bool)
+    first = np.full(n, -1, np.int64)
+    if n < 2:
+        return dup, first
+    line = rec["line"]
+    order = np.arange(n) if np.all(line[1:] > line[:-1]) else np.argsort(line, kind="stable")
+    fields = np.empty((len(_KEY_FIELDS), n))
+    for i, f in enumerate(_KEY_FIELDS):
+        fields[i] = np.nan_to_num(rec[f], nan=np.inf) if f == "quality" else rec[f]
+    _dup_kernel(fields, fields.view(np.uint64), np.ascontiguousarray(line), order, dup, first)
+    return dup, first
+
+
+@njit(cache=True)
+def _dup_kernel(fields, bits, line, order, dup, first):
+    """Open addressing on a 64-bit hash of each row's field bits (SplitMix64 finalizer, as :func:`_row_hash`).
+
+    Rows are visited in line order, so the row a duplicate matches is the earliest equal one.
+    """
+    nf, n = fields.shape
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    mask = np.uint64(size - 1)
+    slot = np.full(size, -1, np.int64)
+    h = np.zeros(n, np.uint64)
+    for i in range(n):
+        x = np.uint64(0)
+        for f in range(nf):
+            x = x ^ (bits[f, i] + np.uint64(0x9E3779B97F4A7C15))
+            x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+            x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+            x = x ^ (x >> np.uint64(31))
+        h[i] = x
+    for t in range(n):
+        i = order[t]
+        s = h[i] & mask
+        while True:
+            j = slot[s]
+            if j < 0:
+                slot[s] = i
+                break
+            if h[j] == h[i]:
+                same = True
+                for f in range(nf):
+                    if fields[f, i] != fields[f, j]:
+                        same = False
+                        break
+                if same:
+                    dup[i] = True
+                    first[i] = line[j]
+                    break
+            s = (s + np.uint64(1)) & mask
+
+
+def find_duplicates_reference(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows equal in every field to an earlier row (by line): their mask and the line they repeat.
+
+    Returns ``(dup, first_line)`` over ``rec`` (any order); ``first_line[i]`` is the line of the
     earliest equal row (meaningful where ``dup``). NaN qualities compare equal. Rows are grouped
-    by a hash of their fields and equal hashes confirmed field by field.
+    by a hash of their fields and equal hashes confirmed field by field (sorting by hash, then
+    line): the oracle of :func:`find_duplicates`.
     """
     n = len(rec)
     dup = np.zeros(n, bool)
