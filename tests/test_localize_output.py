@@ -88,3 +88,34 @@ def test_duplicate_kernel_equals_the_sort_reference():
         dup_r, first_r = find_duplicates_reference(r)
         assert dup.sum() > 0 or m < 50
         assert np.array_equal(dup, dup_r) and np.array_equal(first[dup], first_r[dup_r])
+
+
+def test_selection_keys_kernel_equals_numpy_keys():
+    from skyloc.localize.outliers import _keys, _keys_kernel
+
+    rng = np.random.default_rng(8)
+    n = 3000
+    k = rng.integers(1, 200, n)
+    node = np.repeat(np.arange(n), k)
+    m = len(node)
+    ref = rng.uniform(-500, 500, (n, 2))
+    ang = rng.uniform(0, 2 * np.pi, m)
+    ang[::7] = np.pi / 6 * rng.integers(0, 12, len(ang[::7]))  # directions on the bin boundaries
+    dist = rng.uniform(0, 150, m)
+    wx, wy = ref[node, 0] - dist * np.cos(ang), ref[node, 1] - dist * np.sin(ang)
+    wx[::11], wy[::13] = ref[node[::11], 0], ref[node[::13], 1]  # axis-aligned
+    low = rng.uniform(0, 150, m)
+    up = low + rng.uniform(0, 2, m)
+    up[::101] = np.inf
+    g = (low + up) / 2 + rng.normal(0, 0.5, m)
+    with np.errstate(invalid="ignore"):  # the infinite upper bounds
+        b_ref, key_ref = _keys(node, wx, wy, low, up, g, ref)
+    offsets = np.r_[0, np.cumsum(k)]
+    b, key = _keys_kernel(offsets, wx, wy, low, up, g, ref)
+    assert np.array_equal(key, key_ref)
+    # bins differ only on a boundary, where the two atan2 (numpy's is vectorized) differ in the last bit
+    a = np.mod(np.arctan2(ref[node, 1] - wy, ref[node, 0] - wx), 2 * np.pi) / (np.pi / 6)
+    near = np.abs(a - np.round(a)) < 1e-9
+    diff = b != b_ref
+    assert diff[~near].sum() == 0 and near.sum() > 10_000
+    assert np.all(np.abs(b[diff] - b_ref[diff]) % 11 <= 1)  # neighbouring bins (11 and 0 wrap around)

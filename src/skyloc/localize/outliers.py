@@ -49,9 +49,46 @@ def select_certifying(node_of, wx, wy, low, up, ground, ref, per_bin: int = 1, o
     """
     node_of = np.asarray(node_of, np.int64)
     n = len(ref)
-    b, key = _keys(node_of, wx, wy, low, up, ground, ref)
     offsets = np.searchsorted(node_of, np.arange(n + 1)).astype(np.int64)
-    return _select_kernel(offsets, b, key, np.asarray(wx, float), np.asarray(wy, float), per_bin, off_line)
+    wx, wy = np.ascontiguousarray(wx, float), np.ascontiguousarray(wy, float)
+    b, key = _keys_kernel(offsets, wx, wy, np.ascontiguousarray(low, float), np.ascontiguousarray(up, float),
+                          np.ascontiguousarray(ground, float), np.ascontiguousarray(ref, float))
+    return _select_kernel(offsets, b, key, wx, wy, per_bin, off_line)
+
+
+@njit(cache=True)
+def _keys_kernel(offsets, wx, wy, low, up, ground, ref):
+    """:func:`_keys` in one loop over the rows (no temporaries); the same operations in the same order.
+
+    ``math.atan2`` may differ from numpy's (vectorized) ``arctan2`` in the last bit, which can move a
+    range across a bin boundary only when its direction is within 1e-16 rad of one (any choice of
+    bin is sound; the tests compare both).
+    """
+    m = wx.shape[0]
+    b = np.empty(m, np.int64)
+    key = np.empty(m)
+    two_pi = 2 * math.pi
+    step = 2 * math.pi / N_BINS
+    for j in range(offsets.shape[0] - 1):
+        rx, ry = ref[j, 0], ref[j, 1]
+        for i in range(offsets[j], offsets[j + 1]):
+            dx = rx - wx[i]
+            dy = ry - wy[i]
+            dist = math.hypot(dx, dy)
+            ang = math.atan2(dy, dx)
+            if ang < 0.0:
+                ang += two_pi  # np.mod(ang, 2 pi) for ang in [-pi, pi]
+            elif ang == 0.0:
+                ang = 0.0  # np.mod gives +0.0 for -0.0
+            q = int(ang / step)
+            b[i] = q if q < N_BINS - 1 else N_BINS - 1
+            width = up[i] - low[i]
+            excess = abs(ground[i] - dist) - width / 2.0
+            if excess < 0.0:
+                excess = 0.0
+            v = width + 2.0 * excess
+            key[i] = v if math.isfinite(v) else np.inf
+    return b, key
 
 
 @njit(cache=True)
