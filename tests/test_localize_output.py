@@ -119,3 +119,25 @@ def test_selection_keys_kernel_equals_numpy_keys():
     diff = b != b_ref
     assert diff[~near].sum() == 0 and near.sum() > 10_000
     assert np.all(np.abs(b[diff] - b_ref[diff]) % 11 <= 1)  # neighbouring bins (11 and 0 wrap around)
+
+
+def test_provably_long_kernel_equals_numpy_reference():
+    rng = np.random.default_rng(2)
+    n = 400
+    k = rng.integers(1, 60, n)
+    offsets = np.r_[0, np.cumsum(k)].astype(np.int64)
+    m = int(offsets[-1])
+    wx, wy = rng.uniform(-100, 100, m), rng.uniform(-100, 100, m)
+    est = rng.uniform(-100, 100, (n, 2))
+    node = np.repeat(np.arange(n), k)
+    dist = np.hypot(est[node, 0] - wx, est[node, 1] - wy)
+    low = np.maximum(dist + rng.normal(0, 2, m), 0)
+    up = low + rng.uniform(0, 3, m)
+    bnd = rng.uniform(0, 1.5, n)
+    bnd[::9] = np.inf
+    good = np.flatnonzero(rng.random(n) < 0.8)
+    in_s, is_out = rng.random(m) < 0.1, rng.random(m) < 0.05
+    a = solve._provably_long_rows(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up)
+    b = solve._provably_long_rows_reference(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up)
+    assert a[0].sum() > 50 and a[1].sum() > 20
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])

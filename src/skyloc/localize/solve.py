@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from .._validate import check_int, check_nonnegative, check_positive
 from ..exceptions import CheckFailedError, ParameterError
@@ -624,21 +625,62 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     est[good] = ref
     in_s = np.zeros(len(e.wx), bool)
     in_s[sel[good][sel[good] >= 0]] = True
-    rows_g = _sub_csr(e.offsets, good)[1]
-    cand = rows_g[~in_s[rows_g] & ~is_out[rows_g]]
-    if cand.size:
-        nd = e.node_of[cand]
-        dist = np.hypot(est[nd, 0] - e.wx[cand], est[nd, 1] - e.wy[cand])
-        long_, short = provably_long(dist, e.low[cand], e.up[cand], bnd[nd])
-        is_out[cand[long_]] = True
-        short_nodes = np.unique(nd[short])
-        short_nodes = short_nodes[reason[short_nodes] == Reason.LOCALIZED]
-        for j in short_nodes:
-            why[int(j)] = ("a range is shorter than the error model allows given the others "
-                           "(raise --eps-s, --gamma-d or --gamma-h)")
-        reason[short_nodes] = Reason.INCONSISTENT
+    long_, short_node = _provably_long_rows(e.offsets, good, in_s, is_out, est, bnd, e.wx, e.wy, e.low, e.up)
+    is_out[long_] = True
+    short_nodes = good[short_node]
+    short_nodes = short_nodes[reason[short_nodes] == Reason.LOCALIZED]
+    for j in short_nodes:
+        why[int(j)] = ("a range is shorter than the error model allows given the others "
+                       "(raise --eps-s, --gamma-d or --gamma-h)")
+    reason[short_nodes] = Reason.INCONSISTENT
     # the next pass (and the final least squares) start from the certifying set's estimate
     pos[good] = est[good]
+
+
+def _provably_long_rows(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up):
+    """The rows outside S proved NLOS, and which nodes have one proved too short (:func:`provably_long`).
+
+    Over the rows of the nodes ``good`` not in their certifying set S nor already outliers, with
+    distances to the estimates ``est`` and bounds ``bnd`` (indexed by node): one numba loop
+    (:func:`_long_rows_kernel`); :func:`_provably_long_rows_reference` is the numpy oracle.
+    Returns (mask over all rows, mask over ``good``).
+    """
+    return _long_rows_kernel(offsets, np.asarray(good, np.int64), in_s, is_out, np.ascontiguousarray(est),
+                             bnd, wx, wy, low, up, 1e-6)
+
+
+@njit(cache=True)
+def _long_rows_kernel(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up, tol):
+    long_ = np.zeros(wx.shape[0], np.bool_)
+    short = np.zeros(good.shape[0], np.bool_)
+    for t in range(good.shape[0]):
+        j = good[t]
+        ex, ey, b = est[j, 0], est[j, 1], bnd[j]
+        for i in range(offsets[j], offsets[j + 1]):
+            if in_s[i] or is_out[i]:
+                continue
+            dist = math.hypot(ex - wx[i], ey - wy[i])
+            slack = tol * (1.0 + up[i])
+            if dist + b < low[i] - slack:
+                long_[i] = True
+            if dist - b > up[i] + slack:
+                short[t] = True
+    return long_, short
+
+
+def _provably_long_rows_reference(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up):
+    """The numpy form of :func:`_provably_long_rows` (its oracle)."""
+    rows_g = _sub_csr(offsets, good)[1]
+    cand = rows_g[~in_s[rows_g] & ~is_out[rows_g]]
+    long_ = np.zeros(len(wx), bool)
+    short_node = np.zeros(len(good), bool)
+    if cand.size:
+        nd = np.repeat(np.arange(len(good)), offsets[good + 1] - offsets[good])[~in_s[rows_g] & ~is_out[rows_g]]
+        dist = np.hypot(est[good[nd], 0] - wx[cand], est[good[nd], 1] - wy[cand])
+        lg, sh = provably_long(dist, low[cand], up[cand], bnd[good[nd]])
+        long_[cand[lg]] = True
+        short_node[np.unique(nd[sh])] = True
+    return long_, short_node
 
 
 def _spread_csr(offsets: np.ndarray, nodes: np.ndarray, most: int) -> tuple[np.ndarray, np.ndarray]:
