@@ -19,8 +19,9 @@ For every node of the log (docs/decisions/localize.md has the why of each step):
 
 :func:`localize_records` does this batched over the nodes of an array of records;
 :func:`localize_log` streams a CSV log (bounded memory: rows are spilled to per-bucket files by
-node, a bucket at a time is solved); :func:`localize_reference` is the slow exact oracle (one node
-at a time, the consensus and bound over *all* its ranges, scipy least squares).
+node, buckets are solved one at a time per worker process); :func:`localize_reference` is the
+slow exact oracle (one node at a time, the consensus and bound over *all* its ranges, scipy least
+squares).
 """
 
 from __future__ import annotations
@@ -951,8 +952,8 @@ def _pool(workers: int):
     """
     import multiprocessing as mp
 
-    if workers < 2 or "fork" not in mp.get_all_start_methods():
-        return None
+    if workers < 2 or "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
+        return None  # (a daemonic process, e.g. a pool's worker, may not have children)
     return mp.get_context("fork").Pool(workers, initializer=_warm_up)
 
 
