@@ -51,8 +51,10 @@ else:
 out["seconds"] = time.perf_counter() - t
 out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 out["peak_rss_worker_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-out["cpu_s"] = sum(resource.getrusage(w).ru_utime + resource.getrusage(w).ru_stime
-                   for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+cpu = {w: resource.getrusage(w).ru_utime + resource.getrusage(w).ru_stime
+       for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)}
+out["cpu_self_s"], out["cpu_workers_s"] = cpu[resource.RUSAGE_SELF], cpu[resource.RUSAGE_CHILDREN]
+out["cpu_s"] = out["cpu_self_s"] + out["cpu_workers_s"]
 print(json.dumps(out))
 """
 
@@ -121,14 +123,16 @@ def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False, repeat
         ref2 = run("read", log, truth)
         read_s = (ref["seconds"] + ref2["seconds"]) / 2
         print(f"run {rep + 1}/{repeat}, load average {load0:.1f} -> {os.getloadavg()[0]:.1f} (2 cores shared)")
-        print(f"  pandas.read_csv (whole file) : {ref['seconds']:7.1f} s before, {ref2['seconds']:.1f} s after, "
-              f"peak RSS {ref['peak_rss_mb']:7.0f} MB")
-        print(f"  skyloc localize_log          : {loc['seconds']:7.1f} s ({loc['cpu_s']:.1f} s CPU), peak RSS "
+        print(f"  pandas.read_csv (whole file) : {ref['seconds']:7.1f} s before, {ref2['seconds']:.1f} s after "
+              f"({ref['cpu_s']:.1f} s, {ref2['cpu_s']:.1f} s CPU), peak RSS {ref['peak_rss_mb']:7.0f} MB")
+        print(f"  skyloc localize_log          : {loc['seconds']:7.1f} s ({loc['cpu_s']:.1f} s CPU: "
+              f"{loc['cpu_self_s']:.1f} s this process, {loc['cpu_workers_s']:.1f} s workers), peak RSS "
               f"{loc['peak_rss_mb']:7.0f} MB + largest worker {loc['peak_rss_worker_mb']:.0f} MB (workers={workers})")
         print(f"  {loc['localized']:,}/{loc['nodes']:,} nodes localized, {loc['outliers']:,} outliers found, "
               f"{loc['violations']} truths outside their bound, worst bound {loc['worst_bound_m']:.3f} m, "
               f"{loc['rechecked']} bounds re-checked")
-        print(f"  time ratio localize/read: {loc['seconds'] / read_s:.2f}x; "
+        read_cpu = (ref["cpu_s"] + ref2["cpu_s"]) / 2
+        print(f"  time ratio localize/read: {loc['seconds'] / read_s:.2f}x wall, {loc['cpu_s'] / read_cpu:.2f}x CPU; "
               f"memory ratio: {loc['peak_rss_mb'] / ref['peak_rss_mb']:.2f}x; target <= 60 s")
         if loc["violations"]:
             raise SystemExit("a truth lies outside its certified bound")
