@@ -42,7 +42,8 @@ SHARED = {"area", "h", "r", "eps_s", "gamma_d", "gamma_h", "nodes", "missions", 
 #: The threat-model and plan options of ``skyloc secure``: one definition, one parser (``_model``) for
 #: every secure command, exercised on the first command that has them.
 SECURE_SHARED = {"threat", "eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction", "error_bound",
-                 "honest_nodes", "seed", "tsp", "altitude", "range_", "area", "out", "plot", "nodes", "nodes_file"}
+                 "honest_nodes", "seed", "tsp", "altitude", "range_", "area", "out", "plot", "nodes", "nodes_file",
+                 "battery_m", "drones"}
 CASE_SECONDS = 60
 
 
@@ -111,21 +112,31 @@ def _alarm(*_):
 
 
 def _run(argv: list[str]) -> tuple[int, str, str]:
-    """Run the real entry point in-process; (exit code, stdout, stderr)."""
+    """Run the real entry point in-process; (exit code, stdout, stderr).
+
+    Numerical warnings (overflow, invalid value) are written to stderr as Python would print them
+    to a user's terminal: a value that overflows the arithmetic is a silently wrong answer.
+    """
     import contextlib
     import io
+    import warnings
 
     out, err = io.StringIO(), io.StringIO()
     old = signal.signal(signal.SIGALRM, _alarm)
     signal.alarm(CASE_SECONDS)
     try:
         # the CLI's consoles write to whatever sys.stdout / sys.stderr are when they print
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+                warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
             try:
                 main(argv)
                 code = 0
             except SystemExit as exc:
                 code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        for w in caught:
+            if issubclass(w.category, RuntimeWarning):
+                err.write(f"{w.filename}:{w.lineno}: RuntimeWarning: {w.message}\n")
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
@@ -140,7 +151,7 @@ def _option_cases():
         if id(fn) in seen_callbacks:  # an alias (plan localizer-bee = secure plan localizer-bee)
             continue
         seen_callbacks.add(id(fn))
-        generated = path[0] in ("plan", "simulate") and len(path) == 2
+        generated = path[0] in ("plan", "simulate") and len(path) == 2 and not fn.__module__.endswith("cli.secure")
         for p in cmd.params:
             if getattr(p, "is_flag", False) or not p.opts or not p.opts[0].startswith("-"):
                 continue
@@ -221,6 +232,7 @@ def test_bad_input_is_one_line_and_exit_2(path, opt, kind, label, files, tmp_pat
         code, _, err = _run(argv)
         assert "Traceback" not in err, argv
         assert code in (0, 2), (argv, code, err)
+        assert "RuntimeWarning" not in err, (argv, "the arithmetic overflowed: refuse the value", err)
         if label in MUST_REFUSE:
             assert code == 2, (argv, "silently accepted")
         if code == 2:
