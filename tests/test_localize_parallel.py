@@ -37,3 +37,29 @@ def test_bad_rows_and_duplicates_across_buckets_are_all_reported(tmp_path):
     clean = localize_log(LOG, OPTS)
     key = [(d["node"], d["x"], d["y"], d["bound_m"], d["ranges_used"]) for d in clean.nodes]
     assert [(d["node"], d["x"], d["y"], d["bound_m"], d["ranges_used"]) for d in skip1.nodes] == key
+
+
+def test_no_fork_once_numba_threads_run_here(tmp_path):
+    """After an OpenMP-parallel kernel ran in this process a forked child would be killed: the buckets
+    are then solved here. In a fresh process (the CLI, the benchmark) the pool is used."""
+    code = f"""
+import numpy as np
+from skyloc.localize import LocalizeOptions, localize_log
+from skyloc.localize import solve
+from skyloc.model.trilateration import PARALLEL_MIN_NODES, trilaterate_csr
+opts = LocalizeOptions(eps_s={OPTS.eps_s}, gamma_d={OPTS.gamma_d}, gamma_h={OPTS.gamma_h})
+fresh = solve._fork_is_safe()
+a = localize_log({str(LOG)!r}, opts, bucket_rows=60, workers=2)
+n = PARALLEL_MIN_NODES
+trilaterate_csr(np.random.default_rng(0).uniform(0, 9, (3 * n, 2)), np.full(3 * n, 5.0), np.arange(0, 3 * n + 1, 3))
+import numba
+layer = numba.threading_layer()
+b = localize_log({str(LOG)!r}, opts, bucket_rows=60, workers=2)
+print(fresh, solve._fork_is_safe() == (layer == "tbb"), a.nodes == b.nodes)
+"""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split() == ["True", "True", "True"]

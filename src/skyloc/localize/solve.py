@@ -944,16 +944,38 @@ def _warm_up() -> None:
         pass
 
 
+def _fork_is_safe() -> bool:
+    """Whether a forked child can still run numba's parallel kernels (``trilaterate_csr``).
+
+    Once this process has started numba's OpenMP (or workqueue) threads, a forked child that uses
+    them is killed ("fork() called from a process already using GNU OpenMP"); only the TBB layer
+    survives a fork. So the pool is forked only before any parallel kernel ran here.
+    """
+    try:
+        from numba.np.ufunc import parallel as numba_parallel
+    except ImportError:  # pragma: no cover - numba's layout changed: do not risk it
+        return False
+    if not getattr(numba_parallel, "_is_initialized", True):
+        return True
+    import numba
+
+    return numba.threading_layer() == "tbb"
+
+
 def _pool(workers: int):
     """A pool of ``workers`` processes forked now (before pyarrow starts its threads), or None.
 
     Fork, not spawn: the workers need no import of the caller's main module (a script without a
-    ``__main__`` guard works) and start in milliseconds; they use numpy and numba only.
+    ``__main__`` guard works) and start in milliseconds; they use numpy and numba only. None (the
+    buckets are then solved in this process) where fork is unavailable, in a daemonic process (a
+    pool's worker may not have children) and once numba's threads run here (:func:`_fork_is_safe`).
     """
     import multiprocessing as mp
 
     if workers < 2 or "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
-        return None  # (a daemonic process, e.g. a pool's worker, may not have children)
+        return None
+    if not _fork_is_safe():
+        return None
     return mp.get_context("fork").Pool(workers, initializer=_warm_up)
 
 
