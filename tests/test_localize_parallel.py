@@ -1,0 +1,65 @@
+"""Buckets solved by worker processes give exactly the results of one process and of one bucket."""
+
+from pathlib import Path
+
+import pytest
+
+from skyloc.exceptions import InputFileError
+from skyloc.localize import LocalizeOptions, localize_log
+from skyloc.localize.simlog import EXAMPLE
+
+LOG = Path(__file__).resolve().parents[1] / "examples" / "range_log.csv"
+OPTS = LocalizeOptions(eps_s=EXAMPLE["eps_s"], gamma_d=EXAMPLE["gamma_d"], gamma_h=EXAMPLE["gamma_h"])
+
+
+def test_workers_and_buckets_do_not_change_any_result():
+    one = localize_log(LOG, OPTS)                                   # one bucket, in memory
+    serial = localize_log(LOG, OPTS, bucket_rows=60, workers=1)     # spilled buckets, this process
+    par = localize_log(LOG, OPTS, bucket_rows=60, workers=2)        # spilled buckets, two workers
+    assert one.nodes == serial.nodes == par.nodes
+    assert serial.checked == par.checked > 0 and par.rows == one.rows
+
+
+def test_bad_rows_and_duplicates_across_buckets_are_all_reported(tmp_path):
+    lines = LOG.read_text().splitlines()
+    body = lines[1:]
+    bad = body[:40] + [body[7]] + body[40:90] + [body[3].rsplit(",", 1)[0] + ",-4"] + body[90:] + [body[100]]
+    p = tmp_path / "log.csv"
+    p.write_text("\n".join([lines[0]] + bad) + "\n")
+    with pytest.raises(InputFileError, match="3 bad rows") as ei:
+        localize_log(p, OPTS, bucket_rows=60, workers=2)
+    assert [(b.line, b.reason.split(" of ")[0]) for b in ei.value.bad_rows] == [
+        (42, "duplicate"), (93, "range -4 m is negative"), (len(bad) + 1, "duplicate")]
+    skip2 = localize_log(p, OPTS, skip_bad_rows=True, bucket_rows=60, workers=2)
+    skip1 = localize_log(p, OPTS, skip_bad_rows=True)
+    assert skip2.nodes == skip1.nodes and skip2.n_bad == skip1.n_bad == 3
+    # the usable rows are the clean log's (the extra ones are refused): same positions and bounds
+    clean = localize_log(LOG, OPTS)
+    key = [(d["node"], d["x"], d["y"], d["bound_m"], d["ranges_used"]) for d in clean.nodes]
+    assert [(d["node"], d["x"], d["y"], d["bound_m"], d["ranges_used"]) for d in skip1.nodes] == key
+
+
+def test_no_fork_once_numba_threads_run_here(tmp_path):
+    """After an OpenMP-parallel kernel ran in this process a forked child would be killed: the buckets
+    are then solved here. In a fresh process (the CLI, the benchmark) the pool is used."""
+    code = f"""
+import numpy as np
+from skyloc.localize import LocalizeOptions, localize_log
+from skyloc.localize import solve
+from skyloc.model.trilateration import PARALLEL_MIN_NODES, trilaterate_csr
+opts = LocalizeOptions(eps_s={OPTS.eps_s}, gamma_d={OPTS.gamma_d}, gamma_h={OPTS.gamma_h})
+fresh = solve._fork_is_safe()
+a = localize_log({str(LOG)!r}, opts, bucket_rows=60, workers=2)
+n = PARALLEL_MIN_NODES
+trilaterate_csr(np.random.default_rng(0).uniform(0, 9, (3 * n, 2)), np.full(3 * n, 5.0), np.arange(0, 3 * n + 1, 3))
+import numba
+layer = numba.threading_layer()
+b = localize_log({str(LOG)!r}, opts, bucket_rows=60, workers=2)
+print(fresh, solve._fork_is_safe() == (layer == "tbb"), a.nodes == b.nodes)
+"""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split() == ["True", "True", "True"]
