@@ -31,7 +31,7 @@ _EXITS = tuple({typer.Exit, getattr(_click_exc, "Exit", typer.Exit)})
 _ABORTS = tuple({typer.Abort, getattr(_click_exc, "Abort", typer.Abort)})
 
 #: Modules whose ``register(app, groups)`` adds commands.
-COMMAND_MODULES = ["model", "planners", "plot", "secure", "mesh", "reproduce", "export", "localize", "view"]
+COMMAND_MODULES = ["model", "planners", "plot", "secure", "mesh", "reproduce", "sweep", "export", "localize", "view"]
 
 _CONTEXT = {"help_option_names": ["-h", "--help"]}
 

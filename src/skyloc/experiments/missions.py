@@ -120,10 +120,30 @@ def fly_mission(planner: str, scenario: dict, plan: dict, n: int, seed: int, mis
     from ..mission.campaign import campaign_deployment, campaign_noise_key
 
     sc = scenario_of(**scenario)
+    tags = _tags(planner)
+    if "random-path" in tags:  # a fresh random path per mission, seeded as compare_planners does
+        from ..mission.comparison import path_seed
+
+        plan = {**plan, "seed": path_seed(seed, mission)}
     p = plan_of(planner, scenario, plan)
     nodes = campaign_deployment(sc, n, seed, mission, deployment)
     res = _simulator(planner)(p, nodes, sc, campaign_noise_key(seed, mission), **(sim or {}))
-    return mission_record(res, plan.get("precision", p.guarantee.precision), errors)
+    rec = mission_record(res, plan.get("precision", p.guarantee.precision), errors)
+    if "adaptive" in tags:  # RF stops once every node is localized: the length flown
+        from ..mission.rf import flown_plan
+
+        rec["path_length_m"] = float(flown_plan(p, res).length)
+    else:
+        rec["path_length_m"] = float(p.length)
+    return rec
+
+
+def _tags(planner: str) -> frozenset:
+    if planner == "omni-direct":
+        return frozenset()
+    from ..planning.registry import get_planner
+
+    return get_planner(planner).tags
 
 
 def mission_task(planner: str, scenario: dict, plan: dict, n: int, seed: int, mission: int,
@@ -168,6 +188,8 @@ def campaign_stats(records: Sequence[dict]) -> dict:
         "trilaterations_per_node": sum(r["tri_sum"] for r in records) / nodes,
         "max_trilaterations": max(r["tri_max"] for r in records),
     }
+    if all("path_length_m" in r for r in records):
+        out["path_length_m"] = float(np.mean([r["path_length_m"] for r in records]))
     if all("errors" in r for r in records):
         out["mean_error"] = float(np.nanmean(np.concatenate([np.asarray(r["errors"], float) for r in records])))
     if all("collinear_sum" in r for r in records):

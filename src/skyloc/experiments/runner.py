@@ -34,7 +34,7 @@ from .registry import Experiment, Report, get
 from .tasks import Task
 
 __all__ = ["RunContext", "RunResult", "Results", "run_experiment", "run_experiments", "run_folder",
-           "code_fingerprint", "module_fingerprint", "Progress"]
+           "code_fingerprint", "module_fingerprint", "Progress", "Grid", "run_grids"]
 
 
 class Results(dict):
@@ -271,18 +271,18 @@ class Progress:
 
 
 @dataclass
-class _Job:
-    """One experiment of a run: its context, grid, keys and what is still missing."""
+class Grid:
+    """A named list of tasks and what to do once all their results are in (``done(results)``)."""
 
-    exp: Experiment
-    ctx: RunContext
+    name: str
     tasks: list[Task]
-    keys: list[str]
-    results: Results
-    missing: int
-    reused: int
+    done: Callable[["Results"], Any]
+    keys: list[str] = field(default_factory=list)
+    results: Results = field(default_factory=Results)
+    missing: int = 0
+    reused: int = 0
     compute_seconds: float = 0.0
-    result: RunResult | None = None
+    outcome: Any = None
 
 
 @lru_cache(maxsize=None)
@@ -290,14 +290,59 @@ def _task_code(module: str) -> str:
     return module_fingerprint(module)
 
 
-def _plan(exp: Experiment, ctx: RunContext) -> tuple[list[Task], list[str]]:
-    tasks = list(dict.fromkeys(exp.tasks(ctx))) if exp.tasks is not None else []
-    keys = [t.key(exp.id, ctx.seed, _task_code(t.module)) for t in tasks]
-    return tasks, keys
+def run_grids(grids: Sequence[Grid], out: str | Path, seed: int = 0, executor: Any = None, force: bool = False,
+              progress: "Progress | None" = None, lock_label: str = "skyloc") -> list[Grid]:
+    """Run every grid's missing tasks on ``executor`` through the store of ``out``; call each
+    grid's ``done`` as soon as its last result is in (in this process). Returns the grids, with
+    ``outcome`` = what ``done`` returned.
+
+    The tasks of all the grids are sent at once, longest first (``Task.cost``); a task shared by two
+    grids runs once. Each result is committed to the store the moment it arrives.
+    """
+    from .executors import Call, SerialExecutor
+    from .store import Record, Store
+    from .tasks import decode
+
+    progress = progress or Progress()
+    executor = executor or SerialExecutor()
+    with Store(out) as store:
+        store.lock(lock_label)
+        for g in grids:
+            g.tasks = list(dict.fromkeys(g.tasks))
+            g.keys = [t.key(g.name, seed, _task_code(t.module)) for t in g.tasks]
+            stored = {} if force else store.get_many(g.keys)
+            g.results = Results({t: stored[k] for t, k in zip(g.tasks, g.keys) if k in stored})
+            g.reused = len(g.results)
+            g.missing = len(g.tasks) - g.reused
+            progress.start(g.name, len(g.tasks), g.reused)
+        calls: dict[tuple[str, str, str], list[tuple[Grid, Task, str]]] = {}
+        for g in grids:
+            for t, k in zip(g.tasks, g.keys):
+                if t not in g.results:
+                    calls.setdefault((t.fn, t.params_json(), _task_code(t.module)), []).append((g, t, k))
+        order = sorted(calls, key=lambda c: -max(t.cost for _, t, _ in calls[c]))  # longest first (stable)
+        for g in grids:
+            if g.missing == 0:
+                g.outcome = g.done(g.results)
+        if order:
+            for i, done in executor.run([Call(*c) for c in order]):
+                users = calls[order[i]]
+                value = decode(done.value)
+                store.put([Record(k, g.name, t.fn, t.params_json(), seed, order[i][2], done.value,
+                                  done.seconds, done.worker) for g, t, k in users])
+                for g, t, _ in users:
+                    g.results[t] = value
+                    g.missing -= 1
+                    g.compute_seconds += done.seconds
+                    progress.advance(g.name)
+                    if g.missing == 0:
+                        g.outcome = g.done(g.results)
+    progress.close()
+    return list(grids)
 
 
 def run_experiments(ids: Sequence[str], out: str | Path = "results", seed: int = 0, quick: bool = False,
-                    executor: Any = None, force: bool = False, progress: Progress | None = None,
+                    executor: Any = None, force: bool = False, progress: "Progress | None" = None,
                     on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
     """Run the experiments ``ids`` into ``out``: every missing task on ``executor``, then each reduce.
 
@@ -316,67 +361,40 @@ def run_experiments(ids: Sequence[str], out: str | Path = "results", seed: int =
     StoreBusyError
         another run holds ``out``'s store.
     """
-    from .executors import Call, SerialExecutor
-    from .store import Record, Store
-    from .tasks import decode
+    from .executors import SerialExecutor
 
     progress = progress or Progress()
     executor = executor or SerialExecutor()
-    exps = [get(i) for i in ids]
     t0 = time.perf_counter()
-    with Store(out) as store:
-        store.lock(f"skyloc reproduce {' '.join(ids) if len(ids) < 4 else f'{len(ids)} experiments'}")
-        jobs: list[_Job] = []
-        for exp in exps:
-            outdir = run_folder(out, exp.id, seed, quick)
-            outdir.mkdir(parents=True, exist_ok=True)
-            ctx = RunContext(exp.id, outdir, seed=seed, quick=quick)
-            tasks, keys = _plan(exp, ctx)
-            stored = {} if force else store.get_many(keys)
-            results = Results({t: stored[k] for t, k in zip(tasks, keys) if k in stored})
-            job = _Job(exp, ctx, tasks, keys, results, len(tasks) - len(results), len(results))
-            jobs.append(job)
-            progress.start(exp.id, len(tasks), len(results))
-        # one call per distinct (function, parameters, code): a task two experiments share runs once
-        calls: dict[tuple[str, str, str], list[tuple[_Job, Task, str]]] = {}
-        for job in jobs:
-            for t, k in zip(job.tasks, job.keys):
-                if t not in job.results:
-                    calls.setdefault((t.fn, t.params_json(), _task_code(t.module)), []).append((job, t, k))
-        order = sorted(calls, key=lambda c: -max(t.cost for _, t, _ in calls[c]))  # longest first (stable)
+    grids = []
+    for exp_id in ids:
+        exp = get(exp_id)
+        outdir = run_folder(out, exp.id, seed, quick)
+        outdir.mkdir(parents=True, exist_ok=True)
+        ctx = RunContext(exp.id, outdir, seed=seed, quick=quick)
+        tasks = list(exp.tasks(ctx)) if exp.tasks is not None else []
+        grid = Grid(exp.id, tasks, lambda results: None)
 
-        def reduce(job: _Job) -> None:
-            job.result = _reduce(job, seed, quick, time.perf_counter() - t0, executor)
-            progress.finish(job.exp.id, job.result.seconds)
+        def done(results, exp=exp, ctx=ctx, grid=grid):
+            res = _reduce(exp, ctx, grid, seed, quick, time.perf_counter() - t0, executor)
+            progress.finish(exp.id, res.seconds)
             if on_result is not None:
-                on_result(job.result)
+                on_result(res)
+            return res
 
-        for job in jobs:
-            if job.missing == 0:
-                reduce(job)
-        if order:
-            for i, done in executor.run([Call(*c) for c in order]):
-                users = calls[order[i]]
-                value = decode(done.value)
-                store.put([Record(k, job.exp.id, t.fn, t.params_json(), seed, order[i][2], done.value,
-                                  done.seconds, done.worker) for job, t, k in users])
-                for job, t, _ in users:
-                    job.results[t] = value
-                    job.missing -= 1
-                    job.compute_seconds += done.seconds
-                    progress.advance(job.exp.id)
-                    if job.missing == 0:
-                        reduce(job)
-    progress.close()
-    return [j.result for j in jobs]
+        grid.done = done
+        grids.append(grid)
+    label = f"skyloc reproduce {' '.join(ids) if len(ids) < 4 else f'({len(ids)} experiments)'}"
+    run_grids(grids, out, seed, executor, force, progress, lock_label=label)
+    return [g.outcome for g in grids]
 
 
-def _reduce(job: _Job, seed: int, quick: bool, elapsed: float, executor: Any) -> RunResult:
+def _reduce(exp: Experiment, ctx: RunContext, job: Grid, seed: int, quick: bool, elapsed: float,
+            executor: Any) -> RunResult:
     """The reduce step of one experiment, then its summary.md and meta.json."""
     from .. import __version__
     from .executors import describe
 
-    exp, ctx = job.exp, job.ctx
     r0 = time.perf_counter()
     report = exp.func(ctx, job.results)
     seconds = elapsed + (time.perf_counter() - r0)
