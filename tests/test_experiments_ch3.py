@@ -38,17 +38,22 @@ def test_registry_lists_ch3():
     assert {"fig3.9", "fig3.10", "fig3.12", "fig3.14"} <= set(ids)
 
 
-def test_cached_parts_resume_and_are_tied_to_code(tmp_path, monkeypatch):
+def test_stored_tasks_resume_and_are_tied_to_code(tmp_path, monkeypatch):
     from skyloc.experiments import runner
 
-    ctx = runner.RunContext("x", tmp_path, seed=1)
-    calls = []
-    assert ctx.cached("k", lambda: calls.append(1) or 41) == 41
-    assert ctx.cached("k", lambda: calls.append(1) or 42) == 41  # resumed, not recomputed
-    assert len(calls) == 1
-    monkeypatch.setattr(runner, "code_fingerprint", lambda exp_id=None: "other-code")
-    assert ctx.cached("k", lambda: 43) == 43  # different code: recomputed
-    assert runner.RunContext("x", tmp_path, seed=2).cached("k", lambda: 44) == 44  # different seed
+    a = run_experiment("fig3.12", out=tmp_path, quick=True, seed=1)
+    assert a.tasks == 2 and a.reused == 0
+    b = run_experiment("fig3.12", out=tmp_path, quick=True, seed=1)
+    assert b.reused == 2  # resumed from the store, not recomputed
+    pd.testing.assert_frame_equal(pd.read_csv(a.outdir / "fig3.12.csv"), pd.read_csv(b.outdir / "fig3.12.csv"))
+    runner._task_code.cache_clear()
+    monkeypatch.setattr(runner, "module_fingerprint", lambda module: "other-code")
+    c = run_experiment("fig3.12", out=tmp_path, quick=True, seed=1)
+    assert c.reused == 0  # other code: recomputed
+    runner._task_code.cache_clear()
+    monkeypatch.undo()
+    assert run_experiment("fig3.12", out=tmp_path, quick=True, seed=2).reused == 0  # another seed
+    runner._task_code.cache_clear()
 
 
 def test_fingerprint_follows_the_modules_an_experiment_uses():
@@ -75,7 +80,9 @@ def test_fingerprint_follows_the_modules_an_experiment_uses():
     assert "skyloc.connectivity.graphs" not in files("skyloc.experiments.ch4")
 
 
-def test_runs_are_kept_apart_and_a_corrupt_part_is_recomputed(tmp_path):
+def test_runs_are_kept_apart_and_a_corrupt_record_is_recomputed(tmp_path):
+    import sqlite3
+
     from skyloc.experiments import runner
 
     full = runner.run_folder(tmp_path, "fig3.9")
@@ -84,10 +91,13 @@ def test_runs_are_kept_apart_and_a_corrupt_part_is_recomputed(tmp_path):
     assert runner.run_folder(tmp_path, "fig3.9", seed=3) == tmp_path / "fig3.9-seed3"
     quick = run_experiment("fig3.9", out=tmp_path, quick=True)
     assert quick.outdir == tmp_path / "fig3.9-quick" and not full.exists()  # a quick run never writes the full one
-    ctx = runner.RunContext("fig3.9", tmp_path / "c", seed=1)
-    (tmp_path / "c").mkdir()
-    assert ctx.cached("k", lambda: 41) == 41
-    (tmp_path / "c" / "parts" / "k.json").write_text("")  # an empty part: the disk filled up
+    a = run_experiment("fig3.14", out=tmp_path, quick=True)
+    db = sqlite3.connect(tmp_path / "tasks.sqlite")
+    with db:
+        db.execute("UPDATE results SET value = '{' WHERE experiment = 'fig3.14' AND params LIKE '%\"a\"%'")
+    db.close()
     with pytest.warns(RuntimeWarning, match="unreadable; recomputing"):
-        assert ctx.cached("k", lambda: 42) == 42
-    assert ctx.cached("k", lambda: 43) == 42  # recomputed and stored again
+        b = run_experiment("fig3.14", out=tmp_path, quick=True)
+    assert b.reused == 1  # the other panel came from the store
+    pd.testing.assert_frame_equal(pd.read_csv(a.outdir / "fig3.14.csv"), pd.read_csv(b.outdir / "fig3.14.csv"))
+    assert run_experiment("fig3.14", out=tmp_path, quick=True).reused == 2  # recomputed and stored again

@@ -31,11 +31,11 @@ def test_guarantee_holds_in_every_mission(exp_id, tmp_path):
     assert json.loads((res.outdir / "meta.json").read_text())["seed"] == 11
 
 
-def test_cached_rerun_is_identical(tmp_path):
+def test_stored_rerun_is_identical(tmp_path):
     a = run_experiment("fig4.7", out=tmp_path, quick=True, seed=5)
-    parts = sorted((a.outdir / "parts").glob("*.json"))
-    assert parts
-    b = run_experiment("fig4.7", out=tmp_path, quick=True, seed=5)  # reuses parts/
+    assert a.tasks == 8 and (tmp_path / "tasks.sqlite").is_file()  # one task per mission
+    b = run_experiment("fig4.7", out=tmp_path, quick=True, seed=5)  # reuses the store
+    assert b.reused == b.tasks == 8
     pd.testing.assert_frame_equal(pd.read_csv(a.outdir / "fig4.7.csv"), pd.read_csv(b.outdir / "fig4.7.csv"))
 
 

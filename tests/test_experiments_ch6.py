@@ -33,9 +33,9 @@ def test_fig66_scale_factors_and_resume(tmp_path):
     f = {c.quantity: c for c in res.report.comparisons if c.quantity.startswith("scale F")}
     assert [c.holds for c in f.values()] == [False, True, True]  # 0.64984 is the m = 1e5 value
     assert any("m = 1e5" in n for n in res.report.notes)
-    parts = sorted((res.outdir / "parts").glob("*.json"))
-    assert parts
-    again = run_experiment("fig6.6", out=tmp_path, quick=True)  # resumes from the cached parts
+    assert res.tasks > 0 and res.reused == 0
+    again = run_experiment("fig6.6", out=tmp_path, quick=True)  # resumes from the store
+    assert again.reused == again.tasks
     assert [c.ours for c in again.report.comparisons] == [c.ours for c in res.report.comparisons]
     assert again.seconds < res.seconds + 5
 

@@ -33,9 +33,11 @@ def test_fig7_12_guarantee(tmp_path):
     assert h["every mission: eps_L(M) <= eps_L"] and h["every node localized with one trilateration"]
     df = pd.read_csv(res.outdir / "fig7.12.csv")
     assert set(df.panel) == {"a", "b"} and (df.max_eps_L_M <= df.eps_L).all()
-    # Cached per configuration: a rerun reuses the parts.
-    parts = sorted(p.name for p in (res.outdir / "parts").iterdir())
-    assert parts and all(json.loads((res.outdir / "parts" / p).read_text())["tag"]["quick"] for p in parts)
+    # One task per mission, stored: a rerun reuses them all.
+    assert res.tasks == 8  # (0.3, 0.9) x I_w = 10 x n = 50 at h = 15, and h in (15, 60): 4 configurations x 2 missions
+    again = run_experiment("fig7.12", out=tmp_path, seed=0, quick=True)
+    assert again.reused == again.tasks == res.tasks
+    assert json.loads((again.outdir / "meta.json").read_text())["tasks_reused"] == res.tasks
 
 
 def test_fig7_13_and_7_14(tmp_path):
