@@ -94,7 +94,7 @@ def sweep(
     wall = time.perf_counter() - t0
     if json_:
         emit_json({"planner": entry.name, "points": len(points), "nodes": nodes, "missions": missions, "seed": seed,
-                   "tasks": len(tasks), "seconds": round(wall, 3), "table_csv": str(csv),
+                   "tasks": len(tasks), "tasks_reused": grid.reused, "seconds": round(wall, 3), "table_csv": str(csv),
                    "table_parquet": str(parquet), "plot": str(png), "rows": rows})
         return
     cols = [x.typed for x in axes] + ["eps_L_bar", "ci95_hi", "max_eps_L_M", "path_length_m", "localized_fraction"]
