@@ -129,7 +129,7 @@ def _fig53_tasks(ctx):
 
 @experiment("fig5.3", "TSP backends: tour length and CPU time on random waypoints",
             tasks=lambda ctx: [t for ts in _fig53_tasks(ctx) for t in ts],
-            decisions="docs/decisions/perf.md")
+            decisions="docs/decisions/perf.md#5-or-tools-in-fig-53")
 def fig5_3(ctx, results):
     import pandas as pd
 
