@@ -314,31 +314,33 @@ def _fig57_setting(quick: bool):
     return area, sizes, sets
 
 
-def fig5_7_set(seed: int, n: int, j: int, area: list) -> dict:
-    """Task: VerifierBee and PreciseVerifierBee on prior-position set ``j`` of ``n`` nodes, each path
-    checked by the independent checker: ``{planner: [length, CPU s, waypoints, ok]}``."""
+FIG57_PLANNERS = ("verifier-bee", "precise-verifier-bee")
+
+
+def fig5_7_plan(seed: int, n: int, j: int, area: list, planner: str) -> list:
+    """Task: VerifierBee or PreciseVerifierBee on prior-position set ``j`` of ``n`` nodes, the path
+    checked by the independent checker: ``[length, CPU s, waypoints, ok]``."""
     P = FIG57_PARAMS
     r, h, eps_p, eps_s = P["r"], P["h"], P["eps_p"], P["eps_s"]
     pri = deploy_uniform(Area(*area), n, task_generator(seed, n, j))
-    out = {}
-    for name, fn, kw in (("verifier-bee", plan_verifier_bee, {}),
-                         ("precise-verifier-bee", plan_precise_verifier_bee,
-                          {"eps_s": eps_s, "eps_l": P["eps_l_factor"] * eps_s,
-                           "beta_min": math.radians(P["beta_min_deg"])})):
-        c0 = time.process_time()
-        pl = fn(pri, r, h, eps_p, seed=j, tsp="two-opt", **kw)
-        sec = time.process_time() - c0
-        g = pl.guarantee
-        chk = check_verification_path(pl.waypoints, pri, r, h, g["r_tol"], g.get("d_min", 0.0),
-                                      math.radians(g.get("beta_min_deg", 0.0)))
-        out[name] = [pl.length, sec, pl.n_waypoints, bool(chk["ok"])]
-    return out
+    fn, kw = {"verifier-bee": (plan_verifier_bee, {}),
+              "precise-verifier-bee": (plan_precise_verifier_bee,
+                                       {"eps_s": eps_s, "eps_l": P["eps_l_factor"] * eps_s,
+                                        "beta_min": math.radians(P["beta_min_deg"])})}[planner]
+    c0 = time.process_time()
+    pl = fn(pri, r, h, eps_p, seed=j, tsp="two-opt", **kw)
+    sec = time.process_time() - c0
+    g = pl.guarantee
+    chk = check_verification_path(pl.waypoints, pri, r, h, g["r_tol"], g.get("d_min", 0.0),
+                                  math.radians(g.get("beta_min_deg", 0.0)))
+    return [pl.length, sec, pl.n_waypoints, bool(chk["ok"])]
 
 
 def _fig57_tasks(ctx):
     area, sizes, sets = _fig57_setting(ctx.quick)
     a = [area.qx, area.qy]
-    runs = [task(fig5_7_set, cost=float(n), seed=ctx.seed, n=n, j=j, area=a) for n in sizes for j in range(sets)]
+    runs = [task(fig5_7_plan, cost=float(n) ** 2, seed=ctx.seed, n=n, j=j, area=a, planner=p)
+            for n in sizes for j in range(sets) for p in FIG57_PLANNERS]
     n_sec = max(n for n in sizes if n <= 100)
     attacks = [task(attack_task, cost=100.0, plan={"kind": kind, "area": a, "n": n_sec, "seed": ctx.seed}, model=m,
                     attacks=140 if ctx.quick else 10_000, seed=ctx.seed)
@@ -364,12 +366,11 @@ def fig5_7(ctx, results):
     runs, attacks, sens = _fig57_tasks(ctx)
     rows = []
     for t in runs:
-        n, j = t.params["n"], t.params["j"]
-        if True:
-            res = results[t]
-            for name, (length, sec, nw, ok) in res.items():
-                rows.append({"n": n, "set": j, "planner": name, "length_m": length, "cpu_s": sec,
-                             "waypoints": nw, "constraints_ok": ok})
+        n, j, name = t.params["n"], t.params["j"], t.params["planner"]
+        length, sec, nw, ok = results[t]
+        rows.append({"n": n, "set": j, "planner": name, "length_m": length, "cpu_s": sec,
+                     "waypoints": nw, "constraints_ok": ok})
+        if name == FIG57_PLANNERS[-1]:
             rows.append({"n": n, "set": j, "planner": "localizer-bee", "length_m": lb.length, "cpu_s": lb_seconds,
                          "waypoints": lb.n_waypoints, "constraints_ok": lb_cov["ok"]})
     df = pd.DataFrame(rows)
@@ -457,7 +458,7 @@ def fig5_7_sensitivity_set(seed: int, n: int, j: int, r: float, eps_p: float, ar
 
 def _sensitivity_tasks(ctx):
     area, sizes, sets = _sensitivity_setting(ctx.quick)
-    return [task(fig5_7_sensitivity_set, cost=float(n), seed=ctx.seed, n=n, j=j, r=r, eps_p=eps_p,
+    return [task(fig5_7_sensitivity_set, cost=float(n) ** 2, seed=ctx.seed, n=n, j=j, r=r, eps_p=eps_p,
                  area=[area.qx, area.qy])
             for r, eps_p in FIG57_SENSITIVITY for n in sizes for j in range(sets)]
 
