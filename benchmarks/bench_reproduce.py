@@ -52,8 +52,10 @@ def _comparable(rows: dict) -> dict:
     out = {}
     for k, (fn, v) in rows.items():
         val = _strip_timing(json.loads(v))
-        if fn.endswith(("fig5_3_tours", "fig5_7_set")):
-            val = {m: x[0] for m, x in val.items()}
+        if fn.endswith("fig5_3_tours"):  # {method: [length, CPU s, curve]}; OR-Tools is time-limited
+            val = {m: x[0] for m, x in val.items() if m != "ortools"}
+        elif fn.endswith("fig5_7_plan"):  # [length, CPU s, waypoints, ok]
+            val = [val[0], val[2], val[3]]
         out[k] = val
     return out
 
