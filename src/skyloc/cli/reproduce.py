@@ -62,10 +62,14 @@ class RunProgress:
             now = time.monotonic()
             if now - self._last >= self.every:
                 self._last = now
-                busy = [f"{e} {d}/{t}{self._eta(e)}" for e, (d, t, *_ ) in self._state.items() if 0 < t and d < t]
-                left = sum(t - d for d, t, *_ in self._state.values())
-                sys.stderr.write(f"[{now - self._t0:.0f} s] {left} tasks left; " + ", ".join(busy[:6])
-                                 + (" ..." if len(busy) > 6 else "") + "\n")
+                # experiments under way first (those with results), then those still waiting
+                open_ = [(e, d, t) for e, (d, t, *_) in self._state.items() if d < t]
+                open_.sort(key=lambda x: self._state[x[0]][2] is None)
+                busy = [f"{e} {d}/{t}{self._eta(e)}" for e, d, t in open_]
+                left = sum(t - d for _, d, t in open_)
+                total = sum(t for _, t, *_ in self._state.values())
+                sys.stderr.write(f"[{now - self._t0:.0f} s] {total - left}/{total} tasks done; " + ", ".join(busy[:5])
+                                 + (f" and {len(busy) - 5} more experiments" if len(busy) > 5 else "") + "\n")
                 sys.stderr.flush()
 
     def _eta(self, exp_id: str) -> str:
