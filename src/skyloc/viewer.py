@@ -64,8 +64,11 @@ def _ring(v) -> list | None:
 
 
 def _polygon(plan) -> list | None:
-    """Rings [exterior, holes...] of the field in local metres: ``params["field"]`` of a field plan
-    (:meth:`skyloc.field.areas.Field.to_dict`: ``exterior``, ``holes``) or a plain [[x, y], ...]."""
+    """Rings [exterior, holes...] of the field in local metres, or None.
+
+    From ``params["field"]`` of a field plan (:meth:`skyloc.field.areas.Field.to_dict`:
+    ``exterior``, ``holes``) or a plain [[x, y], ...].
+    """
     for k in _POLYGON_KEYS:
         v = plan.params.get(k) if hasattr(plan.params, "get") else None
         if v is None:
@@ -122,22 +125,53 @@ def write_mission_html(path: str | os.PathLike, plan, nodes=None, estimates=None
                        summary: dict | None = None, ids=None, title: str | None = None, hold=None) -> Path:
     """Write the mission page (self-contained HTML), atomically.
 
+    The page needs no network: the script, the styles and the data are inlined.
+
     Parameters
     ----------
-    path : the .html file.
-    plan : :class:`~skyloc.planning.plan.Plan`.
-    nodes : (n, 2) true node positions, or None (a real flight: unknown).
-    estimates : (n, 2) estimated positions, NaN where not localized.
-    bounds : (n,) certified error bounds (m), NaN where none; drawn as circles around the estimates.
-    reasons : (n,) labels (or :class:`~skyloc.reasons.Reason` codes) of each node's outcome.
-    summary : extra key -> value rows of the panel (``flight_time_s`` is shown as the flight time).
-    ids : (n,) node ids shown on hover.
-    title : page title (default: the algorithm and the path length).
-    hold : hold time per waypoint (s), scalar or (m,); default ``plan.params["hold_s"]`` if any.
+    path : str or PathLike
+        The .html file.
+    plan : Plan
+        The plan drawn (:class:`~skyloc.planning.plan.Plan`): path, waypoints, field or area.
+    nodes : array_like, shape (n, 2), optional
+        True node positions, or None (a real flight: unknown).
+    estimates : array_like, shape (n, 2), optional
+        Estimated positions, NaN where not localized.
+    bounds : array_like, shape (n,), optional
+        Certified error bounds (m), NaN where none; drawn as circles around the estimates.
+    reasons : sequence, optional
+        Labels (or :class:`~skyloc.reasons.Reason` codes) of each node's outcome.
+    summary : dict, optional
+        Extra key -> value rows of the panel (``flight_time_s`` is shown as the flight time).
+    ids : sequence, optional
+        Node ids shown on hover.
+    title : str, optional
+        Page title (default: the algorithm and the path length).
+    hold : float or array_like, optional
+        Hold time per waypoint (s), scalar or (m,); default ``plan.params["hold_s"]`` if any.
 
     Returns
     -------
     Path
+        The page written (atomically).
+
+    Raises
+    ------
+    InputFileError
+        Per-node arrays of different lengths.
+    OutputError
+        The page cannot be written.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from skyloc import Area, Drone, Radio, Scenario, get_planner
+    >>> plan = get_planner("omni").make_plan(Scenario(Area(200, 150), Radio(r=150), Drone(h=15)),
+    ...                                      precision=0.6, i_w=5.0)
+    >>> page = write_mission_html(os.path.join(tempfile.mkdtemp(), "mission.html"), plan,
+    ...                           nodes=[[50.0, 40.0]], estimates=[[50.1, 39.9]], bounds=[0.3], reasons=[0])
+    >>> page.name, page.read_text().startswith("<!DOCTYPE html>")
+    ('mission.html', True)
     """
     m = plan.n_waypoints
     if reasons is not None:
@@ -197,7 +231,8 @@ def mission_results_payload(result) -> dict[str, Any]:
     return {
         "format": RESULTS_FORMAT, "version": 1,
         "nodes": np.round(np.asarray(result.nodes, float), 6).tolist(),
-        "estimates": [None if not np.isfinite(p).all() else [round(float(p[0]), 6), round(float(p[1]), 6)] for p in est],
+        "estimates": [None if not np.isfinite(p).all() else [round(float(p[0]), 6), round(float(p[1]), 6)]
+                      for p in est],
         "bound_m": None if b is None else [float(v) if math.isfinite(v) else None for v in b],
         "bound_basis": "Eq. (3.9) at the final ranging geometry" if b is not None else None,
         "reason": [Reason.label_of(c) for c in np.asarray(result.reason)],
@@ -221,8 +256,11 @@ def payload_to_view(payload: dict) -> dict[str, Any]:
 
 
 def read_results(path: str | os.PathLike, mission: int = 0) -> dict[str, Any]:
-    """Read SIM.json: a results payload, or a document holding one under ``mission_results``
-    (a list: mission ``mission``). Returns :func:`payload_to_view` keyword arguments."""
+    """Read SIM.json: the :func:`payload_to_view` keyword arguments of a results payload.
+
+    The file holds a results payload, or a document holding one under ``mission_results`` (a
+    list: mission ``mission``).
+    """
     path = Path(path)
     if path.is_dir():
         raise InputFileError(f"Results file {path} is a folder; give the JSON of `skyloc simulate ... --out`.")
@@ -292,7 +330,8 @@ def read_truth_nodes(path: str | os.PathLike, ids=None) -> np.ndarray:
     return pts
 
 
-def write_result_html(path: str | os.PathLike, plan, result, summary: dict | None = None, title: str | None = None) -> Path:
+def write_result_html(path: str | os.PathLike, plan, result, summary: dict | None = None,
+                      title: str | None = None) -> Path:
     """The page of a simulated mission: ``write_mission_html(path, plan, **payload of result)``."""
     kw = payload_to_view(mission_results_payload(result))
     kw["summary"] = {**kw["summary"], **(summary or {})}
