@@ -44,7 +44,7 @@ def test_ruff_check_src_has_no_findings():
 PENDING = {
     "measure", "measure_keyed", "omni_d_min", "plan_omni", "dir_d_min", "plan_dir",
     "simulate_omni", "simulate_dir", "run_campaign", "summarize_missions", "MissionResult",
-    "all_experiments", "run_experiment", "SimulatedSource", "ReplaySource", "localize_omni",
+    "SimulatedSource", "ReplaySource", "localize_omni",
     "localize_dir", "Localization", "simulate_least_squares",
 }
 

@@ -113,7 +113,28 @@ def _load_all() -> None:
 
 
 def all_experiments() -> list[Experiment]:
-    """Every registered experiment, in thesis order."""
+    """Every registered experiment, in thesis order (chapter, then number; figures before tables).
+
+    Importing the modules of :data:`EXPERIMENT_MODULES` registers them; each is one table or
+    figure of the thesis, or an analytic figure it plots (Figs. 4.4, 4.5, 7.10, 7.11).
+
+    Returns
+    -------
+    list of Experiment
+        ``id`` (``fig3.9``, ``tab4.1``, ...), ``title``, ``chapter``, the reduce step ``func``,
+        the task grid ``tasks`` (None for a closed form) and the ``decisions`` section that
+        explains where ours differs.
+
+    Examples
+    --------
+    >>> from skyloc import all_experiments
+    >>> exps = all_experiments()
+    >>> exps[0].chapter <= exps[-1].chapter
+    True
+    >>> e = next(e for e in exps if e.id == "tab4.1")
+    >>> e.chapter, e.tasks is None
+    (4, True)
+    """
     _load_all()
     return sorted(_REGISTRY.values())
 

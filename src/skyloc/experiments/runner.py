@@ -413,7 +413,54 @@ def _reduce(exp: Experiment, ctx: RunContext, job: Grid, seed: int, quick: bool,
 
 def run_experiment(exp_id: str, out: str | Path = "results", seed: int = 0, quick: bool = False,
                    progress: Any = None, executor: Any = None, force: bool = False) -> RunResult:
-    """Run experiment ``exp_id`` into :func:`run_folder` (serially unless ``executor`` is given)."""
+    """Run experiment ``exp_id`` into :func:`run_folder` (serially unless ``executor`` is given).
+
+    The experiment's tasks that ``out``'s store (``tasks.sqlite``) lacks are computed, each stored
+    as it finishes, then the reduce step writes the tables (CSV), figures (PNG), ``summary.md``
+    (ours beside the thesis) and ``meta.json``. A rerun recomputes nothing (unless ``force``).
+
+    Parameters
+    ----------
+    exp_id : str
+        Experiment id (``fig3.9``, ``tab4.1``, ...; :func:`~skyloc.experiments.all_experiments`).
+    out : str or Path
+        Results folder: holds the store and one folder per experiment run.
+    seed : int
+        Master seed; every task's random stream derives from it (:func:`skyloc.seeding.task_generator`).
+    quick : bool
+        Reduced sizes (what the tests run), into a folder of its own (``<id>-quick``).
+    progress : Progress, optional
+        Progress callbacks (default: silent).
+    executor : Executor, optional
+        Where the tasks run (:func:`skyloc.experiments.executors.make_executor`; default: serially,
+        in this process). The results are the same on every executor.
+    force : bool
+        Recompute every task even if the store has it.
+
+    Returns
+    -------
+    RunResult
+        ``outdir``, ``files`` written, the ``report`` (comparisons with the thesis, notes),
+        ``tasks`` and ``reused`` counts, wall ``seconds``.
+
+    Raises
+    ------
+    ParameterError
+        Unknown ``exp_id`` (the message lists the known ones).
+    StoreBusyError
+        Another run holds ``out``'s store.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from skyloc import run_experiment
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     res = run_experiment("tab4.1", out)
+    ...     (res.outdir / "summary.md").is_file(), res.tasks
+    (True, 0)
+    >>> sum(bool(c.holds) for c in res.report.comparisons) > 0
+    True
+    """
     prog = progress if isinstance(progress, Progress) else None
     return run_experiments([exp_id], out=out, seed=seed, quick=quick, executor=executor, force=force,
                            progress=prog)[0]
