@@ -104,7 +104,7 @@ def executor_options(jobs: int | None, scheduler: str | None, dask_local: bool):
 JobsOpt = Annotated[Optional[int], typer.Option("--jobs", "-j", help="Local worker processes (default: every core).",
                                                 min=1)]
 SchedulerOpt = Annotated[Optional[str], typer.Option(
-    "--scheduler", help="Run the tasks on a Dask distributed cluster, e.g. tcp://HOST:8786 (pip install 'skyloc[dask]').")]
+    "--scheduler", help="Run the tasks on a Dask distributed cluster, e.g. tcp://HOST:8786 (pip install 'skyloc\\[dask]').")]
 DaskLocalOpt = Annotated[bool, typer.Option("--dask-local", help="Run the tasks on a Dask LocalCluster of --jobs workers.")]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Recompute every task even if the store has it.")]
 

@@ -34,7 +34,7 @@ def sweep(
     range_: Annotated[float, typer.Option("--range", "-r", help="Communication range r (m), unless swept.")] = 150.0,
     eps_s: Annotated[float, typer.Option("--eps-s", help="Instrumental slant precision (m), unless swept.")] = 0.10,
     out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Folder of the table, plot and task store "
-                                                "[default: results/sweep-PLANNER].")] = None,
+                                                "(default: results/sweep-PLANNER).")] = None,
     jobs: JobsOpt = None,
     scheduler: SchedulerOpt = None,
     dask_local: DaskLocalOpt = False,
