@@ -120,7 +120,7 @@ def _anchor(exp_id: str) -> str:
 
 def write_report(results: Sequence, out: str | Path, command: str, wall_seconds: float,
                  executor: str = "", seed: int = 0, quick: bool = False,
-                 name: str = "REPORT") -> tuple[Path, Path]:
+                 name: str = "REPORT", status: str = "") -> tuple[Path, Path]:
     """Write ``out/<name>.md`` and ``out/<name lower case>.html`` for the run ``results``; return their paths.
 
     Parameters
@@ -129,6 +129,8 @@ def write_report(results: Sequence, out: str | Path, command: str, wall_seconds:
     out : folder of the report (the results folder, or docs/reproduction for the committed copy).
     command, wall_seconds, executor, seed, quick : what the header says about the run.
     name : file stem (``REPORT``; quick and other-seed runs use :func:`report_name`).
+    status : a line the header puts first when the run is not what ``command`` alone says (a
+        partial run: which experiments, why); empty for a complete run.
     """
     from .. import __version__
     from .registry import get
@@ -144,6 +146,7 @@ def write_report(results: Sequence, out: str | Path, command: str, wall_seconds:
         rows.append((res, exp, v, _decisions_link(exp.decisions, out)))
     counts = {w: sum(1 for *_, v, _ in rows if v.word == w) for w in (REPRODUCED, DIFFERS, NOT_CHECKABLE)}
     header = [
+        f"- status: {status}" if status else "",
         f"- date: {when}",
         f"- command: `{command}`",
         f"- wall time: {wall_seconds / 60:.1f} min ({wall_seconds:.0f} s)",
