@@ -41,3 +41,25 @@ def test_fig5_7(tmp_path):
     sec = [c for c in res.report.comparisons if "accepted although displaced" in c.quantity]
     assert len(sec) == 2 and all(c.holds for c in sec)
     assert (res.outdir / "fig5_7.png").is_file()
+
+
+def test_fig5_7_sensitivity_shares_the_figures_own_point(tmp_path):
+    """At Fig. 5.7's own (r, eps_P) the sensitivity grid declares the figure's PreciseVerifierBee task
+    (planned once for both); its length equals the dedicated sensitivity function's (the reference)."""
+    from skyloc.experiments import ch5
+    from skyloc.experiments.runner import RunContext
+
+    for quick in (True, False):
+        ctx = RunContext("fig5.7", tmp_path, quick=quick)
+        runs, _, sens = ch5._fig57_tasks(ctx)
+        shared = [t for t in sens if t.fn.endswith(":fig5_7_plan")]
+        _, sizes, sets = ch5._sensitivity_setting(quick)
+        assert len(shared) == len(sizes) * sets and set(shared) <= set(runs)
+        assert all((t.params["r"], t.params["eps_p"]) != (ch5.FIG57_PARAMS["r"], ch5.FIG57_PARAMS["eps_p"])
+                   for t in sens if t not in shared)
+    ctx = RunContext("fig5.7", tmp_path, quick=True)
+    t = next(t for t in ch5._sensitivity_tasks(ctx) if t.fn.endswith(":fig5_7_plan"))
+    p = t.params
+    ref = ch5.fig5_7_sensitivity_set(p["seed"], p["n"], p["j"], ch5.FIG57_PARAMS["r"], ch5.FIG57_PARAMS["eps_p"],
+                                     p["area"])
+    assert ch5._sensitivity_length(t.run()) == ref

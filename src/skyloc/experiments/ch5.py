@@ -457,10 +457,28 @@ def fig5_7_sensitivity_set(seed: int, n: int, j: int, r: float, eps_p: float, ar
 
 
 def _sensitivity_tasks(ctx):
+    """The sensitivity grid. Its point at Fig. 5.7's own (r, eps_P) is the figure's PreciseVerifierBee
+    run on the same prior-position set (same deployment, seed and arguments): that task is
+    declared instead, so the runner plans it once for both (``_sensitivity_length`` reads it)."""
+    P = FIG57_PARAMS
     area, sizes, sets = _sensitivity_setting(ctx.quick)
-    return [task(fig5_7_sensitivity_set, cost=float(n) ** 2, seed=ctx.seed, n=n, j=j, r=r, eps_p=eps_p,
-                 area=[area.qx, area.qy])
-            for r, eps_p in FIG57_SENSITIVITY for n in sizes for j in range(sets)]
+    a = [area.qx, area.qy]
+
+    fig_area = _fig57_setting(ctx.quick)[0]
+    shared = a == [fig_area.qx, fig_area.qy]
+
+    def one(r, eps_p, n, j):
+        if shared and (r, eps_p) == (P["r"], P["eps_p"]):
+            return task(fig5_7_plan, cost=float(n) ** 2, seed=ctx.seed, n=n, j=j, area=a,
+                        planner="precise-verifier-bee")
+        return task(fig5_7_sensitivity_set, cost=float(n) ** 2, seed=ctx.seed, n=n, j=j, r=r, eps_p=eps_p, area=a)
+
+    return [one(r, eps_p, n, j) for r, eps_p in FIG57_SENSITIVITY for n in sizes for j in range(sets)]
+
+
+def _sensitivity_length(value) -> float:
+    """A sensitivity task's path length: a float, or ``fig5_7_plan``'s ``[length, ...]``."""
+    return float(value[0]) if isinstance(value, list) else float(value)
 
 
 def _fig57_sensitivity(ctx, rep: Report) -> None:
@@ -482,7 +500,7 @@ def _fig57_sensitivity_report(ctx, rep: Report, results) -> None:
     for r, eps_p in FIG57_SENSITIVITY:
         lb = plan_localizer_bee(area, r, h, tsp="two-opt", seed=ctx.seed).length
         for n in sizes:
-            lengths = [results[next(tasks)] for _ in range(sets)]
+            lengths = [_sensitivity_length(results[next(tasks)]) for _ in range(sets)]
             rows.append({"r": r, "eps_p": eps_p, "n": n, "pvb_mean_m": float(np.mean(lengths)),
                          "pvb_max_m": float(np.max(lengths)), "lb_m": lb, "sets": sets})
     df = pd.DataFrame(rows)
