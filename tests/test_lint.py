@@ -43,7 +43,7 @@ def test_ruff_check_src_has_no_findings():
 #: name is already complete, so the set cannot go stale).
 PENDING = {
     "measure", "measure_keyed",
-    "simulate_omni", "simulate_dir", "run_campaign", "summarize_missions", "MissionResult",
+    "simulate_omni", "simulate_dir", "MissionResult",
     "SimulatedSource", "ReplaySource", "localize_omni",
     "localize_dir", "Localization", "simulate_least_squares",
 }

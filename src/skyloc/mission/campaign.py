@@ -50,7 +50,47 @@ def run_campaign(simulate: Simulator, plan: Plan, scenario: Scenario, n_nodes: i
     """Run ``missions`` missions of ``simulate`` on fresh deployments of ``n_nodes`` nodes.
 
     With ``fixed_nodes`` (e.g. a deployment read from CSV) every mission flies over those nodes
-    and only the measurement noise changes from mission to mission.
+    and only the measurement noise changes from mission to mission. Mission i's deployment and
+    noise derive from ``(seed, i)`` alone, so every planner compared on a campaign sees the same
+    ones and one mission can be recomputed by itself (Sec. 7.5's protocol: M missions per point).
+
+    Parameters
+    ----------
+    simulate : callable
+        ``simulate(plan, nodes, scenario, key, **options) -> MissionResult`` (e.g. ``simulate_dir``).
+    plan : Plan
+        The path flown by every mission.
+    scenario : Scenario
+        Area, radio and drone of the deployments and of the measurement model.
+    n_nodes : int
+        Nodes per deployment.
+    missions : int
+        Number of missions M.
+    seed : int, optional
+        Master seed of the campaign.
+    deployment : {"cells", "uniform"}, optional
+        One node per cell of side ``cell`` (Sec. 4.4) or uniform over the area.
+    cell : float, optional
+        Cell side (m) of the ``"cells"`` deployment.
+    progress : callable, optional
+        A progress wrapper ``progress(iterable, total=, description=)``.
+    fixed_nodes : array of shape (n, 2), optional
+        Fly every mission over these nodes instead of fresh deployments.
+    **options
+        Passed to ``simulate``.
+
+    Returns
+    -------
+    list of MissionResult
+        One result per mission, in mission order.
+
+    Examples
+    --------
+    >>> from skyloc import Area, Drone, Radio, Scenario, plan_dir, simulate_dir
+    >>> sc = Scenario(Area(200, 150), Radio(r=150), Drone(h=15))
+    >>> results = run_campaign(simulate_dir, plan_dir(sc, 0.6, 5.0), sc, n_nodes=30, missions=3, seed=0)
+    >>> len(results), all(r.worst_error <= 0.6 for r in results)
+    (3, True)
     """
     it: Iterable[int] = range(missions)
     if progress is not None:

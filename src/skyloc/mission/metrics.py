@@ -31,6 +31,28 @@ def summarize_missions(results: Sequence, precision: float | None = None) -> dic
     ``measurements_per_node``, ``nodes_per_mission``, ``not_localized`` (count per reason),
     ``nodes_not_localized``, ``all_localized``, ``precision``, ``all_within_precision`` (every node
     localized and within the precision in every mission).
+
+    Parameters
+    ----------
+    results : sequence of MissionResult
+        The missions of one campaign (:func:`skyloc.mission.campaign.run_campaign`).
+    precision : float, optional
+        The promised eps_L (m), to report whether every mission kept it.
+
+    Returns
+    -------
+    dict
+        The keys above; ``mean_worst_error`` is epsilon_L_bar and ``ci95`` its 95 % interval.
+
+    Examples
+    --------
+    >>> from skyloc import Area, Drone, Radio, Scenario, plan_dir, simulate_dir
+    >>> from skyloc.mission.campaign import run_campaign
+    >>> sc = Scenario(Area(200, 150), Radio(r=150), Drone(h=15))
+    >>> res = run_campaign(simulate_dir, plan_dir(sc, 0.6, 5.0), sc, n_nodes=30, missions=3, seed=0)
+    >>> s = summarize_missions(res, precision=0.6)
+    >>> s["missions"], s["localized_fraction"], s["all_within_precision"]
+    (3, 1.0, True)
     """
     from ..reasons import count_reasons
 
