@@ -41,9 +41,7 @@ def test_ruff_check_src_has_no_findings():
 #: was written (mission/, model/ranging.py, planning/omni.py, planning/dir.py, experiments/):
 #: the lead completes them and removes each name from this set (the test fails while a listed
 #: name is already complete, so the set cannot go stale).
-PENDING = {
-    "run_campaign", "summarize_missions", "all_experiments", "run_experiment",
-}
+PENDING: set[str] = set()
 
 
 def _missing_sections(obj) -> list[str]:
