@@ -19,8 +19,9 @@ For every node of the log (docs/decisions/localize.md has the why of each step):
 
 :func:`localize_records` does this batched over the nodes of an array of records;
 :func:`localize_log` streams a CSV log (bounded memory: rows are spilled to per-bucket files by
-node, a bucket at a time is solved); :func:`localize_reference` is the slow exact oracle (one node
-at a time, the consensus and bound over *all* its ranges, scipy least squares).
+node, buckets are solved one at a time per worker process); :func:`localize_reference` is the
+slow exact oracle (one node at a time, the consensus and bound over *all* its ranges, scipy least
+squares).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from .._validate import check_int, check_nonnegative, check_positive
 from ..exceptions import CheckFailedError, ParameterError
@@ -185,6 +187,8 @@ def solve_least_squares(wx, wy, ground, offsets, x0, max_batch: int = 2_000_000)
 def _sided_hint(node_of, n, wx, wy, ground, orientation):
     """Mean of w_i + d_i (cos psi_i, sin psi_i) over a node's oriented ranges (NaN if none)."""
     o = orientation >= 0
+    if not o.any():  # an OMNI log: no oriented range, no hint (and no trigonometry over every row)
+        return np.full((n, 2), np.nan)
     psi = orientation.astype(float) * (math.pi / 3)
     px = np.where(o, wx + ground * np.cos(psi), 0.0)
     py = np.where(o, wy + ground * np.sin(psi), 0.0)
@@ -269,6 +273,18 @@ def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chu
 # ---------------------------------------------------------------------------------------------
 # one batch of complete nodes
 
+def _by_node_then_line(rec: np.ndarray) -> np.ndarray:
+    """The order of ``rec`` by node, then line: ``np.lexsort((line, node))``.
+
+    Rows spilled in file order already ascend by line; then a stable sort by node alone gives
+    the same order, at a fraction of the cost.
+    """
+    line = rec["line"]
+    if len(line) > 1 and np.all(line[1:] > line[:-1]):
+        return np.argsort(rec["node"], kind="stable")
+    return np.lexsort((line, rec["node"]))
+
+
 def _bits(mask: np.ndarray, s: int) -> np.ndarray:
     """(n, s) bool of the bits of each int64 mask."""
     return ((mask[:, None] >> np.arange(s)[None, :]) & 1).astype(bool)
@@ -284,12 +300,15 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     ``precision``), ``secure`` (with ``opts.secure``).
     """
     if len(rec):
-        rec = rec[np.lexsort((rec["line"], rec["node"]))]
-    ids, start, k = np.unique(rec["node"], return_index=True, return_counts=True)
+        rec = rec[_by_node_then_line(rec)]
+    node_col = rec["node"]
+    start = np.flatnonzero(np.r_[True, node_col[1:] != node_col[:-1]]) if len(rec) else np.zeros(0, np.int64)
+    ids = node_col[start]
     n = len(ids)
     if n == 0:
         return []
     offsets = np.r_[start, len(rec)].astype(np.int64)
+    k = np.diff(offsets)
     node_of = np.repeat(np.arange(n), k)
     wx, wy, z, s, o = (np.ascontiguousarray(rec[f]) for f in ("x", "y", "z", "range", "orientation"))
     o = o.astype(np.int64)
@@ -357,9 +376,139 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     trip, beta, tdmin, eq39, edmax = best_triples(np.where(loc[:, None], pos, 0.0), sel, keep_s & loc[:, None],
                                                    wx, wy, z, opts)
     secure = _secure(rec, sel, keep_s, loc, opts) if opts.secure else None
-    names = node_names
+    out = _Out(ids=ids, names=node_names, k=k, offsets=offsets, line=rec["line"], wx=wx, wy=wy, z=z,
+               reason=reason, why=why, is_out=is_out, loc=loc, pos=pos, bound=bound, n_used=n_used, rms=rms,
+               sel=sel, keep_s=keep_s, trip=trip, beta=beta, tdmin=tdmin, eq39=eq39, edmax=edmax,
+               secure=secure, opts=opts)
+    return node_dicts(out)
+
+
+@dataclass(frozen=True)
+class _Out:
+    """Per-node results of :func:`localize_records` (arrays over the batch's nodes) to turn into dicts."""
+
+    ids: np.ndarray
+    names: object
+    k: np.ndarray
+    offsets: np.ndarray
+    line: np.ndarray
+    wx: np.ndarray
+    wy: np.ndarray
+    z: np.ndarray
+    reason: np.ndarray
+    why: dict
+    is_out: np.ndarray
+    loc: np.ndarray
+    pos: np.ndarray
+    bound: np.ndarray
+    n_used: np.ndarray
+    rms: np.ndarray
+    sel: np.ndarray
+    keep_s: np.ndarray
+    trip: np.ndarray
+    beta: np.ndarray
+    tdmin: np.ndarray
+    eq39: np.ndarray
+    edmax: np.ndarray
+    secure: list | None
+    opts: LocalizeOptions
+
+
+def _flag_masks(o: _Out) -> list[tuple[str, np.ndarray]]:
+    """The flags of every node, in the order they are listed, as (name, mask over the nodes)."""
+    opts = o.opts
+    loc = o.loc
+    n_out = np.add.reduceat(o.is_out.astype(np.int64), o.offsets[:-1]) if len(o.is_out) else np.zeros(len(o.k), int)
+    no_trip = o.trip[:, 0] < 0
+    flags = [("too_few_ranges", o.reason == Reason.TOO_FEW), ("degenerate_geometry", o.reason == Reason.DEGENERATE),
+             ("inconsistent", o.reason == Reason.INCONSISTENT), ("outliers", n_out > 0),
+             ("degenerate_geometry", loc & no_trip)]
+    if opts.precision is not None:
+        with np.errstate(invalid="ignore"):
+            below = no_trip | (o.edmax > opts.precision * math.sin(math.pi / 6) * (1 + 1e-12))
+            flags += [("below_d_min", loc & below), ("above_precision", loc & (o.bound > opts.precision))]
+    if o.secure is not None:
+        flags.append(("secure_rejected", np.array([not d["accepted"] for d in o.secure], bool)))
+    return flags
+
+
+def node_dicts(o: _Out) -> list[dict]:
+    """The result dict of every node (see :func:`localize_records`), built from whole arrays.
+
+    Every per-node quantity is computed over all nodes at once (counts by ``reduceat``, line
+    lists by one ``tolist`` and slices, flags as masks, ``implied_d_min`` on the array of
+    altitudes); only the dicts themselves are made one by one. :func:`node_dicts_reference`, the
+    per-node loop it replaces, is its oracle (tests compare them).
+    """
+    n = len(o.k)
+    opts = o.opts
+    names = o.names
+    node = ([names[int(i)] for i in o.ids] if names is not None else [str(int(i)) for i in o.ids])
+    labels = {int(r): r.label for r in Reason}
+    reason = [labels[int(r)] for r in o.reason]
+    loc = o.loc.tolist()
+    x, y = o.pos[:, 0].tolist(), o.pos[:, 1].tolist()
+    bound, rms = o.bound.tolist(), o.rms.tolist()
+    k = o.k.tolist()
+    n_used = o.n_used.astype(np.int64).tolist()
+    out_lines = o.line[o.is_out].tolist()
+    n_out = np.add.reduceat(o.is_out.astype(np.int64), o.offsets[:-1]) if len(o.is_out) else np.zeros(n, np.int64)
+    out_off = np.r_[0, np.cumsum(n_out)].tolist()
+    cert = o.line[o.sel[o.keep_s & o.loc[:, None]]].tolist()
+    cert_off = np.r_[0, np.cumsum((o.keep_s & o.loc[:, None]).sum(1))].tolist()
+    t = np.maximum(o.trip, 0)
+    has_trip = (o.trip[:, 0] >= 0).tolist()
+    t_lines = o.line[t].tolist()
+    t_way = np.stack([o.wx[t], o.wy[t]], -1).tolist()
+    t_beta = [math.degrees(v) for v in o.beta.tolist()]
+    t_dmin, t_eq39 = o.tdmin.tolist(), o.eq39.tolist()
+    flag_lists = [[] for _ in range(n)]
+    masks = _flag_masks(o)
+    for j in np.flatnonzero(np.any(np.column_stack([m for _, m in masks]), axis=1)) if n else []:
+        flag_lists[j] = [name for name, m in masks if m[j]]
+    dmin_imp = None
+    if opts.precision is not None:
+        zt = np.full(n, np.nan)
+        tr = o.trip[:, 0] >= 0
+        zt[tr] = o.z[o.trip[tr]].max(1)
+        for j in np.flatnonzero(o.loc & ~tr):
+            zt[j] = float(np.median(o.z[o.offsets[j]:o.offsets[j + 1]]))
+        dmin_imp = np.full(n, np.nan)
+        dmin_imp[o.loc] = implied_d_min(opts.precision, zt[o.loc], opts.eps_s, opts.gamma_d, opts.gamma_h)
+        dmin_imp = dmin_imp.tolist()
     out = []
-    line = rec["line"]
+    why = o.why
+    for j in range(n):
+        lj = loc[j]
+        d = {"node": node[j], "x": x[j] if lj else None, "y": y[j] if lj else None,
+             "bound_m": bound[j] if lj else None, "ranges": k[j], "ranges_used": n_used[j] if lj else 0,
+             "outliers": out_off[j + 1] - out_off[j], "outlier_lines": out_lines[out_off[j]:out_off[j + 1]],
+             "reason": reason[j], "residual_rms_m": rms[j] if lj else None}
+        if j in why:
+            d["why"] = why[j]
+        if lj:
+            d["certifying_lines"] = cert[cert_off[j]:cert_off[j + 1]]
+            if has_trip[j]:
+                d["triple"] = {"lines": t_lines[j], "waypoints": t_way[j], "beta_min_deg": t_beta[j],
+                               "d_min_m": t_dmin[j], "eq39_m": t_eq39[j]}
+            if dmin_imp is not None:
+                d["d_min_implied_m"] = dmin_imp[j]
+        if o.secure is not None:
+            d["secure"] = o.secure[j]
+        d["flags"] = flag_lists[j]
+        out.append(d)
+    return out
+
+
+def node_dicts_reference(o: _Out) -> list[dict]:
+    """The result dict of every node, one node at a time (the oracle of :func:`node_dicts`)."""
+    opts = o.opts
+    names, ids, k, offsets, line = o.names, o.ids, o.k, o.offsets, o.line
+    reason, why, is_out, loc, pos, bound = o.reason, o.why, o.is_out, o.loc, o.pos, o.bound
+    n_used, rms, sel, keep_s, trip, wx, wy, z = o.n_used, o.rms, o.sel, o.keep_s, o.trip, o.wx, o.wy, o.z
+    beta, tdmin, eq39, edmax, secure = o.beta, o.tdmin, o.eq39, o.edmax, o.secure
+    n = len(k)
+    out = []
     for j in range(n):
         flags = []
         rj = Reason(int(reason[j]))
@@ -439,16 +588,15 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     rows_ok = _sub_csr(e.offsets, ok)[1]
     local = np.repeat(np.arange(ok.size), e.k[ok])
     live = ~is_out[rows_ok]
-    ssel = select_certifying(local[live], e.wx[rows_ok][live], e.wy[rows_ok][live], e.low[rows_ok][live],
-                             e.up[rows_ok][live], e.ground[rows_ok][live], pos[ok], opts.per_bin,
+    rl, local = rows_ok[live], local[live]  # the live rows of the nodes ok: gathered once
+    ssel = select_certifying(local, e.wx[rl], e.wy[rl], e.low[rl], e.up[rl], e.ground[rl], pos[ok], opts.per_bin,
                              opts.off_line)
-    rl = rows_ok[live]
     sel[ok] = np.where(ssel >= 0, rl[np.maximum(ssel, 0)], -1)
     cons = build_constraints(e.wx, e.wy, e.low, e.up, e.o, sel[ok], opts.gamma_d)
     b0, om, uniq, _ = region_kernel(*cons, pos[ok], np.zeros(ok.size, np.int64), np.zeros(ok.size, bool),
                                     opts.tolerate, TAU)
     n_sel = (sel[ok] >= 0).sum(1)
-    kept = n_sel - np.array([bin(int(v)).count("1") for v in om], np.int64)
+    kept = n_sel - _bits(om, s_cols).sum(1)  # popcount of each outlier mask
     bad = (b0 < 0) | ~uniq | (kept < 3)
     for j, b_, u_ in zip(ok[bad], b0[bad], uniq[bad]):
         why[int(j)] = ("no position lies within every range's upper bound: ranges shorter than the error "
@@ -478,21 +626,62 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     est[good] = ref
     in_s = np.zeros(len(e.wx), bool)
     in_s[sel[good][sel[good] >= 0]] = True
-    rows_g = _sub_csr(e.offsets, good)[1]
-    cand = rows_g[~in_s[rows_g] & ~is_out[rows_g]]
-    if cand.size:
-        nd = e.node_of[cand]
-        dist = np.hypot(est[nd, 0] - e.wx[cand], est[nd, 1] - e.wy[cand])
-        long_, short = provably_long(dist, e.low[cand], e.up[cand], bnd[nd])
-        is_out[cand[long_]] = True
-        short_nodes = np.unique(nd[short])
-        short_nodes = short_nodes[reason[short_nodes] == Reason.LOCALIZED]
-        for j in short_nodes:
-            why[int(j)] = ("a range is shorter than the error model allows given the others "
-                           "(raise --eps-s, --gamma-d or --gamma-h)")
-        reason[short_nodes] = Reason.INCONSISTENT
+    long_, short_node = _provably_long_rows(e.offsets, good, in_s, is_out, est, bnd, e.wx, e.wy, e.low, e.up)
+    is_out[long_] = True
+    short_nodes = good[short_node]
+    short_nodes = short_nodes[reason[short_nodes] == Reason.LOCALIZED]
+    for j in short_nodes:
+        why[int(j)] = ("a range is shorter than the error model allows given the others "
+                       "(raise --eps-s, --gamma-d or --gamma-h)")
+    reason[short_nodes] = Reason.INCONSISTENT
     # the next pass (and the final least squares) start from the certifying set's estimate
     pos[good] = est[good]
+
+
+def _provably_long_rows(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up):
+    """The rows outside S proved NLOS, and which nodes have one proved too short (:func:`provably_long`).
+
+    Over the rows of the nodes ``good`` not in their certifying set S nor already outliers, with
+    distances to the estimates ``est`` and bounds ``bnd`` (indexed by node): one numba loop
+    (:func:`_long_rows_kernel`); :func:`_provably_long_rows_reference` is the numpy oracle.
+    Returns (mask over all rows, mask over ``good``).
+    """
+    return _long_rows_kernel(offsets, np.asarray(good, np.int64), in_s, is_out, np.ascontiguousarray(est),
+                             bnd, wx, wy, low, up, 1e-6)
+
+
+@njit(cache=True)
+def _long_rows_kernel(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up, tol):
+    long_ = np.zeros(wx.shape[0], np.bool_)
+    short = np.zeros(good.shape[0], np.bool_)
+    for t in range(good.shape[0]):
+        j = good[t]
+        ex, ey, b = est[j, 0], est[j, 1], bnd[j]
+        for i in range(offsets[j], offsets[j + 1]):
+            if in_s[i] or is_out[i]:
+                continue
+            dist = math.hypot(ex - wx[i], ey - wy[i])
+            slack = tol * (1.0 + up[i])
+            if dist + b < low[i] - slack:
+                long_[i] = True
+            if dist - b > up[i] + slack:
+                short[t] = True
+    return long_, short
+
+
+def _provably_long_rows_reference(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up):
+    """The numpy form of :func:`_provably_long_rows` (its oracle)."""
+    rows_g = _sub_csr(offsets, good)[1]
+    cand = rows_g[~in_s[rows_g] & ~is_out[rows_g]]
+    long_ = np.zeros(len(wx), bool)
+    short_node = np.zeros(len(good), bool)
+    if cand.size:
+        nd = np.repeat(np.arange(len(good)), offsets[good + 1] - offsets[good])[~in_s[rows_g] & ~is_out[rows_g]]
+        dist = np.hypot(est[good[nd], 0] - wx[cand], est[good[nd], 1] - wy[cand])
+        lg, sh = provably_long(dist, low[cand], up[cand], bnd[good[nd]])
+        long_[cand[lg]] = True
+        short_node[np.unique(nd[sh])] = True
+    return long_, short_node
 
 
 def _spread_csr(offsets: np.ndarray, nodes: np.ndarray, most: int) -> tuple[np.ndarray, np.ndarray]:
@@ -626,7 +815,7 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
         return 0
     rng = np.random.default_rng(seed)
     pick = [loc[i] for i in rng.choice(len(loc), size=min(sample, len(loc)), replace=False)]
-    ids = {name: i for i, name in enumerate(node_names)}
+    ids = {node_names[int(i)]: int(i) for i in np.unique(rec["node"])}
     wanted = np.array([ids[d["node"]] for d in pick], np.int64)
     sub = rec[np.isin(rec["node"], wanted)]
     for d in pick:
@@ -689,8 +878,8 @@ class _Buckets:
         if self.dir is None:
             self.mem.append(rec)
             return
-        b = rec["node"] % self.n
-        order = np.argsort(b, kind="stable")
+        b = (rec["node"] % self.n).astype(np.uint16 if self.n < 1 << 16 else np.int64)
+        order = np.argsort(b, kind="stable")  # a radix sort for 16-bit keys; stable keeps the file order
         bounds = np.searchsorted(b[order], np.arange(self.n + 1))
         for i in range(self.n):
             part = rec[order[bounds[i]:bounds[i + 1]]]
@@ -698,22 +887,102 @@ class _Buckets:
                 with open(self.paths[i], "ab") as fh:
                     part.tofile(fh)
 
-    def __iter__(self):
+    def parts(self) -> list:
+        """Each bucket: its records (in memory) or the path of its spill file (read by the solver)."""
         if self.dir is None:
-            yield np.concatenate(self.mem) if self.mem else np.empty(0, RECORD_DTYPE)
-            return
-        for p in self.paths:
-            yield np.fromfile(p, RECORD_DTYPE) if os.path.exists(p) else np.empty(0, RECORD_DTYPE)
+            return [np.concatenate(self.mem) if self.mem else np.empty(0, RECORD_DTYPE)]
+        return list(self.paths)
 
     def close(self) -> None:
         if self.dir is not None:
             self.dir.cleanup()
 
 
+class _Strided:
+    """The names of bucket ``b`` of ``n`` (node ids b, b + n, b + 2n, ...) indexed by node id."""
+
+    def __init__(self, names: list[str], b: int, n: int):
+        self.names, self.b, self.n = names, b, n
+
+    def __getitem__(self, i: int) -> str:
+        return self.names[(int(i) - self.b) // self.n]
+
+
+def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]:
+    """Deduplicate and localize one bucket (in a worker process or inline).
+
+    ``task`` = (records or the bucket's spill file, bucket index, buckets, the bucket's node names
+    (ids b, b + n, ...), options, solve, check sample). Returns the duplicates' lines and the
+    lines they repeat, the nodes' results (None when not solved: bad rows stop the run unless
+    skipped, and a bucket with duplicates is not solved then) and how many bounds were re-checked.
+    """
+    part, b, n, names, opts, solve, skip_bad_rows, sample = task
+    if isinstance(part, str):
+        part = np.fromfile(part, RECORD_DTYPE) if os.path.exists(part) else np.empty(0, RECORD_DTYPE)
+    dup, first = find_duplicates(part)
+    dup_lines, first_lines = part["line"][dup], first[dup]
+    if not solve or (dup.any() and not skip_bad_rows):
+        return dup_lines, first_lines, None, 0
+    if dup.any():
+        part = part[~dup]
+    names = _Strided(names, b, n) if n > 1 else names
+    res = localize_records(part, opts, names)
+    checked = check_bounds(part, res, opts, names, sample=sample) if sample else 0
+    return dup_lines, first_lines, res, checked
+
+
+def _warm_up() -> None:
+    """Load the numba kernels in a fresh worker (from numba's cache) while the parent reads the log."""
+    ang = np.radians(np.arange(0, 360, 60))
+    rec = np.zeros(6, RECORD_DTYPE)
+    rec["line"] = np.arange(2, 8)
+    rec["x"], rec["y"] = 50 + 30 * np.cos(ang), 40 + 30 * np.sin(ang)
+    rec["z"], rec["range"], rec["orientation"], rec["quality"] = 15.0, math.hypot(30.0, 15.0), -1, np.nan
+    try:
+        check_bounds(rec, localize_records(rec, LocalizeOptions(), ["A"]), LocalizeOptions(), ["A"], sample=1)
+    except Exception:  # noqa: BLE001 - only a warm-up: a real failure surfaces in the real task
+        pass
+
+
+def _fork_is_safe() -> bool:
+    """Whether a forked child can still run numba's parallel kernels (``trilaterate_csr``).
+
+    Once this process has started numba's OpenMP (or workqueue) threads, a forked child that uses
+    them is killed ("fork() called from a process already using GNU OpenMP"); only the TBB layer
+    survives a fork. So the pool is forked only before any parallel kernel ran here.
+    """
+    try:
+        from numba.np.ufunc import parallel as numba_parallel
+    except ImportError:  # pragma: no cover - numba's layout changed: do not risk it
+        return False
+    if not getattr(numba_parallel, "_is_initialized", True):
+        return True
+    import numba
+
+    return numba.threading_layer() == "tbb"
+
+
+def _pool(workers: int):
+    """A pool of ``workers`` processes forked now (before pyarrow starts its threads), or None.
+
+    Fork, not spawn: the workers need no import of the caller's main module (a script without a
+    ``__main__`` guard works) and start in milliseconds; they use numpy and numba only. None (the
+    buckets are then solved in this process) where fork is unavailable, in a daemonic process (a
+    pool's worker may not have children) and once numba's threads run here (:func:`_fork_is_safe`).
+    """
+    import multiprocessing as mp
+
+    if workers < 2 or "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
+        return None
+    if not _fork_is_safe():
+        return None
+    return mp.get_context("fork").Pool(workers, initializer=_warm_up)
+
+
 def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, skip_bad_rows: bool = False,
                  chunk_rows: int = 500_000, bucket_rows: int = 1_000_000,
                  progress: Callable[[str], None] | None = None, check_sample: int = 100,
-                 frame=None) -> LocalizeResult:
+                 frame=None, workers: int | None = None) -> LocalizeResult:
     """Localize every node of a range log (streamed; memory bounded by ``chunk_rows`` and ``bucket_rows``).
 
     Per node: least-squares trilateration of the ground distances (Eq. 3.8) over every range not
@@ -738,6 +1007,9 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
     frame : LocalFrame, optional
         The :class:`~skyloc.field.geodesy.LocalFrame` of a WGS84 log; the nodes then also get
         ``lat``/``lon``.
+    workers : int, optional
+        Processes solving buckets in parallel (default: the machine's cores, at most the number
+        of buckets; 1 solves in this process). A log of one bucket is always solved here.
 
     Returns
     -------
@@ -775,6 +1047,8 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
     reader = RangeLogReader(path, chunk_rows, frame)
     est_rows = max(1, path.stat().st_size // 40)
     buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None)
+    n_workers = min(buckets.n, os.cpu_count() or 1) if workers is None else min(buckets.n, int(workers))
+    pool = _pool(n_workers) if buckets.n > 1 else None
     try:
         for rec in reader.chunks():
             buckets.add(rec)
@@ -783,25 +1057,27 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
         results: list[dict] = []
         checked = 0
         per_bucket = max(1, math.ceil(check_sample / buckets.n)) if check_sample else 0
-        for part in buckets:
-            dup, first = find_duplicates(part)
-            if dup.any():
-                reader.add_bad(part["line"][dup], [f"duplicate of line {f}" for f in first[dup]])
-            part = part[~dup]
-            if reader.n_bad and not skip_bad_rows:
-                continue  # keep scanning for duplicates, solve nothing
-            res = localize_records(part, opts, reader.node_names)
-            if per_bucket:
-                checked += check_bounds(part, res, opts, reader.node_names, sample=per_bucket)
-            results += res
-            if progress:
-                progress(f"localized {len(results):,} nodes")
+        solve = skip_bad_rows or not reader.n_bad  # else keep scanning for duplicates, solve nothing
+        tasks = [(part, b, buckets.n, reader.node_names[b::buckets.n] if buckets.n > 1 else reader.node_names,
+                  opts, solve, skip_bad_rows, per_bucket) for b, part in enumerate(buckets.parts())]
+        done = pool.imap(_solve_bucket, tasks) if pool is not None else map(_solve_bucket, tasks)
+        for dup_lines, first_lines, res, n_checked in done:
+            if len(dup_lines):
+                reader.add_bad(dup_lines, [f"duplicate of line {f}" for f in first_lines])
+            if res is not None and not (reader.n_bad and not skip_bad_rows):
+                results += res
+                checked += n_checked
+                if progress:
+                    progress(f"localized {len(results):,} nodes")
         bad = sorted(reader.bad_rows, key=lambda b: b.line)
         if reader.n_bad and not skip_bad_rows:
             exc = bad_rows_error(path, bad, reader.n_bad)
             exc.bad_rows, exc.n_bad = bad, reader.n_bad
             raise exc
     finally:
+        if pool is not None:
+            pool.terminate()
+            pool.join()
         buckets.close()
     order = {name: i for i, name in enumerate(reader.node_names)}
     results.sort(key=lambda d: order[d["node"]])
