@@ -42,7 +42,7 @@ def test_ruff_check_src_has_no_findings():
 #: the lead completes them and removes each name from this set (the test fails while a listed
 #: name is already complete, so the set cannot go stale).
 PENDING = {
-    "run_campaign", "summarize_missions", "all_experiments", "run_experiment", "simulate_least_squares",
+    "simulate_least_squares",
 }
 
 
