@@ -25,9 +25,12 @@ replayed range log. Two implementations see the very same ranges:
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from ..exceptions import ParameterError
+from ..model.ranging import LazyKernels
 from ..model.antennas import N_ORIENTATIONS, ORIENTATIONS, TYPE_INDEX, orientation_angles, orientation_types
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, anchors_collinear, trilaterate, trilaterate_reference
 from ..planning.dir import waypoint_path_distance
@@ -37,7 +40,7 @@ from ..reasons import Reason
 from ..scenario import Scenario
 from .flight import ScanLayout
 from .result import Localization, MissionResult
-from .source import RangeSource, SimulatedSource
+from .source import RangeSource, SimulatedSource, localize_in_parts
 
 __all__ = ["DIR_EXTRA_KEYS", "localize_dir", "localize_dir_reference", "simulate_dir", "simulate_dir_reference"]
 
@@ -49,6 +52,8 @@ DIR_EXTRA_KEYS = ("orientations_used", "beacons_heard", "acks", "localized_at_wa
                   "path_distance", "register_filled")
 
 _BIG = np.iinfo(np.int64).max
+#: Nodes per step of :func:`_finish` (temporaries stay in cache).
+_BLOCK = 1 << 15
 _TYPES_OF_SLOT = orientation_types()  # (6,) 0 hor, 1 up, 2 dw
 
 
@@ -98,35 +103,22 @@ def _trilaterate_dir(anchors, ranges, psi, reference: bool):
 def _finish(plan: Plan, n: int, slot_wp, slot_dist, done_at, heard, acks, measurements: int, reference: bool,
             n_chunks: int | None = None) -> Localization:
     """The trilateration of every node whose register holds the three types, and the outcome of the others."""
-    W = plan.waypoints
-    chosen, _ = _choose_slots(slot_wp)
-    done = done_at >= 0
     estimates = np.full((n, 2), np.nan)
     reason = np.full(n, Reason.LOCALIZED, np.int64)
     used = np.full((n, 3), -1, np.int64)
     orient = np.full((n, 3), -1, np.int64)
     trilats = np.zeros(n, np.int64)
     same_scan = np.zeros(n, bool)
+    done = done_at >= 0
+    for b in range(0, n, _BLOCK):   # blocks: the temporaries stay in cache
+        blk = slice(b, min(b + _BLOCK, n))
+        _finish_block(plan.waypoints, b + np.flatnonzero(done[blk]), slot_wp, slot_dist, reference, estimates,
+                      reason, used, orient, trilats, same_scan)
     idx = np.flatnonzero(done)
-    if idx.size:
-        rows = idx[:, None]
-        wsel = slot_wp[rows, chosen[idx]]
-        anchors = W[wsel]
-        ranges = slot_dist[rows, chosen[idx]]
-        psi = orientation_angles()[chosen[idx]]
-        pos, status, col = _trilaterate_dir(anchors, ranges, psi, reference)
-        ok = status == OK
-        estimates[idx[ok]] = pos[ok]
-        reason[idx[status == COLLINEAR]] = Reason.DEGENERATE
-        reason[idx[status == NOT_CONVERGED]] = Reason.NOT_CONVERGED
-        same_scan[idx] = col
-        used[idx] = wsel
-        orient[idx] = chosen[idx]
-        trilats[idx] = 1
     # Never-localized nodes: no beacon heard at all, or too few orientation types.
     nd = ~done
     reason[nd] = np.where(heard[nd] > 0, Reason.TOO_FEW, Reason.OUT_OF_RANGE)
-    wdist = waypoint_path_distance(plan)
+    wdist = _path_distance(plan)
     path_distance = np.full(n, np.nan)
     path_distance[idx] = wdist[done_at[idx]]
     filled = slot_wp < _BIG
@@ -149,9 +141,55 @@ def _finish(plan: Plan, n: int, slot_wp, slot_dist, done_at, heard, acks, measur
                         measurements=int(measurements), extra=extra)
 
 
+def _finish_block(W, idx, slot_wp, slot_dist, reference: bool, estimates, reason, used, orient, trilats,
+                  same_scan) -> None:
+    """Trilaterate the nodes ``idx`` (all with three types) from their chosen register slots."""
+    if not idx.size:
+        return
+    chosen, _ = _choose_slots(slot_wp[idx])
+    rows = idx[:, None]
+    wsel = slot_wp[rows, chosen]
+    anchors = W[wsel]
+    ranges = slot_dist[rows, chosen]
+    psi = orientation_angles()[chosen]
+    pos, status, col = _trilaterate_dir(anchors, ranges, psi, reference)
+    ok = status == OK
+    estimates[idx[ok]] = pos[ok]
+    reason[idx[status == COLLINEAR]] = Reason.DEGENERATE
+    reason[idx[status == NOT_CONVERGED]] = Reason.NOT_CONVERGED
+    same_scan[idx] = col
+    used[idx] = wsel
+    orient[idx] = chosen
+    trilats[idx] = 1
+
+
+_PATH_DISTANCE: dict = {}
+
+
+def _path_distance(plan: Plan) -> np.ndarray:
+    """:func:`~skyloc.planning.dir.waypoint_path_distance`, remembered for the last few plans (a
+    mission run in parts asks it once per part; it is a Python loop over the waypoints)."""
+    h = hashlib.blake2b(digest_size=16)
+    for a in (plan.waypoints, plan.polyline):
+        a = np.ascontiguousarray(a, float)
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    key = h.digest()
+    if key not in _PATH_DISTANCE:
+        if len(_PATH_DISTANCE) >= 4:
+            _PATH_DISTANCE.pop(next(iter(_PATH_DISTANCE)))
+        wdist = waypoint_path_distance(plan)
+        wdist.setflags(write=False)  # shared between the parts
+        _PATH_DISTANCE[key] = wdist
+    return _PATH_DISTANCE[key]
+
+
 def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: int = 1_000_000,
-                 source: SimulatedSource | None = None) -> MissionResult:
+                 source: SimulatedSource | None = None, threads: int | None = None) -> MissionResult:
     """Simulate a DIR mission (Algorithms 2-3): :func:`localize_dir` on simulated ranges.
+
+    The nodes are localized in spatial order and, for large deployments, in strips on several
+    threads (:func:`~skyloc.mission.source.localize_in_parts`); the results do not depend on it.
 
     Parameters
     ----------
@@ -160,7 +198,9 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: 
     scenario : radio (r, eps_s, error law) and drone (h, gamma_d, gamma_h) of the mission.
     seed : integer key of the measurement noise (pair (w, P) always gets the same noise).
     chunk_pairs : about how many (waypoint, node) pairs are processed per vectorized step (bounds memory).
-    source : a prepared :class:`SimulatedSource` (e.g. one recording the ranges for a log).
+    source : a prepared :class:`SimulatedSource` (e.g. one recording the ranges for a log), used as
+        it is (one part, its own node order).
+    threads : threads for the strips (default :func:`~skyloc.mission.source.default_threads`).
 
     Returns
     -------
@@ -169,17 +209,69 @@ def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: 
         ``extra`` holds per node the orientations (register slots) and waypoints used, the number
         of beacons heard and acked until localization, the waypoint and path distance at
         localization, and the final register occupancy.
+
+    Examples
+    --------
+    Eq. (7.2)'s guarantee: every node localized once, within eps_L of the truth:
+
+    >>> from skyloc import Area, Drone, Radio, Scenario, deploy_uniform, plan_dir, simulate_dir
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> res = simulate_dir(plan_dir(sc, 0.6, 5), deploy_uniform(sc.area, 20, seed=1), sc, seed=7)
+    >>> bool(res.localized.all()), bool(res.worst_error <= 0.6), int(res.trilaterations.sum())
+    (True, True, 20)
     """
     nodes = np.asarray(nodes, float).reshape(-1, 2)
-    src = source if source is not None else SimulatedSource(plan, nodes, scenario, seed)
-    return MissionResult.of(localize_dir(plan, src, chunk_pairs), nodes)
+    if source is not None:
+        return MissionResult.of(localize_dir(plan, source, chunk_pairs), nodes)
+    loc = localize_in_parts(lambda src: localize_dir(plan, src, chunk_pairs),
+                            SimulatedSource(plan, nodes, scenario, seed), DIR_NODE_EXTRAS,
+                            DIR_SUM_EXTRAS, threads=threads)
+    return MissionResult.of(loc, nodes)
+
+
+#: The per-node entries of a DIR Localization's ``extra``, and the counts that add up over node sets.
+DIR_NODE_EXTRAS = DIR_EXTRA_KEYS + ("measurements_per_node", "collinear_waypoints")
+DIR_SUM_EXTRAS = ("acks_without_distance", "chunks_flown")
 
 
 def localize_dir(plan: Plan, source: RangeSource, chunk_pairs: int = 1_000_000) -> Localization:
     """The DIR protocol (Algorithms 2-3) on the ranges of ``source``, vectorized over (waypoint, node) pairs.
 
-    The geometry (orientations of Table 7.1, scan layout) is that of the plan's canonical frame
+    At each waypoint the drone beams the six orientations of Table 7.1; a node in a sector whose
+    register slot is empty acks, and keeps the ground distance when it is >= d_min. Once its
+    register holds the three types (hor, up, dw) the node trilaterates once, Eq. (3.8) with the
+    side hint of the beams, within Eq. (7.2)'s precision, and stops listening. The geometry
+    (orientations, scan layout) is that of the plan's canonical frame
     (:func:`skyloc.planning.frames.canonical`); the estimates are returned in the plan's frame.
+
+    Parameters
+    ----------
+    plan : Plan
+        A DIR plan (:func:`~skyloc.planning.dir.plan_dir`); its guarantee gives d_min and theta.
+    source : RangeSource
+        Where the ranges come from (simulated or replayed), see :mod:`skyloc.mission.source`.
+    chunk_pairs : int, default 1_000_000
+        About how many (waypoint, node) pairs are processed per vectorized step (bounds memory).
+
+    Returns
+    -------
+    Localization
+        ``extra`` holds per node the orientations (register slots) and waypoints used, the beacons
+        heard and acked until localization, the waypoint and path distance at localization, and
+        the final register occupancy.
+
+    Examples
+    --------
+    The same ranges give the same estimates as :func:`simulate_dir`:
+
+    >>> from skyloc import (Area, Drone, Radio, Scenario, SimulatedSource, deploy_uniform,
+    ...                     localize_dir, plan_dir, simulate_dir)
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> plan = plan_dir(sc, 0.6, 5)
+    >>> nodes = deploy_uniform(sc.area, 20, seed=1)
+    >>> loc = localize_dir(plan, SimulatedSource(plan, nodes, sc, key=7))
+    >>> bool(np.array_equal(loc.estimates, simulate_dir(plan, nodes, sc, seed=7).estimates))
+    True
     """
     d_min, theta = _check(plan)
     area_plan, plan = plan, canonical(plan)
@@ -189,13 +281,13 @@ def localize_dir(plan: Plan, source: RangeSource, chunk_pairs: int = 1_000_000) 
     done_at = np.full(n, -1, np.int64)
     heard = np.zeros(n, np.int64)
     acks = np.zeros(n, np.int64)
-    fill_tmp = np.full((n, N_ORIENTATIONS), _BIG, np.int64)
     measurements = 0
     # Pairs scan by scan, only for nodes still listening (answer_until is updated after every
     # block); within a block each node's pairs come in flight order, which is all the register
-    # logic below needs (the earliest fill of a slot wins).
+    # logic needs (the earliest fill of a slot wins).
     answer_until = np.full(n, _BIG, np.int64)
     chunks = 0
+    _KERNELS.ensure()
     for wi, ni in source.pairs(answer_until, ScanLayout.of(plan), chunk_pairs, pad=_PAD):
         chunks += 1
         # Sector of each pair (nominal waypoint: DIR assumes gamma_d = gamma_h = 0, Sec. 7.2).
@@ -205,48 +297,81 @@ def localize_dir(plan: Plan, source: RangeSource, chunk_pairs: int = 1_000_000) 
         if wi.size == 0:
             continue
         meas = source.measure(wi, ni)
-        keep = meas.in_range
-        wi, ni, d = wi[keep], ni[keep], d[keep]
-        ground = meas.ground[keep]
-        below = meas.below[keep]
-        # Pairs hitting a slot still empty at the start of the chunk can be acked.
-        empty = slot_wp[ni, d] == _BIG
-        delivered = empty & ~below & (ground >= d_min)
-        keys = ni * N_ORIENTATIONS + d
-        kd = keys[delivered]
-        uk, first = np.unique(kd, return_index=True)  # pairs are in flight order: first = earliest
-        fw = wi[delivered][first]
-        fn, fd = uk // N_ORIENTATIONS, uk % N_ORIENTATIONS
-        fill_dist = ground[delivered][first]
-        slot_wp[fn, fd] = fw
-        slot_dist[fn, fd] = fill_dist
-        # Completion: the first waypoint at which all three types are present.
-        touched = np.unique(fn)
-        if touched.size:
-            _, T = _choose_slots(slot_wp[touched])
-            newly = T < _BIG
-            tn, tT = touched[newly], T[newly]
-            done_at[tn] = tT
-            answer_until[tn] = tT
-            # After localization the node stops listening: drop the fills after T.
-            late = slot_wp[tn] > tT[:, None]
-            late &= slot_wp[tn] < _BIG
-            if late.any():
-                r_, c_ = np.nonzero(late)
-                slot_wp[tn[r_], c_] = _BIG
-                slot_dist[tn[r_], c_] = np.nan
-        # Count beacons heard and acks up to each node's localization.
-        Tn = np.where(done_at[ni] >= 0, done_at[ni], _BIG)
-        listening = wi <= Tn
-        np.add.at(heard, ni[listening], 1)
-        fill_tmp[fn, fd] = fw
-        ackable = empty & listening & (wi <= fill_tmp[ni, d])
-        np.add.at(acks, ni[ackable], 1)
-        fill_tmp[fn, fd] = _BIG
-        ok_fill = fw <= np.where(done_at[fn] >= 0, done_at[fn], _BIG)
-        measurements += int(ok_fill.sum())
+        measurements += int(_register_block(wi, ni, d, meas.in_range, meas.below, meas.ground, float(d_min),
+                                            _TYPES_OF_SLOT, slot_wp, slot_dist, done_at, answer_until, heard, acks))
     return _to_area(_finish(plan, n, slot_wp, slot_dist, done_at, heard, acks, measurements, False, n_chunks=chunks),
                     area_plan)
+
+
+_KERNELS = LazyKernels(globals())
+
+
+@_KERNELS.register(nogil=True)
+def _register_block(wi, ni, slot, in_range, below, ground, d_min, type_of_slot, slot_wp, slot_dist, done_at,
+                    answer_until, heard, acks):
+    """Algorithms 2-3 over one block of pairs (in a sector), node run by node run; returns the
+    distances delivered and kept.
+
+    Per node (its pairs are contiguous and in flight order): a beacon in range on orientation d
+    is heard; if R[d] was empty at the start of the block it is acked, and the first one whose
+    ground distance is >= d_min (and s' >= h) fills R[d]. Once R holds the three types the node
+    completes at T = the latest of the types' earliest fills (Theorem 7), stops listening, and the
+    fills after T are dropped; beacons and acks count up to T. (The literal statement is
+    :func:`localize_dir_reference`; the tests compare the two.)
+    """
+    delivered = 0
+    fill_w = np.empty(6, np.int64)
+    fill_d = np.empty(6)
+    empty0 = np.empty(6, np.bool_)
+    m = wi.shape[0]
+    a = 0
+    while a < m:
+        j = ni[a]
+        b = a
+        while b < m and ni[b] == j:
+            b += 1
+        for s in range(6):
+            empty0[s] = slot_wp[j, s] == _BIG
+            fill_w[s] = _BIG
+        touched = False
+        for t in range(a, b):
+            s = slot[t]
+            if in_range[t] and empty0[s] and fill_w[s] == _BIG and not below[t] and ground[t] >= d_min:
+                fill_w[s] = wi[t]
+                fill_d[s] = ground[t]
+                touched = True
+        for s in range(6):
+            if fill_w[s] != _BIG:
+                slot_wp[j, s] = fill_w[s]
+                slot_dist[j, s] = fill_d[s]
+        if touched:
+            T = np.int64(-1)
+            for k in range(3):
+                first = _BIG
+                for s in range(6):
+                    if type_of_slot[s] == k and slot_wp[j, s] < first:
+                        first = slot_wp[j, s]
+                if first > T:
+                    T = first
+            if T < _BIG:
+                done_at[j] = T
+                answer_until[j] = T
+                for s in range(6):
+                    if T < slot_wp[j, s] < _BIG:
+                        slot_wp[j, s] = _BIG
+                        slot_dist[j, s] = np.nan
+        until = done_at[j] if done_at[j] >= 0 else _BIG
+        for t in range(a, b):
+            if in_range[t] and wi[t] <= until:
+                heard[j] += 1
+                s = slot[t]
+                if empty0[s] and wi[t] <= fill_w[s]:
+                    acks[j] += 1
+        for s in range(6):
+            if fill_w[s] != _BIG and fill_w[s] <= until:
+                delivered += 1
+        a = b
+    return delivered
 
 
 def _to_area(loc: Localization, plan: Plan) -> Localization:

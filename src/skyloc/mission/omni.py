@@ -23,7 +23,11 @@ a final estimate P_f falls in another diamond than the one that was used (a neig
 choice from an inaccurate P^, outside Theorem 3's premise), the node is re-localized from the
 ranging waypoints of P_f's diamond (keeping P_f should that fail). At most
 :data:`RECOVERY_ROUNDS` such re-choices per node; the node keeps answering until their waypoints
-are flown.
+are flown. A failed node is re-estimated at the end of the scan flown after the one it failed on
+(:func:`next_scan_end`), not at once: the distances stored when it fails are often only its rough
+triple, nearly collinear, whose least squares is P^ again, mirrored across the triple's line
+(found on GPS-designed plans: 44 of 10^6 nodes lost that way, docs/decisions/perf.md); the next
+scan adds distances off that line.
 
 :func:`localize_omni` is the protocol, vectorized over nodes, in stages over one small state
 object (:class:`_OmniState`): the rough pass streams (waypoint, node) pairs scan by scan from a
@@ -44,8 +48,8 @@ import numpy as np
 
 from ..model.errors import ground_error_instrumental, ground_error_worst
 from ..model.geometry import beta_min as _beta_min
-from ..model.ranging import keyed_uniforms
-from ..model.trilateration import COLLINEAR, trilaterate, trilaterate_reference
+from ..model.ranging import LazyKernels, keyed_uniforms
+from ..model.trilateration import COLLINEAR, OK, TOO_FEW, trilaterate, trilaterate_csr, trilaterate_reference
 from ..planning.frames import canonical, transform_of
 from ..planning.omni import (
     OmniDesign,
@@ -58,7 +62,7 @@ from ..reasons import Reason
 from ..scenario import Scenario
 from .flight import ScanLayout
 from .result import Localization, MissionResult
-from .source import RangeSource, SimulatedSource
+from .source import RangeSource, SimulatedSource, localize_in_parts
 
 __all__ = [
     "localize_omni",
@@ -88,6 +92,8 @@ _RECOVERABLE = (Reason.TOO_FEW, Reason.NOT_FLOWN, Reason.OUT_OF_RANGE, Reason.DE
 
 #: Pseudo waypoint index of the keyed stream that draws the injected P^ error (never a real index).
 _PHAT_STREAM = (1 << 62) - 1
+#: Nodes per step of the whole-deployment passes (final pass, recovery check, truth diagnostics).
+_BLOCK = 1 << 15
 _NEVER = np.iinfo(np.int64).max
 
 
@@ -159,6 +165,8 @@ class _OmniState:
     rechoices: np.ndarray = field(init=False)     # recovery re-choices so far
     fallback: np.ndarray = field(init=False)     # a final estimate kept while its diamond is re-checked
     fallback_idx: np.ndarray = field(init=False)  # ... and the waypoints it came from
+    checked: np.ndarray = field(init=False)      # final estimate found in the diamond that was used
+    given_up: np.ndarray = field(init=False)     # the recovery found no estimate from the stored distances
     measurements: int = 0
 
     def __post_init__(self) -> None:
@@ -178,6 +186,8 @@ class _OmniState:
         self.rechoices = np.zeros(n, np.int64)
         self.fallback = np.full((n, 2), np.nan)
         self.fallback_idx = np.full((n, 3), -1, np.int64)
+        self.checked = np.zeros(n, bool)
+        self.given_up = np.zeros(n, bool)
 
 
 @dataclass(frozen=True)
@@ -196,6 +206,21 @@ class _Mission:
     #: d_min less the worst ground error at d_min (Eqs. 3.1-3.7 exact): a distance measured at or
     #: above it is consistent with a true distance >= d_min, so the recovery's triples accept it
     recover_d_min: float = 0.0
+    #: per waypoint, where a node failing there is re-estimated (:func:`next_scan_end`)
+    next_end: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+
+
+def next_scan_end(scan_of: np.ndarray) -> np.ndarray:
+    """Per waypoint j (flight order), the last waypoint of the scan flown after j's; the last
+    waypoint of the flight when j's scan is the last one. ``scan_of`` (n_wp,): the scan of each
+    waypoint; a scan is a run of equal values. (The literal statement: :meth:`_Reference.next_end`.)"""
+    scan_of = np.asarray(scan_of)
+    if not scan_of.size:
+        return np.zeros(0, np.int64)
+    change = np.diff(scan_of) != 0
+    run_end = np.append(np.flatnonzero(change), scan_of.size - 1)  # last waypoint of each run
+    run = np.concatenate([[0], np.cumsum(change)])                  # run of each waypoint
+    return run_end[np.minimum(run + 1, run_end.size - 1)].astype(np.int64)
 
 
 def localize_omni(plan: Plan, source: RangeSource, perturb=None, alias_retry: bool = False,
@@ -222,10 +247,26 @@ def localize_omni(plan: Plan, source: RangeSource, perturb=None, alias_retry: bo
     Localization with ``extra``: ``p_hat`` (n, 2), ``rough_waypoints`` (n, 3), ``case`` (n,) 45/46
     (Eq. 4.5 or 4.6, 0 if none), ``alias_retry`` (n,) whether the retry ran, ``recovered`` (n,) the
     recovery's re-choices.
+
+    Examples
+    --------
+    The protocol reads only the source's ranges: on a simulated source it gives what
+    :func:`simulate_omni` gives, and the final estimates are Eq. (3.8)'s least squares within
+    the plan's precision:
+
+    >>> from skyloc import (Area, Drone, Radio, Scenario, SimulatedSource, deploy_uniform,
+    ...                     localize_omni, plan_omni)
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> plan = plan_omni(sc, 0.6, 5)
+    >>> nodes = deploy_uniform(sc.area, 20, seed=1)
+    >>> loc = localize_omni(plan, SimulatedSource(plan, nodes, sc, key=7))
+    >>> bool(loc.localized.all()), bool(np.hypot(*(loc.estimates - nodes).T).max() <= 0.6)
+    (True, True)
     """
     cplan, design, layout, lattice = _setup(plan)
     m = _Mission(design, layout, lattice, cplan.waypoints, cplan.scan, source, perturb,
-                 0.0 if final_below_d_min else design.d_min, chunk_pairs, _recover_d_min(design, final_below_d_min))
+                 0.0 if final_below_d_min else design.d_min, chunk_pairs, _recover_d_min(design, final_below_d_min),
+                 next_scan_end(cplan.scan))
     st = _OmniState(source.n_nodes)
     _rough_pass(st, m)
     _final_pass(st, m, np.flatnonzero(st.final_idx[:, 0] >= 0))
@@ -242,51 +283,70 @@ def localize_omni(plan: Plan, source: RangeSource, perturb=None, alias_retry: bo
 
 
 def _rough_pass(st: _OmniState, m: _Mission) -> None:
-    """Stream the flight: pick each node's first three kept measurements, then its rough estimate."""
-    ar = np.arange
+    """Stream the flight: pick each node's first three kept measurements, then its rough estimate.
+
+    A block's pairs are measured (the source yields only pairs up to each node's ``done_at``),
+    the picks are made by :func:`_pick_block` in the pairs' order (grouped by node, flight order
+    within a node), the nodes whose triple is complete get P^ and their ranging waypoints (hence
+    their final ``done_at``), and then the block's exchanges up to ``done_at`` are counted.
+    """
+    _KERNELS.ensure()
+    newly_buf = np.empty(0, np.int64)
     for wi, ni in m.source.pairs(st.done_at, m.layout, m.chunk_pairs):
-        live = wi <= st.done_at[ni]
-        wi, ni = wi[live], ni[live]
-        if wi.size == 0:
-            continue
         meas = m.source.measure(wi, ni)
-        inr = meas.in_range
-        st.heard[ni[inr]] = True
-        need = inr & ~meas.below & (meas.ground >= m.design.d_min) & (st.k[ni] < 3)
-        w, i, g = wi[need], ni[need], meas.ground[need]
-        if w.size:
-            # rank of each pair among its node's pairs in this block (pairs are grouped by node)
-            first = np.r_[True, i[1:] != i[:-1]]
-            rank = ar(len(i)) - np.maximum.accumulate(np.where(first, ar(len(i)), 0))
-            newly = _pick(st, m, w, i, g, rank)
-            if newly.size:
-                _rough_estimates(st, m, newly)
-        st.measurements += int(np.count_nonzero(inr & (wi <= st.done_at[ni])))
+        if newly_buf.size < wi.size:
+            newly_buf = np.empty(wi.size, np.int64)
+        n_new = _pick_block(wi, ni, meas.in_range, meas.below, meas.ground, float(m.design.d_min), m.scan_of,
+                            st.done_at, st.k, st.picks, st.pick_d, st.heard, newly_buf)
+        if n_new:
+            _rough_estimates(st, m, newly_buf[:n_new].copy())
+        st.measurements += int(_count_answered(wi, ni, meas.in_range, st.done_at))
 
 
-def _pick(st: _OmniState, m: _Mission, w, i, g, rank) -> np.ndarray:
-    """Record the first two kept measurements, then the first that spans two scans; return the
-    nodes whose triple is complete."""
-    slot = st.k[i] + rank
-    s01 = slot < 2
-    st.picks[i[s01], slot[s01]] = w[s01]
-    st.pick_d[i[s01], slot[s01]] = g[s01]
-    st.k += np.bincount(i[s01], minlength=st.n)
-    rest = np.flatnonzero(~s01)
-    if not rest.size:
-        return np.empty(0, np.int64)
-    ir, wr = i[rest], w[rest]
-    sc1, sc2 = m.scan_of[st.picks[ir, 0]], m.scan_of[st.picks[ir, 1]]
-    cand = rest[(sc1 != sc2) | (m.scan_of[wr] != sc1)]
-    if not cand.size:
-        return np.empty(0, np.int64)
-    _, firsts = np.unique(i[cand], return_index=True)
-    sel = cand[firsts]
-    newly = i[sel]
-    st.picks[newly, 2] = w[sel]
-    st.pick_d[newly, 2] = g[sel]
-    st.k[newly] = 3
-    return newly
+_KERNELS = LazyKernels(globals())
+
+
+@_KERNELS.register(nogil=True)
+def _pick_block(wi, ni, in_range, below, ground, d_min, scan_of, done_at, k, picks, pick_d, heard, newly):
+    """Pick step 1 of the protocol over one block of pairs, in their order; return how many nodes completed.
+
+    Per node (pairs grouped by node, flight order within a node), among its kept measurements
+    (in range, s' >= h, ground distance >= d_min): the first two, then the first later one that
+    makes the triple span two vertical scans. A pair after the node's ``done_at`` is not heard.
+    The completed nodes are written to ``newly`` in the order they complete. (The literal
+    statement is :meth:`_Reference.range_pair`; the tests compare the two protocols.)
+    """
+    n_new = 0
+    for t in range(wi.shape[0]):
+        i = ni[t]
+        w = wi[t]
+        if w > done_at[i] or not in_range[t]:
+            continue
+        heard[i] = True
+        kk = k[i]
+        if kk >= 3 or below[t] or not ground[t] >= d_min:
+            continue
+        if kk < 2:
+            picks[i, kk] = w
+            pick_d[i, kk] = ground[t]
+            k[i] = kk + 1
+        elif scan_of[picks[i, 0]] != scan_of[picks[i, 1]] or scan_of[w] != scan_of[picks[i, 0]]:
+            picks[i, 2] = w
+            pick_d[i, 2] = ground[t]
+            k[i] = 3
+            newly[n_new] = i
+            n_new += 1
+    return n_new
+
+
+@_KERNELS.register(nogil=True)
+def _count_answered(wi, ni, in_range, done_at):
+    """Exchanges of a block: pairs in range at or before their node's last answering waypoint."""
+    c = 0
+    for t in range(wi.shape[0]):
+        if in_range[t] and wi[t] <= done_at[ni[t]]:
+            c += 1
+    return c
 
 
 def _rough_estimates(st: _OmniState, m: _Mission, newly: np.ndarray) -> None:
@@ -335,9 +395,12 @@ def _final_pass(st: _OmniState, m: _Mission, idx: np.ndarray, floor: float | Non
     one looks them up, so this is exactly what the drone measured and kept in flight. Distances
     below ``floor`` (default the final d_min; 0: every measured ground distance) are not used.
     """
-    if not idx.size:
-        return
     floor = m.final_d_min if floor is None else floor
+    for b in range(0, idx.size, _BLOCK):   # blocks: temporaries stay in cache
+        _final_block(st, m, idx[b:b + _BLOCK], floor)
+
+
+def _final_block(st: _OmniState, m: _Mission, idx: np.ndarray, floor: float) -> None:
     fidx = st.final_idx[idx]
     mm = m.source.measure(fidx, idx[:, None])
     kept = (mm.in_range & ~mm.below & (mm.ground >= floor)).all(1)
@@ -387,24 +450,35 @@ def _answers_between(st: _OmniState, m: _Mission, idx: np.ndarray, after: np.nda
 def _recovery_round(st: _OmniState, m: _Mission) -> bool:
     """One re-choice for every node that needs one (module docstring); False when none did."""
     can = st.rechoices < RECOVERY_ROUNDS
-    # (b) a final estimate outside the diamond that was used: re-localize from P_f's diamond
-    loc = np.flatnonzero(can & (st.reason == Reason.LOCALIZED))
-    wrong = np.empty(0, np.int64)
-    if loc.size:
-        rw = omni_ranging_waypoints(st.estimates[loc], m.design)
+    # (b) a final estimate outside the diamond that was used: re-localize from P_f's diamond (a
+    # node whose estimate and waypoints were already found consistent is not checked again: the
+    # check is a function of those two only)
+    loc = np.flatnonzero(can & (st.reason == Reason.LOCALIZED) & ~st.checked)
+    wrong = [np.empty(0, np.int64)]
+    for b in range(0, loc.size, _BLOCK):
+        lb = loc[b:b + _BLOCK]
+        rw = omni_ranging_waypoints(st.estimates[lb], m.design)
         f = m.lattice.index(rw.scan, rw.number)
-        wrong = loc[rw.valid & (f >= 0).all(1) & (f != st.final_idx[loc]).any(1)]
-        st.fallback[wrong] = st.estimates[wrong]
-        st.fallback_idx[wrong] = st.final_idx[wrong]
-    # (a) a failed (or, at the end of the flight, still pending) node: re-estimate from its stored distances
-    failed = np.flatnonzero(can & st.heard & ((st.reason < 0) | np.isin(st.reason, _RECOVERABLE)))
+        wrong.append(lb[rw.valid & (f >= 0).all(1) & (f != st.final_idx[lb]).any(1)])
+    wrong = np.concatenate(wrong)
+    st.checked[loc] = True
+    st.fallback[wrong] = st.estimates[wrong]
+    st.fallback_idx[wrong] = st.final_idx[wrong]
+    # (a) a failed (or, at the end of the flight, still pending) node keeps answering to the end of
+    # the next scan, then is re-estimated from its stored distances (module docstring)
+    failed = np.flatnonzero(can & st.heard & ~st.given_up & ((st.reason < 0) | np.isin(st.reason, _RECOVERABLE)))
+    before = st.done_at[failed]
+    st.done_at[failed] = m.next_end[np.minimum(before, m.next_end.size - 1)]
+    st.measurements += _answers_between(st, m, failed, before)
     est, ok = _stored_estimates(st, m, failed)
+    st.given_up[failed[~ok]] = True
     failed, est = failed[ok], est[ok]
     todo = np.concatenate([wrong, failed])
     if not todo.size:
         return False
     points = np.concatenate([st.fallback[wrong], est])
     st.rechoices[todo] += 1
+    st.checked[todo] = False
     old = st.done_at.copy()
     st.reason[todo] = -1
     st.final_idx[todo] = -1
@@ -423,8 +497,6 @@ def _recovery_round(st: _OmniState, m: _Mission) -> bool:
 def _stored_estimates(st: _OmniState, m: _Mission, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Least squares (Eq. 3.8) of every distance >= d_min the drone stored for nodes ``idx``
     (all waypoints up to each node's ``done_at``). Returns (estimates (k, 2), ok (k,))."""
-    from .least_squares import trilaterate_ragged
-
     if not idx.size:
         return np.zeros((0, 2)), np.zeros(0, bool)
     until = np.full(st.n, -1, np.int64)
@@ -446,10 +518,11 @@ def _stored_estimates(st: _OmniState, m: _Mission, idx: np.ndarray) -> tuple[np.
         return np.full((idx.size, 2), np.nan), np.zeros(idx.size, bool)
     w, nd, d = np.concatenate(ws), np.concatenate(ns), np.concatenate(ds)
     order = np.lexsort((w, nd))  # per node in flight order, as the literal reference stores them
-    pos, status, _ = trilaterate_ragged(m.wps[w[order]], d[order], nd[order], idx.size)
-    ok = status == 0
-    st.n_tri[idx[ok | (status != 3)]] += 1
-    return pos, ok
+    offsets = np.concatenate([[0], np.cumsum(np.bincount(nd, minlength=idx.size))])
+    tr = trilaterate_csr(m.wps[w[order]], d[order], offsets)
+    ok = tr.status == OK
+    st.n_tri[idx[ok | (tr.status != TOO_FEW)]] += 1
+    return tr.position, ok
 
 
 def _localization(st: _OmniState, transform) -> Localization:
@@ -473,8 +546,12 @@ def _localization(st: _OmniState, transform) -> Localization:
 
 def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, p_hat_err: float = 0.0,
                   alias_retry: bool = False, final_below_d_min: bool = False, chunk_pairs: int = 1_000_000,
-                  source: SimulatedSource | None = None, recover: bool = True) -> MissionResult:
+                  source: SimulatedSource | None = None, recover: bool = True,
+                  threads: int | None = None) -> MissionResult:
     """Simulate one OMNI mission over ``nodes`` (n, 2): :func:`localize_omni` on simulated ranges.
+
+    The nodes are localized in spatial order and, for large deployments, in strips on several
+    threads (:func:`~skyloc.mission.source.localize_in_parts`); the results do not depend on it.
 
     Parameters
     ----------
@@ -484,7 +561,9 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, 
     seed : integer key of the measurement noise (pair (waypoint i, node j) always gets the same noise).
     p_hat_err : extra error injected in each rough estimate, uniform in [-p_hat_err, p_hat_err] per
         coordinate (Fig. 7.14).
-    source : a prepared :class:`SimulatedSource` (e.g. one recording the ranges for a log).
+    source : a prepared :class:`SimulatedSource` (e.g. one recording the ranges for a log), used as
+        it is (one part, its own node order).
+    threads : threads for the strips (default :func:`~skyloc.mission.source.default_threads`).
 
     Returns
     -------
@@ -492,35 +571,80 @@ def simulate_omni(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, 
     ``alias_retry``) and the truth-side ``rough_error`` (n,), ``same_diamond`` (n,) whether P^ and P
     select the same ranging waypoints, ``beta_min`` (n,) and ``bound`` (n,) of the final geometry at
     the true position (Eq. 3.9 at the smallest of the three ground distances).
+
+    Examples
+    --------
+    Theorem 3's guarantee: every node within eps_L of the truth (eps_L(M) <= 0.6 m here):
+
+    >>> from skyloc import Area, Drone, Radio, Scenario, deploy_uniform, plan_omni, simulate_omni
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> res = simulate_omni(plan_omni(sc, 0.6, 5), deploy_uniform(sc.area, 20, seed=1), sc, seed=7)
+    >>> bool(res.localized.all()), bool(res.worst_error <= 0.6)
+    (True, True)
     """
     nodes = np.asarray(nodes, float).reshape(-1, 2)
-    src = source if source is not None else SimulatedSource(plan, nodes, scenario, seed)
-    perturb = (lambda idx: p_hat_noise(int(seed), idx, p_hat_err)) if p_hat_err > 0 else None
-    loc = localize_omni(plan, src, perturb, alias_retry, final_below_d_min, chunk_pairs, recover)
-    return _with_truth(loc, nodes, plan, scenario)
+
+    def run(src: SimulatedSource) -> Localization:
+        return localize_omni(plan, src, _perturbation(seed, src, p_hat_err), alias_retry, final_below_d_min,
+                             chunk_pairs, recover)
+
+    if source is not None:
+        loc = run(source)
+        return MissionResult.of(loc, nodes, **_truth(loc, nodes, plan, scenario))
+
+    def run_with_truth(src: SimulatedSource) -> Localization:
+        # the truth-side diagnostics are per node: computed in each part, on its thread
+        loc = run(src)
+        loc.extra.update(_truth(loc, nodes[src.node_keys], plan, scenario))
+        return loc
+
+    loc = localize_in_parts(run_with_truth, SimulatedSource(plan, nodes, scenario, seed),
+                            OMNI_NODE_EXTRAS + _TRUTH_EXTRAS, threads=threads)
+    truth = {k: loc.extra.pop(k) for k in _TRUTH_EXTRAS}
+    return MissionResult.of(loc, nodes, **truth)
 
 
-def _with_truth(loc: Localization, nodes, plan: Plan, scenario: Scenario) -> MissionResult:
+#: The per-node entries of an OMNI Localization's ``extra``.
+OMNI_NODE_EXTRAS = ("p_hat", "rough_waypoints", "case", "alias_retry", "final_waypoints", "recovered")
+#: The truth-side entries a simulated OMNI mission adds (:func:`_truth`).
+_TRUTH_EXTRAS = ("rough_error", "same_diamond", "beta_min", "bound")
+
+
+def _perturbation(seed: int, source, p_hat_err: float):
+    """Fig. 7.14's injected P^ error, keyed by each node's index in the deployment."""
+    if not p_hat_err > 0:
+        return None
+    keys = getattr(source, "node_keys", None)
+    if keys is None:
+        return lambda idx: p_hat_noise(int(seed), idx, p_hat_err)
+    return lambda idx: p_hat_noise(int(seed), keys[idx], p_hat_err)
+
+
+def _truth(loc: Localization, nodes, plan: Plan, scenario: Scenario) -> dict:
+    """The truth-side diagnostics of :func:`simulate_omni` (``_TRUTH_EXTRAS``, per node of ``loc``)."""
     _, design, _, lattice = _setup(plan)
     p_hat, final_idx = loc.extra["p_hat"], loc.extra["final_waypoints"]
-    ok = np.isfinite(p_hat).all(1)
-    same = np.zeros(len(nodes), bool)
-    if ok.any():
-        true_rw = omni_ranging_waypoints(transform_of(plan).to_canonical(nodes[ok]), design)
-        fi = lattice.index(true_rw.scan, true_rw.number)
-        same[ok] = (fi == final_idx[ok]).all(1) & true_rw.valid
-    beta = np.full(len(nodes), np.nan)
-    bound = np.full(len(nodes), np.nan)
-    has = (final_idx >= 0).all(1)  # the chosen ranging triple, localized or not (Fig. 7.14's bound)
-    if has.any():
-        xy = plan.waypoints[final_idx[has]]
-        b = _beta_min(nodes[has], xy)
-        dmin = np.hypot(*(xy - nodes[has][:, None, :]).transpose(2, 0, 1)).min(1)
-        beta[has] = b
-        with np.errstate(divide="ignore", invalid="ignore"):
-            bound[has] = ground_error_instrumental(dmin, scenario.drone.h, scenario.radio.eps_s) / np.sin(b / 2)
-    return MissionResult.of(loc, nodes, rough_error=np.hypot(*(p_hat - nodes).T), same_diamond=same,
-                            beta_min=beta, bound=bound)
+    n = len(nodes)
+    same = np.zeros(n, bool)
+    beta = np.full(n, np.nan)
+    bound = np.full(n, np.nan)
+    to_canonical = transform_of(plan).to_canonical
+    for s in range(0, n, _BLOCK):   # blocks: temporaries stay in cache
+        blk = np.arange(s, min(s + _BLOCK, n))
+        ok = blk[np.isfinite(p_hat[blk]).all(1)]
+        if ok.size:
+            true_rw = omni_ranging_waypoints(to_canonical(nodes[ok]), design)
+            fi = lattice.index(true_rw.scan, true_rw.number)
+            same[ok] = (fi == final_idx[ok]).all(1) & true_rw.valid
+        has = blk[(final_idx[blk] >= 0).all(1)]  # the chosen ranging triple, localized or not (Fig. 7.14's bound)
+        if has.size:
+            xy = plan.waypoints[final_idx[has]]
+            b = _beta_min(nodes[has], xy)
+            dmin = np.hypot(*(xy - nodes[has][:, None, :]).transpose(2, 0, 1)).min(1)
+            beta[has] = b
+            with np.errstate(divide="ignore", invalid="ignore"):
+                bound[has] = ground_error_instrumental(dmin, scenario.drone.h, scenario.radio.eps_s) / np.sin(b / 2)
+    return {"rough_error": np.hypot(*(p_hat - nodes).T), "same_diamond": same, "beta_min": beta, "bound": bound}
 
 
 def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, p_hat_err: float = 0.0,
@@ -529,9 +653,9 @@ def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, s
     """The literal OMNI mission (:func:`localize_omni_reference`) on simulated ranges, for small cases."""
     nodes = np.asarray(nodes, float).reshape(-1, 2)
     src = SimulatedSource(plan, nodes, scenario, seed)
-    perturb = (lambda idx: p_hat_noise(int(seed), idx, p_hat_err)) if p_hat_err > 0 else None
-    loc = localize_omni_reference(plan, src, perturb, alias_retry, final_below_d_min, recover)
-    return _with_truth(loc, nodes, plan, scenario)
+    loc = localize_omni_reference(plan, src, _perturbation(seed, src, p_hat_err), alias_retry, final_below_d_min,
+                                  recover)
+    return MissionResult.of(loc, nodes, **_truth(loc, nodes, plan, scenario))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -555,17 +679,14 @@ def localize_omni_reference(plan: Plan, source: RangeSource, perturb=None, alias
             if sim.finished[i]:
                 continue
             sim.range_pair(j, i)
-            while not sim.finished[i] and sim.final[i] is not None and sim.target[i] == j:
-                sim.finish(j, i)
+            sim.advance(j, i)
         for i in range(n):  # nodes whose last ranging waypoint is here but that this waypoint cannot hear
-            while not sim.finished[i] and sim.final[i] is not None and sim.target[i] == j:
-                sim.finish(j, i)
+            sim.advance(j, i)
     last = plan.n_waypoints - 1
     for i in range(n):  # the end of the flight: still pending nodes, with whatever was stored
-        if not sim.finished[i] and sim.final[i] is None and sim.in_range_at[i]:
+        if not sim.finished[i] and sim.final[i] is None and sim.recover_at[i] is None and sim.in_range_at[i]:
             sim.fail(last, i, -1)
-        while not sim.finished[i] and sim.final[i] is not None and sim.target[i] == last:
-            sim.finish(last, i)
+        sim.advance(last, i)
     for i in range(n):
         if sim.reason[i] < 0:
             sim.reason[i] = Reason.TOO_FEW if sim.in_range_at[i] else Reason.OUT_OF_RANGE
@@ -591,6 +712,8 @@ class _Reference:
         self.recover_d_min = _recover_d_min(design, final_below_d_min)
         self.rechoices = np.zeros(n, np.int64)
         self.fallback: list = [None] * n
+        self.recover_at: list = [None] * n  # waypoint at which a failed node is re-estimated
+        self.why = [-1] * n  # ... and why it failed
         self.design, self.source, self.perturb, self.alias_retry = design, source, perturb, alias_retry
         self.lattice = lattice
         self.wps = plan.waypoints
@@ -675,15 +798,46 @@ class _Reference:
             self.finished[i] = True
             return
         if self.recover and self.rechoices[i] < RECOVERY_ROUNDS:
-            est = self.stored_estimate(i)
-            if est is not None:
-                self.rechoices[i] += 1
-                self.final[i] = None
-                self.final_idx[i] = -1
-                self.choose(j, i, est)
-                return
+            self.final[i] = None  # it keeps answering to the end of the next scan
+            self.recover_at[i] = self.next_end(j)
+            self.why[i] = why
+            return
         self.reason[i] = why
         self.finished[i] = True
+
+    def next_end(self, j: int) -> int:
+        """The last waypoint of the scan flown after waypoint j's (the flight's last if none)."""
+        sc, last, k = self.scan_of, len(self.scan_of) - 1, j
+        while k < last and sc[k + 1] == sc[j]:
+            k += 1
+        if k == last:
+            return last
+        k += 1
+        while k < last and sc[k + 1] == sc[k]:
+            k += 1
+        return k
+
+    def advance(self, j: int, i: int) -> None:
+        """At waypoint j, after its ranging: node i's due re-estimate and final trilaterations."""
+        while not self.finished[i]:
+            if self.recover_at[i] == j:
+                self.recover_at[i] = None
+                self.recovery(j, i)
+            elif self.final[i] is not None and self.target[i] == j:
+                self.finish(j, i)
+            else:
+                return
+
+    def recovery(self, j: int, i: int) -> None:
+        """Re-estimate failed node i from every distance stored up to waypoint j, then choose again."""
+        est = self.stored_estimate(i)
+        if est is None:
+            self.reason[i] = self.why[i]
+            self.finished[i] = True
+            return
+        self.rechoices[i] += 1
+        self.final_idx[i] = -1
+        self.choose(j, i, est)
 
     def stored_estimate(self, i: int):
         """Least squares of every distance >= d_min stored for node i (in flight order), or None."""

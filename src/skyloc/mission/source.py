@@ -4,9 +4,10 @@ A protocol (OMNI's rough estimate -> diamond -> final trilateration, DIR's Algor
 least squares) never sees the true node positions. It asks a :class:`RangeSource`
 
 * :meth:`~RangeSource.pairs` -- the candidate (waypoint, node) pairs, scan after scan in flight
-  order, only for nodes that still answer (``answer_until``, updated by the protocol between
-  blocks); within a block the pairs of each node are contiguous and in flight order. The pairs
-  are a superset of those in range: :meth:`~RangeSource.measure` decides;
+  order, only pairs (w, j) with w <= ``answer_until[j]`` (the last waypoint node j answers,
+  updated by the protocol between blocks); within a block the pairs of each node are contiguous
+  and in flight order. The pairs are a superset of those in range: :meth:`~RangeSource.measure`
+  decides;
 * :meth:`~RangeSource.measure` -- the measurement of given pairs: in range or not, slant range,
   ground distance (``sqrt(s'^2 - h^2)`` with the nominal altitude, Sec. 3.2) and ``below`` (s' < h);
 * :meth:`~RangeSource.sectors` -- (DIR) which register slot of Table 7.1 heard each pair, -1 if none;
@@ -20,7 +21,9 @@ serves the ranges of a log (a recorded simulation or a real flight mapped to the
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import math
+import os
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -28,13 +31,15 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..exceptions import InputFileError
-from ..model.antennas import sector_index
-from ..model.ranging import measure_keyed
+from ..model.ranging import LazyKernels, measure_keyed_at, serial_kernels_here
 from ..planning.plan import Plan
 from ..scenario import Scenario
 from .flight import ScanLayout, pairs_in_range, reach, scan_pairs
+from .result import Localization
 
-__all__ = ["RangeBatch", "RangeSource", "SimulatedSource", "ReplaySource", "RangeRecord"]
+__all__ = ["RangeBatch", "RangeSource", "SimulatedSource", "ReplaySource", "RangeRecord", "sector_slots",
+           "localize_in_parts",
+           "merge_localizations", "default_threads", "PARALLEL_MIN_NODES"]
 
 
 @dataclass(frozen=True)
@@ -128,6 +133,72 @@ class _Recorder:
         return RangeRecord(wp, node, slant, altitude, orient).sorted()
 
 
+def sector_slots(waypoints, nodes, wp_idx, node_idx, theta: float) -> np.ndarray:
+    """:func:`~skyloc.model.antennas.sector_index` of the pairs (``waypoints[wp_idx]``, ``nodes[node_idx]``).
+
+    The register slot (Table 7.1) whose sector (half beamwidth theta, Fig. 7.2) holds the node,
+    -1 between sectors; bit-identical to ``sector_index(waypoints[wp_idx], nodes[node_idx], theta)``
+    (the tests compare them): the offsets are gathered by a kernel, the angle is numpy's
+    ``arctan2`` (the same function, hence the same bits, as ``sector_index``'s) and the slot
+    arithmetic is a second kernel, so no pair-sized temporary but the offsets and the angle is made.
+    """
+    if not theta < math.pi / 6:
+        raise ValueError("sector_index needs theta < pi/6 (disjoint sectors)")
+    W = np.ascontiguousarray(waypoints, dtype=float)
+    P = np.ascontiguousarray(nodes, dtype=float)
+    wi = np.ascontiguousarray(wp_idx, np.int64)
+    ni = np.ascontiguousarray(node_idx, np.int64)
+    shape = wi.shape
+    wi, ni = wi.reshape(-1), ni.reshape(-1)
+    out = np.empty(wi.size, np.int64)
+    if wi.size:
+        _KERNELS.ensure()
+        dx, dy = np.empty(wi.size), np.empty(wi.size)
+        if _pair_offsets(W, P, wi, ni, dx, dy):
+            raise IndexError("sector_slots: a waypoint or node index is out of bounds")
+        _slots_from_angles(np.arctan2(dy, dx), dx, dy, float(theta), out)
+    return out.reshape(shape)
+
+
+_KERNELS = LazyKernels(globals())
+
+
+@_KERNELS.register(nogil=True)
+def _pair_offsets(W, P, wi, ni, dx, dy):
+    """dx, dy = P[ni] - W[wi] per pair; returns how many indices were out of bounds."""
+    bad = 0
+    for t in range(wi.shape[0]):
+        w = wi[t]
+        j = ni[t]
+        if w < 0 or w >= W.shape[0] or j < 0 or j >= P.shape[0]:
+            bad += 1
+            continue
+        dx[t] = P[j, 0] - W[w, 0]
+        dy[t] = P[j, 1] - W[w, 1]
+    return bad
+
+
+@_KERNELS.register(nogil=True)
+def _slots_from_angles(ang, dx, dy, theta, out):
+    """The slot arithmetic of ``sector_index`` (same operations in the same order): the nearest of
+    the six orientations d * pi/3, kept if the wrapped deviation is <= theta and P != w."""
+    step = math.pi / 3
+    two_pi = 2 * np.pi
+    for t in range(ang.shape[0]):
+        d = np.int64(np.rint(ang[t] / step)) % 6
+        a = ang[t] - d * step + np.pi
+        # a mod 2 pi with numpy's (floor) semantics; |a| < 2 pi here, where fmod(a, 2 pi) = a exactly,
+        # so the shortcut gives the same bits as the general case (kept for the others)
+        if 0.0 <= a < two_pi:
+            r = a
+        elif -two_pi < a < 0.0:
+            r = a + two_pi
+        else:
+            r = a % two_pi
+        dev = abs(r - np.pi)
+        out[t] = d if (dev <= theta and (dx[t] != 0 or dy[t] != 0)) else -1
+
+
 class SimulatedSource:
     """Ranges drawn from the measurement model of Secs. 3.2, 4.4, 7.5 over hidden true positions.
 
@@ -138,11 +209,35 @@ class SimulatedSource:
     scenario : radio (r, eps_s, error law) and drone (h, gamma_d, gamma_h) of the world.
     key : integer key of the measurement noise: pair (waypoint i, node j) always gets the same noise.
     record : keep every in-range measurement the protocol asked for (:meth:`record`).
+    node_keys : (n,) int, optional
+        The index each node's noise is keyed by (default 0..n-1). A source over a part of a
+        deployment (:meth:`subset`) keys its nodes by their indices in the whole one, so every
+        pair keeps its noise.
+
+    Examples
+    --------
+    A protocol runs on it without seeing the truth (the noise model of Secs. 3.2, 4.4, 7.5, whose
+    ground error Eqs. 3.1-3.7 bound); with ``record=True`` it keeps the ranges the protocol asked
+    for, the content of a range log (:class:`ReplaySource`):
+
+    >>> from skyloc import Area, Drone, Radio, Scenario, SimulatedSource, localize_omni, plan_omni
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> plan = plan_omni(sc, 0.6, 5)
+    >>> src = SimulatedSource(plan, np.array([[50.0, 60.0], [120.0, 30.0]]), sc, key=7, record=True)
+    >>> bool(localize_omni(plan, src).localized.all())
+    True
+    >>> log = src.record()
+    >>> int(log.wp.size) > 0, float(log.altitude)
+    (True, 15.0)
     """
 
-    def __init__(self, plan: Plan, nodes: np.ndarray, scenario: Scenario, key: int, record: bool = False):
+    def __init__(self, plan: Plan, nodes: np.ndarray, scenario: Scenario, key: int, record: bool = False,
+                 node_keys: np.ndarray | None = None):
         self._plan = plan
-        self._nodes = np.asarray(nodes, float).reshape(-1, 2)
+        self._nodes = np.ascontiguousarray(nodes, dtype=float).reshape(-1, 2)
+        self._node_keys = None if node_keys is None else np.ascontiguousarray(node_keys, np.int64)
+        if self._node_keys is not None and self._node_keys.shape != (len(self._nodes),):
+            raise ValueError("SimulatedSource: node_keys must hold one key per node")
         self._scenario = scenario
         self._key = int(key)
         self._reach = reach(scenario)
@@ -153,6 +248,28 @@ class SimulatedSource:
 
         self._transform = transform_of(plan)  # scan layouts and antenna orientations: the canonical frame
         self._canon: np.ndarray | None = None
+        self._canon_wps: np.ndarray | None = None
+        self._x_order: np.ndarray | None = None
+
+    @property
+    def node_keys(self) -> np.ndarray:
+        """The index each node's noise is keyed by (its index in the whole deployment)."""
+        return np.arange(self.n_nodes) if self._node_keys is None else self._node_keys
+
+    def spatial_order(self) -> np.ndarray:
+        """The nodes sorted along the plan's canonical x axis (across its vertical scans), stably.
+
+        A protocol run over the nodes in this order reads its per-node state and the node
+        positions almost sequentially (a scan's candidates are a contiguous range of nodes).
+        """
+        if os.environ.get("H8_NOSORT"):
+            return np.arange(self.n_nodes)
+        return np.argsort(self._canonical_nodes()[:, 0], kind="stable")
+
+    def subset(self, idx) -> "SimulatedSource":
+        """A source over the nodes ``idx`` only (numbered 0..len(idx)-1), each keeping its noise."""
+        idx = np.asarray(idx, np.int64)
+        return SimulatedSource(self._plan, self._nodes[idx], self._scenario, self._key, node_keys=self.node_keys[idx])
 
     def pairs(self, answer_until: np.ndarray, layout: ScanLayout | None = None, chunk_pairs: int = 1_000_000,
               pad: float = 0.0) -> Iterator[tuple[np.ndarray, np.ndarray]]:
@@ -161,10 +278,13 @@ class SimulatedSource:
         ``layout`` is in the plan's canonical frame (:func:`skyloc.planning.frames.canonical`).
         """
         if layout is not None:
-            yield from scan_pairs(layout, self._canonical_nodes(), self._reach + pad, answer_until, chunk_pairs)
+            canon = self._canonical_nodes()
+            if self._x_order is None:
+                self._x_order = np.argsort(canon[:, 0], kind="stable")
+            yield from scan_pairs(layout, canon, self._reach + pad, answer_until, chunk_pairs, order=self._x_order)
             return
         for wi, ni in pairs_in_range(self._plan.waypoints, self._nodes, self._reach + pad, tree=self._node_tree()):
-            live = answer_until[ni] >= wi[0]
+            live = wi <= answer_until[ni]
             wi, ni = wi[live], ni[live]
             order = np.lexsort((wi, ni))  # node-major, flight order within a node
             yield wi[order], ni[order]
@@ -179,8 +299,8 @@ class SimulatedSource:
         """Keyed measurements of the pairs (broadcast over ``wp_idx`` and ``node_idx``)."""
         wi = np.asarray(wp_idx, np.int64)
         ni = np.asarray(node_idx, np.int64)
-        m = measure_keyed(self._plan.waypoints[wi], self._nodes[ni], wi, ni, self._scenario.drone,
-                          self._scenario.radio, self._key)
+        m = measure_keyed_at(self._plan.waypoints, self._nodes, wi, ni, self._scenario.drone,
+                             self._scenario.radio, self._key, node_keys=self._node_keys, true_ground=False)
         batch = RangeBatch(in_range=m.in_range, slant=m.slant, ground=m.ground, below=m.below)
         if self._recorder is not None:
             self._recorder.add(*np.broadcast_arrays(wi, ni), batch)
@@ -189,12 +309,14 @@ class SimulatedSource:
     def sectors(self, wp_idx, node_idx, theta: float) -> np.ndarray:
         """Register slot (Table 7.1) whose sector holds each node, seen from the nominal waypoint
         (DIR assumes gamma_d = gamma_h = 0, Sec. 7.2), -1 between sectors."""
-        wi = np.asarray(wp_idx, np.int64)
-        ni = np.asarray(node_idx, np.int64)
-        w, p = self._plan.waypoints[wi], self._nodes[ni]
+        wi, ni = np.broadcast_arrays(np.asarray(wp_idx, np.int64), np.asarray(node_idx, np.int64))
         if self._transform.angle:
-            w, p = self._transform.to_canonical(w), self._transform.to_canonical(p)
-        slots = sector_index(w, p, theta)
+            if self._canon_wps is None:
+                self._canon_wps = self._transform.to_canonical(self._plan.waypoints)
+            w, p = self._canon_wps, self._canonical_nodes()
+        else:
+            w, p = self._plan.waypoints, self._nodes
+        slots = sector_slots(w, p, wi, ni, theta)
         if self._recorder is not None:
             self._recorder.add_sectors(*np.broadcast_arrays(wi, ni), slots)
         return slots
@@ -227,8 +349,22 @@ class ReplaySource:
     record : the logged pairs (waypoint index, node index, slant range, orientation slot).
     n_nodes : number of nodes (default: largest node index + 1).
 
-    The ground distance is computed as in flight, ``sqrt(s'^2 - h^2)`` with the logged altitude.
-    Pairs absent from the log were not in range.
+    The ground distance is computed as in flight, ``sqrt(s'^2 - h^2)`` with the logged altitude
+    (the conversion whose error Eqs. 3.1-3.7 bound). Pairs absent from the log were not in range.
+
+    Examples
+    --------
+    A protocol replayed on the log of a simulated flight gives the flight's estimates:
+
+    >>> from skyloc import (Area, Drone, Radio, ReplaySource, Scenario, SimulatedSource,
+    ...                     localize_omni, plan_omni)
+    >>> sc = Scenario(Area(200, 150), Radio(150, 0.1), Drone(15))
+    >>> plan = plan_omni(sc, 0.6, 5)
+    >>> src = SimulatedSource(plan, np.array([[50.0, 60.0], [120.0, 30.0]]), sc, key=7, record=True)
+    >>> flown = localize_omni(plan, src)
+    >>> replayed = localize_omni(plan, ReplaySource(plan, src.record(), n_nodes=2))
+    >>> bool(np.allclose(replayed.estimates, flown.estimates))
+    True
     """
 
     def __init__(self, plan: Plan, record: RangeRecord, n_nodes: int | None = None):
@@ -276,8 +412,7 @@ class ReplaySource:
         order = self._flight_order
         for part in np.split(order, bounds):
             wi, ni = self._wp[part], self._node[part]
-            first_wp = wi.min()
-            live = answer_until[ni] >= first_wp
+            live = wi <= answer_until[ni]
             wi, ni = wi[live], ni[live]
             o = np.lexsort((wi, ni))
             yield wi[o], ni[o]
@@ -315,3 +450,105 @@ class ReplaySource:
         if not len(self._key):
             return np.full(found.shape, -1, np.int64)
         return np.where(found, self._orient[pos], -1)
+
+
+# ----------------------------------------------------------------------------------------------
+# One protocol over the nodes of a simulated source, in spatial order and in parts
+# ----------------------------------------------------------------------------------------------
+
+#: Missions with fewer nodes run in one thread (a second one costs more than it saves).
+PARALLEL_MIN_NODES = 200_000
+
+
+def default_threads(n_nodes: int) -> int:
+    """Threads for a mission over ``n_nodes`` nodes: the cores this process may use above
+    :data:`PARALLEL_MIN_NODES`, else 1. The environment variable ``SKYLOC_MISSION_THREADS`` overrides it."""
+    env = os.environ.get("SKYLOC_MISSION_THREADS")
+    if env:
+        return max(1, int(env))
+    if n_nodes < PARALLEL_MIN_NODES:
+        return 1
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, cores)
+
+
+def localize_in_parts(localize: Callable[[SimulatedSource], Localization], source: SimulatedSource,
+                      node_extras: tuple[str, ...], sum_extras: tuple[str, ...] = (), threads: int | None = None,
+                      parts: int | None = None) -> Localization:
+    """Run a protocol whose nodes are independent over spatial parts of ``source``, and merge.
+
+    OMNI, DIR and the generic least squares decide each node from that node's own ranges only
+    (the drone's path is fixed by the plan), and the simulated noise of a pair is keyed by its
+    waypoint and the node's index in the deployment (:attr:`SimulatedSource.node_keys`), so the
+    protocol may run on any partition of the nodes, in any order, and give the same per-node
+    results; the counts add up. The nodes are sorted along the canonical x axis
+    (:meth:`SimulatedSource.spatial_order`: the protocol's memory accesses become almost
+    sequential) and cut into ``parts`` strips, run on ``threads`` threads (each with the serial,
+    GIL-free kernels: one core each).
+
+    Parameters
+    ----------
+    localize : ``f(source) -> Localization``, the protocol on a (sub-)source.
+    source : the whole deployment's simulated source (not recording: a log keeps the flight order).
+    node_extras : keys of ``Localization.extra`` holding one row per node (merged by node).
+    sum_extras : keys of scalar extras that add up over parts; the other extras must be equal.
+    threads : default :func:`default_threads`.
+    parts : default ``threads``.
+
+    Returns
+    -------
+    Localization over all nodes, in the source's node order (see :func:`merge_localizations`).
+    """
+    n = source.n_nodes
+    threads = default_threads(n) if threads is None else max(1, int(threads))
+    parts = max(1, min(threads if parts is None else int(parts), max(n, 1)))
+    order = source.spatial_order()
+    pieces = np.array_split(order, parts)
+    subs = [source.subset(p) for p in pieces]
+    if threads > 1 and parts > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        def run(sub):
+            serial_kernels_here(True)
+            try:
+                return localize(sub)
+            finally:
+                serial_kernels_here(False)
+
+        with ThreadPoolExecutor(min(threads, parts)) as pool:
+            locs = list(pool.map(run, subs))
+    else:
+        locs = [localize(sub) for sub in subs]
+    return merge_localizations(locs, pieces, n, node_extras, sum_extras)
+
+
+def merge_localizations(locs: list[Localization], pieces: list[np.ndarray], n: int,
+                        node_extras: tuple[str, ...], sum_extras: tuple[str, ...] = ()) -> Localization:
+    """One Localization of ``n`` nodes from the Localizations of the node sets ``pieces`` (a partition).
+
+    Per-node arrays (and the ``node_extras``) are scattered back to the nodes' indices;
+    ``measurements`` and the ``sum_extras`` add up; any other extra must be the same in every
+    part (ValueError otherwise).
+    """
+    def scatter(arrays):
+        first = np.asarray(arrays[0])
+        out = np.empty((n, *first.shape[1:]), first.dtype)
+        for a, idx in zip(arrays, pieces):
+            out[idx] = a
+        return out
+
+    extra = {}
+    for key in locs[0].extra:
+        values = [loc.extra[key] for loc in locs]
+        if key in node_extras:
+            extra[key] = scatter(values)
+        elif key in sum_extras:
+            extra[key] = type(values[0])(sum(values))
+        else:
+            if not all(np.array_equal(values[0], v) for v in values[1:]):
+                raise ValueError(f"merge_localizations: extra {key!r} differs between parts")
+            extra[key] = values[0]
+    return Localization(estimates=scatter([x.estimates for x in locs]), reason=scatter([x.reason for x in locs]),
+                        waypoints_used=scatter([x.waypoints_used for x in locs]),
+                        trilaterations=scatter([x.trilaterations for x in locs]),
+                        measurements=int(sum(x.measurements for x in locs)), extra=extra)
