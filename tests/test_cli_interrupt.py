@@ -15,7 +15,7 @@ SKYLOC = str(Path(sys.executable).with_name("skyloc"))
 
 @pytest.mark.parametrize("args", [
     ["secure", "tsp", "--points", "4000", "--method", "two-opt", "--time-limit", "600"],
-    ["simulate", "dir", "--nodes", "500", "--missions", "400"],
+    ["simulate", "dir", "--nodes", "2000", "--missions", "2000"],
 ])
 def test_ctrl_c_exits_130_with_one_line(args, tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -38,7 +38,7 @@ def test_ctrl_c_exits_130_with_one_line(args, tmp_path):
 def test_ctrl_c_while_starting_is_one_line_too(delay, tmp_path):
     """A Ctrl-C during the imports (before any command runs) exits 130 with one line, no traceback."""
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    p = subprocess.Popen([SKYLOC, "simulate", "dir", "--nodes", "500", "--missions", "400"],
+    p = subprocess.Popen([SKYLOC, "simulate", "dir", "--nodes", "2000", "--missions", "2000"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(delay)
@@ -48,3 +48,19 @@ def test_ctrl_c_while_starting_is_one_line_too(delay, tmp_path):
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip() and "done" not in ln]
     assert len(lines) == 1 and "interrupted" in lines[0], err
+
+
+def test_ctrl_c_inside_a_compiled_kernel_is_an_interrupt_not_a_bug(monkeypatch):
+    """numba turns a KeyboardInterrupt raised as its dispatcher returns into a SystemError: still 130."""
+    import skyloc.cli.main as cli
+
+    def app(**_):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise SystemError("CPUDispatcher(<function k>) returned a result with an exception set") from exc
+
+    monkeypatch.setattr(cli, "app", app)
+    with pytest.raises(SystemExit) as stop:
+        cli.main([])
+    assert stop.value.code == 130

@@ -84,6 +84,21 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    """True when a KeyboardInterrupt is in ``exc``'s cause chain.
+
+    A Ctrl-C that lands while a numba dispatcher returns makes CPython raise
+    ``SystemError(... returned a result with an exception set)`` from the KeyboardInterrupt.
+    """
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console-script entry point: run the app, turn every user error into one line and exit 2."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # the command draws files, never windows
@@ -116,6 +131,9 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # `skyloc ... | head`
         sys.exit(0)
     except Exception as exc:  # a bug, not a user mistake: one line, the traceback on demand
+        if _caused_by_interrupt(exc):  # Ctrl-C inside a compiled kernel comes back as a SystemError
+            err_console.print("interrupted: finished results were saved", highlight=False)
+            sys.exit(130)
         if os.environ.get("SKYLOC_DEBUG"):
             raise
         err_console.print(f"[red]internal error[/red] ({type(exc).__name__}: {_one_line(exc)}); this is a bug in "
