@@ -44,6 +44,15 @@ def write_json(path: str | Path, obj: Any) -> Path:
     return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2))
 
 
+def print_sorties(sorties: dict) -> None:
+    """The sorties of a split plan (``Sorties.to_dict()``): one row each, the makespan in the title."""
+    print_table(f"{len(sorties['sorties'])} sorties ({sorties.get('method', '')}), "
+                f"makespan {sorties.get('makespan_s', 0):.0f} s",
+                ["sortie", "drone", "length (km)", "flight time (s)"],
+                [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}", f"{x['flight_time_s']:.0f}")
+                 for i, x in enumerate(sorties["sorties"])])
+
+
 def print_table(title: str, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
     """Print a rich table to stdout."""
     t = Table(title=title)

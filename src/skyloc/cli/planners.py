@@ -21,7 +21,7 @@ from ..exceptions import CheckFailedError
 from ..planning.params import ALTITUDE, AREA, EPS_S, GAMMA_D, GAMMA_H, HEADING, IW, PRECISION, RANGE
 from ..planning.registry import Param, PlannerEntry, get_planner, planners
 from .common import build_scenario
-from .output import emit_json, print_table, progress, report_written, write_json
+from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
 __all__ = ["register", "plan_payload", "campaign_payload", "checked_plan"]
 
@@ -66,8 +66,7 @@ _FIELD_OPTS = (
         "--home", help="X,Y (m) where every sortie takes off and lands [default: the path's start].")], None),
 )
 _PLAN_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S)
-#: plan commands also take the drone position errors the guarantee must hold under (Eq. 3.7)
-_PLAN_WORLD = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
+#: simulations, and the plans of scan planners (whose guarantee holds under these drone position errors, Eq. 3.7)
 _WORLD_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
 
 
@@ -162,7 +161,7 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         if path is not None:
             check_writable(path, opt, suf)
     world = entry.has("scan")  # the scan planners' guarantees account for drone position errors
-    params = _PLAN_WORLD if world else _PLAN_SCENARIO
+    params = _WORLD_SCENARIO if world else _PLAN_SCENARIO
     sc = _checked(_split(kw, [p.name for p in params]), params)
     scenario = build_scenario(sc["area"], sc["h"], sc["r"], sc["eps_s"], sc.get("gamma_d", 0.0),
                               sc.get("gamma_h", 0.0))
@@ -217,11 +216,7 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
                     entry.plan_rows(payload) + _field_rows(payload)
                     + [("independent check", f"passed on {check.samples} points"), ("flight", verdict)])
         if sorties is not None:
-            d = sorties.to_dict()
-            print_table(f"{len(sorties)} sorties ({d.get('method', '')}), makespan {d.get('makespan_s', 0):.0f} s",
-                        ["sortie", "drone", "length (km)", "flight time (s)"],
-                        [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}", f"{x['flight_time_s']:.0f}")
-                         for i, x in enumerate(d["sorties"])])
+            print_sorties(payload["sorties"])
     if not flight["battery_ok"]:
         from .output import err_console
 
@@ -450,7 +445,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if entry.has("secure"):
             continue  # the bees have their own commands (cli/secure.py)
         mine = [_option(p) for p in entry.params]
-        scen = _PLAN_WORLD if entry.has("scan") else _PLAN_SCENARIO
+        scen = _WORLD_SCENARIO if entry.has("scan") else _PLAN_SCENARIO
         plan_params = ([_option(p) for p in scen] + mine + [_fixed(*o) for o in _FIELD_OPTS]
                        + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT)])
         groups["plan"].command(entry.name)(_command(

@@ -36,7 +36,7 @@ from .common import (
     RangeOpt,
     SeedOpt,
 )
-from .output import emit_json, print_table
+from .output import emit_json, print_sorties, print_table
 
 BEES = ("localizer-bee", "verifier-bee", "precise-verifier-bee")
 
@@ -187,11 +187,7 @@ def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes
     rows.append(("threat model", model.name))
     print_table(f"{plan.algorithm} plan", ["quantity", "value"], rows)
     if sorties is not None:
-        d = payload["sorties"]
-        print_table(f"{len(sorties)} sorties, makespan {d.get('makespan_s', 0):.0f} s",
-                    ["sortie", "drone", "length (km)", "flight time (s)"],
-                    [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}", f"{x['flight_time_s']:.0f}")
-                     for i, x in enumerate(d["sorties"])])
+        print_sorties(payload["sorties"])
 
 
 def _save_plot(plan, plot: Path) -> None:
