@@ -1,4 +1,4 @@
-"""The longest functions of a source tree (lines, def to last line): ``python tools/longest_functions.py src/skyloc [N]``.
+"""The longest functions of a source tree (def to last line): ``python tools/longest_functions.py src/skyloc [N]``.
 
 A review aid for keeping functions small (issue 9's before/after list was made with it).
 """
