@@ -135,3 +135,19 @@ class CheckFailedError(SkylocError):
     message : str
         One line naming what failed the check.
     """
+
+
+def caused_by_interrupt(exc: BaseException | None) -> bool:
+    """True when a KeyboardInterrupt is in ``exc``'s cause or context chain.
+
+    A Ctrl-C that lands inside compiled code (a numba dispatcher returning, a C++ search) comes
+    back wrapped, e.g. as ``SystemError(... returned a result with an exception set)`` raised from
+    the KeyboardInterrupt; the CLI and the TSP backends treat it as the interrupt it is.
+    """
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False

@@ -21,7 +21,7 @@ except ImportError:  # pragma: no cover - depends on the installed typer
     from click import exceptions as _click_exc
 
 from .. import __version__
-from ..exceptions import SkylocError
+from ..exceptions import SkylocError, caused_by_interrupt
 from .output import err_console, settings
 
 __all__ = ["app", "main", "COMMAND_MODULES"]
@@ -84,21 +84,6 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
-def _caused_by_interrupt(exc: BaseException) -> bool:
-    """True when a KeyboardInterrupt is in ``exc``'s cause chain.
-
-    A Ctrl-C that lands while a numba dispatcher returns makes CPython raise
-    ``SystemError(... returned a result with an exception set)`` from the KeyboardInterrupt.
-    """
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
-
-
 def main(argv: list[str] | None = None) -> int:
     """Console-script entry point: run the app, turn every user error into one line and exit 2."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # the command draws files, never windows
@@ -131,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # `skyloc ... | head`
         sys.exit(0)
     except Exception as exc:  # a bug, not a user mistake: one line, the traceback on demand
-        if _caused_by_interrupt(exc):  # Ctrl-C inside a compiled kernel comes back as a SystemError
+        if caused_by_interrupt(exc):  # Ctrl-C inside a compiled kernel comes back as a SystemError
             err_console.print("interrupted: finished results were saved", highlight=False)
             sys.exit(130)
         if os.environ.get("SKYLOC_DEBUG"):

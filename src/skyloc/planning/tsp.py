@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validate import check_int, check_positive
-from ..exceptions import ParameterError
+from ..exceptions import ParameterError, caused_by_interrupt
 from ..seeding import SeedLike, as_generator
 
 __all__ = [
@@ -360,7 +360,7 @@ def solve_tsp(points, home: int = 0, method: str | None = None, seed: SeedLike =
         try:
             local, optimal = backend.solve(q, rng, time_limit, {**options, "_history": history})
         except SystemError as exc:          # numba wraps a Ctrl-C that lands inside compiled code
-            if _caused_by_interrupt(exc):
+            if caused_by_interrupt(exc):
                 raise KeyboardInterrupt from None
             raise
     seconds = time.process_time() - t0
@@ -370,16 +370,6 @@ def solve_tsp(points, home: int = 0, method: str | None = None, seed: SeedLike =
     order = np.concatenate([perm[local], [home]])
     return Tour(order=order, length=tour_length(p, order), method=method, seconds=seconds, optimal=optimal,
                 history=tuple(history))
-
-
-def _caused_by_interrupt(exc: BaseException) -> bool:
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
 
 
 @contextlib.contextmanager
