@@ -8,6 +8,7 @@ recomputes), and ``reproduce all`` writes the report (``REPORT.md``, ``report.ht
 
 from __future__ import annotations
 
+import contextlib
 import shlex
 import sys
 import time
@@ -101,6 +102,25 @@ def executor_options(jobs: int | None, scheduler: str | None, dask_local: bool):
     return make_executor(jobs=jobs, scheduler=scheduler, dask_local=dask_local)
 
 
+@contextlib.contextmanager
+def running(jobs: int | None, scheduler: str | None, dask_local: bool, what: str, out: Path, json_: bool):
+    """The executor of the options, open, with a progress display: ``(executor, progress)``.
+
+    Says what runs where (unless ``--json`` or ``--quiet``) and closes the progress whatever happens;
+    shared by ``skyloc reproduce`` and ``skyloc sweep``.
+    """
+    from ..experiments.executors import describe
+
+    with executor_options(jobs, scheduler, dask_local) as executor:
+        if not json_ and not settings.quiet:
+            err_console.print(f"{what} on {describe(executor)}; store {out / 'tasks.sqlite'}", highlight=False)
+        progress = RunProgress(enabled=not json_)
+        try:
+            yield executor, progress
+        finally:
+            progress.close()
+
+
 JobsOpt = Annotated[Optional[int], typer.Option("--jobs", "-j", help="Local worker processes (default: every core).",
                                                 min=1)]
 SchedulerOpt = Annotated[Optional[str], typer.Option(
@@ -139,17 +159,10 @@ def reproduce(
     ids = [e.id for e in all_experiments()] if exp_id == "all" else [get(exp_id).id]
     _check_out(out)
     t0 = time.perf_counter()
-    executor = executor_options(jobs, scheduler, dask_local)
-    with executor:
-        if not json_ and not settings.quiet:
-            err_console.print(f"running {len(ids)} experiment{'s' if len(ids) > 1 else ''} on {describe(executor)}; "
-                              f"store {out / 'tasks.sqlite'}", highlight=False)
-        progress = RunProgress(enabled=not json_)
-        try:
-            results = run_experiments(ids, out=out, seed=seed, quick=quick, executor=executor, force=force,
-                                      progress=progress, on_result=None if json_ else _print_report)
-        finally:
-            progress.close()
+    what = f"running {len(ids)} experiment{'s' if len(ids) > 1 else ''}"
+    with running(jobs, scheduler, dask_local, what, out, json_) as (executor, progress):
+        results = run_experiments(ids, out=out, seed=seed, quick=quick, executor=executor, force=force,
+                                  progress=progress, on_result=None if json_ else _print_report)
         where = describe(executor)
     wall = time.perf_counter() - t0
     written = []

@@ -15,8 +15,8 @@ from typing import Annotated, List, Optional
 import typer
 
 from .common import JsonOpt
-from .output import emit_json, err_console, print_table, report_written, settings
-from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, RunProgress, SchedulerOpt, _check_out, executor_options
+from .output import emit_json, err_console, print_table, report_written
+from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, SchedulerOpt, _check_out, running
 
 __all__ = ["register", "sweep"]
 
@@ -45,7 +45,6 @@ def sweep(
     import pandas as pd
 
     from .._io import atomic_output
-    from ..experiments.executors import describe
     from ..experiments.runner import Grid, run_grids
     from ..experiments.sweep import plot_sweep, sweep_axes, sweep_points, sweep_rows, sweep_tasks
     from ..planning.params import ALTITUDE, EPS_S, RANGE
@@ -73,16 +72,9 @@ def sweep(
         holder["rows"] = sweep_rows(entry.name, points, nodes, missions, seed, results)
 
     grid = Grid(f"sweep:{entry.name}", tasks, done)
-    executor = executor_options(jobs, scheduler, dask_local)
-    with executor:
-        if not json_ and not settings.quiet:
-            err_console.print(f"{len(points)} points x {missions} missions of {nodes} nodes ({len(tasks)} tasks) on "
-                              f"{describe(executor)}; store {out / 'tasks.sqlite'}", highlight=False)
-        progress = RunProgress(enabled=not json_)
-        try:
-            run_grids([grid], out, seed, executor, force, progress, lock_label=f"skyloc sweep {entry.name}")
-        finally:
-            progress.close()
+    what = f"{len(points)} points x {missions} missions of {nodes} nodes ({len(tasks)} tasks)"
+    with running(jobs, scheduler, dask_local, what, out, json_) as (executor, progress):
+        run_grids([grid], out, seed, executor, force, progress, lock_label=f"skyloc sweep {entry.name}")
     rows = holder["rows"]
     df = pd.DataFrame(rows)
     csv, parquet, png = out / "sweep.csv", out / "sweep.parquet", out / "sweep.png"
