@@ -1,8 +1,9 @@
 """The generic least-squares mission on SCAN against the DIR mission, same deployment, in one run.
 
     python benchmarks/bench_generic_mission.py [--nodes 100000] [--side 2000] [--iw 2] [--repeat 3]
-                                               [--threads 0] [--chunk-pairs 1000000] [--profile 12]
+                                               [--threads 0] [--chunk-pairs 16777216] [--profile 12]
                                                [--check-nodes 2000] [--time-reference] [--stages]
+                                               [--stage-pairs 1000000]
 
 Deploys ``--nodes`` sensors uniformly on a ``--side`` x ``--side`` area (r = 150 m, h = 15 m,
 eps_s = 0.10 m), plans DIR (eps_L = 0.3 m, I_w = ``--iw``) and SCAN (default spacing
@@ -17,9 +18,9 @@ collecting reference on ``--check-nodes`` nodes (exit 1 if they differ). ``--pro
 prints the top K entries (by own time) of a cProfile of one more SCAN run. ``--time-reference``
 also times the collecting reference (the implementation before the streaming one) once on all
 nodes, last (it holds every range at once: several GiB at 10^5 nodes). ``--stages`` times the
-stages of one streaming run (process CPU: pairs, measurement, usable ranges, trilateration) by
-driving its building blocks the way :func:`simulate_least_squares` does, and checks that this
-replay gives the same estimates. Reports the peak RSS.
+same work unfused (the pipeline before the fused kernel: pairs_by_node in blocks of
+``--stage-pairs`` pairs, the keyed measurement, a numpy filter, trilaterate_csr), stage by stage in
+process CPU, and checks it gives the fused mission's estimates. Reports the peak RSS.
 """
 
 from __future__ import annotations
@@ -51,15 +52,19 @@ def _load() -> str:
     return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def _stages(plan, nodes, sc, seed, chunk_pairs, dir_cpu) -> None:
-    """Process CPU of each stage of one streaming run (the loop of ``_localize_streaming``)."""
+def _stages(plan, nodes, sc, seed, chunk_pairs, scan_cpu, dir_cpu) -> None:
+    """Process CPU of each stage of the same work *unfused*, built from the public pieces the fused
+    kernel inlines (pairs_by_node, SimulatedSource.measure, a numpy filter, trilaterate_csr: the
+    pipeline before the fused kernel), checked to give the fused mission's estimates."""
     from skyloc.mission import least_squares as ls
     from skyloc.mission.flight import reach
     from skyloc.mission.source import SimulatedSource
     from skyloc.model.trilateration import trilaterate_csr
 
     clock = time.process_time
-    spent = dict.fromkeys(("pairs_by_node", "measure_keyed_at", "usable ranges", "trilaterate_csr"), 0.0)
+    spent = dict.fromkeys(("pairs_by_node", "measure (keyed)", "usable filter", "trilaterate_csr"), 0.0)
+    for blk in ls.pairs_by_node(plan.waypoints, nodes[:4096], reach(sc), chunk_pairs):   # compile outside the timing
+        pass
     src = SimulatedSource(plan, nodes, sc, seed)
     pos = np.full((len(nodes), 2), np.nan)
     blocks = ls.pairs_by_node(plan.waypoints, nodes, reach(sc) + ls._PAD, chunk_pairs)
@@ -72,23 +77,20 @@ def _stages(plan, nodes, sc, seed, chunk_pairs, dir_cpu) -> None:
             break
         t = clock()
         m = src.measure(blk.wp_idx, blk.node_idx)
-        spent["measure_keyed_at"] += clock() - t
+        spent["measure (keyed)"] += clock() - t
         t = clock()
-        dist = np.empty(len(blk.wp_idx))
-        h, u = np.empty(len(blk.who), np.int64), np.empty(len(blk.who), np.int64)
-        ls._launch(ls._usable_serial, ls._usable_parallel, len(blk.who), blk.offsets, m.in_range, m.below,
-                   m.ground, -np.inf, dist, h, u)
-        spent["usable ranges"] += clock() - t
+        dist = np.where(m.in_range & ~m.below, m.ground, np.nan)   # the CSR kernel skips NaN
+        spent["usable filter"] += clock() - t
         t = clock()
         pos[blk.who] = trilaterate_csr(blk.anchors, dist, blk.offsets).position
         spent["trilaterate_csr"] += clock() - t
     total = clock() - t0
-    same = np.array_equal(pos, ls.simulate_least_squares(plan, nodes, sc, seed, chunk_pairs=chunk_pairs).estimates,
-                          equal_nan=True)
-    print(f"stages of one SCAN run (process cpu; DIR's whole mission {dir_cpu:.2f} s cpu), replay == mission: {same}")
+    same = np.array_equal(pos, ls.simulate_least_squares(plan, nodes, sc, seed).estimates, equal_nan=True)
+    print(f"the same work unfused, in blocks of {chunk_pairs} pairs (process cpu), estimates == fused mission: {same}")
     for k, v in spent.items():
         print(f"  {k:18s} {v:6.2f} s  {100 * v / total:4.0f} %  {v / dir_cpu:4.2f} x DIR")
-    print(f"  {'total':18s} {total:6.2f} s        {total / dir_cpu:4.2f} x DIR")
+    print(f"  {'total':18s} {total:6.2f} s        {total / dir_cpu:4.2f} x DIR   (fused: {scan_cpu:.2f} s, "
+          f"{scan_cpu / dir_cpu:.2f} x DIR)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=0)
-    ap.add_argument("--chunk-pairs", type=int, default=1_000_000)
+    ap.add_argument("--chunk-pairs", type=int, default=1 << 24)
+    ap.add_argument("--stage-pairs", type=int, default=1_000_000)
     ap.add_argument("--profile", type=int, default=12)
     ap.add_argument("--check-nodes", type=int, default=2000)
     ap.add_argument("--time-reference", action="store_true")
@@ -160,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
         print("profile of one SCAN run (own time):")
         print("\n".join(line for line in buf.getvalue().splitlines() if line.strip())[:6000])
     if a.stages:
-        _stages(splan, nodes, sc, a.seed, a.chunk_pairs, float(d[:, 1].min()))
+        _stages(splan, nodes, sc, a.seed, a.stage_pairs, float(s[:, 1].min()), float(d[:, 1].min()))
     if a.time_reference:
         wr, cr, _ = _time(lambda: simulate_least_squares_reference(splan, nodes, sc, a.seed))
         print(f"collecting reference on all nodes: {wr:.2f} s wall, {cr:.2f} s cpu -> streaming is "

@@ -217,3 +217,43 @@ def test_mission_adversary_on_the_range_limit():
 def test_non_finite_waypoints_are_refused():
     with pytest.raises(ParameterError, match="non-finite"):
         next(pairs_by_node([[0.0, 0.0], [np.nan, 1.0]], [[0.0, 0.0]], 10.0))
+
+
+def test_mission_adversary_at_large_coordinates_and_cell_corners():
+    """The range-limit adversary on waypoints at cell corners far from the origin (UTM-like
+    coordinates), where the grid's cell rounding and the model's in_range disagree most."""
+    sc = Scenario(Area(300.0, 300.0), Radio(150.0, 0.10), Drone(15.0))
+    cell = reach(sc) / 2
+    w = np.array([[i * cell, j * cell] for i in range(4) for j in range(4)]) + [[4.5e5, 5.2e6]]
+    from skyloc.model.ranging import measure_keyed
+
+    def inside(c, p):
+        return bool(measure_keyed(c, p, 0, 0, sc.drone, sc.radio, 0).in_range)
+
+    nodes = _on_the_edge(w, np.random.default_rng(4).uniform(0, 2 * np.pi, 200), inside)
+    plan = _plan(w)
+    ref = simulate_least_squares_reference(plan, nodes, sc, seed=5)
+    assert ref.measurements > 200
+    _same(simulate_least_squares(plan, nodes, sc, seed=5, chunk_pairs=64), ref)
+
+
+def test_gaussian_error_law_runs_the_reference():
+    sc = Scenario(Area(300.0, 300.0), Radio(150.0, 0.10, error="gaussian"), Drone(15.0, gamma_d=0.3))
+    plan = bl.plan_scan(sc, beacon_interval=10.0)
+    nodes = deploy_uniform(sc.area, 60, 3)
+    res = simulate_least_squares(plan, nodes, sc, seed=1)
+    _same(res, simulate_least_squares_reference(plan, nodes, sc, seed=1))
+    assert res.localized.all()
+
+
+def test_fused_kernels_are_cached_under_the_sources_they_call():
+    """numba's cache does not notice a change in another file (numba#1833): every fused kernel
+    closes over a hash of ranging.py and trilateration.py, which numba's cache key includes."""
+    from skyloc.mission import least_squares as ls
+    from skyloc.model import ranging, trilateration
+
+    stamp = ls._sources_hash(ranging, trilateration)
+    for kernel in (ls._solve_group, ls._solve_serial, ls._solve_parallel):
+        fn = getattr(kernel, "py_func", kernel)
+        assert [c.cell_contents for c in fn.__closure__] == [stamp]
+    assert ls._sources_hash(ranging) != stamp

@@ -14,32 +14,36 @@ checks they are bit-identical):
   trilaterations (:func:`trilaterate_ragged`). It holds every range of the mission at once; it
   is the reference, and the path for logs. :func:`simulate_least_squares_reference` runs it on a
   :class:`~skyloc.mission.source.SimulatedSource`.
-* :func:`simulate_least_squares` -- the simulator, streaming in blocks of nodes: the candidate
-  pairs of a block come node after node, each node's in flight order (:func:`pairs_by_node`,
-  a grid over the waypoints, the node-major counterpart of
-  :func:`~skyloc.mission.flight.pairs_in_range`), are measured by the source's keyed model
-  (:meth:`~skyloc.mission.source.SimulatedSource.measure`: the same noise per pair whatever the
-  batching), the unusable ones set to NaN by a small kernel (the CSR trilateration kernel skips
-  them in every loop, so no compaction pass is needed), and solved by the fused CSR kernel
-  :func:`~skyloc.model.trilateration.trilaterate_csr`. Memory is bounded by about
-  ``chunk_pairs`` pairs, never (nodes x waypoints) nor the whole mission's ranges; each node's
-  usable ranges meet the kernel in the same order as in the reference, so the estimates do not
-  depend on the block size.
+* :func:`simulate_least_squares` -- the simulator, one fused numba kernel per node: its
+  candidate waypoints come in flight order from a grid over the waypoints (the walk of
+  :func:`pairs_by_node`, the node-major counterpart of :func:`~skyloc.mission.flight.pairs_in_range`),
+  each pair is measured by the keyed model of :func:`~skyloc.model.ranging.measure_keyed_at`
+  (the same noise per pair whatever the batching), the usable ranges are kept in a scratch array
+  of the node's own, and Eq. (3.8) is solved over them by the node solver of
+  :func:`~skyloc.model.trilateration.trilaterate_csr`. Nothing is stored per pair outside the
+  kernel: memory is O(nodes + waypoints) whatever the ranging density, and the nodes are run in
+  launches of about ``chunk_pairs`` candidate pairs (the Ctrl-C granularity; the results do not
+  depend on it). Each node's usable ranges meet the solver in the same order as in the reference,
+  so the two agree bit for bit. The Gaussian error law, which the kernel does not draw, runs the
+  reference.
 
 docs/decisions/baselines.md (sec. 10) gives the design, the benchmark and what dominates its time.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from ..exceptions import ParameterError
-from ..model.ranging import LazyKernels, _parallel_lock, serial_kernels
-from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, TOO_FEW, trilaterate, trilaterate_csr
+from ..model import ranging, trilateration
+from ..model.ranging import LazyKernels, parallel_lock, serial_kernels
+from ..model.trilateration import COLLINEAR, MAX_ITER, NOT_CONVERGED, OK, TOL, TOO_FEW, trilaterate
 from ..model.trilateration import PARALLEL_MIN_NODES as TRILATERATION_PARALLEL_MIN_NODES
 from ..planning.plan import Plan
 from ..reasons import Reason
@@ -224,19 +228,9 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
         return
     grid = _WaypointGrid(W, radius)
     order = grid.node_order(P) if order is None else np.ascontiguousarray(order, np.int64)
-    _KERNELS.ensure()
     g = grid.args()
-    counts = np.empty(len(order), np.int64)
-    _launch(_count_serial, _count_parallel, len(order), g, P, order, float(radius), counts)
-    ends = np.cumsum(counts)
-    bounds = [0]
-    while bounds[-1] < len(order):
-        a = bounds[-1]
-        base = ends[a] - counts[a]
-        b = max(int(np.searchsorted(ends, base + chunk_pairs, "right")), a + 1)
-        # at least the trilateration kernel's parallel threshold of nodes, within twice the budget
-        b2 = int(np.searchsorted(ends, base + 2 * chunk_pairs, "right"))
-        bounds.append(max(b, min(a + TRILATERATION_PARALLEL_MIN_NODES, b2, len(order))))
+    counts = _candidate_counts(g, P, order, radius)
+    bounds, ends = _node_blocks(counts, chunk_pairs)
     cap = int(np.diff(np.concatenate([[0], ends])[np.array(bounds)]).max())   # the largest block's pairs
     # one set of buffers for all blocks: fresh pages for every block would cost more than filling them
     wp_buf, node_buf, anchor_buf = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty((cap, 2))
@@ -249,6 +243,31 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
         wp_idx, node_idx, anchors = wp_buf[:m], node_buf[:m], anchor_buf[:m]
         _launch(_fill_serial, _fill_parallel, len(who), g, P, who, float(radius), offsets, wp_idx, node_idx, anchors)
         yield PairBlock(who, offsets, wp_idx, node_idx, anchors)
+
+
+def _candidate_counts(g: tuple, P: np.ndarray, order: np.ndarray, radius: float) -> np.ndarray:
+    """Per node ``order[t]``, how many waypoints lie within ``radius`` (the grid ``g`` = :meth:`_WaypointGrid.args`)."""
+    _KERNELS.ensure()
+    counts = np.empty(len(order), np.int64)
+    _launch(_count_serial, _count_parallel, len(order), g, P, order, float(radius), counts)
+    return counts
+
+
+def _node_blocks(counts: np.ndarray, chunk_pairs: int) -> tuple[list[int], np.ndarray]:
+    """Cut nodes with ``counts`` candidate pairs into blocks of about ``chunk_pairs`` pairs (at least
+    one node; up to twice the budget to reach the kernels' parallel threshold of nodes).
+
+    Returns the block bounds (node positions, from 0 to ``len(counts)``) and the running pair count.
+    """
+    ends = np.cumsum(counts)
+    bounds = [0]
+    while bounds[-1] < len(counts):
+        a = bounds[-1]
+        base = ends[a] - counts[a]
+        b = max(int(np.searchsorted(ends, base + chunk_pairs, "right")), a + 1)
+        b2 = int(np.searchsorted(ends, base + 2 * chunk_pairs, "right"))
+        bounds.append(max(b, min(a + TRILATERATION_PARALLEL_MIN_NODES, b2, len(counts))))
+    return bounds, ends
 
 
 @dataclass(frozen=True)
@@ -280,7 +299,7 @@ def _launch(serial, parallel, n_items: int, *args) -> None:
     """Run ``parallel`` (launches serialized, see :class:`~skyloc.model.ranging.LazyKernels`) for
     large jobs outside the worker threads of a parallel mission, else ``serial``."""
     if n_items >= PARALLEL_MIN_NODES and not serial_kernels():
-        with _parallel_lock():
+        with parallel_lock():
             parallel(*args)
     else:
         serial(*args)
@@ -367,42 +386,60 @@ def _count_parallel(G, P, who, radius, counts):
         counts[t] = _count_node(G, P[who[t], 0], P[who[t], 1], radius)
 
 
+@_KERNELS.register(inline="always")
+def _gather_pieces(G, px, py, radius, pieces):
+    """The pieces of the cells that the reach of (px, py) touches, into ``pieces[:n]``, sorted by
+    number (pieces are disjoint runs of consecutive waypoint numbers, numbered in flight order);
+    returns n."""
+    cell_pieces, cell_start, ny = G[2], G[3], G[9]
+    ax, bx, ay, by = _node_cells(G, px, py, radius)
+    n_p = 0
+    for cx in range(ax, bx + 1):
+        for s in range(cell_start[cx * ny + ay], cell_start[cx * ny + by + 1]):
+            pieces[n_p] = cell_pieces[s]
+            n_p += 1
+    pieces[:n_p].sort()
+    return n_p
+
+
+@_KERNELS.register(inline="always")
+def _walk_pieces(G, px, py, radius, pieces, n_p, out, k):
+    """The waypoints of ``pieces[:n_p]`` within ``radius`` of (px, py), in flight order, written to
+    ``out[k:]`` (the very pairs :func:`_count_node` counts); returns the index after the last."""
+    xy, first = G[0], G[1]
+    r2 = radius * radius
+    for i in range(n_p):
+        pc = pieces[i]
+        side = _piece_side(G[10], pc, px, py, r2)
+        if side < 0:
+            continue
+        for q in range(first[pc], first[pc + 1]):
+            if side == 0:
+                dx = px - xy[q, 0]
+                dy = py - xy[q, 1]
+                if not dx * dx + dy * dy <= r2:
+                    continue
+            out[k] = q
+            k += 1
+    return k
+
+
 @_KERNELS.register(nogil=True)
 def _fill_group(t0, t1, G, P, who, radius, offsets, wp_idx, node_idx, anchors):
     """Nodes who[t0:t1]: the waypoints counted by :func:`_count_node` at offsets[t]:offsets[t + 1],
-    in flight order: the candidate pieces sorted by number (pieces are disjoint runs of
-    consecutive waypoint numbers, numbered in flight order), then scanned in that order."""
-    xy, first, cell_pieces, cell_start, ny = G[0], G[1], G[2], G[3], G[9]
-    r2 = radius * radius
-    pieces = np.empty(cell_pieces.shape[0], np.int64)
+    in flight order."""
+    xy = G[0]
+    pieces = np.empty(G[2].shape[0], np.int64)
     for t in range(t0, t1):
         j = who[t]
         px = P[j, 0]
         py = P[j, 1]
-        ax, bx, ay, by = _node_cells(G, px, py, radius)
-        n_p = 0
-        for cx in range(ax, bx + 1):
-            for s in range(cell_start[cx * ny + ay], cell_start[cx * ny + by + 1]):
-                pieces[n_p] = cell_pieces[s]
-                n_p += 1
-        pieces[:n_p].sort()
-        k = offsets[t]
-        for i in range(n_p):
-            pc = pieces[i]
-            side = _piece_side(G[10], pc, px, py, r2)
-            if side < 0:
-                continue
-            for q in range(first[pc], first[pc + 1]):
-                if side == 0:
-                    dx = px - xy[q, 0]
-                    dy = py - xy[q, 1]
-                    if not dx * dx + dy * dy <= r2:
-                        continue
-                wp_idx[k] = q
-                node_idx[k] = j
-                anchors[k, 0] = xy[q, 0]
-                anchors[k, 1] = xy[q, 1]
-                k += 1
+        n_p = _gather_pieces(G, px, py, radius, pieces)
+        end = _walk_pieces(G, px, py, radius, pieces, n_p, wp_idx, offsets[t])
+        for k in range(offsets[t], end):
+            node_idx[k] = j
+            anchors[k, 0] = xy[wp_idx[k], 0]
+            anchors[k, 1] = xy[wp_idx[k], 1]
 
 
 @_KERNELS.register(nogil=True)
@@ -418,33 +455,98 @@ def _fill_parallel(G, P, who, radius, offsets, wp_idx, node_idx, anchors):
                     anchors)
 
 
-@_KERNELS.register(inline="always")
-def _usable_node(t, offsets, in_range, below, ground, d_min, dist, heard, used):
-    """Node t's usable ranges (in range, s' >= h, d >= d_min) kept in ``dist``, the others NaN
-    (which the CSR trilateration kernel skips); counts the pairs in range and the usable ones."""
-    h = 0
-    u = 0
-    for q in range(offsets[t], offsets[t + 1]):
-        dist[q] = math.nan
-        if in_range[q]:
-            h += 1
-            if not below[q] and ground[q] >= d_min:
-                dist[q] = ground[q]
-                u += 1
-    heard[t] = h
-    used[t] = u
+# ----------------------------------------------------------------------------------------------
+# The fused mission kernel: pairs, measurement and least squares of a node in one pass of its own
+# ----------------------------------------------------------------------------------------------
+# It calls kernels of other files (the measurement of ranging, the solver of trilateration), and
+# numba's on-disk cache does not see changes in other files (numba#1833): each kernel below closes
+# over a hash of those files' sources, which is part of numba's cache key (the closure's contents).
+
+def _sources_hash(*modules) -> int:
+    h = hashlib.sha256()
+    for mod in modules:
+        h.update(Path(mod.__file__).read_bytes())
+    return int.from_bytes(h.digest()[:7], "little")
 
 
-@_KERNELS.register(nogil=True)
-def _usable_serial(offsets, in_range, below, ground, d_min, dist, heard, used):
-    for t in range(offsets.shape[0] - 1):
-        _usable_node(t, offsets, in_range, below, ground, d_min, dist, heard, used)
+def _fused_kernels(stamp: int):
+    """The fused kernel of one node group and its serial and parallel launchers (module comment above).
+
+    The launchers call the group kernel by its module name, i.e. the compiled one."""
+
+    def group(t0, t1, G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol,
+                     pos, status, heard, used):
+        """Nodes who[t0:t1]: their candidate waypoints (:func:`_walk_pieces`, flight order), each pair
+        measured by the keyed model (:func:`skyloc.model.ranging._pair`, the noise of
+        :func:`~skyloc.model.ranging.measure_keyed_at`), the usable ranges (in range, s' >= h,
+        d >= d_min) kept in order in a scratch array of ``cap`` entries, and Eq. (3.8) solved over
+        them by the kernel of :func:`~skyloc.model.trilateration.trilaterate_csr`: the arithmetic
+        of the reference, pair by pair and node by node, with nothing written per pair outside."""
+        if stamp < 0:   # never: the closure's contents key numba's cache (module comment above)
+            return
+        xy = G[0]
+        pieces = np.empty(G[2].shape[0], np.int64)
+        cand = np.empty(cap, np.int64)
+        anchors = np.empty((cap, 2))
+        dist = np.empty(cap)
+        for t in range(t0, t1):
+            j = who[t]
+            px = P[j, 0]
+            py = P[j, 1]
+            n_p = _gather_pieces(G, px, py, radius, pieces)
+            c = _walk_pieces(G, px, py, radius, pieces, n_p, cand, 0)
+            node_hash = ranging._mix(np.uint64(j) * ranging._C_NODE)
+            n_heard = 0
+            u = 0
+            for i in range(c):
+                q = cand[i]
+                wx = xy[q, 0]
+                wy = xy[q, 1]
+                base = khash ^ (np.uint64(q) * ranging._C_WP) ^ node_hash
+                _, ground, below, ok = ranging._pair(wx, wy, px, py, base, gd, gh, h, eps, r)
+                if ok:
+                    n_heard += 1
+                    if not below and ground >= d_min:
+                        anchors[u, 0] = wx
+                        anchors[u, 1] = wy
+                        dist[u] = ground
+                        u += 1
+            x, y, _, st, _ = trilateration._solve_node(anchors, dist, 0, u, math.nan, math.nan, max_iter, tol)
+            pos[j, 0] = x
+            pos[j, 1] = y
+            status[j] = st
+            heard[j] = n_heard
+            used[j] = u
+
+    def serial(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard,
+                      used):
+        if stamp < 0:
+            return
+        _solve_group(0, who.shape[0], G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol,
+                     pos, status, heard, used)
+
+    def parallel(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status,
+                        heard, used):
+        if stamp < 0:
+            return
+        n = who.shape[0]
+        for g in _prange((n + _SOLVE_GROUP - 1) // _SOLVE_GROUP):
+            _solve_group(g * _SOLVE_GROUP, min(n, (g + 1) * _SOLVE_GROUP), G, P, who, radius, khash, gd, gh, h, eps,
+                         r, d_min, cap, max_iter, tol, pos, status, heard, used)
+
+    for fn, name in ((group, "_solve_group"), (serial, "_solve_serial"), (parallel, "_solve_parallel")):
+        fn.__name__ = name
+    return group, serial, parallel
 
 
-@_KERNELS.register(parallel=True)
-def _usable_parallel(offsets, in_range, below, ground, d_min, dist, heard, used):
-    for t in _prange(offsets.shape[0] - 1):
-        _usable_node(t, offsets, in_range, below, ground, d_min, dist, heard, used)
+#: Nodes per task of the fused kernel (each task allocates its scratch arrays once; small groups
+#: balance the two threads on the last nodes of a launch).
+_SOLVE_GROUP = 64
+
+_solve_group, _solve_serial, _solve_parallel = _fused_kernels(_sources_hash(ranging, trilateration))
+_KERNELS.register(nogil=True)(_solve_group)
+_KERNELS.register(nogil=True)(_solve_serial)
+_KERNELS.register(parallel=True)(_solve_parallel)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -453,12 +555,12 @@ def _usable_parallel(offsets, in_range, below, ground, d_min, dist, heard, used)
 
 def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
                            d_min: float | None = None, source: SimulatedSource | None = None,
-                           chunk_pairs: int = 1_000_000) -> MissionResult:
+                           chunk_pairs: int = 1 << 24) -> MissionResult:
     """Simulate the generic mission: every waypoint ranges every node in range, Eq. (3.8) over all.
 
     Each node's estimate is the least-squares solution of Eq. (3.8) (Sec. 3.2.2) over all its
     ground distances d = sqrt(s'^2 - h^2) (Sec. 3.2), or only those with d >= ``d_min``; ranges
-    with s' < h have no ground distance and are dropped (Sec. 3.3.2). Streams in blocks of nodes
+    with s' < h have no ground distance and are dropped (Sec. 3.3.2). One fused kernel per node
     (module docstring); bit-identical to :func:`simulate_least_squares_reference` for every
     ``chunk_pairs``.
 
@@ -477,8 +579,9 @@ def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, se
     source : SimulatedSource, optional
         A prepared source (e.g. recording the ranges for a log), used as it is by the reference
         protocol :func:`localize_least_squares` (not streamed).
-    chunk_pairs : int, default 1_000_000
-        About how many candidate pairs one block holds (bounds memory; the results do not depend on it).
+    chunk_pairs : int, default 2**24
+        About how many candidate pairs one launch of the fused kernel visits (how soon a Ctrl-C is
+        seen; memory does not depend on it, nor do the results).
 
     Returns
     -------
@@ -507,6 +610,8 @@ def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, se
     True
     """
     nodes = np.asarray(nodes, float).reshape(-1, 2)
+    if source is None and scenario.radio.error != "uniform":
+        source = SimulatedSource(plan, nodes, scenario, seed)   # the Gaussian law has no fused kernel
     if source is not None:
         return MissionResult.of(localize_least_squares(plan, source, d_min), nodes)
     return MissionResult.of(_localize_streaming(plan, nodes, scenario, seed, d_min, chunk_pairs), nodes)
@@ -514,24 +619,29 @@ def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, se
 
 def _localize_streaming(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, d_min: float | None,
                         chunk_pairs: int) -> Localization:
+    """The fused kernel over the nodes, in launches of about ``chunk_pairs`` candidate pairs."""
     n = len(nodes)
-    src = SimulatedSource(plan, nodes, scenario, seed)
     pos = np.full((n, 2), np.nan)
     status = np.full(n, TOO_FEW, np.int8)
     used = np.zeros(n, np.int64)
     heard = np.zeros(n, np.int64)
-    lower = -math.inf if d_min is None else float(d_min)
-    dist_buf = np.empty(0)
-    for blk in pairs_by_node(plan.waypoints, nodes, reach(scenario) + _PAD, max(int(chunk_pairs), 1)):
-        m = src.measure(blk.wp_idx, blk.node_idx)
-        if len(dist_buf) < len(blk.wp_idx):
-            dist_buf = np.empty(len(blk.wp_idx))
-        dist = dist_buf[:len(blk.wp_idx)]
-        h, u = np.empty(len(blk.who), np.int64), np.empty(len(blk.who), np.int64)
-        _launch(_usable_serial, _usable_parallel, len(blk.who), blk.offsets, m.in_range, m.below, m.ground, lower,
-                dist, h, u)
-        res = trilaterate_csr(blk.anchors, dist, blk.offsets)
-        pos[blk.who], status[blk.who], used[blk.who], heard[blk.who] = res.position, res.status, u, h
+    W = np.ascontiguousarray(plan.waypoints, dtype=float).reshape(-1, 2)
+    if n and len(W):
+        radius = reach(scenario) + _PAD
+        grid = _WaypointGrid(W, radius)
+        g = grid.args()
+        order = grid.node_order(nodes)
+        counts = _candidate_counts(g, nodes, order, radius)
+        bounds, _ = _node_blocks(counts, max(int(chunk_pairs), 1))
+        ranging._KERNELS.ensure()      # the fused kernel calls these two files' kernels
+        trilateration._compiled()
+        drone, radio = scenario.drone, scenario.radio
+        model = (ranging.key_hash(seed), float(drone.gamma_d), float(drone.gamma_h), float(drone.h),
+                 float(radio.eps_s), float(radio.r), -math.inf if d_min is None else float(d_min))
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            cap = max(int(counts[a:b].max()), 1)
+            _launch(_solve_serial, _solve_parallel, b - a, g, nodes, order[a:b], radius, *model, cap,
+                    MAX_ITER, TOL, pos, status, heard, used)
     return Localization(estimates=pos, reason=_outcome(status, heard > 0),
                         waypoints_used=np.full((n, 3), -1, np.int64), trilaterations=(used >= 3).astype(np.int64),
                         measurements=int(heard.sum()), extra={"ranges_used": used})

@@ -335,7 +335,9 @@ class LazyKernels:
             self._ready = True
 
 
-def _parallel_lock():
+def parallel_lock():
+    """The lock that serializes every parallel numba launch of skyloc (see :class:`LazyKernels`);
+    kernels of other modules launched from several Python threads take it too."""
     from . import trilateration
 
     return trilateration._PARALLEL_LOCK
@@ -454,7 +456,7 @@ def _run_kernel(W, P, wi, ni, wkeys, nkeys, drone: Drone, radio: Radio, key: int
         args = (W, P, wi, ni, wkeys, nkeys, key_hash(key), float(drone.gamma_d), float(drone.gamma_h),
                 float(drone.h), float(radio.eps_s), float(radio.r), slant, ground, below, inr, true, bool(true_ground))
         if m >= PARALLEL_MIN_PAIRS and not serial_kernels():
-            with _parallel_lock():
+            with parallel_lock():
                 _measure_parallel(*args)
         else:
             _measure_serial(*args)

@@ -67,6 +67,11 @@ GEODESIC_ALPHA = 0.75
 #: Below this many nodes the serial kernel is used (a parallel launch costs more than it saves).
 PARALLEL_MIN_NODES = 2048
 
+#: Defaults of every solver here (and of the fused mission kernel that calls this one's node solver):
+#: iterations per node before NOT_CONVERGED, and the relative step tolerance (see trilaterate_csr).
+MAX_ITER = 500
+TOL = 1e-10
+
 
 @dataclass(frozen=True)
 class TrilaterationResult:
@@ -325,8 +330,8 @@ def _solve_parallel(a, d, offsets, hint, max_iter, tol, pos, resid, status, iter
         iters[j] = it
 
 
-def trilaterate_csr(anchors, ranges, offsets, x0=None, max_iter: int = 500,
-                    tol: float = 1e-10) -> TrilaterationResult:
+def trilaterate_csr(anchors, ranges, offsets, x0=None, max_iter: int = MAX_ITER,
+                    tol: float = TOL) -> TrilaterationResult:
     """Least-squares trilateration, Eq. (3.8), of n nodes with a ragged number of ranges (CSR).
 
     Node j owns the entries ``offsets[j]:offsets[j + 1]`` of ``anchors`` and ``ranges``; no
@@ -392,8 +397,8 @@ def trilaterate_csr(anchors, ranges, offsets, x0=None, max_iter: int = 500,
     return TrilaterationResult(position=pos, residual=resid, status=status, iterations=iters)
 
 
-def trilaterate(anchors, ranges, mask=None, x0=None, max_iter: int = 500,
-                tol: float = 1e-10) -> TrilaterationResult:
+def trilaterate(anchors, ranges, mask=None, x0=None, max_iter: int = MAX_ITER,
+                tol: float = TOL) -> TrilaterationResult:
     """Batched least-squares trilateration, Eq. (3.8), on padded arrays (the fused kernel).
 
     For every node, the point P = (x, y) minimizing sum_i delta_i^2 subject to
@@ -567,8 +572,8 @@ def _model(x, a, d, w):
         wx * ux * ux, wx * ux * uy, wx * uy * uy, wy * uy * uy)])
 
 
-def trilaterate_numpy(anchors, ranges, mask=None, x0=None, max_iter: int = 500,
-                      tol: float = 1e-10) -> TrilaterationResult:
+def trilaterate_numpy(anchors, ranges, mask=None, x0=None, max_iter: int = MAX_ITER,
+                      tol: float = TOL) -> TrilaterationResult:
     """The kernel's algorithm (module docstring) in numpy over all active nodes at once.
 
     Same parameters and results as :func:`trilaterate` (within rounding: this version solves in
