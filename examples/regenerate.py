@@ -44,6 +44,7 @@ def regenerate(out_dir: str | Path = HERE) -> dict:
 
     field = field_frame()
     out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     return {
         algo: export_plan(
             plan, field.frame, "qgc", out_dir / OUTPUTS[algo], fence=True, field=field.polygon
