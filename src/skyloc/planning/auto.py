@@ -416,35 +416,11 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
     CheckFailedError
         every finalist was refuted by its independent check or the Monte Carlo missions.
     """
-    from ..field.flight_time import flight_estimate
-    from .registry import get_planner
-    from .sorties import _drone_for, _limits
-
     t_start = time.perf_counter()
     say = progress or (lambda msg: None)
-    h_lo, h_hi = (float(v) for v in altitude)
-    if not (math.isfinite(h_lo) and math.isfinite(h_hi) and 0 <= h_lo <= h_hi):
-        raise ParameterError(f"--altitude-min/--altitude-max must satisfy 0 <= min <= max. Got {h_lo:g}, {h_hi:g}.")
-    if h_lo >= r:
-        raise ParameterError(f"--altitude-min {h_lo:g} m is not below the range r = {r:g} m: fly lower.")
-    h_hi = min(h_hi, r * (1 - 1e-9))
-    if antennas not in ANTENNAS:
-        raise ParameterError(f"--antennas must be one of omni, dir, both. Got {antennas!r}.")
-    if not (math.isfinite(precision) and precision > 0):
-        raise ParameterError(f"--precision must be > 0 m. Got {precision!r}.")
-    if verify < 1 or verify_nodes < 1:
-        raise ParameterError("--verify and --verify-nodes must be >= 1: plan auto never returns an unverified plan.")
-    if not (math.isfinite(iw_min) and iw_min > 0):
-        raise ParameterError(f"--iw-min must be > 0 m. Got {iw_min!r}.")
-    q = _field_area(field) if field is not None else _as_area(area)
-    from .dir import floor_message, floor_suggestions, precision_floor
-
-    if precision <= precision_floor(eps_s, gamma_d):  # Theorem 1: no configuration at all, say so at once
-        raise InfeasibleError(floor_message(precision, eps_s, gamma_d, "Eq. (3.9) (OMNI's Eq. 4.4, DIR's Eq. 7.2)"),
-                              constraint="Theorem 1", suggestions=floor_suggestions(precision, eps_s, gamma_d))
-    length_limit, time_limit = _limits(drone, battery_m)
-    if not (search_seconds > 0):
-        raise ParameterError(f"--search-seconds must be > 0 s. Got {search_seconds!r}.")
+    h_lo, h_hi, q, length_limit, time_limit = _checked_inputs(
+        area, field, precision, r, eps_s, gamma_d, altitude, antennas, drone, iw_min, verify, verify_nodes,
+        battery_m, search_seconds)
     ev = _Evaluator(q, field, float(precision), float(r), float(eps_s), float(gamma_d), float(gamma_h), drone,
                     length_limit, time_limit, float(search_seconds))
     d_max = math.sqrt(max(r * r - h_lo * h_lo, 0.0))
@@ -462,20 +438,82 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
     feasible = [c for c in ev.memo.values() if c.feasible]
     if not feasible:
         raise _no_configuration(ev, precision, eps_s, gamma_d, algorithms, h_lo, h_hi, iw_min, iw_hi)
-    # finalists: the best of each algorithm and the best overall, rounded to typable values
+    final = _finalists(ev, feasible, algorithms, finalists, (h_lo, h_hi, iw_min, iw_hi))
+    say(f"{ev.evaluations} designs in {t_search:.1f} s; building {len(final)} finalists")
+    built = _built_finalists(ev, final, battery_m, drones, seed, _homes(home, q, field))
+    winner = _first_verified(built, battery_m, drones, seed, verify, verify_nodes, say)
+    if winner is None:
+        raise CheckFailedError(
+            "Every finalist of plan auto was refuted by its independent check or by the Monte Carlo missions ("
+            + "; ".join(f"{c.algorithm} h={c.h:g} I_w={c.i_w:g}: {c.why}" for c in final.values() if c.why)
+            + "); nothing is returned. Ask for a coarser --precision or report this as a bug.")
+    c, entry, sc, plan, chk, est, sp, ver = winner
+    c.status, c.why = "winner", "shortest mission that keeps the guarantee"
+    runners = _runners_up(ev, c, final, drones)
+    search = {"evaluations": ev.evaluations, "search_seconds": t_search, "budget_s": float(search_seconds),
+              "budget_spent": bool(t_search >= search_seconds),
+              "seconds": time.perf_counter() - t_start, "algorithms": list(algorithms),
+              "altitude_window": [h_lo, h_hi], "iw_bounds": [iw_min, iw_hi],
+              "method": "grid + bounded Nelder-Mead on the registry's designs; finalists built, split, verified"}
+    return AutoResult(c, plan, entry, chk, est, sp, ver, runners, search)
+
+
+def _checked_inputs(area, field, precision, r, eps_s, gamma_d, altitude, antennas, drone, iw_min, verify,
+                    verify_nodes, battery_m, search_seconds) -> tuple[float, float, Area, float, float]:
+    """plan_auto's inputs checked, one clear error each: (h_lo, h_hi capped below r, the area, the
+    battery's length and time limits)."""
+    from .dir import floor_message, floor_suggestions, precision_floor
+    from .sorties import _limits
+
+    h_lo, h_hi = (float(v) for v in altitude)
+    if not (math.isfinite(h_lo) and math.isfinite(h_hi) and 0 <= h_lo <= h_hi):
+        raise ParameterError(f"--altitude-min/--altitude-max must satisfy 0 <= min <= max. Got {h_lo:g}, {h_hi:g}.")
+    if h_lo >= r:
+        raise ParameterError(f"--altitude-min {h_lo:g} m is not below the range r = {r:g} m: fly lower.")
+    h_hi = min(h_hi, r * (1 - 1e-9))
+    if antennas not in ANTENNAS:
+        raise ParameterError(f"--antennas must be one of omni, dir, both. Got {antennas!r}.")
+    if not (math.isfinite(precision) and precision > 0):
+        raise ParameterError(f"--precision must be > 0 m. Got {precision!r}.")
+    if verify < 1 or verify_nodes < 1:
+        raise ParameterError("--verify and --verify-nodes must be >= 1: plan auto never returns an unverified plan.")
+    if not (math.isfinite(iw_min) and iw_min > 0):
+        raise ParameterError(f"--iw-min must be > 0 m. Got {iw_min!r}.")
+    q = _field_area(field) if field is not None else _as_area(area)
+    if precision <= precision_floor(eps_s, gamma_d):  # Theorem 1: no configuration at all, say so at once
+        raise InfeasibleError(floor_message(precision, eps_s, gamma_d, "Eq. (3.9) (OMNI's Eq. 4.4, DIR's Eq. 7.2)"),
+                              constraint="Theorem 1", suggestions=floor_suggestions(precision, eps_s, gamma_d))
+    length_limit, time_limit = _limits(drone, battery_m)
+    if not (search_seconds > 0):
+        raise ParameterError(f"--search-seconds must be > 0 s. Got {search_seconds!r}.")
+    return h_lo, h_hi, q, length_limit, time_limit
+
+
+def _finalists(ev: _Evaluator, feasible: list[Candidate], algorithms, finalists: int, bounds) -> dict[tuple, Candidate]:
+    """The best feasible design of each algorithm and the next best overall (``finalists`` in all
+    besides the per-algorithm bests), rounded to typable values, distinct once rounded."""
     ranked = sorted(feasible, key=Candidate.objective)
     final: dict[tuple, Candidate] = {}
     for alg in algorithms:  # the best of each algorithm ...
         best = next((c for c in ranked if c.algorithm == alg), None)
         if best is not None:
-            rc = _round_config(ev, best, h_lo, h_hi, iw_min, iw_hi)
+            rc = _round_config(ev, best, *bounds)
             final.setdefault(rc.key, rc)
-    for c in ranked:  # ... and the next best overall, distinct once rounded
+    for c in ranked:  # ... and the next best overall
         if len(final) >= len(algorithms) + max(0, finalists - 1):
             break
-        rc = _round_config(ev, c, h_lo, h_hi, iw_min, iw_hi)
+        rc = _round_config(ev, c, *bounds)
         final.setdefault(rc.key, rc)
-    say(f"{ev.evaluations} designs in {t_search:.1f} s; building {len(final)} finalists")
+    return final
+
+
+def _built_finalists(ev: _Evaluator, final: dict, battery_m, drones: int, seed: int, homes) -> list[tuple]:
+    """Each finalist's plan, flight estimate and best split over batteries, sorted by mission time;
+    a finalist that cannot be built or split is marked so (and left out)."""
+    from ..field.flight_time import flight_estimate
+    from .registry import get_planner
+    from .sorties import _drone_for
+
     built = []
     for c in sorted(final.values(), key=Candidate.objective):
         entry = get_planner(c.algorithm)
@@ -487,8 +525,8 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
             continue
         est = flight_estimate(plan, _drone_for(sc.drone, battery_m))
         c.built, c.flight_time_s, c.path_length_m = True, est.flight_time_s, float(plan.length)
-        c.fits = bool(est.path_length_m <= length_limit and est.flight_time_s <= time_limit)
-        sp, err = _best_split(plan, sc.drone, battery_m, drones, seed, _homes(home, q, field))
+        c.fits = bool(est.path_length_m <= ev.length_limit and est.flight_time_s <= ev.time_limit)
+        sp, err = _best_split(plan, sc.drone, battery_m, drones, seed, homes)
         if sp is None:
             c.status, c.why = "battery", f"cannot be split over batteries: {err}"
             continue
@@ -496,8 +534,13 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
         c.mission_time_s = sp.makespan_s if drones > 1 else sp.total_time_s
         built.append((c, entry, sc, plan, est, sp))
     built.sort(key=lambda b: (b[0].mission_time_s, b[0].flight_time_s))
-    winner = None
-    for c, entry, sc, plan, est, sp in built:  # the checks, best first, until one finalist survives them
+    return built
+
+
+def _first_verified(built: list[tuple], battery_m, drones: int, seed: int, verify: int, verify_nodes: int, say):
+    """The independent checks and the Monte Carlo missions, best finalist first, until one survives
+    them: (candidate, entry, scenario, plan, check, estimate, split, verification) or None."""
+    for c, entry, sc, plan, est, sp in built:
         chk = entry.check(plan)
         if not chk.ok:
             c.status, c.why = "refuted", f"fails its independent check: {chk.constraint}"
@@ -514,23 +557,9 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
         ver = _verify(entry, plan, sc, sp, verify, verify_nodes, seed)
         c.verification = ver
         if ver["verified"]:
-            winner = (c, entry, sc, plan, chk, est, sp, ver)
-            break
+            return c, entry, sc, plan, chk, est, sp, ver
         c.status, c.why = "refuted", f"refuted by Monte Carlo: {ver['summary']}"
-    if winner is None:
-        raise CheckFailedError(
-            "Every finalist of plan auto was refuted by its independent check or by the Monte Carlo missions ("
-            + "; ".join(f"{c.algorithm} h={c.h:g} I_w={c.i_w:g}: {c.why}" for c in final.values() if c.why)
-            + "); nothing is returned. Ask for a coarser --precision or report this as a bug.")
-    c, entry, sc, plan, chk, est, sp, ver = winner
-    c.status, c.why = "winner", "shortest mission that keeps the guarantee"
-    runners = _runners_up(ev, c, final, drones)
-    search = {"evaluations": ev.evaluations, "search_seconds": t_search, "budget_s": float(search_seconds),
-              "budget_spent": bool(t_search >= search_seconds),
-              "seconds": time.perf_counter() - t_start, "algorithms": list(algorithms),
-              "altitude_window": [h_lo, h_hi], "iw_bounds": [iw_min, iw_hi],
-              "method": "grid + bounded Nelder-Mead on the registry's designs; finalists built, split, verified"}
-    return AutoResult(c, plan, entry, chk, est, sp, ver, runners, search)
+    return None
 
 
 def _homes(home, area: Area, field_=None) -> list:
