@@ -220,7 +220,7 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
     (copy what must outlive the iteration). The same pairs as :func:`~skyloc.mission.flight.pairs_in_range`
     (the tests compare them with its brute-force oracle), found by a grid over the waypoints
     instead of a k-d tree over the nodes, so that a node's ranges come together and no Python
-    list is built.
+    list is built; the walk over the grid is the one the fused mission kernel does per node.
     """
     W = np.ascontiguousarray(waypoints, dtype=float).reshape(-1, 2)
     P = np.ascontiguousarray(nodes, dtype=float).reshape(-1, 2)
@@ -474,8 +474,8 @@ def _fused_kernels(stamp: int):
 
     The launchers call the group kernel by its module name, i.e. the compiled one."""
 
-    def group(t0, t1, G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol,
-                     pos, status, heard, used):
+    def group(t0, t1, G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard,
+              used):
         """Nodes who[t0:t1]: their candidate waypoints (:func:`_walk_pieces`, flight order), each pair
         measured by the keyed model (:func:`skyloc.model.ranging._pair`, the noise of
         :func:`~skyloc.model.ranging.measure_keyed_at`), the usable ranges (in range, s' >= h,
@@ -518,15 +518,13 @@ def _fused_kernels(stamp: int):
             heard[j] = n_heard
             used[j] = u
 
-    def serial(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard,
-                      used):
+    def serial(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard, used):
         if stamp < 0:
             return
         _solve_group(0, who.shape[0], G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol,
                      pos, status, heard, used)
 
-    def parallel(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status,
-                        heard, used):
+    def parallel(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard, used):
         if stamp < 0:
             return
         n = who.shape[0]
@@ -550,7 +548,7 @@ _KERNELS.register(parallel=True)(_solve_parallel)
 
 
 # ----------------------------------------------------------------------------------------------
-# The streaming simulator
+# The simulator
 # ----------------------------------------------------------------------------------------------
 
 def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
@@ -621,6 +619,7 @@ def _localize_streaming(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed:
                         chunk_pairs: int) -> Localization:
     """The fused kernel over the nodes, in launches of about ``chunk_pairs`` candidate pairs."""
     n = len(nodes)
+    nodes = np.ascontiguousarray(nodes)
     pos = np.full((n, 2), np.nan)
     status = np.full(n, TOO_FEW, np.int8)
     used = np.zeros(n, np.int64)
