@@ -227,34 +227,66 @@ def simulate_rf(plan: Plan, nodes, scenario: Scenario, seed: int, min_chord: flo
     n, m = len(p), track.count
     key = int(seed)
     reach_ = flight_reach(scenario) + 1e-9  # a superset; _hears decides
-    open_start = np.full(n, _NONE, np.int64)  # run still open at the end of the previous block
-    loc_at = np.full(n, _NONE, np.int64)
-    est = np.full((n, 2), np.nan)
-    angle = np.full(n, np.nan)
-    pair_chords = np.full((n, 4), _NONE, np.int64)  # (start, end) beacons of the two chords used
-    heard = np.zeros(n, np.int64)
-    n_chords = np.zeros(n, np.int64)
-    n_kept = np.zeros(n, np.int64)
-    # kept chords of nodes not yet localized: node, close event, start beacon, end beacon
-    st = {k: np.zeros(0, np.int64) for k in ("node", "event", "a", "b")}
+    st = _Listening(n)
     stop_at = _NONE
     for b0 in range(0, m, chunk_beacons):
         b1 = min(b0 + chunk_beacons, m)
-        active = np.flatnonzero(loc_at < 0)
+        active = np.flatnonzero(st.loc_at < 0)
         if active.size == 0:
             break
-        wb = track.at(np.arange(b0, b1))
-        wi_l, ni_l = [], []
-        for wj, nj in pairs_in_range(wb, p[active], reach_, chunk_waypoints=512, tree=cKDTree(p[active])):
-            ni = active[nj]
-            wi = wj + b0
-            ok = _hears(wb[wj], p[ni], wi, ni, scenario, key)
-            wi_l.append(wi[ok])
-            ni_l.append(ni[ok])
-        wi = np.concatenate(wi_l) if wi_l else np.zeros(0, np.int64)
-        ni = np.concatenate(ni_l) if ni_l else np.zeros(0, np.int64)
-        order = np.lexsort((wi, ni))
-        wi, ni = wi[order], ni[order]
+        wi, ni = _heard_in_block(track, p, active, b0, b1, reach_, scenario, key)
+        c_node, c_a, c_b = st.close_runs(wi, ni, b0, b1, m)
+        st.take_chords(track, c_node, c_a, c_b, chord_min, angle_min)
+        # beacons heard while listening (up to the localization beacon)
+        lim = np.where(st.loc_at[ni] >= 0, st.loc_at[ni], np.iinfo(np.int64).max)
+        np.add.at(st.heard, ni[wi <= lim], 1)
+        if (st.loc_at >= 0).all():
+            stop_at = int(st.loc_at.max())
+            break
+    if n and (st.loc_at >= 0).all():
+        stop_at = int(st.loc_at.max())
+    chords = {"count": st.n_chords, "kept": st.n_kept}
+    return _finish(plan, p, track, scenario, chords, st.loc_at, st.est, st.angle, st.heard, st.pair_chords, stop_at,
+                   on_give_up, reference=False)
+
+
+def _heard_in_block(track, p, active, b0: int, b1: int, reach_: float, scenario: Scenario, key: int):
+    """The (beacon, node) pairs of beacons b0..b1-1 heard by the ``active`` nodes, node-major, in
+    flight order within a node."""
+    wb = track.at(np.arange(b0, b1))
+    wi_l, ni_l = [], []
+    for wj, nj in pairs_in_range(wb, p[active], reach_, chunk_waypoints=512, tree=cKDTree(p[active])):
+        ni = active[nj]
+        wi = wj + b0
+        ok = _hears(wb[wj], p[ni], wi, ni, scenario, key)
+        wi_l.append(wi[ok])
+        ni_l.append(ni[ok])
+    wi = np.concatenate(wi_l) if wi_l else np.zeros(0, np.int64)
+    ni = np.concatenate(ni_l) if ni_l else np.zeros(0, np.int64)
+    order = np.lexsort((wi, ni))
+    return wi[order], ni[order]
+
+
+class _Listening:
+    """The vectorized state of every node between blocks of beacons (:func:`simulate_rf`)."""
+
+    def __init__(self, n: int):
+        self.open_start = np.full(n, _NONE, np.int64)  # run still open at the end of the previous block
+        self.loc_at = np.full(n, _NONE, np.int64)       # beacon of localization
+        self.est = np.full((n, 2), np.nan)
+        self.angle = np.full(n, np.nan)
+        self.pair_chords = np.full((n, 4), _NONE, np.int64)  # (start, end) beacons of the two chords used
+        self.heard = np.zeros(n, np.int64)
+        self.n_chords = np.zeros(n, np.int64)
+        self.n_kept = np.zeros(n, np.int64)
+        # kept chords of nodes not yet localized: node, close event, start beacon, end beacon
+        self.kept = {k: np.zeros(0, np.int64) for k in ("node", "event", "a", "b")}
+
+    def close_runs(self, wi, ni, b0: int, b1: int, m: int):
+        """The runs of heard beacons (wi, ni: node-major) that closed in block b0..b1-1, joined to the
+        runs left open by the previous block; the runs still open at b1 - 1 stay open (unless the
+        flight ends there). Returns the closed runs' (node, start beacon, end beacon)."""
+        open_start = self.open_start
         # maximal runs of consecutive beacons per node
         new_run = np.ones(len(wi), bool)
         new_run[1:] = (ni[1:] != ni[:-1]) | (wi[1:] != wi[:-1] + 1)
@@ -275,51 +307,46 @@ def simulate_rf(plan: Plan, nodes, scenario: Scenario, seed: int, min_chord: flo
         if b1 < m:
             open_start[c_node[still_open]] = c_a[still_open]
         closed = ~still_open
-        c_node, c_a, c_b = c_node[closed], c_a[closed], c_b[closed]
+        return c_node[closed], c_a[closed], c_b[closed]
+
+    def take_chords(self, track, c_node, c_a, c_b, chord_min: float, angle_min: float) -> None:
+        """Count the closed runs that are chords, keep the long ones, and localize every node whose
+        new kept chord meets an earlier one at >= ``angle_min`` (:func:`_first_pairs`)."""
         c_event = c_b + 1
         # a node stops listening once localized: events after its localization do not count
         # (cannot happen here: localized nodes were not active), so every closed run is a candidate
         is_chord = c_a > 0  # a run from the first beacon started inside the circle
-        np.add.at(n_chords, c_node[is_chord], 1)
+        np.add.at(self.n_chords, c_node[is_chord], 1)
         length = np.hypot(*(track.at(c_b) - track.at(c_a)).T)
         kept = is_chord & (length >= chord_min) & (length > 0)
         k_node, k_event, k_a, k_b = c_node[kept], c_event[kept], c_a[kept], c_b[kept]
-        np.add.at(n_kept, k_node, 1)
+        np.add.at(self.n_kept, k_node, 1)
         # pair each new kept chord with earlier kept chords of the same node (stored or new)
-        a_node = np.concatenate([st["node"], k_node])
-        a_event = np.concatenate([st["event"], k_event])
-        a_a = np.concatenate([st["a"], k_a])
-        a_b = np.concatenate([st["b"], k_b])
-        a_new = np.concatenate([np.zeros(len(st["node"]), bool), np.ones(len(k_node), bool)])
+        old = self.kept
+        a_node = np.concatenate([old["node"], k_node])
+        a_event = np.concatenate([old["event"], k_event])
+        a_a = np.concatenate([old["a"], k_a])
+        a_b = np.concatenate([old["b"], k_b])
+        a_new = np.concatenate([np.zeros(len(old["node"]), bool), np.ones(len(k_node), bool)])
         o = np.lexsort((a_a, a_event, a_node))
         a_node, a_event, a_a, a_b, a_new = a_node[o], a_event[o], a_a[o], a_b[o], a_new[o]
         pa, pb = track.at(a_a), track.at(a_b)
         done_nodes, done_i, done_j, done_ang = _first_pairs(pa, pb, a_node, a_new, angle_min)
+        loc_at = self.loc_at
         if done_nodes.size:
             loc_at[done_nodes] = a_event[done_i]
-            angle[done_nodes] = done_ang
-            est[done_nodes] = bisector_intersection(pa[done_j], pb[done_j], pa[done_i], pb[done_i])
-            pair_chords[done_nodes] = np.column_stack([a_a[done_j], a_b[done_j], a_a[done_i], a_b[done_i]])
+            self.angle[done_nodes] = done_ang
+            self.est[done_nodes] = bisector_intersection(pa[done_j], pb[done_j], pa[done_i], pb[done_i])
+            self.pair_chords[done_nodes] = np.column_stack([a_a[done_j], a_b[done_j], a_a[done_i], a_b[done_i]])
             # chords and runs after the localization are not the node's business any more
             after = (a_event > loc_at[a_node]) & (loc_at[a_node] >= 0)
-            np.subtract.at(n_kept, a_node[after & a_new], 1)
+            np.subtract.at(self.n_kept, a_node[after & a_new], 1)
             lc = loc_at[c_node]
             late_chord = is_chord & (lc >= 0) & (c_event > lc)
-            np.subtract.at(n_chords, c_node[late_chord], 1)
-            open_start[done_nodes] = _NONE
-        # beacons heard while listening (up to the localization beacon)
-        lim = np.where(loc_at[ni] >= 0, loc_at[ni], np.iinfo(np.int64).max)
-        np.add.at(heard, ni[wi <= lim], 1)
+            np.subtract.at(self.n_chords, c_node[late_chord], 1)
+            self.open_start[done_nodes] = _NONE
         keep = loc_at[a_node] < 0
-        st = {"node": a_node[keep], "event": a_event[keep], "a": a_a[keep], "b": a_b[keep]}
-        if (loc_at >= 0).all():
-            stop_at = int(loc_at.max())
-            break
-    if n and (loc_at >= 0).all():
-        stop_at = int(loc_at.max())
-    chords = {"count": n_chords, "kept": n_kept}
-    return _finish(plan, p, track, scenario, chords, loc_at, est, angle, heard, pair_chords, stop_at, on_give_up,
-                   reference=False)
+        self.kept = {"node": a_node[keep], "event": a_event[keep], "a": a_a[keep], "b": a_b[keep]}
 
 
 def _first_pairs(pa, pb, node, new, angle_min):
