@@ -96,3 +96,11 @@ def test_plot(summary, tmp_path):
     path = save_comparison_plot(summary, tmp_path / "cmp.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [p.name for p in tmp_path.iterdir()] == ["cmp.png"]  # no temporary file left
+
+
+def test_planner_keys_are_those_of_simulate(summary):
+    """compare adds each planner's own campaign keys, the very ones of `simulate NAME --json`."""
+    assert math.isclose(summary["dir"]["theta_deg"], math.degrees(get_planner("dir").make_plan(
+        SC, precision=0.6, i_w=5.0).guarantee["theta"]))
+    assert {"gave_up", "localized_when_gave_up", "beacons_sent", "flown_length_m"} <= set(summary["rf"])
+    assert summary["rf"]["localized_when_gave_up"] == []

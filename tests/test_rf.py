@@ -1,6 +1,7 @@
 """RF, the range-free chord method on a drone (Sec. 7.5): the vectorized simulator against the literal
 state machine, chord semantics on hand-made paths, the bisector geometry, giving up."""
 
+import json
 import math
 
 import numpy as np
@@ -172,3 +173,39 @@ def test_rf_mission_localizes_everyone_and_reports_length():
     assert (res.extra["chords_kept"] >= 2).all()
     assert (res.extra["chord_angle"] >= math.radians(15) - 1e-12).all()
     assert np.nanmax(res.errors) < 10.0
+
+
+def test_simulate_rf_that_gives_up_writes_its_outputs_then_exits_2_with_the_count(tmp_path):
+    """The issue: a random path that cannot localize every node within its step limit is one line and
+    exit 2, and says how many nodes it localized; the campaign's outputs are written first."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "rf.json"
+    p = subprocess.run([sys.executable, "-m", "skyloc.cli.main", "simulate", "rf", "--max-legs", "3", "--nodes", "40",
+                        "--missions", "2", "--json", "--out", str(out)], capture_output=True, text=True)
+    assert p.returncode == 2
+    err = [line for line in p.stderr.splitlines() if line.startswith("error:")]
+    assert len(err) == 1 and "RF gave up in 2 of 2 missions" in err[0] and "of 40 nodes" in err[0]
+    assert "--max-legs" in err[0] and "Traceback" not in p.stderr
+    d = json.loads(p.stdout)
+    assert d["gave_up"] == 2 and len(d["localized_when_gave_up"]) == 2
+    assert f"localized {d['localized_when_gave_up'][0]}, {d['localized_when_gave_up'][1]} of 40" in err[0]
+    assert json.loads(out.read_text())["gave_up"] == 2
+    ok = subprocess.run([sys.executable, "-m", "skyloc.cli.main", "simulate", "rf", "--area", "300x300", "--nodes",
+                         "20", "--missions", "2", "--json"], capture_output=True, text=True)
+    assert ok.returncode == 0 and json.loads(ok.stdout)["gave_up"] == 0
+
+
+def test_rf_campaign_summary_counts_the_missions_that_gave_up():
+    from skyloc.mission.rf import rf_campaign_summary, rf_give_up
+
+    sc = Scenario(Area(300.0, 300.0), Radio(150.0, 0.1), Drone(15.0))
+    nodes = deploy_uniform(sc.area, 30, 2)
+    short = plan_rf(sc, beacon_interval=2.0, max_legs=2, seed=1)
+    long_ = plan_rf(sc, beacon_interval=2.0, max_legs=5000, seed=1)
+    res = [simulate_rf(short, nodes, sc, 0), simulate_rf(long_, nodes, sc, 0)]
+    s = rf_campaign_summary(short, res)
+    assert s["gave_up"] == 1 and s["localized_when_gave_up"] == [res[0].extra["localized_count"]]
+    assert s["localized_when_gave_up"][0] < 30
+    assert "gave up in 1 of 2 missions" in rf_give_up(short, res) and rf_give_up(long_, res[1:]) is None

@@ -319,6 +319,11 @@ def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
     else:
         _print_campaign(entry, s)
     report_written(written)
+    failure = entry.campaign_failure(plan, results) if entry.campaign_failure is not None else None
+    if failure is not None:   # the outputs are written; the exit code says the campaign failed
+        from ..exceptions import InfeasibleError
+
+        raise InfeasibleError(failure, constraint="step limit")
 
 
 def _worst(results) -> int:
@@ -369,6 +374,8 @@ def _print_campaign(entry: PlannerEntry, s: dict) -> None:
     if s.get("precision") is not None:
         rows += [("guarantee eps_L", f"{s['precision']:g} m"),
                  ("every mission within eps_L", "yes" if s.get("all_within_precision") else "NO")]
+    if "gave_up" in s:
+        rows += [("missions that gave up (step limit)", f"{s['gave_up']} of {s['missions']}")]
     rows += [("localized fraction", f"{s['localized_fraction']:.4f}"),
              ("measurements per mission", f"{s['measurements']:.0f}"),
              ("measurements per node", f"{s['measurements_per_node']:.2f}"),
@@ -421,6 +428,11 @@ def _compare_run(names: list[str], kw: dict) -> None:
         if "dir_path_gain" in summary:
             typer.echo(f"DIR path is {100 * summary['dir_path_gain']:.1f} % shorter than OMNI's "
                        f"(OMNI's is {100 * summary['omni_path_excess']:.1f} % longer).")
+        for e in entries:
+            if summary[e.name].get("gave_up"):
+                typer.echo(f"warning: {e.name} gave up at its step limit in {summary[e.name]['gave_up']} of "
+                           f"{camp['missions']} missions (localized {summary[e.name]['localized_when_gave_up']} "
+                           "nodes in those); its row counts them as flown.", err=True)
     report_written(written)
 
 

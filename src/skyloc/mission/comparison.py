@@ -166,14 +166,8 @@ def _summarize(entry: PlannerEntry, plans: list[Plan], results: list[MissionResu
     })
     if g.precision is None:
         out["all_within_precision"] = None
-    if "adaptive" in entry.tags:
-        ex = [r.extra for r in results]
-        out["gave_up"] = int(sum(bool(e["gave_up"]) for e in ex))
-        out["beacons_sent"] = float(np.mean([e["beacons_sent"] for e in ex]))
-        out["chords_kept_per_node"] = float(np.mean(np.concatenate([e["chords_kept"] for e in ex])))
-        out["chords_per_node"] = float(np.mean(np.concatenate([e["chords"] for e in ex])))
-    if entry.name == "dir" and results and "collinear_waypoints" in results[0].extra:
-        out["theta_deg"] = math.degrees(g["theta"])
+    if entry.campaign_summary is not None:   # the planner's own keys, as in `simulate NAME --json`
+        out.update(entry.campaign_summary(plan0, results))
     return out
 
 

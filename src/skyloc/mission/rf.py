@@ -45,7 +45,8 @@ from .flight import reach as flight_reach
 from .result import Localization, MissionResult
 
 __all__ = ["RF_EXTRA_KEYS", "simulate_rf", "simulate_rf_reference", "run_rf", "BeaconTrack",
-           "bisector_intersection", "line_angle", "rf_settings", "flown_plan"]
+           "bisector_intersection", "line_angle", "rf_settings", "flown_plan", "rf_campaign_summary",
+           "rf_give_up"]
 
 #: Entries of ``MissionResult.extra`` written by both implementations.
 RF_EXTRA_KEYS = ("chords", "chords_kept", "beacons_heard", "localized_at_beacon", "chord_angle",
@@ -494,3 +495,34 @@ def flown_plan(plan: Plan, result: MissionResult) -> Plan:
     m = len(wps)
     params = {**dict(plan.params), "flown_length": s, "survey_length": polyline_length(path[:-1])}
     return Plan(plan.algorithm, wps, np.full(m, -1), np.full(m, -1), path, plan.altitude, plan.guarantee, params)
+
+
+def rf_campaign_summary(plan: Plan, results: list) -> dict:
+    """RF's keys of ``simulate rf --json`` and of ``compare``: the missions that gave up at the step
+    limit (``gave_up``) and how many nodes each of them localized (``localized_when_gave_up``), the
+    mean beacons sent and flown length, chords seen and kept per node."""
+    ex = [r.extra for r in results]
+    if not ex:
+        return {"gave_up": 0, "localized_when_gave_up": []}
+    return {
+        "gave_up": int(sum(bool(e["gave_up"]) for e in ex)),
+        "localized_when_gave_up": [int(e["localized_count"]) for e in ex if e["gave_up"]],
+        "beacons_sent": float(np.mean([e["beacons_sent"] for e in ex])),
+        "flown_length_m": float(np.mean([e["flown_length_m"] for e in ex])),
+        "chords_kept_per_node": float(np.mean(np.concatenate([e["chords_kept"] for e in ex]))),
+        "chords_per_node": float(np.mean(np.concatenate([e["chords"] for e in ex]))),
+    }
+
+
+def rf_give_up(plan: Plan, results: list) -> str | None:
+    """The one-line reason a campaign of RF missions failed (None if every mission localized every
+    node): the path of ``max_legs`` random legs ended first, with how many nodes were localized."""
+    gave = [r for r in results if r.extra.get("gave_up")]
+    if not gave:
+        return None
+    n = len(gave[0].estimates)
+    counts = ", ".join(str(int(r.extra["localized_count"])) for r in gave[:5]) + (", ..." if len(gave) > 5 else "")
+    legs = plan.params.get("legs")
+    return (f"RF gave up in {len(gave)} of {len(results)} missions: the path of {legs} random legs (--max-legs) "
+            f"ended before every node was localized (localized {counts} of {n} nodes); raise --max-legs or "
+            "lower --min-chord.")

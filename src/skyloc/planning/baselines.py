@@ -41,7 +41,7 @@ import numpy as np
 from ..exceptions import ParameterError
 from .params import SEED
 from .plan import Guarantee, Plan, polyline_length
-from .registry import Param, PlannerEntry, register_planner
+from .registry import Param, PlannerEntry, lazy, register_planner
 
 __all__ = [
     "sample_polyline", "PolylineArc", "points_at_arclength", "beacon_count", "scan_vertices", "double_scan_vertices",
@@ -474,17 +474,7 @@ _TAGS = frozenset({"baseline"})
 _EXAMPLE = (dict(area=(200.0, 150.0), h=15.0, r=150.0), dict(beacon_interval=5.0))
 
 
-def _ls_simulate(plan, nodes, scenario, seed, **options):
-    from ..mission.least_squares import simulate_least_squares
-
-    return simulate_least_squares(plan, nodes, scenario, seed, **options)
-
-
-def _rf_simulate(plan, nodes, scenario, seed, **options):
-    from ..mission.rf import simulate_rf
-
-    return simulate_rf(plan, nodes, scenario, seed, **options)
-
+_LS_SIMULATE = lazy("..mission.least_squares", "simulate_least_squares")
 
 LS_PARAMS = (Param("d_min", "--d-min", float, None,
                    "Use only ranges from waypoints at ground distance >= d_min (m); default all.", "m", ge=0),)
@@ -498,23 +488,26 @@ def _entry(name, title, section, params, plan, example=_EXAMPLE, **kw) -> Planne
 
 BASELINES = {
     "scan": _entry("scan", "SCAN: vertical sweeps (Koutsonikolas et al.)", "Sec. 2.2.1, Fig. 2.4a",
-                   (SPACING, BEACON_INTERVAL), plan_scan, simulate=_ls_simulate, sim_params=LS_PARAMS),
+                   (SPACING, BEACON_INTERVAL), plan_scan, simulate=_LS_SIMULATE, sim_params=LS_PARAMS),
     "double-scan": _entry("double-scan", "DOUBLESCAN: sweeps along y then x", "Sec. 2.2.1, Fig. 2.4b",
-                          (SPACING, BEACON_INTERVAL), plan_double_scan, simulate=_ls_simulate,
+                          (SPACING, BEACON_INTERVAL), plan_double_scan, simulate=_LS_SIMULATE,
                           sim_params=LS_PARAMS),
     "hilbert": _entry("hilbert", "HILBERT: level-n Hilbert curve over the cells", "Sec. 2.2.1, Fig. 2.4c",
-                      (RESOLUTION, BEACON_INTERVAL), plan_hilbert, simulate=_ls_simulate,
+                      (RESOLUTION, BEACON_INTERVAL), plan_hilbert, simulate=_LS_SIMULATE,
                       sim_params=LS_PARAMS),
     "s-curves": _entry("s-curves", "S-CURVES: SCAN with semicircle chains (Huang and Zaruba)",
                        "Sec. 2.2.1, Fig. 2.4d", (SPACING, BEACON_INTERVAL), plan_s_curves,
-                       simulate=_ls_simulate, sim_params=LS_PARAMS),
+                       simulate=_LS_SIMULATE, sim_params=LS_PARAMS),
     "lmat": _entry("lmat", "LMAT: equilateral-triangle lattice (Han et al.)", "Sec. 2.2.1, Fig. 2.4f",
-                   (SIDE, BEACON_INTERVAL), plan_lmat, simulate=_ls_simulate, sim_params=LS_PARAMS),
+                   (SIDE, BEACON_INTERVAL), plan_lmat, simulate=_LS_SIMULATE, sim_params=LS_PARAMS),
     "random-waypoint": _entry("random-waypoint", "Random waypoint path, seeded", "Sec. 2.2.1 [27]",
                               (LEGS, BEACON_INTERVAL, SEED), plan_random_waypoint,
-                              simulate=_ls_simulate, sim_params=LS_PARAMS, tags=_TAGS | {"random-path"}),
+                              simulate=_LS_SIMULATE, sim_params=LS_PARAMS, tags=_TAGS | {"random-path"}),
     "rf": _entry("rf", "RF: range-free chords on a random path (Ssu et al.)", "Sec. 7.5, Fig. 7.16",
-                 (RF_BEACON, MAX_LEGS, MIN_CHORD, MIN_ANGLE, SEED), plan_rf, simulate=_rf_simulate,
+                 (RF_BEACON, MAX_LEGS, MIN_CHORD, MIN_ANGLE, SEED), plan_rf,
+                 simulate=lazy("..mission.rf", "simulate_rf"),
                  example=(dict(area=(200.0, 150.0), h=15.0, r=100.0), dict(max_legs=40, beacon_interval=2.0)),
+                 campaign_summary=lazy("..mission.rf", "rf_campaign_summary"),
+                 campaign_failure=lazy("..mission.rf", "rf_give_up"),
                  tags=_TAGS | {"range-free", "adaptive", "random-path"}),
 }

@@ -7,9 +7,7 @@ JSON summary of its plans (the keys ``skyloc plan NAME --json`` publishes).
 
 from __future__ import annotations
 
-import importlib
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -28,7 +26,7 @@ from .params import (
     TSP,
 )
 from .plan import Plan
-from .registry import CheckResult, Design, Param, PlannerEntry, register_planner
+from .registry import CheckResult, Design, Param, PlannerEntry, lazy, register_planner
 
 __all__ = ["omni_summary", "dir_summary", "bee_summary", "parse_home"]
 
@@ -36,15 +34,6 @@ __all__ = ["omni_summary", "dir_summary", "bee_summary", "parse_home"]
 # ---------------------------------------------------------------------------------------------
 # OMNI (ch. 4)
 # ---------------------------------------------------------------------------------------------
-
-def _lazy(module: str, name: str) -> Callable[..., Any]:
-    """``module.name``, imported on first call: registering a planner must not import its mission code."""
-    def call(*args: Any, **kwargs: Any) -> Any:
-        return getattr(importlib.import_module(module, __package__), name)(*args, **kwargs)
-
-    call.__name__ = call.__qualname__ = name
-    return call
-
 
 def _omni_plan(scenario, precision: float, i_w: float, scan_direction: str = "auto", field=None) -> Plan:
     from .fields import plan_over_field
@@ -113,10 +102,10 @@ def _omni_table(s: dict) -> list[tuple[str, str]]:
 OMNI = register_planner(PlannerEntry(
     name="omni", title="OMNI: precision-guaranteed path, omnidirectional antenna", section="ch. 4",
     params=(PRECISION, IW, SCAN_DIRECTION, FIELD), plan=_omni_plan, design=_omni_design,
-    check=_lazy(".coverage", "check_omni_plan"),
+    check=lazy(".coverage", "check_omni_plan"),
     summary=omni_summary,
-    simulate=_lazy("..mission.omni", "simulate_omni"),
-    localize=_lazy("..mission.omni", "localize_omni"), table=_omni_table,
+    simulate=lazy("..mission.omni", "simulate_omni"),
+    localize=lazy("..mission.omni", "localize_omni"), table=_omni_table,
     sim_params=(
         Param("p_hat_err", "--p-hat-err", float, 0.0,
               "Extra error (m) injected in each rough estimate, uniform per coordinate (Fig. 7.14).", "m", ge=0),
@@ -207,10 +196,10 @@ def dir_campaign_summary(plan: Plan, results: list) -> dict[str, Any]:
 DIR = register_planner(PlannerEntry(
     name="dir", title="DIR: precision-guaranteed path, six directional antennas", section="ch. 7",
     params=(PRECISION, IW, SCAN_DIRECTION, FIELD), plan=_dir_plan, design=_dir_design,
-    check=_lazy(".coverage", "check_dir_plan"),
+    check=lazy(".coverage", "check_dir_plan"),
     summary=dir_summary,
-    simulate=_lazy("..mission.dir", "simulate_dir"),
-    localize=_lazy("..mission.dir", "localize_dir"), table=_dir_table, campaign_summary=dir_campaign_summary,
+    simulate=lazy("..mission.dir", "simulate_dir"),
+    localize=lazy("..mission.dir", "localize_dir"), table=_dir_table, campaign_summary=dir_campaign_summary,
     tags=frozenset({"guaranteed", "scan", "needs_directional_antennas"}),
     example=lambda: (dict(area=(200.0, 150.0), h=15.0, r=150.0), dict(precision=0.6, i_w=5.0)),
 ))

@@ -33,11 +33,23 @@ from .plan import Guarantee, Plan
 
 __all__ = [
     "ENTRY_MODULES", "Param", "Design", "CheckResult", "PlannerEntry",
-    "register_planner", "get_planner", "planner_names", "planners",
+    "register_planner", "get_planner", "planner_names", "planners", "lazy",
 ]
 
 #: Modules whose import registers planners (explicit discovery).
 ENTRY_MODULES: list[str] = ["skyloc.planning.catalog", "skyloc.planning.baselines"]
+
+
+def lazy(module: str, name: str) -> Callable[..., Any]:
+    """``module.name`` (relative to ``skyloc.planning``), imported on first call.
+
+    Registering a planner must not import its mission code.
+    """
+    def call(*args: Any, **kwargs: Any) -> Any:
+        return getattr(importlib.import_module(module, __package__), name)(*args, **kwargs)
+
+    call.__name__ = call.__qualname__ = name
+    return call
 
 
 @dataclass(frozen=True)
@@ -210,6 +222,9 @@ class PlannerEntry:
     sim_params : protocol options (e.g. OMNI's ``p_hat_err``)
     table : ``(summary) -> [(label, text), ...]`` the rows people read (default: a few summary keys)
     campaign_summary : ``(plan, results) -> dict`` planner-specific keys of ``simulate NAME --json``
+        (and of ``compare``)
+    campaign_failure : ``(plan, results) -> str | None`` why a campaign failed the planner's own stop
+        rule (RF's step limit); ``simulate NAME`` writes its outputs, then exits 2 with it
     """
 
     name: str
@@ -226,6 +241,7 @@ class PlannerEntry:
     tags: frozenset[str] = frozenset()
     table: Callable[[dict], list[tuple[str, str]]] | None = None
     campaign_summary: Callable[..., dict] | None = None
+    campaign_failure: Callable[..., str | None] | None = None
     #: parameters of a small scenario for the contract test: (scenario kwargs, planner kwargs)
     example: Callable[[], tuple[Any, dict]] | None = None
 
