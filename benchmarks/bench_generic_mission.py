@@ -2,7 +2,7 @@
 
     python benchmarks/bench_generic_mission.py [--nodes 100000] [--side 2000] [--iw 2] [--repeat 3]
                                                [--threads 0] [--chunk-pairs 16777216] [--profile 12]
-                                               [--check-nodes 2000] [--time-reference] [--stages]
+                                               [--check-nodes 4096] [--time-reference] [--stages]
                                                [--stage-pairs 1000000]
 
 Deploys ``--nodes`` sensors uniformly on a ``--side`` x ``--side`` area (r = 150 m, h = 15 m,
@@ -13,10 +13,11 @@ on the same nodes, alternately, ``--repeat`` times. The machine is shared, so bo
 and the CPU time of the process (all its threads) are printed, with the load average; the ratio
 SCAN / DIR of the best of each is the result (target <= 2 in wall time). ``--threads N`` sets
 numba's thread count (0: numba's default, i.e. all cores); with 1 the wall and CPU ratios both
-measure the work. Before timing, the streaming mission is checked bit for bit against its
-collecting reference on ``--check-nodes`` nodes (exit 1 if they differ). ``--profile K``
+measure the work. Before timing, the fused mission is checked bit for bit against its
+collecting reference on ``--check-nodes`` nodes (exit 1 if they differ; 4096 by default, above the
+2048 nodes of a parallel launch). ``--profile K``
 prints the top K entries (by own time) of a cProfile of one more SCAN run. ``--time-reference``
-also times the collecting reference (the implementation before the streaming one) once on all
+also times the collecting reference (the first implementation, which holds every range) once on all
 nodes, last (it holds every range at once: several GiB at 10^5 nodes). ``--stages`` times the
 same work unfused (the pipeline before the fused kernel: pairs_by_node in blocks of
 ``--stage-pairs`` pairs, the keyed measurement, a numpy filter, trilaterate_csr), stage by stage in
@@ -63,7 +64,7 @@ def _stages(plan, nodes, sc, seed, chunk_pairs, scan_cpu, dir_cpu) -> None:
 
     clock = time.process_time
     spent = dict.fromkeys(("pairs_by_node", "measure (keyed)", "usable filter", "trilaterate_csr"), 0.0)
-    for blk in ls.pairs_by_node(plan.waypoints, nodes[:4096], reach(sc), chunk_pairs):   # compile outside the timing
+    for _ in ls.pairs_by_node(plan.waypoints, nodes[:4096], reach(sc), chunk_pairs):   # compile outside the timing
         pass
     src = SimulatedSource(plan, nodes, sc, seed)
     pos = np.full((len(nodes), 2), np.nan)
@@ -104,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--chunk-pairs", type=int, default=1 << 24)
     ap.add_argument("--stage-pairs", type=int, default=1_000_000)
     ap.add_argument("--profile", type=int, default=12)
-    ap.add_argument("--check-nodes", type=int, default=2000)
+    ap.add_argument("--check-nodes", type=int, default=4096)
     ap.add_argument("--time-reference", action="store_true")
     ap.add_argument("--stages", action="store_true")
     a = ap.parse_args(argv)
@@ -112,7 +113,10 @@ def main(argv: list[str] | None = None) -> int:
     import numba
 
     from skyloc.mission.dir import simulate_dir
-    from skyloc.mission.least_squares import simulate_least_squares, simulate_least_squares_reference
+    from skyloc.mission.least_squares import (
+        simulate_least_squares,
+        simulate_least_squares_reference,
+    )
     from skyloc.planning.baselines import plan_scan
     from skyloc.planning.dir import plan_dir
 
@@ -132,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     ref = simulate_least_squares_reference(splan, sub, sc, a.seed)
     same = (np.array_equal(fast.estimates, ref.estimates, equal_nan=True) and np.array_equal(fast.reason, ref.reason)
             and fast.measurements == ref.measurements)
-    print(f"streaming == collecting reference on {len(sub)} nodes, bit for bit: {same}", flush=True)
+    print(f"fused mission == collecting reference on {len(sub)} nodes, bit for bit: {same}", flush=True)
     simulate_dir(dplan, sub, sc, a.seed)   # compile DIR's kernels outside the timings
 
     t_dir, t_scan = [], []
@@ -166,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         _stages(splan, nodes, sc, a.seed, a.stage_pairs, float(s[:, 1].min()), float(d[:, 1].min()))
     if a.time_reference:
         wr, cr, _ = _time(lambda: simulate_least_squares_reference(splan, nodes, sc, a.seed))
-        print(f"collecting reference on all nodes: {wr:.2f} s wall, {cr:.2f} s cpu -> streaming is "
+        print(f"collecting reference on all nodes: {wr:.2f} s wall, {cr:.2f} s cpu -> the fused mission is "
               f"{wr / s[:, 0].min():.1f}x faster (wall); peak memory now {_peak_gib():.2f} GiB; {_load()}")
     return 0 if same else 1
 

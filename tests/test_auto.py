@@ -12,7 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 import skyloc.planning.auto as auto
-from skyloc.exceptions import CheckFailedError, InfeasibleError
+from skyloc.exceptions import CheckFailedError, InfeasibleError, ParameterError
 from skyloc.field.flight_time import flight_estimate
 from skyloc.planning.auto import plan_auto, predict_flight
 from skyloc.planning.plan import Plan
@@ -242,3 +242,10 @@ def test_a_field_polygon_is_planned_and_verified_inside_it():
     assert r.verified and r.plan.guarantee.covers == "polygon" and r.check.ok
     nodes = _deployment(r.plan, None, 200, 0, 0)
     assert shapely.contains_xy(fld.polygon, nodes[:, 0], nodes[:, 1]).all()  # nodes of the field only
+
+
+def test_a_bad_home_is_refused_before_the_search():
+    said = []
+    with pytest.raises(ParameterError, match="--home"):
+        plan_auto(home="nowhere", progress=said.append)
+    assert said == []

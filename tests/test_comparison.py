@@ -104,3 +104,19 @@ def test_planner_keys_are_those_of_simulate(summary):
         SC, precision=0.6, i_w=5.0).guarantee["theta"]))
     assert {"gave_up", "localized_when_gave_up", "beacons_sent", "flown_length_m"} <= set(summary["rf"])
     assert summary["rf"]["localized_when_gave_up"] == []
+
+
+def test_compare_warns_on_stderr_when_rf_gave_up(monkeypatch):
+    from typer.testing import CliRunner
+
+    import skyloc.mission.rf as rf
+    from skyloc.cli.main import app
+
+    real = rf.rf_campaign_summary
+    monkeypatch.setattr(rf, "rf_campaign_summary",
+                        lambda plan, results: {**real(plan, results), "gave_up": 1, "localized_when_gave_up": [7]})
+    res = CliRunner().invoke(app, ["compare", "dir", "rf", "--area", "300x300", "--nodes", "12", "--missions", "2",
+                                   "--json"])
+    assert res.exit_code == 0
+    assert json.loads(res.stdout)["rf"]["gave_up"] == 1
+    assert "warning: rf gave up at its step limit in 1 of 2 missions (localized 7 of 12 nodes" in res.stderr

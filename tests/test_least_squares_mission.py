@@ -237,18 +237,53 @@ def test_mission_adversary_at_large_coordinates_and_cell_corners():
     _same(simulate_least_squares(plan, nodes, sc, seed=5, chunk_pairs=64), ref)
 
 
-def test_gaussian_error_law_runs_the_reference():
+def test_gaussian_error_law_runs_the_unfused_blocks_and_equals_the_reference(monkeypatch):
+    from skyloc.mission import least_squares as ls
+
     sc = Scenario(Area(300.0, 300.0), Radio(150.0, 0.10, error="gaussian"), Drone(15.0, gamma_d=0.3))
     plan = bl.plan_scan(sc, beacon_interval=10.0)
-    nodes = deploy_uniform(sc.area, 60, 3)
-    res = simulate_least_squares(plan, nodes, sc, seed=1)
-    _same(res, simulate_least_squares_reference(plan, nodes, sc, seed=1))
-    assert res.localized.all()
+    nodes = np.vstack([deploy_uniform(sc.area, 60, 3), [[-1e3, -1e3]]])
+
+    def no_fused(*a, **k):
+        raise AssertionError("the fused kernel draws the uniform law only")
+
+    monkeypatch.setattr(ls, "_localize_fused", no_fused)
+    ref = simulate_least_squares_reference(plan, nodes, sc, seed=1, d_min=20.0)
+    for chunk in (1, 97, 10 ** 6):
+        _same(simulate_least_squares(plan, nodes, sc, seed=1, d_min=20.0, chunk_pairs=chunk), ref)
+    assert ref.localized[:-1].all() and ref.reason[-1] == Reason.OUT_OF_RANGE
+
+
+def test_parallel_kernels_equal_the_reference(monkeypatch):
+    """The parallel launches (>= 2048 nodes in a launch by default) on a small deployment: the
+    threshold lowered to 1 so that every launch of the fused kernel and of the pair walk is parallel."""
+    from skyloc.mission import least_squares as ls
+
+    monkeypatch.setattr(ls, "PARALLEL_MIN_NODES", 1)
+    plan = bl.plan_scan(SC, spacing=90.0, beacon_interval=7.0)
+    nodes = deploy_uniform(SC.area, 300, 8)
+    for d_min in (None, 50.0):
+        ref = simulate_least_squares_reference(plan, nodes, SC, seed=3, d_min=d_min)
+        for chunk in (500, 10 ** 7):
+            _same(simulate_least_squares(plan, nodes, SC, seed=3, d_min=d_min, chunk_pairs=chunk), ref)
+    got = _generated(plan.waypoints, nodes, reach(SC), 2000)
+    expect = _brute(plan.waypoints, nodes, reach(SC), squared=True)
+    assert np.array_equal(got[0], expect[0]) and np.array_equal(got[1], expect[1])
+
+
+def test_non_finite_nodes_are_refused():
+    plan = bl.plan_scan(SC, beacon_interval=10.0)
+    for sim in (simulate_least_squares, simulate_least_squares_reference):
+        with pytest.raises(ParameterError, match="1 node position"):
+            sim(plan, [[10.0, 10.0], [np.nan, 5.0]], SC, 0)
 
 
 def test_fused_kernels_are_cached_under_the_sources_they_call():
     """numba's cache does not notice a change in another file (numba#1833): every fused kernel
-    closes over a hash of ranging.py and trilateration.py, which numba's cache key includes."""
+    closes over a hash of ranging.py and trilateration.py, and numba's cache key (its index key:
+    the bytecode and the closure's contents) changes with that hash."""
+    from numba.core.caching import FunctionCache
+
     from skyloc.mission import least_squares as ls
     from skyloc.model import ranging, trilateration
 
@@ -256,4 +291,10 @@ def test_fused_kernels_are_cached_under_the_sources_they_call():
     for kernel in (ls._solve_group, ls._solve_serial, ls._solve_parallel):
         fn = getattr(kernel, "py_func", kernel)
         assert [c.cell_contents for c in fn.__closure__] == [stamp]
-    assert ls._sources_hash(ranging) != stamp
+    codegen = type("Codegen", (), {"magic_tuple": lambda self: ("test",)})()
+
+    def key(fn):
+        return FunctionCache(fn)._index_key((), codegen)
+
+    for one, two, one_again in zip(ls._fused_kernels(1), ls._fused_kernels(2), ls._fused_kernels(1)):
+        assert key(one) != key(two) and key(one) == key(one_again)

@@ -192,6 +192,10 @@ def test_simulate_rf_that_gives_up_writes_its_outputs_then_exits_2_with_the_coun
     assert d["gave_up"] == 2 and len(d["localized_when_gave_up"]) == 2
     assert f"localized {d['localized_when_gave_up'][0]}, {d['localized_when_gave_up'][1]} of 40" in err[0]
     assert json.loads(out.read_text())["gave_up"] == 2
+    table = subprocess.run([sys.executable, "-m", "skyloc.cli.main", "simulate", "rf", "--max-legs", "3", "--nodes",
+                            "40", "--missions", "2"], capture_output=True, text=True)
+    assert table.returncode == 2 and "missions that gave up (step limit)" in table.stdout
+    assert [line for line in table.stderr.splitlines() if line.startswith("error:")] == err
     ok = subprocess.run([sys.executable, "-m", "skyloc.cli.main", "simulate", "rf", "--area", "300x300", "--nodes",
                          "20", "--missions", "2", "--json"], capture_output=True, text=True)
     assert ok.returncode == 0 and json.loads(ok.stdout)["gave_up"] == 0

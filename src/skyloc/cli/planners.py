@@ -428,11 +428,12 @@ def _compare_run(names: list[str], kw: dict) -> None:
         if "dir_path_gain" in summary:
             typer.echo(f"DIR path is {100 * summary['dir_path_gain']:.1f} % shorter than OMNI's "
                        f"(OMNI's is {100 * summary['omni_path_excess']:.1f} % longer).")
-        for e in entries:
-            if summary[e.name].get("gave_up"):
-                typer.echo(f"warning: {e.name} gave up at its step limit in {summary[e.name]['gave_up']} of "
-                           f"{camp['missions']} missions (localized {summary[e.name]['localized_when_gave_up']} "
-                           "nodes in those); its row counts them as flown.", err=True)
+    for e in entries:   # stderr: also under --json
+        if summary[e.name].get("gave_up"):
+            counts = ", ".join(str(c) for c in summary[e.name]["localized_when_gave_up"])
+            typer.echo(f"warning: {e.name} gave up at its step limit in {summary[e.name]['gave_up']} of "
+                       f"{camp['missions']} missions (localized {counts} of {n_nodes} nodes in those); its row "
+                       "counts them as flown.", err=True)
     report_written(written)
 
 

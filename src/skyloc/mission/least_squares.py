@@ -25,7 +25,7 @@ checks they are bit-identical):
   launches of about ``chunk_pairs`` candidate pairs (the Ctrl-C granularity; the results do not
   depend on it). Each node's usable ranges meet the solver in the same order as in the reference,
   so the two agree bit for bit. The Gaussian error law, which the kernel does not draw, runs the
-  reference.
+  same steps unfused in blocks of whole nodes (:func:`_localize_in_blocks`, bit-identical too).
 
 docs/decisions/baselines.md (sec. 10) gives the design, the benchmark and what dominates its time.
 """
@@ -43,7 +43,7 @@ import numpy as np
 from ..exceptions import ParameterError
 from ..model import ranging, trilateration
 from ..model.ranging import LazyKernels, parallel_lock, serial_kernels
-from ..model.trilateration import COLLINEAR, MAX_ITER, NOT_CONVERGED, OK, TOL, TOO_FEW, trilaterate
+from ..model.trilateration import COLLINEAR, MAX_ITER, NOT_CONVERGED, OK, TOL, TOO_FEW, trilaterate, trilaterate_csr
 from ..model.trilateration import PARALLEL_MIN_NODES as TRILATERATION_PARALLEL_MIN_NODES
 from ..planning.plan import Plan
 from ..reasons import Reason
@@ -138,7 +138,7 @@ def simulate_least_squares_reference(plan: Plan, nodes: np.ndarray, scenario: Sc
                                      d_min: float | None = None) -> MissionResult:
     """:func:`localize_least_squares` on a :class:`SimulatedSource`: the reference of
     :func:`simulate_least_squares` (same parameters but ``source`` and ``chunk_pairs``)."""
-    nodes = np.asarray(nodes, float).reshape(-1, 2)
+    nodes = _checked_nodes(nodes)
     return MissionResult.of(localize_least_squares(plan, SimulatedSource(plan, nodes, scenario, seed), d_min), nodes)
 
 
@@ -241,7 +241,10 @@ def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
         np.cumsum(counts[a:b], out=offsets[1:])
         m = int(offsets[-1])
         wp_idx, node_idx, anchors = wp_buf[:m], node_buf[:m], anchor_buf[:m]
-        _launch(_fill_serial, _fill_parallel, len(who), g, P, who, float(radius), offsets, wp_idx, node_idx, anchors)
+        bad = np.zeros(1, np.int64)
+        _launch(_fill_serial, _fill_parallel, len(who), g, P, who, float(radius), offsets, wp_idx, node_idx, anchors,
+                bad)
+        _check_walk(bad)
         yield PairBlock(who, offsets, wp_idx, node_idx, anchors)
 
 
@@ -251,6 +254,12 @@ def _candidate_counts(g: tuple, P: np.ndarray, order: np.ndarray, radius: float)
     counts = np.empty(len(order), np.int64)
     _launch(_count_serial, _count_parallel, len(order), g, P, order, float(radius), counts)
     return counts
+
+
+def _check_walk(bad: np.ndarray) -> None:
+    if bad[0]:
+        raise RuntimeError("internal error: the candidate count and the grid walk of pairs_by_node disagree "
+                           "(skyloc.mission.least_squares); please report it with the plan and the nodes.")
 
 
 def _node_blocks(counts: np.ndarray, chunk_pairs: int) -> tuple[list[int], np.ndarray]:
@@ -405,7 +414,9 @@ def _gather_pieces(G, px, py, radius, pieces):
 @_KERNELS.register(inline="always")
 def _walk_pieces(G, px, py, radius, pieces, n_p, out, k):
     """The waypoints of ``pieces[:n_p]`` within ``radius`` of (px, py), in flight order, written to
-    ``out[k:]`` (the very pairs :func:`_count_node` counts); returns the index after the last."""
+    ``out[k:]`` (the very pairs :func:`_count_node` counts); returns the index after the last. Never
+    writes past ``out``'s end (numba does not check bounds): a caller whose count and walk
+    disagree sees a returned index beyond it."""
     xy, first = G[0], G[1]
     r2 = radius * radius
     for i in range(n_p):
@@ -419,15 +430,16 @@ def _walk_pieces(G, px, py, radius, pieces, n_p, out, k):
                 dy = py - xy[q, 1]
                 if not dx * dx + dy * dy <= r2:
                     continue
-            out[k] = q
+            if k < out.shape[0]:
+                out[k] = q
             k += 1
     return k
 
 
 @_KERNELS.register(nogil=True)
-def _fill_group(t0, t1, G, P, who, radius, offsets, wp_idx, node_idx, anchors):
+def _fill_group(t0, t1, G, P, who, radius, offsets, wp_idx, node_idx, anchors, bad):
     """Nodes who[t0:t1]: the waypoints counted by :func:`_count_node` at offsets[t]:offsets[t + 1],
-    in flight order."""
+    in flight order (``bad[0]`` set if a node's walk and count disagree)."""
     xy = G[0]
     pieces = np.empty(G[2].shape[0], np.int64)
     for t in range(t0, t1):
@@ -435,7 +447,10 @@ def _fill_group(t0, t1, G, P, who, radius, offsets, wp_idx, node_idx, anchors):
         px = P[j, 0]
         py = P[j, 1]
         n_p = _gather_pieces(G, px, py, radius, pieces)
-        end = _walk_pieces(G, px, py, radius, pieces, n_p, wp_idx, offsets[t])
+        end = _walk_pieces(G, px, py, radius, pieces, n_p, wp_idx[:offsets[t + 1]], offsets[t])
+        if end != offsets[t + 1]:
+            bad[0] = 1
+            end = min(end, offsets[t + 1])
         for k in range(offsets[t], end):
             node_idx[k] = j
             anchors[k, 0] = xy[wp_idx[k], 0]
@@ -443,16 +458,16 @@ def _fill_group(t0, t1, G, P, who, radius, offsets, wp_idx, node_idx, anchors):
 
 
 @_KERNELS.register(nogil=True)
-def _fill_serial(G, P, who, radius, offsets, wp_idx, node_idx, anchors):
-    _fill_group(0, who.shape[0], G, P, who, radius, offsets, wp_idx, node_idx, anchors)
+def _fill_serial(G, P, who, radius, offsets, wp_idx, node_idx, anchors, bad):
+    _fill_group(0, who.shape[0], G, P, who, radius, offsets, wp_idx, node_idx, anchors, bad)
 
 
 @_KERNELS.register(parallel=True)
-def _fill_parallel(G, P, who, radius, offsets, wp_idx, node_idx, anchors):
+def _fill_parallel(G, P, who, radius, offsets, wp_idx, node_idx, anchors, bad):
     n = who.shape[0]
     for g in _prange((n + _FILL_GROUP - 1) // _FILL_GROUP):
         _fill_group(g * _FILL_GROUP, min(n, (g + 1) * _FILL_GROUP), G, P, who, radius, offsets, wp_idx, node_idx,
-                    anchors)
+                    anchors, bad)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -475,7 +490,7 @@ def _fused_kernels(stamp: int):
     The launchers call the group kernel by its module name, i.e. the compiled one."""
 
     def group(t0, t1, G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard,
-              used):
+              used, bad):
         """Nodes who[t0:t1]: their candidate waypoints (:func:`_walk_pieces`, flight order), each pair
         measured by the keyed model (:func:`skyloc.model.ranging._pair`, the noise of
         :func:`~skyloc.model.ranging.measure_keyed_at`), the usable ranges (in range, s' >= h,
@@ -495,6 +510,9 @@ def _fused_kernels(stamp: int):
             py = P[j, 1]
             n_p = _gather_pieces(G, px, py, radius, pieces)
             c = _walk_pieces(G, px, py, radius, pieces, n_p, cand, 0)
+            if c > cap:   # the count that sized ``cand`` and the walk disagree: a bug, reported
+                bad[0] = 1
+                c = cap
             node_hash = ranging._mix(np.uint64(j) * ranging._C_NODE)
             n_heard = 0
             u = 0
@@ -518,19 +536,21 @@ def _fused_kernels(stamp: int):
             heard[j] = n_heard
             used[j] = u
 
-    def serial(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard, used):
+    def serial(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard, used,
+               bad):
         if stamp < 0:
             return
         _solve_group(0, who.shape[0], G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol,
-                     pos, status, heard, used)
+                     pos, status, heard, used, bad)
 
-    def parallel(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard, used):
+    def parallel(G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard, used,
+                 bad):
         if stamp < 0:
             return
         n = who.shape[0]
         for g in _prange((n + _SOLVE_GROUP - 1) // _SOLVE_GROUP):
             _solve_group(g * _SOLVE_GROUP, min(n, (g + 1) * _SOLVE_GROUP), G, P, who, radius, khash, gd, gh, h, eps,
-                         r, d_min, cap, max_iter, tol, pos, status, heard, used)
+                         r, d_min, cap, max_iter, tol, pos, status, heard, used, bad)
 
     for fn, name in ((group, "_solve_group"), (serial, "_solve_serial"), (parallel, "_solve_parallel")):
         fn.__name__ = name
@@ -607,19 +627,58 @@ def simulate_least_squares(plan: Plan, nodes: np.ndarray, scenario: Scenario, se
     >>> bool(res.extra["ranges_used"].min() > 3)
     True
     """
-    nodes = np.asarray(nodes, float).reshape(-1, 2)
-    if source is None and scenario.radio.error != "uniform":
-        source = SimulatedSource(plan, nodes, scenario, seed)   # the Gaussian law has no fused kernel
+    nodes = _checked_nodes(nodes)
     if source is not None:
         return MissionResult.of(localize_least_squares(plan, source, d_min), nodes)
-    return MissionResult.of(_localize_streaming(plan, nodes, scenario, seed, d_min, chunk_pairs), nodes)
+    if scenario.radio.error != "uniform":   # the fused kernel draws the uniform law only
+        return MissionResult.of(_localize_in_blocks(plan, nodes, scenario, seed, d_min,
+                                                    min(int(chunk_pairs), _BLOCK_PAIRS)), nodes)
+    return MissionResult.of(_localize_fused(plan, nodes, scenario, seed, d_min, chunk_pairs), nodes)
 
 
-def _localize_streaming(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, d_min: float | None,
+#: Pairs per block of :func:`_localize_in_blocks` (it holds about 60 bytes per pair).
+_BLOCK_PAIRS = 1_000_000
+
+
+def _checked_nodes(nodes) -> np.ndarray:
+    nodes = np.ascontiguousarray(np.asarray(nodes, float).reshape(-1, 2))
+    bad = int(np.count_nonzero(~np.isfinite(nodes).all(axis=1)))
+    if bad:
+        raise ParameterError(f"{bad} node position(s) are not finite (NaN or inf); fix the deployment.")
+    return nodes
+
+
+def _localize_in_blocks(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, d_min: float | None,
                         chunk_pairs: int) -> Localization:
+    """The mission unfused, in blocks of whole nodes: :func:`pairs_by_node`, the source's keyed
+    measurement (any error law), the usable ranges (the others NaN, which the CSR kernel skips:
+    the arithmetic of the compacted ranges) and :func:`~skyloc.model.trilateration.trilaterate_csr`.
+    Memory about ``chunk_pairs`` pairs; the path of the Gaussian law."""
+    n = len(nodes)
+    src = SimulatedSource(plan, nodes, scenario, seed)
+    pos = np.full((n, 2), np.nan)
+    status = np.full(n, TOO_FEW, np.int8)
+    used = np.zeros(n, np.int64)
+    heard = np.zeros(n, np.int64)
+    for blk in pairs_by_node(plan.waypoints, nodes, reach(scenario) + _PAD, max(int(chunk_pairs), 1)):
+        m = src.measure(blk.wp_idx, blk.node_idx)
+        use = m.in_range & ~m.below
+        if d_min is not None:
+            use &= m.ground >= d_min
+        res = trilaterate_csr(blk.anchors, np.where(use, m.ground, np.nan), blk.offsets)
+        pos[blk.who], status[blk.who] = res.position, res.status
+        for counts, flags in ((heard, m.in_range), (used, use)):
+            c = np.concatenate([[0], np.cumsum(flags)])
+            counts[blk.who] = c[blk.offsets[1:]] - c[blk.offsets[:-1]]
+    return Localization(estimates=pos, reason=_outcome(status, heard > 0),
+                        waypoints_used=np.full((n, 3), -1, np.int64), trilaterations=(used >= 3).astype(np.int64),
+                        measurements=int(heard.sum()), extra={"ranges_used": used})
+
+
+def _localize_fused(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, d_min: float | None,
+                    chunk_pairs: int) -> Localization:
     """The fused kernel over the nodes, in launches of about ``chunk_pairs`` candidate pairs."""
     n = len(nodes)
-    nodes = np.ascontiguousarray(nodes)
     pos = np.full((n, 2), np.nan)
     status = np.full(n, TOO_FEW, np.int8)
     used = np.zeros(n, np.int64)
@@ -637,10 +696,12 @@ def _localize_streaming(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed:
         drone, radio = scenario.drone, scenario.radio
         model = (ranging.key_hash(seed), float(drone.gamma_d), float(drone.gamma_h), float(drone.h),
                  float(radio.eps_s), float(radio.r), -math.inf if d_min is None else float(d_min))
+        bad = np.zeros(1, np.int64)
         for a, b in zip(bounds[:-1], bounds[1:]):
             cap = max(int(counts[a:b].max()), 1)
             _launch(_solve_serial, _solve_parallel, b - a, g, nodes, order[a:b], radius, *model, cap,
-                    MAX_ITER, TOL, pos, status, heard, used)
+                    MAX_ITER, TOL, pos, status, heard, used, bad)
+        _check_walk(bad)
     return Localization(estimates=pos, reason=_outcome(status, heard > 0),
                         waypoints_used=np.full((n, 3), -1, np.int64), trilaterations=(used >= 3).astype(np.int64),
                         measurements=int(heard.sum()), extra={"ranges_used": used})

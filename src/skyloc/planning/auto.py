@@ -421,6 +421,7 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
     h_lo, h_hi, q, length_limit, time_limit = _checked_inputs(
         area, field, precision, r, eps_s, gamma_d, altitude, antennas, drone, iw_min, verify, verify_nodes,
         battery_m, search_seconds)
+    homes = _homes(home, q, field)   # a bad --home is refused before the search, not after it
     ev = _Evaluator(q, field, float(precision), float(r), float(eps_s), float(gamma_d), float(gamma_h), drone,
                     length_limit, time_limit, float(search_seconds))
     d_max = math.sqrt(max(r * r - h_lo * h_lo, 0.0))
@@ -440,7 +441,7 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
         raise _no_configuration(ev, precision, eps_s, gamma_d, algorithms, h_lo, h_hi, iw_min, iw_hi)
     final = _finalists(ev, feasible, algorithms, finalists, (h_lo, h_hi, iw_min, iw_hi))
     say(f"{ev.evaluations} designs in {t_search:.1f} s; building {len(final)} finalists")
-    built = _built_finalists(ev, final, battery_m, drones, seed, _homes(home, q, field))
+    built = _built_finalists(ev, final, battery_m, drones, seed, homes)
     winner = _first_verified(built, battery_m, drones, seed, verify, verify_nodes, say)
     if winner is None:
         raise CheckFailedError(
