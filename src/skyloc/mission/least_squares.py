@@ -129,9 +129,21 @@ def localize_least_squares(plan: Plan, source: RangeSource, d_min: float | None 
     nd = np.concatenate(keep_n) if keep_n else np.zeros(0, np.int64)
     d = np.concatenate(keep_d) if keep_d else np.zeros(0)
     pos, status, count = trilaterate_ragged(plan.waypoints[w], d, nd, n)
-    return Localization(estimates=pos, reason=_outcome(status, heard), waypoints_used=np.full((n, 3), -1, np.int64),
-                        trilaterations=(count >= 3).astype(np.int64), measurements=measurements,
-                        extra={"ranges_used": count})
+    return _localization(pos, status, count, heard, measurements)
+
+
+def _blank(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per-node outputs before any range: (position NaN, status TOO_FEW, ranges used 0, heard 0)."""
+    return np.full((n, 2), np.nan), np.full(n, TOO_FEW, np.int8), np.zeros(n, np.int64), np.zeros(n, np.int64)
+
+
+def _localization(pos, status, used, heard, measurements: int) -> Localization:
+    """The mission's :class:`Localization` from its per-node outputs (``heard``: ranges in range, or
+    whether any was); the reference and both simulators build it here."""
+    n = len(pos)
+    return Localization(estimates=pos, reason=_outcome(status, heard > 0), waypoints_used=np.full((n, 3), -1, np.int64),
+                        trilaterations=(used >= 3).astype(np.int64), measurements=measurements,
+                        extra={"ranges_used": used})
 
 
 def simulate_least_squares_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
@@ -656,10 +668,7 @@ def _localize_in_blocks(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed:
     Memory about ``chunk_pairs`` pairs; the path of the Gaussian law."""
     n = len(nodes)
     src = SimulatedSource(plan, nodes, scenario, seed)
-    pos = np.full((n, 2), np.nan)
-    status = np.full(n, TOO_FEW, np.int8)
-    used = np.zeros(n, np.int64)
-    heard = np.zeros(n, np.int64)
+    pos, status, used, heard = _blank(n)
     for blk in pairs_by_node(plan.waypoints, nodes, reach(scenario) + _PAD, max(int(chunk_pairs), 1)):
         m = src.measure(blk.wp_idx, blk.node_idx)
         use = m.in_range & ~m.below
@@ -670,19 +679,14 @@ def _localize_in_blocks(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed:
         for counts, flags in ((heard, m.in_range), (used, use)):
             c = np.concatenate([[0], np.cumsum(flags)])
             counts[blk.who] = c[blk.offsets[1:]] - c[blk.offsets[:-1]]
-    return Localization(estimates=pos, reason=_outcome(status, heard > 0),
-                        waypoints_used=np.full((n, 3), -1, np.int64), trilaterations=(used >= 3).astype(np.int64),
-                        measurements=int(heard.sum()), extra={"ranges_used": used})
+    return _localization(pos, status, used, heard, int(heard.sum()))
 
 
 def _localize_fused(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, d_min: float | None,
                     chunk_pairs: int) -> Localization:
     """The fused kernel over the nodes, in launches of about ``chunk_pairs`` candidate pairs."""
     n = len(nodes)
-    pos = np.full((n, 2), np.nan)
-    status = np.full(n, TOO_FEW, np.int8)
-    used = np.zeros(n, np.int64)
-    heard = np.zeros(n, np.int64)
+    pos, status, used, heard = _blank(n)
     W = np.ascontiguousarray(plan.waypoints, dtype=float).reshape(-1, 2)
     if n and len(W):
         radius = reach(scenario) + _PAD
@@ -702,6 +706,4 @@ def _localize_fused(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int
             _launch(_solve_serial, _solve_parallel, b - a, g, nodes, order[a:b], radius, *model, cap,
                     MAX_ITER, TOL, pos, status, heard, used, bad)
         _check_walk(bad)
-    return Localization(estimates=pos, reason=_outcome(status, heard > 0),
-                        waypoints_used=np.full((n, 3), -1, np.int64), trilaterations=(used >= 3).astype(np.int64),
-                        measurements=int(heard.sum()), extra={"ranges_used": used})
+    return _localization(pos, status, used, heard, int(heard.sum()))

@@ -531,11 +531,16 @@ def _built_finalists(ev: _Evaluator, final: dict, battery_m, drones: int, seed: 
         if sp is None:
             c.status, c.why = "battery", f"cannot be split over batteries: {err}"
             continue
-        c.sorties = len(sp)
-        c.mission_time_s = sp.makespan_s if drones > 1 else sp.total_time_s
+        _take_split(c, sp, drones)
         built.append((c, entry, sc, plan, est, sp))
     built.sort(key=lambda b: (b[0].mission_time_s, b[0].flight_time_s))
     return built
+
+
+def _take_split(c: Candidate, sp, drones: int) -> None:
+    """Record a finalist's split: its sorties and mission time (the makespan with several drones)."""
+    c.sorties = len(sp)
+    c.mission_time_s = sp.makespan_s if drones > 1 else sp.total_time_s
 
 
 def _first_verified(built: list[tuple], battery_m, drones: int, seed: int, verify: int, verify_nodes: int, say):
@@ -551,8 +556,7 @@ def _first_verified(built: list[tuple], battery_m, drones: int, seed: int, verif
         except (InfeasibleError, CheckFailedError) as exc:
             c.status, c.why = "refuted", f"its split fails its check: {exc}"
             continue
-        c.sorties = len(sp)
-        c.mission_time_s = sp.makespan_s if drones > 1 else sp.total_time_s
+        _take_split(c, sp, drones)
         say(f"verifying {c.algorithm.upper()} h = {c.h:g} m, I_w = {c.i_w:g} m ({len(sp)} sortie(s)): "
             f"{verify} missions of {verify_nodes} nodes")
         ver = _verify(entry, plan, sc, sp, verify, verify_nodes, seed)
