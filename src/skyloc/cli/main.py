@@ -32,7 +32,7 @@ _ABORTS = tuple({typer.Abort, getattr(_click_exc, "Abort", typer.Abort)})
 
 #: Modules whose ``register(app, groups)`` adds commands.
 COMMAND_MODULES = ["model", "planners", "auto", "plot", "secure", "mesh", "reproduce", "sweep", "export", "localize",
-                   "view"]
+                   "view", "join"]
 
 _CONTEXT = {"help_option_names": ["-h", "--help"]}
 

@@ -56,14 +56,18 @@ __all__ = [
 
 LOCAL_COLUMNS = ("time", "node", "x", "y", "z", "range")
 WGS84_COLUMNS = ("time", "node", "lat", "lon", "alt", "range")
-OPTIONAL_COLUMNS = ("orientation", "quality")
+#: ``gamma_d``/``gamma_h``: that row's bound on the logged drone position's horizontal / vertical error
+#: (m, the meaning of --gamma-d/--gamma-h), written by ``skyloc join`` (docs/decisions/join.md).
+OPTIONAL_COLUMNS = ("orientation", "quality", "gamma_d", "gamma_h")
+#: A first line ``# skyloc-frame {json}`` gives the local frame of x, y (``skyloc join`` writes it).
+FRAME_PREFIX = "# skyloc-frame "
 N_ORIENTATIONS = 6  # registers R[0..5] of Tab. 7.1
 
 #: One range, as the localizer stores it (node as an integer id into ``node_names``;
 #: orientation -1 when absent, quality NaN when absent).
 RECORD_DTYPE = np.dtype([("line", "<i8"), ("node", "<i4"), ("time", "<f8"), ("x", "<f8"),
                          ("y", "<f8"), ("z", "<f8"), ("range", "<f8"), ("orientation", "i1"),
-                         ("quality", "<f8")])
+                         ("quality", "<f8"), ("gamma_d", "<f8"), ("gamma_h", "<f8")])
 
 #: Extra column slots: a row with more fields than the header fills them and is reported.
 _EXTRA = 4
@@ -83,12 +87,34 @@ class BadRow:
         return {"line": self.line, "reason": self.reason}
 
 
+def _preamble(path: Path) -> tuple[int, dict | None]:
+    """Lines starting with '#' before the header, and the frame dict of a ``# skyloc-frame`` one."""
+    import json
+
+    n, frame = 0, None
+    with path.open("rb") as fh:
+        for line in fh:
+            if not line.startswith(b"#"):
+                break
+            n += 1
+            text = line.decode("utf-8", "replace").strip()
+            if text.startswith(FRAME_PREFIX.strip()):
+                try:
+                    frame = json.loads(text[len(FRAME_PREFIX.strip()):])
+                except ValueError:
+                    raise InputFileError(f"{path}:{n}: the skyloc-frame line is not JSON; rewrite it with "
+                                         "skyloc join or remove it and pass --origin.") from None
+    return n, frame
+
+
 def _header(path: Path) -> tuple[list[str], str]:
     """The column names of ``path`` (lower case, stripped) and the log kind ``"local"``/``"wgs84"``."""
     if not path.is_file():
         raise InputFileError(f"Range log {path} does not exist.")
     with path.open("rb") as fh:
         first = fh.readline()
+        while first.startswith(b"#"):  # preamble lines (the frame of a joined log): see _preamble
+            first = fh.readline()
         rest = fh.read(1)
     expected = ",".join(LOCAL_COLUMNS)
     if not first.strip():
@@ -168,6 +194,7 @@ class RangeLogReader:
             raise ParameterError(f"RangeLogReader: engine {self.engine!r} is not 'auto' or 'pandas'.")
         self.path = Path(self.path)
         self.columns, self.kind = _header(self.path)
+        self.preamble_lines, self.frame_meta = _preamble(self.path)
         self._ids: dict[str, int] = {}
 
     @property
@@ -200,7 +227,8 @@ class RangeLogReader:
         # a file whose last line has no line end was cut short (a copy or a logger interrupted): its
         # last row may be a prefix of the real one, so it is a bad row, not data
         truncated = _last_byte(self.path) not in (b"\n", b"\r")
-        for block, first_line, n_lines, last in _line_blocks(self.path, max(1, self.chunk_rows) * _BYTES_PER_ROW):
+        for block, first_line, n_lines, last in _line_blocks(self.path, max(1, self.chunk_rows) * _BYTES_PER_ROW,
+                                                             self.preamble_lines):
             rec = None
             if arrow is not None and not (last and truncated):
                 rec = self._arrow_block(block, first_line, n_lines, arrow)
@@ -265,6 +293,8 @@ class RangeLogReader:
         o = values.get("orientation")
         rec["orientation"] = np.nan_to_num(o, nan=-1).astype(np.int8) if o is not None else -1
         rec["quality"] = values["quality"] + 0.0 if "quality" in values else np.nan
+        for g in ("gamma_d", "gamma_h"):
+            rec[g] = values[g] + 0.0 if g in values else np.nan
         self.rows += n
         self.n_good += n
         return rec
@@ -322,6 +352,10 @@ class RangeLogReader:
         mark(s < 0, lambda i: f"range {s[i]:g} m is negative")
         mark(z < 0, lambda i: f"altitude {z[i]:g} m is below the ground (z is the height above the ground)")
         mark(s < z, lambda i: f"range {s[i]:g} m is shorter than the altitude {z[i]:g} m (no ground distance)")
+        for g in ("gamma_d", "gamma_h"):
+            if g in values:
+                gv = values[g]
+                mark(present[g] & (gv < 0), lambda i, g=g, gv=gv: f"{g} {gv[i]:g} m is negative")
         if "orientation" in values:
             o = values["orientation"]
             ok = ~present["orientation"] | ((o == np.round(o)) & (o >= 0) & (o < N_ORIENTATIONS))
@@ -344,6 +378,8 @@ class RangeLogReader:
         rec["orientation"] = (np.nan_to_num(values["orientation"][good], nan=-1).astype(np.int8)
                               if "orientation" in values else -1)
         rec["quality"] = values["quality"][good] + 0.0 if "quality" in values else np.nan
+        for g in ("gamma_d", "gamma_h"):
+            rec[g] = values[g][good] + 0.0 if g in values else np.nan
         return rec
 
     @staticmethod
@@ -407,6 +443,9 @@ def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
     s = values["range"]
     if (s < 0).any() or (z < 0).any() or (s < z).any():
         return None
+    for g in ("gamma_d", "gamma_h"):
+        if g in values and (values[g][present[g]] < 0).any():
+            return None
     if "orientation" in values:
         o = values["orientation"]
         good = ~present["orientation"] | ((o == np.round(o)) & (o >= 0) & (o < N_ORIENTATIONS))
@@ -425,7 +464,7 @@ def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
 _BYTES_PER_ROW = 48
 
 
-def _line_blocks(path: Path, size: int) -> Iterator[tuple[bytes, int, int, bool]]:
+def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[bytes, int, int, bool]]:
     """Cut the data lines of ``path`` (all but the header) into blocks of whole lines of about ``size`` bytes.
 
     Yields ``(block, first line number, lines in it, is the last block)``. Lines end with LF (or
@@ -433,8 +472,10 @@ def _line_blocks(path: Path, size: int) -> Iterator[tuple[bytes, int, int, bool]
     """
     eol = b"\n"
     with path.open("rb") as fh:
+        for _ in range(skip):  # preamble lines
+            fh.readline()
         fh.readline()  # the header (checked by _header)
-        line = 2
+        line = 2 + skip
         pending = b""
         while True:
             data = fh.read(size)

@@ -51,7 +51,7 @@ from .certify import (
     region_reference,
 )
 from .outliers import N_BINS, provably_long, select_certifying
-from .rangelog import RECORD_DTYPE, BadRow, RangeLogReader, bad_rows_error, find_duplicates
+from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates
 
 __all__ = ["LocalizeOptions", "LocalizeResult", "check_bounds", "implied_d_min", "localize_log",
            "localize_records", "localize_reference", "solve_least_squares"]
@@ -992,8 +992,9 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
 
     Parameters
     ----------
-    path : str or PathLike
-        The range log (format: :mod:`skyloc.localize.rangelog`).
+    path : str or PathLike, or a list of them
+        The range log (format: :mod:`skyloc.localize.rangelog`); several logs are localized
+        together, a node's ranges combined across them (:mod:`skyloc.localize.multilog`).
     opts : LocalizeOptions, optional
         Error model and rules (default: eps_s = 0.10 m, no drone error).
     skip_bad_rows : bool, default False
@@ -1042,10 +1043,15 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
     >>> round(node["triple"]["eq39_m"], 4), round(node["bound_m"], 3)    # Eq. (3.9); certified
     (0.2236, 0.129)
     """
+    from .multilog import frame_of, open_range_logs
+
     opts = opts or LocalizeOptions()
-    path = Path(path)
-    reader = RangeLogReader(path, chunk_rows, frame)
-    est_rows = max(1, path.stat().st_size // 40)
+    paths = [Path(p) for p in path] if isinstance(path, (list, tuple)) else [Path(path)]
+    reader = open_range_logs(paths, chunk_rows, frame)  # several logs: one per sortie (multilog)
+    path = reader.path
+    if frame is None:  # a joined log names its frame: the nodes get lat/lon too
+        frame = frame_of(reader.readers[0] if hasattr(reader, "readers") else reader)
+    est_rows = max(1, sum(p.stat().st_size for p in paths) // 40)
     buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None)
     n_workers = min(buckets.n, os.cpu_count() or 1) if workers is None else min(buckets.n, int(workers))
     pool = _pool(n_workers) if buckets.n > 1 else None

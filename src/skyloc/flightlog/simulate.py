@@ -1,0 +1,182 @@
+"""A drone flying waypoints with GPS error, its raw logs written as a real flight would leave them.
+
+:func:`fly` follows the waypoints at ``speed`` (climb at the first one, ``hold`` seconds at each),
+samples the *actual* path at ``rate`` Hz on the flight clock, and adds a GPS error (first-order
+Gauss-Markov, time constant ``tau_s``, horizontal RMS radius ``sigma_h``, vertical ``sigma_v``) to
+give the *logged* path; :func:`range_nodes` ranges nodes from the actual path (noise within
++-eps_s, a fraction lengthened as NLOS with their first-path / total power gap) and stamps the
+rows on a ranging clock ``clock_offset`` seconds behind the flight clock. Writers:
+:func:`write_tlog` (MAVLink telemetry, through pymavlink's encoder), :func:`write_dataflash`
+(DataFlash: FMT messages and POS / GPA / ATT / ORGN records packed by hand, the format of
+ArduPilot's ``AP_Logger``), :func:`write_ranges_csv` (the generic ranging CSV).
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._io import atomic_output
+
+__all__ = ["Flight", "fly", "range_nodes", "write_dataflash", "write_ranges_csv", "write_tlog"]
+
+
+@dataclass
+class Flight:
+    """The actual and logged path (local metres, z above take-off) on the flight clock."""
+
+    t: np.ndarray
+    actual: np.ndarray   # (n, 3)
+    logged: np.ndarray   # (n, 3)
+    yaw: np.ndarray      # compass heading (rad)
+    sigma_h: float
+    sigma_v: float
+    frame: object
+    boot_unix_s: float = 1.7e9
+
+
+def fly(waypoints, altitude: float, speed: float = 5.0, hold: float = 1.0, rate: float = 10.0,
+        sigma_h: float = 0.3, sigma_v: float = 0.2, tau_s: float = 30.0, t0: float = 40.0, seed: int = 0,
+        origin=(43.0921, 12.3884, 185.0)) -> Flight:
+    """Fly ``waypoints`` (local x, y) at ``altitude``: the actual and the GPS-logged path (module docstring)."""
+    from ..field.geodesy import LocalFrame
+
+    w = np.asarray(waypoints, float).reshape(-1, 2)
+    pts = [np.r_[w[0], 0.0], np.r_[w[0], altitude]]
+    times = [0.0, altitude / 2.0]  # climb at 2 m/s
+    for k in range(len(w)):
+        if k:
+            d = float(np.hypot(*(w[k] - w[k - 1])))
+            pts.append(np.r_[w[k], altitude])
+            times.append(times[-1] + d / speed)
+        pts.append(np.r_[w[k], altitude])
+        times.append(times[-1] + hold)
+    pts, times = np.array(pts), np.array(times)
+    t = np.arange(0.0, times[-1], 1.0 / rate)
+    actual = np.column_stack([np.interp(t, times, pts[:, i]) for i in range(3)])
+    rng = np.random.default_rng(seed)
+    a = np.exp(-1.0 / (rate * tau_s))
+    sig = np.array([sigma_h / np.sqrt(2), sigma_h / np.sqrt(2), sigma_v])
+    e = np.zeros((len(t), 3))
+    e[0] = rng.normal(0, sig)
+    drive = rng.normal(0, sig * np.sqrt(1 - a * a), (len(t), 3))
+    for i in range(1, len(t)):
+        e[i] = a * e[i - 1] + drive[i]
+    logged = actual + e
+    v = np.gradient(actual[:, :2], t, axis=0)
+    yaw = np.unwrap(np.arctan2(v[:, 0], v[:, 1]))  # compass: atan2(east, north)
+    moving = np.hypot(v[:, 0], v[:, 1]) > 0.1
+    yaw = np.interp(t, t[moving], yaw[moving]) if moving.any() else np.zeros(len(t))
+    frame = LocalFrame(origin[0], origin[1], origin[2], 90.0)
+    return Flight(t=t + t0, actual=actual, logged=logged, yaw=yaw, sigma_h=sigma_h, sigma_v=sigma_v, frame=frame)
+
+
+def range_nodes(flight: Flight, nodes, r: float, eps_s: float = 0.1, period: float = 0.5,
+                clock_offset: float = 3.0, nlos_fraction: float = 0.0, seed: int = 1) -> dict:
+    """Ranges from the actual path to each node within ``r`` every ``period`` s, on the ranging clock.
+
+    Returns a dict of columns ``time`` (ranging clock = flight clock - ``clock_offset``), ``node``,
+    ``range``, ``fp_power``, ``rx_power`` and ``nlos`` (bool, the lengthened rows).
+    """
+    rng = np.random.default_rng(seed)
+    nodes = np.asarray(nodes, float).reshape(-1, 2)
+    ts = np.arange(flight.t[0] + 0.01, flight.t[-1], period)
+    pos = np.column_stack([np.interp(ts, flight.t, flight.actual[:, i]) for i in range(3)])
+    d = np.sqrt(((pos[:, None, :2] - nodes[None]) ** 2).sum(-1) + pos[:, None, 2] ** 2)
+    ti, ni = np.nonzero(d <= r)
+    # each node answers at its own phase within the period (a TWR round robin)
+    tf = ts[ti] + period * ni / max(len(nodes), 1)
+    keep = tf < flight.t[-1]
+    ti, ni, tf = ti[keep], ni[keep], tf[keep]
+    order = np.lexsort((ni, tf))
+    ti, ni, tf = ti[order], ni[order], tf[order]
+    p = np.column_stack([np.interp(tf, flight.t, flight.actual[:, i]) for i in range(3)])
+    s = np.sqrt(((p[:, :2] - nodes[ni]) ** 2).sum(-1) + p[:, 2] ** 2) + rng.uniform(-eps_s, eps_s, len(tf))
+    nlos = rng.random(len(tf)) < nlos_fraction
+    s = s + np.where(nlos, rng.uniform(1.0, 20.0, len(tf)), 0.0)
+    rx = -80.0 - 0.05 * s + rng.normal(0, 1, len(tf))
+    gap = np.where(nlos, rng.uniform(11.0, 20.0, len(tf)), rng.uniform(0.5, 5.0, len(tf)))
+    return {"time": tf - clock_offset, "node": np.array([f"n{i}" for i in ni], object), "range": s,
+            "fp_power": rx - gap, "rx_power": rx, "nlos": nlos}
+
+
+def write_ranges_csv(path, cols: dict) -> None:
+    """The generic ranging CSV ``time,node,range,fp_power,rx_power``."""
+    with atomic_output(path, "w") as fh:
+        fh.write("time,node,range,fp_power,rx_power\n")
+        for row in zip(cols["time"], cols["node"], cols["range"], cols["fp_power"], cols["rx_power"]):
+            fh.write(f"{row[0]:.4f},{row[1]},{row[2]:.4f},{row[3]:.2f},{row[4]:.2f}\n")
+
+
+def _global(flight: Flight):
+    lat, lon = flight.frame.to_wgs84(flight.logged[:, :2])
+    return np.atleast_1d(lat), np.atleast_1d(lon), flight.frame.origin_alt_amsl + flight.logged[:, 2]
+
+
+def write_tlog(path, flight: Flight, gps_every: int = 2) -> None:
+    """MAVLink 2 telemetry log: HOME_POSITION, then per sample GLOBAL_POSITION_INT and ATTITUDE, a
+    GPS_RAW_INT (with h_acc / v_acc) every ``gps_every`` samples; each with its 8-byte timestamp.
+    """
+    from pymavlink.dialects.v20 import common as mav
+
+    lat, lon, alt = _global(flight)
+    link = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+    with atomic_output(path, "wb", encoding=None) as fh:
+        def put(msg, t):
+            fh.write(struct.pack(">Q", int((flight.boot_unix_s + t) * 1e6)) + msg.pack(link))
+
+        o = flight.frame
+        put(mav.MAVLink_home_position_message(int(round(o.origin_lat * 1e7)), int(round(o.origin_lon * 1e7)),
+                                              int(round(o.origin_alt_amsl * 1e3)), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0,
+                                              0), flight.t[0])
+        for k, t in enumerate(flight.t):
+            ms = int(round(t * 1e3))
+            put(mav.MAVLink_global_position_int_message(
+                ms, int(round(lat[k] * 1e7)), int(round(lon[k] * 1e7)), int(round(alt[k] * 1e3)),
+                int(round(flight.logged[k, 2] * 1e3)), 0, 0, 0, 65535), t)
+            put(mav.MAVLink_attitude_message(ms, 0.0, 0.0, float(np.angle(np.exp(1j * flight.yaw[k]))), 0, 0, 0), t)
+            if k % gps_every == 0:
+                put(mav.MAVLink_gps_raw_int_message(
+                    int((flight.boot_unix_s + t) * 1e6), 3, int(round(lat[k] * 1e7)), int(round(lon[k] * 1e7)),
+                    int(round(alt[k] * 1e3)), 80, 120, 0, 0, 12, 0, int(round(flight.sigma_h * 1e3)),
+                    int(round(flight.sigma_v * 1e3)), 0, 0, 0), t)
+
+
+#: DataFlash format characters used here -> struct codes (ArduPilot's AP_Logger / pymavlink DFReader)
+_DF = {"Q": "Q", "L": "i", "f": "f", "B": "B", "C": "H", "e": "i", "n": "4s", "N": "16s", "Z": "64s"}
+_MSGS = {  # type id: (name, format, columns)
+    129: ("POS", "QLLfff", "TimeUS,Lat,Lng,Alt,RelHomeAlt,RelOriginAlt"),
+    130: ("GPA", "QBCCC", "TimeUS,I,VDop,HAcc,VAcc"),
+    131: ("ATT", "Qffffff", "TimeUS,DesRoll,Roll,DesPitch,Pitch,DesYaw,Yaw"),
+    132: ("ORGN", "QBLLe", "TimeUS,Type,Lat,Lng,Alt"),
+}
+
+
+def _df_pack(mtype: int, fmt: str, *values) -> bytes:
+    return b"\xa3\x95" + bytes([mtype]) + struct.pack("<" + "".join(_DF[c] for c in fmt), *values)
+
+
+def write_dataflash(path, flight: Flight) -> None:
+    """DataFlash log: FMT records (the FMT of FMT first), ORGN (home), then POS, ATT and GPA (HAcc, VAcc)."""
+    lat, lon, alt = _global(flight)
+    with atomic_output(path, "wb", encoding=None) as fh:
+        def fmt_record(mtype, name, fmt, cols, length):
+            fh.write(_df_pack(128, "BBnNZ", mtype, length, name.encode(), fmt.encode(), cols.encode()))
+
+        fmt_record(128, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns", 89)
+        for mtype, (name, fmt, cols) in _MSGS.items():
+            fmt_record(mtype, name, fmt, cols, 3 + struct.calcsize("<" + "".join(_DF[c] for c in fmt)))
+        o = flight.frame
+        us0 = int(flight.t[0] * 1e6)
+        fh.write(_df_pack(132, "QBLLe", us0, 1, int(round(o.origin_lat * 1e7)), int(round(o.origin_lon * 1e7)),
+                          int(round(o.origin_alt_amsl * 100))))
+        for k, t in enumerate(flight.t):
+            us = int(round(t * 1e6))
+            fh.write(_df_pack(129, "QLLfff", us, int(round(lat[k] * 1e7)), int(round(lon[k] * 1e7)), alt[k],
+                              flight.logged[k, 2], flight.logged[k, 2]))
+            fh.write(_df_pack(131, "Qffffff", us, 0, 0, 0, 0, 0, float(np.degrees(flight.yaw[k]) % 360)))
+            if k % 2 == 0:
+                fh.write(_df_pack(130, "QBCCC", us, 0, 120, int(round(flight.sigma_h * 100)),
+                                  int(round(flight.sigma_v * 100))))
