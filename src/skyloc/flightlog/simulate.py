@@ -116,8 +116,10 @@ def _global(flight: Flight):
 
 
 def write_tlog(path, flight: Flight, gps_every: int = 2) -> None:
-    """MAVLink 2 telemetry log: HOME_POSITION, then per sample GLOBAL_POSITION_INT and ATTITUDE, a
-    GPS_RAW_INT (with h_acc / v_acc) every ``gps_every`` samples; each with its 8-byte timestamp.
+    """Write a MAVLink 2 telemetry log of ``flight`` (pymavlink's encoder).
+
+    HOME_POSITION, then per sample GLOBAL_POSITION_INT and ATTITUDE, a GPS_RAW_INT (with h_acc,
+    v_acc) every ``gps_every`` samples; each message after its 8-byte timestamp.
     """
     from pymavlink.dialects.v20 import common as mav
 

@@ -95,7 +95,7 @@ def read_ulog(path, frame=None) -> FlightTrack:
         lat = np.where(fix, lat, np.nan)
         return make_track(path, "ulog", "vehicle_gps_position", gps["timestamp"] * 1e-6, lat, lon, alt,
                           gps["eph"], gps["epv"], **common)
-    if lpos is not None and ((lpos["xy_valid"] > 0) & (lpos["z_valid"] > 0)).sum() >= 2:  # local metres only: no geographic reference
+    if lpos is not None and ((lpos["xy_valid"] > 0) & (lpos["z_valid"] > 0)).sum() >= 2:  # local, no geo reference
         ok = (lpos["xy_valid"] > 0) & (lpos["z_valid"] > 0)
         z0 = float(home["z"][0]) if home is not None and "z" in home else 0.0
         e = np.where(ok, lpos["y"], np.nan)
@@ -103,5 +103,6 @@ def read_ulog(path, frame=None) -> FlightTrack:
         common.pop("origin_kind")
         return make_track(path, "ulog", "vehicle_local_position (no global reference)", lpos["timestamp"] * 1e-6,
                           eph=lpos["eph"], epv=lpos["epv"], local=(e, lpos["x"], z0 - lpos["z"]), **common)
-    raise InputFileError(f"{path}: the ULog has no vehicle_global_position, vehicle_local_position or "
-                         "vehicle_gps_position: it holds no position; log one of them (SDLOG_PROFILE).")
+    raise InputFileError(f"{path}: the ULog holds no valid position (no vehicle_global_position, no "
+                         "vehicle_local_position with xy_valid, no vehicle_gps_position with a 3D fix); "
+                         "log one of them (SDLOG_PROFILE) and fly with a position estimate.")

@@ -362,7 +362,8 @@ def join_ranges(track, ranges, clock: ClockOffset, sigma_factor: float = SIGMA_F
     counts = {"ranges_read": n}
     if nodes is not None:
         known = np.array([name in nodes for name in ranges.node_names], bool)
-        counts["unknown_node"] = drop(~known[ranges.node], lambda k: f"unknown node {ranges.node_names[ranges.node[k]]!r}")
+        counts["unknown_node"] = drop(~known[ranges.node],
+                                      lambda k: f"unknown node {ranges.node_names[ranges.node[k]]!r}")
     counts["outside_flight"] = drop((tf < track.t[0]) | (tf > track.t[-1]),
                                     lambda k: f"at flight time {tf[k]:.3f} s, outside the flight log "
                                               f"({track.t[0]:.3f}-{track.t[-1]:.3f} s)")
@@ -375,7 +376,6 @@ def join_ranges(track, ranges, clock: ClockOffset, sigma_factor: float = SIGMA_F
     counts["nlos_left_out"] = int((nlos & keep).sum())
     keep &= ~nlos
     x, y, z = _positions(track, tf)
-    w = (tf - track.t[i]) / dt
     counts["z_clamped_to_ground"] = int(((np.interp(tf, track.t, track.z) < 0) & keep).sum())
     short = ranges.range < z
     counts["range_below_altitude"] = int((short & keep).sum())  # no ground distance (Sec. 3.2)
@@ -391,7 +391,6 @@ def join_ranges(track, ranges, clock: ClockOffset, sigma_factor: float = SIGMA_F
         cols["quality"] = q
     cols = {k: v[keep] for k, v in cols.items()}
     counts["rows_written"] = int(keep.sum())
-    del w
     return JoinResult(columns=cols, frame=track.frame, clock=clock, counts=counts, bad_rows=sorted(bad))
 
 
