@@ -15,7 +15,7 @@ from typing import Annotated, Optional
 import typer
 
 from .common import JsonOpt
-from .output import emit_json, err_console, report_written, settings
+from .output import emit_json, report_written
 
 __all__ = ["join_cmd", "register"]
 
@@ -71,14 +71,11 @@ def join_cmd(
     acc = _parse_pair(accuracy, "--accuracy") if accuracy else None
     track = read_flight_log(flight, frame)
     rs = read_ranges(ranges)
-    quiet = json_ or settings.quiet
     if rs.n_bad and not skip_bad_rows:
         shown = "; ".join(f"line {b.line}: {b.reason}" for b in rs.bad_rows[:3])
         raise InputFileError(f"{ranges}: {rs.n_bad} bad row{'s' if rs.n_bad != 1 else ''} ({shown}); fix them or "
                              "pass --skip-bad-rows to leave them out.")
     if clock_offset.strip().lower() == "auto":
-        if not quiet:
-            err_console.print("estimating the clock offset ...", highlight=False)
         clock = estimate_clock_offset(track, rs)
     else:
         try:

@@ -86,7 +86,7 @@ def _sniff(path: Path) -> str:
 
 def _parse_times(s: pd.Series) -> tuple[np.ndarray, np.ndarray]:
     """Seconds of each entry (numbers; ISO 8601 as UNIX seconds; HH:MM:SS[.f] as seconds of the day)."""
-    v = pd.to_numeric(s, errors="coerce").to_numpy(float)
+    v = np.array(pd.to_numeric(s, errors="coerce"), dtype=float)  # a writable copy
     bad = np.isnan(v) & s.notna().to_numpy()
     if bad.any():
         idx = np.flatnonzero(bad)
@@ -126,7 +126,7 @@ def _check(path, cols: dict, line: np.ndarray, fmt: str, ignored: int = 0) -> Ra
     for c in ("range",) + OPTIONAL:
         if c not in raw:
             continue
-        v = pd.to_numeric(raw[c], errors="coerce").to_numpy(float)
+        v = np.array(pd.to_numeric(raw[c], errors="coerce"), dtype=float)
         present = raw[c].notna().to_numpy()
         mark(present & np.isnan(v), lambda i, c=c: f"{c} {raw[c].iloc[i]!r} is not a number")
         mark(present & ~np.isnan(v) & ~np.isfinite(v), lambda i, c=c: f"{c} {raw[c].iloc[i]} is not finite")

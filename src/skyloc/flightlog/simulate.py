@@ -20,7 +20,7 @@ import numpy as np
 
 from .._io import atomic_output
 
-__all__ = ["Flight", "fly", "range_nodes", "write_dataflash", "write_ranges_csv", "write_tlog"]
+__all__ = ["Flight", "fly", "range_nodes", "write_dataflash", "write_ranges_csv", "write_tlog", "write_ulog"]
 
 
 @dataclass
@@ -182,3 +182,53 @@ def write_dataflash(path, flight: Flight) -> None:
             if k % 2 == 0:
                 fh.write(_df_pack(130, "QBCCC", us, 0, 120, int(round(flight.sigma_h * 100)),
                                   int(round(flight.sigma_v * 100))))
+
+
+#: ULog field types -> struct codes (PX4's ULog file format, "Definitions" section)
+_UL = {"uint64_t": "Q", "double": "d", "float": "f", "uint8_t": "B"}
+_ULOG_TOPICS = {  # msg_id: (name, [(type, field)])
+    0: ("vehicle_global_position", [("uint64_t", "timestamp"), ("double", "lat"), ("double", "lon"),
+                                    ("float", "alt"), ("float", "eph"), ("float", "epv")]),
+    1: ("vehicle_local_position", [("uint64_t", "timestamp"), ("float", "x"), ("float", "y"), ("float", "z"),
+                                   ("double", "ref_lat"), ("double", "ref_lon"), ("float", "ref_alt"),
+                                   ("float", "eph"), ("float", "epv"), ("float", "heading"),
+                                   ("uint8_t", "xy_valid"), ("uint8_t", "z_valid"), ("uint8_t", "xy_global"),
+                                   ("uint8_t", "z_global")]),
+    2: ("home_position", [("uint64_t", "timestamp"), ("double", "lat"), ("double", "lon"), ("float", "alt"),
+                          ("float", "x"), ("float", "y"), ("float", "z"), ("uint8_t", "valid_alt"),
+                          ("uint8_t", "valid_hpos")]),
+}
+
+
+def write_ulog(path, flight: Flight) -> None:
+    """Write a minimal PX4 ULog of ``flight`` (the documented file format, packed by hand).
+
+    File header (magic ``ULog`` 0x01 0x12 0x35, version 1, start time), the flag bits message
+    ('B'), one format message ('F') and one subscription ('A') per topic, then data messages ('D'):
+    ``vehicle_global_position`` (lat, lon, alt AMSL, eph, epv), ``vehicle_local_position`` (north,
+    east, down from the home; heading) and one ``home_position``.
+    """
+    lat, lon, alt = _global(flight)
+    o = flight.frame
+    with atomic_output(path, "wb", encoding=None) as fh:
+        def msg(kind: bytes, payload: bytes) -> None:
+            fh.write(struct.pack("<HB", len(payload), kind[0]) + payload)
+
+        fh.write(b"ULog\x01\x12\x35" + b"\x01" + struct.pack("<Q", int(flight.t[0] * 1e6)))
+        msg(b"B", bytes(16) + bytes(24))
+        for _, (name, fields) in _ULOG_TOPICS.items():
+            msg(b"F", (name + ":" + "".join(f"{ty} {fn};" for ty, fn in fields)).encode())
+        for mid, (name, _) in _ULOG_TOPICS.items():
+            msg(b"A", struct.pack("<BH", 0, mid) + name.encode())
+
+        def data(mid: int, *values) -> None:
+            codes = "".join(_UL[ty] for ty, _ in _ULOG_TOPICS[mid][1])
+            msg(b"D", struct.pack("<H", mid) + struct.pack("<" + codes, *values))
+
+        data(2, int(flight.t[0] * 1e6), o.origin_lat, o.origin_lon, o.origin_alt_amsl, 0.0, 0.0, 0.0, 1, 1)
+        for k, t in enumerate(flight.t):
+            us = int(round(t * 1e6))
+            data(0, us, float(lat[k]), float(lon[k]), float(alt[k]), flight.sigma_h, flight.sigma_v)
+            e, n, u = flight.logged[k]
+            data(1, us, float(n), float(e), float(-u), o.origin_lat, o.origin_lon, o.origin_alt_amsl,
+                 flight.sigma_h, flight.sigma_v, float(np.angle(np.exp(1j * flight.yaw[k]))), 1, 1, 1, 1)

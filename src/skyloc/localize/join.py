@@ -146,6 +146,8 @@ def _vertex(x, y):
     x0, x1, x2 = x[i - 1:i + 2]
     y0, y1, y2 = y[i - 1:i + 2]
     h = x1 - x0
+    if not np.isfinite([y0, y1, y2]).all():
+        return float(x[np.argmin(y)]), 0.0
     curv = (y0 - 2 * y1 + y2) / (h * h)
     if curv <= 0:
         return float(x[np.argmin(y)]), 0.0
@@ -213,13 +215,20 @@ def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0
     if not np.isfinite(cost).any():
         raise InputFileError("the ranging file and the flight log never overlap by half the ranges at any clock "
                              "offset: are they of the same flight? Give --clock-offset SECONDS if you know it.")
-    g0 = int(np.argmin(cost))
-    tau0 = coarse[g0]
-    tf = tr + tau0
-    ok = (tf >= track.t[0]) & (tf <= track.t[-1])
-    wx, wy, z = _positions(track, tf)
-    _, p0 = _algebraic_cost(node, n_nodes, wx, wy, z, s, ok)
-    res = _refine(track, ranges, idx, tau0, 3 * step, fine_step, p0, rng)
+    # offsets that leave ranges outside the flight fit fewer rows, and a periodic path (a lawnmower)
+    # fits a shifted copy of itself with shifted nodes: only offsets of (nearly) the best overlap count
+    cost[frac < frac.max() - 0.02] = np.inf
+    res, rival = None, None
+    for tau0 in _local_minima(coarse, cost, 3, 10.0):
+        tf = tr + tau0
+        ok = (tf >= track.t[0]) & (tf <= track.t[-1])
+        wx, wy, z = _positions(track, tf)
+        _, p0 = _algebraic_cost(node, n_nodes, wx, wy, z, s, ok)
+        cand = _refine(track, ranges, idx, tau0, 3 * step, fine_step, p0, rng)
+        if res is None or cand["cost"] < res["cost"]:
+            res, rival = cand, res
+        elif rival is None or cand["cost"] < rival["cost"]:
+            rival = cand
     grid_cost = cost[np.isfinite(cost)]
     distinct = res["cost"] < 0.5 * np.median(res["cost_grid"]) if len(grid_cost) > 8 else True
     scale = res["residual_m"]
@@ -229,6 +238,11 @@ def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0
             f"no clock offset makes the ranges consistent with fixed nodes (best {res['tau']:+.2f} s leaves a "
             f"residual of {scale:.2f} m, uncertainty {res['unc']:.2f} s): the files may be of different flights, or "
             "the drone barely moved; give --clock-offset SECONDS.")
+    if rival is not None and rival["cost"] < 2.0 * res["cost"]:
+        raise InputFileError(
+            f"the clock offset is ambiguous: {res['tau']:+.2f} s and {rival['tau']:+.2f} s fit the ranges almost "
+            f"equally (residual {res['residual_m']:.2f} and {rival['residual_m']:.2f} m; a repetitive path); give "
+            "--clock-offset SECONDS.")
     out = ClockOffset(offset_s=res["tau"], uncertainty_s=res["unc"], method="auto", t_ref=float(np.median(tr)),
                       sigma_s=res["sigma"], residual_m=scale, rows_used=int(len(idx)),
                       nodes_used=int(len(np.unique(node))))
@@ -252,8 +266,24 @@ def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0
                 out.drift = (b - a) / (t2 - t1)
                 out.t_ref = 0.5 * (t1 + t2)
                 out.offset_s = 0.5 * (a + b)
-                out.uncertainty_s = max(ua, ub)
+                # linear through the halves' centres: at the ends (half a span beyond them) the
+                # error of the line can reach twice the larger of the two
+                out.uncertainty_s = 2.0 * max(ua, ub)
     return out
+
+
+def _local_minima(x, y, k: int, sep: float) -> list:
+    """Up to ``k`` lowest local minima of ``y`` (finite), at least ``sep`` apart in ``x``."""
+    fin = np.isfinite(y)
+    n = len(y)
+    idx = [i for i in np.flatnonzero(fin) if (i == 0 or not y[i - 1] < y[i]) and (i == n - 1 or not y[i + 1] < y[i])]
+    out = []
+    for i in sorted(idx, key=lambda i: y[i]):
+        if all(abs(x[i] - x[j]) >= sep for j in out):
+            out.append(i)
+        if len(out) == k:
+            break
+    return [float(x[i]) for i in out]
 
 
 def _refine(track, ranges, idx, center, half, step, p0, rng) -> dict:
