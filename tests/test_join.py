@@ -354,3 +354,28 @@ def test_negative_gamma_is_a_bad_row_and_frame_line_read(tmp_path):
     log = read_range_log(p)
     assert len(log.records) == 1 and log.records["gamma_d"][0] == 0.5
     assert [(b.line, b.reason) for b in log.bad_rows] == [(4, "gamma_d -1 m is negative")]
+
+
+def test_simulate_raw_log_out_then_join_then_localize_cli(tmp_path, capsys):
+    """`simulate omni --raw-log-out DIR` -> `join` (each format) -> `localize` of the joined logs together."""
+    raw = tmp_path / "raw"
+    main(["simulate", "omni", "--area", "100x80", "--altitude", "15", "--range", "60", "--precision", "2",
+          "--nodes", "8", "--missions", "1", "--seed", "3", "--raw-log-out", str(raw), "--json"])
+    capsys.readouterr()
+    truth = pd.read_csv(raw / "truth.csv")
+    logs, offsets = [], []
+    for name in ("flight.tlog", "flight.bin", "flight.ulg"):
+        out = tmp_path / f"{name}.csv"
+        main(["join", "--flight", str(raw / name), "--ranges", str(raw / "ranges.csv"), "-o", str(out), "--json"])
+        offsets.append(json.loads(capsys.readouterr().out)["clock_offset_s"])
+        logs.append(out)
+    assert max(offsets) - min(offsets) < 1e-3 and 2.0 <= abs(offsets[0]) <= 6.1
+    df = pd.read_csv(logs[0], comment="#")
+    main(["localize", str(logs[0]), str(logs[1]), "--gamma-d", str(df.gamma_d.max()), "--gamma-h",
+          str(df.gamma_h.max()), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["nodes"]) == len(truth)
+    t = {r.node: (r.x, r.y) for r in truth.itertuples()}
+    for d in doc["nodes"]:
+        assert d["x"] is not None and math.hypot(d["x"] - t[d["node"]][0], d["y"] - t[d["node"]][1]) <= d["bound_m"]
+        assert d["lat"] is not None

@@ -44,6 +44,10 @@ _CAMPAIGN = (
 _LOG_OUT = ("log_out", Annotated[Optional[Path], typer.Option(
     "--log-out", help="Write the ranges mission 0 measured as a range log (the format `skyloc localize` reads), "
                       "and its truth beside it (LOG.truth.csv).")], None)
+_RAW_LOG_OUT = ("raw_log_out", Annotated[Optional[Path], typer.Option(
+    "--raw-log-out", help="Write what a real flight of the plan leaves (flight.tlog/.bin/.ulg with GPS error, "
+                          "ranges.csv on a clock a few seconds off, truth.csv) into this folder: `skyloc join`'s "
+                          "input.")], None)
 _FIELD_OPTS = (
     ("origin", Annotated[Optional[str], typer.Option(
         "--origin", help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file and --export.")], None),
@@ -283,6 +287,7 @@ def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
     from ..mission.campaign import run_campaign
 
     json_, out, plot, log_out = kw.pop("json_"), kw.pop("out"), kw.pop("plot"), kw.pop("log_out")
+    raw_log_out = kw.pop("raw_log_out")
     for path, opt, suf in ((out, "--out", ()), (plot, "--plot", (".png",)), (log_out, "--log-out", (".csv",))):
         if path is not None:
             check_writable(path, opt, suf)
@@ -306,6 +311,10 @@ def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
     written = []
     if log_out is not None:
         written += _write_log(entry, plan, world, results[0].nodes, camp["seed"], sim, log_out)
+    if raw_log_out is not None:
+        from ..flightlog.simulate import raw_logs_of
+
+        written += raw_logs_of(plan, world, results[0].nodes, camp["seed"], raw_log_out)
     if out is not None:
         from ..viewer import mission_results_payload
 
@@ -467,7 +476,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if entry.simulate is not None:
             sim_params = ([_option(p) for p in _WORLD_SCENARIO] + mine + [_option(p) for p in entry.sim_params]
                           + [_fixed(*c) for c in _CAMPAIGN]
-                          + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT), _fixed(*_LOG_OUT)])
+                          + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT), _fixed(*_LOG_OUT), _fixed(*_RAW_LOG_OUT)])
             groups["simulate"].command(entry.name)(_command(
                 lambda e=entry, **kw: _simulate_run(e, kw), sim_params,
                 f"Simulate {entry.name.upper()} missions ({entry.section}) on random deployments: "

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..exceptions import InputFileError
+from ..exceptions import InputFileError, ParameterError
 from .track import FlightTrack, make_track
 
 __all__ = ["UERE_M", "read_dataflash", "read_tlog"]
@@ -31,6 +31,15 @@ __all__ = ["UERE_M", "read_dataflash", "read_tlog"]
 #: User-equivalent range error (m, 1 sigma) of a single-frequency GPS, multiplied by the DOP where a
 #: log gives no accuracy in metres (a conservative textbook value; receivers report h_acc instead).
 UERE_M = 5.0
+
+
+def _pymavlink():
+    """pymavlink, or one line saying how to install it (it is the ``logs`` extra: 90 MB with lxml)."""
+    try:
+        import pymavlink  # noqa: F401
+    except ImportError:  # pragma: no cover - depends on the install
+        raise ParameterError("reading ArduPilot DataFlash / MAVLink telemetry logs needs pymavlink: "
+                             "pip install 'skyloc[logs]'.") from None
 
 
 def _held(src_t, src_v, at_t):
@@ -43,6 +52,7 @@ def _held(src_t, src_v, at_t):
 
 def read_tlog(path, frame=None) -> FlightTrack:
     """Read a MAVLink telemetry log into a :class:`FlightTrack` (module docstring)."""
+    _pymavlink()
     from pymavlink import mavutil
 
     try:
@@ -101,6 +111,7 @@ def read_tlog(path, frame=None) -> FlightTrack:
 
 def read_dataflash(path, frame=None) -> FlightTrack:
     """Read an ArduPilot DataFlash log into a :class:`FlightTrack` (module docstring)."""
+    _pymavlink()
     from pymavlink import DFReader
 
     try:

@@ -20,7 +20,7 @@ import numpy as np
 
 from .._io import atomic_output
 
-__all__ = ["Flight", "fly", "range_nodes", "write_dataflash", "write_ranges_csv", "write_tlog", "write_ulog"]
+__all__ = ["Flight", "fly", "range_nodes", "write_dataflash", "write_ranges_csv", "write_raw_logs", "write_tlog", "write_ulog"]
 
 
 @dataclass
@@ -232,3 +232,41 @@ def write_ulog(path, flight: Flight) -> None:
             e, n, u = flight.logged[k]
             data(1, us, float(n), float(e), float(-u), o.origin_lat, o.origin_lon, o.origin_alt_amsl,
                  flight.sigma_h, flight.sigma_v, float(np.angle(np.exp(1j * flight.yaw[k]))), 1, 1, 1, 1)
+
+
+def write_raw_logs(folder, waypoints, altitude: float, nodes, r: float, eps_s: float = 0.1,
+                   sigma_h: float = 0.3, sigma_v: float = 0.2, speed: float = 5.0, clock_offset: float = 3.0,
+                   seed: int = 0, nlos_fraction: float = 0.03) -> list:
+    """What a real flight of ``waypoints`` leaves: ``flight.tlog``, ``flight.bin``, ``flight.ulg`` (the
+    same logged path in the three formats), ``ranges.csv`` on a clock ``clock_offset`` s behind, and
+    ``truth.csv`` (node,x,y): the input of ``skyloc join`` (``simulate ... --raw-log-out DIR``).
+    """
+    from pathlib import Path
+
+    d = Path(folder)
+    d.mkdir(parents=True, exist_ok=True)
+    flight = fly(waypoints, altitude, speed=speed, sigma_h=sigma_h, sigma_v=sigma_v, seed=seed)
+    nodes = np.asarray(nodes, float).reshape(-1, 2)
+    written = []
+    for name, writer in (("flight.tlog", write_tlog), ("flight.bin", write_dataflash), ("flight.ulg", write_ulog)):
+        writer(d / name, flight)
+        written.append(d / name)
+    write_ranges_csv(d / "ranges.csv", range_nodes(flight, nodes, r, eps_s, clock_offset=clock_offset,
+                                                   nlos_fraction=nlos_fraction, seed=seed + 1))
+    with atomic_output(d / "truth.csv") as fh:
+        fh.write("node,x,y\n")
+        for i, (x, y) in enumerate(nodes):
+            fh.write(f"n{i},{x:.6f},{y:.6f}\n")
+    return written + [d / "ranges.csv", d / "truth.csv"]
+
+
+def raw_logs_of(plan, world, nodes, seed: int, folder) -> list:
+    """:func:`write_raw_logs` for a simulated campaign's plan, world and mission-0 nodes.
+
+    The GPS error's 3-sigma equals the world's gamma_d / gamma_h (sigma at least 0.1 / 0.05 m: a real
+    receiver is never exact); the clock offset is 2-6 s, drawn from ``seed``.
+    """
+    off = float(np.random.default_rng(seed).uniform(2.0, 6.0)) * (1 if seed % 2 == 0 else -1)
+    return write_raw_logs(folder, plan.waypoints, world.drone.h, nodes, world.radio.r, world.radio.eps_s,
+                          sigma_h=max(world.drone.gamma_d / 3.0, 0.1), sigma_v=max(world.drone.gamma_h / 3.0, 0.05),
+                          speed=world.drone.cruise_speed, clock_offset=off, seed=seed)

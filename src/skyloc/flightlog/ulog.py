@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..exceptions import InputFileError
+from ..exceptions import InputFileError, ParameterError
 from .track import FlightTrack, make_track
 
 __all__ = ["read_ulog"]
@@ -39,8 +39,8 @@ def read_ulog(path, frame=None) -> FlightTrack:
     """Read a PX4 ULog into a :class:`FlightTrack` (module docstring for the messages used)."""
     try:
         from pyulog import ULog
-    except ImportError:  # pragma: no cover - pyulog is a dependency
-        raise InputFileError("reading a PX4 ULog needs pyulog: pip install pyulog") from None
+    except ImportError:  # pragma: no cover - depends on the install
+        raise ParameterError("reading a PX4 ULog needs pyulog: pip install 'skyloc[logs]'.") from None
     try:
         ulog = ULog(str(path), _TOPICS, disable_str_exceptions=True)
     except Exception as exc:  # pyulog raises bare exceptions on damaged files

@@ -229,11 +229,9 @@ def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0
             res, rival = cand, res
         elif rival is None or cand["cost"] < rival["cost"]:
             rival = cand
-    grid_cost = cost[np.isfinite(cost)]
-    distinct = res["cost"] < 0.5 * np.median(res["cost_grid"]) if len(grid_cost) > 8 else True
     scale = res["residual_m"]
     expected = SIGMA_FACTOR * float(np.nanmedian(track.eph)) if np.isfinite(track.eph).any() else 3.0
-    if not distinct or scale > expected + 1.0 or res["unc"] > 10.0:
+    if scale > expected + 1.0 or res["unc"] > 10.0:  # a flat cost: a large uncertainty
         raise InputFileError(
             f"no clock offset makes the ranges consistent with fixed nodes (best {res['tau']:+.2f} s leaves a "
             f"residual of {scale:.2f} m, uncertainty {res['unc']:.2f} s): the files may be of different flights, or "
