@@ -20,7 +20,8 @@ import numpy as np
 
 from .._io import atomic_output
 
-__all__ = ["Flight", "fly", "range_nodes", "write_dataflash", "write_ranges_csv", "write_raw_logs", "write_tlog", "write_ulog"]
+__all__ = ["Flight", "fly", "range_nodes", "raw_logs_of", "write_dataflash", "write_ranges_csv",
+           "write_raw_logs", "write_tlog", "write_ulog"]
 
 
 @dataclass
@@ -237,9 +238,11 @@ def write_ulog(path, flight: Flight) -> None:
 def write_raw_logs(folder, waypoints, altitude: float, nodes, r: float, eps_s: float = 0.1,
                    sigma_h: float = 0.3, sigma_v: float = 0.2, speed: float = 5.0, clock_offset: float = 3.0,
                    seed: int = 0, nlos_fraction: float = 0.03) -> list:
-    """What a real flight of ``waypoints`` leaves: ``flight.tlog``, ``flight.bin``, ``flight.ulg`` (the
-    same logged path in the three formats), ``ranges.csv`` on a clock ``clock_offset`` s behind, and
-    ``truth.csv`` (node,x,y): the input of ``skyloc join`` (``simulate ... --raw-log-out DIR``).
+    """Write what a real flight of ``waypoints`` leaves into ``folder``; return the files.
+
+    ``flight.tlog``, ``flight.bin``, ``flight.ulg`` (the same logged path in the three formats),
+    ``ranges.csv`` on a clock ``clock_offset`` s behind, and ``truth.csv`` (node,x,y): the input of
+    ``skyloc join`` (``simulate ... --raw-log-out DIR``).
     """
     from pathlib import Path
 
