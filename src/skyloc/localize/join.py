@@ -14,7 +14,11 @@ deviation of a path with acceleration a from the chord over a sample interval dt
 the one at which every node's ranges fit one fixed position best. Cost J(tau) = sum over nodes of
 the Huber loss of the residuals |W(t_r + tau) - P_n| - s after the best P_n (Gauss-Newton per node,
 vectorised over nodes). A coarse grid over every offset that overlaps the two clocks (algebraic
-linear trilateration, cheap), then a fine grid (geometric cost) around its minimum; the vertex of a
+linear trilateration, cheap: every 2 s on ~4000 rows, then every 0.5 s around its 5 best minima),
+then a fine grid (geometric cost, 0.05 s) around its 3 best minima; offsets that leave more rows
+outside the flight than the best overlap are not candidates (a lawnmower fits a shifted copy of
+itself with shifted nodes), a second minimum within 2x the best cost is refused as ambiguous; the
+vertex of a
 parabola through the three lowest points is the estimate. Uncertainty: the larger of the
 curvature standard error (sigma^2 / J'') and a bootstrap over nodes (the per-node costs on the
 fine grid resampled 200 times), times 3. Drift: the same on each half of the ranging span; kept
@@ -116,7 +120,7 @@ def _algebraic_cost(node, n_nodes, wx, wy, z, s, ok):
     return np.where(cnt >= 4, np.maximum(res, 0.0), 0.0), sol[:, :2]
 
 
-def _geometric_cost(node, n_nodes, wx, wy, z, s, ok, p0, iters: int = 6):
+def _geometric_cost(node, n_nodes, wx, wy, z, s, ok, p0, iters: int = 4):
     """Per-node Huber cost after a Gauss-Newton fit of each node's fixed ground position (fine)."""
     px, py = p0[:, 0].copy(), p0[:, 1].copy()
     w0 = ok.astype(float)
@@ -200,18 +204,14 @@ def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0
     if hi - lo > 2e6:
         raise InputFileError("the ranging and flight clocks span more than 23 days together: give "
                              "--clock-offset SECONDS (e.g. from the UTC times of both devices).")
-    coarse = np.arange(lo, hi + step, step)
-    cost = np.full(len(coarse), np.inf)
-    frac = np.zeros(len(coarse))
-    for g, tau in enumerate(coarse):
-        tf = tr + tau
-        ok = (tf >= track.t[0]) & (tf <= track.t[-1])
-        frac[g] = ok.mean()
-        if frac[g] < 0.5:
-            continue
-        wx, wy, z = _positions(track, tf)
-        c, _ = _algebraic_cost(node, n_nodes, wx, wy, z, s, ok)
-        cost[g] = c.sum() / max(ok.sum(), 1)
+    # two levels: every overlap at ``4 step`` on a fifth of the rows, then ``step`` around its 5 best
+    few = slice(None, None, max(1, len(idx) // 4000))
+    wide = np.arange(lo, hi + 4 * step, 4 * step)
+    c1, f1 = _scan(track, tr[few], node[few], s[few], n_nodes, wide)
+    c1[f1 < f1.max() - 0.05] = np.inf
+    near = [np.arange(m - 8 * step, m + 8 * step + step / 2, step) for m in _local_minima(wide, c1, 5, 10.0)]
+    coarse = np.unique(np.concatenate(near)) if near else wide
+    cost, frac = _scan(track, tr, node, s, n_nodes, coarse)
     if not np.isfinite(cost).any():
         raise InputFileError("the ranging file and the flight log never overlap by half the ranges at any clock "
                              "offset: are they of the same flight? Give --clock-offset SECONDS if you know it.")
@@ -219,12 +219,12 @@ def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0
     # fits a shifted copy of itself with shifted nodes: only offsets of (nearly) the best overlap count
     cost[frac < frac.max() - 0.02] = np.inf
     res, rival = None, None
-    for tau0 in _local_minima(coarse, cost, 3, 10.0):
+    for tau0 in _local_minima(coarse, cost, 3, 10.0):  # refine the 3 best, keep the lowest
         tf = tr + tau0
         ok = (tf >= track.t[0]) & (tf <= track.t[-1])
         wx, wy, z = _positions(track, tf)
         _, p0 = _algebraic_cost(node, n_nodes, wx, wy, z, s, ok)
-        cand = _refine(track, ranges, idx, tau0, 3 * step, fine_step, p0, rng)
+        cand = _refine(track, ranges, idx, tau0, 2 * step, fine_step, p0, rng)
         if res is None or cand["cost"] < res["cost"]:
             res, rival = cand, res
         elif rival is None or cand["cost"] < rival["cost"]:
@@ -268,6 +268,22 @@ def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0
                 # error of the line can reach twice the larger of the two
                 out.uncertainty_s = 2.0 * max(ua, ub)
     return out
+
+
+def _scan(track, tr, node, s, n_nodes, grid):
+    """Coarse cost (algebraic, per row) and the fraction of rows inside the flight, per offset of ``grid``."""
+    cost = np.full(len(grid), np.inf)
+    frac = np.zeros(len(grid))
+    for g, tau in enumerate(grid):
+        tf = tr + tau
+        ok = (tf >= track.t[0]) & (tf <= track.t[-1])
+        frac[g] = ok.mean()
+        if frac[g] < 0.5:
+            continue
+        wx, wy, z = _positions(track, tf)
+        c, _ = _algebraic_cost(node, n_nodes, wx, wy, z, s, ok)
+        cost[g] = c.sum() / max(ok.sum(), 1)
+    return cost, frac
 
 
 def _local_minima(x, y, k: int, sep: float) -> list:
