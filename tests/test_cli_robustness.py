@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 NUMERIC_VALUES = {"negative": "-1", "zero": "0", "nan": "nan", "inf": "inf", "huge": "1e300", "non-number": "abc"}
 MUST_REFUSE = {"nan", "inf", "non-number"}
-INPUT_NAMES = {"plan_file", "log", "nodes_file", "results", "positions", "field"}
+INPUT_NAMES = {"plan_file", "log", "nodes_file", "results", "positions", "field", "flight", "ranges"}
 OUTPUT_NAMES = {"out", "plot", "export", "log_out"}
 FOLDER_OUTPUTS = {("reproduce", "out"), ("demo", "out")}
 #: Options of the registry-generated commands that the same code handles for every planner.
@@ -69,7 +69,10 @@ def files(tmp_path_factory):
                   "--out", str(d / "sim.json")]):
         assert _run(args)[0] == 0, args
     (d / "nodes.csv").write_text("x,y\n10,10\n100,80\n")
-    return {"plan": d / "omni.json", "bee": d / "bee.json", "sim": d / "sim.json", "nodes": d / "nodes.csv",
+    from skyloc.flightlog.simulate import write_raw_logs  # a flight's raw logs for `join`
+    write_raw_logs(d / "raw", [(0, 0), (60, 0), (60, 20), (0, 20), (0, 40), (60, 40)], 10.0,
+                   [(20, 10), (40, 30), (10, 35)], 50.0, clock_offset=2.0)
+    return {"flight": d / "raw" / "flight.tlog", "ranges": d / "raw" / "ranges.csv","plan": d / "omni.json", "bee": d / "bee.json", "sim": d / "sim.json", "nodes": d / "nodes.csv",
             "log": EXAMPLES / "range_log.csv", "field": EXAMPLES / "field.geojson", "dir": d}
 
 
@@ -94,6 +97,7 @@ def _base(path: tuple, f: dict) -> list[str]:
         ("demo",): ["--out", str(tmp / "demo")],
         ("export",): [str(f["plan"]), "--origin", "43.05,12.42", "-o", str(tmp / "m.plan")],
         ("localize",): [str(f["log"])],
+        ("join",): ["--flight", str(f["flight"]), "--ranges", str(f["ranges"]), "-o", str(tmp / "j.csv")],
         ("view",): [str(f["plan"]), "-o", str(tmp / "v.html")],
         ("secure", "attack"): ["--attacks", "20", "--honest-nodes", "20", "--area", "300x300"],
         ("secure", "tsp"): ["--points", "8"],
@@ -208,6 +212,8 @@ def _good_input(path: tuple, name: str, f: dict) -> Path:
         return f["sim"]
     if name == "positions":
         return f["nodes"]
+    if name in ("flight", "ranges"):
+        return f[name]
     return f["bee"] if path[0] == "secure" else f["plan"]
 
 

@@ -63,6 +63,10 @@ def join_cmd(
     from ..localize.join import ClockOffset, estimate_clock_offset, join_ranges, write_joined_log
 
     check_writable(out, "--out", (".csv",))
+    if not (0 < sigma_factor <= 100):  # also nan
+        raise ParameterError(f"--sigma-factor {sigma_factor:g} must be in (0, 100] (3: a 3-sigma bound).")
+    if not (-100 <= nlos_db <= 100):
+        raise ParameterError(f"--nlos-db {nlos_db:g} must be a difference in dB within [-100, 100] (10 per APS006).")
     frame = None
     if origin is not None:
         from ..field.geodesy import LocalFrame

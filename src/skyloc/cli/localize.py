@@ -60,7 +60,7 @@ def _list_bad_rows(bad, n_bad: int, limit: int = 20, out: bool = False) -> None:
 
 
 def localize_cmd(
-    logs: Annotated[list[Path], typer.Argument(
+    log: Annotated[list[Path], typer.Argument(
         help="Range log CSV(s): time,node,x,y,z,range[,orientation][,quality][,gamma_d][,gamma_h]; several "
              "logs (one per sortie or drone) are localized together.")],
     eps_s: EpsSOpt = 0.10,
@@ -105,7 +105,7 @@ def localize_cmd(
         from ..field.geodesy import LocalFrame
 
         frame = LocalFrame.parse(origin, heading)
-    log = logs[0] if len(logs) == 1 else Path(", ".join(map(str, logs)))
+    logs, log = list(log), log[0] if len(log) == 1 else Path(", ".join(map(str, log)))
     quiet = json_ or settings.quiet
     t0 = time.monotonic()
     last = [t0]
@@ -117,7 +117,7 @@ def localize_cmd(
             err_console.print(f"{msg} ({now - t0:.0f} s)", highlight=False)
 
     try:
-        res = localize_log(list(logs), opts, skip_bad_rows=skip_bad_rows, progress=say, frame=frame)
+        res = localize_log(logs, opts, skip_bad_rows=skip_bad_rows, progress=say, frame=frame)
     except InputFileError as exc:
         bad = getattr(exc, "bad_rows", None)
         if bad is not None:

@@ -141,6 +141,9 @@ def _check(path, cols: dict, line: np.ndarray, fmt: str, ignored: int = 0) -> Ra
     names = node.astype(str).str.strip()
     mark(node.notna().to_numpy() & (names == "").to_numpy(), lambda i: "empty node id")
     good = ~has
+    if n and _cut_short(path):
+        has[-1], reason[-1] = True, "no line end: the file looks truncated (the last row may be cut short)"
+        good = ~has
     bad = [BadRow(int(line[i]), str(reason[i])) for i in np.flatnonzero(has)[:100_000]]
     tg = t[good]
     back = np.flatnonzero(np.diff(tg) < 0)
@@ -160,6 +163,13 @@ def _check(path, cols: dict, line: np.ndarray, fmt: str, ignored: int = 0) -> Ra
                     antenna=(np.nan_to_num(ant[good], nan=-1).astype(np.int8) if ant is not None
                              else np.full(len(nan), -1, np.int8)),
                     line=line[good], fmt=fmt, bad_rows=bad, n_bad=int(has.sum()), ignored_lines=ignored)
+
+
+def _cut_short(path) -> bool:
+    """The file does not end with a line end (a copy or a logger interrupted)."""
+    with open(path, "rb") as fh:
+        fh.seek(-1, os.SEEK_END)
+        return fh.read(1) not in (b"\n", b"\r")
 
 
 def _read_csv(path: Path) -> RangeSet:
