@@ -379,3 +379,37 @@ def test_simulate_raw_log_out_then_join_then_localize_cli(tmp_path, capsys):
     for d in doc["nodes"]:
         assert d["x"] is not None and math.hypot(d["x"] - t[d["node"]][0], d["y"] - t[d["node"]][1]) <= d["bound_m"]
         assert d["lat"] is not None
+
+
+def test_flown_versus_planned_holes_and_refly(tmp_path, capsys):
+    """A flight that cut a corner of its plan (10 waypoints each side of a turn skipped): a hole, a re-fly plan."""
+    from skyloc.planning.plan import Plan
+
+    plan_path = tmp_path / "plan.json"
+    main(["plan", "omni", "--area", "100x80", "--altitude", "15", "--range", "60", "--precision", "2", "--out",
+          str(plan_path), "--json"])
+    capsys.readouterr()
+    plan = Plan.load(plan_path)
+    w = np.asarray(plan.waypoints)
+    turn = int(np.flatnonzero(np.hypot(*np.diff(w, axis=0).T) > 2.5)[0])  # the first jump off a leg
+    skip = np.arange(max(turn - 10, 1), turn + 11)
+    flight = fly(np.delete(w, skip, axis=0), plan.altitude, seed=3)
+    nodes = np.random.default_rng(1).uniform([10, 10], [90, 70], (6, 2))
+    fl = tmp_path / "f.bin"
+    write_dataflash(fl, flight)
+    rg = tmp_path / "r.csv"
+    write_ranges_csv(rg, range_nodes(flight, nodes, r=60.0, clock_offset=2.0))
+    refly = tmp_path / "refly.json"
+    main(["join", "--flight", str(fl), "--ranges", str(rg), "-o", str(tmp_path / "j.csv"), "--plan", str(plan_path),
+          "--origin", "43.0921,12.3884,185", "--refly-out", str(refly), "--json"])
+    doc = json.loads(capsys.readouterr().out)["flown_vs_plan"]
+    # a skipped waypoint that the shortcut passes over is flown; the tolerance is 2 m (3 eph < 2 m)
+    off = np.array([np.hypot(*(flight.logged[:, :2] - w[k]).T).min() for k in range(len(w))])
+    far, near = set(np.flatnonzero(off > 2.5).tolist()), set(np.flatnonzero(off > 1.5).tolist())
+    assert far and far <= set(doc["missed_index"]) <= near & set(skip.tolist()) and not doc["guarantee_kept"]
+    assert doc["waypoints"] == len(w) and len(doc["holes"]) >= 1
+    re = Plan.load(refly)
+    assert np.allclose(re.waypoints, w[doc["missed_index"]]) and re.altitude == plan.altitude
+    main(["join", "--flight", str(fl), "--ranges", str(rg), "-o", str(tmp_path / "j.csv"), "--plan", str(plan_path),
+          "--origin", "43.0921,12.3884,185"])
+    assert "missed" in capsys.readouterr().out

@@ -51,6 +51,11 @@ def join_cmd(
     origin: Annotated[Optional[str], typer.Option(
         "--origin", help="LAT,LON[,ALT_AMSL] of the local frame (default: the take-off point), e.g. to share "
                          "one frame across sorties.")] = None,
+    plan_file: Annotated[Optional[Path], typer.Option(
+        "--plan", help="The plan flown: report the waypoints missed (holes) and how to re-fly them; the joined "
+                       "log is then in the plan's frame.")] = None,
+    refly_out: Annotated[Optional[Path], typer.Option(
+        "--refly-out", help="With --plan: write the plan of the missed waypoints (JSON) to fly them again.")] = None,
     skip_bad_rows: Annotated[bool, typer.Option(
         "--skip-bad-rows", help="Leave out unusable rows (reported) instead of stopping.")] = False,
     json_: JsonOpt = False,
@@ -67,8 +72,18 @@ def join_cmd(
         raise ParameterError(f"--sigma-factor {sigma_factor:g} must be in (0, 100] (3: a 3-sigma bound).")
     if not (-100 <= nlos_db <= 100):
         raise ParameterError(f"--nlos-db {nlos_db:g} must be a difference in dB within [-100, 100] (10 per APS006).")
-    frame = None
-    if origin is not None:
+    frame, plan = None, None
+    if refly_out is not None:
+        if plan_file is None:
+            raise ParameterError("--refly-out needs --plan PLAN.json (the plan whose missed waypoints to re-fly).")
+        check_writable(refly_out, "--refly-out", (".json",))
+    if plan_file is not None:
+        from ..planning.plan import Plan
+        from .export import resolve_frame
+
+        plan = Plan.load(plan_file)
+        frame = resolve_frame(plan, origin, None)  # the comparison needs one frame: the plan's
+    elif origin is not None:
         from ..field.geodesy import LocalFrame
 
         frame = LocalFrame.parse(origin, 90.0)
@@ -100,12 +115,23 @@ def join_cmd(
     if not res.counts["rows_written"]:
         raise InputFileError(f"no range of {ranges} falls within the flight log at clock offset "
                              f"{clock.offset_s:+.3f} s: nothing to write.")
-    write_joined_log(out, res, rs.node_names)
+    written = [write_joined_log(out, res, rs.node_names)]
     c = res.columns
+    flown = None
+    if plan is not None:
+        import numpy as np
+
+        from ..localize.flown import flown_vs_plan, refly_plan
+
+        flown = flown_vs_plan(plan, track, np.column_stack([c["x"], c["y"]]))
+        if refly_out is not None and flown["missed"]:
+            from .output import write_json
+
+            written.append(write_json(refly_out, refly_plan(plan, flown["missed_index"]).to_dict()))
     doc = {"flight": track.summary(), "ranges": {"file": str(ranges), "format": rs.fmt, "rows": len(rs) + rs.n_bad,
                                                  "bad_rows": rs.n_bad + len(res.bad_rows),
                                                  "ignored_lines": rs.ignored_lines, "nodes": len(rs.node_names)},
-           **clock.to_dict(), "counts": res.counts, "out": str(out),
+           **clock.to_dict(), "counts": res.counts, "out": str(out), "flown_vs_plan": flown,
            "gamma_d_m": {"min": float(c["gamma_d"].min()), "max": float(c["gamma_d"].max())},
            "gamma_h_m": {"min": float(c["gamma_h"].min()), "max": float(c["gamma_h"].max())},
            "bad_rows": [{"line": ln, "reason": why} for ln, why in res.bad_rows[:1000]] +
@@ -113,12 +139,17 @@ def join_cmd(
     if json_:
         emit_json(doc)
         return
-    report_written([out])
+    report_written(written)
     typer.echo(f"clock offset {clock.offset_s:+.3f} s +- {clock.uncertainty_s:.3f} s ({clock.method}"
                + (f", drift {clock.drift * 1e6:+.1f} ppm" if clock.drift else "") + "); "
                f"{res.counts['rows_written']:,} of {len(rs):,} ranges joined to {track.fmt} ({track.source}); "
                f"gamma_d {c['gamma_d'].min():.2f}-{c['gamma_d'].max():.2f} m, "
                f"gamma_h {c['gamma_h'].min():.2f}-{c['gamma_h'].max():.2f} m.")
+    if flown is not None:
+        typer.echo(f"plan: {flown['waypoints']} waypoints, {flown['flown']} flown ({flown['silent']} without a range near), {flown['missed']} "
+                   f"missed in {len(flown['holes'])} hole(s)" + ("" if flown["guarantee_kept"] else
+                   f"; the plan's guarantee does not hold there: re-fly them ({flown['refly_length_m']:.0f} m, "
+                   "--refly-out)") + ".")
     left = {k: v for k, v in res.counts.items() if k not in ("ranges_read", "rows_written") and v}
     if left:
         typer.echo("left out: " + ", ".join(f"{k.replace('_', ' ')} {v:,}" for k, v in left.items()))
