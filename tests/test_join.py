@@ -180,7 +180,8 @@ def test_real_px4_sample_joined_with_ranges(tmp_path, capsys):
 
 
 # -- the chain ---------------------------------------------------------------------------------
-@pytest.mark.parametrize("fmt, offset", [("tlog", 3.7), ("bin", -2.35), ("ulg", 5.1)])
+# the last: a ranging device stamping UNIX time against the autopilot's boot time
+@pytest.mark.parametrize("fmt, offset", [("tlog", 3.7), ("bin", -2.35), ("ulg", 5.1), ("tlog", -1_703_210_000.6)])
 def test_chain_offset_found_every_truth_inside_its_bound(tmp_path, mission, fmt, offset, capsys):
     flight, nodes = mission
     fl, rg = _files(tmp_path, flight, nodes, fmt, offset)
