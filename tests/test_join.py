@@ -414,3 +414,22 @@ def test_flown_versus_planned_holes_and_refly(tmp_path, capsys):
     main(["join", "--flight", str(fl), "--ranges", str(rg), "-o", str(tmp_path / "j.csv"), "--plan", str(plan_path),
           "--origin", "43.0921,12.3884,185"])
     assert "missed" in capsys.readouterr().out
+
+
+@pytest.mark.xfail(not hasattr(__import__("skyloc.localize.rangelog", fromlist=["x"]), "PRECISION_COLUMNS"),
+                   reason="localize reads the rows' gamma_d/gamma_h once the localize branch (issue 25's "
+                          "contract) is merged; before that it uses its options alone", strict=True)
+def test_joined_log_localizes_with_no_option(tmp_path, mission, capsys):
+    """`skyloc localize LOG.csv` with nothing else: the rows' bounds, the frame line's lat/lon."""
+    flight, nodes = mission
+    fl, rg = _files(tmp_path, flight, nodes, "ulg", 2.8)
+    log = tmp_path / "j.csv"
+    main(["join", "--flight", str(fl), "--ranges", str(rg), "-o", str(log), "--json"])
+    capsys.readouterr()
+    main(["localize", str(log), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["nodes"]) == len(nodes)
+    for d in doc["nodes"]:
+        k = int(d["node"][1:])
+        assert d["x"] is not None and d["lat"] is not None
+        assert math.hypot(d["x"] - nodes[k, 0], d["y"] - nodes[k, 1]) <= d["bound_m"]
