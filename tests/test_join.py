@@ -433,3 +433,59 @@ def test_joined_log_localizes_with_no_option(tmp_path, mission, capsys):
         k = int(d["node"][1:])
         assert d["x"] is not None and d["lat"] is not None
         assert math.hypot(d["x"] - nodes[k, 0], d["y"] - nodes[k, 1]) <= d["bound_m"]
+
+
+def test_logs_without_position_are_one_line(tmp_path, mission, capsys):
+    """A DataFlash log with attitude only, a telemetry log with heartbeats only: no position, exit 2."""
+    import struct
+
+    from pymavlink.dialects.v20 import common as mav
+
+    from skyloc.flightlog import simulate as sim
+
+    df = tmp_path / "att.bin"
+    with df.open("wb") as fh:
+        fh.write(sim._df_pack(128, "BBnNZ", 128, 89, b"FMT", b"BBnNZ", b"Type,Length,Name,Format,Columns"))
+        name, fmt, cols = sim._MSGS[131]
+        fh.write(sim._df_pack(128, "BBnNZ", 131, 3 + struct.calcsize("<Qffffff"), name.encode(), fmt.encode(),
+                              cols.encode()))
+        for k in range(50):
+            fh.write(sim._df_pack(131, "Qffffff", 1000 * k, 0, 0, 0, 0, 0, 10.0))
+    tl = tmp_path / "hb.tlog"
+    link = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+    with tl.open("wb") as fh:
+        for k in range(20):
+            hb = mav.MAVLink_heartbeat_message(2, 3, 0, 0, 4, 3).pack(link)
+            fh.write(struct.pack(">Q", int((1.7e9 + k) * 1e6)) + hb)
+    rg = tmp_path / "r.csv"
+    rg.write_text("time,node,range\n1,a,10\n")
+    for path, what in ((df, "no POS or GPS"), (tl, "no GLOBAL_POSITION_INT")):
+        with pytest.raises(SystemExit) as e:
+            main(["join", "--flight", str(path), "--ranges", str(rg), "-o", str(tmp_path / "o.csv")])
+        err = capsys.readouterr().err
+        assert e.value.code == 2 and what in err and err.count("\n") == 1
+
+
+def test_arduino_dw1000_file_joined(tmp_path, mission, capsys):
+    """The device's own serial capture (hex short addresses, logger time stamps) through join and localize."""
+    flight, nodes = mission
+    fl = tmp_path / "f.tlog"
+    write_tlog(fl, flight)
+    cols = range_nodes(flight, nodes, r=60.0, clock_offset=-1000.0)  # the logger's clock: 1000 s ahead
+    p = tmp_path / "uwb.log"
+    with p.open("w") as fh:
+        fh.write("ranging init; 1 device added ! ->  short:1780\n")
+        for t, n, s, rx in zip(cols["time"], cols["node"], cols["range"], cols["rx_power"]):
+            fh.write(f"[{t:.3f}] from: {0x1780 + int(n[1:]):X}\t Range: {s:.2f} m\t RX power: {rx:.2f} dBm\n")
+    log = tmp_path / "j.csv"
+    main(["join", "--flight", str(fl), "--ranges", str(p), "-o", str(log), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["ranges"]["format"] == "arduino-dw1000" and doc["ranges"]["ignored_lines"] == 1
+    assert abs(doc["clock_offset_s"] + 1000.0) <= doc["clock_offset_uncertainty_s"]
+    df = pd.read_csv(log, comment="#", dtype={"node": str})
+    opts = LocalizeOptions(eps_s=0.1, gamma_d=float(df.gamma_d.max()), gamma_h=float(df.gamma_h.max()))
+    res = localize_log(str(log), opts)
+    for d in res.nodes:
+        k = int(d["node"], 16) - 0x1780
+        assert d["x"] is not None and math.hypot(d["x"] - nodes[k, 0], d["y"] - nodes[k, 1]) <= d["bound_m"]
+    assert len(res.nodes) == len(nodes)
