@@ -489,3 +489,14 @@ def test_arduino_dw1000_file_joined(tmp_path, mission, capsys):
         k = int(d["node"], 16) - 0x1780
         assert d["x"] is not None and math.hypot(d["x"] - nodes[k, 0], d["y"] - nodes[k, 1]) <= d["bound_m"]
     assert len(res.nodes) == len(nodes)
+
+
+def test_several_logs_bad_row_names_its_file(tmp_path, capsys):
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text("time,node,x,y,z,range\n1,n0,0,0,10,20\n2,n0,30,0,10,25\n3,n0,0,30,10,26\n4,n0,30,30,10,27\n")
+    b.write_text("time,node,x,y,z,range\n1,n0,15,0,10,21\n2,n0,oops,0,10,22\n")
+    with pytest.raises(SystemExit) as e:
+        main(["localize", str(a), str(b), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert e.value.code == 2 and [r["line"] for r in doc["bad_rows"]] == [1_000_000_003]
+    assert doc["bad_rows"][0]["reason"].startswith("b.csv: x 'oops'")
