@@ -500,3 +500,29 @@ def test_several_logs_bad_row_names_its_file(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert e.value.code == 2 and [r["line"] for r in doc["bad_rows"]] == [1_000_000_003]
     assert doc["bad_rows"][0]["reason"].startswith("b.csv: x 'oops'")
+
+
+def test_dir_antenna_sectors_through_heading(tmp_path, capsys):
+    """A DIR flight at a held heading of 30 deg (the sectors line up with Tab. 7.1's registers): the
+    antenna column becomes the orientation, localize uses the wedges, every truth inside its bound."""
+    nodes = np.random.default_rng(8).uniform([10, 10], [90, 70], (10, 2))
+    flight = fly(lawnmower(), 15.0, seed=6, yaw_deg=30.0)
+    cols = range_nodes(flight, nodes, r=60.0, clock_offset=1.5, seed=3)
+    fl, rg = tmp_path / "f.ulg", tmp_path / "r.csv"
+    write_ulog(fl, flight)
+    write_ranges_csv(rg, cols, antenna=True)
+    log = tmp_path / "j.csv"
+    main(["join", "--flight", str(fl), "--ranges", str(rg), "-o", str(log), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["counts"]["antenna_off_register"] == 0
+    df = pd.read_csv(log, comment="#")
+    assert df.orientation.notna().all() and set(df.orientation.astype(int)) <= set(range(6))
+    # each row's register points (within 30 deg) from the actual drone at the node (at the true time)
+    dr, t0 = doc["clock_drift_s_per_s"], doc["clock_offset_t_ref_s"]
+    t_true = (df.time - doc["clock_offset_s"] + dr * t0) / (1 + dr) + 1.5  # the ranging time back, + the truth
+    act = np.column_stack([np.interp(t_true, flight.t, flight.actual[:, i]) for i in range(2)])
+    k = df.node.str[1:].astype(int).to_numpy()
+    ang = np.arctan2(nodes[k, 1] - act[:, 1], nodes[k, 0] - act[:, 0]) - df.orientation.to_numpy() * np.pi / 3
+    assert (np.abs(np.angle(np.exp(1j * ang))) <= np.pi / 6 + 1e-9).all()
+    res = _localize_and_check([log], nodes)
+    assert res.has_orientation

@@ -40,8 +40,11 @@ class Flight:
 
 def fly(waypoints, altitude: float, speed: float = 5.0, hold: float = 1.0, rate: float = 10.0,
         sigma_h: float = 0.3, sigma_v: float = 0.2, tau_s: float = 30.0, t0: float = 40.0, seed: int = 0,
-        origin=(43.0921, 12.3884, 185.0)) -> Flight:
-    """Fly ``waypoints`` (local x, y) at ``altitude``: the actual and the GPS-logged path (module docstring)."""
+        origin=(43.0921, 12.3884, 185.0), yaw_deg: float | None = None) -> Flight:
+    """Fly ``waypoints`` (local x, y) at ``altitude``: the actual and the GPS-logged path (module docstring).
+
+    The heading follows the velocity, or is held at ``yaw_deg`` (compass) as a DIR flight does.
+    """
     from ..field.geodesy import LocalFrame
 
     w = np.asarray(waypoints, float).reshape(-1, 2)
@@ -70,6 +73,8 @@ def fly(waypoints, altitude: float, speed: float = 5.0, hold: float = 1.0, rate:
     yaw = np.unwrap(np.arctan2(v[:, 0], v[:, 1]))  # compass: atan2(east, north)
     moving = np.hypot(v[:, 0], v[:, 1]) > 0.1
     yaw = np.interp(t, t[moving], yaw[moving]) if moving.any() else np.zeros(len(t))
+    if yaw_deg is not None:
+        yaw = np.full(len(t), np.radians(yaw_deg))
     frame = LocalFrame(origin[0], origin[1], origin[2], 90.0)
     return Flight(t=t + t0, actual=actual, logged=logged, yaw=yaw, sigma_h=sigma_h, sigma_v=sigma_v, frame=frame)
 
@@ -99,16 +104,22 @@ def range_nodes(flight: Flight, nodes, r: float, eps_s: float = 0.1, period: flo
     s = s + np.where(nlos, rng.uniform(1.0, 20.0, len(tf)), 0.0)
     rx = -80.0 - 0.05 * s + rng.normal(0, 1, len(tf))
     gap = np.where(nlos, rng.uniform(11.0, 20.0, len(tf)), rng.uniform(0.5, 5.0, len(tf)))
+    # the antenna (sector a, at a x 60 deg counter-clockwise from the nose) facing the node
+    nose = np.pi / 2 - np.interp(tf, flight.t, flight.yaw)
+    body = np.arctan2(nodes[ni, 1] - p[:, 1], nodes[ni, 0] - p[:, 0]) - nose
+    antenna = np.mod(np.rint(body / (np.pi / 3)), 6).astype(np.int64)
     return {"time": tf - clock_offset, "node": np.array([f"n{i}" for i in ni], object), "range": s,
-            "fp_power": rx - gap, "rx_power": rx, "nlos": nlos}
+            "fp_power": rx - gap, "rx_power": rx, "nlos": nlos, "antenna": antenna}
 
 
-def write_ranges_csv(path, cols: dict) -> None:
-    """The generic ranging CSV ``time,node,range,fp_power,rx_power``."""
+def write_ranges_csv(path, cols: dict, antenna: bool = False) -> None:
+    """The generic ranging CSV ``time,node,range,fp_power,rx_power[,antenna]``."""
     with atomic_output(path, "w") as fh:
-        fh.write("time,node,range,fp_power,rx_power\n")
-        for row in zip(cols["time"], cols["node"], cols["range"], cols["fp_power"], cols["rx_power"]):
-            fh.write(f"{row[0]:.4f},{row[1]},{row[2]:.4f},{row[3]:.2f},{row[4]:.2f}\n")
+        fh.write("time,node,range,fp_power,rx_power" + (",antenna" if antenna else "") + "\n")
+        ant = cols["antenna"] if antenna else [None] * len(cols["time"])
+        for row in zip(cols["time"], cols["node"], cols["range"], cols["fp_power"], cols["rx_power"], ant):
+            fh.write(f"{row[0]:.4f},{row[1]},{row[2]:.4f},{row[3]:.2f},{row[4]:.2f}"
+                     + (f",{row[5]}" if antenna else "") + "\n")
 
 
 def _global(flight: Flight):
