@@ -409,6 +409,11 @@ def test_flown_versus_planned_holes_and_refly(tmp_path, capsys):
     far, near = set(np.flatnonzero(off > 2.5).tolist()), set(np.flatnonzero(off > 1.5).tolist())
     assert far and far <= set(doc["missed_index"]) <= near & set(skip.tolist()) and not doc["guarantee_kept"]
     assert doc["waypoints"] == len(w) and len(doc["holes"]) >= 1
+    # nodes near the hole (their ranges from there are missing), by the rough positions of the fit
+    reach = math.sqrt(60.0 ** 2 - 15.0 ** 2)
+    gap = w[doc["missed_index"]]
+    expect = {f"n{k}" for k in range(len(nodes)) if np.hypot(*(gap - nodes[k]).T).min() <= reach - 1.0}
+    assert expect and expect <= set(doc["nodes_at_risk"])
     re = Plan.load(refly)
     assert np.allclose(re.waypoints, w[doc["missed_index"]]) and re.altitude == plan.altitude
     main(["join", "--flight", str(fl), "--ranges", str(rg), "-o", str(tmp_path / "j.csv"), "--plan", str(plan_path),

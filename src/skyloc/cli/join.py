@@ -121,9 +121,11 @@ def join_cmd(
     if plan is not None:
         import numpy as np
 
-        from ..localize.flown import flown_vs_plan, refly_plan
+        from ..localize.flown import approximate_nodes, flown_vs_plan, refly_plan
 
-        flown = flown_vs_plan(plan, track, np.column_stack([c["x"], c["y"]]))
+        approx = approximate_nodes(c, len(rs.node_names))
+        flown = flown_vs_plan(plan, track, np.column_stack([c["x"], c["y"]]),
+                              nodes={name: approx[k] for k, name in enumerate(rs.node_names)})
         if refly_out is not None and flown["missed"]:
             from .output import write_json
 
@@ -147,7 +149,8 @@ def join_cmd(
                f"gamma_h {c['gamma_h'].min():.2f}-{c['gamma_h'].max():.2f} m.")
     if flown is not None:
         typer.echo(f"plan: {flown['waypoints']} waypoints, {flown['flown']} flown ({flown['silent']} without a range near), {flown['missed']} "
-                   f"missed in {len(flown['holes'])} hole(s)" + ("" if flown["guarantee_kept"] else
+                   f"missed in {len(flown['holes'])} hole(s), {len(flown['nodes_at_risk'])} node(s) near them"
+                   + ("" if flown["guarantee_kept"] else
                    f"; the plan's guarantee does not hold there: re-fly them ({flown['refly_length_m']:.0f} m, "
                    "--refly-out)") + ".")
     left = {k: v for k, v in res.counts.items() if k not in ("ranges_read", "rows_written") and v}

@@ -13,10 +13,27 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["flown_vs_plan", "refly_plan"]
+__all__ = ["approximate_nodes", "flown_vs_plan", "refly_plan"]
 
 
-def flown_vs_plan(plan, track, rows_xy: np.ndarray | None = None, tol_m: float | None = None) -> dict:
+def approximate_nodes(columns: dict, n_nodes: int) -> np.ndarray:
+    """A rough ground position per node from the joined rows (the clock fit's Gauss-Newton), NaN if < 4 rows.
+
+    Only for telling which nodes lie near a hole: the certified positions are ``skyloc localize``'s.
+    """
+    from .join import _algebraic_cost, _geometric_cost
+
+    node, s = np.asarray(columns["node"]), np.asarray(columns["range"])
+    wx, wy, z = (np.asarray(columns[c]) for c in ("x", "y", "z"))
+    ok = np.ones(len(s), bool)
+    _, p0 = _algebraic_cost(node, n_nodes, wx, wy, z, s, ok)
+    _, _, p = _geometric_cost(node, n_nodes, wx, wy, z, s, ok, p0, iters=8)
+    p[np.bincount(node, minlength=n_nodes) < 4] = np.nan
+    return p
+
+
+def flown_vs_plan(plan, track, rows_xy: np.ndarray | None = None, tol_m: float | None = None,
+                  nodes: dict | None = None) -> dict:
     """Compare a flight with its plan (both in the plan's local frame).
 
     Parameters
@@ -25,6 +42,9 @@ def flown_vs_plan(plan, track, rows_xy: np.ndarray | None = None, tol_m: float |
     track : :class:`~skyloc.flightlog.track.FlightTrack` in the plan's frame.
     rows_xy : (m, 2) logged positions of the joined ranges (None: ranging not checked).
     tol_m : distance (m) within which a waypoint counts as flown; default max(2 m, 3 x the median eph).
+    nodes : optional {id: (x, y)} rough node positions (:func:`approximate_nodes`): the ids within the
+        plan's ground range sqrt(r^2 - h^2) of a missed waypoint are ``nodes_at_risk`` (their
+        guarantee relied on ranges from there).
 
     Returns
     -------
@@ -54,7 +74,14 @@ def flown_vs_plan(plan, track, rows_xy: np.ndarray | None = None, tol_m: float |
                           "start": [float(v) for v in w[run[0]]], "end": [float(v) for v in w[run[-1]]]})
     path = w[missed]
     length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
-    return {"waypoints": int(len(w)), "flown": int(flown.sum()), "silent": int((flown & ~ranged).sum()),
+    at_risk = []
+    r = plan.params.get("r")
+    if nodes and len(missed) and r is not None:
+        reach = float(np.sqrt(max(float(r) ** 2 - plan.altitude ** 2, 0.0)))
+        tree = cKDTree(w[missed])
+        at_risk = sorted(k for k, xy in nodes.items()
+                         if np.isfinite(xy).all() and tree.query(np.asarray(xy, float))[0] <= reach)
+    return {"nodes_at_risk": at_risk, "waypoints": int(len(w)), "flown": int(flown.sum()), "silent": int((flown & ~ranged).sum()),
             "missed": int(len(missed)), "missed_index": missed.tolist(), "holes": holes,
             "refly_length_m": length, "guarantee_kept": bool(done.all()), "tolerance_m": tol}
 
