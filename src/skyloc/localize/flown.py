@@ -81,7 +81,8 @@ def flown_vs_plan(plan, track, rows_xy: np.ndarray | None = None, tol_m: float |
         tree = cKDTree(w[missed])
         at_risk = sorted(k for k, xy in nodes.items()
                          if np.isfinite(xy).all() and tree.query(np.asarray(xy, float))[0] <= reach)
-    return {"nodes_at_risk": at_risk, "waypoints": int(len(w)), "flown": int(flown.sum()), "silent": int((flown & ~ranged).sum()),
+    return {"nodes_at_risk": at_risk, "waypoints": int(len(w)), "flown": int(flown.sum()),
+            "silent": int((flown & ~ranged).sum()),
             "missed": int(len(missed)), "missed_index": missed.tolist(), "holes": holes,
             "refly_length_m": length, "guarantee_kept": bool(done.all()), "tolerance_m": tol}
 
