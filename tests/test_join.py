@@ -531,3 +531,27 @@ def test_dir_antenna_sectors_through_heading(tmp_path, capsys):
     assert (np.abs(np.angle(np.exp(1j * ang))) <= np.pi / 6 + 1e-9).all()
     res = _localize_and_check([log], nodes)
     assert res.has_orientation
+
+
+def test_dataflash_gps_only_uses_fixes_and_hdop(tmp_path, mission):
+    """A DataFlash log with GPS records only (no EKF POS): 3D fixes kept, accuracy HDop x UERE."""
+    import struct
+
+    from skyloc.flightlog import simulate as sim
+    from skyloc.flightlog.mavlog import UERE_M
+
+    flight, _ = mission
+    lat, lon, alt = sim._global(flight)
+    fmt, cols = "QBLLefB", "TimeUS,Status,Lat,Lng,Alt,HDop,I"
+    p = tmp_path / "gps.bin"
+    with p.open("wb") as fh:
+        fh.write(sim._df_pack(128, "BBnNZ", 128, 89, b"FMT", b"BBnNZ", b"Type,Length,Name,Format,Columns"))
+        fh.write(sim._df_pack(128, "BBnNZ", 140, 3 + struct.calcsize("<QBiiifB"), b"GPS", fmt.encode(), cols.encode()))
+        for k, t in enumerate(flight.t):
+            status = 1 if k < 10 else 3  # no fix for the first second
+            fh.write(sim._df_pack(140, fmt, int(t * 1e6), status, int(round(lat[k] * 1e7)), int(round(lon[k] * 1e7)),
+                                  int(round(alt[k] * 100)), 0.8, 0))
+    tr = read_flight_log(p)
+    assert tr.source == "GPS" and len(tr.t) == len(flight.t) - 10
+    assert np.allclose(tr.eph, 0.8 * UERE_M) and np.allclose(tr.epv, 1.5 * 0.8 * UERE_M)
+    assert np.abs(tr.z - (flight.logged[10:, 2] - flight.logged[10, 2])).max() < 0.02  # first fix = origin
