@@ -555,3 +555,24 @@ def test_dataflash_gps_only_uses_fixes_and_hdop(tmp_path, mission):
     assert tr.source == "GPS" and len(tr.t) == len(flight.t) - 10
     assert np.allclose(tr.eph, 0.8 * UERE_M) and np.allclose(tr.epv, 1.5 * 0.8 * UERE_M)
     assert np.abs(tr.z - (flight.logged[10:, 2] - flight.logged[10, 2])).max() < 0.02  # first fix = origin
+
+
+def test_periodic_path_never_gives_a_wrong_offset_silently(tmp_path):
+    """Ranges from the middle of a long lawnmower only: a shift by one period fits with shifted nodes.
+
+    The estimate is either right (within its uncertainty) or refused as ambiguous -- never wrong.
+    """
+    flight = fly(lawnmower(200, 60, 20), 15.0, seed=5)
+    nodes = np.random.default_rng(2).uniform([60, 10], [140, 50], (8, 2))
+    cols = range_nodes(flight, nodes, r=40.0, clock_offset=2.2, seed=4)
+    t = cols["time"] + 2.2
+    mid = (t > flight.t[0] + 0.3 * np.ptp(flight.t)) & (t < flight.t[0] + 0.7 * np.ptp(flight.t))
+    write_ranges_csv(tmp_path / "r.csv", {k: v[mid] for k, v in cols.items()})
+    write_tlog(tmp_path / "f.tlog", flight)
+    tr, rs = read_flight_log(tmp_path / "f.tlog"), read_ranges(tmp_path / "r.csv")
+    try:
+        c = estimate_clock_offset(tr, rs)
+    except InputFileError as exc:
+        assert "ambiguous" in str(exc) or "consistent" in str(exc)
+    else:
+        assert abs(c.offset_s - 2.2) <= c.uncertainty_s
