@@ -1,31 +1,21 @@
-"""The planner contract: every registered planner passes the same checks (scikit-learn style).
+"""The planner contract: every registered planner passes :func:`skyloc.testing.check_planner`.
 
-A valid Plan; its length is its polyline's and the design's prediction; JSON round trip; the
-guarantee verified by the planner's independent checker on a small scenario; one simulated
-mission within the promise; bad parameters raise ParameterError naming the CLI option.
+The checks themselves ship in the package (skyloc/testing.py) so that a planner registered by
+another package can run them; here they run on every registered planner, and on a planner
+registered from a separate package through the ``skyloc.planners`` entry point group.
 """
 
-import json
-import math
+import subprocess
+import sys
+import textwrap
 
-import numpy as np
 import pytest
 
-from skyloc._json import to_jsonable
 from skyloc.exceptions import ParameterError
-from skyloc.planning.plan import Plan, polyline_length
 from skyloc.planning.registry import get_planner, planner_names
-from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
+from skyloc.testing import CHECKS, check_planner
 
 NAMES = planner_names()
-
-
-def _setup(name):
-    entry = get_planner(name)
-    sc_kw, params = entry.example()
-    sc = Scenario(Area(*sc_kw["area"]), Radio(r=sc_kw.get("r", 150.0), eps_s=sc_kw.get("eps_s", 0.1)),
-                  Drone(h=sc_kw.get("h", 15.0)))
-    return entry, sc, params
 
 
 def test_registry_lists_the_thesis_planners():
@@ -34,79 +24,68 @@ def test_registry_lists_the_thesis_planners():
         get_planner("nope")
 
 
+@pytest.mark.parametrize("check", list(CHECKS))
 @pytest.mark.parametrize("name", NAMES)
-def test_plan_is_valid_and_round_trips(name):
-    entry, sc, params = _setup(name)
-    plan = entry.make_plan(sc, **params)
-    assert isinstance(plan, Plan) and plan.algorithm == name
-    w = plan.waypoints
-    assert w.ndim == 2 and w.shape[1] == 2 and len(w) >= 3 and np.isfinite(w).all()
-    assert plan.scan.shape == plan.number.shape == (len(w),)
-    assert np.allclose(plan.polyline[0], plan.polyline[-1]), "the path returns to its start"
-    assert math.isclose(plan.length, polyline_length(plan.polyline))
-    assert not plan.waypoints.flags.writeable and not plan.polyline.flags.writeable
-    with pytest.raises(TypeError):
-        plan.params["x"] = 1  # read-only
-    back = Plan.from_dict(json.loads(json.dumps(to_jsonable(plan.to_dict()))))
-    assert back == plan
-    summary = entry.plan_summary(plan)
-    assert math.isclose(summary["path_length_m"], plan.length)
-    assert summary["n_waypoints"] == plan.n_waypoints
-    json.dumps(to_jsonable(summary))  # the summary is JSON-able
+def test_contract(name, check):
+    """skyloc.testing.check_planner, one check at a time so that a failure names both."""
+    assert check_planner(name, [check]) == [check]
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_design_predicts_the_plan(name):
-    entry, sc, params = _setup(name)
-    design = entry.make_design(sc, **params)
-    plan = entry.make_plan(sc, **params)
-    assert design.feasible
-    assert design.guarantee == plan.guarantee
-    if design.path_length_m is not None:
-        assert math.isclose(design.path_length_m, plan.length, rel_tol=1e-9)
+def test_check_planner_reports_a_broken_planner():
+    from dataclasses import replace
+
+    from skyloc.planning.registry import CheckResult
+    from skyloc.testing import check_guarantee_verified_by_independent_checker
+
+    broken = replace(get_planner("omni"), check=lambda plan, **_: CheckResult(False, 1, ((0.0, 0.0),)))
+    with pytest.raises(AssertionError, match="'ok': False"):
+        check_guarantee_verified_by_independent_checker(broken)
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_guarantee_verified_by_independent_checker(name):
-    entry, sc, params = _setup(name)
-    plan = entry.make_plan(sc, **params)
-    res = entry.check(plan)
-    assert res.ok, res.to_dict()
-    if plan.guarantee.promised or entry.has("secure"):
-        assert res.samples > 0
+#: A planner package of its own: registered through the ``skyloc.planners`` entry point group,
+#: with the five lines of docs/architecture.md (no title, no section, no summary).
+_PLUGIN = """
+from skyloc.planning.plan import Plan
+from skyloc.planning.registry import Param, PlannerEntry, register_planner
+
+def plan_square(scenario, margin=10.0):
+    qx, qy = scenario.area.qx, scenario.area.qy
+    w = [[margin, margin], [qx - margin, margin], [qx - margin, qy - margin], [margin, qy - margin]]
+    return Plan("square", w, [-1] * 4, [-1] * 4, w + [w[0]], scenario.drone.h)
+
+register_planner(PlannerEntry(name="square", plan=plan_square,
+                              params=(Param("margin", "--margin", float, 10.0, "Margin (m).", "m", ge=0),),
+                              example=lambda: (dict(area=(100.0, 80.0)), {})))
+"""
 
 
-@pytest.mark.parametrize("name", [n for n in NAMES if get_planner(n).simulate is not None])
-def test_one_mission_keeps_the_promise(name):
-    entry, sc, params = _setup(name)
-    plan = entry.make_plan(sc, **params)
-    nodes = deploy_uniform(sc.area, 40, seed=3)
-    res = entry.simulate(plan, nodes, sc, 11)
-    assert res.localized.shape == (40,)
-    if plan.guarantee.promised:
-        assert res.localized.all()
-        assert res.worst_error <= plan.guarantee.precision
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_bad_parameters_raise_parameter_error(name):
-    entry, sc, params = _setup(name)
-    with pytest.raises(ParameterError, match="takes no parameter 'bogus'"):
-        entry.make_plan(sc, **params, bogus=1)
-    for p in entry.params:
-        if p.kind is not float or (p.gt is None and p.ge is None):
-            continue
-        bound = p.gt if p.gt is not None else p.ge
-        for bad in (bound - 1.0, float("nan"), float("inf"), "abc"):
-            with pytest.raises(ParameterError, match=p.option):
-                entry.make_plan(sc, **{**params, p.name: bad})
+def test_a_separate_package_registers_a_planner_through_the_entry_point(tmp_path):
+    (tmp_path / "skyloc_square.py").write_text(_PLUGIN)
+    info = tmp_path / "skyloc_square-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: skyloc-square\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[skyloc.planners]\nsquare = skyloc_square\n")
+    code = textwrap.dedent("""
+        import sys
+        sys.path.insert(0, sys.argv[1])
+        from skyloc.planning.registry import get_planner, planner_names
+        from skyloc.testing import check_planner, example_scenario
+        names = planner_names()
+        assert names[:2] == ["omni", "dir"] and names[-1] == "square", names
+        print(",".join(check_planner("square")))
+        entry = get_planner("square")
+        sc, params = example_scenario(entry)
+        print(entry.title, entry.plan_rows(entry.plan_summary(entry.make_plan(sc, **params))))
+    """)
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == ",".join(CHECKS)
+    assert lines[1].startswith("square [('algorithm', 'square'), ('path length', '0.28 km'), ('waypoints', '4')")
 
 
 def test_registry_order_does_not_depend_on_what_was_imported_first():
     """``planner_names()`` follows ENTRY_MODULES even when a baseline module is imported first."""
-    import subprocess
-    import sys
-
     code = ("import skyloc.planning.baselines\n"
             "from skyloc.planning.registry import planner_names\n"
             "print(','.join(planner_names()))")

@@ -57,6 +57,7 @@ _API = {
     "simulate_omni": ".mission.omni",
     "Localization": ".mission.result",
     "MissionResult": ".mission.result",
+    "RangeSource": ".mission.source",
     "ReplaySource": ".mission.source",
     "SimulatedSource": ".mission.source",
     "ground_error_combined": ".model.errors",
@@ -89,6 +90,7 @@ _API = {
     "simulate_attacks": ".secure",
     "verifiable_multilateration": ".secure",
     "write_mission_html": ".viewer",
+    "check_planner": ".testing",
 }
 
 
@@ -122,7 +124,7 @@ __all__ = [
     "omni_d_min", "plan_omni", "dir_d_min", "plan_dir",
     "plan_localizer_bee", "plan_verifier_bee", "plan_precise_verifier_bee", "solve_tsp",
     # missions: range sources, protocols, results
-    "SimulatedSource", "ReplaySource", "localize_omni", "localize_dir", "Localization",
+    "SimulatedSource", "ReplaySource", "RangeSource", "localize_omni", "localize_dir", "Localization",
     "MissionResult", "simulate_omni", "simulate_dir", "simulate_least_squares", "run_campaign",
     "summarize_missions",
     # field: a polygon on the map, mission files, flight time, real range logs, the viewer
@@ -133,4 +135,6 @@ __all__ = [
     "df_rgg", "di_rgg", "largest_component_fraction",
     # experiments
     "all_experiments", "run_experiment",
+    # contract checks for planner authors
+    "check_planner",
 ]

@@ -32,12 +32,16 @@ from ..exceptions import InfeasibleError, ParameterError
 from .plan import Guarantee, Plan
 
 __all__ = [
-    "ENTRY_MODULES", "Param", "Design", "CheckResult", "PlannerEntry",
+    "ENTRY_MODULES", "ENTRY_POINT_GROUP", "Param", "Design", "CheckResult", "PlannerEntry",
     "register_planner", "get_planner", "planner_names", "planners", "lazy",
 ]
 
 #: Modules whose import registers planners (explicit discovery).
 ENTRY_MODULES: list[str] = ["skyloc.planning.catalog", "skyloc.planning.baselines"]
+#: Entry point group through which another package registers planners: each entry point names a
+#: module (whose import calls :func:`register_planner`), a :class:`PlannerEntry`, or a callable
+#: returning one or several. Loaded after :data:`ENTRY_MODULES`, in entry-point name order.
+ENTRY_POINT_GROUP = "skyloc.planners"
 
 
 def lazy(module: str, name: str) -> Callable[..., Any]:
@@ -228,10 +232,10 @@ class PlannerEntry:
     """
 
     name: str
-    title: str
-    section: str
-    params: tuple[Param, ...]
-    plan: Callable[..., Plan]
+    title: str = ""
+    section: str = ""
+    params: tuple[Param, ...] = ()
+    plan: Callable[..., Plan] | None = None
     design: Callable[..., Design] | None = None
     check: Callable[..., CheckResult] = _no_check
     summary: Callable[[Plan], dict] | None = None
@@ -244,6 +248,12 @@ class PlannerEntry:
     campaign_failure: Callable[..., str | None] | None = None
     #: parameters of a small scenario for the contract test: (scenario kwargs, planner kwargs)
     example: Callable[[], tuple[Any, dict]] | None = None
+
+    def __post_init__(self) -> None:
+        if self.plan is None:
+            raise TypeError(f"PlannerEntry {self.name!r} needs plan=(scenario, **params) -> Plan")
+        if not self.title:  # a planner registered with its name only reads as its name
+            object.__setattr__(self, "title", self.name)
 
     def param(self, name: str) -> Param:
         """The :class:`Param` (planner or protocol parameter) called ``name``; KeyError if none."""
@@ -354,7 +364,7 @@ class PlannerEntry:
     def plan_summary(self, plan: Plan) -> dict:
         """The JSON summary of a plan (waypoints included under ``waypoint_list``)."""
         base = {"algorithm": plan.algorithm, "h": plan.altitude, "path_length_m": plan.length,
-                "waypoints": plan.n_waypoints, "guarantee": plan.guarantee.to_dict()}
+                "waypoints": plan.n_waypoints, "n_waypoints": plan.n_waypoints, "guarantee": plan.guarantee.to_dict()}
         if self.summary is not None:
             base.update(self.summary(plan))
         return base
@@ -417,10 +427,25 @@ def _load() -> None:
         except ModuleNotFoundError as exc:  # an entry module not written yet
             if exc.name != mod:
                 raise
+    _load_entry_points()
     rank = {m: i for i, m in enumerate(ENTRY_MODULES)}
     ordered = sorted(_REGISTRY.items(), key=lambda kv: rank.get(_ORIGIN.get(kv[0], ""), len(rank)))
     _REGISTRY.clear()
     _REGISTRY.update(ordered)  # sorted() is stable: a module's own order is kept
+
+
+def _load_entry_points() -> None:
+    """Register the planners other packages declare in the ``skyloc.planners`` entry point group."""
+    from importlib.metadata import entry_points
+
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+        obj = ep.load()  # a module registers on import; an entry or a factory is registered here
+        if callable(obj) and not isinstance(obj, PlannerEntry):
+            obj = obj()
+        for entry in (obj if isinstance(obj, (list, tuple)) else [obj]):
+            if isinstance(entry, PlannerEntry):
+                register_planner(entry)
+                _ORIGIN[entry.name] = ep.value.split(":")[0]
 
 
 def planner_names(tag: str | None = None) -> list[str]:
