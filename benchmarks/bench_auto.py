@@ -2,7 +2,7 @@
 
     python benchmarks/bench_auto.py [--area 2000x2000] [--precision 0.3] [--repeat 3] [--budget 30]
 
-Runs :func:`skyloc.planning.auto.plan_auto` (the search, the finalists' plans, their split over
+Runs :func:`skyloc.workflows.auto.plan_auto` (the search, the finalists' plans, their split over
 batteries, the independent check and the default ``--verify`` Monte Carlo missions) ``--repeat``
 times and prints the median wall time against the budget (the issue's 30 s), and against a
 reference measured in the same run: the work no optimizer can avoid -- designing, building,
@@ -17,7 +17,7 @@ import argparse
 import statistics
 import time
 
-from skyloc.planning.auto import _verify, plan_auto
+from skyloc.workflows.auto import _verify, plan_auto
 from skyloc.planning.registry import get_planner
 from skyloc.planning.sorties import split_plan
 from skyloc.scenario import Area, Drone, Radio, Scenario

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-import skyloc.planning.auto as auto
+import skyloc.workflows.auto as auto
 from skyloc.exceptions import CheckFailedError, InfeasibleError, ParameterError
 from skyloc.field.flight_time import flight_estimate
-from skyloc.planning.auto import plan_auto, predict_flight
+from skyloc.workflows.auto import plan_auto, predict_flight
 from skyloc.planning.plan import Plan
 from skyloc.planning.registry import get_planner
 from skyloc.scenario import Area, Drone, Radio, Scenario

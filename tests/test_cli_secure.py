@@ -75,7 +75,7 @@ def test_tsp_benchmark_json():
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["secure", "plan", "verifier-bee", "--prior-precision", "-1"], "eps_p"),
+    (["secure", "plan", "verifier-bee", "--prior-precision", "-1"], "--prior-precision"),
     (["secure", "plan", "localizer-bee", "--altitude", "200", "--range", "100"], "Altitude"),
     (["secure", "plan", "localizer-bee", "--tsp", "concorde"], "Unknown TSP method"),
     (["secure", "attack", "--planner", "nope"], "Unknown planner"),

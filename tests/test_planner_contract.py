@@ -86,7 +86,7 @@ def test_a_separate_package_registers_a_planner_through_the_entry_point(tmp_path
 
 def test_registry_order_does_not_depend_on_what_was_imported_first():
     """``planner_names()`` follows ENTRY_MODULES even when a baseline module is imported first."""
-    code = ("import skyloc.planning.baselines\n"
+    code = ("import skyloc.workflows.baselines\n"
             "from skyloc.planning.registry import planner_names\n"
             "print(','.join(planner_names()))")
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

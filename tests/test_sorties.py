@@ -11,7 +11,8 @@ from skyloc.field.flight_time import flight_estimate
 from skyloc.field.route import default_hover_s
 from skyloc.planning import sorties as S
 from skyloc.planning.registry import get_planner
-from skyloc.planning.sorties import check_sorties, simulate_sorties, split_plan
+from skyloc.planning.sorties import check_sorties, split_plan
+from skyloc.workflows.sorties import simulate_sorties, split_sorties
 from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
 
 SC = Scenario(Area(600, 400), Radio(150, 0.1), Drone(15))
@@ -179,8 +180,9 @@ def test_waypoint_plans_are_routed_with_a_distance_limit_per_vehicle():
     bee = get_planner("localizer-bee").make_plan(Scenario(Area(900, 700), Radio(150, 0.1), Drone(30)))
     limit = 0.45 * bee.length
     for drones in (1, 2):
-        sp = split_plan(bee, Drone(30), battery_m=limit, drones=drones, time_limit=1.0)
+        sp = split_sorties(bee, Drone(30), battery_m=limit, drones=drones, time_limit=1.0)
         assert len(sp) >= 3 and sp.check.ok and sp.method.startswith("vehicle routing")
+        assert sp.check.samples == 41 * 41  # the pooled waypoints passed LocalizerBee's own checker
         seen = np.concatenate([s.waypoints for s in sp])
         assert np.array_equal(np.sort(seen), np.arange(bee.n_waypoints))  # every waypoint exactly once
         for s in sp:

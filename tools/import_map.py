@@ -1,8 +1,10 @@
 """Which skyloc module imports which (module-level, function-local and ``lazy("...")`` strings).
 
-``python tools/import_map.py src/skyloc`` prints every import that crosses a package (``planning ->
-mission  planning/auto.py:616 skyloc.mission.campaign``), then the upward ones against the layering
-that tests/test_layering.py enforces (``LAYERS`` below), with a count.
+``python tools/import_map.py src/skyloc`` prints the count of imports between top-level packages,
+then every upward one against the layering that tests/test_layering.py enforces (``LAYERS``), then
+every planning -> mission one, then the re-exports kept at old import paths for one release
+(``alias()`` / ``moved()`` of skyloc/_compat.py, listed apart). Imports under
+``if TYPE_CHECKING:`` are annotations only and are not counted.
 """
 
 from __future__ import annotations
@@ -14,17 +16,17 @@ import sys
 #: The layering, lowest first: a module may import its own layer and any layer below, never above.
 #: A top-level module (``skyloc/x.py``) or package (``skyloc/x/``) not listed is an error.
 LAYERS: list[set[str]] = [
-    {"exceptions", "reasons", "_io", "_json", "_validate", "seeding", "__main__"},
+    {"exceptions", "reasons", "_io", "_json", "_validate", "seeding", "_compat"},
     {"scenario", "guards"},
     {"model"},
+    {"field", "secure", "connectivity"},  # the world: geodesy, flight physics, files; distance bounding; meshes
     {"planning"},
     {"mission"},
-    {"secure", "localize", "field", "connectivity"},
-    {"plotting", "viewer", "viewer_assets"},
+    {"localize", "plotting", "viewer", "viewer_assets"},
     {"workflows", "testing"},
     {"experiments"},
     {"demo", "demo_mission"},
-    {"cli"},
+    {"cli", "__main__"},
 ]
 
 
@@ -41,6 +43,26 @@ def _target(mod: str, level: int, name: str | None, package: str) -> str | None:
     return full
 
 
+def _moved_target(node: ast.Call) -> str | None:
+    """``moved("skyloc.x", ...)`` / ``alias(__name__, "skyloc.x")`` (skyloc/_compat.py): what an old path re-exports."""
+    fn = node.func
+    name = fn.id if isinstance(fn, ast.Name) else fn.attr if isinstance(fn, ast.Attribute) else ""
+    args = [a.value for a in node.args if isinstance(a, ast.Constant) and isinstance(a.value, str)]
+    if name in ("moved", "alias") and args:
+        return str(args[-1] if name == "alias" else args[0])
+    return None
+
+
+def _type_checking_nodes(tree: ast.AST) -> set[int]:
+    """The ids of the nodes under ``if TYPE_CHECKING:`` (annotations only, never imported at run time)."""
+    out: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            for child in node.body:
+                out |= {id(n) for n in ast.walk(child)}
+    return out
+
+
 def _lazy_string(node: ast.Call) -> tuple[str, int] | None:
     """``lazy("..mission.omni", "x")`` / ``lazy("skyloc.mission.omni", ...)``: (module, level)."""
     fn = node.func
@@ -55,8 +77,11 @@ def _lazy_string(node: ast.Call) -> tuple[str, int] | None:
     return s.lstrip("."), level
 
 
-def imports(root: pathlib.Path):
-    """Yield ``(importer module, line, imported module)`` for every skyloc import under ``root``."""
+def imports(root: pathlib.Path, compat: bool = False):
+    """Yield ``(importer module, line, imported module)`` for every skyloc import under ``root``.
+
+    With ``compat`` only the re-exports at old paths (``moved(...)``), which are not imports.
+    """
     for f in sorted(root.rglob("*.py")):
         rel = f.relative_to(root.parent).with_suffix("")
         parts = list(rel.parts)
@@ -65,8 +90,16 @@ def imports(root: pathlib.Path):
             parts = parts[:-1]
         module = ".".join(parts)
         package = module if is_pkg else ".".join(parts[:-1])
-        # a lazy() string is relative to the package of the registry that resolves it: the importer's own
-        for node in ast.walk(ast.parse(f.read_text(), str(f))):
+        tree = ast.parse(f.read_text(), str(f))
+        skip = _type_checking_nodes(tree)
+        for node in ast.walk(tree):
+            if id(node) in skip:
+                continue
+            if compat:
+                t = _moved_target(node) if isinstance(node, ast.Call) else None
+                if t:
+                    yield module, node.lineno, t
+                continue
             if isinstance(node, ast.Import):
                 for a in node.names:
                     t = _target(a.name, 0, None, package)
@@ -84,8 +117,8 @@ def imports(root: pathlib.Path):
                         yield module, node.lineno, t
             elif isinstance(node, ast.Call):
                 ls = _lazy_string(node)
-                if ls:
-                    t = _target(ls[0], ls[1], None, package)
+                if ls:  # lazy() resolves a relative name against skyloc.planning (workflows/registry.py)
+                    t = _target(ls[0], ls[1], None, "skyloc.planning" if ls[1] else package)
                     if t:
                         yield module, node.lineno, t
 
@@ -132,6 +165,10 @@ def main(argv: list[str]) -> None:
     pm = [(s, ln, d) for s, ln, d in imports(root) if top(s) == "planning" and top(d) == "mission"]
     print(f"planning -> mission: {len(pm)}")
     for src, line, dst in pm:
+        print(f"  {src}:{line} -> {dst}")
+    cp = list(imports(root, compat=True))
+    print(f"re-exports at old paths (one release): {len(cp)}")
+    for src, line, dst in cp:
         print(f"  {src}:{line} -> {dst}")
 
 

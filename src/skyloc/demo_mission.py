@@ -9,9 +9,9 @@ import numpy as np
 
 from ._io import save_figure
 from .mission.campaign import campaign_deployment, campaign_noise_key
-from .planning.registry import get_planner
 from .plotting import plot_mission
 from .scenario import Area, Drone, Radio, Scenario
+from .workflows.registry import get_planner
 
 __all__ = ["mission_demo"]
 

@@ -20,7 +20,7 @@ from .seeding import SeedLike, as_generator
 __all__ = [
     "Area", "Radio", "Drone", "Scenario",
     "deploy_cells", "deploy_uniform", "load_deployment_csv", "save_deployment_csv",
-    "DEFAULT_CELL",
+    "DEFAULT_CELL", "reach",
 ]
 
 #: Side (m) of the deployment cells holding at most one sensor.  The thesis says "at most one
@@ -278,6 +278,15 @@ class Scenario:
     def d_max(self) -> float:
         """Largest ground distance of a reachable node, d_max = sqrt(r^2 - h^2), Eq. (4.1)."""
         return math.sqrt(self.radio.r ** 2 - self.drone.h ** 2)
+
+
+def reach(scenario: Scenario) -> float:
+    """Largest ground distance at which a node may still be in slant range of the actual drone.
+
+    sqrt(r^2 - (h - gamma_h)^2) + gamma_d: a safe superset of Eq. (4.1)'s d_max under position errors.
+    """
+    h_low = max(scenario.drone.h - scenario.drone.gamma_h, 0.0)
+    return math.sqrt(max(scenario.radio.r ** 2 - h_low ** 2, 0.0)) + scenario.drone.gamma_d
 
 
 def deploy_cells(area: Area, n: int, seed: SeedLike = None, cell: float = DEFAULT_CELL) -> np.ndarray:

@@ -176,7 +176,7 @@ def check_planner(name: str, checks: Iterable[str] | None = None) -> list[str]:
     >>> check_planner("omni", ["plan_is_valid_and_round_trips", "design_predicts_the_plan"])
     ['plan_is_valid_and_round_trips', 'design_predicts_the_plan']
     """
-    from .planning.registry import get_planner
+    from .workflows.registry import get_planner
 
     entry = get_planner(name)
     names = list(CHECKS) if checks is None else list(checks)

@@ -1,6 +1,6 @@
 """``skyloc plan auto``: the mission with the shortest flight time that keeps the guarantee.
 
-Searches algorithm x I_w x altitude (:func:`skyloc.planning.auto.plan_auto`), prints the winner, its
+Searches algorithm x I_w x altitude (:func:`skyloc.workflows.auto.plan_auto`), prints the winner, its
 independent check and its Monte Carlo verification, and the runners-up with why they lost; ``--out``
 writes the winning plan in the layout of ``skyloc plan NAME --out`` (loadable with ``Plan.load``),
 with the search under ``auto``. A request no configuration can meet exits 2 with the reason.
@@ -14,7 +14,7 @@ from typing import Annotated, Optional
 import typer
 
 from ..planning.params import AREA, EPS_S, GAMMA_D, GAMMA_H, PRECISION, RANGE
-from ..planning.registry import Param
+from ..planning.contract import Param
 
 __all__ = ["register", "DRONE_OPTIONS"]
 
@@ -51,7 +51,7 @@ _P = {
 
 
 def _home(text: str):
-    from ..planning.catalog import parse_home
+    from ..workflows.catalog import parse_home
 
     t = str(text).strip().lower()
     if t in ("auto", "start", "center", "centre"):
@@ -91,7 +91,7 @@ def _run(area, precision, r, eps_s, gamma_d, gamma_h, h_lo, h_hi, antennas, iw_m
          home, verify, verify_nodes, seed, drone_values, json_, out, area_file=None, origin=None, heading=None,
          search_seconds=5.0) -> None:
     from .._io import check_writable
-    from ..planning.auto import plan_auto
+    from ..workflows.auto import plan_auto
     from ..scenario import Area
     from .output import emit_json, report_written, settings, write_json
     from .planners import plan_payload

@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from ..planning.params import GAMMA_D, GAMMA_H
-from ..planning.registry import Param
+from ..planning.contract import Param
 from .common import JsonOpt
 from .output import emit_json, print_table
 

@@ -1,6 +1,6 @@
 """``skyloc plan NAME``, ``skyloc simulate NAME`` and ``skyloc compare``, generated from the planner registry.
 
-Each registered planner (:mod:`skyloc.planning.registry`) gets its commands with no code of its
+Each registered planner (:mod:`skyloc.workflows.registry`) gets its commands with no code of its
 own here: the options come from its declarative parameters (the same definitions validate the
 values and write the help), the payloads from its registry entry. A plan is printed or written
 only after its independent checker passed; otherwise the command exits 2 naming what failed.
@@ -11,15 +11,24 @@ from __future__ import annotations
 import inspect
 from pathlib import Path
 
-import numpy as np
 from typing import Annotated, Any, Optional
 
 import typer
 
 from .._io import check_writable
-from ..exceptions import CheckFailedError
 from ..planning.params import ALTITUDE, AREA, EPS_S, GAMMA_D, GAMMA_H, HEADING, IW, PRECISION, RANGE
-from ..planning.registry import Param, PlannerEntry, get_planner, planners
+from ..planning.contract import Param
+from ..workflows.registry import PlannerEntry, get_planner, planners
+from ..workflows.run import (
+    CampaignRequest,
+    PlanRequest,
+    campaign_payload,
+    checked_plan,
+    plan_payload,
+    plan_run,
+    simulate_run,
+    worst_mission,
+)
 from .common import build_scenario
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
@@ -109,30 +118,6 @@ def _checked(values: dict, params) -> dict:
     return {p.name: p.check(values[p.name]) for p in params if p.name in values}
 
 
-def checked_plan(entry: PlannerEntry, scenario, params: dict):
-    """Plan, then run the independent checker: a plan that fails it is never returned as a success."""
-    plan = entry.make_plan(scenario, **params)
-    check = entry.check(plan)
-    if not check.ok:
-        example = f" (e.g. {check.failures[0]})" if check.failures else ""
-        raise CheckFailedError(
-            f"The {entry.name} plan fails its independent check: {check.constraint}{example}; "
-            "nothing was written. Change the parameters (e.g. a smaller --iw) or report this as a bug.")
-    return plan, check
-
-
-def plan_payload(entry: PlannerEntry, plan, check=None) -> dict:
-    """What ``plan NAME --json`` prints and ``--out`` writes: the plan file (loadable with
-    ``Plan.load``) with the planner's summary keys and the checker's verdict (``coverage_ok``)."""
-    out = entry.plan_summary(plan)
-    out.update(plan.to_dict())
-    out["n_waypoints"] = plan.n_waypoints
-    if check is not None:
-        out["check"] = check.to_dict()
-        out["coverage_ok"] = bool(check.ok)
-    return out
-
-
 def _load_field(kw: dict, origin: str | None, heading: float | None) -> None:
     """Replace ``kw["field"]`` (the --area-file path) by the field, in local metres."""
     path = kw.get("field")
@@ -143,15 +128,6 @@ def _load_field(kw: dict, origin: str | None, heading: float | None) -> None:
 
     frame = LocalFrame.parse(origin, 90.0 if heading is None else heading) if origin is not None else None
     kw["field"] = load_field(path, heading_deg=90.0 if heading is None else heading, frame=frame)
-
-
-def _flight(plan, drone) -> dict:
-    """Flight time and battery verdict of a plan at the drone's flight model (skyloc.field.flight_time)."""
-    from ..field.flight_time import flight_estimate
-
-    est = flight_estimate(plan, drone)
-    return {"flight_time_s": est.flight_time_s, "battery_ok": est.battery_ok, "battery_margin_s": est.margin_s,
-            "battery_margin_fraction": est.margin_fraction, "flight": est.to_dict(), "_summary": est.summary()}
 
 
 def _plan_run(entry: PlannerEntry, kw: dict) -> None:
@@ -167,60 +143,33 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
                               sc.get("gamma_h", 0.0))
     fld["heading"] = HEADING.check(fld["heading"])
     _load_field(kw, fld["origin"], fld["heading"])
-    plan, check = checked_plan(entry, scenario, kw)
-    payload = plan_payload(entry, plan, check)
-    flight = _flight(plan, scenario.drone)
-    verdict = flight.pop("_summary")
-    payload.update(flight)
-    sorties = None
+    home = None
     if fld["battery_m"] is not None or fld["drones"] > 1:
-        from ..planning.catalog import parse_home
-        from ..planning.sorties import split_plan
+        from ..workflows.catalog import parse_home
 
-        sorties = split_plan(plan, scenario.drone, battery_m=fld["battery_m"], drones=fld["drones"],
-                             home=parse_home(fld["home"]))
-        payload["sorties"] = sorties.to_dict()
-        # the whole plan on one battery (the flight model's, and --battery-m's distance)
-        payload["single_charge_ok"] = bool(flight["battery_ok"] and (fld["battery_m"] is None
-                                                                     or plan.length <= fld["battery_m"]))
-        flight["battery_ok"] = payload["battery_ok"] = True  # every sortie fits (split_plan checked it)
-    if fld["require_battery"] and not flight["battery_ok"]:
-        from ..exceptions import InfeasibleError
-
-        raise InfeasibleError(f"--require-battery: {verdict}; nothing was written. Split the mission "
-                              "(skyloc plan auto), raise --iw or plan a smaller field.", constraint="battery")
-    written = []
-    if fld["export"] is not None:
-        from ..field.export import export_plan, export_plans
-        from .export import resolve_frame
-
-        frame = resolve_frame(plan, fld["origin"], fld["heading"])
-        if sorties is not None and len(sorties) > 1:  # one mission file per sortie
-            results = export_plans(sorties.plans, frame, None, fld["export"], drone=scenario.drone)
-        else:
-            results = [export_plan(plan, frame, None, fld["export"], drone=scenario.drone)]
-        files = [{"path": str(r.path), "format": r.format, "altitude_line": r.altitude_line()} for r in results]
-        payload["export"] = files[0]  # the plan's file (the first sortie's when split), as before sorties
-        payload["exports"] = files  # every file written, one per sortie
-        written += [Path(r.path) for r in results]
+        home = parse_home(fld["home"])
+    rep = plan_run(entry, PlanRequest(scenario, kw, battery_m=fld["battery_m"], drones=fld["drones"], home=home,
+                                      require_battery=fld["require_battery"], export=fld["export"],
+                                      origin=fld["origin"], heading=fld["heading"]))
+    payload, written = rep.payload, list(rep.written)
     if out is not None:
         written.append(write_json(out, payload))
     if plot is not None:
         from ..plotting import save_plan_plot
 
-        written.append(save_plan_plot(plan, plot))
+        written.append(save_plan_plot(rep.plan, plot))
     if json_:
         emit_json({**payload, "files": [str(p) for p in written]})
     else:
         print_table(f"{entry.title} ({entry.section})", ["quantity", "value"],
                     entry.plan_rows(payload) + _field_rows(payload)
-                    + [("independent check", f"passed on {check.samples} points"), ("flight", verdict)])
-        if sorties is not None:
+                    + [("independent check", f"passed on {rep.check.samples} points"), ("flight", rep.verdict)])
+        if rep.sorties is not None:
             print_sorties(payload["sorties"])
-    if not flight["battery_ok"]:
+    if not rep.battery_ok:
         from .output import err_console
 
-        err_console.print(f"warning: {verdict}", highlight=False)
+        err_console.print(f"warning: {rep.verdict}", highlight=False)
     report_written(written)
 
 
@@ -252,36 +201,7 @@ def _check_counts(nodes: int, missions: int) -> None:
         raise ParameterError(f"--missions must be an integer >= 1. Got {missions}.")
 
 
-def _guard_campaign(plan, scenario, n_nodes: int, missions: int) -> None:
-    """Refuse campaigns too large to finish (issue: guard the work), before they start."""
-    from ..guards import check_memory, check_pairs, estimate_pairs
-    from ..mission.flight import reach
-
-    check_memory(n_nodes * 400.0, f"A mission of {n_nodes:,} nodes", "use fewer --nodes")
-    lo, hi = plan.waypoints.min(axis=0), plan.waypoints.max(axis=0)
-    area = float(np.prod(np.maximum(hi - lo, 1.0)))
-    check_pairs(estimate_pairs(plan.n_waypoints, n_nodes, reach(scenario), area, missions))
-
-
-def campaign_payload(entry: PlannerEntry, plan, results, seed: int, options: dict) -> dict:
-    """The JSON of ``simulate NAME``: :func:`~skyloc.mission.metrics.summarize_missions` (mission_worst_errors,
-    mean_worst_error, ci95, localized_fraction, precision, not_localized, ...), the plan's summary
-    under ``plan``, the seed and protocol options, and the planner's own campaign keys."""
-    from ..mission.metrics import summarize_missions
-
-    s = summarize_missions(results, plan.guarantee.precision)
-    s["algorithm"] = entry.name
-    s["plan"] = entry.plan_summary(plan)
-    s["seed"] = seed
-    s.update(options)
-    if entry.campaign_summary is not None:
-        s.update(entry.campaign_summary(plan, results))
-    return s
-
-
 def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
-    from ..mission.campaign import run_campaign
-
     json_, out, plot, log_out = kw.pop("json_"), kw.pop("out"), kw.pop("plot"), kw.pop("log_out")
     for path, opt, suf in ((out, "--out", ()), (plot, "--plot", (".png",)), (log_out, "--log-out", (".csv",))):
         if path is not None:
@@ -297,66 +217,33 @@ def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
     if "seed" in {p.name for p in entry.params}:
         kw["seed"] = camp["seed"]
     _load_field(kw, None, None)
-    plan, _ = checked_plan(entry, world, kw)
-    _guard_campaign(plan, world, len(fixed) if fixed is not None else camp["nodes"], camp["missions"])
-    results = run_campaign(entry.simulate, plan, world, camp["nodes"], camp["missions"], seed=camp["seed"],
-                           deployment=camp["deployment"], cell=camp["cell"], progress=progress(not json_),
-                           fixed_nodes=fixed, **sim)
-    s = campaign_payload(entry, plan, results, camp["seed"], sim)
-    written = []
-    if log_out is not None:
-        written += _write_log(entry, plan, world, results[0].nodes, camp["seed"], sim, log_out)
+    rep = simulate_run(entry, CampaignRequest(world, kw, sim, camp["nodes"], camp["missions"], camp["seed"],
+                                              camp["deployment"], camp["cell"], fixed, log_out),
+                       progress=progress(not json_))
+    s, results, written = rep.payload, rep.results, list(rep.written)
     if out is not None:
         from ..viewer import mission_results_payload
 
-        worst = _worst(results)
+        worst = rep.worst
         written.append(write_json(out, {**s, "mission_results": {**mission_results_payload(results[worst]),
                                                                  "mission": worst}}))
     if plot is not None:
-        written.append(_plot_worst(entry, plan, results, plot))
+        written.append(_plot_worst(entry, rep.plan, results, plot))
     if json_:
         emit_json({**s, "files": [str(p) for p in written]})
     else:
         _print_campaign(entry, s)
     report_written(written)
-    failure = entry.campaign_failure(plan, results) if entry.campaign_failure is not None else None
-    if failure is not None:   # the outputs are written; the exit code says the campaign failed
+    if rep.failure is not None:   # the outputs are written; the exit code says the campaign failed
         from ..exceptions import InfeasibleError
 
-        raise InfeasibleError(failure, constraint="step limit")
-
-
-def _worst(results) -> int:
-    return max(range(len(results)), key=lambda i: -1.0 if results[i].worst_error != results[i].worst_error
-               else results[i].worst_error)
-
-
-def _write_log(entry, plan, world, nodes, seed: int, sim: dict, path: Path) -> list[Path]:
-    """Fly mission 0 again with a recording source (the noise is keyed: the same ranges) and write
-    its range log and truth (node,x,y) in the format of :mod:`skyloc.localize.rangelog`."""
-    from .._io import atomic_output
-    from ..localize import record_to_log_arrays, write_range_log
-    from ..mission.campaign import campaign_noise_key
-    from ..mission.source import SimulatedSource
-
-    key = campaign_noise_key(seed, 0)
-    src = SimulatedSource(plan, nodes, world, key, record=True)
-    entry.simulate(plan, nodes, world, key, source=src, **sim)
-    arrays = record_to_log_arrays(plan, src.record(), speed=world.drone.cruise_speed)
-    arrays.pop("dropped")
-    write_range_log(path, **arrays)
-    truth = Path(path).with_suffix(".truth.csv")
-    with atomic_output(truth) as fh:
-        fh.write("node,x,y\n")
-        for i, (x, y) in enumerate(nodes):
-            fh.write(f"n{i},{float(x)!r},{float(y)!r}\n")
-    return [Path(path), truth]
+        raise InfeasibleError(rep.failure, constraint="step limit")
 
 
 def _plot_worst(entry, plan, results, path: Path) -> Path:
     from ..plotting import save_plan_plot
 
-    worst = _worst(results)
+    worst = worst_mission(results)
     r = results[worst]
     g = plan.guarantee
     title = (f"{entry.name.upper()} mission {worst} (worst of {len(results)}), {len(r.nodes)} nodes: "
@@ -390,7 +277,7 @@ def _print_campaign(entry: PlannerEntry, s: dict) -> None:
 # ---------------------------------------------------------------------------------------------
 
 def _compare_run(names: list[str], kw: dict) -> None:
-    from ..mission.comparison import compare_planners, save_comparison_plot
+    from ..workflows.compare import compare_planners, guard_comparison, save_comparison_plot
 
     json_, out, plot = kw.pop("json_"), kw.pop("out"), kw.pop("plot")
     for path, opt, suf in ((out, "--out", ()), (plot, "--plot", (".png",))):
@@ -405,9 +292,7 @@ def _compare_run(names: list[str], kw: dict) -> None:
     p_hat_err = EntryParam.p_hat_err.check(kw.pop("p_hat_err"))
     params = {"precision": PRECISION.check(kw.pop("precision")), "i_w": IW.check(kw.pop("i_w"))}
     entries = [get_planner(n.lower()) for n in names]
-    for e in entries:  # a cheap look at the work before any mission flies
-        if e.has("scan"):
-            _guard_campaign(checked_plan(e, scenario, params)[0], scenario, n_nodes, camp["missions"])
+    guard_comparison([e.name for e in entries], scenario, params, n_nodes, camp["missions"])
     summary = compare_planners([e.name for e in entries], scenario, params, n_nodes=camp["nodes"],
                                missions=camp["missions"], seed=camp["seed"],
                                sim_options={"omni": {"p_hat_err": p_hat_err}} if p_hat_err else None,

@@ -17,15 +17,15 @@ override its parameters) and prints it in its help and as ``assumptions`` in its
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from ..exceptions import CheckFailedError, InputFileError, ParameterError
+from ..exceptions import InputFileError, ParameterError
 from ..secure.threat import threat_model
+from ..workflows.secure import BEES, bee_scenario, plan_bee, refuse, secure_payload, verdict
 from .common import (
     AltitudeOpt,
     AreaOpt,
@@ -37,8 +37,6 @@ from .common import (
     SeedOpt,
 )
 from .output import emit_json, print_sorties, print_table
-
-BEES = ("localizer-bee", "verifier-bee", "precise-verifier-bee")
 
 TspOpt = Annotated[str | None, typer.Option(
     "--tsp", help="TSP backend: two-opt (default: seeded, reproducible), fast-tsp (the fastest, not seeded), ortools, "
@@ -90,14 +88,6 @@ def _model(preset: str, eps_s, node_height_max, gamma_d, gamma_h, distance_reduc
                         distance_reduction=distance_reduction)
 
 
-def _parse_home(text: str) -> tuple[float, float]:
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise ParameterError(f"--home {text!r} is not of the form X,Y in metres, e.g. 0,0.") from None
-    return x, y
-
-
 def _priors(nodes_file: Path | None, n: int, area: str, seed: int):
     from ..scenario import Area, deploy_uniform, load_deployment_csv
 
@@ -109,51 +99,13 @@ def _priors(nodes_file: Path | None, n: int, area: str, seed: int):
 
 
 def check_plan(plan) -> dict:
-    """The independent checker's verdict on a bee plan (:mod:`skyloc.secure.verification`).
-
-    Returns ``ok``, ``failures`` (count), ``failed_nodes`` and ``reasons`` (verification plans) or
-    ``uncovered`` sample points (LocalizerBee).
-    """
-    from ..secure.verification import check_localizer_coverage, check_verification_path
-
-    g, prm = plan.guarantee, plan.params
-    r, h = prm["r"], plan.altitude
-    if plan.algorithm == "localizer-bee":
-        chk = check_localizer_coverage(plan.waypoints, prm["area"][0], prm["area"][1], r, h, samples=41)
-        return {"ok": bool(chk["ok"]), "failures": len(chk["uncovered"]), "uncovered": chk["uncovered"][:10]}
-    chk = check_verification_path(plan.waypoints, prm["priors"], r, h, g["r_tol"], g.get("d_min", 0.0),
-                                  math.radians(g.get("beta_min_deg", 0.0)))
-    return {"ok": bool(chk["ok"]), "failures": len(chk["failures"]), "failed_nodes": chk["failures"],
-            "reasons": sorted(set(chk["reasons"]))}
-
-
-def _refuse(plan, chk: dict, what: str) -> None:
-    """Raise the one-line error of a plan that failed its checker (never shown as a success)."""
-    if plan.algorithm == "localizer-bee":
-        detail = f"{chk['failures']} sample points of Q outside every verifiable triangle, e.g. {chk['uncovered'][:1]}"
-    else:
-        nodes = chk["failed_nodes"]
-        listed = ", ".join(map(str, nodes[:10])) + (" ..." if len(nodes) > 10 else "")
-        detail = f"nodes {listed}: {'; '.join(chk['reasons'])}"
-    raise CheckFailedError(f"{what}: the {plan.algorithm} plan fails its independent check ({detail}); "
-                           "lower --prior-precision or --beta-min, or use a longer --range.")
+    """The registered checker's verdict on a bee plan (:func:`skyloc.workflows.secure.verdict`)."""
+    return verdict(plan)
 
 
 def plan_payload(plan, seconds: float, chk: dict | None = None) -> dict:
-    """The JSON of a secure plan, with the independent checker's verdict."""
-    g, prm = plan.guarantee, plan.params
-    chk = check_plan(plan) if chk is None else chk
-    if plan.algorithm == "localizer-bee":
-        extra = {"t_x": prm["t_x"], "t_y": prm["t_y"], "l_max": g["l_max"]}
-    else:
-        extra = {"nodes": len(prm["priors"]), "r_tol": g["r_tol"], "d_max": g["d_max"]}
-        if "d_min" in g:
-            extra.update({"d_min": g["d_min"], "beta_min_deg": g["beta_min_deg"], "eps_L": g["eps_L"],
-                          "eps_L_basis": g.get("basis", "")})
-    return {"algorithm": plan.algorithm, "path_length_m": plan.length, "n_waypoints": plan.n_waypoints,
-            "solve_seconds": seconds, "tsp": prm["tsp"], "constraints_ok": chk["ok"],
-            "constraint_failures": chk["failures"], **extra, "waypoints": plan.waypoints.tolist(),
-            "home": prm["home"]}
+    """The JSON of a secure plan (:func:`skyloc.workflows.secure.secure_payload`)."""
+    return secure_payload(plan, seconds, chk)
 
 
 def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed, battery_m=None, drones=1):
@@ -161,14 +113,14 @@ def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes
 
     chk = check_plan(plan)
     if not chk["ok"]:
-        _refuse(plan, chk, "secure plan")
+        refuse(plan, chk, "secure plan")
     payload = plan_payload(plan, seconds, chk)
     sorties = None
     if battery_m is not None or drones > 1:  # a capacitated routing of the waypoints (planning/sorties.py)
-        from ..planning.sorties import split_plan
         from ..scenario import Drone
+        from ..workflows.sorties import split_sorties
 
-        sorties = split_plan(plan, Drone(h=plan.altitude), battery_m=battery_m, drones=drones, seed=seed)
+        sorties = split_sorties(plan, Drone(h=plan.altitude), battery_m=battery_m, drones=drones, seed=seed)
         payload["sorties"] = sorties.to_dict()
     if honest_nodes > 0:
         payload["honest"] = honest_acceptance(plan, honest_nodes, seed, error_bound, model=model)
@@ -230,14 +182,10 @@ def cmd_localizer_bee(
     battery_m: BatteryOpt = None, drones: DronesOpt = 1,
 ) -> None:
     """LocalizerBee (Sec. 5.5): verifiable triangles covering Q, home in the south-west corner."""
-    from ..planning.bees import plan_localizer_bee
-    from ..scenario import Area
-
     model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
     _check_outputs(out, plot)
-    t0 = time.perf_counter()
-    plan = plan_localizer_bee(Area.parse(area), range_, altitude, tsp=tsp, seed=seed)
-    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed,
+    plan, seconds = plan_bee("localizer-bee", bee_scenario(area, range_, altitude), tsp=tsp, seed=seed)
+    _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed,
                battery_m, drones)
 
 
@@ -251,15 +199,12 @@ def cmd_verifier_bee(
     battery_m: BatteryOpt = None, drones: DronesOpt = 1,
 ) -> None:
     """VerifierBee (Sec. 5.6): shortest path verifying priors known within eps_P; no precision guarantee, so many honest nodes are rejected (prefer precise-verifier-bee in the field)."""
-    from ..planning.bees import plan_verifier_bee
-
     model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
     _check_outputs(out, plot)
     pri = _priors(nodes_file, nodes, area, seed)
-    t0 = time.perf_counter()
-    plan = plan_verifier_bee(pri, range_, altitude, prior_precision, home=_parse_home(home), tsp=tsp, seed=seed,
-                             eps_s=model.eps_s)
-    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed,
+    plan, seconds = plan_bee("verifier-bee", bee_scenario(area, range_, altitude, model.eps_s), priors=pri,
+                             eps_p=prior_precision, home=home, tsp=tsp, seed=seed)
+    _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed,
                battery_m, drones)
 
 
@@ -275,27 +220,21 @@ def cmd_precise_verifier_bee(
     battery_m: BatteryOpt = None, drones: DronesOpt = 1,
 ) -> None:
     """PreciseVerifierBee (Sec. 5.7): VerifierBee plus d_min and beta_min, so E_L <= eps_L (Eq. 3.9, with the thesis's instrumental error on ground nodes; the certified bound of the verification covers the threat model)."""
-    from ..planning.bees import plan_precise_verifier_bee
-
     from ..planning.params import PRECISION_FACTOR
 
     PRECISION_FACTOR.check(precision_factor)
     model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
     _check_outputs(out, plot)
     pri = _priors(nodes_file, nodes, area, seed)
-    t0 = time.perf_counter()
-    plan = plan_precise_verifier_bee(pri, range_, altitude, prior_precision, eps_s=model.eps_s,
-                                     eps_l=precision_factor * model.eps_s,
-                                     beta_min=None if beta_min is None else math.radians(beta_min),
-                                     home=_parse_home(home), tsp=tsp, seed=seed)
-    _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed,
+    plan, seconds = plan_bee("precise-verifier-bee", bee_scenario(area, range_, altitude, model.eps_s), priors=pri,
+                             eps_p=prior_precision, precision_factor=precision_factor, beta_min=beta_min, home=home,
+                             tsp=tsp, seed=seed)
+    _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed,
                battery_m, drones)
 
 
 def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, prior_precision, eps_s, seed, tsp):
-    from ..planning.bees import plan_localizer_bee, plan_precise_verifier_bee, plan_verifier_bee
     from ..planning.plan import Plan
-    from ..scenario import Area
 
     if plan_file is not None:
         plan = Plan.load(plan_file)
@@ -303,16 +242,14 @@ def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, 
             raise InputFileError(f"{plan_file} is a {plan.algorithm} plan; secure attack needs a bee plan.")
         chk = check_plan(plan)
         if not chk["ok"]:
-            _refuse(plan, chk, f"secure attack --plan {plan_file}")
+            refuse(plan, chk, f"secure attack --plan {plan_file}")
         return plan
     if planner == "localizer-bee":
-        return plan_localizer_bee(Area.parse(area or "500x500"), range_ or 100.0, altitude, seed=seed, tsp=tsp)
+        return plan_bee(planner, bee_scenario(area or "500x500", range_ or 100.0, altitude), seed=seed, tsp=tsp)[0]
     if planner in ("verifier-bee", "precise-verifier-bee"):
         pri = _priors(nodes_file, nodes, area or "1000x1000", seed)
-        if planner == "verifier-bee":
-            return plan_verifier_bee(pri, range_ or 150.0, altitude, prior_precision, seed=seed, tsp=tsp, eps_s=eps_s)
-        return plan_precise_verifier_bee(pri, range_ or 150.0, altitude, prior_precision, eps_s=eps_s, seed=seed,
-                                         tsp=tsp)
+        return plan_bee(planner, bee_scenario(area or "1000x1000", range_ or 150.0, altitude, eps_s), priors=pri,
+                        eps_p=prior_precision, home=None, seed=seed, tsp=tsp)[0]
     raise ParameterError(f"Unknown planner {planner!r}; use {', '.join(BEES)}.")
 
 
@@ -414,7 +351,7 @@ def cmd_check(
         print_table(f"check of {plan_file}", ["quantity", "value"],
                     [(k, v) for k, v in payload.items() if k != "assumptions"])
     if not chk["ok"]:
-        _refuse(plan, chk, f"secure check {plan_file}")
+        refuse(plan, chk, f"secure check {plan_file}")
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:

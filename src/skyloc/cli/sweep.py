@@ -48,7 +48,7 @@ def sweep(
     from ..experiments.runner import Grid, run_grids
     from ..experiments.sweep import plot_sweep, sweep_axes, sweep_points, sweep_rows, sweep_tasks
     from ..planning.params import ALTITUDE, EPS_S, RANGE
-    from ..planning.registry import get_planner, planner_names
+    from ..workflows.registry import get_planner, planner_names
     from ..scenario import Area
 
     entry = get_planner(planner.lower())

@@ -8,10 +8,10 @@ planner compared on the same deployments (``tab7.3``, not in the thesis).
 * ``fig2.4`` -- SCAN, DOUBLESCAN, HILBERT, S-CURVES, LMAT and a random-waypoint path on one area,
   with their lengths and the thesis's statements about them.
 * ``tab7.3`` -- OMNI, DIR, RF and the six classic paths on 500 x 500 m, n = 100, 35 missions, same
-  deployments and noise (:func:`~skyloc.mission.comparison.compare_planners`), and which baseline
+  deployments and noise (:func:`~skyloc.workflows.compare.compare_planners`), and which baseline
   beats DIR on length at equal worst error (a resolution sweep of the classic paths).
 
-Each configuration's campaign (one :func:`~skyloc.mission.comparison.compare_planners` call) is
+Each configuration's campaign (one :func:`~skyloc.workflows.compare.compare_planners` call) is
 one task; the master seed of the campaigns with n nodes is the one chapter 7's experiments use,
 so DIR's numbers here are theirs.
 """
@@ -25,8 +25,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .._json import to_jsonable
-from ..mission.comparison import compare_planners, comparison_rows, plot_comparison
-from ..planning.registry import get_planner
+from ..workflows.compare import compare_planners, comparison_rows, plot_comparison
+from ..workflows.registry import get_planner
 from ..plotting import plot_plan
 from ..scenario import Area, Drone, Radio, Scenario
 from .registry import Report, experiment

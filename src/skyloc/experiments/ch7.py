@@ -26,7 +26,7 @@ from ..exceptions import InfeasibleError
 from ..mission.campaign import run_campaign
 from ..mission.metrics import mean_ci95
 from ..planning.dir import dir_d_min
-from ..planning.registry import get_planner
+from ..workflows.registry import get_planner
 from ..scenario import Area, Drone, Radio, Scenario
 from .missions import campaign_stats, campaign_tasks, plan_of
 from .registry import Report, experiment

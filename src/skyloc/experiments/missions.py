@@ -44,7 +44,7 @@ def scenario_of(qx: float = 500.0, qy: float = 500.0, r: float = 150.0, eps_s: f
 def _plan_cached(planner: str, scenario_json: str, plan_json: str):
     import json
 
-    from ..planning.registry import get_planner
+    from ..workflows.registry import get_planner
 
     sc = scenario_of(**json.loads(scenario_json))
     params = json.loads(plan_json)
@@ -65,7 +65,7 @@ def _simulator(planner: str):
         from ..mission.omni import simulate_omni
 
         return simulate_omni
-    from ..planning.registry import get_planner
+    from ..workflows.registry import get_planner
 
     return get_planner(planner).simulate
 
@@ -122,7 +122,7 @@ def fly_mission(planner: str, scenario: dict, plan: dict, n: int, seed: int, mis
     sc = scenario_of(**scenario)
     tags = _tags(planner)
     if "random-path" in tags:  # a fresh random path per mission, seeded as compare_planners does
-        from ..mission.comparison import path_seed
+        from ..workflows.compare import path_seed
 
         plan = {**plan, "seed": path_seed(seed, mission)}
     p = plan_of(planner, scenario, plan)
@@ -141,7 +141,7 @@ def fly_mission(planner: str, scenario: dict, plan: dict, n: int, seed: int, mis
 def _tags(planner: str) -> frozenset:
     if planner == "omni-direct":
         return frozenset()
-    from ..planning.registry import get_planner
+    from ..workflows.registry import get_planner
 
     return get_planner(planner).tags
 

@@ -8,7 +8,7 @@ store, executors and resume as ``skyloc reproduce``. The result is one row per p
 CSV and Parquet) and a plot.
 
 A value spec is ``FIRST:LAST:STEP`` (FIRST, FIRST+STEP, ... up to LAST included), ``v1,v2,...`` or one value. Each
-value is checked against the parameter's declared constraint (:class:`~skyloc.planning.registry.Param`)
+value is checked against the parameter's declared constraint (:class:`~skyloc.planning.contract.Param`)
 before any work starts; a point the planner finds infeasible (e.g. Eq. 4.2) is a row with its
 reason, not an error.
 """

@@ -27,18 +27,9 @@ from scipy.spatial import cKDTree
 from ..exceptions import ParameterError
 from ..model.ranging import LazyKernels
 from ..planning.plan import Plan
-from ..scenario import Scenario
+from ..scenario import reach  # reach: re-exported (moved to scenario.py, issue 22)
 
 __all__ = ["reach", "ScanLayout", "scan_pairs", "pairs_in_range", "pairs_in_range_reference"]
-
-
-def reach(scenario: Scenario) -> float:
-    """Largest ground distance at which a node may still be in slant range of the actual drone.
-
-    sqrt(r^2 - (h - gamma_h)^2) + gamma_d: a safe superset of Eq. (4.1)'s d_max under position errors.
-    """
-    h_low = max(scenario.drone.h - scenario.drone.gamma_h, 0.0)
-    return math.sqrt(max(scenario.radio.r ** 2 - h_low ** 2, 0.0)) + scenario.drone.gamma_d
 
 
 def pairs_in_range(waypoints, nodes, reach: float, chunk_waypoints: int = 256,

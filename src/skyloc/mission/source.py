@@ -59,7 +59,38 @@ class RangeBatch:
 
 
 class RangeSource(Protocol):
-    """What a protocol may ask of the world (see the module docstring)."""
+    """What a protocol may ask of the world (see the module docstring); the truth stays behind it.
+
+    :class:`SimulatedSource` (the model, keyed noise) and :class:`ReplaySource` (a range log) are
+    the two implementations; a protocol (``localize_omni``, ``localize_dir``, ...) takes either.
+
+    Attributes
+    ----------
+    n_nodes : int
+        Number of nodes the source answers for (indices 0 .. n_nodes - 1).
+
+    Methods
+    -------
+    pairs(answer_until, layout=None, chunk_pairs=1_000_000, pad=0.0)
+        Candidate (waypoint, node) index arrays in flight order, chunk after chunk, only for the
+        nodes whose ``answer_until`` waypoint is not passed yet (they still answer).
+    near(wp)
+        Nodes that may hear waypoint ``wp``.
+    measure(wp_idx, node_idx)
+        The :class:`RangeBatch` of the given pairs (in range, slant and ground ranges).
+    sectors(wp_idx, node_idx, theta)
+        The sector (DIR antenna, half beamwidth ``theta``) that heard each pair, -1 if none.
+
+    Examples
+    --------
+    >>> from skyloc import Area, Drone, Radio, Scenario, get_planner
+    >>> sc = Scenario(Area(100, 80), Radio(r=150), Drone(h=15))
+    >>> plan = get_planner("omni").make_plan(sc, precision=0.6, i_w=5.0)
+    >>> src = SimulatedSource(plan, [[50.0, 40.0]], sc, 1)   # a RangeSource
+    >>> b = src.measure([plan.n_waypoints // 2], [0])
+    >>> src.n_nodes, bool(b.in_range[0]), bool(b.ground[0] < b.slant[0])
+    (1, True, True)
+    """
 
     n_nodes: int
 

@@ -38,17 +38,17 @@ from typing import Any
 
 import numpy as np
 
+from .._compat import moved
 from ..exceptions import ParameterError
-from .params import SEED
+from .contract import Param
 from .plan import Guarantee, Plan, polyline_length
-from .registry import Param, PlannerEntry, lazy, register_planner
 
 __all__ = [
     "sample_polyline", "PolylineArc", "points_at_arclength", "beacon_count", "scan_vertices", "double_scan_vertices",
     "hilbert_order", "hilbert_cells", "hilbert_vertices", "s_curve_vertices", "lmat_vertices",
     "random_waypoint_vertices",
     "plan_scan", "plan_double_scan", "plan_hilbert", "plan_s_curves", "plan_lmat",
-    "plan_random_waypoint", "plan_rf", "baseline_summary", "BASELINES", "MEAN_LEG_FACTOR",
+    "plan_random_waypoint", "plan_rf", "baseline_summary", "MEAN_LEG_FACTOR",
 ]
 
 #: Mean distance of two independent uniform points of the unit square (Ghosh 1951); used as the
@@ -470,44 +470,9 @@ MIN_CHORD = Param("min_chord", "--min-chord", float, None,
 MIN_ANGLE = Param("min_angle", "--min-angle", float, 15.0, "Smallest angle between the two chords (deg).",
                   "deg", gt=0, le=90, to_si=math.radians)
 
-_TAGS = frozenset({"baseline"})
-_EXAMPLE = (dict(area=(200.0, 150.0), h=15.0, r=150.0), dict(beacon_interval=5.0))
-
-
-_LS_SIMULATE = lazy("..mission.least_squares", "simulate_least_squares")
-
 LS_PARAMS = (Param("d_min", "--d-min", float, None,
                    "Use only ranges from waypoints at ground distance >= d_min (m); default all.", "m", ge=0),)
 
 
-def _entry(name, title, section, params, plan, example=_EXAMPLE, **kw) -> PlannerEntry:
-    return register_planner(PlannerEntry(
-        name=name, title=title, section=section, params=params, plan=plan, summary=baseline_summary,
-        tags=kw.pop("tags", _TAGS), example=lambda: example, **kw))
-
-
-BASELINES = {
-    "scan": _entry("scan", "SCAN: vertical sweeps (Koutsonikolas et al.)", "Sec. 2.2.1, Fig. 2.4a",
-                   (SPACING, BEACON_INTERVAL), plan_scan, simulate=_LS_SIMULATE, sim_params=LS_PARAMS),
-    "double-scan": _entry("double-scan", "DOUBLESCAN: sweeps along y then x", "Sec. 2.2.1, Fig. 2.4b",
-                          (SPACING, BEACON_INTERVAL), plan_double_scan, simulate=_LS_SIMULATE,
-                          sim_params=LS_PARAMS),
-    "hilbert": _entry("hilbert", "HILBERT: level-n Hilbert curve over the cells", "Sec. 2.2.1, Fig. 2.4c",
-                      (RESOLUTION, BEACON_INTERVAL), plan_hilbert, simulate=_LS_SIMULATE,
-                      sim_params=LS_PARAMS),
-    "s-curves": _entry("s-curves", "S-CURVES: SCAN with semicircle chains (Huang and Zaruba)",
-                       "Sec. 2.2.1, Fig. 2.4d", (SPACING, BEACON_INTERVAL), plan_s_curves,
-                       simulate=_LS_SIMULATE, sim_params=LS_PARAMS),
-    "lmat": _entry("lmat", "LMAT: equilateral-triangle lattice (Han et al.)", "Sec. 2.2.1, Fig. 2.4f",
-                   (SIDE, BEACON_INTERVAL), plan_lmat, simulate=_LS_SIMULATE, sim_params=LS_PARAMS),
-    "random-waypoint": _entry("random-waypoint", "Random waypoint path, seeded", "Sec. 2.2.1 [27]",
-                              (LEGS, BEACON_INTERVAL, SEED), plan_random_waypoint,
-                              simulate=_LS_SIMULATE, sim_params=LS_PARAMS, tags=_TAGS | {"random-path"}),
-    "rf": _entry("rf", "RF: range-free chords on a random path (Ssu et al.)", "Sec. 7.5, Fig. 7.16",
-                 (RF_BEACON, MAX_LEGS, MIN_CHORD, MIN_ANGLE, SEED), plan_rf,
-                 simulate=lazy("..mission.rf", "simulate_rf"),
-                 example=(dict(area=(200.0, 150.0), h=15.0, r=100.0), dict(max_legs=40, beacon_interval=2.0)),
-                 campaign_summary=lazy("..mission.rf", "rf_campaign_summary"),
-                 campaign_failure=lazy("..mission.rf", "rf_give_up"),
-                 tags=_TAGS | {"range-free", "adaptive", "random-path"}),
-}
+# the registry entries of these planners are the application layer's: skyloc.workflows.baselines
+__getattr__ = moved("skyloc.workflows.baselines", ["BASELINES"])

@@ -28,8 +28,8 @@ from ..model.antennas import ORIENTATIONS, in_sector
 from ..model.errors import ground_error_combined, localization_precision
 from ..model.geometry import beta_min
 from ..seeding import as_generator
+from .contract import CheckResult
 from .plan import Plan
-from .registry import CheckResult
 
 __all__ = ["area_samples", "check_omni_plan", "check_dir_plan"]
 

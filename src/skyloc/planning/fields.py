@@ -97,7 +97,7 @@ def plan_over_field(make: Callable[[Scenario], Plan], scenario: Scenario, field=
     InfeasibleError
         no scan direction gives a feasible plan (the first reason is reported).
     """
-    from ..mission.flight import reach
+    from ..scenario import reach
 
     polygon = None if field is None else field.polygon
     best: tuple[float, Plan] | None = None

@@ -1,6 +1,6 @@
 """Parameter definitions shared by planners, the CLI and its generated robustness tests.
 
-Each :class:`~skyloc.planning.registry.Param` carries the keyword the library takes (SI units),
+Each :class:`~skyloc.planning.contract.Param` carries the keyword the library takes (SI units),
 the CLI option, the default, the constraint and the help: the one place where a parameter is
 described. Scenario parameters (area, altitude, radio, drone errors) are common to every planner.
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from .registry import Param
+from .contract import Param
 
 __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALTITUDE", "RANGE", "EPS_S",
            "GAMMA_D", "GAMMA_H", "PRECISION", "IW", "TSP", "SEED", "PRIOR_PRECISION", "HOME", "BETA_MIN_DEG",

@@ -41,13 +41,13 @@ from typing import Any
 
 import numpy as np
 
+from .._compat import moved
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
 from ..scenario import Drone
+from .contract import CheckResult
 from .plan import Plan, thaw
-from .registry import CheckResult
 
-__all__ = ["Sortie", "Sorties", "split_plan", "check_sorties", "simulate_sorties", "SortieMission",
-           "sortie_noise_key"]
+__all__ = ["Sortie", "Sorties", "split_plan", "check_sorties"]
 
 #: Plans cut between scans; everything else is routed as waypoints.
 SCAN_ALGORITHMS = ("omni", "dir")
@@ -197,7 +197,8 @@ def _fixed_s(drone: Drone, h: float) -> float:
 
 def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = None, drones: int = 1,
                hover_per_waypoint: float | None = None, max_waypoints: int | None = None, check: bool = True,
-               samples: int = 2000, seed: int = 0, time_limit: float = 5.0, home=None) -> Sorties:
+               samples: int = 2000, seed: int = 0, time_limit: float = 5.0, home=None,
+               pooled_check=None) -> Sorties:
     """Split ``plan`` into sorties that each fit one battery (module docstring).
 
     Parameters
@@ -213,6 +214,9 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     time_limit : seconds of OR-Tools search for waypoint plans.
     home : (x, y) where every sortie takes off and lands (m); None: the plan's start (its first vertex).
         On a large field a home near its middle shortens the ferries of the far sorties.
+    pooled_check : the planner's own checker ``(plan) -> CheckResult`` run on the pooled waypoints of a
+        waypoint plan (:func:`check_sorties`); :func:`skyloc.workflows.sorties.split_sorties` passes the
+        registered planner's.
 
     Returns
     -------
@@ -254,8 +258,9 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     if plan.algorithm in SCAN_ALGORITHMS and (np.asarray(plan.scan) >= 0).all():
         return _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints,
                             check, samples, seed, meta, h_xy)
-    return _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints,
-                            check, time_limit, meta, h_xy)
+    out = _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints,
+                           False, time_limit, meta, h_xy)
+    return replace(out, check=check_sorties(out, pooled_check=pooled_check)) if check else out
 
 
 def _drone_for(drone: Drone, battery_m: float | None) -> Drone:
@@ -650,7 +655,7 @@ def _cvrp(dist, legs, hover, fixed, m, length_limit, time_limit_s, max_waypoints
 # the independent check
 # ---------------------------------------------------------------------------------------------
 
-def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> CheckResult:
+def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0, pooled_check=None) -> CheckResult:
     """Check a split against the parent plan's guarantee, independently of the cutting code.
 
     * every sortie fits its battery (its own flight estimate) and starts and ends at home;
@@ -660,7 +665,8 @@ def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> Check
     * DIR: each sortie is responsible for a vertical band of Q (boundaries in the middle of the shared
       scans) and passes the DIR checker (Theorems 6-8, :func:`~skyloc.planning.coverage.check_dir_plan`)
       on the sample points of its band, from its own waypoints only;
-    * waypoint plans: the parent's own checker on the pooled waypoints (measurements are pooled).
+    * waypoint plans: the parent's own checker on the pooled waypoints (measurements are pooled),
+      ``pooled_check(parent) -> CheckResult`` (the registry entry's ``check``; skipped when None).
     """
 
     parent = sorties.parent
@@ -692,14 +698,8 @@ def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> Check
     elif parent.algorithm not in SCAN_ALGORITHMS:
         if (flown > 1).any():
             bad.setdefault("waypoints flown twice", []).extend((int(j),) for j in np.flatnonzero(flown > 1)[:20])
-        from .registry import get_planner
-
-        try:
-            entry = get_planner(parent.algorithm)
-        except ParameterError:
-            entry = None
-        if entry is not None:
-            pooled = entry.check(parent)
+        if pooled_check is not None:
+            pooled = pooled_check(parent)
             n_points = pooled.samples
             if not pooled.ok:
                 bad["the pooled waypoints fail the planner's check"] = list(pooled.failures[:20])
@@ -764,109 +764,5 @@ def _dir_uncovered(sorties: Sorties, pts: np.ndarray) -> tuple[int, list]:
     return count, examples
 
 
-# ---------------------------------------------------------------------------------------------
-# simulation: every sortie over the same deployment, then the merge
-# ---------------------------------------------------------------------------------------------
-
-def sortie_noise_key(key: int, sortie: int) -> int:
-    """Noise key of sortie ``sortie`` of a mission keyed ``key`` (different flights, independent noise)."""
-    return int(np.random.SeedSequence([int(key) & (2**63 - 1), int(sortie)]).generate_state(1, np.uint64)[0] >> 1)
-
-
-class _SortieSource:
-    """The ranges of one sortie: a simulated source of the parent plan in which only the sortie's
-    waypoints are flown (the others are never in range), so the protocol runs on the parent's geometry."""
-
-    def __init__(self, inner, flown: np.ndarray):
-        self._inner = inner
-        self._flown = flown
-        self.n_nodes = inner.n_nodes
-
-    def pairs(self, answer_until, layout=None, chunk_pairs=1_000_000, pad=0.0):
-        for wi, ni in self._inner.pairs(answer_until, layout, chunk_pairs, pad):
-            keep = self._flown[wi]
-            if keep.any():
-                yield wi[keep], ni[keep]
-
-    def near(self, wp):
-        return self._inner.near(wp) if self._flown[wp] else np.zeros(0, np.int64)
-
-    def measure(self, wp_idx, node_idx):
-        from ..mission.source import RangeBatch
-
-        b = self._inner.measure(wp_idx, node_idx)
-        fl = np.broadcast_to(self._flown[np.asarray(wp_idx, np.int64)], np.shape(b.in_range))
-        z = np.zeros(np.shape(b.in_range))
-        return RangeBatch(in_range=b.in_range & fl, slant=np.where(fl, b.slant, z), ground=np.where(fl, b.ground, z),
-                          below=b.below & fl)
-
-    def sectors(self, wp_idx, node_idx, theta):
-        s = self._inner.sectors(wp_idx, node_idx, theta)
-        return np.where(self._flown[np.asarray(wp_idx, np.int64)], s, -1)
-
-
-@dataclass
-class SortieMission:
-    """A mission flown as sorties: the merged result and what each sortie did.
-
-    merged : :class:`~skyloc.mission.result.MissionResult` (node estimate: the first sortie that
-        localized it; ``extra["sortie"]`` which one, -1 if none; ``extra["times_localized"]``).
-    per_sortie : the MissionResult of each sortie alone.
-    worst_any : the largest error of any estimate of any sortie (not only the kept ones).
-    """
-
-    merged: Any
-    per_sortie: list
-    worst_any: float
-
-    @property
-    def all_localized(self) -> bool:
-        return bool(self.merged.localized.all())
-
-
-def simulate_sorties(sorties: Sorties, nodes, scenario, key: int, **options) -> SortieMission:
-    """Fly every sortie over ``nodes`` (the parent's protocol, only the sortie's waypoints) and merge.
-
-    Scan plans only (their protocols are in the registry); ``options`` go to the protocol.
-    """
-    from ..mission.result import Localization, MissionResult
-    from ..mission.source import SimulatedSource
-    from ..reasons import Reason
-    from .registry import get_planner
-
-    parent = sorties.parent
-    entry = get_planner(parent.algorithm)
-    if entry.localize is None:
-        raise ParameterError(f"The {parent.algorithm} planner has no mission protocol to simulate sorties with.")
-    nodes = np.asarray(nodes, float).reshape(-1, 2)
-    n = len(nodes)
-    per = []
-    for i, s in enumerate(sorties):
-        flown = np.zeros(parent.n_waypoints, bool)
-        flown[s.waypoints] = True
-        src = _SortieSource(SimulatedSource(parent, nodes, scenario, sortie_noise_key(key, i)), flown)
-        per.append(MissionResult.of(entry.localize(parent, src, **options), nodes))
-    est = np.full((n, 2), np.nan)
-    reason = np.full(n, int(Reason.TOO_FEW), np.int64)
-    used = np.full((n, 3), -1, np.int64)
-    which = np.full(n, -1, np.int64)
-    times = np.zeros(n, np.int64)
-    for i, r in enumerate(per):
-        loc = r.localized
-        times += loc
-        new = loc & (which < 0)
-        est[new], used[new], which[new] = r.estimates[new], r.waypoints_used[new], i
-        reason[new] = int(Reason.LOCALIZED)
-    if per:  # a node no sortie localized: why not, in the first sortie that heard it at all
-        pending = which < 0
-        reasons = np.stack([r.reason for r in per])
-        heard = reasons != int(Reason.OUT_OF_RANGE)
-        first = np.where(heard.any(0), heard.argmax(0), 0)
-        reason[pending] = reasons[first, np.arange(n)][pending]
-    loc = Localization(estimates=est, reason=reason, waypoints_used=used,
-                       trilaterations=np.sum([r.trilaterations for r in per], axis=0),
-                       measurements=int(sum(r.measurements for r in per)),
-                       extra={"sortie": which, "times_localized": times})
-    errs = [r.errors[r.localized] for r in per]
-    allerr = np.concatenate(errs) if errs else np.zeros(0)
-    return SortieMission(MissionResult.of(loc, nodes), per, float(allerr.max()) if allerr.size else float("nan"))
+# the simulation of sorties (it flies missions) is the application layer's: skyloc.workflows.sorties
+__getattr__ = moved("skyloc.workflows.sorties", ["simulate_sorties", "SortieMission", "sortie_noise_key"])

@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from .._validate import check_int, check_nonnegative, check_positive
 from ..exceptions import ParameterError
-from ..planning.plan import Plan
 from ..seeding import SeedLike, as_generator
 from .adversaries import (
     STRATEGIES,
@@ -46,6 +46,9 @@ from .multilateration import SecureResult, resolve_model, verifiable_multilatera
 from .optimizer import optimize_attacks
 from .threat import ThreatModel, default_error_bound
 from .verification import verify_priors
+
+if TYPE_CHECKING:  # a type only: secure/ sits below planning/ (docs/architecture.md, "Layers")
+    from ..planning.plan import Plan
 
 __all__ = ["Campaign", "draw_victims", "honest_acceptance", "localization_strategies", "observe", "simulate_attacks",
            "strategy_replies", "tally", "verification_strategies", "verify"]
