@@ -8,13 +8,28 @@ with the search under ``auto``. A request no configuration can meet exits 2 with
 
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional
 
 import typer
 
-from ..planning.params import AREA, EPS_S, GAMMA_D, GAMMA_H, PRECISION, RANGE
 from ..planning.contract import Param
+from ..planning.params import (
+    AREA,
+    BATTERY_M,
+    DRONES,
+    EPS_S,
+    GAMMA_D,
+    GAMMA_H,
+    HEADING,
+    HOME,
+    ORIGIN,
+    PRECISION,
+    RANGE,
+    SEED,
+)
+from .common import option
 
 __all__ = ["register", "DRONE_OPTIONS"]
 
@@ -27,26 +42,37 @@ DRONE_OPTIONS = {
     "descent_rate": Param("descent_rate", "--descent-rate", float, None, "Descent rate.", "m/s", gt=0, le=100),
     "takeoff_s": Param("takeoff_s", "--takeoff-s", float, None, "Take-off time.", "s", ge=0, le=3600),
     "landing_s": Param("landing_s", "--landing-s", float, None, "Landing time.", "s", ge=0, le=3600),
-    "antenna_switch_s": Param("antenna_switch_s", "--antenna-switch-s", float, None, "Antenna switch.", "s", ge=0,
-                              le=60),
-    "endurance_s": Param("endurance_s", "--endurance", float, None, "Endurance.", "s", gt=0, le=1e6),
-    "battery_reserve": Param("battery_reserve", "--reserve", float, None, "Reserve.", "", ge=0, lt=1),
+    "antenna_switch_s": Param("antenna_switch_s", "--antenna-switch-s", float, None,
+                              "DIR: hover seconds per antenna orientation at a waypoint (a drone that turns one "
+                              "antenna: 0.5; 0: an antenna array).", "s", ge=0, le=60),
+    "endurance_s": Param("endurance_s", "--endurance", float, None, "Battery endurance.", "s", gt=0, le=1e6),
+    "battery_reserve": Param("battery_reserve", "--reserve", float, None, "Endurance fraction in reserve.", "", ge=0,
+                             lt=1),
 }
 
-#: The scenario's options are the registry's (same constraints and messages as ``plan omni|dir``).
+#: The options of ``plan auto``: the shared ones are :mod:`skyloc.planning.params`' (same names, bounds and
+#: messages as ``plan omni|dir``), the search's own are declared here, once.
 _P = {
     "area": AREA, "precision": PRECISION, "r": RANGE, "eps_s": EPS_S, "gamma_d": GAMMA_D, "gamma_h": GAMMA_H,
     "h_lo": Param("h_lo", "--altitude-min", float, 15.0, "Lowest altitude allowed (m).", "m", ge=0, le=1e4),
     "h_hi": Param("h_hi", "--altitude-max", float, 30.0, "Highest altitude allowed (m).", "m", ge=0, le=1e4),
-    "iw_min": Param("iw_min", "--iw-min", float, 1.0, "Smallest I_w (m).", "m", gt=0, le=1e4),
-    "iw_max": Param("iw_max", "--iw-max", float, None, "Largest I_w (m).", "m", gt=0, le=1e4),
-    "drones": Param("drones", "--drones", int, 1, "Drones flying at once.", ge=1, le=1000),
-    "battery_m": Param("battery_m", "--battery-m", float, None, "Distance per charge (m).", "m", gt=0, le=1e7),
-    "verify": Param("verify", "--verify", int, 5, "Monte Carlo missions.", ge=1, le=10000),
-    "verify_nodes": Param("verify_nodes", "--verify-nodes", int, 100, "Nodes per mission.", ge=1, le=100000),
-    "seed": Param("seed", "--seed", int, 0, "Master seed.", ge=0),
-    "search_seconds": Param("search_seconds", "--search-seconds", float, 5.0, "Search budget (s).", "s", gt=0,
-                            le=3600),
+    "iw_min": Param("iw_min", "--iw-min", float, 1.0, "Smallest inter-waypoint distance I_w (m).", "m", gt=0,
+                    le=1e4),
+    "iw_max": Param("iw_max", "--iw-max", float, None, "Largest I_w (m); default d_max / 2.", "m", gt=0, le=1e4),
+    "drones": DRONES,
+    "battery_m": BATTERY_M,
+    "verify": Param("verify", "--verify", int, 5, "Monte Carlo missions the winner must pass.", ge=1, le=10000),
+    "verify_nodes": Param("verify_nodes", "--verify-nodes", int, 100, "Nodes per verification mission.", ge=1,
+                          le=100000),
+    "seed": SEED,
+    "search_seconds": Param("search_seconds", "--search-seconds", float, 5.0,
+                            "Time budget of the search on the cheap designs (s).", "s", gt=0, le=3600),
+}
+#: Help of the shared options where ``plan auto`` gives them a meaning of its own.
+_HELP = {
+    "battery_m": "Distance per charge (m); default: the flight model's (endurance, reserve).",
+    "drones": "Drones flying at once (makespan).",
+    "seed": "Master seed of the verification missions.",
 }
 
 
@@ -87,34 +113,34 @@ def _progress(quiet: bool, every: float = 5.0):
     return say
 
 
-def _run(area, precision, r, eps_s, gamma_d, gamma_h, h_lo, h_hi, antennas, iw_min, iw_max, drones, battery_m,
-         home, verify, verify_nodes, seed, drone_values, json_, out, area_file=None, origin=None, heading=None,
-         search_seconds=5.0) -> None:
+def _run(kw: dict) -> None:
+    from dataclasses import replace
+
     from .._io import check_writable
-    from ..workflows.auto import plan_auto
     from ..scenario import Area
+    from ..workflows.auto import AutoRequest, plan_auto
     from .output import emit_json, report_written, settings, write_json
     from .planners import plan_payload
 
+    json_, out = kw.pop("json_"), kw.pop("out")
     if out is not None:
         check_writable(out, "--out")
-    v = {k: _P[k].check(val) for k, val in dict(area=area, precision=precision, r=r, eps_s=eps_s, gamma_d=gamma_d,
-                                                 gamma_h=gamma_h, h_lo=h_lo, h_hi=h_hi, iw_min=iw_min,
-                                                 iw_max=iw_max, drones=drones, battery_m=battery_m, verify=verify,
-                                                 verify_nodes=verify_nodes, seed=seed,
-                                                 search_seconds=search_seconds).items()}
+    v = {k: _P[k].check(kw.pop(k)) for k in _P}  # (each was checked while parsing; None stays None)
     field = None
+    area_file, origin, heading = kw.pop("area_file"), kw.pop("origin"), kw.pop("heading")
     if area_file is not None:  # the same reading as `skyloc plan omni|dir --area-file`
         from .planners import _load_field
 
-        kw = {"field": area_file}
-        _load_field(kw, origin, heading)
-        field = kw["field"]
+        fkw = {"field": area_file}
+        _load_field(fkw, origin, heading)
+        field = fkw["field"]
+    antennas, home = kw.pop("antennas"), kw.pop("home")
+    drone = _drone({f: kw.pop(f) for f in DRONE_OPTIONS})
     say = _progress(json_ or settings.quiet)
-    res = plan_auto(Area.parse(v["area"]), v["precision"], v["r"], v["eps_s"], v["gamma_d"], v["gamma_h"],
-                    (v["h_lo"], v["h_hi"]), antennas, _drone(drone_values), v["iw_min"], v["iw_max"], v["verify"],
-                    v["verify_nodes"], v["seed"], drones=v["drones"], battery_m=v["battery_m"], home=_home(home),
-                    field=field, search_seconds=v["search_seconds"], progress=say)
+    req = AutoRequest(area=Area.parse(v["area"]), altitude=(v.pop("h_lo"), v.pop("h_hi")), antennas=antennas,
+                      drone=drone, home=_home(home), field=field)
+    req = replace(req, **{k: val for k, val in v.items() if k != "area"})
+    res = plan_auto(req, progress=say)
     payload = res.to_dict()
     written = []
     if out is not None:
@@ -165,65 +191,39 @@ def _short(c) -> str:
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
-    """Add ``plan auto`` to the ``plan`` group."""
+    """Add ``plan auto`` to the ``plan`` group (its options generated from their declarations)."""
+    from ..scenario import Drone
 
-    @groups["plan"].command("auto")
-    def auto(
-        area: Annotated[str, typer.Option("--area", help="Deployment area QXxQY in metres.")] = "500x500",
-        area_file: Annotated[Optional[Path], typer.Option(
-            "--area-file", help="Field polygon (GeoJSON or KML, WGS84, holes allowed) instead of --area.")] = None,
-        origin: Annotated[Optional[str], typer.Option(
-            "--origin", help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file.")] = None,
-        heading: Annotated[Optional[float], typer.Option(
-            "--heading", help="Compass bearing of the local x axis, degrees [default: 90, x east].")] = None,
-        precision: Annotated[float, typer.Option("--precision", help="Required precision eps_L (m).")] = 0.3,
-        range_: Annotated[float, typer.Option("--range", "-r", help="Communication range r (m).")] = 150.0,
-        eps_s: Annotated[float, typer.Option("--eps-s", help="Instrumental slant precision eps_s (m).")] = 0.10,
-        gamma_d: Annotated[float, typer.Option("--gamma-d", help="Rolling (GPS) precision gamma_d (m).")] = 0.0,
-        gamma_h: Annotated[float, typer.Option("--gamma-h", help="Altitude precision gamma_h (m).")] = 0.0,
-        altitude_min: Annotated[float, typer.Option("--altitude-min", help="Lowest altitude allowed (m).")] = 15.0,
-        altitude_max: Annotated[float, typer.Option("--altitude-max", help="Highest altitude allowed (m).")] = 30.0,
-        antennas: Annotated[str, typer.Option("--antennas", help="omni, dir or both: the algorithms that may fly.")
-                            ] = "both",
-        iw_min: Annotated[float, typer.Option("--iw-min", help="Smallest inter-waypoint distance I_w (m).")] = 1.0,
-        iw_max: Annotated[Optional[float], typer.Option("--iw-max", help="Largest I_w (m) [default: d_max/2].")
-                          ] = None,
-        drones: Annotated[int, typer.Option("--drones", help="Drones flying at once (makespan).")] = 1,
-        battery_m: Annotated[Optional[float], typer.Option(
-            "--battery-m", help="Distance per charge (m) [default: the flight model: endurance, reserve].")] = None,
-        home: Annotated[str, typer.Option("--home", help="Take-off point of the sorties: auto, start, center or X,Y.")
-                        ] = "auto",
-        verify: Annotated[int, typer.Option("--verify", help="Monte Carlo missions the winner must pass.")] = 5,
-        verify_nodes: Annotated[int, typer.Option("--verify-nodes", help="Nodes per verification mission.")] = 100,
-        seed: Annotated[int, typer.Option("--seed", help="Master seed of the verification missions.")] = 0,
-        search_seconds: Annotated[float, typer.Option(
-            "--search-seconds", help="Time budget of the search on the cheap designs (s).")] = 5.0,
-        speed: Annotated[Optional[float], typer.Option("--speed", help="Cruise speed (m/s) [default: 7].")] = None,
-        accel: Annotated[Optional[float], typer.Option("--accel", help="Acceleration (m/s^2) [default: 2.5].")] = None,
-        climb_rate: Annotated[Optional[float], typer.Option("--climb-rate", help="Climb rate (m/s) [default: 5].")
-                              ] = None,
-        descent_rate: Annotated[Optional[float], typer.Option(
-            "--descent-rate", help="Descent rate (m/s) [default: 3].")] = None,
-        takeoff_s: Annotated[Optional[float], typer.Option("--takeoff-s", help="Take-off time (s) [default: 5].")
-                             ] = None,
-        landing_s: Annotated[Optional[float], typer.Option("--landing-s", help="Landing time (s) [default: 5].")
-                             ] = None,
-        antenna_switch_s: Annotated[Optional[float], typer.Option(
-            "--antenna-switch-s", help="DIR: hover seconds per antenna orientation at a waypoint (a drone that "
-                                       "turns one antenna: 0.5) [default: 0, an antenna array].")] = None,
-        endurance: Annotated[Optional[float], typer.Option("--endurance", help="Battery endurance (s) [default: 1800].")
-                             ] = None,
-        reserve: Annotated[Optional[float], typer.Option("--reserve", help="Endurance fraction in reserve [default: 0.2].")
-                           ] = None,
-        json_: Annotated[bool, typer.Option("--json", help="Machine-readable JSON on stdout.")] = False,
-        out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Write the winning plan (JSON) to this file.")
-                       ] = None,
-    ) -> None:
-        """Search algorithm x I_w x altitude for the mission with the shortest flight time that keeps the
-        guarantee (with GPS errors); verified by the independent checker and Monte Carlo missions."""
-        dv = dict(cruise_speed=speed, accel=accel, climb_rate=climb_rate, descent_rate=descent_rate,
-                  takeoff_s=takeoff_s, landing_s=landing_s, antenna_switch_s=antenna_switch_s,
-                  endurance_s=endurance, battery_reserve=reserve)
-        _run(area, precision, range_, eps_s, gamma_d, gamma_h, altitude_min, altitude_max, antennas, iw_min, iw_max,
-             drones, battery_m, home, verify, verify_nodes, seed, dv, json_, out, area_file, origin, heading,
-             search_seconds)
+
+    def kw_only(name: str, ann: Any, default: Any) -> inspect.Parameter:
+        return inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=ann)
+
+    shared = [kw_only(k, option(p, help=_HELP.get(k)), p.default) for k, p in _P.items()]
+    drone_defaults = Drone()
+    flight = [kw_only(f, option(p, help=f"{p.help[:-1]}; the flight model's default: {getattr(drone_defaults, f):g}"
+                                          f"{' ' + p.unit if p.unit else ''}."), None)
+              for f, p in DRONE_OPTIONS.items()]
+    params = [
+        shared[0],
+        kw_only("area_file", Annotated[Optional[Path], typer.Option(
+            "--area-file", help="Field polygon (GeoJSON or KML, WGS84, holes allowed) instead of --area.")], None),
+        kw_only("origin", option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file."), None),
+        kw_only("heading", option(HEADING, help="Compass bearing of the local x axis, degrees; default 90 (x east)."),
+                None),
+        *shared[1:],
+        kw_only("antennas", Annotated[str, typer.Option("--antennas", help="omni, dir or both: the algorithms that may "
+                                                                            "fly.")], "both"),
+        kw_only("home", option(HOME, help="Take-off point of the sorties: auto, start, center or X,Y."), "auto"),
+        *flight,
+        kw_only("json_", Annotated[bool, typer.Option("--json", help="Machine-readable JSON on stdout.")], False),
+        kw_only("out", Annotated[Optional[Path], typer.Option(
+            "--out", "-o", help="Write the winning plan (JSON) to this file.")], None),
+    ]
+
+    def auto(**kw: Any) -> None:
+        _run(kw)
+
+    auto.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+    auto.__doc__ = ("Search algorithm x I_w x altitude for the mission with the shortest flight time that keeps the "
+                    "guarantee (with GPS errors); verified by the independent checker and Monte Carlo missions.")
+    groups["plan"].command("auto")(auto)

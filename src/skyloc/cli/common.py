@@ -1,34 +1,91 @@
-"""Options shared by the planner commands (``plan omni|dir``, ``simulate omni|dir``, ``compare``)."""
+"""Options shared by the commands, generated from the one declaration of each parameter.
+
+:func:`option` turns a :class:`~skyloc.planning.contract.Param` of :mod:`skyloc.planning.params`
+into a typer option: its name and aliases, its help with its constraint, and a callback that checks
+the value against that constraint while the command line is parsed (a :class:`ParameterError`
+naming the option: one line, exit 2). ``--eps-s`` means the same, within the same bound, in every
+command; a command may give another default or a help sentence of its own, never another bound.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional
 
 import typer
 
+from ..planning.contract import Param
+from ..planning.params import ALTITUDE, AREA, CELL, EPS_S, GAMMA_D, GAMMA_H, IW, MISSIONS, NODES, PRECISION, RANGE
+from ..planning.params import SEED as _SEED
 from ..scenario import Area, Drone, Radio, Scenario
 
-__all__ = ["AreaOpt", "AltitudeOpt", "RangeOpt", "PrecisionOpt", "IwOpt", "EpsSOpt", "GammaDOpt",
+__all__ = ["option", "AreaOpt", "AltitudeOpt", "RangeOpt", "PrecisionOpt", "IwOpt", "EpsSOpt", "GammaDOpt",
            "GammaHOpt", "JsonOpt", "OutOpt", "PlotOpt", "NodesOpt", "MissionsOpt", "SeedOpt",
            "DeploymentOpt", "CellOpt", "NodesFileOpt", "build_scenario"]
 
-AreaOpt = Annotated[str, typer.Option("--area", help="Deployment area QXxQY in metres.")]
-AltitudeOpt = Annotated[float, typer.Option("--altitude", help="Flight altitude h (m).")]
-RangeOpt = Annotated[float, typer.Option("--range", "-r", help="Communication range r (m).")]
-PrecisionOpt = Annotated[float, typer.Option("--precision", help="Required localization precision eps_L (m).")]
-IwOpt = Annotated[float, typer.Option("--iw", help="Inter-waypoint distance I_w (m).")]
-EpsSOpt = Annotated[float, typer.Option("--eps-s", max=100.0, help="Instrumental slant precision eps_s (m).")]
-GammaDOpt = Annotated[float, typer.Option("--gamma-d", max=1e3, help="Rolling (GPS) precision gamma_d (m).")]
-GammaHOpt = Annotated[float, typer.Option("--gamma-h", max=1e3, help="Altitude precision gamma_h (m).")]
+
+def _checker(p: Param):
+    def check(value: Any) -> Any:
+        return p.check(value)
+
+    return check
+
+
+def option(p: Param, help: str | None = None, optional: bool = False, names: tuple[str, ...] | None = None) -> Any:
+    """The typer annotation of the parameter ``p`` (see the module docstring).
+
+    Parameters
+    ----------
+    p : Param
+        The declaration (name, option, kind, default, help, unit, constraint).
+    help : str, optional
+        The command's own help sentence (what the option does there); the constraint is appended.
+    optional : bool
+        The command's default is None (e.g. "take the threat model's value") though ``p``'s is not.
+    names : tuple of str, optional
+        Extra spellings the command accepts (kept from earlier releases), besides ``p.option``.
+
+    Returns
+    -------
+    typing.Annotated
+        ``Annotated[kind, typer.Option(...)]``; the command gives the default (``p.default`` or its own).
+
+    Examples
+    --------
+    >>> from skyloc.planning.params import EPS_S
+    >>> info = option(EPS_S).__metadata__[0]
+    >>> info.help
+    'Instrumental slant precision eps_s (m). [> 0 and <= 100 m]'
+    >>> info.callback(0.0)
+    Traceback (most recent call last):
+    ...
+    skyloc.exceptions.ParameterError: --eps-s must be > 0 and <= 100 m. Got 0.0.
+    """
+    rule = p.rule()
+    text = (p.help if help is None else help) + (f" [{rule}]" if rule else "")
+    if p.kind is bool:
+        return Annotated[bool, typer.Option(f"{p.option}/--no-{p.option[2:]}", help=text)]
+    kind = p.kind if p.kind in (int, float, str) else str
+    ann = Optional[kind] if (optional or p.default is None) else kind
+    return Annotated[ann, typer.Option(p.option, *p.aliases, *(names or ()), help=text, callback=_checker(p))]
+
+
+AreaOpt = option(AREA)
+AltitudeOpt = option(ALTITUDE)
+RangeOpt = option(RANGE)
+PrecisionOpt = option(PRECISION)
+IwOpt = option(IW)
+EpsSOpt = option(EPS_S)
+GammaDOpt = option(GAMMA_D)
+GammaHOpt = option(GAMMA_H)
 JsonOpt = Annotated[bool, typer.Option("--json", help="Machine-readable JSON on stdout.")]
 OutOpt = Annotated[Optional[Path], typer.Option("--out", "-o", help="Write the result (JSON) to this file.")]
 PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Write a PNG plot to this file.")]
-NodesOpt = Annotated[int, typer.Option("--nodes", "-n", help="Sensors per deployment.")]
-MissionsOpt = Annotated[int, typer.Option("--missions", help="Missions (deployments) to simulate.")]
-SeedOpt = Annotated[int, typer.Option("--seed", min=0, help="Master seed; mission i is reproducible alone.")]
+NodesOpt = option(NODES)
+MissionsOpt = option(MISSIONS)
+SeedOpt = option(_SEED, help="Master seed; mission i is reproducible alone.")
 DeploymentOpt = Annotated[str, typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")]
-CellOpt = Annotated[float, typer.Option("--cell", help="Cell side (m) for --deployment cells.")]
+CellOpt = option(CELL)
 NodesFileOpt = Annotated[Optional[Path], typer.Option("--nodes-file", help="CSV deployment (x,y per line) instead of random ones.")]
 
 

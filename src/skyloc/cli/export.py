@@ -15,26 +15,17 @@ from typing import Annotated, Optional
 
 import typer
 
-from ..exceptions import ParameterError
-from .common import JsonOpt
+from ..planning.params import HEADING, ORIGIN
+from ..workflows.run import resolve_frame
+from .common import JsonOpt, option
 from .output import emit_json, err_console
 
 __all__ = ["register", "resolve_frame"]
 
-OriginOpt = Annotated[
-    Optional[str],
-    typer.Option(
-        "--origin",
-        help="LAT,LON[,ALT_AMSL] of the plan's local origin (0, 0): degrees WGS84, metres above sea level.",
-    ),
-]
-HeadingOpt = Annotated[
-    Optional[float],
-    typer.Option(
-        "--heading",
-        help="Compass bearing of the plan's x axis, degrees clockwise from north [default: 90, x east].",
-    ),
-]
+OriginOpt = option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the plan's local origin (0, 0): degrees WGS84, metres above "
+                                 "sea level.")
+HeadingOpt = option(HEADING, help="Compass bearing of the plan's x axis, degrees clockwise from north; default 90 "
+                                  "(x east).")
 FormatOpt = Annotated[
     Optional[str],
     typer.Option("--format", help="qgc|wpl|kml|geojson|csv [default: from the suffix of -o]."),
@@ -76,27 +67,6 @@ ReserveOpt = Annotated[
     Optional[float],
     typer.Option("--reserve", help="Battery fraction kept in reserve [default: 0.2]."),
 ]
-
-
-def resolve_frame(plan, origin: str | None, heading: float | None):
-    """The frame of an export: ``--origin``/``--heading``, else the plan's own (planned from a map)."""
-    from ..field.export import frame_from_plan
-    from ..field.geodesy import LocalFrame
-
-    if origin is not None:
-        return LocalFrame.parse(origin, 90.0 if heading is None else heading)
-    own = frame_from_plan(plan)
-    if own is None:
-        raise ParameterError(
-            "A geographic export needs the plan's origin: give --origin LAT,LON[,ALT_AMSL] "
-            "(the plan file was not planned from a map)."
-        )
-    if heading is not None and heading != own.heading_deg:
-        raise ParameterError(
-            f"--heading {heading:g}: the plan was planned with heading {own.heading_deg:g}; drop "
-            "--heading, or give --origin as well to place it elsewhere."
-        )
-    return own
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:

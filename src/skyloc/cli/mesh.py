@@ -17,6 +17,8 @@ from typing import Annotated
 import typer
 
 from ..exceptions import ParameterError
+from ..planning.params import NODES, SEED
+from .common import option
 from .output import emit_json, print_table
 
 __all__ = ["antenna_table", "connectivity_cmd", "register"]
@@ -62,12 +64,12 @@ def connectivity_cmd(
     model: Annotated[str, typer.Option("--model", help="fading | ideal | omni.")] = "fading",
     n: Annotated[int, typer.Option("--n", help="Fading parameter n (even); for ideal: theta = theta(n).")] = 64,
     theta_deg: Annotated[float | None, typer.Option("--theta-deg", help="Ideal sector half-width (degrees), instead of theta(n).")] = None,
-    nodes: Annotated[int, typer.Option("--nodes", help="Number of nodes m.")] = 500_000,
+    nodes: option(NODES, help="Number of nodes m.") = 500_000,
     alpha: Annotated[float | None, typer.Option("--alpha", help="Power level alpha (fraction of P_T^o).")] = None,
     optimal: Annotated[bool, typer.Option("--optimal", help="Use the optimal power alpha* (the default).")] = False,
     c: Annotated[float | None, typer.Option("--c", help="c(m) of Eq. (6.5); default log log m.")] = None,
     method: Annotated[str, typer.Option("--method", help="fast | naive | brute (same edges).")] = "fast",
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the deployment.")] = 0,
+    seed: option(SEED, help="Seed of the deployment.") = 0,
     json_: JsonOpt = False,
 ) -> None:
     """Build one directional random geometric graph and report its largest component (Sec. 6.5)."""

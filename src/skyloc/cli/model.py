@@ -6,27 +6,24 @@ from typing import Annotated
 
 import typer
 
-from ..planning.params import GAMMA_D, GAMMA_H
 from ..planning.contract import Param
-from .common import JsonOpt
+from ..planning.params import ALTITUDE, BETA_MIN_DEG, EPS_S, GAMMA_D, GAMMA_H
+from .common import JsonOpt, option
 from .output import emit_json, print_table
 
 __all__ = ["precision", "register"]
 
 _D = Param("d", "--ground-distance", float, None, "Ground distance d (m).", "m", gt=0, le=1e6)
-_H = Param("h", "--altitude", float, 15.0, "Flight altitude h (m).", "m", ge=0, le=1e4)
-_BETA = Param("beta_min", "--beta-min", float, 60.0, "Smallest angle at the node (deg).", "deg", gt=0, le=60)
-_EPS = Param("eps_s", "--eps-s", float, 0.10, "Instrumental slant precision eps_s (m).", "m", ge=0, le=100)
 
 
 def precision(
     d: Annotated[list[float], typer.Option(
         "--ground-distance", "--d", help="Ground distance(s) d (m); repeat the option.")] = [10.0, 20.0, 40.0],  # noqa: B006
-    altitude: Annotated[float, typer.Option("--altitude", help="Flight altitude h (m).")] = 15.0,
-    eps_s: Annotated[float, typer.Option("--eps-s", help="Instrumental slant precision eps_s (m).")] = 0.10,
-    gamma_d: Annotated[float, typer.Option("--gamma-d", help="Rolling (GPS) precision gamma_d (m).")] = 0.0,
-    gamma_h: Annotated[float, typer.Option("--gamma-h", help="Altitude precision gamma_h (m).")] = 0.0,
-    beta_min_deg: Annotated[float, typer.Option("--beta-min", help="Smallest angle at the node (deg).")] = 60.0,
+    altitude: option(ALTITUDE) = ALTITUDE.default,
+    eps_s: option(EPS_S) = EPS_S.default,
+    gamma_d: option(GAMMA_D) = GAMMA_D.default,
+    gamma_h: option(GAMMA_H) = GAMMA_H.default,
+    beta_min_deg: option(BETA_MIN_DEG, help="Smallest angle at the node (deg).", optional=False) = 60.0,
     json_: JsonOpt = False,
 ) -> None:
     """Ground error E_d (Eqs. 3.1, 3.6 and the exact worst case) and precision E_L (Eq. 3.9)."""
@@ -34,9 +31,6 @@ def precision(
 
     from ..model import errors as E
 
-    altitude, eps_s = _H.check(altitude), _EPS.check(eps_s)
-    gamma_d, gamma_h = GAMMA_D.check(gamma_d), GAMMA_H.check(gamma_h)
-    beta_min_deg = _BETA.check(beta_min_deg)
     ds = np.asarray([_D.check(v) for v in d], float)
     beta = np.deg2rad(beta_min_deg)
     with np.errstate(divide="ignore"):

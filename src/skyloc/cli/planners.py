@@ -16,7 +16,25 @@ from typing import Annotated, Any, Optional
 import typer
 
 from .._io import check_writable
-from ..planning.params import ALTITUDE, AREA, EPS_S, GAMMA_D, GAMMA_H, HEADING, IW, PRECISION, RANGE
+from ..planning.params import (
+    ALTITUDE,
+    AREA,
+    BATTERY_M,
+    CELL,
+    DRONES,
+    EPS_S,
+    GAMMA_D,
+    GAMMA_H,
+    HEADING,
+    HOME,
+    IW,
+    MISSIONS,
+    NODES,
+    ORIGIN,
+    PRECISION,
+    RANGE,
+    SEED,
+)
 from ..planning.contract import Param
 from ..workflows.registry import PlannerEntry, get_planner, planners
 from ..workflows.run import (
@@ -29,7 +47,7 @@ from ..workflows.run import (
     simulate_run,
     worst_mission,
 )
-from .common import build_scenario
+from .common import build_scenario, option
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
 __all__ = ["register", "plan_payload", "campaign_payload", "checked_plan"]
@@ -40,13 +58,12 @@ _OUT = ("out", Annotated[Optional[Path], typer.Option("--out", "-o", help="Write
         None)
 _PLOT = ("plot", Annotated[Optional[Path], typer.Option("--plot", help="Write a PNG plot to this file.")], None)
 _CAMPAIGN = (
-    ("nodes", Annotated[int, typer.Option("--nodes", "-n", help="Sensors per deployment.")], 100),
-    ("missions", Annotated[int, typer.Option("--missions", help="Missions (deployments) to simulate.")], 35),
-    ("seed", Annotated[int, typer.Option("--seed", min=0, help="Master seed; mission i is reproducible alone.")], 0),
+    ("nodes", option(NODES), NODES.default),
+    ("missions", option(MISSIONS), MISSIONS.default),
+    ("seed", option(SEED, help="Master seed; mission i is reproducible alone."), 0),
     ("deployment", Annotated[str, typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")],
      "cells"),
-    ("cell", Annotated[float, typer.Option("--cell", min=1e-3, max=1e5, help="Cell side (m) for --deployment cells.")],
-     5.0),
+    ("cell", option(CELL), CELL.default),
     ("nodes_file", Annotated[Optional[Path], typer.Option(
         "--nodes-file", help="CSV deployment (x,y per line) instead of random ones.")], None),
 )
@@ -54,25 +71,20 @@ _LOG_OUT = ("log_out", Annotated[Optional[Path], typer.Option(
     "--log-out", help="Write the ranges mission 0 measured as a range log (the format `skyloc localize` reads), "
                       "and its truth beside it (LOG.truth.csv).")], None)
 _FIELD_OPTS = (
-    ("origin", Annotated[Optional[str], typer.Option(
-        "--origin", help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file and --export.")], None),
-    ("heading", Annotated[Optional[float], typer.Option(
-        "--heading", help="Compass bearing of the local x axis, degrees clockwise from north [default: 90, x east].")],
+    ("origin", option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file and --export."),
      None),
+    ("heading", option(HEADING, help="Compass bearing of the local x axis, degrees clockwise from north; "
+                                      "default 90 (x east)."), None),
     ("export", Annotated[Optional[Path], typer.Option(
         "--export", help="Also write a mission file (.plan, .waypoints, .kml, .geojson, .csv by its suffix).")],
      None),
     ("require_battery", Annotated[bool, typer.Option(
         "--require-battery", help="Exit 2 (nothing written) when one battery does not suffice.")], False),
-    ("battery_m", Annotated[Optional[float], typer.Option(
-        "--battery-m", min=1.0, max=1e6,
-        help="Distance one charge flies (m); when the plan does not fit, it is split into sorties that each do "
-             "(one mission file each with --export).")], None),
-    ("drones", Annotated[int, typer.Option(
-        "--drones", min=1, max=100, help="Drones flying the sorties at once (the split minimizes the makespan).")],
-     1),
-    ("home", Annotated[Optional[str], typer.Option(
-        "--home", help="X,Y (m) where every sortie takes off and lands [default: the path's start].")], None),
+    ("battery_m", option(BATTERY_M, help="Distance one charge flies (m); when the plan does not fit, it is split "
+                                         "into sorties that each do (one mission file each with --export)."), None),
+    ("drones", option(DRONES), DRONES.default),
+    ("home", option(HOME, help="X,Y (m) where every sortie takes off and lands; default: the path's start.",
+                    optional=True), None),
 )
 _PLAN_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S)
 #: simulations, and the plans of scan planners (whose guarantee holds under these drone position errors, Eq. 3.7)
@@ -80,15 +92,8 @@ _WORLD_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
 
 
 def _option(p: Param) -> inspect.Parameter:
-    """A typer option for a registry parameter (help gets the constraint and unit)."""
-    rule = p.rule()
-    help_ = p.help + (f" [{rule}]" if rule else "")
-    if p.kind is bool:
-        ann: Any = Annotated[bool, typer.Option(f"{p.option}/--no-{p.option[2:]}", help=help_)]
-    else:
-        kind = p.kind if p.kind in (int, float, str) else str
-        ann = Annotated[Optional[kind] if p.default is None else kind, typer.Option(p.option, *p.aliases, help=help_)]
-    return inspect.Parameter(p.name, inspect.Parameter.KEYWORD_ONLY, default=p.default, annotation=ann)
+    """A typer option for a registry parameter (:func:`~skyloc.cli.common.option`: help with the rule, checked)."""
+    return inspect.Parameter(p.name, inspect.Parameter.KEYWORD_ONLY, default=p.default, annotation=option(p))
 
 
 def _fixed(name: str, ann: Any, default: Any) -> inspect.Parameter:

@@ -17,7 +17,8 @@ from typing import Annotated, Optional
 
 import typer
 
-from .common import JsonOpt
+from ..planning.params import SEED
+from .common import JsonOpt, option
 from .output import emit_json, err_console, print_table, report_written, settings
 
 __all__ = ["demo", "register", "reproduce", "RunProgress", "executor_options"]
@@ -133,7 +134,7 @@ def reproduce(
     exp_id: Annotated[Optional[str], typer.Argument(help="Experiment id (fig3.9, tab4.1, ...) or 'all'.")] = None,
     list_: Annotated[bool, typer.Option("--list", help="List the experiments and exit.")] = False,
     out: Annotated[Path, typer.Option("--out", "-o", help="Results folder (holds the task store).")] = Path("results"),
-    seed: Annotated[int, typer.Option("--seed", help="Master seed (recorded in meta.json).", min=0)] = 0,
+    seed: option(SEED, help="Master seed (recorded in meta.json).") = 0,
     quick: Annotated[bool, typer.Option("--quick", help="Reduced sizes (what the tests run).")] = False,
     jobs: JobsOpt = None,
     scheduler: SchedulerOpt = None,

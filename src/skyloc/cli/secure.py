@@ -24,6 +24,21 @@ from typing import Annotated
 import typer
 
 from ..exceptions import InputFileError, ParameterError
+from ..planning.params import (
+    AREA,
+    BATTERY_M,
+    BETA_MIN_DEG,
+    DRONES,
+    EPS_S,
+    GAMMA_D,
+    GAMMA_H,
+    HOME,
+    NODES,
+    PRECISION_FACTOR,
+    PRIOR_PRECISION,
+    RANGE,
+    TSP,
+)
 from ..secure.threat import threat_model
 from ..workflows.secure import BEES, bee_scenario, plan_bee, refuse, secure_payload, verdict
 from .common import (
@@ -35,38 +50,34 @@ from .common import (
     PlotOpt,
     RangeOpt,
     SeedOpt,
+    option,
 )
 from .output import emit_json, print_sorties, print_table
 
-TspOpt = Annotated[str | None, typer.Option(
-    "--tsp", help="TSP backend: two-opt (default: seeded, reproducible), fast-tsp (the fastest, not seeded), ortools, "
-                  "lkh (needs elkai), christofides, exact.")]
-PriorOpt = Annotated[float, typer.Option("--prior-precision", help="Prior position precision eps_P = r_tol (m).")]
+TspOpt = option(TSP, help="TSP backend: two-opt (default: seeded, reproducible), fast-tsp (the fastest, not seeded), "
+                          "ortools, lkh (needs elkai), christofides, exact.")
+PriorOpt = option(PRIOR_PRECISION)
 
 
 def _check_unused(planner: str, nodes_file, prior_precision: float) -> None:
     """Options a planner does not use are still checked (a typo is never silently ignored)."""
-    from ..planning.params import PRIOR_PRECISION
-
     PRIOR_PRECISION.check(prior_precision)
     if planner == "localizer-bee" and nodes_file is not None:
         raise ParameterError("--nodes-file gives the priors of a verification; localizer-bee covers the area and "
                              "takes none: drop it, or use --planner verifier-bee.")
-NNodesOpt = Annotated[int, typer.Option("--nodes", "-n", help="Random prior positions when no --nodes-file is given.")]
-HomeOpt = Annotated[str, typer.Option("--home", help="Home waypoint X,Y in metres.")]
+NNodesOpt = option(NODES, help="Random prior positions when no --nodes-file is given.")
+HomeOpt = option(HOME)
 
 # --- the threat model (skyloc.secure.threat) -----------------------------------------------
 ThreatOpt = Annotated[str, typer.Option(
     "--threat-model", "--preset",
     help="Threat model preset: 'field' (default; antennas up to 2 m, drone errors 1 m, PHY gain 0.3 m) or "
          "'thesis' (ground nodes, exact drone, ideal distance bounding: the reproduction). Flags below override it.")]
-EpsSOpt = Annotated[float | None, typer.Option("--eps-s", max=100.0, help="Instrumental slant precision eps_s (m); preset: 0.1.")]
+EpsSOpt = option(EPS_S, help="Instrumental slant precision eps_s (m); preset: 0.1.", optional=True)
 NodeHeightOpt = Annotated[float | None, typer.Option(
     "--node-height-max", "--z-max", max=1e3, help="Highest antenna of a node above the ground z_max (m); field 2, thesis 0.")]
-GammaDOpt = Annotated[float | None, typer.Option(
-    "--gamma-d", max=1e3, help="Drone horizontal (GPS) precision gamma_d (m); field 1, thesis 0.")]
-GammaHOpt = Annotated[float | None, typer.Option(
-    "--gamma-h", max=1e3, help="Drone altitude precision gamma_h (m); field 1, thesis 0.")]
+GammaDOpt = option(GAMMA_D, help="Drone horizontal (GPS) precision gamma_d (m); field 1, thesis 0.", optional=True)
+GammaHOpt = option(GAMMA_H, help="Drone altitude precision gamma_h (m); field 1, thesis 0.", optional=True)
 ReductionOpt = Annotated[float | None, typer.Option(
     "--distance-reduction", "--delta-r", max=1e3,
     help="PHY-level distance reduction budget delta_r (m): how much an attack on the radio can shorten a "
@@ -167,10 +178,9 @@ def _check_outputs(out, plot):
 
 
 HonestOpt = Annotated[int, typer.Option("--honest-nodes", help="Honest nodes simulated to report the acceptance (0: skip).")]
-BatteryOpt = Annotated[float | None, typer.Option(
-    "--battery-m", min=1.0, max=1e6,
-    help="Distance one charge flies (m): the waypoints are routed into sorties that each fit, from --home.")]
-DronesOpt = Annotated[int, typer.Option("--drones", min=1, max=100, help="Drones flying the sorties at once.")]
+BatteryOpt = option(BATTERY_M, help="Distance one charge flies (m): the waypoints are routed into sorties that each "
+                                   "fit, from --home.")
+DronesOpt = option(DRONES, help="Drones flying the sorties at once.")
 
 
 def cmd_localizer_bee(
@@ -211,8 +221,8 @@ def cmd_verifier_bee(
 def cmd_precise_verifier_bee(
     nodes_file: NodesFileOpt = None, nodes: NNodesOpt = 50, area: AreaOpt = "1000x1000",
     prior_precision: PriorOpt = 1.0, altitude: AltitudeOpt = 30.0, range_: RangeOpt = 150.0,
-    precision_factor: Annotated[float, typer.Option("--precision-factor", help="eps_L = factor x eps_s (thesis: 5).")] = 5.0,
-    beta_min: Annotated[float | None, typer.Option("--beta-min", help="beta_min in degrees (d_min follows from Eq. 3.9).")] = None,
+    precision_factor: option(PRECISION_FACTOR) = PRECISION_FACTOR.default,
+    beta_min: option(BETA_MIN_DEG) = None,
     home: HomeOpt = "0,0", tsp: TspOpt = None, seed: SeedOpt = 0, json_: JsonOpt = False,
     out: OutOpt = None, plot: PlotOpt = None, threat: ThreatOpt = "field", eps_s: EpsSOpt = None,
     node_height_max: NodeHeightOpt = None, gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None,
@@ -220,9 +230,6 @@ def cmd_precise_verifier_bee(
     battery_m: BatteryOpt = None, drones: DronesOpt = 1,
 ) -> None:
     """PreciseVerifierBee (Sec. 5.7): VerifierBee plus d_min and beta_min, so E_L <= eps_L (Eq. 3.9, with the thesis's instrumental error on ground nodes; the certified bound of the verification covers the threat model)."""
-    from ..planning.params import PRECISION_FACTOR
-
-    PRECISION_FACTOR.check(precision_factor)
     model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
     _check_outputs(out, plot)
     pri = _priors(nodes_file, nodes, area, seed)
@@ -256,9 +263,9 @@ def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, 
 def cmd_attack(
     planner: Annotated[str, typer.Option("--planner", help="localizer-bee, verifier-bee or precise-verifier-bee.")] = "localizer-bee",
     plan_file: Annotated[Path | None, typer.Option("--plan", help="Attack this plan (JSON from secure plan --out) instead of planning one.")] = None,
-    area: Annotated[str | None, typer.Option("--area", help="Area QXxQY (default 500x500 for localizer-bee, 1000x1000 otherwise).")] = None,
+    area: option(AREA, help="Area QXxQY (default 500x500 for localizer-bee, 1000x1000 otherwise).", optional=True) = None,
     altitude: AltitudeOpt = 30.0,
-    range_: Annotated[float | None, typer.Option("--range", "-r", help="Range r (default 100 for localizer-bee, 150 otherwise).")] = None,
+    range_: option(RANGE, help="Range r (default 100 for localizer-bee, 150 otherwise).", optional=True) = None,
     nodes: NNodesOpt = 50, nodes_file: NodesFileOpt = None, prior_precision: PriorOpt = 1.0,
     attacks: Annotated[int, typer.Option("--attacks", help="Number of attacks.")] = 10_000,
     honest: Annotated[int | None, typer.Option("--honest-nodes", help="Honest nodes for the acceptance (default min(attacks, 10000)).")] = None,

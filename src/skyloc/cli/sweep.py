@@ -14,7 +14,8 @@ from typing import Annotated, List, Optional
 
 import typer
 
-from .common import JsonOpt
+from ..planning.params import ALTITUDE, AREA, EPS_S, MISSIONS, NODES, RANGE, SEED
+from .common import JsonOpt, option
 from .output import emit_json, err_console, print_table, report_written
 from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, SchedulerOpt, _check_out, running
 
@@ -26,13 +27,13 @@ def sweep(
     param: Annotated[Optional[List[str]], typer.Option(
         "--param", "-p", help="NAME=FIRST:LAST:STEP, NAME=v1,v2,... or NAME=v; a planner parameter (precision, iw, ...) "
                               "or altitude, range, eps_s. Repeat for a grid.")] = None,
-    nodes: Annotated[int, typer.Option("--nodes", "-n", help="Sensors per deployment.", min=1)] = 100,
-    missions: Annotated[int, typer.Option("--missions", help="Missions (deployments) per point.", min=1)] = 35,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Master seed: every point flies the same deployments.")] = 0,
-    area: Annotated[str, typer.Option("--area", help="Deployment area QXxQY in metres.")] = "500x500",
-    altitude: Annotated[float, typer.Option("--altitude", help="Flight altitude h (m), unless swept.")] = 15.0,
-    range_: Annotated[float, typer.Option("--range", "-r", help="Communication range r (m), unless swept.")] = 150.0,
-    eps_s: Annotated[float, typer.Option("--eps-s", help="Instrumental slant precision (m), unless swept.")] = 0.10,
+    nodes: option(NODES) = NODES.default,
+    missions: option(MISSIONS, help="Missions (deployments) per point.") = MISSIONS.default,
+    seed: option(SEED, help="Master seed: every point flies the same deployments.") = 0,
+    area: option(AREA) = AREA.default,
+    altitude: option(ALTITUDE, help="Flight altitude h (m), unless swept.") = ALTITUDE.default,
+    range_: option(RANGE, help="Communication range r (m), unless swept.") = RANGE.default,
+    eps_s: option(EPS_S, help="Instrumental slant precision eps_s (m), unless swept.") = EPS_S.default,
     out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Folder of the table, plot and task store "
                                                 "(default: results/sweep-PLANNER).")] = None,
     jobs: JobsOpt = None,
@@ -47,7 +48,6 @@ def sweep(
     from .._io import atomic_output
     from ..experiments.runner import Grid, run_grids
     from ..experiments.sweep import plot_sweep, sweep_axes, sweep_points, sweep_rows, sweep_tasks
-    from ..planning.params import ALTITUDE, EPS_S, RANGE
     from ..workflows.registry import get_planner, planner_names
     from ..scenario import Area
 

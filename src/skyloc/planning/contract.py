@@ -90,7 +90,8 @@ class Param:
             if self.kind is int and not bad and v != int(v):
                 raise ParameterError(f"{self.option} must be an integer. Got {value!r}.")
             if bad:
-                raise ParameterError(f"{self.option} must be {self.rule() or 'finite'}. Got {value!r}.")
+                what = f"an integer {self.rule()}".strip() if self.kind is int else (self.rule() or "finite")
+                raise ParameterError(f"{self.option} must be {what}. Got {value!r}.")
             return int(v) if self.kind is int else v
         return value
 

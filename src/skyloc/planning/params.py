@@ -3,6 +3,9 @@
 Each :class:`~skyloc.planning.contract.Param` carries the keyword the library takes (SI units),
 the CLI option, the default, the constraint and the help: the one place where a parameter is
 described. Scenario parameters (area, altitude, radio, drone errors) are common to every planner.
+Every CLI option of these names is generated from them (:func:`skyloc.cli.common.option`): one
+option, one meaning, one bound in every command; a command may only choose another default (or a
+help sentence saying what the option does *there*), never another bound.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from .contract import Param
 
 __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALTITUDE", "RANGE", "EPS_S",
            "GAMMA_D", "GAMMA_H", "PRECISION", "IW", "TSP", "SEED", "PRIOR_PRECISION", "HOME", "BETA_MIN_DEG",
-           "PRECISION_FACTOR"]
+           "PRECISION_FACTOR", "BATTERY_M", "DRONES", "NODES", "MISSIONS", "CELL", "ORIGIN"]
 
 AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY in metres.", "m")
 ALTITUDE = Param("h", "--altitude", float, 15.0, "Flight altitude h (m).", "m", ge=0, le=1e4)
@@ -28,6 +31,8 @@ PRECISION = Param("precision", "--precision", float, 0.3, "Required localization
 IW = Param("i_w", "--iw", float, 2.0, "Inter-waypoint distance I_w (m).", "m", gt=0, le=1e4)
 HEADING = Param("heading", "--heading", float, None, "Compass bearing of the local x axis (degrees from north).", "deg",
                 ge=-360, le=360)
+ORIGIN = Param("origin", "--origin", str, None,
+               "LAT,LON[,ALT_AMSL] of the local origin (0, 0): degrees WGS84, metres above sea level.")
 TSP = Param("tsp", "--tsp", str, None,
             "TSP backend (two-opt, ortools, fast-tsp, lkh, christofides, exact); default: the fastest good one.")
 SEED = Param("seed", "--seed", int, 0, "Seed of the randomized parts (TSP kicks, random priors).", ge=0)
@@ -38,6 +43,14 @@ BETA_MIN_DEG = Param("beta_min", "--beta-min", float, None, "beta_min in degrees
                      "deg", gt=0, le=60, to_si=math.radians)
 PRECISION_FACTOR = Param("precision_factor", "--precision-factor", float, 5.0, "eps_L = factor x eps_s (thesis: 5).",
                          gt=0, le=1e4)
+BATTERY_M = Param("battery_m", "--battery-m", float, None,
+                  "Distance one charge flies (m); a mission that does not fit is split into sorties that each do.",
+                  "m", ge=1, le=1e7)
+DRONES = Param("drones", "--drones", int, 1, "Drones flying the sorties at once (the split minimizes the makespan).",
+               ge=1, le=1000)
+NODES = Param("nodes", "--nodes", int, 100, "Sensors per deployment.", ge=1, aliases=("-n",))
+MISSIONS = Param("missions", "--missions", int, 35, "Missions (deployments) to simulate.", ge=1)
+CELL = Param("cell", "--cell", float, 5.0, "Cell side (m) for --deployment cells.", "m", ge=1e-3, le=1e5)
 SCAN_DIRECTION = Param("scan_direction", "--scan-direction", str, "auto",
                        "Direction of the scans: auto (the shortest path; ties: y), y or x of the area.",
                        choices=("auto", "y", "x"))

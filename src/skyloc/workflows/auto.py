@@ -42,7 +42,7 @@ from scipy.optimize import minimize
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
 from ..scenario import Area, Drone, Radio, Scenario
 
-__all__ = ["Candidate", "AutoResult", "plan_auto", "predict_flight", "ANTENNAS", "THESIS_IW"]
+__all__ = ["Candidate", "AutoRequest", "AutoResult", "plan_auto", "predict_flight", "ANTENNAS", "THESIS_IW"]
 
 #: Algorithms usable with each antenna option.
 ANTENNAS = {"omni": ("omni",), "dir": ("dir",), "both": ("omni", "dir")}
@@ -369,15 +369,11 @@ def _field_area(field_) -> Area:
     return Area(float(maxx - minx), float(maxy - miny))
 
 
-def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: float = 0.10,
-              gamma_d: float = 0.0, gamma_h: float = 0.0, altitude: tuple[float, float] = (15.0, 30.0),
-              antennas: str = "both", drone: Drone = Drone(), iw_min: float = 1.0, iw_max: float | None = None,
-              verify: int = 5, verify_nodes: int = 100, seed: int = 0, field=None, drones: int = 1,
-              battery_m: float | None = None, finalists: int = 3, home="auto", search_seconds: float = 5.0,
-              progress: Callable[[str], None] | None = None) -> AutoResult:
-    """The mission with the shortest flight time that keeps the guarantee (module docstring).
+@dataclass(frozen=True)
+class AutoRequest:
+    """What ``plan auto`` searches for: the scenario, the window, the mission and its verification.
 
-    Parameters
+    Attributes
     ----------
     area : ``"QXxQY"``, (Q_x, Q_y) or :class:`~skyloc.scenario.Area` (ignored when ``field`` is given).
     precision : the required eps_L (m).
@@ -404,7 +400,54 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
         mission needs several sorties and they are shorter (or only possible) from the centre.
     search_seconds : time budget of the search on the cheap designs (the thesis's configurations are
         always evaluated); the finalists' plans, checks and verification come after it.
-    progress : optional callable receiving one-line progress messages.
+
+    Examples
+    --------
+    >>> AutoRequest(precision=0.6, altitude=(15.0, 20.0)).antennas
+    'both'
+    """
+
+    area: Any = "500x500"
+    precision: float = 0.3
+    r: float = 150.0
+    eps_s: float = 0.10
+    gamma_d: float = 0.0
+    gamma_h: float = 0.0
+    altitude: tuple[float, float] = (15.0, 30.0)
+    antennas: str = "both"
+    drone: Drone = Drone()
+    iw_min: float = 1.0
+    iw_max: float | None = None
+    verify: int = 5
+    verify_nodes: int = 100
+    seed: int = 0
+    field: Any = None
+    drones: int = 1
+    battery_m: float | None = None
+    finalists: int = 3
+    home: Any = "auto"
+    search_seconds: float = 5.0
+
+
+def plan_auto(request: AutoRequest | Any = "500x500", precision: float | None = None, *,
+              progress: Callable[[str], None] | None = None, **options: Any) -> AutoResult:
+    """The mission with the shortest flight time that keeps the guarantee (module docstring).
+
+    Parameters
+    ----------
+    request : AutoRequest, or the area
+        The search (:class:`AutoRequest`); or its ``area``, with ``precision`` and the other fields of
+        :class:`AutoRequest` as keywords (``plan_auto("500x500", 0.3, altitude=(15, 30))``).
+    precision : float, optional
+        The required eps_L (m) when ``request`` is the area.
+    progress : callable, optional
+        Receives one-line progress messages.
+    **options
+        Fields of :class:`AutoRequest`.
+
+    Returns
+    -------
+    AutoResult
 
     Raises
     ------
@@ -416,6 +459,20 @@ def plan_auto(area="500x500", precision: float = 0.3, r: float = 150.0, eps_s: f
     CheckFailedError
         every finalist was refuted by its independent check or the Monte Carlo missions.
     """
+    if not isinstance(request, AutoRequest):
+        if precision is not None:
+            options["precision"] = precision
+        request = AutoRequest(area=request, **options)
+    elif precision is not None or options:
+        request = replace(request, **({"precision": precision} if precision is not None else {}), **options)
+    return _plan_auto(request, progress)
+
+
+def _plan_auto(req: AutoRequest, progress: Callable[[str], None] | None) -> AutoResult:
+    area, precision, r, eps_s, gamma_d, gamma_h = req.area, req.precision, req.r, req.eps_s, req.gamma_d, req.gamma_h
+    altitude, antennas, drone, iw_min, iw_max = req.altitude, req.antennas, req.drone, req.iw_min, req.iw_max
+    verify, verify_nodes, seed, field, drones = req.verify, req.verify_nodes, req.seed, req.field, req.drones
+    battery_m, finalists, home, search_seconds = req.battery_m, req.finalists, req.home, req.search_seconds
     t_start = time.perf_counter()
     say = progress or (lambda msg: None)
     h_lo, h_hi, q, length_limit, time_limit = _checked_inputs(
