@@ -104,12 +104,7 @@ def _load_all() -> None:
     import importlib
 
     for name in EXPERIMENT_MODULES:
-        mod = f"{__package__}.{name}"
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name != mod:
-                raise
+        importlib.import_module(f"{__package__}.{name}")
 
 
 def all_experiments() -> list[Experiment]:

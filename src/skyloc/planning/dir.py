@@ -27,6 +27,8 @@ from ..exceptions import InfeasibleError, ParameterError
 from ..guards import check_waypoints
 from ..model.antennas import half_beamwidth
 from ..model.errors import ground_error_combined
+from ..model.limits import check_floor, floor_message, floor_suggestions, precision_floor  # noqa: F401 (re-exported)
+from ..model.limits import d_max as _model_d_max
 from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Guarantee, Plan
 
@@ -145,41 +147,6 @@ def _dir_d_lower(i_w: float, gamma_d: float) -> float:
     return float(brentq(g, a, b, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=500))
 
 
-def precision_floor(eps_s: float, gamma_d: float = 0.0) -> float:
-    """The precision no DIR (nor OMNI, Eq. 4.4 has the same limit) design can reach: 2 (eps_s + gamma_d).
-
-    As d_min -> infinity, E_d of Eq. (3.7) tends to eps_s + gamma_d (Theorem 1: "E_d cannot be
-    smaller than the rolling precision gamma_d") and the angle bound to pi/3 (theta, delta -> 0),
-    so Eq. (3.9) tends to (eps_s + gamma_d) / sin(pi/6); every finite d_min gives more.
-    """
-    return 2.0 * (float(eps_s) + float(gamma_d))
-
-
-def floor_message(precision: float, eps_s: float, gamma_d: float, equation: str) -> str:
-    """The one-line reason (with the numbers and a way out) of a precision at or below 2 (eps_s + gamma_d)."""
-    floor = precision_floor(eps_s, gamma_d)
-    if gamma_d > 0:
-        need = precision / 2.0 - eps_s
-        gps = f", or a GPS with --gamma-d below {need:.3g} m (e.g. RTK)" if need > 0 else ""
-        return (f"No d_min can guarantee eps_L = {precision:g} m: every ground distance carries up to "
-                f"gamma_d + eps_s = {gamma_d:g} + {eps_s:g} m of error however far the node (Theorem 1, "
-                f"Eq. 3.7) and the best angle (beta_min = 60 degrees, Eq. 3.9) doubles it, so {equation} "
-                f"never goes below 2*(eps_s + gamma_d) = {floor:g} m at any altitude or I_w; ask for "
-                f"--precision above {floor:g} m{gps}.")
-    return (f"No d_min can guarantee eps_L = {precision:g} m: {equation} never goes below "
-            f"2*(eps_s + gamma_d) = 2 eps_s = {floor:g} m (however large d_min); ask for a coarser "
-            "precision or use a radio with a smaller eps_s.")
-
-
-def floor_suggestions(precision: float, eps_s: float, gamma_d: float) -> dict[str, float]:
-    """Parameter values that would meet the floor: a precision (cm up) and, if any, a gamma_d (mm down)."""
-    out = {"precision": math.ceil(precision_floor(eps_s, gamma_d) * (1 + 1e-9) * 100) / 100}
-    need = precision / 2.0 - eps_s
-    if gamma_d > 0 and need > 0:
-        out["gamma_d"] = math.floor(need * 0.999 * 1000) / 1000
-    return out
-
-
 def dir_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10, gamma_d: float = 0.0,
               gamma_h: float = 0.0) -> float:
     """The smallest d_min for which Eq. (7.2) gives a precision <= ``precision`` (Tab. 7.2).
@@ -225,10 +192,7 @@ def dir_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10, gamma
     eps_s = check_positive("eps_s", eps_s, where)
     gamma_d = check_nonnegative("gamma_d", gamma_d, where)
     gamma_h = check_nonnegative("gamma_h", gamma_h, where)
-    floor = precision_floor(eps_s, gamma_d)
-    if precision <= floor:
-        raise InfeasibleError(floor_message(precision, eps_s, gamma_d, "Eq. (7.2)"), constraint="Eq. (7.2)",
-                              suggestions=floor_suggestions(precision, eps_s, gamma_d))
+    check_floor(precision, eps_s, gamma_d, "Eq. (7.2)")  # Theorem 1's floor (skyloc.model.limits)
     lo = _dir_d_lower(i_w, gamma_d)
     f = lambda d: dir_precision(d, h, i_w, eps_s, gamma_d, gamma_h) - precision
     a = lo * (1.0 + 1e-12) + 1e-12
@@ -245,14 +209,7 @@ def dir_d_max(r: float, h: float, gamma_d: float = 0.0, gamma_h: float = 0.0) ->
     reach of the farthest actual drone position, so a nominal waypoint within d_max of a node is in
     range whatever the drone's error (same as :func:`skyloc.planning.omni.omni_d_max`).
     """
-    from .omni import omni_d_max
-
-    if gamma_d == 0 and gamma_h == 0:
-        if h >= r:
-            raise InfeasibleError(f"Altitude h = {h:g} m is not below the range r = {r:g} m: fly lower than r.",
-                                  constraint="Eq. (4.1)")
-        return math.sqrt(r ** 2 - h ** 2)  # as Scenario.d_max, bit for bit
-    return omni_d_max(r, h, gamma_d, gamma_h)
+    return _model_d_max(r, h, gamma_d, gamma_h)  # skyloc.model.limits: one d_max for OMNI, DIR and the scenario
 
 
 @dataclass(frozen=True)

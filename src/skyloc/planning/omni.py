@@ -31,6 +31,8 @@ from scipy.optimize import brentq
 from .._validate import check_nonnegative, check_positive
 from ..exceptions import InfeasibleError, InputFileError, ParameterError
 from ..guards import check_waypoints
+from ..model.limits import check_floor
+from ..model.limits import d_max as _model_d_max
 from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Guarantee, Plan
 
@@ -85,23 +87,13 @@ def omni_precision(d_min, h, i_w, eps_s=0.10, gamma_d=0.0, gamma_h=0.0):
 
 
 def omni_d_max(r: float, h: float, gamma_d: float = 0.0, gamma_h: float = 0.0) -> float:
-    """Largest measurable ground distance d_max = sqrt(r^2 - h^2), Eq. (4.1).
+    """Largest measurable ground distance d_max = sqrt(r^2 - h^2), Eq. (4.1) (:func:`skyloc.model.limits.d_max`).
 
     With drone position errors (an extension; ch. 4 assumes gamma = 0) the worst case is used,
     sqrt(r^2 - (h + gamma_h)^2) - gamma_d, so a nominal waypoint within d_max of a node is in
     range of it whatever the actual drone position.
     """
-    hh = h + gamma_h
-    if hh >= r:
-        raise InfeasibleError(
-            f"Altitude h = {h:g} m (+ gamma_h = {gamma_h:g} m) is not below the range r = {r:g} m: "
-            "fly lower than r.", constraint="Eq. (4.1)")
-    out = math.sqrt(r * r - hh * hh) - gamma_d
-    if out <= 0:
-        raise InfeasibleError(
-            f"gamma_d = {gamma_d:g} m exceeds the ground reach {out + gamma_d:.2f} m: fly lower.",
-            constraint="Eq. (4.1)")
-    return out
+    return _model_d_max(r, h, gamma_d, gamma_h)
 
 
 def omni_d_min(
@@ -156,12 +148,7 @@ def omni_d_min(
     eps_s = check_nonnegative("eps_s", eps_s, where)
     gamma_d = check_nonnegative("gamma_d", gamma_d, where)
     gamma_h = check_nonnegative("gamma_h", gamma_h, where)
-    floor = 2.0 * (eps_s + gamma_d)
-    if precision <= floor * (1.0 + 1e-12):
-        from .dir import floor_message, floor_suggestions
-
-        raise InfeasibleError(floor_message(precision, eps_s, gamma_d, "Eq. (4.4)"), constraint="Eq. (4.4)",
-                              suggestions=floor_suggestions(precision, eps_s, gamma_d))
+    check_floor(precision, eps_s, gamma_d, "Eq. (4.4)")  # Theorem 1's floor (skyloc.model.limits)
 
     def f(d: float) -> float:
         return omni_precision(d, h, i_w, eps_s, gamma_d, gamma_h) - precision

@@ -137,18 +137,12 @@ class AutoResult:
 # ---------------------------------------------------------------------------------------------
 
 def _scan_skeleton(algorithm: str, details) -> tuple[np.ndarray, float, float, int, float] | None:
-    """(scans_x, y of the scans' bottom, y of their top, waypoints per scan, spacing) of an OMNI/DIR
-    design (Secs. 4.3.1, 7.3.1); the path starts at the bottom of the first scan."""
-    if algorithm == "omni":
-        xs = np.asarray(details["scans_x"], float)
-        y0 = -float(details["f_y"])
-        return xs, y0, y0 + float(details["scan_length"]), int(details["waypoints_per_scan"]), float(details["i_w"])
-    if algorithm == "dir":
-        xs = np.asarray(details["scan_x"], float)
-        qy = float(details["qy"])
-        n_int = int(round(qy / float(details["wp_spacing"])))
-        return xs, 0.0, qy, n_int + 1, float(details["wp_spacing"])
-    return None
+    """(scans_x, y of the scans' bottom, y of their top, waypoints per scan, spacing) of a scan design:
+    the registry entry's ``flight_skeleton`` (OMNI, DIR); None for a planner without one."""
+    from .registry import get_planner
+
+    skeleton = get_planner(algorithm).flight_skeleton
+    return None if skeleton is None else skeleton(details)
 
 
 def predict_flight(algorithm: str, details, h: float, drone: Drone, hover: float | None = None
@@ -520,7 +514,7 @@ def _checked_inputs(area, field, precision, r, eps_s, gamma_d, altitude, antenna
                     verify_nodes, battery_m, search_seconds) -> tuple[float, float, Area, float, float]:
     """plan_auto's inputs checked, one clear error each: (h_lo, h_hi capped below r, the area, the
     battery's length and time limits)."""
-    from ..planning.dir import floor_message, floor_suggestions, precision_floor
+    from ..model.limits import check_floor
     from ..planning.sorties import _limits
 
     h_lo, h_hi = (float(v) for v in altitude)
@@ -538,9 +532,8 @@ def _checked_inputs(area, field, precision, r, eps_s, gamma_d, altitude, antenna
     if not (math.isfinite(iw_min) and iw_min > 0):
         raise ParameterError(f"--iw-min must be > 0 m. Got {iw_min!r}.")
     q = _field_area(field) if field is not None else _as_area(area)
-    if precision <= precision_floor(eps_s, gamma_d):  # Theorem 1: no configuration at all, say so at once
-        raise InfeasibleError(floor_message(precision, eps_s, gamma_d, "Eq. (3.9) (OMNI's Eq. 4.4, DIR's Eq. 7.2)"),
-                              constraint="Theorem 1", suggestions=floor_suggestions(precision, eps_s, gamma_d))
+    # Theorem 1: no configuration at all, say so at once
+    check_floor(precision, eps_s, gamma_d, "Eq. (3.9) (OMNI's Eq. 4.4, DIR's Eq. 7.2)", constraint="Theorem 1")
     length_limit, time_limit = _limits(drone, battery_m)
     if not (search_seconds > 0):
         raise ParameterError(f"--search-seconds must be > 0 s. Got {search_seconds!r}.")

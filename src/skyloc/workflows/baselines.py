@@ -68,5 +68,6 @@ BASELINES = {
                  example=(dict(area=(200.0, 150.0), h=15.0, r=100.0), dict(max_legs=40, beacon_interval=2.0)),
                  campaign_summary=lazy("skyloc.mission.rf", "rf_campaign_summary"),
                  campaign_failure=lazy("skyloc.mission.rf", "rf_give_up"),
+                 flown=lazy("skyloc.mission.rf", "flown_plan"),
                  tags=_TAGS | {"range-free", "adaptive", "random-path"}),
 }

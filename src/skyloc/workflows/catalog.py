@@ -100,13 +100,20 @@ def _omni_table(s: dict) -> list[tuple[str, str]]:
             ("waypoints", str(s["n_waypoints"])), ("path length", f"{s['path_length_m'] / 1000:.2f} km")]
 
 
+def _omni_skeleton(details) -> tuple[np.ndarray, float, float, int, float]:
+    """OMNI's scans from its design (Sec. 4.3.1): at scans_x, from -F_y up the scan length, I_w apart."""
+    xs = np.asarray(details["scans_x"], float)
+    y0 = -float(details["f_y"])
+    return xs, y0, y0 + float(details["scan_length"]), int(details["waypoints_per_scan"]), float(details["i_w"])
+
+
 OMNI = register_planner(PlannerEntry(
     name="omni", title="OMNI: precision-guaranteed path, omnidirectional antenna", section="ch. 4",
     params=(PRECISION, IW, SCAN_DIRECTION, FIELD), plan=_omni_plan, design=_omni_design,
     check=lazy("skyloc.planning.coverage", "check_omni_plan"),
     summary=omni_summary,
     simulate=lazy("skyloc.mission.omni", "simulate_omni"),
-    localize=lazy("skyloc.mission.omni", "localize_omni"), table=_omni_table,
+    localize=lazy("skyloc.mission.omni", "localize_omni"), table=_omni_table, flight_skeleton=_omni_skeleton,
     sim_params=(
         Param("p_hat_err", "--p-hat-err", float, 0.0,
               "Extra error (m) injected in each rough estimate, uniform per coordinate (Fig. 7.14).", "m", ge=0),
@@ -194,6 +201,14 @@ def dir_campaign_summary(plan: Plan, results: list) -> dict[str, Any]:
     return out
 
 
+def _dir_skeleton(details) -> tuple[np.ndarray, float, float, int, float]:
+    """DIR's scans from its design (Sec. 7.3.1): at scan_x, over Q_y, a waypoint every wp_spacing."""
+    xs = np.asarray(details["scan_x"], float)
+    qy = float(details["qy"])
+    n_int = int(round(qy / float(details["wp_spacing"])))
+    return xs, 0.0, qy, n_int + 1, float(details["wp_spacing"])
+
+
 DIR = register_planner(PlannerEntry(
     name="dir", title="DIR: precision-guaranteed path, six directional antennas", section="ch. 7",
     params=(PRECISION, IW, SCAN_DIRECTION, FIELD), plan=_dir_plan, design=_dir_design,
@@ -201,6 +216,7 @@ DIR = register_planner(PlannerEntry(
     summary=dir_summary,
     simulate=lazy("skyloc.mission.dir", "simulate_dir"),
     localize=lazy("skyloc.mission.dir", "localize_dir"), table=_dir_table, campaign_summary=dir_campaign_summary,
+    flight_skeleton=_dir_skeleton,
     tags=frozenset({"guaranteed", "scan", "needs_directional_antennas"}),
     example=lambda: (dict(area=(200.0, 150.0), h=15.0, r=150.0), dict(precision=0.6, i_w=5.0)),
 ))

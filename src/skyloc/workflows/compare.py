@@ -109,22 +109,16 @@ def _check_names(names: Iterable[str]) -> list[str]:
     return out
 
 
-def _flight_time(plan: Plan, scenario: Scenario) -> float | None:
-    """Flight time (s) of ``plan`` from the flight model of :mod:`skyloc.field.flight_time`, when installed."""
-    try:
-        from ..field.flight_time import flight_estimate
-    except ModuleNotFoundError:  # the flight model is not on this branch yet
-        return None
+def _flight_time(plan: Plan, scenario: Scenario) -> float:
+    """Flight time (s) of ``plan`` from the flight model of :mod:`skyloc.field.flight_time`."""
+    from ..field.flight_time import flight_estimate
+
     return float(flight_estimate(plan, scenario.drone).flight_time_s)
 
 
 def _flown(entry: PlannerEntry, plan: Plan, result: MissionResult) -> Plan:
     """The path actually flown: RF stops early (its adaptive prefix), the others fly the whole plan."""
-    if "adaptive" in entry.tags:
-        from ..mission.rf import flown_plan
-
-        return flown_plan(plan, result)
-    return plan
+    return plan if entry.flown is None else entry.flown(plan, result)
 
 
 def _summarize(entry: PlannerEntry, plans: list[Plan], results: list[MissionResult], scenario: Scenario,

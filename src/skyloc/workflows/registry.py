@@ -82,6 +82,11 @@ class PlannerEntry:
         (and of ``compare``)
     campaign_failure : ``(plan, results) -> str | None`` why a campaign failed the planner's own stop
         rule (RF's step limit); ``simulate NAME`` writes its outputs, then exits 2 with it
+    flight_skeleton : ``(design details) -> (scans_x, y_bottom, y_top, waypoints per scan, spacing)`` the
+        scans of a scan planner's path rebuilt from its design alone, so ``plan auto`` predicts the flight
+        time without building the plan (None: build it)
+    flown : ``(plan, result) -> Plan`` the path a mission actually flew, when the planner adapts it in
+        flight (RF stops early); None: the whole plan
     """
 
     name: str
@@ -99,6 +104,8 @@ class PlannerEntry:
     table: Callable[[dict], list[tuple[str, str]]] | None = None
     campaign_summary: Callable[..., dict] | None = None
     campaign_failure: Callable[..., str | None] | None = None
+    flight_skeleton: Callable[[Mapping[str, Any]], tuple] | None = None
+    flown: Callable[..., Plan] | None = None
     #: parameters of a small scenario for the contract test: (scenario kwargs, planner kwargs)
     example: Callable[[], tuple[Any, dict]] | None = None
 
@@ -275,11 +282,7 @@ def _load() -> None:
         return
     _loaded = True
     for mod in ENTRY_MODULES:
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:  # an entry module not written yet
-            if exc.name != mod:
-                raise
+        importlib.import_module(mod)
     _load_entry_points()
     rank = {m: i for i, m in enumerate(ENTRY_MODULES)}
     ordered = sorted(_REGISTRY.items(), key=lambda kv: rank.get(_ORIGIN.get(kv[0], ""), len(rank)))
