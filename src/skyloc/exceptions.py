@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 __all__ = ["SkylocError", "ParameterError", "InfeasibleError", "InputFileError", "OutputError",
-           "CheckFailedError"]
+           "CheckFailedError", "NoResultError"]
 
 
 class SkylocError(Exception):
@@ -134,6 +134,14 @@ class CheckFailedError(SkylocError):
     ----------
     message : str
         One line naming what failed the check.
+    """
+
+
+class NoResultError(SkylocError):
+    """A command ran to the end but produced nothing usable (e.g. no node of a range log localized).
+
+    Its outputs are written (they say why); the CLI then prints this one line and exits with code 2,
+    so a script never takes an empty result for a success.
     """
 
 

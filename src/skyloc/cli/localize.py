@@ -2,8 +2,13 @@
 
 Per node: the least-squares position of Eq. (3.8), its certified error bound (the farthest point
 of the region the error model of Sec. 3.2 allows, robust to one undetected NLOS outlier), the
-Eq. (3.9) triple beside it, the outliers found and the flags; ``--secure`` adds the ch. 5 verdict.
+Eq. (3.9) triple beside it, the outliers found and the flags; ``--secure`` adds the ch. 5 verdict
+and reports an accepted node at the centre it certifies. The error model's defaults are the
+field's (:data:`skyloc.secure.threat.FIELD`): a drone within 1 m / 1 m of its logged position,
+antennas up to 2 m above the ground; ``--json`` prints them as ``assumptions``.
 Bad rows are listed (line and reason) and stop the command with exit 2 unless --skip-bad-rows.
+Exit codes: 0 when at least one node is localized, 2 when none is (the outputs are still
+written, one line on stderr says so) or on a user mistake.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from .common import EpsSOpt, GammaDOpt, GammaHOpt, JsonOpt
+from .common import JsonOpt
 from .output import emit_json, err_console, print_table, report_written, settings
 
 __all__ = ["localize_cmd", "register", "write_positions_csv"]
@@ -59,20 +64,37 @@ def _list_bad_rows(bad, n_bad: int, limit: int = 20, out: bool = False) -> None:
         _say(f"  ... and {n_bad - limit} more (all of them with --json)", out)
 
 
+MODEL_HELP = (
+    "The certified bound holds whenever every direct range errs by at most --eps-s, the drone is within "
+    "--gamma-d (horizontally) and --gamma-h (vertically) of its logged position (a row's gamma_d / gamma_h "
+    "columns replace them for that row), every antenna is between the ground and --node-height-max, "
+    "non-line-of-sight only lengthens a range and at most one of a node's certifying ranges is an undetected "
+    "outlier. The defaults are the field model of the secure commands (a GPS drone, sensors on stakes).")
+
+
 def localize_cmd(
-    log: Annotated[Path, typer.Argument(help="Range log CSV: time,node,x,y,z,range[,orientation][,quality].")],
-    eps_s: EpsSOpt = 0.10,
-    gamma_d: GammaDOpt = 0.0,
-    gamma_h: GammaHOpt = 0.0,
+    log: Annotated[Path, typer.Argument(
+        help="Range log CSV: time,node,x,y,z,range[,orientation][,quality][,gamma_d][,gamma_h].")],
+    eps_s: Annotated[float, typer.Option(
+        "--eps-s", max=100.0, help="Instrumental slant precision eps_s (m), > 0.")] = 0.10,
+    gamma_d: Annotated[float, typer.Option(
+        "--gamma-d", max=1e3, help="Rolling (GPS) precision gamma_d (m): the drone is within it horizontally of "
+                                   "its logged position (RTK: ~0.05).")] = 1.0,
+    gamma_h: Annotated[float, typer.Option(
+        "--gamma-h", max=1e3, help="Altitude precision gamma_h (m): the drone is within it vertically of its "
+                                   "logged altitude.")] = 1.0,
     precision: Annotated[Optional[float], typer.Option(
         "--precision", help="Required precision eps_L (m): flag bounds above it and ranges below its d_min.")] = None,
     secure: Annotated[bool, typer.Option(
         "--secure", help="Add the verifiable-multilateration verdict of ch. 5 (distance-bounded ranges).")] = False,
-    error_bound: Annotated[float, typer.Option(
-        "--error-bound", max=1e4, help="--secure: displacement (m) tolerated on an accepted position.")] = 1.0,
+    error_bound: Annotated[Optional[float], typer.Option(
+        "--error-bound", max=1e4,
+        help="--secure: displacement (m) tolerated on an accepted position; default 5 (field model), 1 when "
+             "every drone error, antenna height and --distance-reduction is 0.")] = None,
     node_height_max: Annotated[float, typer.Option(
         "--node-height-max", "--z-max", max=1e3,
-        help="--secure: a node's antenna may be anywhere from the ground to this height (m).")] = 2.0,
+        help="A node's antenna may be anywhere from the ground to this height (m): it widens every bound "
+             "(0: antennas on the ground); also --secure's z_max.")] = 2.0,
     distance_reduction: Annotated[float, typer.Option(
         "--distance-reduction", "--delta-r", max=1e3,
         help="--secure: how much a PHY-level attack may shorten a distance-bounded range (m).")] = 0.30,
@@ -87,7 +109,7 @@ def localize_cmd(
 ) -> None:
     """Localize every node of a range log with a certified error bound (Eqs. 3.6-3.9, ch. 5)."""
     from .._io import check_writable
-    from ..exceptions import InputFileError
+    from ..exceptions import InputFileError, NoResultError
     from ..localize import LocalizeOptions, localize_log
 
     from ..planning.params import HEADING
@@ -127,10 +149,14 @@ def localize_cmd(
                 _list_bad_rows(bad, exc.n_bad, out=True)
         raise
     doc = res.to_dict()
+    s = doc["summary"]
+    none = NoResultError(_nothing_localized(res.nodes, log)) if not s["localized"] else None
     if out is not None:
         report_written([write_positions_csv(out, res.nodes)])
     if json_:
         emit_json(doc)
+        if none is not None:
+            raise none
         return
     if res.n_bad:
         err_console.print(f"skipped {res.n_bad} bad row{'s' if res.n_bad != 1 else ''}:", highlight=False)
@@ -140,17 +166,34 @@ def localize_cmd(
         rows.append((d["node"], "-" if d["x"] is None else f"{d['x']:.3f}", "-" if d["y"] is None else f"{d['y']:.3f}",
                      "-" if d["bound_m"] is None else f"{d['bound_m']:.3f}", d["ranges_used"], d["outliers"],
                      d["reason"], ", ".join(d["flags"])))
-    print_table(f"{log}: certified positions (eps_s = {eps_s:g} m, gamma_d = {gamma_d:g} m, gamma_h = {gamma_h:g} m)",
+    model = doc["assumptions"]["error_model"]
+    print_table(f"{log}: certified positions ({model} error model: eps_s = {eps_s:g} m, gamma_d = {gamma_d:g} m, "
+                f"gamma_h = {gamma_h:g} m, antennas 0-{node_height_max:g} m"
+                + (f"; --secure: accepted nodes at their certified centre, error bound "
+                   f"{opts.secure_error_bound:g} m" if secure else "") + ")",
                 ["node", "x (m)", "y (m)", "bound (m)", "ranges used", "outliers", "reason", "flags"], rows)
-    s = doc["summary"]
     if len(res.nodes) > 50:
         typer.echo(f"... {len(res.nodes) - 50} more nodes (use --json or -o).")
     worst = "n/a" if s["worst_bound_m"] is None else f"{s['worst_bound_m']:.3f} m"
     typer.echo(f"{s['localized']}/{s['nodes']} nodes localized, worst certified bound {worst}, "
                f"{s['outliers']} outlier ranges left out, {s['flagged']} nodes flagged, "
                f"{s['bounds_rechecked']} bounds re-checked independently.")
+    if none is not None:
+        raise none
+
+
+def _nothing_localized(nodes: list[dict], log: Path) -> str:
+    """The one line of a run that localized no node: how many nodes, the commonest reasons, a way out."""
+    from collections import Counter
+
+    why = Counter(d["reason"] for d in nodes).most_common(2)
+    listed = ", ".join(f"{k} {v}" for k, v in why)
+    return (f"{log}: no node could be localized ({len(nodes)} node{'s' if len(nodes) != 1 else ''}: {listed}); "
+            "see the reasons above or in --json (an inconsistent node may need larger --eps-s, --gamma-d, "
+            "--gamma-h or --node-height-max).")
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     """Add ``skyloc localize``."""
-    app.command("localize")(localize_cmd)
+    app.command("localize", help=(localize_cmd.__doc__ or "").strip() + " " + MODEL_HELP
+                + " Exit 0 when at least one node is localized, 2 when none is.")(localize_cmd)

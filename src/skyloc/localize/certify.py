@@ -2,14 +2,23 @@ r"""The certified error bound of a position computed from a range log (Sec. 3.2,
 
 **What a range tells, exactly.** The drone logs its nominal position W = (x, y, z) and measures
 s' = |W~ P| + e_s, where the actual drone W~ lies in the cylinder of radius gamma_d and half
-height gamma_h around W (Fig. 3.2) and |e_s| <= eps_s (Sec. 3.2). For a ground node P at ground
-distance rho from w = (x, y) the distance |W~ P| ranges over [min, max] with
-min = sqrt(max(rho - gamma_d, 0)^2 + max(z - gamma_h, 0)^2) and
-max = sqrt((rho + gamma_d)^2 + (z + gamma_h)^2), so the range is possible iff
-min - eps_s <= s' <= max + eps_s, i.e. (:func:`annulus_bounds`)
+height gamma_h around W (Fig. 3.2) and |e_s| <= eps_s (Sec. 3.2). The node's antenna is at an
+unknown height a in [0, a_max] (``node_height_max``: a sensor on a stake or a box; a_max = 0 is the
+thesis's ground node). Like the altitude error of Eq. (3.5), the antenna height only changes the
+vertical difference, which lies in [z - gamma_h - a_max, z + gamma_h], so its absolute value lies in
+[v_lo, v_hi] with v_lo = max(z - gamma_h - a_max, 0) and v_hi = max(z + gamma_h, a_max + gamma_h - z)
+(the same treatment as the secure threat model's v, :func:`skyloc.secure.threat.ground_radius`).
+For a node P at ground distance rho from w = (x, y) the distance |W~ P| ranges over [min, max]
+with min = sqrt(max(rho - gamma_d, 0)^2 + v_lo^2) and max = sqrt((rho + gamma_d)^2 + v_hi^2)
+(horizontal offset, vertical difference and height range over a connected set), so the range is
+possible iff min - eps_s <= s' <= max + eps_s, i.e. (:func:`annulus_bounds`)
 
-    L <= rho <= U,   U = gamma_d + sqrt((s' + eps_s)^2 - max(z - gamma_h, 0)^2),
-                     L = max(0, sqrt((s' - eps_s)^2 - (z + gamma_h)^2) - gamma_d).
+    L <= rho <= U,   U = gamma_d + sqrt((s' + eps_s)^2 - v_lo^2),
+                     L = max(0, sqrt((s' - eps_s)^2 - v_hi^2) - gamma_d).
+
+A range shorter than the altitude (s' < z: an elevated node right below the drone) is ordinary
+inside this model; only s' + eps_s < v_lo is impossible (no height, drone error or noise explains
+it), and :func:`annulus_bounds` reports it.
 
 This is the exact form of the ground error of Theorem 1: (U - L)/2 tends to Eq. (3.6)'s E_d when
 gamma_d, gamma_h, eps_s << d (tests compare). A non-line-of-sight range is *longer* than the
@@ -52,6 +61,7 @@ __all__ = [
     "best_triple_kernel",
     "annulus_bounds",
     "build_constraints",
+    "vertical_range",
     "region_kernel",
     "region_reference",
 ]
@@ -60,25 +70,44 @@ __all__ = [
 WEDGE_HALF_ANGLE = math.pi / 6
 
 
-def annulus_bounds(slant, z, eps_s: float, gamma_d: float = 0.0, gamma_h: float = 0.0):
+def vertical_range(z, gamma_h=0.0, node_height_max=0.0):
+    """[v_lo, v_hi]: the least and largest |vertical difference| between the actual drone and the antenna.
+
+    The drone is at z +- gamma_h (Sec. 3.2, Eq. 3.5), the antenna anywhere in [0, node_height_max]:
+    v_lo = max(z - gamma_h - a_max, 0), v_hi = max(z + gamma_h, a_max + gamma_h - z) (module docstring).
+    """
+    z = np.asarray(z, float)
+    return (np.maximum(z - gamma_h - node_height_max, 0.0),
+            np.maximum(z + gamma_h, node_height_max + gamma_h - z))
+
+
+def annulus_bounds(slant, z, eps_s: float, gamma_d=0.0, gamma_h=0.0, node_height_max: float = 0.0,
+                   possible: bool = False):
     """Exact interval [L, U] of the ground distance |P - w| compatible with one range (module docstring).
 
     Parameters
     ----------
     slant : measured slant distances s' (m), >= 0.
     z : logged drone altitudes (m).
-    eps_s, gamma_d, gamma_h : instrumental, rolling and altitude precisions (Sec. 3.2).
+    eps_s, gamma_d, gamma_h : instrumental, rolling and altitude precisions (Sec. 3.2); gamma_d and
+        gamma_h may be arrays (one value per range: the log's own position accuracy).
+    node_height_max : a_max, the highest a node's antenna may be above the ground (m).
+    possible : also return where the range is possible at all (s' + eps_s >= v_lo).
 
     Returns
     -------
-    (L, U) arrays; U is valid for a lengthened (NLOS) range too, L only for a direct one.
+    (L, U) arrays (and ``possible`` with ``possible=True``); U is valid for a lengthened (NLOS)
+    range too, L only for a direct one. Where the range is impossible U is gamma_d: no point
+    satisfies the range, and the node must be reported inconsistent, not certified.
     """
     s = np.asarray(slant, float)
-    z = np.asarray(z, float)
-    lo_h = np.maximum(z - gamma_h, 0.0)
-    up = gamma_d + np.sqrt(np.maximum((s + eps_s) ** 2 - lo_h ** 2, 0.0))
-    q = (s - eps_s) ** 2 - (z + gamma_h) ** 2
+    v_lo, v_hi = vertical_range(z, gamma_h, node_height_max)
+    reach = (s + eps_s) ** 2 - v_lo ** 2
+    up = gamma_d + np.sqrt(np.maximum(reach, 0.0))
+    q = (s - eps_s) ** 2 - v_hi ** 2
     low = np.where((s > eps_s) & (q > 0), np.sqrt(np.maximum(q, 0.0)) - gamma_d, 0.0)
+    if possible:
+        return np.maximum(low, 0.0), up, reach >= 0
     return np.maximum(low, 0.0), up
 
 
@@ -91,7 +120,7 @@ def build_constraints(wx, wy, low, up, orientation, sel, gamma_d: float,
     wx, wy, low, up : (m,) arrays over all ranges (ground waypoint, annulus bounds).
     orientation : (m,) int, register index 0..5 or -1 (no wedge).
     sel : (n, s) int indices into the ranges, -1 padding; column j of node i is bit j.
-    gamma_d : rolling precision (the wedge apex may be off by that much).
+    gamma_d : rolling precision (the wedge apex may be off by that much): a number or (m,) per range.
 
     Returns
     -------
@@ -132,8 +161,9 @@ def build_constraints(wx, wy, low, up, orientation, sel, gamma_d: float,
     n1 = np.column_stack([-ay, ax])      # cross(a, Q - w) >= -gamma_d
     n2 = np.column_stack([by, -bx])      # cross(Q - w, b) >= -gamma_d
     w = np.column_stack([np.asarray(wx)[rw], np.asarray(wy)[rw]])
-    b1 = np.sum(n1 * w, 1) - gamma_d
-    b2 = np.sum(n2 * w, 1) - gamma_d
+    gd = np.broadcast_to(np.asarray(gamma_d, float), np.shape(wx))[rw]
+    b1 = np.sum(n1 * w, 1) - gd
+    b2 = np.sum(n2 * w, 1) - gd
     lines = np.empty((2 * len(rw), 3))
     lines[0::2, :2], lines[0::2, 2] = n1, b1
     lines[1::2, :2], lines[1::2, 2] = n2, b2

@@ -2,21 +2,26 @@
 
 Format (docs/decisions/localize.md, Sec. 1)::
 
-    time,node,x,y,z,range[,orientation][,quality]        drone position in local metres
-    time,node,lat,lon,alt,range[,orientation][,quality]  WGS84 (needs --origin and skyloc.field)
+    time,node,x,y,z,range[,orientation][,quality][,gamma_d][,gamma_h]        local metres
+    time,node,lat,lon,alt,range[,orientation][,quality][,gamma_d][,gamma_h]  WGS84 (needs --origin)
 
 * ``time``: seconds (any origin) or an ISO 8601 timestamp;
 * ``node``: any string id of the ground node;
 * ``x, y, z``: the drone's *logged* (GPS / barometer) position, z above the ground (m);
 * ``range``: the measured slant distance s' (m) from the drone to the node;
 * ``orientation``: register index 0..5 of Tab. 7.1 for DIR flights (empty: no orientation);
-* ``quality``: any number (e.g. the UWB first-path power); carried along, not used.
+* ``quality``: any number (e.g. the UWB first-path power); carried along, not used;
+* ``gamma_d``, ``gamma_h``: the bound (m) of this row's logged horizontal / vertical drone position
+  error, the meaning of ``--gamma-d`` / ``--gamma-h`` (e.g. from the GPS fix's accuracy); where a row
+  has one it replaces the option for that row (empty: the option).
 
 Columns may come in any order, names are case-insensitive. Rows that cannot be used are
 :class:`BadRow` (line number and reason): missing or non-numeric values, non-finite values,
-negative range or altitude, a range shorter than the altitude (no ground distance, Sec. 3.2),
-an orientation that is not a register of Tab. 7.1, bytes that are not UTF-8, too many fields, and
-duplicates of an earlier row. A wrong header or an empty file is an :class:`InputFileError`.
+negative range, altitude or position precision, an orientation that is not a register of
+Tab. 7.1, bytes that are not UTF-8, too many fields, and duplicates of an earlier row. A range
+shorter than the altitude is *not* a bad row: an elevated antenna right below the drone gives one
+(the error model decides, :func:`skyloc.localize.certify.annulus_bounds`).
+A wrong header or an empty file is an :class:`InputFileError`.
 Lines with no field at all are blank lines and ignored.
 
 :class:`RangeLogReader` streams the file with pandas in chunks of ``chunk_rows`` rows, so memory
@@ -56,14 +61,16 @@ __all__ = [
 
 LOCAL_COLUMNS = ("time", "node", "x", "y", "z", "range")
 WGS84_COLUMNS = ("time", "node", "lat", "lon", "alt", "range")
-OPTIONAL_COLUMNS = ("orientation", "quality")
+OPTIONAL_COLUMNS = ("orientation", "quality", "gamma_d", "gamma_h")
+#: Optional columns holding a precision (m): empty means "use the option", a value must be >= 0.
+PRECISION_COLUMNS = ("gamma_d", "gamma_h")
 N_ORIENTATIONS = 6  # registers R[0..5] of Tab. 7.1
 
 #: One range, as the localizer stores it (node as an integer id into ``node_names``;
-#: orientation -1 when absent, quality NaN when absent).
+#: orientation -1 when absent, quality, gamma_d, gamma_h NaN when absent).
 RECORD_DTYPE = np.dtype([("line", "<i8"), ("node", "<i4"), ("time", "<f8"), ("x", "<f8"),
                          ("y", "<f8"), ("z", "<f8"), ("range", "<f8"), ("orientation", "i1"),
-                         ("quality", "<f8")])
+                         ("quality", "<f8"), ("gamma_d", "<f8"), ("gamma_h", "<f8")])
 
 #: Extra column slots: a row with more fields than the header fills them and is reported.
 _EXTRA = 4
@@ -106,8 +113,8 @@ def _header(path: Path) -> tuple[list[str], str]:
             required = req
     if kind is None:
         raise InputFileError(
-            f"{path}:1: wrong header {text.strip()!r}; expected {expected}[,orientation][,quality] "
-            f"(local metres) or {','.join(WGS84_COLUMNS)}[,orientation][,quality] (WGS84).")
+            f"{path}:1: wrong header {text.strip()!r}; expected {expected}[,orientation][,quality]"
+            f"[,gamma_d][,gamma_h] (local metres) or {','.join(WGS84_COLUMNS)}[,...] (WGS84).")
     unknown = [c for c in cols if c not in required and c not in OPTIONAL_COLUMNS]
     dup = sorted({c for c in cols if cols.count(c) > 1})
     if unknown or dup:
@@ -264,7 +271,8 @@ class RangeLogReader:
             rec[c] = ok[c] + 0.0  # -0.0 becomes 0.0: equal values, equal bits (duplicates hash the bits)
         o = values.get("orientation")
         rec["orientation"] = np.nan_to_num(o, nan=-1).astype(np.int8) if o is not None else -1
-        rec["quality"] = values["quality"] + 0.0 if "quality" in values else np.nan
+        for c in ("quality", *PRECISION_COLUMNS):
+            rec[c] = values[c] + 0.0 if c in values else np.nan
         self.rows += n
         self.n_good += n
         return rec
@@ -321,7 +329,10 @@ class RangeLogReader:
         s, z = values["range"], values["z"]
         mark(s < 0, lambda i: f"range {s[i]:g} m is negative")
         mark(z < 0, lambda i: f"altitude {z[i]:g} m is below the ground (z is the height above the ground)")
-        mark(s < z, lambda i: f"range {s[i]:g} m is shorter than the altitude {z[i]:g} m (no ground distance)")
+        for c in PRECISION_COLUMNS:
+            if c in values:
+                v = values[c]
+                mark(present[c] & (v < 0), lambda i, c=c, v=v: f"{c} {v[i]:g} m is negative (a precision)")
         if "orientation" in values:
             o = values["orientation"]
             ok = ~present["orientation"] | ((o == np.round(o)) & (o >= 0) & (o < N_ORIENTATIONS))
@@ -343,7 +354,8 @@ class RangeLogReader:
             rec[c] = values[c][good] + 0.0  # -0.0 becomes 0.0: equal values, equal bits (see _row_hash)
         rec["orientation"] = (np.nan_to_num(values["orientation"][good], nan=-1).astype(np.int8)
                               if "orientation" in values else -1)
-        rec["quality"] = values["quality"][good] + 0.0 if "quality" in values else np.nan
+        for c in ("quality", *PRECISION_COLUMNS):
+            rec[c] = values[c][good] + 0.0 if c in values else np.nan
         return rec
 
     @staticmethod
@@ -388,8 +400,8 @@ def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
     """The block's time, x, y, z, range if *every* row passes every value check of the reference, else None.
 
     The checks are those of :meth:`RangeLogReader._chunk` (finite values; latitude, longitude in
-    range; range and altitude not negative; range not shorter than the altitude; orientation a
-    register 0..5 of Tab. 7.1), here only as one yes/no per block.
+    range; range, altitude and precisions not negative; orientation a register 0..5 of Tab. 7.1),
+    here only as one yes/no per block.
     """
     for c, v in values.items():
         fin = np.isfinite(v)
@@ -405,8 +417,11 @@ def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
     else:
         z = values["z"]
     s = values["range"]
-    if (s < 0).any() or (z < 0).any() or (s < z).any():
+    if (s < 0).any() or (z < 0).any():
         return None
+    for c in PRECISION_COLUMNS:
+        if c in values and (present[c] & (values[c] < 0)).any():
+            return None
     if "orientation" in values:
         o = values["orientation"]
         good = ~present["orientation"] | ((o == np.round(o)) & (o >= 0) & (o < N_ORIENTATIONS))
@@ -489,7 +504,9 @@ def _show(v) -> str:
         return repr(str(v))
 
 
-_KEY_FIELDS = ("node", "time", "x", "y", "z", "range", "orientation", "quality")
+_KEY_FIELDS = ("node", "time", "x", "y", "z", "range", "orientation", "quality", "gamma_d", "gamma_h")
+#: Fields that may be NaN (absent): hashed and compared as +inf, so two absent values are equal.
+_NAN_FIELDS = ("quality", "gamma_d", "gamma_h")
 
 
 def _row_hash(rec: np.ndarray) -> np.ndarray:
@@ -498,7 +515,7 @@ def _row_hash(rec: np.ndarray) -> np.ndarray:
     with np.errstate(over="ignore"):
         for f in _KEY_FIELDS:
             v = rec[f]
-            if f == "quality":
+            if f in _NAN_FIELDS:
                 v = np.nan_to_num(v, nan=np.inf)
             bits = np.ascontiguousarray(v.astype(np.float64) if v.dtype.kind != "f" else v).view(np.uint64)
             x = h ^ (bits + np.uint64(0x9E3779B97F4A7C15))
@@ -525,7 +542,7 @@ def find_duplicates(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     order = np.arange(n) if np.all(line[1:] > line[:-1]) else np.argsort(line, kind="stable")
     fields = np.empty((len(_KEY_FIELDS), n))
     for i, f in enumerate(_KEY_FIELDS):
-        fields[i] = np.nan_to_num(rec[f], nan=np.inf) if f == "quality" else rec[f]
+        fields[i] = np.nan_to_num(rec[f], nan=np.inf) if f in _NAN_FIELDS else rec[f]
     _dup_kernel(fields, fields.view(np.uint64), np.ascontiguousarray(line), order, dup, first)
     return dup, first
 
@@ -595,10 +612,9 @@ def find_duplicates_reference(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return dup, first
     r = rec[order]
     same = np.ones(cand.size, bool)
-    q = np.nan_to_num(r["quality"], nan=np.inf)
-    for f in _KEY_FIELDS[:-1]:
-        same &= r[f][cand] == r[f][cand - 1]
-    same &= q[cand] == q[cand - 1]
+    for f in _KEY_FIELDS:
+        v = np.nan_to_num(r[f], nan=np.inf) if f in _NAN_FIELDS else r[f]
+        same &= v[cand] == v[cand - 1]
     d = np.zeros(n, bool)
     d[cand[same]] = True
     start = np.maximum.accumulate(np.where(~d, np.arange(n), 0))
@@ -649,8 +665,10 @@ def _column(name: str, values, n: int | None) -> np.ndarray:
 
 
 def write_range_log(path: str | os.PathLike, time, node, x, y, z, range_, orientation=None,
-                    quality=None, chunk_rows: int = 500_000) -> Path:
-    """Write ranges in the log format (header ``time,node,x,y,z,range[,orientation][,quality]``), atomically.
+                    quality=None, chunk_rows: int = 500_000, gamma_d=None, gamma_h=None) -> Path:
+    """Write ranges in the log format (header ``time,node,x,y,z,range[,orientation][,quality][,gamma_d][,gamma_h]``).
+
+    Atomically: the file is replaced only once completely written.
 
     Parameters
     ----------
@@ -661,6 +679,8 @@ def write_range_log(path: str | os.PathLike, time, node, x, y, z, range_, orient
     range_ : (m,) measured slant distances s' (m).
     orientation : optional (m,) register index 0..5 (Tab. 7.1) of each beacon (DIR).
     quality : optional (m,) numbers.
+    gamma_d, gamma_h : optional (m,) per-row bounds of the logged position's horizontal / vertical
+        error (m, >= 0; NaN writes an empty field: the reader's option).
 
     Returns
     -------
@@ -669,9 +689,9 @@ def write_range_log(path: str | os.PathLike, time, node, x, y, z, range_, orient
     Raises
     ------
     ParameterError
-        rows the reader would refuse (non-finite, negative range or altitude, range shorter than
-        the altitude, orientation outside 0..5), ids with a comma or newline, unequal lengths:
-        a log written here is always read back without a bad row.
+        rows the reader would refuse (non-finite, negative range, altitude or precision,
+        orientation outside 0..5), ids with a comma or newline, unequal lengths: a log written
+        here is always read back without a bad row.
     """
     t = _column("time", time, None)
     m = len(t)
@@ -689,11 +709,8 @@ def write_range_log(path: str | os.PathLike, time, node, x, y, z, range_, orient
         cols[name] = _column(name, v, m)
     if (cols["z"] < 0).any():
         raise ParameterError("write_range_log: negative altitude z (z is the height above the ground).")
-    short = cols["range"] < cols["z"]
-    if short.any():
-        i = int(np.flatnonzero(short)[0])
-        raise ParameterError(f"write_range_log: row {i} has range {cols['range'][i]:g} m below the altitude "
-                             f"{cols['z'][i]:g} m (no ground distance); leave such ranges out of the log.")
+    if (cols["range"] < 0).any():
+        raise ParameterError("write_range_log: negative range.")
     if orientation is not None:
         o = np.asarray(orientation).reshape(-1)
         if len(o) != m or not np.all((o == np.round(o)) & (o >= 0) & (o < N_ORIENTATIONS)):
@@ -701,6 +718,12 @@ def write_range_log(path: str | os.PathLike, time, node, x, y, z, range_, orient
         cols["orientation"] = o.astype(np.int64)
     if quality is not None:
         cols["quality"] = _column("quality", quality, m)
+    for name, v in (("gamma_d", gamma_d), ("gamma_h", gamma_h)):
+        if v is not None:
+            a = np.asarray(v, float).reshape(-1)
+            if len(a) != m or np.isinf(a).any() or (a < 0).any():
+                raise ParameterError(f"write_range_log: '{name}' must hold one precision >= 0 (m) or NaN per row.")
+            cols[name] = a
     df = pd.DataFrame(cols)
     with atomic_output(path, "w") as fh:
         fh.write(",".join(df.columns) + "\n")

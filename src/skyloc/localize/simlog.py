@@ -34,15 +34,16 @@ def record_to_log_arrays(plan, record, speed: float = 5.0, hold: float = 1.0, no
     hold : hover time (s) at each waypoint.
     node_names : optional id string per node index (default ``"n<index>"``).
 
-    Ranges below the altitude (no ground distance, Sec. 3.2) are left out: the reader refuses them.
+    Every range is kept, also one below the altitude (noise right above a node): the error model
+    of the localizer takes it (:func:`skyloc.localize.certify.annulus_bounds`).
     Returns a dict with keys ``time, node, x, y, z, range_, orientation`` (orientation only if
-    the record has one) and ``dropped`` (how many ranges were below the altitude).
+    the record has one) and ``dropped`` (0: kept for callers that report it).
     """
     rec = record.sorted()
     w = np.asarray(plan.waypoints, float)
     seg = np.r_[0.0, np.cumsum(np.hypot(*np.diff(w, axis=0).T))] if len(w) else np.zeros(0)
     t = seg / speed + hold * np.arange(len(w))
-    keep = rec.slant >= rec.altitude
+    keep = np.ones(len(rec.slant), bool)
     wi, ni = rec.wp[keep], rec.node[keep]
     names = np.asarray([f"n{i}" for i in ni] if node_names is None else np.asarray(node_names, object)[ni], object)
     out = {"time": t[wi], "node": names, "x": w[wi, 0], "y": w[wi, 1],

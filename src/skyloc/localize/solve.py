@@ -66,25 +66,35 @@ START_RANGES = 32
 class LocalizeOptions:
     """Error model and rules of :func:`localize_log` (CLI options in brackets).
 
+    The defaults are the field model of :data:`skyloc.secure.threat.FIELD`, safe for a user who
+    knows nothing more (docs/decisions/localize.md, Sec. 7): eps_s = 0.1 m, a drone within 1 m
+    (GPS) and 1 m (barometer) of its logged position, node antennas anywhere from the ground to 2 m.
+
     eps_s, gamma_d, gamma_h : instrumental, rolling, altitude precision (m), Sec. 3.2
-        [--eps-s, --gamma-d, --gamma-h].
+        [--eps-s, --gamma-d, --gamma-h]; eps_s > 0. A log's ``gamma_d`` / ``gamma_h`` columns,
+        where a row has them, replace gamma_d / gamma_h for that row.
+    node_height_max : a_max (m), a node's antenna is anywhere in [0, a_max] above the ground
+        [--node-height-max]; it widens every range's annulus (:func:`~skyloc.localize.certify.annulus_bounds`)
+        and is the secure verdict's z_max.
     precision : required eps_L (m) or None [--precision]: flags nodes whose bound exceeds it and
         triples with a ground distance below the d_min it implies (Eq. 3.9 at beta_min = 60 deg).
-    secure : add the ch. 5 verdict [--secure]; ``error_bound`` is its tolerated displacement; the
+    secure : add the ch. 5 verdict [--secure]; ``error_bound`` is its tolerated displacement (None:
+        :func:`skyloc.secure.threat.default_error_bound` of the model, 5 m in the field); the
         threat model is the user's eps_s, gamma_d, gamma_h with ``node_height_max`` (z_max) and
         ``distance_reduction`` (delta_r) (:class:`skyloc.secure.threat.ThreatModel`; defaults: the
-        field preset's, a field user is safe with).
+        field preset's, a field user is safe with). An accepted node's reported position is the
+        centre the verdict certifies.
     tolerate : undetected outliers among the certifying ranges the bound survives (default 1).
     per_bin, off_line : certifying ranges per direction bin (12 bins) and added off the principal
         line of those: |S| <= 12 per_bin + off_line (:func:`~skyloc.localize.outliers.select_certifying`).
     """
 
     eps_s: float = 0.10
-    gamma_d: float = 0.0
-    gamma_h: float = 0.0
+    gamma_d: float = 1.0
+    gamma_h: float = 1.0
     precision: float | None = None
     secure: bool = False
-    error_bound: float = 1.0
+    error_bound: float | None = None
     node_height_max: float = 2.0
     distance_reduction: float = 0.30
     tolerate: int = 1
@@ -94,10 +104,14 @@ class LocalizeOptions:
 
     def __post_init__(self) -> None:
         where = "skyloc localize"
-        check_nonnegative("eps_s", self.eps_s, where)
+        if not (math.isfinite(self.eps_s) and self.eps_s > 0):
+            raise ParameterError(f"--eps-s must be > 0 (m): a range is never exact, and eps_s = 0 bounds every "
+                                 f"node to a point no noisy log reaches. Got {self.eps_s!r}; the thesis's "
+                                 "radios give 0.1.")
         check_nonnegative("gamma_d", self.gamma_d, where)
         check_nonnegative("gamma_h", self.gamma_h, where)
-        check_positive("error_bound", self.error_bound, where)
+        if self.error_bound is not None:
+            check_positive("error_bound", self.error_bound, where)
         check_int("tolerate", self.tolerate, where, 0)
         check_int("per_bin", self.per_bin, where, 1)
         check_int("passes", self.passes, where, 1)
@@ -114,12 +128,52 @@ class LocalizeOptions:
         check_nonnegative("node_height_max", self.node_height_max, where)
         check_nonnegative("distance_reduction", self.distance_reduction, where)
 
-    def threat_model(self):
-        """The threat model of the --secure verdict (module docstring of skyloc.secure.threat)."""
-        from ..secure.threat import ThreatModel
+    def threat_model(self, gamma_d: float | None = None, gamma_h: float | None = None):
+        """The threat model of the --secure verdict (module docstring of skyloc.secure.threat).
 
-        return ThreatModel(eps_s=self.eps_s, node_height_max=self.node_height_max, gamma_d=self.gamma_d,
-                           gamma_h=self.gamma_h, distance_reduction=self.distance_reduction, name="custom")
+        ``gamma_d``, ``gamma_h`` replace the options' (the largest per-row value of a group of nodes).
+        Named ``"field"`` when it equals :data:`~skyloc.secure.threat.FIELD`.
+        """
+        from ..secure.threat import FIELD
+
+        return FIELD.replace(eps_s=self.eps_s, node_height_max=self.node_height_max,
+                             gamma_d=self.gamma_d if gamma_d is None else float(gamma_d),
+                             gamma_h=self.gamma_h if gamma_h is None else float(gamma_h),
+                             distance_reduction=self.distance_reduction)
+
+    @property
+    def secure_error_bound(self) -> float:
+        """The --secure error bound: the option, else the threat model's default (5 m in the field)."""
+        from ..secure.threat import default_error_bound
+
+        return default_error_bound(self.threat_model()) if self.error_bound is None else float(self.error_bound)
+
+    def assumptions(self) -> dict:
+        """The error model every certified bound rests on (the ``assumptions`` block of ``--json``)."""
+        a = self.node_height_max
+        field = (self.eps_s, self.gamma_d, self.gamma_h, a) == (0.10, 1.0, 1.0, 2.0)
+        out = {
+            "error_model": "field" if field else "custom",
+            "parameters": {"eps_s": self.eps_s, "gamma_d": self.gamma_d, "gamma_h": self.gamma_h,
+                           "node_height_max": a, "tolerate": self.tolerate},
+            "per_row_precision": "a row's gamma_d / gamma_h columns, where present, replace --gamma-d / --gamma-h "
+                                 "for that row",
+            "world": [
+                f"every direct range errs by at most eps_s = {self.eps_s:g} m (Sec. 3.2)",
+                f"the drone is within gamma_d = {self.gamma_d:g} m horizontally and gamma_h = {self.gamma_h:g} m "
+                "vertically of its logged position (Fig. 3.2)",
+                f"a node's antenna is anywhere from the ground to node_height_max = {a:g} m above it",
+                "a non-line-of-sight range is only longer than the direct one (the first UWB path is the shortest)",
+                f"at most {self.tolerate} undetected non-line-of-sight range(s) among a node's certifying ranges",
+                "the node does not move during the flight",
+            ],
+            "guarantee": "each localized node's true ground position is within bound_m of the printed x, y "
+                         "whenever the world stays within these parameters",
+        }
+        if self.secure:
+            out["secure"] = self.threat_model().assumptions()
+            out["secure"]["error_bound_m"] = self.secure_error_bound
+        return out
 
 
 def implied_d_min(precision: float, h, eps_s: float, gamma_d: float = 0.0, gamma_h: float = 0.0):
@@ -205,7 +259,7 @@ def _sided_hint(node_of, n, wx, wy, ground, orientation):
 _TRIPLES_CACHE: dict[int, np.ndarray] = {}
 
 
-def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions):
+def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, gd=None, gh=None):
     """Per node the triple of kept certifying ranges with the smallest Eq. (3.9) value at ``ref``.
 
     Returns (rows (n, 3) range indices or -1, beta_min (n,), d_min (n,), eq39 (n,), E_d max (n,)).
@@ -218,7 +272,8 @@ def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions):
         rows = sel[keep]
         owner = np.broadcast_to(np.arange(n)[:, None], sel.shape)[keep]
         dist_all[rows] = np.hypot(wx[rows] - ref[owner, 0], wy[rows] - ref[owner, 1])
-        ed = ground_error_combined(dist_all, z, opts.eps_s, opts.gamma_d, opts.gamma_h)
+        ed = ground_error_combined(dist_all, z, opts.eps_s, opts.gamma_d if gd is None else gd,
+                                   opts.gamma_h if gh is None else gh)
     ed = np.where(np.isfinite(ed), ed, np.inf)
     cols, beta, val = best_triple_kernel(np.ascontiguousarray(ref, float), np.ascontiguousarray(sel),
                                          np.ascontiguousarray(keep), wx, wy, ed)
@@ -230,7 +285,7 @@ def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions):
     return r, np.where(has, beta, np.nan), dmin, val, edmax
 
 
-def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chunk: int = 2000):
+def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chunk: int = 2000, gd=None, gh=None):
     """Per node the triple of kept certifying ranges with the smallest Eq. (3.9) value at ``ref``.
 
     Numpy over every triple, with :func:`skyloc.model.geometry.beta_min`: the oracle.
@@ -257,7 +312,9 @@ def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chu
             b = _beta_min(pp, w.reshape(-1, 3, 2)).reshape(m, -1)
         dist = np.hypot(w[..., 0] - p[:, None, None, 0], w[..., 1] - p[:, None, None, 1])
         with np.errstate(divide="ignore", invalid="ignore"):
-            ed = ground_error_combined(dist, z[ci], opts.eps_s, opts.gamma_d, opts.gamma_h).max(-1)
+            ed = ground_error_combined(dist, z[ci], opts.eps_s,
+                                       opts.gamma_d if gd is None else np.broadcast_to(gd, z.shape)[ci],
+                                       opts.gamma_h if gh is None else np.broadcast_to(gh, z.shape)[ci]).max(-1)
             val = np.where(valid & (b > 1e-9) & np.isfinite(ed), ed / np.sin(b / 2), np.inf)
         j = np.argmin(val, axis=1)
         r = np.arange(m)
@@ -312,8 +369,9 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     node_of = np.repeat(np.arange(n), k)
     wx, wy, z, s, o = (np.ascontiguousarray(rec[f]) for f in ("x", "y", "z", "range", "orientation"))
     o = o.astype(np.int64)
-    ground = np.sqrt(np.maximum(s * s - z * z, 0.0))
-    low, up = annulus_bounds(s, z, opts.eps_s, opts.gamma_d, opts.gamma_h)
+    gd, gh = row_precisions(rec, opts)
+    ground = ground_estimate(s, z, opts)
+    low, up, possible = annulus_bounds(s, z, opts.eps_s, gd, gh, opts.node_height_max, possible=True)
     reason = np.full(n, int(Reason.LOCALIZED), np.int64)
     why: dict[int, str] = {}
     reason[k < 3] = Reason.TOO_FEW
@@ -328,13 +386,14 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
         pos0[act] = p
         reason[act[st == COLLINEAR]] = Reason.DEGENERATE
         reason[act[st == NOT_CONVERGED]] = Reason.NOT_CONVERGED
+    _impossible_ranges(possible, node_of, n, rec["line"], reason, why)
     is_out = np.zeros(len(rec), bool)
     pos = pos0.copy()
     bound = np.full(n, np.nan)
     s_cols = N_BINS * opts.per_bin + opts.off_line
     sel = np.full((n, s_cols), -1, np.int64)
     omask = np.zeros(n, np.int64)
-    env = _Env(offsets, node_of, k, wx, wy, z, ground, low, up, o, hint, opts)
+    env = _Env(offsets, node_of, k, wx, wy, z, ground, low, up, o, hint, gd, opts)
     ok = np.flatnonzero(reason == Reason.LOCALIZED)
     for _ in range(opts.passes):
         if not ok.size:
@@ -355,7 +414,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
         p, st, _ = solve_least_squares(wx[r2], wy[r2], ground[r2], new_off, hint[fin])
         fine = (st == OK) & np.isfinite(p).all(1)
         pos[fin[fine]] = p[fine]  # else: the certifying set's estimate stays
-        c2 = build_constraints(wx, wy, low, up, o, sel[fin], opts.gamma_d)
+        c2 = build_constraints(wx, wy, low, up, o, sel[fin], gd)
         b1, _, _, feas = region_kernel(*c2, pos[fin], omask[fin], np.ones(fin.size, bool), opts.tolerate, TAU)
         good = feas & (b1 >= 0)
         bound[fin] = np.where(good, b1, np.nan)
@@ -374,13 +433,70 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
         rms = np.sqrt(np.bincount(node_of, weights=r2, minlength=n) / n_used)
     keep_s = (sel >= 0) & ~_bits(omask, s_cols)
     trip, beta, tdmin, eq39, edmax = best_triples(np.where(loc[:, None], pos, 0.0), sel, keep_s & loc[:, None],
-                                                   wx, wy, z, opts)
-    secure = _secure(rec, sel, keep_s, loc, opts) if opts.secure else None
+                                                   wx, wy, z, opts, gd, gh)
+    ls_pos = np.full((n, 2), np.nan)
+    secure = None
+    if opts.secure:
+        secure, centre = _secure(rec, sel, keep_s, loc, opts, gd, gh)
+        # an accepted node is reported at the centre its verdict certifies (not the least-squares
+        # point), with the certified bound of the error model measured from there
+        acc = np.flatnonzero(np.array([d["accepted"] for d in secure], bool) & np.isfinite(centre).all(1))
+        if acc.size:
+            ls_pos[acc] = pos[acc]
+            pos[acc] = centre[acc]
+            c3 = build_constraints(wx, wy, low, up, o, sel[acc], gd)
+            b3, _, _, _ = region_kernel(*c3, pos[acc], omask[acc], np.ones(acc.size, bool), opts.tolerate, TAU)
+            bound[acc] = b3
     out = _Out(ids=ids, names=node_names, k=k, offsets=offsets, line=rec["line"], wx=wx, wy=wy, z=z,
                reason=reason, why=why, is_out=is_out, loc=loc, pos=pos, bound=bound, n_used=n_used, rms=rms,
                sel=sel, keep_s=keep_s, trip=trip, beta=beta, tdmin=tdmin, eq39=eq39, edmax=edmax,
-               secure=secure, opts=opts)
+               secure=secure, opts=opts, ls_pos=ls_pos)
     return node_dicts(out)
+
+
+def row_precisions(rec: np.ndarray, opts: LocalizeOptions) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's gamma_d, gamma_h: the log's own value where the row has one, else the option.
+
+    A log may carry the bound of each row's logged drone position error (``gamma_d``, ``gamma_h``
+    columns, metres, the meaning of --gamma-d / --gamma-h): the logger knows its GPS fix better than
+    a global option (an RTK fix, a lost fix). An empty field means "not known": the option.
+    """
+    gd = rec["gamma_d"] if "gamma_d" in rec.dtype.names else np.full(len(rec), np.nan)
+    gh = rec["gamma_h"] if "gamma_h" in rec.dtype.names else np.full(len(rec), np.nan)
+    return (np.ascontiguousarray(np.where(np.isnan(gd), opts.gamma_d, gd)),
+            np.ascontiguousarray(np.where(np.isnan(gh), opts.gamma_h, gh)))
+
+
+def ground_estimate(slant, z, opts: LocalizeOptions) -> np.ndarray:
+    """The ground distance the least squares of Eq. (3.8) uses: sqrt(s'^2 - (z - a_max / 2)^2).
+
+    The antenna's height is unknown in [0, a_max]; its middle minimizes the worst bias of the
+    estimate. Only the estimator uses it: the certified bound holds for any estimate. A slant
+    shorter than that vertical difference (an elevated node right below the drone) gives 0.
+    """
+    dz = np.asarray(z, float) - 0.5 * opts.node_height_max
+    s = np.asarray(slant, float)
+    return np.sqrt(np.maximum(s * s - dz * dz, 0.0))
+
+
+def _impossible_ranges(possible, node_of, n, line, reason, why) -> None:
+    """Nodes with a range shorter than the least vertical gap the model allows become INCONSISTENT.
+
+    s' + eps_s < v_lo (:func:`~skyloc.localize.certify.annulus_bounds`): no antenna height, drone
+    error or noise within the model explains it, and NLOS only lengthens, so the model is wrong
+    for that node; certifying it would certify nothing.
+    """
+    if possible.all():
+        return
+    bad = np.flatnonzero(~possible)
+    first = {}
+    for i in bad[::-1]:
+        first[int(node_of[i])] = int(line[i])
+    for j, ln in first.items():
+        if reason[j] in (Reason.LOCALIZED, Reason.DEGENERATE, Reason.NOT_CONVERGED):
+            reason[j] = Reason.INCONSISTENT
+            why[j] = (f"the range of line {ln} is shorter than the least drone-antenna height difference the "
+                      "model allows (raise --node-height-max, --gamma-h or --eps-s)")
 
 
 @dataclass(frozen=True)
@@ -412,6 +528,7 @@ class _Out:
     edmax: np.ndarray
     secure: list | None
     opts: LocalizeOptions
+    ls_pos: np.ndarray | None = None
 
 
 def _flag_masks(o: _Out) -> list[tuple[str, np.ndarray]]:
@@ -466,6 +583,8 @@ def node_dicts(o: _Out) -> list[dict]:
     masks = _flag_masks(o)
     for j in np.flatnonzero(np.any(np.column_stack([m for _, m in masks]), axis=1)) if n else []:
         flag_lists[j] = [name for name, m in masks if m[j]]
+    ls = o.ls_pos.tolist() if o.ls_pos is not None else [[math.nan] * 2] * n
+    has_ls = (np.isfinite(o.ls_pos).all(1) if o.ls_pos is not None else np.zeros(n, bool)).tolist()
     dmin_imp = None
     if opts.precision is not None:
         zt = np.full(n, np.nan)
@@ -495,6 +614,10 @@ def node_dicts(o: _Out) -> list[dict]:
                 d["d_min_implied_m"] = dmin_imp[j]
         if o.secure is not None:
             d["secure"] = o.secure[j]
+            if lj:
+                d["position"] = "secure_centre" if has_ls[j] else "least_squares"
+                if has_ls[j]:
+                    d["least_squares"] = {"x": ls[j][0], "y": ls[j][1]}
         d["flags"] = flag_lists[j]
         out.append(d)
     return out
@@ -548,6 +671,11 @@ def node_dicts_reference(o: _Out) -> list[dict]:
                     flags.append("above_precision")
         if secure is not None:
             d["secure"] = secure[j]
+            if loc[j]:
+                replaced = o.ls_pos is not None and bool(np.isfinite(o.ls_pos[j]).all())
+                d["position"] = "secure_centre" if replaced else "least_squares"
+                if replaced:
+                    d["least_squares"] = {"x": float(o.ls_pos[j, 0]), "y": float(o.ls_pos[j, 1])}
             if not secure[j]["accepted"]:
                 flags.append("secure_rejected")
         d["flags"] = flags
@@ -570,6 +698,7 @@ class _Env:
     up: np.ndarray
     o: np.ndarray
     hint: np.ndarray
+    gd: np.ndarray
     opts: LocalizeOptions
 
 
@@ -592,7 +721,7 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     ssel = select_certifying(local, e.wx[rl], e.wy[rl], e.low[rl], e.up[rl], e.ground[rl], pos[ok], opts.per_bin,
                              opts.off_line)
     sel[ok] = np.where(ssel >= 0, rl[np.maximum(ssel, 0)], -1)
-    cons = build_constraints(e.wx, e.wy, e.low, e.up, e.o, sel[ok], opts.gamma_d)
+    cons = build_constraints(e.wx, e.wy, e.low, e.up, e.o, sel[ok], e.gd)
     b0, om, uniq, _ = region_kernel(*cons, pos[ok], np.zeros(ok.size, np.int64), np.zeros(ok.size, bool),
                                     opts.tolerate, TAU)
     n_sel = (sel[ok] >= 0).sum(1)
@@ -703,17 +832,22 @@ def _sub_csr(offsets: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.nda
     return off, rows
 
 
-def _secure(rec, sel, keep, loc, opts: LocalizeOptions) -> list[dict]:
+def _secure(rec, sel, keep, loc, opts: LocalizeOptions, gd, gh) -> tuple[list[dict], np.ndarray]:
     """Verifiable multilateration (Sec. 5.3) of each localized node on its kept certifying ranges.
 
     ``skyloc.secure.verifiable_multilateration`` takes one altitude h: nodes whose certifying
     ranges were logged at one altitude (within 1 cm) are verified in groups of equal altitude;
-    the others are rejected with that reason.
+    the others are rejected with that reason. The threat model is the options' with the largest
+    per-row gamma_d, gamma_h of the group (a subset of a node's discs only enlarges its feasible
+    region, so the verdict stays sound). Returns the verdicts and the centre (n, 2) each certifies
+    (NaN where none): the position an accepted node is reported at.
     """
     from ..secure.multilateration import REASON_NAMES, verifiable_multilateration
 
     n, s = sel.shape
-    res = [{"accepted": False, "verdict": "not localized", "bound_m": None} for _ in range(n)]
+    eb = opts.secure_error_bound
+    res = [{"accepted": False, "verdict": "not localized", "bound_m": None, "error_bound_m": eb} for _ in range(n)]
+    centre = np.full((n, 2), np.nan)
     idx = np.where(sel >= 0, sel, 0)
     z = rec["z"][idx]
     zmax = np.where(keep, z, -np.inf).max(1)
@@ -722,19 +856,27 @@ def _secure(rec, sel, keep, loc, opts: LocalizeOptions) -> list[dict]:
     mixed = cand[(zmax[cand] - zmin[cand]) > 0.01]
     for j in mixed:
         res[j] = {"accepted": False, "verdict": "ranges at several altitudes (ch. 5 assumes one altitude h)",
-                  "bound_m": None}
+                  "bound_m": None, "error_bound_m": eb}
     cand = cand[(zmax[cand] - zmin[cand]) <= 0.01]
     alt = np.round(zmax[cand], 2)
     for h in np.unique(alt):
         g = cand[alt == h]
+        model = opts.threat_model(np.where(keep[g], gd[idx[g]], 0.0).max(), np.where(keep[g], gh[idx[g]], 0.0).max())
+        if not h > model.gamma_h + model.node_height_max:
+            for j in g:
+                res[j] = {"accepted": False, "verdict": f"altitude {h:g} m not above gamma_h + node height max = "
+                          f"{model.gamma_h + model.node_height_max:g} m", "bound_m": None, "error_bound_m": eb}
+            continue
         w = np.stack([rec["x"][idx[g]], rec["y"][idx[g]]], -1)
         r = verifiable_multilateration(w, np.where(keep[g], rec["range"][idx[g]], np.nan), keep[g], float(h),
-                                       opts.eps_s, opts.error_bound, model=opts.threat_model())
+                                       opts.eps_s, eb, model=model)
         for t, j in enumerate(g):
             b = float(r.bound[t])
             res[j] = {"accepted": bool(r.accepted[t]), "verdict": REASON_NAMES[int(r.reason[t])],
-                      "bound_m": b if math.isfinite(b) else None}
-    return res
+                      "bound_m": b if math.isfinite(b) else None, "error_bound_m": eb}
+            if r.accepted[t]:
+                centre[j] = r.position[t]
+    return res, centre
 
 
 # ---------------------------------------------------------------------------------------------
@@ -757,8 +899,13 @@ def localize_reference(rec: np.ndarray, opts: LocalizeOptions) -> dict[int, dict
             out[int(nid)] = {"reason": Reason.TOO_FEW.label, "x": None, "y": None, "bound_m": None, "outlier_lines": []}
             continue
         w = np.column_stack([r["x"], r["y"]])
-        g = np.sqrt(np.maximum(r["range"] ** 2 - r["z"] ** 2, 0.0))
-        low, up = annulus_bounds(r["range"], r["z"], opts.eps_s, opts.gamma_d, opts.gamma_h)
+        g = ground_estimate(r["range"], r["z"], opts)
+        gd, gh = row_precisions(r, opts)
+        low, up, possible = annulus_bounds(r["range"], r["z"], opts.eps_s, gd, gh, opts.node_height_max, True)
+        if not possible.all():
+            out[int(nid)] = {"reason": Reason.INCONSISTENT.label, "x": None, "y": None, "bound_m": None,
+                             "outlier_lines": []}
+            continue
         o = r["orientation"].astype(int)
         hint = _sided_hint(np.zeros(k, np.int64), 1, w[:, 0], w[:, 1], g, o)
         tr = trilaterate_reference(w[None], g[None], x0=hint)
@@ -766,7 +913,7 @@ def localize_reference(rec: np.ndarray, opts: LocalizeOptions) -> dict[int, dict
             out[int(nid)] = {"reason": (Reason.DEGENERATE if tr.status[0] == COLLINEAR else Reason.NOT_CONVERGED).label,
                              "x": None, "y": None, "bound_m": None, "outlier_lines": []}
             continue
-        circles, lines = _reference_constraints(w, low, up, o, opts.gamma_d)
+        circles, lines = _reference_constraints(w, low, up, o, gd)
         b0, om, uniq, _ = region_reference(circles, lines, tr.position[0], None, opts.tolerate, TAU)
         kept = k - bin(om).count("1")
         if b0 < 0 or not uniq or kept < 3:
@@ -784,7 +931,11 @@ def localize_reference(rec: np.ndarray, opts: LocalizeOptions) -> dict[int, dict
 
 
 def _reference_constraints(w, low, up, o, gamma_d):
-    """The constraints of one node's ranges for :func:`region_reference` (bit = range index)."""
+    """The constraints of one node's ranges for :func:`region_reference` (bit = range index).
+
+    ``gamma_d``: a number or one value per range (the wedge apex may be off by that much).
+    """
+    gamma_d = np.broadcast_to(np.asarray(gamma_d, float), (len(w),))
     circles, lines = [], []
     for i in range(len(w)):
         circles.append((w[i, 0], w[i, 1], up[i], 1.0, -1))
@@ -796,7 +947,7 @@ def _reference_constraints(w, low, up, o, gamma_d):
             b = (math.cos(psi + math.pi / 6), math.sin(psi + math.pi / 6))
             n1, n2 = (-a[1], a[0]), (b[1], -b[0])
             for nn in (n1, n2):
-                lines.append((nn[0], nn[1], nn[0] * w[i, 0] + nn[1] * w[i, 1] - gamma_d, i))
+                lines.append((nn[0], nn[1], nn[0] * w[i, 0] + nn[1] * w[i, 1] - gamma_d[i], i))
     return circles, lines
 
 
@@ -825,8 +976,9 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
         more = rng.choice(others, size=min(extra, len(others)), replace=False) if len(others) else others
         r = r[np.r_[np.flatnonzero(cert), more].astype(np.int64)]
         w = np.column_stack([r["x"], r["y"]])
-        low, up = annulus_bounds(r["range"], r["z"], opts.eps_s, opts.gamma_d, opts.gamma_h)
-        circles, lines = _reference_constraints(w, low, up, r["orientation"].astype(int), opts.gamma_d)
+        gd, gh = row_precisions(r, opts)
+        low, up = annulus_bounds(r["range"], r["z"], opts.eps_s, gd, gh, opts.node_height_max)
+        circles, lines = _reference_constraints(w, low, up, r["orientation"].astype(int), gd)
         b, _, _, feas = region_reference(circles, lines, (d["x"], d["y"]), 0, opts.tolerate, TAU)
         if feas and b > d["bound_m"] + 1e-3:
             raise CheckFailedError(f"node {d['node']}: certified bound {d['bound_m']:.4f} m is below the farthest "
@@ -859,10 +1011,14 @@ class LocalizeResult:
                             "outliers": sum(d["outliers"] for d in self.nodes),
                             "flagged": sum(1 for d in self.nodes if d["flags"]),
                             "worst_bound_m": max((d["bound_m"] for d in loc), default=None),
-                            "bounds_rechecked": self.checked},
+                            "bounds_rechecked": self.checked,
+                            **({"secure_accepted": sum(1 for d in self.nodes if d["secure"]["accepted"])}
+                               if self.options.secure else {})},
                 "options": {"eps_s": self.options.eps_s, "gamma_d": self.options.gamma_d,
-                            "gamma_h": self.options.gamma_h, "precision": self.options.precision,
-                            "secure": self.options.secure, "tolerate": self.options.tolerate}}
+                            "gamma_h": self.options.gamma_h, "node_height_max": self.options.node_height_max,
+                            "precision": self.options.precision, "secure": self.options.secure,
+                            "tolerate": self.options.tolerate},
+                "assumptions": self.options.assumptions()}
 
 
 class _Buckets:
