@@ -1,6 +1,7 @@
 """``skyloc localize``: JSON and CSV output on the shipped example, bad rows (exit 2, listed), flags, --secure."""
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -61,7 +62,9 @@ def test_precision_flags(app, tmp_path):
     log = tmp_path / "l.csv"
     write_example(log, tmp_path / "t.csv", dict(gamma_d=0.0, gamma_h=0.0))
     for p in (0.21, 0.3):
-        nodes = json.loads(runner.invoke(app, ["localize", str(log), "--precision", str(p), "--json"]).stdout)["nodes"]
+        exact = ["--gamma-d", "0", "--gamma-h", "0", "--node-height-max", "0"]  # the world of this log
+        nodes = json.loads(runner.invoke(app, ["localize", str(log), *exact, "--precision", str(p),
+                                               "--json"]).stdout)["nodes"]
         assert all(("above_precision" in d["flags"]) == (d["bound_m"] > p) for d in nodes)
         assert all(("below_d_min" in d["flags"]) == (d["triple"]["d_min_m"] < d["d_min_implied_m"] - 1e-9)
                    for d in nodes)
@@ -118,12 +121,18 @@ def test_secure_verdict(app, tmp_path):
     name, wx, wy, s = zip(*rows)
     log = tmp_path / "l.csv"
     write_range_log(log, np.arange(len(s)), name, wx, wy, np.full(len(s), 15.0), s)
-    ground = ["--node-height-max", "0", "--distance-reduction", "0"]  # the thesis's setting: ground nodes
+    # the thesis's setting: ground nodes, an exact drone
+    ground = ["--node-height-max", "0", "--distance-reduction", "0", "--gamma-d", "0", "--gamma-h", "0"]
     res = runner.invoke(app, ["localize", str(log), "--secure", "--error-bound", "1.0", *ground, "--json"])
     assert res.exit_code == 0, res.output
-    v = {d["node"]: d["secure"] for d in json.loads(res.stdout)["nodes"]}
+    nodes = {d["node"]: d for d in json.loads(res.stdout)["nodes"]}
+    v = {k: d["secure"] for k, d in nodes.items()}
     assert v["a"]["accepted"] and v["b"]["accepted"] and v["a"]["bound_m"] <= 1.0
     assert not v["c"]["accepted"]
+    # issue 24: an accepted node is printed at the centre its verdict certifies, the least squares beside it
+    assert nodes["a"]["position"] == "secure_centre" and "least_squares" in nodes["a"]
+    assert nodes["c"]["position"] == "least_squares" and "least_squares" not in nodes["c"]
+    assert math.hypot(nodes["a"]["x"], nodes["a"]["y"]) <= v["a"]["bound_m"]  # the truth is (0, 0)
     # the field threat model (antennas up to 2 m, PHY gain 0.3 m) certifies a larger bound: a 1 m
     # tolerance no longer accepts, whereas 5 m does
     field = runner.invoke(app, ["localize", str(log), "--secure", "--error-bound", "1.0", "--json"])
@@ -152,3 +161,48 @@ def test_wgs84_log_gives_the_local_positions_and_lat_lon(app, tmp_path):
     for u, v in zip(a, b):
         assert u["node"] == v["node"] and abs(u["x"] - v["x"]) < 1e-3 and abs(u["bound_m"] - v["bound_m"]) < 1e-3
         assert -90 <= v["lat"] <= 90 and "lat" not in u
+
+
+def test_json_states_the_field_model_and_the_help_states_it(app):
+    """Issue 24: safe field defaults (gamma_d = gamma_h = 1 m, antennas up to 2 m), stated as ``assumptions``."""
+    res = runner.invoke(app, ["localize", str(EX / "range_log.csv"), "--json"])
+    assert res.exit_code == 0, res.output
+    a = json.loads(res.stdout)["assumptions"]
+    assert a["error_model"] == "field"
+    assert a["parameters"] == {"eps_s": 0.1, "gamma_d": 1.0, "gamma_h": 1.0, "node_height_max": 2.0, "tolerate": 1}
+    assert any("antenna" in w for w in a["world"]) and "bound_m" in a["guarantee"]
+    sec = json.loads(runner.invoke(app, ["localize", str(EX / "range_log.csv"), "--secure", "--json"]).stdout)
+    assert sec["assumptions"]["secure"]["threat_model"] == "field"
+    assert sec["assumptions"]["secure"]["error_bound_m"] == 5.0
+    helptext = runner.invoke(app, ["localize", "--help"], terminal_width=200).stdout
+    assert "--node-height-max" in helptext and "field model" in helptext
+
+
+def test_eps_s_zero_is_refused_in_one_line(capsys):
+    """Issue 23: ``--eps-s 0`` is a user mistake (exit 2, one line), not a run that localizes nothing."""
+    with pytest.raises(SystemExit) as e:
+        main(["localize", str(EX / "range_log.csv"), "--eps-s", "0"])
+    _, err = capsys.readouterr()
+    assert e.value.code == 2 and err.count("\n") == 1 and "--eps-s must be > 0" in err
+
+
+def test_no_node_localized_exits_2_after_writing_its_outputs(tmp_path, capsys):
+    """Issue 23: when no node could be localized the outputs are written and the exit code is 2."""
+    from skyloc.localize import write_range_log
+
+    log = tmp_path / "few.csv"
+    write_range_log(log, [0, 1, 2, 3], ["a", "a", "b", "b"], [0, 10, 0, 10], [0, 0, 5, 5], [15] * 4, [20] * 4)
+    out = tmp_path / "pos.csv"
+    with pytest.raises(SystemExit) as e:
+        main(["localize", str(log), "--json", "-o", str(out)])
+    o, err = capsys.readouterr()
+    assert e.value.code == 2
+    doc = json.loads(o)
+    assert doc["summary"]["localized"] == 0 and len(doc["nodes"]) == 2
+    assert out.read_text().count("\n") == 3  # header + 2 nodes
+    lines = err.strip().splitlines()  # "wrote pos.csv", then the one error line
+    assert lines[0].startswith("wrote") and len(lines) == 2 and "no node could be localized" in lines[1]
+    with pytest.raises(SystemExit) as e:
+        main(["localize", str(log)])
+    o, err = capsys.readouterr()
+    assert e.value.code == 2 and "0/2 nodes localized" in o and "no node could be localized" in err

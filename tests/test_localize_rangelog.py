@@ -24,7 +24,6 @@ def _log(tmp_path, body, header=HEADER, name="log.csv"):
     ("2,B,0,nan,10,20,0", "y nan is not finite"),
     ("2,B,0,0,10,-5,0", "range -5 m is negative"),
     ("2,B,0,0,-1,20,0", "altitude -1 m is below the ground (z is the height above the ground)"),
-    ("2,B,0,0,10,9.5,0", "range 9.5 m is shorter than the altitude 10 m (no ground distance)"),
     ("2,B,0,0,10,20,6", "orientation 6 is not a register index 0..5 (Tab. 7.1)"),
     ("2,B,0,0,10,20,1.5", "orientation 1.5 is not a register index 0..5 (Tab. 7.1)"),
     ("2,B,0,0,10,20,0,7", "more than the 7 fields of the header"),
@@ -129,14 +128,42 @@ def test_find_duplicates_keeps_the_earliest():
 
 
 def test_bad_rows_stop_localize_unless_skipped(tmp_path):
-    body = GOOD + "2,A,10,0,10,-3,1\n3,A,0,10,10,20,2\n4,A,5,5,10,9,3\n"
+    body = GOOD + "2,A,10,0,10,-3,1\n3,A,0,10,10,20,2\n4,A,5,5,10,20,9\n"
     p = _log(tmp_path, body)
-    with pytest.raises(InputFileError, match=r"2 bad rows \(line 3: range -3 m is negative; line 5: range 9 m is "
-                                             r"shorter.*--skip-bad-rows") as ei:
+    with pytest.raises(InputFileError, match=r"2 bad rows \(line 3: range -3 m is negative; line 5: orientation 9 "
+                                             r"is not.*--skip-bad-rows") as ei:
         localize_log(p)
     assert [b.line for b in ei.value.bad_rows] == [3, 5]
     res = localize_log(p, skip_bad_rows=True)
     assert res.n_bad == 2 and res.nodes[0]["reason"] == "too few measurements"
+
+
+def test_a_range_below_the_altitude_is_data_not_a_bad_row(tmp_path):
+    """Issue 24: an antenna on a stake right below the drone gives s' < z; the error model takes it."""
+    p = _log(tmp_path, GOOD + "2,B,0,0,10,9.5,0\n")
+    log = read_range_log(p)
+    assert log.n_bad == 0 and log.records["range"].tolist() == [20.0, 9.5]
+    write_range_log(tmp_path / "w.csv", [0, 1], ["a", "b"], [0, 1], [0, 1], [10, 10], [9.5, 20])  # writable too
+
+
+def test_per_row_precision_columns(tmp_path):
+    """gamma_d / gamma_h columns: read per row (empty = the option), a negative one is a bad row."""
+    p = _log(tmp_path, "1,A,0,0,10,20,0.05,\n2,A,1,0,10,20,,0.3\n3,A,2,0,10,20,-1,0\n",
+             header="time,node,x,y,z,range,gamma_d,gamma_h\n")
+    for engine in ("auto", "pandas"):
+        log = read_range_log(p, engine=engine)
+        assert [(b.line, b.reason) for b in log.bad_rows] == [(4, "gamma_d -1 m is negative (a precision)")]
+        np.testing.assert_array_equal(log.records["gamma_d"], [0.05, np.nan])
+        np.testing.assert_array_equal(log.records["gamma_h"], [np.nan, 0.3])
+    q = tmp_path / "clean.csv"
+    q.write_text("time,node,x,y,z,range,gamma_d,gamma_h\n1,A,0,0,10,20,0.05,0.1\n2,A,1,0,10,20,0.5,0.3\n")
+    assert read_range_log(q).n_bad == 0
+    w = tmp_path / "w.csv"
+    write_range_log(w, [0, 1], ["a", "a"], [0, 1], [0, 0], [10, 10], [20, 20], gamma_d=[0.05, np.nan],
+                    gamma_h=[0.1, 0.2])
+    back = read_range_log(w)
+    np.testing.assert_array_equal(back.records["gamma_d"], [0.05, np.nan])
+    np.testing.assert_array_equal(back.records["gamma_h"], [0.1, 0.2])
 
 
 def test_writer_round_trip_and_atomicity(tmp_path):
@@ -148,8 +175,8 @@ def test_writer_round_trip_and_atomicity(tmp_path):
     assert log.n_bad == 0 and log.node_names == ["a", "b", "c"]
     assert np.allclose(log.records["range"], 20 + t) and log.records["orientation"].tolist() == [0, 1, 5, 3]
     before = p.read_bytes()
-    with pytest.raises(ParameterError, match="below the altitude"):
-        write_range_log(p, t, ["a"] * 4, t, t, np.full(4, 15.0), [20, 20, 14, 20])
+    with pytest.raises(ParameterError, match="negative range"):
+        write_range_log(p, t, ["a"] * 4, t, t, np.full(4, 15.0), [20, 20, -14, 20])
     assert p.read_bytes() == before and os.listdir(tmp_path) == ["out.csv"]
 
 

@@ -184,6 +184,8 @@ def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes
     if "honest" in payload:
         h = payload["honest"]
         rows.append((f"honest nodes accepted (error bound {h['error_bound_m']:g} m)", f"{100 * h['accepted_rate']:.1f} %"))
+        if "verified_within_m" in h:  # what a verified prior promises (docs/decisions/ch5.md, Sec. 2)
+            rows.append(("verified_within_m (eps_P + slack + error bound)", f"{h['verified_within_m']:g}"))
     rows.append(("threat model", model.name))
     print_table(f"{plan.algorithm} plan", ["quantity", "value"], rows)
     if sorties is not None:

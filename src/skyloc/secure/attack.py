@@ -14,6 +14,10 @@ Sec. 5.4.1, and counts
   truth (or, for a verification, the node is more than eps_P + slack + error_bound from the
   position it claims): **the security property is that this is 0**;
 * ``accepted_honest``: accepted and within the bound;
+* for a verification, ``verified_within_m`` = eps_P + slack + error_bound, what "verified" promises
+  (the node is within it of its prior), and ``verified_beyond_eps_p``: verified nodes farther than
+  eps_P from their prior (verification displacements: inside the promise, beyond the prior's own
+  precision), with ``max_verified_distance_from_prior_m`` (docs/decisions/ch5.md, Sec. 2);
 
 and, beside them, the *honest* acceptance: the share of unattacked nodes accepted, and the
 quantiles of their certified bounds (what error bound honest nodes need).
@@ -79,6 +83,14 @@ class Campaign:
     certify: bool
     world: ThreatModel
     verifier: ThreatModel
+
+    @property
+    def verified_within(self) -> float:
+        """What a verified prior promises: the node is within eps_P + slack + error_bound of it (m).
+
+        |P_hat - P'| <= eps_P + slack (the test) and |P_hat - p| <= error_bound (the certified rule).
+        """
+        return self.eps_p + self.slack + self.error_bound
 
 
 def _campaign(plan: Plan, eps_s, error_bound, slack, certify, model, verifier_model) -> Campaign:
@@ -270,7 +282,7 @@ def tally(c: Campaign, b: AttackBatch, res: SecureResult, accepted, claim, thesi
     displaced, disp = _displaced(c, b, res.position, claim)
     t_res, t_acc = (res, accepted) if thesis is None else thesis
     t_displaced = displaced if thesis is None else _displaced(c, b, t_res.position, claim)[0]
-    return {
+    out = {
         "attacks": len(b.p),
         "rejected": int((~accepted).sum()),
         "accepted_displaced": int((accepted & displaced).sum()),
@@ -278,6 +290,11 @@ def tally(c: Campaign, b: AttackBatch, res: SecureResult, accepted, claim, thesi
         "thesis_rule_accepted_displaced": int((t_acc & t_displaced).sum()),
         "max_accepted_displacement_m": float(disp[accepted].max()) if accepted.any() else 0.0,
     }
+    if c.verification:  # the verification displacements: verified though farther than eps_P from the prior
+        gap = np.hypot(*(b.p - claim).T)
+        out["verified_beyond_eps_p"] = int((accepted & (gap > c.eps_p)).sum())
+        out["max_verified_distance_from_prior_m"] = float(gap[accepted].max()) if accepted.any() else 0.0
+    return out
 
 
 def _run(c: Campaign, kind: str, n: int, rng) -> dict:
@@ -316,11 +333,14 @@ def _check_strategies(c: Campaign, strategies):
     return strategies
 
 
-def _honest(hon: dict) -> dict:
+def _honest(hon: dict, c: Campaign) -> dict:
     accepted = hon["accepted_honest"] + hon["accepted_displaced"]
-    return {"nodes": hon["attacks"], "accepted": accepted, "accepted_rate": accepted / hon["attacks"],
-            "accepted_displaced": hon["accepted_displaced"],
-            "certified_bound_quantiles_m": hon.get("bound_quantiles_m", {})}
+    out = {"nodes": hon["attacks"], "accepted": accepted, "accepted_rate": accepted / hon["attacks"],
+           "accepted_displaced": hon["accepted_displaced"],
+           "certified_bound_quantiles_m": hon.get("bound_quantiles_m", {})}
+    if c.verification:
+        out["verified_within_m"] = c.verified_within
+    return out
 
 
 def honest_acceptance(plan: Plan, nodes: int = 2000, seed: SeedLike = 0, error_bound: float | None = None,
@@ -337,11 +357,12 @@ def honest_acceptance(plan: Plan, nodes: int = 2000, seed: SeedLike = 0, error_b
     """
     nodes = check_int("nodes", nodes, "honest_acceptance", 1)
     c = _campaign(plan, None, error_bound, None, certify, model, None)
-    return {**_honest(_run(c, "none", nodes, as_generator(seed))), "error_bound_m": c.error_bound}
+    return {**_honest(_run(c, "none", nodes, as_generator(seed)), c), "error_bound_m": c.error_bound}
 
 
 def _summary(c: Campaign, strategies, by: dict, hon: dict) -> dict:
     keys = ("attacks", "rejected", "accepted_displaced", "accepted_honest", "thesis_rule_accepted_displaced")
+    keys += ("verified_beyond_eps_p",) if c.verification else ()
     out = {k: int(sum(v[k] for v in by.values())) for k in keys}
     out["max_accepted_displacement_m"] = max((v["max_accepted_displacement_m"] for v in by.values()), default=0.0)
     out.update({
@@ -352,13 +373,15 @@ def _summary(c: Campaign, strategies, by: dict, hon: dict) -> dict:
         "certify": c.certify,
         "strategies": list(strategies),
         "by_strategy": by,
-        "honest": _honest(hon),
+        "honest": _honest(hon, c),
         "assumptions": c.world.assumptions(),
     })
     if c.verifier != c.world:
         out["verifier_assumptions"] = c.verifier.assumptions()
     if c.verification:
-        out.update({"eps_p": c.eps_p, "slack_m": c.slack})
+        out.update({"eps_p": c.eps_p, "slack_m": c.slack, "verified_within_m": c.verified_within,
+                    "max_verified_distance_from_prior_m": max(
+                        (v["max_verified_distance_from_prior_m"] for v in by.values()), default=0.0)})
     return out
 
 
