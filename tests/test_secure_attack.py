@@ -144,3 +144,18 @@ def test_verify_priors():
     pri = np.zeros((3, 2))
     assert verify_priors(est, [True, True, True], pri, 1.0, 1.0).tolist() == [True, False, False]
     assert verify_priors(est, [False, True, True], pri, 5.0).tolist() == [False, True, False]
+
+
+def test_verified_within_is_reported_and_verification_displacements_counted(plans):
+    """Issue 24, sec. 4: "verified" promises eps_P + slack + error_bound (``verified_within_m``); the campaign
+    counts verified nodes farther than eps_P from their prior, and none beyond the promise."""
+    res = simulate_attacks(plans["precise-verifier-bee"], attacks=300, seed=2, honest=100, strategies=("liar",))
+    assert res["verified_within_m"] == res["eps_p"] + res["slack_m"] + res["error_bound_m"] == 11.0
+    assert res["honest"]["verified_within_m"] == 11.0
+    liar = res["by_strategy"]["liar"]
+    # half of the liars stand between eps_P and the promise: verified ones are verification displacements
+    assert liar["verified_beyond_eps_p"] > 0
+    assert liar["verified_beyond_eps_p"] == liar["accepted_honest"] + liar["accepted_displaced"]
+    assert res["accepted_displaced"] == 0 and res["max_verified_distance_from_prior_m"] <= res["verified_within_m"]
+    loc = simulate_attacks(plans["localizer-bee"], attacks=20, seed=2, honest=10, strategies=("random",))
+    assert "verified_within_m" not in loc and "verified_within_m" not in loc["honest"]

@@ -160,7 +160,9 @@ def draw_victims(c: Campaign, kind: str, n: int, rng):
             claim = fake.copy()
     elif kind == "liar" or (kind == "optimizing" and c.verification):
         liar = np.ones(n, bool) if kind == "liar" else rng.random(n) < 0.5
-        dist = (c.eps_p + c.slack + c.error_bound) * np.exp(rng.uniform(0.0, math.log(20.0), n))
+        dist = c.verified_within * np.exp(rng.uniform(0.0, math.log(20.0), n))
+        if kind == "liar":  # also liars inside the promise, beyond eps_P: the verification displacements
+            dist = np.where(rng.random(n) < 0.5, rng.uniform(c.eps_p, c.verified_within, n), dist)
         p = np.where(liar[:, None], claim + dist[:, None] * _random_dirs(rng, n), p)
         fake = claim.copy()
     elif kind == "best-response":
