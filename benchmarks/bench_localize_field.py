@@ -28,7 +28,15 @@ import numpy as np
 
 from skyloc import Area, plan_localizer_bee
 from skyloc.localize import LocalizeOptions, localize_records
-from skyloc.localize.fieldsim import FieldWorld, bound_report, honest_arrays, lawnmower, liar_arrays, records, secure_report
+from skyloc.localize.fieldsim import (
+    FieldWorld,
+    bound_report,
+    honest_arrays,
+    lawnmower,
+    liar_arrays,
+    records,
+    secure_report,
+)
 
 BEFORE = LocalizeOptions(gamma_d=0.0, gamma_h=0.0, node_height_max=0.0)  # the defaults before issue 24
 AFTER = LocalizeOptions()                                               # the field defaults

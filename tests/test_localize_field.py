@@ -13,7 +13,15 @@ from hypothesis import strategies as st
 
 from skyloc.localize import LocalizeOptions, localize_log, localize_records, write_range_log
 from skyloc.localize.certify import annulus_bounds, vertical_range
-from skyloc.localize.fieldsim import FieldWorld, bound_report, honest_arrays, lawnmower, liar_arrays, records, secure_report
+from skyloc.localize.fieldsim import (
+    FieldWorld,
+    bound_report,
+    honest_arrays,
+    lawnmower,
+    liar_arrays,
+    records,
+    secure_report,
+)
 
 WAY = lawnmower(120.0, 120.0, 10.0, 10.0)
 

@@ -57,14 +57,14 @@ def lawnmower(qx: float, qy: float, spacing: float, step: float) -> np.ndarray:
 
 
 def _disc(rng, n, radius, extreme):
-    """n offsets uniform in the disc of ``radius`` (per row), or on its circle where ``extreme``."""
+    """Draw n offsets uniform in the disc of ``radius`` (per row), or on its circle where ``extreme``."""
     rad = np.where(extreme, radius, radius * np.sqrt(rng.random(n)))
     th = rng.uniform(0.0, 2.0 * math.pi, n)
     return np.column_stack([rad * np.cos(th), rad * np.sin(th)])
 
 
 def _sym(rng, n, bound, extreme):
-    """n values uniform in [-bound, bound] (per row), or +-bound where ``extreme``."""
+    """Draw n values uniform in [-bound, bound] (per row), or +-bound where ``extreme``."""
     return np.where(extreme, bound * rng.choice([-1.0, 1.0], n), rng.uniform(-1.0, 1.0, n) * bound)
 
 
