@@ -178,6 +178,9 @@ def localize_cmd(
     typer.echo(f"{s['localized']}/{s['nodes']} nodes localized, worst certified bound {worst}, "
                f"{s['outliers']} outlier ranges left out, {s['flagged']} nodes flagged, "
                f"{s['bounds_rechecked']} bounds re-checked independently.")
+    if secure:
+        typer.echo(f"--secure: {s['secure_accepted']} of {s['localized']} localized nodes accepted (error bound "
+                   f"{opts.secure_error_bound:g} m); accepted nodes are printed at the centre their verdict certifies.")
     if none is not None:
         raise none
 

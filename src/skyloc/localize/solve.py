@@ -1151,7 +1151,8 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
     path : str or PathLike
         The range log (format: :mod:`skyloc.localize.rangelog`).
     opts : LocalizeOptions, optional
-        Error model and rules (default: eps_s = 0.10 m, no drone error).
+        Error model and rules (default: the field model, eps_s = 0.10 m, gamma_d = gamma_h = 1 m,
+        antennas up to 2 m).
     skip_bad_rows : bool, default False
         Localize from the good rows and report the bad ones, instead of raising.
     chunk_rows, bucket_rows : int
@@ -1192,9 +1193,11 @@ def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, s
     >>> path = os.path.join(tempfile.mkdtemp(), "ranges.csv")
     >>> _ = write_range_log(path, np.arange(6.0), ["A"] * 6, wx, wy, np.full(6, 15.0),
     ...                     np.hypot(30.0, 15.0) * np.ones(6))
-    >>> node = localize_log(path).nodes[0]
-    >>> node["node"], round(node["x"], 3), round(node["y"], 3), node["reason"]
-    ('A', 50.0, 40.0, 'localized')
+    >>> node = localize_log(path).nodes[0]        # the field defaults: a GPS drone, antennas 0-2 m
+    >>> node["node"], round(node["x"], 3), round(node["y"], 3), node["reason"], round(node["bound_m"], 3)
+    ('A', 50.0, 40.0, 'localized', 2.486)
+    >>> exact = LocalizeOptions(gamma_d=0.0, gamma_h=0.0, node_height_max=0.0)   # RTK, ground antennas
+    >>> node = localize_log(path, exact).nodes[0]
     >>> round(node["triple"]["eq39_m"], 4), round(node["bound_m"], 3)    # Eq. (3.9); certified
     (0.2236, 0.129)
     """
