@@ -124,7 +124,8 @@ class LocalizeOptions:
             if not self.precision > floor:
                 raise ParameterError(
                     f"--precision {self.precision:g} m is not above 2 (eps_s + gamma_d) = {floor:g} m, "
-                    "the best Eq. (3.9) allows at any distance (beta_min = 60 deg): ask for a coarser precision.")
+                    "the best Eq. (3.9) allows at any distance (beta_min = 60 deg): ask for a coarser precision, "
+                    "or give your drone's --gamma-d (default 1 m, the field model).")
         check_nonnegative("node_height_max", self.node_height_max, where)
         check_nonnegative("distance_reduction", self.distance_reduction, where)
 
