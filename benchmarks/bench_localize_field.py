@@ -22,12 +22,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 from skyloc import Area, plan_localizer_bee
-from skyloc.localize import LocalizeOptions, localize_records
+from skyloc.localize import LocalizeOptions, localize_log, localize_records, write_range_log
 from skyloc.localize.fieldsim import (
     FieldWorld,
     bound_report,
@@ -86,9 +88,12 @@ def liar_campaign(liars: int, honest: int, seed: int = 3) -> dict:
     """Campaign 2 (module docstring) on a 300 x 300 m LocalizerBee flight at h = 30 m, r = 100 m."""
     plan = plan_localizer_bee(Area(300.0, 300.0), r=100.0, h=30.0)
     arr = liar_arrays(plan, liars=liars, honest=honest, seed=seed)
-    rec, names = records(arr)
-    res = localize_records(rec, LocalizeOptions(secure=True), names)
-    return {"liars": liars, "honest": honest, **secure_report(res, arr["truth"], arr["liar"])}
+    with tempfile.TemporaryDirectory() as tmp:  # through the file, as `skyloc localize LOG --secure` reads it
+        log = Path(tmp) / "liars.csv"
+        write_range_log(log, arr["time"], arr["node"], arr["x"], arr["y"], arr["z"], arr["range_"])
+        res = localize_log(log, LocalizeOptions(secure=True))
+    return {"liars": liars, "honest": honest, "bounds_rechecked": res.checked,
+            **secure_report(res.nodes, arr["truth"], arr["liar"])}
 
 
 def main(argv=None) -> int:
