@@ -139,3 +139,16 @@ def test_bee_waypoints_routed_into_sorties_that_fit_the_battery():
     assert all(s["length_m"] <= 4000 + 1e-6 for s in sorties)
     assert sum(s["n_waypoints"] for s in sorties) == out["n_waypoints"]
     assert out["sorties"]["check"]["ok"] and out["sorties"]["total_length_m"] >= out["path_length_m"]
+
+
+def test_verification_verdicts_state_what_verified_means():
+    """Issue 24, sec. 4: a verification campaign prints ``verified_within_m`` and counts verification displacements."""
+    d = _json(["secure", "attack", "--planner", "precise-verifier-bee", "--nodes", "6", "--area", "300x300",
+               "--attacks", "40", "--honest-nodes", "20", "--strategy", "liar", "--json"])
+    assert d["verified_within_m"] == d["eps_p"] + d["slack_m"] + d["error_bound_m"]
+    assert d["honest"]["verified_within_m"] == d["verified_within_m"]
+    assert d["verified_beyond_eps_p"] >= 0 and d["accepted_displaced"] == 0
+    human = runner.invoke(app, ["secure", "attack", "--planner", "precise-verifier-bee", "--nodes", "6", "--area",
+                                "300x300", "--attacks", "20", "--honest-nodes", "10", "--strategy", "liar"],
+                          terminal_width=200)
+    assert human.exit_code == 0 and "verified_within_m" in human.stdout
