@@ -51,17 +51,17 @@ def test_annulus_with_the_antenna_height_is_attained_at_both_ends():
         assert math.isclose(v_hi, max(z + gh, a + gh - z))
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(a_max=st.floats(0.0, 3.0), gd=st.floats(0.0, 1.5), gh=st.floats(0.0, 1.5), eps=st.floats(0.02, 0.3),
-       h=st.floats(6.0, 30.0), extreme=st.floats(0.0, 1.0), seed=st.integers(0, 10_000))
-def test_property_every_truth_within_its_bound(a_max, gd, gh, eps, h, extreme, seed):
+       h=st.floats(6.0, 30.0), extreme=st.floats(0.0, 1.0), seed=st.integers(0, 10_000), oriented=st.booleans())
+def test_property_every_truth_within_its_bound(a_max, gd, gh, eps, h, extreme, seed, oriented):
     """Antennas anywhere in [0, a_max], the drone anywhere within gamma_d / gamma_h, noise within eps_s:
     every localized node's truth lies within its certified bound (issue 24, sec. 2)."""
     world = FieldWorld(eps_s=eps, gamma_d=gd, gamma_h=gh, node_height_max=a_max, h=h, r=50.0)
     opts = LocalizeOptions(eps_s=eps, gamma_d=gd, gamma_h=gh, node_height_max=a_max)
     rng = np.random.default_rng(seed)
     arr = honest_arrays(lawnmower(80.0, 80.0, 10.0, 10.0), rng.random((5, 2)) * 80.0, world, seed=seed,
-                        extreme=extreme)
+                        extreme=extreme, orientation=oriented)  # oriented: a DIR log (wedges of Tab. 7.1)
     rec, names = records(arr)
     rep = bound_report(localize_records(rec, opts, names), arr["truth"])
     assert rep["outside_bound"] == 0, rep
@@ -126,3 +126,17 @@ def test_liar_campaign_no_accepted_node_printed_outside_its_secure_bound():
     assert rep["accepted_liars"] > 0 and rep["printed_outside_secure_bound"] == 0, rep
     acc = [d for d in nodes if d["secure"]["accepted"]]
     assert all(d["position"] == "secure_centre" for d in acc)
+
+
+def test_per_row_columns_equal_to_the_option_change_nothing():
+    """Columns holding the option's value give the same results as no columns (DIR wedges included)."""
+    world = FieldWorld(gamma_d=0.4, gamma_h=0.3)
+    opts = LocalizeOptions(gamma_d=0.4, gamma_h=0.3)
+    rng = np.random.default_rng(8)
+    arr = honest_arrays(WAY, rng.random((12, 2)) * 120.0, world, seed=9, orientation=True)
+    rec, names = records(arr)
+    plain = localize_records(rec, opts, names)
+    m = len(arr["range_"])
+    rec2, _ = records({**arr, "gamma_d": np.full(m, 0.4), "gamma_h": np.full(m, 0.3)})
+    assert localize_records(rec2, LocalizeOptions(gamma_d=1.0, gamma_h=1.0), names) == plain
+    assert bound_report(plain, arr["truth"])["outside_bound"] == 0

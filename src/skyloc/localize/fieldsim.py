@@ -69,7 +69,7 @@ def _sym(rng, n, bound, extreme):
 
 
 def honest_arrays(waypoints, nodes, world: FieldWorld, seed: SeedLike = 0, extreme: float = 0.5,
-                  per_row_gamma: tuple[float, float] | None = None, heights=None) -> dict:
+                  per_row_gamma: tuple[float, float] | None = None, heights=None, orientation: bool = False) -> dict:
     """The range log of honest nodes in ``world`` (arrays for :func:`~skyloc.localize.rangelog.write_range_log`).
 
     Every waypoint whose true slant to a node is within ``world.r`` logs one range. The drone really
@@ -78,6 +78,8 @@ def honest_arrays(waypoints, nodes, world: FieldWorld, seed: SeedLike = 0, extre
     3-D distance plus noise within eps_s. A share ``extreme`` of the rows takes every error at the
     model's boundary. With ``per_row_gamma = (lo, hi)`` each row has its own gamma_d, gamma_h uniform
     in [lo, hi], its errors are drawn within them and the log carries them (columns gamma_d, gamma_h).
+    With ``orientation`` each row also logs the DIR register (Tab. 7.1) whose sector, seen from the
+    actual drone, holds the node: the orientation d with |azimuth - d pi/3| <= pi/6.
 
     Returns the writer's arrays plus ``truth`` {node name: (x, y)}, ``heights`` and ``below_altitude``
     (rows whose range is shorter than the logged altitude: bad rows for the former reader).
@@ -100,7 +102,9 @@ def honest_arrays(waypoints, nodes, world: FieldWorld, seed: SeedLike = 0, extre
     slant = np.sqrt(np.sum((wt - p[ni]) ** 2, 1) + (zt - a[ni]) ** 2)
     s = np.maximum(slant + _sym(rng, m, np.full(m, world.eps_s), ext), 0.0)
     keep = slant <= world.r
-    ni, wi, s, gd, gh = ni[keep], wi[keep], s[keep], gd[keep], gh[keep]
+    azim = np.arctan2(p[ni, 1] - wt[:, 1], p[ni, 0] - wt[:, 0])
+    reg = np.mod(np.rint(azim / (math.pi / 3)), 6).astype(np.int64)
+    ni, wi, s, gd, gh, reg = ni[keep], wi[keep], s[keep], gd[keep], gh[keep], reg[keep]
     names = np.array([f"n{i}" for i in range(len(p))], object)
     out = {"time": np.arange(len(s), dtype=float), "node": names[ni], "x": w[wi, 0], "y": w[wi, 1],
            "z": np.full(len(s), world.h), "range_": s,
@@ -108,6 +112,8 @@ def honest_arrays(waypoints, nodes, world: FieldWorld, seed: SeedLike = 0, extre
            "below_altitude": int((s < world.h).sum())}
     if per_row_gamma is not None:
         out["gamma_d"], out["gamma_h"] = gd, gh
+    if orientation:
+        out["orientation"] = reg
     return out
 
 
@@ -159,7 +165,7 @@ def records(arrays: dict) -> tuple[np.ndarray, list[str]]:
     rec["line"] = np.arange(2, m + 2)
     rec["node"] = ids
     rec["time"], rec["x"], rec["y"], rec["z"], rec["range"] = (arrays[k] for k in ("time", "x", "y", "z", "range_"))
-    rec["orientation"] = -1
+    rec["orientation"] = arrays.get("orientation", -1)
     rec["quality"] = np.nan
     rec["gamma_d"] = arrays.get("gamma_d", np.nan)
     rec["gamma_h"] = arrays.get("gamma_h", np.nan)
