@@ -133,6 +133,13 @@ def test_secure_verdict(app, tmp_path):
     assert nodes["a"]["position"] == "secure_centre" and "least_squares" in nodes["a"]
     assert nodes["c"]["position"] == "least_squares" and "least_squares" not in nodes["c"]
     assert math.hypot(nodes["a"]["x"], nodes["a"]["y"]) <= v["a"]["bound_m"]  # the truth is (0, 0)
+    csv_out = tmp_path / "pos.csv"
+    runner.invoke(app, ["localize", str(log), "--secure", "--error-bound", "1.0", *ground, "-o", str(csv_out)])
+    import csv
+
+    rows = {r["node"]: r for r in csv.DictReader(csv_out.open())}
+    assert rows["a"]["position"] == "secure_centre" and float(rows["a"]["x"]) == pytest.approx(nodes["a"]["x"], abs=1e-6)
+    assert float(rows["a"]["secure_bound_m"]) == pytest.approx(v["a"]["bound_m"], abs=1e-6)
     # the field threat model (antennas up to 2 m, PHY gain 0.3 m) certifies a larger bound: a 1 m
     # tolerance no longer accepts, whereas 5 m does
     field = runner.invoke(app, ["localize", str(log), "--secure", "--error-bound", "1.0", "--json"])

@@ -24,9 +24,12 @@ from .output import emit_json, err_console, print_table, report_written, setting
 
 __all__ = ["localize_cmd", "register", "write_positions_csv"]
 
-#: Columns of ``-o positions.csv`` (what ``skyloc view --positions`` reads).
+#: Columns of ``-o positions.csv`` (what ``skyloc view --positions`` reads). With --secure, ``position``
+#: says whether x, y is the certified centre of an accepted node (``secure_centre``) or the least squares,
+#: and ``secure_bound_m`` is the verdict's bound.
 POSITION_COLUMNS = ("node", "x", "y", "bound_m", "ranges", "ranges_used", "outliers", "reason", "flags",
-                    "residual_rms_m", "beta_min_deg", "triple_d_min_m", "eq39_m", "triple_lines")
+                    "residual_rms_m", "beta_min_deg", "triple_d_min_m", "eq39_m", "triple_lines", "position",
+                    "secure_bound_m")
 
 
 def write_positions_csv(path: Path, nodes: list[dict]) -> Path:
@@ -46,7 +49,8 @@ def write_positions_csv(path: Path, nodes: list[dict]) -> Path:
             w.writerow([d["node"], fmt(d["x"]), fmt(d["y"]), fmt(d["bound_m"]), d["ranges"], d["ranges_used"],
                         d["outliers"], d["reason"], " ".join(d["flags"]), fmt(d["residual_rms_m"]),
                         fmt(t.get("beta_min_deg")), fmt(t.get("d_min_m")), fmt(t.get("eq39_m")),
-                        " ".join(map(str, t.get("lines", []))) or ""])
+                        " ".join(map(str, t.get("lines", []))) or "", d.get("position", ""),
+                        fmt((d.get("secure") or {}).get("bound_m"))])
     return Path(path)
 
 
