@@ -138,7 +138,8 @@ def test_secure_verdict(app, tmp_path):
     import csv
 
     rows = {r["node"]: r for r in csv.DictReader(csv_out.open())}
-    assert rows["a"]["position"] == "secure_centre" and float(rows["a"]["x"]) == pytest.approx(nodes["a"]["x"], abs=1e-6)
+    assert rows["a"]["position"] == "secure_centre"
+    assert float(rows["a"]["x"]) == pytest.approx(nodes["a"]["x"], abs=1e-6)
     assert float(rows["a"]["secure_bound_m"]) == pytest.approx(v["a"]["bound_m"], abs=1e-6)
     # the field threat model (antennas up to 2 m, PHY gain 0.3 m) certifies a larger bound: a 1 m
     # tolerance no longer accepts, whereas 5 m does
