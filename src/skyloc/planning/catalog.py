@@ -91,12 +91,17 @@ def _field_summary(plan: Plan) -> dict[str, Any]:
     return out
 
 
+#: The assumption under the OMNI / DIR guarantees (Eqs. 3.7, 3.9, as in the thesis): docs/decisions/localize.md, Sec. 7.
+GROUND_ANTENNAS = ("guarantee assumes", "node antennas on the ground (raised ones: skyloc localize --node-height-max)")
+
+
 def _omni_table(s: dict) -> list[tuple[str, str]]:
     return [("precision eps_L", f"{s['precision']:g} m"), ("d_min (Eq. 4.4)", f"{s['d_min']:.2f} m"),
             ("d_max (Eq. 4.1)", f"{s['d_max']:.2f} m"), ("beta_min (Eq. 4.3)", f"{s['beta_min_deg']:.2f} deg"),
             ("inter-scan H", f"{s['inter_scan']:.2f} m"), ("F_x", f"{s['f_x']:.2f} m"), ("F_y", f"{s['f_y']:.2f} m"),
             ("scan length L", f"{s['scan_length']:g} m"), ("scans", str(s["scans"])),
-            ("waypoints", str(s["n_waypoints"])), ("path length", f"{s['path_length_m'] / 1000:.2f} km")]
+            ("waypoints", str(s["n_waypoints"])), ("path length", f"{s['path_length_m'] / 1000:.2f} km"),
+            GROUND_ANTENNAS]
 
 
 OMNI = register_planner(PlannerEntry(
@@ -179,7 +184,7 @@ def _dir_table(s: dict) -> list[tuple[str, str]]:
             ("d_max (Eq. 4.1)", f"{s['d_max']:.2f} m"), ("theta (Eq. 7.1)", f"{s['theta_deg']:.2f} deg"),
             ("beta_min (Theorem 7)", f"{s['beta_min_deg']:.2f} deg"), ("inter-scan H", f"{s['inter_scan']:.2f} m"),
             ("F_x", f"{s['f_x']:.2f} m"), ("scans", str(s["scans"])), ("waypoints", str(s["n_waypoints"])),
-            ("path length", f"{s['path_length_m'] / 1000:.2f} km")]
+            ("path length", f"{s['path_length_m'] / 1000:.2f} km"), GROUND_ANTENNAS]
 
 
 def dir_campaign_summary(plan: Plan, results: list) -> dict[str, Any]:
