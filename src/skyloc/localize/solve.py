@@ -355,7 +355,10 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     (None without position), ``ranges`` (rows), ``ranges_used``, ``outliers`` (count),
     ``outlier_lines``, ``reason`` (label), ``flags``, ``residual_rms_m``, ``triple`` (log lines,
     waypoints, ``beta_min_deg``, ``d_min_m``, ``eq39_m``), ``d_min_implied_m`` (with
-    ``precision``), ``secure`` (with ``opts.secure``).
+    ``precision``), ``secure`` (with ``opts.secure``: ``accepted``, ``verdict``, ``bound_m``,
+    ``error_bound_m``) and, for localized nodes, ``position`` (``"secure_centre"``: x, y is the
+    certified centre of an accepted verdict, the least squares under ``least_squares``; else
+    ``"least_squares"``).
     """
     if len(rec):
         rec = rec[_by_node_then_line(rec)]
