@@ -19,7 +19,8 @@ from typing import Annotated, Optional
 
 import typer
 
-from .common import JsonOpt
+from ..planning.params import EPS_S, GAMMA_D, GAMMA_H
+from .common import JsonOpt, option
 from .output import emit_json, err_console, print_table, report_written, settings
 
 __all__ = ["localize_cmd", "register", "write_positions_csv"]
@@ -79,14 +80,11 @@ MODEL_HELP = (
 def localize_cmd(
     log: Annotated[Path, typer.Argument(
         help="Range log CSV: time,node,x,y,z,range[,orientation][,quality][,gamma_d][,gamma_h].")],
-    eps_s: Annotated[float, typer.Option(
-        "--eps-s", max=100.0, help="Instrumental slant precision eps_s (m), > 0.")] = 0.10,
-    gamma_d: Annotated[float, typer.Option(
-        "--gamma-d", max=1e3, help="Rolling (GPS) precision gamma_d (m): the drone is within it horizontally of "
-                                   "its logged position (RTK: ~0.05).")] = 1.0,
-    gamma_h: Annotated[float, typer.Option(
-        "--gamma-h", max=1e3, help="Altitude precision gamma_h (m): the drone is within it vertically of its "
-                                   "logged altitude.")] = 1.0,
+    eps_s: option(EPS_S) = 0.10,
+    gamma_d: option(GAMMA_D, help="Rolling (GPS) precision gamma_d (m): the drone is within it horizontally of "
+                                  "its logged position (field model: 1; RTK: ~0.05).") = 1.0,
+    gamma_h: option(GAMMA_H, help="Altitude precision gamma_h (m): the drone is within it vertically of its "
+                                  "logged altitude (field model: 1).") = 1.0,
     precision: Annotated[Optional[float], typer.Option(
         "--precision", help="Required precision eps_L (m): flag bounds above it and ranges below its d_min.")] = None,
     secure: Annotated[bool, typer.Option(
