@@ -40,6 +40,8 @@ __all__ = [
     "MAV_FRAME_GLOBAL",
     "MAV_FRAME_MISSION",
     "MAV_FRAME_GLOBAL_RELATIVE_ALT",
+    "MAV_FRAME_GLOBAL_TERRAIN_ALT",
+    "TERRAIN_FRAME",
     "MAV_TYPE_QUADROTOR",
     "ITEM_LIMITS",
 ]
@@ -52,6 +54,7 @@ MAV_CMD_DO_CHANGE_SPEED = 178
 MAV_FRAME_GLOBAL = 0
 MAV_FRAME_MISSION = 2
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+MAV_FRAME_GLOBAL_TERRAIN_ALT = 10
 MAV_TYPE_QUADROTOR = 2
 
 #: --firmware -> MAV_AUTOPILOT
@@ -64,6 +67,9 @@ ALTITUDE_FRAMES = {
     ),
     "amsl": (MAV_FRAME_GLOBAL, "above mean sea level (MAV_FRAME_GLOBAL = 0)"),
 }
+#: The terrain frame (issue 26): only terrain plans (field/terrain_export.py) are written in it.
+TERRAIN_FRAME = {"terrain": (MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                             "above the terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT = 10)")}
 #: Largest mission a flight controller stores (items): PX4 NUM_MISSIONS_SUPPORTED on NuttX boards
 #: (src/modules/navigator/navigation.h); ArduPilot depends on the board's storage ((bytes - 4) / 15,
 #: AP_Mission.cpp), 700 is what a Pixhawk-class FRAM holds; BRD_SD_MISSION raises it.
@@ -114,24 +120,27 @@ def mission_items(
     ----------
     lat, lon, hold_s : arrays (k,)
         Route vertices (degrees) and hover time at each (s).
-    altitude : float
-        The altitude written in every positional item, already in ``altitude_frame`` (m).
+    altitude : float or array (k,)
+        The altitude written in every positional item, already in ``altitude_frame`` (m); one per
+        vertex for a terrain plan (take-off at the first).
     home : Home
         Take-off position.
     firmware : {"px4", "ardupilot"}
-    altitude_frame : {"relative", "amsl"}
+    altitude_frame : {"relative", "amsl", "terrain"}
     speed : float
         Ground speed (m/s) for the DO_CHANGE_SPEED item.
     fixed_yaw_deg : float, optional
         Hold the nose at this compass bearing (DIR); None lets the autopilot choose.
     """
     firmware = check_choice("--firmware", firmware, FIRMWARES)
-    frame = ALTITUDE_FRAMES[check_choice("--altitude-frame", altitude_frame, ALTITUDE_FRAMES)][0]
+    frames = {**ALTITUDE_FRAMES, **TERRAIN_FRAME}
+    frame = frames[check_choice("--altitude-frame", altitude_frame, frames)][0]
     if fixed_yaw_deg is not None and firmware == "px4":
         yaw = float(fixed_yaw_deg) % 360.0
     else:
         yaw = math.nan if firmware == "px4" else 0.0
-    alt = float(altitude)
+    alts = np.broadcast_to(np.asarray(altitude, float), np.shape(lat))
+    alt = float(alts[0]) if alts.size else float(np.asarray(altitude, float).ravel()[0])
     items = [MissionItem(MAV_CMD_NAV_TAKEOFF, frame, (0.0, 0.0, 0.0, yaw, home.lat, home.lon, alt))]
     if fixed_yaw_deg is not None and firmware == "ardupilot":
         # absolute heading (param 4 = 0), default rate (0), the shorter way round (param 3 = 0)
@@ -149,12 +158,12 @@ def mission_items(
             (1.0, float(speed), -1.0, 0.0, 0.0, 0.0, 0.0),
         )
     )
-    for la, lo, hd in zip(
-        np.asarray(lat, float), np.asarray(lon, float), np.asarray(hold_s, float)
+    for la, lo, hd, al in zip(
+        np.asarray(lat, float), np.asarray(lon, float), np.asarray(hold_s, float), alts
     ):
         items.append(
             MissionItem(
-                MAV_CMD_NAV_WAYPOINT, frame, (float(hd), 0.0, 0.0, yaw, float(la), float(lo), alt)
+                MAV_CMD_NAV_WAYPOINT, frame, (float(hd), 0.0, 0.0, yaw, float(la), float(lo), float(al))
             )
         )
     items.append(MissionItem(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, (0.0,) * 7))

@@ -37,7 +37,7 @@ GEOFENCE_VERSION = 2
 FENCE_POLYGON_VERSION = 1
 RALLY_VERSION = 2
 #: QGroundControlQmlGlobal::AltMode
-_ALT_MODE = {"relative": 1, "amsl": 2}
+_ALT_MODE = {"relative": 1, "amsl": 2, "terrain": 4}  # 4 = AltitudeModeTerrainFrame (issue 26)
 
 
 def _json_num(v: float):

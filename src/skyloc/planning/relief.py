@@ -34,7 +34,8 @@ Two flights:
 * ``"amsl"`` -- one constant AMSL altitude z = max ground under the route + h (the clearance h
   holds everywhere on the route); h_design = z - min ground over the reaches - a_lo;
 * ``"follow"`` -- terrain following: each waypoint (and each vertex of the densified route) at
-  DEM + h; h_design = max over waypoints of (z_i - min ground in its reach - a_lo), and of
+  DEM + h, lifted where a straight leg would dip below the clearance (:func:`follow_profile`);
+  h_design = max over waypoints of (z_i - min ground in its reach - a_lo), and of
   (max ground in its reach + a_hi - z_i) for a node above the drone. The climb and descent rates
   are respected by slowing down where the route is steeper than they allow (flight time).
 
@@ -64,7 +65,8 @@ from .plan import Plan
 from .registry import CheckResult
 
 __all__ = ["NodeAntenna", "Relief", "TerrainPlan", "reach_extremes", "relief_of", "vertical_uncertainty",
-           "plan_on_terrain", "check_terrain_plan", "densify", "terrain_flight_time", "MODES"]
+           "plan_on_terrain", "check_terrain_plan", "densify", "terrain_flight_time", "MODES", "arc_positions",
+           "follow_profile", "path_length_3d"]
 
 MODES = ("amsl", "follow")
 
@@ -251,13 +253,57 @@ def _core(algorithm: str, scenario: Scenario, precision: float, i_w: float) -> P
     raise ParameterError(f"Terrain designs exist for omni and dir, not {algorithm!r}.")
 
 
+def arc_positions(polyline, points) -> np.ndarray:
+    """Distance along ``polyline`` of each of ``points`` (in flight order, each on the polyline).
+
+    Matched forward: a point is placed on the first segment, at or after the previous point's, that
+    holds it (a point where the route crosses itself belongs to the pass flown then).
+    """
+    line = np.asarray(polyline, float)
+    seg = np.diff(line, axis=0)
+    length = np.hypot(*seg.T)
+    cum = np.concatenate([[0.0], np.cumsum(length)])
+    out = np.empty(len(points))
+    k = 0
+    for i, q in enumerate(np.asarray(points, float)):
+        while k < len(seg):
+            t = float(np.dot(q - line[k], seg[k]) / max(length[k] ** 2, 1e-300))
+            t = min(max(t, 0.0), 1.0)
+            if math.hypot(*(line[k] + t * seg[k] - q)) <= 1e-6 * max(1.0, length[k]):
+                out[i] = cum[k] + t * length[k]
+                break
+            k += 1
+        else:
+            raise ValueError("arc_positions: a point is not on the polyline (in order)")
+    return out
+
+
+def follow_profile(route_xy, ground, clearance: float, samples: int = 8) -> np.ndarray:
+    """AMSL altitudes of the route's vertices for terrain following: ground + clearance, lifted.
+
+    Lifted so that the straight legs (altitude linear between vertices, as autopilots fly) keep
+    the clearance at ``samples`` points per leg: each leg's shortfall lifts both its ends.
+    """
+    xy = np.asarray(route_xy, float)
+    z = ground.height(xy) + clearance
+    t = np.linspace(0.0, 1.0, samples + 1)[1:-1, None, None]
+    mid = xy[:-1] + t * (xy[1:] - xy[:-1])
+    need = ground.height(mid) + clearance - (z[:-1] + t[..., 0] * (z[1:] - z[:-1]))
+    lift = np.maximum(need.max(axis=0), 0.0)
+    up = np.zeros_like(z)
+    np.maximum.at(up, np.arange(len(lift)), lift)
+    np.maximum.at(up, np.arange(1, len(lift) + 1), lift)
+    return z + up
+
+
 def _flight(plan: Plan, ground, mode: str, clearance: float, step: float):
     route = densify(plan.polyline, step)
-    g_route = ground.height(route)
     if mode == "amsl":
-        top = float(max(g_route.max(), ground.height(plan.waypoints).max()))
+        top = float(max(ground.height(route).max(), ground.height(plan.waypoints).max()))
         return np.full(plan.n_waypoints, top + clearance), route, np.full(len(route), top + clearance)
-    return ground.height(plan.waypoints) + clearance, route, g_route + clearance
+    rz = follow_profile(route, ground, clearance)
+    s_route = arc_positions(route, route)
+    return np.interp(arc_positions(plan.polyline, plan.waypoints), s_route, rz), route, rz
 
 
 def plan_on_terrain(algorithm: str, scenario: Scenario, precision: float, i_w: float, ground,
