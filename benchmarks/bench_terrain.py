@@ -1,0 +1,149 @@
+"""Issue 26's closing note: OMNI and DIR on a 10 % slope with a 15 m hill.
+
+    python benchmarks/bench_terrain.py [--size 200] [--range 150] [--clearance 15] [--eps-omni 1.5]
+        [--eps-dir 1.0] [--nodes 300] [--missions 2] [--dem-accuracy 0.1] [--json]
+
+A DEM (UTM, 5 m pixels, written with rasterio) of ground = 300 m + 10 % along x + a Gaussian hill of
+15 m (sigma 40 m) at the field's centre. For each protocol and each flight (constant AMSL, terrain
+following, :func:`skyloc.planning.relief.plan_on_terrain`) it prints: the design's worst relative
+height, path length (horizontal and 3-D), flight time (:func:`~skyloc.planning.relief.terrain_flight_time`),
+the independent checker's verdict, the worst simulated error over the missions (nodes on the DEM,
+:func:`skyloc.mission.terrain.simulate_on_terrain`) against eps_L, and the minimum clearance above the
+DEM of the AMSL .plan read back (:func:`skyloc.field.terrain_export.export_terrain_plan`). Then the
+*flat* plan of the same request (what a flat planner's user gets: altitude h above the take-off,
+the drone converting with h) flown over the same terrain: its minimum clearance (negative: the
+route runs into the ground), the nodes it localizes and its worst error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from skyloc.field.geodesy import LocalFrame
+from skyloc.field.terrain import FlatGround, local_dem, open_dem
+from skyloc.field.terrain_export import export_terrain_plan
+from skyloc.mission.terrain import simulate_on_terrain
+from skyloc.planning.dir import plan_dir
+from skyloc.planning.omni import plan_omni
+from skyloc.planning.relief import (
+    NodeAntenna,
+    check_terrain_plan,
+    densify,
+    path_length_3d,
+    plan_on_terrain,
+    terrain_flight_time,
+)
+from skyloc.scenario import Area, Drone, Radio, Scenario
+
+FRAME = LocalFrame(43.0921, 12.3884, 300.0)
+
+
+def relief(size: float):
+    """10 % slope along x and a 15 m hill (sigma 40 m) at the field's centre."""
+    c = size / 2.0
+    return lambda x, y: 300.0 + 0.10 * x + 15.0 * np.exp(-((x - c) ** 2 + (y - c) ** 2) / (2 * 40.0 ** 2))
+
+
+def _missions(plan, z, nodes_n, missions, size, sc, truth, belief, antenna, seed):
+    worst, localized, total = 0.0, 0, 0
+    for m in range(missions):
+        nodes = np.random.default_rng(seed + m).uniform(0, size, (nodes_n, 2))
+        res = simulate_on_terrain(plan, nodes, sc, seed + m, z, truth, belief, antenna)
+        localized += res["n_localized"]
+        total += res["n"]
+        if res["n_localized"]:
+            worst = max(worst, res["max_error"])
+    return worst, localized, total
+
+
+def run(size=200.0, r=150.0, clearance=15.0, eps=None, nodes=300, missions=2, dem_accuracy=0.1, i_w=2.0,
+        seed=1, workdir=None) -> dict:
+    """Everything the closing note shows, as a dict (see the module docstring)."""
+    eps = eps or {"omni": 1.5, "dir": 1.0}
+    workdir = Path(workdir or tempfile.mkdtemp())
+    margin = 2.5 * r + 50
+    path = local_dem(workdir / "slope_hill.tif", FRAME, relief(size), (-margin, -margin, size + margin,
+                     size + margin), pixel=5.0)
+    dem = open_dem(path, FRAME, accuracy=dem_accuracy)
+    sc = Scenario(Area(size, size), Radio(r, 0.10), Drone(clearance))
+    antenna = NodeAntenna()
+    out = {"dem": {"file": str(path), "accuracy_m": dem_accuracy, "pixel_m": 5.0,
+                   "relief": "300 m + 10 % along x + 15 m hill (sigma 40 m) at the centre"},
+           "scenario": {"size_m": size, "r_m": r, "clearance_m": clearance, "i_w_m": i_w}, "rows": []}
+    for alg in ("omni", "dir"):
+        for mode in ("amsl", "follow"):
+            row = {"algorithm": alg, "mode": mode, "eps_L": eps[alg]}
+            try:
+                tp = plan_on_terrain(alg, sc, eps[alg], i_w, dem, mode, antenna)
+            except Exception as e:  # a refusal is a result here: print it
+                row["refused"] = str(e)
+                out["rows"].append(row)
+                continue
+            t = terrain_flight_time(tp, sc.drone)
+            chk = check_terrain_plan(tp, dem, samples=600)
+            worst, loc, tot = _missions(tp.plan, tp.z, nodes, missions, size, sc, dem, dem, antenna, seed)
+            ex = export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl", sc.drone)
+            row.update(h_design_m=tp.h_design, relative_height_range_m=[float(tp.relief.h_lo.min()),
+                                                                        float(tp.relief.h_hi.max())],
+                       path_length_m=tp.plan.length, path_length_3d_m=path_length_3d(tp),
+                       flight_time_s=float(t["flight_time_s"]), check_ok=chk.ok, worst_error_m=worst,
+                       localized=f"{loc}/{tot}", within_eps=bool(loc == tot and worst <= eps[alg]),
+                       amsl_export_min_clearance_m=ex.min_clearance_m)
+            out["rows"].append(row)
+        # the flat planner's plan of the same request, flown over the terrain
+        flat = (plan_omni if alg == "omni" else plan_dir)(sc, eps[alg], i_w)
+        home = float(dem.height(flat.polyline[:1])[0])
+        z = np.full(flat.n_waypoints, home + clearance)
+        route = densify(flat.polyline, 2.0)
+        clear = float((home + clearance - dem.height(route)).min())
+        worst, loc, tot = _missions(flat, z, nodes, missions, size, sc, dem, FlatGround(home), antenna, seed)
+        out["rows"].append({"algorithm": alg, "mode": "flat planner (no DEM)", "eps_L": eps[alg],
+                            "h_design_m": clearance, "path_length_m": flat.length,
+                            "min_clearance_m": clear, "worst_error_m": worst, "localized": f"{loc}/{tot}",
+                            "within_eps": bool(loc == tot and worst <= eps[alg])})
+    return out
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:.2f}" if math.isfinite(v) else str(v)
+    return str(v)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=float, default=200.0)
+    ap.add_argument("--range", type=float, default=150.0, dest="r")
+    ap.add_argument("--clearance", type=float, default=15.0)
+    ap.add_argument("--eps-omni", type=float, default=1.5)
+    ap.add_argument("--eps-dir", type=float, default=1.0)
+    ap.add_argument("--nodes", type=int, default=300)
+    ap.add_argument("--missions", type=int, default=2)
+    ap.add_argument("--dem-accuracy", type=float, default=0.1)
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    out = run(a.size, a.r, a.clearance, {"omni": a.eps_omni, "dir": a.eps_dir}, a.nodes, a.missions, a.dem_accuracy)
+    if a.json:
+        print(json.dumps(out, indent=1))
+        return 0
+    print(f"DEM: {out['dem']['relief']}, accuracy {a.dem_accuracy} m; field {a.size:g} m square, r = {a.r:g} m, "
+          f"clearance {a.clearance:g} m")
+    keys = ["algorithm", "mode", "eps_L", "h_design_m", "path_length_m", "path_length_3d_m", "flight_time_s",
+            "check_ok", "localized", "worst_error_m", "within_eps", "amsl_export_min_clearance_m", "min_clearance_m"]
+    print(" | ".join(keys))
+    for row in out["rows"]:
+        if "refused" in row:
+            print(f"{row['algorithm']} | {row['mode']} | {row['eps_L']} | REFUSED: {row['refused']}")
+        else:
+            print(" | ".join(_fmt(row.get(k, "")) for k in keys))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
