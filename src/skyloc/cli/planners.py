@@ -20,7 +20,9 @@ from .._io import check_writable
 from ..exceptions import CheckFailedError
 from ..planning.params import ALTITUDE, AREA, EPS_S, GAMMA_D, GAMMA_H, HEADING, IW, PRECISION, RANGE
 from ..planning.registry import Param, PlannerEntry, get_planner, planners
+from ..field.terrain import FLAT_STATEMENT
 from .common import build_scenario
+from .terrain import TERRAIN_OPTS, TERRAIN_PLANNERS, terrain_plan_run
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
 __all__ = ["register", "plan_payload", "campaign_payload", "checked_plan"]
@@ -167,8 +169,12 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
                               sc.get("gamma_h", 0.0))
     fld["heading"] = HEADING.check(fld["heading"])
     _load_field(kw, fld["origin"], fld["heading"])
+    ter = _split(kw, [o[0] for o in TERRAIN_OPTS])
+    if ter.get("dem") is not None:
+        return terrain_plan_run(entry, scenario, kw, ter, fld, json_, out, plot)
     plan, check = checked_plan(entry, scenario, kw)
     payload = plan_payload(entry, plan, check)
+    payload["terrain"] = FLAT_STATEMENT
     flight = _flight(plan, scenario.drone)
     verdict = flight.pop("_summary")
     payload.update(flight)
@@ -460,6 +466,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         mine = [_option(p) for p in entry.params]
         scen = _WORLD_SCENARIO if entry.has("scan") else _PLAN_SCENARIO
         plan_params = ([_option(p) for p in scen] + mine + [_fixed(*o) for o in _FIELD_OPTS]
+                       + [_fixed(*o) for o in (TERRAIN_OPTS if entry.name in TERRAIN_PLANNERS else ())]
                        + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT)])
         groups["plan"].command(entry.name)(_command(
             lambda e=entry, **kw: _plan_run(e, kw), plan_params,

@@ -1,0 +1,97 @@
+"""``--dem`` on ``plan omni|dir`` (issue 26): the plan over the DEM, its check, flight time and export.
+
+Kept apart from cli/planners.py (which only dispatches here when ``--dem`` is given) so the
+generated commands stay small; ``simulate``, ``export``, ``localize``, ``plan auto`` and ``compare``
+do not take ``--dem`` yet (docs/decisions/terrain.md).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+from ..exceptions import CheckFailedError, ParameterError
+
+__all__ = ["TERRAIN_OPTS", "TERRAIN_PLANNERS", "terrain_plan_run"]
+
+TERRAIN_PLANNERS = ("omni", "dir")
+TERRAIN_OPTS = (
+    ("dem", Annotated[Optional[Path], typer.Option(
+        "--dem", help="Ground elevation (GeoTIFF or any raster rasterio reads, any CRS); needs --origin.")], None),
+    ("dem_accuracy", Annotated[Optional[float], typer.Option(
+        "--dem-accuracy", min=0.0, max=100.0,
+        help="Vertical accuracy of the DEM (m) [default: the file's metadata, else 2 m, Copernicus GLO-30 "
+             "relative LE90].")], None),
+    ("terrain_mode", Annotated[str, typer.Option(
+        "--terrain-mode", help="With --dem: 'follow' (each waypoint at DEM + altitude) or 'amsl' (one constant "
+                               "AMSL altitude).")], "follow"),
+    ("altitude_frame", Annotated[str, typer.Option(
+        "--altitude-frame", help="With --dem and --export: amsl, relative or terrain (MAVLink frames 0, 3, 10).")],
+     "amsl"),
+)
+
+
+def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_: bool, out, plot) -> None:
+    """``plan omni|dir --dem``: plan over the DEM, re-check it there, print / write the result."""
+    from ..field.geodesy import LocalFrame
+    from ..field.terrain import open_dem
+    from ..field.terrain_export import export_terrain_plan
+    from ..planning.relief import check_terrain_plan, plan_on_terrain, terrain_flight_time
+    from .output import emit_json, print_table, report_written, write_json
+
+    if fld["origin"] is None:
+        raise ParameterError("--dem needs --origin LAT,LON (where the area's corner (0, 0) is on the DEM).")
+    if fld.get("battery_m") is not None or fld.get("drones", 1) > 1:
+        raise ParameterError("--dem does not split into sorties yet: drop --battery-m / --drones.")
+    frame = LocalFrame.parse(fld["origin"], 90.0 if fld["heading"] is None else fld["heading"])
+    qx, qy = scenario.area.qx, scenario.area.qy
+    pad = 3.0 * scenario.radio.r
+    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"], bounds=(-pad, -pad, qx + pad, qy + pad))
+    tp = plan_on_terrain(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
+                         ter["terrain_mode"])
+    check = check_terrain_plan(tp, dem)
+    if not check.ok:
+        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
+                               f"{'; '.join(map(str, check.failures[:2]))}; nothing was written.")
+    payload: dict[str, Any] = {**tp.plan.to_dict(), "terrain": tp.to_dict(), "check": check.to_dict(),
+                               "coverage_ok": True, **{k: float(v) for k, v in
+                                                       terrain_flight_time(tp, scenario.drone).items()}}
+    written = []
+    if fld["export"] is not None:
+        suffix = Path(fld["export"]).suffix.lower()
+        fmt = {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
+        if fmt is None:
+            raise ParameterError(f"--export {fld['export']}: a plan over a DEM is written as .plan or .waypoints.")
+        ex = export_terrain_plan(tp, dem, frame, fmt, "px4", ter["altitude_frame"], scenario.drone)
+        Path(fld["export"]).write_text(ex.text)
+        payload["export"] = {"path": str(fld["export"]), **ex.to_dict()}
+        written.append(Path(fld["export"]))
+        from .output import err_console
+
+        for w in ex.warnings:
+            err_console.print(f"warning: {w}", highlight=False)
+    if out is not None:
+        written.append(write_json(out, payload))
+    if plot is not None:
+        from ..plotting import save_plan_plot
+
+        written.append(save_plan_plot(tp.plan, plot))
+    if json_:
+        emit_json({**payload, "files": [str(p) for p in written]})
+    else:
+        t = payload["terrain"]
+        print_table(f"{entry.title} over the DEM ({tp.mode})", ["quantity", "value"], [
+            ("precision eps_L", f"{tp.plan.guarantee.precision:g} m"),
+            ("relative heights over the reaches", f"{t['relative_height_min_m']:.1f} .. "
+                                                  f"{t['relative_height_max_m']:.1f} m"),
+            ("design altitude h (worst relative)", f"{tp.h_design:.2f} m"),
+            ("vertical uncertainty gamma_v", f"{tp.gamma_v:.2f} m"),
+            ("AMSL altitudes", f"{t['altitude_amsl_min_m']:.1f} .. {t['altitude_amsl_max_m']:.1f} m"),
+            ("d_min / d_max", f"{tp.plan.guarantee.d_min:.2f} / {tp.plan.guarantee.d_max:.2f} m"),
+            ("path length (3-D)", f"{tp.plan.length:.0f} m ({t['path_length_3d_m']:.0f} m)"),
+            ("flight time", f"{payload['flight_time_s']:.0f} s"),
+            ("terrain", tp.terrain),
+            ("independent check", f"passed on {check.samples} points")])
+    report_written(written)

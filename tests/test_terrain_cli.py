@@ -1,0 +1,68 @@
+"""``skyloc plan omni|dir --dem`` (issue 26, CLI step): JSON, export, refusals on one line."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import numpy as np
+import pytest
+
+from skyloc.cli.main import main
+from skyloc.field.geodesy import LocalFrame
+from skyloc.field.terrain import local_dem
+
+ORIGIN = "43.0921,12.3884"
+BASE = ["--area", "120x100", "--range", "60", "--altitude", "10", "--iw", "2"]
+
+
+def _run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            main(argv)
+            code = 0
+        except SystemExit as e:
+            code = int(e.code or 0)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def dem(tmp_path_factory):
+    f = LocalFrame(43.0921, 12.3884)
+    return str(local_dem(tmp_path_factory.mktemp("d") / "r.tif", f,
+                         lambda x, y: 300 + 0.1 * x + 15 * np.exp(-((x - 60) ** 2 + (y - 50) ** 2) / 1800),
+                         (-300, -300, 450, 450), pixel=5.0))
+
+
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
+def test_plan_dir_with_dem_json_and_export(dem, tmp_path):
+    code, out, err = _run(["plan", "dir", *BASE, "--precision", "2", "--dem", dem, "--origin", ORIGIN,
+                           "--dem-accuracy", "0.05", "--export", str(tmp_path / "m.plan"), "--json"])
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["coverage_ok"] and d["terrain"]["mode"] == "follow" and d["terrain"]["dem_accuracy_m"] == 0.05
+    assert d["export"]["min_clearance_m"] >= 10 - 0.01 and d["export"]["frame_code"] == 0
+    doc = json.loads((tmp_path / "m.plan").read_text())
+    assert doc["mission"]["globalPlanAltitudeMode"] == 2
+
+
+def test_flat_plan_says_so():
+    code, out, _ = _run(["plan", "dir", *BASE, "--precision", "2", "--json"])
+    assert code == 0 and json.loads(out)["terrain"] == "assumes flat ground at the take-off altitude"
+
+
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
+@pytest.mark.parametrize("extra,needle", [
+    (["--precision", "0.5"], "relief cannot be absorbed"),
+    (["--precision", "2", "--terrain-mode", "sideways"], "--terrain-mode"),
+])
+def test_refusals_one_line_exit_2(dem, extra, needle):
+    code, _, err = _run(["plan", "dir", *BASE, *extra, "--dem", dem, "--origin", ORIGIN, "--dem-accuracy", "0.05"])
+    assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_dem_needs_origin(dem):
+    code, _, err = _run(["plan", "omni", *BASE, "--precision", "2", "--dem", dem])
+    assert code == 2 and "--origin" in err
