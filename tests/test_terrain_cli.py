@@ -66,3 +66,12 @@ def test_refusals_one_line_exit_2(dem, extra, needle):
 def test_dem_needs_origin(dem):
     code, _, err = _run(["plan", "omni", *BASE, "--precision", "2", "--dem", dem])
     assert code == 2 and "--origin" in err
+
+
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
+def test_simulate_dir_on_the_dem(dem):
+    code, out, err = _run(["simulate", "dir", *BASE, "--precision", "2", "--dem", dem, "--origin", ORIGIN,
+                           "--dem-accuracy", "0.05", "--nodes", "40", "--missions", "2", "--json"])
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["within_precision"] and d["worst_error"] <= 2.0 and d["localized"] == 80

@@ -22,7 +22,7 @@ from ..planning.params import ALTITUDE, AREA, EPS_S, GAMMA_D, GAMMA_H, HEADING, 
 from ..planning.registry import Param, PlannerEntry, get_planner, planners
 from ..field.terrain import FLAT_STATEMENT
 from .common import build_scenario
-from .terrain import TERRAIN_OPTS, TERRAIN_PLANNERS, terrain_plan_run
+from .terrain import SIM_TERRAIN_OPTS, TERRAIN_OPTS, TERRAIN_PLANNERS, terrain_plan_run, terrain_simulate_run
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
 __all__ = ["register", "plan_payload", "campaign_payload", "checked_plan"]
@@ -303,12 +303,16 @@ def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
     if "seed" in {p.name for p in entry.params}:
         kw["seed"] = camp["seed"]
     _load_field(kw, None, None)
+    ter = _split(kw, [o[0] for o in SIM_TERRAIN_OPTS])
+    if ter.get("dem") is not None:
+        return terrain_simulate_run(entry, world, kw, ter, camp, json_, out)
     plan, _ = checked_plan(entry, world, kw)
     _guard_campaign(plan, world, len(fixed) if fixed is not None else camp["nodes"], camp["missions"])
     results = run_campaign(entry.simulate, plan, world, camp["nodes"], camp["missions"], seed=camp["seed"],
                            deployment=camp["deployment"], cell=camp["cell"], progress=progress(not json_),
                            fixed_nodes=fixed, **sim)
     s = campaign_payload(entry, plan, results, camp["seed"], sim)
+    s["terrain"] = FLAT_STATEMENT
     written = []
     if log_out is not None:
         written += _write_log(entry, plan, world, results[0].nodes, camp["seed"], sim, log_out)
@@ -474,6 +478,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if entry.simulate is not None:
             sim_params = ([_option(p) for p in _WORLD_SCENARIO] + mine + [_option(p) for p in entry.sim_params]
                           + [_fixed(*c) for c in _CAMPAIGN]
+                          + [_fixed(*o) for o in (SIM_TERRAIN_OPTS if entry.name in TERRAIN_PLANNERS else ())]
                           + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT), _fixed(*_LOG_OUT)])
             groups["simulate"].command(entry.name)(_command(
                 lambda e=entry, **kw: _simulate_run(e, kw), sim_params,

@@ -1,8 +1,8 @@
 """``--dem`` on ``plan omni|dir`` (issue 26): the plan over the DEM, its check, flight time and export.
 
-Kept apart from cli/planners.py (which only dispatches here when ``--dem`` is given) so the
-generated commands stay small; ``simulate``, ``export``, ``localize``, ``plan auto`` and ``compare``
-do not take ``--dem`` yet (docs/decisions/terrain.md).
+Also ``simulate omni|dir --dem``. Kept apart from cli/planners.py (which only dispatches here when
+``--dem`` is given) so the generated commands stay small; ``export`` (of a saved plan),
+``localize``, ``plan auto`` and ``compare`` do not take ``--dem`` yet (docs/decisions/terrain.md).
 """
 
 from __future__ import annotations
@@ -10,11 +10,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
+import numpy as np
 import typer
 
 from ..exceptions import CheckFailedError, ParameterError
 
-__all__ = ["TERRAIN_OPTS", "TERRAIN_PLANNERS", "terrain_plan_run"]
+__all__ = ["TERRAIN_OPTS", "SIM_TERRAIN_OPTS", "TERRAIN_PLANNERS", "terrain_plan_run", "terrain_simulate_run"]
 
 TERRAIN_PLANNERS = ("omni", "dir")
 TERRAIN_OPTS = (
@@ -95,3 +96,65 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
             ("terrain", tp.terrain),
             ("independent check", f"passed on {check.samples} points")])
     report_written(written)
+
+
+#: ``simulate omni|dir`` takes the DEM options and the origin that places the area on the DEM
+SIM_TERRAIN_OPTS = TERRAIN_OPTS[:3] + (
+    ("origin", Annotated[Optional[str], typer.Option(
+        "--origin", help="With --dem: LAT,LON of the area's corner (0, 0) on the DEM.")], None),
+)
+
+
+def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json_: bool, out) -> None:
+    """``simulate omni|dir --dem``: the plan over the DEM flown over it, nodes on the DEM surface.
+
+    Each mission's nodes (``--deployment``) stand on the DEM (plus a DEM error within its accuracy);
+    the drone flies the plan's AMSL altitudes (:class:`~skyloc.mission.terrain.TerrainSource`). A
+    campaign whose worst error exceeds eps_L exits 2 after writing its outputs.
+    """
+    from ..field.geodesy import LocalFrame
+    from ..field.terrain import open_dem
+    from ..mission.campaign import campaign_deployment, campaign_noise_key
+    from ..mission.terrain import simulate_on_terrain
+    from ..planning.relief import check_terrain_plan, plan_on_terrain
+    from .output import emit_json, print_table, progress, report_written, write_json
+
+    if ter.get("origin") is None:
+        raise ParameterError("--dem needs --origin LAT,LON (where the area's corner (0, 0) is on the DEM).")
+    frame = LocalFrame.parse(ter["origin"], 90.0)
+    pad = 3.0 * world.radio.r
+    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"],
+                   bounds=(-pad, -pad, world.area.qx + pad, world.area.qy + pad))
+    tp = plan_on_terrain(entry.name, world, float(params["precision"]), float(params["i_w"]), dem,
+                         ter["terrain_mode"])
+    check = check_terrain_plan(tp, dem)
+    if not check.ok:
+        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
+                               f"{'; '.join(map(str, check.failures[:2]))}.")
+    worst, localized, total = [], 0, 0
+    for m in progress(not json_)(range(camp["missions"]), total=camp["missions"], description="missions on the DEM"):
+        nodes = campaign_deployment(world, camp["nodes"], camp["seed"], m, camp["deployment"], camp["cell"])
+        res = simulate_on_terrain(tp.plan, nodes, world, campaign_noise_key(camp["seed"], m), tp.z, dem, dem,
+                                  tp.antenna)
+        worst.append(res["max_error"])
+        localized += res["n_localized"]
+        total += res["n"]
+    eps = float(tp.plan.guarantee.precision)
+    w = float(np.nanmax(worst)) if np.isfinite(worst).any() else float("nan")
+    payload = {"algorithm": entry.name, "precision": eps, "terrain": tp.to_dict(), "missions": camp["missions"],
+               "worst_error_per_mission": [float(v) for v in worst], "worst_error": w,
+               "localized": localized, "nodes_total": total, "within_precision": bool(localized == total and w <= eps)}
+    written = [write_json(out, payload)] if out is not None else []
+    if json_:
+        emit_json({**payload, "files": [str(p) for p in written]})
+    else:
+        print_table(f"{entry.title}: missions over the DEM ({tp.mode})", ["quantity", "value"], [
+            ("precision eps_L", f"{eps:g} m"), ("worst error", f"{w:.3f} m"),
+            ("localized", f"{localized} / {total}"), ("design altitude h (worst relative)", f"{tp.h_design:.2f} m"),
+            ("terrain", tp.terrain)])
+    report_written(written)
+    if not payload["within_precision"]:
+        from ..exceptions import InfeasibleError
+
+        raise InfeasibleError(f"Missions over the DEM: worst error {w:.3f} m or unlocalized nodes "
+                              f"({localized}/{total}) against eps_L = {eps:g} m.", constraint="terrain simulation")
