@@ -299,7 +299,8 @@ def follow_profile(route_xy, ground, clearance: float, samples: int = 8) -> np.n
 def _flight(plan: Plan, ground, mode: str, clearance: float, step: float):
     route = densify(plan.polyline, step)
     if mode == "amsl":
-        top = float(max(ground.height(route).max(), ground.height(plan.waypoints).max()))
+        # the highest ground under the route, on a 4x finer sampling than the route's vertices
+        top = float(max(ground.height(densify(plan.polyline, step / 4)).max(), ground.height(plan.waypoints).max()))
         return np.full(plan.n_waypoints, top + clearance), route, np.full(len(route), top + clearance)
     rz = follow_profile(route, ground, clearance)
     s_route = arc_positions(route, route)
