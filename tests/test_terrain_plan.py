@@ -153,3 +153,16 @@ def test_property_within_eps_or_refused(s, hill, cx, cy, mode, algorithm, seed):
     assert res["n_localized"] == 60
     assert res["max_error"] <= eps, (res["max_error"], tp.to_dict())
     assert not math.isnan(res["max_error"])
+
+
+def test_auto_mode_picks_the_shorter_feasible_flight():
+    from skyloc.planning.relief import plan_on_terrain_auto
+
+    g = Analytic(slope_hill(), accuracy=0.05)
+    sc, eps = CASES["dir"]
+    both = {m: terrain_flight_time(plan_on_terrain("dir", sc, eps, 2.0, g, m), sc.drone)["flight_time_s"]
+            for m in ("amsl", "follow")}
+    tp = plan_on_terrain_auto("dir", sc, eps, 2.0, g)
+    assert tp.mode == min(both, key=both.get)
+    with pytest.raises(InfeasibleError, match="amsl.*follow|follow.*amsl"):
+        plan_on_terrain_auto("dir", sc, 0.3, 2.0, g)

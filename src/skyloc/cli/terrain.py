@@ -26,12 +26,17 @@ TERRAIN_OPTS = (
         help="Vertical accuracy of the DEM (m) [default: the file's metadata, else 2 m, Copernicus GLO-30 "
              "relative LE90].")], None),
     ("terrain_mode", Annotated[str, typer.Option(
-        "--terrain-mode", help="With --dem: 'follow' (each waypoint at DEM + altitude) or 'amsl' (one constant "
-                               "AMSL altitude).")], "follow"),
+        "--terrain-mode", help="With --dem: 'follow' (each waypoint at DEM + altitude), 'amsl' (one constant "
+                               "AMSL altitude) or 'auto' (the feasible one with the shorter flight time).")], "auto"),
     ("altitude_frame", Annotated[str, typer.Option(
         "--altitude-frame", help="With --dem and --export: amsl, relative or terrain (MAVLink frames 0, 3, 10).")],
      "amsl"),
 )
+
+
+def _mode(value: str, choices) -> None:
+    if value not in choices:
+        raise ParameterError(f"--terrain-mode must be one of {', '.join(choices)}, got {value!r}.")
 
 
 def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_: bool, out, plot) -> None:
@@ -39,7 +44,7 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
     from ..field.geodesy import LocalFrame
     from ..field.terrain import open_dem
     from ..field.terrain_export import export_terrain_plan
-    from ..planning.relief import check_terrain_plan, plan_on_terrain, terrain_flight_time
+    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto, terrain_flight_time
     from .output import emit_json, print_table, report_written, write_json
 
     if fld["origin"] is None:
@@ -50,8 +55,9 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
     qx, qy = scenario.area.qx, scenario.area.qy
     pad = 3.0 * scenario.radio.r
     dem = open_dem(ter["dem"], frame, ter["dem_accuracy"], bounds=(-pad, -pad, qx + pad, qy + pad))
-    tp = plan_on_terrain(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
-                         ter["terrain_mode"])
+    _mode(ter["terrain_mode"], MODE_CHOICES)
+    tp = plan_on_terrain_auto(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
+                              mode=ter["terrain_mode"])
     check = check_terrain_plan(tp, dem)
     if not check.ok:
         raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
@@ -116,7 +122,7 @@ def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json
     from ..field.terrain import open_dem
     from ..mission.campaign import campaign_deployment, campaign_noise_key
     from ..mission.terrain import simulate_on_terrain
-    from ..planning.relief import check_terrain_plan, plan_on_terrain
+    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto
     from .output import emit_json, print_table, progress, report_written, write_json
 
     if ter.get("origin") is None:
@@ -125,8 +131,9 @@ def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json
     pad = 3.0 * world.radio.r
     dem = open_dem(ter["dem"], frame, ter["dem_accuracy"],
                    bounds=(-pad, -pad, world.area.qx + pad, world.area.qy + pad))
-    tp = plan_on_terrain(entry.name, world, float(params["precision"]), float(params["i_w"]), dem,
-                         ter["terrain_mode"])
+    _mode(ter["terrain_mode"], MODE_CHOICES)
+    tp = plan_on_terrain_auto(entry.name, world, float(params["precision"]), float(params["i_w"]), dem,
+                              mode=ter["terrain_mode"])
     check = check_terrain_plan(tp, dem)
     if not check.ok:
         raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "

@@ -66,9 +66,11 @@ from .registry import CheckResult
 
 __all__ = ["NodeAntenna", "Relief", "TerrainPlan", "reach_extremes", "relief_of", "vertical_uncertainty",
            "plan_on_terrain", "check_terrain_plan", "densify", "terrain_flight_time", "MODES", "arc_positions",
-           "follow_profile", "path_length_3d"]
+           "follow_profile", "path_length_3d", "MODE_CHOICES", "plan_on_terrain_auto"]
 
 MODES = ("amsl", "follow")
+#: ``--terrain-mode`` choices: a flight, or ``auto`` (the feasible one with the shorter flight time)
+MODE_CHOICES = (*MODES, "auto")
 
 
 @dataclass(frozen=True)
@@ -448,3 +450,27 @@ def terrain_flight_time(tp: TerrainPlan, drone: Drone = Drone()) -> dict[str, fl
     descent = (tp.route_z[-1] - tp.home_ground) / drone.descent_rate
     return {"flight_time_s": base + climb + descent + extra, "vertical_slowdown_s": extra,
             "climb_s": climb, "descent_s": descent}
+
+
+def plan_on_terrain_auto(algorithm: str, scenario: Scenario, precision: float, i_w: float, ground,
+                         antenna: NodeAntenna = NodeAntenna(), mode: str = "auto", **kw) -> TerrainPlan:
+    """``mode="auto"``: both flights, the feasible one with the shorter flight time (ties: ``follow``).
+
+    Terrain following always has the lower design altitude (its worst relative height is the relief
+    within one reach, not over the whole route) but climbs and descends; constant AMSL flies level.
+    Refused only when neither absorbs the relief, with both refusals' numbers.
+    """
+    if mode != "auto":
+        return plan_on_terrain(algorithm, scenario, precision, i_w, ground, mode, antenna, **kw)
+    found, errors = [], []
+    for m in ("follow", "amsl"):
+        try:
+            tp = plan_on_terrain(algorithm, scenario, precision, i_w, ground, m, antenna, **kw)
+        except InfeasibleError as e:
+            errors.append(e)
+            continue
+        found.append((terrain_flight_time(tp, scenario.drone)["flight_time_s"], len(found), tp))
+    if not found:
+        raise InfeasibleError(" / ".join(str(e) for e in errors), constraint="relief",
+                              suggestions=dict(getattr(errors[0], "suggestions", None) or {}))
+    return min(found, key=lambda t: (t[0], t[1]))[2]
