@@ -166,3 +166,17 @@ def test_auto_mode_picks_the_shorter_feasible_flight():
     assert tp.mode == min(both, key=both.get)
     with pytest.raises(InfeasibleError, match="amsl.*follow|follow.*amsl"):
         plan_on_terrain_auto("dir", sc, 0.3, 2.0, g)
+
+
+def test_antenna_height_range_enters_the_design_and_the_mission():
+    """Nodes on 0.5-1.5 m poles: gamma_v grows by the half spread, the missions stay within eps_L."""
+    g = Analytic(slope_hill(), accuracy=0.05)
+    sc, eps = CASES["dir"]
+    ant = NodeAntenna(0.5, 1.5)
+    tp = plan_on_terrain("dir", sc, eps, 2.0, g, "follow", ant)
+    tp0 = plan_on_terrain("dir", sc, eps, 2.0, g, "follow")
+    assert tp.gamma_v == pytest.approx(tp0.gamma_v + 0.5)
+    assert check_terrain_plan(tp, g, samples=200).ok
+    nodes = np.random.default_rng(4).uniform([0, 0], [120, 100], (120, 2))
+    res = simulate_on_terrain(tp.plan, nodes, sc, 9, tp.z, g, g, ant)
+    assert res["n_localized"] == 120 and res["max_error"] <= eps
