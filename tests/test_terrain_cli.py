@@ -75,3 +75,23 @@ def test_simulate_dir_on_the_dem(dem):
     assert code == 0, err
     d = json.loads(out)
     assert d["within_precision"] and d["worst_error"] <= 2.0 and d["localized"] == 80
+
+
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
+@pytest.mark.parametrize("alt_frame,code", [("amsl", 0), ("relative", 3), ("terrain", 10)])
+def test_export_a_saved_terrain_plan(dem, tmp_path, alt_frame, code):
+    plan = tmp_path / "p.json"
+    c, _, err = _run(["plan", "dir", *BASE, "--precision", "2", "--dem", dem, "--origin", ORIGIN,
+                      "--dem-accuracy", "0.05", "--terrain-mode", "follow", "--out", str(plan)])
+    assert c == 0, err
+    c, out, err = _run(["export", str(plan), "-o", str(tmp_path / "m.waypoints"), "--origin", ORIGIN,
+                        "--dem", dem, "--dem-accuracy", "0.05", "--altitude-frame", alt_frame, "--json"])
+    assert c == 0, err
+    d = json.loads(out)
+    assert d["frame_code"] == code and d["min_clearance_m"] >= 10 - 0.01
+    assert ("take-off point" in err) == (alt_frame == "relative")  # relative frame of a terrain plan: warned
+    # a flat plan over a DEM is refused on one line
+    flat = tmp_path / "flat.json"
+    assert _run(["plan", "dir", *BASE, "--precision", "2", "--out", str(flat)])[0] == 0
+    c, _, err = _run(["export", str(flat), "-o", str(tmp_path / "f.plan"), "--origin", ORIGIN, "--dem", dem])
+    assert c == 2 and "planned on flat ground" in err and len(err.strip().splitlines()) == 1

@@ -120,6 +120,10 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         endurance: EnduranceOpt = None,
         reserve: ReserveOpt = None,
         json_: JsonOpt = False,
+        dem: Optional[Path] = typer.Option(None, "--dem", help="The DEM a `plan --dem` plan was made with: one "
+                                           "altitude per vertex, altitude frame amsl|relative|terrain."),
+        dem_accuracy: Optional[float] = typer.Option(None, "--dem-accuracy", min=0.0, max=100.0,
+                                                     help="Vertical accuracy of the DEM (m)."),
     ) -> None:
         """Write a plan as a flyable mission (QGroundControl .plan, MAVLink WPL) or a map (KML, GeoJSON, CSV)."""
         from ..field.export import export_plan
@@ -128,6 +132,12 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
 
         plan = Plan.load(plan_file)
         frame = resolve_frame(plan, origin, heading)
+        if dem is not None:  # issue 26: a terrain plan (cli/terrain.py)
+            from .terrain import terrain_export_run
+
+            drone = Drone(**({"cruise_speed": speed} if speed is not None else {}))
+            return terrain_export_run(plan_file, out, dem, dem_accuracy, frame, fmt, firmware, altitude_frame,
+                                      drone, json_)
         changes = {
             k: v
             for k, v in (

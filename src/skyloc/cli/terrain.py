@@ -15,7 +15,8 @@ import typer
 
 from ..exceptions import CheckFailedError, ParameterError
 
-__all__ = ["TERRAIN_OPTS", "SIM_TERRAIN_OPTS", "TERRAIN_PLANNERS", "terrain_plan_run", "terrain_simulate_run"]
+__all__ = ["TERRAIN_OPTS", "SIM_TERRAIN_OPTS", "TERRAIN_PLANNERS", "terrain_plan_run", "terrain_simulate_run",
+           "terrain_export_run"]
 
 TERRAIN_PLANNERS = ("omni", "dir")
 TERRAIN_OPTS = (
@@ -72,7 +73,9 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
         if fmt is None:
             raise ParameterError(f"--export {fld['export']}: a plan over a DEM is written as .plan or .waypoints.")
         ex = export_terrain_plan(tp, dem, frame, fmt, "px4", ter["altitude_frame"], scenario.drone)
-        Path(fld["export"]).write_text(ex.text)
+        from .._io import atomic_write_text
+
+        atomic_write_text(fld["export"], ex.text)
         payload["export"] = {"path": str(fld["export"]), **ex.to_dict()}
         written.append(Path(fld["export"]))
         from .output import err_console
@@ -165,3 +168,41 @@ def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json
 
         raise InfeasibleError(f"Missions over the DEM: worst error {w:.3f} m or unlocalized nodes "
                               f"({localized}/{total}) against eps_L = {eps:g} m.", constraint="terrain simulation")
+
+
+def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy, frame, fmt, firmware: str,
+                       altitude_frame: str, drone, json_: bool) -> None:
+    """``export PLAN --dem``: a plan made with ``plan omni|dir --dem --out`` written with one altitude per vertex."""
+    import json
+
+    from ..field.terrain import open_dem
+    from ..field.terrain_export import export_terrain_plan
+    from ..planning.plan import Plan
+    from ..planning.relief import terrain_plan_from_saved
+    from .output import emit_json, err_console
+
+    plan = Plan.load(plan_file)
+    terrain = json.loads(Path(plan_file).read_text()).get("terrain")
+    if not isinstance(terrain, dict):
+        raise ParameterError(f"{plan_file} was planned on flat ground: plan over the DEM first "
+                             "(skyloc plan omni|dir --dem ... --out plan.json), or export it without --dem.")
+    qx, qy = (float(v) for v in plan.params["area"])
+    pad = 3.0 * float(plan.params.get("r", 150.0))
+    dem = open_dem(dem_path, frame, dem_accuracy, bounds=(-pad, -pad, qx + pad, qy + pad))
+    tp = terrain_plan_from_saved(plan, terrain, dem)
+    suffix = Path(out).suffix.lower()
+    fmt = fmt or {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
+    if fmt not in ("qgc", "wpl"):
+        raise ParameterError(f"-o {out}: a plan over a DEM is written as .plan or .waypoints (--format qgc|wpl).")
+    ex = export_terrain_plan(tp, dem, frame, fmt, firmware, altitude_frame, drone)
+    from .._io import atomic_write_text
+
+    atomic_write_text(out, ex.text)
+    if json_:
+        emit_json({"path": str(out), **ex.to_dict(), "terrain": tp.terrain})
+    else:
+        typer.echo(f"altitude frame: {altitude_frame}, MAV_FRAME {ex.frame_code}; minimum clearance above the DEM "
+                   f"{ex.min_clearance_m:.2f} m (read back)")
+        typer.echo(f"wrote {out} ({fmt}, {firmware}, {ex.n_items} mission items)")
+    for w in ex.warnings:
+        err_console.print(f"warning: {w}", highlight=False, soft_wrap=True)

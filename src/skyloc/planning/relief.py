@@ -66,7 +66,7 @@ from .registry import CheckResult
 
 __all__ = ["NodeAntenna", "Relief", "TerrainPlan", "reach_extremes", "relief_of", "vertical_uncertainty",
            "plan_on_terrain", "check_terrain_plan", "densify", "terrain_flight_time", "MODES", "arc_positions",
-           "follow_profile", "path_length_3d", "MODE_CHOICES", "plan_on_terrain_auto"]
+           "follow_profile", "path_length_3d", "MODE_CHOICES", "plan_on_terrain_auto", "terrain_plan_from_saved"]
 
 MODES = ("amsl", "follow")
 #: ``--terrain-mode`` choices: a flight, or ``auto`` (the feasible one with the shorter flight time)
@@ -474,3 +474,32 @@ def plan_on_terrain_auto(algorithm: str, scenario: Scenario, precision: float, i
         raise InfeasibleError(" / ".join(str(e) for e in errors), constraint="relief",
                               suggestions=dict(getattr(errors[0], "suggestions", None) or {}))
     return min(found, key=lambda t: (t[0], t[1]))[2]
+
+
+def terrain_plan_from_saved(plan: Plan, terrain: dict, ground, step: float | None = None) -> TerrainPlan:
+    """Rebuild a saved terrain plan (``plan --dem --out``: the core plan and its ``terrain`` dict) on ``ground``.
+
+    The altitudes are recomputed from the DEM exactly as :func:`plan_on_terrain` did, and the
+    relief re-measured: a DEM under which the plan's design altitude (its worst relative height) no
+    longer holds is refused (:class:`~skyloc.exceptions.InfeasibleError`), so a file is never exported
+    over a DEM it was not designed for.
+    """
+    from ..exceptions import InputFileError
+
+    try:
+        mode, clearance = str(terrain["mode"]), float(terrain["clearance_m"])
+        antenna = NodeAntenna(*map(float, terrain["antenna_height_m"]))
+        gamma_v = float(terrain["gamma_v_m"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise InputFileError(f"The plan's 'terrain' entry is incomplete ({e}): plan again with --dem --out.") from e
+    st = _step(ground, step)
+    z, route, rz = _flight(plan, ground, mode, clearance, st)
+    radius = float(plan.guarantee.d_max) + float(plan.params.get("gamma_d", 0.0) or 0.0)
+    rel = relief_of(plan.waypoints, z, ground, radius, antenna, st)
+    if rel.worst > plan.altitude * (1 + 1e-9):
+        raise InfeasibleError(
+            f"Over this DEM the plan's worst relative height is {rel.worst:.2f} m, above the {plan.altitude:.2f} m it "
+            "was designed for: export with the DEM the plan was made with, or plan again with this one.",
+            constraint="relief")
+    return TerrainPlan(plan, mode, clearance, z, route, rz, rel, gamma_v, float(ground.accuracy), antenna,
+                       ground.statement, float(ground.height(plan.polyline[:1])[0]))
