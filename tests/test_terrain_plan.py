@@ -111,10 +111,16 @@ def test_checker_catches_a_flat_design_over_relief():
 
 
 def test_relief_no_design_absorbs_is_refused_with_the_numbers():
+    # a 45 m cliff: the DEM read at an estimate eps_L off may be 45 m wrong (the s_max eps_L term of gamma_v)
     cliff = Analytic(lambda x, y: np.where(x < 60, 0.0, 45.0), pixel_m=2.0)
-    with pytest.raises(InfeasibleError, match=r"worst relative height over the waypoints' reach is \d+\.\d m.*"
+    with pytest.raises(InfeasibleError, match=r"worst relative height.*gamma_v = \d+\.\d\d m.*"
                                               r"the design accepts a worst relative height of at most"):
         plan_on_terrain("omni", SC, 1.0, 2.0, cliff, "amsl")
+    # a smooth 60 m hill: the relief itself (measured) is too much at constant AMSL
+    hill = Analytic(slope_hill(0.0, 60.0, 60.0, 50.0, 60.0))
+    sc, eps = CASES["dir"]
+    with pytest.raises(InfeasibleError, match=r"worst relative height over the waypoints' reach is \d+\.\d m"):
+        plan_on_terrain("dir", sc, eps, 2.0, hill, "amsl")
 
 
 def test_terrain_mission_within_eps_and_the_flat_user_is_not():

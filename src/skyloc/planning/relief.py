@@ -339,12 +339,17 @@ def plan_on_terrain(algorithm: str, scenario: Scenario, precision: float, i_w: f
     h_design = clearance
     _, _, slope = reach_extremes(ground, np.array([[0.0, 0.0], [scenario.area.qx, scenario.area.qy]]), radius, st)
     gamma_v = vertical_uncertainty(d.gamma_h, ground.accuracy, antenna, slope, precision)
-    for _ in range(max_rounds):
-        sc = replace(scenario, drone=replace(d, h=h_design, gamma_h=gamma_v))
+    for rounds in range(max_rounds):
         try:
+            # the user's scenario was valid on flat ground: a relative height beyond the range is the relief's fault
+            try:
+                sc = replace(scenario, drone=replace(d, h=h_design, gamma_h=gamma_v))
+            except ParameterError as pe:
+                raise InfeasibleError(str(pe)) from pe
             plan = _core(algorithm, sc, precision, i_w)
         except InfeasibleError as e:
-            raise _refusal(e, algorithm, scenario, precision, i_w, ground, mode, antenna, h_design, gamma_v) from e
+            raise _refusal(e, algorithm, scenario, precision, i_w, ground, mode, antenna, h_design, gamma_v,
+                           measured=rounds > 0) from e
         z, route, rz = _flight(plan, ground, mode, clearance, st)
         radius = float(plan.guarantee.d_max) + float(d.gamma_d)
         rel = relief_of(plan.waypoints, z, ground, radius, antenna, st)
@@ -356,7 +361,8 @@ def plan_on_terrain(algorithm: str, scenario: Scenario, precision: float, i_w: f
         f"The terrain design did not settle in {max_rounds} rounds (worst relative height {h_design:.1f} m).")
 
 
-def _refusal(e: InfeasibleError, algorithm, scenario, precision, i_w, ground, mode, antenna, h_design, gamma_v):
+def _refusal(e: InfeasibleError, algorithm, scenario, precision, i_w, ground, mode, antenna, h_design, gamma_v,
+             measured: bool = True):
     """The core's refusal restated for relief: the relative heights, what the design accepts, what would work."""
     hints = []
     h_ok = (getattr(e, "suggestions", None) or {}).get("h")
@@ -368,8 +374,10 @@ def _refusal(e: InfeasibleError, algorithm, scenario, precision, i_w, ground, mo
                  if gamma_v > scenario.drone.gamma_h else "split the field or ask for a coarser precision")
     return InfeasibleError(
         f"The relief cannot be absorbed by {algorithm.upper()} at precision {precision:g} m ({mode}): the worst "
-        f"relative height over the waypoints' reach is {h_design:.1f} m (clearance {scenario.drone.h:g} m) "
-        f"with a vertical uncertainty gamma_v = {gamma_v:.2f} m (DEM accuracy {ground.accuracy:g} m); "
+        + (f"relative height over the waypoints' reach is {h_design:.1f} m (clearance {scenario.drone.h:g} m) "
+           if measured else f"relative height is at least the clearance {h_design:.1f} m, and the design fails "
+                            "there already (before the relief) ")
+        + f"with a vertical uncertainty gamma_v = {gamma_v:.2f} m (DEM accuracy {ground.accuracy:g} m); "
         f"the flat design says: {e} Ways out: " + "; ".join(hints) + ".",
         constraint="relief", suggestions={**(getattr(e, "suggestions", None) or {}), "h_worst": h_design})
 
