@@ -116,6 +116,9 @@ def _run(area, precision, r, eps_s, gamma_d, gamma_h, h_lo, h_hi, antennas, iw_m
                     v["verify_nodes"], v["seed"], drones=v["drones"], battery_m=v["battery_m"], home=_home(home),
                     field=field, search_seconds=v["search_seconds"], progress=say)
     payload = res.to_dict()
+    from ..field.terrain import FLAT_STATEMENT
+
+    payload["terrain"] = FLAT_STATEMENT  # plan auto has no --dem yet (issue 26)
     written = []
     if out is not None:
         written.append(write_json(out, {**plan_payload(res.entry, res.plan, res.check), "auto": payload}))
