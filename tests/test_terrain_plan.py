@@ -186,3 +186,23 @@ def test_antenna_height_range_enters_the_design_and_the_mission():
     nodes = np.random.default_rng(4).uniform([0, 0], [120, 100], (120, 2))
     res = simulate_on_terrain(tp.plan, nodes, sc, 9, tp.z, g, g, ant)
     assert res["n_localized"] == 120 and res["max_error"] <= eps
+
+
+def test_terrain_source_on_flat_ground_is_the_flat_source():
+    """Reference: over flat ground at z = h (no DEM error, antenna 0) the terrain source measures what
+    SimulatedSource measures, pair by pair (same keyed noise, same model)."""
+    from skyloc.mission.source import SimulatedSource
+    from skyloc.mission.terrain import TerrainSource
+
+    sc = Scenario(Area(120, 100), Radio(60, 0.1), Drone(10, gamma_d=0.3, gamma_h=0.2))
+    plan = plan_dir(sc, 2.0, 2.0)
+    nodes = np.random.default_rng(0).uniform([0, 0], [120, 100], (30, 2))
+    flat, ter = SimulatedSource(plan, nodes, sc, 11), TerrainSource(
+        plan, nodes, sc, 11, np.full(plan.n_waypoints, 10.0), FlatGround(0.0), FlatGround(0.0), NodeAntenna())
+    wi, ni = np.meshgrid(np.arange(0, plan.n_waypoints, 7), np.arange(30))
+    a, b = flat.measure(wi, ni), ter.measure(wi, ni)
+    assert (a.in_range == b.in_range).all() and b.in_range.any()
+    m = a.in_range
+    np.testing.assert_allclose(b.slant[m], a.slant[m], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.ground[m], a.ground[m], rtol=0, atol=1e-9)
+    assert (a.below[m] == b.below[m]).all()
