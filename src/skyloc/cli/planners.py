@@ -423,6 +423,7 @@ def _compare_run(names: list[str], kw: dict) -> None:
                                sim_options={"omni": {"p_hat_err": p_hat_err}} if p_hat_err else None,
                                deployment=camp["deployment"], cell=camp["cell"], fixed_nodes=fixed,
                                progress=progress(not json_))
+    summary["terrain"] = FLAT_STATEMENT  # compare has no --dem yet (issue 26)
     written = [write_json(out, summary)] if out is not None else []
     if plot is not None:
         written.append(save_comparison_plot(summary, plot))
