@@ -65,3 +65,11 @@ def test_scalar_altitude_unchanged():
     items = mission_items(np.array([43.0, 43.001]), np.array([12.0, 12.0]), np.zeros(2), 15.0,
                           Home(43.0, 12.0, 0.0, False), "px4", "relative", 7.0)
     assert [it.params[6] for it in items if it.command in (16, 22)] == [15.0, 15.0, 15.0]
+
+
+def test_dir_holds_the_nose_like_the_flat_exporter(dem):
+    tp = plan_on_terrain("dir", SC, 2.0, 2.0, dem, "follow")
+    px4 = json.loads(export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl").text)["mission"]["items"]
+    assert {it["params"][3] for it in px4 if it["command"] == 16} == {FRAME.heading_deg % 360.0}
+    ap = json.loads(export_terrain_plan(tp, dem, FRAME, "qgc", "ardupilot", "amsl").text)["mission"]["items"]
+    assert any(it["command"] == 115 for it in ap)  # CONDITION_YAW after take-off
