@@ -30,6 +30,7 @@ import numpy as np
 from ..exceptions import CheckFailedError
 from .geodesy import LocalFrame
 from .mavlink import ALTITUDE_FRAMES, ITEM_LIMITS, TERRAIN_FRAME, Home, check_choice, mission_items
+from .polyline import arc_positions
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
 from .route import build_route, default_hover_s
@@ -65,8 +66,6 @@ def _dense_route(tp, drone):
     The vertices of ``tp.route_xy`` (whose altitude profile the plan checked) merged with those of
     :func:`~skyloc.field.route.build_route` (the hovers).
     """
-    from ..planning.relief import arc_positions
-
     route = build_route(tp.plan, default_hover_s(tp.plan.algorithm, drone))
     s_tp = arc_positions(tp.route_xy, tp.route_xy)
     s_rt = arc_positions(tp.route_xy, np.asarray(route.points, float))

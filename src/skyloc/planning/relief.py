@@ -60,9 +60,10 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from ..exceptions import InfeasibleError, ParameterError
+from ..field.polyline import arc_positions, densify
 from ..scenario import Drone, Scenario
 from .plan import Plan
-from .registry import CheckResult
+from .contract import CheckResult
 
 __all__ = ["NodeAntenna", "Relief", "TerrainPlan", "reach_extremes", "relief_of", "vertical_uncertainty",
            "plan_on_terrain", "check_terrain_plan", "densify", "terrain_flight_time", "MODES", "arc_positions",
@@ -189,17 +190,6 @@ def relief_of(xy, z, ground, radius: float, antenna: NodeAntenna = NodeAntenna()
     return Relief(z - gmax - antenna.hi, z - gmin - antenna.lo, slope, float(radius))
 
 
-def densify(points, step: float) -> np.ndarray:
-    """The polyline with vertices added so that no segment is longer than ``step`` (originals kept)."""
-    p = np.asarray(points, float)
-    out = [p[:1]]
-    for a, b in zip(p[:-1], p[1:]):
-        n = max(1, int(math.ceil(math.hypot(*(b - a)) / step)))
-        t = np.arange(1, n + 1)[:, None] / n
-        out.append(a + t * (b - a))
-    return np.vstack(out)
-
-
 @dataclass(frozen=True, eq=False)
 class TerrainPlan:
     """A core plan (OMNI/DIR, unchanged) flown over relief: AMSL altitudes and the design's heights.
@@ -253,31 +243,6 @@ def _core(algorithm: str, scenario: Scenario, precision: float, i_w: float) -> P
     if algorithm == "dir":
         return plan_dir(scenario, precision, i_w)
     raise ParameterError(f"Terrain designs exist for omni and dir, not {algorithm!r}.")
-
-
-def arc_positions(polyline, points) -> np.ndarray:
-    """Distance along ``polyline`` of each of ``points`` (in flight order, each on the polyline).
-
-    Matched forward: a point is placed on the first segment, at or after the previous point's, that
-    holds it (a point where the route crosses itself belongs to the pass flown then).
-    """
-    line = np.asarray(polyline, float)
-    seg = np.diff(line, axis=0)
-    length = np.hypot(*seg.T)
-    cum = np.concatenate([[0.0], np.cumsum(length)])
-    out = np.empty(len(points))
-    k = 0
-    for i, q in enumerate(np.asarray(points, float)):
-        while k < len(seg):
-            t = float(np.dot(q - line[k], seg[k]) / max(length[k] ** 2, 1e-300))
-            t = min(max(t, 0.0), 1.0)
-            if math.hypot(*(line[k] + t * seg[k] - q)) <= 1e-6 * max(1.0, length[k]):
-                out[i] = cum[k] + t * length[k]
-                break
-            k += 1
-        else:
-            raise ValueError("arc_positions: a point is not on the polyline (in order)")
-    return out
 
 
 def follow_profile(route_xy, ground, clearance: float, samples: int = 8) -> np.ndarray:
