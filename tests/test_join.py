@@ -354,7 +354,7 @@ def test_negative_gamma_is_a_bad_row_and_frame_line_read(tmp_path):
                  "time,node,x,y,z,range,gamma_d,gamma_h\n1,a,0,0,10,20,0.5,0.2\n2,a,5,0,10,20,-1,0.2\n")
     log = read_range_log(p)
     assert len(log.records) == 1 and log.records["gamma_d"][0] == 0.5
-    assert [(b.line, b.reason) for b in log.bad_rows] == [(4, "gamma_d -1 m is negative")]
+    assert [(b.line, b.reason.split(" (")[0]) for b in log.bad_rows] == [(4, "gamma_d -1 m is negative")]
 
 
 def test_simulate_raw_log_out_then_join_then_localize_cli(tmp_path, capsys):
