@@ -421,9 +421,6 @@ def test_flown_versus_planned_holes_and_refly(tmp_path, capsys):
     assert "missed" in capsys.readouterr().out
 
 
-@pytest.mark.xfail(not hasattr(__import__("skyloc.localize.rangelog", fromlist=["x"]), "PRECISION_COLUMNS"),
-                   reason="localize reads the rows' gamma_d/gamma_h once the localize branch (issue 25's "
-                          "contract) is merged; before that it uses its options alone", strict=True)
 def test_joined_log_localizes_with_no_option(tmp_path, mission, capsys):
     """`skyloc localize LOG.csv` with nothing else: the rows' bounds, the frame line's lat/lon."""
     flight, nodes = mission
