@@ -78,8 +78,9 @@ MODEL_HELP = (
 
 
 def localize_cmd(
-    log: Annotated[Path, typer.Argument(
-        help="Range log CSV: time,node,x,y,z,range[,orientation][,quality][,gamma_d][,gamma_h].")],
+    log: Annotated[list[Path], typer.Argument(
+        help="Range log CSV(s): time,node,x,y,z,range[,orientation][,quality][,gamma_d][,gamma_h]; several "
+             "logs (one per sortie or drone) are localized together.")],
     eps_s: option(EPS_S) = 0.10,
     gamma_d: option(GAMMA_D, help="Rolling (GPS) precision gamma_d (m): the drone is within it horizontally of "
                                   "its logged position (field model: 1; RTK: ~0.05).") = 1.0,
@@ -127,6 +128,7 @@ def localize_cmd(
         from ..field.geodesy import LocalFrame
 
         frame = LocalFrame.parse(origin, heading)
+    logs, log = list(log), log[0] if len(log) == 1 else Path(", ".join(map(str, log)))
     quiet = json_ or settings.quiet
     t0 = time.monotonic()
     last = [t0]
@@ -138,7 +140,7 @@ def localize_cmd(
             err_console.print(f"{msg} ({now - t0:.0f} s)", highlight=False)
 
     try:
-        res = localize_log(log, opts, skip_bad_rows=skip_bad_rows, progress=say, frame=frame)
+        res = localize_log(logs, opts, skip_bad_rows=skip_bad_rows, progress=say, frame=frame)
     except InputFileError as exc:
         bad = getattr(exc, "bad_rows", None)
         if bad is not None:

@@ -64,6 +64,8 @@ WGS84_COLUMNS = ("time", "node", "lat", "lon", "alt", "range")
 OPTIONAL_COLUMNS = ("orientation", "quality", "gamma_d", "gamma_h")
 #: Optional columns holding a precision (m): empty means "use the option", a value must be >= 0.
 PRECISION_COLUMNS = ("gamma_d", "gamma_h")
+#: A first line ``# skyloc-frame {json}`` gives the local frame of x, y (``skyloc join`` writes it).
+FRAME_PREFIX = "# skyloc-frame "
 N_ORIENTATIONS = 6  # registers R[0..5] of Tab. 7.1
 
 #: One range, as the localizer stores it (node as an integer id into ``node_names``;
@@ -90,12 +92,34 @@ class BadRow:
         return {"line": self.line, "reason": self.reason}
 
 
+def _preamble(path: Path) -> tuple[int, dict | None]:
+    """Lines starting with '#' before the header, and the frame dict of a ``# skyloc-frame`` one."""
+    import json
+
+    n, frame = 0, None
+    with path.open("rb") as fh:
+        for line in fh:
+            if not line.startswith(b"#"):
+                break
+            n += 1
+            text = line.decode("utf-8", "replace").strip()
+            if text.startswith(FRAME_PREFIX.strip()):
+                try:
+                    frame = json.loads(text[len(FRAME_PREFIX.strip()):])
+                except ValueError:
+                    raise InputFileError(f"{path}:{n}: the skyloc-frame line is not JSON; rewrite it with "
+                                         "skyloc join or remove it and pass --origin.") from None
+    return n, frame
+
+
 def _header(path: Path) -> tuple[list[str], str]:
     """The column names of ``path`` (lower case, stripped) and the log kind ``"local"``/``"wgs84"``."""
     if not path.is_file():
         raise InputFileError(f"Range log {path} does not exist.")
     with path.open("rb") as fh:
         first = fh.readline()
+        while first.startswith(b"#"):  # preamble lines (the frame of a joined log): see _preamble
+            first = fh.readline()
         rest = fh.read(1)
     expected = ",".join(LOCAL_COLUMNS)
     if not first.strip():
@@ -175,6 +199,7 @@ class RangeLogReader:
             raise ParameterError(f"RangeLogReader: engine {self.engine!r} is not 'auto' or 'pandas'.")
         self.path = Path(self.path)
         self.columns, self.kind = _header(self.path)
+        self.preamble_lines, self.frame_meta = _preamble(self.path)
         self._ids: dict[str, int] = {}
 
     @property
@@ -207,7 +232,8 @@ class RangeLogReader:
         # a file whose last line has no line end was cut short (a copy or a logger interrupted): its
         # last row may be a prefix of the real one, so it is a bad row, not data
         truncated = _last_byte(self.path) not in (b"\n", b"\r")
-        for block, first_line, n_lines, last in _line_blocks(self.path, max(1, self.chunk_rows) * _BYTES_PER_ROW):
+        for block, first_line, n_lines, last in _line_blocks(self.path, max(1, self.chunk_rows) * _BYTES_PER_ROW,
+                                                             self.preamble_lines):
             rec = None
             if arrow is not None and not (last and truncated):
                 rec = self._arrow_block(block, first_line, n_lines, arrow)
@@ -440,7 +466,7 @@ def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
 _BYTES_PER_ROW = 48
 
 
-def _line_blocks(path: Path, size: int) -> Iterator[tuple[bytes, int, int, bool]]:
+def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[bytes, int, int, bool]]:
     """Cut the data lines of ``path`` (all but the header) into blocks of whole lines of about ``size`` bytes.
 
     Yields ``(block, first line number, lines in it, is the last block)``. Lines end with LF (or
@@ -448,8 +474,10 @@ def _line_blocks(path: Path, size: int) -> Iterator[tuple[bytes, int, int, bool]
     """
     eol = b"\n"
     with path.open("rb") as fh:
+        for _ in range(skip):  # preamble lines
+            fh.readline()
         fh.readline()  # the header (checked by _header)
-        line = 2
+        line = 2 + skip
         pending = b""
         while True:
             data = fh.read(size)
