@@ -143,9 +143,10 @@ def test_a_refuted_finalist_is_never_returned(monkeypatch):
 
 
 def test_no_single_sortie_uses_the_split_and_verifies_every_sortie():
-    r = plan_auto(SMALL, 0.6, altitude=(15, 15), battery_m=2500, verify=1, verify_nodes=60)
+    # 1500 m: the 2.2 km DIR plan needs sorties (the usable endurance, 1440 s, is not the limit here)
+    r = plan_auto(SMALL, 0.6, altitude=(15, 15), battery_m=1500, verify=1, verify_nodes=60)
     assert len(r.sorties) > 1 and r.verified
-    assert all(s.length_m <= 2500 + 1e-6 for s in r.sorties)
+    assert all(s.length_m <= 1500 + 1e-6 and s.estimate.battery_ok for s in r.sorties)
     assert r.winner.mission_time_s == pytest.approx(r.sorties.total_time_s)
     assert r.sorties.check.ok and r.verification["sorties"] == len(r.sorties)
 

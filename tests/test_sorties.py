@@ -38,7 +38,7 @@ def test_scan_split_fits_the_battery_and_keeps_every_node_in_one_sortie(plans, a
     home = plan.polyline[0]
     flown = np.zeros(plan.n_waypoints, int)
     for s in sp:
-        assert s.length_m <= b + 1e-6 and s.flight_time_s <= b / 7.0 + 1e-6 and s.estimate.battery_ok
+        assert s.length_m <= b + 1e-6 and s.flight_time_s <= 1440 + 1e-6 and s.estimate.battery_ok
         assert np.allclose(s.plan.polyline[0], home) and np.allclose(s.plan.polyline[-1], home)
         assert np.array_equal(s.plan.waypoints, plan.waypoints[s.waypoints])
         flown[s.waypoints] += 1
@@ -163,9 +163,10 @@ def test_flight_model_limit_and_impossible_batteries(plans):
     short = replace(Drone(15), endurance_s=900.0)  # 720 s usable
     sp = split_plan(plans["omni"], short)
     assert len(sp) > 1 and all(s.flight_time_s <= 720 + 1e-6 for s in sp) and sp.battery_m is None
-    turning = replace(Drone(15), antenna_switch_s=0.5)  # DIR hovering 3 s at each waypoint: the charge is
-    hover = split_plan(plans["dir"], turning, battery_m=12000)  # spent on time, not on metres
-    assert all(s.flight_time_s <= 12000 / 7.0 + 1e-6 for s in hover) and len(hover) > 1
+    # DIR hovering 3 s at each waypoint: the charge is spent on time, not on metres (usable 2880 s)
+    turning = replace(Drone(15), antenna_switch_s=0.5, endurance_s=3600.0)
+    hover = split_plan(plans["dir"], turning, battery_m=12000)
+    assert all(s.flight_time_s <= 2880 + 1e-6 for s in hover) and len(hover) > 1  # the usable endurance
     assert len(split_plan(plans["dir"], Drone(15), battery_m=12000)) == 1  # 5.7 km flown through: one charge
     with pytest.raises(InfeasibleError, match="alone"):
         split_plan(plans["omni"], Drone(15), battery_m=500)

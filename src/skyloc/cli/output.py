@@ -45,11 +45,19 @@ def write_json(path: str | Path, obj: Any) -> Path:
 
 
 def print_sorties(sorties: dict) -> None:
-    """The sorties of a split plan (``Sorties.to_dict()``): one row each, the makespan in the title."""
+    """The sorties of a split plan (``Sorties.to_dict()``): one row each against both limits of a charge
+    (length and usable endurance), the limits and the makespan in the title."""
+    length, time_ = sorties.get("length_limit_m"), sorties.get("time_limit_s")
+    parts = ([] if length is None else [f"{length / 1000:.2f} km"]) + ([] if time_ is None else [f"{time_:.0f} s"])
+    limits = " and ".join(parts) or "none"
     print_table(f"{len(sorties['sorties'])} sorties ({sorties.get('method', '')}), "
-                f"makespan {sorties.get('makespan_s', 0):.0f} s",
-                ["sortie", "drone", "length (km)", "flight time (s)"],
-                [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}", f"{x['flight_time_s']:.0f}")
+                f"makespan {sorties.get('makespan_s', 0):.0f} s; limits per sortie: {limits}",
+                ["sortie", "drone", "length (km)", "length margin (km)", "flight time (s)", "time margin (s)",
+                 "battery"],
+                [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}",
+                  "" if x.get("length_margin_m") is None else f"{x['length_margin_m'] / 1000:+.2f}",
+                  f"{x['flight_time_s']:.0f}", "" if x.get("time_margin_s") is None else f"{x['time_margin_s']:+.0f}",
+                  "OK" if x.get("battery_ok") else "NOT ENOUGH")
                  for i, x in enumerate(sorties["sorties"])])
 
 

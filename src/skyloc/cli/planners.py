@@ -183,7 +183,7 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         # the whole plan on one battery (the flight model's, and --battery-m's distance)
         payload["single_charge_ok"] = bool(flight["battery_ok"] and (fld["battery_m"] is None
                                                                      or plan.length <= fld["battery_m"]))
-        flight["battery_ok"] = payload["battery_ok"] = True  # every sortie fits (split_plan checked it)
+        flight["battery_ok"] = payload["battery_ok"] = sorties.battery_ok  # every sortie fits both limits
     if fld["require_battery"] and not flight["battery_ok"]:
         from ..exceptions import InfeasibleError
 

@@ -18,13 +18,14 @@ drone or at once by ``drones`` drones:
   dependency, the library :mod:`skyloc.planning.tsp` uses): each waypoint is flown by exactly one
   sortie, and a node's measurements are pooled over the sorties (nodes are static; Sec. 5.4.1).
 
-The battery: ``battery_m`` is the distance one charge flies at cruise speed (the thesis's 13 km per
-charge, Sec. 5.8, measured flying): a sortie's route (home to home) must be at most ``battery_m``
-metres *and* its flight time at most ``battery_m / cruise_speed`` -- hovering draws about the power
-of cruising on a multicopter (the flight model's premise), so a DIR sortie that hovers at every
-waypoint spends its charge on time, not on metres. Without ``battery_m`` the drone's flight model
-decides (:func:`~skyloc.field.flight_time.flight_estimate`'s ``battery_ok``: flight time within the
-usable endurance and length within ``drone.range_m``).
+The battery: a sortie fits one charge only if it fits **both** limits, always (docs/decisions/field.md,
+sec. 6): its route (home to home) at most ``battery_m`` metres (the distance one charge flies, the
+thesis's 13 km per charge, Sec. 5.8; without ``battery_m`` the drone's ``range_m``) **and** its flight
+time at most the usable endurance (``endurance_s`` less ``battery_reserve``; hovering draws about the
+power of cruising on a multicopter, the flight model's premise, so a DIR sortie that hovers spends its
+charge on time, not on metres). ``battery_ok`` of every sortie is the flight model's verdict
+(:func:`~skyloc.field.flight_time.flight_estimate`) for the drone with ``range_m = battery_m``: the
+same two limits, so the split, its check and the printed verdict cannot disagree.
 
 A split is only as good as its check: :func:`check_sorties` (independent of the cutting code) and,
 by simulation, :func:`simulate_sorties`, which flies every sortie over the same deployment (each with
@@ -90,7 +91,10 @@ class Sortie:
                 "flight_time_s": self.flight_time_s, "n_waypoints": self.plan.n_waypoints,
                 "scans": None if self.scans is None else list(self.scans),
                 "first_waypoint": int(self.waypoints[0]) if len(self.waypoints) else None,
-                "battery_ok": bool(self.estimate.battery_ok), "limiting": self.estimate.limiting}
+                "battery_ok": bool(self.estimate.battery_ok), "limiting": self.estimate.limiting,
+                "time_margin_s": float(self.estimate.margin_s),
+                "length_margin_m": None if self.estimate.range_margin_m is None
+                else float(self.estimate.range_margin_m)}
 
 
 @dataclass(frozen=True)
@@ -103,7 +107,8 @@ class Sorties:
     sorties : the sorties, in the order they are listed (drone by drone, then in flight order).
     drones : drones flying at once.
     battery_m : the distance per charge (None: the drone's flight model).
-    time_limit_s : the flight-time limit per sortie.
+    time_limit_s : the flight-time limit per sortie (the usable endurance, reserve included).
+    length_limit_m : the length limit per sortie (``battery_m``, else the drone's range; None: unlimited).
     method : how the plan was cut.
     overlap : scans shared by consecutive sorties (scan plans; 0 otherwise).
     check : the independent check of the split (:func:`check_sorties`), None if not run.
@@ -119,6 +124,7 @@ class Sorties:
     check: CheckResult | None = None
     home: tuple[float, float] | None = None
     details: dict = field(default_factory=dict)
+    length_limit_m: float | None = None
 
     def __len__(self) -> int:
         return len(self.sorties)
@@ -152,6 +158,11 @@ class Sorties:
         return out
 
     @property
+    def battery_ok(self) -> bool:
+        """Every sortie fits both limits of one charge (its flight model's verdict)."""
+        return all(bool(s.estimate.battery_ok) for s in self.sorties)
+
+    @property
     def makespan_s(self) -> float:
         """Time until the last drone lands, drones flying at once (battery swaps not counted)."""
         return float(max(self.drone_times_s))
@@ -160,6 +171,7 @@ class Sorties:
         return {"n_sorties": len(self), "drones": self.drones, "method": self.method, "overlap_scans": self.overlap,
                 "home": None if self.home is None else list(self.home),
                 "battery_m": self.battery_m, "time_limit_s": self.time_limit_s,
+                "length_limit_m": self.length_limit_m, "battery_ok": self.battery_ok,
                 "total_length_m": self.total_length_m, "total_flight_time_s": self.total_time_s,
                 "makespan_s": self.makespan_s, "drone_times_s": self.drone_times_s,
                 "parent_length_m": float(self.parent.length),
@@ -172,14 +184,15 @@ class Sorties:
 # ---------------------------------------------------------------------------------------------
 
 def _limits(drone: Drone, battery_m: float | None) -> tuple[float, float]:
-    """(length limit m, time limit s) of one sortie (module docstring)."""
+    """(length limit m, time limit s) of one sortie: the distance (``battery_m``, else the drone's range)
+    and the usable endurance, reserve included -- both apply, ``battery_m`` never replaces the endurance."""
     if battery_m is not None:
         b = float(battery_m)
         if not (math.isfinite(b) and b > 0):
             raise ParameterError(f"--battery-m must be > 0 m. Got {battery_m!r}.")
-        return b, b / float(drone.cruise_speed)
-    length = math.inf if drone.range_m is None else float(drone.range_m)
-    return length, float(drone.endurance_s) * (1.0 - float(drone.battery_reserve))
+    model = _drone_for(drone, battery_m)
+    length = math.inf if model.range_m is None else float(model.range_m)
+    return length, float(model.endurance_s) * (1.0 - float(model.battery_reserve))
 
 
 def _fits(est, length_limit: float, time_limit: float) -> bool:
@@ -204,7 +217,7 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     ----------
     plan : the plan to fly.
     drone : flight model (speeds, hover, endurance, reserve, range).
-    battery_m : distance per charge (m); None: the drone's flight model decides.
+    battery_m : distance per charge (m), replacing the drone's ``range_m``; the usable endurance applies as well.
     drones : drones flying at once (>= 1); with more than one the cuts minimize the makespan.
     hover_per_waypoint : hover (s) at each ranging waypoint (default by algorithm, as the flight model).
     max_waypoints : at most this many waypoints per sortie (a flight controller's mission size), or None.
@@ -241,6 +254,7 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     if not np.isfinite(h_xy).all():
         raise ParameterError(f"--home must be finite. Got {home!r}.")
     meta = dict(drones=drones, battery_m=None if battery_m is None else float(battery_m), time_limit_s=time_limit_s,
+                length_limit_m=length_limit if math.isfinite(length_limit) else None,
                 home=(float(h_xy[0]), float(h_xy[1])))
     fits_items = max_waypoints is None or plan.n_waypoints <= int(max_waypoints)
     if drones == 1 and fits_items:
@@ -259,12 +273,11 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
 
 
 def _drone_for(drone: Drone, battery_m: float | None) -> Drone:
-    """The drone whose flight estimate judges a sortie: with ``battery_m``, range = battery_m and the
-    endurance the time to fly it at cruise speed, no further reserve (module docstring)."""
+    """The drone whose flight estimate judges a sortie: with ``battery_m``, its range is ``battery_m``;
+    its endurance and reserve stay (module docstring)."""
     if battery_m is None:
         return drone
-    return replace(drone, range_m=float(battery_m), endurance_s=float(battery_m) / float(drone.cruise_speed),
-                   battery_reserve=0.0)
+    return replace(drone, range_m=float(battery_m))
 
 
 def _scan_range(plan: Plan) -> tuple[int, int] | None:
@@ -474,7 +487,8 @@ def _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit
             raise InfeasibleError(
                 f"No split of the {plan.algorithm} plan into sorties sharing {o} scan(s) fits one battery "
                 f"({_limit_text(length_limit, time_limit_s)}) per sortie (the far sorties' ferries from home "
-                "count): use a larger battery or a home nearer the middle (--home).", constraint="battery")
+                f"count): use a larger battery or a home nearer the middle (--home {_middle(plan)}).",
+                constraint="battery")
         result = _scan_sorties(plan, table, cuts, drone, battery_m, hover, drones, o, meta)
         if not check:
             return result
@@ -486,6 +500,13 @@ def _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit
             f"The split of the {plan.algorithm} plan fails its check with {o} shared scan(s): {chk.constraint}.")
     raise last_err if last_err is not None else CheckFailedError(
         f"The {plan.algorithm} plan has too few scans to be split with shared scans.")
+
+
+def _middle(plan: Plan) -> str:
+    """The middle of the plan's waypoints, as ``--home`` reads it."""
+    w = np.asarray(plan.waypoints, float)
+    mid = 0.5 * (w.min(axis=0) + w.max(axis=0))
+    return f"{mid[0]:.0f},{mid[1]:.0f}"
 
 
 def _limit_text(length_limit: float, time_limit_s: float) -> str:
@@ -653,7 +674,8 @@ def _cvrp(dist, legs, hover, fixed, m, length_limit, time_limit_s, max_waypoints
 def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> CheckResult:
     """Check a split against the parent plan's guarantee, independently of the cutting code.
 
-    * every sortie fits its battery (its own flight estimate) and starts and ends at home;
+    * every sortie fits its battery -- its own flight estimate's verdict *and* both limits of the split
+      (length, usable endurance) -- and starts and ends at home;
     * the sorties fly every waypoint of the parent (waypoint plans: each exactly once);
     * OMNI: at every sample point of Q the protocol's three ranging waypoints (its diamond,
       Eqs. 4.5/4.6) all lie in one sortie;
@@ -667,7 +689,7 @@ def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> Check
     bad: dict[str, list] = {}
     home = np.asarray(parent.polyline[0] if sorties.home is None else sorties.home, float)
     for i, s in enumerate(sorties):
-        if not (s.estimate.battery_ok or _fits(s.estimate, _lim(sorties)[0], _lim(sorties)[1])):
+        if not (s.estimate.battery_ok and _fits(s.estimate, *_lim(sorties))):
             bad.setdefault("a sortie exceeds the battery", []).append((i,))
         p = np.asarray(s.plan.polyline, float)
         if np.hypot(*(p[0] - home)) > 1e-6 or np.hypot(*(p[-1] - home)) > 1e-6:
@@ -710,7 +732,8 @@ def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> Check
 
 
 def _lim(sorties: Sorties) -> tuple[float, float]:
-    return (math.inf if sorties.battery_m is None else sorties.battery_m,
+    length = sorties.battery_m if sorties.length_limit_m is None else sorties.length_limit_m
+    return (math.inf if length is None else length,
             math.inf if sorties.time_limit_s is None else sorties.time_limit_s)
 
 
