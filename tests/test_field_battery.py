@@ -85,3 +85,13 @@ def test_readme_sortie_command_fits_both_limits_or_refuses(tmp_path):
     assert s["length_limit_m"] == 13000 and s["time_limit_s"] == pytest.approx(1440)
     for x in s["sorties"]:
         assert x["battery_ok"] and x["length_m"] <= 13000 and x["flight_time_s"] <= 1440
+
+
+def test_the_whole_plan_is_judged_against_battery_m_too():
+    """``plan NAME --battery-m``: the whole plan's verdict uses the same distance, not the drone's 13 km."""
+    res = runner.invoke(app, ["plan", "omni", "--area", "300x200", "--precision", "0.6", "--iw", "5",
+                              "--battery-m", "2500", "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["flight"]["range_m"] == 2500 and out["path_length_m"] > 2500
+    assert out["single_charge_ok"] is False and out["battery_ok"] is True and out["sorties"]["n_sorties"] > 1

@@ -169,7 +169,9 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     _load_field(kw, fld["origin"], fld["heading"])
     plan, check = checked_plan(entry, scenario, kw)
     payload = plan_payload(entry, plan, check)
-    flight = _flight(plan, scenario.drone)
+    from ..planning.sorties import _drone_for
+
+    flight = _flight(plan, _drone_for(scenario.drone, fld["battery_m"]))  # --battery-m is the drone's range
     verdict = flight.pop("_summary")
     payload.update(flight)
     sorties = None
@@ -181,8 +183,7 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
                              home=parse_home(fld["home"]))
         payload["sorties"] = sorties.to_dict()
         # the whole plan on one battery (the flight model's, and --battery-m's distance)
-        payload["single_charge_ok"] = bool(flight["battery_ok"] and (fld["battery_m"] is None
-                                                                     or plan.length <= fld["battery_m"]))
+        payload["single_charge_ok"] = bool(flight["battery_ok"])
         flight["battery_ok"] = payload["battery_ok"] = sorties.battery_ok  # every sortie fits both limits
     if fld["require_battery"] and not flight["battery_ok"]:
         from ..exceptions import InfeasibleError
