@@ -62,7 +62,11 @@ class Area:
 
     @classmethod
     def parse(cls, text: str) -> Area:
-        """Parse ``"QXxQY"`` (metres, e.g. ``"500x300"``; ``X`` or ``*`` also separate).
+        """Parse ``"QXxQY"``: metres, or with a unit on each side (``m``, ``km``; ``X`` or ``*`` also separate).
+
+        Plain numbers are metres (``500x300``); ``500mx300m`` and ``0.5kmx0.3km`` say so. An area
+        below :data:`skyloc.field.areas.MIN_AREA_M2` (100 m^2) is refused: ``0.5x0.3`` would be a
+        0.15 m^2 field, almost surely kilometres typed without their unit (issue 24).
 
         Parameters
         ----------
@@ -76,20 +80,33 @@ class Area:
         Raises
         ------
         ParameterError
-            Not of the form QXxQY, or a side not finite and > 0 (the message names ``--area``).
+            Not of the form QXxQY, a side not finite and > 0, or less than 100 m^2 (the message
+            names ``--area`` and the reading with units).
 
         Examples
         --------
         >>> Area.parse("500x300")
         Area(qx=500.0, qy=300.0)
+        >>> Area.parse("0.5kmx0.3km")
+        Area(qx=500.0, qy=300.0)
         """
-        m = re.fullmatch(r"\s*([0-9.eE+]+)\s*[xX*]\s*([0-9.eE+]+)\s*", str(text))
+        from .field.areas import MIN_AREA_M2
+
+        num = r"((?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)\s*(km|m)?"
+        m = re.fullmatch(rf"\s*{num}\s*[xX*]\s*{num}\s*", str(text), flags=re.IGNORECASE)
         try:
-            qx, qy = float(m.group(1)), float(m.group(2))
+            qx, qy = (float(m.group(i)) * (1000.0 if (m.group(i + 1) or "").lower() == "km" else 1.0)
+                      for i in (1, 3))
         except (AttributeError, ValueError):
-            raise ParameterError(f"--area {text!r} is not of the form QXxQY in metres, e.g. 500x500.") from None
+            raise ParameterError(f"--area {text!r} is not of the form QXxQY in metres, e.g. 500x500 "
+                                 "(or with units: 500mx300m, 0.5kmx0.3km).") from None
         if not (math.isfinite(qx) and math.isfinite(qy) and qx > 0 and qy > 0):
             raise ParameterError(f"--area {text!r}: both sides must be finite and > 0 m, e.g. 500x500.")
+        if qx * qy < MIN_AREA_M2:
+            raise ParameterError(
+                f"--area {text!r} is {qx:g} m x {qy:g} m = {qx * qy:g} m^2, below the {MIN_AREA_M2:g} m^2 "
+                f"of the smallest field: plain numbers are metres; for kilometres write "
+                f"{qx:g}kmx{qy:g}km ({qx * 1000:g}x{qy * 1000:g}).")
         return cls(qx, qy)
 
     def contains(self, points: np.ndarray, tol: float = 0.0) -> np.ndarray:

@@ -13,7 +13,8 @@ __all__ = ["AreaOpt", "AltitudeOpt", "RangeOpt", "PrecisionOpt", "IwOpt", "EpsSO
            "GammaHOpt", "JsonOpt", "OutOpt", "PlotOpt", "NodesOpt", "MissionsOpt", "SeedOpt",
            "DeploymentOpt", "CellOpt", "NodesFileOpt", "build_scenario"]
 
-AreaOpt = Annotated[str, typer.Option("--area", help="Deployment area QXxQY in metres.")]
+AreaOpt = Annotated[str, typer.Option(
+    "--area", help="Deployment area QXxQY: metres, or with units (500mx300m, 0.5kmx0.3km).")]
 AltitudeOpt = Annotated[float, typer.Option("--altitude", help="Flight altitude h (m).")]
 RangeOpt = Annotated[float, typer.Option("--range", "-r", help="Communication range r (m).")]
 PrecisionOpt = Annotated[float, typer.Option("--precision", help="Required localization precision eps_L (m).")]

@@ -164,5 +164,9 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
                 f"x {est.n_hover} waypoints, {est.n_stops} stops"
             )
             typer.echo(est.summary())
+            if res.location:
+                from ..field.location import FieldLocation
+
+                typer.echo(FieldLocation(**res.location).summary())
         for w in res.warnings:
             err_console.print(f"[yellow]warning:[/yellow] {w}", highlight=False, soft_wrap=True)

@@ -53,6 +53,9 @@ _FIELD_OPTS = (
     ("export", Annotated[Optional[Path], typer.Option(
         "--export", help="Also write a mission file (.plan, .waypoints, .kml, .geojson, .csv by its suffix).")],
      None),
+    ("export_format", Annotated[Optional[str], typer.Option(
+        "--format", help="Format of --export: qgc|wpl|kml|geojson|csv [default: from its suffix; any other "
+                         "suffix needs it].")], None),
     ("require_battery", Annotated[bool, typer.Option(
         "--require-battery", help="Exit 2 (nothing written) when one battery does not suffice.")], False),
     ("battery_m", Annotated[Optional[float], typer.Option(
@@ -166,6 +169,10 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     scenario = build_scenario(sc["area"], sc["h"], sc["r"], sc["eps_s"], sc.get("gamma_d", 0.0),
                               sc.get("gamma_h", 0.0))
     fld["heading"] = HEADING.check(fld["heading"])
+    if fld["export"] is not None:  # an unknown suffix without --format: exit 2 before any work
+        from ..field.export import format_from_suffix
+
+        fld["export_format"] = format_from_suffix(fld["export"], fld["export_format"])
     _load_field(kw, fld["origin"], fld["heading"])
     plan, check = checked_plan(entry, scenario, kw)
     payload = plan_payload(entry, plan, check)
@@ -174,6 +181,9 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     flight = _flight(plan, _drone_for(scenario.drone, fld["battery_m"]))  # --battery-m is the drone's range
     verdict = flight.pop("_summary")
     payload.update(flight)
+    where = _locate(plan, fld["origin"], fld["heading"])
+    if where is not None:  # where the field is and how far the route leaves it (field/location.py)
+        payload.update(where.to_dict())
     sorties = None
     if fld["battery_m"] is not None or fld["drones"] > 1:
         from ..planning.catalog import parse_home
@@ -197,9 +207,9 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
 
         frame = resolve_frame(plan, fld["origin"], fld["heading"])
         if sorties is not None and len(sorties) > 1:  # one mission file per sortie
-            results = export_plans(sorties.plans, frame, None, fld["export"], drone=scenario.drone)
+            results = export_plans(sorties.plans, frame, fld["export_format"], fld["export"], drone=scenario.drone)
         else:
-            results = [export_plan(plan, frame, None, fld["export"], drone=scenario.drone)]
+            results = [export_plan(plan, frame, fld["export_format"], fld["export"], drone=scenario.drone)]
         files = [{"path": str(r.path), "format": r.format, "altitude_line": r.altitude_line()} for r in results]
         payload["export"] = files[0]  # the plan's file (the first sortie's when split), as before sorties
         payload["exports"] = files  # every file written, one per sortie
@@ -215,6 +225,7 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     else:
         print_table(f"{entry.title} ({entry.section})", ["quantity", "value"],
                     entry.plan_rows(payload) + _field_rows(payload)
+                    + ([("where", where.summary())] if where is not None else [])
                     + [("independent check", f"passed on {check.samples} points"), ("flight", verdict)])
         if sorties is not None:
             print_sorties(payload["sorties"])
@@ -222,7 +233,24 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         from .output import err_console
 
         err_console.print(f"warning: {verdict}", highlight=False)
+    if where is not None and where.swap_warning():
+        from .output import err_console
+
+        err_console.print(f"warning: {where.swap_warning()}", highlight=False, soft_wrap=True)
     report_written(written)
+
+
+def _locate(plan, origin, heading):
+    """The plan's :class:`~skyloc.field.location.FieldLocation`, when it is on the map (None otherwise)."""
+    from ..field.export import field_from_plan, frame_from_plan
+    from ..field.geodesy import LocalFrame
+    from ..field.location import locate
+
+    frame = LocalFrame.parse(origin, 90.0 if heading is None else heading) if origin else frame_from_plan(plan)
+    poly = field_from_plan(plan)
+    if frame is None or poly is None:
+        return None
+    return locate(poly, frame, plan.polyline)
 
 
 def _field_rows(s: dict) -> list[tuple[str, str]]:

@@ -229,9 +229,14 @@ def field_from_rings(
             f"{src}: the polygon is not valid ({_explain(reason)}); redraw it so that no edges "
             "cross and every hole lies inside the outer ring."
         )
+    given = frame is not None
     if frame is None:
         frame = _corner_frame(ext, heading_deg, origin_alt_amsl)
     ext_xy = frame.from_wgs84(ext[:, 1], ext[:, 0])
+    if given:  # a far --origin is a typing slip (lat/lon swapped): docs/decisions/field.md sec. 10
+        from .location import check_origin_near
+
+        check_origin_near(Polygon(ext_xy), frame)
     far = float(np.max(np.hypot(*ext_xy.T)))
     if far > MAX_EXTENT_M:
         raise InputFileError(

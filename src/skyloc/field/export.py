@@ -8,7 +8,7 @@ and optionally ``params["frame"]`` / ``params["field"]``), a :class:`LocalFrame`
 format   suffix               content
 ======== ==================== =====================================================
 qgc      .plan                QGroundControl plan (mission, geoFence, rallyPoints)
-wpl      .waypoints .wpl .txt MAVLink ``QGC WPL 110`` (home = item 0)
+wpl      .waypoints .wpl      MAVLink ``QGC WPL 110`` (home = item 0)
 kml      .kml                 path LineString, waypoint Points, fence Polygon
 geojson  .geojson             the same as a FeatureCollection (2-D positions)
 csv      .csv                 route vertices: index, lat, lon, alt, x, y
@@ -59,7 +59,6 @@ SUFFIXES = {
     ".plan": "qgc",
     ".waypoints": "wpl",
     ".wpl": "wpl",
-    ".txt": "wpl",
     ".kml": "kml",
     ".geojson": "geojson",
     ".csv": "csv",
@@ -69,7 +68,11 @@ _MISSION_FORMATS = ("qgc", "wpl")
 
 
 def format_from_suffix(path: str | Path, fmt: str | None = None) -> str:
-    """``fmt`` checked, or the format of ``path``'s suffix (table in the module docstring)."""
+    """``fmt`` checked, or the format of ``path``'s suffix (table in the module docstring).
+
+    Any other suffix -- ``.txt`` included, which holds WPL as often as anything else -- needs ``fmt``
+    (issue 24: ``--export mission.txt`` once wrote WPL without saying so).
+    """
     if fmt is not None:
         return check_choice("--format", fmt, FORMATS)
     suffix = Path(path).suffix.lower()
@@ -116,6 +119,7 @@ class ExportResult:
     frame: dict
     warnings: list = field(default_factory=list)
     path: str | None = None
+    location: dict | None = None
 
     def altitude_line(self) -> str:
         """One line naming the altitude frame and the altitude written, for the report."""
@@ -129,6 +133,7 @@ class ExportResult:
         d["flight_time_s"] = self.estimate.flight_time_s
         d["battery_ok"] = self.estimate.battery_ok
         d["altitude_line"] = self.altitude_line()
+        d.update(self.location or {})  # centroid_lat, centroid_lon, area_ha, route/takeoff_outside_field_m
         return d
 
 
@@ -214,6 +219,9 @@ def render_plan(
     err = _verify(fmt, text, frame, route, poly_xy, wp_xy, alt, altitude_frame)
 
     warnings = _warnings(plan, frame, fmt, firmware, est, n_items, limit, home)
+    where = _where(plan, frame, route, field)
+    if where is not None and where.swap_warning():
+        warnings.append(where.swap_warning())
     res = ExportResult(
         format=fmt,
         firmware=firmware,
@@ -229,8 +237,17 @@ def render_plan(
         estimate=est,
         frame=frame.to_dict(),
         warnings=warnings,
+        location=None if where is None else where.to_dict(),
     )
     return text, res
+
+
+def _where(plan, frame: LocalFrame, route: Route, field: Polygon | None):
+    """Where the field is and how far the route leaves it (:mod:`skyloc.field.location`), if known."""
+    from .location import locate
+
+    poly = field if field is not None else field_from_plan(plan)
+    return None if poly is None else locate(poly, frame, route.points)
 
 
 def _latlon(frame: LocalFrame, xy) -> np.ndarray:

@@ -15,7 +15,8 @@ __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALT
            "GAMMA_D", "GAMMA_H", "PRECISION", "IW", "TSP", "SEED", "PRIOR_PRECISION", "HOME", "BETA_MIN_DEG",
            "PRECISION_FACTOR"]
 
-AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY in metres.", "m")
+AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY: metres, or with units (500mx300m, 0.5kmx0.3km).",
+             "m")
 ALTITUDE = Param("h", "--altitude", float, 15.0, "Flight altitude h (m).", "m", ge=0, le=1e4)
 RANGE = Param("r", "--range", float, 150.0, "Communication range r (m).", "m", gt=0, le=1e5, aliases=("-r",))
 EPS_S = Param("eps_s", "--eps-s", float, 0.10, "Instrumental slant precision eps_s (m).", "m", gt=0, le=100)
