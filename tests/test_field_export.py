@@ -456,8 +456,7 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path):
 def test_item_limit_and_battery_warnings():
     big = plan_dir(Scenario(Area(500, 500), Radio(r=150), Drone(h=15)), 0.3, 2.0)
     _, res = render_plan(big, FRAME, "qgc", drone=ROTATING)
-    assert res.n_items > ITEM_LIMITS["px4"] and not res.items_ok
-    assert any("mission items exceed" in w for w in res.warnings)
+    assert res.n_items > ITEM_LIMITS["px4"] and not res.items_ok  # export_plan refuses it (test_field_items.py)
     assert not res.estimate.battery_ok and any(w.startswith("battery:") for w in res.warnings)
     _, ok = render_plan(big, FRAME, "qgc", max_items=10_000, drone=ROTATING)
     assert ok.items_ok

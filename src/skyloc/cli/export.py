@@ -72,6 +72,14 @@ SpeedOpt = Annotated[
 EnduranceOpt = Annotated[
     Optional[float], typer.Option("--endurance", help="Battery endurance (s) [default: 1800].")
 ]
+MaxItemsOpt = Annotated[
+    Optional[int],
+    typer.Option(
+        "--max-items",
+        help="Mission items the flight controller stores [default: px4 500, ardupilot 700]; a longer mission "
+             "is split into files of at most this many (whole scans, each with take-off and RTL), or refused.",
+    ),
+]
 ReserveOpt = Annotated[
     Optional[float],
     typer.Option("--reserve", help="Battery fraction kept in reserve [default: 0.2]."),
@@ -119,10 +127,11 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         speed: SpeedOpt = None,
         endurance: EnduranceOpt = None,
         reserve: ReserveOpt = None,
+        max_items: MaxItemsOpt = None,
         json_: JsonOpt = False,
     ) -> None:
         """Write a plan as a flyable mission (QGroundControl .plan, MAVLink WPL) or a map (KML, GeoJSON, CSV)."""
-        from ..field.export import export_plan
+        from ..field.export import export_mission
         from ..planning.plan import Plan
         from ..scenario import Drone
 
@@ -138,11 +147,12 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             if v is not None
         }
         drone = dataclasses.replace(Drone(h=plan.altitude), **changes)
-        res = export_plan(
+        results, sorties = export_mission(
             plan,
             frame,
             fmt,
             out,
+            max_items=max_items,
             firmware=firmware,
             altitude_frame=altitude_frame,
             fence=True if fence else None,
@@ -150,23 +160,31 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             hover_per_waypoint=hover,
             require_battery=require_battery,
         )
+        res = results[0]
         if json_:
-            emit_json(res.to_dict())
+            extra = {} if sorties is None else {
+                "exports": [r.to_dict() for r in results], "split": sorties.to_dict()}
+            emit_json({**res.to_dict(), "n_files": len(results), **extra})
         else:
             est = res.estimate
             typer.echo(res.altitude_line())
-            items = f", {res.n_items} mission items" if res.item_limit is not None else ""
-            typer.echo(
-                f"wrote {res.path} ({res.format}, {res.firmware}{items}{', with geofence' if res.fence else ''})"
-            )
-            typer.echo(
-                f"{plan.algorithm}: path {est.path_length_m / 1000:.2f} km, hover {est.hover_per_waypoint_s:g} s "
-                f"x {est.n_hover} waypoints, {est.n_stops} stops"
-            )
-            typer.echo(est.summary())
+            if sorties is not None:
+                typer.echo(f"the mission holds more than {res.item_limit} items: split into {len(results)} files "
+                           f"({sorties.method}; check: {sorties.check.constraint})")
+            for r in results:
+                items = f", {r.n_items} mission items" if r.item_limit is not None else ""
+                tail = f"; {r.estimate.summary()}" if sorties is not None else ""
+                typer.echo(f"wrote {r.path} ({r.format}, {r.firmware}{items}"
+                           f"{', with geofence' if r.fence else ''}){tail}")
+            if sorties is None:
+                typer.echo(
+                    f"{plan.algorithm}: path {est.path_length_m / 1000:.2f} km, hover {est.hover_per_waypoint_s:g} s "
+                    f"x {est.n_hover} waypoints, {est.n_stops} stops"
+                )
+                typer.echo(est.summary())
             if res.location:
                 from ..field.location import FieldLocation
 
                 typer.echo(FieldLocation(**res.location).summary())
-        for w in res.warnings:
+        for w in dict.fromkeys(w for r in results for w in r.warnings):
             err_console.print(f"[yellow]warning:[/yellow] {w}", highlight=False, soft_wrap=True)

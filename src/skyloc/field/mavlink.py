@@ -64,10 +64,16 @@ ALTITUDE_FRAMES = {
     ),
     "amsl": (MAV_FRAME_GLOBAL, "above mean sea level (MAV_FRAME_GLOBAL = 0)"),
 }
-#: Largest mission a flight controller stores (items): PX4 NUM_MISSIONS_SUPPORTED on NuttX boards
-#: (src/modules/navigator/navigation.h); ArduPilot depends on the board's storage ((bytes - 4) / 15,
-#: AP_Mission.cpp), 700 is what a Pixhawk-class FRAM holds; BRD_SD_MISSION raises it.
-ITEM_LIMITS = {"px4": 2000, "ardupilot": 700}
+#: Largest mission a flight controller stores (items; ``skyloc export --max-items`` defaults,
+#: docs/decisions/field.md sec. 8). PX4: NUM_MISSIONS_SUPPORTED on NuttX boards was 2000 until
+#: PX4-Autopilot PR #18827 (v1.13, Dec 2021: "reduce NUM_MISSIONS_SUPPORTED from 2000->500 so RAM
+#: backend is viable"); PR #24252 (2025) raised it to 1000 except on RAM_CONSTRAINED_SYSTEM boards,
+#: which keep 500, and it is now a board Kconfig value: 500 is the figure every current board stores.
+#: ArduPilot: the board's storage, (bytes - 4) / 15 per item (AP_Mission.cpp): "AC3.3 supports
+#: something like 700+ waypoints" on Pixhawk (ArduPilot issue #1132), "on pixhawk if I have more then
+#: 700 waypoints I might drop some" (issue #2391; 107 on an APM2); beyond it the last item is
+#: overwritten (issue #7254), i.e. the mission is silently truncated. BRD_SD_MISSION raises it.
+ITEM_LIMITS = {"px4": 500, "ardupilot": 700}
 
 
 @dataclass(frozen=True)
