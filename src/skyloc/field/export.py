@@ -485,8 +485,9 @@ def _require_items(res: ExportResult, prefix: str = "") -> None:
 
 def export_mission(plan, frame: LocalFrame, fmt: str | None, path: str | Path, max_items: int | None = None,
                    **kwargs) -> tuple[list[ExportResult], object | None]:
-    """:func:`export_plan`, or -- when the mission holds more than ``max_items`` items -- one file per
-    sortie of at most ``max_items`` items each (:func:`export_plans`).
+    """:func:`export_plan`, or one file per sortie of at most ``max_items`` items (:func:`export_plans`).
+
+    The second when the mission holds more than ``max_items`` items (default: the firmware's).
 
     The split is :func:`~skyloc.planning.sorties.split_plan`'s (docs/decisions/gps.md sec. 7): scan plans
     are cut between whole scans, consecutive files sharing the scans the guarantee needs, waypoint plans
@@ -520,9 +521,12 @@ def export_mission(plan, frame: LocalFrame, fmt: str | None, path: str | Path, m
 
 
 def _split_for_items(plan, frame, fmt, limit: int, n_items: int, opts: dict):
-    """Sorties whose rendered missions hold at most ``limit`` items: split with a waypoint cap, render,
-    and lower the cap by the excess until every file fits (the items are the route's vertices plus
-    4-5 fixed ones; a cap on waypoints bounds them on hovering plans and, through fewer scans, on others)."""
+    """Sorties whose rendered missions hold at most ``limit`` items.
+
+    Split with a waypoint cap, render, and lower the cap by the excess until every file fits (the items
+    are the route's vertices plus 4-5 fixed ones; a cap on waypoints bounds them on hovering plans and,
+    through fewer scans, on others).
+    """
     from dataclasses import replace
 
     from ..exceptions import CheckFailedError
