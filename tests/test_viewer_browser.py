@@ -240,3 +240,109 @@ def test_large_page_stays_responsive(browser, tmp_path):
     assert float(counts["renderMs"]) < 5000
     browser.screenshot(SHOTS / "viewer_large.png")
     assert float(ms) < 5000
+
+
+# ---- issue 24: the viewer tells the user what it knows ------------------------------------------
+
+def _field_plan_page(tmp_path, heading=60.0, carried=None):
+    """A DIR plan over examples/field.geojson (its own frame, heading 60) with simulated results."""
+    from skyloc.field.areas import load_field
+    from skyloc.mission.campaign import campaign_noise_key
+    from skyloc.mission.dir import simulate_dir
+    from skyloc.planning.dir import plan_dir
+    from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
+    from skyloc.viewer import mission_results_payload, payload_to_view
+
+    field = load_field(Path(__file__).resolve().parents[1] / "examples" / "field.geojson", heading_deg=heading)
+    x0, y0, x1, y1 = field.bounds
+    sc = Scenario(Area(x1, y1), Radio(r=150), Drone(h=15))
+    plan = plan_dir(sc, 0.6, 10.0, field=field)
+    nodes = deploy_uniform(Area(x1, y1), 60, 4)
+    res = simulate_dir(plan, nodes, sc, campaign_noise_key(4, 0))
+    kw = payload_to_view(mission_results_payload(res))
+    if carried is not None:
+        kw["summary"] = {**kw["summary"], "flight_time_s": carried}
+    return plan, field, res, write_mission_html(tmp_path / "field.html", plan, **kw)
+
+
+def _pixels(browser, x, y, r):
+    """RGBA of the canvas's CSS-pixel square of half-size r around (x, y), as a list of [r, g, b, a]."""
+    return browser.evaluate(f"""(function(){{var c=document.getElementById('map'),d=window.devicePixelRatio||1;
+        var im=c.getContext('2d').getImageData(Math.round(({x}-{r})*d),Math.round(({y}-{r})*d),
+        Math.round(2*{r}*d)+1,Math.round(2*{r}*d)+1);var o=[];for(var i=0;i<im.data.length;i+=4)
+        o.push([im.data[i],im.data[i+1],im.data[i+2],im.data[i+3],(i/4)%im.width,Math.floor(i/4/im.width)]);
+        return o;}})()""")
+
+
+def test_viewer_shows_flight_time_scale_north_readout_and_minimum_sizes(browser, tmp_path):
+    from skyloc.field.flight_time import flight_estimate
+    from skyloc.scenario import Drone
+
+    plan, field, res, page = _field_plan_page(tmp_path)
+    browser.events.clear()
+    d = browser.open(page)
+    assert browser.errors() == []
+    panel = browser.evaluate("document.getElementById('summary').innerText")
+    # flight time: the flight model's (the plan object carries none), never "unknown"
+    est = flight_estimate(plan, Drone(h=plan.altitude))
+    assert f"{est.flight_time_s:.0f} s; flight model" in panel and "unknown" not in panel.split("origin")[0]
+    # scale bar: a round length, drawn at the page's scale
+    s = float(d["viewS"])
+    L = float(d["scaleM"])
+    mant = L / 10 ** np.floor(np.log10(L))
+    assert any(np.isclose(mant, m) for m in (1, 2, 5)) and 55 <= float(d["scalePx"]) <= 165
+    assert float(d["scalePx"]) == pytest.approx(L * s, rel=1e-6)
+    H = browser.evaluate("document.getElementById('map').getBoundingClientRect().height")
+    bar = _pixels(browser, 12 + float(d["scalePx"]) / 2, H - 28, 1)
+    assert any(p[0] < 80 and p[1] < 80 and p[2] < 80 and p[3] > 200 for p in bar)  # the dark bar is there
+    # north arrow: x axis at bearing 60, so true north is 30 degrees clockwise from screen-up
+    assert float(d["northDeg"]) == pytest.approx(30.0, abs=1e-6)
+    # lat/lon under the cursor against pyproj (the frame itself)
+    browser.evaluate("(function(){var c=document.getElementById('map'),r=c.getBoundingClientRect();"
+                     "c.dispatchEvent(new MouseEvent('mousemove',{clientX:r.left+333,clientY:r.top+222}));})()")
+    cur = browser.evaluate("Object.assign({}, document.body.dataset)")
+    lat, lon = field.frame.to_wgs84(np.array([[float(cur["cursorX"]), float(cur["cursorY"])]]))
+    assert float(cur["cursorLat"]) == pytest.approx(lat[0], abs=2e-7)
+    assert float(cur["cursorLon"]) == pytest.approx(lon[0], abs=2e-7)
+    assert f"lat {lat[0]:.5f}" in browser.evaluate("document.getElementById('coords').textContent")
+    # minimum on-screen sizes at whole-mission zoom: 0.6 m bounds are < 1 px, drawn at 4 px and counted
+    assert s * 0.6 < 1.0 and int(d["circlesEnlarged"]) == int(d["circles"]) > 0
+    assert float(d["markerPx"]) >= 5.0 and float(d["waypointPx"]) >= 5.0
+    i = int(np.flatnonzero(res.localized)[0])
+    ex, ey = float(d["viewTx"]) + s * res.estimates[i, 0], float(d["viewTy"]) - s * res.estimates[i, 1]
+    ring = [p for p in _pixels(browser, ex, ey, 6)
+            if 3.0 <= np.hypot(p[4] - 6, p[5] - 6) <= 5.0 and p[0] > p[2] + 40]  # orange of the circle
+    assert ring, "no error circle drawn around the estimate"
+    browser.screenshot(SHOTS / "viewer_field.png")
+
+
+def test_viewer_without_origin_says_so_and_shows_the_carried_flight_time(browser, tmp_path):
+    from typer.testing import CliRunner
+
+    from skyloc.cli.main import app
+
+    plan_file = tmp_path / "plan.json"
+    r = CliRunner().invoke(app, ["plan", "omni", "--area", "300x200", "--precision", "0.6", "--iw", "5",
+                                 "--out", str(plan_file)])
+    assert r.exit_code == 0, r.output
+    carried = json.loads(plan_file.read_text())["flight_time_s"]
+    r = CliRunner().invoke(app, ["view", str(plan_file), "-o", str(tmp_path / "v.html")])
+    assert r.exit_code == 0, r.output
+    browser.events.clear()
+    d = browser.open(tmp_path / "v.html")
+    assert browser.errors() == []
+    panel = browser.evaluate("document.getElementById('summary').innerText")
+    assert f"{carried:.0f} s)" in panel and "flight model" not in panel  # the plan file's own value
+    assert d["northDeg"] == "unknown" and "no north arrow" in panel and float(d["scaleM"]) > 0
+    browser.evaluate("(function(){var c=document.getElementById('map'),r=c.getBoundingClientRect();"
+                     "c.dispatchEvent(new MouseEvent('mousemove',{clientX:r.left+300,clientY:r.top+200}));})()")
+    text = browser.evaluate("document.getElementById('coords').textContent")
+    assert text.startswith("x ") and "lat" not in text
+    # the same plan with --origin: north is up (heading 90), and the readout appears
+    r = CliRunner().invoke(app, ["view", str(plan_file), "--origin", "43.05,12.42", "-o", str(tmp_path / "w.html")])
+    assert r.exit_code == 0, r.output
+    d = browser.open(tmp_path / "w.html")
+    assert float(d["northDeg"]) == pytest.approx(0.0, abs=1e-9)
+    browser.evaluate("(function(){var c=document.getElementById('map'),r=c.getBoundingClientRect();"
+                     "c.dispatchEvent(new MouseEvent('mousemove',{clientX:r.left+300,clientY:r.top+200}));})()")
+    assert "lat 43.0" in browser.evaluate("document.getElementById('coords').textContent")

@@ -4,13 +4,23 @@
 from the network): the area Q (or the field polygon when ``plan.params`` holds one), the path
 with its direction and start, the waypoints (hover: index, scan, number, hold time), the nodes,
 the estimates with their certified error circles, the nodes without a position with their
-reason, and a summary panel (algorithm, guarantee, path length, flight time when known,
-localized fraction, worst error, worst bound). The page is a small hand-written canvas program
+reason, and a summary panel (algorithm, guarantee, path length, flight time -- the plan file's,
+else the flight model's for the default drone, said so --, localized fraction, worst error, worst
+bound). On the map: a scale bar, a north arrow and a lat/lon readout under the cursor when the plan
+has an origin (``params["frame"]`` of a plan made from a map, or ``frame=``), and markers and error
+circles never smaller than ``MIN_MARKER_PX`` / ``MIN_CIRCLE_PX`` on screen (issue 24: at whole-mission
+zoom a 0.3 m circle is half a pixel); an enlarged circle is counted and the legend says so. The page is a small hand-written canvas program
 (``viewer_assets/``): drawing 1e5 points and circles on a 2D canvas takes tens of milliseconds,
 hover uses a uniform grid, so it stays responsive for 1e4 waypoints and 1e5 nodes without a
 library (docs/decisions/localize.md, Sec. 5). After every draw the page exposes what it drew as
 ``data-*`` attributes of ``<body>`` (``waypoints``, ``nodes``, ``estimates``, ``circles``,
-``not-localized``, ``render-ms``, ``ready``): the browser test reads them.
+``circles-enlarged``, ``not-localized``, ``scale-m``, ``scale-px``, ``north-deg``, ``cursor-lat``,
+``cursor-lon``, ``render-ms``, ``ready``): the browser test reads them.
+
+The lat/lon readout evaluates a cubic polynomial fitted (least squares, :func:`_geo_fit`) to the
+plan's own :class:`~skyloc.field.geodesy.LocalFrame` (pyproj) over the drawn extent: the page needs no
+projection library, and the fit's largest error on a finer grid is stored (``fit_error_m``, well
+under a millimetre over a few km) and shown.
 
 The results a page shows come from a simulation (:func:`mission_results_payload` of a
 :class:`~skyloc.mission.result.MissionResult`, the ``SIM.json`` format read by
@@ -37,6 +47,10 @@ __all__ = ["RESULTS_FORMAT", "mission_results_payload", "payload_to_view", "read
 
 #: ``format`` of the SIM.json results document.
 RESULTS_FORMAT = "skyloc-mission-results"
+
+#: Smallest on-screen half-size of a waypoint/node/estimate marker, and radius of an error circle (CSS px).
+MIN_MARKER_PX = 2.5
+MIN_CIRCLE_PX = 4.0
 
 #: Plan parameters that may hold a field polygon [[x, y], ...] in local metres.
 _POLYGON_KEYS = ("field_polygon", "polygon", "field")
@@ -82,6 +96,67 @@ def _polygon(plan) -> list | None:
     return None
 
 
+def _flight_time_row(plan, carried) -> list[str]:
+    """The flight time the plan carries (its file's ``flight_time_s``), else the flight model's."""
+    if carried is None and hasattr(plan.params, "get"):
+        carried = plan.params.get("flight_time_s")
+    if carried is not None:
+        return ["flight time", f"{float(carried) / 60:.1f} min ({float(carried):.0f} s)"]
+    from .field.flight_time import flight_estimate
+    from .scenario import Drone
+
+    try:
+        est = flight_estimate(plan, Drone(h=float(plan.altitude)))
+    except Exception as exc:  # noqa: BLE001 - a plan the flight model cannot fly: say why, do not fail the page
+        return ["flight time", f"unknown ({type(exc).__name__})"]
+    return ["flight time", f"{est.flight_time_s / 60:.1f} min ({est.flight_time_s:.0f} s; flight model, default "
+                           "drone)"]
+
+
+def _geo_fit(frame, extent, degree: int = 3) -> dict:
+    """Polynomials lat(x, y), lon(x, y) fitted to ``frame`` (pyproj) over ``extent`` for the page's readout.
+
+    Least squares on a 13 x 13 grid over the extent grown by half its size each way, in coordinates
+    centred and scaled to [-1, 1]; the error is measured on a 41 x 41 grid (m, via 111 km per degree).
+    """
+    x0, y0, x1, y1 = extent
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    half = max(x1 - x0, y1 - y0, 1.0)  # the extent grown by half each side: the readout beyond the plan
+
+    def basis(x, y):
+        u, v = (np.asarray(x) - cx) / half, (np.asarray(y) - cy) / half
+        return np.column_stack([u ** i * v ** j for i in range(degree + 1) for j in range(degree + 1 - i)])
+
+    g = np.linspace(-1, 1, 13) * half
+    gx, gy = [a.ravel() for a in np.meshgrid(cx + g, cy + g)]
+    lat, lon = frame.to_wgs84(np.column_stack([gx, gy]))
+    A = basis(gx, gy)
+    c_lat, c_lon = (np.linalg.lstsq(A, b, rcond=None)[0] for b in (lat, lon))
+    t = np.linspace(-1, 1, 41) * half
+    tx, ty = [a.ravel() for a in np.meshgrid(cx + t, cy + t)]
+    tl, tn = frame.to_wgs84(np.column_stack([tx, ty]))
+    At = basis(tx, ty)
+    err = np.hypot((At @ c_lat - tl) * 111_320.0, (At @ c_lon - tn) * 111_320.0 * np.cos(np.radians(tl)))
+    b = math.radians(frame.heading_deg)
+    return {"origin": [frame.origin_lat, frame.origin_lon], "heading_deg": frame.heading_deg,
+            "north": [math.cos(b), math.sin(b)],  # true north in local (x, y): E = x sin b - y cos b, N = x cos b + y sin b
+            "center": [cx, cy], "scale": half, "degree": degree,
+            "terms": [[i, j] for i in range(degree + 1) for j in range(degree + 1 - i)],
+            "lat": c_lat.tolist(), "lon": c_lon.tolist(), "fit_error_m": float(err.max())}
+
+
+def _extent(plan, nodes, estimates) -> tuple[float, float, float, float]:
+    pts = [np.asarray(plan.polyline, float).reshape(-1, 2), np.asarray(plan.waypoints, float).reshape(-1, 2)]
+    for a in (nodes, estimates):
+        if a is not None:
+            pts.append(np.asarray(a, float).reshape(-1, 2))
+    p = np.vstack(pts)
+    p = p[np.isfinite(p).all(1)]
+    if not len(p):
+        return 0.0, 0.0, 1.0, 1.0
+    return float(p[:, 0].min()), float(p[:, 1].min()), float(p[:, 0].max()), float(p[:, 1].max())
+
+
 def _summary_rows(plan, nodes, estimates, bounds, reasons, summary: dict | None) -> list[list[str]]:
     g = plan.guarantee
     rows = [["algorithm", plan.algorithm]]
@@ -94,13 +169,7 @@ def _summary_rows(plan, nodes, estimates, bounds, reasons, summary: dict | None)
     rows.append(["path length", f"{plan.length / 1000:.3f} km"])
     rows.append(["waypoints", f"{plan.n_waypoints}"])
     s = dict(summary or {})
-    ft = s.pop("flight_time_s", None)
-    speed = plan.params.get("speed") if hasattr(plan.params, "get") else None
-    if ft is None and hasattr(plan.params, "get"):
-        ft = plan.params.get("flight_time_s")
-    if ft is None and speed:
-        ft = plan.length / float(speed)
-    rows.append(["flight time", f"{ft / 60:.1f} min" if ft is not None else "unknown (no speed in the plan)"])
+    rows.append(_flight_time_row(plan, s.pop("flight_time_s", None)))
     n = len(reasons) if reasons is not None else (len(estimates) if estimates is not None else
                                                   (len(nodes) if nodes is not None else 0))
     if n:
@@ -122,7 +191,8 @@ def _summary_rows(plan, nodes, estimates, bounds, reasons, summary: dict | None)
 
 
 def write_mission_html(path: str | os.PathLike, plan, nodes=None, estimates=None, bounds=None, reasons=None,
-                       summary: dict | None = None, ids=None, title: str | None = None, hold=None) -> Path:
+                       summary: dict | None = None, ids=None, title: str | None = None, hold=None,
+                       frame=None) -> Path:
     """Write the mission page (self-contained HTML), atomically.
 
     The page needs no network: the script, the styles and the data are inlined.
@@ -149,6 +219,8 @@ def write_mission_html(path: str | os.PathLike, plan, nodes=None, estimates=None
         Page title (default: the algorithm and the path length).
     hold : float or array_like, optional
         Hold time per waypoint (s), scalar or (m,); default ``plan.params["hold_s"]`` if any.
+    frame : LocalFrame, optional
+        Places the plan on the map (north arrow, lat/lon readout); default ``plan.params["frame"]``.
 
     Returns
     -------
@@ -186,6 +258,10 @@ def write_mission_html(path: str | os.PathLike, plan, nodes=None, estimates=None
         hold = _flat(hold, 2)
     title = title or f"{plan.algorithm.upper()} mission: {plan.length / 1000:.2f} km, {m} waypoints"
     area = plan.params.get("area") if hasattr(plan.params, "get") else None
+    if frame is None and hasattr(plan.params, "get") and plan.params.get("frame") is not None:
+        from .field.geodesy import LocalFrame
+
+        frame = LocalFrame.from_dict(plan.params["frame"])
     data = {
         "title": title,
         "area": [float(area[0]), float(area[1])] if area is not None and len(area) == 2 else None,
@@ -201,7 +277,15 @@ def write_mission_html(path: str | os.PathLike, plan, nodes=None, estimates=None
         "reason": reasons,
         "ids": [str(i) for i in ids] if ids is not None else None,
         "summary_rows": _summary_rows(plan, nodes, estimates, bounds, reasons, summary),
+        "geo": None if frame is None else _geo_fit(frame, _extent(plan, nodes, estimates)),
+        "min_marker_px": MIN_MARKER_PX, "min_circle_px": MIN_CIRCLE_PX,
     }
+    if frame is not None:
+        data["summary_rows"].append(["origin", f"{frame.origin_lat:.6f}, {frame.origin_lon:.6f}, heading "
+                                               f"{frame.heading_deg:g} deg (readout within "
+                                               f"{1000 * data['geo']['fit_error_m']:.2g} mm)"])
+    else:
+        data["summary_rows"].append(["origin", "none: no north arrow, no lat/lon (plan from a map, or view --origin)"])
     blob = json.dumps(data, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
     page = (_asset("viewer.html").replace("__TITLE__", _html_escape(title)).replace("__CSS__", _asset("viewer.css"))
             .replace("__JS__", _asset("viewer.js")).replace("__DATA__", blob))

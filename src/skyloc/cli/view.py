@@ -23,6 +23,11 @@ def view_cmd(
         "--nodes-file", help="True node positions: node,x,y (matched by id) or x,y.")] = None,
     mission: Annotated[int, typer.Option("--mission", help="Which mission of a SIM.json holding several.")] = 0,
     out: Annotated[Path, typer.Option("--out", "-o", help="HTML file to write.")] = Path("mission.html"),
+    origin: Annotated[Optional[str], typer.Option(
+        "--origin", help="LAT,LON of the plan's (0, 0), for the north arrow and the lat/lon readout "
+                         "[default: the plan's own, when planned from a map].")] = None,
+    heading: Annotated[Optional[float], typer.Option(
+        "--heading", help="Compass bearing of the plan's x axis with --origin [default: 90, x east].")] = None,
     json_: JsonOpt = False,
 ) -> None:
     """Write the plan (area, path, waypoints) and a mission's nodes, estimates and error circles as HTML."""
@@ -44,12 +49,32 @@ def view_cmd(
         kw["nodes"] = read_truth_nodes(nodes_file, kw.get("ids") if positions is not None else None)
         if results is None and positions is None:
             kw["ids"] = None
-    path = write_mission_html(out, plan, **kw)
+    frame = None
+    if origin is not None:
+        from .export import resolve_frame
+
+        frame = resolve_frame(plan, origin, heading)
+    carried = _carried_flight_time(plan_file)
+    if carried is not None:
+        kw["summary"] = {**kw.get("summary", {}), "flight_time_s": carried}
+    path = write_mission_html(out, plan, frame=frame, **kw)
     if json_:
         n = len(kw["reasons"]) if kw.get("reasons") is not None else (len(kw["nodes"]) if kw.get("nodes") is not None else 0)
         emit_json({"html": str(path), "algorithm": plan.algorithm, "waypoints": plan.n_waypoints, "nodes": n,
                    "files": [str(path)]})
     report_written([path])
+
+
+def _carried_flight_time(plan_file: Path) -> float | None:
+    """``flight_time_s`` of a plan file written by ``skyloc plan NAME --out`` (the loaded Plan drops it)."""
+    import json
+    import math
+
+    try:
+        v = json.loads(Path(plan_file).read_text(encoding="utf-8")).get("flight_time_s")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return float(v) if isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 else None
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:

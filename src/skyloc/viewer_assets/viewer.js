@@ -10,6 +10,7 @@
   var W = D.waypoints || [], P = D.polyline || [], N = D.nodes, E = D.estimates, B = D.bound, R = D.reason;
   var nW = W.length / 2, nN = N ? N.length / 2 : (E ? E.length / 2 : 0);
   var view = { s: 1, tx: 0, ty: 0 }, dpr = window.devicePixelRatio || 1, cssW = 0, cssH = 0;
+  var G = D.geo, MINM = D.min_marker_px || 2.5, MINC = D.min_circle_px || 4;
 
   function finite(v) { return v !== null && v !== undefined && isFinite(v); }
   function localized(i) { return R ? R[i] === "localized" : (E && finite(E[2 * i])); }
@@ -59,7 +60,8 @@
       arrows();
       ctx.fillStyle = "#2e7d32"; ctx.beginPath(); ctx.arc(sx(P[0]), sy(P[1]), 5, 0, 2 * Math.PI); ctx.fill();
     }
-    var r = view.s > 2 ? 2.5 : 1.5;
+    // markers never smaller than MINM px (half-size) on screen, circles never below MINC px radius
+    var r = Math.max(MINM, Math.min(4, 0.5 * view.s)), rn = Math.max(MINM, Math.min(4, 0.75 * view.s));
     if (layers.waypoints) {
       ctx.fillStyle = COLORS.wp;
       for (i = 0; i < nW; i++) { x = sx(W[2 * i]); y = sy(W[2 * i + 1]);
@@ -68,21 +70,23 @@
     if (layers.nodes && N) {
       ctx.fillStyle = COLORS.node;
       for (i = 0; i < nN; i++) { if (!finite(N[2 * i])) continue; x = sx(N[2 * i]); y = sy(N[2 * i + 1]);
-        if (x < -5 || y < -5 || x > cssW + 5 || y > cssH + 5) continue; ctx.fillRect(x - 1.5, y - 1.5, 3, 3); c.nodes++; }
+        if (x < -5 || y < -5 || x > cssW + 5 || y > cssH + 5) continue; ctx.fillRect(x - rn, y - rn, 2 * rn, 2 * rn); c.nodes++; }
     }
     if (E) {
       if (layers.circles && B) {
-        ctx.strokeStyle = COLORS.circle; ctx.lineWidth = 1; ctx.beginPath();
+        ctx.strokeStyle = COLORS.circle; ctx.lineWidth = 1.5; ctx.beginPath();
+        c.circlesEnlarged = 0;
         for (i = 0; i < nN; i++) { if (!finite(E[2 * i]) || !finite(B[i])) continue;
           x = sx(E[2 * i]); y = sy(E[2 * i + 1]); var rr = B[i] * view.s;
+          if (rr < MINC) { rr = MINC; c.circlesEnlarged++; }
           if (x < -rr || y < -rr || x > cssW + rr || y > cssH + rr) continue;
-          ctx.moveTo(x + Math.max(rr, 0.5), y); ctx.arc(x, y, Math.max(rr, 0.5), 0, 2 * Math.PI); c.circles++; }
+          ctx.moveTo(x + rr, y); ctx.arc(x, y, rr, 0, 2 * Math.PI); c.circles++; }
         ctx.stroke();
       }
       if (layers.estimates) {
         ctx.fillStyle = COLORS.est;
         for (i = 0; i < nN; i++) { if (!finite(E[2 * i])) continue; x = sx(E[2 * i]); y = sy(E[2 * i + 1]);
-          if (x < -5 || y < -5 || x > cssW + 5 || y > cssH + 5) continue; ctx.fillRect(x - 1.5, y - 1.5, 3, 3); c.estimates++; }
+          if (x < -5 || y < -5 || x > cssW + 5 || y > cssH + 5) continue; ctx.fillRect(x - rn, y - rn, 2 * rn, 2 * rn); c.estimates++; }
       }
     }
     if (layers.bad && R) {
@@ -95,10 +99,56 @@
         ctx.moveTo(x - 4, y - 4); ctx.lineTo(x + 4, y + 4); ctx.moveTo(x + 4, y - 4); ctx.lineTo(x - 4, y + 4); c.notLocalized++; }
       ctx.stroke();
     }
+    var bar = scaleBar(), north = northArrow();
     counts = c;
     var b = document.body.dataset;
     b.waypoints = c.waypoints; b.nodes = c.nodes; b.estimates = c.estimates; b.circles = c.circles;
+    b.circlesEnlarged = c.circlesEnlarged || 0; b.markerPx = (2 * rn).toFixed(2); b.waypointPx = (2 * r).toFixed(2);
+    b.viewS = view.s; b.viewTx = view.tx; b.viewTy = view.ty;  // world -> CSS px: (tx + s x, ty - s y)
+    b.circleMinPx = MINC; b.scaleM = bar[0]; b.scalePx = bar[1].toFixed(2); b.northDeg = north;
     b.notLocalized = c.notLocalized; b.renderMs = (performance.now() - t0).toFixed(1); b.ready = "1";
+  }
+  // a bar of a round length (1, 2 or 5 x 10^k m) between 60 and 150 px, bottom left
+  function scaleBar() {
+    var target = 100 / view.s, k = Math.pow(10, Math.floor(Math.log10(target))), L = k;
+    [1, 2, 5, 10].forEach(function (m) { if (Math.abs(Math.log(m * k / target)) < Math.abs(Math.log(L / target))) L = m * k; });
+    var px = L * view.s, x0 = 12, y0 = cssH - 28;
+    ctx.fillStyle = "rgba(255,255,255,0.8)"; ctx.fillRect(x0 - 4, y0 - 16, px + 8, 24);
+    ctx.strokeStyle = "#222"; ctx.lineWidth = 2; ctx.beginPath();
+    ctx.moveTo(x0, y0 - 5); ctx.lineTo(x0, y0); ctx.lineTo(x0 + px, y0); ctx.lineTo(x0 + px, y0 - 5); ctx.stroke();
+    ctx.fillStyle = "#222"; ctx.font = "11px system-ui, sans-serif"; ctx.textAlign = "center";
+    ctx.fillText(L >= 1000 ? (L / 1000) + " km" : (L >= 1 ? L : L.toPrecision(1)) + " m", x0 + px / 2, y0 - 6);
+    ctx.textAlign = "start";
+    return [L, px];
+  }
+  // true north of the plan's frame (G.north: the unit vector in local x, y), top right; none without an origin
+  function northArrow() {
+    if (!G) return "unknown";
+    var ux = G.north[0], uy = -G.north[1], cx = cssW - 30, cy = 40, L = 20;  // screen y points down
+    ctx.fillStyle = "rgba(255,255,255,0.8)"; ctx.beginPath(); ctx.arc(cx, cy, 26, 0, 2 * Math.PI); ctx.fill();
+    ctx.strokeStyle = "#222"; ctx.fillStyle = "#222"; ctx.lineWidth = 2; ctx.beginPath();
+    ctx.moveTo(cx - ux * L * 0.7, cy - uy * L * 0.7); ctx.lineTo(cx + ux * L * 0.6, cy + uy * L * 0.6); ctx.stroke();
+    ctx.beginPath(); ctx.moveTo(cx + ux * L, cy + uy * L);
+    ctx.lineTo(cx + ux * L * 0.45 - uy * 6, cy + uy * L * 0.45 + ux * 6);
+    ctx.lineTo(cx + ux * L * 0.45 + uy * 6, cy + uy * L * 0.45 - ux * 6); ctx.closePath(); ctx.fill();
+    ctx.font = "bold 12px system-ui, sans-serif"; ctx.textAlign = "center"; ctx.textBaseline = "middle";
+    ctx.fillText("N", cx - ux * (L + 2) , cy - uy * (L + 2)); ctx.textAlign = "start"; ctx.textBaseline = "alphabetic";
+    return (((Math.atan2(ux, -uy) * 180 / Math.PI) % 360 + 360) % 360).toFixed(2);  // clockwise from screen up
+  }
+  // lat, lon of local (x, y) from the plan's fitted polynomials (viewer.py _geo_fit)
+  function latlon(x, y) {
+    var u = (x - G.center[0]) / G.scale, v = (y - G.center[1]) / G.scale, la = 0, lo = 0;
+    for (var k = 0; k < G.terms.length; k++) { var t = Math.pow(u, G.terms[k][0]) * Math.pow(v, G.terms[k][1]);
+      la += G.lat[k] * t; lo += G.lon[k] * t; }
+    return [la, lo];
+  }
+  function readout(px, py) {
+    var x = wx(px), y = wy(py), el = document.getElementById("coords"), b = document.body.dataset;
+    var s = "x " + x.toFixed(1) + " m, y " + y.toFixed(1) + " m";
+    b.cursorX = x; b.cursorY = y;
+    if (G) { var ll = latlon(x, y); b.cursorLat = ll[0].toFixed(7); b.cursorLon = ll[1].toFixed(7);
+      s += " \u00b7 lat " + ll[0].toFixed(6) + ", lon " + ll[1].toFixed(6); }
+    el.textContent = s;
   }
   function arrows() {
     var step = 140, acc = step / 2, n = 0, i;
@@ -164,7 +214,7 @@
     var L = document.getElementById("layers");
     [["area", D.polygon ? "field polygon" : "area", COLORS.area], ["path", "path (start: green dot)", COLORS.path],
      ["waypoints", "waypoints (" + nW + ")", COLORS.wp], ["nodes", "nodes", COLORS.node], ["estimates", "estimates", COLORS.est],
-     ["circles", "certified error circles", COLORS.circle], ["bad", "not localized", COLORS.bad]].forEach(function (l) {
+     ["circles", "certified error circles (at least " + MINC + " px)", COLORS.circle], ["bad", "not localized", COLORS.bad]].forEach(function (l) {
       var lab = document.createElement("label"), cb = document.createElement("input");
       cb.type = "checkbox"; cb.checked = true; cb.onchange = function () { layers[l[0]] = cb.checked; redraw(); };
       var sw = document.createElement("span"); sw.className = "sw"; sw.style.background = l[2];
@@ -187,6 +237,7 @@
   window.addEventListener("mouseup", function () { drag = null; canvas.classList.remove("dragging"); });
   canvas.addEventListener("mousemove", function (e) {
     var r = canvas.getBoundingClientRect(), px = e.clientX - r.left, py = e.clientY - r.top;
+    readout(px, py);
     if (drag) { view.tx = drag[2] + e.clientX - drag[0]; view.ty = drag[3] + e.clientY - drag[1]; tip.hidden = true; redraw(); return; }
     var h = pick(px, py);
     if (!h) { tip.hidden = true; return; }
