@@ -119,5 +119,8 @@ def test_field_polygon_and_hold_time(tmp_path):
     field = {"exterior": poly + [poly[0]], "holes": [[[40, 10], [50, 10], [45, 20]]]}
     plan2 = Plan("omni", [[10, 10]], [0], [0], [[10, 10]], 15.0, params={"field": field})
     assert _data(write_mission_html(tmp_path / "g.html", plan2))["polygon"] == [poly + [poly[0]], field["holes"][0]]
-    assert dict(d["summary_rows"])["flight time"] == f"{plan.length / 5.0 / 60:.1f} min"
+    from skyloc.field.flight_time import flight_estimate  # the plan's speed in the flight model (issue 24)
+
+    t = flight_estimate(plan, Drone(h=plan.altitude, cruise_speed=5.0)).flight_time_s
+    assert dict(d["summary_rows"])["flight time"] == f"{t / 60:.1f} min ({t:.0f} s; flight model, 5 m/s)"
     assert payload_to_view  # exported

@@ -181,7 +181,8 @@ def test_demo_mission_page(browser, tmp_path):
     assert int(counts["waypoints"]) == plan.n_waypoints
     assert int(counts["nodes"]) == len(res.nodes)
     assert int(counts["estimates"]) == int(res.localized.sum())
-    assert int(counts["circles"]) == int(np.isfinite(res.extra["bound"][res.localized]).sum())
+    # every bound drawn, or (below the minimum size, in a cell one already covers) counted as merged
+    assert int(counts["circles"]) + int(counts["circlesMerged"]) == int(np.isfinite(res.extra["bound"][res.localized]).sum())
     assert int(counts["notLocalized"]) == int((~res.localized).sum())
     # hover a waypoint: its index, scan and number
     w = plan.waypoints[10]
@@ -245,20 +246,20 @@ def test_large_page_stays_responsive(browser, tmp_path):
 # ---- issue 24: the viewer tells the user what it knows ------------------------------------------
 
 def _field_plan_page(tmp_path, heading=60.0, carried=None):
-    """A DIR plan over examples/field.geojson (its own frame, heading 60) with simulated results."""
+    """An OMNI plan over examples/field.geojson (its own frame, heading 60) with simulated results."""
     from skyloc.field.areas import load_field
     from skyloc.mission.campaign import campaign_noise_key
-    from skyloc.mission.dir import simulate_dir
-    from skyloc.planning.dir import plan_dir
+    from skyloc.mission.omni import simulate_omni
+    from skyloc.planning.registry import get_planner
     from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
     from skyloc.viewer import mission_results_payload, payload_to_view
 
     field = load_field(Path(__file__).resolve().parents[1] / "examples" / "field.geojson", heading_deg=heading)
     x0, y0, x1, y1 = field.bounds
     sc = Scenario(Area(x1, y1), Radio(r=150), Drone(h=15))
-    plan = plan_dir(sc, 0.6, 10.0, field=field)
+    plan = get_planner("omni").make_plan(sc, precision=0.6, i_w=10.0, field=field)
     nodes = deploy_uniform(Area(x1, y1), 60, 4)
-    res = simulate_dir(plan, nodes, sc, campaign_noise_key(4, 0))
+    res = simulate_omni(plan, nodes, sc, campaign_noise_key(4, 0))
     kw = payload_to_view(mission_results_payload(res))
     if carried is not None:
         kw["summary"] = {**kw["summary"], "flight_time_s": carried}
@@ -291,7 +292,7 @@ def test_viewer_shows_flight_time_scale_north_readout_and_minimum_sizes(browser,
     L = float(d["scaleM"])
     mant = L / 10 ** np.floor(np.log10(L))
     assert any(np.isclose(mant, m) for m in (1, 2, 5)) and 55 <= float(d["scalePx"]) <= 165
-    assert float(d["scalePx"]) == pytest.approx(L * s, rel=1e-6)
+    assert float(d["scalePx"]) == pytest.approx(L * s, abs=0.006)  # written with 2 decimals
     H = browser.evaluate("document.getElementById('map').getBoundingClientRect().height")
     bar = _pixels(browser, 12 + float(d["scalePx"]) / 2, H - 28, 1)
     assert any(p[0] < 80 and p[1] < 80 and p[2] < 80 and p[3] > 200 for p in bar)  # the dark bar is there
@@ -304,9 +305,12 @@ def test_viewer_shows_flight_time_scale_north_readout_and_minimum_sizes(browser,
     lat, lon = field.frame.to_wgs84(np.array([[float(cur["cursorX"]), float(cur["cursorY"])]]))
     assert float(cur["cursorLat"]) == pytest.approx(lat[0], abs=2e-7)
     assert float(cur["cursorLon"]) == pytest.approx(lon[0], abs=2e-7)
-    assert f"lat {lat[0]:.5f}" in browser.evaluate("document.getElementById('coords').textContent")
+    shown = browser.evaluate("document.getElementById('coords').textContent")
+    got = [float(v) for v in shown.split("lat ")[1].split(", lon ")]
+    assert got == pytest.approx([lat[0], lon[0]], abs=1e-6)  # 6 decimals on screen
     # minimum on-screen sizes at whole-mission zoom: 0.6 m bounds are < 1 px, drawn at 4 px and counted
     assert s * 0.6 < 1.0 and int(d["circlesEnlarged"]) == int(d["circles"]) > 0
+    assert int(d["circles"]) + int(d["circlesMerged"]) == int(np.isfinite(res.extra["bound"][res.localized]).sum())
     assert float(d["markerPx"]) >= 5.0 and float(d["waypointPx"]) >= 5.0
     i = int(np.flatnonzero(res.localized)[0])
     ex, ey = float(d["viewTx"]) + s * res.estimates[i, 0], float(d["viewTy"]) - s * res.estimates[i, 1]

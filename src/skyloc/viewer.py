@@ -5,16 +5,18 @@ from the network): the area Q (or the field polygon when ``plan.params`` holds o
 with its direction and start, the waypoints (hover: index, scan, number, hold time), the nodes,
 the estimates with their certified error circles, the nodes without a position with their
 reason, and a summary panel (algorithm, guarantee, path length, flight time -- the plan file's,
-else the flight model's for the default drone, said so --, localized fraction, worst error, worst
-bound). On the map: a scale bar, a north arrow and a lat/lon readout under the cursor when the plan
-has an origin (``params["frame"]`` of a plan made from a map, or ``frame=``), and markers and error
-circles never smaller than ``MIN_MARKER_PX`` / ``MIN_CIRCLE_PX`` on screen (issue 24: at whole-mission
-zoom a 0.3 m circle is half a pixel); an enlarged circle is counted and the legend says so. The page is a small hand-written canvas program
+else the flight model's for the default drone (or the plan's ``speed``), said so --, localized
+fraction, worst error, worst bound). On the map (issue 24): a scale bar, a north arrow and a
+lat/lon readout under the cursor when the plan has an origin (``params["frame"]`` of a plan made
+from a map, or ``frame=``), and markers and error circles never smaller than ``MIN_MARKER_PX`` /
+``MIN_CIRCLE_PX`` on screen (at whole-mission zoom a 0.3 m circle is half a pixel); enlarged
+circles are counted, and where several would fall in one cell of 2 ``MIN_CIRCLE_PX`` only one is
+drawn (the others counted as merged). The page is a small hand-written canvas program
 (``viewer_assets/``): drawing 1e5 points and circles on a 2D canvas takes tens of milliseconds,
 hover uses a uniform grid, so it stays responsive for 1e4 waypoints and 1e5 nodes without a
 library (docs/decisions/localize.md, Sec. 5). After every draw the page exposes what it drew as
 ``data-*`` attributes of ``<body>`` (``waypoints``, ``nodes``, ``estimates``, ``circles``,
-``circles-enlarged``, ``not-localized``, ``scale-m``, ``scale-px``, ``north-deg``, ``cursor-lat``,
+``circles-enlarged``, ``circles-merged``, ``not-localized``, ``scale-m``, ``scale-px``, ``north-deg``, ``cursor-lat``,
 ``cursor-lon``, ``render-ms``, ``ready``): the browser test reads them.
 
 The lat/lon readout evaluates a cubic polynomial fitted (least squares, :func:`_geo_fit`) to the
@@ -105,12 +107,14 @@ def _flight_time_row(plan, carried) -> list[str]:
     from .field.flight_time import flight_estimate
     from .scenario import Drone
 
+    speed = plan.params.get("speed") if hasattr(plan.params, "get") else None
     try:
-        est = flight_estimate(plan, Drone(h=float(plan.altitude)))
+        drone = Drone(h=float(plan.altitude), **({"cruise_speed": float(speed)} if speed else {}))
+        est = flight_estimate(plan, drone)
     except Exception as exc:  # noqa: BLE001 - a plan the flight model cannot fly: say why, do not fail the page
         return ["flight time", f"unknown ({type(exc).__name__})"]
-    return ["flight time", f"{est.flight_time_s / 60:.1f} min ({est.flight_time_s:.0f} s; flight model, default "
-                           "drone)"]
+    who = f"{float(speed):g} m/s" if speed else "default drone"
+    return ["flight time", f"{est.flight_time_s / 60:.1f} min ({est.flight_time_s:.0f} s; flight model, {who})"]
 
 
 def _geo_fit(frame, extent, degree: int = 3) -> dict:
@@ -139,7 +143,8 @@ def _geo_fit(frame, extent, degree: int = 3) -> dict:
     err = np.hypot((At @ c_lat - tl) * 111_320.0, (At @ c_lon - tn) * 111_320.0 * np.cos(np.radians(tl)))
     b = math.radians(frame.heading_deg)
     return {"origin": [frame.origin_lat, frame.origin_lon], "heading_deg": frame.heading_deg,
-            "north": [math.cos(b), math.sin(b)],  # true north in local (x, y): E = x sin b - y cos b, N = x cos b + y sin b
+            # true north in local (x, y): E = x sin b - y cos b, N = x cos b + y sin b (field.md sec. 1)
+            "north": [math.cos(b), math.sin(b)],
             "center": [cx, cy], "scale": half, "degree": degree,
             "terms": [[i, j] for i in range(degree + 1) for j in range(degree + 1 - i)],
             "lat": c_lat.tolist(), "lon": c_lon.tolist(), "fit_error_m": float(err.max())}

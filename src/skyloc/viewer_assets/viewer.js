@@ -75,11 +75,17 @@
     if (E) {
       if (layers.circles && B) {
         ctx.strokeStyle = COLORS.circle; ctx.lineWidth = 1.5; ctx.beginPath();
-        c.circlesEnlarged = 0;
+        // a circle below MINC px is drawn at MINC px; where several such fall in one 2 MINC px cell they
+        // would cover it as one blot, so one is drawn and the others counted as merged (1e5 nodes stay fast)
+        c.circlesEnlarged = 0; c.circlesMerged = 0;
+        var taken = new Set(), cw = 2 * MINC;
         for (i = 0; i < nN; i++) { if (!finite(E[2 * i]) || !finite(B[i])) continue;
           x = sx(E[2 * i]); y = sy(E[2 * i + 1]); var rr = B[i] * view.s;
-          if (rr < MINC) { rr = MINC; c.circlesEnlarged++; }
-          if (x < -rr || y < -rr || x > cssW + rr || y > cssH + rr) continue;
+          if (x < -Math.max(rr, MINC) || y < -Math.max(rr, MINC) || x > cssW + Math.max(rr, MINC) ||
+              y > cssH + Math.max(rr, MINC)) continue;
+          if (rr < MINC) { var key = Math.floor(x / cw) * 100003 + Math.floor(y / cw);
+            if (taken.has(key)) { c.circlesMerged++; continue; }
+            taken.add(key); rr = MINC; c.circlesEnlarged++; }
           ctx.moveTo(x + rr, y); ctx.arc(x, y, rr, 0, 2 * Math.PI); c.circles++; }
         ctx.stroke();
       }
@@ -103,7 +109,7 @@
     counts = c;
     var b = document.body.dataset;
     b.waypoints = c.waypoints; b.nodes = c.nodes; b.estimates = c.estimates; b.circles = c.circles;
-    b.circlesEnlarged = c.circlesEnlarged || 0; b.markerPx = (2 * rn).toFixed(2); b.waypointPx = (2 * r).toFixed(2);
+    b.circlesEnlarged = c.circlesEnlarged || 0; b.circlesMerged = c.circlesMerged || 0; b.markerPx = (2 * rn).toFixed(2); b.waypointPx = (2 * r).toFixed(2);
     b.viewS = view.s; b.viewTx = view.tx; b.viewTy = view.ty;  // world -> CSS px: (tx + s x, ty - s y)
     b.circleMinPx = MINC; b.scaleM = bar[0]; b.scalePx = bar[1].toFixed(2); b.northDeg = north;
     b.notLocalized = c.notLocalized; b.renderMs = (performance.now() - t0).toFixed(1); b.ready = "1";
