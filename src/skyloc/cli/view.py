@@ -50,9 +50,13 @@ def view_cmd(
         if results is None and positions is None:
             kw["ids"] = None
     frame = None
-    if origin is not None:
+    if origin is not None or heading is not None:
+        from ..planning.params import HEADING
         from .export import resolve_frame
 
+        heading = HEADING.check(heading)
+        if origin is None and plan.params.get("frame") is None:
+            raise ParameterError("--heading needs --origin LAT,LON: the plan was not planned from a map.")
         frame = resolve_frame(plan, origin, heading)
     carried = _carried_flight_time(plan_file)
     if carried is not None:
