@@ -8,11 +8,11 @@ from dataclasses import replace
 import pytest
 from typer.testing import CliRunner
 
+from skyloc import get_planner
 from skyloc.cli.main import app
 from skyloc.exceptions import InfeasibleError
 from skyloc.field.flight_time import flight_estimate
 from skyloc.planning import sorties as S
-from skyloc.planning.registry import get_planner
 from skyloc.planning.sorties import check_sorties, split_plan
 from skyloc.scenario import Area, Drone, Radio, Scenario
 

@@ -250,7 +250,7 @@ def _field_plan_page(tmp_path, heading=60.0, carried=None):
     from skyloc.field.areas import load_field
     from skyloc.mission.campaign import campaign_noise_key
     from skyloc.mission.omni import simulate_omni
-    from skyloc.planning.registry import get_planner
+    from skyloc import get_planner
     from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
     from skyloc.viewer import mission_results_payload, payload_to_view
 
