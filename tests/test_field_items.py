@@ -12,10 +12,11 @@ from typer.testing import CliRunner
 from skyloc import get_planner
 from skyloc.cli.main import app
 from skyloc.exceptions import InfeasibleError
-from skyloc.field.export import export_mission, export_plan, render_plan
+from skyloc.field.export import export_plan, render_plan
 from skyloc.field.geodesy import LocalFrame
 from skyloc.field.mavlink import ITEM_LIMITS
 from skyloc.planning.dir import plan_dir
+from skyloc.planning.mission_items import export_mission
 from skyloc.planning.sorties import check_sorties
 from skyloc.scenario import Area, Drone, Radio, Scenario
 

@@ -29,6 +29,12 @@ __all__ = [
 DEFAULT_CELL = 5.0
 
 
+#: Smallest field (m^2), rectangle (``--area``) or polygon (:mod:`skyloc.field.areas`): 100 m^2 is far
+#: below any scan (d_min alone is ~17-45 m at eps_L = 0.3, Tables 4.1/7.2); a smaller one is a slip
+#: (a zoomed-in click, or kilometres typed as metres).
+MIN_AREA_M2 = 100.0
+
+
 @dataclass(frozen=True)
 class Area:
     """The rectangular deployment area Q = [0, Q_x] x [0, Q_y] (Sec. 4.2).
@@ -65,8 +71,9 @@ class Area:
         """Parse ``"QXxQY"``: metres, or with a unit on each side (``m``, ``km``; ``X`` or ``*`` also separate).
 
         Plain numbers are metres (``500x300``); ``500mx300m`` and ``0.5kmx0.3km`` say so. An area
-        below :data:`skyloc.field.areas.MIN_AREA_M2` (100 m^2) is refused: ``0.5x0.3`` would be a
-        0.15 m^2 field, almost surely kilometres typed without their unit (issue 24).
+        below :data:`MIN_AREA_M2` (100 m^2, also the polygon minimum of :mod:`skyloc.field.areas`) is
+        refused: ``0.5x0.3`` would be a 0.15 m^2 field, almost surely kilometres typed without their
+        unit (issue 24).
 
         Parameters
         ----------
@@ -90,8 +97,6 @@ class Area:
         >>> Area.parse("0.5kmx0.3km")
         Area(qx=500.0, qy=300.0)
         """
-        from .field.areas import MIN_AREA_M2
-
         num = r"((?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)\s*(km|m)?"
         m = re.fullmatch(rf"\s*{num}\s*[xX*]\s*{num}\s*", str(text), flags=re.IGNORECASE)
         try:

@@ -131,7 +131,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         json_: JsonOpt = False,
     ) -> None:
         """Write a plan as a flyable mission (QGroundControl .plan, MAVLink WPL) or a map (KML, GeoJSON, CSV)."""
-        from ..field.export import export_mission
+        from ..planning.mission_items import export_mission
         from ..planning.plan import Plan
         from ..scenario import Drone
 

@@ -26,6 +26,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
 from ..exceptions import InputFileError
+from ..scenario import MIN_AREA_M2  # smaller fields are refused (a slip); also --area's minimum
 from .fieldfile import FieldRings, read_field_rings
 from .geodesy import LocalFrame
 
@@ -41,9 +42,6 @@ __all__ = [
     "MAX_EXTENT_M",
 ]
 
-#: Smaller fields are refused: 100 m^2 is far below any scan (d_min alone is ~17-45 m at
-#: eps_L = 0.3, Tables 4.1/7.2); such a polygon is a digitizing slip (e.g. a zoomed-in click).
-MIN_AREA_M2 = 100.0
 #: Fields with no part wider than this are refused (the polygon shrunk by half of it is empty).
 MIN_WIDTH_M = 2.0
 #: Fields reaching farther than this from the origin are refused: a field is a few km at most, and
