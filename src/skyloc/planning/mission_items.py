@@ -10,6 +10,7 @@ below ``planning`` (docs/architecture.md, Layers).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -69,8 +70,6 @@ def _split_for_items(plan, frame, fmt, limit: int, n_items: int, opts: dict):
     are the route's vertices plus 4-5 fixed ones; a cap on waypoints bounds them on hovering plans and,
     through fewer scans, on others).
     """
-    from dataclasses import replace
-
     drone = opts.get("drone", Drone())
     free = replace(drone, endurance_s=1e12, range_m=None)  # split for the items, not the battery
     fixed = 6  # take-off, speed, yaw, RTL, WPL's home, and the ferry vertex from home
