@@ -142,6 +142,9 @@ def _run(kw: dict) -> None:
     req = replace(req, **{k: val for k, val in v.items() if k != "area"})
     res = plan_auto(req, progress=say)
     payload = res.to_dict()
+    from ..field.terrain import FLAT_STATEMENT
+
+    payload["terrain"] = FLAT_STATEMENT  # plan auto has no --dem yet (issue 26)
     written = []
     if out is not None:
         written.append(write_json(out, {**plan_payload(res.entry, res.plan, res.check), "auto": payload}))

@@ -47,7 +47,9 @@ from ..workflows.run import (
     simulate_run,
     worst_mission,
 )
+from ..field.terrain import FLAT_STATEMENT
 from .common import build_scenario, option
+from .terrain import SIM_TERRAIN_OPTS, TERRAIN_OPTS, TERRAIN_PLANNERS, terrain_plan_run, terrain_simulate_run
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
 __all__ = ["register", "plan_payload", "campaign_payload", "checked_plan"]
@@ -155,6 +157,9 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
 
         fld["export_format"] = format_from_suffix(fld["export"], fld["export_format"])
     _load_field(kw, fld["origin"], fld["heading"])
+    ter = _split(kw, [o[0] for o in TERRAIN_OPTS])
+    if ter.get("dem") is not None:  # issue 26: the plan over a DEM (cli/terrain.py)
+        return terrain_plan_run(entry, scenario, kw, ter, fld, json_, out, plot)
     home = None
     if fld["battery_m"] is not None or fld["drones"] > 1:
         from ..workflows.catalog import parse_home
@@ -165,6 +170,7 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
                                       origin=fld["origin"], heading=fld["heading"],
                                       export_format=fld["export_format"]))
     payload, written = rep.payload, list(rep.written)
+    payload["terrain"] = FLAT_STATEMENT
     if out is not None:
         written.append(write_json(out, payload))
     if plot is not None:
@@ -235,10 +241,14 @@ def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
     if "seed" in {p.name for p in entry.params}:
         kw["seed"] = camp["seed"]
     _load_field(kw, None, None)
+    ter = _split(kw, [o[0] for o in SIM_TERRAIN_OPTS])
+    if ter.get("dem") is not None:  # issue 26: missions over a DEM (cli/terrain.py)
+        return terrain_simulate_run(entry, world, kw, ter, camp, json_, out)
     rep = simulate_run(entry, CampaignRequest(world, kw, sim, camp["nodes"], camp["missions"], camp["seed"],
                                               camp["deployment"], camp["cell"], fixed, log_out),
                        progress=progress(not json_))
     s, results, written = rep.payload, rep.results, list(rep.written)
+    s["terrain"] = FLAT_STATEMENT
     if out is not None:
         from ..viewer import mission_results_payload
 
@@ -316,6 +326,7 @@ def _compare_run(names: list[str], kw: dict) -> None:
                                sim_options={"omni": {"p_hat_err": p_hat_err}} if p_hat_err else None,
                                deployment=camp["deployment"], cell=camp["cell"], fixed_nodes=fixed,
                                progress=progress(not json_))
+    summary["terrain"] = FLAT_STATEMENT  # compare has no --dem yet (issue 26)
     written = [write_json(out, summary)] if out is not None else []
     if plot is not None:
         written.append(save_comparison_plot(summary, plot))
@@ -363,6 +374,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         mine = [_option(p) for p in entry.params]
         scen = _WORLD_SCENARIO if entry.has("scan") else _PLAN_SCENARIO
         plan_params = ([_option(p) for p in scen] + mine + [_fixed(*o) for o in _FIELD_OPTS]
+                       + [_fixed(*o) for o in (TERRAIN_OPTS if entry.name in TERRAIN_PLANNERS else ())]
                        + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT)])
         groups["plan"].command(entry.name)(_command(
             lambda e=entry, **kw: _plan_run(e, kw), plan_params,
@@ -370,6 +382,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if entry.simulate is not None:
             sim_params = ([_option(p) for p in _WORLD_SCENARIO] + mine + [_option(p) for p in entry.sim_params]
                           + [_fixed(*c) for c in _CAMPAIGN]
+                          + [_fixed(*o) for o in (SIM_TERRAIN_OPTS if entry.name in TERRAIN_PLANNERS else ())]
                           + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT), _fixed(*_LOG_OUT)])
             groups["simulate"].command(entry.name)(_command(
                 lambda e=entry, **kw: _simulate_run(e, kw), sim_params,

@@ -1,0 +1,208 @@
+"""``--dem`` on ``plan omni|dir`` (issue 26): the plan over the DEM, its check, flight time and export.
+
+Also ``simulate omni|dir --dem``. Kept apart from cli/planners.py (which only dispatches here when
+``--dem`` is given) so the generated commands stay small; ``export`` (of a saved plan),
+``localize``, ``plan auto`` and ``compare`` do not take ``--dem`` yet (docs/decisions/terrain.md).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import numpy as np
+import typer
+
+from ..exceptions import CheckFailedError, ParameterError
+
+__all__ = ["TERRAIN_OPTS", "SIM_TERRAIN_OPTS", "TERRAIN_PLANNERS", "terrain_plan_run", "terrain_simulate_run",
+           "terrain_export_run"]
+
+TERRAIN_PLANNERS = ("omni", "dir")
+TERRAIN_OPTS = (
+    ("dem", Annotated[Optional[Path], typer.Option(
+        "--dem", help="Ground elevation (GeoTIFF or any raster rasterio reads, any CRS); needs --origin.")], None),
+    ("dem_accuracy", Annotated[Optional[float], typer.Option(
+        "--dem-accuracy", min=0.0, max=100.0,
+        help="Vertical accuracy of the DEM (m) [default: the file's metadata, else 2 m, Copernicus GLO-30 "
+             "relative LE90].")], None),
+    ("terrain_mode", Annotated[str, typer.Option(
+        "--terrain-mode", help="With --dem: 'follow' (each waypoint at DEM + altitude), 'amsl' (one constant "
+                               "AMSL altitude) or 'auto' (the feasible one with the shorter flight time).")], "auto"),
+    ("altitude_frame", Annotated[str, typer.Option(
+        "--altitude-frame", help="With --dem and --export: amsl, relative or terrain (MAVLink frames 0, 3, 10).")],
+     "amsl"),
+)
+
+
+def _mode(value: str, choices) -> None:
+    if value not in choices:
+        raise ParameterError(f"--terrain-mode must be one of {', '.join(choices)}, got {value!r}.")
+
+
+def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_: bool, out, plot) -> None:
+    """``plan omni|dir --dem``: plan over the DEM, re-check it there, print / write the result."""
+    from ..field.geodesy import LocalFrame
+    from ..field.terrain import open_dem
+    from ..field.terrain_export import export_terrain_plan
+    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto, terrain_flight_time
+    from .output import emit_json, print_table, report_written, write_json
+
+    if fld["origin"] is None:
+        raise ParameterError("--dem needs --origin LAT,LON (where the area's corner (0, 0) is on the DEM).")
+    if fld.get("battery_m") is not None or fld.get("drones", 1) > 1:
+        raise ParameterError("--dem does not split into sorties yet: drop --battery-m / --drones.")
+    frame = LocalFrame.parse(fld["origin"], 90.0 if fld["heading"] is None else fld["heading"])
+    qx, qy = scenario.area.qx, scenario.area.qy
+    pad = 3.0 * scenario.radio.r
+    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"], bounds=(-pad, -pad, qx + pad, qy + pad))
+    _mode(ter["terrain_mode"], MODE_CHOICES)
+    tp = plan_on_terrain_auto(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
+                              mode=ter["terrain_mode"])
+    check = check_terrain_plan(tp, dem)
+    if not check.ok:
+        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
+                               f"{'; '.join(map(str, check.failures[:2]))}; nothing was written.")
+    payload: dict[str, Any] = {**tp.plan.to_dict(), "terrain": tp.to_dict(), "check": check.to_dict(),
+                               "coverage_ok": True, **{k: float(v) for k, v in
+                                                       terrain_flight_time(tp, scenario.drone).items()}}
+    written = []
+    if fld["export"] is not None:
+        suffix = Path(fld["export"]).suffix.lower()
+        fmt = {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
+        if fmt is None:
+            raise ParameterError(f"--export {fld['export']}: a plan over a DEM is written as .plan or .waypoints.")
+        ex = export_terrain_plan(tp, dem, frame, fmt, "px4", ter["altitude_frame"], scenario.drone)
+        from .._io import atomic_write_text
+
+        atomic_write_text(fld["export"], ex.text)
+        payload["export"] = {"path": str(fld["export"]), **ex.to_dict()}
+        written.append(Path(fld["export"]))
+        from .output import err_console
+
+        for w in ex.warnings:
+            err_console.print(f"warning: {w}", highlight=False)
+    if out is not None:
+        written.append(write_json(out, payload))
+    if plot is not None:
+        from ..plotting import save_plan_plot
+
+        written.append(save_plan_plot(tp.plan, plot))
+    if json_:
+        emit_json({**payload, "files": [str(p) for p in written]})
+    else:
+        t = payload["terrain"]
+        print_table(f"{entry.title} over the DEM ({tp.mode})", ["quantity", "value"], [
+            ("precision eps_L", f"{tp.plan.guarantee.precision:g} m"),
+            ("relative heights over the reaches", f"{t['relative_height_min_m']:.1f} .. "
+                                                  f"{t['relative_height_max_m']:.1f} m"),
+            ("design altitude h (worst relative)", f"{tp.h_design:.2f} m"),
+            ("vertical uncertainty gamma_v", f"{tp.gamma_v:.2f} m"),
+            ("AMSL altitudes", f"{t['altitude_amsl_min_m']:.1f} .. {t['altitude_amsl_max_m']:.1f} m"),
+            ("d_min / d_max", f"{tp.plan.guarantee.d_min:.2f} / {tp.plan.guarantee.d_max:.2f} m"),
+            ("path length (3-D)", f"{tp.plan.length:.0f} m ({t['path_length_3d_m']:.0f} m)"),
+            ("flight time", f"{payload['flight_time_s']:.0f} s"),
+            ("terrain", tp.terrain),
+            ("independent check", f"passed on {check.samples} points")])
+    report_written(written)
+
+
+#: ``simulate omni|dir`` takes the DEM options and the origin that places the area on the DEM
+SIM_TERRAIN_OPTS = TERRAIN_OPTS[:3] + (
+    ("origin", Annotated[Optional[str], typer.Option(
+        "--origin", help="With --dem: LAT,LON of the area's corner (0, 0) on the DEM.")], None),
+)
+
+
+def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json_: bool, out) -> None:
+    """``simulate omni|dir --dem``: the plan over the DEM flown over it, nodes on the DEM surface.
+
+    Each mission's nodes (``--deployment``) stand on the DEM (plus a DEM error within its accuracy);
+    the drone flies the plan's AMSL altitudes (:class:`~skyloc.mission.terrain.TerrainSource`). A
+    campaign whose worst error exceeds eps_L exits 2 after writing its outputs.
+    """
+    from ..field.geodesy import LocalFrame
+    from ..field.terrain import open_dem
+    from ..mission.campaign import campaign_deployment, campaign_noise_key
+    from ..mission.terrain import simulate_on_terrain
+    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto
+    from .output import emit_json, print_table, progress, report_written, write_json
+
+    if ter.get("origin") is None:
+        raise ParameterError("--dem needs --origin LAT,LON (where the area's corner (0, 0) is on the DEM).")
+    frame = LocalFrame.parse(ter["origin"], 90.0)
+    pad = 3.0 * world.radio.r
+    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"],
+                   bounds=(-pad, -pad, world.area.qx + pad, world.area.qy + pad))
+    _mode(ter["terrain_mode"], MODE_CHOICES)
+    tp = plan_on_terrain_auto(entry.name, world, float(params["precision"]), float(params["i_w"]), dem,
+                              mode=ter["terrain_mode"])
+    check = check_terrain_plan(tp, dem)
+    if not check.ok:
+        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
+                               f"{'; '.join(map(str, check.failures[:2]))}.")
+    worst, localized, total = [], 0, 0
+    for m in progress(not json_)(range(camp["missions"]), total=camp["missions"], description="missions on the DEM"):
+        nodes = campaign_deployment(world, camp["nodes"], camp["seed"], m, camp["deployment"], camp["cell"])
+        res = simulate_on_terrain(tp.plan, nodes, world, campaign_noise_key(camp["seed"], m), tp.z, dem, dem,
+                                  tp.antenna)
+        worst.append(res["max_error"])
+        localized += res["n_localized"]
+        total += res["n"]
+    eps = float(tp.plan.guarantee.precision)
+    w = float(np.nanmax(worst)) if np.isfinite(worst).any() else float("nan")
+    payload = {"algorithm": entry.name, "precision": eps, "terrain": tp.to_dict(), "missions": camp["missions"],
+               "worst_error_per_mission": [float(v) for v in worst], "worst_error": w,
+               "localized": localized, "nodes_total": total, "within_precision": bool(localized == total and w <= eps)}
+    written = [write_json(out, payload)] if out is not None else []
+    if json_:
+        emit_json({**payload, "files": [str(p) for p in written]})
+    else:
+        print_table(f"{entry.title}: missions over the DEM ({tp.mode})", ["quantity", "value"], [
+            ("precision eps_L", f"{eps:g} m"), ("worst error", f"{w:.3f} m"),
+            ("localized", f"{localized} / {total}"), ("design altitude h (worst relative)", f"{tp.h_design:.2f} m"),
+            ("terrain", tp.terrain)])
+    report_written(written)
+    if not payload["within_precision"]:
+        from ..exceptions import InfeasibleError
+
+        raise InfeasibleError(f"Missions over the DEM: worst error {w:.3f} m or unlocalized nodes "
+                              f"({localized}/{total}) against eps_L = {eps:g} m.", constraint="terrain simulation")
+
+
+def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy, frame, fmt, firmware: str,
+                       altitude_frame: str, drone, json_: bool) -> None:
+    """``export PLAN --dem``: a plan made with ``plan omni|dir --dem --out`` written with one altitude per vertex."""
+    import json
+
+    from ..field.terrain import open_dem
+    from ..field.terrain_export import export_terrain_plan
+    from ..planning.plan import Plan
+    from ..planning.relief import terrain_plan_from_saved
+    from .output import emit_json, err_console
+
+    plan = Plan.load(plan_file)
+    terrain = json.loads(Path(plan_file).read_text()).get("terrain")
+    if not isinstance(terrain, dict):
+        raise ParameterError(f"{plan_file} was planned on flat ground: plan over the DEM first "
+                             "(skyloc plan omni|dir --dem ... --out plan.json), or export it without --dem.")
+    qx, qy = (float(v) for v in plan.params["area"])
+    pad = 3.0 * float(plan.params.get("r", 150.0))
+    dem = open_dem(dem_path, frame, dem_accuracy, bounds=(-pad, -pad, qx + pad, qy + pad))
+    tp = terrain_plan_from_saved(plan, terrain, dem)
+    suffix = Path(out).suffix.lower()
+    fmt = fmt or {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
+    if fmt not in ("qgc", "wpl"):
+        raise ParameterError(f"-o {out}: a plan over a DEM is written as .plan or .waypoints (--format qgc|wpl).")
+    ex = export_terrain_plan(tp, dem, frame, fmt, firmware, altitude_frame, drone)
+    from .._io import atomic_write_text
+
+    atomic_write_text(out, ex.text)
+    if json_:
+        emit_json({"path": str(out), **ex.to_dict(), "terrain": tp.terrain})
+    else:
+        typer.echo(f"altitude frame: {altitude_frame}, MAV_FRAME {ex.frame_code}; minimum clearance above the DEM "
+                   f"{ex.min_clearance_m:.2f} m (read back)")
+        typer.echo(f"wrote {out} ({fmt}, {firmware}, {ex.n_items} mission items)")
+    for w in ex.warnings:
+        err_console.print(f"warning: {w}", highlight=False, soft_wrap=True)
