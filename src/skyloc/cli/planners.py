@@ -84,6 +84,9 @@ _FIELD_OPTS = (
     ("export", Annotated[Optional[Path], typer.Option(
         "--export", help="Also write a mission file (.plan, .waypoints, .kml, .geojson, .csv by its suffix).")],
      None),
+    ("export_format", Annotated[Optional[str], typer.Option(
+        "--format", help="Format of --export: qgc|wpl|kml|geojson|csv [default: from its suffix; any other "
+                         "suffix needs it].")], None),
     ("require_battery", Annotated[bool, typer.Option(
         "--require-battery", help="Exit 2 (nothing written) when one battery does not suffice.")], False),
     ("battery_m", option(BATTERY_M, help="Distance one charge flies (m); when the plan does not fit, it is split "
@@ -153,6 +156,10 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     scenario = build_scenario(sc["area"], sc["h"], sc["r"], sc["eps_s"], sc.get("gamma_d", 0.0),
                               sc.get("gamma_h", 0.0))
     fld["heading"] = HEADING.check(fld["heading"])
+    if fld["export"] is not None:  # an unknown suffix without --format: exit 2 before any work
+        from ..field.export import format_from_suffix
+
+        fld["export_format"] = format_from_suffix(fld["export"], fld["export_format"])
     _load_field(kw, fld["origin"], fld["heading"])
     ter = _split(kw, [o[0] for o in TERRAIN_OPTS])
     if ter.get("dem") is not None:  # issue 26: the plan over a DEM (cli/terrain.py)
@@ -164,7 +171,8 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         home = parse_home(fld["home"])
     rep = plan_run(entry, PlanRequest(scenario, kw, battery_m=fld["battery_m"], drones=fld["drones"], home=home,
                                       require_battery=fld["require_battery"], export=fld["export"],
-                                      origin=fld["origin"], heading=fld["heading"]))
+                                      origin=fld["origin"], heading=fld["heading"],
+                                      export_format=fld["export_format"]))
     payload, written = rep.payload, list(rep.written)
     payload["terrain"] = FLAT_STATEMENT
     if out is not None:
@@ -178,6 +186,7 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     else:
         print_table(f"{entry.title} ({entry.section})", ["quantity", "value"],
                     entry.plan_rows(payload) + _field_rows(payload)
+                    + ([("where", rep.where.summary())] if rep.where is not None else [])
                     + [("independent check", f"passed on {rep.check.samples} points"), ("flight", rep.verdict)])
         if rep.sorties is not None:
             print_sorties(payload["sorties"])
@@ -185,6 +194,10 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         from .output import err_console
 
         err_console.print(f"warning: {rep.verdict}", highlight=False)
+    if rep.where is not None and rep.where.swap_warning():
+        from .output import err_console
+
+        err_console.print(f"warning: {rep.where.swap_warning()}", highlight=False, soft_wrap=True)
     report_written(written)
 
 
