@@ -62,8 +62,8 @@ from scipy.spatial import cKDTree
 from ..exceptions import InfeasibleError, ParameterError
 from ..field.polyline import arc_positions, densify
 from ..scenario import Drone, Scenario
-from .plan import Plan
 from .contract import CheckResult
+from .plan import Plan
 
 __all__ = ["NodeAntenna", "Relief", "TerrainPlan", "reach_extremes", "relief_of", "vertical_uncertainty",
            "plan_on_terrain", "check_terrain_plan", "densify", "terrain_flight_time", "MODES", "arc_positions",
