@@ -1,1 +1,1 @@
-"""skyloc.model"""
+"""skyloc.model: the error model of ch. 3 (errors, geometry, ranging, trilateration, antennas, gains, limits)."""

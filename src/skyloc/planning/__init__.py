@@ -1,1 +1,1 @@
-"""skyloc.planning"""
+"""skyloc.planning: the pure planners (paths, designs, independent checkers, sorties); their registry is workflows/."""

@@ -265,8 +265,10 @@ def comparison_rows(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 
 def plot_comparison(summary: Mapping[str, Any], title: str | None = None):
-    """Bars per planner: path length (km), worst error eps_L_bar with its 95 % CI (log scale, the
-    promised eps_L marked), and measurements per node. Returns a matplotlib Figure."""
+    """Bars per planner: path length (km), worst error eps_L_bar, measurements per node.
+
+    The worst error has its 95 % CI (log scale, the promised eps_L marked). Returns a matplotlib Figure.
+    """
     from matplotlib.figure import Figure
 
     rows = comparison_rows(summary)
