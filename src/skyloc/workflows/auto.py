@@ -86,14 +86,17 @@ class Candidate:
 
     @property
     def key(self) -> tuple:
+        """(algorithm, h, I_w) rounded: the memo key of a configuration."""
         return (self.algorithm, round(self.h, 6), round(self.i_w, 6))
 
     def objective(self) -> float:
+        """What the search minimizes: the flight time, plus a penalty when one battery does not fly it."""
         if not self.feasible or self.flight_time_s is None:
             return _INFEASIBLE
         return self.flight_time_s + (0.0 if self.fits else _BATTERY_PENALTY)
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form of the candidate (one row of the runners-up)."""
         return {"algorithm": self.algorithm, "altitude": self.h, "iw": self.i_w, "feasible": self.feasible,
                 "d_min": self.d_min, "path_length_m": self.path_length_m, "flight_time_s": self.flight_time_s,
                 "one_battery": self.fits, "sorties": self.sorties, "mission_time_s": self.mission_time_s,
@@ -117,6 +120,7 @@ class AutoResult:
 
     @property
     def verified(self) -> bool:
+        """Whether the Monte Carlo missions verified the winner."""
         return bool(self.verification.get("verified"))
 
     def to_dict(self) -> dict[str, Any]:
@@ -137,8 +141,10 @@ class AutoResult:
 # ---------------------------------------------------------------------------------------------
 
 def _scan_skeleton(algorithm: str, details) -> tuple[np.ndarray, float, float, int, float] | None:
-    """(scans_x, y of the scans' bottom, y of their top, waypoints per scan, spacing) of a scan design:
-    the registry entry's ``flight_skeleton`` (OMNI, DIR); None for a planner without one."""
+    """The scans of a scan design: (scans_x, y bottom, y top, waypoints per scan, spacing).
+
+    The registry entry's ``flight_skeleton`` (OMNI, DIR); None for a planner without one.
+    """
     from .registry import get_planner
 
     skeleton = get_planner(algorithm).flight_skeleton
@@ -279,10 +285,12 @@ def _grid(lo: float, hi: float, n: int, geometric: bool) -> np.ndarray:
 
 def _search(ev: _Evaluator, algorithms, h_lo, h_hi, iw_lo, iw_hi, grid_iw=24, grid_h=5, starts=3,
             maxfev=60) -> None:
-    """The thesis's configurations, a coarse then a finer grid, then bounded Nelder-Mead from the best
-    grid points of each algorithm, in that order until the evaluator's time budget is spent (anytime:
-    a slow design, e.g. DIR's numerical Theorem-6 check of a short area, shortens the search, it never
-    stops the command)."""
+    """Search the window: the thesis's configurations, a coarse then a finer grid, then Nelder-Mead.
+
+    Bounded Nelder-Mead starts from the best grid points of each algorithm; all in that order until
+    the evaluator's time budget is spent (anytime: a slow design, e.g. DIR's numerical Theorem-6
+    check of a short area, shortens the search, it never stops the command).
+    """
     for alg in algorithms:  # the reference designs first: the answer is never worse than them
         for h in THESIS_H:
             for iw in THESIS_IW:
@@ -333,8 +341,11 @@ def _refine(ev: _Evaluator, alg, h_lo, h_hi, iw_lo, iw_hi, starts, maxfev) -> No
 
 
 def _round_config(ev: _Evaluator, c: Candidate, h_lo: float, h_hi: float, iw_lo: float, iw_hi: float) -> Candidate:
-    """The configuration as a user would type it: I_w to the cm, h to the dm (the best feasible of the
-    four roundings within the bounds; the flight time is a step function, so rounding can cost)."""
+    """The configuration as a user would type it: I_w to the cm, h to the dm.
+
+    The best feasible of the four roundings within the bounds (the flight time is a step function,
+    so rounding can cost).
+    """
     opts = []
     for iw in {math.floor(c.i_w * 100 + 1e-9) / 100, math.ceil(c.i_w * 100 - 1e-9) / 100}:
         for h in {math.floor(c.h * 10 + 1e-9) / 10, math.ceil(c.h * 10 - 1e-9) / 10}:
@@ -512,8 +523,10 @@ def _plan_auto(req: AutoRequest, progress: Callable[[str], None] | None) -> Auto
 
 def _checked_inputs(area, field, precision, r, eps_s, gamma_d, altitude, antennas, drone, iw_min, verify,
                     verify_nodes, battery_m, search_seconds) -> tuple[float, float, Area, float, float]:
-    """plan_auto's inputs checked, one clear error each: (h_lo, h_hi capped below r, the area, the
-    battery's length and time limits)."""
+    """plan_auto's inputs checked, one clear error each.
+
+    Returns (h_lo, h_hi capped below r, the area, the battery's length and time limits).
+    """
     from ..model.limits import check_floor
     from ..planning.sorties import _limits
 
@@ -541,8 +554,10 @@ def _checked_inputs(area, field, precision, r, eps_s, gamma_d, altitude, antenna
 
 
 def _finalists(ev: _Evaluator, feasible: list[Candidate], algorithms, finalists: int, bounds) -> dict[tuple, Candidate]:
-    """The best feasible design of each algorithm and the next best overall (``finalists`` in all
-    besides the per-algorithm bests), rounded to typable values, distinct once rounded."""
+    """The best feasible design of each algorithm and the next best overall.
+
+    ``finalists`` in all besides the per-algorithm bests, rounded to typable values, distinct once rounded.
+    """
     ranked = sorted(feasible, key=Candidate.objective)
     final: dict[tuple, Candidate] = {}
     for alg in algorithms:  # the best of each algorithm ...
@@ -559,8 +574,10 @@ def _finalists(ev: _Evaluator, feasible: list[Candidate], algorithms, finalists:
 
 
 def _built_finalists(ev: _Evaluator, final: dict, battery_m, drones: int, seed: int, homes) -> list[tuple]:
-    """Each finalist's plan, flight estimate and best split over batteries, sorted by mission time;
-    a finalist that cannot be built or split is marked so (and left out)."""
+    """Each finalist's plan, flight estimate and best split over batteries, sorted by mission time.
+
+    A finalist that cannot be built or split is marked so (and left out).
+    """
     from ..field.flight_time import flight_estimate
     from ..planning.sorties import _drone_for
     from .registry import get_planner
@@ -594,8 +611,10 @@ def _take_split(c: Candidate, sp, drones: int) -> None:
 
 
 def _first_verified(built: list[tuple], battery_m, drones: int, seed: int, verify: int, verify_nodes: int, say):
-    """The independent checks and the Monte Carlo missions, best finalist first, until one survives
-    them: (candidate, entry, scenario, plan, check, estimate, split, verification) or None."""
+    """The independent checks and the Monte Carlo missions, best finalist first, until one survives.
+
+    Returns (candidate, entry, scenario, plan, check, estimate, split, verification) or None.
+    """
     for c, entry, sc, plan, est, sp in built:
         chk = entry.check(plan)
         if not chk.ok:
@@ -661,8 +680,11 @@ def _best_split(plan, drone, battery_m, drones, seed, homes):
 
 
 def _deployment(plan, scenario, n: int, seed: int, mission: int) -> np.ndarray:
-    """Nodes of verification mission ``mission``: the campaign's deployment of the area (Sec. 4.4 rule),
-    or uniform points of the field polygon for a plan over a field."""
+    """Nodes of verification mission ``mission``.
+
+    The campaign's deployment of the area (Sec. 4.4 rule), or uniform points of the field polygon
+    for a plan over a field.
+    """
     from ..mission.campaign import campaign_deployment
 
     fld = plan.params.get("field")
@@ -718,8 +740,10 @@ def _verify(entry, plan, scenario, sp, missions: int, nodes: int, seed: int) -> 
 
 
 def _runners_up(ev: _Evaluator, winner: Candidate, final: dict, drones: int) -> list[Candidate]:
-    """The finalists, the best of each algorithm, the thesis's configurations and a few infeasible
-    extremes, each with why it lost."""
+    """The runners-up, each with why it lost.
+
+    The finalists, the best of each algorithm, the thesis's configurations and a few infeasible extremes.
+    """
     out: dict[tuple, Candidate] = {}
     for c in final.values():
         if c.key != winner.key:
