@@ -8,7 +8,7 @@ and optionally ``params["frame"]`` / ``params["field"]``), a :class:`LocalFrame`
 format   suffix               content
 ======== ==================== =====================================================
 qgc      .plan                QGroundControl plan (mission, geoFence, rallyPoints)
-wpl      .waypoints .wpl .txt MAVLink ``QGC WPL 110`` (home = item 0)
+wpl      .waypoints .wpl      MAVLink ``QGC WPL 110`` (home = item 0)
 kml      .kml                 path LineString, waypoint Points, fence Polygon
 geojson  .geojson             the same as a FeatureCollection (2-D positions)
 csv      .csv                 route vertices: index, lat, lon, alt, x, y
@@ -59,7 +59,6 @@ SUFFIXES = {
     ".plan": "qgc",
     ".waypoints": "wpl",
     ".wpl": "wpl",
-    ".txt": "wpl",
     ".kml": "kml",
     ".geojson": "geojson",
     ".csv": "csv",
@@ -69,7 +68,11 @@ _MISSION_FORMATS = ("qgc", "wpl")
 
 
 def format_from_suffix(path: str | Path, fmt: str | None = None) -> str:
-    """``fmt`` checked, or the format of ``path``'s suffix (table in the module docstring)."""
+    """``fmt`` checked, or the format of ``path``'s suffix (table in the module docstring).
+
+    Any other suffix -- ``.txt`` included, which holds WPL as often as anything else -- needs ``fmt``
+    (issue 24: ``--export mission.txt`` once wrote WPL without saying so).
+    """
     if fmt is not None:
         return check_choice("--format", fmt, FORMATS)
     suffix = Path(path).suffix.lower()
@@ -116,6 +119,7 @@ class ExportResult:
     frame: dict
     warnings: list = field(default_factory=list)
     path: str | None = None
+    location: dict | None = None
 
     def altitude_line(self) -> str:
         """One line naming the altitude frame and the altitude written, for the report."""
@@ -129,6 +133,7 @@ class ExportResult:
         d["flight_time_s"] = self.estimate.flight_time_s
         d["battery_ok"] = self.estimate.battery_ok
         d["altitude_line"] = self.altitude_line()
+        d.update(self.location or {})  # centroid_lat, centroid_lon, area_ha, route/takeoff_outside_field_m
         return d
 
 
@@ -214,6 +219,9 @@ def render_plan(
     err = _verify(fmt, text, frame, route, poly_xy, wp_xy, alt, altitude_frame)
 
     warnings = _warnings(plan, frame, fmt, firmware, est, n_items, limit, home)
+    where = _where(plan, frame, route, field)
+    if where is not None and where.swap_warning():
+        warnings.append(where.swap_warning())
     res = ExportResult(
         format=fmt,
         firmware=firmware,
@@ -229,8 +237,17 @@ def render_plan(
         estimate=est,
         frame=frame.to_dict(),
         warnings=warnings,
+        location=None if where is None else where.to_dict(),
     )
     return text, res
+
+
+def _where(plan, frame: LocalFrame, route: Route, field: Polygon | None):
+    """Where the field is and how far the route leaves it (:mod:`skyloc.field.location`), if known."""
+    from .location import locate
+
+    poly = field if field is not None else field_from_plan(plan)
+    return None if poly is None else locate(poly, frame, route.points)
 
 
 def _latlon(frame: LocalFrame, xy) -> np.ndarray:
@@ -278,9 +295,6 @@ def _warnings(plan, frame, fmt, firmware, est, n_items, limit, home) -> list[str
     if not est.battery_ok:
         out.append(f"battery: {est.summary()}; split the mission over batteries, raise I_w or fly "
                    "a smaller field.")
-    if limit is not None and n_items > limit:
-        out.append(f"{n_items} mission items exceed the {limit} a {firmware} flight controller "
-                   "stores; split the mission into sorties or raise I_w.")
     if fmt in _MISSION_FORMATS and not home.alt_known:
         out.append("home altitude unknown: written as 0 m AMSL (relative altitudes do not depend "
                    "on it; the autopilot sets home at arming).")
@@ -381,7 +395,8 @@ def export_plan(
     fence_margin : float
         Metres between route and fence.
     max_items : int, optional
-        Override the flight controller's mission size (default per firmware, a warning beyond).
+        The flight controller's mission size (default per firmware, ``ITEM_LIMITS``): a mission file
+        holding more is refused (nothing written; :func:`export_mission` splits it).
 
     Returns
     -------
@@ -427,6 +442,7 @@ def export_plan(
         name=f"skyloc {plan.algorithm}: {Path(path).stem}",
     )
     _require_battery(res, require_battery)
+    _require_items(res)
     atomic_write_text(path, text)
     return _with_path(res, path)
 
@@ -452,8 +468,19 @@ def export_plans(
             plan, frame, fmt, name=f"skyloc {plan.algorithm}: sortie {i}", **kwargs
         )
         _require_battery(res, require, f"sortie {i}: ")
+        _require_items(res, f"sortie {i}: ")
         rendered.append((out, text, res))
     return [_with_path(res, atomic_write_text(out, text)) for out, text, res in rendered]
+
+
+def _require_items(res: ExportResult, prefix: str = "") -> None:
+    """Never write a mission the flight controller would truncate (issue 24)."""
+    if not res.items_ok:
+        raise InfeasibleError(
+            f"{prefix}{res.n_items} mission items exceed the {res.item_limit} a {res.firmware} flight controller "
+            f"stores (--max-items); nothing written: skyloc export --max-items {res.item_limit} splits the "
+            "mission into self-contained files (planning/mission_items.py), or raise I_w.",
+            constraint="mission items")
 
 
 def _require_battery(res: ExportResult, require: bool, prefix: str = "") -> None:
