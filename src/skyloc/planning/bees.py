@@ -304,11 +304,16 @@ def _initial_waypoints(priors: np.ndarray, rho: float) -> np.ndarray:
 class _VerifierState:
     """Waypoints in flight order (index 0 = home, never moved or pruned) and one triangle per node."""
 
-    def __init__(self, w: np.ndarray, tri: np.ndarray, priors: np.ndarray, cons: VerifierConstraints):
+    def __init__(self, w: np.ndarray, tri: np.ndarray, priors: np.ndarray, cons: VerifierConstraints,
+                 indexed: bool = True):
         self.w = w
         self.tri = tri
         self.p = priors
         self.cons = cons
+        # indexed=True: neighbour queries through k-d trees (near-linear in the priors);
+        # False: the former all-pairs searches, kept as the slow reference (same plans).
+        self.indexed = indexed
+        self._ptree = None
         # persistent waypoint ids and per-node "neighbourhood versions", so that a failed
         # re-triangulation is not retried until a waypoint near the node has changed
         self.ids = np.arange(len(w))
@@ -319,8 +324,17 @@ class _VerifierState:
         """Bump the version of every node within d_max of one of ``points`` (k, 2)."""
         if len(points) == 0:
             return
-        d2 = ((self.p[:, None, :] - np.asarray(points)[None, :, :]) ** 2).sum(-1)
-        self.node_ver[(d2 <= (self.cons.d_max + 1e-6) ** 2).any(1)] += 1
+        points = np.asarray(points, float)
+        lim2 = (self.cons.d_max + 1e-6) ** 2
+        if not self.indexed:
+            d2 = ((self.p[:, None, :] - points[None, :, :]) ** 2).sum(-1)
+            self.node_ver[(d2 <= lim2).any(1)] += 1
+            return
+        if self._ptree is None:
+            self._ptree = _kdtree(self.p)
+        rows, cols = _ball_pairs(self._ptree, points, self.cons.d_max + 1e-6)
+        d2 = ((self.p[cols] - points[rows]) ** 2).sum(-1)      # the same test as the reference
+        self.node_ver[np.unique(cols[d2 <= lim2])] += 1
 
     def length(self) -> float:
         return polyline_length(np.vstack([self.w, self.w[:1]]))
@@ -361,7 +375,59 @@ _NEAREST = 14
 _COMBOS = np.array(list(itertools.combinations(range(_NEAREST), 3)))
 
 
-def _retriangulate(w, pts, ks, cons, users):
+def _kdtree(points: np.ndarray):
+    """A k-d tree (scipy cKDTree) over ``points``; scipy is imported on first use, not at module import."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(points)
+
+
+def _ball_pairs(tree, queries: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every (query row, tree point) pair within ``radius`` (slightly widened: callers re-test exactly).
+
+    Returns (rows, cols), sorted by row then by point index.
+    """
+    lists = tree.query_ball_point(queries, radius * (1 + 1e-9) + 1e-9)
+    sizes = np.fromiter((len(x) for x in lists), np.int64, len(lists))
+    rows = np.repeat(np.arange(len(lists)), sizes)
+    cols = np.fromiter(itertools.chain.from_iterable(sorted(x) for x in lists), np.int64, int(sizes.sum()))
+    return rows, cols
+
+
+def _nearest_in_range(w, pts, ks, cons, tree=None):
+    """The ``_NEAREST`` waypoints closest to each node within d_max, home and ks[r] excluded.
+
+    Returns (idx (R, kk), valid (R, kk)), kk = min(_NEAREST, m), sorted by distance. With ``tree``
+    (a k-d tree over ``w``) only the _NEAREST + 3 nearest are measured; without it, all-pairs
+    (the reference). Both measure distances with the same formula.
+    """
+    R, m = len(pts), len(w)
+    kk = min(_NEAREST, m)
+    if tree is None:
+        d = np.hypot(w[None, :, 0] - pts[:, None, 0], w[None, :, 1] - pts[:, None, 1])
+        ok = d <= cons.d_max
+        ok[:, 0] = False
+        ok[np.arange(R), ks] = False
+        dm = np.where(ok, d, np.inf)
+        idx = np.argsort(dm, axis=1)[:, :kk]
+        return idx, np.isfinite(np.take_along_axis(dm, idx, 1))
+    q = min(_NEAREST + 3, m)          # home and ks[r] are excluded, one spare for the boundary
+    _, near = tree.query(pts, k=q)
+    near = np.asarray(near, np.int64).reshape(R, q)
+    d = np.hypot(w[near, 0] - pts[:, None, 0], w[near, 1] - pts[:, None, 1])
+    ok = (d <= cons.d_max) & (near != 0) & (near != np.asarray(ks)[:, None])
+    dm = np.where(ok, d, np.inf)
+    order = np.argsort(dm, axis=1, kind="stable")[:, :kk]
+    idx = np.take_along_axis(near, order, 1)
+    valid = np.isfinite(np.take_along_axis(dm, order, 1))
+    if idx.shape[1] < kk:                                     # fewer points than kk: pad invalid
+        pad = kk - idx.shape[1]
+        idx = np.hstack([idx, np.zeros((R, pad), np.int64)])
+        valid = np.hstack([valid, np.zeros((R, pad), bool)])
+    return idx, valid
+
+
+def _retriangulate(w, pts, ks, cons, users, tree=None):
     """A new feasible triangle per node, or a -1 row when none: (R, 3) int.
 
     For each node pts[r] (R, 2), the triangle is chosen among the waypoints in range, avoiding
@@ -373,14 +439,8 @@ def _retriangulate(w, pts, ks, cons, users):
     out = np.full((R, 3), -1, int)
     if R == 0 or m < 4:
         return out
-    d = np.hypot(w[None, :, 0] - pts[:, None, 0], w[None, :, 1] - pts[:, None, 1])
-    ok = d <= cons.d_max
-    ok[:, 0] = False
-    ok[np.arange(R), ks] = False
-    dm = np.where(ok, d, np.inf)
     kk = min(_NEAREST, m)
-    idx = np.argsort(dm, axis=1)[:, :kk]
-    valid = np.isfinite(np.take_along_axis(dm, idx, 1))
+    idx, valid = _nearest_in_range(w, pts, ks, cons, tree)
     combos = _COMBOS[np.all(_COMBOS < kk, axis=1)]
     tri = idx[:, combos]                                         # (R, T, 3)
     v_ok = valid[:, combos].all(-1)
@@ -398,7 +458,9 @@ class _Round:
 
     ``prev``/``nxt``: tour neighbours; ``cur``: |W_prev W_k| + |W_k W_next|; the flat arrays list
     every (node, slot) of the assigned triangles with its waypoint; ``users[k]``: how many
-    (node, slot) use waypoint k; ``verts``: (n, 3, 2) triangle vertices.
+    (node, slot) use waypoint k; ``verts``: (n, 3, 2) triangle vertices; ``by_wp[wp_start[k]:
+    wp_start[k + 1]]``: the flat entries using waypoint k (in flat order); ``tree``: a k-d tree over
+    the waypoints (None for the all-pairs reference).
     """
 
     prev: np.ndarray
@@ -409,6 +471,9 @@ class _Round:
     flat_slot: np.ndarray
     users: np.ndarray
     verts: np.ndarray
+    by_wp: np.ndarray
+    wp_start: np.ndarray
+    tree: object = None
 
     @classmethod
     def of(cls, state: _VerifierState) -> _Round:
@@ -418,8 +483,15 @@ class _Round:
         nxt = np.roll(np.arange(m), -1)
         cur = np.hypot(*(w - w[prev]).T) + np.hypot(*(w[nxt] - w).T)
         flat_wp = tri.ravel()                                      # (3n,) waypoint of (node, slot)
+        users = np.bincount(flat_wp, minlength=m)
         return cls(prev=prev, nxt=nxt, cur=cur, flat_wp=flat_wp, flat_node=np.repeat(np.arange(n), 3),
-                   flat_slot=np.tile(np.arange(3), n), users=np.bincount(flat_wp, minlength=m), verts=w[tri])
+                   flat_slot=np.tile(np.arange(3), n), users=users, verts=w[tri],
+                   by_wp=np.argsort(flat_wp, kind="stable"), wp_start=np.concatenate([[0], np.cumsum(users)]),
+                   tree=_kdtree(w) if state.indexed else None)
+
+    def nodes_of(self, k: int) -> np.ndarray:
+        """The nodes whose triangle uses waypoint k (sorted, unique)."""
+        return np.unique(self.flat_node[self.by_wp[self.wp_start[k]:self.wp_start[k + 1]]])
 
 
 def _with_vertex(verts, rows, slots, points):
@@ -472,14 +544,33 @@ def _move_candidates(state: _VerifierState, rd: _Round):
 
 
 def _single_substitutes(state: _VerifierState, rd: _Round, pi, ps, pk):
-    """(R, m) bool: waypoint j can replace waypoint pk[r] in slot ps[r] of node pi[r]'s triangle."""
+    """The waypoints j that can replace waypoint pk[r] in slot ps[r] of node pi[r]'s triangle.
+
+    Returns CSR arrays (offsets (R + 1,), js): row r's substitutes are ``js[offsets[r]:offsets[r+1]]``,
+    ascending. Indexed: only the waypoints within d_max of the node (a necessary condition of
+    :func:`triangles_feasible`) are tested; the reference tests all (R, m) pairs.
+    """
     w, tri = state.w, state.tri
-    okj = _feasible_with(state, pi, _with_vertex(rd.verts, pi, ps, w))
-    okj[:, 0] = False                                          # home does not range
-    okj[np.arange(len(pi)), pk] = False
-    for s in range(3):                                         # j must not be already in the triangle
-        okj[np.arange(len(pi)), tri[pi, s]] = False
-    return okj
+    R = len(pi)
+    if rd.tree is None:
+        okj = _feasible_with(state, pi, _with_vertex(rd.verts, pi, ps, w))
+        okj[:, 0] = False                                      # home does not range
+        okj[np.arange(R), pk] = False
+        for s in range(3):                                     # j must not be already in the triangle
+            okj[np.arange(R), tri[pi, s]] = False
+        rows, js = np.nonzero(okj)
+    else:
+        rows, js = _ball_pairs(rd.tree, state.p[pi], state.cons.d_max)
+        node = pi[rows]
+        keep = (js != 0) & (js != pk[rows])
+        for s in range(3):
+            keep &= js != tri[node, s]
+        rows, js, node = rows[keep], js[keep], node[keep]
+        vv = rd.verts[node].copy()
+        vv[np.arange(len(rows)), ps[rows]] = w[js]
+        ok = triangles_feasible(state.p[node], vv[:, 0], vv[:, 1], vv[:, 2], state.cons)
+        rows, js = rows[ok], js[ok]
+    return np.searchsorted(rows, np.arange(R + 1)), js
 
 
 def _retriangulations(state: _VerifierState, rd: _Round, pi, pk, need):
@@ -494,7 +585,7 @@ def _retriangulations(state: _VerifierState, rd: _Round, pi, pk, need):
     todo = np.array([state.rt_fail.get((int(pi[rr]), int(ids[pk[rr]]))) != ver[pi[rr]] for rr in need], bool)
     if todo.any():
         sub = need[todo]
-        rt[todo] = _retriangulate(state.w, state.p[pi[sub]], pk[sub], state.cons, rd.users)
+        rt[todo] = _retriangulate(state.w, state.p[pi[sub]], pk[sub], state.cons, rd.users, rd.tree)
         for q, rr in zip(np.flatnonzero(todo), sub):
             if rt[q, 0] < 0:
                 state.rt_fail[(int(pi[rr]), int(ids[pk[rr]]))] = int(ver[pi[rr]])
@@ -518,15 +609,18 @@ def _prune_candidates(state: _VerifierState, rd: _Round, min_gain: float, retria
         return prune_gain, subst
     sel = np.isin(rd.flat_wp, used_k)
     pi, ps, pk = rd.flat_node[sel], rd.flat_slot[sel], rd.flat_wp[sel]
-    okj = _single_substitutes(state, rd, pi, ps, pk)
-    need = np.flatnonzero(~okj.any(1))
+    off, sub_js = _single_substitutes(state, rd, pi, ps, pk)
+    need = np.flatnonzero(np.diff(off) == 0)
     rt = _retriangulations(state, rd, pi, pk, need) if retriangulate else np.full((len(need), 3), -1, int)
     rt_map = {int(rr): rt[q] for q, rr in enumerate(need)}
-    for k in used_k:
+    by_k = np.argsort(pk, kind="stable")                       # rows grouped by waypoint, in row order
+    k_start = np.searchsorted(pk[by_k], used_k)
+    k_end = np.searchsorted(pk[by_k], used_k, side="right")
+    for k, lo, hi in zip(used_k, k_start, k_end):
         choice = []
-        for rr in np.flatnonzero(pk == k):
+        for rr in by_k[lo:hi]:
             i = int(pi[rr])
-            js = np.flatnonzero(okj[rr])
+            js = sub_js[off[rr]:off[rr + 1]]
             if len(js):
                 # prefer a substitute already serving many nodes (merges waypoints)
                 j = int(js[np.argmax(rd.users[js] + 1e-9 * np.arange(len(js)))])
@@ -560,8 +654,7 @@ def _apply(state: _VerifierState, rd: _Round, moves, cand, best_c, subst) -> boo
             continue
         nodes_k = node_of_wp.get(k)
         if nodes_k is None:
-            nodes_k = np.unique(rd.flat_node[rd.flat_wp == k])
-            node_of_wp[k] = nodes_k
+            nodes_k = node_of_wp[k] = rd.nodes_of(k)
         if kind == "move":
             if locked_node[nodes_k].any():
                 continue
@@ -740,7 +833,8 @@ def _checked(state: _VerifierState, p, r, h, cons, rho, where):
 
 def _plan_verifier(priors, r, h, eps_p, *, precise: bool, eps_s: float, eps_l: float | None,
                    beta_min: float | None, home, tsp: str | None, seed: SeedLike, max_iterations: int,
-                   min_gain: float) -> Plan:
+                   min_gain: float, indexed: bool = True) -> Plan:
+    """The planner behind both bees; ``indexed=False`` runs the all-pairs reference searches."""
     where = "plan_precise_verifier_bee" if precise else "plan_verifier_bee"
     p = _check_inputs(priors, r, h, eps_p, where)
     check_int("max_iterations", max_iterations, where, 0)
@@ -750,7 +844,7 @@ def _plan_verifier(priors, r, h, eps_p, *, precise: bool, eps_s: float, eps_l: f
     t0 = time.perf_counter()
     n = len(p)
     w = np.vstack([home[None], _initial_waypoints(p, rho).reshape(-1, 2)])
-    state = _VerifierState(w, 1 + np.arange(3 * n).reshape(n, 3), p, cons)
+    state = _VerifierState(w, 1 + np.arange(3 * n).reshape(n, 3), p, cons, indexed=indexed)
     method, iterations, history = _optimize(state, tsp, rng, max_iterations, min_gain)
     repaired = _checked(state, p, r, h, cons, rho, where)
     seconds = time.perf_counter() - t0

@@ -118,6 +118,21 @@ def _failure_reason(q, w, r_tol, d_max, d_min, beta_min, tol) -> str:
             "circle (Sec. 5.7)")
 
 
+def _candidates(w: np.ndarray, p: np.ndarray, radius: float) -> list[np.ndarray]:
+    """For each point of p, the ascending indices of the waypoints possibly within ``radius``.
+
+    A k-d tree (scipy) with a widened radius, so the caller's exact test decides: near-linear in
+    the number of priors where testing every waypoint against every prior was quadratic. Without
+    waypoints, or a non-finite radius, every waypoint is a candidate.
+    """
+    if len(w) == 0 or not math.isfinite(radius) or radius < 0:
+        return [np.arange(len(w))] * len(p)
+    from scipy.spatial import cKDTree
+
+    lists = cKDTree(w).query_ball_point(p, radius * (1 + 1e-9) + 1e-9)
+    return [np.array(sorted(x), dtype=np.int64) for x in lists]
+
+
 def check_verification_path(waypoints, priors, r: float, h: float, r_tol: float, d_min: float = 0.0,
                             beta_min: float = 0.0, tol: float = 1e-6) -> dict:
     """Check that every prior position has a verifiable triangle meeting its requirements.
@@ -140,8 +155,8 @@ def check_verification_path(waypoints, priors, r: float, h: float, r_tol: float,
     p = np.asarray(priors, float).reshape(-1, 2)
     d_max = math.sqrt(r * r - h * h) - r_tol
     node_ok = np.zeros(len(p), bool)
-    for i, q in enumerate(p):
-        near = np.flatnonzero(np.linalg.norm(w - q, axis=1) <= d_max + tol)
+    for i, (q, cand) in enumerate(zip(p, _candidates(w, p, d_max + tol))):
+        near = cand[np.linalg.norm(w[cand] - q, axis=1) <= d_max + tol]
         if len(near) < 3:
             continue
         combos = np.array(list(itertools.combinations(near, 3)))
