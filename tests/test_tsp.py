@@ -211,6 +211,9 @@ def test_fast_tsp_tours_have_one_orientation():
 def test_memory_is_estimated_before_allocating_and_refused_above_the_limit():
     big = np.random.default_rng(0).random((100_000, 2)) * 1000
     for method in BACKENDS:
+        if method == "or-opt":      # neighbour lists, no matrix: 10^5 points fit in a few MB
+            assert estimate_tsp_memory(100_000, method)[0] < 0.05 * MEMORY_LIMIT_BYTES
+            continue
         with pytest.raises(ParameterError) as e:
             solve_tsp(big, method=method)
         msg = str(e.value)
@@ -223,7 +226,7 @@ def test_memory_is_estimated_before_allocating_and_refused_above_the_limit():
     assert solve_tsp(p, method="two-opt", memory_limit=1e8).length > 0
 
 
-@pytest.mark.parametrize("method", ["two-opt", "fast-tsp", "ortools", "christofides", "lkh"])
+@pytest.mark.parametrize("method", ["two-opt", "or-opt", "fast-tsp", "ortools", "christofides", "lkh"])
 def test_memory_estimate_bounds_the_traced_peak(method):
     _need(method)
     m = 100 if method == "christofides" else 300        # tracing slows networkx's Python a lot

@@ -30,7 +30,7 @@ from ..model.geometry import beta_min as _beta_min
 from ..scenario import Area
 from ..seeding import SeedLike, as_generator
 from .plan import Guarantee, Plan, polyline_length
-from .tsp import solve_tsp
+from .tsp import solve_tsp, tsp_options
 
 __all__ = [
     "DEFAULT_BETA_MIN_DEG",
@@ -784,7 +784,8 @@ def _optimize(state: _VerifierState, tsp, rng, max_iterations: int, min_gain: fl
             break
         history.append(state.length())
         before = state.length()
-        opts = {"initial": np.arange(len(state.w))} if method == "two-opt" else {}
+        # a backend that improves a given tour never makes the path longer (two-opt, or-opt)
+        opts = {"initial": np.arange(len(state.w))} if "initial" in tsp_options(method) else {}
         tour = solve_tsp(state.w, home=0, method=method, seed=rng, **opts)
         if tour.length < before - min_gain:
             state.reorder(tour.order[:-1])

@@ -23,7 +23,11 @@ chosen with ``method=`` from a registry (networkx style), ``None`` meaning
 ``"christofides"`` networkx's Christofides 3/2-approximation (deterministic).
 ``"two-opt"``      nearest neighbour + 2-opt + Or-opt local search, iterated with seeded
                    double-bridge kicks; compiled with numba (lazily). Deterministic for a seed,
-                   accepts an ``initial`` tour to improve.
+                   accepts an ``initial`` tour to improve. O(m^2) per round (distance matrix).
+``"or-opt"``       the default: Hilbert-curve construction, 2-opt + Or-opt with 10 nearest
+                   neighbours (cKDTree) and don't-look bits, iterated with a fixed count of
+                   seeded segment-swap kicks (:func:`or_opt_kicks`); numba, no distance matrix
+                   (O(m k) memory). Deterministic for a seed, accepts an ``initial`` tour.
 =================  ===========================================================================
 
 Whatever the backend, the returned :class:`Tour` is re-measured in floating point (``length`` is
@@ -64,6 +68,9 @@ __all__ = [
     "estimate_tsp_memory",
     "fast_tsp_budget",
     "held_karp",
+    "hilbert_order",
+    "neighbour_lists",
+    "or_opt_kicks",
     "register_tsp",
     "solve_tsp",
     "tour_length",
@@ -72,11 +79,10 @@ __all__ = [
 ]
 
 #: Backend of ``solve_tsp(method=None)``, hence of the bee planners and ``secure tsp`` when they
-#: pass ``tsp=None``. fast-tsp wins benchmarks/bench_tsp.py on length and time, but its release
-#: (0.2.2) takes no seed and stops on a wall-clock budget, so a seeded plan would not be
-#: reproducible; the default stays the seeded two-opt until fast-tsp's seed and kick-count stop
-#: are released (docs/decisions/perf.md, ``test_default_method_is_reproducible_for_a_seed``).
-DEFAULT_TSP_METHOD = "two-opt"
+#: pass ``tsp=None``: the seeded or-opt, within 0.5 % of fast-tsp at <= 3x its time from 100 to
+#: 10^4 points and reproducible for a seed (a kick count, not a clock), where fast-tsp's release
+#: (0.2.2) takes no seed (docs/decisions/perf.md sec. 8, ``test_default_method_is_reproducible_for_a_seed``).
+DEFAULT_TSP_METHOD = "or-opt"
 
 #: Held-Karp is O(2^N N^2) in time and O(2^N N) in memory: 12 points (home included) is instant.
 EXACT_MAX_POINTS = 12
@@ -776,3 +782,121 @@ def _two_opt(q, rng, time_limit, options):
             best, best_len = cand, cl
             history.append((time.perf_counter() - start, best_len))
     return best, False
+
+
+# --------------------------------------------------------------------------------------------
+# or-opt (numba, compiled on first use): the default
+# --------------------------------------------------------------------------------------------
+
+#: or-opt: candidate neighbours per point (k nearest, scipy cKDTree).
+OR_OPT_NEIGHBOURS = 10
+#: or-opt: seeded kicks after the first descent, ``or_opt_kicks(m)`` = max(3000, min(10 m, 20000 + 2 m))
+#: (the ``kicks`` option overrides it): a count, not a clock, so a seed gives one tour on any machine.
+#: Chosen with benchmarks/bench_tsp.py --only default (docs/decisions/perf.md, sec. 8).
+OR_OPT_KICKS_MIN, OR_OPT_KICKS_PER_POINT, OR_OPT_KICKS_BASE, OR_OPT_KICKS_SLOPE = 3000, 10, 20000, 2
+#: or-opt: longest segment a kick swaps (capped at m / 4); long segments escape deeper local optima.
+OR_OPT_KICK_SEGMENT = 100
+#: or-opt: kicks per compiled call (Ctrl-C and ``time_limit`` are checked between calls).
+OR_OPT_CHUNK = 1000
+#: or-opt: moves a local search after a kick may make (bounds a pathological cascade).
+OR_OPT_MAX_MOVES = 1000
+
+
+def _oropt_kernels():
+    """The compiled kernels of :mod:`skyloc.planning._oropt` (numba imported on first use)."""
+    k = _JITTED.get("or-opt")
+    if k is None:
+        import numba
+
+        from . import _oropt
+
+        for name in ("_d", "_reverse", "_move2", "_push", "_in_seg", "_improve_node", "_local_search",
+                     "_tour_len", "_solve"):
+            setattr(_oropt, name, numba.njit(cache=True)(getattr(_oropt, name)))
+        k = _JITTED["or-opt"] = _oropt._solve
+    return k
+
+
+def hilbert_order(q: np.ndarray) -> np.ndarray:
+    """Points ordered along a Hilbert curve over their bounding square (2^16 cells a side).
+
+    A deterministic space-filling construction: neighbours on the curve are near in the plane
+    (about 25 % above the optimal tour on uniform points, Platzman & Bartholdi 1989).
+    """
+    side = 1 << 16
+    lo = q.min(0)
+    span = max(float((q.max(0) - lo).max()), 1e-300)
+    xy = np.minimum(((q - lo) / span * (side - 1)).astype(np.int64), side - 1)
+    x, y = xy[:, 0].copy(), xy[:, 1].copy()
+    d = np.zeros(len(q), np.int64)
+    s = side // 2
+    while s > 0:
+        rx = ((x & s) > 0).astype(np.int64)
+        ry = ((y & s) > 0).astype(np.int64)
+        d += s * s * ((3 * rx) ^ ry)
+        flip = ry == 0
+        mirror = flip & (rx == 1)
+        x = np.where(mirror, side - 1 - x, x)
+        y = np.where(mirror, side - 1 - y, y)
+        x, y = np.where(flip, y, x), np.where(flip, x, y)
+        s //= 2
+    return np.argsort(d, kind="stable")
+
+
+def neighbour_lists(q: np.ndarray, k: int) -> np.ndarray:
+    """(m, min(k, m - 1)) indices of each point's nearest other points, nearest first (cKDTree)."""
+    from scipy.spatial import cKDTree
+
+    m = len(q)
+    kk = min(k + 1, m)
+    _, idx = cKDTree(q).query(q, k=kk)
+    idx = np.asarray(idx, np.int64).reshape(m, kk)
+    other = idx != np.arange(m)[:, None]                     # drop self (not always column 0)
+    order = np.argsort(~other, axis=1, kind="stable")
+    return np.ascontiguousarray(np.take_along_axis(idx, order, 1)[:, :kk - 1])
+
+
+def or_opt_kicks(m: int) -> int:
+    """Default number of or-opt kicks for ``m`` points, see OR_OPT_KICKS_PER_POINT."""
+    return int(max(OR_OPT_KICKS_MIN, min(OR_OPT_KICKS_PER_POINT * m, OR_OPT_KICKS_BASE + OR_OPT_KICKS_SLOPE * m)))
+
+
+def _oropt_memory(m: int) -> tuple[float, str]:
+    # neighbour lists (int64) and their k-d tree query's distances, tour, positions, queue, coordinates
+    return 16.0 * m * (OR_OPT_NEIGHBOURS + 1) + 64.0 * m + 2e5, "neighbour lists (no distance matrix)"
+
+
+@register_tsp("or-opt", options={"kicks": "seeded kicks after the first descent (default: or_opt_kicks(m))",
+                                 "initial": "open tour starting at home to improve (default: Hilbert curve)"},
+              memory=_oropt_memory)
+def _or_opt(q, rng, time_limit, options):
+    m = len(q)
+    init = options.get("initial")
+    if init is None:
+        order = hilbert_order(q)
+        s = int(np.flatnonzero(order == 0)[0])
+        tour = np.ascontiguousarray(np.roll(order, -s), np.int64)
+    else:
+        tour = np.asarray(init, np.int64).copy()
+    span = float(np.max(q.max(0) - q.min(0)))
+    eps = max(1e-9, TWO_OPT_REL_EPS * span * 1.5)
+    kicks = check_int("kicks", options.get("kicks", or_opt_kicks(m)), "solve_tsp (or-opt)", 0)
+    nb = neighbour_lists(q, OR_OPT_NEIGHBOURS)
+    solve = _oropt_kernels()
+    start = time.perf_counter()
+    deadline = None if time_limit is None else start + time_limit
+    x, y = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])
+    history = options["_history"]
+    length = solve(x, y, tour, nb, eps, 0, 0, OR_OPT_KICK_SEGMENT, OR_OPT_MAX_MOVES, True)
+    history.append((time.perf_counter() - start, float(length)))
+    # kicks in chunks, each seeded from rng: Ctrl-C and the deadline are honoured between chunks
+    done = 0
+    while done < kicks and (deadline is None or time.perf_counter() < deadline):
+        chunk = min(OR_OPT_CHUNK, kicks - done)
+        new = solve(x, y, tour, nb, eps, chunk, int(rng.integers(0, 2**31 - 1)), OR_OPT_KICK_SEGMENT,
+                    OR_OPT_MAX_MOVES, False)
+        done += chunk
+        if new < length:
+            length = new
+            history.append((time.perf_counter() - start, float(length)))
+    return tour, False
