@@ -273,3 +273,19 @@ def test_tsp_none_picks_the_solvers_default():
     assert plan_verifier_bee(pri, 150, 30, 1.0).params["tsp"] == expected
     assert plan_localizer_bee(Area(200, 200), 100, 30).params["tsp"] == expected
     assert plan_verifier_bee(pri, 150, 30, 1.0, tsp="ortools").params["tsp"] == "ortools"
+
+
+@pytest.mark.parametrize("n,side,seed,precise,eps_p", [(20, 400, 1, False, 1.0), (40, 700, 2, True, 1.0),
+                                                       (60, 800, 3, False, 3.0), (60, 800, 4, True, 3.0)])
+def test_indexed_searches_give_the_all_pairs_plans(n, side, seed, precise, eps_p):
+    """The k-d tree searches (issue 27) return the plans of the former all-pairs searches, bit for bit."""
+    from skyloc.planning.bees import _plan_verifier
+
+    pri = deploy_uniform(Area(side, side), n, seed)
+    kw = dict(precise=precise, eps_s=0.1, eps_l=None, beta_min=None, home=None, tsp="two-opt", seed=seed,
+              max_iterations=50, min_gain=1e-3)
+    fast = _plan_verifier(pri, 150, 30, eps_p, indexed=True, **kw)
+    ref = _plan_verifier(pri, 150, 30, eps_p, indexed=False, **kw)
+    assert np.array_equal(fast.waypoints, ref.waypoints)
+    assert fast.params["triangles"] == ref.params["triangles"]
+    assert fast.params["length_history"] == ref.params["length_history"]

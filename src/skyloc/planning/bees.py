@@ -399,7 +399,9 @@ def _nearest_in_range(w, pts, ks, cons, tree=None):
 
     Returns (idx (R, kk), valid (R, kk)), kk = min(_NEAREST, m), sorted by distance. With ``tree``
     (a k-d tree over ``w``) only the _NEAREST + 3 nearest are measured; without it, all-pairs
-    (the reference). Both measure distances with the same formula.
+    (the reference). Both measure distances with the same formula and break ties between equal
+    distances (merged waypoints) by the lower index; the former unstable argsort broke them in an
+    unspecified order (docs/decisions/ch5.md, sec. 12).
     """
     R, m = len(pts), len(w)
     kk = min(_NEAREST, m)
@@ -409,11 +411,11 @@ def _nearest_in_range(w, pts, ks, cons, tree=None):
         ok[:, 0] = False
         ok[np.arange(R), ks] = False
         dm = np.where(ok, d, np.inf)
-        idx = np.argsort(dm, axis=1)[:, :kk]
+        idx = np.argsort(dm, axis=1, kind="stable")[:, :kk]      # equal distances: lower index first
         return idx, np.isfinite(np.take_along_axis(dm, idx, 1))
     q = min(_NEAREST + 3, m)          # home and ks[r] are excluded, one spare for the boundary
     _, near = tree.query(pts, k=q)
-    near = np.asarray(near, np.int64).reshape(R, q)
+    near = np.sort(np.asarray(near, np.int64).reshape(R, q), axis=1)   # index order, so ties break as above
     d = np.hypot(w[near, 0] - pts[:, None, 0], w[near, 1] - pts[:, None, 1])
     ok = (d <= cons.d_max) & (near != 0) & (near != np.asarray(ks)[:, None])
     dm = np.where(ok, d, np.inf)

@@ -118,6 +118,17 @@ def _failure_reason(q, w, r_tol, d_max, d_min, beta_min, tol) -> str:
             "circle (Sec. 5.7)")
 
 
+_TRIPLES: dict[int, np.ndarray] = {}
+
+
+def _triples(k: int) -> np.ndarray:
+    """Every triple (i < j < l) of range(k), in itertools.combinations order, as a (C, 3) array (cached)."""
+    t = _TRIPLES.get(k)
+    if t is None:
+        t = _TRIPLES[k] = np.array(list(itertools.combinations(range(k), 3)), dtype=np.int64).reshape(-1, 3)
+    return t
+
+
 def _candidates(w: np.ndarray, p: np.ndarray, radius: float) -> list[np.ndarray]:
     """For each point of p, the ascending indices of the waypoints possibly within ``radius``.
 
@@ -159,7 +170,7 @@ def check_verification_path(waypoints, priors, r: float, h: float, r_tol: float,
         near = cand[np.linalg.norm(w[cand] - q, axis=1) <= d_max + tol]
         if len(near) < 3:
             continue
-        combos = np.array(list(itertools.combinations(near, 3)))
+        combos = near[_triples(len(near))]
         for lo in range(0, len(combos), 20000):
             ok = _triples_ok(q, w[combos[lo:lo + 20000]], r_tol, d_max, d_min, beta_min, tol)
             if ok.any():
