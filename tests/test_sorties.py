@@ -200,3 +200,20 @@ def test_sorties_export_one_file_each(plans, tmp_path):
     assert sorted(p.name for p in tmp_path.glob("mission_*.plan")) == [f"mission_{i:d}.plan" if len(sp) < 10
                                                                        else f"mission_{i:02d}.plan"
                                                                        for i in range(1, len(sp) + 1)]
+
+
+def test_leg_matrix_is_the_path_time_reference():
+    """Issue 27: the vectorised, blocked leg matrix gives np.vectorize(path_time)'s values."""
+    from skyloc.planning import sorties as S
+
+    pts = np.random.default_rng(4).random((70, 2)) * 800.0
+    pts[5] = pts[6]                                            # a zero-length leg
+    old = S._LEG_BLOCK_ROWS
+    try:
+        S._LEG_BLOCK_ROWS = 16                                 # several blocks, a ragged last one
+        dist, legs = S._leg_matrix(pts, 12.0, 2.5)
+    finally:
+        S._LEG_BLOCK_ROWS = old
+    rd, rl = S._leg_matrix_reference(pts, 12.0, 2.5)
+    np.testing.assert_array_equal(dist, rd)
+    np.testing.assert_allclose(legs, rl, rtol=1e-13, atol=0)

@@ -556,18 +556,51 @@ def _sortie_plan(parent: Plan, idx: np.ndarray, polyline: np.ndarray, i: int, m:
 # waypoint plans: CVRP with OR-Tools
 # ---------------------------------------------------------------------------------------------
 
+#: Rows of the leg matrix computed at a time (bounds the temporaries to a few tens of MB).
+_LEG_BLOCK_ROWS = 512
+
+
+def _leg_matrix(pts: np.ndarray, v: float, a: float) -> tuple[np.ndarray, np.ndarray]:
+    """Distances and leg times between all waypoints, (m, m) each, in row blocks.
+
+    A leg is one stop-and-go flight of the flight model (stop-and-go where the drone hovers, else
+    an upper bound too): :func:`~skyloc.field.flight_time._leg_times`, the formula
+    :func:`~skyloc.field.flight_time.path_time` applies to a two-point path, vectorised (the former
+    ``np.vectorize(path_time)`` gave the same values one Python call per pair:
+    :func:`_leg_matrix_reference`, ``tests/test_sorties.py``).
+    """
+    from ..field.flight_time import _leg_times
+
+    m = len(pts)
+    dist = np.empty((m, m))
+    legs = np.empty((m, m))
+    for lo in range(0, m, _LEG_BLOCK_ROWS):
+        hi = min(m, lo + _LEG_BLOCK_ROWS)
+        d = np.hypot(pts[lo:hi, None, 0] - pts[None, :, 0], pts[lo:hi, None, 1] - pts[None, :, 1])
+        dist[lo:hi] = d
+        legs[lo:hi] = _leg_times(d, v, a)
+    return dist, legs
+
+
+def _leg_matrix_reference(pts: np.ndarray, v: float, a: float) -> tuple[np.ndarray, np.ndarray]:
+    """Slow reference of :func:`_leg_matrix`: path_time of every two-point leg, one call per pair."""
+    from ..field.flight_time import path_time
+
+    dist = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+    legs = np.vectorize(lambda L: path_time(np.array([[0.0, 0.0], [L, 0.0]]), np.zeros(2), v, a)[0])(dist)
+    return dist, legs
+
+
 def _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints, check,
                      time_limit, meta, home) -> Sorties:
     """Capacitated vehicle routing with a distance (or time) limit per vehicle (OR-Tools routing)."""
-    from ..field.flight_time import flight_estimate, path_time
+    from ..field.flight_time import flight_estimate
 
     W = np.asarray(plan.waypoints, float)
     pts = np.vstack([home[None], W])
     n = len(W)
-    dist = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
     v, a = float(drone.cruise_speed), float(drone.accel)
-    # leg times of the flight model (stop-and-go where the drone hovers, else an upper bound too)
-    legs = np.vectorize(lambda L: path_time(np.array([[0.0, 0.0], [L, 0.0]]), np.zeros(2), v, a)[0])(dist)
+    dist, legs = _leg_matrix(pts, v, a)
     fixed = _fixed_s(drone, plan.altitude)
     round_trip = dist[0, 1:] * 2
     far = int(np.argmax(round_trip)) if n else 0
