@@ -2,14 +2,14 @@
 
 Each area of the tool adds its commands from its own module (:data:`COMMAND_MODULES`); ``plan``
 and ``simulate`` are groups shared by the planners, whose commands are generated from the planner
-registry (:mod:`skyloc.cli.planners`). Every user mistake -- a :class:`~skyloc.exceptions.SkylocError`
+registry (:mod:`skyloc.cli.planners`). A module is imported only when one of its commands runs
+(:mod:`skyloc.cli.lazy`, listing from the generated table :mod:`skyloc.cli.commands_table`). Every user mistake -- a :class:`~skyloc.exceptions.SkylocError`
 or a usage error -- becomes one line on stderr and exit code 2; Ctrl-C exits 130. No traceback
 reaches a user. Heavy modules are imported inside the commands, so ``skyloc --help`` is quick.
 """
 
 from __future__ import annotations
 
-import importlib
 import os
 import sys
 
@@ -22,6 +22,7 @@ except ImportError:  # pragma: no cover - depends on the installed typer
 
 from .. import __version__
 from ..exceptions import SkylocError, caused_by_interrupt
+from .lazy import LazyGroup, LazyPlanGroup, LazySimulateGroup
 from .output import err_console, settings
 
 __all__ = ["app", "main", "COMMAND_MODULES"]
@@ -30,13 +31,15 @@ __all__ = ["app", "main", "COMMAND_MODULES"]
 _EXITS = tuple({typer.Exit, getattr(_click_exc, "Exit", typer.Exit)})
 _ABORTS = tuple({typer.Abort, getattr(_click_exc, "Abort", typer.Abort)})
 
-#: Modules whose ``register(app, groups)`` adds commands.
+#: Modules whose ``register(app, groups)`` adds commands. After adding one (or a command), regenerate
+#: the lazy-loading table: ``python -m skyloc.cli.lazy > src/skyloc/cli/commands_table.py``.
 COMMAND_MODULES = ["model", "planners", "auto", "plot", "secure", "mesh", "reproduce", "sweep", "export", "localize",
                    "view"]
 
 _CONTEXT = {"help_option_names": ["-h", "--help"]}
 
 app = typer.Typer(
+    cls=LazyGroup,
     name="skyloc",
     help="Localize ground sensors with a drone ranging them over IR-UWB.",
     no_args_is_help=True,
@@ -62,22 +65,15 @@ def _root(
     settings.quiet = quiet
 
 
-plan_app = typer.Typer(help="Plan a static path that guarantees a precision.", no_args_is_help=True,
-                       context_settings=_CONTEXT)
-simulate_app = typer.Typer(help="Simulate localization missions on random deployments.", no_args_is_help=True,
-                           context_settings=_CONTEXT)
+plan_app = typer.Typer(cls=LazyPlanGroup, help="Plan a static path that guarantees a precision.",
+                       no_args_is_help=True, context_settings=_CONTEXT)
+simulate_app = typer.Typer(cls=LazySimulateGroup, help="Simulate localization missions on random deployments.",
+                           no_args_is_help=True, context_settings=_CONTEXT)
 app.add_typer(plan_app, name="plan")
 app.add_typer(simulate_app, name="simulate")
 GROUPS = {"plan": plan_app, "simulate": simulate_app}
 
-for _name in COMMAND_MODULES:
-    try:
-        _mod = importlib.import_module(f"{__package__}.{_name}")
-    except ModuleNotFoundError as _exc:  # a command module not written yet
-        if _exc.name != f"{__package__}.{_name}":
-            raise
-        continue
-    _mod.register(app, GROUPS)
+# The command modules register lazily (skyloc.cli.lazy): imported when one of their commands runs.
 
 
 def _one_line(text: str) -> str:

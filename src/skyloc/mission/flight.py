@@ -19,15 +19,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterator
+from typing import TYPE_CHECKING, Iterator
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..exceptions import ParameterError
 from ..model.ranging import LazyKernels
 from ..planning.plan import Plan
 from ..scenario import Scenario
+
+if TYPE_CHECKING:  # scipy is imported on first use (CLI start-up, issue 27)
+    from scipy.spatial import cKDTree
 
 __all__ = ["reach", "ScanLayout", "scan_pairs", "pairs_in_range", "pairs_in_range_reference"]
 
@@ -51,7 +53,10 @@ def pairs_in_range(waypoints, nodes, reach: float, chunk_waypoints: int = 256,
     p = np.asarray(nodes, float).reshape(-1, 2)
     if len(w) == 0 or len(p) == 0:
         return
-    tree = tree if tree is not None else cKDTree(p)
+    if tree is None:
+        from scipy.spatial import cKDTree
+
+        tree = cKDTree(p)
     for start in range(0, len(w), chunk_waypoints):
         block = w[start:start + chunk_waypoints]
         hits = tree.query_ball_point(block, r=reach, return_sorted=True)

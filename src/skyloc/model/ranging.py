@@ -34,7 +34,6 @@ import threading
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import ndtri
 
 from ..scenario import Drone, Radio
 
@@ -74,6 +73,8 @@ def _measure_from_uniforms(wx, wy, px, py, u, drone: Drone, radio: Radio) -> Mea
     if radio.error == "uniform":
         es = radio.eps_s * (2.0 * u[3] - 1.0)
     else:
+        from scipy.special import ndtri  # on first use: scipy costs CLI start-up (issue 27)
+
         es = (radio.eps_s / 3.0) * ndtri(np.clip(u[3], 1e-300, 1.0 - 1e-16))
     h = drone.h
     true_ground = np.hypot(px - wx, py - wy)

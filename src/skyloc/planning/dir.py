@@ -20,7 +20,6 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .._validate import check_nonnegative, check_positive
 from ..exceptions import InfeasibleError, ParameterError
@@ -51,6 +50,13 @@ __all__ = [
 ]
 
 SQRT3 = math.sqrt(3.0)
+
+
+def brentq(*args, **kwargs):
+    """scipy.optimize.brentq, imported on first use (scipy costs CLI start-up; issue 27)."""
+    from scipy.optimize import brentq as _brentq
+
+    return _brentq(*args, **kwargs)
 
 
 def dir_beam_margin(d_min, gamma_d: float = 0.0):

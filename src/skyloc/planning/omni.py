@@ -26,13 +26,19 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .._validate import check_nonnegative, check_positive
 from ..exceptions import InfeasibleError, InputFileError, ParameterError
 from ..guards import check_waypoints
 from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Guarantee, Plan
+
+
+def brentq(*args, **kwargs):
+    """scipy.optimize.brentq, imported on first use (scipy costs ~1 s of CLI start-up; issue 27)."""
+    from scipy.optimize import brentq as _brentq
+
+    return _brentq(*args, **kwargs)
 
 __all__ = [
     "OmniDesign",

@@ -1,0 +1,42 @@
+"""CLI start-up (issue 27): ``skyloc --help`` and plan commands against ``python -c "import numpy"``.
+
+    python benchmarks/bench_startup.py [--repeat 5]
+
+Each command runs in a fresh interpreter, best of ``--repeat`` wall times, interleaved with the
+reference so a load change hits both. Targets: --help <= 3x, a plan command <= 5x the reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+
+COMMANDS = {
+    "import numpy (reference)": [sys.executable, "-c", "import numpy"],
+    "skyloc --help": [sys.executable, "-m", "skyloc", "--help"],
+    "skyloc plan omni --json": [sys.executable, "-m", "skyloc", "plan", "omni", "--json"],
+    "skyloc plan dir --json": [sys.executable, "-m", "skyloc", "plan", "dir", "--json"],
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    a = ap.parse_args()
+    best = {k: float("inf") for k in COMMANDS}
+    for _ in range(a.repeat):
+        for name, cmd in COMMANDS.items():
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            best[name] = min(best[name], time.perf_counter() - t0)
+    ref = best["import numpy (reference)"]
+    for name, t in best.items():
+        target = 3 if "help" in name else 5
+        extra = "" if "reference" in name else f"  -> x{t / ref:.2f} (target <= {target})"
+        print(f"{name:28s} {t:6.3f} s{extra}")
+
+
+if __name__ == "__main__":
+    main()

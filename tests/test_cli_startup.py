@@ -1,0 +1,66 @@
+"""Start-up (issue 27): the CLI imports a command's module only when it runs, and no numba / scipy /
+matplotlib / pandas before a kernel needs them; the lazy-loading table matches the modules."""
+
+import subprocess
+import sys
+
+import pytest
+
+HEAVY = ("numba", "scipy", "matplotlib", "pandas")
+
+
+def _imported(args):
+    """Top-level package names imported by ``python -X importtime -m skyloc ARGS`` (from its stderr)."""
+    out = subprocess.run([sys.executable, "-X", "importtime", "-m", "skyloc", *args], capture_output=True,
+                         text=True, timeout=300)
+    names = set()
+    for line in out.stderr.splitlines():
+        if line.startswith("import time:") and "|" in line:
+            names.add(line.rsplit("|", 1)[1].strip().split(".")[0])
+    return out, names
+
+
+@pytest.mark.parametrize("args", [["--help"], ["-h"], ["plan", "--help"], ["simulate", "--help"]])
+def test_help_imports_no_heavy_module(args):
+    out, names = _imported(args)
+    assert out.returncode == 0
+    assert not names & set(HEAVY), sorted(names & set(HEAVY))
+
+
+def test_plan_omni_imports_no_numba_matplotlib_pandas():
+    out, names = _imported(["plan", "omni", "--json"])
+    assert out.returncode == 0
+    assert not names & {"numba", "matplotlib", "pandas"}
+
+
+def test_help_lists_every_command_with_its_help():
+    from skyloc.cli.commands_table import COMMANDS
+    from skyloc.cli.lazy import command_table
+
+    assert command_table() == COMMANDS, ("regenerate: python -m skyloc.cli.lazy > "
+                                         "src/skyloc/cli/commands_table.py")
+    out = subprocess.run([sys.executable, "-m", "skyloc", "--help"], capture_output=True, text=True,
+                         timeout=300, env={**__import__("os").environ, "COLUMNS": "200"})
+    for path, (_, help_, _) in COMMANDS.items():
+        if " " not in path:
+            assert path in out.stdout
+            assert help_.split()[0] in out.stdout
+
+
+def test_every_command_module_is_in_the_table():
+    from skyloc.cli.commands_table import COMMANDS
+    from skyloc.cli.lazy import build_module
+    from skyloc.cli.main import COMMAND_MODULES
+
+    covered = {m for m, _, _ in COMMANDS.values()}
+    for m in COMMAND_MODULES:
+        assert m in covered or not build_module(m), f"{m}: regenerate src/skyloc/cli/commands_table.py"
+
+
+def test_a_lazily_loaded_command_runs(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "skyloc", "precision", "--json"], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0 and out.stdout.strip().startswith("{")
+    bad = subprocess.run([sys.executable, "-m", "skyloc", "no-such-command"], capture_output=True, text=True,
+                         timeout=300)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
