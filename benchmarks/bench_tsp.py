@@ -3,7 +3,8 @@ fast-tsp's budget, the bees at 100 nodes with two TSP backends, and batched veri
 multilateration against its per-node reference.
 
     python benchmarks/bench_tsp.py [--quick] [--sizes 100 200 500 1000] [--sets 5]
-                                   [--only tsp-small,tsp-sizes,budget,bees,multilateration]
+                                   [--only tsp-small,tsp-sizes,budget,bees,multilateration,default]
+                                   [--full]   (default: 100, 1000, 3000, 10^4 points)
 
 Every timing is compared with a reference measured in the same run. "Gap to the best tour" is
 the excess over the shortest tour any backend found on that instance (LKH, when elkai is
@@ -148,12 +149,43 @@ def bench_multilateration(n: int) -> None:
           f"{t_ref * 1e3:.1f} ms, speed ratio {t_ref / t_fast:.1f}x, same verdicts: {np.array_equal(a.reason, b.reason)}")
 
 
+def bench_default(sizes, sets: int, full: bool) -> None:
+    """The default (or-opt) against fast-tsp at its default budget: length and time ratios (issue 27).
+
+    Wall time per solve, the same instances, interleaved; the target is length <= 1.005 and time
+    <= 3 x fast-tsp's, from 100 to 10^4 points. ``--full`` runs the sizes 100, 1000, 3000, 10000.
+    """
+    sizes = [100, 1000, 3000, 10000] if full else sizes
+    print(f"default TSP ({DEFAULT_TSP_METHOD}) vs fast-tsp (default budget), {sets} sets of uniform points on "
+          "1000 x 1000 m; two-opt (the reference) where it takes under a minute")
+    solve_tsp(deploy_uniform(Area(500, 500), 50, 0), method=DEFAULT_TSP_METHOD)
+    solve_tsp(deploy_uniform(Area(500, 500), 50, 0), method="fast-tsp")
+    for n in sizes:
+        lr, tr, l2 = [], [], []
+        for s in range(sets):
+            p = deploy_uniform(Area(1000, 1000), n, 7000 + s)
+            t0 = time.perf_counter()
+            f = solve_tsp(p, method="fast-tsp")
+            tf = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            d = solve_tsp(p, method=DEFAULT_TSP_METHOD, seed=s)
+            td = time.perf_counter() - t0
+            lr.append(d.length / f.length)
+            tr.append(td / tf)
+            if n <= 1000:
+                l2.append(solve_tsp(p, method="two-opt", seed=s).length / f.length)
+        extra = f"; two-opt length x{np.mean(l2):.4f}" if l2 else ""
+        print(f"  n={n:6d}: length x{np.mean(lr):.4f} (worst x{max(lr):.4f}), time x{np.mean(tr):.2f} "
+              f"(worst x{max(tr):.2f}) vs fast-tsp{extra}")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--sizes", type=int, nargs="+", default=None)
     ap.add_argument("--sets", type=int, default=None)
-    ap.add_argument("--only", default="tsp-small,tsp-sizes,budget,bees,multilateration")
+    ap.add_argument("--only", default="tsp-small,tsp-sizes,budget,bees,multilateration,default")
+    ap.add_argument("--full", action="store_true", help="default: sizes 100, 1000, 3000, 10000")
     args = ap.parse_args()
     only = set(args.only.split(","))
     sizes = args.sizes or ([100, 200] if args.quick else [100, 200, 500, 1000])
@@ -168,3 +200,5 @@ if __name__ == "__main__":
         bench_bees(30 if args.quick else 100, 2 if args.quick else 5)
     if "multilateration" in only:
         bench_multilateration(300 if args.quick else 3000)
+    if "default" in only:
+        bench_default(args.sizes or ([100, 1000] if args.quick else [100, 1000, 3000]), args.sets or 2, args.full)
