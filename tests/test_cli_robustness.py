@@ -48,9 +48,9 @@ CASE_SECONDS = 60
 
 
 def _walk(cmd, path=()):
-    if hasattr(cmd, "commands"):
-        for name, sub in cmd.commands.items():
-            yield from _walk(sub, (*path, name))
+    if hasattr(cmd, "commands"):  # through list/get_command: the groups load their modules lazily
+        for name in cmd.list_commands(None):
+            yield from _walk(cmd.get_command(None, name), (*path, name))
     else:
         yield path, cmd
 

@@ -491,9 +491,17 @@ class _Round:
                    by_wp=np.argsort(flat_wp, kind="stable"), wp_start=np.concatenate([[0], np.cumsum(users)]),
                    tree=_kdtree(w) if state.indexed else None)
 
-    def nodes_of(self, k: int) -> np.ndarray:
-        """The nodes whose triangle uses waypoint k (sorted, unique)."""
-        return np.unique(self.flat_node[self.by_wp[self.wp_start[k]:self.wp_start[k + 1]]])
+    def nodes_of(self, k: int, tri: np.ndarray, changed: set) -> np.ndarray:
+        """The nodes whose *current* triangle (``tri``) uses waypoint k (sorted, unique).
+
+        The grouping is of the round's start; the nodes in ``changed`` (re-assigned by a prune of
+        this round) are looked up in ``tri`` itself, as the former scan of ``tri`` did.
+        """
+        base = self.flat_node[self.by_wp[self.wp_start[k]:self.wp_start[k + 1]]]
+        if changed:
+            ch = np.fromiter(changed, np.int64, len(changed))
+            base = np.concatenate([base[~np.isin(base, ch)], ch[(tri[ch] == k).any(1)]])
+        return np.unique(base)
 
 
 def _with_vertex(verts, rows, slots, points):
@@ -651,12 +659,14 @@ def _apply(state: _VerifierState, rd: _Round, moves, cand, best_c, subst) -> boo
     node_of_wp: dict[int, np.ndarray] = {}
     changed = False
     changed_pts: list[np.ndarray] = []
+    changed_nodes: set[int] = set()
     for _, kind, k in moves:
         if locked[k]:
             continue
         nodes_k = node_of_wp.get(k)
         if nodes_k is None:
-            nodes_k = node_of_wp[k] = rd.nodes_of(k)
+            nodes_k = node_of_wp[k] = (rd.nodes_of(k, state.tri, changed_nodes) if state.indexed
+                                       else np.unique(rd.flat_node[rd.flat_wp == k]))   # flat_wp views tri
         if kind == "move":
             if locked_node[nodes_k].any():
                 continue
@@ -671,6 +681,7 @@ def _apply(state: _VerifierState, rd: _Round, moves, cand, best_c, subst) -> boo
                 continue
             for i, t in subst[k]:
                 state.tri[i] = t
+                changed_nodes.add(i)
             alive[k] = False
             changed_pts.append(state.w[k].copy())
             touched_nodes = tn
