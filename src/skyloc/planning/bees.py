@@ -491,17 +491,17 @@ class _Round:
                    by_wp=np.argsort(flat_wp, kind="stable"), wp_start=np.concatenate([[0], np.cumsum(users)]),
                    tree=_kdtree(w) if state.indexed else None)
 
-    def nodes_of(self, k: int, tri: np.ndarray, changed: set) -> np.ndarray:
-        """The nodes whose *current* triangle (``tri``) uses waypoint k (sorted, unique).
+    def nodes_of(self, k: int, gone: dict, came: dict) -> np.ndarray:
+        """The nodes whose *current* triangle uses waypoint k (sorted, unique).
 
-        The grouping is of the round's start; the nodes in ``changed`` (re-assigned by a prune of
-        this round) are looked up in ``tri`` itself, as the former scan of ``tri`` did.
+        The grouping is of the round's start; ``gone[k]`` / ``came[k]`` are the nodes a prune of
+        this round re-assigned away from / onto k (the former code scanned the current triangles).
         """
         base = self.flat_node[self.by_wp[self.wp_start[k]:self.wp_start[k + 1]]]
-        if changed:
-            ch = np.fromiter(changed, np.int64, len(changed))
-            base = np.concatenate([base[~np.isin(base, ch)], ch[(tri[ch] == k).any(1)]])
-        return np.unique(base)
+        g, c = gone.get(k, ()), came.get(k, ())
+        if g or c:
+            base = np.array(sorted((set(base.tolist()) - (set(g) - set(c))) | set(c)), np.int64)
+        return base
 
 
 def _with_vertex(verts, rows, slots, points):
@@ -659,13 +659,14 @@ def _apply(state: _VerifierState, rd: _Round, moves, cand, best_c, subst) -> boo
     node_of_wp: dict[int, np.ndarray] = {}
     changed = False
     changed_pts: list[np.ndarray] = []
-    changed_nodes: set[int] = set()
+    gone: dict[int, set[int]] = {}          # waypoint -> nodes re-assigned away from it this round
+    came: dict[int, set[int]] = {}          # waypoint -> nodes re-assigned onto it this round
     for _, kind, k in moves:
         if locked[k]:
             continue
         nodes_k = node_of_wp.get(k)
         if nodes_k is None:
-            nodes_k = node_of_wp[k] = (rd.nodes_of(k, state.tri, changed_nodes) if state.indexed
+            nodes_k = node_of_wp[k] = (rd.nodes_of(k, gone, came) if state.indexed
                                        else np.unique(rd.flat_node[rd.flat_wp == k]))   # flat_wp views tri
         if kind == "move":
             if locked_node[nodes_k].any():
@@ -680,8 +681,11 @@ def _apply(state: _VerifierState, rd: _Round, moves, cand, best_c, subst) -> boo
             if locked_node[tn].any() or (js and locked[js].any()):
                 continue
             for i, t in subst[k]:
+                for v in state.tri[i].tolist():
+                    gone.setdefault(v, set()).add(i)
+                for v in t:
+                    came.setdefault(v, set()).add(i)
                 state.tri[i] = t
-                changed_nodes.add(i)
             alive[k] = False
             changed_pts.append(state.w[k].copy())
             touched_nodes = tn
