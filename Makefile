@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
-	$(BIN)/python -m skyloc._warm
+	$(BIN)/python -m skyloc.planning._warm
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -1,4 +1,4 @@
-"""Compile the numba kernels once into their on-disk caches: ``python -m skyloc._warm``.
+"""Compile the numba kernels once into their on-disk caches: ``python -m skyloc.planning._warm``.
 
 ``make venv`` runs it after installing, so the first solve of a user does not pay numba's
 compilation (the or-opt TSP kernels: about 105 s cold on a loaded 2-core machine, 9 s from the
@@ -13,7 +13,7 @@ import numpy as np
 
 
 def main() -> None:
-    from .planning.tsp import solve_tsp
+    from .tsp import solve_tsp
 
     t0 = time.perf_counter()
     pts = np.random.default_rng(0).random((40, 2)) * 100.0
