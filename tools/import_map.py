@@ -22,7 +22,7 @@ LAYERS: list[set[str]] = [
     {"field", "secure", "connectivity"},  # the world: geodesy, flight physics, files; distance bounding; meshes
     {"planning"},
     {"mission"},
-    {"localize", "plotting", "viewer", "viewer_assets"},
+    {"localize", "flightlog", "plotting", "viewer", "viewer_assets"},
     {"workflows", "testing"},
     {"experiments"},
     {"demo", "demo_mission"},

@@ -34,7 +34,7 @@ _ABORTS = tuple({typer.Abort, getattr(_click_exc, "Abort", typer.Abort)})
 #: Modules whose ``register(app, groups)`` adds commands. After adding one (or a command), regenerate
 #: the lazy-loading table: ``python -m skyloc.cli.lazy > src/skyloc/cli/commands_table.py``.
 COMMAND_MODULES = ["model", "planners", "auto", "plot", "secure", "mesh", "reproduce", "sweep", "export", "localize",
-                   "view"]
+                   "view", "join"]
 
 _CONTEXT = {"help_option_names": ["-h", "--help"]}
 

@@ -72,6 +72,10 @@ _CAMPAIGN = (
 _LOG_OUT = ("log_out", Annotated[Optional[Path], typer.Option(
     "--log-out", help="Write the ranges mission 0 measured as a range log (the format `skyloc localize` reads), "
                       "and its truth beside it (LOG.truth.csv).")], None)
+_RAW_LOG_OUT = ("raw_log_out", Annotated[Optional[Path], typer.Option(
+    "--raw-log-out", help="Write what a real flight of the plan leaves (flight.tlog/.bin/.ulg with GPS error, "
+                          "ranges.csv on a clock a few seconds off, truth.csv) into this folder: `skyloc join`'s "
+                          "input.")], None)
 _FIELD_OPTS = (
     ("origin", option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file and --export."),
      None),
@@ -80,6 +84,9 @@ _FIELD_OPTS = (
     ("export", Annotated[Optional[Path], typer.Option(
         "--export", help="Also write a mission file (.plan, .waypoints, .kml, .geojson, .csv by its suffix).")],
      None),
+    ("export_format", Annotated[Optional[str], typer.Option(
+        "--format", help="Format of --export: qgc|wpl|kml|geojson|csv [default: from its suffix; any other "
+                         "suffix needs it].")], None),
     ("require_battery", Annotated[bool, typer.Option(
         "--require-battery", help="Exit 2 (nothing written) when one battery does not suffice.")], False),
     ("battery_m", option(BATTERY_M, help="Distance one charge flies (m); when the plan does not fit, it is split "
@@ -149,6 +156,10 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     scenario = build_scenario(sc["area"], sc["h"], sc["r"], sc["eps_s"], sc.get("gamma_d", 0.0),
                               sc.get("gamma_h", 0.0))
     fld["heading"] = HEADING.check(fld["heading"])
+    if fld["export"] is not None:  # an unknown suffix without --format: exit 2 before any work
+        from ..field.export import format_from_suffix
+
+        fld["export_format"] = format_from_suffix(fld["export"], fld["export_format"])
     _load_field(kw, fld["origin"], fld["heading"])
     ter = _split(kw, [o[0] for o in TERRAIN_OPTS])
     if ter.get("dem") is not None:  # issue 26: the plan over a DEM (cli/terrain.py)
@@ -160,7 +171,8 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         home = parse_home(fld["home"])
     rep = plan_run(entry, PlanRequest(scenario, kw, battery_m=fld["battery_m"], drones=fld["drones"], home=home,
                                       require_battery=fld["require_battery"], export=fld["export"],
-                                      origin=fld["origin"], heading=fld["heading"]))
+                                      origin=fld["origin"], heading=fld["heading"],
+                                      export_format=fld["export_format"]))
     payload, written = rep.payload, list(rep.written)
     payload["terrain"] = FLAT_STATEMENT
     if out is not None:
@@ -174,6 +186,7 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
     else:
         print_table(f"{entry.title} ({entry.section})", ["quantity", "value"],
                     entry.plan_rows(payload) + _field_rows(payload)
+                    + ([("where", rep.where.summary())] if rep.where is not None else [])
                     + [("independent check", f"passed on {rep.check.samples} points"), ("flight", rep.verdict)])
         if rep.sorties is not None:
             print_sorties(payload["sorties"])
@@ -181,6 +194,10 @@ def _plan_run(entry: PlannerEntry, kw: dict) -> None:
         from .output import err_console
 
         err_console.print(f"warning: {rep.verdict}", highlight=False)
+    if rep.where is not None and rep.where.swap_warning():
+        from .output import err_console
+
+        err_console.print(f"warning: {rep.where.swap_warning()}", highlight=False, soft_wrap=True)
     report_written(written)
 
 
@@ -214,6 +231,7 @@ def _check_counts(nodes: int, missions: int) -> None:
 
 def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
     json_, out, plot, log_out = kw.pop("json_"), kw.pop("out"), kw.pop("plot"), kw.pop("log_out")
+    raw_log_out = kw.pop("raw_log_out")
     for path, opt, suf in ((out, "--out", ()), (plot, "--plot", (".png",)), (log_out, "--log-out", (".csv",))):
         if path is not None:
             check_writable(path, opt, suf)
@@ -236,6 +254,10 @@ def _simulate_run(entry: PlannerEntry, kw: dict) -> None:
                        progress=progress(not json_))
     s, results, written = rep.payload, rep.results, list(rep.written)
     s["terrain"] = FLAT_STATEMENT
+    if raw_log_out is not None:
+        from ..flightlog.simulate import raw_logs_of
+
+        written += raw_logs_of(rep.plan, world, results[0].nodes, camp["seed"], raw_log_out)
     if out is not None:
         from ..viewer import mission_results_payload
 
@@ -370,7 +392,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             sim_params = ([_option(p) for p in _WORLD_SCENARIO] + mine + [_option(p) for p in entry.sim_params]
                           + [_fixed(*c) for c in _CAMPAIGN]
                           + [_fixed(*o) for o in (SIM_TERRAIN_OPTS if entry.name in TERRAIN_PLANNERS else ())]
-                          + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT), _fixed(*_LOG_OUT)])
+                          + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT), _fixed(*_LOG_OUT),
+                             _fixed(*_RAW_LOG_OUT)])
             groups["simulate"].command(entry.name)(_command(
                 lambda e=entry, **kw: _simulate_run(e, kw), sim_params,
                 f"Simulate {entry.name.upper()} missions ({entry.section}) on random deployments: "

@@ -115,6 +115,8 @@ class PlanRequest:
         Mission file to write (format by suffix); one file per sortie when split.
     origin, heading : optional
         The export's frame (``--origin``, ``--heading``); None: the plan's own.
+    export_format : str, optional
+        The export's format (``--format``); None: from the suffix (an unknown one is refused).
     """
 
     scenario: Scenario
@@ -126,6 +128,7 @@ class PlanRequest:
     export: Path | None = None
     origin: str | None = None
     heading: float | None = None
+    export_format: str | None = None
 
     @property
     def splits(self) -> bool:
@@ -151,6 +154,7 @@ class PlanReport:
     battery_ok: bool
     sorties: Any = None
     written: list[Path] = field(default_factory=list)
+    where: Any = None  # field.location.FieldLocation when the plan is on the map (issue 24)
 
 
 def _flight(plan, drone) -> tuple[dict, str]:
@@ -183,21 +187,24 @@ def plan_run(entry: PlannerEntry, req: PlanRequest) -> PlanReport:
     InfeasibleError
         ``require_battery`` and one battery does not fly the mission (nothing written).
     """
+    from ..planning.sorties import _drone_for
     from .sorties import split_sorties
 
     scenario = req.scenario
     plan, check = checked_plan(entry, scenario, req.params)
     payload = plan_payload(entry, plan, check)
-    flight, verdict = _flight(plan, scenario.drone)
+    flight, verdict = _flight(plan, _drone_for(scenario.drone, req.battery_m))  # battery_m is the drone's range
     payload.update(flight)
     battery_ok = bool(flight["battery_ok"])
+    where = _locate(plan, req.origin, req.heading)
+    if where is not None:  # where the field is and how far the route leaves it (field/location.py)
+        payload.update(where.to_dict())
     sorties = None
     if req.splits:
         sorties = split_sorties(plan, scenario.drone, battery_m=req.battery_m, drones=req.drones, home=req.home)
         payload["sorties"] = sorties.to_dict()
-        # the whole plan on one battery (the flight model's, and battery_m's distance)
-        payload["single_charge_ok"] = bool(battery_ok and (req.battery_m is None or plan.length <= req.battery_m))
-        battery_ok = payload["battery_ok"] = True  # every sortie fits (split_plan checked it)
+        payload["single_charge_ok"] = battery_ok  # the whole plan within both limits of one charge
+        battery_ok = payload["battery_ok"] = sorties.battery_ok  # every sortie within both limits (issue 24)
     if req.require_battery and not battery_ok:
         raise InfeasibleError(f"--require-battery: {verdict}; nothing was written. Split the mission "
                               "(skyloc plan auto), raise --iw or plan a smaller field.", constraint="battery")
@@ -207,14 +214,27 @@ def plan_run(entry: PlannerEntry, req: PlanRequest) -> PlanReport:
 
         frame = resolve_frame(plan, req.origin, req.heading)
         if sorties is not None and len(sorties) > 1:  # one mission file per sortie
-            results = export_plans(sorties.plans, frame, None, req.export, drone=scenario.drone)
+            results = export_plans(sorties.plans, frame, req.export_format, req.export, drone=scenario.drone)
         else:
-            results = [export_plan(plan, frame, None, req.export, drone=scenario.drone)]
+            results = [export_plan(plan, frame, req.export_format, req.export, drone=scenario.drone)]
         files = [{"path": str(r.path), "format": r.format, "altitude_line": r.altitude_line()} for r in results]
         payload["export"] = files[0]  # the plan's file (the first sortie's when split), as before sorties
         payload["exports"] = files  # every file written, one per sortie
         written += [Path(r.path) for r in results]
-    return PlanReport(entry, plan, check, payload, verdict, battery_ok, sorties, written)
+    return PlanReport(entry, plan, check, payload, verdict, battery_ok, sorties, written, where)
+
+
+def _locate(plan, origin, heading):
+    """The plan's :class:`~skyloc.field.location.FieldLocation`, when it is on the map (None otherwise)."""
+    from ..field.export import field_from_plan, frame_from_plan
+    from ..field.geodesy import LocalFrame
+    from ..field.location import locate
+
+    frame = LocalFrame.parse(origin, 90.0 if heading is None else heading) if origin else frame_from_plan(plan)
+    poly = field_from_plan(plan)
+    if frame is None or poly is None:
+        return None
+    return locate(poly, frame, plan.polyline)
 
 
 # ---------------------------------------------------------------------------------------------
