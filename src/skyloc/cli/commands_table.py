@@ -36,4 +36,5 @@ COMMANDS = {
     'export': ('export', 'Write a plan as a flyable mission (QGroundControl .plan, MAVLink WPL) or a map (KML, GeoJSON, CSV).', False),
     'localize': ('localize', "Localize every node of a range log with a certified error bound (Eqs. 3.6-3.9, ch. 5). The certified bound holds whenever every direct range errs by at most --eps-s, the drone is within --gamma-d (horizontally) and --gamma-h (vertically) of its logged position (a row's gamma_d / gamma_h columns replace them for that row), every antenna is between the ground and --node-height-max, non-line-of-sight only lengthens a range and at most one of a node's certifying ranges is an undetected outlier. The defaults are the field model of the secure commands (a GPS drone, sensors on stakes). Exit 0 when at least one node is localized, 2 when none is.", False),
     'view': ('view', "Write the plan (area, path, waypoints) and a mission's nodes, estimates and error circles as HTML.", False),
+    'join': ('join', 'Join a flight log and a ranging file into the range log `skyloc localize` reads.', False),
 }
