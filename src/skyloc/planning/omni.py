@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .._validate import check_nonnegative, check_positive
 from ..exceptions import InfeasibleError, InputFileError, ParameterError
@@ -35,6 +34,13 @@ from ..model.limits import check_floor
 from ..model.limits import d_max as _model_d_max
 from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Guarantee, Plan
+
+
+def brentq(*args, **kwargs):
+    """scipy.optimize.brentq, imported on first use (scipy costs ~1 s of CLI start-up; issue 27)."""
+    from scipy.optimize import brentq as _brentq
+
+    return _brentq(*args, **kwargs)
 
 __all__ = [
     "OmniDesign",
