@@ -29,7 +29,25 @@ True
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml's, the one source); a bare source tree reads it."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("skyloc")
+    except PackageNotFoundError:  # run from a checkout that was never installed (PYTHONPATH=src)
+        import tomllib
+        from pathlib import Path
+
+        pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
+        try:
+            return tomllib.loads(pyproject.read_text())["project"]["version"]
+        except (OSError, KeyError, tomllib.TOMLDecodeError):
+            return "0+unknown"
+
+
+__version__: str = _version()
 
 #: Where each name of the curated API lives; imported on first use (PEP 562), so that
 #: ``import skyloc`` and ``skyloc --help`` do not load numba, scipy or matplotlib.

@@ -18,7 +18,7 @@ import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from .exceptions import OutputError
 
@@ -71,7 +71,7 @@ def atomic_output(path: str | os.PathLike, mode: str = "w", encoding: str | None
         # A device or pipe (/dev/null, /dev/full, a FIFO): write through it; renaming over it
         # would replace the device node itself.
         with _translated(target):
-            with open(target, mode, **({} if binary else {"encoding": encoding})) as fh:
+            with open(target, mode, **_text_kw(binary, encoding)) as fh:
                 yield fh
         return
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
@@ -79,7 +79,7 @@ def atomic_output(path: str | os.PathLike, mode: str = "w", encoding: str | None
         # mkstemp creates the file 0600: give it the mode a plain open() would (the replaced file's, or
         # 0666 less the umask), so that an atomic write does not change who may read the result
         os.chmod(tmp, _mode_for(target))
-        with os.fdopen(fd, mode, **({} if binary else {"encoding": encoding})) as fh:
+        with os.fdopen(fd, mode, **_text_kw(binary, encoding)) as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
@@ -105,6 +105,10 @@ def _translated(target: Path) -> Iterator[None]:
         yield
     except OSError as exc:
         raise _output_error(target, exc) from None
+
+
+def _text_kw(binary: bool, encoding: str | None) -> dict[str, Any]:
+    return {} if binary else {"encoding": encoding}
 
 
 def _mode_for(target: Path) -> int:

@@ -135,7 +135,7 @@ def plot_plan(
                     label=f"{(~ok).sum()} not localized",
                     zorder=3,
                 )
-    g = plan.guarantee or {}
+    g: Any = plan.guarantee or {}
     ttl = title or (
         f"{plan.algorithm.upper()} plan, h = {plan.altitude:g} m"
         + (f", eps_L = {g['precision']:g} m" if "precision" in g else "")

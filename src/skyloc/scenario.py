@@ -85,7 +85,7 @@ class Area:
         """
         m = re.fullmatch(r"\s*([0-9.eE+]+)\s*[xX*]\s*([0-9.eE+]+)\s*", str(text))
         try:
-            qx, qy = float(m.group(1)), float(m.group(2))
+            qx, qy = float(m.group(1)), float(m.group(2))  # type: ignore[union-attr]  # None: caught below
         except (AttributeError, ValueError):
             raise ParameterError(f"--area {text!r} is not of the form QXxQY in metres, e.g. 500x500.") from None
         if not (math.isfinite(qx) and math.isfinite(qy) and qx > 0 and qy > 0):

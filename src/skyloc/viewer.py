@@ -175,7 +175,7 @@ def write_mission_html(path: str | os.PathLike, plan, nodes=None, estimates=None
     """
     m = plan.n_waypoints
     if reasons is not None:
-        reasons = [Reason.label_of(r) if isinstance(r, (int, np.integer)) else str(r) for r in reasons]
+        reasons = [Reason.label_of(int(r)) if isinstance(r, (int, np.integer)) else str(r) for r in reasons]
     n_sets = [len(x) for x in (nodes, estimates, bounds, reasons, ids) if x is not None]
     if n_sets and len(set(n_sets)) > 1:
         raise InputFileError(f"The viewer got per-node data of different lengths {sorted(set(n_sets))}; "

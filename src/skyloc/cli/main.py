@@ -18,7 +18,7 @@ import typer
 try:  # typer >= 0.20 vendors click; older releases depend on it
     from typer._click import exceptions as _click_exc
 except ImportError:  # pragma: no cover - depends on the installed typer
-    from click import exceptions as _click_exc
+    from click import exceptions as _click_exc  # type: ignore[no-redef]
 
 from .. import __version__
 from ..exceptions import SkylocError, caused_by_interrupt
@@ -80,7 +80,7 @@ for _name in COMMAND_MODULES:
     _mod.register(app, GROUPS)
 
 
-def _one_line(text: str) -> str:
+def _one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 

@@ -13,7 +13,7 @@ import shlex
 import sys
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional
 
 import typer
 
@@ -34,7 +34,7 @@ class RunProgress:
         self.enabled = enabled and not settings.quiet
         self.every = every
         self._rich = None
-        self._ids: dict[str, int] = {}
+        self._ids: dict[str, Any] = {}  # rich TaskIDs
         self._state: dict[str, list] = {}  # exp -> [done, total, t_first, reused]
         self._last = 0.0
         self._t0 = time.monotonic()

@@ -73,7 +73,7 @@ _REGISTRY: dict[str, Experiment] = {}
 
 
 def _sort_key(exp_id: str) -> tuple:
-    kind, rest = re.match(r"([a-z]+)(.*)", exp_id).groups()
+    kind, rest = re.match(r"([a-z]+)(.*)", exp_id).groups()  # type: ignore[union-attr]  # ids start with a letter
     nums = tuple(int(p) if p.isdigit() else 0 for p in re.split(r"[.]", rest) if p)
     return (nums, kind)
 

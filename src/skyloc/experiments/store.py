@@ -26,7 +26,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import IO, Any, Iterable, Iterator
 
 from ..exceptions import SkylocError
 from .tasks import decode
@@ -82,7 +82,7 @@ class Store:
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.path = self.folder / STORE_NAME
-        self._lock_fh = None
+        self._lock_fh: IO[str] | None = None
         self._db = self._open()
 
     # -- opening ------------------------------------------------------------------------------

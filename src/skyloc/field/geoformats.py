@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import xml.etree.ElementTree as ET
+from typing import Any
 
 import numpy as np
 
@@ -132,7 +133,7 @@ def geojson_document(
                 },
             }
         )
-    doc = {"type": "FeatureCollection", "features": feats}
+    doc: dict[str, Any] = {"type": "FeatureCollection", "features": feats}
     if meta:
         doc["skyloc"] = meta
     return doc

@@ -401,7 +401,7 @@ def localize_dir_reference(plan: Plan, source: RangeSource) -> Localization:
     n = source.n_nodes
     W = plan.waypoints
     R = [[None] * N_ORIENTATIONS for _ in range(n)]  # the register: (waypoint, distance) per slot
-    types_seen = [set() for _ in range(n)]
+    types_seen: list[set[int]] = [set() for _ in range(n)]
     done_at = np.full(n, -1, np.int64)
     heard = np.zeros(n, np.int64)
     acks = np.zeros(n, np.int64)

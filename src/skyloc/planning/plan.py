@@ -211,7 +211,7 @@ def _json_equal(a: Any, b: Any) -> bool:
 
 
 def _readonly(a: Any, dtype: type) -> np.ndarray:
-    arr = np.array(a, dtype=dtype)
+    arr: np.ndarray = np.array(a, dtype=dtype)
     arr.setflags(write=False)
     return arr
 

@@ -227,7 +227,7 @@ def tsp_methods() -> list[str]:
 def available_tsp_methods() -> list[str]:
     """Registered backends whose dependencies are installed here (checked without importing them)."""
     return [m for m in tsp_methods()
-            if _REGISTRY[m].needs is None or importlib.util.find_spec(_REGISTRY[m].needs) is not None]
+            if (need := _REGISTRY[m].needs) is None or importlib.util.find_spec(need) is not None]
 
 
 def tsp_options(method: str | None = None) -> dict:

@@ -1,0 +1,29 @@
+"""``mypy src/skyloc`` is clean under the committed configuration (pyproject.toml, [tool.mypy]).
+
+Runs the mypy of the environment that runs the tests (``pip install -e '.[test]'`` installs it), so a
+type error fails the suite with mypy's own report, as tests/test_lint.py does for ruff.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_mypy_src_is_clean(tmp_path):
+    pytest.importorskip("mypy", reason="mypy is not installed: pip install -e '.[test]'")
+    proc = subprocess.run([sys.executable, "-m", "mypy", "--cache-dir", str(tmp_path / "cache"), "src/skyloc"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"mypy src/skyloc found:\n{proc.stdout}{proc.stderr}"
+    assert "Success: no issues found" in proc.stdout
+
+
+def test_py_typed_marker_is_shipped():
+    import tomllib
+
+    assert (ROOT / "src" / "skyloc" / "py.typed").is_file()
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "py.typed" in config["tool"]["setuptools"]["package-data"]["skyloc"]
