@@ -64,7 +64,7 @@ def test_connectivity_ideal_theta_and_methods_agree():
 
 @pytest.mark.parametrize("args", [
     ["--n", "3"], ["--nodes", "1"], ["--alpha", "-1"], ["--alpha", "0.1", "--optimal"],
-    ["--model", "yagi"], ["--model", "ideal", "--theta-deg", "120"], ["--theta-deg", "10"],
+    ["--model", "ideal", "--theta-deg", "120"], ["--theta-deg", "10"],  # --model yagi: a choice (test_cli_choices.py)
     ["--c", "-50"],
 ])
 def test_connectivity_bad_input_is_a_parameter_error(args):

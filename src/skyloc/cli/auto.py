@@ -15,6 +15,7 @@ import typer
 
 from ..planning.params import AREA, EPS_S, GAMMA_D, GAMMA_H, PRECISION, RANGE
 from ..planning.registry import Param
+from .choices import completer
 
 __all__ = ["register", "DRONE_OPTIONS"]
 
@@ -183,7 +184,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         gamma_h: Annotated[float, typer.Option("--gamma-h", help="Altitude precision gamma_h (m).")] = 0.0,
         altitude_min: Annotated[float, typer.Option("--altitude-min", help="Lowest altitude allowed (m).")] = 15.0,
         altitude_max: Annotated[float, typer.Option("--altitude-max", help="Highest altitude allowed (m).")] = 30.0,
-        antennas: Annotated[str, typer.Option("--antennas", help="omni, dir or both: the algorithms that may fly.")
+        antennas: Annotated[str, typer.Option("--antennas", autocompletion=completer(("omni", "dir", "both")), help="omni, dir or both: the algorithms that may fly.")
                             ] = "both",
         iw_min: Annotated[float, typer.Option("--iw-min", help="Smallest inter-waypoint distance I_w (m).")] = 1.0,
         iw_max: Annotated[Optional[float], typer.Option("--iw-max", help="Largest I_w (m) [default: d_max/2].")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Literal, Optional
 
 import typer
 
@@ -36,16 +36,17 @@ HeadingOpt = Annotated[
     ),
 ]
 FormatOpt = Annotated[
-    Optional[str],
-    typer.Option("--format", help="qgc|wpl|kml|geojson|csv [default: from the suffix of -o]."),
+    Optional[Literal["qgc", "wpl", "kml", "geojson", "csv"]],  # field.export.FORMATS (tests/test_cli_choices.py)
+    typer.Option("--format", case_sensitive=False, help="Mission file format [default: from the suffix of -o]."),
 ]
 FirmwareOpt = Annotated[
-    str, typer.Option("--firmware", help="px4|ardupilot (firmwareType 12 / 3).")
+    Literal["px4", "ardupilot"],  # field.mavlink.FIRMWARES
+    typer.Option("--firmware", case_sensitive=False, help="Autopilot firmware (QGC firmwareType 12 / 3)."),
 ]
 AltFrameOpt = Annotated[
-    str,
+    Literal["relative", "amsl"],  # field.mavlink.ALTITUDE_FRAMES
     typer.Option(
-        "--altitude-frame",
+        "--altitude-frame", case_sensitive=False,
         help="relative (to home, MAV frame 3) or amsl (above sea level, frame 0; needs ALT_AMSL).",
     ),
 ]

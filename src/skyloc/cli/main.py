@@ -40,7 +40,7 @@ app = typer.Typer(
     name="skyloc",
     help="Localize ground sensors with a drone ranging them over IR-UWB.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # skyloc --install-completion / --show-completion (bash, zsh, fish, powershell)
     pretty_exceptions_enable=False,
     context_settings=_CONTEXT,
 )
@@ -88,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     """Console-script entry point: run the app, turn every user error into one line and exit 2."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # the command draws files, never windows
     try:
-        rc = app(args=argv, standalone_mode=False)
+        # prog_name: `python -m skyloc` completes, and names itself, as the `skyloc` command
+        rc = app(args=argv, standalone_mode=False, prog_name="skyloc")
         # outside standalone mode typer *returns* the code of an Exit (Ctrl-C becomes Exit(130))
         if isinstance(rc, int) and rc == 130:
             raise KeyboardInterrupt

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
@@ -59,14 +59,14 @@ def antenna_table(
 
 
 def connectivity_cmd(
-    model: Annotated[str, typer.Option("--model", help="fading | ideal | omni.")] = "fading",
+    model: Annotated[Literal["fading", "ideal", "omni"], typer.Option("--model", help="Gain model (Sec. 6.2).")] = "fading",
     n: Annotated[int, typer.Option("--n", help="Fading parameter n (even); for ideal: theta = theta(n).")] = 64,
     theta_deg: Annotated[float | None, typer.Option("--theta-deg", help="Ideal sector half-width (degrees), instead of theta(n).")] = None,
     nodes: Annotated[int, typer.Option("--nodes", help="Number of nodes m.")] = 500_000,
     alpha: Annotated[float | None, typer.Option("--alpha", help="Power level alpha (fraction of P_T^o).")] = None,
     optimal: Annotated[bool, typer.Option("--optimal", help="Use the optimal power alpha* (the default).")] = False,
     c: Annotated[float | None, typer.Option("--c", help="c(m) of Eq. (6.5); default log log m.")] = None,
-    method: Annotated[str, typer.Option("--method", help="fast | naive | brute (same edges).")] = "fast",
+    method: Annotated[Literal["fast", "naive", "brute"], typer.Option("--method", help="Edge builder (the same edges).")] = "fast",
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the deployment.")] = 0,
     json_: JsonOpt = False,
 ) -> None:

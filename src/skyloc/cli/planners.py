@@ -20,6 +20,7 @@ from .._io import check_writable
 from ..exceptions import CheckFailedError
 from ..planning.params import ALTITUDE, AREA, EPS_S, GAMMA_D, GAMMA_H, HEADING, IW, PRECISION, RANGE
 from ..planning.registry import Param, PlannerEntry, get_planner, planners
+from .choices import completer
 from .common import build_scenario
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
@@ -78,7 +79,8 @@ def _option(p: Param) -> inspect.Parameter:
         ann: Any = Annotated[bool, typer.Option(f"{p.option}/--no-{p.option[2:]}", help=help_)]
     else:
         kind = p.kind if p.kind in (int, float, str) else str
-        ann = Annotated[Optional[kind] if p.default is None else kind, typer.Option(p.option, *p.aliases, help=help_)]
+        ann = Annotated[Optional[kind] if p.default is None else kind, typer.Option(p.option, *p.aliases, help=help_,
+                                                                              autocompletion=completer(p.choices) if p.choices else None)]
     return inspect.Parameter(p.name, inspect.Parameter.KEYWORD_ONLY, default=p.default, annotation=ann)
 
 

@@ -20,12 +20,13 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
 from ..exceptions import CheckFailedError, InputFileError, ParameterError
 from ..secure.threat import threat_model
+from .choices import attack_strategies, completer, tsp_backends
 from .common import (
     AltitudeOpt,
     AreaOpt,
@@ -41,7 +42,7 @@ from .output import emit_json, print_sorties, print_table
 BEES = ("localizer-bee", "verifier-bee", "precise-verifier-bee")
 
 TspOpt = Annotated[str | None, typer.Option(
-    "--tsp", help="TSP backend: two-opt (default: seeded, reproducible), fast-tsp (the fastest, not seeded), ortools, "
+    "--tsp", autocompletion=completer(tsp_backends), help="TSP backend: two-opt (default: seeded, reproducible), fast-tsp (the fastest, not seeded), ortools, "
                   "lkh (needs elkai), christofides, exact.")]
 PriorOpt = Annotated[float, typer.Option("--prior-precision", help="Prior position precision eps_P = r_tol (m).")]
 
@@ -58,7 +59,7 @@ NNodesOpt = Annotated[int, typer.Option("--nodes", "-n", help="Random prior posi
 HomeOpt = Annotated[str, typer.Option("--home", help="Home waypoint X,Y in metres.")]
 
 # --- the threat model (skyloc.secure.threat) -----------------------------------------------
-ThreatOpt = Annotated[str, typer.Option(
+ThreatOpt = Annotated[Literal["field", "thesis"], typer.Option(  # secure.threat.PRESETS
     "--threat-model", "--preset",
     help="Threat model preset: 'field' (default; antennas up to 2 m, drone errors 1 m, PHY gain 0.3 m) or "
          "'thesis' (ground nodes, exact drone, ideal distance bounding: the reproduction). Flags below override it.")]
@@ -317,7 +318,7 @@ def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, 
 
 
 def cmd_attack(
-    planner: Annotated[str, typer.Option("--planner", help="localizer-bee, verifier-bee or precise-verifier-bee.")] = "localizer-bee",
+    planner: Annotated[Literal["localizer-bee", "verifier-bee", "precise-verifier-bee"], typer.Option("--planner", help="The secure planner (BEES).")] = "localizer-bee",
     plan_file: Annotated[Path | None, typer.Option("--plan", help="Attack this plan (JSON from secure plan --out) instead of planning one.")] = None,
     area: Annotated[str | None, typer.Option("--area", help="Area QXxQY (default 500x500 for localizer-bee, 1000x1000 otherwise).")] = None,
     altitude: AltitudeOpt = 30.0,
@@ -325,7 +326,7 @@ def cmd_attack(
     nodes: NNodesOpt = 50, nodes_file: NodesFileOpt = None, prior_precision: PriorOpt = 1.0,
     attacks: Annotated[int, typer.Option("--attacks", help="Number of attacks.")] = 10_000,
     honest: Annotated[int | None, typer.Option("--honest-nodes", help="Honest nodes for the acceptance (default min(attacks, 10000)).")] = None,
-    strategy: Annotated[list[str] | None, typer.Option("--strategy", help="Attack strategy (repeat); default all, 'optimizing' the strongest.")] = None,
+    strategy: Annotated[list[str] | None, typer.Option("--strategy", autocompletion=completer(attack_strategies), help="Attack strategy (repeat); default all, 'optimizing' the strongest.")] = None,
     thesis_rule: Annotated[bool, typer.Option("--thesis-rule", help="Accept on the thesis's rules only (no certified bound).")] = False,
     threat: ThreatOpt = "field", eps_s: EpsSOpt = None, node_height_max: NodeHeightOpt = None,
     gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None, distance_reduction: ReductionOpt = None,
@@ -366,7 +367,7 @@ def cmd_attack(
 def cmd_tsp(
     points: Annotated[int, typer.Option("--points", help="Random waypoints (home included).")] = 100,
     area: AreaOpt = "500x500",
-    method: Annotated[list[str] | None, typer.Option("--method", help="Backend (repeat); default all available.")] = None,
+    method: Annotated[list[str] | None, typer.Option("--method", autocompletion=completer(tsp_backends), help="Backend (repeat); default all available.")] = None,
     time_limit: Annotated[float | None, typer.Option(
         "--time-limit", min=1e-3, max=3600.0, help="Seconds per solve (anytime backends).")] = None,
     seed: SeedOpt = 0, json_: JsonOpt = False,

@@ -76,7 +76,7 @@ def _omni_setting():
 
 
 @experiment("fig4.4", "OMNI: the angle beta(P) in a diamond Delta(V), V at 70 m from the scan",
-            decisions="docs/decisions/reproduce.md#analytic-figures")
+            decisions="docs/decisions/reproduce.md#7-analytic-figures-figs-44-45-710-711")
 def fig4_4(ctx, results) -> Report:
     s = FIG44
     d_min, d_max, H = _omni_setting()
@@ -114,7 +114,7 @@ def fig4_4(ctx, results) -> Report:
 
 
 @experiment("fig4.5", "OMNI: beta(A_V) = min over Delta(V) of beta(P), versus x_V",
-            decisions="docs/decisions/reproduce.md#analytic-figures")
+            decisions="docs/decisions/reproduce.md#7-analytic-figures-figs-44-45-710-711")
 def fig4_5(ctx, results) -> Report:
     s = FIG44
     d_max = omni_d_max(s["r"], s["h"])
@@ -191,7 +191,7 @@ def dir_polygon_beta(theta: float, k: int):
 
 
 @experiment("fig7.10", "DIR: beta_min versus the half beamwidth theta (Theorem 7)",
-            decisions="docs/decisions/reproduce.md#analytic-figures")
+            decisions="docs/decisions/reproduce.md#7-analytic-figures-figs-44-45-710-711")
 def fig7_10(ctx, results) -> Report:
     thetas = np.radians(np.linspace(2.0, 28.0, 10 if ctx.quick else 27))
     k = 121 if ctx.quick else 401
@@ -223,7 +223,7 @@ def fig7_10(ctx, results) -> Report:
 
 
 @experiment("fig7.11", "DIR: heat map of the minimum angle over the polygon of three sectors, theta = 10 deg",
-            decisions="docs/decisions/reproduce.md#analytic-figures")
+            decisions="docs/decisions/reproduce.md#7-analytic-figures-figs-44-45-710-711")
 def fig7_11(ctx, results) -> Report:
     th = math.radians(FIG711["theta_deg"])
     pts, b, p_left, b_left = dir_polygon_beta(th, 161 if ctx.quick else 481)

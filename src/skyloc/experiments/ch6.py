@@ -237,7 +237,7 @@ def _fig64_tasks(ctx):
 
 @experiment("fig6.4", "Connectivity percentage versus alpha in the fading model",
             tasks=lambda ctx: [t for *_, t in _fig64_tasks(ctx)],
-            decisions="docs/decisions/ch6.md#11-what-our-numbers-say-about-figs-64-66-seed-0-skyloc-reproduce-fig64fig65fig66")
+            decisions="docs/decisions/ch6.md#11-what-our-numbers-say-about-figs-6466-seed-0-skyloc-reproduce-fig64fig65fig66")
 def fig6_4(ctx, results) -> Report:
     r = Report()
     m, ns, factors = _fig64_sizes(ctx.quick)
@@ -297,7 +297,7 @@ def _fig65_tasks(ctx):
 
 @experiment("fig6.5", "Connectivity percentage at alpha* versus m (fading, ideal, omnidirectional)",
             tasks=_fig65_tasks,
-            decisions="docs/decisions/ch6.md#11-what-our-numbers-say-about-figs-64-66-seed-0-skyloc-reproduce-fig64fig65fig66")
+            decisions="docs/decisions/ch6.md#11-what-our-numbers-say-about-figs-6466-seed-0-skyloc-reproduce-fig64fig65fig66")
 def fig6_5(ctx, results) -> Report:
     r = Report()
     ms, ns, reps = _fig65_sizes(ctx.quick)

@@ -305,7 +305,7 @@ class Plan:
         return int(len(self.waypoints))
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON form (what ``skyloc plan ... --out`` writes and :meth:`from_dict` reads)."""
+        """The JSON form (what ``skyloc plan NAME --out`` writes and :meth:`from_dict` reads)."""
         return {
             "algorithm": self.algorithm,
             "altitude": self.altitude,
@@ -385,7 +385,7 @@ class Plan:
 
     @classmethod
     def load(cls, path: str | Path) -> Plan:
-        """Read a plan written by :meth:`save` (or ``skyloc plan ... --out``).
+        """Read a plan written by :meth:`save` (or ``skyloc plan NAME --out``).
 
         Parameters
         ----------
