@@ -185,7 +185,8 @@ def test_bad_geojson_one_line_each(tmp_path, case):
     [
         ("missing.geojson", None, "does not exist"),
         ("broken.geojson", "{not json", "not valid GeoJSON"),
-        ("f.shp", "x", "unknown field format"),
+        ("f.shp", "x", "not a readable shapefile"),
+        ("f.gpx", "x", "unknown field format"),
         ("broken.kml", "<kml><Polygon>", "not valid KML"),
         (
             "nopoly.kml",

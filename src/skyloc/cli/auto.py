@@ -90,7 +90,7 @@ def _progress(quiet: bool, every: float = 5.0):
 
 def _run(area, precision, r, eps_s, gamma_d, gamma_h, h_lo, h_hi, antennas, iw_min, iw_max, drones, battery_m,
          home, verify, verify_nodes, seed, drone_values, json_, out, area_file=None, origin=None, heading=None,
-         search_seconds=5.0) -> None:
+         search_seconds=5.0, polygon=None) -> None:
     from .._io import check_writable
     from ..planning.auto import plan_auto
     from ..scenario import Area
@@ -105,10 +105,14 @@ def _run(area, precision, r, eps_s, gamma_d, gamma_h, h_lo, h_hi, antennas, iw_m
                                                  verify_nodes=verify_nodes, seed=seed,
                                                  search_seconds=search_seconds).items()}
     field = None
+    if polygon is not None and area_file is None:
+        from ..exceptions import ParameterError
+
+        raise ParameterError(f"--polygon {polygon!r} names a polygon of an --area-file: give the --area-file too.")
     if area_file is not None:  # the same reading as `skyloc plan omni|dir --area-file`
         from .planners import _load_field
 
-        kw = {"field": area_file}
+        kw = {"field": area_file, "polygon": polygon}
         _load_field(kw, origin, heading)
         field = kw["field"]
     say = _progress(json_ or settings.quiet)
@@ -172,11 +176,13 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     def auto(
         area: Annotated[str, typer.Option("--area", help="Deployment area QXxQY in metres.")] = "500x500",
         area_file: Annotated[Optional[Path], typer.Option(
-            "--area-file", help="Field polygon (GeoJSON or KML, WGS84, holes allowed) instead of --area.")] = None,
+            "--area-file", help="Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) instead of --area.")] = None,
         origin: Annotated[Optional[str], typer.Option(
             "--origin", help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file.")] = None,
         heading: Annotated[Optional[float], typer.Option(
             "--heading", help="Compass bearing of the local x axis, degrees [default: 90, x east].")] = None,
+        polygon: Annotated[Optional[str], typer.Option(
+            "--polygon", help="Name of the polygon to plan when the --area-file holds several.")] = None,
         precision: Annotated[float, typer.Option("--precision", help="Required precision eps_L (m).")] = 0.3,
         range_: Annotated[float, typer.Option("--range", "-r", help="Communication range r (m).")] = 150.0,
         eps_s: Annotated[float, typer.Option("--eps-s", help="Instrumental slant precision eps_s (m).")] = 0.10,
@@ -227,4 +233,4 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
                   endurance_s=endurance, battery_reserve=reserve)
         _run(area, precision, range_, eps_s, gamma_d, gamma_h, altitude_min, altitude_max, antennas, iw_min, iw_max,
              drones, battery_m, home, verify, verify_nodes, seed, dv, json_, out, area_file, origin, heading,
-             search_seconds)
+             search_seconds, polygon)

@@ -17,7 +17,7 @@ from typing import Annotated, Any, Optional
 import typer
 
 from .._io import check_writable
-from ..exceptions import CheckFailedError
+from ..exceptions import CheckFailedError, ParameterError
 from ..planning.params import ALTITUDE, AREA, EPS_S, GAMMA_D, GAMMA_H, HEADING, IW, PRECISION, RANGE
 from ..planning.registry import Param, PlannerEntry, get_planner, planners
 from .choices import completer
@@ -66,6 +66,10 @@ _FIELD_OPTS = (
     ("home", Annotated[Optional[str], typer.Option(
         "--home", help="X,Y (m) where every sortie takes off and lands [default: the path's start].")], None),
 )
+#: on every command taking --area-file (the planners with the FIELD parameter; `plan auto` declares its own)
+_POLYGON = ("polygon", Annotated[Optional[str], typer.Option(
+    "--polygon", help="Name of the polygon to plan when the --area-file holds several (KML/KMZ placemark, "
+                      "GeoJSON feature or shapefile record name).")], None)
 _PLAN_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S)
 #: simulations, and the plans of scan planners (whose guarantee holds under these drone position errors, Eq. 3.7)
 _WORLD_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
@@ -137,14 +141,16 @@ def plan_payload(entry: PlannerEntry, plan, check=None) -> dict:
 
 def _load_field(kw: dict, origin: str | None, heading: float | None) -> None:
     """Replace ``kw["field"]`` (the --area-file path) by the field, in local metres."""
-    path = kw.get("field")
+    path, polygon = kw.get("field"), kw.pop("polygon", None)
+    if polygon is not None and path is None:
+        raise ParameterError(f"--polygon {polygon!r} names a polygon of an --area-file: give the --area-file too.")
     if path is None or not isinstance(path, (str, Path)):
         return
     from ..field.areas import load_field
     from ..field.geodesy import LocalFrame
 
     frame = LocalFrame.parse(origin, 90.0 if heading is None else heading) if origin is not None else None
-    kw["field"] = load_field(path, heading_deg=90.0 if heading is None else heading, frame=frame)
+    kw["field"] = load_field(path, heading_deg=90.0 if heading is None else heading, frame=frame, polygon=polygon)
 
 
 def _flight(plan, drone) -> dict:
@@ -460,6 +466,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if entry.has("secure"):
             continue  # the bees have their own commands (cli/secure.py)
         mine = [_option(p) for p in entry.params]
+        if any(p.name == "field" for p in entry.params):
+            mine.append(_fixed(*_POLYGON))
         scen = _WORLD_SCENARIO if entry.has("scan") else _PLAN_SCENARIO
         plan_params = ([_option(p) for p in scen] + mine + [_fixed(*o) for o in _FIELD_OPTS]
                        + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT)])

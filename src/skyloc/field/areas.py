@@ -162,13 +162,14 @@ def load_field(
     origin_alt_amsl: float | None = None,
     min_area: float = MIN_AREA_M2,
     min_width: float = MIN_WIDTH_M,
+    polygon: str | None = None,
 ) -> Field:
     """Read and check a field polygon, then map it to local metres.
 
     Parameters
     ----------
     path : path
-        GeoJSON (.geojson/.json), KML or KMZ, WGS84.
+        GeoJSON (.geojson/.json), KML, KMZ (WGS84) or an ESRI Shapefile (.shp, its .prj's CRS).
     heading_deg : float
         Compass bearing of the local x axis (used when ``frame`` is None).
     frame : LocalFrame, optional
@@ -177,6 +178,9 @@ def load_field(
         Ground altitude AMSL of the default origin.
     min_area, min_width : float
         Refuse smaller or thinner polygons (m^2, m).
+    polygon : str, optional
+        Name of the polygon to read when the file holds several (``--polygon NAME``; see
+        :func:`skyloc.field.fieldfile.read_field_rings`).
 
     Returns
     -------
@@ -206,7 +210,7 @@ def load_field(
     (43.092, 12.388)
     """
     return field_from_rings(
-        read_field_rings(path), heading_deg, frame, origin_alt_amsl, min_area, min_width
+        read_field_rings(path, polygon), heading_deg, frame, origin_alt_amsl, min_area, min_width
     )
 
 

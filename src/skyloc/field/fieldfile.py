@@ -1,4 +1,4 @@
-"""Read a field polygon drawn on a map: GeoJSON, KML or KMZ, WGS84, one outer ring, holes allowed.
+"""Read a field polygon drawn on a map: GeoJSON, KML, KMZ or an ESRI Shapefile, one outer ring, holes allowed.
 
 Only the file formats live here: each reader returns the rings as (lon, lat) arrays and raises
 :class:`~skyloc.exceptions.InputFileError` with one line naming the file and the problem. The
@@ -6,13 +6,23 @@ geometry checks (self-intersection, size, ...) are in :mod:`skyloc.field.areas`.
 
 Accepted GeoJSON (RFC 7946): a ``Polygon``, a ``Feature`` holding one, a ``FeatureCollection``
 holding exactly one such ``Feature``, or a ``MultiPolygon`` with exactly one part (what many GIS
-tools write for a single field). KML: exactly one ``<Polygon>`` anywhere in the document
-(``outerBoundaryIs`` / ``innerBoundaryIs`` rings); KMZ: the same inside the zip's first ``.kml``.
+tools write for a single field). KML: one ``<Polygon>`` anywhere in the document
+(``outerBoundaryIs`` / ``innerBoundaryIs`` rings; an ``innerBoundaryIs`` holding several
+``<LinearRing>`` gives one hole each, as some tools write them); KMZ: the same inside the zip's
+``doc.kml`` or first ``.kml``. ESRI Shapefile (``.shp`` with its ``.shx``/``.dbf``, read by pyshp):
+one polygon record; its ``.prj`` (WKT) gives the coordinate system, turned into WGS84 by pyproj
+(without a ``.prj`` the coordinates are taken as WGS84 lon/lat, and a projected file then fails
+the coordinate-range check of :mod:`skyloc.field.areas`).
+
+A file holding several polygons (KML/KMZ placemarks, GeoJSON features, shapefile records) is
+refused unless ``polygon`` names one: the ``<name>`` of its KML ``<Placemark>``, the ``name``
+property of its GeoJSON feature, the ``name`` attribute (any case) of its shapefile record.
 """
 
 from __future__ import annotations
 
 import json
+import struct
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
@@ -22,7 +32,7 @@ import numpy as np
 
 from ..exceptions import InputFileError
 
-__all__ = ["FieldRings", "read_field_rings", "parse_geojson_polygon", "parse_kml_polygon"]
+__all__ = ["FieldRings", "read_field_rings", "parse_geojson_polygon", "parse_kml_polygon", "read_shapefile_polygon"]
 
 
 @dataclass(frozen=True)
@@ -34,13 +44,39 @@ class FieldRings:
     source: str
 
 
-def read_field_rings(path: str | Path) -> FieldRings:
-    """Read the polygon of ``path`` (format from the suffix: .geojson/.json, .kml, .kmz).
+def read_field_rings(path: str | Path, polygon: str | None = None) -> FieldRings:
+    """Read the polygon of ``path`` (format from the suffix: .geojson/.json, .kml, .kmz, .shp).
+
+    Parameters
+    ----------
+    path : path
+        The field file.
+    polygon : str, optional
+        Name of the polygon to read when the file holds several (``--polygon NAME``).
+
+    Returns
+    -------
+    FieldRings
+        The exterior and the holes, (lon, lat) WGS84 degrees.
 
     Raises
     ------
     InputFileError
-        Missing or unreadable file, unknown suffix, not a polygon, several polygons, empty.
+        Missing or unreadable file, unknown suffix, not a polygon, several polygons and no (or an
+        unknown) ``polygon`` name, empty.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> kml = (b'<kml><Document><Placemark><name>North</name><Polygon><outerBoundaryIs><LinearRing>'
+    ...        b'<coordinates>12,43 12.01,43 12.01,43.01 12,43</coordinates></LinearRing>'
+    ...        b'</outerBoundaryIs></Polygon></Placemark><Placemark><name>South</name><Polygon>'
+    ...        b'<outerBoundaryIs><LinearRing><coordinates>12,42 12.01,42 12.01,42.01 12,42'
+    ...        b'</coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark></Document></kml>')
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "fields.kml"
+    >>> _ = path.write_bytes(kml)
+    >>> read_field_rings(path, polygon="South").exterior[0].tolist()
+    [12.0, 42.0]
     """
     path = Path(path)
     if not path.is_file():
@@ -55,15 +91,17 @@ def read_field_rings(path: str | Path) -> FieldRings:
                 raise InputFileError(
                     f"{path} is not valid GeoJSON ({exc.msg} at line {exc.lineno})."
                 ) from None
-            ext, holes = parse_geojson_polygon(doc, str(path))
+            ext, holes = parse_geojson_polygon(doc, str(path), polygon)
         elif suffix == ".kml":
-            ext, holes = parse_kml_polygon(path.read_bytes(), str(path))
+            ext, holes = parse_kml_polygon(path.read_bytes(), str(path), polygon)
         elif suffix == ".kmz":
-            ext, holes = parse_kml_polygon(_kml_from_kmz(path), str(path))
+            ext, holes = parse_kml_polygon(_kml_from_kmz(path), str(path), polygon)
+        elif suffix == ".shp":
+            ext, holes = read_shapefile_polygon(path, polygon)
         else:
             raise InputFileError(
                 f"{path}: unknown field format {suffix or '(no suffix)'!r}; use a .geojson, "
-                ".kml or .kmz file."
+                ".kml, .kmz or .shp file."
             )
     except (OSError, UnicodeDecodeError) as exc:
         raise InputFileError(f"{path} cannot be read ({exc.__class__.__name__}: {exc}).") from None
@@ -82,8 +120,30 @@ def _kml_from_kmz(path: Path) -> bytes:
 
 
 # ---------------------------------------------------------------------------------------- GeoJSON
-def parse_geojson_polygon(doc, source: str = "GeoJSON") -> tuple[np.ndarray, list[np.ndarray]]:
-    """The (exterior, holes) rings, (lon, lat) degrees, of a GeoJSON object holding one polygon."""
+def _pick(named: list[tuple[str | None, object]], polygon: str | None, source: str, what: str):
+    """The one item of ``named`` ((name, item) pairs): the only one, or the one called ``polygon``."""
+    names = [n for n, _ in named if n]
+    if polygon is not None:
+        hits = [item for n, item in named if n == polygon]
+        if not hits:
+            known = f"its named polygons: {', '.join(names)}" if names else "it names none"
+            raise InputFileError(f"{source}: no polygon named {polygon!r} ({known}).")
+        if len(hits) > 1:
+            raise InputFileError(f"{source}: {len(hits)} polygons are named {polygon!r}; rename one.")
+        return hits[0]
+    if len(named) > 1:
+        hint = (f"pick one with --polygon NAME ({', '.join(names)})" if names
+                else "keep only the field, or name the polygons and pick one with --polygon NAME")
+        raise InputFileError(f"{source}: the file holds {len(named)} {what}; {hint}.")
+    return named[0][1]
+
+
+def parse_geojson_polygon(doc, source: str = "GeoJSON",
+                          polygon: str | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The (exterior, holes) rings, (lon, lat) degrees, of a GeoJSON object holding one polygon.
+
+    A FeatureCollection of several features gives the one whose ``properties.name`` is ``polygon``.
+    """
     if not isinstance(doc, dict) or "type" not in doc:
         raise InputFileError(
             f"{source}: not a GeoJSON object (no 'type'); expected a Polygon or a Feature."
@@ -95,12 +155,8 @@ def parse_geojson_polygon(doc, source: str = "GeoJSON") -> tuple[np.ndarray, lis
             raise InputFileError(
                 f"{source}: the FeatureCollection is empty; it must hold the field polygon."
             )
-        if len(feats) != 1:
-            raise InputFileError(
-                f"{source}: the FeatureCollection holds {len(feats)} features; keep only the "
-                "field polygon (one feature)."
-            )
-        return parse_geojson_polygon(feats[0], source)
+        named = [(_feature_name(f), f) for f in feats]
+        return parse_geojson_polygon(_pick(named, polygon, source, "features"), source)
     if kind == "Feature":
         geom = doc.get("geometry")
         if geom is None:
@@ -126,6 +182,12 @@ def parse_geojson_polygon(doc, source: str = "GeoJSON") -> tuple[np.ndarray, lis
         raise InputFileError(f"{source}: the Polygon has no coordinates (empty).")
     rings = [_ring(r, source, i) for i, r in enumerate(coords)]
     return rings[0], rings[1:]
+
+
+def _feature_name(feat) -> str | None:
+    props = feat.get("properties") if isinstance(feat, dict) else None
+    name = props.get("name") if isinstance(props, dict) else None
+    return str(name) if name is not None else None
 
 
 def _ring(raw, source: str, i: int) -> np.ndarray:
@@ -164,13 +226,37 @@ def _kml_coords(el, source: str, name: str) -> np.ndarray:
     raise InputFileError(f"{source}: the {name} has no <coordinates>.")
 
 
-def parse_kml_polygon(data: bytes, source: str = "KML") -> tuple[np.ndarray, list[np.ndarray]]:
-    """The (exterior, holes) rings, (lon, lat) degrees, of the one ``<Polygon>`` of a KML document."""
+def _kml_polygons(root) -> list[tuple[str | None, object]]:
+    """(name of the enclosing ``<Placemark>``, ``<Polygon>``) for every polygon of a KML document."""
+    out: list[tuple[str | None, object]] = []
+    inside: set[int] = set()
+    for pm in (el for el in root.iter() if _local(el.tag) == "Placemark"):
+        name = next((c.text.strip() for c in pm if _local(c.tag) == "name" and c.text), None)
+        for el in pm.iter():
+            if _local(el.tag) == "Polygon" and id(el) not in inside:
+                inside.add(id(el))
+                out.append((name, el))
+    out += [(None, el) for el in root.iter() if _local(el.tag) == "Polygon" and id(el) not in inside]
+    return out
+
+
+def _kml_rings(boundary) -> list:
+    """The ``<LinearRing>`` elements of a boundary (several in one ``innerBoundaryIs``: one hole each)."""
+    rings = [el for el in boundary.iter() if _local(el.tag) == "LinearRing"]
+    return rings or [boundary]
+
+
+def parse_kml_polygon(data: bytes, source: str = "KML",
+                      polygon: str | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The (exterior, holes) rings, (lon, lat) degrees, of the ``<Polygon>`` of a KML document.
+
+    With several polygons, the one whose ``<Placemark>`` is named ``polygon``.
+    """
     try:
         root = ET.fromstring(data)
     except ET.ParseError as exc:
         raise InputFileError(f"{source} is not valid KML/XML ({exc}).") from None
-    polys = [el for el in root.iter() if _local(el.tag) == "Polygon"]
+    polys = _kml_polygons(root)
     if not polys:
         others = sorted(
             {_local(el.tag) for el in root.iter()} & {"Point", "LineString", "LinearRing", "Model"}
@@ -179,18 +265,65 @@ def parse_kml_polygon(data: bytes, source: str = "KML") -> tuple[np.ndarray, lis
         raise InputFileError(
             f"{source}: no <Polygon> in the KML{what}; draw the field as a polygon."
         )
-    if len(polys) > 1:
-        raise InputFileError(
-            f"{source}: the KML holds {len(polys)} polygons; skyloc plans one field polygon "
-            "at a time: keep only the field."
-        )
-    poly = polys[0]
+    poly = _pick(polys, polygon, source, "polygons")
     outer = [el for el in poly if _local(el.tag) == "outerBoundaryIs"]
     if len(outer) != 1:
         raise InputFileError(f"{source}: the <Polygon> must have exactly one <outerBoundaryIs>.")
     ext = _kml_coords(outer[0], source, "outer ring")
-    holes = [
-        _kml_coords(el, source, f"hole {i + 1}")
-        for i, el in enumerate(e for e in poly if _local(e.tag) == "innerBoundaryIs")
-    ]
+    inner = [ring for e in poly if _local(e.tag) == "innerBoundaryIs" for ring in _kml_rings(e)]
+    holes = [_kml_coords(el, source, f"hole {i + 1}") for i, el in enumerate(inner)]
     return ext, holes
+
+
+# ---------------------------------------------------------------------------------------- Shapefile
+def read_shapefile_polygon(path: Path, polygon: str | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The (exterior, holes) rings, (lon, lat) WGS84 degrees, of a polygon record of an ESRI Shapefile.
+
+    pyshp reads the geometry (parts become a GeoJSON Polygon or MultiPolygon, read as above) and
+    the ``name`` attribute; the ``.prj`` beside it, when present, is the coordinate system pyproj
+    transforms from (to EPSG:4326, lon/lat order).
+    """
+    import shapefile  # pyshp
+
+    source = str(path)
+    try:
+        with shapefile.Reader(str(path)) as shp:
+            kinds = {shapefile.POLYGON, shapefile.POLYGONZ, shapefile.POLYGONM}
+            if shp.shapeType not in kinds:
+                raise InputFileError(f"{source}: the shapefile holds {shp.shapeTypeName} shapes, not polygons; "
+                                     "draw the field as a polygon.")
+            fields = [f[0] for f in shp.fields[1:]]
+            key = next((f for f in fields if f.lower() == "name"), None)
+            named = [(str(rec.record[key]).strip() if key else None, rec.shape.__geo_interface__)
+                     for rec in shp.iterShapeRecords()]
+    except (shapefile.ShapefileException, struct.error, ValueError, IndexError) as exc:  # pyshp on a broken file
+        raise InputFileError(f"{source} is not a readable shapefile ({exc.__class__.__name__}: {exc}).") from None
+    if not named:
+        raise InputFileError(f"{source}: the shapefile holds no polygon; draw the field polygon.")
+    ext, holes = parse_geojson_polygon(_pick(named, polygon, source, "polygons"), source)
+    prj = path.with_suffix(".prj")
+    if not prj.is_file():
+        return ext, holes
+    to_wgs84 = _prj_transformer(prj)
+    return (ext, holes) if to_wgs84 is None else (to_wgs84(ext), [to_wgs84(h) for h in holes])
+
+
+def _prj_transformer(prj: Path):
+    """A function (x, y) array -> (lon, lat) array for the CRS of a ``.prj``; None when it is WGS84 already."""
+    from pyproj import CRS, Transformer
+    from pyproj.exceptions import CRSError
+
+    try:
+        crs = CRS.from_wkt(prj.read_text(encoding="utf-8", errors="replace"))
+    except CRSError as exc:
+        raise InputFileError(f"{prj}: not a coordinate system pyproj can read ({exc}).") from None
+    wgs84 = CRS.from_epsg(4326)
+    if crs.equals(wgs84, ignore_axis_order=True):
+        return None
+    tr = Transformer.from_crs(crs, wgs84, always_xy=True)
+
+    def to_wgs84(a: np.ndarray) -> np.ndarray:
+        lon, lat = tr.transform(a[:, 0], a[:, 1])
+        return np.column_stack([lon, lat])
+
+    return to_wgs84

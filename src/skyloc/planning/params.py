@@ -42,4 +42,4 @@ SCAN_DIRECTION = Param("scan_direction", "--scan-direction", str, "auto",
                        "Direction of the scans: auto (the shortest path; ties: y), y or x of the area.",
                        choices=("auto", "y", "x"))
 FIELD = Param("field", "--area-file", object, None,
-              "Field polygon (GeoJSON or KML, WGS84, holes allowed) to plan instead of --area.")
+              "Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) to plan instead of --area.")
