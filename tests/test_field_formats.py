@@ -171,3 +171,34 @@ def test_cli_polygon_picks_the_field(tmp_path):
     assert json.loads(proc.stdout)["check"]["ok"] is True
     proc = _skyloc("plan", "omni", "--polygon", "South", cwd=tmp_path)
     assert proc.returncode == 2 and "give the --area-file too" in proc.stderr
+
+
+# ------------------------------------------------------------------------------ rally points in the .plan
+def test_rally_points_in_the_qgc_plan(tmp_path):
+    from skyloc import Area, Drone, Radio, Scenario, get_planner
+    from skyloc.exceptions import ParameterError
+    from skyloc.field.export import export_plan
+    from skyloc.field.geodesy import LocalFrame
+
+    sc = Scenario(Area(200, 150), Radio(r=150), Drone(h=15))
+    plan = get_planner("omni").make_plan(sc, precision=0.6, i_w=5.0)
+    frame = LocalFrame(43.0921, 12.3884, 185.0)
+    rally = [(10.0, 20.0), (150.0, 5.0)]
+    res = export_plan(plan, frame, "qgc", tmp_path / "m.plan", rally=rally, fence=True)
+    assert res.rally_points == 2
+    doc = json.loads((tmp_path / "m.plan").read_text())
+    points = doc["rallyPoints"]["points"]
+    assert doc["rallyPoints"]["version"] == 2 and len(points) == 2
+    lat, lon = frame.to_wgs84(np.array(rally))
+    np.testing.assert_allclose([p[:2] for p in points], np.column_stack([lat, lon]), atol=1e-12)
+    assert all(p[2] == plan.altitude for p in points)  # metres above home
+    # back to local metres: the same points (round trip through the frame)
+    np.testing.assert_allclose(frame.from_wgs84(np.array([p[0] for p in points]),
+                                                np.array([p[1] for p in points])), rally, atol=1e-6)
+    with pytest.raises(ParameterError, match="outside the geofence"):
+        export_plan(plan, frame, "qgc", tmp_path / "far.plan", rally=[(5000.0, 0.0)], fence=True)
+    with pytest.raises(ParameterError, match="carries no rally points"):
+        export_plan(plan, frame, "wpl", tmp_path / "m.waypoints", rally=rally)
+    assert not (tmp_path / "far.plan").exists() and not (tmp_path / "m.waypoints").exists()
+    plain = json.loads(export_plan(plan, frame, "qgc", tmp_path / "p.plan") and (tmp_path / "p.plan").read_text())
+    assert plain["rallyPoints"]["points"] == []

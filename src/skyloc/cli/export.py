@@ -50,6 +50,10 @@ AltFrameOpt = Annotated[
         help="relative (to home, MAV frame 3) or amsl (above sea level, frame 0; needs ALT_AMSL).",
     ),
 ]
+RallyOpt = Annotated[
+    Optional[list[str]],
+    typer.Option("--rally", help="Rally point X,Y (m, the plan's local frame) in the .plan; repeat for more."),
+]
 FenceOpt = Annotated[
     bool, typer.Option("--fence", help="Add an inclusion geofence around the field and the route.")
 ]
@@ -100,6 +104,22 @@ def resolve_frame(plan, origin: str | None, heading: float | None):
     return own
 
 
+def _rally_points(values: list[str] | None) -> list[tuple[float, float]] | None:
+    """``--rally X,Y`` values as (x, y) metres; a malformed one is a ParameterError naming it."""
+    from ..exceptions import ParameterError
+
+    if not values:
+        return None
+    out = []
+    for v in values:
+        try:
+            x, y = (float(t) for t in v.split(","))
+        except ValueError:
+            raise ParameterError(f"--rally {v!r} is not X,Y in metres (e.g. --rally 10,-5).") from None
+        out.append((x, y))
+    return out
+
+
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     """Add ``skyloc export``."""
 
@@ -115,6 +135,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         firmware: FirmwareOpt = "px4",
         altitude_frame: AltFrameOpt = "relative",
         fence: FenceOpt = False,
+        rally: RallyOpt = None,
         require_battery: RequireOpt = False,
         hover: HoverOpt = None,
         speed: SpeedOpt = None,
@@ -150,6 +171,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             drone=drone,
             hover_per_waypoint=hover,
             require_battery=require_battery,
+            rally=_rally_points(rally),
         )
         if json_:
             emit_json(res.to_dict())

@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
-from shapely.geometry import Polygon, box
+from shapely.geometry import Point, Polygon, box
 
 from .._io import atomic_write_text, check_writable
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
@@ -116,6 +116,7 @@ class ExportResult:
     frame: dict
     warnings: list = field(default_factory=list)
     path: str | None = None
+    rally_points: int = 0
 
     def altitude_line(self) -> str:
         """One line naming the altitude frame and the altitude written, for the report."""
@@ -164,6 +165,7 @@ def render_plan(
     fence_margin: float = FENCE_MARGIN_M,
     max_items: int | None = None,
     name: str = "skyloc mission",
+    rally=None,
 ) -> tuple[str, ExportResult]:
     """The file text of :func:`export_plan` and its result, checked, without writing (see there)."""
     fmt = check_choice("--format", fmt, FORMATS)
@@ -201,8 +203,10 @@ def render_plan(
     poly_xy = dedupe_vertices(np.asarray(plan.polyline, float))
     wp_xy = np.asarray(plan.waypoints, float).reshape(-1, 2)
     fence_ll = None if fence_xy is None else _latlon(frame, fence_xy)
+    rally_xy = _rally_xy(rally, fmt, fence_xy)
     if fmt == "qgc":
-        doc = qgc_plan_document(items, home, firmware, altitude_frame, drone.cruise_speed, fence_ll)
+        doc = qgc_plan_document(items, home, firmware, altitude_frame, drone.cruise_speed, fence_ll,
+                                None if rally_xy is None else _latlon(frame, rally_xy), float(plan.altitude))
         text = qgc_plan_text(doc)
     elif fmt == "wpl":
         text = wpl_text(items, home)
@@ -225,12 +229,31 @@ def render_plan(
         item_limit=limit,
         items_ok=items_ok,
         fence=fence_xy is not None,
+        rally_points=0 if rally_xy is None else len(rally_xy),
         roundtrip_max_m=err,
         estimate=est,
         frame=frame.to_dict(),
         warnings=warnings,
     )
     return text, res
+
+
+def _rally_xy(rally, fmt: str, fence_xy) -> np.ndarray | None:
+    """Rally points (local metres, (n, 2)) checked: a .plan carries them, inside the fence if there is one."""
+    if rally is None or len(rally) == 0:
+        return None
+    if fmt != "qgc":
+        raise ParameterError(f"--rally: the {fmt} format carries no rally points; use --format qgc.")
+    xy = np.asarray(rally, float).reshape(-1, 2)
+    if not np.isfinite(xy).all():
+        raise ParameterError("--rally: a rally point is not a finite X,Y (m).")
+    if fence_xy is not None:
+        fpoly = Polygon(fence_xy)
+        out = [i for i, p in enumerate(xy) if not fpoly.covers(Point(p))]
+        if out:
+            x, y = xy[out[0]]
+            raise ParameterError(f"--rally {x:g},{y:g} lies outside the geofence: move it inside, or drop --fence.")
+    return xy
 
 
 def _latlon(frame: LocalFrame, xy) -> np.ndarray:
@@ -349,6 +372,7 @@ def export_plan(
     require_battery: bool = False,
     fence_margin: float = FENCE_MARGIN_M,
     max_items: int | None = None,
+    rally=None,
 ) -> ExportResult:
     """Write ``plan`` as a mission file on the map.
 
@@ -382,6 +406,10 @@ def export_plan(
         Metres between route and fence.
     max_items : int, optional
         Override the flight controller's mission size (default per firmware, a warning beyond).
+    rally : array_like, optional
+        Rally points (n, 2), local metres (``--rally X,Y``): where the vehicle may return instead of
+        home; written in the QGroundControl ``.plan`` at the plan's altitude above home, and
+        refused outside the geofence or in a format without rally points.
 
     Returns
     -------
@@ -425,6 +453,7 @@ def export_plan(
         fence_margin,
         max_items,
         name=f"skyloc {plan.algorithm}: {Path(path).stem}",
+        rally=rally,
     )
     _require_battery(res, require_battery)
     atomic_write_text(path, text)

@@ -12,7 +12,9 @@ QGCFencePolygon::loadFromJson, RallyPointController::load):
 * each item: ``type`` "SimpleItem", ``command``, ``frame``, ``params`` (exactly 7; NaN as null),
   ``autoContinue`` (bool), ``doJumpId`` (1, 2, ...; home is 0 and not an item);
 * ``geoFence``: ``version`` 2, ``circles`` [], ``polygons`` [{``version`` 1, ``inclusion``,
-  ``polygon`` [[lat, lon], ...]}]; ``rallyPoints``: ``version`` 2, ``points`` [].
+  ``polygon`` [[lat, lon], ...]}]; ``rallyPoints``: ``version`` 2, ``points`` [[lat, lon, alt], ...]
+  (RallyPointController::save; the altitude is relative to home, as QGroundControl uploads rally
+  points in MAV_FRAME_GLOBAL_RELATIVE_ALT).
 
 WPL (read by pymavlink's ``MAVWPLoader`` and QGroundControl's ``_loadTextMissionFile``): the line
 ``QGC WPL 110``, then one tab-separated line per item: index, current, frame, command, p1..p4, lat,
@@ -51,8 +53,14 @@ def qgc_plan_document(
     altitude_frame: str,
     speed: float,
     fence_latlon: np.ndarray | None = None,
+    rally_latlon: np.ndarray | None = None,
+    rally_alt: float = 0.0,
 ) -> dict:
-    """The ``.plan`` JSON object (module docstring); ``fence_latlon`` (n, 2) adds an inclusion polygon."""
+    """The ``.plan`` JSON object (module docstring).
+
+    ``fence_latlon`` (n, 2) adds an inclusion polygon, ``rally_latlon`` (n, 2) rally points at
+    ``rally_alt`` metres above home.
+    """
     polygons = []
     if fence_latlon is not None:
         polygons.append(
@@ -87,7 +95,9 @@ def qgc_plan_document(
             ],
         },
         "geoFence": {"circles": [], "polygons": polygons, "version": GEOFENCE_VERSION},
-        "rallyPoints": {"points": [], "version": RALLY_VERSION},
+        "rallyPoints": {"points": [[float(a), float(b), float(rally_alt)] for a, b in
+                                   (np.zeros((0, 2)) if rally_latlon is None else np.asarray(rally_latlon))],
+                        "version": RALLY_VERSION},
     }
 
 
