@@ -95,15 +95,17 @@ class RunProgress:
             self._rich = None
 
 
-def executor_options(jobs: int | None, scheduler: str | None, dask_local: bool):
-    """The executor of ``--jobs``, ``--scheduler``, ``--dask-local`` (shared with ``skyloc sweep``)."""
+def executor_options(jobs: int | None, scheduler: str | None, dask_local: bool, **cluster):
+    """The executor of ``--jobs``, ``--scheduler``, ``--dask-local`` and ``cluster`` (``scheduler_file``,
+    ``retries``; shared with ``skyloc sweep``)."""
     from ..experiments.executors import make_executor
 
-    return make_executor(jobs=jobs, scheduler=scheduler, dask_local=dask_local)
+    return make_executor(jobs=jobs, scheduler=scheduler, dask_local=dask_local, **cluster)
 
 
 @contextlib.contextmanager
-def running(jobs: int | None, scheduler: str | None, dask_local: bool, what: str, out: Path, json_: bool):
+def running(jobs: int | None, scheduler: str | None, dask_local: bool, what: str, out: Path, json_: bool,
+            **cluster):
     """The executor of the options, open, with a progress display: ``(executor, progress)``.
 
     Says what runs where (unless ``--json`` or ``--quiet``) and closes the progress whatever happens;
@@ -111,7 +113,7 @@ def running(jobs: int | None, scheduler: str | None, dask_local: bool, what: str
     """
     from ..experiments.executors import describe
 
-    with executor_options(jobs, scheduler, dask_local) as executor:
+    with executor_options(jobs, scheduler, dask_local, **cluster) as executor:
         if not json_ and not settings.quiet:
             err_console.print(f"{what} on {describe(executor)}; store {out / 'tasks.sqlite'}", highlight=False)
         progress = RunProgress(enabled=not json_)
@@ -125,6 +127,11 @@ JobsOpt = Annotated[Optional[int], typer.Option("--jobs", "-j", help="Local work
                                                 min=1)]
 SchedulerOpt = Annotated[Optional[str], typer.Option(
     "--scheduler", help="Run the tasks on a Dask distributed cluster, e.g. tcp://HOST:8786 (pip install 'skyloc\\[dask]').")]
+SchedulerFileOpt = Annotated[Optional[Path], typer.Option(
+    "--scheduler-file", help="Run the tasks on the Dask cluster whose scheduler wrote this file "
+                             "(`dask scheduler --scheduler-file PATH`, e.g. on an HPC cluster's shared disk).")]
+RetriesOpt = Annotated[Optional[int], typer.Option(
+    "--retries", min=0, max=100, help="Dask runs: times a task that failed on a worker is run again [default: 2].")]
 DaskLocalOpt = Annotated[bool, typer.Option("--dask-local", help="Run the tasks on a Dask LocalCluster of --jobs workers.")]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Recompute every task even if the store has it.")]
 
@@ -137,6 +144,8 @@ def reproduce(
     quick: Annotated[bool, typer.Option("--quick", help="Reduced sizes (what the tests run).")] = False,
     jobs: JobsOpt = None,
     scheduler: SchedulerOpt = None,
+    scheduler_file: SchedulerFileOpt = None,
+    retries: RetriesOpt = None,
     dask_local: DaskLocalOpt = False,
     force: ForceOpt = False,
     json_: JsonOpt = False,
@@ -160,7 +169,8 @@ def reproduce(
     _check_out(out)
     t0 = time.perf_counter()
     what = f"running {len(ids)} experiment{'s' if len(ids) > 1 else ''}"
-    with running(jobs, scheduler, dask_local, what, out, json_) as (executor, progress):
+    with running(jobs, scheduler, dask_local, what, out, json_, scheduler_file=scheduler_file,
+                 retries=retries) as (executor, progress):
         results = run_experiments(ids, out=out, seed=seed, quick=quick, executor=executor, force=force,
                                   progress=progress, on_result=None if json_ else _print_report)
         where = describe(executor)

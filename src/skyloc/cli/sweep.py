@@ -16,7 +16,7 @@ import typer
 
 from .common import JsonOpt
 from .output import emit_json, err_console, print_table, report_written
-from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, SchedulerOpt, _check_out, running
+from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, RetriesOpt, SchedulerFileOpt, SchedulerOpt, _check_out, running
 
 __all__ = ["register", "sweep"]
 
@@ -37,6 +37,8 @@ def sweep(
                                                 "(default: results/sweep-PLANNER).")] = None,
     jobs: JobsOpt = None,
     scheduler: SchedulerOpt = None,
+    scheduler_file: SchedulerFileOpt = None,
+    retries: RetriesOpt = None,
     dask_local: DaskLocalOpt = False,
     force: ForceOpt = False,
     json_: JsonOpt = False,
@@ -73,7 +75,8 @@ def sweep(
 
     grid = Grid(f"sweep:{entry.name}", tasks, done)
     what = f"{len(points)} points x {missions} missions of {nodes} nodes ({len(tasks)} tasks)"
-    with running(jobs, scheduler, dask_local, what, out, json_) as (executor, progress):
+    with running(jobs, scheduler, dask_local, what, out, json_, scheduler_file=scheduler_file,
+                 retries=retries) as (executor, progress):
         run_grids([grid], out, seed, executor, force, progress, lock_label=f"skyloc sweep {entry.name}")
     rows = holder["rows"]
     df = pd.DataFrame(rows)

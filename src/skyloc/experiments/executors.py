@@ -2,8 +2,12 @@
 
 * :class:`SerialExecutor` -- in this process, one task after another (``--jobs 1``, the Python API's default).
 * :class:`ProcessExecutor` -- a local pool of ``jobs`` processes (the CLI's default: every core).
-* :class:`DaskExecutor` -- a Dask distributed cluster (``--scheduler tcp://HOST:8786``) or a
-  ``LocalCluster`` it starts (``--dask-local``); needs the optional extra ``skyloc[dask]``.
+* :class:`DaskExecutor` -- a Dask distributed cluster (``--scheduler tcp://HOST:8786``, or
+  ``--scheduler-file PATH``, the JSON file ``dask scheduler --scheduler-file`` writes on a shared
+  disk of an HPC cluster) or a ``LocalCluster`` it starts (``--dask-local``); needs the optional
+  extra ``skyloc[dask]``. A task that fails on a worker (a node lost, out of memory) is run again up
+  to ``retries`` times (``--retries``, default :data:`DASK_RETRIES`) before the run stops: tasks
+  are pure, so a retried task gives the same bits.
 
 Every executor runs the same worker function, :func:`run_call`, on the same :class:`Call`: it
 checks that the worker's code is the code the run is keyed by (its fingerprint; a cluster whose
@@ -143,19 +147,38 @@ class ProcessExecutor(Executor):
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: Times Dask runs a failed task again on a cluster (``--retries``).
+DASK_RETRIES = 2
+
+
 class DaskExecutor(Executor):
-    """Tasks on a Dask distributed cluster: ``address`` (``tcp://host:8786``) or a new LocalCluster."""
+    """Tasks on a Dask distributed cluster: ``address`` (``tcp://host:8786``), ``scheduler_file``
+    (the scheduler's JSON file) or a new LocalCluster; a failed task is retried ``retries`` times."""
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, jobs: int | None = None, processes: bool = True):
+    def __init__(self, address: str | None = None, jobs: int | None = None, processes: bool = True,
+                 scheduler_file: str | os.PathLike | None = None, retries: int = DASK_RETRIES):
         try:
             from distributed import Client, LocalCluster
         except ModuleNotFoundError:
             raise ParameterError("--scheduler and --dask-local need Dask distributed: pip install 'skyloc[dask]'.") \
                 from None
+        if retries < 0:
+            raise ParameterError(f"--retries must be >= 0. Got {retries}.")
+        self.retries = int(retries)
         self._cluster = None
-        if address is None:
+        if scheduler_file is not None:
+            if not os.path.isfile(scheduler_file):
+                raise ParameterError(f"--scheduler-file {scheduler_file}: no such file; start the scheduler with "
+                                     "`dask scheduler --scheduler-file PATH` on a disk this machine sees.")
+            try:
+                self._client = Client(scheduler_file=os.fspath(scheduler_file), timeout=20)
+            except (OSError, TimeoutError, ValueError, KeyError) as exc:
+                raise ParameterError(f"--scheduler-file {scheduler_file}: cannot reach the Dask scheduler it names "
+                                     f"({exc.__class__.__name__}: {exc}).") from None
+            address = f"scheduler file {scheduler_file}"
+        elif address is None:
             n = int(jobs or default_jobs())
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
                                          dashboard_address=None)
@@ -173,7 +196,7 @@ class DaskExecutor(Executor):
     def run(self, calls: Sequence[Call]) -> Iterator[tuple[int, Done]]:
         from distributed import as_completed
 
-        futures = self._client.map(run_call, list(calls), pure=False)
+        futures = self._client.map(run_call, list(calls), pure=False, retries=self.retries)
         index = {f.key: i for i, f in enumerate(futures)}
         try:
             for f in as_completed(futures):
@@ -189,16 +212,22 @@ class DaskExecutor(Executor):
             self._cluster.close()
 
 
-def make_executor(jobs: int | None = None, scheduler: str | None = None, dask_local: bool = False) -> Executor:
-    """The executor the CLI options ask for (``jobs=None``: every core)."""
-    if scheduler is not None and dask_local:
-        raise ParameterError("Give --scheduler or --dask-local, not both.")
+def make_executor(jobs: int | None = None, scheduler: str | None = None, dask_local: bool = False,
+                  scheduler_file: str | os.PathLike | None = None, retries: int | None = None) -> Executor:
+    """The executor the CLI options ask for (``jobs=None``: every core; ``retries=None``: :data:`DASK_RETRIES`)."""
+    if sum((scheduler is not None, scheduler_file is not None, bool(dask_local))) > 1:
+        raise ParameterError("Give --scheduler or --dask-local, not both (nor either with --scheduler-file).")
     if jobs is not None and jobs < 1:
         raise ParameterError(f"--jobs must be >= 1. Got {jobs}.")
-    if scheduler is not None:
-        return DaskExecutor(address=scheduler)
+    dask = scheduler is not None or scheduler_file is not None or dask_local
+    if retries is not None and not dask:
+        raise ParameterError("--retries applies to Dask runs (--scheduler, --scheduler-file, --dask-local); "
+                             "a local pool stops at a failed task.")
+    r = DASK_RETRIES if retries is None else retries
+    if scheduler is not None or scheduler_file is not None:
+        return DaskExecutor(address=scheduler, scheduler_file=scheduler_file, retries=r)
     if dask_local:
-        return DaskExecutor(jobs=jobs)
+        return DaskExecutor(jobs=jobs, retries=r)
     n = default_jobs() if jobs is None else jobs
     return SerialExecutor() if n == 1 else ProcessExecutor(n)
 
