@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pyproj import Geod, Transformer
 
 from ..exceptions import ParameterError
@@ -172,13 +173,13 @@ class LocalFrame:
         b = math.radians(float(self.heading_deg))
         return math.sin(b), math.cos(b)
 
-    def local_to_en(self, xy) -> np.ndarray:
+    def local_to_en(self, xy: ArrayLike) -> np.ndarray:
         """Local (x, y) -> (east, north) metres: E = x sin b - y cos b, N = x cos b + y sin b (b = heading)."""
         p = _as_points(xy)
         s, c = self._axes
         return np.column_stack([p[:, 0] * s - p[:, 1] * c, p[:, 0] * c + p[:, 1] * s])
 
-    def en_to_local(self, en) -> np.ndarray:
+    def en_to_local(self, en: ArrayLike) -> np.ndarray:
         """(east, north) -> local (x, y): the inverse rotation of :meth:`local_to_en`."""
         p = _as_points(en)
         s, c = self._axes
@@ -197,7 +198,7 @@ class LocalFrame:
             )
         return np.asarray(lat, float), np.asarray(lon, float)
 
-    def from_wgs84(self, lat, lon) -> np.ndarray:
+    def from_wgs84(self, lat: ArrayLike, lon: ArrayLike) -> np.ndarray:
         """(lat, lon) degrees -> local (n, 2) metres (vectorized). Checks the ranges."""
         la, lo = np.atleast_1d(np.asarray(lat, float)), np.atleast_1d(np.asarray(lon, float))
         check_lat_lon(la, lo)
@@ -208,7 +209,7 @@ class LocalFrame:
         return self.en_to_local(np.column_stack([e, n]))
 
     # ------------------------------------------------------------------ heights
-    def amsl(self, z) -> np.ndarray:
+    def amsl(self, z: ArrayLike) -> np.ndarray:
         """Altitude above mean sea level of local height z (m above the flat ground at the origin)."""
         if self.origin_alt_amsl is None:
             raise ParameterError(

@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from ..model.ranging import LazyKernels
@@ -184,7 +185,7 @@ def _path_distance(plan: Plan) -> np.ndarray:
     return _PATH_DISTANCE[key]
 
 
-def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: int = 1_000_000,
+def simulate_dir(plan: Plan, nodes: ArrayLike, scenario: Scenario, seed: int, chunk_pairs: int = 1_000_000,
                  source: SimulatedSource | None = None, threads: int | None = None) -> MissionResult:
     """Simulate a DIR mission (Algorithms 2-3): :func:`localize_dir` on simulated ranges.
 

@@ -34,6 +34,7 @@ import threading
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.special import ndtri
 
 from ..scenario import Drone, Radio
@@ -90,7 +91,8 @@ def _split(points) -> tuple[np.ndarray, np.ndarray]:
     return p[..., 0], p[..., 1]
 
 
-def measure(waypoints_xy, nodes_xy, drone: Drone, radio: Radio, rng: np.random.Generator) -> Measurements:
+def measure(waypoints_xy: ArrayLike, nodes_xy: ArrayLike, drone: Drone, radio: Radio,
+            rng: np.random.Generator) -> Measurements:
     """Simulate the measurement of every pair (waypoint, node), the model of Secs. 3.2, 4.4, 7.5.
 
     The drone at waypoint W = (w, h) really is at W~ = W + (rolling offset uniform in the disc of
@@ -186,7 +188,8 @@ def measure_keyed_reference(waypoints_xy, nodes_xy, wp_index, node_index, drone:
     return _measure_from_uniforms(wx, wy, px, py, u, drone, radio)
 
 
-def measure_keyed(waypoints_xy, nodes_xy, wp_index, node_index, drone: Drone, radio: Radio,
+def measure_keyed(waypoints_xy: ArrayLike, nodes_xy: ArrayLike, wp_index: ArrayLike, node_index: ArrayLike,
+                  drone: Drone, radio: Radio,
                   key: int) -> Measurements:
     """The measurement model of :func:`measure` (Secs. 3.2, 4.4, 7.5; Eqs. 3.1-3.7 bound its
     ground error), with the noise of pair (``wp_index``, ``node_index``) a pure function of ``key``.

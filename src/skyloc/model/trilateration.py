@@ -42,6 +42,7 @@ import threading
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 
@@ -397,7 +398,8 @@ def trilaterate_csr(anchors, ranges, offsets, x0=None, max_iter: int = MAX_ITER,
     return TrilaterationResult(position=pos, residual=resid, status=status, iterations=iters)
 
 
-def trilaterate(anchors, ranges, mask=None, x0=None, max_iter: int = MAX_ITER,
+def trilaterate(anchors: ArrayLike, ranges: ArrayLike, mask: ArrayLike | None = None, x0: ArrayLike | None = None,
+                max_iter: int = MAX_ITER,
                 tol: float = TOL) -> TrilaterationResult:
     """Batched least-squares trilateration, Eq. (3.8), on padded arrays (the fused kernel).
 

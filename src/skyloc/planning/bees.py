@@ -22,6 +22,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import check_int, check_nonnegative, check_positive
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
@@ -778,8 +779,8 @@ def _plan_verifier(priors, r, h, eps_p, *, precise: bool, eps_s: float, eps_l: f
     )
 
 
-def plan_verifier_bee(priors, r: float, h: float, eps_p: float, home=None, tsp: str | None = None,
-                      seed: SeedLike = 0, max_iterations: int = 50, min_gain: float = 1e-3,
+def plan_verifier_bee(priors: ArrayLike, r: float, h: float, eps_p: float, home: ArrayLike | None = None,
+                      tsp: str | None = None, seed: SeedLike = 0, max_iterations: int = 50, min_gain: float = 1e-3,
                       eps_s: float = 0.10) -> Plan:
     """VerifierBee (Sec. 5.6, Algorithm 1): a short path verifying the prior positions.
 
@@ -843,8 +844,8 @@ def plan_verifier_bee(priors, r: float, h: float, eps_p: float, home=None, tsp: 
                           home=home, tsp=tsp, seed=seed, max_iterations=max_iterations, min_gain=min_gain)
 
 
-def plan_precise_verifier_bee(priors, r: float, h: float, eps_p: float, eps_s: float = 0.10,
-                              eps_l: float | None = None, beta_min: float | None = None, home=None,
+def plan_precise_verifier_bee(priors: ArrayLike, r: float, h: float, eps_p: float, eps_s: float = 0.10,
+                              eps_l: float | None = None, beta_min: float | None = None, home: ArrayLike | None = None,
                               tsp: str | None = None, seed: SeedLike = 0, max_iterations: int = 50,
                               min_gain: float = 1e-3) -> Plan:
     """PreciseVerifierBee (Sec. 5.7): VerifierBee plus d >= d_min and beta >= beta_min for every node.

@@ -49,6 +49,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import check_int, check_positive
 from ..exceptions import ParameterError, caused_by_interrupt
@@ -257,7 +258,7 @@ def _gib(b: float) -> str:
     return f"{g:,.0f} GiB" if g >= 10 else (f"{g:.3g} GiB" if g >= 0.1 else f"{b / 2**20:.3g} MiB")
 
 
-def solve_tsp(points, home: int = 0, method: str | None = None, seed: SeedLike = 0,
+def solve_tsp(points: ArrayLike, home: int = 0, method: str | None = None, seed: SeedLike = 0,
               time_limit: float | None = None, memory_limit: float | None = None, **options) -> Tour:
     """Shortest closed tour from ``home`` through every point (approximately, except ``"exact"``).
 

@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from ..model.errors import ground_error_instrumental
@@ -204,8 +205,8 @@ def _thesis_rule(w, s, mask, h, eps_s, error_bound):
     return est, reason, in_tri, consistent, usable
 
 
-def verifiable_multilateration(waypoints, slant, mask, h: float, eps_s: float | None = None,
-                               error_bound: float = 1.0, certify: bool = True,
+def verifiable_multilateration(waypoints: ArrayLike, slant: ArrayLike, mask: ArrayLike, h: float,
+                               eps_s: float | None = None, error_bound: float = 1.0, certify: bool = True,
                                model: ThreatModel | None = None) -> SecureResult:
     """Secure position of each node from its distance-bounded slant ranges (Sec. 5.3; module docstring).
 
