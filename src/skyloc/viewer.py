@@ -22,15 +22,20 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._io import atomic_write_text
 from .exceptions import InputFileError
 from .reasons import Reason
+
+if TYPE_CHECKING:
+    from .planning.plan import Plan
 
 __all__ = ["RESULTS_FORMAT", "mission_results_payload", "payload_to_view", "read_positions", "read_results",
            "read_truth_nodes", "write_mission_html", "write_result_html"]
@@ -121,8 +126,10 @@ def _summary_rows(plan, nodes, estimates, bounds, reasons, summary: dict | None)
     return rows
 
 
-def write_mission_html(path: str | os.PathLike, plan, nodes=None, estimates=None, bounds=None, reasons=None,
-                       summary: dict | None = None, ids=None, title: str | None = None, hold=None) -> Path:
+def write_mission_html(path: str | os.PathLike, plan: Plan, nodes: np.ndarray | Sequence | None = None,
+                       estimates: np.ndarray | Sequence | None = None, bounds: np.ndarray | Sequence | None = None,
+                       reasons: Sequence | None = None, summary: dict | None = None, ids: Sequence | None = None,
+                       title: str | None = None, hold: ArrayLike | None = None) -> Path:
     """Write the mission page (self-contained HTML), atomically.
 
     The page needs no network: the script, the styles and the data are inlined.

@@ -25,8 +25,10 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 from shapely.geometry import Point, Polygon, box
 
 from .._io import atomic_write_text, check_writable
@@ -41,6 +43,9 @@ from .mavlink import ALTITUDE_FRAMES, FIRMWARES, ITEM_LIMITS, Home, check_choice
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
 from .route import Route, build_route, dedupe_vertices, default_hover_s
+
+if TYPE_CHECKING:
+    from ..planning.plan import Plan
 
 __all__ = [
     "ExportResult",
@@ -359,20 +364,20 @@ def _verify(
 
 
 def export_plan(
-    plan,
+    plan: Plan,
     frame: LocalFrame,
     fmt: str | None,
     path: str | Path,
     firmware: str = "px4",
     altitude_frame: str = "relative",
-    fence=None,
+    fence: bool | Polygon | None = None,
     field: Polygon | None = None,
     drone: Drone = Drone(),
     hover_per_waypoint: float | None = None,
     require_battery: bool = False,
     fence_margin: float = FENCE_MARGIN_M,
     max_items: int | None = None,
-    rally=None,
+    rally: ArrayLike | None = None,
 ) -> ExportResult:
     """Write ``plan`` as a mission file on the map.
 

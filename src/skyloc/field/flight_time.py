@@ -28,11 +28,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..scenario import Drone
 from .route import Route, build_route, default_hover_s
+
+if TYPE_CHECKING:
+    from ..planning.plan import Plan
 
 __all__ = [
     "FlightEstimate",
@@ -143,7 +147,7 @@ def path_time_reference(points, hold_s, v: float, a: float, dt: float = 1e-3) ->
 
 
 def flight_estimate(
-    plan,
+    plan: Plan,
     drone: Drone = Drone(),
     hover_per_waypoint: float | None = None,
     route: Route | None = None,

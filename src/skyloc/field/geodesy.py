@@ -186,7 +186,7 @@ class LocalFrame:
         return np.column_stack([p[:, 0] * s + p[:, 1] * c, -p[:, 0] * c + p[:, 1] * s])
 
     # ------------------------------------------------------------------ projection
-    def to_wgs84(self, xy) -> tuple[np.ndarray, np.ndarray]:
+    def to_wgs84(self, xy: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Local (n, 2) metres -> (lat, lon) arrays in degrees (vectorized)."""
         en = self.local_to_en(xy)
         if self.projection == "aeqd":

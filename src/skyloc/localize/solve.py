@@ -33,6 +33,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -52,6 +53,9 @@ from .certify import (
 )
 from .outliers import N_BINS, provably_long, select_certifying
 from .rangelog import RECORD_DTYPE, BadRow, RangeLogReader, bad_rows_error, find_duplicates
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = ["LocalizeOptions", "LocalizeResult", "check_bounds", "implied_d_min", "localize_log",
            "localize_records", "localize_reference", "solve_least_squares"]
@@ -982,7 +986,7 @@ def _pool(workers: int):
 def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, skip_bad_rows: bool = False,
                  chunk_rows: int = 500_000, bucket_rows: int = 1_000_000,
                  progress: Callable[[str], None] | None = None, check_sample: int = 100,
-                 frame=None, workers: int | None = None) -> LocalizeResult:
+                 frame: LocalFrame | None = None, workers: int | None = None) -> LocalizeResult:
     """Localize every node of a range log (streamed; memory bounded by ``chunk_rows`` and ``bucket_rows``).
 
     Per node: least-squares trilateration of the ground distances (Eq. 3.8) over every range not

@@ -42,6 +42,7 @@ and add the truth-side diagnostics; the tests check both give the same estimates
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -223,7 +224,8 @@ def next_scan_end(scan_of: np.ndarray) -> np.ndarray:
     return run_end[np.minimum(run + 1, run_end.size - 1)].astype(np.int64)
 
 
-def localize_omni(plan: Plan, source: RangeSource, perturb=None, alias_retry: bool = False,
+def localize_omni(plan: Plan, source: RangeSource, perturb: Callable[[np.ndarray], np.ndarray] | None = None,
+                  alias_retry: bool = False,
                   final_below_d_min: bool = False, chunk_pairs: int = 1_000_000, recover: bool = True) -> Localization:
     """The OMNI protocol (Sec. 4.3.3) on the ranges of ``source``; vectorized over nodes.
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from ..exceptions import InputFileError
@@ -68,9 +69,9 @@ class RangeSource(Protocol):
 
     def near(self, wp: int) -> np.ndarray: ...
 
-    def measure(self, wp_idx, node_idx) -> RangeBatch: ...
+    def measure(self, wp_idx: ArrayLike, node_idx: ArrayLike) -> RangeBatch: ...
 
-    def sectors(self, wp_idx, node_idx, theta: float) -> np.ndarray: ...
+    def sectors(self, wp_idx: ArrayLike, node_idx: ArrayLike, theta: float) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -266,7 +267,7 @@ class SimulatedSource:
             return np.arange(self.n_nodes)
         return np.argsort(self._canonical_nodes()[:, 0], kind="stable")
 
-    def subset(self, idx) -> "SimulatedSource":
+    def subset(self, idx: ArrayLike) -> "SimulatedSource":
         """A source over the nodes ``idx`` only (numbered 0..len(idx)-1), each keeping its noise."""
         idx = np.asarray(idx, np.int64)
         return SimulatedSource(self._plan, self._nodes[idx], self._scenario, self._key, node_keys=self.node_keys[idx])
@@ -295,7 +296,7 @@ class SimulatedSource:
         d = np.hypot(self._nodes[:, 0] - w[0], self._nodes[:, 1] - w[1])
         return np.flatnonzero(d <= self._reach + 1e-9)
 
-    def measure(self, wp_idx, node_idx) -> RangeBatch:
+    def measure(self, wp_idx: ArrayLike, node_idx: ArrayLike) -> RangeBatch:
         """Keyed measurements of the pairs (broadcast over ``wp_idx`` and ``node_idx``)."""
         wi = np.asarray(wp_idx, np.int64)
         ni = np.asarray(node_idx, np.int64)
@@ -306,7 +307,7 @@ class SimulatedSource:
             self._recorder.add(*np.broadcast_arrays(wi, ni), batch)
         return batch
 
-    def sectors(self, wp_idx, node_idx, theta: float) -> np.ndarray:
+    def sectors(self, wp_idx: ArrayLike, node_idx: ArrayLike, theta: float) -> np.ndarray:
         """Register slot (Table 7.1) whose sector holds each node, seen from the nominal waypoint
         (DIR assumes gamma_d = gamma_h = 0, Sec. 7.2), -1 between sectors."""
         wi, ni = np.broadcast_arrays(np.asarray(wp_idx, np.int64), np.asarray(node_idx, np.int64))
@@ -427,7 +428,7 @@ class ReplaySource:
         lo, hi = np.searchsorted(self._key, [wp * self._n, (wp + 1) * self._n])
         return self._node[lo:hi]
 
-    def _lookup(self, wp_idx, node_idx):
+    def _lookup(self, wp_idx: ArrayLike, node_idx: ArrayLike):
         wi, ni = np.broadcast_arrays(np.asarray(wp_idx, np.int64), np.asarray(node_idx, np.int64))
         key = wi * self._n + ni
         pos = np.searchsorted(self._key, key)
@@ -435,7 +436,7 @@ class ReplaySource:
         found = (pos < len(self._key)) & (self._key[pos_c] == key) if len(self._key) else np.zeros(key.shape, bool)
         return found, pos_c
 
-    def measure(self, wp_idx, node_idx) -> RangeBatch:
+    def measure(self, wp_idx: ArrayLike, node_idx: ArrayLike) -> RangeBatch:
         """The logged measurement of each pair (not in range when the pair is not in the log)."""
         found, pos = self._lookup(wp_idx, node_idx)
         if not len(self._key):
@@ -444,7 +445,7 @@ class ReplaySource:
         return RangeBatch(in_range=found, slant=np.where(found, self._slant[pos], 0.0),
                           ground=np.where(found, self._ground[pos], 0.0), below=found & self._below[pos])
 
-    def sectors(self, wp_idx, node_idx, theta: float) -> np.ndarray:
+    def sectors(self, wp_idx: ArrayLike, node_idx: ArrayLike, theta: float) -> np.ndarray:
         """The logged orientation of each pair (-1 when not logged)."""
         found, pos = self._lookup(wp_idx, node_idx)
         if not len(self._key):
