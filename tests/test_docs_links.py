@@ -62,3 +62,11 @@ def test_slug_follows_githubs_rule():
         "11-what-our-numbers-say-about-figs-6466-seed-0-skyloc-reproduce-fig64fig65fig66"
     assert check_links.slug("fig2.4") == "fig24"
     assert check_links.slug("The `beta_min` of [DIR](x.md)") == "the-beta_min-of-dir"
+
+
+def test_the_reference_has_the_api_and_the_projects_pages():
+    index = (ROOT / "docs" / "index.md").read_text()
+    for page in ("api", "architecture", "decisions", "reproduction/REPORT", "decisions/*"):
+        assert f"\n{page}\n" in index, page
+    conf = (ROOT / "docs" / "conf.py").read_text()
+    assert '"numpydoc"' in conf and '"sphinx.ext.autosummary"' in conf and "skyloc.__all__" in conf
