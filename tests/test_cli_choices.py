@@ -40,6 +40,7 @@ def test_fixed_sets_are_the_librarys():
                           ("skyloc secure attack --planner ", BEES),
                           ("skyloc secure attack --threat-model ", PRESETS)]:
         assert _complete(words) == list(values), words
+    assert {"omni", "dir", "rf"} <= set(_complete("skyloc sweep "))
 
 
 @pytest.mark.parametrize(("words", "expected"), [
@@ -50,6 +51,9 @@ def test_fixed_sets_are_the_librarys():
     ("skyloc secure attack --strategy opt", {"optimizing"}),                 # repeatable option
     ("skyloc secure attack --tsp two", {"two-opt"}),                         # the TSP registry
     ("skyloc plan auto --antennas ", {"omni", "dir", "both"}),
+    ("skyloc simulate omni --deployment ", {"cells", "uniform"}),
+    ("skyloc reproduce fig7.1", {f"fig7.{i}" for i in range(10, 17)}),         # the experiment registry
+    ("skyloc compare omni r", {"rf", "random-waypoint"}),
 ])
 def test_completion_offers_the_values(words, expected):
     assert set(_complete(words)) == expected

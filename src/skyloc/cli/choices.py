@@ -28,6 +28,20 @@ def tsp_backends() -> list[str]:
     return tsp_methods()
 
 
+def experiment_ids() -> list[str]:
+    """``skyloc reproduce``'s arguments: every registered experiment and ``all``."""
+    from ..experiments.registry import all_experiments
+
+    return [e.id for e in all_experiments()] + ["all"]
+
+
+def simulated_planners() -> list[str]:
+    """The planners with a simulator (``compare``, ``sweep``)."""
+    from ..planning.registry import planners
+
+    return [e.name for e in planners() if e.simulate is not None]
+
+
 def attack_strategies() -> list[str]:
     """The adversary strategies of ``secure attack --strategy``."""
     from ..secure.adversaries import STRATEGIES

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Literal, Optional
 
 import typer
 
@@ -27,7 +27,7 @@ PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Write a PNG plo
 NodesOpt = Annotated[int, typer.Option("--nodes", "-n", help="Sensors per deployment.")]
 MissionsOpt = Annotated[int, typer.Option("--missions", help="Missions (deployments) to simulate.")]
 SeedOpt = Annotated[int, typer.Option("--seed", min=0, help="Master seed; mission i is reproducible alone.")]
-DeploymentOpt = Annotated[str, typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")]
+DeploymentOpt = Annotated[Literal["cells", "uniform"], typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")]
 CellOpt = Annotated[float, typer.Option("--cell", help="Cell side (m) for --deployment cells.")]
 NodesFileOpt = Annotated[Optional[Path], typer.Option("--nodes-file", help="CSV deployment (x,y per line) instead of random ones.")]
 

@@ -12,7 +12,7 @@ import inspect
 from pathlib import Path
 
 import numpy as np
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any, Literal, Optional
 
 import typer
 
@@ -20,7 +20,7 @@ from .._io import check_writable
 from ..exceptions import CheckFailedError, ParameterError
 from ..planning.params import ALTITUDE, AREA, EPS_S, GAMMA_D, GAMMA_H, HEADING, IW, PRECISION, RANGE
 from ..planning.registry import Param, PlannerEntry, get_planner, planners
-from .choices import completer
+from .choices import completer, simulated_planners
 from .common import build_scenario
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
@@ -35,7 +35,7 @@ _CAMPAIGN = (
     ("nodes", Annotated[int, typer.Option("--nodes", "-n", help="Sensors per deployment.")], 100),
     ("missions", Annotated[int, typer.Option("--missions", help="Missions (deployments) to simulate.")], 35),
     ("seed", Annotated[int, typer.Option("--seed", min=0, help="Master seed; mission i is reproducible alone.")], 0),
-    ("deployment", Annotated[str, typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")],
+    ("deployment", Annotated[Literal["cells", "uniform"], typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")],
      "cells"),
     ("cell", Annotated[float, typer.Option("--cell", min=1e-3, max=1e5, help="Cell side (m) for --deployment cells.")],
      5.0),
@@ -491,6 +491,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
 
     names_param = inspect.Parameter("names", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=["omni", "dir"],
                                     annotation=Annotated[list[str], typer.Argument(
+                                        autocompletion=completer(simulated_planners),
                                         help="Planners to compare on the same deployments and seeds.")])
     cmd = _command(lambda names, **kw: compare_fn(names, **kw), [names_param] + compare_params,
                    "Compare planners (any of " + ", ".join(e.name for e in planners() if e.simulate is not None)

@@ -17,6 +17,7 @@ from typing import Annotated, Any, Optional
 
 import typer
 
+from .choices import completer, experiment_ids
 from .common import JsonOpt
 from .output import emit_json, err_console, print_table, report_written, settings
 
@@ -137,7 +138,8 @@ ForceOpt = Annotated[bool, typer.Option("--force", help="Recompute every task ev
 
 
 def reproduce(
-    exp_id: Annotated[Optional[str], typer.Argument(help="Experiment id (fig3.9, tab4.1, ...) or 'all'.")] = None,
+    exp_id: Annotated[Optional[str], typer.Argument(autocompletion=completer(experiment_ids),
+                                                    help="Experiment id (fig3.9, tab4.1, ...) or 'all'.")] = None,
     list_: Annotated[bool, typer.Option("--list", help="List the experiments and exit.")] = False,
     out: Annotated[Path, typer.Option("--out", "-o", help="Results folder (holds the task store).")] = Path("results"),
     seed: Annotated[int, typer.Option("--seed", help="Master seed (recorded in meta.json).", min=0)] = 0,

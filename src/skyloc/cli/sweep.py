@@ -14,6 +14,7 @@ from typing import Annotated, List, Optional
 
 import typer
 
+from .choices import completer, simulated_planners
 from .common import JsonOpt
 from .output import emit_json, err_console, print_table, report_written
 from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, RetriesOpt, SchedulerFileOpt, SchedulerOpt, _check_out, running
@@ -22,7 +23,7 @@ __all__ = ["register", "sweep"]
 
 
 def sweep(
-    planner: Annotated[str, typer.Argument(help="A registered planner with a simulator (omni, dir, rf, scan, ...).")],
+    planner: Annotated[str, typer.Argument(autocompletion=completer(simulated_planners), help="A registered planner with a simulator (omni, dir, rf, scan, ...).")],
     param: Annotated[Optional[List[str]], typer.Option(
         "--param", "-p", help="NAME=FIRST:LAST:STEP, NAME=v1,v2,... or NAME=v; a planner parameter (precision, iw, ...) "
                               "or altitude, range, eps_s. Repeat for a grid.")] = None,
