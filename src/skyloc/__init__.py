@@ -75,6 +75,7 @@ _API = {
     "simulate_omni": ".mission.omni",
     "Localization": ".mission.result",
     "MissionResult": ".mission.result",
+    "RangeSource": ".mission.source",
     "ReplaySource": ".mission.source",
     "SimulatedSource": ".mission.source",
     "ground_error_combined": ".model.errors",
@@ -93,8 +94,8 @@ _API = {
     "plan_omni": ".planning.omni",
     "Guarantee": ".planning.plan",
     "Plan": ".planning.plan",
-    "get_planner": ".planning.registry",
-    "planner_names": ".planning.registry",
+    "get_planner": ".workflows.registry",
+    "planner_names": ".workflows.registry",
     "solve_tsp": ".planning.tsp",
     "Reason": ".reasons",
     "Area": ".scenario",
@@ -107,6 +108,7 @@ _API = {
     "simulate_attacks": ".secure",
     "verifiable_multilateration": ".secure",
     "write_mission_html": ".viewer",
+    "check_planner": ".testing",
 }
 
 
@@ -140,7 +142,7 @@ __all__ = [
     "omni_d_min", "plan_omni", "dir_d_min", "plan_dir",
     "plan_localizer_bee", "plan_verifier_bee", "plan_precise_verifier_bee", "solve_tsp",
     # missions: range sources, protocols, results
-    "SimulatedSource", "ReplaySource", "localize_omni", "localize_dir", "Localization",
+    "SimulatedSource", "ReplaySource", "RangeSource", "localize_omni", "localize_dir", "Localization",
     "MissionResult", "simulate_omni", "simulate_dir", "simulate_least_squares", "run_campaign",
     "summarize_missions",
     # field: a polygon on the map, mission files, flight time, real range logs, the viewer
@@ -151,4 +153,6 @@ __all__ = [
     "df_rgg", "di_rgg", "largest_component_fraction",
     # experiments
     "all_experiments", "run_experiment",
+    # contract checks for planner authors
+    "check_planner",
 ]

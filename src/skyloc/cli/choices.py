@@ -37,7 +37,7 @@ def experiment_ids() -> list[str]:
 
 def simulated_planners() -> list[str]:
     """The planners with a simulator (``compare``, ``sweep``)."""
-    from ..planning.registry import planners
+    from ..workflows.registry import planners
 
     return [e.name for e in planners() if e.simulate is not None]
 

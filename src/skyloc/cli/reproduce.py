@@ -17,8 +17,9 @@ from typing import Annotated, Any, Optional
 
 import typer
 
+from ..planning.params import SEED
 from .choices import completer, experiment_ids
-from .common import JsonOpt
+from .common import JsonOpt, option
 from .output import emit_json, err_console, print_table, report_written, settings
 
 __all__ = ["demo", "register", "reproduce", "RunProgress", "executor_options"]
@@ -142,7 +143,7 @@ def reproduce(
                                                     help="Experiment id (fig3.9, tab4.1, ...) or 'all'.")] = None,
     list_: Annotated[bool, typer.Option("--list", help="List the experiments and exit.")] = False,
     out: Annotated[Path, typer.Option("--out", "-o", help="Results folder (holds the task store).")] = Path("results"),
-    seed: Annotated[int, typer.Option("--seed", help="Master seed (recorded in meta.json).", min=0)] = 0,
+    seed: option(SEED, help="Master seed (recorded in meta.json).") = 0,
     quick: Annotated[bool, typer.Option("--quick", help="Reduced sizes (what the tests run).")] = False,
     jobs: JobsOpt = None,
     scheduler: SchedulerOpt = None,
