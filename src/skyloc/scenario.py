@@ -100,7 +100,7 @@ class Area:
         num = r"((?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)\s*(km|m)?"
         m = re.fullmatch(rf"\s*{num}\s*[xX*]\s*{num}\s*", str(text), flags=re.IGNORECASE)
         try:
-            qx, qy = (float(m.group(i)) * (1000.0 if (m.group(i + 1) or "").lower() == "km" else 1.0)
+            qx, qy = (float(m.group(i)) * (1000.0 if (m.group(i + 1) or "").lower() == "km" else 1.0)  # type: ignore[union-attr]  # None: caught below
                       for i in (1, 3))
         except (AttributeError, ValueError):
             raise ParameterError(f"--area {text!r} is not of the form QXxQY in metres, e.g. 500x500 "

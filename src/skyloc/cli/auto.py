@@ -29,6 +29,7 @@ from ..planning.params import (
     RANGE,
     SEED,
 )
+from .choices import completer
 from .common import option
 
 __all__ = ["register", "DRONE_OPTIONS"]
@@ -128,10 +129,15 @@ def _run(kw: dict) -> None:
     v = {k: _P[k].check(kw.pop(k)) for k in _P}  # (each was checked while parsing; None stays None)
     field = None
     area_file, origin, heading = kw.pop("area_file"), kw.pop("origin"), kw.pop("heading")
+    polygon = kw.pop("polygon")
+    if polygon is not None and area_file is None:
+        from ..exceptions import ParameterError
+
+        raise ParameterError(f"--polygon {polygon!r} names a polygon of an --area-file: give the --area-file too.")
     if area_file is not None:  # the same reading as `skyloc plan omni|dir --area-file`
         from .planners import _load_field
 
-        fkw = {"field": area_file}
+        fkw = {"field": area_file, "polygon": polygon}
         _load_field(fkw, origin, heading)
         field = fkw["field"]
     antennas, home = kw.pop("antennas"), kw.pop("home")
@@ -209,12 +215,15 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     params = [
         shared[0],
         kw_only("area_file", Annotated[Optional[Path], typer.Option(
-            "--area-file", help="Field polygon (GeoJSON or KML, WGS84, holes allowed) instead of --area.")], None),
+            "--area-file", help="Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) instead of --area.")],
+                None),
         kw_only("origin", option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file."), None),
         kw_only("heading", option(HEADING, help="Compass bearing of the local x axis, degrees; default 90 (x east)."),
                 None),
+        kw_only("polygon", Annotated[Optional[str], typer.Option(
+            "--polygon", help="Name of the polygon to plan when the --area-file holds several.")], None),
         *shared[1:],
-        kw_only("antennas", Annotated[str, typer.Option("--antennas", help="omni, dir or both: the algorithms that may "
+        kw_only("antennas", Annotated[str, typer.Option("--antennas", autocompletion=completer(("omni", "dir", "both")), help="omni, dir or both: the algorithms that may "
                                                                             "fly.")], "both"),
         kw_only("home", option(HOME, help="Take-off point of the sorties: auto, start, center or X,Y."), "auto"),
         *flight,

@@ -10,7 +10,7 @@ command; a command may give another default or a help sentence of its own, never
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any, Literal, Optional
 
 import typer
 
@@ -18,6 +18,7 @@ from ..planning.contract import Param
 from ..planning.params import ALTITUDE, AREA, CELL, EPS_S, GAMMA_D, GAMMA_H, IW, MISSIONS, NODES, PRECISION, RANGE
 from ..planning.params import SEED as _SEED
 from ..scenario import Area, Drone, Radio, Scenario
+from .choices import completer
 
 __all__ = ["option", "AreaOpt", "AltitudeOpt", "RangeOpt", "PrecisionOpt", "IwOpt", "EpsSOpt", "GammaDOpt",
            "GammaHOpt", "JsonOpt", "OutOpt", "PlotOpt", "NodesOpt", "MissionsOpt", "SeedOpt",
@@ -31,7 +32,8 @@ def _checker(p: Param):
     return check
 
 
-def option(p: Param, help: str | None = None, optional: bool = False, names: tuple[str, ...] | None = None) -> Any:
+def option(p: Param, help: str | None = None, optional: bool = False, names: tuple[str, ...] | None = None,
+           complete: Any = None) -> Any:
     """The typer annotation of the parameter ``p`` (see the module docstring).
 
     Parameters
@@ -44,6 +46,8 @@ def option(p: Param, help: str | None = None, optional: bool = False, names: tup
         The command's default is None (e.g. "take the threat model's value") though ``p``'s is not.
     names : tuple of str, optional
         Extra spellings the command accepts (kept from earlier releases), besides ``p.option``.
+    complete : callable, optional
+        What shell completion offers (a function returning the values; default: ``p.choices``).
 
     Returns
     -------
@@ -67,7 +71,9 @@ def option(p: Param, help: str | None = None, optional: bool = False, names: tup
         return Annotated[bool, typer.Option(f"{p.option}/--no-{p.option[2:]}", help=text)]
     kind = p.kind if p.kind in (int, float, str) else str
     ann = Optional[kind] if (optional or p.default is None) else kind
-    return Annotated[ann, typer.Option(p.option, *p.aliases, *(names or ()), help=text, callback=_checker(p))]
+    values = complete if complete is not None else p.choices
+    return Annotated[ann, typer.Option(p.option, *p.aliases, *(names or ()), help=text, callback=_checker(p),
+                                       autocompletion=completer(values) if values else None)]
 
 
 AreaOpt = option(AREA)
@@ -84,7 +90,7 @@ PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Write a PNG plo
 NodesOpt = option(NODES)
 MissionsOpt = option(MISSIONS)
 SeedOpt = option(_SEED, help="Master seed; mission i is reproducible alone.")
-DeploymentOpt = Annotated[str, typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")]
+DeploymentOpt = Annotated[Literal["cells", "uniform"], typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")]
 CellOpt = option(CELL)
 NodesFileOpt = Annotated[Optional[Path], typer.Option("--nodes-file", help="CSV deployment (x,y per line) instead of random ones.")]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Literal, Optional
 
 import typer
 
@@ -27,18 +27,23 @@ OriginOpt = option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the plan's local origin (
 HeadingOpt = option(HEADING, help="Compass bearing of the plan's x axis, degrees clockwise from north; default 90 "
                                   "(x east).")
 FormatOpt = Annotated[
-    Optional[str],
-    typer.Option("--format", help="qgc|wpl|kml|geojson|csv [default: from the suffix of -o]."),
+    Optional[Literal["qgc", "wpl", "kml", "geojson", "csv"]],  # field.export.FORMATS (tests/test_cli_choices.py)
+    typer.Option("--format", case_sensitive=False, help="Mission file format [default: from the suffix of -o]."),
 ]
 FirmwareOpt = Annotated[
-    str, typer.Option("--firmware", help="px4|ardupilot (firmwareType 12 / 3).")
+    Literal["px4", "ardupilot"],  # field.mavlink.FIRMWARES
+    typer.Option("--firmware", case_sensitive=False, help="Autopilot firmware (QGC firmwareType 12 / 3)."),
 ]
 AltFrameOpt = Annotated[
-    str,
+    Literal["relative", "amsl"],  # field.mavlink.ALTITUDE_FRAMES
     typer.Option(
-        "--altitude-frame",
+        "--altitude-frame", case_sensitive=False,
         help="relative (to home, MAV frame 3) or amsl (above sea level, frame 0; needs ALT_AMSL).",
     ),
+]
+RallyOpt = Annotated[
+    Optional[list[str]],
+    typer.Option("--rally", help="Rally point X,Y (m, the plan's local frame) in the .plan; repeat for more."),
 ]
 FenceOpt = Annotated[
     bool, typer.Option("--fence", help="Add an inclusion geofence around the field and the route.")
@@ -77,6 +82,22 @@ ReserveOpt = Annotated[
 ]
 
 
+def _rally_points(values: list[str] | None) -> list[tuple[float, float]] | None:
+    """``--rally X,Y`` values as (x, y) metres; a malformed one is a ParameterError naming it."""
+    from ..exceptions import ParameterError
+
+    if not values:
+        return None
+    out = []
+    for v in values:
+        try:
+            x, y = (float(t) for t in v.split(","))
+        except ValueError:
+            raise ParameterError(f"--rally {v!r} is not X,Y in metres (e.g. --rally 10,-5).") from None
+        out.append((x, y))
+    return out
+
+
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     """Add ``skyloc export``."""
 
@@ -92,6 +113,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         firmware: FirmwareOpt = "px4",
         altitude_frame: AltFrameOpt = "relative",
         fence: FenceOpt = False,
+        rally: RallyOpt = None,
         require_battery: RequireOpt = False,
         hover: HoverOpt = None,
         speed: SpeedOpt = None,
@@ -139,6 +161,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             drone=drone,
             hover_per_waypoint=hover,
             require_battery=require_battery,
+            rally=_rally_points(rally),
         )
         res = results[0]
         if json_:

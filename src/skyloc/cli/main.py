@@ -18,7 +18,7 @@ import typer
 try:  # typer >= 0.20 vendors click; older releases depend on it
     from typer._click import exceptions as _click_exc
 except ImportError:  # pragma: no cover - depends on the installed typer
-    from click import exceptions as _click_exc
+    from click import exceptions as _click_exc  # type: ignore[no-redef]
 
 from .. import __version__
 from ..exceptions import SkylocError, caused_by_interrupt
@@ -43,7 +43,7 @@ app = typer.Typer(
     name="skyloc",
     help="Localize ground sensors with a drone ranging them over IR-UWB.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # skyloc --install-completion / --show-completion (bash, zsh, fish, powershell)
     pretty_exceptions_enable=False,
     context_settings=_CONTEXT,
 )
@@ -76,7 +76,7 @@ GROUPS = {"plan": plan_app, "simulate": simulate_app}
 # The command modules register lazily (skyloc.cli.lazy): imported when one of their commands runs.
 
 
-def _one_line(text: str) -> str:
+def _one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
@@ -84,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     """Console-script entry point: run the app, turn every user error into one line and exit 2."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # the command draws files, never windows
     try:
-        rc = app(args=argv, standalone_mode=False)
+        # prog_name: `python -m skyloc` completes, and names itself, as the `skyloc` command
+        rc = app(args=argv, standalone_mode=False, prog_name="skyloc")
         # outside standalone mode typer *returns* the code of an Exit (Ctrl-C becomes Exit(130))
         if isinstance(rc, int) and rc == 130:
             raise KeyboardInterrupt

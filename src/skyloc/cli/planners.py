@@ -11,7 +11,7 @@ from __future__ import annotations
 import inspect
 from pathlib import Path
 
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any, Literal, Optional
 
 import typer
 
@@ -35,6 +35,7 @@ from ..planning.params import (
     RANGE,
     SEED,
 )
+from ..exceptions import ParameterError
 from ..planning.contract import Param
 from ..workflows.registry import PlannerEntry, get_planner, planners
 from ..workflows.run import (
@@ -48,6 +49,7 @@ from ..workflows.run import (
     worst_mission,
 )
 from ..field.terrain import FLAT_STATEMENT
+from .choices import completer, simulated_planners
 from .common import build_scenario, option
 from .terrain import SIM_TERRAIN_OPTS, TERRAIN_OPTS, TERRAIN_PLANNERS, terrain_plan_run, terrain_simulate_run
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
@@ -63,7 +65,7 @@ _CAMPAIGN = (
     ("nodes", option(NODES), NODES.default),
     ("missions", option(MISSIONS), MISSIONS.default),
     ("seed", option(SEED, help="Master seed; mission i is reproducible alone."), 0),
-    ("deployment", Annotated[str, typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")],
+    ("deployment", Annotated[Literal["cells", "uniform"], typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")],
      "cells"),
     ("cell", option(CELL), CELL.default),
     ("nodes_file", Annotated[Optional[Path], typer.Option(
@@ -95,6 +97,10 @@ _FIELD_OPTS = (
     ("home", option(HOME, help="X,Y (m) where every sortie takes off and lands; default: the path's start.",
                     optional=True), None),
 )
+#: on every command taking --area-file (the planners with the FIELD parameter; `plan auto` declares its own)
+_POLYGON = ("polygon", Annotated[Optional[str], typer.Option(
+    "--polygon", help="Name of the polygon to plan when the --area-file holds several (KML/KMZ placemark, "
+                      "GeoJSON feature or shapefile record name).")], None)
 _PLAN_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S)
 #: simulations, and the plans of scan planners (whose guarantee holds under these drone position errors, Eq. 3.7)
 _WORLD_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
@@ -134,14 +140,16 @@ def _checked(values: dict, params) -> dict:
 
 def _load_field(kw: dict, origin: str | None, heading: float | None) -> None:
     """Replace ``kw["field"]`` (the --area-file path) by the field, in local metres."""
-    path = kw.get("field")
+    path, polygon = kw.get("field"), kw.pop("polygon", None)
+    if polygon is not None and path is None:
+        raise ParameterError(f"--polygon {polygon!r} names a polygon of an --area-file: give the --area-file too.")
     if path is None or not isinstance(path, (str, Path)):
         return
     from ..field.areas import load_field
     from ..field.geodesy import LocalFrame
 
     frame = LocalFrame.parse(origin, 90.0 if heading is None else heading) if origin is not None else None
-    kw["field"] = load_field(path, heading_deg=90.0 if heading is None else heading, frame=frame)
+    kw["field"] = load_field(path, heading_deg=90.0 if heading is None else heading, frame=frame, polygon=polygon)
 
 
 def _plan_run(entry: PlannerEntry, kw: dict) -> None:
@@ -381,6 +389,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if entry.has("secure"):
             continue  # the bees have their own commands (cli/secure.py)
         mine = [_option(p) for p in entry.params]
+        if any(p.name == "field" for p in entry.params):
+            mine.append(_fixed(*_POLYGON))
         scen = _WORLD_SCENARIO if entry.has("scan") else _PLAN_SCENARIO
         plan_params = ([_option(p) for p in scen] + mine + [_fixed(*o) for o in _FIELD_OPTS]
                        + [_fixed(*o) for o in (TERRAIN_OPTS if entry.name in TERRAIN_PLANNERS else ())]
@@ -407,6 +417,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
 
     names_param = inspect.Parameter("names", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=["omni", "dir"],
                                     annotation=Annotated[list[str], typer.Argument(
+                                        autocompletion=completer(simulated_planners),
                                         help="Planners to compare on the same deployments and seeds.")])
     cmd = _command(lambda names, **kw: compare_fn(names, **kw), [names_param] + compare_params,
                    "Compare planners (any of " + ", ".join(e.name for e in planners() if e.simulate is not None)

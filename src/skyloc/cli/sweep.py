@@ -15,15 +15,16 @@ from typing import Annotated, List, Optional
 import typer
 
 from ..planning.params import ALTITUDE, AREA, EPS_S, MISSIONS, NODES, RANGE, SEED
+from .choices import completer, simulated_planners
 from .common import JsonOpt, option
 from .output import emit_json, err_console, print_table, report_written
-from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, SchedulerOpt, _check_out, running
+from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, RetriesOpt, SchedulerFileOpt, SchedulerOpt, _check_out, running
 
 __all__ = ["register", "sweep"]
 
 
 def sweep(
-    planner: Annotated[str, typer.Argument(help="A registered planner with a simulator (omni, dir, rf, scan, ...).")],
+    planner: Annotated[str, typer.Argument(autocompletion=completer(simulated_planners), help="A registered planner with a simulator (omni, dir, rf, scan, ...).")],
     param: Annotated[Optional[List[str]], typer.Option(
         "--param", "-p", help="NAME=FIRST:LAST:STEP, NAME=v1,v2,... or NAME=v; a planner parameter (precision, iw, ...) "
                               "or altitude, range, eps_s. Repeat for a grid.")] = None,
@@ -38,6 +39,8 @@ def sweep(
                                                 "(default: results/sweep-PLANNER).")] = None,
     jobs: JobsOpt = None,
     scheduler: SchedulerOpt = None,
+    scheduler_file: SchedulerFileOpt = None,
+    retries: RetriesOpt = None,
     dask_local: DaskLocalOpt = False,
     force: ForceOpt = False,
     json_: JsonOpt = False,
@@ -73,7 +76,8 @@ def sweep(
 
     grid = Grid(f"sweep:{entry.name}", tasks, done)
     what = f"{len(points)} points x {missions} missions of {nodes} nodes ({len(tasks)} tasks)"
-    with running(jobs, scheduler, dask_local, what, out, json_) as (executor, progress):
+    with running(jobs, scheduler, dask_local, what, out, json_, scheduler_file=scheduler_file,
+                 retries=retries) as (executor, progress):
         run_grids([grid], out, seed, executor, force, progress, lock_label=f"skyloc sweep {entry.name}")
     rows = holder["rows"]
     df = pd.DataFrame(rows)

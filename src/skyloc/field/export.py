@@ -25,9 +25,11 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from shapely.geometry import Polygon, box
+from numpy.typing import ArrayLike
+from shapely.geometry import Point, Polygon, box
 
 from .._io import atomic_write_text, check_writable
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
@@ -41,6 +43,9 @@ from .mavlink import ALTITUDE_FRAMES, FIRMWARES, ITEM_LIMITS, Home, check_choice
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
 from .route import Route, build_route, dedupe_vertices, default_hover_s
+
+if TYPE_CHECKING:
+    from ..planning.plan import Plan
 
 __all__ = [
     "ExportResult",
@@ -120,6 +125,7 @@ class ExportResult:
     warnings: list = field(default_factory=list)
     path: str | None = None
     location: dict | None = None
+    rally_points: int = 0
 
     def altitude_line(self) -> str:
         """One line naming the altitude frame and the altitude written, for the report."""
@@ -169,6 +175,7 @@ def render_plan(
     fence_margin: float = FENCE_MARGIN_M,
     max_items: int | None = None,
     name: str = "skyloc mission",
+    rally=None,
 ) -> tuple[str, ExportResult]:
     """The file text of :func:`export_plan` and its result, checked, without writing (see there)."""
     fmt = check_choice("--format", fmt, FORMATS)
@@ -206,8 +213,10 @@ def render_plan(
     poly_xy = dedupe_vertices(np.asarray(plan.polyline, float))
     wp_xy = np.asarray(plan.waypoints, float).reshape(-1, 2)
     fence_ll = None if fence_xy is None else _latlon(frame, fence_xy)
+    rally_xy = _rally_xy(rally, fmt, fence_xy)
     if fmt == "qgc":
-        doc = qgc_plan_document(items, home, firmware, altitude_frame, drone.cruise_speed, fence_ll)
+        doc = qgc_plan_document(items, home, firmware, altitude_frame, drone.cruise_speed, fence_ll,
+                                None if rally_xy is None else _latlon(frame, rally_xy), float(plan.altitude))
         text = qgc_plan_text(doc)
     elif fmt == "wpl":
         text = wpl_text(items, home)
@@ -233,6 +242,7 @@ def render_plan(
         item_limit=limit,
         items_ok=items_ok,
         fence=fence_xy is not None,
+        rally_points=0 if rally_xy is None else len(rally_xy),
         roundtrip_max_m=err,
         estimate=est,
         frame=frame.to_dict(),
@@ -240,6 +250,24 @@ def render_plan(
         location=None if where is None else where.to_dict(),
     )
     return text, res
+
+
+def _rally_xy(rally, fmt: str, fence_xy) -> np.ndarray | None:
+    """Rally points (local metres, (n, 2)) checked: a .plan carries them, inside the fence if there is one."""
+    if rally is None or len(rally) == 0:
+        return None
+    if fmt != "qgc":
+        raise ParameterError(f"--rally: the {fmt} format carries no rally points; use --format qgc.")
+    xy = np.asarray(rally, float).reshape(-1, 2)
+    if not np.isfinite(xy).all():
+        raise ParameterError("--rally: a rally point is not a finite X,Y (m).")
+    if fence_xy is not None:
+        fpoly = Polygon(fence_xy)
+        out = [i for i, p in enumerate(xy) if not fpoly.covers(Point(p))]
+        if out:
+            x, y = xy[out[0]]
+            raise ParameterError(f"--rally {x:g},{y:g} lies outside the geofence: move it inside, or drop --fence.")
+    return xy
 
 
 def _where(plan, frame: LocalFrame, route: Route, field: Polygon | None):
@@ -350,19 +378,20 @@ def _verify(
 
 
 def export_plan(
-    plan,
+    plan: Plan,
     frame: LocalFrame,
     fmt: str | None,
     path: str | Path,
     firmware: str = "px4",
     altitude_frame: str = "relative",
-    fence=None,
+    fence: bool | Polygon | None = None,
     field: Polygon | None = None,
     drone: Drone = Drone(),
     hover_per_waypoint: float | None = None,
     require_battery: bool = False,
     fence_margin: float = FENCE_MARGIN_M,
     max_items: int | None = None,
+    rally: ArrayLike | None = None,
 ) -> ExportResult:
     """Write ``plan`` as a mission file on the map.
 
@@ -397,6 +426,10 @@ def export_plan(
     max_items : int, optional
         The flight controller's mission size (default per firmware, ``ITEM_LIMITS``): a mission file
         holding more is refused (nothing written; :func:`export_mission` splits it).
+    rally : array_like, optional
+        Rally points (n, 2), local metres (``--rally X,Y``): where the vehicle may return instead of
+        home; written in the QGroundControl ``.plan`` at the plan's altitude above home, and
+        refused outside the geofence or in a format without rally points.
 
     Returns
     -------
@@ -440,6 +473,7 @@ def export_plan(
         fence_margin,
         max_items,
         name=f"skyloc {plan.algorithm}: {Path(path).stem}",
+        rally=rally,
     )
     _require_battery(res, require_battery)
     _require_items(res)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from ..model.ranging import LazyKernels
@@ -184,7 +185,7 @@ def _path_distance(plan: Plan) -> np.ndarray:
     return _PATH_DISTANCE[key]
 
 
-def simulate_dir(plan: Plan, nodes, scenario: Scenario, seed: int, chunk_pairs: int = 1_000_000,
+def simulate_dir(plan: Plan, nodes: ArrayLike, scenario: Scenario, seed: int, chunk_pairs: int = 1_000_000,
                  source: SimulatedSource | None = None, threads: int | None = None) -> MissionResult:
     """Simulate a DIR mission (Algorithms 2-3): :func:`localize_dir` on simulated ranges.
 
@@ -401,7 +402,7 @@ def localize_dir_reference(plan: Plan, source: RangeSource) -> Localization:
     n = source.n_nodes
     W = plan.waypoints
     R = [[None] * N_ORIENTATIONS for _ in range(n)]  # the register: (waypoint, distance) per slot
-    types_seen = [set() for _ in range(n)]
+    types_seen: list[set[int]] = [set() for _ in range(n)]
     done_at = np.full(n, -1, np.int64)
     heard = np.zeros(n, np.int64)
     acks = np.zeros(n, np.int64)

@@ -211,7 +211,7 @@ def _json_equal(a: Any, b: Any) -> bool:
 
 
 def _readonly(a: Any, dtype: type) -> np.ndarray:
-    arr = np.array(a, dtype=dtype)
+    arr: np.ndarray = np.array(a, dtype=dtype)
     arr.setflags(write=False)
     return arr
 
@@ -305,7 +305,7 @@ class Plan:
         return int(len(self.waypoints))
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON form (what ``skyloc plan ... --out`` writes and :meth:`from_dict` reads)."""
+        """The JSON form (what ``skyloc plan NAME --out`` writes and :meth:`from_dict` reads)."""
         return {
             "algorithm": self.algorithm,
             "altitude": self.altitude,
@@ -385,7 +385,7 @@ class Plan:
 
     @classmethod
     def load(cls, path: str | Path) -> Plan:
-        """Read a plan written by :meth:`save` (or ``skyloc plan ... --out``).
+        """Read a plan written by :meth:`save` (or ``skyloc plan NAME --out``).
 
         Parameters
         ----------
