@@ -9,7 +9,11 @@ editing this file):
 * each input-file option x {missing, empty, binary, truncated, wrong type, directory}: exit 2;
 * each output-file option x {missing folder, a folder, /dev/full}: exit 2 and nothing changed;
 
-and a refusal is exactly one line on stderr. Options shared through one code path (the scenario,
+and a refusal is exactly one line on stderr, after any progress lines (which the cases print at every
+step, as the slowest machine would: ``settings.every = 0``), and a refused NaN/inf/non-number comes
+before any progress. No case depends on the machine's speed: the fixtures run without any time
+limit, and the per-case guard against a hang (:data:`CASE_SECONDS`) is far above an honest run even
+on one loaded core with cold numba caches. Options shared through one code path (the scenario,
 campaign and output options of the commands generated from the planner registry) are exercised on
 one planner; each planner's own options on every planner. Hypothesis fuzzes the parsers.
 """
@@ -44,7 +48,8 @@ SHARED = {"area", "h", "r", "eps_s", "gamma_d", "gamma_h", "nodes", "missions", 
 SECURE_SHARED = {"threat", "eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction", "error_bound",
                  "honest_nodes", "seed", "tsp", "altitude", "range_", "area", "out", "plot", "nodes", "nodes_file",
                  "battery_m", "drones"}
-CASE_SECONDS = 60
+#: A hang guard only: an honest case takes seconds, a cold numba compile on a loaded core a few minutes.
+CASE_SECONDS = 1200
 
 
 def _walk(cmd, path=()):
@@ -67,7 +72,7 @@ def files(tmp_path_factory):
                   "--out", str(d / "bee.json")],
                  ["simulate", "dir", "--area", "200x150", "--nodes", "5", "--missions", "1",
                   "--out", str(d / "sim.json")]):
-        assert _run(args)[0] == 0, args
+        assert _run(args, guard=False)[0] == 0, args
     (d / "nodes.csv").write_text("x,y\n10,10\n100,80\n")
     return {"plan": d / "omni.json", "bee": d / "bee.json", "sim": d / "sim.json", "nodes": d / "nodes.csv",
             "log": EXAMPLES / "range_log.csv", "field": EXAMPLES / "field.geojson", "dir": d}
@@ -103,27 +108,54 @@ def _base(path: tuple, f: dict) -> list[str]:
     }.get(path, [])
 
 
-class _Slow(Exception):
-    pass
+class _Hung(BaseException):
+    """Not an Exception: the CLI must not turn the guard into an 'internal error' line."""
 
 
 def _alarm(*_):
-    raise _Slow(f"a case ran longer than {CASE_SECONDS} s: the work guards should have refused it")
+    raise _Hung(f"a case ran longer than {CASE_SECONDS} s: a hang, or work the guards should have refused")
 
 
-def _run(argv: list[str]) -> tuple[int, str, str]:
+class _Progress:
+    """Records the progress lines (``skyloc.cli.output.progress_line``) and passes them to stderr."""
+
+    def __init__(self, err):
+        self.err, self.lines = err, []
+
+    def write(self, text: str) -> None:
+        self.lines.append(text.strip())
+        self.err.write(text)
+
+    def flush(self) -> None:
+        pass
+
+
+#: The progress lines of the last :func:`_run` (see :func:`_one_line`).
+LAST_PROGRESS: list[str] = []
+
+
+def _run(argv: list[str], guard: bool = True) -> tuple[int, str, str]:
     """Run the real entry point in-process; (exit code, stdout, stderr).
 
     Numerical warnings (overflow, invalid value) are written to stderr as Python would print them
     to a user's terminal: a value that overflows the arithmetic is a silently wrong answer.
+    Progress lines are printed at every step (``settings.every = 0``) and recorded in
+    :data:`LAST_PROGRESS`. ``guard`` arms the hang guard (not around fixture set-up).
     """
     import contextlib
     import io
     import warnings
 
+    from skyloc.cli.output import settings
+
     out, err = io.StringIO(), io.StringIO()
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.alarm(CASE_SECONDS)
+    rec = _Progress(err)
+    LAST_PROGRESS[:] = []
+    saved = settings.every, settings.progress_to, settings.quiet
+    settings.every, settings.progress_to, settings.quiet = 0.0, rec, False
+    old = signal.signal(signal.SIGALRM, _alarm) if guard else None
+    if guard:
+        signal.alarm(CASE_SECONDS)
     try:
         # the CLI's consoles write to whatever sys.stdout / sys.stderr are when they print
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
@@ -138,8 +170,11 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
             if issubclass(w.category, RuntimeWarning):
                 err.write(f"{w.filename}:{w.lineno}: RuntimeWarning: {w.message}\n")
     finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+        if guard:
+            signal.alarm(0)
+            signal.signal(signal.SIGALRM, old)
+        settings.every, settings.progress_to, settings.quiet = saved
+        LAST_PROGRESS[:] = rec.lines
     return code, out.getvalue(), err.getvalue()
 
 
@@ -219,9 +254,12 @@ def _replace(argv: list[str], opt: str, value: str) -> list[str]:
     return out + [opt, value]
 
 
-def _one_line(err: str) -> bool:
-    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
-    return len(lines) == 1
+def _one_line(err: str, progress: list[str] | None = None) -> bool:
+    """One line besides the progress lines of the run (``LAST_PROGRESS``), and it comes last."""
+    progress = LAST_PROGRESS if progress is None else progress
+    lines = [ln.strip() for ln in err.strip().splitlines() if ln.strip()]
+    rest = [ln for ln in lines if ln not in progress]
+    return len(rest) == 1 and lines[-1] == rest[0]
 
 
 @pytest.mark.parametrize("path,opt,kind,label", CASES)
@@ -235,6 +273,7 @@ def test_bad_input_is_one_line_and_exit_2(path, opt, kind, label, files, tmp_pat
         assert "RuntimeWarning" not in err, (argv, "the arithmetic overflowed: refuse the value", err)
         if label in MUST_REFUSE:
             assert code == 2, (argv, "silently accepted")
+            assert not LAST_PROGRESS, (argv, "progress printed before the value was refused", err)
         if code == 2:
             assert _one_line(err), (argv, err)
         return

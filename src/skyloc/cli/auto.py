@@ -69,20 +69,23 @@ def _drone(values: dict):
     return replace(Drone(), **given)
 
 
-def _progress(quiet: bool, every: float = 5.0):
+def _progress(quiet: bool, every: float | None = None):
     """One-line progress on stderr: at once on a terminal, else only once the work has lasted ``every``
-    seconds (as :func:`skyloc.cli.output.progress` does), so that a quick refusal stays one line."""
+    seconds (default ``settings.every``, as :func:`skyloc.cli.output.progress` does)."""
     import time
 
-    from .output import err_console
+    from .output import err_console, progress_line, settings
 
     if quiet:
         return lambda m: None
     t0 = time.monotonic()
+    gap = settings.every if every is None else every
 
     def say(msg: str) -> None:
-        if err_console.is_terminal or time.monotonic() - t0 >= every:
+        if err_console.is_terminal:
             err_console.print(msg, highlight=False, soft_wrap=True)
+        elif time.monotonic() - t0 >= gap:
+            progress_line(msg)
 
     return say
 

@@ -15,7 +15,7 @@ from typing import Annotated, Optional
 import typer
 
 from .common import EpsSOpt, GammaDOpt, GammaHOpt, JsonOpt
-from .output import emit_json, err_console, print_table, report_written, settings
+from .output import emit_json, err_console, print_table, progress_line, report_written, settings
 
 __all__ = ["localize_cmd", "register", "write_positions_csv"]
 
@@ -109,9 +109,9 @@ def localize_cmd(
 
     def say(msg: str) -> None:
         now = time.monotonic()
-        if not quiet and now - last[0] >= 5.0:
+        if not quiet and now - last[0] >= settings.every:
             last[0] = now
-            err_console.print(f"{msg} ({now - t0:.0f} s)", highlight=False)
+            progress_line(f"{msg} ({now - t0:.0f} s)")
 
     try:
         res = localize_log(log, opts, skip_bad_rows=skip_bad_rows, progress=say, frame=frame)

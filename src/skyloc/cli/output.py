@@ -1,7 +1,9 @@
 """Output helpers shared by every command: JSON for scripts, rich tables for people, progress on stderr.
 
 Progress is drawn as a rich bar on a terminal; when stderr is not a terminal (a log file, CI) it
-is printed as a plain line at most every few seconds; ``skyloc --quiet`` silences it.
+is printed as a plain line at most every :attr:`settings.every <_Settings.every>` seconds, through
+:func:`progress_line` (the one writer of such lines); ``skyloc --quiet`` silences it. A progress line
+never comes before a refusal of the inputs: commands validate everything before the work starts.
 """
 
 from __future__ import annotations
@@ -18,8 +20,8 @@ from rich.table import Table
 from .._io import atomic_write_text
 from .._json import to_jsonable
 
-__all__ = ["console", "err_console", "emit_json", "print_table", "progress", "to_jsonable", "settings",
-           "write_json", "report_written"]
+__all__ = ["console", "err_console", "emit_json", "print_table", "progress", "progress_line", "to_jsonable",
+           "settings", "write_json", "report_written"]
 
 console = Console()
 err_console = Console(stderr=True)
@@ -29,6 +31,11 @@ class _Settings:
     """Process-wide output settings set by the app's callback (``--quiet``)."""
 
     quiet: bool = False
+    #: Seconds between two plain progress lines (stderr not a terminal). The tests set 0: every step
+    #: printed, as on the slowest machine, so what they check does not depend on the machine's speed.
+    every: float = 5.0
+    #: Where :func:`progress_line` writes (None: stderr); the tests record the lines here.
+    progress_to: Any = None
 
 
 settings = _Settings()
@@ -78,11 +85,19 @@ def report_written(paths: Sequence[str | Path]) -> None:
             err_console.print(f"wrote {p}", highlight=False)
 
 
-def progress(enabled: bool = True, every: float = 5.0):
+def progress_line(text: str) -> None:
+    """Write one plain progress line on stderr (every throttled progress line goes through here)."""
+    out = settings.progress_to or sys.stderr
+    out.write(text + "\n")
+    out.flush()
+
+
+def progress(enabled: bool = True, every: float | None = None):
     """A progress factory ``(iterable, total=None, description='') -> iterable`` drawn on stderr.
 
-    A rich bar on a terminal, a throttled plain line (at most every ``every`` seconds) otherwise;
-    a pass-through when disabled or with ``--quiet``.
+    A rich bar on a terminal, a throttled plain line (at most every ``every`` seconds, default
+    :attr:`settings.every <_Settings.every>`) otherwise; a pass-through when disabled or with ``--quiet``.
+    No line is printed for the last item: the command's own output follows at once.
     """
     if not enabled or settings.quiet:
         return lambda items, total=None, description="": items
@@ -96,17 +111,17 @@ def progress(enabled: bool = True, every: float = 5.0):
         return bar
 
     def lines(items, total=None, description=""):
+        gap = settings.every if every is None else every
         t0 = last = time.monotonic()
         done = 0
         for item in items:
             yield item
             done += 1
             now = time.monotonic()
-            if now - last >= every:
+            if now - last >= gap and done != total:
                 last = now
                 eta = (now - t0) / done * (total - done) if total else None
                 tail = f", about {eta:.0f} s left" if eta is not None else ""
-                sys.stderr.write(f"{description or 'working'}: {done}/{total or '?'} done{tail}\n")
-                sys.stderr.flush()
+                progress_line(f"{description or 'working'}: {done}/{total or '?'} done{tail}")
 
     return lines

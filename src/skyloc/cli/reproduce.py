@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import shlex
-import sys
 import time
 from pathlib import Path
 from typing import Annotated, Optional
@@ -18,7 +17,7 @@ from typing import Annotated, Optional
 import typer
 
 from .common import JsonOpt
-from .output import emit_json, err_console, print_table, report_written, settings
+from .output import emit_json, err_console, print_table, progress_line, report_written, settings
 
 __all__ = ["demo", "register", "reproduce", "RunProgress", "executor_options"]
 
@@ -30,9 +29,9 @@ class RunProgress:
     nothing with ``skyloc --quiet`` or ``--json``.
     """
 
-    def __init__(self, enabled: bool = True, every: float = 5.0):
+    def __init__(self, enabled: bool = True, every: float | None = None):
         self.enabled = enabled and not settings.quiet
-        self.every = every
+        self.every = settings.every if every is None else every
         self._rich = None
         self._ids: dict[str, int] = {}
         self._state: dict[str, list] = {}  # exp -> [done, total, t_first, reused]
@@ -69,9 +68,8 @@ class RunProgress:
                 busy = [f"{e} {d}/{t}{self._eta(e)}" for e, d, t in open_]
                 left = sum(t - d for _, d, t in open_)
                 total = sum(t for _, t, *_ in self._state.values())
-                sys.stderr.write(f"[{now - self._t0:.0f} s] {total - left}/{total} tasks done; " + ", ".join(busy[:5])
-                                 + (f" and {len(busy) - 5} more experiments" if len(busy) > 5 else "") + "\n")
-                sys.stderr.flush()
+                progress_line(f"[{now - self._t0:.0f} s] {total - left}/{total} tasks done; " + ", ".join(busy[:5])
+                              + (f" and {len(busy) - 5} more experiments" if len(busy) > 5 else ""))
 
     def _eta(self, exp_id: str) -> str:
         done, total, t_first, reused = self._state[exp_id]
