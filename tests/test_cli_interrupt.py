@@ -11,6 +11,8 @@ import pytest
 
 #: the console script a user runs (``pip install`` writes it beside the interpreter)
 SKYLOC = str(Path(sys.executable).with_name("skyloc"))
+#: A hang guard only, far above an honest exit after Ctrl-C (even on one loaded core).
+HANG_S = 600
 
 
 @pytest.mark.parametrize("args", [
@@ -27,7 +29,7 @@ def test_ctrl_c_exits_130_with_one_line(args, tmp_path):
     # a Ctrl-C during start-up must give the same exit and line)
     assert p.poll() is None, p.communicate()
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
+    out, err = p.communicate(timeout=HANG_S)
     assert p.returncode == 130, (p.returncode, err)
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip() and "done" not in ln]  # progress lines aside
@@ -43,7 +45,7 @@ def test_ctrl_c_while_starting_is_one_line_too(delay, tmp_path):
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
+    out, err = p.communicate(timeout=HANG_S)
     assert p.returncode == 130, (p.returncode, err)
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip() and "done" not in ln]

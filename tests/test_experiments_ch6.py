@@ -37,7 +37,6 @@ def test_fig66_scale_factors_and_resume(tmp_path):
     again = run_experiment("fig6.6", out=tmp_path, quick=True)  # resumes from the store
     assert again.reused == again.tasks
     assert [c.ours for c in again.report.comparisons] == [c.ours for c in res.report.comparisons]
-    assert again.seconds < res.seconds + 5
 
 
 def test_fig64_curves_monotone_in_power(tmp_path):

@@ -28,7 +28,7 @@ def test_ruff_check_src_has_no_findings():
     if cmd is None:
         pytest.skip("ruff is not installed: pip install -e '.[test]' (or pip install ruff)")
     proc = subprocess.run([*cmd, "check", "--no-cache", "--output-format", "concise", "src"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+                          cwd=ROOT, capture_output=True, text=True, timeout=1200)
     assert proc.returncode == 0, f"ruff check src found:\n{proc.stdout}{proc.stderr}"
 
 

@@ -44,7 +44,7 @@ def test_sigkill_mid_campaign_then_resume_equals_an_uninterrupted_run(tmp_path):
     # the whole process group (the run and its worker processes) dies at once, as in a power loss
     p = subprocess.Popen(_cmd(killed, "--jobs", "2"), start_new_session=True, stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 1200  # a hang guard: cold numba caches on a loaded core take minutes
     while _count(killed / "tasks.sqlite") < 3 and p.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
     os.killpg(p.pid, signal.SIGKILL)

@@ -56,7 +56,7 @@ def test_a_file_that_is_not_a_database_is_moved_aside(tmp_path):
 def test_a_second_run_on_the_same_store_refuses_with_one_line(tmp_path):
     holder = subprocess.Popen(
         [sys.executable, "-c", "import sys, time; from skyloc.experiments.store import Store; s = Store(sys.argv[1]); "
-         "s.lock('skyloc reproduce all'); print('locked', flush=True); time.sleep(30)", str(tmp_path)],
+         "s.lock('skyloc reproduce all'); print('locked', flush=True); time.sleep(3600)", str(tmp_path)],
         stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "locked"
