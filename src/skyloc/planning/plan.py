@@ -306,7 +306,11 @@ class Plan:
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (what ``skyloc plan ... --out`` writes and :meth:`from_dict` reads)."""
+        from .plan_format import FORMAT, VERSION
+
         return {
+            "format": FORMAT,
+            "version": VERSION,
             "algorithm": self.algorithm,
             "altitude": self.altitude,
             "path_length_m": self.length,
@@ -348,7 +352,8 @@ class Plan:
         Parameters
         ----------
         d : mapping
-            The JSON form; ``path_length_m`` is ignored (recomputed from the polyline).
+            The JSON form (docs/plan-format.md; files without ``format``/``version`` are read as
+            version 1); ``path_length_m`` is ignored (recomputed from the polyline).
 
         Returns
         -------
@@ -357,8 +362,12 @@ class Plan:
         Raises
         ------
         InputFileError
-            ``d`` is not a skyloc plan (missing keys, wrong shapes, non-finite coordinates).
+            ``d`` is not a valid skyloc plan: one line naming the field
+            (:func:`skyloc.planning.plan_format.validate_plan_dict`).
         """
+        from .plan_format import validate_plan_dict
+
+        validate_plan_dict(d)
         try:
             if not isinstance(d, Mapping):
                 raise TypeError("the top level is not a JSON object")
@@ -411,4 +420,9 @@ class Plan:
                 f"{path} is not a text (UTF-8) file; give a plan written by `skyloc plan --out`.") from None
         except json.JSONDecodeError as exc:
             raise InputFileError(f"{path} is not valid JSON ({exc.msg} at line {exc.lineno}).") from None
-        return cls.from_dict(d)
+        except RecursionError:
+            raise InputFileError(f"{path} is nested too deeply to be a skyloc plan.") from None
+        try:
+            return cls.from_dict(d)
+        except InputFileError as exc:
+            raise InputFileError(f"{path}: {exc}") from None
