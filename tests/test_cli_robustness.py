@@ -8,6 +8,9 @@ editing this file):
   refuse what would not) or are refused; never a traceback, never another exit code;
 * each input-file option x {missing, empty, binary, truncated, wrong type, directory}: exit 2;
 * each output-file option x {missing folder, a folder, /dev/full}: exit 2 and nothing changed;
+* each plan-file input x the plan schema's faults (:data:`PLAN_FAULTS`: a missing, negative or
+  ill-typed parameter, waypoints of the wrong type, NaN, a newer version, a foreign format):
+  exit 2, one line naming the field (docs/plan-format.md);
 
 and a refusal is exactly one line on stderr, after any progress lines (which the cases print at every
 step, as the slowest machine would: ``settings.every = 0``), and a refused NaN/inf/non-number comes
@@ -50,6 +53,25 @@ SECURE_SHARED = {"threat", "eps_s", "node_height_max", "gamma_d", "gamma_h", "di
                  "battery_m", "drones"}
 #: A hang guard only: an honest case takes seconds, a cold numba compile on a loaded core a few minutes.
 CASE_SECONDS = 1200
+#: Faults of a valid plan file: label -> (JSON path in an OMNI plan, in a bee plan, new value or _DROP, the
+#: field the one line must name).
+_DROP = object()
+PLAN_FAULTS = {
+    "missing parameter": ("params.i_w", "params.r", _DROP, None),
+    "negative parameter": ("params.r", "params.r", -100, None),
+    "ill-typed parameter": ("params.eps_s", "guarantee.l_max", "0.1", None),
+    "ill-typed guarantee": ("guarantee.precision", "guarantee.l_max", [1], None),
+    "waypoints of strings": ("waypoints", "waypoints", [["a", "b"]], None),
+    "waypoints ragged": ("waypoints", "waypoints", [[0, 1, 2]], None),
+    "waypoints not a list": ("waypoints", "waypoints", {"x": 0}, None),
+    "scan not one per waypoint": ("scan", "scan", [0], None),
+    "nan altitude": ("altitude", "altitude", float("nan"), None),
+    "nan waypoint": ("waypoints", "waypoints", [[float("nan"), 0.0]], None),
+    "triangles out of range": ("params.area", "params.triangles", [[0, 1, 10**6]], None),
+    "newer version": ("version", "version", 99, "version 99"),
+    "foreign format": ("format", "format", "qgc-plan", "'format'"),
+    "not an object": ("", "", [1, 2, 3], "top level"),
+}
 
 
 def _walk(cmd, path=()):
@@ -209,6 +231,11 @@ def _option_cases():
             if not p.opts[0].startswith("-") and p.name in INPUT_NAMES:
                 for label in ("missing", "empty", "binary", "truncated", "wrong type", "directory"):
                     yield pytest.param(path, p.name, "input-arg", label, id=f"{' '.join(path)} <{p.name}> {label}")
+        for p in cmd.params:  # plan files (positional or an option) x the plan schema
+            if p.name == "plan_file":
+                shown = p.opts[0] if p.opts[0].startswith("-") else f"<{p.name}>"
+                for label in PLAN_FAULTS:
+                    yield pytest.param(path, p.opts[0], "plan", label, id=f"{' '.join(path)} {shown} plan: {label}")
 
 
 CASES = list(_option_cases())
@@ -290,6 +317,9 @@ def test_bad_input_is_one_line_and_exit_2(path, opt, kind, label, files, tmp_pat
         code, _, err = _run(argv)
         assert "Traceback" not in err and code == 2 and _one_line(err), (argv, code, err)
         return
+    if kind == "plan":
+        _plan_case(path, opt, label, base, files, tmp_path)
+        return
     # outputs: the target must not appear or change
     if label == "missing folder":
         target = tmp_path / "no-such-folder" / "out.file"
@@ -310,6 +340,44 @@ def test_bad_input_is_one_line_and_exit_2(path, opt, kind, label, files, tmp_pat
         assert list(target.iterdir()) == []
 
 
+def _faulty_plan(good: Path, field: str, value, tmp: Path) -> Path:
+    import json
+
+    d = json.loads(good.read_text())
+    if not field:
+        d = value
+    else:
+        *head, last = field.split(".")
+        node = d
+        for k in head:
+            node = node[k]
+        if value is _DROP:
+            node.pop(last, None)
+        else:
+            node[last] = value
+    f = tmp / "faulty-plan.json"
+    f.write_text(json.dumps(d))  # NaN is written as Python's json writes it (and reads it back)
+    return f
+
+
+def _plan_case(path, opt, label, base, files, tmp_path):
+    bee = path[0] == "secure"
+    omni_field, bee_field, value, needle = PLAN_FAULTS[label]
+    field = bee_field if bee else omni_field
+    good = files["bee"] if bee else files["plan"]
+    bad = _faulty_plan(good, field, value, tmp_path)
+    if opt.startswith("-"):
+        argv = [*path, *_replace(base, opt, str(bad))]
+    else:
+        argv = [*path, *[str(bad) if a == str(good) else a for a in base]]
+        if str(bad) not in argv:
+            argv = [*path, str(bad), *base]
+    code, _, err = _run(argv)
+    assert "Traceback" not in err and code == 2 and _one_line(err), (argv, code, err)
+    needle = needle or f"'{field}'"
+    assert needle in err, (argv, f"the line should name {needle}", err)
+
+
 def test_the_suite_covers_every_command():
     covered = {c.values[0] for c in CASES}
     fns = {}
@@ -322,6 +390,8 @@ def test_the_suite_covers_every_command():
         or (q.name in OUTPUT_NAMES and (p[0], q.name) not in FOLDER_OUTPUTS) for q in cmd.params)}
     assert commands_with_options <= covered, commands_with_options - covered
     assert len(CASES) > 300
+    plan_readers = {c.values[0] for c in CASES if c.values[2] == "plan"}
+    assert {("plot",), ("export",), ("view",), ("secure", "check"), ("secure", "attack")} <= plan_readers
 
 
 def test_disk_full_keeps_the_previous_file(tmp_path, monkeypatch):
