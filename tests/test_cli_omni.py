@@ -100,6 +100,10 @@ def test_plotting_is_algorithm_agnostic(tmp_path):
     assert path.stat().st_size > 1000
     fig = plot_plan(plan)
     assert fig.axes[0].get_title().startswith("DIR plan")
+    # a plan file carries what its algorithm's readers need (docs/plan-format.md)
+    plan = Plan(algorithm="dir", waypoints=w, scan=np.full(4, -1), number=np.full(4, -1),
+                polyline=np.vstack([w, w[:1]]), altitude=15.0, guarantee={"precision": 0.3, "d_min": 20.0},
+                params={"area": [60, 60], "r": 150.0, "h": 15.0, "eps_s": 0.1, "i_w": 5.0})
     res = runner.invoke(app, ["plot", str(plan.save(tmp_path / "dir.json")), "--json"])
     assert res.exit_code == 0, res.output
 

@@ -112,7 +112,7 @@ def test_a_broken_field_is_one_line_naming_it(plans, alg, field, value, needle):
 def test_nan_coordinates_are_refused_by_the_schema(plans, tmp_path):
     f = tmp_path / "nan.json"
     f.write_text(json.dumps(_with(plans["omni"], "altitude", math.nan)))  # json writes NaN, Python reads it
-    with pytest.raises(InputFileError, match=r"nan.json: Not a valid skyloc plan: 'altitude'"):
+    with pytest.raises(InputFileError, match=r"nan.json: Not a skyloc plan: 'altitude'"):
         Plan.load(f)
 
 

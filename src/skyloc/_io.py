@@ -22,7 +22,8 @@ from typing import IO
 
 from .exceptions import OutputError
 
-__all__ = ["atomic_output", "atomic_write_bytes", "atomic_write_text", "check_writable", "save_figure"]
+__all__ = ["atomic_output", "atomic_write_bytes", "atomic_write_text", "check_writable", "ensure_folder",
+           "save_figure"]
 
 
 def check_writable(path: str | os.PathLike, option: str = "--out", suffixes: tuple[str, ...] = ()) -> Path:
@@ -51,6 +52,29 @@ def check_writable(path: str | os.PathLike, option: str = "--out", suffixes: tup
         raise OutputError(f"{option} {p}: folder {parent} is not writable.")
     if p.exists() and not os.access(p, os.W_OK):
         raise OutputError(f"{option} {p} exists and is not writable.")
+    return p
+
+
+def ensure_folder(path: str | os.PathLike, option: str = "--out") -> Path:
+    """Create the output folder ``path`` (and its parents), or raise :class:`OutputError` in one line.
+
+    For commands writing several files (``demo``, ``reproduce``): checked before any work, so a
+    bad ``--out`` (an existing file, an unwritable place) never fails after the work was done.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"{option} {p} is a file, not a folder; give a folder (it is created if missing).")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{option} {p}: cannot create the folder ({exc.strerror or exc}); give a writable "
+                          "place.") from None
+    probe = p / ".skyloc-write-test"
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputError(f"{option} {p}: the folder is not writable ({exc.strerror or exc}).") from None
     return p
 
 

@@ -12,7 +12,7 @@ import math
 from .exceptions import ParameterError
 
 __all__ = ["MAX_WAYPOINTS", "MAX_PAIRS", "MAX_MEMORY_BYTES", "check_waypoints", "check_pairs", "check_memory",
-           "estimate_pairs"]
+           "estimate_pairs", "estimate_localizer_bee_waypoints", "estimate_verifier_bee_waypoints"]
 
 #: A plan with more waypoints than this is refused (2e6 waypoints: a 20 km x 20 km OMNI plan at I_w = 2 m).
 MAX_WAYPOINTS = 2_000_000
@@ -37,6 +37,25 @@ def estimate_pairs(n_waypoints: float, n_nodes: float, reach: float, area_m2: fl
     density = n_waypoints / max(area_m2, 1.0)
     per_node = min(n_waypoints, density * math.pi * reach * reach)
     return per_node * n_nodes * missions
+
+
+def estimate_localizer_bee_waypoints(qx: float, qy: float, r: float, h: float) -> float:
+    """An upper bound of LocalizerBee's lattice points on a QX x QY area (Sec. 5.5), before building it.
+
+    The triangles' sides are at most L_max = sqrt(r^2 - h^2); a row of ``ceil(QX / L_max)``
+    triangles has at most that many plus two points, and the rows are at least
+    ``sqrt(3) / 2 L_max`` apart (``planning.bees.localizer_grid``). 0 when r <= h (the planner refuses
+    that itself, naming both).
+    """
+    if not (r > h >= 0):
+        return 0.0
+    l_max = math.sqrt(r * r - h * h)
+    return (math.ceil(qx / l_max) + 2.0) * (math.ceil(qy / (math.sqrt(3.0) / 2.0 * l_max)) + 1.0)
+
+
+def estimate_verifier_bee_waypoints(n_nodes: float) -> float:
+    """The waypoints of a VerifierBee / PreciseVerifierBee plan: three per prior, and home (Secs. 5.6-5.7)."""
+    return 3.0 * n_nodes + 1.0
 
 
 def check_pairs(pairs: float, hint: str = "fewer --nodes or --missions, or a larger --iw") -> None:

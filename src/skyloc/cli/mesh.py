@@ -23,17 +23,33 @@ __all__ = ["antenna_table", "connectivity_cmd", "register"]
 
 JsonOpt = Annotated[bool, typer.Option("--json", help="Machine-readable JSON on stdout.")]
 
+#: Largest fading parameter n (8 x the thesis's largest, 8192): the beam is then 0.26 degrees wide, and
+#: beyond ~1e15 theta(n) = arccos(2^(-1/n)) rounds to 0 in double precision.
+MAX_N = 65536
+#: Largest mesh (20 x the default, 100 x the thesis's largest m = 1e5); the memory guard comes on top.
+MAX_NODES = 10_000_000
+
+
+def _check_n(n: int, where: str) -> int:
+    if not 2 <= n <= MAX_N:
+        raise ParameterError(f"The 'n' parameter of {where} must be an even integer in [2, {MAX_N}] (the thesis "
+                             f"uses 16 to 8192). Got {n} instead.")
+    return n
+
 
 def _parse_ns(text: str) -> list[int]:
-    try:
-        ns = [int(t) for t in text.split(",") if t.strip()]
-    except ValueError:
-        raise ParameterError(f"The 'n' parameter of antenna table must be a comma-separated list of "
-                             f"even integers like 16,32,64. Got {text!r} instead.") from None
-    if not ns:
+    items = [t.strip() for t in text.split(",")]
+    if not any(items):
         raise ParameterError("The 'n' parameter of antenna table must list at least one even integer. "
                              f"Got {text!r} instead.")
-    return ns
+    try:
+        if "" in items:
+            raise ValueError
+        ns = [int(t) for t in items]
+    except ValueError:
+        raise ParameterError(f"The 'n' parameter of antenna table must be a comma-separated list of "
+                             f"even integers like 16,32,64 (no empty entry). Got {text!r} instead.") from None
+    return [_check_n(v, "antenna table") for v in ns]
 
 
 def antenna_table(
@@ -76,8 +92,10 @@ def connectivity_cmd(
 
     if alpha is not None and optimal:
         raise ParameterError("Give either --alpha or --optimal, not both.")
-    if nodes < 2:
-        raise ParameterError(f"--nodes must be an integer >= 2. Got {nodes}.")
+    if not 2 <= nodes <= MAX_NODES:
+        raise ParameterError(f"--nodes must be an integer in [2, {MAX_NODES:,}]. Got {nodes:,}.")
+    if model != "omni" and theta_deg is None:
+        _check_n(n, "connectivity")
     from ..guards import check_memory
 
     # positions, orientations, the edge list (mean degree ~ c(m) + log m) and component labels

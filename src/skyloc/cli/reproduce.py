@@ -183,13 +183,9 @@ def reproduce(
 
 def _check_out(out: Path) -> None:
     """Create ``out`` (and its parents) or fail now with one line, not after an hour of work."""
-    from .._io import check_writable
-    from ..exceptions import OutputError
+    from .._io import check_writable, ensure_folder
 
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"--out {out}: cannot create the folder ({exc.strerror or exc}).") from None
+    ensure_folder(out, "--out")
     check_writable(out / "REPORT.md", "--out")
 
 
@@ -209,8 +205,10 @@ def demo(
     json_: JsonOpt = False,
 ) -> None:
     """The main job on built-in defaults: the error model of ch. 3, then OMNI and DIR flown over one deployment."""
+    from .._io import ensure_folder
     from ..demo import run_demo
 
+    ensure_folder(out, "--out")
     result = run_demo(out)
     if json_:
         emit_json(result["json"])

@@ -105,7 +105,18 @@ def _priors(nodes_file: Path | None, n: int, area: str, seed: int):
         return load_deployment_csv(nodes_file)
     if n < 1:
         raise ParameterError(f"--nodes must be >= 1. Got {n} instead.")
+    from ..guards import check_waypoints, estimate_verifier_bee_waypoints
+
+    check_waypoints(estimate_verifier_bee_waypoints(n), f"A verification plan of {n:,} priors", "use fewer --nodes")
     return deploy_uniform(Area.parse(area), n, seed)
+
+
+def _guard_localizer(area, r: float, h: float) -> None:
+    """Refuse a LocalizerBee lattice too large to build, before building it (as the other planners do)."""
+    from ..guards import check_waypoints, estimate_localizer_bee_waypoints
+
+    check_waypoints(estimate_localizer_bee_waypoints(area.qx, area.qy, r, h), "The LocalizerBee plan",
+                    "plan a smaller --area or use a longer --range")
 
 
 def check_plan(plan) -> dict:
@@ -236,7 +247,9 @@ def cmd_localizer_bee(
     model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
     _check_outputs(out, plot)
     t0 = time.perf_counter()
-    plan = plan_localizer_bee(Area.parse(area), range_, altitude, tsp=tsp, seed=seed)
+    q = Area.parse(area)
+    _guard_localizer(q, range_, altitude)
+    plan = plan_localizer_bee(q, range_, altitude, tsp=tsp, seed=seed)
     _emit_plan(plan, time.perf_counter() - t0, json_, out, plot, model, error_bound, honest_nodes, seed,
                battery_m, drones)
 
@@ -306,7 +319,9 @@ def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, 
             _refuse(plan, chk, f"secure attack --plan {plan_file}")
         return plan
     if planner == "localizer-bee":
-        return plan_localizer_bee(Area.parse(area or "500x500"), range_ or 100.0, altitude, seed=seed, tsp=tsp)
+        q = Area.parse(area or "500x500")
+        _guard_localizer(q, range_ or 100.0, altitude)
+        return plan_localizer_bee(q, range_ or 100.0, altitude, seed=seed, tsp=tsp)
     if planner in ("verifier-bee", "precise-verifier-bee"):
         pri = _priors(nodes_file, nodes, area or "1000x1000", seed)
         if planner == "verifier-bee":

@@ -142,7 +142,7 @@ def _bad(field: str, rule: Rule | str, value: Any) -> None:
     shown = repr(value)
     if len(shown) > 40:
         shown = shown[:37] + "..."
-    raise InputFileError(f"Not a valid skyloc plan: '{field}' must be {what}; got {shown}. Write the plan again "
+    raise InputFileError(f"Not a skyloc plan: '{field}' must be {what}; got {shown}. Write the plan again "
                          "with `skyloc plan ... --out plan.json` (the format: docs/plan-format.md).")
 
 
@@ -219,7 +219,7 @@ def validate_plan_dict(d: Any) -> None:
     >>> validate_plan_dict({"algorithm": "omni", "altitude": -15.0})
     Traceback (most recent call last):
     ...
-    skyloc.exceptions.InputFileError: Not a valid skyloc plan: 'altitude' must be a number > 0; got -15.0. ...
+    skyloc.exceptions.InputFileError: Not a skyloc plan: 'altitude' must be a number > 0; got -15.0. ...
     """
     if not isinstance(d, Mapping):
         _bad("(top level)", "a JSON object", type(d).__name__)
