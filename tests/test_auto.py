@@ -24,8 +24,8 @@ SMALL = "320x260"
 
 class _VirtualClock:
     """``time`` for the search's budget: each reading advances a fixed tick, so the same designs are
-    evaluated on any machine (the wall-clock budget is plan auto's one speed-dependent input; a
-    loaded machine evaluated 31 designs in the 5 s where an idle one evaluates about 150)."""
+    evaluated on any machine (the wall-clock budget is plan auto's one speed-dependent input: on a
+    loaded machine the default 5 s evaluated 31 to 46 designs, and a test asked for more than 100)."""
 
     def __init__(self, tick: float):
         self.t, self.tick = 0.0, tick
@@ -38,7 +38,7 @@ class _VirtualClock:
 @pytest.fixture(scope="module", autouse=True)
 def _budget_on_a_virtual_clock():
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(auto, "time", _VirtualClock(0.04))  # the default 5 s budget: about 125 designs
+        mp.setattr(auto, "time", _VirtualClock(0.025))  # the default 5 s: 200 readings, about 125 designs
         yield
 HOVER = replace(Drone(), antenna_switch_s=0.5)  # DIR turning one antenna: 6 x 0.5 s of hover per waypoint
 
