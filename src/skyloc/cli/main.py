@@ -42,6 +42,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     context_settings=_CONTEXT,
 )
 
@@ -84,11 +85,33 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+def _interrupted() -> None:
+    """Ctrl-C: one line, saying what was kept only when the command keeps finished work; exit 130."""
+    note = settings.interrupt_note
+    err_console.print("interrupted" + (f": {note}" if note else ""), highlight=False, soft_wrap=True)
+    sys.exit(130)
+
+
+#: The root's options a user may also give after the subcommand (``skyloc plan omni --quiet``).
+_ROOT_FLAGS = ("--quiet", "-q")
+
+
+def _root_flags_first(argv: list[str]) -> list[str]:
+    """Move ``--quiet``/``-q`` (before any ``--``) to the front, where the root's callback reads them.
+
+    No subcommand has an option of these names (``tests/test_cli_help.py`` checks it).
+    """
+    end = argv.index("--") if "--" in argv else len(argv)
+    flags = [a for a in argv[:end] if a in _ROOT_FLAGS]
+    return flags + [a for a in argv[:end] if a not in _ROOT_FLAGS] + argv[end:]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console-script entry point: run the app, turn every user error into one line and exit 2."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # the command draws files, never windows
+    settings.interrupt_note = None
     try:
-        rc = app(args=argv, standalone_mode=False)
+        rc = app(args=_root_flags_first(list(sys.argv[1:] if argv is None else argv)), standalone_mode=False)
         # outside standalone mode typer *returns* the code of an Exit (Ctrl-C becomes Exit(130))
         if isinstance(rc, int) and rc == 130:
             raise KeyboardInterrupt
@@ -111,14 +134,12 @@ def main(argv: list[str] | None = None) -> int:
         err_console.print("interrupted", highlight=False)
         sys.exit(130)
     except KeyboardInterrupt:
-        err_console.print("interrupted: finished results were saved", highlight=False)
-        sys.exit(130)
+        _interrupted()
     except BrokenPipeError:  # `skyloc ... | head`
         sys.exit(0)
     except Exception as exc:  # a bug, not a user mistake: one line, the traceback on demand
         if caused_by_interrupt(exc):  # Ctrl-C inside a compiled kernel comes back as a SystemError
-            err_console.print("interrupted: finished results were saved", highlight=False)
-            sys.exit(130)
+            _interrupted()
         if os.environ.get("SKYLOC_DEBUG"):
             raise
         err_console.print(f"[red]internal error[/red] ({type(exc).__name__}: {_one_line(exc)}); this is a bug in "

@@ -36,6 +36,9 @@ class _Settings:
     every: float = 5.0
     #: Where :func:`progress_line` writes (None: stderr); the tests record the lines here.
     progress_to: Any = None
+    #: What a Ctrl-C leaves behind, said after "interrupted" (None: nothing was saved). Set by the
+    #: commands that keep finished work (``reproduce``, ``sweep``: the task store).
+    interrupt_note: str | None = None
 
 
 settings = _Settings()
@@ -52,19 +55,23 @@ def write_json(path: str | Path, obj: Any) -> Path:
 
 
 def print_sorties(sorties: dict) -> None:
-    """The sorties of a split plan (``Sorties.to_dict()``): one row each, the makespan in the title."""
+    """The sorties of a split plan (``Sorties.to_dict()``): one row each, the makespan in the title.
+
+    Sorties and drones are numbered from 1, as the mission files (``NAME_1.plan``, ...) and their
+    names ("sortie 1") are; the JSON keeps list positions (from 0).
+    """
     print_table(f"{len(sorties['sorties'])} sorties ({sorties.get('method', '')}), "
-                f"makespan {sorties.get('makespan_s', 0):.0f} s",
+                f"makespan {sorties.get('makespan_s', 0):.0f} s (numbered from 1, as the files)",
                 ["sortie", "drone", "length (km)", "flight time (s)"],
-                [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}", f"{x['flight_time_s']:.0f}")
-                 for i, x in enumerate(sorties["sorties"])])
+                [(i, x.get("drone", 0) + 1, f"{x['length_m'] / 1000:.2f}", f"{x['flight_time_s']:.0f}")
+                 for i, x in enumerate(sorties["sorties"], start=1)])
 
 
 def print_table(title: str, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    """Print a rich table to stdout."""
+    """Print a rich table to stdout; a narrow terminal wraps cells (``overflow="fold"``), never cuts them."""
     t = Table(title=title)
     for c in columns:
-        t.add_column(c, justify="right" if c else "left")
+        t.add_column(c, justify="right" if c else "left", overflow="fold")
     for r in rows:
         t.add_row(*[_cell(v) for v in r])
     console.print(t)

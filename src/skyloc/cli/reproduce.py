@@ -113,6 +113,8 @@ def running(jobs: int | None, scheduler: str | None, dask_local: bool, what: str
         if not json_ and not settings.quiet:
             err_console.print(f"{what} on {describe(executor)}; store {out / 'tasks.sqlite'}", highlight=False)
         progress = RunProgress(enabled=not json_)
+        settings.interrupt_note = (f"the finished tasks are kept in {out / 'tasks.sqlite'}; the same command "
+                                   "resumes from them")
         try:
             yield executor, progress
         finally:

@@ -134,9 +134,9 @@ def _summarize(entry: PlannerEntry, plans: list[Plan], results: list[MissionResu
     out = summarize_missions(results, g.precision)
     flown = [_flown(entry, p, r) for p, r in zip(plans, results)]
     lengths = [f.length for f in flown]
-    length, length_ci = mean_ci95(lengths)
+    length, length_ci = mean_ci95(lengths, lower=0.0)
     means = [float(np.nanmean(r.errors)) if r.localized.any() else float("nan") for r in results]
-    mean_err, mean_ci = mean_ci95(means)
+    mean_err, mean_ci = mean_ci95(means, lower=0.0)
     times = [_flight_time(f, scenario) for f in flown]
     summary = entry.plan_summary(plan0)
     counts = [f.n_waypoints for f in flown]

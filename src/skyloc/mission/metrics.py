@@ -10,8 +10,14 @@ from scipy import stats
 __all__ = ["mean_ci95", "summarize_missions"]
 
 
-def mean_ci95(values: Sequence[float]) -> tuple[float, tuple[float, float]]:
-    """Mean and Student-t 95 % confidence interval of ``values`` (NaNs ignored)."""
+def mean_ci95(values: Sequence[float], lower: float | None = None) -> tuple[float, tuple[float, float]]:
+    """Mean and Student-t 95 % confidence interval of ``values`` (NaNs ignored).
+
+    ``lower``: a bound the quantity cannot go below (0 for an error or a length); the interval is
+    cut there. The true mean lies above the bound, so the cut interval covers it whenever the
+    Student-t one does (the same >= 95 %); with few missions the t interval would otherwise reach
+    below zero (docs/decisions/suite.md).
+    """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     if v.size == 0:
@@ -20,7 +26,8 @@ def mean_ci95(values: Sequence[float]) -> tuple[float, tuple[float, float]]:
     if v.size == 1:
         return m, (m, m)
     half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
-    return m, (m - half, m + half)
+    lo = m - half if lower is None else max(m - half, float(lower))
+    return m, (lo, m + half)
 
 
 def summarize_missions(results: Sequence, precision: float | None = None) -> dict:
@@ -57,7 +64,7 @@ def summarize_missions(results: Sequence, precision: float | None = None) -> dic
     from ..reasons import count_reasons
 
     worst = [r.worst_error for r in results]
-    mean, ci = mean_ci95(worst)
+    mean, ci = mean_ci95(worst, lower=0.0)
     n_nodes = sum(len(r.nodes) for r in results)
     loc = sum(int(r.localized.sum()) for r in results)
     out = {
