@@ -18,13 +18,14 @@ drone or at once by ``drones`` drones:
   dependency, the library :mod:`skyloc.planning.tsp` uses): each waypoint is flown by exactly one
   sortie, and a node's measurements are pooled over the sorties (nodes are static; Sec. 5.4.1).
 
-The battery: ``battery_m`` is the distance one charge flies at cruise speed (the thesis's 13 km per
-charge, Sec. 5.8, measured flying): a sortie's route (home to home) must be at most ``battery_m``
-metres *and* its flight time at most ``battery_m / cruise_speed`` -- hovering draws about the power
-of cruising on a multicopter (the flight model's premise), so a DIR sortie that hovers at every
-waypoint spends its charge on time, not on metres. Without ``battery_m`` the drone's flight model
-decides (:func:`~skyloc.field.flight_time.flight_estimate`'s ``battery_ok``: flight time within the
-usable endurance and length within ``drone.range_m``).
+The battery: a sortie fits one charge only if it fits **both** limits, always (docs/decisions/field.md,
+sec. 6): its route (home to home) at most ``battery_m`` metres (the distance one charge flies, the
+thesis's 13 km per charge, Sec. 5.8; without ``battery_m`` the drone's ``range_m``) **and** its flight
+time at most the usable endurance (``endurance_s`` less ``battery_reserve``; hovering draws about the
+power of cruising on a multicopter, the flight model's premise, so a DIR sortie that hovers spends its
+charge on time, not on metres). ``battery_ok`` of every sortie is the flight model's verdict
+(:func:`~skyloc.field.flight_time.flight_estimate`) for the drone with ``range_m = battery_m``: the
+same two limits, so the split, its check and the printed verdict cannot disagree.
 
 A split is only as good as its check: :func:`check_sorties` (independent of the cutting code) and,
 by simulation, :func:`simulate_sorties`, which flies every sortie over the same deployment (each with
@@ -41,13 +42,13 @@ from typing import Any
 
 import numpy as np
 
+from .._compat import moved
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
 from ..scenario import Drone
+from .contract import CheckResult
 from .plan import Plan, thaw
-from .registry import CheckResult
 
-__all__ = ["Sortie", "Sorties", "split_plan", "check_sorties", "simulate_sorties", "SortieMission",
-           "sortie_noise_key"]
+__all__ = ["Sortie", "Sorties", "split_plan", "check_sorties"]
 
 #: Plans cut between scans; everything else is routed as waypoints.
 SCAN_ALGORITHMS = ("omni", "dir")
@@ -90,7 +91,10 @@ class Sortie:
                 "flight_time_s": self.flight_time_s, "n_waypoints": self.plan.n_waypoints,
                 "scans": None if self.scans is None else list(self.scans),
                 "first_waypoint": int(self.waypoints[0]) if len(self.waypoints) else None,
-                "battery_ok": bool(self.estimate.battery_ok), "limiting": self.estimate.limiting}
+                "battery_ok": bool(self.estimate.battery_ok), "limiting": self.estimate.limiting,
+                "time_margin_s": float(self.estimate.margin_s),
+                "length_margin_m": None if self.estimate.range_margin_m is None
+                else float(self.estimate.range_margin_m)}
 
 
 @dataclass(frozen=True)
@@ -103,7 +107,8 @@ class Sorties:
     sorties : the sorties, in the order they are listed (drone by drone, then in flight order).
     drones : drones flying at once.
     battery_m : the distance per charge (None: the drone's flight model).
-    time_limit_s : the flight-time limit per sortie.
+    time_limit_s : the flight-time limit per sortie (the usable endurance, reserve included).
+    length_limit_m : the length limit per sortie (``battery_m``, else the drone's range; None: unlimited).
     method : how the plan was cut.
     overlap : scans shared by consecutive sorties (scan plans; 0 otherwise).
     check : the independent check of the split (:func:`check_sorties`), None if not run.
@@ -119,6 +124,7 @@ class Sorties:
     check: CheckResult | None = None
     home: tuple[float, float] | None = None
     details: dict = field(default_factory=dict)
+    length_limit_m: float | None = None
 
     def __len__(self) -> int:
         return len(self.sorties)
@@ -152,6 +158,11 @@ class Sorties:
         return out
 
     @property
+    def battery_ok(self) -> bool:
+        """Every sortie fits both limits of one charge (its flight model's verdict)."""
+        return all(bool(s.estimate.battery_ok) for s in self.sorties)
+
+    @property
     def makespan_s(self) -> float:
         """Time until the last drone lands, drones flying at once (battery swaps not counted)."""
         return float(max(self.drone_times_s))
@@ -160,6 +171,7 @@ class Sorties:
         return {"n_sorties": len(self), "drones": self.drones, "method": self.method, "overlap_scans": self.overlap,
                 "home": None if self.home is None else list(self.home),
                 "battery_m": self.battery_m, "time_limit_s": self.time_limit_s,
+                "length_limit_m": self.length_limit_m, "battery_ok": self.battery_ok,
                 "total_length_m": self.total_length_m, "total_flight_time_s": self.total_time_s,
                 "makespan_s": self.makespan_s, "drone_times_s": self.drone_times_s,
                 "parent_length_m": float(self.parent.length),
@@ -172,14 +184,15 @@ class Sorties:
 # ---------------------------------------------------------------------------------------------
 
 def _limits(drone: Drone, battery_m: float | None) -> tuple[float, float]:
-    """(length limit m, time limit s) of one sortie (module docstring)."""
+    """(length limit m, time limit s) of one sortie: the distance (``battery_m``, else the drone's range)
+    and the usable endurance, reserve included -- both apply, ``battery_m`` never replaces the endurance."""
     if battery_m is not None:
         b = float(battery_m)
         if not (math.isfinite(b) and b > 0):
             raise ParameterError(f"--battery-m must be > 0 m. Got {battery_m!r}.")
-        return b, b / float(drone.cruise_speed)
-    length = math.inf if drone.range_m is None else float(drone.range_m)
-    return length, float(drone.endurance_s) * (1.0 - float(drone.battery_reserve))
+    model = _drone_for(drone, battery_m)
+    length = math.inf if model.range_m is None else float(model.range_m)
+    return length, float(model.endurance_s) * (1.0 - float(model.battery_reserve))
 
 
 def _fits(est, length_limit: float, time_limit: float) -> bool:
@@ -197,14 +210,15 @@ def _fixed_s(drone: Drone, h: float) -> float:
 
 def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = None, drones: int = 1,
                hover_per_waypoint: float | None = None, max_waypoints: int | None = None, check: bool = True,
-               samples: int = 2000, seed: int = 0, time_limit: float = 5.0, home=None) -> Sorties:
+               samples: int = 2000, seed: int = 0, time_limit: float = 5.0, home=None,
+               pooled_check=None) -> Sorties:
     """Split ``plan`` into sorties that each fit one battery (module docstring).
 
     Parameters
     ----------
     plan : the plan to fly.
     drone : flight model (speeds, hover, endurance, reserve, range).
-    battery_m : distance per charge (m); None: the drone's flight model decides.
+    battery_m : distance per charge (m), replacing the drone's ``range_m``; the usable endurance applies as well.
     drones : drones flying at once (>= 1); with more than one the cuts minimize the makespan.
     hover_per_waypoint : hover (s) at each ranging waypoint (default by algorithm, as the flight model).
     max_waypoints : at most this many waypoints per sortie (a flight controller's mission size), or None.
@@ -213,6 +227,9 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     time_limit : seconds of OR-Tools search for waypoint plans.
     home : (x, y) where every sortie takes off and lands (m); None: the plan's start (its first vertex).
         On a large field a home near its middle shortens the ferries of the far sorties.
+    pooled_check : the planner's own checker ``(plan) -> CheckResult`` run on the pooled waypoints of a
+        waypoint plan (:func:`check_sorties`); :func:`skyloc.workflows.sorties.split_sorties` passes the
+        registered planner's.
 
     Returns
     -------
@@ -241,6 +258,7 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     if not np.isfinite(h_xy).all():
         raise ParameterError(f"--home must be finite. Got {home!r}.")
     meta = dict(drones=drones, battery_m=None if battery_m is None else float(battery_m), time_limit_s=time_limit_s,
+                length_limit_m=length_limit if math.isfinite(length_limit) else None,
                 home=(float(h_xy[0]), float(h_xy[1])))
     fits_items = max_waypoints is None or plan.n_waypoints <= int(max_waypoints)
     if drones == 1 and fits_items:
@@ -254,17 +272,17 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     if plan.algorithm in SCAN_ALGORITHMS and (np.asarray(plan.scan) >= 0).all():
         return _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints,
                             check, samples, seed, meta, h_xy)
-    return _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints,
-                            check, time_limit, meta, h_xy)
+    out = _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints,
+                           False, time_limit, meta, h_xy)
+    return replace(out, check=check_sorties(out, pooled_check=pooled_check)) if check else out
 
 
 def _drone_for(drone: Drone, battery_m: float | None) -> Drone:
-    """The drone whose flight estimate judges a sortie: with ``battery_m``, range = battery_m and the
-    endurance the time to fly it at cruise speed, no further reserve (module docstring)."""
+    """The drone whose flight estimate judges a sortie: with ``battery_m``, its range is ``battery_m``;
+    its endurance and reserve stay (module docstring)."""
     if battery_m is None:
         return drone
-    return replace(drone, range_m=float(battery_m), endurance_s=float(battery_m) / float(drone.cruise_speed),
-                   battery_reserve=0.0)
+    return replace(drone, range_m=float(battery_m))
 
 
 def _scan_range(plan: Plan) -> tuple[int, int] | None:
@@ -474,7 +492,8 @@ def _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit
             raise InfeasibleError(
                 f"No split of the {plan.algorithm} plan into sorties sharing {o} scan(s) fits one battery "
                 f"({_limit_text(length_limit, time_limit_s)}) per sortie (the far sorties' ferries from home "
-                "count): use a larger battery or a home nearer the middle (--home).", constraint="battery")
+                f"count): use a larger battery or a home nearer the middle (--home {_middle(plan)}).",
+                constraint="battery")
         result = _scan_sorties(plan, table, cuts, drone, battery_m, hover, drones, o, meta)
         if not check:
             return result
@@ -486,6 +505,13 @@ def _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit
             f"The split of the {plan.algorithm} plan fails its check with {o} shared scan(s): {chk.constraint}.")
     raise last_err if last_err is not None else CheckFailedError(
         f"The {plan.algorithm} plan has too few scans to be split with shared scans.")
+
+
+def _middle(plan: Plan) -> str:
+    """The middle of the plan's waypoints, as ``--home`` reads it."""
+    w = np.asarray(plan.waypoints, float)
+    mid = 0.5 * (w.min(axis=0) + w.max(axis=0))
+    return f"{mid[0]:.0f},{mid[1]:.0f}"
 
 
 def _limit_text(length_limit: float, time_limit_s: float) -> str:
@@ -650,24 +676,26 @@ def _cvrp(dist, legs, hover, fixed, m, length_limit, time_limit_s, max_waypoints
 # the independent check
 # ---------------------------------------------------------------------------------------------
 
-def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> CheckResult:
+def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0, pooled_check=None) -> CheckResult:
     """Check a split against the parent plan's guarantee, independently of the cutting code.
 
-    * every sortie fits its battery (its own flight estimate) and starts and ends at home;
+    * every sortie fits its battery -- its own flight estimate's verdict *and* both limits of the split
+      (length, usable endurance) -- and starts and ends at home;
     * the sorties fly every waypoint of the parent (waypoint plans: each exactly once);
     * OMNI: at every sample point of Q the protocol's three ranging waypoints (its diamond,
       Eqs. 4.5/4.6) all lie in one sortie;
     * DIR: each sortie is responsible for a vertical band of Q (boundaries in the middle of the shared
       scans) and passes the DIR checker (Theorems 6-8, :func:`~skyloc.planning.coverage.check_dir_plan`)
       on the sample points of its band, from its own waypoints only;
-    * waypoint plans: the parent's own checker on the pooled waypoints (measurements are pooled).
+    * waypoint plans: the parent's own checker on the pooled waypoints (measurements are pooled),
+      ``pooled_check(parent) -> CheckResult`` (the registry entry's ``check``; skipped when None).
     """
 
     parent = sorties.parent
     bad: dict[str, list] = {}
     home = np.asarray(parent.polyline[0] if sorties.home is None else sorties.home, float)
     for i, s in enumerate(sorties):
-        if not (s.estimate.battery_ok or _fits(s.estimate, _lim(sorties)[0], _lim(sorties)[1])):
+        if not (s.estimate.battery_ok and _fits(s.estimate, *_lim(sorties))):
             bad.setdefault("a sortie exceeds the battery", []).append((i,))
         p = np.asarray(s.plan.polyline, float)
         if np.hypot(*(p[0] - home)) > 1e-6 or np.hypot(*(p[-1] - home)) > 1e-6:
@@ -692,14 +720,8 @@ def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> Check
     elif parent.algorithm not in SCAN_ALGORITHMS:
         if (flown > 1).any():
             bad.setdefault("waypoints flown twice", []).extend((int(j),) for j in np.flatnonzero(flown > 1)[:20])
-        from .registry import get_planner
-
-        try:
-            entry = get_planner(parent.algorithm)
-        except ParameterError:
-            entry = None
-        if entry is not None:
-            pooled = entry.check(parent)
+        if pooled_check is not None:
+            pooled = pooled_check(parent)
             n_points = pooled.samples
             if not pooled.ok:
                 bad["the pooled waypoints fail the planner's check"] = list(pooled.failures[:20])
@@ -710,7 +732,8 @@ def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0) -> Check
 
 
 def _lim(sorties: Sorties) -> tuple[float, float]:
-    return (math.inf if sorties.battery_m is None else sorties.battery_m,
+    length = sorties.battery_m if sorties.length_limit_m is None else sorties.length_limit_m
+    return (math.inf if length is None else length,
             math.inf if sorties.time_limit_s is None else sorties.time_limit_s)
 
 
@@ -764,109 +787,5 @@ def _dir_uncovered(sorties: Sorties, pts: np.ndarray) -> tuple[int, list]:
     return count, examples
 
 
-# ---------------------------------------------------------------------------------------------
-# simulation: every sortie over the same deployment, then the merge
-# ---------------------------------------------------------------------------------------------
-
-def sortie_noise_key(key: int, sortie: int) -> int:
-    """Noise key of sortie ``sortie`` of a mission keyed ``key`` (different flights, independent noise)."""
-    return int(np.random.SeedSequence([int(key) & (2**63 - 1), int(sortie)]).generate_state(1, np.uint64)[0] >> 1)
-
-
-class _SortieSource:
-    """The ranges of one sortie: a simulated source of the parent plan in which only the sortie's
-    waypoints are flown (the others are never in range), so the protocol runs on the parent's geometry."""
-
-    def __init__(self, inner, flown: np.ndarray):
-        self._inner = inner
-        self._flown = flown
-        self.n_nodes = inner.n_nodes
-
-    def pairs(self, answer_until, layout=None, chunk_pairs=1_000_000, pad=0.0):
-        for wi, ni in self._inner.pairs(answer_until, layout, chunk_pairs, pad):
-            keep = self._flown[wi]
-            if keep.any():
-                yield wi[keep], ni[keep]
-
-    def near(self, wp):
-        return self._inner.near(wp) if self._flown[wp] else np.zeros(0, np.int64)
-
-    def measure(self, wp_idx, node_idx):
-        from ..mission.source import RangeBatch
-
-        b = self._inner.measure(wp_idx, node_idx)
-        fl = np.broadcast_to(self._flown[np.asarray(wp_idx, np.int64)], np.shape(b.in_range))
-        z = np.zeros(np.shape(b.in_range))
-        return RangeBatch(in_range=b.in_range & fl, slant=np.where(fl, b.slant, z), ground=np.where(fl, b.ground, z),
-                          below=b.below & fl)
-
-    def sectors(self, wp_idx, node_idx, theta):
-        s = self._inner.sectors(wp_idx, node_idx, theta)
-        return np.where(self._flown[np.asarray(wp_idx, np.int64)], s, -1)
-
-
-@dataclass
-class SortieMission:
-    """A mission flown as sorties: the merged result and what each sortie did.
-
-    merged : :class:`~skyloc.mission.result.MissionResult` (node estimate: the first sortie that
-        localized it; ``extra["sortie"]`` which one, -1 if none; ``extra["times_localized"]``).
-    per_sortie : the MissionResult of each sortie alone.
-    worst_any : the largest error of any estimate of any sortie (not only the kept ones).
-    """
-
-    merged: Any
-    per_sortie: list
-    worst_any: float
-
-    @property
-    def all_localized(self) -> bool:
-        return bool(self.merged.localized.all())
-
-
-def simulate_sorties(sorties: Sorties, nodes, scenario, key: int, **options) -> SortieMission:
-    """Fly every sortie over ``nodes`` (the parent's protocol, only the sortie's waypoints) and merge.
-
-    Scan plans only (their protocols are in the registry); ``options`` go to the protocol.
-    """
-    from ..mission.result import Localization, MissionResult
-    from ..mission.source import SimulatedSource
-    from ..reasons import Reason
-    from .registry import get_planner
-
-    parent = sorties.parent
-    entry = get_planner(parent.algorithm)
-    if entry.localize is None:
-        raise ParameterError(f"The {parent.algorithm} planner has no mission protocol to simulate sorties with.")
-    nodes = np.asarray(nodes, float).reshape(-1, 2)
-    n = len(nodes)
-    per = []
-    for i, s in enumerate(sorties):
-        flown = np.zeros(parent.n_waypoints, bool)
-        flown[s.waypoints] = True
-        src = _SortieSource(SimulatedSource(parent, nodes, scenario, sortie_noise_key(key, i)), flown)
-        per.append(MissionResult.of(entry.localize(parent, src, **options), nodes))
-    est = np.full((n, 2), np.nan)
-    reason = np.full(n, int(Reason.TOO_FEW), np.int64)
-    used = np.full((n, 3), -1, np.int64)
-    which = np.full(n, -1, np.int64)
-    times = np.zeros(n, np.int64)
-    for i, r in enumerate(per):
-        loc = r.localized
-        times += loc
-        new = loc & (which < 0)
-        est[new], used[new], which[new] = r.estimates[new], r.waypoints_used[new], i
-        reason[new] = int(Reason.LOCALIZED)
-    if per:  # a node no sortie localized: why not, in the first sortie that heard it at all
-        pending = which < 0
-        reasons = np.stack([r.reason for r in per])
-        heard = reasons != int(Reason.OUT_OF_RANGE)
-        first = np.where(heard.any(0), heard.argmax(0), 0)
-        reason[pending] = reasons[first, np.arange(n)][pending]
-    loc = Localization(estimates=est, reason=reason, waypoints_used=used,
-                       trilaterations=np.sum([r.trilaterations for r in per], axis=0),
-                       measurements=int(sum(r.measurements for r in per)),
-                       extra={"sortie": which, "times_localized": times})
-    errs = [r.errors[r.localized] for r in per]
-    allerr = np.concatenate(errs) if errs else np.zeros(0)
-    return SortieMission(MissionResult.of(loc, nodes), per, float(allerr.max()) if allerr.size else float("nan"))
+# the simulation of sorties (it flies missions) is the application layer's: skyloc.workflows.sorties
+__getattr__ = moved("skyloc.workflows.sorties", ["simulate_sorties", "SortieMission", "sortie_noise_key"])
