@@ -70,8 +70,9 @@ def _option_blocks(text: str) -> dict[str, str]:
 
 def test_hand_written_defaults_are_not_eaten_as_markup(monkeypatch):
     flat = " ".join(_help(("plan", "omni"), monkeypatch).split())
-    assert "[default: 90, x east]" in flat and "[default: the path's start]" in flat
-    assert "[one of auto, y, x]" in flat  # a declared constraint, also once eaten as markup
+    assert "default 90 (x east)" in flat and "default: the path's start" in flat
+    # bracketed text starting with a letter was eaten by rich markup: the declared constraints too
+    assert "[one of auto, y, x]" in flat and "[>= -360 and <= 360 deg]" in flat
 
 
 def test_quiet_works_after_the_subcommand_too():
