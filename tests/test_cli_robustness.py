@@ -8,8 +8,15 @@ editing this file):
   refuse what would not) or are refused; never a traceback, never another exit code;
 * each input-file option x {missing, empty, binary, truncated, wrong type, directory}: exit 2;
 * each output-file option x {missing folder, a folder, /dev/full}: exit 2 and nothing changed;
+* each plan-file input x the plan schema's faults (:data:`PLAN_FAULTS`: a missing, negative or
+  ill-typed parameter, waypoints of the wrong type, NaN, a newer version, a foreign format):
+  exit 2, one line naming the field (docs/plan-format.md);
 
-and a refusal is exactly one line on stderr. Options shared through one code path (the scenario,
+and a refusal is exactly one line on stderr, after any progress lines (which the cases print at every
+step, as the slowest machine would: ``settings.every = 0``), and a refused NaN/inf/non-number comes
+before any progress. No case depends on the machine's speed: the fixtures run without any time
+limit, and the per-case guard against a hang (:data:`CASE_SECONDS`) is far above an honest run even
+on one loaded core with cold numba caches. Options shared through one code path (the scenario,
 campaign and output options of the commands generated from the planner registry) are exercised on
 one planner; each planner's own options on every planner. Hypothesis fuzzes the parsers.
 """
@@ -44,7 +51,27 @@ SHARED = {"area", "h", "r", "eps_s", "gamma_d", "gamma_h", "nodes", "missions", 
 SECURE_SHARED = {"threat", "eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction", "error_bound",
                  "honest_nodes", "seed", "tsp", "altitude", "range_", "area", "out", "plot", "nodes", "nodes_file",
                  "battery_m", "drones"}
-CASE_SECONDS = 60
+#: A hang guard only: an honest case takes seconds, a cold numba compile on a loaded core a few minutes.
+CASE_SECONDS = 1200
+#: Faults of a valid plan file: label -> (JSON path in an OMNI plan, in a bee plan, new value or _DROP, the
+#: field the one line must name).
+_DROP = object()
+PLAN_FAULTS = {
+    "missing parameter": ("params.i_w", "params.r", _DROP, None),
+    "negative parameter": ("params.r", "params.r", -100, None),
+    "ill-typed parameter": ("params.eps_s", "guarantee.l_max", "0.1", None),
+    "ill-typed guarantee": ("guarantee.precision", "guarantee.l_max", [1], None),
+    "waypoints of strings": ("waypoints", "waypoints", [["a", "b"]], None),
+    "waypoints ragged": ("waypoints", "waypoints", [[0, 1, 2]], None),
+    "waypoints not a list": ("waypoints", "waypoints", {"x": 0}, None),
+    "scan not one per waypoint": ("scan", "scan", [0], None),
+    "nan altitude": ("altitude", "altitude", float("nan"), None),
+    "nan waypoint": ("waypoints", "waypoints", [[float("nan"), 0.0]], None),
+    "triangles out of range": ("params.area", "params.triangles", [[0, 1, 10**6]], None),
+    "newer version": ("version", "version", 99, "version 99"),
+    "foreign format": ("format", "format", "qgc-plan", "'format'"),
+    "not an object": ("", "", [1, 2, 3], "top level"),
+}
 
 
 def _walk(cmd, path=()):
@@ -67,7 +94,7 @@ def files(tmp_path_factory):
                   "--out", str(d / "bee.json")],
                  ["simulate", "dir", "--area", "200x150", "--nodes", "5", "--missions", "1",
                   "--out", str(d / "sim.json")]):
-        assert _run(args)[0] == 0, args
+        assert _run(args, guard=False)[0] == 0, args
     (d / "nodes.csv").write_text("x,y\n10,10\n100,80\n")
     from skyloc.flightlog.simulate import write_raw_logs  # a flight's raw logs for `join`
     write_raw_logs(d / "raw", [(0, 0), (60, 0), (60, 20), (0, 20), (0, 40), (60, 40)], 10.0,
@@ -107,27 +134,54 @@ def _base(path: tuple, f: dict) -> list[str]:
     }.get(path, [])
 
 
-class _Slow(Exception):
-    pass
+class _Hung(BaseException):
+    """Not an Exception: the CLI must not turn the guard into an 'internal error' line."""
 
 
 def _alarm(*_):
-    raise _Slow(f"a case ran longer than {CASE_SECONDS} s: the work guards should have refused it")
+    raise _Hung(f"a case ran longer than {CASE_SECONDS} s: a hang, or work the guards should have refused")
 
 
-def _run(argv: list[str]) -> tuple[int, str, str]:
+class _Progress:
+    """Records the progress lines (``skyloc.cli.output.progress_line``) and passes them to stderr."""
+
+    def __init__(self, err):
+        self.err, self.lines = err, []
+
+    def write(self, text: str) -> None:
+        self.lines.append(text.strip())
+        self.err.write(text)
+
+    def flush(self) -> None:
+        pass
+
+
+#: The progress lines of the last :func:`_run` (see :func:`_one_line`).
+LAST_PROGRESS: list[str] = []
+
+
+def _run(argv: list[str], guard: bool = True) -> tuple[int, str, str]:
     """Run the real entry point in-process; (exit code, stdout, stderr).
 
     Numerical warnings (overflow, invalid value) are written to stderr as Python would print them
     to a user's terminal: a value that overflows the arithmetic is a silently wrong answer.
+    Progress lines are printed at every step (``settings.every = 0``) and recorded in
+    :data:`LAST_PROGRESS`. ``guard`` arms the hang guard (not around fixture set-up).
     """
     import contextlib
     import io
     import warnings
 
+    from skyloc.cli.output import settings
+
     out, err = io.StringIO(), io.StringIO()
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.alarm(CASE_SECONDS)
+    rec = _Progress(err)
+    LAST_PROGRESS[:] = []
+    saved = settings.every, settings.progress_to, settings.quiet
+    settings.every, settings.progress_to, settings.quiet = 0.0, rec, False
+    old = signal.signal(signal.SIGALRM, _alarm) if guard else None
+    if guard:
+        signal.alarm(CASE_SECONDS)
     try:
         # the CLI's consoles write to whatever sys.stdout / sys.stderr are when they print
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
@@ -142,8 +196,11 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
             if issubclass(w.category, RuntimeWarning):
                 err.write(f"{w.filename}:{w.lineno}: RuntimeWarning: {w.message}\n")
     finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+        if guard:
+            signal.alarm(0)
+            signal.signal(signal.SIGALRM, old)
+        settings.every, settings.progress_to, settings.quiet = saved
+        LAST_PROGRESS[:] = rec.lines
     return code, out.getvalue(), err.getvalue()
 
 
@@ -178,6 +235,11 @@ def _option_cases():
             if not p.opts[0].startswith("-") and p.name in INPUT_NAMES:
                 for label in ("missing", "empty", "binary", "truncated", "wrong type", "directory"):
                     yield pytest.param(path, p.name, "input-arg", label, id=f"{' '.join(path)} <{p.name}> {label}")
+        for p in cmd.params:  # plan files (positional or an option) x the plan schema
+            if p.name == "plan_file":
+                shown = p.opts[0] if p.opts[0].startswith("-") else f"<{p.name}>"
+                for label in PLAN_FAULTS:
+                    yield pytest.param(path, p.opts[0], "plan", label, id=f"{' '.join(path)} {shown} plan: {label}")
 
 
 CASES = list(_option_cases())
@@ -225,9 +287,12 @@ def _replace(argv: list[str], opt: str, value: str) -> list[str]:
     return out + [opt, value]
 
 
-def _one_line(err: str) -> bool:
-    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
-    return len(lines) == 1
+def _one_line(err: str, progress: list[str] | None = None) -> bool:
+    """One line besides the progress lines of the run (``LAST_PROGRESS``), and it comes last."""
+    progress = LAST_PROGRESS if progress is None else progress
+    lines = [ln.strip() for ln in err.strip().splitlines() if ln.strip()]
+    rest = [ln for ln in lines if ln not in progress]
+    return len(rest) == 1 and lines[-1] == rest[0]
 
 
 @pytest.mark.parametrize("path,opt,kind,label", CASES)
@@ -241,6 +306,7 @@ def test_bad_input_is_one_line_and_exit_2(path, opt, kind, label, files, tmp_pat
         assert "RuntimeWarning" not in err, (argv, "the arithmetic overflowed: refuse the value", err)
         if label in MUST_REFUSE:
             assert code == 2, (argv, "silently accepted")
+            assert not LAST_PROGRESS, (argv, "progress printed before the value was refused", err)
         if code == 2:
             assert _one_line(err), (argv, err)
         return
@@ -256,6 +322,9 @@ def test_bad_input_is_one_line_and_exit_2(path, opt, kind, label, files, tmp_pat
                 argv = [*path, str(bad), *base]
         code, _, err = _run(argv)
         assert "Traceback" not in err and code == 2 and _one_line(err), (argv, code, err)
+        return
+    if kind == "plan":
+        _plan_case(path, opt, label, base, files, tmp_path)
         return
     # outputs: the target must not appear or change
     if label == "missing folder":
@@ -277,6 +346,44 @@ def test_bad_input_is_one_line_and_exit_2(path, opt, kind, label, files, tmp_pat
         assert list(target.iterdir()) == []
 
 
+def _faulty_plan(good: Path, field: str, value, tmp: Path) -> Path:
+    import json
+
+    d = json.loads(good.read_text())
+    if not field:
+        d = value
+    else:
+        *head, last = field.split(".")
+        node = d
+        for k in head:
+            node = node[k]
+        if value is _DROP:
+            node.pop(last, None)
+        else:
+            node[last] = value
+    f = tmp / "faulty-plan.json"
+    f.write_text(json.dumps(d))  # NaN is written as Python's json writes it (and reads it back)
+    return f
+
+
+def _plan_case(path, opt, label, base, files, tmp_path):
+    bee = path[0] == "secure"
+    omni_field, bee_field, value, needle = PLAN_FAULTS[label]
+    field = bee_field if bee else omni_field
+    good = files["bee"] if bee else files["plan"]
+    bad = _faulty_plan(good, field, value, tmp_path)
+    if opt.startswith("-"):
+        argv = [*path, *_replace(base, opt, str(bad))]
+    else:
+        argv = [*path, *[str(bad) if a == str(good) else a for a in base]]
+        if str(bad) not in argv:
+            argv = [*path, str(bad), *base]
+    code, _, err = _run(argv)
+    assert "Traceback" not in err and code == 2 and _one_line(err), (argv, code, err)
+    needle = needle or f"'{field}'"
+    assert needle in err, (argv, f"the line should name {needle}", err)
+
+
 def test_the_suite_covers_every_command():
     covered = {c.values[0] for c in CASES}
     fns = {}
@@ -289,6 +396,8 @@ def test_the_suite_covers_every_command():
         or (q.name in OUTPUT_NAMES and (p[0], q.name) not in FOLDER_OUTPUTS) for q in cmd.params)}
     assert commands_with_options <= covered, commands_with_options - covered
     assert len(CASES) > 300
+    plan_readers = {c.values[0] for c in CASES if c.values[2] == "plan"}
+    assert {("plot",), ("export",), ("view",), ("secure", "check"), ("secure", "attack")} <= plan_readers
 
 
 def test_disk_full_keeps_the_previous_file(tmp_path, monkeypatch):

@@ -1,7 +1,9 @@
 """Output helpers shared by every command: JSON for scripts, rich tables for people, progress on stderr.
 
 Progress is drawn as a rich bar on a terminal; when stderr is not a terminal (a log file, CI) it
-is printed as a plain line at most every few seconds; ``skyloc --quiet`` silences it.
+is printed as a plain line at most every :attr:`settings.every <_Settings.every>` seconds, through
+:func:`progress_line` (the one writer of such lines); ``skyloc --quiet`` silences it. A progress line
+never comes before a refusal of the inputs: commands validate everything before the work starts.
 """
 
 from __future__ import annotations
@@ -18,8 +20,8 @@ from rich.table import Table
 from .._io import atomic_write_text
 from .._json import to_jsonable
 
-__all__ = ["console", "err_console", "emit_json", "print_table", "progress", "to_jsonable", "settings",
-           "write_json", "report_written"]
+__all__ = ["console", "err_console", "emit_json", "print_table", "progress", "progress_line", "to_jsonable",
+           "settings", "write_json", "report_written"]
 
 console = Console()
 err_console = Console(stderr=True)
@@ -29,6 +31,14 @@ class _Settings:
     """Process-wide output settings set by the app's callback (``--quiet``)."""
 
     quiet: bool = False
+    #: Seconds between two plain progress lines (stderr not a terminal). The tests set 0: every step
+    #: printed, as on the slowest machine, so what they check does not depend on the machine's speed.
+    every: float = 5.0
+    #: Where :func:`progress_line` writes (None: stderr); the tests record the lines here.
+    progress_to: Any = None
+    #: What a Ctrl-C leaves behind, said after "interrupted" (None: nothing was saved). Set by the
+    #: commands that keep finished work (``reproduce``, ``sweep``: the task store).
+    interrupt_note: str | None = None
 
 
 settings = _Settings()
@@ -46,26 +56,30 @@ def write_json(path: str | Path, obj: Any) -> Path:
 
 def print_sorties(sorties: dict) -> None:
     """The sorties of a split plan (``Sorties.to_dict()``): one row each against both limits of a charge
-    (length and usable endurance), the limits and the makespan in the title."""
+    (length and usable endurance), the limits and the makespan in the title.
+
+    Sorties and drones are numbered from 1, as the mission files (``NAME_1.plan``, ...) and their
+    names ("sortie 1") are; the JSON keeps list positions (from 0).
+    """
     length, time_ = sorties.get("length_limit_m"), sorties.get("time_limit_s")
     parts = ([] if length is None else [f"{length / 1000:.2f} km"]) + ([] if time_ is None else [f"{time_:.0f} s"])
     limits = " and ".join(parts) or "none"
     print_table(f"{len(sorties['sorties'])} sorties ({sorties.get('method', '')}), "
-                f"makespan {sorties.get('makespan_s', 0):.0f} s; limits per sortie: {limits}",
+                f"makespan {sorties.get('makespan_s', 0):.0f} s; limits per sortie: {limits} (numbered from 1, as the files)",
                 ["sortie", "drone", "length (km)", "length margin (km)", "flight time (s)", "time margin (s)",
                  "battery"],
-                [(i, x.get("drone", 0), f"{x['length_m'] / 1000:.2f}",
+                [(i, x.get("drone", 0) + 1, f"{x['length_m'] / 1000:.2f}",
                   "" if x.get("length_margin_m") is None else f"{x['length_margin_m'] / 1000:+.2f}",
                   f"{x['flight_time_s']:.0f}", "" if x.get("time_margin_s") is None else f"{x['time_margin_s']:+.0f}",
                   "OK" if x.get("battery_ok") else "NOT ENOUGH")
-                 for i, x in enumerate(sorties["sorties"])])
+                 for i, x in enumerate(sorties["sorties"], start=1)])
 
 
 def print_table(title: str, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    """Print a rich table to stdout."""
+    """Print a rich table to stdout; a narrow terminal wraps cells (``overflow="fold"``), never cuts them."""
     t = Table(title=title)
     for c in columns:
-        t.add_column(c, justify="right" if c else "left")
+        t.add_column(c, justify="right" if c else "left", overflow="fold")
     for r in rows:
         t.add_row(*[_cell(v) for v in r])
     console.print(t)
@@ -86,11 +100,19 @@ def report_written(paths: Sequence[str | Path]) -> None:
             err_console.print(f"wrote {p}", highlight=False)
 
 
-def progress(enabled: bool = True, every: float = 5.0):
+def progress_line(text: str) -> None:
+    """Write one plain progress line on stderr (every throttled progress line goes through here)."""
+    out = settings.progress_to or sys.stderr
+    out.write(text + "\n")
+    out.flush()
+
+
+def progress(enabled: bool = True, every: float | None = None):
     """A progress factory ``(iterable, total=None, description='') -> iterable`` drawn on stderr.
 
-    A rich bar on a terminal, a throttled plain line (at most every ``every`` seconds) otherwise;
-    a pass-through when disabled or with ``--quiet``.
+    A rich bar on a terminal, a throttled plain line (at most every ``every`` seconds, default
+    :attr:`settings.every <_Settings.every>`) otherwise; a pass-through when disabled or with ``--quiet``.
+    No line is printed for the last item: the command's own output follows at once.
     """
     if not enabled or settings.quiet:
         return lambda items, total=None, description="": items
@@ -104,17 +126,17 @@ def progress(enabled: bool = True, every: float = 5.0):
         return bar
 
     def lines(items, total=None, description=""):
+        gap = settings.every if every is None else every
         t0 = last = time.monotonic()
         done = 0
         for item in items:
             yield item
             done += 1
             now = time.monotonic()
-            if now - last >= every:
+            if now - last >= gap and done != total:
                 last = now
                 eta = (now - t0) / done * (total - done) if total else None
                 tail = f", about {eta:.0f} s left" if eta is not None else ""
-                sys.stderr.write(f"{description or 'working'}: {done}/{total or '?'} done{tail}\n")
-                sys.stderr.flush()
+                progress_line(f"{description or 'working'}: {done}/{total or '?'} done{tail}")
 
     return lines

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import shlex
-import sys
 import time
 from pathlib import Path
 from typing import Annotated, Any, Optional
@@ -20,7 +19,7 @@ import typer
 from ..planning.params import SEED
 from .choices import completer, experiment_ids
 from .common import JsonOpt, option
-from .output import emit_json, err_console, print_table, report_written, settings
+from .output import emit_json, err_console, print_table, progress_line, report_written, settings
 
 __all__ = ["demo", "register", "reproduce", "RunProgress", "executor_options"]
 
@@ -32,9 +31,9 @@ class RunProgress:
     nothing with ``skyloc --quiet`` or ``--json``.
     """
 
-    def __init__(self, enabled: bool = True, every: float = 5.0):
+    def __init__(self, enabled: bool = True, every: float | None = None):
         self.enabled = enabled and not settings.quiet
-        self.every = every
+        self.every = settings.every if every is None else every
         self._rich = None
         self._ids: dict[str, Any] = {}  # rich TaskIDs
         self._state: dict[str, list] = {}  # exp -> [done, total, t_first, reused]
@@ -71,9 +70,8 @@ class RunProgress:
                 busy = [f"{e} {d}/{t}{self._eta(e)}" for e, d, t in open_]
                 left = sum(t - d for _, d, t in open_)
                 total = sum(t for _, t, *_ in self._state.values())
-                sys.stderr.write(f"[{now - self._t0:.0f} s] {total - left}/{total} tasks done; " + ", ".join(busy[:5])
-                                 + (f" and {len(busy) - 5} more experiments" if len(busy) > 5 else "") + "\n")
-                sys.stderr.flush()
+                progress_line(f"[{now - self._t0:.0f} s] {total - left}/{total} tasks done; " + ", ".join(busy[:5])
+                              + (f" and {len(busy) - 5} more experiments" if len(busy) > 5 else ""))
 
     def _eta(self, exp_id: str) -> str:
         done, total, t_first, reused = self._state[exp_id]
@@ -119,6 +117,8 @@ def running(jobs: int | None, scheduler: str | None, dask_local: bool, what: str
         if not json_ and not settings.quiet:
             err_console.print(f"{what} on {describe(executor)}; store {out / 'tasks.sqlite'}", highlight=False)
         progress = RunProgress(enabled=not json_)
+        settings.interrupt_note = (f"the finished tasks are kept in {out / 'tasks.sqlite'}; the same command "
+                                   "resumes from them")
         try:
             yield executor, progress
         finally:
@@ -198,13 +198,9 @@ def reproduce(
 
 def _check_out(out: Path) -> None:
     """Create ``out`` (and its parents) or fail now with one line, not after an hour of work."""
-    from .._io import check_writable
-    from ..exceptions import OutputError
+    from .._io import check_writable, ensure_folder
 
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"--out {out}: cannot create the folder ({exc.strerror or exc}).") from None
+    ensure_folder(out, "--out")
     check_writable(out / "REPORT.md", "--out")
 
 
@@ -224,8 +220,10 @@ def demo(
     json_: JsonOpt = False,
 ) -> None:
     """The main job on built-in defaults: the error model of ch. 3, then OMNI and DIR flown over one deployment."""
+    from .._io import ensure_folder
     from ..demo import run_demo
 
+    ensure_folder(out, "--out")
     result = run_demo(out)
     if json_:
         emit_json(result["json"])

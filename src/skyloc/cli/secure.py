@@ -107,7 +107,20 @@ def _priors(nodes_file: Path | None, n: int, area: str, seed: int):
         return load_deployment_csv(nodes_file)
     if n < 1:
         raise ParameterError(f"--nodes must be >= 1. Got {n} instead.")
+    from ..guards import check_waypoints, estimate_verifier_bee_waypoints
+
+    check_waypoints(estimate_verifier_bee_waypoints(n), f"A verification plan of {n:,} priors", "use fewer --nodes")
     return deploy_uniform(Area.parse(area), n, seed)
+
+
+def _guard_localizer(area, r: float, h: float) -> None:
+    """Refuse a LocalizerBee lattice too large to build, before building it (as the other planners do)."""
+    from ..guards import check_waypoints, estimate_localizer_bee_waypoints
+    from ..scenario import Area
+
+    q = Area.parse(area)
+    check_waypoints(estimate_localizer_bee_waypoints(q.qx, q.qy, r, h), "The LocalizerBee plan",
+                    "plan a smaller --area or use a longer --range")
 
 
 def check_plan(plan) -> dict:
@@ -197,6 +210,7 @@ def cmd_localizer_bee(
     """LocalizerBee (Sec. 5.5): verifiable triangles covering Q, home in the south-west corner."""
     model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
     _check_outputs(out, plot)
+    _guard_localizer(area, range_, altitude)
     plan, seconds = plan_bee("localizer-bee", bee_scenario(area, range_, altitude), tsp=tsp, seed=seed)
     _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed,
                battery_m, drones)
@@ -255,6 +269,7 @@ def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, 
             refuse(plan, chk, f"secure attack --plan {plan_file}")
         return plan
     if planner == "localizer-bee":
+        _guard_localizer(area or "500x500", range_ or 100.0, altitude)
         return plan_bee(planner, bee_scenario(area or "500x500", range_ or 100.0, altitude), seed=seed, tsp=tsp)[0]
     if planner in ("verifier-bee", "precise-verifier-bee"):
         pri = _priors(nodes_file, nodes, area or "1000x1000", seed)
