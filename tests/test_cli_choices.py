@@ -29,12 +29,12 @@ def test_fixed_sets_are_the_librarys():
     from skyloc.cli.secure import BEES
     from skyloc.connectivity.graphs import BUILDERS
     from skyloc.field.export import FORMATS
-    from skyloc.field.mavlink import ALTITUDE_FRAMES, FIRMWARES
+    from skyloc.field.mavlink import ALTITUDE_FRAMES, FIRMWARES, TERRAIN_FRAME
     from skyloc.secure.threat import PRESETS
 
     for words, values in [("skyloc export p.json --format ", FORMATS),
                           ("skyloc export p.json --firmware ", FIRMWARES),
-                          ("skyloc export p.json --altitude-frame ", ALTITUDE_FRAMES),
+                          ("skyloc export p.json --altitude-frame ", {**ALTITUDE_FRAMES, **TERRAIN_FRAME}),
                           ("skyloc connectivity --model ", ("fading", "ideal", "omni")),
                           ("skyloc connectivity --method ", BUILDERS),
                           ("skyloc secure attack --planner ", BEES),

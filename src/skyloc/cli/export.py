@@ -35,10 +35,11 @@ FirmwareOpt = Annotated[
     typer.Option("--firmware", case_sensitive=False, help="Autopilot firmware (QGC firmwareType 12 / 3)."),
 ]
 AltFrameOpt = Annotated[
-    Literal["relative", "amsl"],  # field.mavlink.ALTITUDE_FRAMES
+    Literal["relative", "amsl", "terrain"],  # field.mavlink.ALTITUDE_FRAMES + TERRAIN_FRAME
     typer.Option(
         "--altitude-frame", case_sensitive=False,
-        help="relative (to home, MAV frame 3) or amsl (above sea level, frame 0; needs ALT_AMSL).",
+        help="relative (to home, MAV frame 3), amsl (above sea level, frame 0; needs ALT_AMSL) or terrain "
+             "(above the terrain, frame 10; only with --dem).",
     ),
 ]
 RallyOpt = Annotated[

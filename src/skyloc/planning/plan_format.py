@@ -120,6 +120,8 @@ PARAMS: dict[str, Rule] = {
     "t_y": _n(gt=0, doc="localizer-bee: triangle height (m)"),
     "priors": Rule("points", doc="verification bees: prior positions (m)"),
     "home": Rule("point", doc="where the path starts and ends (m)"),
+    "refly_of": Rule("object", doc="a re-fly plan (skyloc join --refly-out): the algorithm and waypoint "
+                                   "indices of the plan it completes; it has no guarantee of its own"),
     "triangles": Rule("triangles", ge=0, doc="bees: each triangle's waypoint indices"),
 }
 
@@ -243,6 +245,9 @@ def validate_plan_dict(d: Any) -> None:
     if len(d["polyline"]) < 1:
         _bad("polyline", "a list of at least one point", d["polyline"])
     need_p, need_g = REQUIRED.get(str(d["algorithm"]), ((), ()))
+    refly = (d.get("params") or {}).get("refly_of") is not None
+    if refly:  # it completes another plan's flight: no guarantee, triangles index the original's waypoints
+        need_g = ()
     for part, rules, need in (("guarantee", GUARANTEE, need_g), ("params", PARAMS, need_p)):
         sub = d.get(part) or {}
         for key in need:
@@ -255,7 +260,7 @@ def validate_plan_dict(d: Any) -> None:
     if r is not None and r <= d["altitude"]:  # a slant range no longer than the altitude reaches no node
         _bad("params.r", f"a range > the altitude ({d['altitude']:g} m)", r)
     tris = (d.get("params") or {}).get("triangles")
-    if tris is not None and len(tris) and int(np.max(tris)) >= m:
+    if tris is not None and len(tris) and not refly and int(np.max(tris)) >= m:
         _bad("params.triangles", f"indices of the {m} waypoints (0 to {m - 1})", int(np.max(tris)))
 
 
