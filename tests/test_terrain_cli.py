@@ -38,14 +38,16 @@ def dem(tmp_path_factory):
 
 @pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
 def test_plan_dir_with_dem_json_and_export(dem, tmp_path):
-    code, out, err = _run(["plan", "dir", *BASE, "--precision", "2", "--dem", dem, "--origin", ORIGIN,
-                           "--dem-accuracy", "0.05", "--export", str(tmp_path / "m.plan"), "--json"])
+    args = ["plan", "dir", *BASE, "--precision", "2", "--dem", dem, "--origin", ORIGIN, "--dem-accuracy", "0.05"]
+    code, out, err = _run([*args, "--json"])
     assert code == 0, err
     d = json.loads(out)
     assert d["coverage_ok"] and d["terrain"]["mode"] == "follow" and d["terrain"]["dem_accuracy_m"] == 0.05
-    assert d["export"]["min_clearance_m"] >= 10 - 0.01 and d["export"]["frame_code"] == 0
-    doc = json.loads((tmp_path / "m.plan").read_text())
-    assert doc["mission"]["globalPlanAltitudeMode"] == 2
+    # ~1000 mission items: more than PX4 stores, so --export refuses (issue 24 sec. 5); the file is written by
+    # `skyloc export --dem --max-items` (test_export_a_saved_terrain_plan)
+    code, _, err = _run([*args, "--export", str(tmp_path / "m.plan"), "--json"])
+    assert code == 2 and len(err.strip().splitlines()) == 1 and not (tmp_path / "m.plan").exists()
+    assert "exceed the 500 a px4 flight controller" in err and "give skyloc export --max-items N" in err
 
 
 def test_flat_plan_says_so():
@@ -85,7 +87,8 @@ def test_export_a_saved_terrain_plan(dem, tmp_path, alt_frame, code):
                       "--dem-accuracy", "0.05", "--terrain-mode", "follow", "--out", str(plan)])
     assert c == 0, err
     c, out, err = _run(["export", str(plan), "-o", str(tmp_path / "m.waypoints"), "--origin", ORIGIN,
-                        "--dem", dem, "--dem-accuracy", "0.05", "--altitude-frame", alt_frame, "--json"])
+                        "--dem", dem, "--dem-accuracy", "0.05", "--altitude-frame", alt_frame, "--json",
+                        "--max-items", "5000"])  # ~1000 items: more than a default board stores (refused)
     assert c == 0, err
     d = json.loads(out)
     assert d["frame_code"] == code and d["min_clearance_m"] >= 10 - 0.01

@@ -171,7 +171,7 @@ def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json
 
 
 def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy, frame, fmt, firmware: str,
-                       altitude_frame: str, drone, json_: bool) -> None:
+                       altitude_frame: str, drone, json_: bool, max_items: int | None = None) -> None:
     """``export PLAN --dem``: a plan made with ``plan omni|dir --dem --out`` written with one altitude per vertex."""
     import json
 
@@ -194,7 +194,7 @@ def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy,
     fmt = fmt or {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
     if fmt not in ("qgc", "wpl"):
         raise ParameterError(f"-o {out}: a plan over a DEM is written as .plan or .waypoints (--format qgc|wpl).")
-    ex = export_terrain_plan(tp, dem, frame, fmt, firmware, altitude_frame, drone)
+    ex = export_terrain_plan(tp, dem, frame, fmt, firmware, altitude_frame, drone, max_items)
     from .._io import atomic_write_text
 
     atomic_write_text(out, ex.text)

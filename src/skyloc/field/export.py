@@ -55,6 +55,7 @@ __all__ = [
     "format_from_suffix",
     "frame_from_plan",
     "field_from_plan",
+    "item_budget",
     "FORMATS",
     "SUFFIXES",
 ]
@@ -204,10 +205,7 @@ def render_plan(
     yaw = frame.heading_deg if plan.algorithm == "dir" else None
     items = mission_items(r_ll[:, 0], r_ll[:, 1], route.hold_s, alt, home, firmware,
                           altitude_frame, drone.cruise_speed, fixed_yaw_deg=yaw)
-    limit = None
-    if fmt in _MISSION_FORMATS:
-        limit = ITEM_LIMITS[firmware] if max_items is None else int(max_items)
-    n_items = len(items) + (1 if fmt == "wpl" else 0)
+    n_items, limit = item_budget(items, fmt, firmware, max_items)
     items_ok = limit is None or n_items <= limit
 
     poly_xy = dedupe_vertices(np.asarray(plan.polyline, float))
@@ -507,13 +505,33 @@ def export_plans(
     return [_with_path(res, atomic_write_text(out, text)) for out, text, res in rendered]
 
 
-def _require_items(res: ExportResult, prefix: str = "") -> None:
-    """Never write a mission the flight controller would truncate (issue 24)."""
+def item_budget(items, fmt: str, firmware: str, max_items: int | None = None) -> tuple[int, int | None]:
+    """Mission items the vehicle stores for ``items`` written as ``fmt``, and its limit (None: not a mission).
+
+    A WPL file's line 0 (home) is stored too. The limit is ``max_items`` (``--max-items``), else
+    ``ITEM_LIMITS[firmware]``; every mission writer (flat and terrain) counts here.
+    """
+    limit = None
+    if fmt in _MISSION_FORMATS:
+        limit = ITEM_LIMITS[firmware] if max_items is None else int(max_items)
+    return len(items) + (1 if fmt == "wpl" else 0), limit
+
+
+#: The way out of a mission too long, for a plan ``skyloc export --max-items`` splits.
+SPLIT_HINT = ("skyloc export --max-items {limit} splits the mission into self-contained files "
+              "(planning/mission_items.py), or raise I_w.")
+
+
+def _require_items(res, prefix: str = "", way_out: str = SPLIT_HINT) -> None:
+    """Never write a mission the flight controller would truncate (issue 24).
+
+    ``res`` has ``items_ok``, ``n_items``, ``item_limit``, ``firmware`` (an :class:`ExportResult`, a
+    terrain export); ``way_out`` ends the message (``{limit}`` is filled in).
+    """
     if not res.items_ok:
         raise InfeasibleError(
             f"{prefix}{res.n_items} mission items exceed the {res.item_limit} a {res.firmware} flight controller "
-            f"stores (--max-items); nothing written: skyloc export --max-items {res.item_limit} splits the "
-            "mission into self-contained files (planning/mission_items.py), or raise I_w.",
+            f"stores (--max-items); nothing written: {way_out.format(limit=res.item_limit)}",
             constraint="mission items")
 
 

@@ -19,6 +19,8 @@ hover stops of :func:`~skyloc.field.route.build_route`. Every file is read back 
 (:func:`~skyloc.field.readback.read_back`): positions within ``TOL_M``, the frame codes the
 requested ones, the altitudes, brought back to AMSL, within 1 cm of the plan's; and the minimum
 clearance above the DEM along the read-back route is reported (refused if below the plan's).
+A mission longer than the flight controller stores is refused as by the flat exporter
+(``field.export._require_items``, ``item_budget``): a terrain plan is not split by ``--max-items``.
 """
 
 from __future__ import annotations
@@ -28,8 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import CheckFailedError
+from .export import _require_items, item_budget
 from .geodesy import LocalFrame
-from .mavlink import ALTITUDE_FRAMES, ITEM_LIMITS, TERRAIN_FRAME, Home, check_choice, mission_items
+from .mavlink import ALTITUDE_FRAMES, FIRMWARES, TERRAIN_FRAME, Home, check_choice, mission_items
 from .polyline import arc_positions
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
@@ -38,6 +41,12 @@ from .route import build_route, default_hover_s
 __all__ = ["TerrainExport", "export_terrain_plan", "FRAMES"]
 
 FRAMES = {**ALTITUDE_FRAMES, **TERRAIN_FRAME}
+
+#: The way out of a terrain mission too long: ``--max-items`` does not split a plan over a DEM (its
+#: densified route and clearance are checked as one mission; splitting them is not implemented).
+TERRAIN_SPLIT_HINT = ("a plan over a DEM is not split by --max-items (its route follows the DEM as one "
+                      "mission): give skyloc export --max-items N only if the flight controller stores N items "
+                      "(default px4 500, ardupilot 700), or split the field.")
 
 
 @dataclass(frozen=True)
@@ -52,12 +61,20 @@ class TerrainExport:
     min_clearance_m: float
     max_altitude_error_m: float
     n_items: int
+    firmware: str = "px4"
+    item_limit: int | None = None
+
+    @property
+    def items_ok(self) -> bool:
+        """The flight controller stores every item (``field.export.item_budget``)."""
+        return self.item_limit is None or self.n_items <= self.item_limit
 
     def to_dict(self) -> dict:
         """JSON form (without the text)."""
         return {"format": self.fmt, "altitude_frame": self.altitude_frame, "frame_code": self.frame_code,
                 "warnings": list(self.warnings), "min_clearance_m": self.min_clearance_m,
-                "max_altitude_error_m": self.max_altitude_error_m, "items": self.n_items}
+                "max_altitude_error_m": self.max_altitude_error_m, "items": self.n_items,
+                "item_limit": self.item_limit}
 
 
 def _dense_route(tp, drone):
@@ -83,13 +100,16 @@ def _dense_route(tp, drone):
 
 
 def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmware: str = "px4",
-                        altitude_frame: str = "amsl", drone=None) -> TerrainExport:
+                        altitude_frame: str = "amsl", drone=None, max_items: int | None = None) -> TerrainExport:
     """Write ``tp`` as a QGC ``.plan`` (``fmt="qgc"``) or ``QGC WPL 110`` (``"wpl"``) text (module doc).
 
     Raises
     ------
     ParameterError
         unknown format, firmware or altitude frame.
+    InfeasibleError
+        more mission items than the flight controller stores (``max_items``, default per firmware:
+        ``field.mavlink.ITEM_LIMITS``); a terrain plan is not split (``TERRAIN_SPLIT_HINT``).
     CheckFailedError
         the text read back differs from the plan (positions, frames, altitudes) or its route comes
         closer to the DEM than the plan's clearance.
@@ -98,6 +118,7 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
 
     drone = drone or Drone()
     fmt = check_choice("--format", fmt, ("qgc", "wpl"))
+    firmware = check_choice("--firmware", firmware, FIRMWARES)
     altitude_frame = check_choice("--altitude-frame", altitude_frame, FRAMES)
     code = FRAMES[altitude_frame][0]
     xy, hold, z = _dense_route(tp, drone)
@@ -118,11 +139,7 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
     yaw = frame.heading_deg if tp.plan.algorithm == "dir" else None
     items = mission_items(lat, lon, hold, alt, home, firmware, altitude_frame, drone.cruise_speed,
                           fixed_yaw_deg=yaw)
-    limit = ITEM_LIMITS[firmware.lower()]
-    if len(items) > limit:
-        warnings.append(f"{len(items)} mission items (the route densified to follow the DEM) exceed the {limit} a "
-                        f"{firmware} flight controller stores: split the field, or fly --terrain-mode amsl.")
-    if tp.plan.algorithm == "dir" and firmware.lower() == "ardupilot":
+    if tp.plan.algorithm == "dir" and firmware == "ardupilot":
         warnings.append("DIR on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the antennas) keep the x-axis "
                         f"bearing {frame.heading_deg:g} deg set after take-off.")
     if fmt == "qgc":
@@ -149,4 +166,8 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
         raise CheckFailedError(f"Read back: altitudes {alt_err:.3f} m off the plan, minimum clearance "
                                f"{clearance:.2f} m "
                                f"above the DEM (plan: {tp.clearance:g} m); nothing written.")
-    return TerrainExport(text, fmt, altitude_frame, code, tuple(warnings), clearance, alt_err, len(items))
+    n_items, limit = item_budget(items, fmt, firmware, max_items)
+    ex = TerrainExport(text, fmt, altitude_frame, code, tuple(warnings), clearance, alt_err, n_items, firmware, limit)
+    # the flat exporter's rule (issue 24): the caller writes nothing a flight controller would truncate
+    _require_items(ex, way_out=TERRAIN_SPLIT_HINT)
+    return ex
