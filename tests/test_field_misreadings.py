@@ -171,3 +171,20 @@ def test_an_origin_far_from_the_field_is_refused(tmp_path):
         else:
             _fails(args, "--origin", "km from the field", "more than 5 km")
     assert MAX_ORIGIN_DISTANCE_M == 5000
+
+
+def test_export_origin_far_from_a_planned_field_is_refused(tmp_path):
+    """A plan with its own frame re-placed by ``export --origin``: the 5 km rule measures from its field."""
+    plan = tmp_path / "p.json"
+    assert runner.invoke(app, ["plan", "omni", "--area-file", str(EXAMPLE), "--out", str(plan)]).exit_code == 0
+    own = json.loads(plan.read_text())["params"]["frame"]
+    out = tmp_path / "m.plan"
+    # the swap lands ~3000 km away: the old code re-placed the local metres there with exit 0
+    _fails(["export", str(plan), "-o", str(out), "--origin", "12.43,43.02"],
+           "--origin 12.43,43.02", "km from the field", "more than 5 km", "drop --origin")
+    assert not out.exists()
+    # near the field (the plan's own origin, or 1 km off it to add an altitude) is accepted as before
+    for lat in (own["origin_lat"], own["origin_lat"] + 0.009):
+        res = runner.invoke(app, ["export", str(plan), "-o", str(out), "--origin",
+                                  f"{lat:.6f},{own['origin_lon']:.6f},185"])
+        assert res.exit_code == 0 and out.exists(), res.output

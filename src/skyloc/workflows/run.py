@@ -72,14 +72,17 @@ def plan_payload(entry: PlannerEntry, plan, check=None) -> dict:
 
 
 def resolve_frame(plan, origin: str | None, heading: float | None):
-    """The frame of an export: ``--origin``/``--heading``, else the plan's own (planned from a map)."""
+    """The frame of an export: ``--origin``/``--heading`` (within 5 km of a planned field), else the plan's own."""
     from ..exceptions import ParameterError
     from ..field.export import frame_from_plan
     from ..field.geodesy import LocalFrame
 
-    if origin is not None:
-        return LocalFrame.parse(origin, 90.0 if heading is None else heading)
     own = frame_from_plan(plan)
+    if origin is not None:
+        frame = LocalFrame.parse(origin, 90.0 if heading is None else heading)
+        if own is not None:
+            _check_origin_near_planned_field(plan, own, frame)
+        return frame
     if own is None:
         raise ParameterError(
             "A geographic export needs the plan's origin: give --origin LAT,LON[,ALT_AMSL] "
@@ -91,6 +94,25 @@ def resolve_frame(plan, origin: str | None, heading: float | None):
             "--heading, or give --origin as well to place it elsewhere."
         )
     return own
+
+
+def _check_origin_near_planned_field(plan, own, frame) -> None:
+    """An ``--origin`` re-placing a plan that has its own frame: refused farther than 5 km from its field.
+
+    The plan's field is on the map where it was planned (``own``); the new origin re-places its local
+    metres, so the 5 km rule (``field.location.check_origin_near``) measures from the field *as planned*
+    to the new origin (docs/decisions/field.md sec. 10).
+    """
+    from shapely.geometry import Polygon
+
+    from ..field.export import field_from_plan
+    from ..field.location import check_origin_near
+
+    poly = field_from_plan(plan)
+    if poly is None:
+        return
+    lat, lon = own.to_wgs84(np.asarray(poly.exterior.coords)[:, :2])
+    check_origin_near(Polygon(frame.from_wgs84(lat, lon)), frame)
 
 
 @dataclass(frozen=True)
