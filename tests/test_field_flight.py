@@ -9,7 +9,13 @@ import pytest
 
 from skyloc.exceptions import InputFileError, ParameterError
 from skyloc.field.flight_time import flight_estimate, path_time, path_time_reference, route_stops
-from skyloc.field.route import N_ORIENTATIONS, build_route, default_hover_s
+from skyloc.field.route import (
+    HOVER_KEYS,
+    N_ORIENTATIONS,
+    build_route,
+    default_hover_s,
+    plan_hover_s,
+)
 from skyloc.planning.dir import plan_dir
 from skyloc.planning.omni import plan_omni
 from skyloc.planning.plan import Plan
@@ -91,6 +97,22 @@ def test_hover_rules():
         == d.ranging_hover_s
     )
     assert default_hover_s("something-else", d) == 0.0
+
+
+def test_plans_carry_their_hover_rule_and_old_files_fall_back_by_name(plans):
+    """The planners write the hover rule into ``params``; a plan without it gets the rule by name."""
+    rotating = Drone(antenna_switch_s=0.5, ranging_hover_s=1.5)
+    assert {k: plans["dir"].params[k] for k in HOVER_KEYS} == {"antenna_switches": N_ORIENTATIONS,
+                                                                 "ranging_hovers": 0}
+    assert {k: plans["omni"].params[k] for k in HOVER_KEYS} == {"antenna_switches": 0, "ranging_hovers": 0}
+    for name, plan in plans.items():
+        old = dataclasses.replace(plan, params={k: v for k, v in plan.params.items() if k not in HOVER_KEYS})
+        assert plan_hover_s(plan, rotating) == plan_hover_s(old, rotating) == default_hover_s(name, rotating)
+    # the plan's rule, not its name, decides: a renamed DIR plan still hovers its six switches
+    renamed = dataclasses.replace(plans["dir"], algorithm="my-dir")
+    assert plan_hover_s(renamed, rotating) == 3.0 and default_hover_s("my-dir", rotating) == 0.0
+    bee = dataclasses.replace(plans["omni"], params={"ranging_hovers": 1})
+    assert plan_hover_s(bee, rotating) == 1.5
 
 
 def test_estimate_breakdown_and_verdict(plans):

@@ -99,6 +99,8 @@ BROKEN = [  # (algorithm, field, value, the named field)
      "'guarantee.beta_min_deg' must be a number >= 0 and <= 180"),
     ("rf", "params.legs", 2.5, "'params.legs' must be an integer >= 1"),
     ("scan", "params.beacon_interval", _DROP, "'params.beacon_interval' must be present"),
+    ("dir", "params.antenna_switches", -1, "'params.antenna_switches' must be an integer >= 0"),
+    ("verifier-bee", "params.ranging_hovers", 0.5, "'params.ranging_hovers' must be an integer >= 0"),
 ]
 
 
@@ -107,6 +109,13 @@ def test_a_broken_field_is_one_line_naming_it(plans, alg, field, value, needle):
     with pytest.raises(InputFileError) as exc:
         Plan.from_dict(_with(plans[alg], field, value))
     assert needle in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_a_file_without_the_hover_keys_still_reads(plans):
+    """Plan files written before the planners recorded their hover rule (read by name, field.route)."""
+    for alg in ("dir", "verifier-bee"):
+        p = Plan.from_dict(_with(_with(plans[alg], "params.antenna_switches", _DROP), "params.ranging_hovers", _DROP))
+        assert "antenna_switches" not in p.params and "ranging_hovers" not in p.params
 
 
 def test_nan_coordinates_are_refused_by_the_schema(plans, tmp_path):

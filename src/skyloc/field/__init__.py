@@ -30,7 +30,7 @@ from .fence import check_fence, fence_polygon
 from .fieldfile import read_field_rings
 from .flight_time import FlightEstimate, flight_estimate
 from .geodesy import LocalFrame, frame_distortion, parse_origin
-from .route import Route, build_route, default_hover_s
+from .route import Route, build_route, default_hover_s, plan_hover_s
 from .sampling import PolygonSample, sample_polygon
 
 __all__ = [
@@ -49,6 +49,7 @@ __all__ = [
     "Route",
     "build_route",
     "default_hover_s",
+    "plan_hover_s",
     "FlightEstimate",
     "flight_estimate",
     "ExportResult",

@@ -42,7 +42,7 @@ from .geoformats import csv_text, geojson_document, geojson_text, kml_text
 from .mavlink import ALTITUDE_FRAMES, FIRMWARES, ITEM_LIMITS, Home, check_choice, mission_items
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
-from .route import Route, build_route, dedupe_vertices, default_hover_s
+from .route import Route, build_route, dedupe_vertices, plan_hover_s
 
 if TYPE_CHECKING:
     from ..planning.plan import Plan
@@ -187,7 +187,7 @@ def render_plan(
         )
     alt = _altitude(plan, frame, altitude_frame)
     if hover_per_waypoint is None:
-        hover = default_hover_s(plan.algorithm, drone)
+        hover = plan_hover_s(plan, drone)
     else:
         hover = float(hover_per_waypoint)
     route: Route = build_route(plan, hover)

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..scenario import Drone
-from .route import Route, build_route, default_hover_s
+from .route import Route, build_route, plan_hover_s
 
 if TYPE_CHECKING:
     from ..planning.plan import Plan
@@ -161,8 +161,8 @@ def flight_estimate(
     drone : Drone
         Flight model (speeds, rates, acceleration, fixed times, battery).
     hover_per_waypoint : float, optional
-        Hover (s) at every ranging waypoint; default by algorithm
-        (:func:`~skyloc.field.route.default_hover_s`: DIR 6 antenna switches, OMNI 0, bees
+        Hover (s) at every ranging waypoint; default: the plan's own rule
+        (:func:`~skyloc.field.route.plan_hover_s`: DIR 6 antenna switches, OMNI 0, bees
         ``ranging_hover_s``).
     route : Route, optional
         A route already built with that hover (the exporter passes its own, so both agree).
@@ -184,7 +184,7 @@ def flight_estimate(
     (352, True, 'endurance')
     """
     hover = (
-        default_hover_s(plan.algorithm, drone)
+        plan_hover_s(plan, drone)
         if hover_per_waypoint is None
         else float(hover_per_waypoint)
     )

@@ -6,7 +6,11 @@ waypoint must be a vertex of the flown route with its hold time; where it ranges
 (OMNI), the route is the polyline alone. :func:`build_route` merges the two by walking the
 polyline once (waypoints are in flight order, so each one is found at or after the previous one).
 
-Hover rules (:func:`default_hover_s`, docs/decisions/field.md, sec. 5):
+Hover rules (:func:`plan_hover_s`, docs/decisions/field.md, sec. 5). A plan says how its drone
+hovers in its own ``params`` (written by its planner, docs/plan-format.md): ``antenna_switches``
+antenna switches of ``drone.antenna_switch_s`` plus ``ranging_hovers`` hovers of
+``drone.ranging_hover_s`` at every ranging waypoint. Plans written before those keys existed get
+today's rule by the plan's algorithm name, in the one compatibility function :func:`default_hover_s`:
 
 * ``dir``: 6 x ``drone.antenna_switch_s`` at every waypoint (the six orientations, Sec. 7.2,
   emulated by turning one antenna or the drone itself, which must hover);
@@ -24,7 +28,8 @@ import numpy as np
 from ..exceptions import InputFileError, ParameterError
 from ..scenario import Drone
 
-__all__ = ["Route", "build_route", "default_hover_s", "dedupe_vertices", "N_ORIENTATIONS"]
+__all__ = ["Route", "build_route", "plan_hover_s", "hover_params", "default_hover_s", "dedupe_vertices",
+           "N_ORIENTATIONS", "HOVER_KEYS"]
 
 #: DIR's six antenna orientations per waypoint (Table 7.1).
 N_ORIENTATIONS = 6
@@ -33,8 +38,58 @@ N_ORIENTATIONS = 6
 ON_PATH_TOL = 1e-6
 
 
+#: The ``Plan.params`` keys that say how long the drone hovers at each ranging waypoint.
+HOVER_KEYS = ("antenna_switches", "ranging_hovers")
+
+
+def hover_params(antenna_switches: int = 0, ranging_hovers: int = 0) -> dict[str, int]:
+    """The ``params`` entries a planner writes for its hover rule (module docstring).
+
+    Parameters
+    ----------
+    antenna_switches : int, default 0
+        Antenna switches at each ranging waypoint (DIR: :data:`N_ORIENTATIONS`).
+    ranging_hovers : int, default 0
+        Hovers of ``drone.ranging_hover_s`` at each ranging waypoint (bees: 1).
+
+    Returns
+    -------
+    dict
+        ``{"antenna_switches": ..., "ranging_hovers": ...}``.
+    """
+    return {"antenna_switches": int(antenna_switches), "ranging_hovers": int(ranging_hovers)}
+
+
+def plan_hover_s(plan, drone: Drone) -> float:
+    """Hover time (s) at each ranging waypoint of ``plan`` flown by ``drone``.
+
+    Parameters
+    ----------
+    plan : Plan
+        Its ``params`` carry the hover rule (:data:`HOVER_KEYS`); a plan without them (a file written
+        before they existed) falls back to :func:`default_hover_s` by its algorithm name.
+    drone : Drone
+        Gives ``antenna_switch_s`` and ``ranging_hover_s``.
+
+    Returns
+    -------
+    float
+        ``antenna_switches * drone.antenna_switch_s + ranging_hovers * drone.ranging_hover_s``.
+    """
+    params = plan.params or {}
+    if not any(k in params for k in HOVER_KEYS):
+        return default_hover_s(plan.algorithm, drone)
+    return (int(params.get("antenna_switches", 0)) * float(drone.antenna_switch_s)
+            + int(params.get("ranging_hovers", 0)) * float(drone.ranging_hover_s))
+
+
 def default_hover_s(algorithm: str, drone: Drone) -> float:
-    """Hover time at each ranging waypoint for a plan of ``algorithm`` (module docstring)."""
+    """COMPATIBILITY: the hover time per waypoint by algorithm name, for plans without :data:`HOVER_KEYS`.
+
+    The rule of the module docstring as it was before the planners wrote it into their plans;
+    :func:`plan_hover_s` uses it for plan files written before then, and ``plan auto`` for a design
+    it times without building the plan. New code reads the plan (:func:`plan_hover_s`).
+    """
     if algorithm == "dir":
         return N_ORIENTATIONS * float(drone.antenna_switch_s)
     if algorithm.endswith("bee"):

@@ -33,7 +33,7 @@ from .mavlink import ALTITUDE_FRAMES, ITEM_LIMITS, TERRAIN_FRAME, Home, check_ch
 from .polyline import arc_positions
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
-from .route import build_route, default_hover_s
+from .route import build_route, plan_hover_s
 
 __all__ = ["TerrainExport", "export_terrain_plan", "FRAMES"]
 
@@ -66,7 +66,7 @@ def _dense_route(tp, drone):
     The vertices of ``tp.route_xy`` (whose altitude profile the plan checked) merged with those of
     :func:`~skyloc.field.route.build_route` (the hovers).
     """
-    route = build_route(tp.plan, default_hover_s(tp.plan.algorithm, drone))
+    route = build_route(tp.plan, plan_hover_s(tp.plan, drone))
     s_tp = arc_positions(tp.route_xy, tp.route_xy)
     s_rt = arc_positions(tp.route_xy, np.asarray(route.points, float))
     s_all = np.concatenate([s_tp, s_rt])

@@ -292,6 +292,8 @@ def _make_plan(name: str, scenario, survey: np.ndarray, beacon_interval: float, 
     ``"vertices"`` (RF): the turning points, the beacons being generated along the path by the
     mission.
     """
+    from ..field.route import hover_params  # on use: field/ pulls geodesy and the exporters
+
     if not (beacon_interval > 0 and math.isfinite(beacon_interval)):
         raise ParameterError(f"--beacon-interval must be > 0 m. Got {beacon_interval!r}.")
     survey = _dedupe(survey)
@@ -309,7 +311,7 @@ def _make_plan(name: str, scenario, survey: np.ndarray, beacon_interval: float, 
     qx, qy = _area(scenario)
     full = {"area": [qx, qy], "r": scenario.radio.r, "eps_s": scenario.radio.eps_s, "h": scenario.drone.h,
             "beacon_interval": float(beacon_interval), "survey_length": length, "beacons": count,
-            "waypoints_are": waypoints, **params}
+            "waypoints_are": waypoints, **hover_params(), **params}  # ranged on the fly: no hover
     return Plan(name, wps, np.full(m, -1), np.full(m, -1), poly, scenario.drone.h, Guarantee(), full)
 
 

@@ -46,6 +46,14 @@ __all__ = [
     "triangles_feasible",
 ]
 
+
+def _bee_hover() -> dict[str, int]:
+    """A bee's hover rule for its plan's ``params``: one ``ranging_hover_s`` per waypoint (distance bounding)."""
+    from ..field.route import hover_params  # on use: field/ pulls geodesy and the exporters
+
+    return hover_params(ranging_hovers=1)
+
+
 #: beta_min used by PreciseVerifierBee when none is given (degrees). The thesis fixes eps_L = 5 eps_s
 #: but not the split of Eq. (3.9) between d_min and beta_min: see docs/decisions/ch5.md.
 DEFAULT_BETA_MIN_DEG = 40.0
@@ -207,7 +215,7 @@ def plan_localizer_bee(area: Area, r: float, h: float, tsp: str | None = None, s
         params={"area": [area.qx, area.qy], "r": float(r), "h": float(h), "tsp": tour.method,
                 "t_x": grid.t_x, "t_y": grid.t_y, "t_y_max": grid.t_y_max, "n_x": grid.n_x,
                 "n_y": grid.n_y, "triangles": inv[grid.triangles].tolist(), "solve_seconds": seconds,
-                "home": [0.0, 0.0]},
+                "home": [0.0, 0.0], **_bee_hover()},
     )
 
 
@@ -887,7 +895,7 @@ def _plan_verifier(priors, r, h, eps_p, *, precise: bool, eps_s: float, eps_l: f
                 "tsp": method, "home": home.tolist(), "priors": p.tolist(),
                 "triangles": (state.tri - 1).tolist(), "solve_seconds": seconds,
                 "iterations": iterations, "length_history": history, "repaired_nodes": repaired,
-                "initial_radius": rho},
+                "initial_radius": rho, **_bee_hover()},
     )
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from .._validate import check_nonnegative, check_positive
 from ..exceptions import InfeasibleError, ParameterError
 from ..guards import check_waypoints
-from ..model.antennas import half_beamwidth
+from ..model.antennas import N_ORIENTATIONS, half_beamwidth
 from ..model.errors import ground_error_combined
 from ..model.limits import check_floor, floor_message, floor_suggestions, precision_floor  # noqa: F401 (re-exported)
 from ..model.limits import d_max as _model_d_max
@@ -464,12 +464,15 @@ def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
         y0, y1 = (0.0, des.qy) if k % 2 == 0 else (des.qy, 0.0)
         poly += [(x, y0), (x, y1)]
     poly.append(poly[0])  # back home E -> F (Sec. 7.3.1)
+    from ..field.route import hover_params
+
     params = {"area": [des.qx, des.qy], "r": des.r, "eps_s": des.eps_s, "h": des.h, "i_w": des.i_w,
               "precision": des.precision, "inter_scan": des.inter_scan, "n_scans": des.n_scans,
               "n_stripes": des.n_stripes, "stripe_max": des.stripe_max, "f_x": des.f_x,
               "wp_spacing": des.wp_spacing, "theta": des.theta, "theta_deg": des.theta_deg,
               "gamma_d": scenario.drone.gamma_d, "gamma_h": scenario.drone.gamma_h,
-              "error": scenario.radio.error}
+              "error": scenario.radio.error,
+              **hover_params(antenna_switches=N_ORIENTATIONS)}  # the six orientations hovered (Sec. 7.2)
     plan = Plan(algorithm="dir", waypoints=np.concatenate(wps), scan=np.concatenate(scans),
                 number=np.concatenate(numbers), polyline=np.array(poly, float), altitude=des.h,
                 guarantee=des.guarantee, params=params)

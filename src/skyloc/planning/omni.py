@@ -426,6 +426,8 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         numbers.append(num)
         poly += [(x, d.y0), (x, top)] if k % 2 == 0 else [(x, top), (x, d.y0)]
     poly.append(d.start)
+    from ..field.route import hover_params
+
     params = {
         "area": [d.qx, d.qy],
         "r": d.r,
@@ -436,6 +438,7 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         "gamma_d": d.gamma_d,
         "gamma_h": d.gamma_h,
         "design": d.to_dict(),
+        **hover_params(),  # beacons on the fly (Sec. 4.3): no hover
     }
     return Plan(
         algorithm="omni",

@@ -121,6 +121,8 @@ PARAMS: dict[str, Rule] = {
     "priors": Rule("points", doc="verification bees: prior positions (m)"),
     "home": Rule("point", doc="where the path starts and ends (m)"),
     "triangles": Rule("triangles", ge=0, doc="bees: each triangle's waypoint indices"),
+    "antenna_switches": Rule("integer", ge=0, doc="antenna switches hovered at each waypoint (DIR: 6)"),
+    "ranging_hovers": Rule("integer", ge=0, doc="hovers of the drone's ranging_hover_s at each waypoint (bees: 1)"),
 }
 
 _BASELINE = ("area", "r", "h", "eps_s", "beacon_interval")

@@ -244,7 +244,7 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
         the split fails its independent check even with the largest overlap.
     """
     from ..field.flight_time import flight_estimate
-    from ..field.route import default_hover_s
+    from ..field.route import plan_hover_s
 
     drones = int(drones)
     if drones < 1:
@@ -252,7 +252,7 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     if max_waypoints is not None and int(max_waypoints) < 1:
         raise ParameterError(f"max_waypoints must be >= 1. Got {max_waypoints}.")
     length_limit, time_limit_s = _limits(drone, battery_m)
-    hover = default_hover_s(plan.algorithm, drone) if hover_per_waypoint is None else float(hover_per_waypoint)
+    hover = plan_hover_s(plan, drone) if hover_per_waypoint is None else float(hover_per_waypoint)
     start = np.asarray(plan.polyline[0], float)
     h_xy = start if home is None else np.asarray(home, float).reshape(2)
     if not np.isfinite(h_xy).all():
