@@ -478,3 +478,21 @@ def test_bad_options_are_one_line(tmp_path):
         export_plan(plan, None, "qgc", tmp_path / "m.plan")
     assert not list(tmp_path.iterdir())
     assert math.isfinite(render_plan(plan, frame, "csv")[1].estimate.flight_time_s)
+
+
+@pytest.mark.parametrize("name", ["omni-rectangle", "dir-rectangle"])
+def test_the_yaw_and_hover_come_from_the_plan_and_old_files_fall_back_by_name(name):
+    """``params["yaw"]`` and the hover keys decide the export, not the algorithm name; a plan without
+    them (a file written before the planners recorded them) exports exactly as before."""
+    from dataclasses import replace
+
+    plan, frame, _ = case(name)
+    keys = ("yaw", "antenna_switches", "ranging_hovers", "scan_rule", "scan_overlap")
+    old = replace(plan, params={k: v for k, v in plan.params.items() if k not in keys})
+    renamed = replace(plan, algorithm="my-planner")
+    text, res = render_plan(plan, frame, "wpl", firmware="ardupilot")
+    for other in (old, renamed):
+        t, r = render_plan(other, frame, "wpl", firmware="ardupilot")
+        assert t == text
+        assert [w.startswith(("DIR", "MY-PLANNER")) for w in r.warnings] == [w.startswith("DIR") for w in res.warnings]
+    assert any("WP_YAW_BEHAVIOR" in w for w in res.warnings) == (plan.params["yaw"] == "x-axis")

@@ -49,6 +49,24 @@ def test_scan_split_fits_the_battery_and_keeps_every_node_in_one_sortie(plans, a
         assert a.scans[1] - b.scans[0] + 1 == overlap
 
 
+@pytest.mark.parametrize("alg", ["omni", "dir"])
+def test_the_scan_rule_is_read_from_the_plan_and_old_files_fall_back_by_name(plans, alg):
+    """A plan's ``scan_rule`` / ``scan_overlap`` decide the split, not its name; a plan without them
+    (a file written before the planners recorded them) is split as before, by name."""
+    plan, b = plans[alg], BATTERY[alg]
+    ref = split_plan(plan, Drone(15), battery_m=b)
+    keys = ("scan_rule", "scan_overlap", "antenna_switches", "ranging_hovers", "yaw")
+    old = replace(plan, params={k: v for k, v in plan.params.items() if k not in keys})
+    renamed = replace(plan, algorithm=f"my-{alg}")  # another name, the same rules (its checker is OMNI's/DIR's own)
+    for other, check in ((old, True), (renamed, False)):
+        sp = split_plan(other, Drone(15), battery_m=b, check=check)
+        assert sp.overlap == ref.overlap and (sp.check.ok if check else sp.check is None)
+        assert [s.scans for s in sp] == [s.scans for s in ref]
+        assert [s.length_m for s in sp] == [s.length_m for s in ref]
+    assert S.scan_rule(old) == S.scan_rule(plan) == (plan.params["scan_rule"], plan.params["scan_overlap"])
+    assert S.scan_rule(replace(old, algorithm=f"my-{alg}")) == ("waypoints", 1)  # no rule, unknown name
+
+
 @pytest.mark.parametrize("alg, too_few", [("omni", 0), ("dir", 1)])
 def test_one_shared_scan_less_breaks_the_guarantee(plans, alg, too_few):
     """The overlaps are tight: with one shared scan fewer, some points of Q lose their ranging waypoints."""

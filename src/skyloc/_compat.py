@@ -7,6 +7,9 @@ keeps them with ``__getattr__ = moved("skyloc.workflows.x", [names])``: looked u
 (PEP 562). Nothing in skyloc imports the old paths, so no lower layer loads an upper one;
 tests/test_layering.py tells these re-exports (listed by tools/import_map.py) from real upward
 imports. Remove them in the next release.
+
+:func:`plan_params` is the other compatibility rule: plan files written before the planners put
+their per-planner behaviour into ``Plan.params`` get it by algorithm name (:func:`legacy_plan_params`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import sys
 from collections.abc import Callable, Iterable
 from typing import Any
 
-__all__ = ["alias", "moved"]
+__all__ = ["alias", "moved", "legacy_plan_params", "plan_params"]
 
 
 def alias(old: str, target: str) -> None:
@@ -61,3 +64,51 @@ def moved(target: str, names: Iterable[str] | None = None) -> Callable[[str], An
         return getattr(importlib.import_module(target), name)
 
     return __getattr__
+
+
+def legacy_plan_params(algorithm: str) -> dict[str, Any]:
+    """COMPATIBILITY: the per-planner facts by algorithm name, for plans that do not carry them.
+
+    The planners write these keys into ``Plan.params`` (docs/plan-format.md); a plan file written
+    before they did is read with the rule the readers switched on by name until then. This is the
+    only place that rule by name remains; remove it when such files need no longer be read.
+
+    Parameters
+    ----------
+    algorithm : str
+        The plan's ``algorithm``.
+
+    Returns
+    -------
+    dict
+        ``antenna_switches`` and ``ranging_hovers`` (the hover at each ranging waypoint:
+        ``dir`` the 6 orientations of Table 7.1, ``*-bee`` one ranging hover, others none),
+        ``scan_rule`` (``"lattice"`` OMNI / ``"bands"`` DIR: cut between scans and checked so;
+        ``"waypoints"``: routed and checked as waypoints), ``scan_overlap`` (the shared scans a
+        cut starts from: OMNI 1, DIR 2) and ``yaw`` (``"x-axis"``: DIR keeps its nose on the
+        x-axis bearing; ``"free"``).
+    """
+    if algorithm == "dir":
+        return {"antenna_switches": 6, "ranging_hovers": 0, "scan_rule": "bands", "scan_overlap": 2,
+                "yaw": "x-axis"}
+    if algorithm == "omni":
+        return {"antenna_switches": 0, "ranging_hovers": 0, "scan_rule": "lattice", "scan_overlap": 1,
+                "yaw": "free"}
+    return {"antenna_switches": 0, "ranging_hovers": 1 if algorithm.endswith("bee") else 0,
+            "scan_rule": "waypoints", "scan_overlap": 1, "yaw": "free"}
+
+
+def plan_params(plan: Any) -> dict[str, Any]:
+    """``plan.params`` with every key of :func:`legacy_plan_params` it lacks taken by name (COMPATIBILITY).
+
+    Parameters
+    ----------
+    plan : Plan
+        Read: ``algorithm`` and ``params``.
+
+    Returns
+    -------
+    dict
+        A new dict; the plan's own keys win.
+    """
+    return {**legacy_plan_params(plan.algorithm), **dict(plan.params or {})}

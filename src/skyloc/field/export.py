@@ -1,7 +1,8 @@
 """Mission export: a :class:`~skyloc.planning.plan.Plan` on the map as a file a ground station flies.
 
 :func:`export_plan` reads only the Plan (polyline, waypoints, scan, number, altitude, algorithm,
-and optionally ``params["frame"]`` / ``params["field"]``), a :class:`LocalFrame` and a
+and optionally ``params["frame"]`` / ``params["field"]``; its hover rule and ``params["yaw"]``:
+``"x-axis"`` holds the nose on the area's x-axis bearing, DIR's antennas), a :class:`LocalFrame` and a
 :class:`~skyloc.scenario.Drone`, and writes one of
 
 ======== ==================== =====================================================
@@ -31,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from shapely.geometry import Point, Polygon, box
 
+from .._compat import plan_params
 from .._io import atomic_write_text, check_writable
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
 from ..scenario import Drone
@@ -201,7 +203,7 @@ def render_plan(
         0.0 if frame.origin_alt_amsl is None else float(frame.origin_alt_amsl),
         frame.origin_alt_amsl is not None,
     )
-    yaw = frame.heading_deg if plan.algorithm == "dir" else None
+    yaw = frame.heading_deg if plan_params(plan)["yaw"] == "x-axis" else None
     items = mission_items(r_ll[:, 0], r_ll[:, 1], route.hold_s, alt, home, firmware,
                           altitude_frame, drone.cruise_speed, fixed_yaw_deg=yaw)
     limit = None
@@ -326,9 +328,9 @@ def _warnings(plan, frame, fmt, firmware, est, n_items, limit, home) -> list[str
     if fmt in _MISSION_FORMATS and not home.alt_known:
         out.append("home altitude unknown: written as 0 m AMSL (relative altitudes do not depend "
                    "on it; the autopilot sets home at arming).")
-    if plan.algorithm == "dir" and firmware == "ardupilot" and fmt in _MISSION_FORMATS:
-        out.append("DIR on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the antennas) keep "
-                   f"the x-axis bearing {frame.heading_deg:g} deg set after take-off.")
+    if plan_params(plan)["yaw"] == "x-axis" and firmware == "ardupilot" and fmt in _MISSION_FORMATS:
+        out.append(f"{plan.algorithm.upper()} on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the "
+                   f"antennas) keep the x-axis bearing {frame.heading_deg:g} deg set after take-off.")
     return out
 
 
@@ -417,7 +419,8 @@ def export_plan(
     drone : Drone
         Flight model for the estimate and the mission speed.
     hover_per_waypoint : float, optional
-        Hold (s) at each ranging waypoint; default by algorithm (DIR 6 antenna switches, OMNI 0).
+        Hold (s) at each ranging waypoint; default: the plan's own rule (:func:`~skyloc.field.route.plan_hover_s`:
+        DIR 6 antenna switches, OMNI 0).
     require_battery : bool
         Raise :class:`InfeasibleError` (nothing written) when the battery does not suffice;
         otherwise a warning in the result and ``estimate.battery_ok`` False.

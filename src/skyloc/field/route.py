@@ -10,7 +10,8 @@ Hover rules (:func:`plan_hover_s`, docs/decisions/field.md, sec. 5). A plan says
 hovers in its own ``params`` (written by its planner, docs/plan-format.md): ``antenna_switches``
 antenna switches of ``drone.antenna_switch_s`` plus ``ranging_hovers`` hovers of
 ``drone.ranging_hover_s`` at every ranging waypoint. Plans written before those keys existed get
-today's rule by the plan's algorithm name, in the one compatibility function :func:`default_hover_s`:
+the rule by the plan's algorithm name (the one compatibility table,
+:func:`skyloc._compat.legacy_plan_params`):
 
 * ``dir``: 6 x ``drone.antenna_switch_s`` at every waypoint (the six orientations, Sec. 7.2,
   emulated by turning one antenna or the drone itself, which must hover);
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._compat import legacy_plan_params, plan_params
 from ..exceptions import InputFileError, ParameterError
 from ..scenario import Drone
 
@@ -66,8 +68,9 @@ def plan_hover_s(plan, drone: Drone) -> float:
     Parameters
     ----------
     plan : Plan
-        Its ``params`` carry the hover rule (:data:`HOVER_KEYS`); a plan without them (a file written
-        before they existed) falls back to :func:`default_hover_s` by its algorithm name.
+        Its ``params`` carry the hover rule (:data:`HOVER_KEYS`); a key a plan lacks (a file written
+        before the planners wrote it) is taken by its algorithm name
+        (:func:`skyloc._compat.legacy_plan_params`).
     drone : Drone
         Gives ``antenna_switch_s`` and ``ranging_hover_s``.
 
@@ -76,25 +79,22 @@ def plan_hover_s(plan, drone: Drone) -> float:
     float
         ``antenna_switches * drone.antenna_switch_s + ranging_hovers * drone.ranging_hover_s``.
     """
-    params = plan.params or {}
-    if not any(k in params for k in HOVER_KEYS):
-        return default_hover_s(plan.algorithm, drone)
-    return (int(params.get("antenna_switches", 0)) * float(drone.antenna_switch_s)
-            + int(params.get("ranging_hovers", 0)) * float(drone.ranging_hover_s))
+    return _hover_s(plan_params(plan), drone)
 
 
 def default_hover_s(algorithm: str, drone: Drone) -> float:
-    """COMPATIBILITY: the hover time per waypoint by algorithm name, for plans without :data:`HOVER_KEYS`.
+    """The hover time per waypoint of a plan of ``algorithm`` that does not carry :data:`HOVER_KEYS`.
 
-    The rule of the module docstring as it was before the planners wrote it into their plans;
-    :func:`plan_hover_s` uses it for plan files written before then, and ``plan auto`` for a design
-    it times without building the plan. New code reads the plan (:func:`plan_hover_s`).
+    The rule by name of :func:`skyloc._compat.legacy_plan_params` (COMPATIBILITY: old plan files,
+    and ``plan auto``, which times an OMNI/DIR design without building its plan). New code reads
+    the plan (:func:`plan_hover_s`).
     """
-    if algorithm == "dir":
-        return N_ORIENTATIONS * float(drone.antenna_switch_s)
-    if algorithm.endswith("bee"):
-        return float(drone.ranging_hover_s)
-    return 0.0
+    return _hover_s(legacy_plan_params(algorithm), drone)
+
+
+def _hover_s(params, drone: Drone) -> float:
+    return (int(params["antenna_switches"]) * float(drone.antenna_switch_s)
+            + int(params["ranging_hovers"]) * float(drone.ranging_hover_s))
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._compat import plan_params
 from ..exceptions import CheckFailedError
 from .geodesy import LocalFrame
 from .mavlink import ALTITUDE_FRAMES, ITEM_LIMITS, TERRAIN_FRAME, Home, check_choice, mission_items
@@ -115,16 +116,17 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
     lat, lon = frame.to_wgs84(xy)
     home = Home(float(lat[0]), float(lon[0]), home_amsl, True)
     # DIR's six sectors are fixed to the area's axes: hold the nose as the flat exporter does (field.md sec. 6)
-    yaw = frame.heading_deg if tp.plan.algorithm == "dir" else None
+    fixed_yaw = plan_params(tp.plan)["yaw"] == "x-axis"
+    yaw = frame.heading_deg if fixed_yaw else None
     items = mission_items(lat, lon, hold, alt, home, firmware, altitude_frame, drone.cruise_speed,
                           fixed_yaw_deg=yaw)
     limit = ITEM_LIMITS[firmware.lower()]
     if len(items) > limit:
         warnings.append(f"{len(items)} mission items (the route densified to follow the DEM) exceed the {limit} a "
                         f"{firmware} flight controller stores: split the field, or fly --terrain-mode amsl.")
-    if tp.plan.algorithm == "dir" and firmware.lower() == "ardupilot":
-        warnings.append("DIR on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the antennas) keep the x-axis "
-                        f"bearing {frame.heading_deg:g} deg set after take-off.")
+    if fixed_yaw and firmware.lower() == "ardupilot":
+        warnings.append(f"{tp.plan.algorithm.upper()} on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the "
+                        f"antennas) keep the x-axis bearing {frame.heading_deg:g} deg set after take-off.")
     if fmt == "qgc":
         text = qgc_plan_text(qgc_plan_document(items, home, firmware, altitude_frame, drone.cruise_speed))
     else:

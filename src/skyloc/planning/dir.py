@@ -472,7 +472,9 @@ def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
               "wp_spacing": des.wp_spacing, "theta": des.theta, "theta_deg": des.theta_deg,
               "gamma_d": scenario.drone.gamma_d, "gamma_h": scenario.drone.gamma_h,
               "error": scenario.radio.error,
-              **hover_params(antenna_switches=N_ORIENTATIONS)}  # the six orientations hovered (Sec. 7.2)
+              **hover_params(antenna_switches=N_ORIENTATIONS),  # the six orientations hovered (Sec. 7.2)
+              # sorties: cut between scans, each sortie checked on its band; the antennas need the x-axis heading
+              "scan_rule": "bands", "scan_overlap": 2, "yaw": "x-axis"}
     plan = Plan(algorithm="dir", waypoints=np.concatenate(wps), scan=np.concatenate(scans),
                 number=np.concatenate(numbers), polyline=np.array(poly, float), altitude=des.h,
                 guarantee=des.guarantee, params=params)

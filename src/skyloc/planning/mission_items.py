@@ -21,7 +21,7 @@ from ..field.export import ExportResult, export_plan, export_plans, format_from_
 from ..field.geodesy import LocalFrame
 from ..field.mavlink import FIRMWARES, ITEM_LIMITS, check_choice
 from ..scenario import Drone
-from .sorties import SCAN_ALGORITHMS, START_OVERLAP, split_plan
+from .sorties import cut_between_scans, scan_rule, split_plan
 
 __all__ = ["export_mission"]
 
@@ -104,9 +104,9 @@ def _split_for_items(plan, frame, fmt, limit: int, n_items: int, opts: dict):
 def _smallest_file(plan) -> str:
     """Why a scan plan cannot be cut finer: the fewest waypoints a file between whole scans holds."""
     scan = np.asarray(plan.scan)
-    if plan.algorithm not in SCAN_ALGORITHMS or not scan.size or (scan < 0).any():
+    if not scan.size or not cut_between_scans(plan):
         return ""
-    o = START_OVERLAP[plan.algorithm]
+    o = scan_rule(plan)[1]
     counts = np.unique(scan, return_counts=True)[1]
     if len(counts) <= o:
         return ""

@@ -439,6 +439,8 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         "gamma_h": d.gamma_h,
         "design": d.to_dict(),
         **hover_params(),  # beacons on the fly (Sec. 4.3): no hover
+        # sorties: cut between scans, a point's triple of Eqs. (4.5)/(4.6) in one sortie; the heading is free
+        "scan_rule": "lattice", "scan_overlap": 1, "yaw": "free",
     }
     return Plan(
         algorithm="omni",

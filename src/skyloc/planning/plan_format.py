@@ -123,6 +123,9 @@ PARAMS: dict[str, Rule] = {
     "triangles": Rule("triangles", ge=0, doc="bees: each triangle's waypoint indices"),
     "antenna_switches": Rule("integer", ge=0, doc="antenna switches hovered at each waypoint (DIR: 6)"),
     "ranging_hovers": Rule("integer", ge=0, doc="hovers of the drone's ranging_hover_s at each waypoint (bees: 1)"),
+    "scan_rule": Rule("string", doc='sorties: "lattice" (OMNI), "bands" (DIR) or "waypoints"'),
+    "scan_overlap": Rule("integer", ge=1, doc="sorties: shared scans a cut starts from (OMNI 1, DIR 2)"),
+    "yaw": Rule("string", doc='export: "x-axis" (DIR keeps the x-axis heading) or "free"'),
 }
 
 _BASELINE = ("area", "r", "h", "eps_s", "beacon_interval")

@@ -42,19 +42,31 @@ from typing import Any
 
 import numpy as np
 
-from .._compat import moved
+from .._compat import moved, plan_params
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
 from ..scenario import Drone
 from .contract import CheckResult
 from .plan import Plan, thaw
 
-__all__ = ["Sortie", "Sorties", "split_plan", "check_sorties"]
+__all__ = ["Sortie", "Sorties", "split_plan", "check_sorties", "scan_rule", "cut_between_scans"]
 
-#: Plans cut between scans; everything else is routed as waypoints.
-SCAN_ALGORITHMS = ("omni", "dir")
-#: Shared scans a cut starts from (see the module docstring), and the most it may grow to.
-START_OVERLAP = {"omni": 1, "dir": 2}
+#: ``params["scan_rule"]`` of plans cut between scans (the per-point check: OMNI's lattice triples,
+#: DIR's bands); any other rule (``"waypoints"``) is routed as waypoints.
+SCAN_RULES = ("lattice", "bands")
+#: The most shared scans a cut may grow to (it starts from ``params["scan_overlap"]``, module docstring).
 MAX_OVERLAP = 6
+
+
+def scan_rule(plan: Plan) -> tuple[str, int]:
+    """``(params["scan_rule"], params["scan_overlap"])`` of ``plan``; a plan file without them gets
+    them by name (:func:`skyloc._compat.plan_params`)."""
+    p = plan_params(plan)
+    return str(p["scan_rule"]), int(p["scan_overlap"])
+
+
+def cut_between_scans(plan: Plan) -> bool:
+    """Whether ``plan`` is split between whole scans (a scan rule, and every waypoint on a scan)."""
+    return scan_rule(plan)[0] in SCAN_RULES and (np.asarray(plan.scan) >= 0).all()
 
 
 @dataclass(frozen=True)
@@ -269,7 +281,7 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
         if _fits(whole, length_limit, time_limit_s):
             only = Sortie(one, 0, 0, np.arange(plan.n_waypoints), _scan_range(plan), whole)
             return Sorties(plan, (only,), method="one sortie", **meta)
-    if plan.algorithm in SCAN_ALGORITHMS and (np.asarray(plan.scan) >= 0).all():
+    if cut_between_scans(plan):
         return _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints,
                             check, samples, seed, meta, h_xy)
     out = _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints,
@@ -486,7 +498,7 @@ def _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit
             f"({_limit_text(length_limit, time_limit_s)}): no split between scans can fly this "
             f"{plan.algorithm} plan; use a larger battery or a smaller field.", constraint="battery")
     last_err = None
-    for o in range(START_OVERLAP.get(plan.algorithm, 1), min(MAX_OVERLAP, n - 1) + 1):
+    for o in range(scan_rule(plan)[1], min(MAX_OVERLAP, n - 1) + 1):
         cuts = _choose_cuts(cost, n, o, ok, drones)
         if cuts is None:  # more shared scans only make the sorties longer
             raise InfeasibleError(
@@ -740,17 +752,18 @@ def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0, pooled_c
         bad.setdefault("waypoints no sortie flies", []).extend((int(j),) for j in np.flatnonzero(flown == 0)[:20])
     n_points = 0
     details: dict[str, Any] = {"sorties": len(sorties)}
-    if parent.algorithm in SCAN_ALGORITHMS and len(sorties) > 1:
+    rule = scan_rule(parent)[0]
+    if rule in SCAN_RULES and len(sorties) > 1:
         from .coverage import _frame
 
         # the points of the parent's check (its field polygon or rectangle), in its canonical frame
         _, pts = _frame(parent, None, samples, seed)
         n_points = len(pts)
-        count, examples = (_omni_uncovered if parent.algorithm == "omni" else _dir_uncovered)(sorties, pts)
+        count, examples = (_omni_uncovered if rule == "lattice" else _dir_uncovered)(sorties, pts)
         if count:
             bad["no single sortie measures the point within the guarantee"] = examples
         details["points_uncovered"] = count
-    elif parent.algorithm not in SCAN_ALGORITHMS:
+    elif rule not in SCAN_RULES:
         if (flown > 1).any():
             bad.setdefault("waypoints flown twice", []).extend((int(j),) for j in np.flatnonzero(flown > 1)[:20])
         if pooled_check is not None:
