@@ -1,7 +1,8 @@
 """Mission export: a :class:`~skyloc.planning.plan.Plan` on the map as a file a ground station flies.
 
 :func:`export_plan` reads only the Plan (polyline, waypoints, scan, number, altitude, algorithm,
-and optionally ``params["frame"]`` / ``params["field"]``), a :class:`LocalFrame` and a
+and optionally ``params["frame"]`` / ``params["field"]``; its hover rule and ``params["yaw"]``:
+``"x-axis"`` holds the nose on the area's x-axis bearing, DIR's antennas), a :class:`LocalFrame` and a
 :class:`~skyloc.scenario.Drone`, and writes one of
 
 ======== ==================== =====================================================
@@ -31,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from shapely.geometry import Point, Polygon, box
 
+from .._compat import plan_params
 from .._io import atomic_write_text, check_writable
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
 from ..scenario import Drone
@@ -42,7 +44,7 @@ from .geoformats import csv_text, geojson_document, geojson_text, kml_text
 from .mavlink import ALTITUDE_FRAMES, FIRMWARES, ITEM_LIMITS, Home, check_choice, mission_items
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
-from .route import Route, build_route, dedupe_vertices, default_hover_s
+from .route import Route, build_route, dedupe_vertices, plan_hover_s
 
 if TYPE_CHECKING:
     from ..planning.plan import Plan
@@ -188,7 +190,7 @@ def render_plan(
         )
     alt = _altitude(plan, frame, altitude_frame)
     if hover_per_waypoint is None:
-        hover = default_hover_s(plan.algorithm, drone)
+        hover = plan_hover_s(plan, drone)
     else:
         hover = float(hover_per_waypoint)
     route: Route = build_route(plan, hover)
@@ -202,7 +204,7 @@ def render_plan(
         0.0 if frame.origin_alt_amsl is None else float(frame.origin_alt_amsl),
         frame.origin_alt_amsl is not None,
     )
-    yaw = frame.heading_deg if plan.algorithm == "dir" else None
+    yaw = frame.heading_deg if plan_params(plan)["yaw"] == "x-axis" else None
     items = mission_items(r_ll[:, 0], r_ll[:, 1], route.hold_s, alt, home, firmware,
                           altitude_frame, drone.cruise_speed, fixed_yaw_deg=yaw)
     n_items, limit = item_budget(items, fmt, firmware, max_items)
@@ -324,9 +326,9 @@ def _warnings(plan, frame, fmt, firmware, est, n_items, limit, home) -> list[str
     if fmt in _MISSION_FORMATS and not home.alt_known:
         out.append("home altitude unknown: written as 0 m AMSL (relative altitudes do not depend "
                    "on it; the autopilot sets home at arming).")
-    if plan.algorithm == "dir" and firmware == "ardupilot" and fmt in _MISSION_FORMATS:
-        out.append("DIR on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the antennas) keep "
-                   f"the x-axis bearing {frame.heading_deg:g} deg set after take-off.")
+    if plan_params(plan)["yaw"] == "x-axis" and firmware == "ardupilot" and fmt in _MISSION_FORMATS:
+        out.append(f"{plan.algorithm.upper()} on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the "
+                   f"antennas) keep the x-axis bearing {frame.heading_deg:g} deg set after take-off.")
     return out
 
 
@@ -415,7 +417,8 @@ def export_plan(
     drone : Drone
         Flight model for the estimate and the mission speed.
     hover_per_waypoint : float, optional
-        Hold (s) at each ranging waypoint; default by algorithm (DIR 6 antenna switches, OMNI 0).
+        Hold (s) at each ranging waypoint; default: the plan's own rule (:func:`~skyloc.field.route.plan_hover_s`:
+        DIR 6 antenna switches, OMNI 0).
     require_battery : bool
         Raise :class:`InfeasibleError` (nothing written) when the battery does not suffice;
         otherwise a warning in the result and ``estimate.battery_ok`` False.

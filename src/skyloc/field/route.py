@@ -6,7 +6,12 @@ waypoint must be a vertex of the flown route with its hold time; where it ranges
 (OMNI), the route is the polyline alone. :func:`build_route` merges the two by walking the
 polyline once (waypoints are in flight order, so each one is found at or after the previous one).
 
-Hover rules (:func:`default_hover_s`, docs/decisions/field.md, sec. 5):
+Hover rules (:func:`plan_hover_s`, docs/decisions/field.md, sec. 5). A plan says how its drone
+hovers in its own ``params`` (written by its planner, docs/plan-format.md): ``antenna_switches``
+antenna switches of ``drone.antenna_switch_s`` plus ``ranging_hovers`` hovers of
+``drone.ranging_hover_s`` at every ranging waypoint. Plans written before those keys existed get
+the rule by the plan's algorithm name (the one compatibility table,
+:func:`skyloc._compat.legacy_plan_params`):
 
 * ``dir``: 6 x ``drone.antenna_switch_s`` at every waypoint (the six orientations, Sec. 7.2,
   emulated by turning one antenna or the drone itself, which must hover);
@@ -21,10 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._compat import legacy_plan_params, plan_params
 from ..exceptions import InputFileError, ParameterError
 from ..scenario import Drone
 
-__all__ = ["Route", "build_route", "default_hover_s", "dedupe_vertices", "N_ORIENTATIONS"]
+__all__ = ["Route", "build_route", "plan_hover_s", "hover_params", "default_hover_s", "dedupe_vertices",
+           "N_ORIENTATIONS", "HOVER_KEYS"]
 
 #: DIR's six antenna orientations per waypoint (Table 7.1).
 N_ORIENTATIONS = 6
@@ -33,13 +40,61 @@ N_ORIENTATIONS = 6
 ON_PATH_TOL = 1e-6
 
 
+#: The ``Plan.params`` keys that say how long the drone hovers at each ranging waypoint.
+HOVER_KEYS = ("antenna_switches", "ranging_hovers")
+
+
+def hover_params(antenna_switches: int = 0, ranging_hovers: int = 0) -> dict[str, int]:
+    """The ``params`` entries a planner writes for its hover rule (module docstring).
+
+    Parameters
+    ----------
+    antenna_switches : int, default 0
+        Antenna switches at each ranging waypoint (DIR: :data:`N_ORIENTATIONS`).
+    ranging_hovers : int, default 0
+        Hovers of ``drone.ranging_hover_s`` at each ranging waypoint (bees: 1).
+
+    Returns
+    -------
+    dict
+        ``{"antenna_switches": ..., "ranging_hovers": ...}``.
+    """
+    return {"antenna_switches": int(antenna_switches), "ranging_hovers": int(ranging_hovers)}
+
+
+def plan_hover_s(plan, drone: Drone) -> float:
+    """Hover time (s) at each ranging waypoint of ``plan`` flown by ``drone``.
+
+    Parameters
+    ----------
+    plan : Plan
+        Its ``params`` carry the hover rule (:data:`HOVER_KEYS`); a key a plan lacks (a file written
+        before the planners wrote it) is taken by its algorithm name
+        (:func:`skyloc._compat.legacy_plan_params`).
+    drone : Drone
+        Gives ``antenna_switch_s`` and ``ranging_hover_s``.
+
+    Returns
+    -------
+    float
+        ``antenna_switches * drone.antenna_switch_s + ranging_hovers * drone.ranging_hover_s``.
+    """
+    return _hover_s(plan_params(plan), drone)
+
+
 def default_hover_s(algorithm: str, drone: Drone) -> float:
-    """Hover time at each ranging waypoint for a plan of ``algorithm`` (module docstring)."""
-    if algorithm == "dir":
-        return N_ORIENTATIONS * float(drone.antenna_switch_s)
-    if algorithm.endswith("bee"):
-        return float(drone.ranging_hover_s)
-    return 0.0
+    """The hover time per waypoint of a plan of ``algorithm`` that does not carry :data:`HOVER_KEYS`.
+
+    The rule by name of :func:`skyloc._compat.legacy_plan_params` (COMPATIBILITY: old plan files,
+    and ``plan auto``, which times an OMNI/DIR design without building its plan). New code reads
+    the plan (:func:`plan_hover_s`).
+    """
+    return _hover_s(legacy_plan_params(algorithm), drone)
+
+
+def _hover_s(params, drone: Drone) -> float:
+    return (int(params["antenna_switches"]) * float(drone.antenna_switch_s)
+            + int(params["ranging_hovers"]) * float(drone.ranging_hover_s))
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._compat import plan_params
 from ..exceptions import CheckFailedError
 from .export import _require_items, item_budget
 from .geodesy import LocalFrame
@@ -36,7 +37,7 @@ from .mavlink import ALTITUDE_FRAMES, FIRMWARES, TERRAIN_FRAME, Home, check_choi
 from .polyline import arc_positions
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
-from .route import build_route, default_hover_s
+from .route import build_route, plan_hover_s
 
 __all__ = ["TerrainExport", "export_terrain_plan", "FRAMES"]
 
@@ -83,7 +84,7 @@ def _dense_route(tp, drone):
     The vertices of ``tp.route_xy`` (whose altitude profile the plan checked) merged with those of
     :func:`~skyloc.field.route.build_route` (the hovers).
     """
-    route = build_route(tp.plan, default_hover_s(tp.plan.algorithm, drone))
+    route = build_route(tp.plan, plan_hover_s(tp.plan, drone))
     s_tp = arc_positions(tp.route_xy, tp.route_xy)
     s_rt = arc_positions(tp.route_xy, np.asarray(route.points, float))
     s_all = np.concatenate([s_tp, s_rt])
@@ -136,12 +137,13 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
     lat, lon = frame.to_wgs84(xy)
     home = Home(float(lat[0]), float(lon[0]), home_amsl, True)
     # DIR's six sectors are fixed to the area's axes: hold the nose as the flat exporter does (field.md sec. 6)
-    yaw = frame.heading_deg if tp.plan.algorithm == "dir" else None
+    fixed_yaw = plan_params(tp.plan)["yaw"] == "x-axis"
+    yaw = frame.heading_deg if fixed_yaw else None
     items = mission_items(lat, lon, hold, alt, home, firmware, altitude_frame, drone.cruise_speed,
                           fixed_yaw_deg=yaw)
-    if tp.plan.algorithm == "dir" and firmware == "ardupilot":
-        warnings.append("DIR on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the antennas) keep the x-axis "
-                        f"bearing {frame.heading_deg:g} deg set after take-off.")
+    if fixed_yaw and firmware.lower() == "ardupilot":
+        warnings.append(f"{tp.plan.algorithm.upper()} on ArduPilot: set WP_YAW_BEHAVIOR = 0 so the nose (and the "
+                        f"antennas) keep the x-axis bearing {frame.heading_deg:g} deg set after take-off.")
     if fmt == "qgc":
         text = qgc_plan_text(qgc_plan_document(items, home, firmware, altitude_frame, drone.cruise_speed))
     else:

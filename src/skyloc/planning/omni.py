@@ -426,6 +426,8 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         numbers.append(num)
         poly += [(x, d.y0), (x, top)] if k % 2 == 0 else [(x, top), (x, d.y0)]
     poly.append(d.start)
+    from ..field.route import hover_params
+
     params = {
         "area": [d.qx, d.qy],
         "r": d.r,
@@ -436,6 +438,9 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         "gamma_d": d.gamma_d,
         "gamma_h": d.gamma_h,
         "design": d.to_dict(),
+        **hover_params(),  # beacons on the fly (Sec. 4.3): no hover
+        # sorties: cut between scans, a point's triple of Eqs. (4.5)/(4.6) in one sortie; the heading is free
+        "scan_rule": "lattice", "scan_overlap": 1, "yaw": "free",
     }
     return Plan(
         algorithm="omni",
