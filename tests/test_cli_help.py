@@ -14,14 +14,16 @@ from skyloc.mission.metrics import mean_ci95
 
 
 def _walk(cmd, path=()):
-    if hasattr(cmd, "commands"):
-        for name, sub in cmd.commands.items():
-            yield from _walk(sub, (*path, name))
+    # list_commands/get_command, not .commands: the root and the plan/simulate groups load lazily (issue 27)
+    if hasattr(cmd, "list_commands"):
+        for name in cmd.list_commands(None):
+            yield from _walk(cmd.get_command(None, name), (*path, name))
     else:
         yield path, cmd
 
 
 COMMANDS = dict(_walk(get_command(app)))
+assert len(COMMANDS) > 30, "the walk over the lazy command groups found too few commands"
 
 
 def _help(path, monkeypatch) -> str:

@@ -78,7 +78,7 @@ def test_tsp_benchmark_json():
     (["secure", "plan", "verifier-bee", "--prior-precision", "-1"], "--prior-precision"),
     (["secure", "plan", "localizer-bee", "--altitude", "200", "--range", "100"], "Altitude"),
     (["secure", "plan", "localizer-bee", "--tsp", "concorde"], "Unknown TSP method"),
-    (["secure", "attack", "--planner", "nope"], "Unknown planner"),
+    (["secure", "attack", "--planner", "nope"], "is not one of"),  # a choice (issue 28)
     (["secure", "attack", "--attacks", "0"], "attacks"),
     (["secure", "plan", "verifier-bee", "--nodes-file", "/nonexistent.csv"], "does not exist"),
     (["secure", "attack", "--planner", "localizer-bee", "--strategy", "liar", "--attacks", "5"], "does not apply"),

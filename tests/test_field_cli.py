@@ -50,6 +50,11 @@ def _ok(args):
 
 def _fails(args, word):
     res = runner.invoke(app, args)
+    if res.exit_code == 2 and not isinstance(res.exception, SkylocError):
+        # a choice-typed option (--format, --firmware) is refused by click while parsing; the command's
+        # entry (cli.main.main) prints that usage error as one line (tests/test_cli_robustness.py)
+        assert word in res.output, res.output
+        return res.output
     assert isinstance(res.exception, SkylocError), (res.output, res.exception)
     msg = str(res.exception)
     assert word in msg and "\n" not in msg

@@ -16,7 +16,7 @@ every module the table does not cover. Regenerate the table after adding or rena
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import Any, cast
 
 import typer
 import typer.core
@@ -51,16 +51,16 @@ def build_module(module: str) -> dict[str, dict[str, Any]]:
             raise
         _BUILT[module] = {}
         return {}
-    app = typer.Typer(context_settings=_CONTEXT)
+    app = typer.Typer(context_settings=_CONTEXT, rich_markup_mode=None)
     app.callback()(lambda: None)                # a group even with one command
-    groups = {g: typer.Typer(context_settings=_CONTEXT) for g in SHARED_GROUPS}
+    groups = {g: typer.Typer(context_settings=_CONTEXT, rich_markup_mode=None) for g in SHARED_GROUPS}
     for g, sub in groups.items():
         sub.callback()(lambda: None)
         app.add_typer(sub, name=g)
     mod.register(app, groups)
     root = typer.main.get_command(app)
     out: dict[str, dict[str, Any]] = {"": {}}
-    for name, cmd in root.commands.items():
+    for name, cmd in cast(Any, root).commands.items():  # typer's app with callback: a click Group
         if name in SHARED_GROUPS:
             out[name] = dict(cmd.commands)
         else:

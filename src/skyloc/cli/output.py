@@ -97,7 +97,7 @@ def report_written(paths: Sequence[str | Path]) -> None:
     """List the files a command wrote (stderr, so stdout stays clean for --json)."""
     for p in paths:
         if p is not None:
-            err_console.print(f"wrote {p}", highlight=False)
+            err_console.print(f"wrote {p}", highlight=False, soft_wrap=True)
 
 
 def progress_line(text: str) -> None:

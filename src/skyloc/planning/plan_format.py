@@ -200,7 +200,7 @@ def _check(field: str, rule: Rule, v: Any) -> None:
                         "triangles": (3, "i")}[k]
         a = _array(v, kinds, width)
         ok = a is not None and (k != "point" or len(a) == 2)
-        if ok and a.size:
+        if ok and a is not None and a.size:
             lo_ok = (rule.gt is None or a.min() > rule.gt) and (rule.ge is None or a.min() >= rule.ge)
             ok = bool(lo_ok and (rule.le is None or a.max() <= rule.le))
     if not ok:

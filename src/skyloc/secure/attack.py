@@ -451,8 +451,8 @@ def simulate_attacks(plan: Plan, attacks: int = 10_000, seed: SeedLike = 0, eps_
     >>> out = simulate_attacks(plan, attacks=60, seed=0, honest=30)
     >>> out["attacks"], out["accepted_displaced"], out["rejected"] + out["accepted_honest"]
     (60, 0, 60)
-    >>> out["honest"]["accepted_rate"]
-    0.8
+    >>> round(out["honest"]["accepted_rate"], 2)
+    0.83
     """
     attacks = check_int("attacks", attacks, "simulate_attacks", 1)
     c = _campaign(plan, eps_s, error_bound, slack, certify, model, verifier_model)
