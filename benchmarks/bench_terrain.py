@@ -88,13 +88,15 @@ def run(size=200.0, r=150.0, clearance=15.0, eps=None, nodes=300, missions=2, de
             t = terrain_flight_time(tp, sc.drone)
             chk = check_terrain_plan(tp, dem, samples=600)
             worst, loc, tot = _missions(tp.plan, tp.z, nodes, missions, size, sc, dem, dem, antenna, seed)
-            ex = export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl", sc.drone)
+            # the read-back clearance is what is measured here, on a board that stores the whole mission;
+            # the item count is reported (a PX4 board stores 500: such an export is refused, field.md sec. 8)
+            ex = export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl", sc.drone, max_items=10**6)
             row.update(h_design_m=tp.h_design, relative_height_range_m=[float(tp.relief.h_lo.min()),
                                                                         float(tp.relief.h_hi.max())],
                        path_length_m=tp.plan.length, path_length_3d_m=path_length_3d(tp),
                        flight_time_s=float(t["flight_time_s"]), check_ok=chk.ok, worst_error_m=worst,
                        localized=f"{loc}/{tot}", within_eps=bool(loc == tot and worst <= eps[alg]),
-                       amsl_export_min_clearance_m=ex.min_clearance_m)
+                       amsl_export_min_clearance_m=ex.min_clearance_m, amsl_export_items=ex.n_items)
             out["rows"].append(row)
         # the flat planner's plan of the same request, flown over the terrain
         flat = (plan_omni if alg == "omni" else plan_dir)(sc, eps[alg], i_w)
