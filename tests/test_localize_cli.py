@@ -208,8 +208,9 @@ def test_no_node_localized_exits_2_after_writing_its_outputs(tmp_path, capsys):
     doc = json.loads(o)
     assert doc["summary"]["localized"] == 0 and len(doc["nodes"]) == 2
     assert out.read_text().count("\n") == 3  # header + 2 nodes
-    lines = err.strip().splitlines()  # "wrote pos.csv", then the one error line
-    assert lines[0].startswith("wrote") and len(lines) == 2 and "no node could be localized" in lines[1]
+    lines = err.strip().splitlines()  # "wrote pos.csv" (may wrap on a narrow console), then the one error line
+    assert lines[0].startswith("wrote") and "no node could be localized" in lines[-1]
+    assert sum(ln.startswith("error:") for ln in lines) == 1 and lines[-1].startswith("error:")
     with pytest.raises(SystemExit) as e:
         main(["localize", str(log)])
     o, err = capsys.readouterr()
