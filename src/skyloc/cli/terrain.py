@@ -43,9 +43,8 @@ def _mode(value: str, choices) -> None:
 def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_: bool, out, plot) -> None:
     """``plan omni|dir --dem``: plan over the DEM, re-check it there, print / write the result."""
     from ..field.geodesy import LocalFrame
-    from ..field.terrain import open_dem
     from ..field.terrain_export import export_terrain_plan
-    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto, terrain_flight_time
+    from ..planning.relief import terrain_flight_time
     from .output import emit_json, print_table, report_written, write_json
 
     if fld["origin"] is None:
@@ -53,16 +52,7 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
     if fld.get("battery_m") is not None or fld.get("drones", 1) > 1:
         raise ParameterError("--dem does not split into sorties yet: drop --battery-m / --drones.")
     frame = LocalFrame.parse(fld["origin"], 90.0 if fld["heading"] is None else fld["heading"])
-    qx, qy = scenario.area.qx, scenario.area.qy
-    pad = 3.0 * scenario.radio.r
-    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"], bounds=(-pad, -pad, qx + pad, qy + pad))
-    _mode(ter["terrain_mode"], MODE_CHOICES)
-    tp = plan_on_terrain_auto(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
-                              mode=ter["terrain_mode"])
-    check = check_terrain_plan(tp, dem)
-    if not check.ok:
-        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
-                               f"{'; '.join(map(str, check.failures[:2]))}; nothing was written.")
+    dem, tp, check = _checked_plan_on_dem(entry, scenario, params, ter, frame, "; nothing was written.")
     payload: dict[str, Any] = {**tp.plan.to_dict(), "terrain": tp.to_dict(), "check": check.to_dict(),
                                "coverage_ok": True, **{k: float(v) for k, v in
                                                        terrain_flight_time(tp, scenario.drone).items()}}
@@ -122,25 +112,14 @@ def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json
     campaign whose worst error exceeds eps_L exits 2 after writing its outputs.
     """
     from ..field.geodesy import LocalFrame
-    from ..field.terrain import open_dem
     from ..mission.campaign import campaign_deployment, campaign_noise_key
     from ..mission.terrain import simulate_on_terrain
-    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto
     from .output import emit_json, print_table, progress, report_written, write_json
 
     if ter.get("origin") is None:
         raise ParameterError("--dem needs --origin LAT,LON (where the area's corner (0, 0) is on the DEM).")
     frame = LocalFrame.parse(ter["origin"], 90.0)
-    pad = 3.0 * world.radio.r
-    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"],
-                   bounds=(-pad, -pad, world.area.qx + pad, world.area.qy + pad))
-    _mode(ter["terrain_mode"], MODE_CHOICES)
-    tp = plan_on_terrain_auto(entry.name, world, float(params["precision"]), float(params["i_w"]), dem,
-                              mode=ter["terrain_mode"])
-    check = check_terrain_plan(tp, dem)
-    if not check.ok:
-        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
-                               f"{'; '.join(map(str, check.failures[:2]))}.")
+    dem, tp, check = _checked_plan_on_dem(entry, world, params, ter, frame, ".")
     worst, localized, total = [], 0, 0
     for m in progress(not json_)(range(camp["missions"]), total=camp["missions"], description="missions on the DEM"):
         nodes = campaign_deployment(world, camp["nodes"], camp["seed"], m, camp["deployment"], camp["cell"])
@@ -206,3 +185,22 @@ def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy,
         typer.echo(f"wrote {out} ({fmt}, {firmware}, {ex.n_items} mission items)")
     for w in ex.warnings:
         err_console.print(f"warning: {w}", highlight=False, soft_wrap=True)
+
+
+def _checked_plan_on_dem(entry, scenario, params, ter, frame, tail):
+    """The DEM over the field (padded by 3 r), the terrain plan and its independent check; a failing check
+    is a CheckFailedError (``tail`` ends its message). Shared by ``plan`` and ``simulate`` ``--dem``."""
+    from ..field.terrain import open_dem
+    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto
+
+    pad = 3.0 * scenario.radio.r
+    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"],
+                   bounds=(-pad, -pad, scenario.area.qx + pad, scenario.area.qy + pad))
+    _mode(ter["terrain_mode"], MODE_CHOICES)
+    tp = plan_on_terrain_auto(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
+                              mode=ter["terrain_mode"])
+    check = check_terrain_plan(tp, dem)
+    if not check.ok:
+        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
+                               f"{'; '.join(map(str, check.failures[:2]))}{tail}")
+    return dem, tp, check
