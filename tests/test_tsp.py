@@ -53,13 +53,19 @@ def test_tour_is_closed_permutation_with_exact_length(method, n, home):
     assert t.seconds >= 0 and t.method == method
 
 
+#: Options that take the wall clock out of a backend's result (any machine, any load).
+_UNCAPPED = {"ortools": {"time_cap": 600.0}}
+
+
 @pytest.mark.parametrize("method", BACKENDS)
 def test_seeds_reproduce(method):
     _need(method)
-    # (OR-Tools stops on its deterministic solution limit well before its 2 s cap at this size)
+    # OR-Tools stops on its deterministic solution limit; its 2 s safety cap is raised so that a
+    # slow, busy machine cannot stop one of the two runs earlier than the other.
     p = _points(10 if method == "exact" else (20 if method == "ortools" else 60), 5)
-    a = solve_tsp(p, method=method, seed=42)
-    b = solve_tsp(p, method=method, seed=42)
+    opts = _UNCAPPED.get(method, {})
+    a = solve_tsp(p, method=method, seed=42, **opts)
+    b = solve_tsp(p, method=method, seed=42, **opts)
     assert np.array_equal(a.order, b.order) and a.length == b.length
 
 
@@ -71,7 +77,7 @@ def test_quality_against_held_karp(method):
     for seed in range(5):
         p = _points(EXACT_MAX_POINTS, 100 + seed)
         opt = solve_tsp(p, method="exact").length
-        assert solve_tsp(p, method=method, seed=seed).length <= factor * opt + 1e-9
+        assert solve_tsp(p, method=method, seed=seed, **_UNCAPPED.get(method, {})).length <= factor * opt + 1e-9
 
 
 def test_held_karp_is_optimal_against_brute_force():
@@ -190,7 +196,7 @@ def test_fast_tsp_weights_use_the_16_bit_range_with_sub_metre_units_for_a_20_km_
     assert w.dtype == np.uint16 and int(w.max()) == FAST_TSP_MAX_WEIGHT
     assert 1 / s < 0.16                                   # unit: d_max / 65535 <= (L / 2) / 65535
     assert np.abs(w / s - d).max() <= 0.5 / s + 1e-9      # each weight within half a unit
-    t = solve_tsp(p, method="fast-tsp", time_limit=0.2)
+    t = solve_tsp(p, method="fast-tsp")        # its default budget: a tight limit is machine-dependent
     assert t.length == pytest.approx(tour_length(p, t.order), abs=1e-9)
     assert t.length <= 20_000 * 1.001
 

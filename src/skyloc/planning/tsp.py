@@ -565,8 +565,16 @@ def _fast_tsp(q, rng, time_limit, options):
 # ortools
 # --------------------------------------------------------------------------------------------
 
+#: Safety cap of the reproducible (solution-limited) OR-Tools run. The solution limit ends the
+#: search long before it on an idle machine; tests that need the tour to be the same on any
+#: machine raise it with the ``time_cap`` option.
+ORTOOLS_TIME_CAP_S = 2.0
+
 @register_tsp("ortools", options={"solution_limit": "stop after this many solutions (default 50 m) "
-                                                    "when no time_limit is given"},
+                                                    "when no time_limit is given",
+                                  "time_cap": "safety cap in seconds when no time_limit is given "
+                                              f"(default {ORTOOLS_TIME_CAP_S:g}); a slow machine that "
+                                              "reaches it gets a machine-dependent tour"},
               memory=_matrix_memory(60.0, "float and integer matrices and the list of lists OR-Tools copies"))
 def _ortools(q, rng, time_limit, options):
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
@@ -582,12 +590,12 @@ def _ortools(q, rng, time_limit, options):
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
     # Guided local search. Without a time limit it stops after 50 m solutions (deterministic:
-    # reproducible) or after a 2 s safety cap, whichever comes first; with a time limit it runs
+    # reproducible) or after the safety cap (2 s), whichever comes first; with a time limit it runs
     # until then (anytime, not reproducible across machines).
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     if time_limit is None:
         params.solution_limit = int(options.get("solution_limit", 50 * m))
-        params.time_limit.FromMilliseconds(2000)
+        params.time_limit.FromMilliseconds(int(1000 * float(options.get("time_cap", ORTOOLS_TIME_CAP_S))))
     else:
         params.time_limit.FromMilliseconds(max(1, int(1000 * time_limit)))
     history = options["_history"]
