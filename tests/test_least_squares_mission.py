@@ -280,14 +280,14 @@ def test_non_finite_nodes_are_refused():
 
 def test_fused_kernels_are_cached_under_the_sources_they_call():
     """numba's cache does not notice a change in another file (numba#1833): every fused kernel
-    closes over a hash of ranging.py and trilateration.py, and numba's cache key (its index key:
+    closes over a hash of kernels.py, ranging.py and trilateration.py, and numba's cache key (its index key:
     the bytecode and the closure's contents) changes with that hash."""
     from numba.core.caching import FunctionCache
 
     from skyloc.mission import least_squares as ls
-    from skyloc.model import ranging, trilateration
+    from skyloc.model import kernels, ranging, trilateration
 
-    stamp = ls._sources_hash(ranging, trilateration)
+    stamp = ls._sources_hash(kernels, ranging, trilateration)
     for kernel in (ls._solve_group, ls._solve_serial, ls._solve_parallel):
         fn = getattr(kernel, "py_func", kernel)
         assert [c.cell_contents for c in fn.__closure__] == [stamp]

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
-from ..model.ranging import LazyKernels
+from ..model.kernels import LazyKernels
 from ..model.antennas import N_ORIENTATIONS, ORIENTATIONS, TYPE_INDEX, orientation_angles, orientation_types
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, anchors_collinear, trilaterate, trilaterate_reference
 from ..planning.dir import waypoint_path_distance

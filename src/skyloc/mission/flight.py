@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Iterator
 import numpy as np
 
 from ..exceptions import ParameterError
-from ..model.ranging import LazyKernels
+from ..model.kernels import LazyKernels
 from ..planning.plan import Plan
 from ..scenario import reach  # reach: re-exported (moved to scenario.py, issue 22)
 

@@ -41,8 +41,8 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import ParameterError
-from ..model import ranging, trilateration
-from ..model.ranging import LazyKernels, parallel_lock, serial_kernels
+from ..model import kernels, ranging, trilateration
+from ..model.kernels import LazyKernels, parallel_lock, serial_kernels
 from ..model.trilateration import COLLINEAR, MAX_ITER, NOT_CONVERGED, OK, TOL, TOO_FEW, trilaterate, trilaterate_csr
 from ..model.trilateration import PARALLEL_MIN_NODES as TRILATERATION_PARALLEL_MIN_NODES
 from ..planning.plan import Plan
@@ -317,7 +317,7 @@ _FILL_GROUP = 256
 
 
 def _launch(serial, parallel, n_items: int, *args) -> None:
-    """Run ``parallel`` (launches serialized, see :class:`~skyloc.model.ranging.LazyKernels`) for
+    """Run ``parallel`` (launches serialized, see :class:`~skyloc.model.kernels.LazyKernels`) for
     large jobs outside the worker threads of a parallel mission, else ``serial``."""
     if n_items >= PARALLEL_MIN_NODES and not serial_kernels():
         with parallel_lock():
@@ -485,8 +485,8 @@ def _fill_parallel(G, P, who, radius, offsets, wp_idx, node_idx, anchors, bad):
 # ----------------------------------------------------------------------------------------------
 # The fused mission kernel: pairs, measurement and least squares of a node in one pass of its own
 # ----------------------------------------------------------------------------------------------
-# It calls kernels of other files (the measurement of ranging, the solver of trilateration), and
-# numba's on-disk cache does not see changes in other files (numba#1833): each kernel below closes
+# It calls kernels of other files (skyloc.model.kernels: the measurement of ranging, the solver of
+# trilateration), and numba's on-disk cache does not see changes in other files (numba#1833): each kernel below closes
 # over a hash of those files' sources, which is part of numba's cache key (the closure's contents).
 
 def _sources_hash(*modules) -> int:
@@ -504,10 +504,11 @@ def _fused_kernels(stamp: int):
     def group(t0, t1, G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard,
               used, bad):
         """Nodes who[t0:t1]: their candidate waypoints (:func:`_walk_pieces`, flight order), each pair
-        measured by the keyed model (:func:`skyloc.model.ranging._pair`, the noise of
+        measured by the keyed model (:func:`skyloc.model.kernels.pair_measurement`, the noise of
         :func:`~skyloc.model.ranging.measure_keyed_at`), the usable ranges (in range, s' >= h,
         d >= d_min) kept in order in a scratch array of ``cap`` entries, and Eq. (3.8) solved over
-        them by the kernel of :func:`~skyloc.model.trilateration.trilaterate_csr`: the arithmetic
+        them by :func:`skyloc.model.kernels.solve_node`, the kernel of
+        :func:`~skyloc.model.trilateration.trilaterate_csr`: the arithmetic
         of the reference, pair by pair and node by node, with nothing written per pair outside."""
         if stamp < 0:   # never: the closure's contents key numba's cache (module comment above)
             return
@@ -525,15 +526,15 @@ def _fused_kernels(stamp: int):
             if c > cap:   # the count that sized ``cand`` and the walk disagree: a bug, reported
                 bad[0] = 1
                 c = cap
-            node_hash = ranging._mix(np.uint64(j) * ranging._C_NODE)
+            nhash = kernels.node_hash(np.uint64(j))
             n_heard = 0
             u = 0
             for i in range(c):
                 q = cand[i]
                 wx = xy[q, 0]
                 wy = xy[q, 1]
-                base = khash ^ (np.uint64(q) * ranging._C_WP) ^ node_hash
-                _, ground, below, ok = ranging._pair(wx, wy, px, py, base, gd, gh, h, eps, r)
+                base = kernels.pair_key(khash, np.uint64(q), nhash)
+                _, ground, below, ok = kernels.pair_measurement(wx, wy, px, py, base, gd, gh, h, eps, r)
                 if ok:
                     n_heard += 1
                     if not below and ground >= d_min:
@@ -541,7 +542,7 @@ def _fused_kernels(stamp: int):
                         anchors[u, 1] = wy
                         dist[u] = ground
                         u += 1
-            x, y, _, st, _ = trilateration._solve_node(anchors, dist, 0, u, math.nan, math.nan, max_iter, tol)
+            x, y, _, st, _ = kernels.solve_node(anchors, dist, 0, u, math.nan, math.nan, max_iter, tol)
             pos[j, 0] = x
             pos[j, 1] = y
             status[j] = st
@@ -573,7 +574,7 @@ def _fused_kernels(stamp: int):
 #: balance the two threads on the last nodes of a launch).
 _SOLVE_GROUP = 64
 
-_solve_group, _solve_serial, _solve_parallel = _fused_kernels(_sources_hash(ranging, trilateration))
+_solve_group, _solve_serial, _solve_parallel = _fused_kernels(_sources_hash(kernels, ranging, trilateration))
 _KERNELS.register(nogil=True)(_solve_group)
 _KERNELS.register(nogil=True)(_solve_serial)
 _KERNELS.register(parallel=True)(_solve_parallel)
@@ -695,8 +696,7 @@ def _localize_fused(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int
         order = grid.node_order(nodes)
         counts = _candidate_counts(g, nodes, order, radius)
         bounds, _ = _node_blocks(counts, max(int(chunk_pairs), 1))
-        ranging._KERNELS.ensure()      # the fused kernel calls these two files' kernels
-        trilateration._compiled()
+        kernels.ensure_compiled()      # the fused kernel calls the model's kernels
         drone, radio = scenario.drone, scenario.radio
         model = (ranging.key_hash(seed), float(drone.gamma_d), float(drone.gamma_h), float(drone.h),
                  float(radio.eps_s), float(radio.r), -math.inf if d_min is None else float(d_min))

@@ -49,7 +49,8 @@ import numpy as np
 
 from ..model.errors import ground_error_instrumental, ground_error_worst
 from ..model.geometry import beta_min as _beta_min
-from ..model.ranging import LazyKernels, keyed_uniforms
+from ..model.kernels import LazyKernels
+from ..model.ranging import keyed_uniforms
 from ..model.trilateration import COLLINEAR, OK, TOO_FEW, trilaterate, trilaterate_csr, trilaterate_reference
 from ..planning.frames import canonical, transform_of
 from ..planning.omni import (

@@ -32,7 +32,8 @@ from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from ..exceptions import InputFileError
-from ..model.ranging import LazyKernels, measure_keyed_at, serial_kernels_here
+from ..model.kernels import LazyKernels, serial_kernels_here
+from ..model.ranging import measure_keyed_at
 from ..planning.plan import Plan
 from ..scenario import Scenario
 from .flight import ScanLayout, pairs_in_range, reach, scan_pairs

@@ -30,13 +30,16 @@ path. numba is imported on the first kernel call only.
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..scenario import Drone, Radio
+
+# the numba machinery lives in kernels.py (the public kernel surface); these names stay importable
+# from here, their old path
+from .kernels import LazyKernels, parallel_lock, serial_kernels, serial_kernels_here  # noqa: F401
 
 __all__ = ["Measurements", "measure", "measure_keyed", "measure_keyed_at", "measure_keyed_reference",
            "keyed_uniforms", "LazyKernels"]
@@ -296,58 +299,11 @@ def measure_keyed_at(waypoints, nodes, wp_idx, node_idx, drone: Drone, radio: Ra
 
 
 # ----------------------------------------------------------------------------------------------
-# The fused kernel
+# The fused kernel (node_hash, pair_key and pair_measurement are public: skyloc.model.kernels)
 # ----------------------------------------------------------------------------------------------
 
-
-class LazyKernels:
-    """numba kernels of one module, jitted (or loaded from numba's on-disk cache) on first use.
-
-    Decorate plain functions with :meth:`register`; :meth:`ensure` imports numba, jits them and
-    rebinds their names in the module namespace (so kernels calling kernels see the compiled
-    ones, and ``_prange`` becomes ``numba.prange``). Importing the module never imports numba.
-    ``error_model="numpy"``: a division by zero gives inf/NaN instead of raising inside ``prange``.
-    """
-
-    #: Parallel launches are serialized: numba's "workqueue" threading layer aborts on concurrent
-    #: launches from two Python threads (docs/decisions/perf.md). The trilateration kernel shares it.
-    lock = None
-
-    def __init__(self, namespace: dict):
-        self._ns = namespace
-        self._todo: list[tuple[str, dict]] = []
-        self._ready = False
-        self._compile_lock = threading.Lock()
-
-    def register(self, **options):
-        def deco(fn):
-            self._todo.append((fn.__name__, options))
-            return fn
-        return deco
-
-    def ensure(self) -> None:
-        if self._ready:
-            return
-        with self._compile_lock:
-            if self._ready:
-                return
-            import numba
-
-            self._ns["_prange"] = numba.prange
-            for name, options in self._todo:
-                self._ns[name] = numba.njit(cache=True, error_model="numpy", **options)(self._ns[name])
-            self._ready = True
-
-
-def parallel_lock():
-    """The lock that serializes every parallel numba launch of skyloc (see :class:`LazyKernels`);
-    kernels of other modules launched from several Python threads take it too."""
-    from . import trilateration
-
-    return trilateration._PARALLEL_LOCK
-
-
-_KERNELS = LazyKernels(globals())
+#: This module's numba kernels (:func:`skyloc.model.kernels.ensure_compiled` jits them).
+KERNELS = LazyKernels(globals())
 _prange = range
 _TWO_PI = 2.0 * np.pi
 _INV_2_53 = 1.0 / 9007199254740992.0
@@ -360,7 +316,7 @@ _IDENTITY = np.zeros(0, np.int64)
 PARALLEL_MIN_PAIRS = 20_000
 
 
-@_KERNELS.register(inline="always")
+@KERNELS.register(inline="always")
 def _mix(x):
     """SplitMix64 finalizer on a uint64 scalar (wrapping arithmetic, as :func:`_splitmix64`)."""
     x = x + _M1
@@ -369,13 +325,26 @@ def _mix(x):
     return x ^ (x >> _S31)
 
 
-@_KERNELS.register(inline="always")
+@KERNELS.register(inline="always")
 def _uniform(base, stream):
     return np.float64(_mix(base ^ stream) >> _S11) * _INV_2_53
 
 
-@_KERNELS.register(inline="always")
-def _pair(wx, wy, px, py, base, gd, gh, h, eps, r):
+@KERNELS.register(inline="always")
+def node_hash(nk):
+    """The node's part of a pair's key, from its uint64 node key (as :func:`keyed_uniforms`)."""
+    return _mix(nk * _C_NODE)
+
+
+@KERNELS.register(inline="always")
+def pair_key(khash, wk, nhash):
+    """The key of pair (waypoint key ``wk``, node of :func:`node_hash` ``nhash``) under the hashed
+    mission key ``khash`` (:func:`key_hash`), as :func:`keyed_uniforms`; all uint64."""
+    return khash ^ (wk * _C_WP) ^ nhash
+
+
+@KERNELS.register(inline="always")
+def pair_measurement(wx, wy, px, py, base, gd, gh, h, eps, r):
     """One pair: the formula of :func:`_measure_from_uniforms`, in the same operation order.
 
     Returns (slant, ground, below, in_range). A zero error skips its uniforms: the offset it
@@ -404,7 +373,7 @@ def _pair(wx, wy, px, py, base, gd, gh, h, eps, r):
     return slant, ground, below, actual <= r
 
 
-@_KERNELS.register(inline="always")
+@KERNELS.register(inline="always")
 def _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true, want_true):
     """Pair t (its indices are in bounds: :func:`_run_kernel` checked them)."""
     w = wi[t]
@@ -415,8 +384,8 @@ def _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground,
     py = P[j, 1]
     wk = wkeys[w] if wkeys.shape[0] else w     # an empty key array: the index is the key
     nk = nkeys[j] if nkeys.shape[0] else j
-    base = khash ^ (np.uint64(wk) * _C_WP) ^ _mix(np.uint64(nk) * _C_NODE)
-    s, g, b, ok = _pair(wx, wy, px, py, base, gd, gh, h, eps, r)
+    base = pair_key(khash, np.uint64(wk), node_hash(np.uint64(nk)))
+    s, g, b, ok = pair_measurement(wx, wy, px, py, base, gd, gh, h, eps, r)
     slant[t] = s
     ground[t] = g
     below[t] = b
@@ -425,14 +394,14 @@ def _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground,
         true[t] = math.hypot(px - wx, py - wy)
 
 
-@_KERNELS.register(nogil=True)
+@KERNELS.register(nogil=True)
 def _measure_serial(W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true,
                     want_true):
     for t in range(wi.shape[0]):
         _one(t, W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true, want_true)
 
 
-@_KERNELS.register(parallel=True)
+@KERNELS.register(parallel=True)
 def _measure_parallel(W, P, wi, ni, wkeys, nkeys, khash, gd, gh, h, eps, r, slant, ground, below, inr, true,
                       want_true):
     for t in _prange(wi.shape[0]):
@@ -456,7 +425,7 @@ def _run_kernel(W, P, wi, ni, wkeys, nkeys, drone: Drone, radio: Radio, key: int
         if wi.min() < 0 or wi.max() >= W.shape[0] or ni.min() < 0 or ni.max() >= P.shape[0]:
             bad = int(np.count_nonzero((wi < 0) | (wi >= W.shape[0]) | (ni < 0) | (ni >= P.shape[0])))
             raise IndexError(f"measure_keyed_at: {bad} waypoint or node indices are out of bounds")
-        _KERNELS.ensure()
+        KERNELS.ensure()
         args = (W, P, wi, ni, wkeys, nkeys, key_hash(key), float(drone.gamma_d), float(drone.gamma_h),
                 float(drone.h), float(radio.eps_s), float(radio.r), slant, ground, below, inr, true, bool(true_ground))
         if m >= PARALLEL_MIN_PAIRS and not serial_kernels():
@@ -465,17 +434,3 @@ def _run_kernel(W, P, wi, ni, wkeys, nkeys, drone: Drone, radio: Radio, key: int
         else:
             _measure_serial(*args)
     return slant, ground, below, true, inr
-
-
-_THREAD = threading.local()
-
-
-def serial_kernels() -> bool:
-    """True in a thread that runs the serial kernels only (see :func:`serial_kernels_here`)."""
-    return getattr(_THREAD, "serial", False)
-
-
-def serial_kernels_here(on: bool = True) -> None:
-    """Make the calling thread use the serial (GIL-free) kernels of this module and of the mission
-    modules: a worker thread of a parallel mission (one core each) sets it."""
-    _THREAD.serial = bool(on)

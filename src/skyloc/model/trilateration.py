@@ -38,13 +38,13 @@ Implementations (same contract, same statuses):
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
+from .kernels import LazyKernels, parallel_lock, serial_kernels
 
 __all__ = ["TrilaterationResult", "trilaterate", "trilaterate_csr", "trilaterate_numpy",
            "trilaterate_reference", "anchors_collinear",
@@ -99,45 +99,17 @@ class TrilaterationResult:
 # --------------------------------------------------------------------------------------------
 # the fused kernel (numba, compiled lazily)
 # --------------------------------------------------------------------------------------------
-# The functions below are plain Python until _compiled() jits them (in order) and rebinds their
+# The functions below are plain Python until KERNELS.ensure() jits them (in order) and rebinds their
 # module names to the compiled dispatchers: numba is imported on the first solve, not on import.
 # They read anchors as a[i, 0] - cx (coordinates centred on the node's anchor mean: no
 # cancellation with large coordinates such as UTM) and keep every per-node quantity in scalars.
 
-_LAZY_JIT: list[tuple[str, dict]] = []
+#: This module's numba kernels (:func:`skyloc.model.kernels.ensure_compiled` jits them).
+KERNELS = LazyKernels(globals())
 _prange = range          # rebound to numba.prange when compiled
-_COMPILE_LOCK = threading.Lock()
-_PARALLEL_LOCK = threading.Lock()   # numba's default "workqueue" layer is not thread-safe
-_COMPILED = False
 
 
-def _lazy_njit(**options):
-    def deco(fn):
-        _LAZY_JIT.append((fn.__name__, options))
-        return fn
-    return deco
-
-
-def _compiled() -> None:
-    """Jit the kernel functions once (loaded from numba's on-disk cache after the first run)."""
-    global _COMPILED, _prange
-    if _COMPILED:
-        return
-    with _COMPILE_LOCK:
-        if _COMPILED:
-            return
-        import numba
-
-        _prange = numba.prange
-        g = globals()
-        for name, options in _LAZY_JIT:
-            # error_model="numpy": a division by zero gives inf/NaN (caught by the status logic)
-            # instead of raising inside a prange loop, and saves the checks.
-            g[name] = numba.njit(cache=True, error_model="numpy", **options)(g[name])
-        _COMPILED = True
-
-
-@_lazy_njit()
+@KERNELS.register()
 def _eval_node(a, d, lo, hi, cx, cy, x, y):
     """Everything the step needs at the centred point (x, y), in one pass over the node's ranges.
 
@@ -180,8 +152,8 @@ def _eval_node(a, d, lo, hi, cx, cy, x, y):
     return c, g1, g2, a11, a12, a22, e11, e12, e22, t30, t21, t12, t03
 
 
-@_lazy_njit()
-def _solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
+@KERNELS.register()
+def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
     """One node, Eq. (3.8): classify, linear guess (or hint), damped Newton / LM.
 
     Returns (x, y, residual_rms, status, iterations); x, y are NaN unless status is OK.
@@ -303,13 +275,13 @@ def _solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
     return x + cx, y + cy, math.sqrt(c / k), status, it
 
 
-@_lazy_njit(nogil=True)   # GIL-free: the strips of a mission run it on several threads
+@KERNELS.register(nogil=True)   # GIL-free: the strips of a mission run it on several threads
 def _solve_serial(a, d, offsets, hint, max_iter, tol, pos, resid, status, iters):
     has_hint = hint.shape[0] > 0
     for j in range(offsets.shape[0] - 1):
         hx = hint[j, 0] if has_hint else math.nan
         hy = hint[j, 1] if has_hint else math.nan
-        x, y, r, s, it = _solve_node(a, d, offsets[j], offsets[j + 1], hx, hy, max_iter, tol)
+        x, y, r, s, it = solve_node(a, d, offsets[j], offsets[j + 1], hx, hy, max_iter, tol)
         pos[j, 0] = x
         pos[j, 1] = y
         resid[j] = r
@@ -317,13 +289,13 @@ def _solve_serial(a, d, offsets, hint, max_iter, tol, pos, resid, status, iters)
         iters[j] = it
 
 
-@_lazy_njit(parallel=True)
+@KERNELS.register(parallel=True)
 def _solve_parallel(a, d, offsets, hint, max_iter, tol, pos, resid, status, iters):
     has_hint = hint.shape[0] > 0
     for j in _prange(offsets.shape[0] - 1):
         hx = hint[j, 0] if has_hint else math.nan
         hy = hint[j, 1] if has_hint else math.nan
-        x, y, r, s, it = _solve_node(a, d, offsets[j], offsets[j + 1], hx, hy, max_iter, tol)
+        x, y, r, s, it = solve_node(a, d, offsets[j], offsets[j + 1], hx, hy, max_iter, tol)
         pos[j, 0] = x
         pos[j, 1] = y
         resid[j] = r
@@ -384,14 +356,12 @@ def trilaterate_csr(anchors, ranges, offsets, x0=None, max_iter: int = MAX_ITER,
     status = np.empty(n, np.int8)
     iters = np.empty(n, np.int32)
     if n:
-        _compiled()
+        KERNELS.ensure()
         args = (a, d, off, hint, int(max_iter), float(tol), pos, resid, status, iters)
-        from .ranging import serial_kernels
-
         # a strip of a mission on its own thread (serial_kernels_here) runs the serial kernel:
-        # the parallel one would queue the strips behind _PARALLEL_LOCK
+        # the parallel one would queue the strips behind parallel_lock()
         if n >= PARALLEL_MIN_NODES and not serial_kernels():
-            with _PARALLEL_LOCK:
+            with parallel_lock():
                 _solve_parallel(*args)
         else:
             _solve_serial(*args)
