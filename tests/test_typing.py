@@ -27,3 +27,20 @@ def test_py_typed_marker_is_shipped():
     assert (ROOT / "src" / "skyloc" / "py.typed").is_file()
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert "py.typed" in config["tool"]["setuptools"]["package-data"]["skyloc"]
+
+
+def test_the_root_api_is_typed_for_checkers():
+    """``skyloc.X`` is imported on first use (``_API``, PEP 562), which a type checker cannot follow:
+    the ``if TYPE_CHECKING:`` block of skyloc/__init__.py names the same objects from the same modules."""
+    import ast
+
+    import skyloc
+
+    tree = ast.parse((ROOT / "src" / "skyloc" / "__init__.py").read_text())
+    typed = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING":
+            for imp in node.body:
+                assert isinstance(imp, ast.ImportFrom) and imp.level == 1, ast.unparse(imp)
+                typed.update({a.name: f".{imp.module}" for a in imp.names if a.asname is None})
+    assert typed == skyloc._API

@@ -29,6 +29,8 @@ True
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 
 def _version() -> str:
     """The installed distribution's version (pyproject.toml's, the one source); a bare source tree reads it."""
@@ -110,6 +112,50 @@ _API = {
     "write_mission_html": ".viewer",
     "check_planner": ".testing",
 }
+
+if TYPE_CHECKING:  # the names of _API for type checkers and IDEs (tests/test_typing.py keeps the two equal)
+    from .connectivity import df_rgg, di_rgg, largest_component_fraction
+    from .exceptions import InfeasibleError, InputFileError, ParameterError, SkylocError
+    from .experiments import all_experiments, run_experiment
+    from .field.areas import load_field
+    from .field.export import export_plan
+    from .field.flight_time import flight_estimate
+    from .field.geodesy import LocalFrame
+    from .localize import localize_log
+    from .mission.campaign import run_campaign
+    from .mission.dir import localize_dir, simulate_dir
+    from .mission.least_squares import simulate_least_squares
+    from .mission.metrics import summarize_missions
+    from .mission.omni import localize_omni, simulate_omni
+    from .mission.result import Localization, MissionResult
+    from .mission.source import RangeSource, ReplaySource, SimulatedSource
+    from .model.errors import (
+        ground_error_combined,
+        ground_error_instrumental,
+        ground_error_worst,
+        localization_precision,
+    )
+    from .model.ranging import measure, measure_keyed
+    from .model.trilateration import trilaterate
+    from .planning.bees import plan_localizer_bee, plan_precise_verifier_bee, plan_verifier_bee
+    from .planning.dir import dir_d_min, plan_dir
+    from .planning.omni import omni_d_min, plan_omni
+    from .planning.plan import Guarantee, Plan
+    from .planning.tsp import solve_tsp
+    from .reasons import Reason
+    from .scenario import (
+        Area,
+        Drone,
+        Radio,
+        Scenario,
+        deploy_cells,
+        deploy_uniform,
+        load_deployment_csv,
+    )
+    from .secure import simulate_attacks, verifiable_multilateration
+    from .testing import check_planner
+    from .viewer import write_mission_html
+    from .workflows.registry import get_planner, planner_names
 
 
 def __getattr__(name: str):

@@ -7,7 +7,9 @@ for the same requirement and flies both on the same deployment.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypedDict
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -17,8 +19,25 @@ from .model import errors as E
 
 __all__ = ["run_demo", "DEMO_DEFAULTS"]
 
-DEMO_DEFAULTS = dict(area="500x500", h=15.0, r=150.0, eps_s=0.10, gamma_d=0.6, gamma_h=0.1,
-                     precision=0.3, i_w=2.0, nodes=100, seed=0)
+
+
+class DemoDefaults(TypedDict):
+    """The demo's requirement and scenario (``make demo``'s built-in defaults)."""
+
+    area: str
+    h: float
+    r: float
+    eps_s: float
+    gamma_d: float
+    gamma_h: float
+    precision: float
+    i_w: float
+    nodes: int
+    seed: int
+
+
+DEMO_DEFAULTS = DemoDefaults(area="500x500", h=15.0, r=150.0, eps_s=0.10, gamma_d=0.6, gamma_h=0.1,
+                             precision=0.3, i_w=2.0, nodes=100, seed=0)
 
 
 def _error_model(out: Path) -> tuple[list, dict, Path]:
@@ -60,6 +79,7 @@ def run_demo(out: str | Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     tables, js, png = _error_model(out)
     lines = [f"error-model plot: {png}"]
+    mission_demo: Callable[[Path, DemoDefaults], tuple[list, dict, list[str]]] | None
     try:
         from .demo_mission import mission_demo  # planners present?
     except ImportError:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -13,36 +14,41 @@ from .plotting import plot_mission
 from .scenario import Area, Drone, Radio, Scenario
 from .workflows.registry import get_planner
 
+if TYPE_CHECKING:
+    from .demo import DemoDefaults
+    from .mission.result import MissionResult
+    from .planning.plan import Plan
+
 __all__ = ["mission_demo"]
 
 
-def mission_demo(out: Path, c: dict) -> tuple[list, dict, list[str]]:
+def mission_demo(out: Path, c: DemoDefaults) -> tuple[list, dict, list[str]]:
     """Plan OMNI and DIR for ``c['precision']`` and fly both over one deployment of ``c['nodes']`` sensors."""
     scenario = Scenario(Area.parse(c["area"]), Radio(r=c["r"], eps_s=c["eps_s"]), Drone(h=c["h"]))
     nodes = campaign_deployment(scenario, c["nodes"], c["seed"], 0)
     key = campaign_noise_key(c["seed"], 0)
-    js = {}
+    js: dict[str, Any] = {}
     labels = [("d_min (m)", "d_min"), ("path length (km)", "path_km"), ("waypoints", "waypoints"),
               ("measurements", "measurements"), ("trilaterations per node", "trilaterations_per_node"),
               ("localized fraction", "localized_fraction"), ("mean error (m)", "mean_error"),
               ("worst error (m)", "worst_error"), ("worst <= precision", "within_precision")]
     fig, axes = plt.subplots(1, 2, figsize=(14, 6.5))
-    pages: dict = {}
+    pages: dict[str, tuple[Plan, MissionResult]] = {}
     for ax, name in zip(axes, ("omni", "dir")):
         entry = get_planner(name)
         plan = entry.make_plan(scenario, precision=c["precision"], i_w=c["i_w"])
-        res = entry.simulate(plan, nodes, scenario, key)
+        res = entry.simulator()(plan, nodes, scenario, key)
         worst = res.worst_error
         errs = res.errors[res.localized]
-        entry = {"d_min": float(plan.guarantee["d_min"]), "path_length_m": plan.length,
+        row = {"d_min": float(plan.guarantee["d_min"]), "path_length_m": plan.length,
                  "waypoints": plan.n_waypoints, "measurements": int(res.measurements),
                  "trilaterations_per_node": float(np.mean(res.trilaterations)),
                  "localized_fraction": res.localized_fraction, "worst_error": worst,
                  "mean_error": float(errs.mean()) if errs.size else float("nan"),
                  "within_precision": bool(worst <= c["precision"])}
-        js[name] = entry
-        entry_view = dict(entry, path_km=plan.length / 1000)
-        js[name] = entry
+        js[name] = row
+        entry_view = dict(row, path_km=plan.length / 1000)
+        js[name] = row
         js.setdefault("_view", {})[name] = entry_view
         plot_mission(plan, res, ax=ax, title=f"{name.upper()}: {plan.length / 1000:.2f} km, worst error {worst:.3f} m")
         pages[name] = (plan, res)

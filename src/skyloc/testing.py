@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -72,8 +73,9 @@ def check_plan_is_valid_and_round_trips(entry) -> None:
     assert np.allclose(plan.polyline[0], plan.polyline[-1]), "the path returns to its start"
     assert math.isclose(plan.length, polyline_length(plan.polyline)), "length is the polyline's"
     assert not plan.waypoints.flags.writeable and not plan.polyline.flags.writeable, "the plan is read-only"
+    frozen: Any = plan.params   # typed as a read-only Mapping; checked read-only at run time here
     try:
-        plan.params["x"] = 1
+        frozen["x"] = 1
     except TypeError:
         pass
     else:

@@ -47,6 +47,7 @@ from .exceptions import InputFileError
 from .reasons import Reason
 
 if TYPE_CHECKING:
+    from .field.geodesy import LocalFrame
     from .planning.plan import Plan
 
 __all__ = ["RESULTS_FORMAT", "mission_results_payload", "payload_to_view", "read_positions", "read_results",
@@ -204,7 +205,7 @@ def write_mission_html(path: str | os.PathLike, plan: Plan, nodes: np.ndarray | 
                        estimates: np.ndarray | Sequence | None = None, bounds: np.ndarray | Sequence | None = None,
                        reasons: Sequence | None = None, summary: dict | None = None, ids: Sequence | None = None,
                        title: str | None = None, hold: ArrayLike | None = None,
-                       frame=None) -> Path:
+                       frame: LocalFrame | None = None) -> Path:
     """Write the mission page (self-contained HTML), atomically.
 
     The page needs no network: the script, the styles and the data are inlined.

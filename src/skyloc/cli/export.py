@@ -174,7 +174,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             typer.echo(res.altitude_line())
             if sorties is not None:
                 typer.echo(f"the mission holds more than {res.item_limit} items: split into {len(results)} files "
-                           f"({sorties.method}; check: {sorties.check.constraint})")
+                           f"({sorties.method}; check: "
+                           f"{sorties.check.constraint if sorties.check is not None else 'not run'})")
             for r in results:
                 items = f", {r.n_items} mission items" if r.item_limit is not None else ""
                 tail = f"; {r.estimate.summary()}" if sorties is not None else ""

@@ -128,7 +128,7 @@ def localize_cmd(
         from ..field.geodesy import LocalFrame
 
         frame = LocalFrame.parse(origin, heading)
-    logs, log = list(log), log[0] if len(log) == 1 else Path(", ".join(map(str, log)))
+    logs, where = list(log), log[0] if len(log) == 1 else Path(", ".join(map(str, log)))
     quiet = json_ or settings.quiet
     t0 = time.monotonic()
     last = [t0]
@@ -142,19 +142,20 @@ def localize_cmd(
     try:
         res = localize_log(logs, opts, skip_bad_rows=skip_bad_rows, progress=say, frame=frame)
     except InputFileError as exc:
-        bad = getattr(exc, "bad_rows", None)
+        bad = getattr(exc, "bad_rows", None)   # attached by the reader that refused the rows
         if bad is not None:
+            n_bad: int = getattr(exc, "n_bad", len(bad))
             if json_:
-                emit_json({"nodes": [], "bad_rows": [b.to_dict() for b in bad], "bad_rows_total": exc.n_bad,
+                emit_json({"nodes": [], "bad_rows": [b.to_dict() for b in bad], "bad_rows_total": n_bad,
                            "error": str(exc)})
             else:
                 # the list is the report (stdout); the refusal is one line (stderr)
-                typer.echo(f"{exc.n_bad} bad row{'s' if exc.n_bad != 1 else ''} in {log}:")
-                _list_bad_rows(bad, exc.n_bad, out=True)
+                typer.echo(f"{n_bad} bad row{'s' if n_bad != 1 else ''} in {where}:")
+                _list_bad_rows(bad, n_bad, out=True)
         raise
     doc = res.to_dict()
     s = doc["summary"]
-    none = NoResultError(_nothing_localized(res.nodes, log)) if not s["localized"] else None
+    none = NoResultError(_nothing_localized(res.nodes, where)) if not s["localized"] else None
     if out is not None:
         report_written([write_positions_csv(out, res.nodes)])
     if json_:
@@ -171,7 +172,7 @@ def localize_cmd(
                      "-" if d["bound_m"] is None else f"{d['bound_m']:.3f}", d["ranges_used"], d["outliers"],
                      d["reason"], ", ".join(d["flags"])))
     model = doc["assumptions"]["error_model"]
-    print_table(f"{log}: certified positions ({model} error model: eps_s = {eps_s:g} m, gamma_d = {gamma_d:g} m, "
+    print_table(f"{where}: certified positions ({model} error model: eps_s = {eps_s:g} m, gamma_d = {gamma_d:g} m, "
                 f"gamma_h = {gamma_h:g} m, antennas 0-{node_height_max:g} m"
                 + (f"; --secure: accepted nodes at their certified centre, error bound "
                    f"{opts.secure_error_bound:g} m" if secure else "") + ")",

@@ -102,6 +102,7 @@ def connectivity_cmd(
 
     # positions, orientations, the edge list (mean degree ~ c(m) + log m) and component labels
     check_memory(nodes * (64.0 + 16.0 * (math.log(nodes) + 8)), f"A mesh of {nodes:,} nodes", "use fewer --nodes")
+    gain: FadingGain | IdealGain | OmniGain
     if model == "fading":
         if theta_deg is not None:
             raise ParameterError("--theta-deg applies to --model ideal only; use --n for the fading model.")
@@ -126,8 +127,8 @@ def connectivity_cmd(
         "largest_component_fraction": res.largest_component_fraction,
         "components": res.components, "isolated": res.isolated,
         "alpha": mesh.alpha, "alpha_opt": gain.alpha_opt, "gamma": gain.gamma,
-        "n": gain.n if model == "fading" else (n if model == "ideal" and theta_deg is None else None),
-        "theta_deg": math.degrees(gain.theta) if model != "omni" else None,
+        "n": gain.n if isinstance(gain, FadingGain) else (n if model == "ideal" and theta_deg is None else None),
+        "theta_deg": None if isinstance(gain, OmniGain) else math.degrees(gain.theta),
         "g0": gain.g0, "c": cval, "r_o": mesh.r_o, "max_range": mesh.max_range,
         "method": method, "seed": seed, "seconds": seconds,
     }

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from os import PathLike
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
@@ -93,7 +94,7 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
-def report_written(paths: Sequence[str | Path]) -> None:
+def report_written(paths: Sequence[str | PathLike[str] | None]) -> None:
     """List the files a command wrote (stderr, so stdout stays clean for --json)."""
     for p in paths:
         if p is not None:

@@ -335,6 +335,8 @@ class BeamParams:
 
 def _fading_shells(mesh: Mesh, p: BeamParams):
     R = math.sqrt(mesh.r2max)
+    if not isinstance(mesh.gain, FadingGain):   # the caller dispatches on the gain model
+        raise TypeError(f"fading shells need a FadingGain, not {type(mesh.gain).__name__}")
     n = mesh.gain.n
     rho = min(R, p.near * R / math.sqrt(n))
     S = max(1, int(p.shells))

@@ -9,6 +9,8 @@ Figs. 3.12, 3.14: one task per altitude or panel); Fig. 3.9 is closed form.
 
 from __future__ import annotations
 
+from typing import TypedDict
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -77,7 +79,17 @@ def _prearranged(d, h_nom, offsets, n_samples, rng):
 
 
 #: The emulated antenna displacements of Fig. 3.10 (a)-(d) (Sec. 3.3.1).
-FIG3_10_CASES = {
+class _Case(TypedDict):
+    """One panel of Fig. 3.10: altitude, the antennas' offsets (m), gamma_d, gamma_h, the bound's equation."""
+
+    h: float
+    offsets: list[tuple[int, int]]
+    gd: float
+    gh: float
+    bound: str
+
+
+FIG3_10_CASES: dict[str, _Case] = {
     "a_h0": dict(h=0.0, offsets=[(0, 0)], gd=0.0, gh=0.0, bound="3.1"),
     "a_h5": dict(h=5.0, offsets=[(0, 0)], gd=0.0, gh=0.0, bound="3.1"),
     "b": dict(h=5.0, offsets=[(1, 0), (-1, 0)], gd=1.0, gh=0.0, bound="3.2"),

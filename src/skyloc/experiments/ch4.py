@@ -170,7 +170,7 @@ def _campaigns(ctx, results, configs, missions: int) -> pd.DataFrame:
 
 
 def _grid(configs, missions: int, seed: int) -> list:
-    out = []
+    out: list = []
     for h, eps, iw, n in configs:
         t = _config_tasks(h, eps, iw, n, missions, seed)
         out += [] if isinstance(t, str) else t
@@ -178,6 +178,10 @@ def _grid(configs, missions: int, seed: int) -> list:
 
 
 def _fig46_sizes(quick: bool):
+    hs: tuple[int, ...]
+    epss: tuple[float, ...]
+    iws: tuple[int, ...]
+    ns: tuple[int, ...]
     if quick:
         hs, epss, iws, ns, missions = (15, 30), (0.3, 0.6), (2, 10), (50,), 3
     else:
@@ -186,6 +190,9 @@ def _fig46_sizes(quick: bool):
 
 
 def _fig47_sizes(quick: bool):
+    hs: tuple[int, ...]
+    iws: tuple[int, ...]
+    ns: tuple[int, ...]
     if quick:
         hs, iws, ns, missions = (10, 30), (5,), (30,), 2
     else:

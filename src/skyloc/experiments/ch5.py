@@ -11,7 +11,9 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from functools import lru_cache
+from typing import TypedDict
 
 import numpy as np
 
@@ -22,6 +24,7 @@ from ..planning.bees import (
     plan_precise_verifier_bee,
     plan_verifier_bee,
 )
+from ..planning.plan import Plan
 from ..planning.tsp import EXACT_MAX_POINTS, available_tsp_methods, solve_tsp
 from ..scenario import Area, deploy_uniform
 from ..secure.verification import check_localizer_coverage, check_verification_path
@@ -33,8 +36,20 @@ from .tasks import task
 __all__ = ["FIG57_PARAMS", "FIG57_SENSITIVITY", "plot_secure_plan"]
 
 #: The thesis does not print r, h, eps_P for Fig. 5.7; these are ours (docs/decisions/ch5.md).
-FIG57_PARAMS = {"area": (1000.0, 1000.0), "r": 150.0, "h": 30.0, "eps_p": 1.0, "eps_s": 0.10,
-                "eps_l_factor": 5.0, "beta_min_deg": DEFAULT_BETA_MIN_DEG}
+class Fig57Params(TypedDict):
+    """The setting of Fig. 5.7: the area's sides (m), r, h, eps_P, eps_s (m), eps_L / eps_s, beta_min (deg)."""
+
+    area: tuple[float, float]
+    r: float
+    h: float
+    eps_p: float
+    eps_s: float
+    eps_l_factor: float
+    beta_min_deg: float
+
+
+FIG57_PARAMS = Fig57Params(area=(1000.0, 1000.0), r=150.0, h=30.0, eps_p=1.0, eps_s=0.10,
+                           eps_l_factor=5.0, beta_min_deg=DEFAULT_BETA_MIN_DEG)
 
 
 def plot_secure_plan(plan, ax=None, triangles: bool = True):
@@ -323,10 +338,12 @@ def fig5_7_plan(seed: int, n: int, j: int, area: list, planner: str) -> list:
     P = FIG57_PARAMS
     r, h, eps_p, eps_s = P["r"], P["h"], P["eps_p"], P["eps_s"]
     pri = deploy_uniform(Area(*area), n, task_generator(seed, n, j))
-    fn, kw = {"verifier-bee": (plan_verifier_bee, {}),
-              "precise-verifier-bee": (plan_precise_verifier_bee,
-                                       {"eps_s": eps_s, "eps_l": P["eps_l_factor"] * eps_s,
-                                        "beta_min": math.radians(P["beta_min_deg"])})}[planner]
+    planners: dict[str, tuple[Callable[..., Plan], dict[str, float]]] = {
+        "verifier-bee": (plan_verifier_bee, {}),
+        "precise-verifier-bee": (plan_precise_verifier_bee,
+                                 {"eps_s": eps_s, "eps_l": P["eps_l_factor"] * eps_s,
+                                  "beta_min": math.radians(P["beta_min_deg"])})}
+    fn, kw = planners[planner]
     c0 = time.process_time()
     pl = fn(pri, r, h, eps_p, seed=j, tsp="two-opt", **kw)
     sec = time.process_time() - c0

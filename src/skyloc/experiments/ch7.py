@@ -413,11 +413,11 @@ def fig7_15(ctx, results) -> Report:
             f"{100 * gain.min():.1f} .. {100 * gain.max():.1f} %", holds=bool(gain.min() >= 0.30),
             note=f"as OMNI/DIR - 1: {100 * excess.min():.1f} .. {100 * excess.max():.1f} %")
     for iw in (2, 10):
-        g = float(gain.loc[(15.0, 0.3, iw)])
-        x = float(excess.loc[(15.0, 0.3, iw)])
+        g_iw = float(gain.loc[(15.0, 0.3, iw)])
+        x_iw = float(excess.loc[(15.0, 0.3, iw)])
         rep.add(f"DIR path gain, h=15, eps_L=0.3, I_w={iw} (1 - DIR/OMNI; OMNI/DIR - 1)", "above 30 %",
-                f"{100 * g:.1f} %; {100 * x:.1f} %", holds=bool(max(g, x) >= 0.30),
-                note="holds as OMNI/DIR - 1" if g < 0.30 <= x else "")
+                f"{100 * g_iw:.1f} %; {100 * x_iw:.1f} %", holds=bool(max(g_iw, x_iw) >= 0.30),
+                note="holds as OMNI/DIR - 1" if g_iw < 0.30 <= x_iw else "")
     t = THESIS_PATHS_KM
     rep.notes.append(f"The thesis's own numbers give 1 - 6.0/8.2 = {100 * (1 - t['dir', 2] / t['omni', 2]):.1f} % "
                      f"and 1 - 7.7/11.3 = {100 * (1 - t['dir', 10] / t['omni', 10]):.1f} %; 'above 30 %' holds "

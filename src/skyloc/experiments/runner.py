@@ -145,12 +145,23 @@ def _module_file(name: str) -> Path | None:
 
 def _imports_of(path: Path, name: str) -> set[str]:
     """skyloc modules that ``path`` (module ``name``) imports anywhere (lazy imports included), and
-    module names it names in strings (registries that import by name, e.g. ENTRY_MODULES)."""
+    module names it names in strings (registries that import by name, e.g. ENTRY_MODULES).
+
+    Imports under ``if TYPE_CHECKING:`` are not counted (never run).
+    """
     import ast
 
     pkg = name if path.name == "__init__.py" else name.rpartition(".")[0]
     out: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    # imports under ``if TYPE_CHECKING:`` are annotations only, never run (the root package names
+    # its whole API there for type checkers): not dependencies
+    annotations_only = {id(n) for node in ast.walk(tree)
+                        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+                        for child in node.body for n in ast.walk(child)}
+    for node in ast.walk(tree):
+        if id(node) in annotations_only:
+            continue
         if isinstance(node, ast.Import):
             out.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):

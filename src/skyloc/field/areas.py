@@ -122,7 +122,8 @@ class Field:
     @property
     def bounds(self) -> tuple[float, float, float, float]:
         """(min x, min y, max x, max y) of the polygon, local metres."""
-        return tuple(float(v) for v in self.polygon.bounds)
+        x0, y0, x1, y1 = (float(v) for v in self.polygon.bounds)
+        return x0, y0, x1, y1
 
     def long_axis(self) -> LongAxis:
         """Long axis of the polygon (:func:`long_axis`)."""

@@ -80,6 +80,8 @@ def _kml(text: str) -> ReadBack:
         )
 
     ls = root.find(".//k:LineString", ns)
+    if ls is None:
+        raise ValueError("read-back: the KML has no LineString (the flown path)")
     pts = root.findall(".//k:Folder/k:Placemark/k:Point", ns)
     path = coords(ls)
     wp = np.vstack([coords(p) for p in pts]) if pts else np.empty((0, 3))

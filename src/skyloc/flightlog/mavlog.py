@@ -118,7 +118,7 @@ def read_dataflash(path, frame=None) -> FlightTrack:
         log = DFReader.DFReader_binary(str(path), zero_time_base=True)
     except Exception as exc:
         raise InputFileError(f"{path}: not a readable DataFlash log ({type(exc).__name__}: {exc}).") from None
-    rows = {"POS": [], "GPS": [], "GPA": [], "ATT": [], "ORGN": []}
+    rows: dict[str, list] = {"POS": [], "GPS": [], "GPA": [], "ATT": [], "ORGN": []}
     try:
         while True:
             m = log.recv_match(type=list(rows))
@@ -150,6 +150,7 @@ def read_dataflash(path, frame=None) -> FlightTrack:
         epv = eph * 1.5  # VDOP is not in the GPS message; vertical GPS error is typically 1.5x horizontal
     a = r["ATT"] if len(r["ATT"]) else np.zeros((0, 2))
     home = tuple(r["ORGN"][0]) if len(r["ORGN"]) else None
+    origin: tuple | None
     if len(r["POS"]):
         p = r["POS"]
         origin = home or (p[0, 1], p[0, 2], float(np.median(p[:, 3] - p[:, 4])))

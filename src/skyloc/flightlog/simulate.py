@@ -15,10 +15,14 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._io import atomic_output
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = ["Flight", "fly", "range_nodes", "raw_logs_of", "write_dataflash", "write_ranges_csv",
            "write_raw_logs", "write_tlog", "write_ulog"]
@@ -34,9 +38,16 @@ class Flight:
     yaw: np.ndarray      # compass heading (rad)
     sigma_h: float
     sigma_v: float
-    frame: object
+    frame: LocalFrame
     boot_unix_s: float = 1.7e9
 
+
+
+def _origin_alt(frame: LocalFrame) -> float:
+    """The origin's altitude AMSL, which the frame of a simulated flight always has."""
+    if frame.origin_alt_amsl is None:
+        raise ValueError("a simulated flight's frame needs its origin altitude (AMSL)")
+    return frame.origin_alt_amsl
 
 def fly(waypoints, altitude: float, speed: float = 5.0, hold: float = 1.0, rate: float = 10.0,
         sigma_h: float = 0.3, sigma_v: float = 0.2, tau_s: float = 30.0, t0: float = 40.0, seed: int = 0,
@@ -57,9 +68,9 @@ def fly(waypoints, altitude: float, speed: float = 5.0, hold: float = 1.0, rate:
             times.append(times[-1] + d / speed)
         pts.append(np.r_[w[k], altitude])
         times.append(times[-1] + hold)
-    pts, times = np.array(pts), np.array(times)
-    t = np.arange(0.0, times[-1], 1.0 / rate)
-    actual = np.column_stack([np.interp(t, times, pts[:, i]) for i in range(3)])
+    corners, at = np.array(pts), np.array(times)
+    t = np.arange(0.0, at[-1], 1.0 / rate)
+    actual = np.column_stack([np.interp(t, at, corners[:, i]) for i in range(3)])
     rng = np.random.default_rng(seed)
     a = np.exp(-1.0 / (rate * tau_s))
     sig = np.array([sigma_h / np.sqrt(2), sigma_h / np.sqrt(2), sigma_v])
@@ -143,7 +154,7 @@ def write_tlog(path, flight: Flight, gps_every: int = 2) -> None:
 
         o = flight.frame
         put(mav.MAVLink_home_position_message(int(round(o.origin_lat * 1e7)), int(round(o.origin_lon * 1e7)),
-                                              int(round(o.origin_alt_amsl * 1e3)), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0,
+                                              int(round(_origin_alt(o) * 1e3)), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0,
                                               0), flight.t[0])
         for k, t in enumerate(flight.t):
             ms = int(round(t * 1e3))
@@ -185,7 +196,7 @@ def write_dataflash(path, flight: Flight) -> None:
         o = flight.frame
         us0 = int(flight.t[0] * 1e6)
         fh.write(_df_pack(132, "QBLLe", us0, 1, int(round(o.origin_lat * 1e7)), int(round(o.origin_lon * 1e7)),
-                          int(round(o.origin_alt_amsl * 100))))
+                          int(round(_origin_alt(o) * 100))))
         for k, t in enumerate(flight.t):
             us = int(round(t * 1e6))
             fh.write(_df_pack(129, "QLLfff", us, int(round(lat[k] * 1e7)), int(round(lon[k] * 1e7)), alt[k],

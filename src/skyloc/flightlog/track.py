@@ -17,10 +17,14 @@ A track is what the autopilot believed about the drone, sample by sample, on the
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..exceptions import InputFileError
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = ["FlightTrack", "make_track"]
 
@@ -38,7 +42,7 @@ class FlightTrack:
     lat: np.ndarray
     lon: np.ndarray
     alt_amsl: np.ndarray
-    frame: object            # skyloc.field.geodesy.LocalFrame, or None (local-only log)
+    frame: LocalFrame | None   # None: a local-only log
     origin_kind: str         # "home", "ekf-origin", "first-fix", "local", "given"
     fmt: str                 # "ulog", "dataflash", "tlog"
     source: str              # which messages the position came from

@@ -8,7 +8,7 @@ be recomputed alone.
 
 from __future__ import annotations
 
-from typing import Callable, Iterable, Protocol
+from typing import Callable, Iterable
 
 import numpy as np
 
@@ -20,9 +20,10 @@ from .result import MissionResult
 __all__ = ["Simulator", "campaign_deployment", "campaign_noise_key", "run_campaign"]
 
 
-class Simulator(Protocol):
-    def __call__(self, plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
-                 **options) -> MissionResult: ...
+#: A mission simulator: ``simulate(plan, nodes, scenario, seed, **options) -> MissionResult``. A
+#: Callable of any arguments: each protocol has its own keyword options, which a Protocol with
+#: ``**options`` would refuse (a callable matches it only if it takes every keyword).
+Simulator = Callable[..., MissionResult]
 
 
 def campaign_deployment(scenario: Scenario, n_nodes: int, seed: int, mission: int,

@@ -121,6 +121,8 @@ class ScanLayout:
             y_lo, y_hi = w[num == n_lo, 1].min(), w[num == n_hi, 1].max()
             spacing = float((y_hi - y_lo) / (n_hi - n_lo))
             y0 = float(y_lo - n_lo * spacing)
+        if y0 is None:
+            raise TypeError("ScanLayout.of: give y0 with spacing (or neither)")
         segs = scan_segments(cp)
         xs, lo, hi, start, up = [], [], [], [], []
         for a, b in segs:

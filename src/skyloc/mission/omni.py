@@ -202,7 +202,7 @@ class _Mission:
     wps: np.ndarray
     scan_of: np.ndarray
     source: RangeSource
-    perturb: object
+    perturb: Callable[[np.ndarray], np.ndarray] | None
     final_d_min: float
     chunk_pairs: int
     #: d_min less the worst ground error at d_min (Eqs. 3.1-3.7 exact): a distance measured at or
@@ -457,13 +457,13 @@ def _recovery_round(st: _OmniState, m: _Mission) -> bool:
     # node whose estimate and waypoints were already found consistent is not checked again: the
     # check is a function of those two only)
     loc = np.flatnonzero(can & (st.reason == Reason.LOCALIZED) & ~st.checked)
-    wrong = [np.empty(0, np.int64)]
+    wrong_parts = [np.empty(0, np.int64)]
     for b in range(0, loc.size, _BLOCK):
         lb = loc[b:b + _BLOCK]
         rw = omni_ranging_waypoints(st.estimates[lb], m.design)
         f = m.lattice.index(rw.scan, rw.number)
-        wrong.append(lb[rw.valid & (f >= 0).all(1) & (f != st.final_idx[lb]).any(1)])
-    wrong = np.concatenate(wrong)
+        wrong_parts.append(lb[rw.valid & (f >= 0).all(1) & (f != st.final_idx[lb]).any(1)])
+    wrong = np.concatenate(wrong_parts)
     st.checked[loc] = True
     st.fallback[wrong] = st.estimates[wrong]
     st.fallback_idx[wrong] = st.final_idx[wrong]

@@ -409,7 +409,7 @@ def simulate_rf_reference(plan: Plan, nodes, scenario: Scenario, seed: int, min_
     W = track.at(np.arange(m))  # small cases only
     key = int(seed)
     reach_ = flight_reach(scenario) + 1e-9
-    run_start = [None] * n
+    run_start: list[int | None] = [None] * n
     kept: list[list[tuple[int, int]]] = [[] for _ in range(n)]
     loc_at = np.full(n, _NONE, np.int64)
     est = np.full((n, 2), np.nan)
@@ -431,9 +431,10 @@ def simulate_rf_reference(plan: Plan, nodes, scenario: Scenario, seed: int, min_
                 if run_start[j] is None:
                     run_start[j] = k
                 continue
-            if run_start[j] is None:
+            start = run_start[j]
+            if start is None:
                 continue
-            a, b = run_start[j], k - 1  # the run ended at the previous beacon
+            a, b = start, k - 1  # the run ended at the previous beacon
             run_start[j] = None
             if a == 0:
                 continue  # the drone took off inside the circle: not a chord

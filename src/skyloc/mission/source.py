@@ -336,7 +336,8 @@ class SimulatedSource:
                              self._scenario.radio, self._key, node_keys=self._node_keys, true_ground=False)
         batch = RangeBatch(in_range=m.in_range, slant=m.slant, ground=m.ground, below=m.below)
         if self._recorder is not None:
-            self._recorder.add(*np.broadcast_arrays(wi, ni), batch)
+            bw, bn = np.broadcast_arrays(wi, ni)
+            self._recorder.add(bw, bn, batch)
         return batch
 
     def sectors(self, wp_idx: ArrayLike, node_idx: ArrayLike, theta: float) -> np.ndarray:
@@ -351,7 +352,8 @@ class SimulatedSource:
             w, p = self._plan.waypoints, self._nodes
         slots = sector_slots(w, p, wi, ni, theta)
         if self._recorder is not None:
-            self._recorder.add_sectors(*np.broadcast_arrays(wi, ni), slots)
+            bw, bn = np.broadcast_arrays(wi, ni)
+            self._recorder.add_sectors(bw, bn, slots)
         return slots
 
     def record(self) -> RangeRecord:

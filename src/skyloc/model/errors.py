@@ -12,12 +12,17 @@ Two families of functions live here:
 * the **exact worst case** from the geometry, maximizing over the rolling direction psi, the
   sign of e_s and the sign of the altitude error, so the approximations can be checked.
 
-All functions broadcast over numpy arrays.
+All functions broadcast over numpy arrays. The four of the root API (Eqs. 3.1, 3.6, 3.9 and the
+exact worst case) are typed by overloads: floats give a numpy float64 (a float), anything else
+an array.
 """
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "ground_error_instrumental",
@@ -35,7 +40,12 @@ __all__ = [
 ]
 
 
-def ground_error_instrumental(d, h, eps_s):
+@overload
+def ground_error_instrumental(d: float, h: float, eps_s: float) -> np.float64: ...
+@overload
+def ground_error_instrumental(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike) -> NDArray[np.float64]: ...
+def ground_error_instrumental(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike
+                              ) -> np.float64 | NDArray[np.float64]:
     """Instrumental ground error E_d(eps_s) = eps_s * sqrt(1 + h^2/d^2), Eq. (3.1).
 
     The slant error e_s, brought back to the ground by the tangent at the measured circle, grows
@@ -70,7 +80,7 @@ def ground_error_instrumental(d, h, eps_s):
     d = np.asarray(d, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(d > 0, (np.asarray(h, float) / d) ** 2, np.where(np.asarray(h) > 0, np.inf, 0.0))
-    return eps_s * np.sqrt(1.0 + ratio)
+    return np.asarray(eps_s, float) * np.sqrt(1.0 + ratio)
 
 
 def ground_error_rolling_exact(d, h, eps_s, gamma_d, psi):
@@ -123,7 +133,14 @@ def ground_error_altitude(d, h, eps_s, gamma_h):
         return np.abs(gamma_h) * h / d + ground_error_instrumental(d, h, eps_s)
 
 
-def ground_error_combined(d, h, eps_s, gamma_d=0.0, gamma_h=0.0):
+@overload
+def ground_error_combined(d: float, h: float, eps_s: float, gamma_d: float = ...,
+                          gamma_h: float = ...) -> np.float64: ...
+@overload
+def ground_error_combined(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike, gamma_d: ArrayLike = ...,
+                          gamma_h: ArrayLike = ...) -> NDArray[np.float64]: ...
+def ground_error_combined(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike, gamma_d: ArrayLike = 0.0,
+                          gamma_h: ArrayLike = 0.0) -> np.float64 | NDArray[np.float64]:
     """Combined ground error, Theorem 1, Eq. (3.6); evaluated at d = d_min it is Eq. (3.7).
 
     E_d(gamma_d, gamma_h, eps_s) ~ |gamma_d| + (h/d)|gamma_h| + |eps_s| sqrt(1 + h^2/d^2):
@@ -174,7 +191,14 @@ def ground_error_signed(d, h, e_s=0.0, offset_x=0.0, offset_y=0.0, offset_h=0.0)
     return np.sqrt(np.maximum(s_meas ** 2 - h ** 2, 0.0)) - d
 
 
-def ground_error_worst(d, h, eps_s, gamma_d=0.0, gamma_h=0.0):
+@overload
+def ground_error_worst(d: float, h: float, eps_s: float, gamma_d: float = ...,
+                       gamma_h: float = ...) -> np.float64: ...
+@overload
+def ground_error_worst(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike, gamma_d: ArrayLike = ...,
+                       gamma_h: ArrayLike = ...) -> NDArray[np.float64]: ...
+def ground_error_worst(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike, gamma_d: ArrayLike = 0.0,
+                       gamma_h: ArrayLike = 0.0) -> np.float64 | NDArray[np.float64]:
     """Exact worst-case |ground error| over all admissible errors (closed form, no linearization).
 
     The computed ground distance sqrt(s'^2 - h^2) is increasing in s', so the extremes occur at
@@ -209,7 +233,8 @@ def ground_error_worst(d, h, eps_s, gamma_d=0.0, gamma_h=0.0):
     >>> round(float(ground_error_worst(20.0, 15.0, 0.10, 1.0, 1.0)), 4)   # Eq. (3.6) gives 1.875
     1.9088
     """
-    d = np.asarray(d, float)
+    d, h, eps_s = np.asarray(d, float), np.asarray(h, float), np.asarray(eps_s, float)
+    gamma_d, gamma_h = np.asarray(gamma_d, float), np.asarray(gamma_h, float)
     s_hi = np.hypot(d + gamma_d, h + gamma_h) + eps_s
     s_lo = np.hypot(np.maximum(d - gamma_d, 0.0), np.maximum(h - gamma_h, 0.0)) - eps_s
     s_lo = np.maximum(s_lo, 0.0)
@@ -234,7 +259,11 @@ def ground_error_worst_bruteforce(d, h, eps_s, gamma_d=0.0, gamma_h=0.0, n_psi=7
     return best
 
 
-def localization_precision(e_d, beta_min):
+@overload
+def localization_precision(e_d: float, beta_min: float) -> np.float64: ...
+@overload
+def localization_precision(e_d: ArrayLike, beta_min: ArrayLike) -> NDArray[np.float64]: ...
+def localization_precision(e_d: ArrayLike, beta_min: ArrayLike) -> np.float64 | NDArray[np.float64]:
     """Localization precision E_L = E_d / sin(beta_min / 2), Theorem 2, Eq. (3.9).
 
     The least-squares estimate lies in the star of the linearized measurement circles; its

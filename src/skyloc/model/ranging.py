@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -152,12 +153,14 @@ def measure(waypoints_xy: ArrayLike, nodes_xy: ArrayLike, drone: Drone, radio: R
 _M1 = np.uint64(0x9E3779B97F4A7C15)
 _M2 = np.uint64(0xBF58476D1CE4E5B9)
 _M3 = np.uint64(0x94D049BB133111EB)
+#: an array of uint64 or one (the hash is elementwise)
+_U64 = TypeVar("_U64", np.ndarray, np.uint64)
 _C_WP = np.uint64(0xD1B54A32D192ED03)
 _C_NODE = np.uint64(0xABC98388FB8FAC03)
 _C_STREAM = np.uint64(0x8CB92BA72F3D8DD7)
 
 
-def _splitmix64(x: np.ndarray) -> np.ndarray:
+def _splitmix64(x: _U64) -> _U64:
     # SplitMix64 finalizer (Steele, Lea & Flood 2014): a bijective, well-mixing 64-bit hash.
     # Hand-written because numpy's bit generators cannot be addressed per (waypoint, node) pair
     # without materializing every stream; this is a few vectorized integer operations.

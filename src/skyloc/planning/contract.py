@@ -73,10 +73,10 @@ class Param:
         if value is None:
             return None
         if self.choices is not None:
-            v = str(value)
-            if v not in self.choices:
+            choice = str(value)
+            if choice not in self.choices:
                 raise ParameterError(f"{self.option} must be one of {', '.join(self.choices)}. Got {value!r}.")
-            return v
+            return choice
         if self.kind in (float, int):
             try:
                 v = float(value)

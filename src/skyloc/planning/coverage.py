@@ -20,10 +20,12 @@ A failure names the point and the constraint; the CLI never prints a plan that f
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..exceptions import InputFileError
 from ..model.antennas import ORIENTATIONS, in_sector
 from ..model.errors import ground_error_combined, localization_precision
 from ..model.geometry import beta_min
@@ -104,6 +106,22 @@ def _result(points, bad: dict[str, np.ndarray], details: dict) -> CheckResult:
                        details={**details, "failures_by_constraint": counts})
 
 
+class _Promise(NamedTuple):
+    """What an OMNI or DIR plan's guarantee promises (all three are set for both)."""
+
+    d_min: float
+    d_max: float
+    precision: float
+
+
+def _promised(plan: Plan) -> _Promise:
+    g = plan.guarantee
+    if g.d_min is None or g.d_max is None or g.precision is None:
+        raise InputFileError(f"The {plan.algorithm} plan's guarantee lacks d_min, d_max or its precision "
+                             "(an edited plan file?); re-plan it.")
+    return _Promise(g.d_min, g.d_max, g.precision)
+
+
 def check_omni_plan(plan: Plan, points: np.ndarray | None = None, samples: int = 2000, seed: int = 0) -> CheckResult:
     """Check an OMNI plan's guarantee (Theorems 3-4) at ``points``.
 
@@ -114,7 +132,7 @@ def check_omni_plan(plan: Plan, points: np.ndarray | None = None, samples: int =
     to_area = _to_area(plan)
     plan, pts = _frame(plan, points, samples, seed)
     design = design_from_plan(plan)
-    g = plan.guarantee
+    g = _promised(plan)
     rw = omni_ranging_waypoints(pts, design)
     _, exists = _locate(plan, rw.xy)
     flown = rw.valid & exists.all(axis=1)
@@ -138,8 +156,8 @@ def check_dir_plan(plan: Plan, points: np.ndarray | None = None, samples: int = 
     """
     to_area = _to_area(plan)
     plan, pts = _frame(plan, points, samples, seed)
-    g = plan.guarantee
-    theta = float(g["theta"])
+    g = _promised(plan)
+    theta = float(plan.guarantee["theta"])
     w = plan.waypoints
     n = len(pts)
     # earliest flight index per (point, type) among waypoints seeing the point at d in [d_min, d_max]

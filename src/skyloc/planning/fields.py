@@ -160,5 +160,7 @@ def design_over_field(design: Callable[[Scenario], Any], make: Callable[[Scenari
         if best is None or d.path_length < best[1] - _TIE_M:
             best = (d, d.path_length)
     if best is None:
+        if first_error is None:   # never: there is always a scan direction to try
+            raise TypeError("no scan direction was tried")
         raise first_error
     return best

@@ -21,13 +21,13 @@ from ..field.export import ExportResult, export_plan, export_plans, format_from_
 from ..field.geodesy import LocalFrame
 from ..field.mavlink import FIRMWARES, ITEM_LIMITS, check_choice
 from ..scenario import Drone
-from .sorties import cut_between_scans, scan_rule, split_plan
+from .sorties import Sorties, cut_between_scans, scan_rule, split_plan
 
 __all__ = ["export_mission"]
 
 
 def export_mission(plan, frame: LocalFrame, fmt: str | None, path: str | Path, max_items: int | None = None,
-                   **kwargs) -> tuple[list[ExportResult], object | None]:
+                   **kwargs) -> tuple[list[ExportResult], Sorties | None]:
     """:func:`export_plan`, or one file per sortie of at most ``max_items`` items (:func:`export_plans`).
 
     The second when the mission holds more than ``max_items`` items (default: the firmware's).
@@ -87,9 +87,12 @@ def _split_for_items(plan, frame, fmt, limit: int, n_items: int, opts: dict):
                                   f"that keep the plan's guarantee{_smallest_file(plan)}; nothing written: raise "
                                   "--max-items (BRD_SD_MISSION on ArduPilot), raise I_w or hover less.",
                                   constraint="mission items") from None
-        if not sp.check.ok:
+        chk = sp.check
+        if chk is None:   # never: split_plan checks its split by default
+            raise TypeError("split_plan returned a split without its check")
+        if not chk.ok:
             raise InfeasibleError(f"The split into files of at most {limit} items fails its check "
-                                  f"({sp.check.constraint}); nothing written.", constraint="mission items")
+                                  f"({chk.constraint}); nothing written.", constraint="mission items")
         counts = [render_plan(p, frame, fmt, max_items=limit, **opts)[1].n_items for p in sp.plans]
         if max(counts) <= limit:
             return sp

@@ -479,7 +479,7 @@ def design_from_plan(plan: Plan) -> OmniDesign:
     # The protocol addresses waypoints by (scan, number) of the rebuilt lattice: an edited or stale
     # plan file whose waypoints are elsewhere would silently range from the wrong places.
     scan, number = plan.scan, plan.number
-    ok = (
+    ok: bool | np.bool_ = (
         plan.n_waypoints > 0
         and (scan >= 0).all() and (scan < design.n_scans).all()
         and (number >= 0).all() and (number < design.waypoints_per_scan).all()

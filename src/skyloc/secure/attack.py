@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -366,9 +366,10 @@ def honest_acceptance(plan: Plan, nodes: int = 2000, seed: SeedLike = 0, error_b
 
 
 def _summary(c: Campaign, strategies, by: dict, hon: dict) -> dict:
-    keys = ("attacks", "rejected", "accepted_displaced", "accepted_honest", "thesis_rule_accepted_displaced")
+    keys: tuple[str, ...] = ("attacks", "rejected", "accepted_displaced", "accepted_honest",
+                             "thesis_rule_accepted_displaced")
     keys += ("verified_beyond_eps_p",) if c.verification else ()
-    out = {k: int(sum(v[k] for v in by.values())) for k in keys}
+    out: dict[str, Any] = {k: int(sum(v[k] for v in by.values())) for k in keys}
     out["max_accepted_displacement_m"] = max((v["max_accepted_displacement_m"] for v in by.values()), default=0.0)
     out.update({
         "planner": c.plan.algorithm,

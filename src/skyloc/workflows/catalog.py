@@ -8,6 +8,7 @@ JSON summary of its plans (the keys ``skyloc plan NAME --json`` publishes).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -96,7 +97,7 @@ def _field_summary(plan: Plan) -> dict[str, Any]:
 GROUND_ANTENNAS = ("guarantee assumes", "node antennas on the ground (raised ones: skyloc localize --node-height-max)")
 
 
-def _omni_table(s: dict) -> list[tuple[str, str]]:
+def _omni_table(s: Mapping[str, Any]) -> list[tuple[str, str]]:
     return [("precision eps_L", f"{s['precision']:g} m"), ("d_min (Eq. 4.4)", f"{s['d_min']:.2f} m"),
             ("d_max (Eq. 4.1)", f"{s['d_max']:.2f} m"), ("beta_min (Eq. 4.3)", f"{s['beta_min_deg']:.2f} deg"),
             ("inter-scan H", f"{s['inter_scan']:.2f} m"), ("F_x", f"{s['f_x']:.2f} m"), ("F_y", f"{s['f_y']:.2f} m"),
@@ -170,6 +171,8 @@ def dir_summary(plan: Plan) -> dict[str, Any]:
     Eq. (7.1).
     """
     g, p = plan.guarantee, plan.params
+    if g.beta_min is None:
+        raise TypeError(f"dir_summary: a {plan.algorithm!r} plan whose guarantee has no beta_min is not a DIR plan")
     qx, qy = p["area"]
     scans_x = sorted({float(x) for x in np.round(canonical(plan).waypoints[:, 0], 9)})
     return {
@@ -187,7 +190,7 @@ def dir_summary(plan: Plan) -> dict[str, Any]:
     }
 
 
-def _dir_table(s: dict) -> list[tuple[str, str]]:
+def _dir_table(s: Mapping[str, Any]) -> list[tuple[str, str]]:
     return [("precision eps_L", f"{s['precision']:g} m"), ("d_min (Eq. 7.2)", f"{s['d_min']:.2f} m"),
             ("d_max (Eq. 4.1)", f"{s['d_max']:.2f} m"), ("theta (Eq. 7.1)", f"{s['theta_deg']:.2f} deg"),
             ("beta_min (Theorem 7)", f"{s['beta_min_deg']:.2f} deg"), ("inter-scan H", f"{s['inter_scan']:.2f} m"),

@@ -101,7 +101,7 @@ class PlannerEntry:
     localize: Callable[..., Any] | None = None
     sim_params: tuple[Param, ...] = ()
     tags: frozenset[str] = frozenset()
-    table: Callable[[dict], list[tuple[str, str]]] | None = None
+    table: Callable[[Mapping[str, Any]], list[tuple[str, str]]] | None = None
     campaign_summary: Callable[..., dict] | None = None
     campaign_failure: Callable[..., str | None] | None = None
     flight_skeleton: Callable[[Mapping[str, Any]], tuple] | None = None
@@ -114,6 +114,18 @@ class PlannerEntry:
             raise TypeError(f"PlannerEntry {self.name!r} needs plan=(scenario, **params) -> Plan")
         if not self.title:  # a planner registered with its name only reads as its name
             object.__setattr__(self, "title", self.name)
+
+    def _planner(self) -> Callable[..., Plan]:
+        """``plan``, which :meth:`__post_init__` made sure is given."""
+        if self.plan is None:   # never: __post_init__ refuses an entry without one
+            raise TypeError(f"PlannerEntry {self.name!r} needs plan=(scenario, **params) -> Plan")
+        return self.plan
+
+    def simulator(self) -> Callable[..., Any]:
+        """``simulate``; :class:`~skyloc.exceptions.ParameterError` for a planner without a mission protocol."""
+        if self.simulate is None:
+            raise ParameterError(f"The {self.name} planner has no mission protocol to simulate.")
+        return self.simulate
 
     def param(self, name: str) -> Param:
         """The :class:`Param` (planner or protocol parameter) called ``name``; KeyError if none."""
@@ -183,7 +195,7 @@ class PlannerEntry:
         >>> round(plan.length), round(plan.guarantee.d_min, 2)   # d_min of Table 4.1
         (8216, 19.29)
         """
-        return self.plan(scenario, **self.validate(params))
+        return self._planner()(scenario, **self.validate(params))
 
     def make_design(self, scenario: Any, **params: Any) -> Design:
         """Validate ``params`` and design; an infeasible request is a :class:`Design`, not an error.
@@ -216,7 +228,7 @@ class PlannerEntry:
         try:
             if self.design is not None:
                 return self.design(scenario, **params)
-            plan = self.plan(scenario, **params)
+            plan = self._planner()(scenario, **params)
         except InfeasibleError as exc:
             return Design.infeasible(exc)
         return Design(True, plan.guarantee, plan.length)

@@ -9,7 +9,7 @@ asked, as a :class:`CampaignReport`. Both take typed requests; nothing here prin
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -242,7 +242,7 @@ def plan_run(entry: PlannerEntry, req: PlanRequest) -> PlanReport:
         files = [{"path": str(r.path), "format": r.format, "altitude_line": r.altitude_line()} for r in results]
         payload["export"] = files[0]  # the plan's file (the first sortie's when split), as before sorties
         payload["exports"] = files  # every file written, one per sortie
-        written += [Path(r.path) for r in results]
+        written += [Path(r.path) for r in results if r.path is not None]
     return PlanReport(entry, plan, check, payload, verdict, battery_ok, sorties, written, where)
 
 
@@ -355,7 +355,7 @@ def worst_mission(results) -> int:
 
 
 def simulate_run(entry: PlannerEntry, req: CampaignRequest,
-                 progress: Callable[[int, int], None] | None = None) -> CampaignReport:
+                 progress: Callable[..., Iterable[Any]] | None = None) -> CampaignReport:
     """Plan (checked), guard the work, fly the campaign, summarize, and write mission 0's range log.
 
     Parameters
@@ -365,7 +365,8 @@ def simulate_run(entry: PlannerEntry, req: CampaignRequest,
     req : CampaignRequest
         The world, the planner's and protocol's parameters, the campaign.
     progress : callable, optional
-        ``progress(done, total)`` after each mission.
+        A progress wrapper ``progress(iterable, total=, description=)`` around the missions
+        (:func:`~skyloc.mission.campaign.run_campaign`).
 
     Returns
     -------
@@ -376,7 +377,7 @@ def simulate_run(entry: PlannerEntry, req: CampaignRequest,
     plan, _ = checked_plan(entry, req.scenario, req.params)
     n_nodes = len(req.fixed_nodes) if req.fixed_nodes is not None else req.nodes
     guard_campaign(plan, req.scenario, n_nodes, req.missions)
-    results = run_campaign(entry.simulate, plan, req.scenario, req.nodes, req.missions, seed=req.seed,
+    results = run_campaign(entry.simulator(), plan, req.scenario, req.nodes, req.missions, seed=req.seed,
                            deployment=req.deployment, cell=req.cell, progress=progress,
                            fixed_nodes=req.fixed_nodes, **req.sim)
     payload = campaign_payload(entry, plan, results, req.seed, dict(req.sim))
@@ -401,7 +402,7 @@ def write_mission_log(entry: PlannerEntry, plan, world, nodes, seed: int, sim: d
 
     key = campaign_noise_key(seed, 0)
     src = SimulatedSource(plan, nodes, world, key, record=True)
-    entry.simulate(plan, nodes, world, key, source=src, **sim)
+    entry.simulator()(plan, nodes, world, key, source=src, **sim)
     arrays = record_to_log_arrays(plan, src.record(), speed=world.drone.cruise_speed)
     arrays.pop("dropped")
     write_range_log(path, **arrays)

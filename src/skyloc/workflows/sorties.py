@@ -132,9 +132,9 @@ def simulate_sorties(sorties: Sorties, nodes, scenario, key: int, **options) -> 
     which = np.full(n, -1, np.int64)
     times = np.zeros(n, np.int64)
     for i, r in enumerate(per):
-        loc = r.localized
-        times += loc
-        new = loc & (which < 0)
+        hit = r.localized
+        times += hit
+        new = hit & (which < 0)
         est[new], used[new], which[new] = r.estimates[new], r.waypoints_used[new], i
         reason[new] = int(Reason.LOCALIZED)
     if per:  # a node no sortie localized: why not, in the first sortie that heard it at all
