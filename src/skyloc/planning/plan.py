@@ -172,6 +172,24 @@ class Guarantee(Mapping):
         """True when the plan promises a precision."""
         return self.precision is not None
 
+    def require(self, name: str) -> float:
+        """The bound ``name`` (``precision``, ``d_min``, ``d_max`` or ``beta_min``), which must be set.
+
+        Raises
+        ------
+        InputFileError
+            The guarantee does not give it (a plan of another planner, or an edited file).
+
+        Examples
+        --------
+        >>> Guarantee(d_max=40.0).require("d_max")
+        40.0
+        """
+        value = getattr(self, name) if name in ("precision", "d_min", "d_max", "beta_min") else None
+        if value is None:
+            raise InputFileError(f"The plan's guarantee gives no {name}: re-plan it with its planner.")
+        return float(value)
+
     # --- read-only mapping over the JSON view ---------------------------------------------
     def __getitem__(self, key: str) -> Any:
         d = self.to_dict()
