@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import check_positive, check_range
 
@@ -112,7 +113,8 @@ def _wrap(a):
     return np.mod(np.asarray(a) + np.pi, 2 * np.pi) - np.pi
 
 
-def in_sector(centers, points, psi, theta: float, radius: float = np.inf) -> np.ndarray:
+def in_sector(centers: ArrayLike, points: ArrayLike, psi: ArrayLike, theta: float,
+              radius: float = np.inf) -> np.ndarray:
     """Vectorized sector test: |angle(P - w) - psi| <= theta and |P - w| <= radius (Fig. 7.2).
 
     Broadcasts ``centers`` (..., 2), ``points`` (..., 2) and ``psi`` (...). A point at the centre
@@ -128,7 +130,7 @@ def in_sector(centers, points, psi, theta: float, radius: float = np.inf) -> np.
     return (dev <= theta) & (dist <= radius) & (dist > 0)
 
 
-def sector_index(centers, points, theta: float) -> np.ndarray:
+def sector_index(centers: ArrayLike, points: ArrayLike, theta: float) -> np.ndarray:
     """Register slot d (0..5) of the sector holding each point, -1 if it falls between sectors.
 
     Requires theta < pi/6 (the six sectors are then disjoint), as Eq. (7.2) does. Radius is not

@@ -83,7 +83,8 @@ def ground_error_instrumental(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike
     return np.asarray(eps_s, float) * np.sqrt(1.0 + ratio)
 
 
-def ground_error_rolling_exact(d, h, eps_s, gamma_d, psi):
+def ground_error_rolling_exact(d: ArrayLike, h: float, eps_s: float, gamma_d: float, psi: float
+                               ) -> NDArray[np.float64] | np.float64:
     """Linearized rolling + instrumental ground error for rolling direction psi (Sec. 3.2.1).
 
     E_d(gamma_d, eps_s) = |g^2 - 2 d g cos psi| sqrt(h^2+d^2) / ((s' + s) d) + E_d(eps_s), with
@@ -97,7 +98,8 @@ def ground_error_rolling_exact(d, h, eps_s, gamma_d, psi):
             + ground_error_instrumental(d, h, eps_s))
 
 
-def ground_error_rolling_intermediate(d, h, eps_s, gamma_d):
+def ground_error_rolling_intermediate(d: ArrayLike, h: float, eps_s: float, gamma_d: float
+                                      ) -> NDArray[np.float64] | np.float64:
     """(gamma_d^2 + 2 d gamma_d) / (2 d) + E_d(eps_s): the bound before Eq. (3.2), for s' > s.
 
     The thesis prints the numerator as |gamma_d^2 - 2 d gamma_d|; rolling away from P
@@ -108,17 +110,20 @@ def ground_error_rolling_intermediate(d, h, eps_s, gamma_d):
     return (gamma_d ** 2 + 2 * d * gamma_d) / (2 * d) + ground_error_instrumental(d, h, eps_s)
 
 
-def ground_error_rolling_strict(d, h, eps_s, gamma_d):
+def ground_error_rolling_strict(d: ArrayLike, h: float, eps_s: float, gamma_d: float
+                                ) -> NDArray[np.float64] | np.float64:
     """Strict rolling bound E_d(gamma_d, eps_s) <= |gamma_d| + E_d(eps_s), Eq. (3.2) (gamma_d << d)."""
     return np.abs(gamma_d) + ground_error_instrumental(d, h, eps_s)
 
 
-def ground_error_rolling_weak(d, h, eps_s, gamma_d):
+def ground_error_rolling_weak(d: ArrayLike, h: float, eps_s: float, gamma_d: float
+                              ) -> NDArray[np.float64] | np.float64:
     """Weak rolling bound E_d(gamma_d, eps_s) < 2 |gamma_d| + E_d(eps_s), Eq. (3.3) (drone rolls toward P)."""
     return 2 * np.abs(gamma_d) + ground_error_instrumental(d, h, eps_s)
 
 
-def ground_error_rolling_tight(d, h, eps_s, gamma_d, psi=0.0):
+def ground_error_rolling_tight(d: ArrayLike, h: float, eps_s: float, gamma_d: float, psi: float = 0.0
+                               ) -> NDArray[np.float64] | np.float64:
     """Eq. (3.4): |gamma_d| s / s' + E_d(eps_s), which tends to |gamma_d| + E_d(eps_s) as gamma_d/d -> 0."""
     d = np.asarray(d, float)
     s = np.hypot(h, d)
@@ -126,7 +131,8 @@ def ground_error_rolling_tight(d, h, eps_s, gamma_d, psi=0.0):
     return np.abs(gamma_d) * s / sp + ground_error_instrumental(d, h, eps_s)
 
 
-def ground_error_altitude(d, h, eps_s, gamma_h):
+def ground_error_altitude(d: ArrayLike, h: float, eps_s: float, gamma_h: float
+                          ) -> NDArray[np.float64] | np.float64:
     """Altitude + instrumental ground error E_d(gamma_h, eps_s) ~ |gamma_h| h/d + E_d(eps_s), Eq. (3.5)."""
     d = np.asarray(d, float)
     with np.errstate(divide="ignore"):
@@ -177,7 +183,8 @@ def ground_error_combined(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike, gamma_d:
                 + ground_error_instrumental(d, h, np.abs(eps_s)))
 
 
-def ground_error_signed(d, h, e_s=0.0, offset_x=0.0, offset_y=0.0, offset_h=0.0):
+def ground_error_signed(d: ArrayLike, h: float, e_s: ArrayLike = 0.0, offset_x: ArrayLike = 0.0,
+                        offset_y: ArrayLike = 0.0, offset_h: ArrayLike = 0.0) -> NDArray[np.float64] | np.float64:
     """Exact signed ground error for one realization of the errors (no linearization).
 
     The actual drone is at W~ = (offset_x, offset_y, h + offset_h) while it believes it is at
@@ -187,7 +194,8 @@ def ground_error_signed(d, h, e_s=0.0, offset_x=0.0, offset_y=0.0, offset_h=0.0)
     flag raised by :func:`skyloc.model.ranging.measure`.
     """
     d = np.asarray(d, float)
-    s_meas = np.sqrt((d - offset_x) ** 2 + np.asarray(offset_y) ** 2 + (h + np.asarray(offset_h)) ** 2) + e_s
+    s_meas = (np.sqrt((d - np.asarray(offset_x)) ** 2 + np.asarray(offset_y) ** 2 + (h + np.asarray(offset_h)) ** 2)
+              + np.asarray(e_s))
     return np.sqrt(np.maximum(s_meas ** 2 - h ** 2, 0.0)) - d
 
 
@@ -243,7 +251,8 @@ def ground_error_worst(d: ArrayLike, h: ArrayLike, eps_s: ArrayLike, gamma_d: Ar
     return np.maximum(np.abs(g_hi), np.abs(g_lo))
 
 
-def ground_error_worst_bruteforce(d, h, eps_s, gamma_d=0.0, gamma_h=0.0, n_psi=721, n_rad=11):
+def ground_error_worst_bruteforce(d: float, h: float, eps_s: float, gamma_d: float = 0.0, gamma_h: float = 0.0,
+                                  n_psi: int = 721, n_rad: int = 11) -> float:
     """Reference for :func:`ground_error_worst`: maximize over a grid of psi, radius, and the signs.
 
     Scalar ``d`` only; slow and obviously correct.

@@ -28,10 +28,12 @@ Closed forms derived here (used beside the literal numerical integrals of the th
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import integrate
 from scipy.special import gammaln
 
@@ -90,7 +92,7 @@ def fading_g0(n: int) -> float:
     return (n + 1) ** 2 / (math.pi * math.exp(2 * log_h))
 
 
-def fading_gain(psi, n: int):
+def fading_gain(psi: ArrayLike, n: int) -> np.ndarray | float:
     """``G_f^n(psi) = G_f^n(0) cos^n(psi)`` for ``|psi| < pi/2``, 0 otherwise (Eq. (6.2)).
 
     ``psi`` (radians) is wrapped to ``[-pi, pi]`` first.
@@ -108,7 +110,7 @@ def ideal_g0(theta: float) -> float:
     return 2.0 / (1.0 - math.cos(theta))
 
 
-def ideal_gain(psi, theta: float):
+def ideal_gain(psi: ArrayLike, theta: float) -> np.ndarray | float:
     """``G_i^theta(psi) = 2/(1 - cos theta)`` for ``|psi| <= theta``, 0 otherwise (Eq. (6.4))."""
     g0 = ideal_g0(theta)
     p = _wrap(np.asarray(psi, dtype=float))
@@ -367,7 +369,7 @@ class OmniGain:
         return max_range(alpha, 1.0, r_o)
 
 
-def table_6_1(ns=TABLE_6_1_N, numeric: bool = False) -> list[dict]:
+def table_6_1(ns: Iterable[int] = TABLE_6_1_N, numeric: bool = False) -> list[dict]:
     """Rows of Table 6.1: ``n, theta_deg, g0_fading, gamma_ideal, alpha_ideal, gamma_fading, alpha_fading``.
 
     ``gamma_fading`` is the closed form; with ``numeric=True`` each row also carries

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["beta_angles", "beta_min", "waypoints_collinear", "collinear_with_point"]
 
 
-def beta_angles(points, waypoints):
+def beta_angles(points: ArrayLike, waypoints: ArrayLike) -> np.ndarray:
     """The three angles beta_1 <= beta_2 <= beta_3 at P formed by the lines P w_i (Fig. 2.9).
 
     The three lines through P divide the turn angle into six angles, equal in opposite pairs, so
@@ -38,13 +39,13 @@ def beta_angles(points, waypoints):
     return b[0] if single else b
 
 
-def beta_min(points, waypoints):
+def beta_min(points: ArrayLike, waypoints: ArrayLike) -> np.ndarray:
     """beta_min = min_i beta_i at P (Sec. 2.5); 0 when P is collinear with two waypoints."""
     b = beta_angles(points, waypoints)
     return b[..., 0]
 
 
-def waypoints_collinear(waypoints, tol=1e-9):
+def waypoints_collinear(waypoints: ArrayLike, tol: float = 1e-9) -> np.ndarray:
     """True where w_1, w_2, w_3 lie on one straight line (Fig. 3.8a: the mirror alias).
 
     Uses the triangle's height relative to its longest side: twice the area divided by the
@@ -63,6 +64,6 @@ def waypoints_collinear(waypoints, tol=1e-9):
     return rel <= tol
 
 
-def collinear_with_point(points, waypoints, tol_angle=1e-6):
+def collinear_with_point(points: ArrayLike, waypoints: ArrayLike, tol_angle: float = 1e-6) -> np.ndarray:
     """True where P is (nearly) collinear with two of the waypoints: beta_min <= tol_angle (Fig. 3.8b)."""
     return beta_min(points, waypoints) <= tol_angle

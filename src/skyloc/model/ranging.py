@@ -170,7 +170,7 @@ def _splitmix64(x: _U64) -> _U64:
     return x ^ (x >> np.uint64(31))
 
 
-def keyed_uniforms(key: int, wp_index, node_index, n_streams: int = 4) -> np.ndarray:
+def keyed_uniforms(key: int, wp_index: ArrayLike, node_index: ArrayLike, n_streams: int = 4) -> np.ndarray:
     """Uniforms in [0, 1) of shape (n_streams, ...), a pure function of (key, wp, node, stream)."""
     with np.errstate(over="ignore"):
         k = _splitmix64(np.uint64(int(key) & 0xFFFFFFFFFFFFFFFF))
@@ -184,8 +184,8 @@ def keyed_uniforms(key: int, wp_index, node_index, n_streams: int = 4) -> np.nda
     return out
 
 
-def measure_keyed_reference(waypoints_xy, nodes_xy, wp_index, node_index, drone: Drone, radio: Radio,
-                            key: int) -> Measurements:
+def measure_keyed_reference(waypoints_xy: ArrayLike, nodes_xy: ArrayLike, wp_index: ArrayLike,
+                            node_index: ArrayLike, drone: Drone, radio: Radio, key: int) -> Measurements:
     """The numpy statement of :func:`measure_keyed` (the reference its kernel is tested against)."""
     wx, wy = _split(waypoints_xy)
     px, py = _split(nodes_xy)
@@ -260,8 +260,9 @@ def measure_keyed(waypoints_xy: ArrayLike, nodes_xy: ArrayLike, wp_index: ArrayL
     return Measurements(*(a.reshape(shape) for a in out))
 
 
-def measure_keyed_at(waypoints, nodes, wp_idx, node_idx, drone: Drone, radio: Radio, key: int,
-                     node_keys=None, true_ground: bool = True) -> Measurements:
+def measure_keyed_at(waypoints: ArrayLike, nodes: ArrayLike, wp_idx: ArrayLike, node_idx: ArrayLike, drone: Drone,
+                     radio: Radio, key: int, node_keys: ArrayLike | None = None,
+                     true_ground: bool = True) -> Measurements:
     """:func:`measure_keyed` of the pairs (``waypoints[wp_idx[t]]``, ``nodes[node_idx[t]]``), gathered in the kernel.
 
     Parameters

@@ -303,8 +303,8 @@ def _solve_parallel(a, d, offsets, hint, max_iter, tol, pos, resid, status, iter
         iters[j] = it
 
 
-def trilaterate_csr(anchors, ranges, offsets, x0=None, max_iter: int = MAX_ITER,
-                    tol: float = TOL) -> TrilaterationResult:
+def trilaterate_csr(anchors: ArrayLike, ranges: ArrayLike, offsets: ArrayLike, x0: ArrayLike | None = None,
+                    max_iter: int = MAX_ITER, tol: float = TOL) -> TrilaterationResult:
     """Least-squares trilateration, Eq. (3.8), of n nodes with a ragged number of ranges (CSR).
 
     Node j owns the entries ``offsets[j]:offsets[j + 1]`` of ``anchors`` and ``ranges``; no
@@ -480,7 +480,7 @@ def _scatter_collinear(a, w):
     return ~(ratio > COLLINEAR_TOL), mean
 
 
-def anchors_collinear(anchors, mask=None) -> np.ndarray:
+def anchors_collinear(anchors: ArrayLike, mask: ArrayLike | None = None) -> np.ndarray:
     """True per node where its (masked) anchors are collinear by the test :func:`trilaterate` uses."""
     a, d, w = _prepare(anchors, np.zeros(np.shape(anchors)[:-1]), mask)
     return _scatter_collinear(a, w)[0]
@@ -544,8 +544,8 @@ def _model(x, a, d, w):
         wx * ux * ux, wx * ux * uy, wx * uy * uy, wy * uy * uy)])
 
 
-def trilaterate_numpy(anchors, ranges, mask=None, x0=None, max_iter: int = MAX_ITER,
-                      tol: float = TOL) -> TrilaterationResult:
+def trilaterate_numpy(anchors: ArrayLike, ranges: ArrayLike, mask: ArrayLike | None = None,
+                      x0: ArrayLike | None = None, max_iter: int = MAX_ITER, tol: float = TOL) -> TrilaterationResult:
     """The kernel's algorithm (module docstring) in numpy over all active nodes at once.
 
     Same parameters and results as :func:`trilaterate` (within rounding: this version solves in
@@ -613,7 +613,8 @@ def trilaterate_numpy(anchors, ranges, mask=None, x0=None, max_iter: int = MAX_I
     return TrilaterationResult(position=x, residual=resid, status=status, iterations=iters)
 
 
-def trilaterate_reference(anchors, ranges, mask=None, x0=None) -> TrilaterationResult:
+def trilaterate_reference(anchors: ArrayLike, ranges: ArrayLike, mask: ArrayLike | None = None,
+                          x0: ArrayLike | None = None) -> TrilaterationResult:
     """One node at a time with ``scipy.optimize.least_squares`` (the oracle for :func:`trilaterate`).
 
     Starts from the same linear guess (or the side hint ``x0`` for collinear anchors), so both
