@@ -17,6 +17,7 @@ relies on (:func:`ground_upper_bound`).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = [
     "SPEED_OF_LIGHT",
@@ -31,12 +32,12 @@ __all__ = [
 SPEED_OF_LIGHT = 299_792_458.0
 
 
-def delay_to_distance(delay_s):
+def delay_to_distance(delay_s: ArrayLike) -> np.ndarray:
     """One-way distance added by a reply delayed by ``delay_s`` seconds: c tau / 2 (round trip halved)."""
     return SPEED_OF_LIGHT * np.asarray(delay_s, float) / 2.0
 
 
-def bounded_slant(true_slant, e_s, enlargement):
+def bounded_slant(true_slant: ArrayLike, e_s: ArrayLike, enlargement: ArrayLike) -> np.ndarray:
     """Measured slant distance of a distance bounding exchange: s_true + e_s + max(delta, 0).
 
     Negative enlargements are clipped to 0: a reduction attack is infeasible (Sec. 5.3), whatever
@@ -45,13 +46,13 @@ def bounded_slant(true_slant, e_s, enlargement):
     return np.asarray(true_slant, float) + np.asarray(e_s, float) + np.maximum(np.asarray(enlargement, float), 0.0)
 
 
-def ground_from_slant(slant, h: float):
+def ground_from_slant(slant: ArrayLike, h: float) -> np.ndarray:
     """Ground distance sqrt(s^2 - h^2) (0 where s < h), as the drone computes it (Sec. 3.2)."""
     s = np.asarray(slant, float)
     return np.sqrt(np.maximum(s * s - h * h, 0.0))
 
 
-def ground_upper_bound(measured_slant, h: float, eps_s: float):
+def ground_upper_bound(measured_slant: ArrayLike, h: float, eps_s: float) -> np.ndarray:
     """Secure upper bound of the true ground distance: sqrt((s' + eps_s)^2 - h^2).
 
     Holds whatever the adversary did, because s' >= s_true - eps_s (distance bounding).
@@ -60,7 +61,8 @@ def ground_upper_bound(measured_slant, h: float, eps_s: float):
     return np.sqrt(np.maximum(s * s - h * h, 0.0))
 
 
-def relay_enlargement(waypoint_xyz, node_xyz, attacker_xyz, delay_s=0.0):
+def relay_enlargement(waypoint_xyz: ArrayLike, node_xyz: ArrayLike, attacker_xyz: ArrayLike,
+                      delay_s: ArrayLike = 0.0) -> np.ndarray:
     """Enlargement of a distance measured through an attacker who relays the node's reply.
 
     The challenge reaches the node directly, the reply travels node -> attacker -> drone and the

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,7 +114,7 @@ def resolve_model(eps_s: float | None, model: ThreatModel | None) -> ThreatModel
 # Thesis rule 1: inside a verifiable triangle
 # ============================================================================================
 
-def inside_verifiable_triangle(est, waypoints, mask, tol: float = 1e-9) -> np.ndarray:
+def inside_verifiable_triangle(est: ArrayLike, waypoints: ArrayLike, mask: ArrayLike, tol: float = 1e-9) -> np.ndarray:
     """True where ``est`` (n, 2) lies in a non-degenerate triangle of three masked waypoints (n, k, 2).
 
     Compiled angular-gap test (:func:`skyloc.secure._region.in_triangle`); the reference loops over
@@ -135,7 +136,7 @@ def _prepare(waypoints, radius, mask):
     return w, np.ascontiguousarray(np.where(m, R, 0.0)), np.ascontiguousarray(m)
 
 
-def certified_bound(centre, waypoints, radius, mask) -> np.ndarray:
+def certified_bound(centre: ArrayLike, waypoints: ArrayLike, radius: ArrayLike, mask: ArrayLike) -> np.ndarray:
     """Exact bound max_{q in F} |q - centre| over F = intersection of the masked discs D(w_i, R_i).
 
     Parameters
@@ -154,7 +155,8 @@ def certified_bound(centre, waypoints, radius, mask) -> np.ndarray:
     return _region.bound_at(c, w, R, m)
 
 
-def region_centre(waypoints, radius, mask, polish: int = _POLISH, stop_above: float = math.inf):
+def region_centre(waypoints: ArrayLike, radius: ArrayLike, mask: ArrayLike, polish: int = _POLISH,
+                  stop_above: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
     """Centre of the feasible region F minimizing the certified bound, and that bound (exact).
 
     The minimizer of max_{q in F} |q - c| is the centre of F's smallest enclosing circle. We start
@@ -301,7 +303,8 @@ def verifiable_multilateration(waypoints: ArrayLike, slant: ArrayLike, mask: Arr
 # Reference (plain Python, one node at a time)
 # ============================================================================================
 
-def certified_bound_reference(centre, discs) -> float:
+def certified_bound_reference(centre: Sequence[float] | np.ndarray,
+                              discs: Sequence[tuple[float, float, float]]) -> float:
     """max_{q in F} |q - centre| for F = intersection of ``discs`` [(x, y, R), ...], in plain Python.
 
     Same candidate points as :func:`certified_bound` (circle intersections, farthest points), written
@@ -334,9 +337,10 @@ def certified_bound_reference(centre, discs) -> float:
     return best if best >= 0 else math.inf
 
 
-def verifiable_multilateration_reference(waypoints, slant, mask, h: float, eps_s: float | None = None,
-                                         error_bound: float = 1.0, certify: bool = True,
-                                         model: ThreatModel | None = None, centre=None) -> SecureResult:
+def verifiable_multilateration_reference(waypoints: ArrayLike, slant: ArrayLike, mask: ArrayLike, h: float,
+                                         eps_s: float | None = None, error_bound: float = 1.0, certify: bool = True,
+                                         model: ThreatModel | None = None,
+                                         centre: ArrayLike | None = None) -> SecureResult:
     """One node at a time in plain Python (the oracle of :func:`verifiable_multilateration`).
 
     The certified rule evaluates the bound at ``centre`` (default: the batched
@@ -359,8 +363,7 @@ def verifiable_multilateration_reference(waypoints, slant, mask, h: float, eps_s
                 radius[i, j] = model.gamma_d + math.sqrt(max(S * S - v * v, 0.0))
                 possible[i, j] = S >= v
     if certify:
-        if centre is None:
-            centre, _ = region_centre(w, radius, mask)
+        centres = region_centre(w, radius, mask)[0] if centre is None else np.asarray(centre, float)
         reason = np.zeros(n, np.int8)
         bound = np.full(n, np.inf)
         cons = np.zeros(n, bool)
@@ -368,7 +371,7 @@ def verifiable_multilateration_reference(waypoints, slant, mask, h: float, eps_s
             discs = [(w[i, j, 0], w[i, j, 1], radius[i, j]) for j in range(k) if mask[i, j]]
             if len(discs) < 3:
                 reason[i] = REJ_TRILATERATION
-            c = centre[i]
+            c = centres[i]
             if np.all(np.isfinite(c)) and discs and all(possible[i, j] for j in range(k) if mask[i, j]):
                 bound[i] = certified_bound_reference(c, discs)
             cons[i] = math.isfinite(bound[i])
@@ -376,7 +379,7 @@ def verifiable_multilateration_reference(waypoints, slant, mask, h: float, eps_s
                 reason[i] = REJ_INCONSISTENT
             elif reason[i] == ACCEPTED and not bound[i] <= error_bound:
                 reason[i] = REJ_UNCERTIFIED
-        return SecureResult(position=np.asarray(centre, float), accepted=reason == ACCEPTED, reason=reason,
+        return SecureResult(position=np.asarray(centres, float), accepted=reason == ACCEPTED, reason=reason,
                             bound=bound, in_triangle=np.zeros(n, bool), consistent=cons, rule="certified")
     ground = ground_from_slant(np.where(mask, s, 0.0), h)
     usable = mask & (ground > 0)

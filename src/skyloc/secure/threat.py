@@ -39,6 +39,7 @@ import math
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import check_nonnegative
 from ..exceptions import ParameterError
@@ -215,7 +216,7 @@ def threat_model(preset: str | ThreatModel | None = "field", **overrides) -> Thr
     return base.replace(**changes) if changes else base
 
 
-def ground_radius(slant, h: float, model: ThreatModel):
+def ground_radius(slant: ArrayLike, h: float, model: ThreatModel) -> tuple[np.ndarray, np.ndarray]:
     """R_i = gamma_d + sqrt(max((s' + eps_s + delta_r)^2 - v^2, 0)), and where the reply is possible.
 
     The ground disc D(w_i, R_i) holds the node's true ground position under ``model`` (module

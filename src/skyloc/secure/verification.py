@@ -17,11 +17,13 @@ import itertools
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["check_localizer_coverage", "check_verification_path", "verify_priors"]
 
 
-def verify_priors(estimates, accepted, priors, eps_p: float, slack: float = 0.0) -> np.ndarray:
+def verify_priors(estimates: ArrayLike, accepted: ArrayLike, priors: ArrayLike, eps_p: float,
+                  slack: float = 0.0) -> np.ndarray:
     """Accept prior P'_i iff its secure position was accepted and |P_hat_i - P'_i| <= eps_P + slack (Sec. 5.4.1).
 
     ``slack`` absorbs the localization error of an honest node (the thesis uses 0: then an honest
@@ -144,8 +146,8 @@ def _candidates(w: np.ndarray, p: np.ndarray, radius: float) -> list[np.ndarray]
     return [np.array(sorted(x), dtype=np.int64) for x in lists]
 
 
-def check_verification_path(waypoints, priors, r: float, h: float, r_tol: float, d_min: float = 0.0,
-                            beta_min: float = 0.0, tol: float = 1e-6) -> dict:
+def check_verification_path(waypoints: ArrayLike, priors: ArrayLike, r: float, h: float, r_tol: float,
+                            d_min: float = 0.0, beta_min: float = 0.0, tol: float = 1e-6) -> dict:
     """Check that every prior position has a verifiable triangle meeting its requirements.
 
     Parameters
@@ -182,7 +184,7 @@ def check_verification_path(waypoints, priors, r: float, h: float, r_tol: float,
             "d_max": d_max}
 
 
-def check_localizer_coverage(waypoints, qx: float, qy: float, r: float, h: float, samples: int = 41,
+def check_localizer_coverage(waypoints: ArrayLike, qx: float, qy: float, r: float, h: float, samples: int = 41,
                              tol: float = 1e-7) -> dict:
     """Check that every sample point of Q lies in a triangle of waypoints within L_max of it (Sec. 5.5).
 
