@@ -380,7 +380,7 @@ def _to_area(loc: Localization, plan: Plan) -> Localization:
     return loc
 
 
-def simulate_dir_reference(plan: Plan, nodes, scenario: Scenario, seed: int) -> MissionResult:
+def simulate_dir_reference(plan: Plan, nodes: ArrayLike, scenario: Scenario, seed: int) -> MissionResult:
     """The literal DIR mission (:func:`localize_dir_reference`) on simulated ranges, for small cases."""
     nodes = np.asarray(nodes, float).reshape(-1, 2)
     return MissionResult.of(localize_dir_reference(plan, SimulatedSource(plan, nodes, scenario, seed)), nodes)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Iterator
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from ..model.kernels import LazyKernels
@@ -34,7 +35,7 @@ if TYPE_CHECKING:  # scipy is imported on first use (CLI start-up, issue 27)
 __all__ = ["reach", "ScanLayout", "scan_pairs", "pairs_in_range", "pairs_in_range_reference"]
 
 
-def pairs_in_range(waypoints, nodes, reach: float, chunk_waypoints: int = 256,
+def pairs_in_range(waypoints: ArrayLike, nodes: ArrayLike, reach: float, chunk_waypoints: int = 256,
                    tree: cKDTree | None = None) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """Yield ``(wp_idx, node_idx)`` arrays of pairs with ground distance <= ``reach``.
 
@@ -59,7 +60,7 @@ def pairs_in_range(waypoints, nodes, reach: float, chunk_waypoints: int = 256,
         yield wp_idx, node_idx
 
 
-def pairs_in_range_reference(waypoints, nodes, reach: float) -> tuple[np.ndarray, np.ndarray]:
+def pairs_in_range_reference(waypoints: ArrayLike, nodes: ArrayLike, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """All pairs by brute force (oracle for :func:`pairs_in_range`)."""
     w = np.asarray(waypoints, float).reshape(-1, 2)
     p = np.asarray(nodes, float).reshape(-1, 2)
@@ -142,7 +143,7 @@ class ScanLayout:
         return lay
 
 
-def scan_pairs(layout: ScanLayout, nodes, reach: float, answer_until: np.ndarray,
+def scan_pairs(layout: ScanLayout, nodes: ArrayLike, reach: float, answer_until: np.ndarray,
                chunk_pairs: int = 1_000_000, reference: bool = False,
                order: np.ndarray | None = None) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """Yield ``(wp_idx, node_idx)`` of the pairs at ground distance <= ``reach``, scan after scan.

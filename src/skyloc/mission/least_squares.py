@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from ..model import kernels, ranging, trilateration
@@ -75,7 +76,8 @@ def _outcome(status: np.ndarray, heard: np.ndarray) -> np.ndarray:
 # The reference: the protocol on any RangeSource, everything collected, then solved
 # ----------------------------------------------------------------------------------------------
 
-def trilaterate_ragged(anchors: np.ndarray, ranges: np.ndarray, node: np.ndarray, n: int):
+def trilaterate_ragged(anchors: np.ndarray, ranges: np.ndarray, node: np.ndarray, n: int
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (3.8) for nodes with different numbers of ranges.
 
     ``anchors`` (m, 2), ``ranges`` (m,) and ``node`` (m,) list the ranges of all nodes (any order;
@@ -220,7 +222,7 @@ class _WaypointGrid:
         return np.lexsort((nodes[:, 1], cx))
 
 
-def pairs_by_node(waypoints, nodes, radius: float, chunk_pairs: int = 1_000_000,
+def pairs_by_node(waypoints: ArrayLike, nodes: ArrayLike, radius: float, chunk_pairs: int = 1_000_000,
                   order: np.ndarray | None = None) -> Iterator[PairBlock]:
     """Yield the pairs (waypoint, node) at ground distance <= ``radius``, node after node, in blocks.
 

@@ -666,7 +666,8 @@ def simulate_omni_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, s
 # ----------------------------------------------------------------------------------------------
 
 
-def localize_omni_reference(plan: Plan, source: RangeSource, perturb=None, alias_retry: bool = False,
+def localize_omni_reference(plan: Plan, source: RangeSource,
+                            perturb: Callable[[np.ndarray], np.ndarray] | None = None, alias_retry: bool = False,
                             final_below_d_min: bool = False, recover: bool = True) -> Localization:
     """The literal OMNI protocol, one waypoint and one node at a time (for small cases and tests).
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from ..exceptions import InfeasibleError, ParameterError
@@ -118,7 +119,7 @@ def line_angle(u1: np.ndarray, u2: np.ndarray) -> np.ndarray:
     return np.arccos(np.minimum(c, 1.0))
 
 
-def bisector_intersection(a1, b1, a2, b2) -> np.ndarray:
+def bisector_intersection(a1: ArrayLike, b1: ArrayLike, a2: ArrayLike, b2: ArrayLike) -> np.ndarray:
     """Intersection of the perpendicular bisectors of chords a1b1 and a2b2 (..., 2 each).
 
     Bisector i is {x : (b_i - a_i) . x = (b_i - a_i) . (a_i + b_i) / 2}; the 2x2 system is solved
@@ -195,7 +196,7 @@ def _finish(plan: Plan, p, track: BeaconTrack, scenario, chords, loc_at, est, an
     return MissionResult.of(loc, p)
 
 
-def simulate_rf(plan: Plan, nodes, scenario: Scenario, seed: int, min_chord: float | None = None,
+def simulate_rf(plan: Plan, nodes: ArrayLike, scenario: Scenario, seed: int, min_chord: float | None = None,
                 min_angle: float | None = None, chunk_beacons: int = 4096, on_give_up: str = "report"
                 ) -> MissionResult:
     """Simulate an RF mission (module docstring), vectorized over nodes.
@@ -392,7 +393,7 @@ def _first_pairs(pa, pb, node, new, angle_min):
     return nd[first_n], ii[first_n], jj[first_n], ang[first_n]
 
 
-def simulate_rf_reference(plan: Plan, nodes, scenario: Scenario, seed: int, min_chord: float | None = None,
+def simulate_rf_reference(plan: Plan, nodes: ArrayLike, scenario: Scenario, seed: int, min_chord: float | None = None,
                           min_angle: float | None = None, on_give_up: str = "report") -> MissionResult:
     """Literal RF: every node runs a state machine (listening / in a chord), beacon after beacon.
 
@@ -465,7 +466,7 @@ def simulate_rf_reference(plan: Plan, nodes, scenario: Scenario, seed: int, min_
                    reference=True)
 
 
-def run_rf(scenario: Scenario, nodes, seed: int, beacon_interval: float = 1.0, max_legs: int = 10000,
+def run_rf(scenario: Scenario, nodes: ArrayLike, seed: int, beacon_interval: float = 1.0, max_legs: int = 10000,
            min_chord: float | None = None, min_angle: float = math.radians(15.0), path_seed: int | None = None,
            on_give_up: str = "report") -> tuple[Plan, MissionResult]:
     """Plan an RF envelope (:func:`~skyloc.planning.baselines.plan_rf`, random path seeded with

@@ -166,7 +166,8 @@ class _Recorder:
         return RangeRecord(wp, node, slant, altitude, orient).sorted()
 
 
-def sector_slots(waypoints, nodes, wp_idx, node_idx, theta: float) -> np.ndarray:
+def sector_slots(waypoints: ArrayLike, nodes: ArrayLike, wp_idx: ArrayLike, node_idx: ArrayLike,
+                 theta: float) -> np.ndarray:
     """:func:`~skyloc.model.antennas.sector_index` of the pairs (``waypoints[wp_idx]``, ``nodes[node_idx]``).
 
     The register slot (Table 7.1) whose sector (half beamwidth theta, Fig. 7.2) holds the node,
