@@ -138,7 +138,7 @@ def _pick(named: list[tuple[str | None, object]], polygon: str | None, source: s
     return named[0][1]
 
 
-def parse_geojson_polygon(doc, source: str = "GeoJSON",
+def parse_geojson_polygon(doc: object, source: str = "GeoJSON",
                           polygon: str | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
     """The (exterior, holes) rings, (lon, lat) degrees, of a GeoJSON object holding one polygon.
 

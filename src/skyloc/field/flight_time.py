@@ -27,10 +27,12 @@ reference of the tests.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..scenario import Drone
 from .route import Route, build_route, plan_hover_s
@@ -108,7 +110,7 @@ def _leg_times(lengths: np.ndarray, v: float, a: float) -> np.ndarray:
     return np.where(L >= v * v / a, L / v + v / a, 2.0 * np.sqrt(np.maximum(L, 0.0) / a))
 
 
-def path_time(points, hold_s, v: float, a: float) -> tuple[float, int]:
+def path_time(points: ArrayLike, hold_s: np.ndarray, v: float, a: float) -> tuple[float, int]:
     """Time (s) to fly the route's path with stop-and-go legs (no hovering), and the number of stops."""
     p = np.asarray(points, float)
     stop = route_stops(p, hold_s)
@@ -118,7 +120,8 @@ def path_time(points, hold_s, v: float, a: float) -> tuple[float, int]:
     return float(_leg_times(np.diff(at), v, a).sum()), int(stop.sum())
 
 
-def path_time_reference(points, hold_s, v: float, a: float, dt: float = 1e-3) -> float:
+def path_time_reference(points: Sequence[ArrayLike] | np.ndarray, hold_s: Sequence[float] | np.ndarray,
+                        v: float, a: float, dt: float = 1e-3) -> float:
     """Slow reference of :func:`path_time`: integrate the motion in steps of ``dt`` seconds.
 
     Vertex by vertex: stop where the heading changes or the drone hovers, and in between move with

@@ -41,7 +41,7 @@ WGS84 = Geod(ellps="WGS84")
 _PROJECTIONS = ("aeqd", "enu")
 
 
-def check_lat_lon(lat, lon, what: str = "coordinate") -> None:
+def check_lat_lon(lat: ArrayLike, lon: ArrayLike, what: str = "coordinate") -> None:
     """Raise :class:`ParameterError` unless every latitude is in [-90, 90] and longitude in [-180, 180].
 
     Parameters

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -144,7 +145,8 @@ def geojson_text(doc: dict) -> str:
     return json.dumps(doc, indent=1, allow_nan=False) + "\n"
 
 
-def csv_text(lat, lon, altitude: float, altitude_frame: str, xy: np.ndarray) -> str:
+def csv_text(lat: Sequence[float] | np.ndarray, lon: Sequence[float] | np.ndarray,
+             altitude: float, altitude_frame: str, xy: np.ndarray) -> str:
     """CSV of route vertices: index, lat, lon, alt (named by frame), x, y."""
     rows = [f"index,lat,lon,{CSV_ALT[altitude_frame]},x,y"]
     for i, (a, b, p) in enumerate(zip(lat, lon, np.asarray(xy))):

@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import shapely
+from numpy.typing import ArrayLike
 from shapely.geometry import Polygon
 
 from ..exceptions import ParameterError
@@ -86,13 +87,13 @@ def _deg(v: float, hemis: str) -> str:
     return f"{abs(v):.5f} {hemis[0] if v >= 0 else hemis[1]}"
 
 
-def outside_m(poly: Polygon, points) -> np.ndarray:
+def outside_m(poly: Polygon, points: ArrayLike) -> np.ndarray:
     """Distance (m) of each point from the closed polygon (0 inside or on it)."""
     p = np.asarray(points, float).reshape(-1, 2)
     return shapely.distance(poly, shapely.points(p[:, 0], p[:, 1]))
 
 
-def locate(poly: Polygon, frame: LocalFrame, route_points) -> FieldLocation:
+def locate(poly: Polygon, frame: LocalFrame, route_points: ArrayLike) -> FieldLocation:
     """Where the field ``poly`` (local metres of ``frame``) is, and how far ``route_points`` leave it.
 
     Parameters

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["densify", "arc_positions"]
 
 
-def densify(points, step: float) -> np.ndarray:
+def densify(points: ArrayLike, step: float) -> np.ndarray:
     """The polyline with vertices added so that no segment is longer than ``step`` (originals kept)."""
     p = np.asarray(points, float)
     out = [p[:1]]
@@ -20,7 +22,7 @@ def densify(points, step: float) -> np.ndarray:
     return np.vstack(out)
 
 
-def arc_positions(polyline, points) -> np.ndarray:
+def arc_positions(polyline: ArrayLike, points: Sequence[ArrayLike] | np.ndarray) -> np.ndarray:
     """Distance along ``polyline`` of each of ``points`` (in flight order, each on the polyline).
 
     Matched forward: a point is placed on the first segment, at or after the previous point's, that

@@ -23,12 +23,16 @@ the rule by the plan's algorithm name (the one compatibility table,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._compat import legacy_plan_params, plan_params
 from ..exceptions import InputFileError, ParameterError
 from ..scenario import Drone
+
+if TYPE_CHECKING:
+    from ..planning.plan import Plan
 
 __all__ = ["Route", "build_route", "plan_hover_s", "hover_params", "default_hover_s", "dedupe_vertices",
            "N_ORIENTATIONS", "HOVER_KEYS"]
@@ -62,7 +66,7 @@ def hover_params(antenna_switches: int = 0, ranging_hovers: int = 0) -> dict[str
     return {"antenna_switches": int(antenna_switches), "ranging_hovers": int(ranging_hovers)}
 
 
-def plan_hover_s(plan, drone: Drone) -> float:
+def plan_hover_s(plan: Plan, drone: Drone) -> float:
     """Hover time (s) at each ranging waypoint of ``plan`` flown by ``drone``.
 
     Parameters
@@ -128,7 +132,7 @@ class Route:
         return int(np.count_nonzero(self.hold_s > 0))
 
 
-def build_route(plan, hover_s: float) -> Route:
+def build_route(plan: Plan, hover_s: float) -> Route:
     """Route of ``plan`` with ``hover_s`` seconds at every ranging waypoint (0: the polyline alone).
 
     Raises
