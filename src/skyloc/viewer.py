@@ -48,6 +48,7 @@ from .reasons import Reason
 
 if TYPE_CHECKING:
     from .field.geodesy import LocalFrame
+    from .mission.result import MissionResult
     from .planning.plan import Plan
 
 __all__ = ["RESULTS_FORMAT", "mission_results_payload", "payload_to_view", "read_positions", "read_results",
@@ -309,7 +310,7 @@ def _html_escape(s: str) -> str:
     return s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
-def mission_results_payload(result) -> dict[str, Any]:
+def mission_results_payload(result: MissionResult) -> dict[str, Any]:
     """The SIM.json results of one simulated mission (what ``skyloc view --results`` reads).
 
     Keys: ``format`` (:data:`RESULTS_FORMAT`), ``version`` 1, ``nodes`` [[x, y]] true positions,
@@ -399,7 +400,7 @@ def read_positions(path: str | os.PathLike) -> dict[str, Any]:
             "reasons": df["reason"].astype(str).tolist()}
 
 
-def read_truth_nodes(path: str | os.PathLike, ids=None) -> np.ndarray:
+def read_truth_nodes(path: str | os.PathLike, ids: Sequence | None = None) -> np.ndarray:
     """True node positions from ``--nodes-file``: ``node,x,y`` (matched to ``ids``) or ``x,y`` (in order)."""
     import pandas as pd
 
@@ -427,7 +428,7 @@ def read_truth_nodes(path: str | os.PathLike, ids=None) -> np.ndarray:
     return pts
 
 
-def write_result_html(path: str | os.PathLike, plan, result, summary: dict | None = None,
+def write_result_html(path: str | os.PathLike, plan: Plan, result: MissionResult, summary: dict | None = None,
                       title: str | None = None) -> Path:
     """The page of a simulated mission: ``write_mission_html(path, plan, **payload of result)``."""
     kw = payload_to_view(mission_results_payload(result))

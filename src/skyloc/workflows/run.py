@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,12 +20,18 @@ from ..exceptions import CheckFailedError, InfeasibleError
 from ..scenario import Scenario
 from .registry import PlannerEntry
 
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
+    from ..mission.result import MissionResult
+    from ..planning.contract import CheckResult
+    from ..planning.plan import Plan
+
 __all__ = ["checked_plan", "plan_payload", "PlanRequest", "PlanReport", "plan_run", "resolve_frame",
            "guard_campaign", "campaign_payload", "CampaignRequest", "CampaignReport", "simulate_run",
            "write_mission_log", "worst_mission"]
 
 
-def checked_plan(entry: PlannerEntry, scenario, params: Mapping[str, Any]):
+def checked_plan(entry: PlannerEntry, scenario: Scenario, params: Mapping[str, Any]) -> tuple[Plan, CheckResult]:
     """Plan, then run the independent checker: a plan that fails it is never returned as a success.
 
     Parameters
@@ -56,7 +62,7 @@ def checked_plan(entry: PlannerEntry, scenario, params: Mapping[str, Any]):
     return plan, check
 
 
-def plan_payload(entry: PlannerEntry, plan, check=None) -> dict:
+def plan_payload(entry: PlannerEntry, plan: Plan, check: CheckResult | None = None) -> dict:
     """What ``plan NAME --json`` prints and ``--out`` writes.
 
     The plan file (loadable with ``Plan.load``) with the planner's summary keys and the checker's
@@ -71,7 +77,7 @@ def plan_payload(entry: PlannerEntry, plan, check=None) -> dict:
     return out
 
 
-def resolve_frame(plan, origin: str | None, heading: float | None):
+def resolve_frame(plan: Plan, origin: str | None, heading: float | None) -> LocalFrame:
     """The frame of an export: ``--origin``/``--heading`` (within 5 km of a planned field), else the plan's own."""
     from ..exceptions import ParameterError
     from ..field.export import frame_from_plan
@@ -263,7 +269,7 @@ def _locate(plan, origin, heading):
 # simulate NAME
 # ---------------------------------------------------------------------------------------------
 
-def guard_campaign(plan, scenario, n_nodes: int, missions: int) -> None:
+def guard_campaign(plan: Plan, scenario: Scenario, n_nodes: int, missions: int) -> None:
     """Refuse campaigns too large to finish (issue: guard the work), before they start."""
     from ..guards import check_memory, check_pairs, estimate_pairs
     from ..scenario import reach
@@ -274,7 +280,8 @@ def guard_campaign(plan, scenario, n_nodes: int, missions: int) -> None:
     check_pairs(estimate_pairs(plan.n_waypoints, n_nodes, reach(scenario), area, missions))
 
 
-def campaign_payload(entry: PlannerEntry, plan, results, seed: int, options: dict) -> dict:
+def campaign_payload(entry: PlannerEntry, plan: Plan, results: list[MissionResult], seed: int,
+                     options: dict) -> dict:
     """The JSON of ``simulate NAME``.
 
     :func:`~skyloc.mission.metrics.summarize_missions` (mission_worst_errors, mean_worst_error, ci95,
@@ -389,7 +396,8 @@ def simulate_run(entry: PlannerEntry, req: CampaignRequest,
     return CampaignReport(entry, plan, results, payload, written, failure)
 
 
-def write_mission_log(entry: PlannerEntry, plan, world, nodes, seed: int, sim: dict, path: Path) -> list[Path]:
+def write_mission_log(entry: PlannerEntry, plan: Plan, world: Scenario, nodes: np.ndarray, seed: int, sim: dict,
+                      path: Path) -> list[Path]:
     """Fly mission 0 again with a recording source and write its range log and truth.
 
     The noise is keyed, so the recording flies the same ranges; the log is in the format of

@@ -9,9 +9,10 @@ from :mod:`skyloc.planning.sorties` (which splits and checks) because it flies m
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
 from ..mission.result import Localization, MissionResult
@@ -20,10 +21,14 @@ from ..planning.sorties import Sorties, split_plan
 from ..reasons import Reason
 from .registry import get_planner
 
+if TYPE_CHECKING:
+    from ..planning.plan import Plan
+    from ..scenario import Drone, Scenario
+
 __all__ = ["split_sorties", "simulate_sorties", "SortieMission", "sortie_noise_key"]
 
 
-def split_sorties(plan, drone, **options) -> Sorties:
+def split_sorties(plan: Plan, drone: Drone, **options: Any) -> Sorties:
     """:func:`~skyloc.planning.sorties.split_plan` with the registered planner's own checker on pooled waypoints.
 
     Parameters
@@ -109,7 +114,7 @@ class SortieMission:
         return bool(self.merged.localized.all())
 
 
-def simulate_sorties(sorties: Sorties, nodes, scenario, key: int, **options) -> SortieMission:
+def simulate_sorties(sorties: Sorties, nodes: ArrayLike, scenario: Scenario, key: int, **options: Any) -> SortieMission:
     """Fly every sortie over ``nodes`` (the parent's protocol, only the sortie's waypoints) and merge.
 
     Scan plans only (their protocols are in the registry); ``options`` go to the protocol.
