@@ -1,0 +1,50 @@
+"""Which public functions of skyloc lack type hints (issue 28).
+
+``python tools/api_annotations.py`` imports every module of the package (the CLI apart: typer
+builds its annotations at run time) and lists, per module, the functions of its ``__all__`` with a
+parameter or the return value unannotated; the last line is the count. The root API
+(``skyloc.__all__``) is checked by mypy through the ``TYPE_CHECKING`` block of skyloc/__init__.py.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pkgutil
+import sys
+
+
+def unannotated() -> tuple[int, dict[str, list[str]]]:
+    """(number of public functions, module -> the names of those with a missing annotation)."""
+    import skyloc
+
+    total, out = 0, {}
+    for info in pkgutil.walk_packages(skyloc.__path__, "skyloc."):
+        if info.name.startswith("skyloc.cli") or info.name.endswith("__main__"):
+            continue
+        mod = importlib.import_module(info.name)
+        for name in getattr(mod, "__all__", []):
+            fn = getattr(mod, name, None)
+            if not inspect.isfunction(fn) or fn.__module__ != mod.__name__:
+                continue  # classes, constants and re-exports are counted where they are defined
+            total += 1
+            sig = inspect.signature(fn)
+            bare = [p for p in sig.parameters.values()
+                    if p.annotation is inspect.Parameter.empty and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
+            if bare or sig.return_annotation is inspect.Signature.empty:
+                out.setdefault(mod.__name__, []).append(name)
+    return total, out
+
+
+def main() -> int:
+    """Print the list and the count."""
+    total, missing = unannotated()
+    for mod, names in sorted(missing.items()):
+        print(f"{mod}: {', '.join(names)}")
+    n = sum(len(v) for v in missing.values())
+    print(f"{n} of {total} public functions have a parameter or the return value unannotated")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
