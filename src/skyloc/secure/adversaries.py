@@ -101,13 +101,13 @@ class AttackBatch:
                            e_s=self.e_s[rows], h=self.h, model=self.model)
 
 
-def claim_slants(w, claim, h: float) -> np.ndarray:
+def claim_slants(w: np.ndarray, claim: np.ndarray, h: float) -> np.ndarray:
     """Slant distances a ground node at ``claim`` (n, 2) would read from waypoints ``w`` (n, k, 2) at h."""
     d = np.hypot(w[..., 0] - claim[:, None, 0], w[..., 1] - claim[:, None, 1])
     return np.sqrt(d * d + h * h)
 
 
-def attack_random(b: AttackBatch, rng: np.random.Generator):
+def attack_random(b: AttackBatch, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Random subset, random enlargements in [0, 30] m."""
     n, k = b.mask.shape
     frac = rng.uniform(0.1, 1.0, (n, 1))
@@ -117,7 +117,7 @@ def attack_random(b: AttackBatch, rng: np.random.Generator):
     return b.clip(b.honest + enl), drop
 
 
-def attack_late_reply(b: AttackBatch, rng: np.random.Generator):
+def attack_late_reply(b: AttackBatch, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """A compromised node replying late on purpose: tau in [0, 200] ns, shared or per exchange."""
     n, k = b.mask.shape
     shared = rng.random((n, 1)) < 0.6
@@ -126,7 +126,7 @@ def attack_late_reply(b: AttackBatch, rng: np.random.Generator):
     return b.clip(b.honest + np.where(subset, delay_to_distance(tau), 0.0)), np.zeros((n, k), bool)
 
 
-def attack_relay(b: AttackBatch, rng: np.random.Generator):
+def attack_relay(b: AttackBatch, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """External attacker at A (ground, within 150 m of P) relaying replies with a 0-50 ns delay."""
     n, k = b.mask.shape
     rad = 150.0 * np.sqrt(rng.random(n))
@@ -142,7 +142,8 @@ def attack_relay(b: AttackBatch, rng: np.random.Generator):
     return b.clip(b.honest + np.where(subset, enl, 0.0)), drop
 
 
-def best_response(b: AttackBatch, fake: np.ndarray, least: np.ndarray | None = None):
+def best_response(b: AttackBatch, fake: np.ndarray, least: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
     """Replies consistent with a ground node at ``fake`` (n, 2) where distance bounding allows.
 
     ``least`` (n,) bool selects the attacks that reply the least they can where the fake would need

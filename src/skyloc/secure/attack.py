@@ -186,7 +186,7 @@ def _in_range(wps: np.ndarray, p: np.ndarray, reach: float):
     return idx, mask
 
 
-def observe(c: Campaign, p: np.ndarray, rng, z: np.ndarray | None = None) -> AttackBatch:
+def observe(c: Campaign, p: np.ndarray, rng: np.random.Generator, z: np.ndarray | None = None) -> AttackBatch:
     """The exchanges of victims at ``p`` (heights ``z``, default uniform in [0, z_max]) in the world.
 
     A waypoint takes part when the planned ground distance is within sqrt(r^2 - h^2) (Sec. 5.4.2);
@@ -215,7 +215,8 @@ def observe(c: Campaign, p: np.ndarray, rng, z: np.ndarray | None = None) -> Att
 # Verification and what counts as displaced
 # ============================================================================================
 
-def verify(c: Campaign, w, replies, use, claim, certify: bool | None = None):
+def verify(c: Campaign, w: np.ndarray, replies: np.ndarray, use: np.ndarray, claim: np.ndarray | None,
+           certify: bool | None = None) -> tuple[SecureResult, np.ndarray]:
     """Verifiable multilateration (and, for a verification plan, the prior test) of the replies.
 
     Returns the :class:`SecureResult` and the final acceptance (verified priors for a verification).
@@ -224,6 +225,8 @@ def verify(c: Campaign, w, replies, use, claim, certify: bool | None = None):
     res = verifiable_multilateration(w, replies, use, c.h, error_bound=c.error_bound, certify=certify,
                                      model=c.verifier if certify else c.world)
     if c.verification:
+        if claim is None:   # never: a verification campaign draws each node's claimed prior
+            raise TypeError("verify: a verification plan needs the claimed priors")
         return res, verify_priors(res.position, res.accepted, claim, c.eps_p, c.slack)
     return res, res.accepted
 
@@ -253,7 +256,7 @@ def _optimizing(c: Campaign, b: AttackBatch, claim, fake, rng):
     return out.replies, out.drop
 
 
-def strategy_replies(c: Campaign, kind: str, b: AttackBatch, claim, fake, rng):
+def strategy_replies(c: Campaign, kind: str, b: AttackBatch, claim, fake, rng) -> tuple[np.ndarray, np.ndarray]:
     """The replies (n, k) and suppressed exchanges (n, k) of strategy ``kind``."""
     n, k = b.mask.shape
     if kind == "none":
@@ -278,7 +281,8 @@ def _displaced(c: Campaign, b: AttackBatch, position, claim):
     return out, disp
 
 
-def tally(c: Campaign, b: AttackBatch, res: SecureResult, accepted, claim, thesis: tuple | None = None) -> dict:
+def tally(c: Campaign, b: AttackBatch, res: SecureResult, accepted: np.ndarray, claim: np.ndarray | None,
+          thesis: tuple | None = None) -> dict:
     """Counts of one strategy's attacks (module docstring).
 
     ``thesis`` = (SecureResult, accepted) of the thesis's rules on the same replies (default:

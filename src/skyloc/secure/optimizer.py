@@ -59,7 +59,8 @@ class AttackOutcome:
     evaluations: int
 
 
-def replies_for_claim(b: AttackBatch, claim: np.ndarray, shrink: np.ndarray, drop_variant: np.ndarray):
+def replies_for_claim(b: AttackBatch, claim: np.ndarray, shrink: np.ndarray, drop_variant: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """Replies and suppressed exchanges of the claim/shrink/variant attack (module docstring)."""
     n, k = b.mask.shape
     want = claim_slants(b.w, claim, b.h) - shrink[:, None]
