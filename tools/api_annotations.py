@@ -18,11 +18,14 @@ def unannotated() -> tuple[int, dict[str, list[str]]]:
     """(number of public functions, module -> the names of those with a missing annotation)."""
     import skyloc
 
-    total, out = 0, {}
+    total, out, seen = 0, {}, set()
     for info in pkgutil.walk_packages(skyloc.__path__, "skyloc."):
         if info.name.startswith("skyloc.cli") or info.name.endswith("__main__"):
             continue
         mod = importlib.import_module(info.name)
+        if mod.__name__ in seen:  # an old import path that is the moved module itself (skyloc._compat)
+            continue
+        seen.add(mod.__name__)
         for name in getattr(mod, "__all__", []):
             fn = getattr(mod, name, None)
             if not inspect.isfunction(fn) or fn.__module__ != mod.__name__:
