@@ -34,14 +34,18 @@ of its triangle), and enough random legs for about six expected passes within re
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._compat import moved
 from ..exceptions import ParameterError
 from .contract import Param
 from .plan import Guarantee, Plan, polyline_length
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 __all__ = [
     "sample_polyline", "PolylineArc", "points_at_arclength", "beacon_count", "scan_vertices", "double_scan_vertices",
@@ -66,7 +70,7 @@ ARC_SEGMENTS = 32
 # Geometry of the trajectories (survey part, without the flight back to the start)
 # ---------------------------------------------------------------------------------------------
 
-def _dedupe(v: np.ndarray) -> np.ndarray:
+def _dedupe(v: ArrayLike) -> np.ndarray:
     """Drop consecutive repeated vertices (zero-length segments)."""
     v = np.asarray(v, float).reshape(-1, 2)
     if len(v) < 2:
@@ -95,17 +99,17 @@ class PolylineArc:
         return v[j] + t[..., None] * seg[j]
 
 
-def points_at_arclength(vertices, s) -> np.ndarray:
+def points_at_arclength(vertices: ArrayLike, s: ArrayLike) -> np.ndarray:
     """Points of a polyline at arc lengths ``s`` (m, from its first vertex; clipped to the ends)."""
     return PolylineArc(vertices).at(s)
 
 
-def beacon_count(vertices, interval: float) -> int:
+def beacon_count(vertices: ArrayLike, interval: float) -> int:
     """Number of points every ``interval`` m of arc along a polyline, its first vertex included."""
     return int(math.floor(polyline_length(_dedupe(vertices)) / interval + 1e-9)) + 1
 
 
-def sample_polyline(vertices, interval: float) -> tuple[np.ndarray, np.ndarray]:
+def sample_polyline(vertices: ArrayLike, interval: float) -> tuple[np.ndarray, np.ndarray]:
     """Points every ``interval`` metres of arc along a polyline, starting at its first vertex.
 
     Returns ``(points (m, 2), arclength (m,))`` with arclength k * interval, k = 0..floor(L / interval).
@@ -252,7 +256,7 @@ def lmat_vertices(qx: float, qy: float, side: float) -> np.ndarray:
 
 
 def random_waypoint_vertices(qx: float, qy: float, legs: int, rng: np.random.Generator,
-                             start=None) -> np.ndarray:
+                             start: ArrayLike | None = None) -> np.ndarray:
     """Random waypoint path [27]: ``start``, then ``legs`` uniform random destinations of Q.
 
     ``start`` defaults to a uniform point of Q; the legs are flown in straight lines (no pause:
@@ -271,7 +275,7 @@ def _rho(scenario) -> float:
     return math.sqrt(scenario.radio.r ** 2 - scenario.drone.h ** 2)
 
 
-def _area(scenario) -> tuple[float, float]:
+def _area(scenario: Scenario) -> tuple[float, float]:
     return float(scenario.area.qx), float(scenario.area.qy)
 
 
@@ -315,7 +319,7 @@ def _make_plan(name: str, scenario, survey: np.ndarray, beacon_interval: float, 
     return Plan(name, wps, np.full(m, -1), np.full(m, -1), poly, scenario.drone.h, Guarantee(), full)
 
 
-def plan_scan(scenario, spacing: float | None = None, beacon_interval: float = 2.0) -> Plan:
+def plan_scan(scenario: Scenario, spacing: float | None = None, beacon_interval: float = 2.0) -> Plan:
     """SCAN [35] plan (Fig. 2.4a); ``spacing`` defaults to rho / 2. No guarantee."""
     qx, qy = _area(scenario)
     s = _rho(scenario) / 2.0 if spacing is None else _check_resolution(spacing, qx, "--spacing", "Q_x =")
@@ -325,7 +329,7 @@ def plan_scan(scenario, spacing: float | None = None, beacon_interval: float = 2
                       {"spacing": s, "lines": int(len(_lines(qx, s))), "line_spacing": qx / len(_lines(qx, s))})
 
 
-def plan_double_scan(scenario, spacing: float | None = None, beacon_interval: float = 2.0) -> Plan:
+def plan_double_scan(scenario: Scenario, spacing: float | None = None, beacon_interval: float = 2.0) -> Plan:
     """DOUBLESCAN [35] plan (Fig. 2.4b); ``spacing`` defaults to rho / 2. No guarantee."""
     qx, qy = _area(scenario)
     lim = min(qx, qy)
@@ -336,7 +340,7 @@ def plan_double_scan(scenario, spacing: float | None = None, beacon_interval: fl
                       {"spacing": s, "lines": int(len(_lines(qx, s))), "rows": int(len(_lines(qy, s)))})
 
 
-def plan_hilbert(scenario, resolution: float | None = None, beacon_interval: float = 2.0) -> Plan:
+def plan_hilbert(scenario: Scenario, resolution: float | None = None, beacon_interval: float = 2.0) -> Plan:
     """HILBERT [35] plan (Fig. 2.4c); no guarantee.
 
     The level n is the smallest whose cells have sides <= ``resolution`` (default rho / 2).
@@ -355,7 +359,7 @@ def plan_hilbert(scenario, resolution: float | None = None, beacon_interval: flo
                       {"resolution": res, "order": n, "cell": [qx / 2 ** n, qy / 2 ** n]})
 
 
-def plan_s_curves(scenario, spacing: float | None = None, beacon_interval: float = 2.0) -> Plan:
+def plan_s_curves(scenario: Scenario, spacing: float | None = None, beacon_interval: float = 2.0) -> Plan:
     """S-CURVES [36] plan (Fig. 2.4d); ``spacing`` defaults to rho / 2. No guarantee."""
     qx, qy = _area(scenario)
     s = _rho(scenario) / 2.0 if spacing is None else _check_resolution(spacing, qx, "--spacing", "Q_x =")
@@ -368,7 +372,7 @@ def plan_s_curves(scenario, spacing: float | None = None, beacon_interval: float
                        "arc_segments": ARC_SEGMENTS})
 
 
-def plan_lmat(scenario, side: float | None = None, beacon_interval: float = 2.0) -> Plan:
+def plan_lmat(scenario: Scenario, side: float | None = None, beacon_interval: float = 2.0) -> Plan:
     """LMAT [38] plan (Fig. 2.4f); triangle ``side`` defaults to rho. No guarantee."""
     qx, qy = _area(scenario)
     lim = max(qx, qy)
@@ -390,7 +394,8 @@ def default_legs(scenario) -> int:
     return max(3, math.ceil(3.0 * qx * qy / (_rho(scenario) * mean_leg)))
 
 
-def plan_random_waypoint(scenario, legs: int | None = None, beacon_interval: float = 2.0, seed: int = 0) -> Plan:
+def plan_random_waypoint(scenario: Scenario, legs: int | None = None, beacon_interval: float = 2.0,
+                         seed: int = 0) -> Plan:
     """Random waypoint plan [27]: ``legs`` legs (default :func:`default_legs`), seeded. No guarantee."""
     from ..seeding import as_generator
 
@@ -400,7 +405,7 @@ def plan_random_waypoint(scenario, legs: int | None = None, beacon_interval: flo
     return _make_plan("random-waypoint", scenario, v, beacon_interval, {"legs": n, "seed": int(seed)})
 
 
-def plan_rf(scenario, beacon_interval: float = 1.0, max_legs: int = 10000, min_chord: float | None = None,
+def plan_rf(scenario: Scenario, beacon_interval: float = 1.0, max_legs: int = 10000, min_chord: float | None = None,
             min_angle: float = math.radians(15.0), seed: int = 0) -> Plan:
     """The envelope of an RF mission (Sec. 7.5): a random-waypoint path of ``max_legs`` legs.
 
