@@ -20,6 +20,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import check_nonnegative, check_positive
 from ..exceptions import InfeasibleError, ParameterError
@@ -523,7 +524,7 @@ def waypoint_path_distance(plan: Plan) -> np.ndarray:
     return out
 
 
-def dir_coverage_pairs(plan: Plan, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def dir_coverage_pairs(plan: Plan, points: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every (point, waypoint, slot) such that the point lies in the sector of that waypoint and
     orientation and d_min <= |w P| <= d_max (the constraints of Definition 2, noise free).
 
@@ -550,7 +551,7 @@ def dir_coverage_pairs(plan: Plan, points) -> tuple[np.ndarray, np.ndarray, np.n
     return pi[keep], wi[keep], slot[keep]
 
 
-def dir_coverage(plan: Plan, points) -> np.ndarray:
+def dir_coverage(plan: Plan, points: ArrayLike) -> np.ndarray:
     """(n, 6) bool: which orientations (register slots, Tab. 7.1) can measure each point (Theorem 6)."""
     pts = np.asarray(points, float).reshape(-1, 2)
     pi, _, slot = dir_coverage_pairs(plan, pts)

@@ -22,10 +22,12 @@ and the lattice of Sec. 4.3.2 are counted from the bottom of the scan (docs/deci
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import check_nonnegative, check_positive
 from ..exceptions import InfeasibleError, InputFileError, ParameterError
@@ -368,7 +370,7 @@ def omni_design(scenario: Scenario, precision: float, i_w: float) -> OmniDesign:
 # ----------------------------------------------------------------------------------------------
 
 
-def waypoint_index(design: OmniDesign, scan, number):
+def waypoint_index(design: OmniDesign, scan: ArrayLike, number: ArrayLike) -> np.ndarray:
     """Index in the plan's flight order of waypoint ``number`` of scan ``scan`` (arrays ok).
 
     Even scans are flown bottom-up, odd scans top-down (Sec. 4.3.1).
@@ -523,7 +525,7 @@ class RangingWaypoints:
     valid: np.ndarray
 
 
-def omni_ranging_waypoints(points, design: OmniDesign) -> RangingWaypoints:
+def omni_ranging_waypoints(points: ArrayLike, design: OmniDesign) -> RangingWaypoints:
     """The three ranging waypoints of each point (Sec. 4.3.3, Eqs. 4.5 and 4.6), vectorized.
 
     sigma = floor((x + F_x)/H) + 1 is the scan on the left of P. If x - x_sigma < d_min/2 (Eq. 4.5)
@@ -585,7 +587,7 @@ def omni_ranging_waypoints(points, design: OmniDesign) -> RangingWaypoints:
     )
 
 
-def omni_diamond(vertex, i_w: float) -> np.ndarray:
+def omni_diamond(vertex: ArrayLike, i_w: float) -> np.ndarray:
     """Vertices C_V, D_V, A_V, B_V (clockwise from V) of the diamond Delta(V), Sec. 4.3.2: (n, 4, 2).
 
     C_V = V, D_V = V + (-I_w/sqrt3, -I_w), A_V = V + (-2 I_w/sqrt3, 0), B_V = V + (-I_w/sqrt3, I_w).
@@ -595,7 +597,7 @@ def omni_diamond(vertex, i_w: float) -> np.ndarray:
     return v[:, None, :] + off[None]
 
 
-def omni_ranging_waypoints_reference(point, design: OmniDesign) -> tuple[list[int], list[int]]:
+def omni_ranging_waypoints_reference(point: Sequence[float] | np.ndarray, design: OmniDesign) -> tuple[list[int], list[int]]:
     """Literal one-point oracle of :func:`omni_ranging_waypoints`: brute force over the lattice.
 
     Picks the anchor scan by the rule of Eqs. (4.5)/(4.6), then tries every pair of even
