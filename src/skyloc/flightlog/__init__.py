@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..exceptions import InputFileError
 from .track import FlightTrack
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = ["FlightTrack", "detect_format", "read_flight_log"]
 
@@ -54,7 +58,7 @@ def detect_format(path: str | os.PathLike) -> str:
         f".tlog): it starts with bytes {head[:9].hex(' ')}; export the autopilot's log in one of them.")
 
 
-def read_flight_log(path: str | os.PathLike, frame=None) -> FlightTrack:
+def read_flight_log(path: str | os.PathLike, frame: LocalFrame | None = None) -> FlightTrack:
     """Read a flight log of any supported format (detected from its content).
 
     Parameters

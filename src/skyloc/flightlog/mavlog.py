@@ -21,10 +21,16 @@ DataFlash (the ``.bin`` the autopilot writes to its SD card), flight clock ``Tim
 
 from __future__ import annotations
 
+import os
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..exceptions import InputFileError, ParameterError
 from .track import FlightTrack, make_track
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = ["UERE_M", "read_dataflash", "read_tlog"]
 
@@ -50,7 +56,7 @@ def _held(src_t, src_v, at_t):
     return np.asarray(src_v, float)[i]
 
 
-def read_tlog(path, frame=None) -> FlightTrack:
+def read_tlog(path: str | os.PathLike, frame: LocalFrame | None = None) -> FlightTrack:
     """Read a MAVLink telemetry log into a :class:`FlightTrack` (module docstring)."""
     _pymavlink()
     from pymavlink import mavutil
@@ -109,7 +115,7 @@ def read_tlog(path, frame=None) -> FlightTrack:
                       origin=origin, origin_kind=kind, yaw_t=a[:, 0], yaw=a[:, 1], frame=frame)
 
 
-def read_dataflash(path, frame=None) -> FlightTrack:
+def read_dataflash(path: str | os.PathLike, frame: LocalFrame | None = None) -> FlightTrack:
     """Read an ArduPilot DataFlash log into a :class:`FlightTrack` (module docstring)."""
     _pymavlink()
     from pymavlink import DFReader

@@ -17,10 +17,16 @@ The take-off point is ``home_position`` (its first valid sample) where logged, e
 
 from __future__ import annotations
 
+import os
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from ..exceptions import InputFileError, ParameterError
 from .track import FlightTrack, make_track
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = ["read_ulog"]
 
@@ -35,7 +41,7 @@ def _first(ulog, name):
     return None
 
 
-def read_ulog(path, frame=None) -> FlightTrack:
+def read_ulog(path: str | os.PathLike, frame: LocalFrame | None = None) -> FlightTrack:
     """Read a PX4 ULog into a :class:`FlightTrack` (module docstring for the messages used)."""
     try:
         from pyulog import ULog
@@ -66,7 +72,7 @@ def read_ulog(path, frame=None) -> FlightTrack:
         h = lpos.get("heading", lpos.get("yaw"))
         if h is not None:
             yaw_t, yaw = lpos["timestamp"] * 1e-6, np.asarray(h, float)
-    common = dict(origin=origin, origin_kind=kind, yaw_t=yaw_t, yaw=yaw, frame=frame)
+    common: dict[str, Any] = dict(origin=origin, origin_kind=kind, yaw_t=yaw_t, yaw=yaw, frame=frame)
     if gpos is not None:
         return make_track(path, "ulog", "vehicle_global_position", gpos["timestamp"] * 1e-6, gpos["lat"],
                           gpos["lon"], gpos["alt"], gpos["eph"], gpos["epv"], **common)
