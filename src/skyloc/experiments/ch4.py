@@ -44,12 +44,12 @@ TABLE_4_1_EPS = [0.3, 0.6, 0.9]
 PATH_LENGTHS_KM = {2: 8.2, 10: 11.3}
 
 
-def _scenario(h: float, area=AREA) -> Scenario:
+def _scenario(h: float, area: tuple[float, float] = AREA) -> Scenario:
     return Scenario(Area(*area), Radio(R, EPS_S), Drone(h))
 
 
 def omni_campaign(
-    h: float, precision: float, i_w: float, n: int, missions: int, seed: int, area=AREA
+    h: float, precision: float, i_w: float, n: int, missions: int, seed: int, area: tuple[float, float] = AREA
 ) -> dict:
     """One configuration of Sec. 4.4: ``missions`` deployments of ``n`` nodes; JSON-able summary.
 

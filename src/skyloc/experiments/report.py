@@ -24,9 +24,12 @@ import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 from .._io import atomic_write_text
+
+if TYPE_CHECKING:
+    from .registry import Report
 
 __all__ = ["Verdict", "verdict", "write_report", "report_name", "machine_info", "REPRODUCED", "DIFFERS", "NOT_CHECKABLE"]
 
@@ -48,7 +51,7 @@ class Verdict:
         return f"{self.held}/{self.checkable}"
 
 
-def verdict(report) -> Verdict:
+def verdict(report: Report) -> Verdict:
     """The :class:`Verdict` of a :class:`~skyloc.experiments.registry.Report` (see the module docstring)."""
     checks = [c for c in report.comparisons if c.holds is not None]
     failing = tuple(c for c in checks if not c.holds)

@@ -20,12 +20,15 @@ import math
 from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from ..exceptions import InfeasibleError, ParameterError
 from .missions import campaign_stats, campaign_tasks, plan_of
+
+if TYPE_CHECKING:
+    from ..workflows.registry import PlannerEntry
 
 __all__ = ["SweepAxis", "parse_param", "sweep_axes", "sweep_points", "sweep_tasks", "sweep_rows",
            "plot_sweep", "SCENARIO_AXES", "MAX_POINTS"]
@@ -90,7 +93,7 @@ def _values(spec: str, typed: str, numeric: bool) -> list:
     return [float(_number(v, typed)) for v in spec.split(",")]
 
 
-def parse_param(text: str, entry) -> SweepAxis:
+def parse_param(text: str, entry: PlannerEntry) -> SweepAxis:
     """Parse ``NAME=SPEC`` for planner ``entry``: the name is a planner parameter (its keyword, its
     option without dashes, or an alias) or a scenario parameter (altitude, range, eps_s)."""
     name, eq, spec = text.partition("=")
@@ -121,7 +124,7 @@ def parse_param(text: str, entry) -> SweepAxis:
     raise ParameterError(f"--param {name}: {entry.name} has no parameter {name!r}; sweepable: {', '.join(known)}.")
 
 
-def sweep_axes(entry, params: Sequence[str]) -> list[SweepAxis]:
+def sweep_axes(entry: PlannerEntry, params: Sequence[str]) -> list[SweepAxis]:
     """Every ``--param`` parsed; a parameter given twice or a grid above :data:`MAX_POINTS` refuses."""
     if not params:
         raise ParameterError("Give at least one --param NAME=SPEC, e.g. --param altitude=15:60:5.")
