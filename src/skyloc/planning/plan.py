@@ -184,6 +184,10 @@ class Guarantee(Mapping):
         --------
         >>> Guarantee(d_max=40.0).require("d_max")
         40.0
+        >>> Guarantee(precision=0.3).require("d_min")
+        Traceback (most recent call last):
+        ...
+        skyloc.exceptions.InputFileError: The plan's guarantee gives no d_min: re-plan it with its planner.
         """
         value = getattr(self, name) if name in ("precision", "d_min", "d_max", "beta_min") else None
         if value is None:
