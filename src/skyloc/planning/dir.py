@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -62,7 +63,11 @@ def brentq(*args, **kwargs):
     return _brentq(*args, **kwargs)
 
 
-def dir_beam_margin(d_min, gamma_d: float = 0.0):
+@overload
+def dir_beam_margin(d_min: float, gamma_d: float = ...) -> float: ...
+@overload
+def dir_beam_margin(d_min: ArrayLike, gamma_d: float = ...) -> np.ndarray: ...
+def dir_beam_margin(d_min: ArrayLike, gamma_d: float = 0.0) -> float | np.ndarray:
     """Bearing error delta = arcsin(gamma_d / d_min) of a beacon sent from a displaced drone (rad).
 
     The beam leaves the *actual* drone W~, at most gamma_d from the nominal waypoint w on the
@@ -100,7 +105,14 @@ def dir_beam(i_w: float, d_min: float, gamma_d: float = 0.0) -> tuple[float, flo
     return theta_c + delta, math.pi / 3 - 2 * (theta_c + 2 * delta)
 
 
-def dir_precision(d_min, h, i_w, eps_s: float = 0.10, gamma_d: float = 0.0, gamma_h: float = 0.0):
+@overload
+def dir_precision(d_min: float, h: float, i_w: float, eps_s: float = ..., gamma_d: float = ...,
+                  gamma_h: float = ...) -> float: ...
+@overload
+def dir_precision(d_min: ArrayLike, h: float, i_w: ArrayLike, eps_s: float = ..., gamma_d: float = ...,
+                  gamma_h: float = ...) -> np.ndarray: ...
+def dir_precision(d_min: ArrayLike, h: float, i_w: ArrayLike, eps_s: float = 0.10, gamma_d: float = 0.0,
+                  gamma_h: float = 0.0) -> float | np.ndarray:
     """Localization precision eps_L guaranteed by DIR, Eq. (7.2) (Theorem 8).
 
     eps_L = eps_s * sqrt(1 + h^2/d_min^2) * 2 sqrt(1 + t^2) / (1 - sqrt(3) t),  t = (I_w/2)/d_min,

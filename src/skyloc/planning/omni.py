@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -68,7 +68,11 @@ SQRT3 = math.sqrt(3.0)
 # ----------------------------------------------------------------------------------------------
 
 
-def omni_beta_min(d_min, i_w):
+@overload
+def omni_beta_min(d_min: float, i_w: float) -> np.float64: ...
+@overload
+def omni_beta_min(d_min: ArrayLike, i_w: ArrayLike) -> np.ndarray: ...
+def omni_beta_min(d_min: ArrayLike, i_w: ArrayLike) -> np.float64 | np.ndarray:
     """Smallest angle beta_min guaranteed in a stripe, Eq. (4.3) (radians).
 
     tan(beta_min / 2) = (d_min / 2) / (sqrt(3) d_min / 2 + 2 I_w).
@@ -77,7 +81,14 @@ def omni_beta_min(d_min, i_w):
     return 2.0 * np.arctan((d / 2.0) / (SQRT3 * d / 2.0 + 2.0 * np.asarray(i_w, float)))
 
 
-def omni_precision(d_min, h, i_w, eps_s=0.10, gamma_d=0.0, gamma_h=0.0):
+@overload
+def omni_precision(d_min: float, h: float, i_w: float, eps_s: float = ..., gamma_d: float = ...,
+                   gamma_h: float = ...) -> float: ...
+@overload
+def omni_precision(d_min: ArrayLike, h: float, i_w: ArrayLike, eps_s: float = ..., gamma_d: float = ...,
+                   gamma_h: float = ...) -> np.ndarray: ...
+def omni_precision(d_min: ArrayLike, h: float, i_w: ArrayLike, eps_s: float = 0.10, gamma_d: float = 0.0,
+                   gamma_h: float = 0.0) -> float | np.ndarray:
     """Localization precision eps_L guaranteed by OMNI, Theorem 4, Eq. (4.4).
 
     eps_L = eps_s * sqrt((1 + h^2/d_min^2)(1 + tan^2(beta_min/2))) / tan(beta_min/2) with
