@@ -15,6 +15,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from ._io import save_figure
@@ -44,7 +45,7 @@ def plot_plan(
     ax: Any = None,
     title: str | None = None,
     max_waypoints: int = 20000,
-):
+) -> Figure:
     """Draw the area Q, the flown path (start marked), the waypoints and optionally the nodes.
 
     Parameters
@@ -149,7 +150,7 @@ def plot_plan(
 
 def plot_mission(
     plan: Plan, result: Any, area: Any = None, ax: Any = None, title: str | None = None
-):
+) -> Figure:
     """:func:`plot_plan` with the nodes and estimates of a :class:`~skyloc.mission.result.MissionResult`."""
     return plot_plan(
         plan, nodes=result.nodes, estimates=result.estimates, area=area, ax=ax, title=title
