@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -133,7 +134,7 @@ def liar_arrays(plan, liars: int, honest: int = 0, seed: SeedLike = 0, model=Non
     model = FIELD if model is None else model
     c = attack._campaign(plan, None, None, None, True, model, None)
     rng = as_generator(seed)
-    cols = {k: [] for k in ("node", "x", "y", "range_")}
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in ("node", "x", "y", "range_")}
     truth, liar = {}, {}
     for kind, n, tag in (("optimizing", liars, "liar"), ("none", honest, "honest")):
         if n <= 0:
@@ -150,7 +151,7 @@ def liar_arrays(plan, liars: int, honest: int = 0, seed: SeedLike = 0, model=Non
         for t in range(n):
             truth[f"{tag}{t}"] = (float(p[t, 0]), float(p[t, 1]))
             liar[f"{tag}{t}"] = kind != "none"
-    out = {k: np.concatenate(v) for k, v in cols.items()}
+    out: dict[str, Any] = {k: np.concatenate(v) for k, v in cols.items()}
     m = len(out["range_"])
     out.update({"time": np.arange(m, dtype=float), "z": np.full(m, float(plan.altitude)), "truth": truth,
                 "liar": liar})

@@ -31,10 +31,14 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..exceptions import InputFileError, ParameterError
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = ["SIGMA_FACTOR", "ClockOffset", "JoinResult", "estimate_clock_offset", "join_ranges",
            "write_joined_log", "FRAME_PREFIX"]
@@ -229,6 +233,9 @@ def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0
             res, rival = cand, res
         elif rival is None or cand["cost"] < rival["cost"]:
             rival = cand
+    if res is None:   # never: the cost is finite somewhere (checked above), so it has a lowest minimum
+        raise InputFileError("no clock offset makes the ranges consistent with the flight; give "
+                             "--clock-offset SECONDS.")
     scale = res["residual_m"]
     expected = SIGMA_FACTOR * float(np.nanmedian(track.eph)) if np.isfinite(track.eph).any() else 3.0
     if scale > expected + 1.0 or res["unc"] > 10.0:  # a flat cost: a large uncertainty
@@ -291,7 +298,7 @@ def _local_minima(x, y, k: int, sep: float) -> list:
     fin = np.isfinite(y)
     n = len(y)
     idx = [i for i in np.flatnonzero(fin) if (i == 0 or not y[i - 1] < y[i]) and (i == n - 1 or not y[i + 1] < y[i])]
-    out = []
+    out: list = []
     for i in sorted(idx, key=lambda i: y[i]):
         if all(abs(x[i] - x[j]) >= sep for j in out):
             out.append(i)
@@ -338,7 +345,7 @@ class JoinResult:
     """The joined rows (arrays for the range log) and what was left out, with counts."""
 
     columns: dict
-    frame: object
+    frame: LocalFrame | None
     clock: ClockOffset
     counts: dict
     bad_rows: list
@@ -456,7 +463,7 @@ def _orientation(track, tf, antenna, tol_deg, counts):
     return out
 
 
-def write_joined_log(path: str | os.PathLike, res: JoinResult, node_names: list) -> os.PathLike:
+def write_joined_log(path: str | os.PathLike, res: JoinResult, node_names: list) -> str | os.PathLike:
     """Write the joined range log: the frame line, then the columns (atomically, pyarrow's writer)."""
     import pyarrow as pa
     import pyarrow.csv as pacsv

@@ -37,6 +37,7 @@ import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -44,6 +45,9 @@ from numba import njit
 
 from .._io import atomic_output
 from ..exceptions import InputFileError, ParameterError
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = [
     "BadRow",
@@ -183,7 +187,7 @@ class RangeLogReader:
 
     path: Path
     chunk_rows: int = 1_000_000
-    frame: object = None
+    frame: LocalFrame | None = None
     engine: str = "auto"
     columns: list[str] = field(init=False)
     kind: str = field(init=False)
@@ -373,6 +377,8 @@ class RangeLogReader:
         rec["line"] = line[good]
         rec["node"] = self._node_ids(raw["node"][good])
         if self.kind == "wgs84":
+            if self.frame is None:   # never: __post_init__ refuses a WGS84 log without a frame
+                raise ParameterError(f"{self.path} is a WGS84 log: give --origin LAT,LON[,ALT_AMSL].")
             xy = self.frame.from_wgs84(values["lat"][good], values["lon"][good]) if good.any() else np.zeros((0, 2))
             values["x"], values["y"] = np.zeros(n), np.zeros(n)
             values["x"][good], values["y"][good] = xy[:, 0], xy[:, 1]

@@ -13,12 +13,17 @@ of the ranges by 1-20 m (non-line-of-sight outliers), returning the arrays and t
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..seeding import SeedLike, as_generator
+
+if TYPE_CHECKING:
+    from ..mission.result import MissionResult
 
 __all__ = ["SimulatedLog", "EXAMPLE", "record_to_log_arrays", "simulate_log", "write_example"]
 
@@ -76,6 +81,7 @@ def simulate_log(plan, nodes, scenario, key: int, protocol: str = "omni", nlos_f
     """
     from ..mission.source import SimulatedSource
 
+    simulate: Callable[..., MissionResult]
     if protocol == "omni":
         from ..mission.omni import simulate_omni as simulate
     elif protocol == "dir":

@@ -20,6 +20,7 @@ import itertools
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -622,7 +623,7 @@ def _prune_candidates(state: _VerifierState, rd: _Round, min_gain: float, retria
     prune_gain = rd.cur - np.hypot(*(w[rd.nxt] - w[rd.prev]).T)
     prune_gain[0] = -np.inf
     cand_k = np.flatnonzero(prune_gain > min_gain)
-    subst: dict[int, list[tuple[int, tuple[int, int, int]]]] = {int(k): [] for k in cand_k if rd.users[k] == 0}
+    subst: dict[int, list[tuple[int, tuple[int, ...]]]] = {int(k): [] for k in cand_k if rd.users[k] == 0}
     used_k = cand_k[rd.users[cand_k] > 0]
     if not len(used_k):
         return prune_gain, subst
@@ -636,7 +637,8 @@ def _prune_candidates(state: _VerifierState, rd: _Round, min_gain: float, retria
     k_start = np.searchsorted(pk[by_k], used_k)
     k_end = np.searchsorted(pk[by_k], used_k, side="right")
     for k, lo, hi in zip(used_k, k_start, k_end):
-        choice = []
+        choice: list[tuple[int, tuple[int, ...]]] = []
+        dropped = False   # a node of waypoint k has no substitute: k is not pruned
         for rr in by_k[lo:hi]:
             i = int(pi[rr])
             js = sub_js[off[rr]:off[rr + 1]]
@@ -648,10 +650,10 @@ def _prune_candidates(state: _VerifierState, rd: _Round, min_gain: float, retria
             else:
                 t = rt_map[int(rr)]
                 if t[0] < 0:
-                    choice = None
+                    dropped = True
                     break
             choice.append((i, tuple(int(v) for v in t)))
-        if choice is not None:
+        if not dropped:
             subst[int(k)] = choice
     return prune_gain, subst
 
@@ -811,7 +813,7 @@ def _optimize(state: _VerifierState, tsp, rng, max_iterations: int, min_gain: fl
         history.append(state.length())
         before = state.length()
         # a backend that improves a given tour never makes the path longer (two-opt, or-opt)
-        opts = {"initial": np.arange(len(state.w))} if "initial" in tsp_options(method) else {}
+        opts: dict[str, Any] = {"initial": np.arange(len(state.w))} if "initial" in tsp_options(method) else {}
         tour = solve_tsp(state.w, home=0, method=method, seed=rng, **opts)
         if tour.length < before - min_gain:
             state.reorder(tour.order[:-1])

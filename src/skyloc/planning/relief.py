@@ -159,6 +159,8 @@ def _disc_filter(g: np.ndarray, k: float, filt1d, combine) -> np.ndarray:
         src = np.clip(np.arange(ny) + dy, 0, ny - 1)
         part = row[src]
         out = part if out is None else combine(out, part)
+    if out is None:   # never: the window has at least its centre row
+        raise ValueError("an empty filter window")
     return out
 
 
@@ -316,7 +318,7 @@ def plan_on_terrain(algorithm: str, scenario: Scenario, precision: float, i_w: f
             raise _refusal(e, algorithm, scenario, precision, i_w, ground, mode, antenna, h_design, gamma_v,
                            measured=rounds > 0) from e
         z, route, rz = _flight(plan, ground, mode, clearance, st)
-        radius = float(plan.guarantee.d_max) + float(d.gamma_d)
+        radius = plan.guarantee.require("d_max") + float(d.gamma_d)
         rel = relief_of(plan.waypoints, z, ground, radius, antenna, st)
         if rel.worst <= h_design * (1 + 1e-12):
             return TerrainPlan(plan, mode, clearance, z, route, rz, rel, gamma_v, float(ground.accuracy), antenna,
@@ -364,9 +366,9 @@ def check_terrain_plan(tp: TerrainPlan, ground, samples: int = 600, seed: int = 
     qx, qy = (float(v) for v in plan.params["area"])
     P = area_samples(qx, qy, samples, seed)
     gP = ground.height(P)
-    r = float(plan.params.get("r"))
+    r = float(plan.params["r"])
     gd = float(plan.params.get("gamma_d", 0.0) or 0.0)
-    d_max = float(plan.guarantee.d_max)
+    d_max = plan.guarantee.require("d_max")
     tree = cKDTree(plan.waypoints)
     bad_h, bad_r = [], []
     worst = 0.0
@@ -389,7 +391,7 @@ def check_terrain_plan(tp: TerrainPlan, ground, samples: int = 600, seed: int = 
         failures.append(f"{len(set(bad_h))} sample nodes see a relative height above h_design = {tp.h_design:.2f} m")
     if bad_r:
         failures.append(f"{len(set(bad_r))} sample nodes out of slant range r at d <= d_max")
-    d_min = float(plan.guarantee.d_min)
+    d_min = plan.guarantee.require("d_min")
     beyond_ok = d_min * (tp.h_design + tp.gamma_v) <= tp.h_design * d_max * (1 + 1e-9)
     if not beyond_ok:
         failures.append(f"a node in range beyond d_max may see h/d > h_design/d_min (d_min {d_min:.2f} m, "
@@ -435,7 +437,8 @@ def plan_on_terrain_auto(algorithm: str, scenario: Scenario, precision: float, i
     """
     if mode != "auto":
         return plan_on_terrain(algorithm, scenario, precision, i_w, ground, mode, antenna, **kw)
-    found, errors = [], []
+    found: list = []
+    errors: list = []
     for m in ("follow", "amsl"):
         try:
             tp = plan_on_terrain(algorithm, scenario, precision, i_w, ground, m, antenna, **kw)
@@ -467,7 +470,7 @@ def terrain_plan_from_saved(plan: Plan, terrain: dict, ground, step: float | Non
         raise InputFileError(f"The plan's 'terrain' entry is incomplete ({e}): plan again with --dem --out.") from e
     st = _step(ground, step)
     z, route, rz = _flight(plan, ground, mode, clearance, st)
-    radius = float(plan.guarantee.d_max) + float(plan.params.get("gamma_d", 0.0) or 0.0)
+    radius = plan.guarantee.require("d_max") + float(plan.params.get("gamma_d", 0.0) or 0.0)
     rel = relief_of(plan.waypoints, z, ground, radius, antenna, st)
     if rel.worst > plan.altitude * (1 + 1e-9):
         raise InfeasibleError(
