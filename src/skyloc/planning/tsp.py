@@ -451,14 +451,14 @@ def held_karp(dist: np.ndarray) -> tuple[np.ndarray, float]:
     last = cost[full - 1] + d[1:, 0]
     j = int(np.argmin(last))
     total = float(last[j])
-    order = []
+    path: list[int] = []
     mask = full - 1
     while j >= 0:
-        order.append(j + 1)
+        path.append(j + 1)
         pj = int(parent[mask, j])
         mask ^= 1 << j
         j = pj
-    return np.array([0] + order[::-1]), total
+    return np.array([0] + path[::-1]), total
 
 
 def _exact_validate(m: int, options: dict) -> None:
