@@ -13,16 +13,21 @@ ArduPilot's ``AP_Logger``), :func:`write_ranges_csv` (the generic ranging CSV).
 
 from __future__ import annotations
 
+import os
 import struct
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._io import atomic_output
 
 if TYPE_CHECKING:
     from ..field.geodesy import LocalFrame
+    from ..planning.plan import Plan
+    from ..scenario import Scenario
 
 __all__ = ["Flight", "fly", "range_nodes", "raw_logs_of", "write_dataflash", "write_ranges_csv",
            "write_raw_logs", "write_tlog", "write_ulog"]
@@ -49,9 +54,9 @@ def _origin_alt(frame: LocalFrame) -> float:
         raise ValueError("a simulated flight's frame needs its origin altitude (AMSL)")
     return frame.origin_alt_amsl
 
-def fly(waypoints, altitude: float, speed: float = 5.0, hold: float = 1.0, rate: float = 10.0,
+def fly(waypoints: ArrayLike, altitude: float, speed: float = 5.0, hold: float = 1.0, rate: float = 10.0,
         sigma_h: float = 0.3, sigma_v: float = 0.2, tau_s: float = 30.0, t0: float = 40.0, seed: int = 0,
-        origin=(43.0921, 12.3884, 185.0), yaw_deg: float | None = None) -> Flight:
+        origin: tuple[float, float, float] = (43.0921, 12.3884, 185.0), yaw_deg: float | None = None) -> Flight:
     """Fly ``waypoints`` (local x, y) at ``altitude``: the actual and the GPS-logged path (module docstring).
 
     The heading follows the velocity, or is held at ``yaw_deg`` (compass) as a DIR flight does.
@@ -90,7 +95,7 @@ def fly(waypoints, altitude: float, speed: float = 5.0, hold: float = 1.0, rate:
     return Flight(t=t + t0, actual=actual, logged=logged, yaw=yaw, sigma_h=sigma_h, sigma_v=sigma_v, frame=frame)
 
 
-def range_nodes(flight: Flight, nodes, r: float, eps_s: float = 0.1, period: float = 0.5,
+def range_nodes(flight: Flight, nodes: ArrayLike, r: float, eps_s: float = 0.1, period: float = 0.5,
                 clock_offset: float = 3.0, nlos_fraction: float = 0.0, seed: int = 1) -> dict:
     """Ranges from the actual path to each node within ``r`` every ``period`` s, on the ranging clock.
 
@@ -123,7 +128,7 @@ def range_nodes(flight: Flight, nodes, r: float, eps_s: float = 0.1, period: flo
             "fp_power": rx - gap, "rx_power": rx, "nlos": nlos, "antenna": antenna}
 
 
-def write_ranges_csv(path, cols: dict, antenna: bool = False) -> None:
+def write_ranges_csv(path: str | os.PathLike, cols: dict, antenna: bool = False) -> None:
     """The generic ranging CSV ``time,node,range,fp_power,rx_power[,antenna]``."""
     with atomic_output(path, "w") as fh:
         fh.write("time,node,range,fp_power,rx_power" + (",antenna" if antenna else "") + "\n")
@@ -138,7 +143,7 @@ def _global(flight: Flight):
     return np.atleast_1d(lat), np.atleast_1d(lon), flight.frame.origin_alt_amsl + flight.logged[:, 2]
 
 
-def write_tlog(path, flight: Flight, gps_every: int = 2) -> None:
+def write_tlog(path: str | os.PathLike, flight: Flight, gps_every: int = 2) -> None:
     """Write a MAVLink 2 telemetry log of ``flight`` (pymavlink's encoder).
 
     HOME_POSITION, then per sample GLOBAL_POSITION_INT and ATTITUDE, a GPS_RAW_INT (with h_acc,
@@ -183,7 +188,7 @@ def _df_pack(mtype: int, fmt: str, *values) -> bytes:
     return b"\xa3\x95" + bytes([mtype]) + struct.pack("<" + "".join(_DF[c] for c in fmt), *values)
 
 
-def write_dataflash(path, flight: Flight) -> None:
+def write_dataflash(path: str | os.PathLike, flight: Flight) -> None:
     """DataFlash log: FMT records (the FMT of FMT first), ORGN (home), then POS, ATT and GPA (HAcc, VAcc)."""
     lat, lon, alt = _global(flight)
     with atomic_output(path, "wb", encoding=None) as fh:
@@ -223,7 +228,7 @@ _ULOG_TOPICS = {  # msg_id: (name, [(type, field)])
 }
 
 
-def write_ulog(path, flight: Flight) -> None:
+def write_ulog(path: str | os.PathLike, flight: Flight) -> None:
     """Write a minimal PX4 ULog of ``flight`` (the documented file format, packed by hand).
 
     File header (magic ``ULog`` 0x01 0x12 0x35, version 1, start time), the flag bits message
@@ -257,17 +262,16 @@ def write_ulog(path, flight: Flight) -> None:
                  flight.sigma_h, flight.sigma_v, float(np.angle(np.exp(1j * flight.yaw[k]))), 1, 1, 1, 1)
 
 
-def write_raw_logs(folder, waypoints, altitude: float, nodes, r: float, eps_s: float = 0.1,
-                   sigma_h: float = 0.3, sigma_v: float = 0.2, speed: float = 5.0, clock_offset: float = 3.0,
-                   seed: int = 0, nlos_fraction: float = 0.03) -> list:
+def write_raw_logs(folder: str | os.PathLike, waypoints: ArrayLike, altitude: float, nodes: ArrayLike, r: float,
+                   eps_s: float = 0.1, sigma_h: float = 0.3, sigma_v: float = 0.2, speed: float = 5.0,
+                   clock_offset: float = 3.0,
+                   seed: int = 0, nlos_fraction: float = 0.03) -> list[Path]:
     """Write what a real flight of ``waypoints`` leaves into ``folder``; return the files.
 
     ``flight.tlog``, ``flight.bin``, ``flight.ulg`` (the same logged path in the three formats),
     ``ranges.csv`` on a clock ``clock_offset`` s behind, and ``truth.csv`` (node,x,y): the input of
     ``skyloc join`` (``simulate ... --raw-log-out DIR``).
     """
-    from pathlib import Path
-
     d = Path(folder)
     d.mkdir(parents=True, exist_ok=True)
     flight = fly(waypoints, altitude, speed=speed, sigma_h=sigma_h, sigma_v=sigma_v, seed=seed)
@@ -285,7 +289,7 @@ def write_raw_logs(folder, waypoints, altitude: float, nodes, r: float, eps_s: f
     return written + [d / "ranges.csv", d / "truth.csv"]
 
 
-def raw_logs_of(plan, world, nodes, seed: int, folder) -> list:
+def raw_logs_of(plan: Plan, world: Scenario, nodes: ArrayLike, seed: int, folder: str | os.PathLike) -> list[Path]:
     """:func:`write_raw_logs` for a simulated campaign's plan, world and mission-0 nodes.
 
     The GPS error's 3-sigma equals the world's gamma_d / gamma_h (sigma at least 0.1 / 0.05 m: a real
