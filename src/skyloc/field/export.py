@@ -24,6 +24,7 @@ atomically. A list of plans (sorties) gives one file each, all checked before th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -92,13 +93,13 @@ def format_from_suffix(path: str | Path, fmt: str | None = None) -> str:
     return SUFFIXES[suffix]
 
 
-def frame_from_plan(plan) -> LocalFrame | None:
+def frame_from_plan(plan: Plan) -> LocalFrame | None:
     """The frame a plan was planned in (``plan.params["frame"]``, set when planned from a map), or None."""
     d = plan.params.get("frame")
     return None if d is None else LocalFrame.from_dict(d)
 
 
-def field_from_plan(plan) -> Polygon | None:
+def field_from_plan(plan: Plan) -> Polygon | None:
     """The field of a plan: ``params["field"]`` (local rings) or the rectangle ``params["area"]``."""
     if plan.params.get("field") is not None:
         return polygon_from_dict(plan.params["field"])
@@ -166,7 +167,7 @@ def _wp_props(plan, hover: float, altitude: float, altitude_frame: str) -> list[
 
 
 def render_plan(
-    plan,
+    plan: Plan,
     frame: LocalFrame,
     fmt: str,
     firmware: str = "px4",
@@ -483,7 +484,7 @@ def export_plan(
 
 
 def export_plans(
-    plans, frame: LocalFrame, fmt: str | None, path: str | Path, **kwargs
+    plans: Sequence[Plan], frame: LocalFrame, fmt: str | None, path: str | Path, **kwargs
 ) -> list[ExportResult]:
     """One file per plan (sorties): ``stem_1.ext``, ``stem_2.ext``, ...; all checked before any is written.
 
