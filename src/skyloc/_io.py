@@ -18,9 +18,12 @@ import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 from .exceptions import OutputError
+
+if TYPE_CHECKING:  # an annotation only: matplotlib is loaded by the commands that plot
+    from matplotlib.figure import Figure
 
 __all__ = ["atomic_output", "atomic_write_bytes", "atomic_write_text", "check_writable", "ensure_folder",
            "save_figure"]
@@ -163,7 +166,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     return Path(path)
 
 
-def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> Path:
+def save_figure(fig: Figure, path: str | os.PathLike, dpi: int = 130) -> Path:
     """Save a matplotlib figure as PNG to ``path`` atomically (the format does not depend on the name)."""
     with atomic_output(path, "wb", None) as fh:
         fig.savefig(fh, dpi=dpi, bbox_inches="tight", format="png")

@@ -19,14 +19,18 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable, Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
+    from .workflows.registry import PlannerEntry
 
 __all__ = ["CHECKS", "check_planner", "example_scenario"]
 
 
-def example_scenario(entry):
+def example_scenario(entry: PlannerEntry) -> tuple[Scenario, dict[str, Any]]:
     """The scenario and planner parameters of ``entry.example()`` (area, h, r, eps_s keys).
 
     Parameters
