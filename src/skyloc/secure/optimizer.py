@@ -37,6 +37,8 @@ __all__ = ["AttackOutcome", "Verifier", "optimize_attacks", "optimize_one_refere
 
 #: verifier(rows (N,), w (N, k, 2), replies (N, k), use (N, k)) -> (position (N, 2), accepted (N,),
 #: bound (N,)); ``rows`` are the attacks (indices into the batch) the N evaluations belong to.
+#: ``excess_fn(rows, positions) -> (N,)``: the excess displacement (m) of attack ``rows`` placed at ``positions``.
+ExcessFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 Verifier = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 _DIRECTIONS = 8
@@ -90,7 +92,7 @@ def _evaluate(b: AttackBatch, verify: Verifier, excess_fn, claim, shrink, varian
     return (_score(acc, exc, bound).reshape(n, M), acc.reshape(n, M), exc.reshape(n, M))
 
 
-def optimize_attacks(b: AttackBatch, verify: Verifier, excess_fn, rng: np.random.Generator,
+def optimize_attacks(b: AttackBatch, verify: Verifier, excess_fn: ExcessFn, rng: np.random.Generator,
                      error_bound: float, centre: np.ndarray | None = None) -> AttackOutcome:
     """Best response of every attack in ``b`` (module docstring).
 
@@ -149,8 +151,8 @@ def optimize_attacks(b: AttackBatch, verify: Verifier, excess_fn, rng: np.random
                          position=pos, accepted=acc, excess=np.where(acc, exc, -np.inf), evaluations=evals + 1)
 
 
-def optimize_one_reference(b: AttackBatch, verify: Verifier, excess_fn, error_bound: float,
-                           centre=None, starts: int = 16, seed: int = 0) -> float:
+def optimize_one_reference(b: AttackBatch, verify: Verifier, excess_fn: ExcessFn, error_bound: float,
+                           centre: np.ndarray | None = None, starts: int = 16, seed: int = 0) -> float:
     """Best excess displacement of an accepted position for the single attack ``b`` (n = 1).
 
     By ``scipy.optimize.minimize`` (COBYLA) over (claim, shrink): maximize the displacement of

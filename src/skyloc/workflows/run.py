@@ -9,7 +9,7 @@ asked, as a :class:`CampaignReport`. Both take typed requests; nothing here prin
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -355,7 +355,7 @@ class CampaignReport:
         return worst_mission(self.results)
 
 
-def worst_mission(results) -> int:
+def worst_mission(results: Sequence[MissionResult]) -> int:
     """Index of the mission with the largest worst error (NaN, a mission that localized nothing, counts as -1)."""
     return max(range(len(results)), key=lambda i: -1.0 if results[i].worst_error != results[i].worst_error
                else results[i].worst_error)
