@@ -37,9 +37,9 @@ __all__ = ["AttackOutcome", "Verifier", "optimize_attacks", "optimize_one_refere
 
 #: verifier(rows (N,), w (N, k, 2), replies (N, k), use (N, k)) -> (position (N, 2), accepted (N,),
 #: bound (N,)); ``rows`` are the attacks (indices into the batch) the N evaluations belong to.
+Verifier = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 #: ``excess_fn(rows, positions) -> (N,)``: the excess displacement (m) of attack ``rows`` placed at ``positions``.
 ExcessFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
-Verifier = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 _DIRECTIONS = 8
 _RADII = (0.6, 1.2, 2.0, 3.5, 6.0, 12.0, 25.0)
