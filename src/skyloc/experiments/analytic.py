@@ -27,6 +27,7 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from numpy.typing import ArrayLike
 
 from ..model.antennas import in_sector
 from ..model.geometry import beta_min
@@ -49,7 +50,7 @@ def omni_diamond_waypoints(x_v: float, i_w: float, inter_scan: float) -> np.ndar
     return np.array([[0.0, -SQRT3 * x_v], [-inter_scan, 0.0], [0.0, SQRT3 * x_v]])
 
 
-def beta_at_a(x_v, i_w):
+def beta_at_a(x_v: ArrayLike, i_w: float) -> np.ndarray:
     """beta(A_V) = 2 arctan((x_V - 2 I_w/sqrt3) / (sqrt3 x_V)) (radians): the smallest angle of
     Delta(V), Sec. 4.3.2 (Eq. 4.3 when A_V is at d_min/2 from the scan)."""
     x = np.asarray(x_v, float)
@@ -159,7 +160,8 @@ def fig4_5(ctx, results) -> Report:
     return r
 
 
-def dir_sector_setup(theta: float, h: float = FIG711["h"], r: float = FIG711["r"], i_w: float = FIG711["i_w"]):
+def dir_sector_setup(theta: float, h: float = FIG711["h"], r: float = FIG711["r"], i_w: float = FIG711["i_w"]
+                     ) -> tuple[np.ndarray, np.ndarray, float]:
     """Three sectors of different types measuring one area (Fig. 7.9): up+ at w1, hor+ at w2, dw+ at w3.
 
     d_min = (I_w/2) / tan(theta) (Eq. 7.1 solved for d_min), H = (d_max - d_min - 2 I_w)/2 (Sec. 7.3.1);
@@ -175,7 +177,7 @@ def dir_sector_setup(theta: float, h: float = FIG711["h"], r: float = FIG711["r"
     return w, np.array([math.pi / 3, 0.0, -math.pi / 3]), d_max
 
 
-def dir_polygon_beta(theta: float, k: int):
+def dir_polygon_beta(theta: float, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """beta_min (radians) on a k x k grid of the polygon measured by the three sectors of
     :func:`dir_sector_setup`, and the points; plus the leftmost point P' and beta there."""
     w, psi, d_max = dir_sector_setup(theta)

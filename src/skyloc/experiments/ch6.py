@@ -31,7 +31,7 @@ from ..model.gain import (
     table_6_1,
     theta_of_n,
 )
-from ..seeding import task_generator
+from ..seeding import SeedLike, task_generator
 from .registry import Report, experiment
 from .tasks import task
 
@@ -81,7 +81,7 @@ def _gain(model: str, n: int):
     return OmniGain()
 
 
-def run_graph(model: str, n: int, m: int, alpha: float | None, c: float, rng) -> dict:
+def run_graph(model: str, n: int, m: int, alpha: float | None, c: float, rng: SeedLike) -> dict:
     """Build one graph (``alpha=None``: optimal power) and summarize it (JSON-able)."""
     t0 = time.perf_counter()
     mesh = sample_mesh(m, _gain(model, n), alpha, c=c, seed=rng)
