@@ -19,6 +19,7 @@ so DIR's numbers here are theirs.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -29,6 +30,9 @@ from ..workflows.compare import compare_planners, comparison_rows, plot_comparis
 from ..workflows.registry import get_planner
 from ..plotting import plot_plan
 from ..scenario import Area, Drone, Radio, Scenario
+
+if TYPE_CHECKING:
+    from .runner import Results, RunContext
 from .registry import Report, experiment
 from .tasks import task
 
@@ -76,7 +80,7 @@ def _rf_params(b: float, min_chord: float | None) -> dict:
     return {"rf": rf}
 
 
-def rf_campaign(ctx, results, n: int, missions: int, b: float, min_chord: float | None = None) -> dict:
+def rf_campaign(ctx: RunContext, results: Results, n: int, missions: int, b: float, min_chord: float | None = None) -> dict:
     """RF missions (Sec. 7.5 settings unless ``min_chord`` is given): the ``rf`` entry of
     :func:`compare_planners`, from the results of the experiment's tasks."""
     return _compare(ctx, results, ["rf"], _rf_params(b, min_chord), n, missions)["rf"]
