@@ -13,7 +13,7 @@ import math
 import time
 from collections.abc import Callable
 from functools import lru_cache
-from typing import TypedDict
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
@@ -32,6 +32,9 @@ from .._json import to_jsonable
 from ..seeding import task_generator
 from .registry import Report, experiment
 from .tasks import task
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["FIG57_PARAMS", "FIG57_SENSITIVITY", "plot_secure_plan"]
 
@@ -52,7 +55,7 @@ FIG57_PARAMS = Fig57Params(area=(1000.0, 1000.0), r=150.0, h=30.0, eps_p=1.0, ep
                            eps_l_factor=5.0, beta_min_deg=DEFAULT_BETA_MIN_DEG)
 
 
-def plot_secure_plan(plan, ax=None, triangles: bool = True):
+def plot_secure_plan(plan: Plan, ax: Any = None, triangles: bool = True) -> Figure:
     """Draw a bee plan: path, waypoints, verifiable triangles, prior positions and tolerance circles."""
     import matplotlib
 

@@ -196,7 +196,8 @@ _REGISTRY: dict[str, _Backend] = {}
 
 
 def register_tsp(name: str, options: dict | None = None, memory: Callable[[int], tuple[float, str]] | None = None,
-                 needs: str | None = None, validate: Callable[[int, dict], None] | None = None):
+                 needs: str | None = None, validate: Callable[[int, dict], None] | None = None
+                 ) -> Callable[[_Solve], _Solve]:
     """Register a backend ``fn(points (m, 2), rng, time_limit, options) -> (order (m,), optimal)``.
 
     The backend returns an open order starting at index 0 (the caller has moved home to index 0);
