@@ -43,8 +43,8 @@ def _mode(value: str, choices) -> None:
 def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_: bool, out, plot) -> None:
     """``plan omni|dir --dem``: plan over the DEM, re-check it there, print / write the result."""
     from ..field.geodesy import LocalFrame
-    from ..field.terrain_export import export_terrain_plan
     from ..planning.relief import terrain_flight_time
+    from ..planning.terrain_mission import export_terrain_mission
     from .output import emit_json, print_table, report_written, write_json
 
     if fld["origin"] is None:
@@ -62,15 +62,13 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
         fmt = {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
         if fmt is None:
             raise ParameterError(f"--export {fld['export']}: a plan over a DEM is written as .plan or .waypoints.")
-        ex = export_terrain_plan(tp, dem, frame, fmt, "px4", ter["altitude_frame"], scenario.drone)
-        from .._io import atomic_write_text
-
-        atomic_write_text(fld["export"], ex.text)
-        payload["export"] = {"path": str(fld["export"]), **ex.to_dict()}
-        written.append(Path(fld["export"]))
+        exports, sorties = export_terrain_mission(tp, dem, frame, fld["export"], fmt, "px4", ter["altitude_frame"],
+                                                  scenario.drone)
+        payload["export"] = _export_payload(exports, sorties)
+        written.extend(Path(ex.path) for ex in exports)
         from .output import err_console
 
-        for w in ex.warnings:
+        for w in dict.fromkeys(w for ex in exports for w in ex.warnings):
             err_console.print(f"warning: {w}", highlight=False)
     if out is not None:
         written.append(write_json(out, payload))
@@ -151,13 +149,17 @@ def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json
 
 def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy, frame, fmt, firmware: str,
                        altitude_frame: str, drone, json_: bool, max_items: int | None = None) -> None:
-    """``export PLAN --dem``: a plan made with ``plan omni|dir --dem --out`` written with one altitude per vertex."""
+    """``export PLAN --dem``: a plan made with ``plan omni|dir --dem --out`` as a terrain mission.
+
+    The altitude profile simplified (field/terrain_export.py), in one file or, beyond ``--max-items``,
+    one per sortie (planning/terrain_mission.py).
+    """
     import json
 
     from ..field.terrain import open_dem
-    from ..field.terrain_export import export_terrain_plan
     from ..planning.plan import Plan
     from ..planning.relief import terrain_plan_from_saved
+    from ..planning.terrain_mission import export_terrain_mission
     from .output import emit_json, err_console
 
     plan = Plan.load(plan_file)
@@ -173,18 +175,27 @@ def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy,
     fmt = fmt or {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
     if fmt not in ("qgc", "wpl"):
         raise ParameterError(f"-o {out}: a plan over a DEM is written as .plan or .waypoints (--format qgc|wpl).")
-    ex = export_terrain_plan(tp, dem, frame, fmt, firmware, altitude_frame, drone, max_items)
-    from .._io import atomic_write_text
-
-    atomic_write_text(out, ex.text)
+    exports, sorties = export_terrain_mission(tp, dem, frame, out, fmt, firmware, altitude_frame, drone, max_items)
     if json_:
-        emit_json({"path": str(out), **ex.to_dict(), "terrain": tp.terrain})
+        emit_json({**_export_payload(exports, sorties), "terrain": tp.terrain})
     else:
+        ex = exports[0]
         typer.echo(f"altitude frame: {altitude_frame}, MAV_FRAME {ex.frame_code}; minimum clearance above the DEM "
-                   f"{ex.min_clearance_m:.2f} m (read back)")
-        typer.echo(f"wrote {out} ({fmt}, {firmware}, {ex.n_items} mission items)")
-    for w in ex.warnings:
+                   f"{min(e.min_clearance_m for e in exports):.2f} m (read back)")
+        if sorties is not None:
+            typer.echo(f"the mission holds more than {ex.item_limit} items: split into {len(exports)} files "
+                       f"({sorties.method}; check: {sorties.check.constraint})")
+        for e in exports:
+            typer.echo(f"wrote {e.path} ({fmt}, {firmware}, {e.n_items} mission items; "
+                       f"{e.n_items_unsimplified} before the altitude profile was simplified)")
+    for w in dict.fromkeys(w for e in exports for w in e.warnings):
         err_console.print(f"warning: {w}", highlight=False, soft_wrap=True)
+
+
+def _export_payload(exports, sorties) -> dict:
+    """JSON of a terrain export: the (first) file's keys, and with a split every file and the split."""
+    extra = {} if sorties is None else {"exports": [e.to_dict() for e in exports], "split": sorties.to_dict()}
+    return {**exports[0].to_dict(), "n_files": len(exports), **extra}
 
 
 def _checked_plan_on_dem(entry, scenario, params, ter, frame, tail):

@@ -58,6 +58,7 @@ __all__ = [
     "frame_from_plan",
     "field_from_plan",
     "item_budget",
+    "sortie_paths",
     "FORMATS",
     "SUFFIXES",
 ]
@@ -495,10 +496,9 @@ def export_plans(
     path = Path(path)
     fmt = format_from_suffix(path, fmt)
     require = kwargs.pop("require_battery", False)
-    width = len(str(len(plans)))
     rendered = []
-    for i, plan in enumerate(plans, start=1):
-        out = check_writable(path.with_name(f"{path.stem}_{i:0{width}d}{path.suffix}"), "-o")
+    for i, (plan, out) in enumerate(zip(plans, sortie_paths(path, len(plans))), start=1):
+        out = check_writable(out, "-o")
         text, res = render_plan(
             plan, frame, fmt, name=f"skyloc {plan.algorithm}: sortie {i}", **kwargs
         )
@@ -506,6 +506,13 @@ def export_plans(
         _require_items(res, f"sortie {i}: ")
         rendered.append((out, text, res))
     return [_with_path(res, atomic_write_text(out, text)) for out, text, res in rendered]
+
+
+def sortie_paths(path: str | Path, n: int) -> list[Path]:
+    """The files of a mission split in ``n``: ``stem_1.ext`` ... ``stem_n.ext``, zero-padded to ``n``'s width."""
+    path = Path(path)
+    width = len(str(n))
+    return [path.with_name(f"{path.stem}_{i:0{width}d}{path.suffix}") for i in range(1, n + 1)]
 
 
 def item_budget(items, fmt: str, firmware: str, max_items: int | None = None) -> tuple[int, int | None]:

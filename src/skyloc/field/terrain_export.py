@@ -13,14 +13,21 @@
   database, SRTM; PX4 a distance sensor), not this DEM: **warned**, the guarantee holds to within
   their difference.
 
-The route exported is the plan's densified route (``TerrainPlan.route_xy``, whose straight legs
-the plan checked against the DEM; autopilots interpolate altitude linearly between items) with the
-hover stops of :func:`~skyloc.field.route.build_route`. Every file is read back from its text
+The route exported is the plan's densified route (``TerrainPlan.route_xy``) with the hover stops of
+:func:`~skyloc.field.route.build_route`, **simplified** (:func:`~skyloc.field.terrain_profile.simplify_profile`):
+the fewest vertices (greedily) whose straight legs keep the clearance above the DEM (sampled finer
+than its pixel) and, at every ranging waypoint, an altitude within the design's band -- the
+altitudes whose relative height to every node of the waypoint's reach stays within the plan's
+h_design (``tp.relief``: U = z - h_hi + h_design, L = z - h_lo - h_design), which is what the plan's
+independent check accepts; a constant-AMSL plan keeps its altitude as a floor (it stays level). The
+horizontal path and the hover stops are unchanged. Every file is read back from its text
 (:func:`~skyloc.field.readback.read_back`): positions within ``TOL_M``, the frame codes the
-requested ones, the altitudes, brought back to AMSL, within 1 cm of the plan's; and the minimum
-clearance above the DEM along the read-back route is reported (refused if below the plan's).
-A mission longer than the flight controller stores is refused as by the flat exporter
-(``field.export._require_items``, ``item_budget``): a terrain plan is not split by ``--max-items``.
+requested ones, the altitudes, brought back to AMSL, within 1 cm of the simplified profile; the
+minimum clearance above the DEM along the read-back legs (:func:`~skyloc.field.terrain_profile.leg_clearance`,
+sampled every quarter pixel) is reported and refused below the plan's, and every waypoint's
+read-back altitude must lie in the band. A mission longer than the flight controller stores is
+refused as by the flat exporter (``field.export._require_items``, ``item_budget``);
+:func:`skyloc.planning.terrain_mission.export_terrain_mission` splits it into sorties first.
 """
 
 from __future__ import annotations
@@ -38,16 +45,17 @@ from .polyline import arc_positions
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
 from .route import build_route, plan_hover_s
+from .terrain_profile import fixed_vertices, leg_clearance, simplify_profile
 
-__all__ = ["TerrainExport", "export_terrain_plan", "FRAMES"]
+__all__ = ["TerrainExport", "export_terrain_plan", "design_band", "simplified_route", "FRAMES"]
 
 FRAMES = {**ALTITUDE_FRAMES, **TERRAIN_FRAME}
 
-#: The way out of a terrain mission too long: ``--max-items`` does not split a plan over a DEM (its
-#: densified route and clearance are checked as one mission; splitting them is not implemented).
-TERRAIN_SPLIT_HINT = ("a plan over a DEM is not split by --max-items (its route follows the DEM as one "
-                      "mission): give skyloc export --max-items N only if the flight controller stores N items "
-                      "(default px4 500, ardupilot 700), or split the field.")
+#: The way out of a terrain mission too long for one file (``export_terrain_plan`` writes one).
+TERRAIN_SPLIT_HINT = ("skyloc export PLAN --dem DEM --max-items {limit} (planning.terrain_mission) splits it into "
+                      "sorties of at most {limit} items, each from home back home, or raise I_w.")
+#: Read-back tolerance (m) of the altitudes, the clearance and the band.
+ALT_TOL_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -64,6 +72,8 @@ class TerrainExport:
     n_items: int
     firmware: str = "px4"
     item_limit: int | None = None
+    n_items_unsimplified: int | None = None
+    path: str | None = None
 
     @property
     def items_ok(self) -> bool:
@@ -72,10 +82,11 @@ class TerrainExport:
 
     def to_dict(self) -> dict:
         """JSON form (without the text)."""
-        return {"format": self.fmt, "altitude_frame": self.altitude_frame, "frame_code": self.frame_code,
+        return {**({} if self.path is None else {"path": self.path}), "format": self.fmt,
+                "altitude_frame": self.altitude_frame, "frame_code": self.frame_code,
                 "warnings": list(self.warnings), "min_clearance_m": self.min_clearance_m,
                 "max_altitude_error_m": self.max_altitude_error_m, "items": self.n_items,
-                "item_limit": self.item_limit}
+                "item_limit": self.item_limit, "items_unsimplified": self.n_items_unsimplified}
 
 
 def _dense_route(tp, drone):
@@ -100,9 +111,34 @@ def _dense_route(tp, drone):
     return xy, hold_k, np.interp(s_k, s_tp, tp.route_z)
 
 
+def design_band(tp, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Arc positions along ``xy`` of ``tp``'s ranging waypoints and the lowest / highest altitude of each.
+
+    From the plan's relief at its own altitudes (``relative height = z - ground - antenna`` over the
+    waypoint's reach, h_lo <= it <= h_hi): flown at z', the relative heights are shifted by z' - z, so
+    max(z' - z + h_hi, z - z' - h_lo) <= h_design is L = z - h_lo - h_design <= z' <= z - h_hi + h_design = U.
+    """
+    s_w = arc_positions(xy, tp.plan.waypoints)
+    z = np.asarray(tp.z, float)
+    return s_w, z - tp.relief.h_lo - tp.h_design, z - tp.relief.h_hi + tp.h_design
+
+
+def simplified_route(tp, ground, drone, step: float | None = None):
+    """The route exported: dense vertices, hover times, AMSL altitudes, and the dense vertex count (module doc)."""
+    xy, hold, z = _dense_route(tp, drone)
+    s_w, lo, hi = design_band(tp, xy)
+    idx, zs = simplify_profile(xy, z, ground, tp.clearance, fixed_vertices(xy, hold), s_w, lo, hi,
+                               floor=z if tp.mode == "amsl" else None, step=step)
+    return xy[idx], hold[idx], zs, len(xy)
+
+
 def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmware: str = "px4",
-                        altitude_frame: str = "amsl", drone=None, max_items: int | None = None) -> TerrainExport:
+                        altitude_frame: str = "amsl", drone=None, max_items: int | None = None,
+                        simplify: bool = True, require_items: bool = True) -> TerrainExport:
     """Write ``tp`` as a QGC ``.plan`` (``fmt="qgc"``) or ``QGC WPL 110`` (``"wpl"``) text (module doc).
+
+    ``simplify=False`` writes every vertex of the densified route (the reference the tests compare with);
+    ``require_items=False`` returns a mission over the item limit (``items_ok`` False) instead of raising.
 
     Raises
     ------
@@ -110,10 +146,10 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
         unknown format, firmware or altitude frame.
     InfeasibleError
         more mission items than the flight controller stores (``max_items``, default per firmware:
-        ``field.mavlink.ITEM_LIMITS``); a terrain plan is not split (``TERRAIN_SPLIT_HINT``).
+        ``field.mavlink.ITEM_LIMITS``); :func:`skyloc.planning.terrain_mission.export_terrain_mission` splits.
     CheckFailedError
-        the text read back differs from the plan (positions, frames, altitudes) or its route comes
-        closer to the DEM than the plan's clearance.
+        the text read back differs from the plan (positions, frames, altitudes), its legs come closer
+        to the DEM than the plan's clearance, or a waypoint's altitude leaves the design's band.
     """
     from ..scenario import Drone
 
@@ -122,7 +158,11 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
     firmware = check_choice("--firmware", firmware, FIRMWARES)
     altitude_frame = check_choice("--altitude-frame", altitude_frame, FRAMES)
     code = FRAMES[altitude_frame][0]
-    xy, hold, z = _dense_route(tp, drone)
+    if simplify:
+        xy, hold, z, n_dense = simplified_route(tp, ground, drone)
+    else:
+        xy, hold, z = _dense_route(tp, drone)
+        n_dense = len(xy)
     g = ground.height(xy)
     home_amsl = float(tp.home_ground)
     alt = {"amsl": z, "relative": z - home_amsl, "terrain": z - g}[altitude_frame]
@@ -148,28 +188,43 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
         text = qgc_plan_text(qgc_plan_document(items, home, firmware, altitude_frame, drone.cruise_speed))
     else:
         text = wpl_text(items, home)
+    clearance, alt_err = _read_back_check(tp, ground, frame, fmt, text, code, altitude_frame, xy, z)
+    n_items, limit = item_budget(items, fmt, firmware, max_items)
+    ex = TerrainExport(text, fmt, altitude_frame, code, tuple(warnings), clearance, alt_err, n_items, firmware, limit,
+                       n_items + n_dense - len(xy))
+    # the flat exporter's rule (issue 24): the caller writes nothing a flight controller would truncate
+    if require_items:
+        _require_items(ex, way_out=TERRAIN_SPLIT_HINT)
+    return ex
+
+
+def _read_back_check(tp, ground, frame, fmt, text, code, altitude_frame, xy, z) -> tuple[float, float]:
+    """The file's text parsed again: frames, positions, AMSL altitudes, clearance along its legs, the band.
+
+    Returns the minimum clearance (m) above the DEM along the read-back legs and the largest altitude
+    difference to the profile written; raises :class:`CheckFailedError` otherwise (module doc).
+    """
     back = read_back(fmt, text)
     if back.frames != {code}:
         raise CheckFailedError(f"Read back: altitude frames {sorted(back.frames)}, not {code}; nothing written.")
     bxy = frame.from_wgs84(back.path[:, 0], back.path[:, 1])
+    if len(bxy) != len(xy):
+        raise CheckFailedError(f"Read back: {len(bxy)} waypoints, not {len(xy)}; nothing written.")
     pos_err = float(np.hypot(*(bxy - xy).T).max())
     if pos_err > TOL_M:
         raise CheckFailedError(f"Read back: positions {pos_err:.3f} m off the plan (> {TOL_M} m); nothing written.")
     b_alt = np.asarray(back.alt, float)[1:]  # item 0 is the take-off
-    gb = ground.height(bxy)
-    amsl_back = {"amsl": b_alt, "relative": b_alt + float(back.home[2]), "terrain": b_alt + gb}[altitude_frame]
+    amsl_back = {"amsl": b_alt, "relative": b_alt + float(back.home[2]),
+                 "terrain": b_alt + ground.height(bxy)}[altitude_frame]
     alt_err = float(np.abs(amsl_back - z).max())
-    # between items the autopilot flies straight lines, altitude linear: check the ground there too
-    t = np.linspace(0.0, 1.0, 6)[:, None, None]
-    seg_xy = (bxy[:-1] + t * (bxy[1:] - bxy[:-1])).reshape(-1, 2)
-    seg_z = (amsl_back[:-1] + t[..., 0] * (amsl_back[1:] - amsl_back[:-1])).reshape(-1)
-    clearance = float(min((amsl_back - gb).min(), (seg_z - ground.height(seg_xy)).min()))
-    if alt_err > 0.01 or clearance < tp.clearance - 0.01:
+    # between items the autopilot flies straight lines, altitude linear: the ground along every leg
+    clearance = leg_clearance(bxy, amsl_back, ground)
+    s_w, lo, hi = design_band(tp, xy)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    z_w = np.interp(s_w, s, amsl_back)
+    band_err = float(max((lo - z_w).max(), (z_w - hi).max(), 0.0)) if len(z_w) else 0.0
+    if alt_err > ALT_TOL_M or clearance < tp.clearance - ALT_TOL_M or band_err > ALT_TOL_M:
         raise CheckFailedError(f"Read back: altitudes {alt_err:.3f} m off the plan, minimum clearance "
-                               f"{clearance:.2f} m "
-                               f"above the DEM (plan: {tp.clearance:g} m); nothing written.")
-    n_items, limit = item_budget(items, fmt, firmware, max_items)
-    ex = TerrainExport(text, fmt, altitude_frame, code, tuple(warnings), clearance, alt_err, n_items, firmware, limit)
-    # the flat exporter's rule (issue 24): the caller writes nothing a flight controller would truncate
-    _require_items(ex, way_out=TERRAIN_SPLIT_HINT)
-    return ex
+                               f"{clearance:.2f} m above the DEM (plan: {tp.clearance:g} m), waypoint altitudes "
+                               f"{band_err:.3f} m outside the design's band; nothing written.")
+    return clearance, alt_err

@@ -63,8 +63,11 @@ def export_mission(plan, frame: LocalFrame, fmt: str | None, path: str | Path, m
     return export_plans(sorties.plans, frame, fmt, path, max_items=limit, **kwargs), sorties
 
 
-def _split_for_items(plan, frame, fmt, limit: int, n_items: int, opts: dict):
+def _split_for_items(plan, frame, fmt, limit: int, n_items: int, opts: dict, count=None):
     """Sorties whose rendered missions hold at most ``limit`` items.
+
+    ``count(sortie)`` gives the items of one sortie's file (default: the flat mission of its plan;
+    ``planning.terrain_mission`` counts its terrain file).
 
     Split with a waypoint cap, render, and lower the cap by the excess until every file fits (the items
     are the route's vertices plus 4-5 fixed ones; a cap on waypoints bounds them on hovering plans and,
@@ -90,7 +93,8 @@ def _split_for_items(plan, frame, fmt, limit: int, n_items: int, opts: dict):
         if not sp.check.ok:
             raise InfeasibleError(f"The split into files of at most {limit} items fails its check "
                                   f"({sp.check.constraint}); nothing written.", constraint="mission items")
-        counts = [render_plan(p, frame, fmt, max_items=limit, **opts)[1].n_items for p in sp.plans]
+        counts = [render_plan(s.plan, frame, fmt, max_items=limit, **opts)[1].n_items if count is None else count(s)
+                  for s in sp]
         if max(counts) <= limit:
             return sp
         last = max(counts)

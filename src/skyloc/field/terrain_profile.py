@@ -1,0 +1,207 @@
+"""The altitude profile of a terrain mission with the fewest vertices, and its clearance (issue 26).
+
+A terrain plan's route (:class:`~skyloc.planning.relief.TerrainPlan`) has one vertex every few
+metres (the DEM's pixel), which makes a mission of thousands of items: more than a flight controller
+stores (``field.mavlink.ITEM_LIMITS``). Autopilots fly straight legs between items with the altitude
+linear along them, so a vertex where the route goes straight on can be dropped whenever the leg
+that replaces it still keeps
+
+* the **clearance**: drone >= DEM + clearance everywhere along the straight 3-D leg, with the DEM
+  sampled at ``step`` (default a quarter of its pixel, at most 1 m) and a margin for the ground
+  between samples (a quarter of the local second difference of the samples, plus :data:`MARGIN_M`);
+* the **design's band** at every ranging waypoint w on the leg: ``band_lo[w] <= z <= band_hi[w]``,
+  the altitudes at which the relative height to every node in the waypoint's reach stays within the
+  design's h (``planning/relief.py``: h_design >= z - g_min - a_lo and >= g_max + a_hi - z), i.e.
+  what the plan's independent check accepts;
+* a **floor** (optional): never below the given profile (constant-AMSL flights stay level).
+
+:func:`simplify_profile` is a greedy upper-envelope walk (a "feasible slope window", as in
+piecewise-linear time-series compression): from a kept vertex at altitude z_a it extends the leg
+one vertex at a time while some slope satisfies every constraint met so far (each one is a lower or
+upper bound on the slope), stops at the last vertex for which the window was non-empty (or at a
+vertex that must stay: a corner of the horizontal path, a hover stop, the ends) and puts that
+vertex at the *lowest* feasible altitude: the leg then rests on the clearance surface (the upper
+envelope of DEM + clearance), as low as the constraints allow. The horizontal path is unchanged:
+only vertices where the route goes straight on are removed.
+
+:func:`leg_clearance` is the independent measure the exporter applies to the file it read back,
+and :func:`leg_clearance_reference` the slow, obviously-correct one (each leg at many points, one
+DEM call per point) the tests compare it with.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..exceptions import CheckFailedError
+
+__all__ = ["simplify_profile", "fixed_vertices", "leg_clearance", "leg_clearance_reference", "sample_step",
+           "MARGIN_M"]
+
+#: Height (m) always kept above DEM + clearance at the sampled points, on top of the local bound for
+#: the ground between samples (``_between_samples``).
+MARGIN_M = 0.005
+
+
+def sample_step(ground, step: float | None = None) -> float:
+    """Spacing (m) of the DEM samples along a leg: ``step``, else a quarter of the pixel, at most 1 m."""
+    if step is not None:
+        return float(step)
+    return float(min(ground.pixel_m / 4.0, 1.0))
+
+
+def fixed_vertices(xy, hold=None, tol: float = 1e-9) -> np.ndarray:
+    """Vertices that must stay: the ends, the hover stops (``hold > 0``) and every turn of the path."""
+    p = np.asarray(xy, float)
+    keep = np.zeros(len(p), bool)
+    keep[[0, -1]] = True
+    if hold is not None:
+        keep |= np.asarray(hold, float) > 0
+    if len(p) > 2:
+        u, v = p[1:-1] - p[:-2], p[2:] - p[1:-1]
+        nu, nv = np.hypot(*u.T), np.hypot(*v.T)
+        cross = np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) / np.maximum(nu * nv, 1e-300)
+        dot = (u * v).sum(axis=1)
+        keep[1:-1] |= (cross > tol) | (dot <= 0)
+    return keep
+
+
+def _arc(xy: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+
+
+def _between_samples(g: np.ndarray) -> np.ndarray:
+    """Margin (m) at each sample for the ground between it and its neighbours.
+
+    A leg through two samples misses a ridge between them by at most a quarter of the slope change
+    times the spacing (a kink of the bilinear surface at a pixel edge): |second difference| / 4,
+    the largest of the neighbouring ones, plus :data:`MARGIN_M`.
+    """
+    if g.size < 3:
+        return np.full(g.shape, MARGIN_M)
+    d2 = np.abs(np.diff(g, 2))
+    d2 = np.concatenate([[d2[0]], d2, [d2[-1]]])
+    local = np.maximum(d2, np.maximum(np.r_[d2[1:], d2[-1]], np.r_[d2[0], d2[:-1]]))
+    return MARGIN_M + 0.25 * local
+
+
+def simplify_profile(xy, z, ground, clearance: float, keep=None, band_s=None, band_lo=None, band_hi=None,
+                     floor=None, step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The fewest vertices (greedily) of the route ``xy`` (k, 2) and their AMSL altitudes (module doc).
+
+    Parameters
+    ----------
+    xy : (k, 2) route vertices, local metres; z : (k,) their altitudes (m AMSL); only ``z[0]`` (the
+        take-off vertex) and ``floor`` are used: every other altitude is chosen here.
+    ground : ``height(xy)`` in m AMSL (a :class:`~skyloc.field.terrain.DEM` or ``FlatGround``).
+    clearance : metres above the ground everywhere along the legs.
+    keep : (k,) bool, vertices that must stay (default :func:`fixed_vertices`).
+    band_s, band_lo, band_hi : arc positions (m along ``xy``) of the ranging waypoints and the lowest /
+        highest altitude each may be flown at (the design's band).
+    floor : (k,) optional lowest altitude at each vertex (linear between them).
+    step : DEM sampling along the legs (:func:`sample_step`).
+
+    Returns
+    -------
+    (index, altitude)
+        Indices of the kept vertices (increasing, first and last included) and their altitudes.
+
+    Raises
+    ------
+    CheckFailedError
+        no leg from a kept vertex satisfies the constraints (the band at a waypoint lies below the
+        clearance there: a plan its own check would refuse).
+    """
+    xy = np.asarray(xy, float)
+    k = len(xy)
+    keep = fixed_vertices(xy) if keep is None else np.asarray(keep, bool)
+    s = _arc(xy)
+    st = sample_step(ground, step)
+    # lower bound on the altitude at fine samples of every segment (the segment's end included)
+    n_sub = np.maximum(1, np.ceil(np.diff(s) / st).astype(int))
+    seg = np.repeat(np.arange(k - 1), n_sub)
+    t = (np.arange(seg.size) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub) + 1) / np.repeat(n_sub, n_sub)
+    fine_xy = xy[seg] + t[:, None] * (xy[seg + 1] - xy[seg])
+    fine_s = s[seg] + t * (s[seg + 1] - s[seg])
+    g = ground.height(fine_xy)
+    need = g + clearance + _between_samples(g)
+    if floor is not None:
+        need = np.maximum(need, np.interp(fine_s, s, np.asarray(floor, float)))
+    start = np.concatenate([[0], np.cumsum(n_sub)])  # fine samples of segment j: start[j]:start[j+1]
+    bs = np.asarray([] if band_s is None else band_s, float)
+    blo = np.asarray([] if band_lo is None else band_lo, float)
+    bhi = np.asarray([] if band_hi is None else band_hi, float)
+    order = np.argsort(bs, kind="stable")
+    bs, blo, bhi = bs[order], blo[order], bhi[order]
+    # band points of segment j: those with s in (s_j, s_j+1]; a point at s = 0 constrains vertex 0
+    bseg = np.clip(np.searchsorted(s, bs, side="left") - 1, 0, k - 2) if k > 1 else np.zeros(0, int)
+    bstart = np.searchsorted(bseg, np.arange(k))
+    z0 = float(np.asarray(z, float)[0])
+    at0 = bs <= 1e-9
+    if at0.any() and not ((blo[at0] <= z0 + 1e-6).all() and (bhi[at0] >= z0 - 1e-6).all()):
+        raise CheckFailedError(f"Terrain profile: the take-off vertex's altitude {z0:.2f} m is outside the design's "
+                               "band; nothing written.")
+    idx, alt = [0], [z0]
+    a, za = 0, z0
+    while a < k - 1:
+        lo, hi = -math.inf, math.inf
+        best, best_lo = -1, 0.0
+        for b in range(a + 1, k):
+            j = b - 1
+            ds = fine_s[start[j]:start[j + 1]] - s[a]
+            lo = max(lo, float(((need[start[j]:start[j + 1]] - za) / ds).max()))
+            sl = slice(bstart[j], bstart[j + 1])
+            if sl.stop > sl.start:
+                d = bs[sl] - s[a]
+                pos = d > 1e-9
+                if pos.any():
+                    lo = max(lo, float(((blo[sl][pos] - za) / d[pos]).max()))
+                    hi = min(hi, float(((bhi[sl][pos] - za) / d[pos]).min()))
+            if lo > hi + 1e-12:
+                break
+            best, best_lo = b, lo
+            if keep[b]:
+                break
+        if best < 0:
+            raise CheckFailedError(
+                f"Terrain profile: no leg from x = {xy[a, 0]:.1f}, y = {xy[a, 1]:.1f} m keeps the clearance and the "
+                "design's altitude band (the band lies under the clearance there); nothing written.")
+        za = za + best_lo * (s[best] - s[a])
+        a = best
+        idx.append(a)
+        alt.append(za)
+    return np.asarray(idx, int), np.asarray(alt, float)
+
+
+def leg_clearance(xy, z, ground, step: float | None = None) -> float:
+    """Smallest height (m) of the straight 3-D legs through ``xy``/``z`` above the ground.
+
+    Each leg sampled every ``step`` (:func:`sample_step`) metres at least, its ends included, in one
+    vectorised DEM call (the measure the exporter applies to the file it read back).
+    """
+    xy, z = np.asarray(xy, float), np.asarray(z, float)
+    st = sample_step(ground, step)
+    if len(xy) < 2:
+        return float((z - ground.height(xy)).min())
+    length = np.hypot(*np.diff(xy, axis=0).T)
+    n = int(max(1, math.ceil(float(length.max()) / st)))
+    t = np.linspace(0.0, 1.0, n + 1)[:, None]
+    px = xy[:-1, 0] + t * (xy[1:, 0] - xy[:-1, 0])
+    py = xy[:-1, 1] + t * (xy[1:, 1] - xy[:-1, 1])
+    pz = z[:-1] + t * (z[1:] - z[:-1])
+    return float((pz - ground.height(np.stack([px, py], axis=-1))).min())
+
+
+def leg_clearance_reference(xy, z, ground, step: float) -> float:
+    """:func:`leg_clearance`, slowly: every leg walked point by point every ``step`` m, one DEM call each."""
+    worst = math.inf
+    for i in range(len(xy) - 1):
+        (x0, y0), (x1, y1) = xy[i], xy[i + 1]
+        n = max(1, math.ceil(math.hypot(x1 - x0, y1 - y0) / step))
+        for m in range(n + 1):
+            f = m / n
+            g = float(ground.height(np.array([[x0 + f * (x1 - x0), y0 + f * (y1 - y0)]]))[0])
+            worst = min(worst, z[i] + f * (z[i + 1] - z[i]) - g)
+    return worst
