@@ -43,11 +43,12 @@ def test_plan_dir_with_dem_json_and_export(dem, tmp_path):
     assert code == 0, err
     d = json.loads(out)
     assert d["coverage_ok"] and d["terrain"]["mode"] == "follow" and d["terrain"]["dem_accuracy_m"] == 0.05
-    # ~1000 mission items: more than PX4 stores, so --export refuses (issue 24 sec. 5); the file is written by
-    # `skyloc export --dem --max-items` (test_export_a_saved_terrain_plan)
-    code, _, err = _run([*args, "--export", str(tmp_path / "m.plan"), "--json"])
-    assert code == 2 and len(err.strip().splitlines()) == 1 and not (tmp_path / "m.plan").exists()
-    assert "exceed the 500 a px4 flight controller" in err and "give skyloc export --max-items N" in err
+    # ~1000 route vertices, simplified to a mission a PX4 board stores (field/terrain_export.py)
+    code, out, err = _run([*args, "--export", str(tmp_path / "m.plan"), "--json"])
+    assert code == 0, err
+    ex = json.loads(out)["export"]
+    assert (tmp_path / "m.plan").exists() and ex["n_files"] == 1 and ex["items"] <= ex["item_limit"] == 500
+    assert ex["items_unsimplified"] > 500 and ex["min_clearance_m"] >= 10 - 0.01
 
 
 def test_flat_plan_says_so():
@@ -87,11 +88,10 @@ def test_export_a_saved_terrain_plan(dem, tmp_path, alt_frame, code):
                       "--dem-accuracy", "0.05", "--terrain-mode", "follow", "--out", str(plan)])
     assert c == 0, err
     c, out, err = _run(["export", str(plan), "-o", str(tmp_path / "m.waypoints"), "--origin", ORIGIN,
-                        "--dem", dem, "--dem-accuracy", "0.05", "--altitude-frame", alt_frame, "--json",
-                        "--max-items", "5000"])  # ~1000 items: more than a default board stores (refused)
+                        "--dem", dem, "--dem-accuracy", "0.05", "--altitude-frame", alt_frame, "--json"])
     assert c == 0, err
     d = json.loads(out)
-    assert d["frame_code"] == code and d["min_clearance_m"] >= 10 - 0.01
+    assert d["frame_code"] == code and d["min_clearance_m"] >= 10 - 0.01 and d["n_files"] == 1
     assert ("take-off point" in err) == (alt_frame == "relative")  # relative frame of a terrain plan: warned
     # a flat plan over a DEM is refused on one line
     flat = tmp_path / "flat.json"

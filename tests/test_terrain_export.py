@@ -51,16 +51,20 @@ def test_frames_read_back_with_clearance(dem, mode, alt_frame, code, qgc_mode):
 def test_pymavlink_reads_the_terrain_frame(dem, tmp_path):
     mavwp = pytest.importorskip("pymavlink.mavwp")
     tp = plan_on_terrain("dir", SC, 2.0, 2.0, dem, "follow")
-    ex = export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "terrain", max_items=BOARD)
-    p = tmp_path / "m.waypoints"
-    p.write_text(ex.text)
-    loader = mavwp.MAVWPLoader()
-    loader.load(str(p))
-    frames = {loader.wp(i).frame for i in range(1, loader.count()) if loader.wp(i).command == 16}
-    assert frames == {10}
-    alts = [loader.wp(i).z for i in range(1, loader.count()) if loader.wp(i).command == 16]
-    # terrain following at 10 m above the DEM, lifted where a straight leg over a convex hill would dip
-    assert min(alts) >= 10.0 - 1e-3 and np.median(alts) == pytest.approx(10.0, abs=1e-3)
+    for simplify in (False, True):
+        ex = export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "terrain", max_items=BOARD, simplify=simplify)
+        p = tmp_path / "m.waypoints"
+        p.write_text(ex.text)
+        loader = mavwp.MAVWPLoader()
+        loader.load(str(p))
+        frames = {loader.wp(i).frame for i in range(1, loader.count()) if loader.wp(i).command == 16}
+        assert frames == {10}
+        alts = [loader.wp(i).z for i in range(1, loader.count()) if loader.wp(i).command == 16]
+        # at least 10 m above the DEM at every vertex; every vertex of the unsimplified route at DEM + 10 m
+        # (lifted where a straight leg over a convex hill would dip)
+        assert min(alts) >= 10.0 - 1e-3
+        if not simplify:
+            assert np.median(alts) == pytest.approx(10.0, abs=1e-3)
 
 
 def test_scalar_altitude_unchanged():
@@ -86,20 +90,23 @@ def test_too_many_items_refused_like_the_flat_exporter(dem, tmp_path, capsys):
     from skyloc.field.mavlink import ITEM_LIMITS
 
     tp = plan_on_terrain("dir", SC, 2.0, 2.0, dem, "follow")
-    ok = export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl", max_items=BOARD)
+    ok = export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl", max_items=BOARD, simplify=False)
     assert ok.items_ok and ok.item_limit == ok.to_dict()["item_limit"] == BOARD
     assert ok.n_items == len(ok.text.strip().splitlines()) - 1  # WPL: header, then home and the items, all stored
     assert ok.n_items > ITEM_LIMITS["ardupilot"]  # this plan is too long for a default board: refused
     with pytest.raises(InfeasibleError) as e:
-        export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl")
+        export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl", simplify=False)
     msg = str(e.value)
     assert f"{ok.n_items} mission items exceed the 700 a ardupilot flight controller stores" in msg
-    assert "nothing written" in msg and "--max-items" in msg and "not split" in msg and "\n" not in msg
+    assert "nothing written" in msg and "--max-items 700" in msg and "splits it" in msg and "\n" not in msg
     with pytest.raises(InfeasibleError, match=f"exceed the {ok.n_items - 1} a ardupilot"):
-        export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl", max_items=ok.n_items - 1)
+        export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl", max_items=ok.n_items - 1, simplify=False)
     with pytest.raises(InfeasibleError, match="exceed the 500 a px4"):
-        export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl")
-    assert export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl", max_items=ok.n_items).items_ok
+        export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl", simplify=False)
+    assert export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl", max_items=ok.n_items,
+                               simplify=False).items_ok
+    small = export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "amsl")  # simplified: fits a default board
+    assert small.items_ok and small.n_items < ok.n_items == small.n_items_unsimplified
 
     # the CLI: one line, exit 2, no file
     dem_path = local_dem(tmp_path / "r.tif", FRAME, ground, (-250, -250, 400, 400), pixel=4.0)
@@ -111,10 +118,10 @@ def test_too_many_items_refused_like_the_flat_exporter(dem, tmp_path, capsys):
     capsys.readouterr()
     out = tmp_path / "m.plan"
     assert _main(main, ["export", str(plan), "-o", str(out), "--origin", origin, "--dem", str(dem_path),
-                        "--dem-accuracy", "0.05", "--max-items", "10"]) == 2
+                        "--dem-accuracy", "0.05", "--max-items", "8"]) == 2
     err = capsys.readouterr().err.strip()
-    assert not out.exists() and len(err.splitlines()) == 1
-    assert "exceed the 10 a px4 flight controller" in err and "not split by --max-items" in err
+    assert not out.exists() and not list(tmp_path.glob("m_*.plan")) and len(err.splitlines()) == 1
+    assert "files of at most 8 items" in err and "nothing written" in err and "--max-items" in err
 
 
 def _main(main, argv) -> int:
