@@ -94,7 +94,7 @@ def simplify_profile(xy, z, ground, clearance: float, keep=None, band_s=None, ba
     Parameters
     ----------
     xy : (k, 2) route vertices, local metres; z : (k,) their altitudes (m AMSL); only ``z[0]`` (the
-        take-off vertex) and ``floor`` are used: every other altitude is chosen here.
+        take-off vertex, lifted to the clearance and margin if below) is used: every other altitude is chosen here.
     ground : ``height(xy)`` in m AMSL (a :class:`~skyloc.field.terrain.DEM` or ``FlatGround``).
     clearance : metres above the ground everywhere along the legs.
     keep : (k,) bool, vertices that must stay (default :func:`fixed_vertices`).
@@ -125,8 +125,9 @@ def simplify_profile(xy, z, ground, clearance: float, keep=None, band_s=None, ba
     t = (np.arange(seg.size) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub) + 1) / np.repeat(n_sub, n_sub)
     fine_xy = xy[seg] + t[:, None] * (xy[seg + 1] - xy[seg])
     fine_s = s[seg] + t * (s[seg + 1] - s[seg])
-    g = ground.height(fine_xy)
+    g = ground.height(np.vstack([xy[:1], fine_xy]))  # vertex 0, then the samples
     need = g + clearance + _between_samples(g)
+    need0, need = float(need[0]), need[1:]
     if floor is not None:
         need = np.maximum(need, np.interp(fine_s, s, np.asarray(floor, float)))
     start = np.concatenate([[0], np.cumsum(n_sub)])  # fine samples of segment j: start[j]:start[j+1]
@@ -138,7 +139,8 @@ def simplify_profile(xy, z, ground, clearance: float, keep=None, band_s=None, ba
     # band points of segment j: those with s in (s_j, s_j+1]; a point at s = 0 constrains vertex 0
     bseg = np.clip(np.searchsorted(s, bs, side="left") - 1, 0, k - 2) if k > 1 else np.zeros(0, int)
     bstart = np.searchsorted(bseg, np.arange(k))
-    z0 = float(np.asarray(z, float)[0])
+    # the take-off vertex keeps its altitude, lifted to the margin if below (else every leg from it would climb)
+    z0 = max(float(np.asarray(z, float)[0]), need0 if floor is None else max(need0, float(floor[0])))
     at0 = bs <= 1e-9
     if at0.any() and not ((blo[at0] <= z0 + 1e-6).all() and (bhi[at0] >= z0 - 1e-6).all()):
         raise CheckFailedError(f"Terrain profile: the take-off vertex's altitude {z0:.2f} m is outside the design's "
