@@ -224,3 +224,31 @@ def test_readme_dem_line_is_not_refused(tmp_path):
     assert code == 0, err.getvalue()
     items = json.loads(out.read_text())["mission"]["items"]
     assert len(items) <= 500 and math.isfinite(items[0]["params"][6])
+
+
+#: A public 1-arc-second DEM tile (WGS84, int16, 720 x 360 px: 47.80-47.90 N, 121.40-121.60 W, the Skykomish
+#: valley, Washington): ``tests/test_data/dem.tif`` of github.com/dankluskiewicz/insolation_model at commit
+#: 72a5be7e142c4a9141b467a8147e32ef00088c21 (183 577 bytes). The repository states no licence, so the tile is
+#: not committed here: set SKYLOC_PUBLIC_DEM to its path to run this test (docs/decisions/terrain.md sec. 9).
+PUBLIC_DEM = "SKYLOC_PUBLIC_DEM"
+
+
+def test_a_public_dem_tile(tmp_path):
+    import os
+
+    path = os.environ.get(PUBLIC_DEM)
+    if not path or not os.path.exists(path):
+        pytest.skip(f"{PUBLIC_DEM} not set (the public tile is not committed: no licence stated)")
+    from skyloc.planning.terrain_mission import export_terrain_mission
+
+    frame = LocalFrame(47.84993, -121.50744)  # a 200 m field on the valley floor
+    dem = open_dem(path, frame, bounds=(-500, -500, 700, 700))
+    assert dem.crs.is_geographic and dem.pixel_m == pytest.approx(30.9, abs=0.5) and dem.accuracy == 2.0
+    assert 200.0 < float(dem.height(np.array([[100.0, 100.0]]))[0]) < 260.0
+    sc = Scenario(Area(200, 200), Radio(150, 0.1), Drone(15))
+    tp = plan_on_terrain("omni", sc, 3.0, 2.0, dem, "follow")
+    assert check_terrain_plan(tp, dem).ok
+    (ex,), sp = export_terrain_mission(tp, dem, LocalFrame(47.84993, -121.50744), tmp_path / "m.plan")
+    assert sp is None and ex.n_items <= 500 < ex.n_items_unsimplified and ex.min_clearance_m >= 15.0 - 0.01
+    xy, _, z, _ = simplified_route(tp, dem, Drone(15))
+    assert leg_clearance_reference(xy, z, dem, dem.pixel_m / 16) >= 15.0 - 0.01
