@@ -9,7 +9,9 @@ following, :func:`skyloc.planning.relief.plan_on_terrain`) it prints: the design
 height, path length (horizontal and 3-D), flight time (:func:`~skyloc.planning.relief.terrain_flight_time`),
 the independent checker's verdict, the worst simulated error over the missions (nodes on the DEM,
 :func:`skyloc.mission.terrain.simulate_on_terrain`) against eps_L, and the minimum clearance above the
-DEM of the AMSL .plan read back (:func:`skyloc.field.terrain_export.export_terrain_plan`). Then the
+DEM of the AMSL .plan read back (:func:`skyloc.field.terrain_export.export_terrain_plan`, its altitude
+profile simplified) and its mission items before and after the simplification, with the flight time and the
+missions flown at the simplified profile's altitudes (``exported_*``). Then the
 *flat* plan of the same request (what a flat planner's user gets: altitude h above the take-off,
 the drone converting with h) flown over the same terrain: its minimum clearance (negative: the
 route runs into the ground), the nodes it localizes and its worst error.
@@ -21,13 +23,15 @@ import argparse
 import json
 import math
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from skyloc.field.geodesy import LocalFrame
+from skyloc.field.polyline import arc_positions
 from skyloc.field.terrain import FlatGround, local_dem, open_dem
-from skyloc.field.terrain_export import export_terrain_plan
+from skyloc.field.terrain_export import export_terrain_plan, simplified_route
 from skyloc.mission.terrain import simulate_on_terrain
 from skyloc.planning.dir import plan_dir
 from skyloc.planning.omni import plan_omni
@@ -88,15 +92,24 @@ def run(size=200.0, r=150.0, clearance=15.0, eps=None, nodes=300, missions=2, de
             t = terrain_flight_time(tp, sc.drone)
             chk = check_terrain_plan(tp, dem, samples=600)
             worst, loc, tot = _missions(tp.plan, tp.z, nodes, missions, size, sc, dem, dem, antenna, seed)
-            # the read-back clearance is what is measured here, on a board that stores the whole mission;
-            # the item count is reported (a PX4 board stores 500: such an export is refused, field.md sec. 8)
+            # the read-back clearance of the simplified profile (field/terrain_export.py), and its item count
+            # against the unsimplified route's (a PX4 board stores 500; planning/terrain_mission.py splits beyond)
             ex = export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl", sc.drone, max_items=10**6)
+            # the profile actually written (simplified): its flight time and the missions flown at its altitudes
+            xy, _, zs, _ = simplified_route(tp, dem, sc.drone)
+            z_w = np.interp(arc_positions(xy, tp.plan.waypoints), np.r_[0.0, np.hypot(*np.diff(xy, axis=0).T).cumsum()],
+                            zs)
+            t_s = terrain_flight_time(replace(tp, z=z_w, route_xy=xy, route_z=zs), sc.drone)
+            worst_s, loc_s, _ = _missions(tp.plan, z_w, nodes, missions, size, sc, dem, dem, antenna, seed)
+            row.update(exported_flight_time_s=float(t_s["flight_time_s"]), exported_worst_error_m=worst_s,
+                       exported_localized=f"{loc_s}/{tot}")
             row.update(h_design_m=tp.h_design, relative_height_range_m=[float(tp.relief.h_lo.min()),
                                                                         float(tp.relief.h_hi.max())],
                        path_length_m=tp.plan.length, path_length_3d_m=path_length_3d(tp),
                        flight_time_s=float(t["flight_time_s"]), check_ok=chk.ok, worst_error_m=worst,
                        localized=f"{loc}/{tot}", within_eps=bool(loc == tot and worst <= eps[alg]),
-                       amsl_export_min_clearance_m=ex.min_clearance_m, amsl_export_items=ex.n_items)
+                       amsl_export_min_clearance_m=ex.min_clearance_m, amsl_export_items=ex.n_items,
+                       amsl_export_items_unsimplified=ex.n_items_unsimplified)
             out["rows"].append(row)
         # the flat planner's plan of the same request, flown over the terrain
         flat = (plan_omni if alg == "omni" else plan_dir)(sc, eps[alg], i_w)
@@ -137,7 +150,9 @@ def main(argv=None) -> int:
     print(f"DEM: {out['dem']['relief']}, accuracy {a.dem_accuracy} m; field {a.size:g} m square, r = {a.r:g} m, "
           f"clearance {a.clearance:g} m")
     keys = ["algorithm", "mode", "eps_L", "h_design_m", "path_length_m", "path_length_3d_m", "flight_time_s",
-            "check_ok", "localized", "worst_error_m", "within_eps", "amsl_export_min_clearance_m", "min_clearance_m"]
+            "check_ok", "localized", "worst_error_m", "within_eps", "amsl_export_min_clearance_m", "min_clearance_m",
+            "amsl_export_items_unsimplified", "amsl_export_items", "exported_flight_time_s", "exported_localized",
+            "exported_worst_error_m"]
     print(" | ".join(keys))
     for row in out["rows"]:
         if "refused" in row:
