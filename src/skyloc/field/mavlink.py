@@ -6,7 +6,8 @@ The numbers are MAVLink's common message set (the tests compare them with pymavl
   MAV_CMD_NAV_RETURN_TO_LAUNCH = 20, MAV_CMD_NAV_TAKEOFF = 22, MAV_CMD_CONDITION_YAW = 115,
   MAV_CMD_DO_CHANGE_SPEED = 178 (param 1 = 1 ground speed, param 2 = m/s, param 3 = -1 no throttle change);
 * frames: MAV_FRAME_GLOBAL = 0 (altitude above mean sea level), MAV_FRAME_MISSION = 2 (no position),
-  MAV_FRAME_GLOBAL_RELATIVE_ALT = 3 (altitude above home);
+  MAV_FRAME_GLOBAL_RELATIVE_ALT = 3 (altitude above home), MAV_FRAME_GLOBAL_TERRAIN_ALT = 10 (above the
+  ground; terrain plans only) -- common.xml's values, re-read in docs/decisions/terrain.md sec. 6;
 * autopilots: MAV_AUTOPILOT_ARDUPILOTMEGA = 3, MAV_AUTOPILOT_PX4 = 12; vehicle MAV_TYPE_QUADROTOR = 2.
 
 Choices (docs/decisions/field.md, sec. 6): the speed item makes the vehicle fly at the speed the

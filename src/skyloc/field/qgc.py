@@ -7,7 +7,8 @@ QGCFencePolygon::loadFromJson, RallyPointController::load):
 * root: ``fileType`` "Plan", ``version`` 1, ``groundStation`` (string), and the objects
   ``mission``, ``geoFence``, ``rallyPoints`` (all three required);
 * ``mission``: ``version`` 2, ``firmwareType`` (MAV_AUTOPILOT, required), ``vehicleType``,
-  ``cruiseSpeed``, ``hoverSpeed``, ``globalPlanAltitudeMode`` (1 relative, 2 absolute),
+  ``cruiseSpeed``, ``hoverSpeed``, ``globalPlanAltitudeMode`` (1 relative, 2 absolute, 4 terrain frame:
+  QGroundControlQmlGlobal::AltMode, re-read at the source in docs/decisions/terrain.md sec. 6),
   ``plannedHomePosition`` [lat, lon, AMSL alt] (required, altitude required), ``items``;
 * each item: ``type`` "SimpleItem", ``command``, ``frame``, ``params`` (exactly 7; NaN as null),
   ``autoContinue`` (bool), ``doJumpId`` (1, 2, ...; home is 0 and not an item);
