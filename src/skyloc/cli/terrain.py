@@ -187,7 +187,8 @@ def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy,
                        f"({sorties.method}; check: {sorties.check.constraint})")
         for e in exports:
             typer.echo(f"wrote {e.path} ({fmt}, {firmware}, {e.n_items} mission items; "
-                       f"{e.n_items_unsimplified} before the altitude profile was simplified)")
+                       f"{e.n_items_unsimplified} before the altitude profile was simplified); "
+                       f"flight time {e.flight_time_s:.0f} s")
     for w in dict.fromkeys(w for e in exports for w in e.warnings):
         err_console.print(f"warning: {w}", highlight=False, soft_wrap=True)
 

@@ -32,7 +32,7 @@ refused as by the flat exporter (``field.export._require_items``, ``item_budget`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -74,6 +74,9 @@ class TerrainExport:
     item_limit: int | None = None
     n_items_unsimplified: int | None = None
     path: str | None = None
+    route_xy: np.ndarray | None = field(default=None, repr=False, compare=False)  # the legs written (local m)
+    route_z: np.ndarray | None = field(default=None, repr=False, compare=False)  # their AMSL altitudes
+    flight_time_s: float | None = None
 
     @property
     def items_ok(self) -> bool:
@@ -86,7 +89,8 @@ class TerrainExport:
                 "altitude_frame": self.altitude_frame, "frame_code": self.frame_code,
                 "warnings": list(self.warnings), "min_clearance_m": self.min_clearance_m,
                 "max_altitude_error_m": self.max_altitude_error_m, "items": self.n_items,
-                "item_limit": self.item_limit, "items_unsimplified": self.n_items_unsimplified}
+                "item_limit": self.item_limit, "items_unsimplified": self.n_items_unsimplified,
+                **({} if self.flight_time_s is None else {"flight_time_s": self.flight_time_s})}
 
 
 def _dense_route(tp, drone):
@@ -191,7 +195,7 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
     clearance, alt_err = _read_back_check(tp, ground, frame, fmt, text, code, altitude_frame, xy, z)
     n_items, limit = item_budget(items, fmt, firmware, max_items)
     ex = TerrainExport(text, fmt, altitude_frame, code, tuple(warnings), clearance, alt_err, n_items, firmware, limit,
-                       n_items + n_dense - len(xy))
+                       n_items + n_dense - len(xy), route_xy=xy, route_z=z)
     # the flat exporter's rule (issue 24): the caller writes nothing a flight controller would truncate
     if require_items:
         _require_items(ex, way_out=TERRAIN_SPLIT_HINT)

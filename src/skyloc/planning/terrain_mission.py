@@ -68,8 +68,9 @@ def export_terrain_mission(tp: TerrainPlan, ground, frame, path, fmt: str | None
     InfeasibleError
         no split keeps every file within the limit (the numbers, the way out).
     CheckFailedError
-        a file fails its read-back check (positions, altitudes, clearance, band); nothing is written
-        unless every file passed.
+        a file fails its read-back check (positions, altitudes, clearance, band), or the single-file
+        mission the plan's own checker (:func:`~skyloc.planning.relief.check_terrain_plan`) on the
+        profile written; nothing is written unless every file passed.
     """
     from .mission_items import _split_for_items
 
@@ -88,16 +89,42 @@ def export_terrain_mission(tp: TerrainPlan, ground, frame, path, fmt: str | None
 
     whole = export(tp)
     if whole.items_ok:
-        return [_write(whole, path)], None
+        _check_whole(tp, whole, ground)
+        return [_write(whole, path, tp, drone)], None
     opts = {"drone": drone, "firmware": firmware}
     sp = _split_for_items(tp.plan, frame, fmt, limit, whole.n_items, opts,
                           count=lambda s: export(sortie_terrain_plan(tp, s, ground)).n_items)
     paths = [check_writable(p, "-o") for p in sortie_paths(path, len(sp))]
-    exports = [export_terrain_plan(sortie_terrain_plan(tp, s, ground), ground, frame, fmt, firmware, altitude_frame,
-                                   drone, limit) for s in sp]  # each checked and within the limit, or raised
-    return [_write(ex, p) for ex, p in zip(exports, paths)], sp
+    tps = [sortie_terrain_plan(tp, s, ground) for s in sp]
+    exports = [export_terrain_plan(t, ground, frame, fmt, firmware, altitude_frame, drone, limit)
+               for t in tps]  # each read back, checked and within the limit, or raised: nothing written yet
+    return [_write(ex, p, t, drone) for ex, p, t in zip(exports, paths, tps)], sp
 
 
-def _write(ex: TerrainExport, path) -> TerrainExport:
+def _flown(tp: TerrainPlan, ex: TerrainExport) -> TerrainPlan:
+    """``tp`` with the profile written: the file's legs, and each waypoint's altitude on them."""
+    from ..field.polyline import arc_positions
+
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ex.route_xy, axis=0).T))])
+    z_w = np.interp(arc_positions(ex.route_xy, tp.plan.waypoints), s, ex.route_z)
+    return replace(tp, z=z_w, route_xy=ex.route_xy, route_z=ex.route_z)
+
+
+def _check_whole(tp: TerrainPlan, ex: TerrainExport, ground) -> None:
+    """The plan's own independent checker (:func:`~.relief.check_terrain_plan`) on the profile written."""
+    from ..exceptions import CheckFailedError
+    from .relief import check_terrain_plan
+
+    check = check_terrain_plan(_flown(tp, ex), ground)
+    if not check.ok:
+        raise CheckFailedError(f"The simplified terrain mission fails the plan's check: "
+                               f"{'; '.join(map(str, check.failures[:2]))}; nothing written.")
+
+
+def _write(ex: TerrainExport, path, tp: TerrainPlan, drone: Drone) -> TerrainExport:
+    """Write the checked text; the result carries its path and the flight time of the profile written."""
+    from .relief import terrain_flight_time
+
     atomic_write_text(path, ex.text)
-    return replace(ex, path=str(Path(path)))
+    t = float(terrain_flight_time(_flown(tp, ex), drone)["flight_time_s"])
+    return replace(ex, path=str(Path(path)), flight_time_s=t)
