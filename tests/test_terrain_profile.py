@@ -252,3 +252,45 @@ def test_a_public_dem_tile(tmp_path):
     assert sp is None and ex.n_items <= 500 < ex.n_items_unsimplified and ex.min_clearance_m >= 15.0 - 0.01
     xy, _, z, _ = simplified_route(tp, dem, Drone(15))
     assert leg_clearance_reference(xy, z, dem, dem.pixel_m / 16) >= 15.0 - 0.01
+
+
+def test_cli_export_splits_by_max_items(dems, tmp_path):
+    """``skyloc export PLAN --dem --max-items N``: one line per file, JSON with every file and the split."""
+    import contextlib
+    import io
+
+    from skyloc.cli.main import main
+
+    def run(argv):
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                main(argv)
+                code = 0
+            except SystemExit as e:
+                code = int(e.code or 0)
+        return code, out.getvalue(), err.getvalue()
+
+    dem = local_dem(tmp_path / "r.tif", FRAME, _hill, (-250, -250, 400, 400), pixel=4.0)
+    origin = f"{FRAME.origin_lat},{FRAME.origin_lon}"
+    plan = tmp_path / "p.json"
+    code, _, err = run(["plan", "dir", "--area", "120x100", "--range", "60", "--altitude", "10", "--iw", "2",
+                        "--precision", "2", "--dem", str(dem), "--origin", origin, "--dem-accuracy", "0.05",
+                        "--terrain-mode", "follow", "--out", str(plan)])
+    assert code == 0, err
+    base = ["export", str(plan), "--origin", origin, "--dem", str(dem), "--dem-accuracy", "0.05",
+            "--altitude-frame", "amsl"]
+    code, out, err = run([*base, "-o", str(tmp_path / "one.plan"), "--json"])
+    assert code == 0, err
+    whole = json.loads(out)
+    assert whole["n_files"] == 1 and whole["items"] < whole["items_unsimplified"] and whole["flight_time_s"] > 0
+    limit = whole["items"] - 5
+    code, out, err = run([*base, "-o", str(tmp_path / "m.plan"), "--max-items", str(limit), "--json"])
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["n_files"] == len(d["exports"]) == d["split"]["n_sorties"] >= 2 and d["split"]["check"]["ok"]
+    for i, e in enumerate(d["exports"], start=1):
+        assert e["path"] == str(tmp_path / f"m_{i}.plan") and e["items"] <= limit and e["min_clearance_m"] >= 9.99
+        assert len(json.loads(open(e["path"]).read())["mission"]["items"]) == e["items"]
+    code, out, err = run([*base, "-o", str(tmp_path / "t.plan"), "--max-items", str(limit)])
+    assert code == 0 and f"split into {d['n_files']} files" in out and out.count("wrote ") == d["n_files"]
