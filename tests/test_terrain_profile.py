@@ -294,3 +294,18 @@ def test_cli_export_splits_by_max_items(dems, tmp_path):
         assert len(json.loads(open(e["path"]).read())["mission"]["items"]) == e["items"]
     code, out, err = run([*base, "-o", str(tmp_path / "t.plan"), "--max-items", str(limit)])
     assert code == 0 and f"split into {d['n_files']} files" in out and out.count("wrote ") == d["n_files"]
+
+
+def test_terrain_frame_is_simplified_in_the_height_above_the_ground(dems):
+    """MAV_FRAME_GLOBAL_TERRAIN_ALT: the autopilot flies ground + a height linear between items (not a 3-D line)."""
+    dem = dems["hill"]
+    sc = dataclasses.replace(SC, radio=Radio(100, 0.1))
+    tp = plan_on_terrain("omni", sc, 1.5, 2.0, dem, "follow")
+    xy, _, z, n = simplified_route(tp, dem, sc.drone, altitude_frame="terrain")
+    agl = z - dem.height(xy)
+    assert len(xy) < n and agl.min() >= tp.clearance  # linear between items: the vertices bound every leg
+    s = np.r_[0.0, np.hypot(*np.diff(xy, axis=0).T).cumsum()]
+    z_w = dem.height(tp.plan.waypoints) + np.interp(arc_positions(xy, tp.plan.waypoints), s, agl)
+    assert relief_of(tp.plan.waypoints, z_w, dem, tp.relief.radius, tp.antenna).worst <= tp.h_design + 0.01
+    ex = export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "terrain", sc.drone)
+    assert ex.min_clearance_m >= tp.clearance - 0.01 and ex.n_items < ex.n_items_unsimplified

@@ -25,7 +25,9 @@ horizontal path and the hover stops are unchanged. Every file is read back from 
 requested ones, the altitudes, brought back to AMSL, within 1 cm of the simplified profile; the
 minimum clearance above the DEM along the read-back legs (:func:`~skyloc.field.terrain_profile.leg_clearance`,
 sampled every quarter pixel) is reported and refused below the plan's, and every waypoint's
-read-back altitude must lie in the band. A mission longer than the flight controller stores is
+read-back altitude must lie in the band. In the ``terrain`` frame the autopilot flies its own terrain
+data plus a height interpolated between the items, so the profile is simplified, and checked, in that
+height (:func:`simplified_route`). A mission longer than the flight controller stores is
 refused as by the flat exporter (``field.export._require_items``, ``item_budget``);
 :func:`skyloc.planning.terrain_mission.export_terrain_mission` splits it into sorties first.
 """
@@ -45,6 +47,7 @@ from .polyline import arc_positions
 from .qgc import qgc_plan_document, qgc_plan_text, wpl_text
 from .readback import TOL_M, read_back
 from .route import build_route, plan_hover_s
+from .terrain import FlatGround
 from .terrain_profile import fixed_vertices, leg_clearance, simplify_profile
 
 __all__ = ["TerrainExport", "export_terrain_plan", "design_band", "simplified_route", "FRAMES"]
@@ -127,12 +130,23 @@ def design_band(tp, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return s_w, z - tp.relief.h_lo - tp.h_design, z - tp.relief.h_hi + tp.h_design
 
 
-def simplified_route(tp, ground, drone, step: float | None = None):
-    """The route exported: dense vertices, hover times, AMSL altitudes, and the dense vertex count (module doc)."""
+def simplified_route(tp, ground, drone, step: float | None = None, altitude_frame: str = "amsl"):
+    """The route exported: dense vertices, hover times, AMSL altitudes, and the dense vertex count (module doc).
+
+    In the ``terrain`` frame the autopilot flies each leg at its terrain data plus the height above
+    it interpolated linearly between the items, not a straight 3-D line: the profile is simplified in
+    that height (over flat ground, the clearance a lower bound, the band shifted by the ground under
+    each waypoint) and returned in AMSL at the kept vertices.
+    """
     xy, hold, z = _dense_route(tp, drone)
     s_w, lo, hi = design_band(tp, xy)
-    idx, zs = simplify_profile(xy, z, ground, tp.clearance, fixed_vertices(xy, hold), s_w, lo, hi,
-                               floor=z if tp.mode == "amsl" else None, step=step)
+    keep, floor = fixed_vertices(xy, hold), (z if tp.mode == "amsl" else None)
+    if altitude_frame == "terrain":
+        g, g_w = ground.height(xy), ground.height(tp.plan.waypoints)
+        idx, agl = simplify_profile(xy, z - g, FlatGround(0.0), tp.clearance, keep, s_w, lo - g_w, hi - g_w,
+                                    floor=None if floor is None else floor - g, step=step)
+        return xy[idx], hold[idx], agl + g[idx], len(xy)
+    idx, zs = simplify_profile(xy, z, ground, tp.clearance, keep, s_w, lo, hi, floor=floor, step=step)
     return xy[idx], hold[idx], zs, len(xy)
 
 
@@ -163,7 +177,7 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
     altitude_frame = check_choice("--altitude-frame", altitude_frame, FRAMES)
     code = FRAMES[altitude_frame][0]
     if simplify:
-        xy, hold, z, n_dense = simplified_route(tp, ground, drone)
+        xy, hold, z, n_dense = simplified_route(tp, ground, drone, altitude_frame=altitude_frame)
     else:
         xy, hold, z = _dense_route(tp, drone)
         n_dense = len(xy)
@@ -221,11 +235,16 @@ def _read_back_check(tp, ground, frame, fmt, text, code, altitude_frame, xy, z) 
     amsl_back = {"amsl": b_alt, "relative": b_alt + float(back.home[2]),
                  "terrain": b_alt + ground.height(bxy)}[altitude_frame]
     alt_err = float(np.abs(amsl_back - z).max())
-    # between items the autopilot flies straight lines, altitude linear: the ground along every leg
-    clearance = leg_clearance(bxy, amsl_back, ground)
     s_w, lo, hi = design_band(tp, xy)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
-    z_w = np.interp(s_w, s, amsl_back)
+    if altitude_frame == "terrain":
+        # the autopilot holds its terrain data + the height above it, linear between the items
+        clearance = leg_clearance(bxy, b_alt, FlatGround(0.0))
+        z_w = ground.height(tp.plan.waypoints) + np.interp(s_w, s, b_alt)
+    else:
+        # straight lines between the items, altitude linear: the ground along every leg
+        clearance = leg_clearance(bxy, amsl_back, ground)
+        z_w = np.interp(s_w, s, amsl_back)
     band_err = float(max((lo - z_w).max(), (z_w - hi).max(), 0.0)) if len(z_w) else 0.0
     if alt_err > ALT_TOL_M or clearance < tp.clearance - ALT_TOL_M or band_err > ALT_TOL_M:
         raise CheckFailedError(f"Read back: altitudes {alt_err:.3f} m off the plan, minimum clearance "
