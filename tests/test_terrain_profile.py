@@ -309,3 +309,14 @@ def test_terrain_frame_is_simplified_in_the_height_above_the_ground(dems):
     assert relief_of(tp.plan.waypoints, z_w, dem, tp.relief.radius, tp.antenna).worst <= tp.h_design + 0.01
     ex = export_terrain_plan(tp, dem, FRAME, "wpl", "ardupilot", "terrain", sc.drone)
     assert ex.min_clearance_m >= tp.clearance - 0.01 and ex.n_items < ex.n_items_unsimplified
+
+
+def test_hover_option_reaches_the_terrain_file(dems):
+    """``skyloc export --dem --hover S``: S at every ranging waypoint, each a vertex of the file."""
+    dem = dems["hill"]
+    tp = plan_on_terrain("dir", SC, 2.0, 2.0, dem, "follow")
+    plain = export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl", SC.drone)
+    held = export_terrain_plan(tp, dem, FRAME, "qgc", "px4", "amsl", SC.drone, max_items=10 ** 4, hover_s=3.0)
+    holds = [it["params"][0] for it in json.loads(held.text)["mission"]["items"] if it["command"] == 16]
+    assert sorted(set(holds)) == [0.0, 3.0] and holds.count(3.0) == tp.plan.n_waypoints
+    assert plain.n_items < tp.plan.n_waypoints < held.n_items

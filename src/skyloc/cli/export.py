@@ -139,7 +139,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
 
             drone = Drone(**({"cruise_speed": speed} if speed is not None else {}))
             return terrain_export_run(plan_file, out, dem, dem_accuracy, frame, fmt, firmware, altitude_frame,
-                                      drone, json_, max_items)
+                                      drone, json_, max_items, hover)
         changes = {
             k: v
             for k, v in (

@@ -148,7 +148,8 @@ def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json
 
 
 def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy, frame, fmt, firmware: str,
-                       altitude_frame: str, drone, json_: bool, max_items: int | None = None) -> None:
+                       altitude_frame: str, drone, json_: bool, max_items: int | None = None,
+                       hover: float | None = None) -> None:
     """``export PLAN --dem``: a plan made with ``plan omni|dir --dem --out`` as a terrain mission.
 
     The altitude profile simplified (field/terrain_export.py), in one file or, beyond ``--max-items``,
@@ -175,7 +176,8 @@ def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy,
     fmt = fmt or {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
     if fmt not in ("qgc", "wpl"):
         raise ParameterError(f"-o {out}: a plan over a DEM is written as .plan or .waypoints (--format qgc|wpl).")
-    exports, sorties = export_terrain_mission(tp, dem, frame, out, fmt, firmware, altitude_frame, drone, max_items)
+    exports, sorties = export_terrain_mission(tp, dem, frame, out, fmt, firmware, altitude_frame, drone, max_items,
+                                              hover)
     if json_:
         emit_json({**_export_payload(exports, sorties), "terrain": tp.terrain})
     else:

@@ -96,13 +96,13 @@ class TerrainExport:
                 **({} if self.flight_time_s is None else {"flight_time_s": self.flight_time_s})}
 
 
-def _dense_route(tp, drone):
+def _dense_route(tp, drone, hover_s: float | None = None):
     """The plan's route with its hover stops.
 
     The vertices of ``tp.route_xy`` (whose altitude profile the plan checked) merged with those of
     :func:`~skyloc.field.route.build_route` (the hovers).
     """
-    route = build_route(tp.plan, plan_hover_s(tp.plan, drone))
+    route = build_route(tp.plan, plan_hover_s(tp.plan, drone) if hover_s is None else hover_s)
     s_tp = arc_positions(tp.route_xy, tp.route_xy)
     s_rt = arc_positions(tp.route_xy, np.asarray(route.points, float))
     s_all = np.concatenate([s_tp, s_rt])
@@ -130,7 +130,8 @@ def design_band(tp, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return s_w, z - tp.relief.h_lo - tp.h_design, z - tp.relief.h_hi + tp.h_design
 
 
-def simplified_route(tp, ground, drone, step: float | None = None, altitude_frame: str = "amsl"):
+def simplified_route(tp, ground, drone, step: float | None = None, altitude_frame: str = "amsl",
+                     hover_s: float | None = None):
     """The route exported: dense vertices, hover times, AMSL altitudes, and the dense vertex count (module doc).
 
     In the ``terrain`` frame the autopilot flies each leg at its terrain data plus the height above
@@ -138,7 +139,7 @@ def simplified_route(tp, ground, drone, step: float | None = None, altitude_fram
     that height (over flat ground, the clearance a lower bound, the band shifted by the ground under
     each waypoint) and returned in AMSL at the kept vertices.
     """
-    xy, hold, z = _dense_route(tp, drone)
+    xy, hold, z = _dense_route(tp, drone, hover_s)
     s_w, lo, hi = design_band(tp, xy)
     keep, floor = fixed_vertices(xy, hold), (z if tp.mode == "amsl" else None)
     if altitude_frame == "terrain":
@@ -152,11 +153,13 @@ def simplified_route(tp, ground, drone, step: float | None = None, altitude_fram
 
 def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmware: str = "px4",
                         altitude_frame: str = "amsl", drone=None, max_items: int | None = None,
-                        simplify: bool = True, require_items: bool = True) -> TerrainExport:
+                        simplify: bool = True, require_items: bool = True,
+                        hover_s: float | None = None) -> TerrainExport:
     """Write ``tp`` as a QGC ``.plan`` (``fmt="qgc"``) or ``QGC WPL 110`` (``"wpl"``) text (module doc).
 
     ``simplify=False`` writes every vertex of the densified route (the reference the tests compare with);
-    ``require_items=False`` returns a mission over the item limit (``items_ok`` False) instead of raising.
+    ``require_items=False`` returns a mission over the item limit (``items_ok`` False) instead of raising;
+    ``hover_s`` replaces the plan's hover rule at every ranging waypoint (``skyloc export --hover``).
 
     Raises
     ------
@@ -177,9 +180,9 @@ def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmwar
     altitude_frame = check_choice("--altitude-frame", altitude_frame, FRAMES)
     code = FRAMES[altitude_frame][0]
     if simplify:
-        xy, hold, z, n_dense = simplified_route(tp, ground, drone, altitude_frame=altitude_frame)
+        xy, hold, z, n_dense = simplified_route(tp, ground, drone, altitude_frame=altitude_frame, hover_s=hover_s)
     else:
-        xy, hold, z = _dense_route(tp, drone)
+        xy, hold, z = _dense_route(tp, drone, hover_s)
         n_dense = len(xy)
     g = ground.height(xy)
     home_amsl = float(tp.home_ground)

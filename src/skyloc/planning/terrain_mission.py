@@ -52,8 +52,11 @@ def sortie_terrain_plan(tp: TerrainPlan, sortie, ground) -> TerrainPlan:
 
 def export_terrain_mission(tp: TerrainPlan, ground, frame, path, fmt: str | None = None, firmware: str = "px4",
                            altitude_frame: str = "amsl", drone: Drone | None = None,
-                           max_items: int | None = None) -> tuple[list[TerrainExport], object | None]:
+                           max_items: int | None = None, hover_s: float | None = None
+                           ) -> tuple[list[TerrainExport], object | None]:
     """Write ``tp`` to ``path`` (``.plan`` or ``.waypoints``), or one file per sortie when it holds too many items.
+
+    ``hover_s`` replaces the plan's hover rule (s at each ranging waypoint, ``skyloc export --hover``).
 
     Returns
     -------
@@ -85,20 +88,21 @@ def export_terrain_mission(tp: TerrainPlan, ground, frame, path, fmt: str | None
     check_writable(path, "-o")
 
     def export(t):
-        return export_terrain_plan(t, ground, frame, fmt, firmware, altitude_frame, drone, limit, require_items=False)
+        return export_terrain_plan(t, ground, frame, fmt, firmware, altitude_frame, drone, limit, require_items=False,
+                                   hover_s=hover_s)
 
     whole = export(tp)
     if whole.items_ok:
         _check_whole(tp, whole, ground)
-        return [_write(whole, path, tp, drone)], None
-    opts = {"drone": drone, "firmware": firmware}
+        return [_write(whole, path, tp, drone, hover_s)], None
+    opts = {"drone": drone, "firmware": firmware, "hover_per_waypoint": hover_s}
     sp = _split_for_items(tp.plan, frame, fmt, limit, whole.n_items, opts,
                           count=lambda s: export(sortie_terrain_plan(tp, s, ground)).n_items)
     paths = [check_writable(p, "-o") for p in sortie_paths(path, len(sp))]
     tps = [sortie_terrain_plan(tp, s, ground) for s in sp]
-    exports = [export_terrain_plan(t, ground, frame, fmt, firmware, altitude_frame, drone, limit)
+    exports = [export_terrain_plan(t, ground, frame, fmt, firmware, altitude_frame, drone, limit, hover_s=hover_s)
                for t in tps]  # each read back, checked and within the limit, or raised: nothing written yet
-    return [_write(ex, p, t, drone) for ex, p, t in zip(exports, paths, tps)], sp
+    return [_write(ex, p, t, drone, hover_s) for ex, p, t in zip(exports, paths, tps)], sp
 
 
 def _flown(tp: TerrainPlan, ex: TerrainExport) -> TerrainPlan:
@@ -121,10 +125,13 @@ def _check_whole(tp: TerrainPlan, ex: TerrainExport, ground) -> None:
                                f"{'; '.join(map(str, check.failures[:2]))}; nothing written.")
 
 
-def _write(ex: TerrainExport, path, tp: TerrainPlan, drone: Drone) -> TerrainExport:
+def _write(ex: TerrainExport, path, tp: TerrainPlan, drone: Drone, hover_s: float | None) -> TerrainExport:
     """Write the checked text; the result carries its path and the flight time of the profile written."""
+    from ..field.route import plan_hover_s
     from .relief import terrain_flight_time
 
     atomic_write_text(path, ex.text)
     t = float(terrain_flight_time(_flown(tp, ex), drone)["flight_time_s"])
+    if hover_s is not None:  # the estimate hovers by the plan's rule: the difference at every ranging waypoint
+        t += tp.plan.n_waypoints * (float(hover_s) - plan_hover_s(tp.plan, drone))
     return replace(ex, path=str(Path(path)), flight_time_s=t)
