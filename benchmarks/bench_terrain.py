@@ -1,7 +1,7 @@
 """Issue 26's closing note: OMNI and DIR on a 10 % slope with a 15 m hill.
 
     python benchmarks/bench_terrain.py [--size 200] [--range 150] [--clearance 15] [--eps-omni 1.5]
-        [--eps-dir 1.0] [--nodes 300] [--missions 2] [--dem-accuracy 0.1] [--json]
+        [--eps-dir 1.0] [--nodes 300] [--missions 2] [--dem-accuracy 0.1] [--split-hover S] [--json]
 
 A DEM (UTM, 5 m pixels, written with rasterio) of ground = 300 m + 10 % along x + a Gaussian hill of
 15 m (sigma 40 m) at the field's centre. For each protocol and each flight (constant AMSL, terrain
@@ -43,6 +43,7 @@ from skyloc.planning.relief import (
     plan_on_terrain,
     terrain_flight_time,
 )
+from skyloc.planning.terrain_mission import export_terrain_mission
 from skyloc.scenario import Area, Drone, Radio, Scenario
 
 FRAME = LocalFrame(43.0921, 12.3884, 300.0)
@@ -67,7 +68,7 @@ def _missions(plan, z, nodes_n, missions, size, sc, truth, belief, antenna, seed
 
 
 def run(size=200.0, r=150.0, clearance=15.0, eps=None, nodes=300, missions=2, dem_accuracy=0.1, i_w=2.0,
-        seed=1, workdir=None) -> dict:
+        seed=1, workdir=None, split_hover=None) -> dict:
     """Everything the closing note shows, as a dict (see the module docstring)."""
     eps = eps or {"omni": 1.5, "dir": 1.0}
     workdir = Path(workdir or tempfile.mkdtemp())
@@ -103,6 +104,11 @@ def run(size=200.0, r=150.0, clearance=15.0, eps=None, nodes=300, missions=2, de
             worst_s, loc_s, _ = _missions(tp.plan, z_w, nodes, missions, size, sc, dem, dem, antenna, seed)
             row.update(exported_flight_time_s=float(t_s["flight_time_s"]), exported_worst_error_m=worst_s,
                        exported_localized=f"{loc_s}/{tot}")
+            if split_hover is not None:  # hovering at every waypoint: one item each, split for a PX4 board
+                files, sp = export_terrain_mission(tp, dem, FRAME, workdir / f"{alg}_{mode}.plan", drone=sc.drone,
+                                                   hover_s=split_hover)
+                row.update(hover_files=len(files), hover_items=[e.n_items for e in files],
+                           hover_split=None if sp is None else f"{sp.method}, check {sp.check.constraint}")
             row.update(h_design_m=tp.h_design, relative_height_range_m=[float(tp.relief.h_lo.min()),
                                                                         float(tp.relief.h_hi.max())],
                        path_length_m=tp.plan.length, path_length_3d_m=path_length_3d(tp),
@@ -141,9 +147,12 @@ def main(argv=None) -> int:
     ap.add_argument("--nodes", type=int, default=300)
     ap.add_argument("--missions", type=int, default=2)
     ap.add_argument("--dem-accuracy", type=float, default=0.1)
+    ap.add_argument("--split-hover", type=float, default=None,
+                    help="also export each terrain plan hovering S s at every waypoint, split for a PX4 board")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    out = run(a.size, a.r, a.clearance, {"omni": a.eps_omni, "dir": a.eps_dir}, a.nodes, a.missions, a.dem_accuracy)
+    out = run(a.size, a.r, a.clearance, {"omni": a.eps_omni, "dir": a.eps_dir}, a.nodes, a.missions, a.dem_accuracy,
+              split_hover=a.split_hover)
     if a.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -153,6 +162,7 @@ def main(argv=None) -> int:
             "check_ok", "localized", "worst_error_m", "within_eps", "amsl_export_min_clearance_m", "min_clearance_m",
             "amsl_export_items_unsimplified", "amsl_export_items", "exported_flight_time_s", "exported_localized",
             "exported_worst_error_m"]
+    keys += ["hover_files", "hover_items", "hover_split"] if a.split_hover is not None else []
     print(" | ".join(keys))
     for row in out["rows"]:
         if "refused" in row:
