@@ -109,9 +109,10 @@ def _flown(tp: TerrainPlan, ex: TerrainExport) -> TerrainPlan:
     """``tp`` with the profile written: the file's legs, and each waypoint's altitude on them."""
     from ..field.polyline import arc_positions
 
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ex.route_xy, axis=0).T))])
-    z_w = np.interp(arc_positions(ex.route_xy, tp.plan.waypoints), s, ex.route_z)
-    return replace(tp, z=z_w, route_xy=ex.route_xy, route_z=ex.route_z)
+    xy, z = np.asarray(ex.route_xy, float), np.asarray(ex.route_z, float)  # set by export_terrain_plan
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    z_w = np.interp(arc_positions(xy, tp.plan.waypoints), s, z)
+    return replace(tp, z=z_w, route_xy=xy, route_z=z)
 
 
 def _check_whole(tp: TerrainPlan, ex: TerrainExport, ground) -> None:
