@@ -36,13 +36,34 @@ def test_ctrl_c_exits_130_with_one_line(args, tmp_path):
     assert len(lines) == 1 and "interrupted" in lines[0], err
 
 
-@pytest.mark.parametrize("delay", [0.3, 0.8, 1.5])
+def _wait_until_loaded(p: subprocess.Popen, library: str) -> None:
+    """Wait until the child has mapped a shared library whose path contains ``library``.
+
+    A phase marker that does not depend on the machine's speed: numpy's extension is loaded by the
+    command's imports, after :mod:`skyloc.cli.entry` has installed its handler. (Before that --
+    interpreter start-up and the import of the tiny entry module itself, whose bytecode a fresh
+    clone compiles first -- no Python program can turn a Ctrl-C into one line.)
+    """
+    deadline = time.monotonic() + HANG_S
+    while p.poll() is None and time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{p.pid}/maps") as maps:
+                if library in maps.read():
+                    return
+        except FileNotFoundError:  # pragma: no cover - the child just exited
+            return
+        time.sleep(0.005)
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the child's memory map through /proc")
+@pytest.mark.parametrize("delay", [0.0, 0.3, 1.0])
 def test_ctrl_c_while_starting_is_one_line_too(delay, tmp_path):
     """A Ctrl-C during the imports (before any command runs) exits 130 with one line, no traceback."""
     env = {**os.environ, "MPLBACKEND": "Agg"}
     p = subprocess.Popen([SKYLOC, "simulate", "dir", "--nodes", "2000", "--missions", "2000"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    _wait_until_loaded(p, "/numpy/")  # inside the command's imports, on any machine
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=HANG_S)

@@ -60,8 +60,10 @@ def test_ctrl_c_is_a_plain_keyboard_interrupt(method):
     if method not in available_tsp_methods():
         pytest.skip(f"{method} not installed")
     n, opts = CASES[method]
+    # a background job (CI, nohup) may inherit SIGINT ignored: give the child the default, as a terminal would
     child = subprocess.Popen([sys.executable, "-c", CHILD, method, str(n), repr(opts)],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert child.stdout.readline().strip() == "ready"
         time.sleep(0.5)
