@@ -121,7 +121,7 @@ def test_property_any_hill_any_route(amp, sigma, cx, slope, clearance, n):
                                                                    / (2 * sigma ** 2)), pixel=2.0)
     xy = np.column_stack([np.linspace(0, 150, n), np.linspace(0, 40, n)])
     z = ground.height(xy) + clearance
-    idx, alt = simplify_profile(xy, z, ground, clearance)
+    idx, alt = simplify_profile(xy, z, ground, clearance, land_at=z[-1])
     assert idx[0] == 0 and idx[-1] == n - 1 and np.all(np.diff(idx) > 0) and z[0] <= alt[0] <= z[0] + 0.01
     assert leg_clearance_reference(xy[idx], alt, ground, 0.1) >= clearance - 2e-3
 
@@ -320,3 +320,16 @@ def test_hover_option_reaches_the_terrain_file(dems):
     holds = [it["params"][0] for it in json.loads(held.text)["mission"]["items"] if it["command"] == 16]
     assert sorted(set(holds)) == [0.0, 3.0] and holds.count(3.0) == tp.plan.n_waypoints
     assert plain.n_items < tp.plan.n_waypoints < held.n_items
+
+
+def test_landing_comes_down_to_the_planned_altitude():
+    """A hill before home: the lowest walk ends high; ``land_at`` rejoins a last leg down to home (one vertex more)."""
+    ground = Analytic(lambda x, y: 100.0 + 30.0 * np.exp(-((x - 150) ** 2) / (2 * 12.0 ** 2)), pixel=2.0)
+    xy = np.column_stack([np.linspace(0, 200, 201), np.zeros(201)])
+    z = ground.height(xy) + 10.0
+    idx0, alt0 = simplify_profile(xy, z, ground, 10.0)
+    assert alt0[-1] > z[-1] + 1.0  # the tangent over the hill arrives high
+    idx, alt = simplify_profile(xy, z, ground, 10.0, land_at=z[-1])
+    assert alt[-1] == pytest.approx(z[-1], abs=0.01) and len(idx) <= len(idx0) + 1
+    assert leg_clearance_reference(xy[idx], alt, ground, 0.05) >= 10.0 - 1e-3
+    assert np.abs(np.diff(alt)).sum() + alt[-1] < np.abs(np.diff(alt0)).sum() + alt0[-1]

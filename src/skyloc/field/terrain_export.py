@@ -145,9 +145,9 @@ def simplified_route(tp, ground, drone, step: float | None = None, altitude_fram
     if altitude_frame == "terrain":
         g, g_w = ground.height(xy), ground.height(tp.plan.waypoints)
         idx, agl = simplify_profile(xy, z - g, FlatGround(0.0), tp.clearance, keep, s_w, lo - g_w, hi - g_w,
-                                    floor=None if floor is None else floor - g, step=step)
+                                    floor=None if floor is None else floor - g, step=step, land_at=z[-1] - g[-1])
         return xy[idx], hold[idx], agl + g[idx], len(xy)
-    idx, zs = simplify_profile(xy, z, ground, tp.clearance, keep, s_w, lo, hi, floor=floor, step=step)
+    idx, zs = simplify_profile(xy, z, ground, tp.clearance, keep, s_w, lo, hi, floor=floor, step=step, land_at=z[-1])
     return xy[idx], hold[idx], zs, len(xy)
 
 

@@ -88,7 +88,8 @@ def _between_samples(g: np.ndarray) -> np.ndarray:
 
 
 def simplify_profile(xy, z, ground, clearance: float, keep=None, band_s=None, band_lo=None, band_hi=None,
-                     floor=None, step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                     floor=None, step: float | None = None, land_at: float | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """The fewest vertices (greedily) of the route ``xy`` (k, 2) and their AMSL altitudes (module doc).
 
     Parameters
@@ -102,6 +103,9 @@ def simplify_profile(xy, z, ground, clearance: float, keep=None, band_s=None, ba
         highest altitude each may be flown at (the design's band).
     floor : (k,) optional lowest altitude at each vertex (linear between them).
     step : DEM sampling along the legs (:func:`sample_step`).
+    land_at : the altitude wanted at the last vertex (home); the walk, which keeps every vertex as low
+        as it can, may arrive higher after a slope: then its tail is rejoined to a last leg coming down
+        to ``land_at`` where one straight leg can (``_land``; less descent on landing).
 
     Returns
     -------
@@ -174,7 +178,75 @@ def simplify_profile(xy, z, ground, clearance: float, keep=None, band_s=None, ba
         a = best
         idx.append(a)
         alt.append(za)
+    if land_at is not None and alt[-1] > land_at + 0.05:
+        idx, alt = _land(idx, alt, max(float(land_at), float(need[-1])), s, keep, fine_s, need, bs, blo, bhi)
     return np.asarray(idx, int), np.asarray(alt, float)
+
+
+def _land(idx, alt, z_end, s, keep, fine_s, need, bs, blo, bhi):
+    """Come down to ``z_end`` at the last vertex when the forward walk arrives higher (``land_at``).
+
+    Every vertex c the last leg reaches when walked backwards from (end, ``z_end``) on its lowest
+    feasible line (not past a vertex that must stay) is a candidate; the latest kept vertex of the
+    forward walk that one straight leg joins to c gives a tail [.., a, c, end] (at most one vertex
+    more, each leg checked against the same samples and band), and the candidate with the least
+    vertical travel (sum of |dz| after the last vertex that must stay, down to ``z_end`` on landing)
+    replaces the tail if it travels less than the forward walk. Unchanged otherwise.
+    """
+    e = len(s) - 1
+    at_e = np.abs(bs - s[e]) <= 1e-9
+    if at_e.any() and not ((blo[at_e] <= z_end).all() and (bhi[at_e] >= z_end).all()):
+        return idx, alt
+
+    def slopes(lo_s, hi_s, z_from, s_from):  # slope window of a line through (s_from, z_from) over (lo_s, hi_s)
+        f = (fine_s > lo_s + 1e-9) & (fine_s < hi_s - 1e-9) if s_from > lo_s else (fine_s > lo_s + 1e-9) & (
+            fine_s <= hi_s + 1e-9)
+        b = (bs > lo_s + 1e-9) & (bs < hi_s - 1e-9) if s_from > lo_s else (bs > lo_s + 1e-9) & (bs <= hi_s + 1e-9)
+        d = fine_s[f] - s_from
+        lo, hi = -math.inf, math.inf
+        if f.any():  # need <= z_from + k d: a lower (d > 0) or upper (d < 0) bound on k
+            r = (need[f] - z_from) / d
+            lo = max(lo, float(r[d > 0].max())) if (d > 0).any() else lo
+            hi = min(hi, float(r[d < 0].min())) if (d < 0).any() else hi
+        if b.any():
+            db = bs[b] - s_from
+            rl, rh = (blo[b] - z_from) / db, (bhi[b] - z_from) / db
+            lo = max(lo, float(np.where(db > 0, rl, rh).max()))
+            hi = min(hi, float(np.where(db > 0, rh, rl).min()))
+        return lo, hi
+
+    # backwards from the end: slope k of z = z_end + k (s - s_e), s < s_e; the lowest line has the largest k
+    cands = []
+    for v in range(e - 1, idx[0], -1):
+        lo, hi = slopes(s[v] - 1e-6, s[e], z_end, s[e])  # samples in [s_v, s_e): d < 0, upper bounds on k
+        if hi < lo - 1e-12 or hi == math.inf:
+            break
+        cands.append((v, z_end + hi * (s[v] - s[e])))
+        if keep[v]:
+            break
+
+    def climb(z):
+        return float(np.abs(np.diff(z)).sum())
+
+    n = len(idx)
+    first_free = max([j for j in range(n - 1) if keep[idx[j]]], default=0)  # the tail may start there or later
+    best = (climb(np.asarray(alt[first_free:])) + alt[-1] - z_end, None)  # its landing descends the excess too
+    for c, z_c in cands:
+        for j in range(n - 2, first_free - 1, -1):
+            a = idx[j]
+            if a >= c:
+                continue
+            lo, hi = slopes(s[a], s[c], alt[j], s[a])
+            k_ac = (z_c - alt[j]) / (s[c] - s[a])
+            if lo - 1e-12 <= k_ac <= hi + 1e-12:
+                cost = climb(np.r_[alt[first_free:j + 1], z_c, z_end])
+                if cost < best[0] - 1e-9:
+                    best = (cost, (j, c, z_c))
+                break  # the latest joinable vertex for this c
+    if best[1] is None:
+        return idx, alt
+    j, c, z_c = best[1]
+    return idx[:j + 1] + [c, e], alt[:j + 1] + [z_c, z_end]
 
 
 def leg_clearance(xy, z, ground, step: float | None = None) -> float:
