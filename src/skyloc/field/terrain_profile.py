@@ -22,7 +22,9 @@ upper bound on the slope), stops at the last vertex for which the window was non
 vertex that must stay: a corner of the horizontal path, a hover stop, the ends) and puts that
 vertex at the *lowest* feasible altitude: the leg then rests on the clearance surface (the upper
 envelope of DEM + clearance), as low as the constraints allow. The horizontal path is unchanged:
-only vertices where the route goes straight on are removed.
+only vertices where the route goes straight on are removed. Because every vertex is as low as it can
+be, the walk may reach home high after a slope; ``land_at`` rejoins a last leg down to the planned
+altitude where that travels less vertically (``_land``).
 
 :func:`leg_clearance` is the independent measure the exporter applies to the file it read back,
 and :func:`leg_clearance_reference` the slow, obviously-correct one (each leg at many points, one
