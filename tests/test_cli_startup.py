@@ -33,6 +33,25 @@ def test_plan_omni_imports_no_numba_matplotlib_pandas():
     assert not names & {"numba", "matplotlib", "pandas"}
 
 
+#: What a flat plan command must not load (issue 27: each costs as much as numpy or more): the compiled
+#: kernels, scipy beyond its package (planning/roots.py loads brentq alone), geodesy and polygons (no
+#: field on the command line), typer's pydantic coercion (cli/coercion.py), numpy's masked arrays.
+NOT_FOR_A_PLAN = ("numba", "matplotlib", "pandas", "scipy.optimize", "scipy.spatial", "scipy.sparse", "scipy.special",
+                  "pyproj", "shapely", "pydantic", "numpy.ma")
+
+
+@pytest.mark.parametrize("args", [["plan", "omni", "--json"], ["plan", "dir", "--json"],
+                                  ["plan", "omni", "--precision", "0.5", "--area", "800x300", "--json"]])
+def test_plan_commands_import_only_what_they_run(args):
+    out = subprocess.run([sys.executable, "-X", "importtime", "-m", "skyloc", *args], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0
+    modules = {line.rsplit("|", 1)[1].strip() for line in out.stderr.splitlines()
+               if line.startswith("import time:") and "|" in line}
+    loaded = sorted(m for m in modules if any(m == n or m.startswith(n + ".") for n in NOT_FOR_A_PLAN))
+    assert not loaded, loaded
+
+
 def test_help_lists_every_command_with_its_help():
     from skyloc.cli.commands_table import COMMANDS
     from skyloc.cli.lazy import command_table

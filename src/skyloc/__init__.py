@@ -47,7 +47,7 @@ def _version() -> str:
             return "0+unknown"
 
 
-__version__: str = _version()
+__version__: str  # the installed version, read on first use (importlib.metadata costs start-up, issue 27)
 
 #: Where each name of the curated API lives; imported on first use (PEP 562), so that
 #: ``import skyloc`` and ``skyloc --help`` do not load numba, scipy or matplotlib.
@@ -113,6 +113,9 @@ _API = {
 
 
 def __getattr__(name: str):
+    if name == "__version__":
+        globals()[name] = version = _version()
+        return version
     try:
         module = _API[name]
     except KeyError:

@@ -22,6 +22,8 @@ import typer
 import typer.core
 import typer.main
 
+from . import coercion
+
 
 #: Groups every command module may add commands to (``groups[name]`` in ``register``).
 SHARED_GROUPS = ("plan", "simulate")
@@ -58,7 +60,7 @@ def build_module(module: str) -> dict[str, dict[str, Any]]:
         sub.callback()(lambda: None)
         app.add_typer(sub, name=g)
     mod.register(app, groups)
-    root = typer.main.get_command(app)
+    root = coercion.install(typer.main.get_command(app))  # plain values without pydantic (start-up)
     out: dict[str, dict[str, Any]] = {"": {}}
     for name, cmd in cast(Any, root).commands.items():  # typer's app with callback: a click Group
         if name in SHARED_GROUPS:
@@ -90,6 +92,9 @@ class LazyGroup(typer.core.TyperGroup):
     def _entries(self) -> dict[str, tuple[str, str, bool]]:
         p = self.lazy_prefix
         return {k[len(p):]: v for k, v in _table().items() if k.startswith(p) and " " not in k[len(p):]}
+
+    def get_params(self, ctx: Any) -> list[Any]:
+        return coercion.fill(super().get_params(ctx))  # plain values without pydantic (start-up)
 
     def list_commands(self, ctx: Any) -> list[str]:
         # the eager order: commands, then groups (the app's own, then the modules')

@@ -20,7 +20,6 @@ try:  # typer >= 0.20 vendors click; older releases depend on it
 except ImportError:  # pragma: no cover - depends on the installed typer
     from click import exceptions as _click_exc  # type: ignore[no-redef]
 
-from .. import __version__
 from ..exceptions import SkylocError, caused_by_interrupt
 from .lazy import LazyGroup, LazyPlanGroup, LazySimulateGroup
 from .output import err_console, settings
@@ -52,6 +51,8 @@ app = typer.Typer(
 
 def _version(value: bool) -> None:
     if value:
+        from .. import __version__  # importlib.metadata: only for --version (start-up, issue 27)
+
         typer.echo(f"skyloc {__version__}")
         raise typer.Exit()
 

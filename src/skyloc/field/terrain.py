@@ -27,12 +27,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from ..exceptions import InputFileError, ParameterError
-from .geodesy import LocalFrame
+
+if TYPE_CHECKING:  # an annotation only: pyproj is not loaded by the flat plan commands (issue 27)
+    from .geodesy import LocalFrame
 
 __all__ = ["Ground", "DEM", "FlatGround", "FLAT_STATEMENT", "DEFAULT_DEM_ACCURACY", "open_dem", "write_dem",
            "local_dem", "bilinear", "bilinear_reference"]

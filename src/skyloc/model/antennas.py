@@ -122,10 +122,17 @@ def in_sector(centers, points, psi, theta: float, radius: float = np.inf) -> np.
     p = np.asarray(points, float)
     dx = p[..., 0] - c[..., 0]
     dy = p[..., 1] - c[..., 1]
-    dist = np.hypot(dx, dy)
-    ang = np.arctan2(dy, dx)
-    dev = np.abs(_wrap(ang - np.asarray(psi, float)))
-    return (dev <= theta) & (dist <= radius) & (dist > 0)
+    return in_sector_polar(np.arctan2(dy, dx), np.hypot(dx, dy), psi, theta, radius)
+
+
+def in_sector_polar(bearing, dist, psi, theta: float, radius: float = np.inf) -> np.ndarray:
+    """:func:`in_sector` given each point's bearing ``arctan2(dy, dx)`` and distance from its centre.
+
+    For testing many orientations on the same pairs with one ``arctan2`` (the DIR checker).
+    """
+    dev = np.abs(_wrap(np.asarray(bearing, float) - np.asarray(psi, float)))
+    d = np.asarray(dist, float)
+    return (dev <= theta) & (d <= radius) & (d > 0)
 
 
 def sector_index(centers, points, theta: float) -> np.ndarray:

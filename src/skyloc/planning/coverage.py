@@ -2,8 +2,8 @@
 
 A plan claims that every node of the area is localized within epsilon_L. These checkers test the
 claim point by point, noise free, on a grid plus random samples of the area, with formulas of
-their own (k-d tree lookups of the plan's waypoints, the error model of ch. 3), not with the
-planner's index arithmetic:
+their own (fixed-radius lookups of the plan's waypoints, :mod:`skyloc.planning.neighbours`, the
+error model of ch. 3), not with the planner's index arithmetic:
 
 * OMNI (Theorems 3-4): the three ranging waypoints the protocol picks for P (its diamond,
   Eqs. 4.5/4.6) are waypoints of the plan, each at a ground distance in [d_min, d_max] from P,
@@ -22,13 +22,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from ..model.antennas import ORIENTATIONS, in_sector
+from ..model.antennas import ORIENTATIONS, in_sector_polar
 from ..model.errors import ground_error_combined, localization_precision
 from ..model.geometry import beta_min
 from ..seeding import as_generator
 from .contract import CheckResult
+from .neighbours import pairs_within
 from .plan import Plan
 
 __all__ = ["area_samples", "check_omni_plan", "check_dir_plan"]
@@ -78,10 +78,12 @@ def _to_area(plan: Plan):
     return transform_of(plan).to_area
 
 
-def _locate(plan: Plan, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Indices of the plan waypoints at ``xy`` (..., 2), and whether each exists (within 1e-6 m)."""
-    dist, idx = cKDTree(plan.waypoints).query(xy.reshape(-1, 2))
-    return idx.reshape(xy.shape[:-1]), (dist <= 1e-6).reshape(xy.shape[:-1])
+def _on_path(plan: Plan, xy: np.ndarray) -> np.ndarray:
+    """Whether a waypoint of the plan is at each of ``xy`` (..., 2) (within 1e-6 m)."""
+    pi, _, _ = pairs_within(xy.reshape(-1, 2), plan.waypoints, 1e-6)
+    exists = np.zeros(xy.size // 2, bool)
+    exists[pi] = True
+    return exists.reshape(xy.shape[:-1])
 
 
 def _precision_at(points, tri, plan: Plan) -> np.ndarray:
@@ -116,7 +118,7 @@ def check_omni_plan(plan: Plan, points: np.ndarray | None = None, samples: int =
     design = design_from_plan(plan)
     g = plan.guarantee
     rw = omni_ranging_waypoints(pts, design)
-    _, exists = _locate(plan, rw.xy)
+    exists = _on_path(plan, rw.xy)
     flown = rw.valid & exists.all(axis=1)
     d = np.hypot(*(rw.xy - pts[:, None, :]).transpose(2, 0, 1))
     near = (d < g.d_min * (1 - _TOL)).any(axis=1)
@@ -144,19 +146,24 @@ def check_dir_plan(plan: Plan, points: np.ndarray | None = None, samples: int = 
     n = len(pts)
     # earliest flight index per (point, type) among waypoints seeing the point at d in [d_min, d_max]
     first = np.full((n, 3), np.iinfo(np.int64).max, np.int64)
-    tree = cKDTree(w)
-    hits = tree.query_ball_point(pts, r=g.d_max * (1 + _TOL))
-    counts = np.fromiter((len(h) for h in hits), np.int64, n)
-    pi = np.repeat(np.arange(n), counts)
-    wi = np.concatenate([np.asarray(h, np.int64) for h in hits]) if counts.sum() else np.zeros(0, np.int64)
-    dist = np.hypot(*(pts[pi] - w[wi]).T)
+    pi, wi, dist = pairs_within(pts, w, g.d_max * (1 + _TOL))     # sorted by point
     usable = dist >= g.d_min * (1 - _TOL)
-    pi, wi = pi[usable], wi[usable]
+    pi, wi, dist = pi[usable], wi[usable], dist[usable]
+    px, py, wx, wy = (np.ascontiguousarray(a[:, k]) for a in (pts, w) for k in (0, 1))
+    bearing = np.arctan2(py[pi] - wy[wi], px[pi] - wx[wi])  # of P seen from the waypoint, in [-pi, pi]
+    seen, starts = np.unique(pi, return_index=True)
     types = {"hor": 0, "up": 1, "dw": 2}
     for o in ORIENTATIONS:
-        sel = in_sector(w[wi], pts[pi], o.psi, theta)
-        t = types[o.type]
-        np.minimum.at(first[:, t], pi[sel], wi[sel])
+        # the sector test on the pairs whose bearing is near psi (mod 2 pi): a cheap superset first
+        x = bearing - o.psi                          # in (-3 pi, pi]: near 0 or -2 pi
+        lim = theta + 1e-6
+        near = np.flatnonzero((np.abs(x) <= lim) | (np.abs(x + 2 * math.pi) <= lim))
+        sel = np.zeros(len(pi), bool)
+        sel[near] = in_sector_polar(bearing[near], dist[near], o.psi, theta)
+        if seen.size:  # the earliest waypoint per point: a minimum over each point's run of pairs
+            t = types[o.type]
+            earliest = np.minimum.reduceat(np.where(sel, wi, first.dtype.type(np.iinfo(np.int64).max)), starts)
+            first[seen, t] = np.minimum(first[seen, t], earliest)
     missing = (first == np.iinfo(np.int64).max).any(axis=1)
     ok_idx = np.flatnonzero(~missing)
     low_beta = np.zeros(n, bool)

@@ -30,6 +30,7 @@ from ..model.limits import check_floor, floor_message, floor_suggestions, precis
 from ..model.limits import d_max as _model_d_max
 from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Guarantee, Plan
+from .roots import brentq  # scipy's brentq without scipy.optimize's start-up (issue 27)
 
 __all__ = [
     "DirDesign",
@@ -53,12 +54,6 @@ __all__ = [
 
 SQRT3 = math.sqrt(3.0)
 
-
-def brentq(*args, **kwargs):
-    """scipy.optimize.brentq, imported on first use (scipy costs CLI start-up; issue 27)."""
-    from scipy.optimize import brentq as _brentq
-
-    return _brentq(*args, **kwargs)
 
 
 def dir_beam_margin(d_min, gamma_d: float = 0.0):

@@ -58,16 +58,37 @@ def scan_candidates(polygon, area: Area | None, direction: str) -> list[tuple[st
     return out
 
 
-def _canonical_rectangle(polygon, area: Area | None, angle: float):
-    """The canonical rectangle and transform for ``angle``: (Area, PlanTransform, canonical polygon)."""
-    import shapely
-    from shapely import affinity
+def _quarter_turn_bounds(qx: float, qy: float, angle: float) -> tuple[float, float, float, float]:
+    """Bounds of the rectangle [0, qx] x [0, qy] turned by -angle, for angle 0 or -pi/2.
 
-    if polygon is None:
-        polygon = shapely.box(0.0, 0.0, area.qx, area.qy)
-    rot = affinity.rotate(polygon, -angle, origin=(0.0, 0.0), use_radians=True)
-    minx, miny, maxx, maxy = rot.bounds
-    shifted = affinity.translate(rot, -minx, -miny)
+    The scan directions of a rectangle, without importing shapely (start-up of ``skyloc plan``, issue
+    27): shapely.affinity.rotate's arithmetic (|cos|, |sin| < 2.5e-16 taken as 0, x' = cos x - sin y,
+    y' = sin x + cos y), whose products are exact here; ``tests/test_startup_paths.py`` compares them.
+    """
+    c, s = math.cos(-angle), math.sin(-angle)
+    c, s = (0.0 if abs(c) < 2.5e-16 else c), (0.0 if abs(s) < 2.5e-16 else s)
+    xs = [c * x - s * y + 0.0 for x, y in ((0.0, 0.0), (qx, 0.0), (qx, qy), (0.0, qy))]
+    ys = [s * x + c * y + 0.0 for x, y in ((0.0, 0.0), (qx, 0.0), (qx, qy), (0.0, qy))]
+    return min(xs), min(ys), max(xs), max(ys)
+
+
+def _canonical_rectangle(polygon, area: Area | None, angle: float):
+    """The canonical rectangle and transform for ``angle``: (Area, PlanTransform, canonical polygon).
+
+    The canonical polygon is None for a rectangle area at a quarter turn (computed without shapely).
+    """
+    if polygon is None and area is not None and angle in (0.0, -math.pi / 2):
+        minx, miny, maxx, maxy = _quarter_turn_bounds(float(area.qx), float(area.qy), angle)
+        shifted = None
+    else:
+        import shapely
+        from shapely import affinity
+
+        if polygon is None:
+            polygon = shapely.box(0.0, 0.0, area.qx, area.qy)
+        rot = affinity.rotate(polygon, -angle, origin=(0.0, 0.0), use_radians=True)
+        minx, miny, maxx, maxy = rot.bounds
+        shifted = affinity.translate(rot, -minx, -miny)
     c, s = math.cos(angle), math.sin(angle)
     offset = (c * minx - s * miny, s * minx + c * miny)
     if angle == 0.0 and minx == 0.0 and miny == 0.0:

@@ -34,13 +34,7 @@ from ..model.limits import check_floor
 from ..model.limits import d_max as _model_d_max
 from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Guarantee, Plan
-
-
-def brentq(*args, **kwargs):
-    """scipy.optimize.brentq, imported on first use (scipy costs ~1 s of CLI start-up; issue 27)."""
-    from scipy.optimize import brentq as _brentq
-
-    return _brentq(*args, **kwargs)
+from .roots import brentq  # scipy's brentq without scipy.optimize's start-up (issue 27)
 
 __all__ = [
     "OmniDesign",
@@ -486,8 +480,8 @@ def design_from_plan(plan: Plan) -> OmniDesign:
     )
     if ok:
         lattice = np.column_stack([np.asarray(design.scans_x)[scan], design.y0 + number * design.i_w])
-        ok = np.allclose(plan.waypoints, lattice, atol=1e-6) and len(np.unique(scan * design.waypoints_per_scan
-                                                                              + number)) == plan.n_waypoints
+        keys = np.sort(scan * design.waypoints_per_scan + number)  # distinct (np.unique loads numpy.ma)
+        ok = np.allclose(plan.waypoints, lattice, atol=1e-6) and bool((keys[1:] != keys[:-1]).all())
     if not ok:
         raise InputFileError(
             "OMNI plan's waypoints do not match its parameters (edited or stale file); "

@@ -69,7 +69,7 @@ def omni_summary(plan: Plan) -> dict[str, Any]:
     d = design_from_plan(cp).to_dict()
     d.pop("waypoints")
     d["n_waypoints"] = plan.n_waypoints
-    d["scans"] = int(len(np.unique(plan.scan)))
+    d["scans"] = len(set(np.asarray(plan.scan).tolist()))  # distinct scans (np.unique loads numpy.ma: start-up)
     d["scans_x"] = sorted({float(x) for x in np.round(cp.waypoints[:, 0], 9)})
     d["path_length_m"] = plan.length
     d["start"] = [float(v) for v in plan.polyline[0]]

@@ -248,6 +248,8 @@ def plan_run(entry: PlannerEntry, req: PlanRequest) -> PlanReport:
 
 def _locate(plan, origin, heading):
     """The plan's :class:`~skyloc.field.location.FieldLocation`, when it is on the map (None otherwise)."""
+    if not origin and plan.params.get("frame") is None:  # frame_from_plan's None, without loading pyproj
+        return None
     from ..field.export import field_from_plan, frame_from_plan
     from ..field.geodesy import LocalFrame
     from ..field.location import locate

@@ -15,7 +15,6 @@ import numpy as np
 
 from ..exceptions import ParameterError
 from ..mission.result import Localization, MissionResult
-from ..mission.source import RangeBatch, SimulatedSource
 from ..planning.sorties import Sorties, split_plan
 from ..reasons import Reason
 from .registry import get_planner
@@ -78,6 +77,10 @@ class _SortieSource:
         return self._inner.near(wp) if self._flown[wp] else np.zeros(0, np.int64)
 
     def measure(self, wp_idx, node_idx):
+        from ..mission.source import (
+            RangeBatch,  # scipy.spatial: not on `skyloc plan`'s path (issue 27)
+        )
+
         b = self._inner.measure(wp_idx, node_idx)
         fl = np.broadcast_to(self._flown[np.asarray(wp_idx, np.int64)], np.shape(b.in_range))
         z = np.zeros(np.shape(b.in_range))
@@ -114,6 +117,8 @@ def simulate_sorties(sorties: Sorties, nodes, scenario, key: int, **options) -> 
 
     Scan plans only (their protocols are in the registry); ``options`` go to the protocol.
     """
+    from ..mission.source import SimulatedSource
+
     parent = sorties.parent
     entry = get_planner(parent.algorithm)
     if entry.localize is None:
