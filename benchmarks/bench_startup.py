@@ -1,6 +1,9 @@
 """CLI start-up (issue 27): ``skyloc --help`` and plan commands against ``python -c "import numpy"``.
 
-    python benchmarks/bench_startup.py [--repeat 5]
+    python benchmarks/bench_startup.py [--repeat 5] [--baselines]
+
+``--baselines`` adds the baselines' plan commands (scan ... rf; their own work grows with the waypoints: rf
+has 2 * 10^4). The bees and ``plan auto`` run numba kernels and Monte Carlo missions: not a start-up.
 
 Each command runs in a fresh interpreter, best of ``--repeat`` wall times, interleaved with the
 reference so a load change hits both. Targets: --help <= 3x, a plan command <= 5x the reference.
@@ -19,12 +22,17 @@ COMMANDS = {
     "skyloc plan omni --json": [sys.executable, "-m", "skyloc", "plan", "omni", "--json"],
     "skyloc plan dir --json": [sys.executable, "-m", "skyloc", "plan", "dir", "--json"],
 }
+BASELINES = ("scan", "double-scan", "hilbert", "s-curves", "lmat", "random-waypoint", "rf")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--baselines", action="store_true", help="also the baselines' plan commands")
     a = ap.parse_args()
+    if a.baselines:
+        COMMANDS.update({f"skyloc plan {b} --json": [sys.executable, "-m", "skyloc", "plan", b, "--json"]
+                         for b in BASELINES})
     best = {k: float("inf") for k in COMMANDS}
     for _ in range(a.repeat):
         for name, cmd in COMMANDS.items():
@@ -35,7 +43,7 @@ def main() -> None:
     for name, t in best.items():
         target = 3 if "help" in name else 5
         extra = "" if "reference" in name else f"  -> x{t / ref:.2f} (target <= {target})"
-        print(f"{name:28s} {t:6.3f} s{extra}")
+        print(f"{name:36s} {t:6.3f} s{extra}")
 
 
 if __name__ == "__main__":

@@ -128,3 +128,22 @@ def test_dir_checker_sector_shortcut_is_the_plain_sector_test():
     with np.errstate(invalid="ignore", divide="ignore"):
         worst = float(np.nanmax(_precision_at(pts[ok], w[first[ok]], plan)))
     assert _bits(got.details["worst_precision_m"]) == _bits(worst)   # the same triples were chosen
+
+
+# --- JSON text: json.dumps(indent=2)'s, by the C encoder's runs -----------------------------------------
+
+_SCALARS = st.one_of(st.none(), st.booleans(), st.integers(-10**20, 10**20), st.floats(allow_nan=True),
+                     st.text(max_size=8))
+_JSON = st.recursive(_SCALARS, lambda inner: st.one_of(st.lists(inner, max_size=5),
+                                                        st.dictionaries(st.text(max_size=5), inner, max_size=4),
+                                                        st.lists(st.lists(st.floats(), max_size=3), max_size=4)),
+                     max_leaves=30)
+
+
+@given(_JSON, st.sampled_from([1, 2, 4]))
+def test_dumps_is_json_dumps_with_indent(obj, indent):
+    import json
+
+    from skyloc._json import dumps
+
+    assert dumps(obj, indent) == json.dumps(obj, indent=indent)

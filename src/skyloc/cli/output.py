@@ -8,7 +8,6 @@ never comes before a refusal of the inputs: commands validate everything before 
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -18,7 +17,7 @@ from rich.console import Console
 from rich.table import Table
 
 from .._io import atomic_write_text
-from .._json import to_jsonable
+from .._json import dumps, to_jsonable
 
 __all__ = ["console", "err_console", "emit_json", "print_table", "progress", "progress_line", "to_jsonable",
            "settings", "write_json", "report_written"]
@@ -46,12 +45,12 @@ settings = _Settings()
 
 def emit_json(obj: Any) -> None:
     """Print ``obj`` as JSON on stdout (nothing else goes to stdout with --json)."""
-    sys.stdout.write(json.dumps(to_jsonable(obj), indent=2) + "\n")
+    sys.stdout.write(dumps(to_jsonable(obj), indent=2) + "\n")  # json.dumps's text, faster (issue 27)
 
 
 def write_json(path: str | Path, obj: Any) -> Path:
     """Write ``obj`` as JSON to ``path``, atomically."""
-    return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2))
+    return atomic_write_text(path, dumps(to_jsonable(obj), indent=2))
 
 
 def print_sorties(sorties: dict) -> None:
