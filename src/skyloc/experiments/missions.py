@@ -120,8 +120,8 @@ def fly_mission(planner: str, scenario: dict, plan: dict, n: int, seed: int, mis
     from ..mission.campaign import campaign_deployment, campaign_noise_key
 
     sc = scenario_of(**scenario)
-    tags = _tags(planner)
-    if "random-path" in tags:  # a fresh random path per mission, seeded as compare_planners does
+    entry = _entry(planner)
+    if entry is not None and entry.random_path:  # a fresh random path per mission, seeded as compare_planners does
         from ..workflows.compare import path_seed
 
         plan = {**plan, "seed": path_seed(seed, mission)}
@@ -129,21 +129,20 @@ def fly_mission(planner: str, scenario: dict, plan: dict, n: int, seed: int, mis
     nodes = campaign_deployment(sc, n, seed, mission, deployment)
     res = _simulator(planner)(p, nodes, sc, campaign_noise_key(seed, mission), **(sim or {}))
     rec = mission_record(res, plan.get("precision", p.guarantee.precision), errors)
-    if "adaptive" in tags:  # RF stops once every node is localized: the length flown
-        from ..mission.rf import flown_plan
-
-        rec["path_length_m"] = float(flown_plan(p, res).length)
+    if entry is not None and entry.flown is not None:  # RF stops once every node is localized: the length flown
+        rec["path_length_m"] = float(entry.flown(p, res).length)
     else:
         rec["path_length_m"] = float(p.length)
     return rec
 
 
-def _tags(planner: str) -> frozenset:
+def _entry(planner: str):
+    """The registry entry of ``planner`` (None for ``"omni-direct"``, which has none)."""
     if planner == "omni-direct":
-        return frozenset()
+        return None
     from ..workflows.registry import get_planner
 
-    return get_planner(planner).tags
+    return get_planner(planner)
 
 
 def mission_task(planner: str, scenario: dict, plan: dict, n: int, seed: int, mission: int,

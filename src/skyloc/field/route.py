@@ -30,7 +30,7 @@ from .._compat import legacy_plan_params, plan_params
 from ..exceptions import InputFileError, ParameterError
 from ..scenario import Drone
 
-__all__ = ["Route", "build_route", "plan_hover_s", "hover_params", "default_hover_s", "dedupe_vertices",
+__all__ = ["Route", "build_route", "plan_hover_s", "hover_params", "hover_s", "default_hover_s", "dedupe_vertices",
            "N_ORIENTATIONS", "HOVER_KEYS"]
 
 #: DIR's six antenna orientations per waypoint (Table 7.1).
@@ -79,20 +79,21 @@ def plan_hover_s(plan, drone: Drone) -> float:
     float
         ``antenna_switches * drone.antenna_switch_s + ranging_hovers * drone.ranging_hover_s``.
     """
-    return _hover_s(plan_params(plan), drone)
+    return hover_s(plan_params(plan), drone)
 
 
 def default_hover_s(algorithm: str, drone: Drone) -> float:
     """The hover time per waypoint of a plan of ``algorithm`` that does not carry :data:`HOVER_KEYS`.
 
-    The rule by name of :func:`skyloc._compat.legacy_plan_params` (COMPATIBILITY: old plan files,
-    and ``plan auto``, which times an OMNI/DIR design without building its plan). New code reads
-    the plan (:func:`plan_hover_s`).
+    The rule by name of :func:`skyloc._compat.legacy_plan_params` (COMPATIBILITY: old plan files).
+    New code reads the plan (:func:`plan_hover_s`), or before a plan exists the registry entry's
+    ``hover_rule`` (``plan auto``).
     """
-    return _hover_s(legacy_plan_params(algorithm), drone)
+    return hover_s(legacy_plan_params(algorithm), drone)
 
 
-def _hover_s(params, drone: Drone) -> float:
+def hover_s(params, drone: Drone) -> float:
+    """Hover time (s) at each ranging waypoint under a hover rule (:func:`hover_params`) flown by ``drone``."""
     return (int(params["antenna_switches"]) * float(drone.antenna_switch_s)
             + int(params["ranging_hovers"]) * float(drone.ranging_hover_s))
 

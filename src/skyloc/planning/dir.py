@@ -409,6 +409,13 @@ def _check_short_area(plan: Plan, des: DirDesign, max_points: int = 3_000) -> No
             constraint="Theorem 6")
 
 
+def hover_rule() -> dict[str, int]:
+    """DIR's hover at each waypoint, as its plans carry it: the six antenna orientations (Sec. 7.2, Tab. 7.1)."""
+    from ..field.route import hover_params
+
+    return hover_params(antenna_switches=N_ORIENTATIONS)
+
+
 def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
     """The DIR static path of Sec. 7.3.1 as a :class:`~skyloc.planning.plan.Plan`.
 
@@ -459,15 +466,13 @@ def plan_dir(scenario: Scenario, precision: float, i_w: float) -> Plan:
         y0, y1 = (0.0, des.qy) if k % 2 == 0 else (des.qy, 0.0)
         poly += [(x, y0), (x, y1)]
     poly.append(poly[0])  # back home E -> F (Sec. 7.3.1)
-    from ..field.route import hover_params
-
     params = {"area": [des.qx, des.qy], "r": des.r, "eps_s": des.eps_s, "h": des.h, "i_w": des.i_w,
               "precision": des.precision, "inter_scan": des.inter_scan, "n_scans": des.n_scans,
               "n_stripes": des.n_stripes, "stripe_max": des.stripe_max, "f_x": des.f_x,
               "wp_spacing": des.wp_spacing, "theta": des.theta, "theta_deg": des.theta_deg,
               "gamma_d": scenario.drone.gamma_d, "gamma_h": scenario.drone.gamma_h,
               "error": scenario.radio.error,
-              **hover_params(antenna_switches=N_ORIENTATIONS),  # the six orientations hovered (Sec. 7.2)
+              **hover_rule(),  # the six orientations hovered (Sec. 7.2)
               # sorties: cut between scans, each sortie checked on its band; the antennas need the x-axis heading
               "scan_rule": "bands", "scan_overlap": 2, "yaw": "x-axis"}
     plan = Plan(algorithm="dir", waypoints=np.concatenate(wps), scan=np.concatenate(scans),

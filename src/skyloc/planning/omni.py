@@ -373,6 +373,13 @@ def waypoint_index(design: OmniDesign, scan, number):
     return scan * m + np.where(scan % 2 == 0, number, m - 1 - number)
 
 
+def hover_rule() -> dict[str, int]:
+    """OMNI's hover at each waypoint, as its plans carry it: none, beacons are sent on the fly (Sec. 4.3)."""
+    from ..field.route import hover_params
+
+    return hover_params()
+
+
 def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
     """OMNI's static path D (Sec. 4.3.1) as a :class:`Plan`.
 
@@ -420,8 +427,6 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         numbers.append(num)
         poly += [(x, d.y0), (x, top)] if k % 2 == 0 else [(x, top), (x, d.y0)]
     poly.append(d.start)
-    from ..field.route import hover_params
-
     params = {
         "area": [d.qx, d.qy],
         "r": d.r,
@@ -432,7 +437,7 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         "gamma_d": d.gamma_d,
         "gamma_h": d.gamma_h,
         "design": d.to_dict(),
-        **hover_params(),  # beacons on the fly (Sec. 4.3): no hover
+        **hover_rule(),  # beacons on the fly (Sec. 4.3): no hover
         # sorties: cut between scans, a point's triple of Eqs. (4.5)/(4.6) in one sortie; the heading is free
         "scan_rule": "lattice", "scan_overlap": 1, "yaw": "free",
     }

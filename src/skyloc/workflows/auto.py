@@ -151,6 +151,15 @@ def _scan_skeleton(algorithm: str, details) -> tuple[np.ndarray, float, float, i
     return None if skeleton is None else skeleton(details)
 
 
+def _design_hover_s(algorithm: str, drone: Drone) -> float:
+    """Hover (s) per waypoint of the plans of ``algorithm``: its registry entry's ``hover_rule`` (no plan yet)."""
+    from ..field.route import hover_params, hover_s
+    from .registry import get_planner
+
+    rule = get_planner(algorithm).hover_rule
+    return hover_s(rule() if rule is not None else hover_params(), drone)
+
+
 def predict_flight(algorithm: str, details, h: float, drone: Drone, hover: float | None = None
                    ) -> tuple[float, float] | None:
     """Flight time (s) and path length (m) of the OMNI/DIR plan of a design, without building the plan.
@@ -162,13 +171,12 @@ def predict_flight(algorithm: str, details, h: float, drone: Drone, hover: float
     the flight back to the start. Returns None for other algorithms (then build the plan).
     """
     from ..field.flight_time import path_time
-    from ..field.route import default_hover_s
 
     sk = _scan_skeleton(algorithm, details)
     if sk is None:
         return None
     xs, y0, y1, per_scan, _ = sk
-    hover = default_hover_s(algorithm, drone) if hover is None else float(hover)
+    hover = _design_hover_s(algorithm, drone) if hover is None else float(hover)
     n = len(xs)
     up = (np.arange(n) % 2 == 0)[:, None]
     if hover > 0:  # every waypoint is a stop: y0 .. y1 evenly, flown up on even scans, down on odd ones

@@ -42,7 +42,7 @@ _LS_SIMULATE = lazy("skyloc.mission.least_squares", "simulate_least_squares")
 def _entry(name, title, section, params, plan, example=_EXAMPLE, **kw) -> PlannerEntry:
     return register_planner(PlannerEntry(
         name=name, title=title, section=section, params=params, plan=plan, summary=baseline_summary,
-        tags=kw.pop("tags", _TAGS), example=lambda: example, **kw))
+        tags=kw.pop("tags", _TAGS), iw_param=kw.pop("iw_param", "beacon_interval"), example=lambda: example, **kw))
 
 
 BASELINES = {
@@ -61,13 +61,14 @@ BASELINES = {
                    (SIDE, BEACON_INTERVAL), plan_lmat, simulate=_LS_SIMULATE, sim_params=LS_PARAMS),
     "random-waypoint": _entry("random-waypoint", "Random waypoint path, seeded", "Sec. 2.2.1 [27]",
                               (LEGS, BEACON_INTERVAL, SEED), plan_random_waypoint,
-                              simulate=_LS_SIMULATE, sim_params=LS_PARAMS, tags=_TAGS | {"random-path"}),
+                              simulate=_LS_SIMULATE, sim_params=LS_PARAMS, random_path=True),
     "rf": _entry("rf", "RF: range-free chords on a random path (Ssu et al.)", "Sec. 7.5, Fig. 7.16",
                  (RF_BEACON, MAX_LEGS, MIN_CHORD, MIN_ANGLE, SEED), plan_rf,
                  simulate=lazy("skyloc.mission.rf", "simulate_rf"),
                  example=(dict(area=(200.0, 150.0), h=15.0, r=100.0), dict(max_legs=40, beacon_interval=2.0)),
                  campaign_summary=lazy("skyloc.mission.rf", "rf_campaign_summary"),
                  campaign_failure=lazy("skyloc.mission.rf", "rf_give_up"),
-                 flown=lazy("skyloc.mission.rf", "flown_plan"),
-                 tags=_TAGS | {"range-free", "adaptive", "random-path"}),
+                 flown=lazy("skyloc.mission.rf", "flown_plan"), random_path=True,
+                 iw_param=None,  # range-free: its beacons are chords' ends, not ranging density
+                 tags=_TAGS | {"range-free", "adaptive"}),
 }

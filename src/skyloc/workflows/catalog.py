@@ -119,6 +119,7 @@ OMNI = register_planner(PlannerEntry(
     summary=omni_summary,
     simulate=lazy("skyloc.mission.omni", "simulate_omni"),
     localize=lazy("skyloc.mission.omni", "localize_omni"), table=_omni_table, flight_skeleton=_omni_skeleton,
+    hover_rule=lazy("skyloc.planning.omni", "hover_rule"),
     sim_params=(
         Param("p_hat_err", "--p-hat-err", float, 0.0,
               "Extra error (m) injected in each rough estimate, uniform per coordinate (Fig. 7.14).", "m", ge=0),
@@ -221,7 +222,7 @@ DIR = register_planner(PlannerEntry(
     summary=dir_summary,
     simulate=lazy("skyloc.mission.dir", "simulate_dir"),
     localize=lazy("skyloc.mission.dir", "localize_dir"), table=_dir_table, campaign_summary=dir_campaign_summary,
-    flight_skeleton=_dir_skeleton,
+    flight_skeleton=_dir_skeleton, hover_rule=lazy("skyloc.planning.dir", "hover_rule"),
     tags=frozenset({"guaranteed", "scan", "needs_directional_antennas"}),
     example=lambda: (dict(area=(200.0, 150.0), h=15.0, r=150.0), dict(precision=0.6, i_w=5.0)),
 ))

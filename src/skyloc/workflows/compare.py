@@ -3,7 +3,7 @@
 :func:`compare_planners` plans each named planner on one scenario and flies it over the
 deployments of a campaign (:mod:`skyloc.mission.campaign`: mission ``i`` uses the deployment of
 ``task_generator(seed, i, 0)`` and the noise key of ``task_generator(seed, i, 1)`` for every
-planner). Planners whose path is random (tag ``random-path``: ``random-waypoint``, ``rf``) get a
+planner). Planners whose path is random (``random_path`` in their entry: ``random-waypoint``, ``rf``) get a
 fresh path per mission, seeded by ``task_generator(seed, i, 2)``; the others are planned once.
 RF's path is adaptive (the drone stops when every node is localized), so its length is the mean
 of the flown lengths. The result is JSON-able: an object keyed by planner name (the keys of
@@ -44,7 +44,7 @@ PLANNER_KEYS = ("path_length_m", "flight_time_s", "localized_fraction", "mean_er
 
 
 def path_seed(seed: int, mission: int) -> int:
-    """Seed of the random path of mission ``mission`` (planners tagged ``random-path``)."""
+    """Seed of the random path of mission ``mission`` (planners with ``random_path``)."""
     return int(task_generator(seed, mission, 2).integers(0, 2 ** 31 - 1))
 
 
@@ -64,14 +64,14 @@ def _split(options: Mapping[str, Any] | None, names: Sequence[str]) -> tuple[dic
 def _planner_kwargs(entry: PlannerEntry, common: dict, own: dict) -> dict:
     """The parameters ``entry`` takes: common ones it knows, then its own (which must all be known).
 
-    A range-based baseline without an explicit beacon interval ranges every ``i_w`` metres, as
-    OMNI and DIR do (same ranging density along the path).
+    A planner with an ``iw_param`` (the range-based baselines' beacon interval) not given explicitly
+    takes ``i_w``, as OMNI and DIR range (same ranging density along the path).
     """
     known = {p.name for p in entry.params}
     kw = {k: v for k, v in common.items() if k in known}
-    if ("baseline" in entry.tags and "range-free" not in entry.tags and "beacon_interval" in known
-            and "beacon_interval" not in common and "i_w" in common):
-        kw["beacon_interval"] = common["i_w"]
+    spacing = entry.iw_param
+    if spacing is not None and spacing in known and spacing not in common and "i_w" in common:
+        kw[spacing] = common["i_w"]
     kw.update(own)
     return kw
 
@@ -216,7 +216,7 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
         entry = get_planner(name)
         kwargs = _planner_kwargs(entry, common, per.get(name, {}))
         sim = _sim_kwargs(entry, sim_common, sim_per.get(name, {}))
-        random_path = "random-path" in entry.tags
+        random_path = entry.random_path
         plans: list[Plan] = []
         results: list[MissionResult] = []
         it: Iterable[int] = range(missions)

@@ -87,6 +87,13 @@ class PlannerEntry:
         time without building the plan (None: build it)
     flown : ``(plan, result) -> Plan`` the path a mission actually flew, when the planner adapts it in
         flight (RF stops early); None: the whole plan
+    random_path : its path is random: ``compare`` and the experiments' campaigns plan a fresh one per
+        mission, seeded by :func:`~skyloc.workflows.compare.path_seed` (tags it ``random-path``)
+    iw_param : the parameter ``compare`` sets to the common I_w when it is not given (the range-based
+        baselines' ``beacon_interval``: the ranging density of OMNI and DIR along the path); None: none
+    hover_rule : ``() -> {"antenna_switches": n, "ranging_hovers": m}`` the hover rule its plans write
+        into ``Plan.params`` (:func:`skyloc.field.route.hover_params`), so that ``plan auto`` times a
+        design before its plan exists; None: no hover
     """
 
     name: str
@@ -106,6 +113,9 @@ class PlannerEntry:
     campaign_failure: Callable[..., str | None] | None = None
     flight_skeleton: Callable[[Mapping[str, Any]], tuple] | None = None
     flown: Callable[..., Plan] | None = None
+    random_path: bool = False
+    iw_param: str | None = None
+    hover_rule: Callable[[], Mapping[str, int]] | None = None
     #: parameters of a small scenario for the contract test: (scenario kwargs, planner kwargs)
     example: Callable[[], tuple[Any, dict]] | None = None
 
@@ -114,6 +124,8 @@ class PlannerEntry:
             raise TypeError(f"PlannerEntry {self.name!r} needs plan=(scenario, **params) -> Plan")
         if not self.title:  # a planner registered with its name only reads as its name
             object.__setattr__(self, "title", self.name)
+        if self.random_path:  # the tag lists it; behaviour reads the field
+            object.__setattr__(self, "tags", frozenset(self.tags) | {"random-path"})
 
     def param(self, name: str) -> Param:
         """The :class:`Param` (planner or protocol parameter) called ``name``; KeyError if none."""
