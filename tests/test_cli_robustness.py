@@ -51,6 +51,7 @@ SHARED = {"area", "h", "r", "eps_s", "gamma_d", "gamma_h", "nodes", "missions", 
 SECURE_SHARED = {"threat", "eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction", "error_bound",
                  "honest_nodes", "seed", "tsp", "altitude", "range_", "area", "out", "plot", "nodes", "nodes_file",
                  "battery_m", "drones"}
+SECURE_SHARED |= {"h", "r"}  # the names of the options generated from their Params (issue 22)
 #: A hang guard only: an honest case takes seconds, a cold numba compile on a loaded core a few minutes.
 CASE_SECONDS = 1200
 #: Faults of a valid plan file: label -> (JSON path in an OMNI plan, in a bee plan, new value or _DROP, the

@@ -9,6 +9,8 @@ command; a command may give another default or a help sentence of its own, never
 
 from __future__ import annotations
 
+import inspect
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal, Optional
 
@@ -22,7 +24,8 @@ from .choices import completer
 
 __all__ = ["option", "AreaOpt", "AltitudeOpt", "RangeOpt", "PrecisionOpt", "IwOpt", "EpsSOpt", "GammaDOpt",
            "GammaHOpt", "JsonOpt", "OutOpt", "PlotOpt", "NodesOpt", "MissionsOpt", "SeedOpt",
-           "DeploymentOpt", "CellOpt", "NodesFileOpt", "build_scenario"]
+           "DeploymentOpt", "CellOpt", "NodesFileOpt", "build_scenario", "param_option", "fixed_option",
+           "generated_command"]
 
 
 def _checker(p: Param):
@@ -100,3 +103,33 @@ def build_scenario(area: str, altitude: float, range_: float, eps_s: float = 0.1
     """Scenario from CLI values (raises SkylocError on bad values)."""
     return Scenario(Area.parse(area), Radio(r=range_, eps_s=eps_s, error=error),
                     Drone(h=altitude, gamma_d=gamma_d, gamma_h=gamma_h))
+
+
+_DEFAULT: Any = object()
+
+
+def param_option(p: Param, default: Any = _DEFAULT, **how: Any) -> inspect.Parameter:
+    """A keyword-only parameter of a generated command: ``p``'s option (:func:`option`, ``how`` its
+    arguments), named ``p.name``, defaulting to ``p.default`` unless the command gives its own."""
+    return inspect.Parameter(p.name, inspect.Parameter.KEYWORD_ONLY, annotation=option(p, **how),
+                             default=p.default if default is _DEFAULT else default)
+
+
+def fixed_option(name: str, annotation: Any, default: Any) -> inspect.Parameter:
+    """A keyword-only parameter of a generated command with a typer annotation of its own (flags, paths, choices)."""
+    return inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=annotation)
+
+
+def generated_command(fn: Callable[..., Any], params: Sequence[inspect.Parameter], doc: str) -> Callable[..., None]:
+    """A function typer can read: the keyword-only ``params`` (first of a name wins), calling ``fn(**values)``."""
+    seen: dict[str, inspect.Parameter] = {}
+    for p in params:
+        seen.setdefault(p.name, p)
+
+    def command(**kw: Any) -> None:
+        fn(**kw)
+
+    command.__signature__ = inspect.Signature(list(seen.values()))  # type: ignore[attr-defined]
+    command.__doc__ = doc
+    command.__module__ = fn.__module__  # the command module it belongs to (tests/test_cli_robustness.py reads it)
+    return command

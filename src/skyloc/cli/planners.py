@@ -50,7 +50,7 @@ from ..workflows.run import (
 )
 from ..field.terrain import FLAT_STATEMENT
 from .choices import completer, simulated_planners
-from .common import build_scenario, option
+from .common import build_scenario, fixed_option, generated_command, option, param_option
 from .terrain import SIM_TERRAIN_OPTS, TERRAIN_OPTS, TERRAIN_PLANNERS, terrain_plan_run, terrain_simulate_run
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
 
@@ -106,27 +106,8 @@ _PLAN_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S)
 _WORLD_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
 
 
-def _option(p: Param) -> inspect.Parameter:
-    """A typer option for a registry parameter (:func:`~skyloc.cli.common.option`: help with the rule, checked)."""
-    return inspect.Parameter(p.name, inspect.Parameter.KEYWORD_ONLY, default=p.default, annotation=option(p))
-
-
-def _fixed(name: str, ann: Any, default: Any) -> inspect.Parameter:
-    return inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=ann)
-
-
-def _command(fn, params: list[inspect.Parameter], doc: str):
-    """A function typer can read: keyword-only parameters in ``params``, calling ``fn(**values)``."""
-    seen: dict[str, inspect.Parameter] = {}
-    for p in params:
-        seen.setdefault(p.name, p)
-
-    def command(**kw: Any) -> None:
-        fn(**kw)
-
-    command.__signature__ = inspect.Signature(list(seen.values()))  # type: ignore[attr-defined]
-    command.__doc__ = doc
-    return command
+# the generated commands' parameters (cli/common.py; cli/secure.py builds its commands with them too)
+_option, _fixed, _command = param_option, fixed_option, generated_command
 
 
 def _split(kw: dict, names) -> dict:

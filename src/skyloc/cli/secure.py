@@ -17,76 +17,93 @@ override its parameters) and prints it in its help and as ``assumptions`` in its
 
 from __future__ import annotations
 
+import inspect
 import time
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import typer
 
 from ..exceptions import InputFileError, ParameterError
 from ..planning.params import (
+    ALTITUDE,
     AREA,
+    ATTACKS,
     BATTERY_M,
     BETA_MIN_DEG,
+    DISTANCE_REDUCTION,
     DRONES,
     EPS_S,
+    ERROR_BOUND,
     GAMMA_D,
     GAMMA_H,
     HOME,
+    HONEST_NODES,
+    NODE_HEIGHT_MAX,
     NODES,
     PRECISION_FACTOR,
     PRIOR_PRECISION,
     RANGE,
+    SEED,
     TSP,
 )
 from ..secure.threat import threat_model
-from ..workflows.secure import BEES, bee_scenario, plan_bee, refuse, secure_payload, verdict
+from ..workflows.secure import (
+    BEES,
+    SecurePlanReport,
+    SecurePlanRequest,
+    bee_scenario,
+    plan_bee,
+    refuse,
+    secure_payload,
+    secure_plan_run,
+    verdict,
+)
 from .choices import attack_strategies, completer, tsp_backends
 from .common import (
-    AltitudeOpt,
     AreaOpt,
     JsonOpt,
     NodesFileOpt,
     OutOpt,
     PlotOpt,
-    RangeOpt,
     SeedOpt,
-    option,
+    fixed_option,
+    generated_command,
+    param_option,
 )
 from .output import emit_json, print_sorties, print_table
 
-TspOpt = option(TSP, complete=tsp_backends, help="TSP backend: two-opt (default: seeded, reproducible), fast-tsp (the fastest, not seeded), "
-                          "ortools, lkh (needs elkai), christofides, exact.")
-PriorOpt = option(PRIOR_PRECISION)
-
-
-def _check_unused(planner: str, nodes_file, prior_precision: float) -> None:
-    """Options a planner does not use are still checked (a typo is never silently ignored)."""
-    PRIOR_PRECISION.check(prior_precision)
-    if planner == "localizer-bee" and nodes_file is not None:
-        raise ParameterError("--nodes-file gives the priors of a verification; localizer-bee covers the area and "
-                             "takes none: drop it, or use --planner verifier-bee.")
-NNodesOpt = option(NODES, help="Random prior positions when no --nodes-file is given.")
-HomeOpt = option(HOME)
+# --- the options, each from its one declaration (planning/params.py); commands give defaults and help --------
+_TSP_HELP = ("TSP backend: two-opt (default: seeded, reproducible), fast-tsp (the fastest, not seeded), "
+             "ortools, lkh (needs elkai), christofides, exact.")
+_TSP = param_option(TSP, complete=tsp_backends, help=_TSP_HELP)
+_SEED = param_option(SEED, help="Master seed; mission i is reproducible alone.")
+_OUTPUTS = (fixed_option("json_", JsonOpt, False), fixed_option("out", OutOpt, None),
+            fixed_option("plot", PlotOpt, None))
+_NODES = param_option(NODES, 50, help="Random prior positions when no --nodes-file is given.")
+_NODES_FILE = fixed_option("nodes_file", NodesFileOpt, None)
+_PRIORS = (_NODES_FILE, _NODES)
 
 # --- the threat model (skyloc.secure.threat) -----------------------------------------------
 ThreatOpt = Annotated[Literal["field", "thesis"], typer.Option(  # secure.threat.PRESETS
     "--threat-model", "--preset",
     help="Threat model preset: 'field' (default; antennas up to 2 m, drone errors 1 m, PHY gain 0.3 m) or "
          "'thesis' (ground nodes, exact drone, ideal distance bounding: the reproduction). Flags below override it.")]
-EpsSOpt = option(EPS_S, help="Instrumental slant precision eps_s (m); preset: 0.1.", optional=True)
-NodeHeightOpt = Annotated[float | None, typer.Option(
-    "--node-height-max", "--z-max", max=1e3, help="Highest antenna of a node above the ground z_max (m); field 2, thesis 0.")]
-GammaDOpt = option(GAMMA_D, help="Drone horizontal (GPS) precision gamma_d (m); field 1, thesis 0.", optional=True)
-GammaHOpt = option(GAMMA_H, help="Drone altitude precision gamma_h (m); field 1, thesis 0.", optional=True)
-ReductionOpt = Annotated[float | None, typer.Option(
-    "--distance-reduction", "--delta-r", max=1e3,
-    help="PHY-level distance reduction budget delta_r (m): how much an attack on the radio can shorten a "
-         "distance-bounding measurement; field 0.3 (one 2 ns pulse), thesis 0. Set it from your radio's "
-         "security analysis.")]
-ErrorBoundOpt = Annotated[float | None, typer.Option(
-    "--error-bound", min=0.0, max=1e4,
-    help="Largest certified displacement (m) of an accepted position; default 5 (field) or 1 (thesis).")]
+#: The threat model's options, in every command but ``tsp``; ``None`` keeps the preset's value.
+THREAT_OPTS = (
+    fixed_option("threat", ThreatOpt, "field"),
+    param_option(EPS_S, None, help="Instrumental slant precision eps_s (m); preset: 0.1.", optional=True),
+    param_option(NODE_HEIGHT_MAX),
+    param_option(GAMMA_D, None, help="Drone horizontal (GPS) precision gamma_d (m); field 1, thesis 0.", optional=True),
+    param_option(GAMMA_H, None, help="Drone altitude precision gamma_h (m); field 1, thesis 0.", optional=True),
+    param_option(DISTANCE_REDUCTION),
+)
+_THREAT_KEYS = ("eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction")
+#: What a plan is shown to keep: the acceptance of honest nodes and the sorties of one charge.
+_PLAN_RUN = (param_option(ERROR_BOUND), param_option(HONEST_NODES),
+             param_option(BATTERY_M, help="Distance one charge flies (m): the waypoints are routed into sorties that "
+                                          "each fit, from --home."),
+             param_option(DRONES, help="Drones flying the sorties at once."))
 
 THREAT_HELP = (" The adversary may delay, relay or drop replies, choose its ranging noise within +-eps_s, shorten "
                "distances by up to --distance-reduction (PHY) and put its antenna anywhere up to "
@@ -95,9 +112,17 @@ THREAT_HELP = (" The adversary may delay, relay or drop replies, choose its rang
                "whenever the world stays within these parameters (docs/decisions/ch5.md, 'Threat model').")
 
 
-def _model(preset: str, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction):
-    return threat_model(preset, eps_s=eps_s, node_height_max=node_height_max, gamma_d=gamma_d, gamma_h=gamma_h,
-                        distance_reduction=distance_reduction)
+def _model(kw: dict[str, Any]):
+    """The threat model of a command's options (popped from ``kw``)."""
+    return threat_model(kw.pop("threat"), **{k: kw.pop(k) for k in _THREAT_KEYS})
+
+
+def _check_unused(planner: str, nodes_file, prior_precision: float) -> None:
+    """Options a planner does not use are still checked (a typo is never silently ignored)."""
+    PRIOR_PRECISION.check(prior_precision)
+    if planner == "localizer-bee" and nodes_file is not None:
+        raise ParameterError("--nodes-file gives the priors of a verification; localizer-bee covers the area and "
+                             "takes none: drop it, or use --planner verifier-bee.")
 
 
 def _priors(nodes_file: Path | None, n: int, area: str, seed: int):
@@ -133,23 +158,25 @@ def plan_payload(plan, seconds: float, chk: dict | None = None) -> dict:
     return secure_payload(plan, seconds, chk)
 
 
-def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed, battery_m=None, drones=1):
-    from ..secure.attack import honest_acceptance
+def _plan_run(planner: str, kw: dict[str, Any]) -> None:
+    """``secure plan NAME`` / ``plan NAME`` (a bee): the request from the options, the workflow, the output."""
+    model = _model(kw)
+    json_, out, plot = kw.pop("json_"), kw.pop("out"), kw.pop("plot")
+    _check_outputs(out, plot)
+    run = {k: kw.pop(k) for k in ("error_bound", "honest_nodes", "battery_m", "drones")}
+    area, r, h = kw.pop("area"), kw.pop("r"), kw.pop("h")
+    if "nodes" in kw:  # a verification: the priors from --nodes-file, or drawn in the area
+        kw["priors"] = _priors(kw.pop("nodes_file"), kw.pop("nodes"), area, kw["seed"])
+        scenario = bee_scenario(area, r, h, model.eps_s)
+    else:
+        _guard_localizer(area, r, h)
+        scenario = bee_scenario(area, r, h)
+    report = secure_plan_run(SecurePlanRequest(planner, scenario, kw, model, seed=kw["seed"], **run))
+    _emit_plan(report, json_, out, plot, model)
 
-    chk = check_plan(plan)
-    if not chk["ok"]:
-        refuse(plan, chk, "secure plan")
-    payload = plan_payload(plan, seconds, chk)
-    sorties = None
-    if battery_m is not None or drones > 1:  # a capacitated routing of the waypoints (planning/sorties.py)
-        from ..scenario import Drone
-        from ..workflows.sorties import split_sorties
 
-        sorties = split_sorties(plan, Drone(h=plan.altitude), battery_m=battery_m, drones=drones, seed=seed)
-        payload["sorties"] = sorties.to_dict()
-    if honest_nodes > 0:
-        payload["honest"] = honest_acceptance(plan, honest_nodes, seed, error_bound, model=model)
-    payload["assumptions"] = model.assumptions()
+def _emit_plan(report: SecurePlanReport, json_: bool, out, plot, model) -> None:
+    plan, payload = report.plan, report.payload
     if out is not None:
         plan.save(out)
     if plot is not None:
@@ -165,7 +192,7 @@ def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes
             rows.append(("verified_within_m (eps_P + slack + error bound)", f"{h['verified_within_m']:g}"))
     rows.append(("threat model", model.name))
     print_table(f"{plan.algorithm} plan", ["quantity", "value"], rows)
-    if sorties is not None:
+    if report.sorties is not None:
         print_sorties(payload["sorties"])
 
 
@@ -193,68 +220,24 @@ def _check_outputs(out, plot):
         check_writable(plot, "--plot", (".png",))
 
 
-HonestOpt = Annotated[int, typer.Option("--honest-nodes", help="Honest nodes simulated to report the acceptance (0: skip).")]
-BatteryOpt = option(BATTERY_M, help="Distance one charge flies (m): the waypoints are routed into sorties that each "
-                                   "fit, from --home.")
-DronesOpt = option(DRONES, help="Drones flying the sorties at once.")
-
-
-def cmd_localizer_bee(
-    area: AreaOpt = "500x500", altitude: AltitudeOpt = 30.0, range_: RangeOpt = 100.0,
-    tsp: TspOpt = None, seed: SeedOpt = 0, json_: JsonOpt = False, out: OutOpt = None,
-    plot: PlotOpt = None, threat: ThreatOpt = "field", eps_s: EpsSOpt = None, node_height_max: NodeHeightOpt = None,
-    gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None, distance_reduction: ReductionOpt = None,
-    error_bound: ErrorBoundOpt = None, honest_nodes: HonestOpt = 2000,
-    battery_m: BatteryOpt = None, drones: DronesOpt = 1,
-) -> None:
-    """LocalizerBee (Sec. 5.5): verifiable triangles covering Q, home in the south-west corner."""
-    model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
-    _check_outputs(out, plot)
-    _guard_localizer(area, range_, altitude)
-    plan, seconds = plan_bee("localizer-bee", bee_scenario(area, range_, altitude), tsp=tsp, seed=seed)
-    _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed,
-               battery_m, drones)
-
-
-def cmd_verifier_bee(
-    nodes_file: NodesFileOpt = None, nodes: NNodesOpt = 50, area: AreaOpt = "1000x1000",
-    prior_precision: PriorOpt = 1.0, altitude: AltitudeOpt = 30.0, range_: RangeOpt = 150.0,
-    home: HomeOpt = "0,0", tsp: TspOpt = None, seed: SeedOpt = 0, json_: JsonOpt = False,
-    out: OutOpt = None, plot: PlotOpt = None, threat: ThreatOpt = "field", eps_s: EpsSOpt = None,
-    node_height_max: NodeHeightOpt = None, gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None,
-    distance_reduction: ReductionOpt = None, error_bound: ErrorBoundOpt = None, honest_nodes: HonestOpt = 2000,
-    battery_m: BatteryOpt = None, drones: DronesOpt = 1,
-) -> None:
-    """VerifierBee (Sec. 5.6): shortest path verifying priors known within eps_P; no precision guarantee, so many honest nodes are rejected (prefer precise-verifier-bee in the field)."""
-    model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
-    _check_outputs(out, plot)
-    pri = _priors(nodes_file, nodes, area, seed)
-    plan, seconds = plan_bee("verifier-bee", bee_scenario(area, range_, altitude, model.eps_s), priors=pri,
-                             eps_p=prior_precision, home=home, tsp=tsp, seed=seed)
-    _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed,
-               battery_m, drones)
-
-
-def cmd_precise_verifier_bee(
-    nodes_file: NodesFileOpt = None, nodes: NNodesOpt = 50, area: AreaOpt = "1000x1000",
-    prior_precision: PriorOpt = 1.0, altitude: AltitudeOpt = 30.0, range_: RangeOpt = 150.0,
-    precision_factor: option(PRECISION_FACTOR) = PRECISION_FACTOR.default,
-    beta_min: option(BETA_MIN_DEG) = None,
-    home: HomeOpt = "0,0", tsp: TspOpt = None, seed: SeedOpt = 0, json_: JsonOpt = False,
-    out: OutOpt = None, plot: PlotOpt = None, threat: ThreatOpt = "field", eps_s: EpsSOpt = None,
-    node_height_max: NodeHeightOpt = None, gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None,
-    distance_reduction: ReductionOpt = None, error_bound: ErrorBoundOpt = None, honest_nodes: HonestOpt = 2000,
-    battery_m: BatteryOpt = None, drones: DronesOpt = 1,
-) -> None:
-    """PreciseVerifierBee (Sec. 5.7): VerifierBee plus d_min and beta_min, so E_L <= eps_L (Eq. 3.9, with the thesis's instrumental error on ground nodes; the certified bound of the verification covers the threat model)."""
-    model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
-    _check_outputs(out, plot)
-    pri = _priors(nodes_file, nodes, area, seed)
-    plan, seconds = plan_bee("precise-verifier-bee", bee_scenario(area, range_, altitude, model.eps_s), priors=pri,
-                             eps_p=prior_precision, precision_factor=precision_factor, beta_min=beta_min, home=home,
-                             tsp=tsp, seed=seed)
-    _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes, seed,
-               battery_m, drones)
+#: The bees' commands: their options in help order (a verification takes priors; PreciseVerifierBee its precision).
+_VERIFY = (*_PRIORS, param_option(AREA, "1000x1000"), param_option(PRIOR_PRECISION), param_option(ALTITUDE, 30.0),
+           param_option(RANGE, 150.0))
+BEE_OPTIONS = {
+    "localizer-bee": (param_option(AREA, "500x500"), param_option(ALTITUDE, 30.0), param_option(RANGE, 100.0),
+                      _TSP, _SEED, *_OUTPUTS, *THREAT_OPTS, *_PLAN_RUN),
+    "verifier-bee": (*_VERIFY, param_option(HOME), _TSP, _SEED, *_OUTPUTS, *THREAT_OPTS, *_PLAN_RUN),
+    "precise-verifier-bee": (*_VERIFY, param_option(PRECISION_FACTOR), param_option(BETA_MIN_DEG),
+                             param_option(HOME), _TSP, _SEED, *_OUTPUTS, *THREAT_OPTS, *_PLAN_RUN),
+}
+BEE_HELP = {
+    "localizer-bee": "LocalizerBee (Sec. 5.5): verifiable triangles covering Q, home in the south-west corner.",
+    "verifier-bee": "VerifierBee (Sec. 5.6): shortest path verifying priors known within eps_P; no precision "
+                    "guarantee, so many honest nodes are rejected (prefer precise-verifier-bee in the field).",
+    "precise-verifier-bee": "PreciseVerifierBee (Sec. 5.7): VerifierBee plus d_min and beta_min, so E_L <= eps_L "
+                            "(Eq. 3.9, with the thesis's instrumental error on ground nodes; the certified bound of "
+                            "the verification covers the threat model).",
+}
 
 
 def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, prior_precision, eps_s, seed, tsp):
@@ -278,38 +261,46 @@ def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, 
     raise ParameterError(f"Unknown planner {planner!r}; use {', '.join(BEES)}.")
 
 
-def cmd_attack(
-    planner: Annotated[Literal["localizer-bee", "verifier-bee", "precise-verifier-bee"], typer.Option("--planner", help="The secure planner (BEES).")] = "localizer-bee",
-    plan_file: Annotated[Path | None, typer.Option("--plan", help="Attack this plan (JSON from secure plan --out) instead of planning one.")] = None,
-    area: option(AREA, help="Area QXxQY (default 500x500 for localizer-bee, 1000x1000 otherwise).", optional=True) = None,
-    altitude: AltitudeOpt = 30.0,
-    range_: option(RANGE, help="Range r (default 100 for localizer-bee, 150 otherwise).", optional=True) = None,
-    nodes: NNodesOpt = 50, nodes_file: NodesFileOpt = None, prior_precision: PriorOpt = 1.0,
-    attacks: Annotated[int, typer.Option("--attacks", help="Number of attacks.")] = 10_000,
-    honest: Annotated[int | None, typer.Option("--honest-nodes", help="Honest nodes for the acceptance (default min(attacks, 10000)).")] = None,
-    strategy: Annotated[list[str] | None, typer.Option("--strategy", autocompletion=completer(attack_strategies), help="Attack strategy (repeat); default all, 'optimizing' the strongest.")] = None,
-    thesis_rule: Annotated[bool, typer.Option("--thesis-rule", help="Accept on the thesis's rules only (no certified bound).")] = False,
-    threat: ThreatOpt = "field", eps_s: EpsSOpt = None, node_height_max: NodeHeightOpt = None,
-    gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None, distance_reduction: ReductionOpt = None,
-    error_bound: ErrorBoundOpt = None, tsp: TspOpt = None, seed: SeedOpt = 0, json_: JsonOpt = False,
-) -> None:
+ATTACK_OPTIONS = (
+    fixed_option("planner", Annotated[Literal["localizer-bee", "verifier-bee", "precise-verifier-bee"], typer.Option(
+        "--planner", help="The secure planner (BEES).")], "localizer-bee"),
+    fixed_option("plan_file", Annotated[Path | None, typer.Option(
+        "--plan", help="Attack this plan (JSON from secure plan --out) instead of planning one.")], None),
+    param_option(AREA, None, help="Area QXxQY (default 500x500 for localizer-bee, 1000x1000 otherwise).",
+                 optional=True),
+    param_option(ALTITUDE, 30.0),
+    param_option(RANGE, None, help="Range r (default 100 for localizer-bee, 150 otherwise).", optional=True),
+    _NODES, _NODES_FILE, param_option(PRIOR_PRECISION), param_option(ATTACKS),
+    param_option(HONEST_NODES, None, help="Honest nodes for the acceptance (default min(attacks, 10000)).",
+                 optional=True),
+    fixed_option("strategy", Annotated[list[str] | None, typer.Option(
+        "--strategy", autocompletion=completer(attack_strategies),
+        help="Attack strategy (repeat); default all, 'optimizing' the strongest.")], None),
+    fixed_option("thesis_rule", Annotated[bool, typer.Option(
+        "--thesis-rule", help="Accept on the thesis's rules only (no certified bound).")], False),
+    *THREAT_OPTS, param_option(ERROR_BOUND), _TSP, _SEED, fixed_option("json_", JsonOpt, False),
+)
+
+
+def _attack_run(kw: dict[str, Any]) -> None:
     """Attack a secure plan in a world obeying the threat model: count rejected, accepted-displaced (must be 0) and accepted-honest positions, with the honest acceptance beside them."""
     from ..secure.attack import simulate_attacks
 
-    if attacks < 1:
-        raise ParameterError(f"--attacks must be >= 1. Got {attacks} instead.")
+    planner, plan_file = kw["planner"], kw["plan_file"]
     if plan_file is None:
-        _check_unused(planner, nodes_file, prior_precision)
-    model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
-    plan = _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, prior_precision,
-                        model.eps_s, seed, tsp)
+        _check_unused(planner, kw["nodes_file"], kw["eps_p"])
+    model = _model(kw)
+    seed = kw["seed"]
+    plan = _attack_plan(planner, plan_file, kw["area"], kw["h"], kw["r"], kw["nodes"], kw["nodes_file"], kw["eps_p"],
+                        model.eps_s, seed, kw["tsp"])
     t0 = time.perf_counter()
-    res = simulate_attacks(plan, attacks=attacks, seed=seed, error_bound=error_bound,
-                           strategies=tuple(strategy) if strategy else None, certify=not thesis_rule,
-                           honest=honest, model=model)
+    strategy = kw["strategy"]
+    res = simulate_attacks(plan, attacks=kw["attacks"], seed=seed, error_bound=kw["error_bound"],
+                           strategies=tuple(strategy) if strategy else None, certify=not kw["thesis_rule"],
+                           honest=kw["honest_nodes"], model=model)
     res["seconds"] = time.perf_counter() - t0
     res["path_length_m"] = plan.length
-    if json_:
+    if kw["json_"]:
         emit_json(res)
         return
     rows = [(k, v) for k, v in res.items() if not isinstance(v, (dict, list))]
@@ -352,16 +343,19 @@ def cmd_tsp(
                 [tuple(r.values()) for r in rows])
 
 
-def cmd_check(
-    plan_file: Annotated[Path, typer.Argument(help="A bee plan (JSON from secure plan --out).")],
-    json_: JsonOpt = False, threat: ThreatOpt = "field", eps_s: EpsSOpt = None,
-    node_height_max: NodeHeightOpt = None, gamma_d: GammaDOpt = None, gamma_h: GammaHOpt = None,
-    distance_reduction: ReductionOpt = None,
-) -> None:
+CHECK_OPTIONS = (
+    fixed_option("plan_file", Annotated[Path, typer.Argument(help="A bee plan (JSON from secure plan --out).")],
+                 inspect.Parameter.empty),
+    fixed_option("json_", JsonOpt, False), *THREAT_OPTS,
+)
+
+
+def _check_run(kw: dict[str, Any]) -> None:
     """Re-check a saved bee plan with the independent checker (coverage or per-node triangles); exit 2 when it fails."""
     from ..planning.plan import Plan
 
-    model = _model(threat, eps_s, node_height_max, gamma_d, gamma_h, distance_reduction)
+    model = _model(kw)
+    plan_file = kw["plan_file"]
     plan = Plan.load(plan_file)
     if plan.algorithm not in BEES:
         raise InputFileError(f"{plan_file} is a {plan.algorithm} plan; secure check needs a bee plan.")
@@ -370,7 +364,7 @@ def cmd_check(
     payload.pop("waypoints")
     payload.update({k: chk[k] for k in ("failed_nodes", "reasons", "uncovered") if k in chk})
     payload["assumptions"] = model.assumptions()
-    if json_:
+    if kw["json_"]:
         emit_json(payload)
     else:
         print_table(f"check of {plan_file}", ["quantity", "value"],
@@ -384,17 +378,16 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     secure = typer.Typer(help="Secure localization and verification (ch. 5)." + THREAT_HELP, no_args_is_help=True)
     plan = typer.Typer(help="Plan a secure localization or verification path.", no_args_is_help=True)
 
-    def helped(fn):
-        return (fn.__doc__ or "").strip() + THREAT_HELP
-
-    for grp in (plan, groups["plan"]):
-        grp.command("localizer-bee", help=helped(cmd_localizer_bee))(cmd_localizer_bee)
-        grp.command("verifier-bee", help=helped(cmd_verifier_bee))(cmd_verifier_bee)
-        grp.command("precise-verifier-bee", help=helped(cmd_precise_verifier_bee))(cmd_precise_verifier_bee)
+    for name, options in BEE_OPTIONS.items():
+        cmd = generated_command(lambda _name=name, **kw: _plan_run(_name, kw), options, BEE_HELP[name])
+        for grp in (plan, groups["plan"]):
+            grp.command(name, help=BEE_HELP[name] + THREAT_HELP)(cmd)
     secure.add_typer(plan, name="plan")
-    secure.command("attack", help=helped(cmd_attack))(cmd_attack)
+    secure.command("attack", help=(_attack_run.__doc__ or "").strip() + THREAT_HELP)(
+        generated_command(lambda **kw: _attack_run(kw), ATTACK_OPTIONS, _attack_run.__doc__ or ""))
     secure.command("tsp")(cmd_tsp)
-    secure.command("check", help=helped(cmd_check))(cmd_check)
+    secure.command("check", help=(_check_run.__doc__ or "").strip() + THREAT_HELP)(
+        generated_command(lambda **kw: _check_run(kw), CHECK_OPTIONS, _check_run.__doc__ or ""))
     app.add_typer(secure, name="secure")
 
 

@@ -16,7 +16,8 @@ from .contract import Param
 
 __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALTITUDE", "RANGE", "EPS_S",
            "GAMMA_D", "GAMMA_H", "PRECISION", "IW", "TSP", "SEED", "PRIOR_PRECISION", "HOME", "BETA_MIN_DEG",
-           "PRECISION_FACTOR", "BATTERY_M", "DRONES", "NODES", "MISSIONS", "CELL", "ORIGIN"]
+           "PRECISION_FACTOR", "BATTERY_M", "DRONES", "NODES", "MISSIONS", "CELL", "ORIGIN", "NODE_HEIGHT_MAX",
+           "DISTANCE_REDUCTION", "ERROR_BOUND", "HONEST_NODES", "ATTACKS"]
 
 AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY: metres, or with units (500mx300m, 0.5kmx0.3km).",
              "m")
@@ -57,3 +58,18 @@ SCAN_DIRECTION = Param("scan_direction", "--scan-direction", str, "auto",
                        choices=("auto", "y", "x"))
 FIELD = Param("field", "--area-file", object, None,
               "Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) to plan instead of --area.")
+
+# --- the threat model of the secure commands (skyloc.secure.threat; None keeps the preset's value) ---
+NODE_HEIGHT_MAX = Param("node_height_max", "--node-height-max", float, None,
+                        "Highest antenna of a node above the ground z_max (m); field 2, thesis 0.", "m", ge=0, le=1e3,
+                        aliases=("--z-max",))
+DISTANCE_REDUCTION = Param("distance_reduction", "--distance-reduction", float, None,
+                           "PHY-level distance reduction budget delta_r (m): how much an attack on the radio can "
+                           "shorten a distance-bounding measurement; field 0.3 (one 2 ns pulse), thesis 0. Set it "
+                           "from your radio's security analysis.", "m", ge=0, le=1e3, aliases=("--delta-r",))
+ERROR_BOUND = Param("error_bound", "--error-bound", float, None,
+                    "Largest certified displacement (m) of an accepted position; default 5 (field) or 1 (thesis).",
+                    "m", ge=0, le=1e4)
+HONEST_NODES = Param("honest_nodes", "--honest-nodes", int, 2000,
+                     "Honest nodes simulated to report the acceptance (0: skip).", ge=0)
+ATTACKS = Param("attacks", "--attacks", int, 10_000, "Number of attacks.", ge=1)

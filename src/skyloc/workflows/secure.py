@@ -10,13 +10,16 @@ registry. A plan failing its checker is refused (:func:`refuse`), never describe
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 from ..exceptions import CheckFailedError, ParameterError
 from ..scenario import Area, Drone, Radio, Scenario
 from .registry import get_planner
 
-__all__ = ["BEES", "bee_scenario", "plan_bee", "verdict", "refuse", "secure_payload"]
+__all__ = ["BEES", "bee_scenario", "plan_bee", "verdict", "refuse", "secure_payload", "SecurePlanRequest",
+           "SecurePlanReport", "secure_plan_run"]
 
 BEES = ("localizer-bee", "verifier-bee", "precise-verifier-bee")
 
@@ -104,3 +107,91 @@ def secure_payload(plan, seconds: float, chk: dict | None = None) -> dict:
     out["waypoints"] = plan.waypoints.tolist()
     out["home"] = plan.params["home"]
     return out
+
+
+@dataclass(frozen=True)
+class SecurePlanRequest:
+    """What ``skyloc secure plan NAME`` / ``skyloc plan NAME`` (a bee) asks for.
+
+    Attributes
+    ----------
+    planner : str
+        One of :data:`BEES`.
+    scenario : Scenario
+        :func:`bee_scenario` (area, range, altitude, the threat model's eps_s).
+    params : mapping
+        The entry's parameters (``priors``, ``eps_p``, ``home``, ``tsp``, ``seed``, ...), CLI units.
+    model : ThreatModel
+        The world the plan must hold in (:func:`skyloc.secure.threat.threat_model`).
+    error_bound : float, optional
+        Largest certified displacement of an accepted position (None: the model's).
+    honest_nodes : int
+        Honest nodes simulated for the acceptance (0: skip).
+    seed : int
+        Seed of the sorties' routing and of the honest nodes.
+    battery_m : float, optional
+        Distance one charge flies: the waypoints are routed into sorties that each fit.
+    drones : int
+        Drones flying the sorties at once.
+    """
+
+    planner: str
+    scenario: Scenario
+    params: Mapping[str, Any] = field(default_factory=dict)
+    model: Any = None
+    error_bound: float | None = None
+    honest_nodes: int = 2000
+    seed: int = 0
+    battery_m: float | None = None
+    drones: int = 1
+
+
+@dataclass
+class SecurePlanReport:
+    """A bee plan that passed its independent checker, and its JSON (``payload``).
+
+    ``check`` is :func:`verdict`'s dict, ``seconds`` the planner's time, ``sorties`` the split (None
+    without ``battery_m`` / several drones).
+    """
+
+    plan: Any
+    seconds: float
+    check: dict
+    payload: dict
+    sorties: Any = None
+
+
+def secure_plan_run(req: SecurePlanRequest) -> SecurePlanReport:
+    """Plan a bee, re-check it, split it into sorties, simulate the honest acceptance: the JSON of the plan.
+
+    Parameters
+    ----------
+    req : SecurePlanRequest
+
+    Returns
+    -------
+    SecurePlanReport
+
+    Raises
+    ------
+    CheckFailedError
+        The plan fails its independent checker (:func:`refuse`): never reported as a success.
+    """
+    from ..secure.attack import honest_acceptance
+
+    plan, seconds = plan_bee(req.planner, req.scenario, **req.params)
+    chk = verdict(plan)
+    if not chk["ok"]:
+        refuse(plan, chk, "secure plan")
+    payload = secure_payload(plan, seconds, chk)
+    sorties = None
+    if req.battery_m is not None or req.drones > 1:  # a capacitated routing of the waypoints (planning/sorties.py)
+        from .sorties import split_sorties
+
+        sorties = split_sorties(plan, Drone(h=plan.altitude), battery_m=req.battery_m, drones=req.drones,
+                                seed=req.seed)
+        payload["sorties"] = sorties.to_dict()
+    if req.honest_nodes > 0:
+        payload["honest"] = honest_acceptance(plan, req.honest_nodes, req.seed, req.error_bound, model=req.model)
+    payload["assumptions"] = req.model.assumptions()
+    return SecurePlanReport(plan, seconds, chk, payload, sorties)
