@@ -147,3 +147,29 @@ def test_dumps_is_json_dumps_with_indent(obj, indent):
     from skyloc._json import dumps
 
     assert dumps(obj, indent) == json.dumps(obj, indent=indent)
+
+
+def test_dir_checker_wide_beams_take_the_general_superset():
+    """A plan claiming theta >= pi/6 (sectors overlap): the superset by bearing near psi, same verdicts as
+    the plain sector test on every pair."""
+    import dataclasses
+
+    from skyloc.model.antennas import ORIENTATIONS, in_sector
+    from skyloc.planning.coverage import check_dir_plan
+
+    plan = plan_dir(Scenario(Area(300, 200), Radio(150, 0.1), Drone(30)), 0.6, 10)
+    g = dataclasses.replace(plan.guarantee, extra={**plan.guarantee.extra, "theta": 0.7})
+    wide = dataclasses.replace(plan, guarantee=g)
+    pts = np.random.default_rng(2).uniform(-30, 330, (300, 2))
+    got = check_dir_plan(wide, pts)
+    w = plan.waypoints
+    pi, wi, dist = pairs_within_reference(pts, w, g.d_max * (1 + 1e-9))
+    keep = dist >= g.d_min * (1 - 1e-9)
+    pi, wi = pi[keep], wi[keep]
+    first = np.full((len(pts), 3), np.iinfo(np.int64).max, np.int64)
+    for o in ORIENTATIONS:
+        sel = in_sector(w[wi], pts[pi], o.psi, 0.7)
+        np.minimum.at(first[:, {"hor": 0, "up": 1, "dw": 2}[o.type]], pi[sel], wi[sel])
+    missing = (first == np.iinfo(np.int64).max).any(axis=1)
+    assert got.details["failures_by_constraint"]["a type (hor, up, dw) cannot measure the point (Theorem 6)"] \
+        == int(missing.sum())

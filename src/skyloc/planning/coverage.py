@@ -151,19 +151,22 @@ def check_dir_plan(plan: Plan, points: np.ndarray | None = None, samples: int = 
     pi, wi, dist = pi[usable], wi[usable], dist[usable]
     px, py, wx, wy = (np.ascontiguousarray(a[:, k]) for a in (pts, w) for k in (0, 1))
     bearing = np.arctan2(py[pi] - wy[wi], px[pi] - wx[wi])  # of P seen from the waypoint, in [-pi, pi]
-    seen, starts = np.unique(pi, return_index=True)
+    # The sector test (model.antennas) runs on a cheap superset of each orientation's pairs: with disjoint
+    # sectors (theta < pi/6) a pair can only be in the orientation nearest its bearing; else near psi mod 2 pi.
+    nearest = np.rint(bearing * (3 / math.pi)).astype(np.int64) % 6 if theta < math.pi / 6 - 1e-6 else None
     types = {"hor": 0, "up": 1, "dw": 2}
     for o in ORIENTATIONS:
-        # the sector test on the pairs whose bearing is near psi (mod 2 pi): a cheap superset first
-        x = bearing - o.psi                          # in (-3 pi, pi]: near 0 or -2 pi
-        lim = theta + 1e-6
-        near = np.flatnonzero((np.abs(x) <= lim) | (np.abs(x + 2 * math.pi) <= lim))
-        sel = np.zeros(len(pi), bool)
-        sel[near] = in_sector_polar(bearing[near], dist[near], o.psi, theta)
-        if seen.size:  # the earliest waypoint per point: a minimum over each point's run of pairs
+        if nearest is not None:
+            near = np.flatnonzero(nearest == o.index)
+        else:
+            x = bearing - o.psi                      # in (-3 pi, pi]: near 0 or -2 pi
+            lim = theta + 1e-6
+            near = np.flatnonzero((np.abs(x) <= lim) | (np.abs(x + 2 * math.pi) <= lim))
+        sel = near[in_sector_polar(bearing[near], dist[near], o.psi, theta)]   # ascending: pairs sorted by point
+        if sel.size:  # the earliest waypoint of each point seen: a minimum over its run of pairs
+            seen, starts = np.unique(pi[sel], return_index=True)
             t = types[o.type]
-            earliest = np.minimum.reduceat(np.where(sel, wi, first.dtype.type(np.iinfo(np.int64).max)), starts)
-            first[seen, t] = np.minimum(first[seen, t], earliest)
+            first[seen, t] = np.minimum(first[seen, t], np.minimum.reduceat(wi[sel], starts))
     missing = (first == np.iinfo(np.int64).max).any(axis=1)
     ok_idx = np.flatnonzero(~missing)
     low_beta = np.zeros(n, bool)

@@ -2,10 +2,10 @@
 
 ``skyloc plan omni|dir`` re-checks every plan (planning/coverage.py) and would import scipy.spatial
 for one k-d tree query: 0.4-0.6 s, more than the whole command otherwise (issue 27). A uniform grid
-does the same search in numpy: centres sorted by cell (side r / 2.5), and for each query point the
-seven cell columns around it, each a contiguous run of the sorted keys, are the candidates (they reach
-half a cell beyond r, so no rounding of a cell index loses a pair); the exact distance test keeps those
-within r. :func:`pairs_within_reference` (all pairs) is the oracle the
+does the same search in numpy: centres sorted by cell (side r / 7.5), and for each query point the
+17 cell columns around it, each a contiguous run of the sorted keys, are the candidates (1.6 times the
+pairs; they reach half a cell beyond r, so no rounding of a cell index loses a pair); the exact
+distance test keeps those within r. :func:`pairs_within_reference` (all pairs) is the oracle the
 tests compare it with, and with ``scipy.spatial.cKDTree.query_ball_point``.
 """
 
@@ -15,11 +15,11 @@ import numpy as np
 
 __all__ = ["pairs_within", "pairs_within_reference"]
 
-_K = 3                      # cell side r / (_K - 1/2): a query point's candidates are (2 _K + 1)^2 cells
+_K = 8                      # cell side r / (_K - 1/2): a query point's candidates are (2 _K + 1)^2 cells
 _MAX_CELLS = 2.0 ** 30      # per axis, so that the cell keys fit in int64
 
 
-def pairs_within(points, centers, r: float, block: int = 4096) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pairs_within(points, centers, r: float, block: int = 512) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every pair (point i, centre j) with ``hypot(points[i] - centers[j]) <= r``.
 
     Parameters
