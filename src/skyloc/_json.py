@@ -59,8 +59,9 @@ def dumps(obj: Any, indent: int = 2) -> str:
     lay it out. Values other than to_jsonable's plain types (str keys, lists, dicts, str, numbers)
     go to :func:`json.dumps` as a whole.
 
-    >>> dumps({"w": [[0.5, 1.0], [2.0, -3.0]], "n": None}) == json.dumps({"w": [[0.5, 1.0], [2.0, -3.0]], "n": None},
-    ...                                                                   indent=2)
+    >>> import json
+    >>> doc = {"w": [[0.5, 1.0], [2.0, -3.0]], "n": None}
+    >>> dumps(doc) == json.dumps(doc, indent=2)
     True
     """
     import json
