@@ -35,9 +35,9 @@ def test_plan_omni_imports_no_numba_matplotlib_pandas():
 
 #: What a flat plan command must not load (issue 27: each costs as much as numpy or more): the compiled
 #: kernels, scipy beyond its package (planning/roots.py loads brentq alone), geodesy and polygons (no
-#: field on the command line), typer's pydantic coercion (cli/coercion.py), numpy's masked arrays.
+#: field on the command line), typer's pydantic coercion (cli/coercion.py), numpy's masked arrays, rich (--json).
 NOT_FOR_A_PLAN = ("numba", "matplotlib", "pandas", "scipy.optimize", "scipy.spatial", "scipy.sparse", "scipy.special",
-                  "pyproj", "shapely", "pydantic", "numpy.ma")
+                  "pyproj", "shapely", "pydantic", "numpy.ma", "rich")
 
 
 @pytest.mark.parametrize("args", [["plan", "omni", "--json"], ["plan", "dir", "--json"],

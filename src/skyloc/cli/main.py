@@ -22,7 +22,8 @@ except ImportError:  # pragma: no cover - depends on the installed typer
 
 from ..exceptions import SkylocError, caused_by_interrupt
 from .lazy import LazyGroup, LazyPlanGroup, LazySimulateGroup
-from .output import err_console, settings
+from . import output
+from .output import settings
 
 __all__ = ["app", "main", "COMMAND_MODULES"]
 
@@ -85,7 +86,7 @@ def _one_line(text: object) -> str:
 def _interrupted() -> None:
     """Ctrl-C: one line, saying what was kept only when the command keeps finished work; exit 130."""
     note = settings.interrupt_note
-    err_console.print("interrupted" + (f": {note}" if note else ""), highlight=False, soft_wrap=True)
+    output.err_console.print("interrupted" + (f": {note}" if note else ""), highlight=False, soft_wrap=True)
     sys.exit(130)
 
 
@@ -117,20 +118,20 @@ def main(argv: list[str] | None = None) -> int:
         if isinstance(rc, int) and rc:
             sys.exit(rc)
     except SkylocError as exc:
-        err_console.print(f"[red]error:[/red] {_one_line(exc)}", highlight=False, soft_wrap=True)
+        output.err_console.print(f"[red]error:[/red] {_one_line(exc)}", highlight=False, soft_wrap=True)
         sys.exit(2)
     except _click_exc.NoArgsIsHelpError as exc:  # a group called without a command: its help
         typer.echo(exc.ctx.get_help() if exc.ctx else str(exc))
         sys.exit(0)
     except _click_exc.UsageError as exc:
         hint = f" (see `{exc.ctx.command_path} --help`)" if exc.ctx is not None else ""
-        err_console.print(f"[red]error:[/red] {_one_line(exc.format_message())}{hint}", highlight=False,
+        output.err_console.print(f"[red]error:[/red] {_one_line(exc.format_message())}{hint}", highlight=False,
                           soft_wrap=True)
         sys.exit(2)
     except _EXITS as exc:
         sys.exit(exc.exit_code)
     except _ABORTS:
-        err_console.print("interrupted", highlight=False)
+        output.err_console.print("interrupted", highlight=False)
         sys.exit(130)
     except KeyboardInterrupt:
         _interrupted()
@@ -141,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
             _interrupted()
         if os.environ.get("SKYLOC_DEBUG"):
             raise
-        err_console.print(f"[red]internal error[/red] ({type(exc).__name__}: {_one_line(exc)}); this is a bug in "
+        output.err_console.print(f"[red]internal error[/red] ({type(exc).__name__}: {_one_line(exc)}); this is a bug in "
                           "skyloc: rerun with SKYLOC_DEBUG=1 for the traceback and report it.", highlight=False,
                           soft_wrap=True)
         sys.exit(70)

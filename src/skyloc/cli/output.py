@@ -13,17 +13,33 @@ import time
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
-from rich.console import Console
-from rich.table import Table
-
 from .._io import atomic_write_text
 from .._json import dumps, to_jsonable
 
 __all__ = ["console", "err_console", "emit_json", "print_table", "progress", "progress_line", "to_jsonable",
            "settings", "write_json", "report_written"]
 
-console = Console()
-err_console = Console(stderr=True)
+
+console: Any  # rich Consoles of stdout and stderr, made on first use (_console)
+err_console: Any
+
+
+def _console(stderr: bool = False) -> Any:
+    """The rich Console of stdout (or stderr), made on first use: rich costs start-up (issue 27) and a
+    ``--json`` run never prints through it. ``console`` / ``err_console`` are these (PEP 562)."""
+    key = "err_console" if stderr else "console"
+    made = globals().get(key)
+    if made is None:
+        from rich.console import Console
+
+        made = globals()[key] = Console(stderr=stderr)
+    return made
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("console", "err_console"):
+        return _console(name == "err_console")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class _Settings:
@@ -76,12 +92,14 @@ def print_sorties(sorties: dict) -> None:
 
 def print_table(title: str, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
     """Print a rich table to stdout; a narrow terminal wraps cells (``overflow="fold"``), never cuts them."""
+    from rich.table import Table
+
     t = Table(title=title)
     for c in columns:
         t.add_column(c, justify="right" if c else "left", overflow="fold")
     for r in rows:
         t.add_row(*[_cell(v) for v in r])
-    console.print(t)
+    _console().print(t)
 
 
 def _cell(v: Any) -> str:
@@ -96,7 +114,7 @@ def report_written(paths: Sequence[str | Path]) -> None:
     """List the files a command wrote (stderr, so stdout stays clean for --json)."""
     for p in paths:
         if p is not None:
-            err_console.print(f"wrote {p}", highlight=False, soft_wrap=True)
+            _console(True).print(f"wrote {p}", highlight=False, soft_wrap=True)
 
 
 def progress_line(text: str) -> None:
@@ -115,11 +133,11 @@ def progress(enabled: bool = True, every: float | None = None):
     """
     if not enabled or settings.quiet:
         return lambda items, total=None, description="": items
-    if err_console.is_terminal:
+    if _console(True).is_terminal:
         from rich.progress import track
 
         def bar(items, total=None, description=""):
-            return track(items, total=total, description=description or "working", console=err_console,
+            return track(items, total=total, description=description or "working", console=_console(True),
                          transient=True)
 
         return bar
