@@ -7,11 +7,14 @@ has 2 * 10^4). The bees and ``plan auto`` run numba kernels and Monte Carlo miss
 
 Each command runs in a fresh interpreter, best of ``--repeat`` wall times, interleaved with the
 reference so a load change hits both. Targets: --help <= 3x, a plan command <= 5x the reference.
+On a loaded machine the best times come from different moments; the median over the rounds of the
+ratio to the same round's reference is printed beside it (steadier under load).
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import subprocess
 import sys
 import time
@@ -34,15 +37,21 @@ def main() -> None:
         COMMANDS.update({f"skyloc plan {b} --json": [sys.executable, "-m", "skyloc", "plan", b, "--json"]
                          for b in BASELINES})
     best = {k: float("inf") for k in COMMANDS}
+    ratios: dict[str, list[float]] = {k: [] for k in COMMANDS}
     for _ in range(a.repeat):
         for name, cmd in COMMANDS.items():
             t0 = time.perf_counter()
-            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-            best[name] = min(best[name], time.perf_counter() - t0)
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            t = time.perf_counter() - t0
+            if name == "import numpy (reference)":
+                ref_round = t
+            best[name] = min(best[name], t)
+            ratios[name].append(t / ref_round)
     ref = best["import numpy (reference)"]
     for name, t in best.items():
         target = 3 if "help" in name else 5
-        extra = "" if "reference" in name else f"  -> x{t / ref:.2f} (target <= {target})"
+        extra = "" if "reference" in name else (f"  -> x{t / ref:.2f} (target <= {target}; median of rounds "
+                                                f"x{statistics.median(ratios[name]):.2f})")
         print(f"{name:36s} {t:6.3f} s{extra}")
 
 
