@@ -209,13 +209,15 @@ def plan_run(entry: PlannerEntry, req: PlanRequest) -> PlanReport:
     InfeasibleError
         ``require_battery`` and one battery does not fly the mission (nothing written).
     """
-    from ..planning.sorties import _drone_for
-    from .sorties import split_sorties
-
     scenario = req.scenario
     plan, check = checked_plan(entry, scenario, req.params)
     payload = plan_payload(entry, plan, check)
-    flight, verdict = _flight(plan, _drone_for(scenario.drone, req.battery_m))  # battery_m is the drone's range
+    drone = scenario.drone
+    if req.battery_m is not None:  # battery_m is the drone's range (the sorties' modules load only then)
+        from ..planning.sorties import _drone_for
+
+        drone = _drone_for(drone, req.battery_m)
+    flight, verdict = _flight(plan, drone)
     payload.update(flight)
     battery_ok = bool(flight["battery_ok"])
     where = _locate(plan, req.origin, req.heading)
@@ -223,6 +225,8 @@ def plan_run(entry: PlannerEntry, req: PlanRequest) -> PlanReport:
         payload.update(where.to_dict())
     sorties = None
     if req.splits:
+        from .sorties import split_sorties
+
         sorties = split_sorties(plan, scenario.drone, battery_m=req.battery_m, drones=req.drones, home=req.home)
         payload["sorties"] = sorties.to_dict()
         payload["single_charge_ok"] = battery_ok  # the whole plan within both limits of one charge
