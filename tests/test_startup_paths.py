@@ -173,3 +173,14 @@ def test_dir_checker_wide_beams_take_the_general_superset():
     missing = (first == np.iinfo(np.int64).max).any(axis=1)
     assert got.details["failures_by_constraint"]["a type (hor, up, dw) cannot measure the point (Theorem 6)"] \
         == int(missing.sum())
+
+
+def test_pairs_within_an_annulus_with_offsets():
+    rng = np.random.default_rng(9)
+    p, c = rng.uniform(0, 100, (300, 2)), rng.uniform(0, 100, (400, 2))
+    pi, ci, d, dx, dy = pairs_within(p, c, 30.0, r_min=10.0, offsets=True)
+    rpi, rci, rd = pairs_within_reference(p, c, 30.0)
+    keep = rd >= 10.0
+    o = np.lexsort((ci, pi))
+    assert np.array_equal(pi[o], rpi[keep]) and np.array_equal(ci[o], rci[keep]) and np.array_equal(d[o], rd[keep])
+    assert np.array_equal(dx, p[pi, 0] - c[ci, 0]) and np.array_equal(dy, p[pi, 1] - c[ci, 1])

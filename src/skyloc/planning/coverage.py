@@ -146,11 +146,9 @@ def check_dir_plan(plan: Plan, points: np.ndarray | None = None, samples: int = 
     n = len(pts)
     # earliest flight index per (point, type) among waypoints seeing the point at d in [d_min, d_max]
     first = np.full((n, 3), np.iinfo(np.int64).max, np.int64)
-    pi, wi, dist = pairs_within(pts, w, g.d_max * (1 + _TOL))     # sorted by point
-    usable = dist >= g.d_min * (1 - _TOL)
-    pi, wi, dist = pi[usable], wi[usable], dist[usable]
-    px, py, wx, wy = (np.ascontiguousarray(a[:, k]) for a in (pts, w) for k in (0, 1))
-    bearing = np.arctan2(py[pi] - wy[wi], px[pi] - wx[wi])  # of P seen from the waypoint, in [-pi, pi]
+    # the pairs at d in [d_min, d_max], sorted by point, with P - w
+    pi, wi, dist, dx, dy = pairs_within(pts, w, g.d_max * (1 + _TOL), r_min=g.d_min * (1 - _TOL), offsets=True)
+    bearing = np.arctan2(dy, dx)  # of P seen from the waypoint, in [-pi, pi]
     # The sector test (model.antennas) runs on a cheap superset of each orientation's pairs: with disjoint
     # sectors (theta < pi/6) a pair can only be in the orientation nearest its bearing; else near psi mod 2 pi.
     nearest = np.rint(bearing * (3 / math.pi)).astype(np.int64) % 6 if theta < math.pi / 6 - 1e-6 else None

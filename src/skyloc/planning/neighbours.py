@@ -19,8 +19,9 @@ _K = 8                      # cell side r / (_K - 1/2): a query point's candidat
 _MAX_CELLS = 2.0 ** 30      # per axis, so that the cell keys fit in int64
 
 
-def pairs_within(points, centers, r: float, block: int = 512) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every pair (point i, centre j) with ``hypot(points[i] - centers[j]) <= r``.
+def pairs_within(points, centers, r: float, block: int = 512, r_min: float = -1.0,
+                 offsets: bool = False) -> tuple[np.ndarray, ...]:
+    """Every pair (point i, centre j) with ``r_min <= hypot(points[i] - centers[j]) <= r``.
 
     Parameters
     ----------
@@ -30,10 +31,14 @@ def pairs_within(points, centers, r: float, block: int = 512) -> tuple[np.ndarra
         Radius (same unit), >= 0.
     block : int, optional
         Query points handled at once (bounds the memory of the candidates).
+    r_min : float, optional
+        Keep only the pairs at least this far apart (default: all).
+    offsets : bool, optional
+        Also return ``dx, dy = points[pi] - centers[ci]`` (as computed for ``d``).
 
     Returns
     -------
-    (pi, ci, d) : ndarray
+    (pi, ci, d) or (pi, ci, d, dx, dy) : ndarray
         Point and centre indices and their distances, sorted by point index (centres of one point
         in no particular order).
 
@@ -45,7 +50,7 @@ def pairs_within(points, centers, r: float, block: int = 512) -> tuple[np.ndarra
     """
     p = np.asarray(points, float).reshape(-1, 2)
     c = np.asarray(centers, float).reshape(-1, 2)
-    empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+    empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), *([np.zeros(0)] * (3 if offsets else 1)))
     if len(p) == 0 or len(c) == 0 or not r >= 0:
         return empty
     lo = c.min(axis=0)
@@ -57,12 +62,12 @@ def pairs_within(points, centers, r: float, block: int = 512) -> tuple[np.ndarra
     keys = cell[:, 0] * ny + cell[:, 1]
     order = np.argsort(keys, kind="stable")
     skeys = keys[order]
-    out = [_block(p[s:s + block], s, c, order, skeys, lo, side, nx, ny, float(r)) for s in range(0, len(p), block)]
-    pi, ci, d = (np.concatenate(parts) for parts in zip(*out))
-    return pi, ci, d
+    out = [_block(p[s:s + block], s, c, order, skeys, lo, side, nx, ny, float(r), float(r_min), offsets)
+           for s in range(0, len(p), block)]
+    return tuple(np.concatenate(parts) for parts in zip(*out))
 
 
-def _block(p, start, c, order, skeys, lo, side, nx, ny, r):
+def _block(p, start, c, order, skeys, lo, side, nx, ny, r, r_min, offsets):
     """Pairs of one block of query points (indices offset by ``start``)."""
     px, py = (np.ascontiguousarray(p[:, k]) for k in (0, 1))
     cx, cy = (np.ascontiguousarray(c[:, k]) for k in (0, 1))
@@ -78,18 +83,19 @@ def _block(p, start, c, order, skeys, lo, side, nx, ny, r):
     counts = np.where(live, last - first, 0).ravel()
     total = int(counts.sum())
     if total == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+        return (np.zeros(0, np.int64), np.zeros(0, np.int64), *([np.zeros(0)] * (3 if offsets else 1)))
     row = np.repeat(np.repeat(np.arange(len(p)), ix.shape[1]), counts)
     ends = np.cumsum(counts)
     pos = np.arange(total) - np.repeat(ends - counts, counts) + np.repeat(first.ravel(), counts)
     ci = np.take(order, pos)
     dx = px[row] - cx[ci]                               # 1-d gathers: several times faster than rows
     dy = py[row] - cy[ci]
-    near = dx * dx + dy * dy <= (r * r) * (1 + 1e-9)     # a superset, cheap; hypot decides
-    row, ci = row[near], ci[near]
+    near = np.flatnonzero(dx * dx + dy * dy <= (r * r) * (1 + 1e-9))     # a superset, cheap; hypot decides
     d = np.hypot(dx[near], dy[near])
-    keep = d <= r
-    return row[keep] + start, ci[keep], d[keep]
+    ok = (d <= r) & (d >= r_min) if r_min > 0 else d <= r
+    keep, d = near[ok], d[ok]
+    out = (row[keep] + start, ci[keep], d)
+    return (*out, dx[keep], dy[keep]) if offsets else out
 
 
 def pairs_within_reference(points, centers, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
