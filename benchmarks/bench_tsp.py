@@ -154,6 +154,10 @@ def bench_default(sizes, sets: int, full: bool) -> None:
 
     Wall time per solve, the same instances, interleaved; the target is length <= 1.005 and time
     <= 3 x fast-tsp's, from 100 to 10^4 points. ``--full`` runs the sizes 100, 1000, 3000, 10000.
+    fast-tsp stops on a wall-clock budget, the default on a kick count: on a shared core the wall
+    ratio grows with the load (the default gets a share of the core, fast-tsp its budget anyway),
+    so the run also prints the default's CPU time over fast-tsp's budget (what fast-tsp takes on an
+    idle core) and the CPU share the default got (CPU / wall).
     """
     sizes = [100, 1000, 3000, 10000] if full else sizes
     print(f"default TSP ({DEFAULT_TSP_METHOD}) vs fast-tsp (default budget), {sets} sets of uniform points on "
@@ -161,22 +165,25 @@ def bench_default(sizes, sets: int, full: bool) -> None:
     solve_tsp(deploy_uniform(Area(500, 500), 50, 0), method=DEFAULT_TSP_METHOD)
     solve_tsp(deploy_uniform(Area(500, 500), 50, 0), method="fast-tsp")
     for n in sizes:
-        lr, tr, l2 = [], [], []
+        lr, tr, cr, share, l2 = [], [], [], [], []
         for s in range(sets):
             p = deploy_uniform(Area(1000, 1000), n, 7000 + s)
             t0 = time.perf_counter()
             f = solve_tsp(p, method="fast-tsp")
             tf = time.perf_counter() - t0
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             d = solve_tsp(p, method=DEFAULT_TSP_METHOD, seed=s)
-            td = time.perf_counter() - t0
+            td, cd = time.perf_counter() - t0, time.process_time() - c0
             lr.append(d.length / f.length)
             tr.append(td / tf)
+            cr.append(cd / fast_tsp_budget(n))
+            share.append(cd / td)
             if n <= 1000:
                 l2.append(solve_tsp(p, method="two-opt", seed=s).length / f.length)
         extra = f"; two-opt length x{np.mean(l2):.4f}" if l2 else ""
         print(f"  n={n:6d}: length x{np.mean(lr):.4f} (worst x{max(lr):.4f}), time x{np.mean(tr):.2f} "
-              f"(worst x{max(tr):.2f}) vs fast-tsp{extra}")
+              f"(worst x{max(tr):.2f}) vs fast-tsp; CPU x{np.mean(cr):.2f} (worst x{max(cr):.2f}) of its "
+              f"{fast_tsp_budget(n):g} s budget, CPU share {np.mean(share):.0%}{extra}", flush=True)
 
 
 if __name__ == "__main__":

@@ -8,8 +8,10 @@ from hypothesis import strategies as st
 from skyloc.planning.tsp import (
     DEFAULT_TSP_METHOD,
     hilbert_order,
+    neighbour_distances,
     neighbour_lists,
     or_opt_kicks,
+    or_opt_patience,
     solve_tsp,
     tour_length,
 )
@@ -81,6 +83,27 @@ def test_neighbour_lists_exclude_self_even_with_duplicates():
 
 def test_kick_schedule_is_a_count():
     assert or_opt_kicks(100) == 3000 and or_opt_kicks(1000) == 10_000 and or_opt_kicks(10_000) == 40_000
+    assert or_opt_patience(100) == 1000 and or_opt_patience(1000) == 3000
+
+
+def test_patience_is_a_rule_on_the_seeded_kicks_not_a_clock():
+    """A huge kick cap with a small patience ends, reproducibly; patience=0 runs the whole cap."""
+    p = _points(150, 8)
+    a = solve_tsp(p, method="or-opt", seed=4, kicks=10**9, patience=200)
+    b = solve_tsp(p, method="or-opt", seed=4, kicks=10**9, patience=200)
+    assert np.array_equal(a.order, b.order)
+    full = solve_tsp(p, method="or-opt", seed=4, kicks=3000, patience=0)
+    assert full.length <= solve_tsp(p, method="or-opt", seed=4, kicks=0).length
+    # the same seeded kicks: stopping earlier never gives a shorter tour than running them all
+    assert solve_tsp(p, method="or-opt", seed=4, kicks=3000, patience=100).length >= full.length
+
+
+def test_neighbour_distances_match_the_points():
+    p = _points(40, 2)
+    nb = neighbour_lists(p, 5)
+    d = neighbour_distances(p, nb)
+    assert np.allclose(d, np.linalg.norm(p[nb] - p[:, None], axis=2), rtol=0, atol=1e-12)
+    assert (np.diff(d, axis=1) >= 0).all()
 
 
 def test_time_limit_stops_between_chunks():

@@ -23,15 +23,24 @@ def _d(x, y, i, j):
     return math.sqrt((x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2)
 
 
+def _wrap(p, n):
+    """p mod n for p in [-n, 2n) (a branch, cheaper than an integer division in the hot loops)."""
+    if p >= n:
+        return p - n
+    if p < 0:
+        return p + n
+    return p
+
+
 def _reverse(t, pos, i, j):
     """Reverse the cyclic stretch of positions i..j (forward), or its complement if shorter.
 
     Both give the same cycle; the choice depends only on (i, j), so calling it again undoes it.
     """
     n = t.shape[0]
-    length = (j - i) % n + 1
+    length = _wrap(j - i, n) + 1
     if 2 * length > n:
-        i, j = (j + 1) % n, (i - 1) % n
+        i, j = _wrap(j + 1, n), _wrap(i - 1, n)
         length = n - length
     for _ in range(length // 2):
         a, b = t[i], t[j]
@@ -39,15 +48,15 @@ def _reverse(t, pos, i, j):
         pos[b] = i
         t[j] = a
         pos[a] = j
-        i = (i + 1) % n
-        j = (j - 1) % n
+        i = _wrap(i + 1, n)
+        j = _wrap(j - 1, n)
 
 
 def _move2(t, pos, x, y, u, v, jr, jn):
     """Replace tour edges (x, y), (u, v) by (x, u), (y, v); y follows x and v follows u in one
     orientation. Returns the new journal length (the reversal is recorded in ``jr``)."""
     n = t.shape[0]
-    if t[(pos[x] + 1) % n] == y:
+    if t[_wrap(pos[x] + 1, n)] == y:
         i, j = pos[y], pos[u]
     else:
         i, j = pos[u], pos[y]
@@ -69,10 +78,10 @@ def _push(queue, qh, qt, active, node):
 def _in_seg(t, pos, s1, length, c):
     """Whether node c lies in the ``length`` nodes from s1 forward."""
     n = t.shape[0]
-    return (pos[c] - pos[s1]) % n < length
+    return _wrap(pos[c] - pos[s1], n) < length
 
 
-def _improve_node(x, y, t, pos, nb, a, eps, jr, jn, touched):
+def _improve_node(x, y, t, pos, nb, nbd, a, eps, jr, jn, touched):
     """Apply the first improving 2-opt or Or-opt move around node a.
 
     Returns (delta, journal length); delta = 0 when none improves. ``touched`` (6,) receives the
@@ -85,19 +94,19 @@ def _improve_node(x, y, t, pos, nb, a, eps, jr, jn, touched):
     # 2-opt, both tour neighbours of a
     for side in range(2):
         if side == 0:
-            b = t[(pos[a] + 1) % n]
+            b = t[_wrap(pos[a] + 1, n)]
         else:
-            b = t[(pos[a] - 1) % n]
+            b = t[_wrap(pos[a] - 1, n)]
         dab = _d(x, y, a, b)
         for q in range(k):
             c = nb[a, q]
-            dac = _d(x, y, a, c)
+            dac = nbd[a, q]
             if dab - dac <= eps:
                 break
             if side == 0:
-                e = t[(pos[c] + 1) % n]
+                e = t[_wrap(pos[c] + 1, n)]
             else:
-                e = t[(pos[c] - 1) % n]
+                e = t[_wrap(pos[c] - 1, n)]
             if c == b or e == a:
                 continue
             delta = dac + _d(x, y, b, e) - dab - _d(x, y, c, e)
@@ -115,14 +124,14 @@ def _improve_node(x, y, t, pos, nb, a, eps, jr, jn, touched):
         for end in range(2):
             if end == 0:
                 s1 = a
-                s2 = t[(pos[a] + length - 1) % n]
+                s2 = t[_wrap(pos[a] + length - 1, n)]
             else:
                 s2 = a
-                s1 = t[(pos[a] - length + 1) % n]
+                s1 = t[_wrap(pos[a] - length + 1, n)]
             if length == 1 and end == 1:
                 continue
-            p = t[(pos[s1] - 1) % n]
-            nx = t[(pos[s2] + 1) % n]
+            p = t[_wrap(pos[s1] - 1, n)]
+            nx = t[_wrap(pos[s2] + 1, n)]
             remove = _d(x, y, p, s1) + _d(x, y, s2, nx) - _d(x, y, p, nx)
             if remove <= eps:
                 continue
@@ -130,15 +139,15 @@ def _improve_node(x, y, t, pos, nb, a, eps, jr, jn, touched):
                 e0 = s1 if which == 0 else s2
                 for q in range(k):
                     c = nb[e0, q]
-                    if _d(x, y, e0, c) >= remove:
+                    if nbd[e0, q] >= remove:
                         break
                     if _in_seg(t, pos, s1, length, c):
                         continue
                     for edge in range(2):
                         if edge == 0:
-                            u, v = c, t[(pos[c] + 1) % n]
+                            u, v = c, t[_wrap(pos[c] + 1, n)]
                         else:
-                            u, v = t[(pos[c] - 1) % n], c
+                            u, v = t[_wrap(pos[c] - 1, n)], c
                         if u == nx or v == p or u == p or v == nx:
                             continue
                         if _in_seg(t, pos, s1, length, u) or _in_seg(t, pos, s1, length, v):
@@ -160,7 +169,7 @@ def _improve_node(x, y, t, pos, nb, a, eps, jr, jn, touched):
     return 0.0, jn
 
 
-def _local_search(x, y, t, pos, nb, eps, queue, qh, qt, active, jr, jn, max_moves):
+def _local_search(x, y, t, pos, nb, nbd, eps, queue, qh, qt, active, jr, jn, max_moves):
     """Process the work queue until empty (a local optimum around the queued nodes) or until
     ``max_moves`` moves or a full journal. Returns (delta, journal length, complete)."""
     total = 0.0
@@ -177,7 +186,7 @@ def _local_search(x, y, t, pos, nb, eps, queue, qh, qt, active, jr, jn, max_move
                     active[queue[qh % queue.shape[0]]] = False
                     qh += 1
                 return total, jn, False
-            delta, jn = _improve_node(x, y, t, pos, nb, a, eps, jr, jn, touched)
+            delta, jn = _improve_node(x, y, t, pos, nb, nbd, a, eps, jr, jn, touched)
             if delta == 0.0:
                 break
             total += delta
@@ -196,10 +205,13 @@ def _tour_len(x, y, t):
     return s
 
 
-def _solve(x, y, t, nb, eps, kicks, seed, max_seg, max_moves, descend):
-    """Local search from tour t (modified in place, if ``descend``), then ``kicks`` seeded
+def _solve(x, y, t, nb, nbd, eps, kicks, seed, max_seg, max_moves, descend, patience, stall):
+    """Local search from tour t (modified in place, if ``descend``), then up to ``kicks`` seeded
     segment-swap kicks, each kept only if the tour gets shorter; t is returned rotated to start
-    at node 0. Returns the length of the tour."""
+    at node 0. ``nbd`` holds the distances to the neighbours ``nb``. The kicks stop early once
+    ``patience`` kicks in a row (counting the ``stall`` ones before this call; 0: never) have not
+    shortened the tour, a rule on the seeded sequence only, hence reproducible.
+    Returns (length of the tour, kicks in a row without a gain at the end)."""
     n = t.shape[0]
     np.random.seed(seed)
     pos = np.empty(n, np.int64)
@@ -218,7 +230,7 @@ def _solve(x, y, t, nb, eps, kicks, seed, max_seg, max_moves, descend):
         qt = 0
     # first descent: repeat until a complete pass (the journal is only needed for kicks)
     while descend:
-        _, jn, done = _local_search(x, y, t, pos, nb, eps, queue, qh, qt, active, jr, 0, max_moves)
+        _, jn, done = _local_search(x, y, t, pos, nb, nbd, eps, queue, qh, qt, active, jr, 0, max_moves)
         qh = qt = 0
         if done:
             break
@@ -228,6 +240,8 @@ def _solve(x, y, t, nb, eps, kicks, seed, max_seg, max_moves, descend):
         kicks = 0
     seg_max = min(max_seg, n // 4)
     for _ in range(kicks):
+        if patience > 0 and stall >= patience:
+            break
         # swap the adjacent segments A = t[i+1 .. i+l1], B = t[i+l1+1 .. i+l1+l2] (three reversals)
         i = np.random.randint(0, n)
         l1 = np.random.randint(1, seg_max + 1)
@@ -247,14 +261,17 @@ def _solve(x, y, t, nb, eps, kicks, seed, max_seg, max_moves, descend):
         qh = qt = 0
         for node in (pi, a0, a1, b0, b1, nx):
             qt = _push(queue, qh, qt, active, node)
-        gain, jn, _ = _local_search(x, y, t, pos, nb, eps, queue, qh, qt, active, jr, jn, max_moves)
+        gain, jn, _ = _local_search(x, y, t, pos, nb, nbd, eps, queue, qh, qt, active, jr, jn, max_moves)
         if delta + gain >= -eps:
             for r in range(jn - 1, -1, -1):
                 _reverse(t, pos, jr[r, 0], jr[r, 1])
+            stall += 1
+        else:
+            stall = 0
     # rotate so node 0 comes first
     out = np.empty(n, np.int64)
     s = pos[0]
     for i in range(n):
         out[i] = t[(s + i) % n]
     t[:] = out
-    return _tour_len(x, y, t)
+    return _tour_len(x, y, t), stall

@@ -25,9 +25,10 @@ chosen with ``method=`` from a registry (networkx style), ``None`` meaning
                    double-bridge kicks; compiled with numba (lazily). Deterministic for a seed,
                    accepts an ``initial`` tour to improve. O(m^2) per round (distance matrix).
 ``"or-opt"``       the default: Hilbert-curve construction, 2-opt + Or-opt with 10 nearest
-                   neighbours (cKDTree) and don't-look bits, iterated with a fixed count of
-                   seeded segment-swap kicks (:func:`or_opt_kicks`); numba, no distance matrix
-                   (O(m k) memory). Deterministic for a seed, accepts an ``initial`` tour.
+                   neighbours (cKDTree) and don't-look bits, iterated with seeded segment-swap
+                   kicks up to a count (:func:`or_opt_kicks`) or until :func:`or_opt_patience`
+                   kicks in a row gain nothing; numba, no distance matrix (O(m k) memory).
+                   Deterministic for a seed, accepts an ``initial`` tour.
 =================  ===========================================================================
 
 Whatever the backend, the returned :class:`Tour` is re-measured in floating point (``length`` is
@@ -70,8 +71,10 @@ __all__ = [
     "fast_tsp_budget",
     "held_karp",
     "hilbert_order",
+    "neighbour_distances",
     "neighbour_lists",
     "or_opt_kicks",
+    "or_opt_patience",
     "register_tsp",
     "solve_tsp",
     "tour_length",
@@ -799,10 +802,15 @@ def _two_opt(q, rng, time_limit, options):
 
 #: or-opt: candidate neighbours per point (k nearest, scipy cKDTree).
 OR_OPT_NEIGHBOURS = 10
-#: or-opt: seeded kicks after the first descent, ``or_opt_kicks(m)`` = max(3000, min(10 m, 20000 + 2 m))
+#: or-opt: seeded kicks after the first descent, at most ``or_opt_kicks(m)`` = max(3000, min(10 m, 20000 + 2 m))
 #: (the ``kicks`` option overrides it): a count, not a clock, so a seed gives one tour on any machine.
 #: Chosen with benchmarks/bench_tsp.py --only default (docs/decisions/perf.md, sec. 8).
 OR_OPT_KICKS_MIN, OR_OPT_KICKS_PER_POINT, OR_OPT_KICKS_BASE, OR_OPT_KICKS_SLOPE = 3000, 10, 20000, 2
+#: or-opt: the kicks stop early once ``or_opt_patience(m)`` = max(1000, 3 m) kicks in a row have not
+#: shortened the tour (the ``patience`` option overrides it, 0: never): a rule on the seeded kick
+#: sequence, not on a clock, so still one tour per seed. At 100 points the search settles within
+#: about 1500 kicks; at 1000 and above the cap usually ends it first.
+OR_OPT_PATIENCE_MIN, OR_OPT_PATIENCE_PER_POINT = 1000, 3
 #: or-opt: longest segment a kick swaps (capped at m / 4); long segments escape deeper local optima.
 OR_OPT_KICK_SEGMENT = 100
 #: or-opt: kicks per compiled call (Ctrl-C and ``time_limit`` are checked between calls).
@@ -819,7 +827,7 @@ def _oropt_kernels():
 
         from . import _oropt
 
-        for name in ("_d", "_reverse", "_move2", "_push", "_in_seg", "_improve_node", "_local_search",
+        for name in ("_d", "_wrap", "_reverse", "_move2", "_push", "_in_seg", "_improve_node", "_local_search",
                      "_tour_len", "_solve"):
             setattr(_oropt, name, numba.njit(cache=True)(getattr(_oropt, name)))
         k = _JITTED["or-opt"] = _oropt._solve
@@ -852,6 +860,12 @@ def hilbert_order(q: np.ndarray) -> np.ndarray:
     return np.argsort(d, kind="stable")
 
 
+def neighbour_distances(q: np.ndarray, nb: np.ndarray) -> np.ndarray:
+    """Distances from each point to its neighbours ``nb``, with the kernel's own formula (bit-identical)."""
+    d = q[nb] - q[:, None, :]
+    return np.ascontiguousarray(np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2))
+
+
 def neighbour_lists(q: np.ndarray, k: int) -> np.ndarray:
     """(m, min(k, m - 1)) indices of each point's nearest other points, nearest first (cKDTree)."""
     from scipy.spatial import cKDTree
@@ -866,16 +880,24 @@ def neighbour_lists(q: np.ndarray, k: int) -> np.ndarray:
 
 
 def or_opt_kicks(m: int) -> int:
-    """Default number of or-opt kicks for ``m`` points, see OR_OPT_KICKS_PER_POINT."""
+    """Default largest number of or-opt kicks for ``m`` points, see OR_OPT_KICKS_PER_POINT."""
     return int(max(OR_OPT_KICKS_MIN, min(OR_OPT_KICKS_PER_POINT * m, OR_OPT_KICKS_BASE + OR_OPT_KICKS_SLOPE * m)))
 
 
+def or_opt_patience(m: int) -> int:
+    """Default number of unsuccessful kicks in a row that ends an or-opt search, see OR_OPT_PATIENCE_MIN."""
+    return int(max(OR_OPT_PATIENCE_MIN, OR_OPT_PATIENCE_PER_POINT * m))
+
+
 def _oropt_memory(m: int) -> tuple[float, str]:
-    # neighbour lists (int64) and their k-d tree query's distances, tour, positions, queue, coordinates
-    return 16.0 * m * (OR_OPT_NEIGHBOURS + 1) + 64.0 * m + 2e5, "neighbour lists (no distance matrix)"
+    # neighbour lists (int64), the k-d tree query's distances, the neighbour distances and their
+    # (m, k, 2) temporary; tour, positions, queue, coordinates
+    return 40.0 * m * (OR_OPT_NEIGHBOURS + 1) + 64.0 * m + 2e5, "neighbour lists (no distance matrix)"
 
 
 @register_tsp("or-opt", options={"kicks": "seeded kicks after the first descent (default: or_opt_kicks(m))",
+                                 "patience": "stop after this many kicks in a row without a gain "
+                                             "(default: or_opt_patience(m); 0: never)",
                                  "initial": "open tour starting at home to improve (default: Hilbert curve)"},
               memory=_oropt_memory)
 def _or_opt(q, rng, time_limit, options):
@@ -890,20 +912,22 @@ def _or_opt(q, rng, time_limit, options):
     span = float(np.max(q.max(0) - q.min(0)))
     eps = max(1e-9, TWO_OPT_REL_EPS * span * 1.5)
     kicks = check_int("kicks", options.get("kicks", or_opt_kicks(m)), "solve_tsp (or-opt)", 0)
+    patience = check_int("patience", options.get("patience", or_opt_patience(m)), "solve_tsp (or-opt)", 0)
     nb = neighbour_lists(q, OR_OPT_NEIGHBOURS)
+    nbd = neighbour_distances(q, nb)
     solve = _oropt_kernels()
     start = time.perf_counter()
     deadline = None if time_limit is None else start + time_limit
     x, y = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])
     history = options["_history"]
-    length = solve(x, y, tour, nb, eps, 0, 0, OR_OPT_KICK_SEGMENT, OR_OPT_MAX_MOVES, True)
+    length, stall = solve(x, y, tour, nb, nbd, eps, 0, 0, OR_OPT_KICK_SEGMENT, OR_OPT_MAX_MOVES, True, 0, 0)
     history.append((time.perf_counter() - start, float(length)))
     # kicks in chunks, each seeded from rng: Ctrl-C and the deadline are honoured between chunks
     done = 0
-    while done < kicks and (deadline is None or time.perf_counter() < deadline):
+    while done < kicks and (patience == 0 or stall < patience) and (deadline is None or time.perf_counter() < deadline):
         chunk = min(OR_OPT_CHUNK, kicks - done)
-        new = solve(x, y, tour, nb, eps, chunk, int(rng.integers(0, 2**31 - 1)), OR_OPT_KICK_SEGMENT,
-                    OR_OPT_MAX_MOVES, False)
+        new, stall = solve(x, y, tour, nb, nbd, eps, chunk, int(rng.integers(0, 2**31 - 1)), OR_OPT_KICK_SEGMENT,
+                           OR_OPT_MAX_MOVES, False, patience, stall)
         done += chunk
         if new < length:
             length = new
