@@ -238,3 +238,30 @@ def test_leg_matrix_is_the_path_time_reference():
     rd, rl = S._leg_matrix_reference(pts, 12.0, 2.5)
     np.testing.assert_array_equal(dist, rd)
     np.testing.assert_allclose(legs, rl, rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("seed,hover,cap", [(0, 0.0, 1000), (1, 4.0, 1000), (2, 0.0, 5), (3, 2.0, 7)])
+def test_tour_cuts_are_the_all_pieces_reference(seed, hover, cap):
+    """Issue 27: the windowed dynamic program over the flight order equals the O(n^2) reference."""
+    rng = np.random.default_rng(seed)
+    W = rng.random((60, 2)) * 900.0
+    home = np.array([450.0, 450.0])
+    args = (W, home, 12.0, 2.5, hover, 95.0, 3500.0, 900.0 if hover else np.inf, cap)
+    fast, ref = S._tour_cuts(*args), S._tour_cuts_reference(*args)
+    assert fast == ref
+    assert [i for i, _ in fast] == [0] + [j + 1 for _, j in fast[:-1]] and fast[-1][1] == 59
+    assert all(j - i + 1 <= cap for i, j in fast)
+
+
+def test_large_waypoint_plans_are_cut_along_their_flight_order(monkeypatch):
+    bee = get_planner("localizer-bee").make_plan(Scenario(Area(900, 700), Radio(150, 0.1), Drone(30)))
+    monkeypatch.setattr(S, "ROUTING_MAX_WAYPOINTS", 10)
+    limit = 0.45 * bee.length
+    for drones, cap in ((1, None), (2, 9)):
+        sp = split_sorties(bee, Drone(30), battery_m=limit, drones=drones, max_waypoints=cap)
+        assert sp.check.ok and sp.method.startswith("cut along the flight order")
+        assert sp.check.samples == 41 * 41  # the pooled waypoints passed LocalizerBee's own checker
+        seen = np.concatenate([s.waypoints for s in sp])
+        assert np.array_equal(seen, np.arange(bee.n_waypoints))  # consecutive pieces of the flight order
+        assert all(s.length_m <= limit + 1e-6 and (cap is None or len(s.waypoints) <= cap) for s in sp)
+        assert {s.drone for s in sp} == set(range(drones))

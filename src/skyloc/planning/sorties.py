@@ -17,6 +17,8 @@ drone or at once by ``drones`` drones:
   problem with a distance (or flight-time) limit per vehicle, solved with OR-Tools routing (already a
   dependency, the library :mod:`skyloc.planning.tsp` uses): each waypoint is flown by exactly one
   sortie, and a node's measurements are pooled over the sorties (nodes are static; Sec. 5.4.1).
+  Above :data:`ROUTING_MAX_WAYPOINTS` waypoints the plan's own flight order (its TSP tour) is cut
+  into consecutive sorties instead, optimally by dynamic programming (route first, cluster second).
 
 The battery: a sortie fits one charge only if it fits **both** limits, always (docs/decisions/field.md,
 sec. 6): its route (home to home) at most ``battery_m`` metres (the distance one charge flies, the
@@ -591,8 +593,13 @@ def _sortie_plan(parent: Plan, idx: np.ndarray, polyline: np.ndarray, i: int, m:
 
 
 # ---------------------------------------------------------------------------------------------
-# waypoint plans: CVRP with OR-Tools
+# waypoint plans: CVRP with OR-Tools, or the optimal cut of the flight order above ROUTING_MAX_WAYPOINTS
 # ---------------------------------------------------------------------------------------------
+
+#: Waypoint plans with more waypoints than this are cut along their own flight order (:func:`_tour_cuts`)
+#: instead of routed by OR-Tools, whose (n + 1)^2 matrices and search grow quadratically (300 waypoints:
+#: 16 s and 1.6 % shorter than the cut; 1000: 28 s and 18 % longer; 10^4: two 0.8 GB matrices). perf.md sec. 10.
+ROUTING_MAX_WAYPOINTS = 500
 
 #: Rows of the leg matrix computed at a time (bounds the temporaries to a few tens of MB).
 _LEG_BLOCK_ROWS = 512
@@ -631,36 +638,32 @@ def _leg_matrix_reference(pts: np.ndarray, v: float, a: float) -> tuple[np.ndarr
 
 def _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints, check,
                      time_limit, meta, home) -> Sorties:
-    """Capacitated vehicle routing with a distance (or time) limit per vehicle (OR-Tools routing)."""
-    from ..field.flight_time import flight_estimate
+    """Capacitated vehicle routing with a distance (or time) limit per vehicle: OR-Tools routing up to
+    :data:`ROUTING_MAX_WAYPOINTS` waypoints, above it the optimal cut of the plan's own flight order
+    (:func:`_tour_cuts`)."""
+    from ..field.flight_time import _leg_times, flight_estimate
 
     W = np.asarray(plan.waypoints, float)
-    pts = np.vstack([home[None], W])
     n = len(W)
     v, a = float(drone.cruise_speed), float(drone.accel)
-    dist, legs = _leg_matrix(pts, v, a)
     fixed = _fixed_s(drone, plan.altitude)
-    round_trip = dist[0, 1:] * 2
+    d_home = np.hypot(home[0] - W[:, 0], home[1] - W[:, 1])      # = the leg matrix's row 0, bit for bit
+    round_trip = d_home * 2
     far = int(np.argmax(round_trip)) if n else 0
-    if n and (round_trip[far] > length_limit or fixed + 2 * legs[0, far + 1] + hover > time_limit_s):
+    if n and (round_trip[far] > length_limit or fixed + 2 * float(_leg_times(d_home[far], v, a)) + hover
+              > time_limit_s):
         raise InfeasibleError(
             f"Waypoint {far} alone (home -> waypoint -> home: {round_trip[far]:.0f} m) does not fit one battery "
             f"({_limit_text(length_limit, time_limit_s)}): use a larger battery.", constraint="battery")
-    total_len = float(plan.length)
-    m_lo = max(drones, math.ceil(total_len / length_limit) if math.isfinite(length_limit) else 1)
-    if math.isfinite(time_limit_s):
-        whole_t = float(flight_estimate(plan, drone, hover).flight_time_s)
-        m_lo = max(m_lo, math.ceil(whole_t / time_limit_s))
-    if max_waypoints is not None:
-        m_lo = max(m_lo, math.ceil(n / int(max_waypoints)))
-    routes = None
-    for m in range(m_lo, m_lo + 12):
-        routes = _cvrp(dist, legs, hover, fixed, m, length_limit, time_limit_s, max_waypoints, drones > 1, time_limit)
-        if routes is not None:
-            break
-    if routes is None:
-        raise InfeasibleError(f"OR-Tools found no split of the {plan.algorithm} plan into up to {m_lo + 11} sorties "
-                              f"within {_limit_text(length_limit, time_limit_s)} each.", constraint="battery")
+    if n > ROUTING_MAX_WAYPOINTS:
+        cap = n if max_waypoints is None else int(max_waypoints)
+        routes = [list(range(i + 1, j + 2)) for i, j in
+                  _tour_cuts(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap)]
+        method = "cut along the flight order (tour partition), measurements pooled"
+    else:
+        routes = _route_waypoints(plan, W, home, drone, hover, fixed, length_limit, time_limit_s, max_waypoints,
+                                  drones, time_limit)
+        method = "vehicle routing (OR-Tools), measurements pooled"
     model = _drone_for(drone, battery_m)
     built = []
     for i, r in enumerate(routes):
@@ -670,8 +673,105 @@ def _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_l
         built.append((sp, idx, flight_estimate(sp, model, hover)))
     drone_of, order = _assign([b[2].flight_time_s for b in built], drones)
     sorties = tuple(Sortie(sp, drone_of[i], order[i], idx, None, est) for i, (sp, idx, est) in enumerate(built))
-    out = Sorties(plan, sorties, method="vehicle routing (OR-Tools), measurements pooled", **meta)
+    out = Sorties(plan, sorties, method=method, **meta)
     return replace(out, check=check_sorties(out)) if check else out
+
+
+def _route_waypoints(plan, W, home, drone, hover, fixed, length_limit, time_limit_s, max_waypoints, drones,
+                     time_limit) -> list[list[int]]:
+    """OR-Tools routes (1-based waypoint indices) with the fewest vehicles it finds, from a lower bound up."""
+    from ..field.flight_time import flight_estimate
+
+    n = len(W)
+    dist, legs = _leg_matrix(np.vstack([home[None], W]), float(drone.cruise_speed), float(drone.accel))
+    total_len = float(plan.length)
+    m_lo = max(drones, math.ceil(total_len / length_limit) if math.isfinite(length_limit) else 1)
+    if math.isfinite(time_limit_s):
+        whole_t = float(flight_estimate(plan, drone, hover).flight_time_s)
+        m_lo = max(m_lo, math.ceil(whole_t / time_limit_s))
+    if max_waypoints is not None:
+        m_lo = max(m_lo, math.ceil(n / int(max_waypoints)))
+    for m in range(m_lo, m_lo + 12):
+        routes = _cvrp(dist, legs, hover, fixed, m, length_limit, time_limit_s, max_waypoints, drones > 1, time_limit)
+        if routes is not None:
+            return routes
+    raise InfeasibleError(f"OR-Tools found no split of the {plan.algorithm} plan into up to {m_lo + 11} sorties "
+                          f"within {_limit_text(length_limit, time_limit_s)} each.", constraint="battery")
+
+
+def _piece_costs(W, home, v, a, hover, fixed):
+    """Prefix sums for the sortie home -> W[i] -> ... -> W[j] -> home (stop-and-go legs, as :func:`_cvrp`).
+
+    Returns (d_home, t_home, P, LH): the ferry length and leg time of each waypoint, the prefix
+    length along the flight order and the prefix of leg time plus hover (``LH[j] - LH[i]`` = the legs
+    i -> j plus the hover of waypoints i+1..j). A leg of the flight model is a stop-and-go flight
+    whose time is concave in its length, so a piece's time is an upper bound of the flight model's
+    estimate of the sortie (which may fly straight on through collinear waypoints).
+    """
+    from ..field.flight_time import _leg_times
+
+    d_home = np.hypot(home[0] - W[:, 0], home[1] - W[:, 1])
+    seg = np.hypot(*np.diff(W, axis=0).T)
+    P = np.concatenate([[0.0], np.cumsum(seg)])
+    LH = np.concatenate([[0.0], np.cumsum(_leg_times(seg, v, a) + hover)])
+    return d_home, _leg_times(d_home, v, a), P, LH
+
+
+def _tour_cuts(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap) -> list[tuple[int, int]]:
+    """The flight order cut into consecutive pieces (i, j) (waypoints i..j, 0-based), each one sortie
+    within the length, time and waypoint limits, with the least total flight time.
+
+    Route first, cluster second: the optimal partition of a giant tour (Beasley 1983, "Route
+    first-cluster second methods for vehicle routing", Omega 11(4)) by dynamic programming over
+    the last waypoint of each piece; a piece i..j must fit, so the window of i is bounded by the
+    limits on the part without ferries (monotone in i, found by bisection): O(n k) for pieces of at
+    most k waypoints. Reference: :func:`_tour_cuts_reference` (all pieces, O(n^2)).
+    """
+    d_home, t_home, P, LH = _piece_costs(W, home, v, a, hover, fixed)
+    n = len(W)
+    best = np.full(n + 1, math.inf)        # best[j]: least time of waypoints 0..j-1
+    best[0] = 0.0
+    prev = np.full(n + 1, -1, np.int64)
+    lo_len = np.searchsorted(P, P - length_limit, "left") if math.isfinite(length_limit) else np.zeros(n, np.int64)
+    lo_t = (np.searchsorted(LH, LH - (time_limit_s - fixed - hover), "left") if math.isfinite(time_limit_s)
+            else np.zeros(n, np.int64))
+    for j in range(n):
+        lo = max(int(lo_len[j]), int(lo_t[j]), j - cap + 1, 0)
+        i = np.arange(lo, j + 1)
+        length = d_home[i] + (P[j] - P[i]) + d_home[j]
+        time = fixed + hover + t_home[i] + (LH[j] - LH[i]) + t_home[j]
+        c = np.where((length <= length_limit) & (time <= time_limit_s), best[i] + time, math.inf)
+        k = int(np.argmin(c))
+        if math.isfinite(c[k]):
+            best[j + 1], prev[j + 1] = c[k], lo + k
+    if not math.isfinite(best[n]):   # every waypoint alone fits (checked by the caller): not reached
+        raise InfeasibleError("No cut of the flight order fits one battery per sortie.", constraint="battery")
+    out, j = [], n
+    while j > 0:
+        out.append((int(prev[j]), j - 1))
+        j = int(prev[j])
+    return out[::-1]
+
+
+def _tour_cuts_reference(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap) -> list[tuple[int, int]]:
+    """Slow reference of :func:`_tour_cuts`: every piece measured on its own polyline, O(n^2) pieces."""
+    from ..field.flight_time import _leg_times
+
+    n = len(W)
+    best = [0.0] + [math.inf] * n
+    prev = [-1] * (n + 1)
+    for j in range(n):
+        for i in range(j + 1):
+            pts = np.vstack([home[None], W[i:j + 1], home[None]])
+            seg = np.hypot(*np.diff(pts, axis=0).T)
+            time = fixed + hover * (j - i + 1) + float(_leg_times(seg, v, a).sum())
+            if j - i + 1 <= cap and seg.sum() <= length_limit and time <= time_limit_s and best[i] + time < best[j + 1]:
+                best[j + 1], prev[j + 1] = best[i] + time, i
+    out, j = [], n
+    while j > 0:
+        out.append((prev[j], j - 1))
+        j = prev[j]
+    return out[::-1]
 
 
 def _cvrp(dist, legs, hover, fixed, m, length_limit, time_limit_s, max_waypoints, balance, time_limit):
