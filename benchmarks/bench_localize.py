@@ -8,7 +8,7 @@ ranges lengthened by 1-20 m), then localizes it in a fresh process (``skyloc.loc
 and prints its wall time, its peak resident memory (the process, and the largest of the worker
 processes that solve buckets in parallel), and as the reference measured in the same run the
 time and memory of just *reading* the log with pandas in one piece (``pandas.read_csv``), before
-and after each localization (the machine is shared: the ratio is the number to compare, with the
+and after each localization, and with pyarrow (``pyarrow.csv.read_csv``, issue 27's reference) (the machine is shared: the ratio is the number to compare, with the
 load average printed beside it). Every node's truth is checked against its certified bound.
 """
 
@@ -44,6 +44,9 @@ if sys.argv[1] == "localize":
         worst = max(worst, d["bound_m"])
     out = {"nodes": len(res.nodes), "localized": loc, "violations": viol, "worst_bound_m": worst,
            "outliers": sum(d["outliers"] for d in res.nodes), "rechecked": res.checked}
+elif sys.argv[1] == "arrow":
+    import pyarrow.csv as pacsv
+    out = {"rows": pacsv.read_csv(sys.argv[2]).num_rows}
 else:
     import pandas as pd
     df = pd.read_csv(sys.argv[2])
@@ -121,6 +124,8 @@ def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False, repeat
         ref = run("read", log, truth)
         loc = run("localize", log, truth, workers)
         ref2 = run("read", log, truth)
+        arrow = [run("arrow", log, truth) for _ in range(2)]
+        arrow_s = min(a["seconds"] for a in arrow)
         read_s = (ref["seconds"] + ref2["seconds"]) / 2
         print(f"run {rep + 1}/{repeat}, load average {load0:.1f} -> {os.getloadavg()[0]:.1f} (2 cores shared)")
         print(f"  pandas.read_csv (whole file) : {ref['seconds']:7.1f} s before, {ref2['seconds']:.1f} s after "
@@ -134,6 +139,9 @@ def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False, repeat
         read_cpu = (ref["cpu_s"] + ref2["cpu_s"]) / 2
         print(f"  time ratio localize/read: {loc['seconds'] / read_s:.2f}x wall, {loc['cpu_s'] / read_cpu:.2f}x CPU; "
               f"memory ratio: {loc['peak_rss_mb'] / ref['peak_rss_mb']:.2f}x; target <= 60 s")
+        print(f"  pyarrow.csv.read_csv (whole file, best of 2, fresh process): {arrow_s:.1f} s "
+              f"({min(a['cpu_s'] for a in arrow):.1f} s CPU) -> localize/pyarrow {loc['seconds'] / arrow_s:.2f}x wall, "
+              f"{loc['cpu_s'] / min(a['cpu_s'] for a in arrow):.2f}x CPU (issue 27 target <= 3x)")
         if loc["violations"]:
             raise SystemExit("a truth lies outside its certified bound")
     if not keep:

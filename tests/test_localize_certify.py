@@ -173,3 +173,38 @@ def test_reference_constraints_match_build_constraints():
         tuple(np.round([*c, b], 9)) for c, b in zip(C[0], C[1]))
     assert sorted(tuple(np.round(c, 9)) for c in lines) == sorted(
         tuple(np.round([*c, b], 9)) for c, b in zip(C[3], C[4]))
+
+
+def test_squared_membership_is_the_square_roots_bit_for_bit():
+    """Issue 27: _classify decides on squared distances, by the square root only near equality."""
+    from skyloc.localize.certify import _beyond
+
+    rng = np.random.default_rng(9)
+    r = rng.uniform(0.0, 3000.0, 4000)
+    d = r * (1.0 + rng.choice([0.0, 1e-16, -1e-16, 1e-13, -1e-13, 1e-9, -1e-9, 0.3, -0.3], r.size))
+    d = np.r_[d, 0.0, 0.0, np.nextafter(r[:50], np.inf)]
+    r = np.r_[r, 0.0, 1.0, r[:50]]
+    for di, ri in zip(d, r):
+        d2 = di * di
+        assert _beyond(d2, ri) == (math.sqrt(d2) > ri)
+        assert _beyond(ri, d2, True) == (ri > math.sqrt(d2))
+
+
+def test_the_upper_box_holds_every_point_classify_accepts():
+    """The box region_kernel uses to skip candidates changes nothing: every candidate _classify accepts
+    lies in it (so the skipped ones are exactly refused ones, with mask 0)."""
+    from skyloc.localize import certify as C
+
+    rng = np.random.default_rng(5)
+    for trial in range(40):
+        k = int(rng.integers(3, 12))
+        P, w, lo, up, o = _instance(rng, k, trial % 2 == 0, outliers=trial % 4)
+        ref = P + rng.normal(0, 0.5, 2)
+        cons = build_constraints(w[:, 0], w[:, 1], lo, up, o, np.arange(len(w))[None], 0.4)
+        circ, cb, _, lin, lb, _ = cons
+        cand = C._node_candidates(circ, lin, ref[0], ref[1])
+        x0, x1, y0, y1 = C._upper_box(circ, cb, 1e-9)
+        for px, py in cand:
+            ok, _ = C._classify(px, py, circ, cb, lin, lb, 1e-9)
+            if ok:
+                assert x0 <= px <= x1 and y0 <= py <= y1

@@ -248,21 +248,39 @@ def _node_candidates(circ, lines, refx, refy):
 
 
 @njit(cache=True)
+def _beyond(a, b, flip=False):
+    """``sqrt(d2) > R`` for (a, b) = (d2, R), or ``R > sqrt(d2)`` for (a, b) = (R, d2) with ``flip``:
+    decided on squares, and by the square root itself only within 1e-12 (relative) of equality, so
+    the answer is the square root's bit for bit at a fraction of its cost."""
+    if flip:
+        r, d2 = a, b
+    else:
+        d2, r = a, b
+    r2 = r * r
+    if d2 > r2 * (1.0 + 1e-12):
+        return not flip
+    if d2 < r2 * (1.0 - 1e-12):
+        return flip
+    d = math.sqrt(d2)
+    return r > d if flip else d > r
+
+
+@njit(cache=True)
 def _classify(px, py, circ, cbit, lines, lbit, tau):
     """(in every upper disc, bitmask of the ranges whose droppable constraints px, py violates)."""
     mask = 0
     for a in range(circ.shape[0]):
         dx = px - circ[a, 0]
         dy = py - circ[a, 1]
-        d = math.sqrt(dx * dx + dy * dy)
+        d2 = dx * dx + dy * dy
         r = circ[a, 2]
         tol = tau * (1.0 + r)
         if circ[a, 3] > 0:
-            if d > r + tol:
+            if _beyond(d2, r + tol):
                 if cbit[a] < 0:
                     return False, 0
                 mask |= 1 << cbit[a]
-        elif d < r - tol:
+        elif r - tol > 0.0 and _beyond(r - tol, d2, True):
             mask |= 1 << cbit[a]
     for m in range(lines.shape[0]):
         if lines[m, 0] * px + lines[m, 1] * py < lines[m, 2] - tau * (1.0 + abs(lines[m, 2])):
@@ -270,6 +288,23 @@ def _classify(px, py, circ, cbit, lines, lbit, tau):
                 return False, 0
             mask |= 1 << lbit[m]
     return True, mask
+
+
+@njit(cache=True)
+def _upper_box(circ, cbit, tau):
+    """A box holding every point :func:`_classify` can accept: the intersection of the bounding boxes
+    of the upper discs that are never dropped, each widened by its tolerance and a margin far above
+    rounding (1e-9 relative and absolute), so the box only skips points _classify would refuse."""
+    x0, x1, y0, y1 = -np.inf, np.inf, -np.inf, np.inf
+    for a in range(circ.shape[0]):
+        if circ[a, 3] > 0 and cbit[a] < 0:
+            r = circ[a, 2]
+            g = (r + tau * (1.0 + r)) * (1.0 + 1e-9) + 1e-9
+            x0 = max(x0, circ[a, 0] - g)
+            x1 = min(x1, circ[a, 0] + g)
+            y0 = max(y0, circ[a, 1] - g)
+            y1 = min(y1, circ[a, 1] + g)
+    return x0, x1, y0, y1
 
 
 @njit(cache=True)
@@ -307,8 +342,12 @@ def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given,
         m = cand.shape[0]
         ok = np.zeros(m, np.bool_)
         masks = np.zeros(m, np.int64)
+        x0, x1, y0, y1 = _upper_box(circ, cb, tau)
         for c in range(m):
-            o, mk = _classify(cand[c, 0], cand[c, 1], circ, cb, lin, lb, tau)
+            px, py = cand[c, 0], cand[c, 1]
+            if px < x0 or px > x1 or py < y0 or py > y1:
+                continue        # outside an upper disc: _classify would return (False, 0)
+            o, mk = _classify(px, py, circ, cb, lin, lb, tau)
             ok[c] = o
             masks[c] = mk
         if use_given[j]:
