@@ -8,7 +8,8 @@ ranges lengthened by 1-20 m), then localizes it in a fresh process (``skyloc.loc
 and prints its wall time, its peak resident memory (the process, and the largest of the worker
 processes that solve buckets in parallel), and as the reference measured in the same run the
 time and memory of just *reading* the log with pandas in one piece (``pandas.read_csv``), before
-and after each localization, and with pyarrow (``pyarrow.csv.read_csv``, issue 27's reference) (the machine is shared: the ratio is the number to compare, with the
+and after each localization, and with pyarrow (``pyarrow.csv.read_csv``, issue 27's reference)
+(the machine is shared: the ratio is the number to compare, with the
 load average printed beside it). Every node's truth is checked against its certified bound.
 """
 

@@ -249,9 +249,11 @@ def _node_candidates(circ, lines, refx, refy):
 
 @njit(cache=True)
 def _beyond(a, b, flip=False):
-    """``sqrt(d2) > R`` for (a, b) = (d2, R), or ``R > sqrt(d2)`` for (a, b) = (R, d2) with ``flip``:
-    decided on squares, and by the square root itself only within 1e-12 (relative) of equality, so
-    the answer is the square root's bit for bit at a fraction of its cost."""
+    """``sqrt(d2) > R`` for (a, b) = (d2, R), or ``R > sqrt(d2)`` for (a, b) = (R, d2) with ``flip``.
+
+    Decided on squares, and by the square root itself only within 1e-12 (relative) of equality, so
+    the answer is the square root's bit for bit at a fraction of its cost.
+    """
     if flip:
         r, d2 = a, b
     else:
@@ -292,9 +294,12 @@ def _classify(px, py, circ, cbit, lines, lbit, tau):
 
 @njit(cache=True)
 def _upper_box(circ, cbit, tau):
-    """A box holding every point :func:`_classify` can accept: the intersection of the bounding boxes
-    of the upper discs that are never dropped, each widened by its tolerance and a margin far above
-    rounding (1e-9 relative and absolute), so the box only skips points _classify would refuse."""
+    """A box holding every point :func:`_classify` can accept.
+
+    The intersection of the bounding boxes of the upper discs that are never dropped, each widened
+    by its tolerance and a margin far above rounding (1e-9 relative and absolute), so the box only
+    skips points _classify would refuse.
+    """
     x0, x1, y0, y1 = -np.inf, np.inf, -np.inf, np.inf
     for a in range(circ.shape[0]):
         if circ[a, 3] > 0 and cbit[a] < 0:
