@@ -265,3 +265,13 @@ def test_large_waypoint_plans_are_cut_along_their_flight_order(monkeypatch):
         assert np.array_equal(seen, np.arange(bee.n_waypoints))  # consecutive pieces of the flight order
         assert all(s.length_m <= limit + 1e-6 and (cap is None or len(s.waypoints) <= cap) for s in sp)
         assert {s.drone for s in sp} == set(range(drones))
+
+
+def test_a_large_plan_that_fits_one_battery_still_gets_a_sortie_per_drone(monkeypatch):
+    bee = get_planner("localizer-bee").make_plan(Scenario(Area(900, 700), Radio(150, 0.1), Drone(30)))
+    monkeypatch.setattr(S, "ROUTING_MAX_WAYPOINTS", 10)
+    sp = split_sorties(bee, Drone(30), battery_m=3 * bee.length, drones=3)
+    assert sp.check.ok and len(sp) >= 3 and {s.drone for s in sp} == {0, 1, 2}
+    assert np.array_equal(np.concatenate([s.waypoints for s in sp]), np.arange(bee.n_waypoints))
+    single = split_sorties(bee, Drone(30), battery_m=3 * bee.length, drones=1)
+    assert len(single) == 1 and sp.makespan_s < single.makespan_s

@@ -657,8 +657,10 @@ def _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_l
             f"({_limit_text(length_limit, time_limit_s)}): use a larger battery.", constraint="battery")
     if n > ROUTING_MAX_WAYPOINTS:
         cap = n if max_waypoints is None else int(max_waypoints)
-        routes = [list(range(i + 1, j + 2)) for i, j in
-                  _tour_cuts(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap)]
+        cuts = _tour_cuts(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap)
+        if len(cuts) < min(drones, n):
+            cuts = _cuts_for_drones(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap, drones, cuts)
+        routes = [list(range(i + 1, j + 2)) for i, j in cuts]
         method = "cut along the flight order (tour partition), measurements pooled"
     else:
         routes = _route_waypoints(plan, W, home, drone, hover, fixed, length_limit, time_limit_s, max_waypoints,
@@ -751,6 +753,34 @@ def _tour_cuts(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap) -> 
         out.append((int(prev[j]), j - 1))
         j = int(prev[j])
     return out[::-1]
+
+
+def _cuts_for_drones(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap, drones, cuts):
+    """At least ``drones`` pieces when the least-time cut has fewer (drones fly at once): the cut with a
+    per-sortie time limit lowered by bisection to the largest that still gives ``drones`` pieces."""
+    hi = max(_piece_time(W, home, v, a, hover, fixed, i, j) for i, j in cuts)
+    lo = fixed
+    best = None
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        try:
+            c = _tour_cuts(W, home, v, a, hover, fixed, length_limit, min(mid, time_limit_s), cap)
+        except InfeasibleError:   # below a single waypoint's round trip
+            lo = mid
+            continue
+        if len(c) >= drones:
+            best, lo = c, mid
+        else:
+            hi = mid
+    return best if best is not None else cuts
+
+
+def _piece_time(W, home, v, a, hover, fixed, i, j) -> float:
+    """The flight time :func:`_tour_cuts` gives the piece i..j."""
+    from ..field.flight_time import _leg_times
+
+    seg = np.hypot(*np.diff(np.vstack([home[None], W[i:j + 1], home[None]]), axis=0).T)
+    return fixed + hover * (j - i + 1) + float(_leg_times(seg, v, a).sum())
 
 
 def _tour_cuts_reference(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap) -> list[tuple[int, int]]:
