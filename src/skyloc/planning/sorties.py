@@ -701,7 +701,7 @@ def _route_waypoints(plan, W, home, drone, hover, fixed, length_limit, time_limi
                           f"within {_limit_text(length_limit, time_limit_s)} each.", constraint="battery")
 
 
-def _piece_costs(W, home, v, a, hover, fixed):
+def _piece_costs(W, home, v, a, hover):
     """Prefix sums for the sortie home -> W[i] -> ... -> W[j] -> home (stop-and-go legs, as :func:`_cvrp`).
 
     Returns (d_home, t_home, P, LH): the ferry length and leg time of each waypoint, the prefix
@@ -729,7 +729,7 @@ def _tour_cuts(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap) -> 
     limits on the part without ferries (monotone in i, found by bisection): O(n k) for pieces of at
     most k waypoints. Reference: :func:`_tour_cuts_reference` (all pieces, O(n^2)).
     """
-    d_home, t_home, P, LH = _piece_costs(W, home, v, a, hover, fixed)
+    d_home, t_home, P, LH = _piece_costs(W, home, v, a, hover)
     n = len(W)
     best = np.full(n + 1, math.inf)        # best[j]: least time of waypoints 0..j-1
     best[0] = 0.0
