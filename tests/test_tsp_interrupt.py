@@ -43,8 +43,8 @@ HANG_S = 600
 CASES = {
     # numba: one compiled round per call, ~10 ms at this size
     "two-opt": (1500, {"kicks": 10**6, "time_limit": 120}),
-    # numba: kicks in chunks of 1000 per compiled call
-    "or-opt": (3000, {"kicks": 10**9, "time_limit": 120}),
+    # numba: kicks in chunks of 1000 per compiled call (no patience stop: it must still run at the signal)
+    "or-opt": (3000, {"kicks": 10**9, "patience": 0, "time_limit": 120}),
     # C++ search swallowing exceptions of its callbacks: a flag cancels it at the next solution
     "ortools": (400, {"time_limit": 120}),
     # Rust: polls Python's signal handlers every 50 ms

@@ -108,5 +108,5 @@ def test_neighbour_distances_match_the_points():
 
 def test_time_limit_stops_between_chunks():
     p = _points(3000, 5)
-    t = solve_tsp(p, method="or-opt", kicks=10**7, time_limit=0.5)
+    t = solve_tsp(p, method="or-opt", kicks=10**7, patience=0, time_limit=0.5)
     _valid(t, 3000, 0)
