@@ -296,7 +296,8 @@ def solve_tsp(points: ArrayLike, home: int = 0, method: str | None = None, seed:
     **options
         Backend specific, see :func:`tsp_options` (two-opt: ``kicks``, default 50, and
         ``initial``: an open order starting at home to improve instead of the nearest-neighbour
-        tour; lkh: ``runs``, default 1; ortools: ``solution_limit``; exact: ``max_points``).
+        tour; or-opt: ``kicks`` (:func:`or_opt_kicks`), ``patience`` (:func:`or_opt_patience`) and
+        ``initial``; lkh: ``runs``, default 1; ortools: ``solution_limit``; exact: ``max_points``).
 
     Returns
     -------
