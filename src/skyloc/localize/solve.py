@@ -33,7 +33,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
@@ -58,7 +58,7 @@ if TYPE_CHECKING:
     from ..field.geodesy import LocalFrame
 
 __all__ = ["LocalizeOptions", "LocalizeResult", "check_bounds", "implied_d_min", "localize_log",
-           "localize_records", "localize_reference", "solve_least_squares"]
+           "localize_records", "localize_reference", "node_heights", "solve_least_squares"]
 
 #: Relative tolerance of the region's constraints (0.15 mm at 150 m: the log's rounding).
 TAU = 1e-6
@@ -88,6 +88,10 @@ class LocalizeOptions:
         ``distance_reduction`` (delta_r) (:class:`skyloc.secure.threat.ThreatModel`; defaults: the
         field preset's, a field user is safe with). An accepted node's reported position is the
         centre the verdict certifies.
+    ground : per-node ground heights over relief (:class:`skyloc.localize.terrain.NodeGround`, ``localize
+        --dem``) or None (flat ground at the take-off, the log's z datum): each node's antenna is then
+        anywhere from the lowest ground the node may stand on to node_height_max above the highest
+        (:func:`node_heights`); the same node-height term of the bound, widened by the relief.
     tolerate : undetected outliers among the certifying ranges the bound survives (default 1).
     per_bin, off_line : certifying ranges per direction bin (12 bins) and added off the principal
         line of those: |S| <= 12 per_bin + off_line (:func:`~skyloc.localize.outliers.select_certifying`).
@@ -105,6 +109,7 @@ class LocalizeOptions:
     per_bin: int = 1
     off_line: int = 4
     passes: int = 2
+    ground: Any = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         where = "skyloc localize"
@@ -133,15 +138,19 @@ class LocalizeOptions:
         check_nonnegative("node_height_max", self.node_height_max, where)
         check_nonnegative("distance_reduction", self.distance_reduction, where)
 
-    def threat_model(self, gamma_d: float | None = None, gamma_h: float | None = None):
+    def threat_model(self, gamma_d: float | None = None, gamma_h: float | None = None,
+                     node_height_max: float | None = None):
         """The threat model of the --secure verdict (module docstring of skyloc.secure.threat).
 
-        ``gamma_d``, ``gamma_h`` replace the options' (the largest per-row value of a group of nodes).
+        ``gamma_d``, ``gamma_h`` replace the options' (the largest per-row value of a group of nodes),
+        ``node_height_max`` the antenna's (over relief: the antenna above the local ground plus the
+        relief the DEM allows under the node, :func:`node_heights`).
         Named ``"field"`` when it equals :data:`~skyloc.secure.threat.FIELD`.
         """
         from ..secure.threat import FIELD
 
-        return FIELD.replace(eps_s=self.eps_s, node_height_max=self.node_height_max,
+        a = self.node_height_max if node_height_max is None else float(node_height_max)
+        return FIELD.replace(eps_s=self.eps_s, node_height_max=a,
                              gamma_d=self.gamma_d if gamma_d is None else float(gamma_d),
                              gamma_h=self.gamma_h if gamma_h is None else float(gamma_h),
                              distance_reduction=self.distance_reduction)
@@ -168,6 +177,8 @@ class LocalizeOptions:
                 f"the drone is within gamma_d = {self.gamma_d:g} m horizontally and gamma_h = {self.gamma_h:g} m "
                 "vertically of its logged position (Fig. 3.2)",
                 f"a node's antenna is anywhere from the ground to node_height_max = {a:g} m above it",
+                "terrain: " + (self.ground.statement if self.ground is not None else
+                               _flat_statement() + " (the log's z is the drone's height above it)"),
                 "a non-line-of-sight range is only longer than the direct one (the first UWB path is the shortest)",
                 f"at most {self.tolerate} undetected non-line-of-sight range(s) among a node's certifying ranges",
                 "the node does not move during the flight",
@@ -179,6 +190,26 @@ class LocalizeOptions:
             out["secure"] = self.threat_model().assumptions()
             out["secure"]["error_bound_m"] = self.secure_error_bound
         return out
+
+
+def _flat_statement() -> str:
+    from ..field.terrain import FLAT_STATEMENT
+
+    return FLAT_STATEMENT
+
+
+def node_heights(rec: np.ndarray, opts: LocalizeOptions, node_names=None):
+    """Per row: the logged z above the lowest ground its node may stand on, and the antenna's highest point.
+
+    Flat ground (``opts.ground`` None): ``rec["z"]`` and ``opts.node_height_max``, unchanged. Over
+    relief: the node's ground lies in [lo, lo + span] (relative to the log's z datum, the take-off),
+    so its antenna is anywhere in [lo, lo + span + a_max]; the vertical difference of Sec. 3.2 is the
+    flat one with z - lo and the node height a_max + span (:func:`~skyloc.localize.certify.vertical_range`).
+    """
+    if opts.ground is None:
+        return rec["z"], opts.node_height_max
+    lo, span = opts.ground.rows(rec["node"], node_names)
+    return rec["z"] - lo, opts.node_height_max + span
 
 
 def implied_d_min(precision: float, h, eps_s: float, gamma_d: float = 0.0, gamma_h: float = 0.0):
@@ -377,9 +408,15 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     node_of = np.repeat(np.arange(n), k)
     wx, wy, z, s, o = (np.ascontiguousarray(rec[f]) for f in ("x", "y", "z", "range", "orientation"))
     o = o.astype(np.int64)
+    if opts.ground is not None:  # over relief: z above each node's lowest ground (node_heights)
+        rec = rec.copy()
+        rec["z"], a_max = node_heights(rec, opts, node_names)
+        z = np.ascontiguousarray(rec["z"])
+    else:
+        a_max = opts.node_height_max
     gd, gh = row_precisions(rec, opts)
-    ground = ground_estimate(s, z, opts)
-    low, up, possible = annulus_bounds(s, z, opts.eps_s, gd, gh, opts.node_height_max, possible=True)
+    ground = ground_estimate(s, z, opts, a_max)
+    low, up, possible = annulus_bounds(s, z, opts.eps_s, gd, gh, a_max, possible=True)
     reason = np.full(n, int(Reason.LOCALIZED), np.int64)
     why: dict[int, str] = {}
     reason[k < 3] = Reason.TOO_FEW
@@ -445,7 +482,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     ls_pos = np.full((n, 2), np.nan)
     secure = None
     if opts.secure:
-        secure, centre = _secure(rec, sel, keep_s, loc, opts, gd, gh)
+        secure, centre = _secure(rec, sel, keep_s, loc, opts, gd, gh, a_max)
         # an accepted node is reported at the centre its verdict certifies (not the least-squares
         # point), with the certified bound of the error model measured from there
         acc = np.flatnonzero(np.array([d["accepted"] for d in secure], bool) & np.isfinite(centre).all(1))
@@ -475,14 +512,16 @@ def row_precisions(rec: np.ndarray, opts: LocalizeOptions) -> tuple[np.ndarray, 
             np.ascontiguousarray(np.where(np.isnan(gh), opts.gamma_h, gh)))
 
 
-def ground_estimate(slant, z, opts: LocalizeOptions) -> np.ndarray:
+def ground_estimate(slant, z, opts: LocalizeOptions, node_height_max=None) -> np.ndarray:
     """The ground distance the least squares of Eq. (3.8) uses: sqrt(s'^2 - (z - a_max / 2)^2).
 
     The antenna's height is unknown in [0, a_max]; its middle minimizes the worst bias of the
     estimate. Only the estimator uses it: the certified bound holds for any estimate. A slant
     shorter than that vertical difference (an elevated node right below the drone) gives 0.
+    ``node_height_max``: a_max per row (:func:`node_heights`), default the option's.
     """
-    dz = np.asarray(z, float) - 0.5 * opts.node_height_max
+    a = opts.node_height_max if node_height_max is None else node_height_max
+    dz = np.asarray(z, float) - 0.5 * np.asarray(a, float)
     s = np.asarray(slant, float)
     return np.sqrt(np.maximum(s * s - dz * dz, 0.0))
 
@@ -840,14 +879,16 @@ def _sub_csr(offsets: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.nda
     return off, rows
 
 
-def _secure(rec, sel, keep, loc, opts: LocalizeOptions, gd, gh) -> tuple[list[dict], np.ndarray]:
+def _secure(rec, sel, keep, loc, opts: LocalizeOptions, gd, gh, a_max=None) -> tuple[list[dict], np.ndarray]:
     """Verifiable multilateration (Sec. 5.3) of each localized node on its kept certifying ranges.
 
     ``skyloc.secure.verifiable_multilateration`` takes one altitude h: nodes whose certifying
     ranges were logged at one altitude (within 1 cm) are verified in groups of equal altitude;
     the others are rejected with that reason. The threat model is the options' with the largest
     per-row gamma_d, gamma_h of the group (a subset of a node's discs only enlarges its feasible
-    region, so the verdict stays sound). Returns the verdicts and the centre (n, 2) each certifies
+    region, so the verdict stays sound) and, over relief, the largest node height ``a_max`` of its
+    rows (the antenna above the local ground plus the relief under the node, :func:`node_heights`).
+    Returns the verdicts and the centre (n, 2) each certifies
     (NaN where none): the position an accepted node is reported at.
     """
     from ..secure.multilateration import REASON_NAMES, verifiable_multilateration
@@ -869,7 +910,9 @@ def _secure(rec, sel, keep, loc, opts: LocalizeOptions, gd, gh) -> tuple[list[di
     alt = np.round(zmax[cand], 2)
     for h in np.unique(alt):
         g = cand[alt == h]
-        model = opts.threat_model(np.where(keep[g], gd[idx[g]], 0.0).max(), np.where(keep[g], gh[idx[g]], 0.0).max())
+        zmx = None if opts.ground is None else np.where(keep[g], np.broadcast_to(a_max, gd.shape)[idx[g]], 0.0).max()
+        model = opts.threat_model(np.where(keep[g], gd[idx[g]], 0.0).max(), np.where(keep[g], gh[idx[g]], 0.0).max(),
+                                  zmx)
         if not h > model.gamma_h + model.node_height_max:
             for j in g:
                 res[j] = {"accepted": False, "verdict": f"altitude {h:g} m not above gamma_h + node height max = "
@@ -890,7 +933,7 @@ def _secure(rec, sel, keep, loc, opts: LocalizeOptions, gd, gh) -> tuple[list[di
 # ---------------------------------------------------------------------------------------------
 # the slow exact oracle and the independent check
 
-def localize_reference(rec: np.ndarray, opts: LocalizeOptions) -> dict[int, dict]:
+def localize_reference(rec: np.ndarray, opts: LocalizeOptions, node_names=None) -> dict[int, dict]:
     """One node at a time, plain Python: consensus and certified bound over *all* the node's ranges.
 
     Least squares by ``scipy.optimize.least_squares`` (:func:`trilaterate_reference`) over the
@@ -907,9 +950,10 @@ def localize_reference(rec: np.ndarray, opts: LocalizeOptions) -> dict[int, dict
             out[int(nid)] = {"reason": Reason.TOO_FEW.label, "x": None, "y": None, "bound_m": None, "outlier_lines": []}
             continue
         w = np.column_stack([r["x"], r["y"]])
-        g = ground_estimate(r["range"], r["z"], opts)
+        zr, a = node_heights(r, opts, node_names)
+        g = ground_estimate(r["range"], zr, opts, a)
         gd, gh = row_precisions(r, opts)
-        low, up, possible = annulus_bounds(r["range"], r["z"], opts.eps_s, gd, gh, opts.node_height_max, True)
+        low, up, possible = annulus_bounds(r["range"], zr, opts.eps_s, gd, gh, a, True)
         if not possible.all():
             out[int(nid)] = {"reason": Reason.INCONSISTENT.label, "x": None, "y": None, "bound_m": None,
                              "outlier_lines": []}
@@ -985,7 +1029,8 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
         r = r[np.r_[np.flatnonzero(cert), more].astype(np.int64)]
         w = np.column_stack([r["x"], r["y"]])
         gd, gh = row_precisions(r, opts)
-        low, up = annulus_bounds(r["range"], r["z"], opts.eps_s, gd, gh, opts.node_height_max)
+        zr, a = node_heights(r, opts, node_names)
+        low, up = annulus_bounds(r["range"], zr, opts.eps_s, gd, gh, a)
         circles, lines = _reference_constraints(w, low, up, r["orientation"].astype(int), gd)
         b, _, _, feas = region_reference(circles, lines, (d["x"], d["y"]), 0, opts.tolerate, TAU)
         if feas and b > d["bound_m"] + 1e-3:
@@ -1026,7 +1071,8 @@ class LocalizeResult:
                             "gamma_h": self.options.gamma_h, "node_height_max": self.options.node_height_max,
                             "precision": self.options.precision, "secure": self.options.secure,
                             "tolerate": self.options.tolerate},
-                "assumptions": self.options.assumptions()}
+                "assumptions": self.options.assumptions(),
+                "terrain": self.extra.get("terrain", _flat_statement())}
 
 
 class _Buckets:
