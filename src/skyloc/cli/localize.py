@@ -19,7 +19,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from ..planning.params import EPS_S, GAMMA_D, GAMMA_H
+from ..planning.params import DEM, DEM_ACCURACY, EPS_S, GAMMA_D, GAMMA_H
 from .common import JsonOpt, option
 from .output import emit_json, err_console, print_table, progress_line, report_written, settings
 
@@ -74,7 +74,9 @@ MODEL_HELP = (
     "--gamma-d (horizontally) and --gamma-h (vertically) of its logged position (a row's gamma_d / gamma_h "
     "columns replace them for that row), every antenna is between the ground and --node-height-max, "
     "non-line-of-sight only lengthens a range and at most one of a node's certifying ranges is an undetected "
-    "outlier. The defaults are the field model of the secure commands (a GPS drone, sensors on stakes).")
+    "outlier. The defaults are the field model of the secure commands (a GPS drone, sensors on stakes). "
+    "Without --dem the ground is flat at the take-off altitude; with --dem each node's ground is the DEM's "
+    "(within --dem-accuracy) over where its bound says it is.")
 
 
 def localize_cmd(
@@ -107,6 +109,9 @@ def localize_cmd(
         "--origin", help="LAT,LON[,ALT_AMSL] (deg, m) of the local frame of a WGS84 (lat,lon,alt) log.")] = None,
     heading: Annotated[float, typer.Option(
         "--heading", help="Compass bearing (deg clockwise from north) of the local x axis, with --origin.")] = 90.0,
+    dem: option(DEM, help="Ground elevation model (GeoTIFF, any CRS): each node's ground from it (iterated), "
+                          "the origin being the take-off, the datum of the log's z.") = None,
+    dem_accuracy: option(DEM_ACCURACY) = None,
     out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Write the positions as CSV.")] = None,
     json_: JsonOpt = False,
 ) -> None:
@@ -123,6 +128,10 @@ def localize_cmd(
                            distance_reduction=distance_reduction)
     if out is not None:
         check_writable(out, "--out", (".csv",))
+    if dem_accuracy is not None and dem is None:
+        from ..exceptions import ParameterError
+
+        raise ParameterError("--dem-accuracy is the accuracy of a --dem: give the DEM too, or drop it.")
     frame = None
     if origin is not None:
         from ..field.geodesy import LocalFrame
@@ -140,7 +149,13 @@ def localize_cmd(
             progress_line(f"{msg} ({now - t0:.0f} s)")
 
     try:
-        res = localize_log(logs, opts, skip_bad_rows=skip_bad_rows, progress=say, frame=frame)
+        if dem is None:
+            res = localize_log(logs, opts, skip_bad_rows=skip_bad_rows, progress=say, frame=frame)
+        else:  # over relief: the height iteration (skyloc.localize.terrain)
+            from ..localize.terrain import localize_log_on_dem
+
+            res = localize_log_on_dem(logs, Path(dem), opts, dem_accuracy=dem_accuracy, frame=frame,
+                                      skip_bad_rows=skip_bad_rows, progress=say)
     except InputFileError as exc:
         bad = getattr(exc, "bad_rows", None)
         if bad is not None:
@@ -182,6 +197,10 @@ def localize_cmd(
     typer.echo(f"{s['localized']}/{s['nodes']} nodes localized, worst certified bound {worst}, "
                f"{s['outliers']} outlier ranges left out, {s['flagged']} nodes flagged, "
                f"{s['bounds_rechecked']} bounds re-checked independently.")
+    t = doc["terrain"]
+    typer.echo(f"terrain: {t}." if isinstance(t, str) else
+               f"terrain: {t['terrain']}; {t['rounds']} rounds of the height iteration "
+               f"({'converged' if t['converged'] else 'NOT converged: the bounds hold, they are not the tightest'}).")
     if secure:
         typer.echo(f"--secure: {s['secure_accepted']} of {s['localized']} localized nodes accepted (error bound "
                    f"{opts.secure_error_bound:g} m); accepted nodes are printed at the centre their verdict certifies.")

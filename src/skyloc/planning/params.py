@@ -16,7 +16,8 @@ from .contract import Param
 
 __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALTITUDE", "RANGE", "EPS_S",
            "GAMMA_D", "GAMMA_H", "PRECISION", "IW", "TSP", "SEED", "PRIOR_PRECISION", "HOME", "BETA_MIN_DEG",
-           "PRECISION_FACTOR", "BATTERY_M", "DRONES", "NODES", "MISSIONS", "CELL", "ORIGIN"]
+           "PRECISION_FACTOR", "BATTERY_M", "DRONES", "NODES", "MISSIONS", "CELL", "ORIGIN", "DEM", "DEM_ACCURACY",
+           "TERRAIN_MODE"]
 
 AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY: metres, or with units (500mx300m, 0.5kmx0.3km).",
              "m")
@@ -57,3 +58,12 @@ SCAN_DIRECTION = Param("scan_direction", "--scan-direction", str, "auto",
                        choices=("auto", "y", "x"))
 FIELD = Param("field", "--area-file", object, None,
               "Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) to plan instead of --area.")
+# issue 26: relief (skyloc.field.terrain, skyloc.planning.relief)
+DEM = Param("dem", "--dem", str, None,
+            "Ground elevation model: a GeoTIFF or any raster rasterio reads, any CRS; needs --origin.")
+DEM_ACCURACY = Param("dem_accuracy", "--dem-accuracy", float, None,
+                     "Vertical accuracy of --dem (m); default the file's metadata, else 2 m (Copernicus GLO-30 "
+                     "relative LE90).", "m", ge=0, le=100)
+TERRAIN_MODE = Param("terrain_mode", "--terrain-mode", str, "auto",
+                     "With --dem: follow (each waypoint at DEM + altitude), amsl (one constant altitude) or auto "
+                     "(the feasible one with the shorter flight time).", choices=("auto", "follow", "amsl"))
