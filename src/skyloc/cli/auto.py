@@ -18,6 +18,8 @@ from ..planning.contract import Param
 from ..planning.params import (
     AREA,
     BATTERY_M,
+    DEM,
+    DEM_ACCURACY,
     DRONES,
     EPS_S,
     GAMMA_D,
@@ -28,6 +30,7 @@ from ..planning.params import (
     PRECISION,
     RANGE,
     SEED,
+    TERRAIN_MODE,
 )
 from .choices import completer
 from .common import option
@@ -143,17 +146,15 @@ def _run(kw: dict) -> None:
         fkw = {"field": area_file, "polygon": polygon}
         _load_field(fkw, origin, heading)
         field = fkw["field"]
+    terrain = _terrain(kw.pop("dem"), kw.pop("dem_accuracy"), kw.pop("terrain_mode"), origin, heading)
     antennas, home = kw.pop("antennas"), kw.pop("home")
     drone = _drone({f: kw.pop(f) for f in DRONE_OPTIONS})
     say = _progress(json_ or settings.quiet)
     req = AutoRequest(area=Area.parse(v["area"]), altitude=(v.pop("h_lo"), v.pop("h_hi")), antennas=antennas,
-                      drone=drone, home=_home(home), field=field)
+                      drone=drone, home=_home(home), field=field, terrain=terrain)
     req = replace(req, **{k: val for k, val in v.items() if k != "area"})
     res = plan_auto(req, progress=say)
-    payload = res.to_dict()
-    from ..field.terrain import FLAT_STATEMENT
-
-    payload["terrain"] = FLAT_STATEMENT  # plan auto has no --dem yet (issue 26)
+    payload = res.to_dict()  # its "terrain": the DEM plan's, or the flat-ground statement
     written = []
     if out is not None:
         written.append(write_json(out, {**plan_payload(res.entry, res.plan, res.check), "auto": payload}))
@@ -162,6 +163,22 @@ def _run(kw: dict) -> None:
     else:
         _print(res)
     report_written(written)
+
+
+def _terrain(dem, accuracy, mode, origin, heading):
+    """The ``--dem`` request (:class:`skyloc.workflows.terrain.TerrainRequest`), or None."""
+    from ..exceptions import ParameterError
+
+    if dem is None:
+        if accuracy is not None or mode != TERRAIN_MODE.default:
+            raise ParameterError("--dem-accuracy and --terrain-mode go with --dem: give the DEM too, or drop them.")
+        return None
+    if origin is None:
+        raise ParameterError("--dem needs --origin LAT,LON (where the area's corner (0, 0) is on the DEM).")
+    from ..field.geodesy import LocalFrame
+    from ..workflows.terrain import TerrainRequest
+
+    return TerrainRequest(Path(dem), LocalFrame.parse(origin, 90.0 if heading is None else heading), accuracy, mode)
 
 
 def _print(res) -> None:
@@ -180,6 +197,16 @@ def _print(res) -> None:
                   + (f", makespan of {sp.drones} drones" if sp.drones > 1 else ""))]
     else:
         rows.append(("battery", "one sortie"))
+    if res.terrain is not None:
+        t = res.terrain.to_dict()
+        rows += [("over the DEM", f"{t['mode']}: design altitude {t['h_design_m']:.1f} m (worst relative height), "
+                                  f"AMSL {t['altitude_amsl_min_m']:.1f} .. {t['altitude_amsl_max_m']:.1f} m, "
+                                  f"3-D path {t['path_length_3d_m'] / 1000:.2f} km"),
+                 ("terrain", t["terrain"])]
+    else:
+        from ..field.terrain import FLAT_STATEMENT
+
+        rows.append(("terrain", FLAT_STATEMENT))
     rows += [("independent check", f"passed on {res.check.samples} points"),
              ("Monte Carlo", f"{ver['missions']} missions x {ver['nodes_per_mission']} nodes: {ver['summary']}"),
              ("search", f"{res.search['evaluations']} designs, {res.search['seconds']:.1f} s")]
@@ -220,7 +247,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         kw_only("area_file", Annotated[Optional[Path], typer.Option(
             "--area-file", help="Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) instead of --area.")],
                 None),
-        kw_only("origin", option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file."), None),
+        kw_only("origin", option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file "
+                                              "and --dem."), None),
         kw_only("heading", option(HEADING, help="Compass bearing of the local x axis, degrees; default 90 (x east)."),
                 None),
         kw_only("polygon", Annotated[Optional[str], typer.Option(
@@ -229,6 +257,10 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         kw_only("antennas", Annotated[str, typer.Option("--antennas", autocompletion=completer(("omni", "dir", "both")), help="omni, dir or both: the algorithms that may "
                                                                             "fly.")], "both"),
         kw_only("home", option(HOME, help="Take-off point of the sorties: auto, start, center or X,Y."), "auto"),
+        kw_only("dem", option(DEM, help="Ground elevation (any raster rasterio reads): the best designs are planned "
+                                        "over it (the altitudes become the clearance); needs --origin."), None),
+        kw_only("dem_accuracy", option(DEM_ACCURACY), None),
+        kw_only("terrain_mode", option(TERRAIN_MODE), TERRAIN_MODE.default),
         *flight,
         kw_only("json_", Annotated[bool, typer.Option("--json", help="Machine-readable JSON on stdout.")], False),
         kw_only("out", Annotated[Optional[Path], typer.Option(

@@ -21,6 +21,8 @@ from ..planning.params import (
     AREA,
     BATTERY_M,
     CELL,
+    DEM,
+    DEM_ACCURACY,
     DRONES,
     EPS_S,
     GAMMA_D,
@@ -34,6 +36,7 @@ from ..planning.params import (
     PRECISION,
     RANGE,
     SEED,
+    TERRAIN_MODE,
 )
 from ..exceptions import ParameterError
 from ..planning.contract import Param
@@ -337,13 +340,13 @@ def _compare_run(names: list[str], kw: dict) -> None:
     p_hat_err = EntryParam.p_hat_err.check(kw.pop("p_hat_err"))
     params = {"precision": PRECISION.check(kw.pop("precision")), "i_w": IW.check(kw.pop("i_w"))}
     entries = [get_planner(n.lower()) for n in names]
+    terrain = _compare_terrain(kw.pop("dem"), kw.pop("dem_accuracy"), kw.pop("terrain_mode"), kw.pop("origin"))
     guard_comparison([e.name for e in entries], scenario, params, n_nodes, camp["missions"])
     summary = compare_planners([e.name for e in entries], scenario, params, n_nodes=camp["nodes"],
                                missions=camp["missions"], seed=camp["seed"],
                                sim_options={"omni": {"p_hat_err": p_hat_err}} if p_hat_err else None,
                                deployment=camp["deployment"], cell=camp["cell"], fixed_nodes=fixed,
-                               progress=progress(not json_))
-    summary["terrain"] = FLAT_STATEMENT  # compare has no --dem yet (issue 26)
+                               progress=progress(not json_), terrain=terrain)
     written = [write_json(out, summary)] if out is not None else []
     if plot is not None:
         written.append(save_comparison_plot(summary, plot))
@@ -356,6 +359,10 @@ def _compare_run(names: list[str], kw: dict) -> None:
                     f"{n_nodes} nodes, seed {camp['seed']} (same deployments and noise)",
                     ["quantity", *(e.name for e in entries)],
                     [(k, *[_fmt(summary[e.name].get(k)) for e in entries]) for k in keys])
+        typer.echo(f"terrain: {summary['terrain']}"
+                   + "".join(f"; {e.name.upper()} flies {summary[e.name]['terrain']['mode']} (design altitude "
+                             f"{summary[e.name]['terrain']['h_design_m']:.1f} m)" for e in entries
+                             if isinstance(summary[e.name].get("terrain"), dict)) + ".")
         if "dir_path_gain" in summary:
             typer.echo(f"DIR path is {100 * summary['dir_path_gain']:.1f} % shorter than OMNI's "
                        f"(OMNI's is {100 * summary['omni_path_excess']:.1f} % longer).")
@@ -366,6 +373,21 @@ def _compare_run(names: list[str], kw: dict) -> None:
                        f"{camp['missions']} missions (localized {counts} of {n_nodes} nodes in those); its row "
                        "counts them as flown.", err=True)
     report_written(written)
+
+
+def _compare_terrain(dem, accuracy, mode, origin):
+    """``compare --dem``'s request (:class:`skyloc.workflows.terrain.TerrainRequest`), or None."""
+    if dem is None:
+        if accuracy is not None or mode != TERRAIN_MODE.default or origin is not None:
+            raise ParameterError("--dem-accuracy, --terrain-mode and --origin go with --dem: give the DEM too, or "
+                                 "drop them.")
+        return None
+    if origin is None:
+        raise ParameterError("--dem needs --origin LAT,LON (where the area's corner (0, 0) is on the DEM).")
+    from ..field.geodesy import LocalFrame
+    from ..workflows.terrain import TerrainRequest
+
+    return TerrainRequest(Path(dem), LocalFrame.parse(origin, 90.0), accuracy, mode)
 
 
 class EntryParam:
@@ -410,7 +432,13 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
                 "worst error per mission, mean and 95 % CI."))
 
     compare_params = ([_option(p) for p in (*_PLAN_SCENARIO, PRECISION, IW, EntryParam.p_hat_err)]
-                      + [_fixed(*c) for c in _CAMPAIGN] + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT)])
+                      + [_fixed(*c) for c in _CAMPAIGN]
+                      + [_fixed("dem", option(DEM, help="Ground elevation (any raster rasterio reads): OMNI and DIR "
+                                                        "are planned and flown over it; needs --origin."), None),
+                         _option(DEM_ACCURACY), _option(TERRAIN_MODE),
+                         _fixed("origin", option(ORIGIN, help="With --dem: LAT,LON of the area's corner (0, 0) on "
+                                                              "the DEM."), None)]
+                      + [_fixed(*_JSON), _fixed(*_OUT), _fixed(*_PLOT)])
 
     def compare_fn(names: list[str], **kw: Any) -> None:
         _compare_run(names, kw)

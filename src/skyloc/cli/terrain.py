@@ -1,8 +1,9 @@
 """``--dem`` on ``plan omni|dir`` (issue 26): the plan over the DEM, its check, flight time and export.
 
 Also ``simulate omni|dir --dem``. Kept apart from cli/planners.py (which only dispatches here when
-``--dem`` is given) so the generated commands stay small; ``export`` (of a saved plan),
-``localize``, ``plan auto`` and ``compare`` do not take ``--dem`` yet (docs/decisions/terrain.md).
+``--dem`` is given) so the generated commands stay small. The design and its check are the application
+layer's (:mod:`skyloc.workflows.terrain`, shared with ``plan auto --dem`` and ``compare --dem``);
+``localize --dem`` is :mod:`skyloc.localize.terrain` (docs/decisions/terrain.md).
 """
 
 from __future__ import annotations
@@ -13,31 +14,22 @@ from typing import Annotated, Any, Optional
 import numpy as np
 import typer
 
-from ..exceptions import CheckFailedError, ParameterError
+from ..exceptions import ParameterError
+from ..planning.params import DEM, DEM_ACCURACY, TERRAIN_MODE
+from ..workflows.terrain import TERRAIN_PLANNERS
+from .common import option
 
 __all__ = ["TERRAIN_OPTS", "SIM_TERRAIN_OPTS", "TERRAIN_PLANNERS", "terrain_plan_run", "terrain_simulate_run",
            "terrain_export_run"]
 
-TERRAIN_PLANNERS = ("omni", "dir")
-TERRAIN_OPTS = (
-    ("dem", Annotated[Optional[Path], typer.Option(
-        "--dem", help="Ground elevation (GeoTIFF or any raster rasterio reads, any CRS); needs --origin.")], None),
-    ("dem_accuracy", Annotated[Optional[float], typer.Option(
-        "--dem-accuracy", min=0.0, max=100.0,
-        help="Vertical accuracy of the DEM (m) [default: the file's metadata, else 2 m, Copernicus GLO-30 "
-             "relative LE90].")], None),
-    ("terrain_mode", Annotated[str, typer.Option(
-        "--terrain-mode", help="With --dem: 'follow' (each waypoint at DEM + altitude), 'amsl' (one constant "
-                               "AMSL altitude) or 'auto' (the feasible one with the shorter flight time).")], "auto"),
+TERRAIN_OPTS = (  # declared once in planning/params.py (DEM, DEM_ACCURACY, TERRAIN_MODE)
+    ("dem", option(DEM), None),
+    ("dem_accuracy", option(DEM_ACCURACY), None),
+    ("terrain_mode", option(TERRAIN_MODE), TERRAIN_MODE.default),
     ("altitude_frame", Annotated[str, typer.Option(
         "--altitude-frame", help="With --dem and --export: amsl, relative or terrain (MAVLink frames 0, 3, 10).")],
      "amsl"),
 )
-
-
-def _mode(value: str, choices) -> None:
-    if value not in choices:
-        raise ParameterError(f"--terrain-mode must be one of {', '.join(choices)}, got {value!r}.")
 
 
 def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_: bool, out, plot) -> None:
@@ -188,19 +180,12 @@ def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy,
 
 
 def _checked_plan_on_dem(entry, scenario, params, ter, frame, tail):
-    """The DEM over the field (padded by 3 r), the terrain plan and its independent check; a failing check
-    is a CheckFailedError (``tail`` ends its message). Shared by ``plan`` and ``simulate`` ``--dem``."""
-    from ..field.terrain import open_dem
-    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto
+    """The DEM over the field (padded by 3 r), the terrain plan and its independent check
+    (:func:`skyloc.workflows.terrain.checked_plan_on_dem`, shared with ``plan auto`` and ``compare --dem``)."""
+    from ..workflows.terrain import TerrainRequest, checked_plan_on_dem
 
-    pad = 3.0 * scenario.radio.r
-    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"],
-                   bounds=(-pad, -pad, scenario.area.qx + pad, scenario.area.qy + pad))
-    _mode(ter["terrain_mode"], MODE_CHOICES)
-    tp = plan_on_terrain_auto(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
-                              mode=ter["terrain_mode"])
-    check = check_terrain_plan(tp, dem)
-    if not check.ok:
-        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
-                               f"{'; '.join(map(str, check.failures[:2]))}{tail}")
+    req = TerrainRequest(ter["dem"], frame, ter["dem_accuracy"], ter["terrain_mode"])
+    dem = req.ground(scenario.area.qx, scenario.area.qy, scenario.radio.r)
+    tp, check = checked_plan_on_dem(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
+                                    req.mode, tail)
     return dem, tp, check

@@ -117,6 +117,7 @@ class AutoResult:
     verification: dict
     runners_up: list[Candidate]
     search: dict = field(default_factory=dict)
+    terrain: Any = None  # the TerrainPlan of a --dem winner (skyloc.workflows.terrain), None on flat ground
 
     @property
     def verified(self) -> bool:
@@ -133,6 +134,7 @@ class AutoResult:
             "verified": self.verified, "verification": self.verification, "check": self.check.to_dict(),
             "battery_ok": bool(self.estimate.battery_ok), "sorties": self.sorties.to_dict(),
             "runners_up": [c.to_dict() for c in self.runners_up], "search": self.search,
+            "terrain": self.terrain.to_dict() if self.terrain is not None else _flat_statement(),
         }
 
 
@@ -149,6 +151,12 @@ def _scan_skeleton(algorithm: str, details) -> tuple[np.ndarray, float, float, i
 
     skeleton = get_planner(algorithm).flight_skeleton
     return None if skeleton is None else skeleton(details)
+
+
+def _flat_statement() -> str:
+    from ..field.terrain import FLAT_STATEMENT
+
+    return FLAT_STATEMENT
 
 
 def predict_flight(algorithm: str, details, h: float, drone: Drone, hover: float | None = None
@@ -405,6 +413,10 @@ class AutoRequest:
         mission needs several sorties and they are shorter (or only possible) from the centre.
     search_seconds : time budget of the search on the cheap designs (the thesis's configurations are
         always evaluated); the finalists' plans, checks and verification come after it.
+    terrain : a :class:`~skyloc.workflows.terrain.TerrainRequest` (``--dem``): the best configurations of
+        the search are designed over the DEM, constant AMSL and terrain following, ranked by their flight
+        time over the relief and verified by missions over it (:func:`~skyloc.workflows.terrain.plan_auto_on_terrain`);
+        the altitude window is then the clearance above the ground. Not with ``field`` or several drones.
 
     Examples
     --------
@@ -432,6 +444,7 @@ class AutoRequest:
     finalists: int = 3
     home: Any = "auto"
     search_seconds: float = 5.0
+    terrain: Any = None
 
 
 def plan_auto(request: AutoRequest | Any = "500x500", precision: float | None = None, *,
@@ -484,6 +497,7 @@ def _plan_auto(req: AutoRequest, progress: Callable[[str], None] | None) -> Auto
         area, field, precision, r, eps_s, gamma_d, altitude, antennas, drone, iw_min, verify, verify_nodes,
         battery_m, search_seconds)
     homes = _homes(home, q, field)   # a bad --home is refused before the search, not after it
+    ground = _terrain_ground(req, q) if req.terrain is not None else None  # a bad DEM: refused before the search
     ev = _Evaluator(q, field, float(precision), float(r), float(eps_s), float(gamma_d), float(gamma_h), drone,
                     length_limit, time_limit, float(search_seconds))
     d_max = math.sqrt(max(r * r - h_lo * h_lo, 0.0))
@@ -502,6 +516,8 @@ def _plan_auto(req: AutoRequest, progress: Callable[[str], None] | None) -> Auto
     if not feasible:
         raise _no_configuration(ev, precision, eps_s, gamma_d, algorithms, h_lo, h_hi, iw_min, iw_hi)
     final = _finalists(ev, feasible, algorithms, finalists, (h_lo, h_hi, iw_min, iw_hi))
+    if ground is not None:
+        return _on_terrain(req, ev, final, algorithms, ground, say, t_start, t_search)
     say(f"{ev.evaluations} designs in {t_search:.1f} s; building {len(final)} finalists")
     built = _built_finalists(ev, final, battery_m, drones, seed, homes)
     winner = _first_verified(built, battery_m, drones, seed, verify, verify_nodes, say)
@@ -519,6 +535,35 @@ def _plan_auto(req: AutoRequest, progress: Callable[[str], None] | None) -> Auto
               "altitude_window": [h_lo, h_hi], "iw_bounds": [iw_min, iw_hi],
               "method": "grid + bounded Nelder-Mead on the registry's designs; finalists built, split, verified"}
     return AutoResult(c, plan, entry, chk, est, sp, ver, runners, search)
+
+
+def _terrain_ground(req: AutoRequest, q: Area):
+    """The DEM of ``plan auto --dem`` over the area (refusing what a terrain plan cannot do yet)."""
+    from .terrain import NO_SPLIT
+
+    if req.field is not None:
+        raise ParameterError("plan auto --dem plans the rectangle --area (the terrain designs are not clipped to an "
+                             "--area-file yet): give --area QXxQY with --origin at its corner, or drop --dem.")
+    if req.drones > 1:
+        raise ParameterError(f"plan auto --dem flies one drone: {NO_SPLIT}; drop --drones.")
+    return req.terrain.ground(q.qx, q.qy, req.r)
+
+
+def _on_terrain(req: AutoRequest, ev, final, algorithms, ground, say, t_start: float, t_search: float) -> AutoResult:
+    """The terrain designs of the search's best configurations (:func:`skyloc.workflows.terrain.plan_auto_on_terrain`)."""
+    from .terrain import plan_auto_on_terrain
+
+    c, tp, entry, chk, est, sp, ver, others = plan_auto_on_terrain(req, ev, final, algorithms, ground, say)
+    c.status, c.why = "winner", f"{c.origin}: the shortest flight over the relief that keeps the guarantee"
+    order = {"longer": 0, "battery": 1, "refuted": 2, "infeasible": 3}
+    others = sorted(others, key=lambda o: (order.get(o.status, 9), o.objective(), o.algorithm, o.h, o.i_w))
+    search = {"evaluations": ev.evaluations, "search_seconds": t_search, "budget_s": float(req.search_seconds),
+              "budget_spent": bool(t_search >= req.search_seconds), "seconds": time.perf_counter() - t_start,
+              "algorithms": list(algorithms), "altitude_window": list(map(float, req.altitude)),
+              "terrain_designs": len(others) + 1,
+              "method": "grid + bounded Nelder-Mead on the registry's flat designs; the best designed over the DEM "
+                        "(amsl / follow), ranked by flight time over the relief, verified by missions over it"}
+    return AutoResult(c, tp.plan, entry, chk, est, sp, ver, others, search, terrain=tp)
 
 
 def _checked_inputs(area, field, precision, r, eps_s, gamma_d, altitude, antennas, drone, iw_min, verify,
@@ -707,11 +752,12 @@ def _checked_split(plan, drone, battery_m, drones, seed, sp):
     return split_plan(plan, drone, battery_m=battery_m, drones=drones, seed=seed, home=sp.home, check=True)
 
 
-def _verify(entry, plan, scenario, sp, missions: int, nodes: int, seed: int) -> dict:
+def _verify(entry, plan, scenario, sp, missions: int, nodes: int, seed: int, source=None) -> dict:
     """Monte Carlo missions with the drone's errors on: every node localized and within eps_L.
 
     Mission i flies the deployment and noise key of a campaign's mission i (:mod:`skyloc.mission.campaign`);
     a mission split over sorties flies every sortie (:func:`~skyloc.planning.sorties.simulate_sorties`).
+    ``source(nodes, key)``: the range source of a one-sortie mission (``--dem``: over the DEM).
     """
     from ..mission.campaign import campaign_noise_key
     from .sorties import simulate_sorties
@@ -724,7 +770,8 @@ def _verify(entry, plan, scenario, sp, missions: int, nodes: int, seed: int) -> 
     for i in range(missions):
         pts, key = _deployment(plan, scenario, nodes, seed, i), campaign_noise_key(seed, i)
         if single:
-            r = entry.simulate(plan, pts, scenario, key, **sim)
+            r = entry.simulate(plan, pts, scenario, key, **sim, **({} if source is None else
+                                                                  {"source": source(pts, key)}))
             worst.append(r.worst_error)
             lost += int((~r.localized).sum())
         else:

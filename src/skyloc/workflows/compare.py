@@ -170,7 +170,7 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
                      sim_options: Mapping[str, Any] | None = None, deployment: str = "cells",
                      cell: float = DEFAULT_CELL, fixed_nodes: np.ndarray | None = None,
                      world: Scenario | None = None,
-                     progress: Callable[..., Iterable] | None = None) -> dict[str, Any]:
+                     progress: Callable[..., Iterable] | None = None, terrain: Any = None) -> dict[str, Any]:
     """Plan and fly every planner of ``names`` on the same deployments and noise keys.
 
     Parameters
@@ -186,6 +186,10 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
     deployment, cell, fixed_nodes : as :func:`~skyloc.mission.campaign.run_campaign`.
     world : the scenario the missions fly in (drone position errors), default ``scenario``.
     progress : optional ``progress(iterable, total=, description=)`` wrapper (e.g. a progress bar).
+    terrain : a :class:`~skyloc.workflows.terrain.TerrainRequest` (``--dem``): each planner (those with a
+        terrain design: OMNI, DIR) is planned over the DEM (:func:`~skyloc.workflows.terrain.checked_plan_on_dem`)
+        and flown over it (nodes on the DEM, :func:`~skyloc.workflows.terrain.terrain_source`); its entry
+        then has ``terrain`` (the design) and the flight time over the relief.
 
     Returns
     -------
@@ -193,7 +197,8 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
         ``{name: {...}}`` with at least :data:`PLANNER_KEYS` per planner (and the keys of
         :func:`~skyloc.mission.metrics.summarize_missions`), then ``planners``, ``seed``,
         ``same_deployments``, ``n_nodes``, ``missions`` and, with both OMNI and DIR,
-        ``dir_path_gain`` = 1 - L_DIR / L_OMNI and ``omni_path_excess`` = L_OMNI / L_DIR - 1.
+        ``dir_path_gain`` = 1 - L_DIR / L_OMNI and ``omni_path_excess`` = L_OMNI / L_DIR - 1; ``terrain``: the
+        DEM's statement, or "assumes flat ground at the take-off altitude".
 
     Raises
     ------
@@ -211,6 +216,7 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
     nodes = [(np.asarray(fixed_nodes, float).reshape(-1, 2) if fixed_nodes is not None
               else campaign_deployment(scenario, n_nodes, seed, i, deployment, cell)) for i in range(missions)]
     keys = [campaign_noise_key(seed, i) for i in range(missions)]
+    ground = _terrain_ground(terrain, names, scenario)
     out: dict[str, Any] = {}
     for name in names:
         entry = get_planner(name)
@@ -222,19 +228,49 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
         it: Iterable[int] = range(missions)
         if progress is not None:
             it = progress(it, total=missions, description=f"{name} missions")
-        fixed = None if random_path else entry.make_plan(scenario, **kwargs)
+        tp = None
+        if ground is not None:  # the terrain design, checked (skyloc.workflows.terrain)
+            from .terrain import checked_plan_on_dem, terrain_source
+
+            tp, _ = checked_plan_on_dem(name, scenario, kwargs["precision"], kwargs["i_w"], ground, terrain.mode)
+        fixed = None if random_path else (tp.plan if tp is not None else entry.make_plan(scenario, **kwargs))
         for i in it:
             plan = entry.make_plan(scenario, **{**kwargs, "seed": path_seed(seed, i)}) if random_path else fixed
             plans.append(plan)
-            results.append(entry.simulate(plan, nodes[i], world, keys[i], **sim))
+            src = {} if tp is None else {"source": terrain_source(tp, nodes[i], world, keys[i], ground)}
+            results.append(entry.simulate(plan, nodes[i], world, keys[i], **sim, **src))
         out[name] = _summarize(entry, plans, results, scenario, kwargs, sim)
+        if tp is not None:
+            from ..planning.relief import terrain_flight_time
+
+            out[name].update(flight_time_s=float(terrain_flight_time(tp, scenario.drone)["flight_time_s"]),
+                             terrain=tp.to_dict())
     if "omni" in out and "dir" in out:
         lo, ld = out["omni"]["path_length_m"], out["dir"]["path_length_m"]
         out["dir_path_gain"] = 1.0 - ld / lo
         out["omni_path_excess"] = lo / ld - 1.0
     out.update({"planners": names, "seed": int(seed), "same_deployments": True, "n_nodes": int(len(nodes[0])),
-                "missions": missions})
+                "missions": missions, "terrain": ground.statement if ground is not None else _flat_statement()})
     return out
+
+
+def _flat_statement() -> str:
+    from ..field.terrain import FLAT_STATEMENT
+
+    return FLAT_STATEMENT
+
+
+def _terrain_ground(terrain, names: Sequence[str], scenario: Scenario):
+    """The DEM of ``compare --dem`` (None without), refusing planners that have no terrain design."""
+    if terrain is None:
+        return None
+    from .terrain import TERRAIN_PLANNERS
+
+    other = [n for n in names if n not in TERRAIN_PLANNERS]
+    if other:
+        raise ParameterError(f"compare --dem: {', '.join(other)} ha{'s' if len(other) == 1 else 've'} no terrain "
+                             f"design; compare {' and '.join(TERRAIN_PLANNERS)} over the DEM, or drop --dem.")
+    return terrain.ground(scenario.area.qx, scenario.area.qy, scenario.radio.r)
 
 
 def guard_comparison(names: Sequence[str], scenario: Scenario, params: Mapping[str, Any], n_nodes: int,
