@@ -184,3 +184,25 @@ def test_the_kernel_over_relief_agrees_with_the_slow_oracle(rasters, tmp_path):
             assert np.hypot(d["x"] - ref["x"], d["y"] - ref["y"]) < 1e-5 and ref["bound_m"] <= d["bound_m"] + 1e-6
             compared += 1
     assert compared >= 6
+
+
+def test_secure_threat_model_over_relief(rasters):
+    """z_max over a DEM: the antenna above the local ground + the relief above the take-off (+ accuracy)."""
+    from skyloc.field.terrain import FlatGround
+    from skyloc.secure.threat import FIELD, over_relief
+
+    dem = open_dem(rasters["utm"], FRAME, 0.1)
+    area = [[0.0, 0.0], [120.0, 100.0]]
+    m = over_relief(FIELD, dem, area)
+    xs, ys = np.meshgrid(np.linspace(-40, 160, 81), np.linspace(-40, 140, 73))
+    top = dem.height(np.stack([xs, ys], -1)).max()  # (the disc around the area reaches beyond it)
+    relief = top - dem.height(np.zeros((1, 2)))[0]
+    assert m.node_height_max >= FIELD.node_height_max + relief + 0.1 - 1e-9
+    assert m.node_height_max <= FIELD.node_height_max + relief + 0.1 + 0.5 * 10  # one 5 m pixel of slack each side
+    a = m.assumptions()
+    assert m.name == "custom" and a["terrain"].startswith("ground from the DEM utm.tif")
+    assert a["parameters"]["node_height_max"] == m.node_height_max
+    # flat ground: the budget stays, and the outputs say what it assumes
+    flat = over_relief(FIELD, FlatGround(300.0), area)
+    assert flat == FIELD and FIELD.assumptions()["terrain"] == FLAT_STATEMENT
+    assert any("flat ground" in c for c in FIELD.assumptions()["adversary_can"])

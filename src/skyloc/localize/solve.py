@@ -153,7 +153,8 @@ class LocalizeOptions:
         return FIELD.replace(eps_s=self.eps_s, node_height_max=a,
                              gamma_d=self.gamma_d if gamma_d is None else float(gamma_d),
                              gamma_h=self.gamma_h if gamma_h is None else float(gamma_h),
-                             distance_reduction=self.distance_reduction)
+                             distance_reduction=self.distance_reduction,
+                             terrain=None if self.ground is None else self.ground.statement)
 
     @property
     def secure_error_bound(self) -> float:

@@ -51,6 +51,7 @@ __all__ = [
     "default_error_bound",
     "ground_radius",
     "threat_model",
+    "over_relief",
 ]
 
 #: CLI option of each parameter (for messages naming what the user typed) and its aliases.
@@ -81,6 +82,11 @@ class ThreatModel:
         delta_r (m): how much a PHY-level attack can shorten a distance-bounding measurement.
     name : str
         Preset name (``"field"``, ``"thesis"``) or ``"custom"``.
+    terrain : str or None
+        What the heights stand on: None is the thesis's flat ground at the take-off altitude (the
+        outputs say "assumes flat ground at the take-off altitude", and z_max must also cover any
+        relief); over a DEM (:func:`over_relief`) z_max is the antenna above the local ground plus
+        the relief the DEM puts under the nodes, and this says which DEM.
     """
 
     eps_s: float = 0.10
@@ -89,6 +95,7 @@ class ThreatModel:
     gamma_h: float = 1.0
     distance_reduction: float = 0.30
     name: str = "field"
+    terrain: str | None = None
 
     def __post_init__(self) -> None:
         for f in ("eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction"):
@@ -97,7 +104,7 @@ class ThreatModel:
     def replace(self, **changes) -> ThreatModel:
         """A copy with some parameters changed (named ``"custom"`` unless a name is given)."""
         if "name" not in changes:
-            differs = any(v != getattr(self, k) for k, v in changes.items())
+            differs = any(v != getattr(self, k) for k, v in changes.items() if k != "terrain")
             changes["name"] = "custom" if differs else self.name
         return replace(self, **changes)
 
@@ -127,12 +134,17 @@ class ThreatModel:
         """What the adversary can and cannot do, with the numbers (the ``assumptions`` of ``--json``)."""
         return {
             "threat_model": self.name,
-            "parameters": {k: v for k, v in asdict(self).items() if k != "name"},
+            "parameters": {k: v for k, v in asdict(self).items() if k not in ("name", "terrain")},
+            "terrain": self.terrain if self.terrain is not None else _flat_statement(),
             "adversary_can": [
                 "delay, relay or drop any reply (enlarge a measured distance by any amount, or suppress it)",
                 f"choose its own ranging noise anywhere in [-eps_s, eps_s] = [-{self.eps_s:g}, {self.eps_s:g}] m",
                 f"shorten a distance by up to delta_r = {self.distance_reduction:g} m through PHY-level attacks",
-                f"put its antenna at any height in [0, {self.node_height_max:g}] m",
+                (f"put its antenna at any height in [0, {self.node_height_max:g}] m above the take-off ground "
+                 "(its antenna above the local ground plus the relief the DEM puts under the nodes)"
+                 if self.terrain is not None else
+                 f"put its antenna at any height in [0, {self.node_height_max:g}] m (flat ground: this budget "
+                 "also covers any relief)"),
                 "know the plan, the acceptance rule and the drone's position errors",
             ],
             "adversary_cannot": [
@@ -167,6 +179,51 @@ THESIS = ThreatModel(eps_s=0.10, node_height_max=0.0, gamma_d=0.0, gamma_h=0.0, 
                      name="thesis")
 
 PRESETS = {"field": FIELD, "thesis": THESIS}
+
+
+def _flat_statement() -> str:
+    from ..field.terrain import FLAT_STATEMENT
+
+    return FLAT_STATEMENT
+
+
+def over_relief(model: ThreatModel, ground, xy, home=(0.0, 0.0)) -> ThreatModel:
+    """The threat model over a DEM: z_max = the antenna above the local ground + the relief above the take-off.
+
+    ``model.node_height_max`` is then the antenna's height above its *local* ground (a pole, a box); a
+    node at P has its antenna at most DEM(P) - DEM(home) + accuracy + that above the take-off ground the
+    drone's altitude h is measured from, and only the least vertical gap v = h - gamma_h - z_max enters
+    the ground radius (module docstring), so z_max becomes the antenna + max(0, the DEM's maximum over
+    the nodes' region ``xy`` (points, local metres; the disc around them) - DEM(home)) + accuracy (the
+    DEM's exact range, :func:`skyloc.field.terrain_localize.ground_range`). Nodes below the take-off only
+    widen v: no credit is taken for them.
+
+    Parameters
+    ----------
+    model : ThreatModel
+        With ``node_height_max`` the antenna's height above the local ground.
+    ground : a ``Ground`` of :mod:`skyloc.field.terrain` (``DEM`` or ``FlatGround``).
+    xy : (n, 2) points whose enclosing disc holds every node (e.g. the area's corners, or the priors).
+    home : the take-off point (local metres), the datum of the drone's altitude.
+
+    Examples
+    --------
+    >>> from skyloc.field.terrain import FlatGround
+    >>> m = over_relief(FIELD, FlatGround(300.0), [[0, 0], [100, 50]])
+    >>> m.node_height_max, m.terrain, m.assumptions()["terrain"]
+    (2.0, None, 'assumes flat ground at the take-off altitude')
+    """
+    from ..field.terrain_localize import ground_range
+
+    p = np.asarray(xy, float).reshape(-1, 2)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    _, top = ground_range(ground, centre[None], [0.5 * float(np.hypot(*(hi - lo)))])
+    base = float(ground.height(np.asarray(home, float).reshape(1, 2))[0])
+    relief = max(0.0, float(top[0]) - base) + float(ground.accuracy)
+    if getattr(ground, "flat", False):
+        return model
+    return model.replace(node_height_max=model.node_height_max + relief, terrain=ground.statement)
 
 
 def default_error_bound(model: ThreatModel) -> float:
