@@ -2,6 +2,7 @@
 
     python benchmarks/bench_terrain.py [--size 200] [--range 150] [--clearance 15] [--eps-omni 1.5]
         [--eps-dir 1.0] [--nodes 300] [--missions 2] [--dem-accuracy 0.1] [--json]
+    python benchmarks/bench_terrain.py --localize [--nodes 300] [--every 10]     (localize --dem)
 
 A DEM (UTM, 5 m pixels, written with rasterio) of ground = 300 m + 10 % along x + a Gaussian hill of
 15 m (sigma 40 m) at the field's centre. For each protocol and each flight (constant AMSL, terrain
@@ -13,6 +14,12 @@ DEM of the AMSL .plan read back (:func:`skyloc.field.terrain_export.export_terra
 *flat* plan of the same request (what a flat planner's user gets: altitude h above the take-off,
 the drone converting with h) flown over the same terrain: its minimum clearance (negative: the
 route runs into the ground), the nodes it localizes and its worst error.
+
+``--localize``: a range log over the same terrain (the OMNI terrain-following plan, every ``--every``-th
+waypoint, every pair in slant range; the field error model: the drone within 1 m / 1 m of its logged
+position, antennas 0-2 m, the DEM within its accuracy; :func:`skyloc.localize.terrain.simulate_log_on_dem`)
+localized with and without the DEM (``skyloc localize LOG [--dem DEM --origin ...]``): per run the nodes
+localized, the worst error, the worst certified bound and how many errors exceed their bound.
 """
 
 from __future__ import annotations
@@ -112,6 +119,47 @@ def run(size=200.0, r=150.0, clearance=15.0, eps=None, nodes=300, missions=2, de
     return out
 
 
+def localize_run(size=200.0, r=150.0, clearance=15.0, eps=1.5, nodes=300, every=10, dem_accuracy=0.1, seed=1,
+                 workdir=None) -> dict:
+    """``--localize`` (module doc): worst error versus certified bound, flat and over the DEM."""
+    from skyloc.localize import LocalizeOptions, localize_log, write_range_log
+    from skyloc.localize.terrain import localize_log_on_dem, simulate_log_on_dem
+
+    workdir = Path(workdir or tempfile.mkdtemp())
+    margin = 2.5 * r + 50
+    path = local_dem(workdir / "slope_hill.tif", FRAME, relief(size), (-margin, -margin, size + margin,
+                     size + margin), pixel=5.0)
+    dem = open_dem(path, FRAME, accuracy=dem_accuracy)
+    # the flight: the OMNI terrain-following plan of the closing note (the log then carries the field's errors)
+    tp = plan_on_terrain("omni", Scenario(Area(size, size), Radio(r, 0.10), Drone(clearance)), eps, 2.0, dem, "follow")
+    sel = np.arange(0, tp.plan.n_waypoints, every)
+    pts = np.random.default_rng(seed).uniform(0, size, (nodes, 2))
+    a = simulate_log_on_dem(tp.plan.waypoints[sel], tp.z[sel], pts, dem, r, 0.10, 1.0, 1.0, (0.0, 2.0), seed=seed)
+    log = write_range_log(workdir / "ranges.csv", a["time"], a["node"], a["x"], a["y"], a["z"], a["range_"])
+    truth = {f"N{j}": p for j, p in enumerate(a["truth"])}
+    out = {"log": str(log), "dem": str(path), "rows": int(len(a["x"])), "nodes": nodes,
+           "commands": [f"skyloc localize {log}", f"skyloc localize {log} --dem {path} --dem-accuracy {dem_accuracy} "
+                        f"--origin {FRAME.origin_lat},{FRAME.origin_lon}"], "runs": {}}
+    # a user without a DEM can only widen the node-height budget to cover the relief above the take-off
+    xs, ys = np.meshgrid(np.linspace(0, size, 41), np.linspace(0, size, 41))
+    budget = math.ceil(float(dem.height(np.stack([xs, ys], -1)).max() - dem.height(np.zeros((1, 2)))[0]) + 2.0)
+    out["commands"].append(f"skyloc localize {log} --node-height-max {budget}")
+    for name, run_ in (("flat (no --dem)", lambda: localize_log(log, LocalizeOptions(), frame=FRAME)),
+                       (f"flat, --node-height-max {budget} (the relief + 2 m)",
+                        lambda: localize_log(log, LocalizeOptions(node_height_max=budget), frame=FRAME)),
+                       ("--dem", lambda: localize_log_on_dem(log, dem, LocalizeOptions(), frame=FRAME))):
+        res = run_()
+        loc = [d for d in res.nodes if d["x"] is not None]
+        err = np.array([math.hypot(d["x"] - truth[d["node"]][0], d["y"] - truth[d["node"]][1]) for d in loc])
+        bnd = np.array([d["bound_m"] for d in loc])
+        out["runs"][name] = {"localized": f"{len(loc)}/{nodes}",
+                             "worst_error_m": float(err.max()) if len(err) else None,
+                             "worst_bound_m": float(bnd.max()) if len(bnd) else None,
+                             "median_bound_m": float(np.median(bnd)) if len(bnd) else None,
+                             "errors_beyond_bound": int((err > bnd).sum()), "terrain": res.to_dict()["terrain"]}
+    return out
+
+
 def _fmt(v):
     if isinstance(v, float):
         return f"{v:.2f}" if math.isfinite(v) else str(v)
@@ -129,7 +177,22 @@ def main(argv=None) -> int:
     ap.add_argument("--missions", type=int, default=2)
     ap.add_argument("--dem-accuracy", type=float, default=0.1)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--localize", action="store_true", help="localize --dem: worst error vs bound, flat and DEM")
+    ap.add_argument("--every", type=int, default=10, help="--localize: every k-th waypoint ranges")
     a = ap.parse_args(argv)
+    if a.localize:
+        out = localize_run(a.size, a.r, a.clearance, a.eps_omni, a.nodes, a.every, a.dem_accuracy)
+        if a.json:
+            print(json.dumps(out, indent=1))
+            return 0
+        print(f"log {out['log']}: {out['rows']} ranges of {out['nodes']} nodes over 300 m + 10 % + a 15 m hill")
+        for c in out["commands"]:
+            print("  " + c)
+        for name, r in out["runs"].items():
+            print(f"{name}: localized {r['localized']}, worst error {_fmt(r['worst_error_m'])} m, worst bound "
+                  f"{_fmt(r['worst_bound_m'])} m (median {_fmt(r['median_bound_m'])} m), errors beyond their bound: "
+                  f"{r['errors_beyond_bound']}")
+        return 0
     out = run(a.size, a.r, a.clearance, {"omni": a.eps_omni, "dir": a.eps_dir}, a.nodes, a.missions, a.dem_accuracy)
     if a.json:
         print(json.dumps(out, indent=1))
