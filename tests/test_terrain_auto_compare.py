@@ -85,6 +85,7 @@ def test_plan_auto_one_mode_and_flat(dem):
     (["--dem", "{dem}"], "--dem needs --origin"),
     (["--terrain-mode", "follow"], "go with --dem"),
     (["--dem", "{dem}", "--origin", ORIGIN, "--drones", "2"], "not split into sorties"),
+    (["--dem", "{dem}", "--origin", ORIGIN, "--home", "center"], "drop --home"),
     (["--dem", "{dem}", "--dem-accuracy", "0.05", "--origin", ORIGIN, "--battery-m", "50"], "not split into sorties"),
     (["--dem", "{dem}", "--origin", ORIGIN, "--terrain-mode", "up"], "--terrain-mode must be one of"),
     (["--dem", "{dem}", "--origin", "10,10"], "does not cover the field"),

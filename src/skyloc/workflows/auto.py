@@ -546,6 +546,8 @@ def _terrain_ground(req: AutoRequest, q: Area):
                              "--area-file yet): give --area QXxQY with --origin at its corner, or drop --dem.")
     if req.drones > 1:
         raise ParameterError(f"plan auto --dem flies one drone: {NO_SPLIT}; drop --drones.")
+    if req.home not in ("auto", "start", None):
+        raise ParameterError(f"plan auto --dem takes off at the plan's start: {NO_SPLIT}; drop --home.")
     return req.terrain.ground(q.qx, q.qy, req.r)
 
 
