@@ -164,6 +164,7 @@ def _emit_plan(plan, seconds, json_, out, plot, model, error_bound, honest_nodes
         if "verified_within_m" in h:  # what a verified prior promises (docs/decisions/ch5.md, Sec. 2)
             rows.append(("verified_within_m (eps_P + slack + error bound)", f"{h['verified_within_m']:g}"))
     rows.append(("threat model", model.name))
+    rows.append(("terrain", payload["assumptions"]["terrain"]))  # issue 26: what z_max stands on
     print_table(f"{plan.algorithm} plan", ["quantity", "value"], rows)
     if sorties is not None:
         print_sorties(payload["sorties"])
@@ -319,6 +320,7 @@ def cmd_attack(
     if q:
         rows.append(("honest certified bound q10 / q50 / q90 (m)", f"{q['q10']:.2f} / {q['q50']:.2f} / {q['q90']:.2f}"))
     rows.append(("threat model", model.name))
+    rows.append(("terrain", model.assumptions()["terrain"]))  # issue 26: what z_max stands on
     print_table(f"attacks on {plan.algorithm}", ["quantity", "value"], rows)
     print_table("by strategy", ["strategy", "attacks", "rejected", "accepted_displaced", "accepted_honest"],
                 [(k, v["attacks"], v["rejected"], v["accepted_displaced"], v["accepted_honest"])
