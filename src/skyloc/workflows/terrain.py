@@ -141,12 +141,15 @@ def one_sortie(tp, est, drone, battery_m: float | None = None):
 # ---------------------------------------------------------------------------------------------
 
 def _configs(ev, final: dict, algorithms, per_algorithm: int = 3) -> list:
-    """The configurations to design over the DEM: the finalists, then the best distinct ones of each algorithm."""
+    """The configurations to design over the DEM: the finalists, then the best typable ones of each algorithm."""
     from .auto import Candidate
 
     out = {c.key: c for c in final.values()}
     for alg in algorithms:
-        ranked = sorted((c for c in ev.memo.values() if c.algorithm == alg and c.feasible), key=Candidate.objective)
+        # configurations a user would type (the grid, the thesis's table, the finalists' roundings), not the
+        # Nelder-Mead's raw points
+        ranked = sorted((c for c in ev.memo.values() if c.algorithm == alg and c.feasible
+                         and c.origin in ("grid", "thesis table", "rounded")), key=Candidate.objective)
         mine = [c for c in out.values() if c.algorithm == alg]
         for c in ranked:
             if len(mine) >= per_algorithm:
