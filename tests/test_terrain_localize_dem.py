@@ -206,3 +206,27 @@ def test_secure_threat_model_over_relief(rasters):
     flat = over_relief(FIELD, FlatGround(300.0), area)
     assert flat == FIELD and FIELD.assumptions()["terrain"] == FLAT_STATEMENT
     assert any("flat ground" in c for c in FIELD.assumptions()["adversary_can"])
+
+
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
+def test_property_random_slopes_and_hills_keep_every_bound(tmp_path_factory):
+    """Random slopes (up to 20 %) and hills (up to 20 m): every localized node is within its certified bound."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    @settings(max_examples=5, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+    @given(sx=st.floats(-0.2, 0.2), sy=st.floats(-0.2, 0.2), hill=st.floats(-20, 20), sigma=st.floats(15, 60),
+           acc=st.sampled_from([0.0, 0.1, 0.5]), seed=st.integers(0, 1000))
+    def check(sx, sy, hill, sigma, acc, seed):
+        d = tmp_path_factory.mktemp("p")
+
+        def fn(x, y):
+            return 200.0 + sx * x + sy * y + hill * np.exp(-((x - 60) ** 2 + (y - 50) ** 2) / (2 * sigma ** 2))
+
+        dem = open_dem(local_dem(d / "r.tif", FRAME, fn, BOX, pixel=5.0), FRAME, acc)
+        truth = _log(d / "log.csv", dem, n=12, seed=seed)
+        res = localize_log_on_dem(d / "log.csv", dem, LocalizeOptions(), frame=FRAME)
+        err, bound = _errors(res, truth)
+        assert len(err) >= 6 and np.all(err <= bound + 1e-9)
+
+    check()
