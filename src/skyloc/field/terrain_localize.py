@@ -78,9 +78,10 @@ def _windows(dem, centres, radii):
 
     c = np.asarray(centres, float).reshape(-1, 2)
     rad = np.asarray(radii, float).reshape(-1)
-    # a circumscribed 16-gon (vertices at R / cos(pi/16)) holds the disc; its image's box holds the disc's
-    # (the raster CRS is smooth over a disc of metres: the box is widened by 1e-6 R + 1 mm for curvature)
-    R = rad / math.cos(math.pi / _N_CIRCLE) * (1 + 1e-6) + 1e-3
+    # a circumscribed 16-gon (vertices at R / cos(pi/16)) holds the disc, and its image under the (locally
+    # affine) map to the raster's CRS holds the disc's image; the map's curvature (second derivatives of the
+    # order of 1 / earth radius, ~2e-7 / m: 4 mm at 150 m) is covered by widening R by 1e-4 R + 1 cm
+    R = rad / math.cos(math.pi / _N_CIRCLE) * (1 + 1e-4) + 1e-2
     a = 2 * math.pi * np.arange(_N_CIRCLE) / _N_CIRCLE
     pts = c[:, None, :] + R[:, None, None] * np.stack([np.cos(a), np.sin(a)], -1)[None]
     X, Y = dem.raster_xy(pts.reshape(-1, 2))
