@@ -32,3 +32,15 @@ def test_closing_note_reduced(tmp_path):
         else:
             assert amsl["check_ok"] and amsl["within_eps"]
             assert amsl["h_design_m"] > follow["h_design_m"]
+
+
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
+def test_localize_reduced(tmp_path):
+    """``--localize``, reduced: over the DEM every node is localized within its bound; flat, most are refused."""
+    out = _bench().localize_run(nodes=30, every=30, workdir=tmp_path)
+    runs = out["runs"]
+    dem = runs["--dem"]
+    assert dem["localized"] == "30/30" and dem["errors_beyond_bound"] == 0 and dem["terrain"]["converged"]
+    flat = runs["flat (no --dem)"]
+    assert int(flat["localized"].split("/")[0]) < 15
+    assert flat["terrain"] == "assumes flat ground at the take-off altitude"
