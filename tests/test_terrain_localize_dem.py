@@ -79,14 +79,16 @@ def test_ground_range_holds_the_dem_over_every_disc(rasters, kind):
     rad = rng.uniform(0.5, 30.0, 40)
     lo, hi = ground_range(dem, c, rad)
     for j in range(40):
-        # the vectorized windows equal the one-disc reference
-        assert (lo[j], hi[j]) == ground_range_reference(dem, c[j], rad[j])
-        # and hold the (bilinear) DEM at dense points of the disc, within one pixel's relief
+        # the vectorized candidates equal the one-disc reference
+        r_lo, r_hi = ground_range_reference(dem, c[j], rad[j])
+        assert lo[j] == pytest.approx(r_lo, abs=1e-9) and hi[j] == pytest.approx(r_hi, abs=1e-9)
+        # and hold the (bilinear) DEM at dense points of the disc; tight: the box's corners stick out of the
+        # disc by 0.42 R at most, on slopes below 0.5
         t = rng.uniform(0, 2 * np.pi, 400)
         q = c[j] + rad[j] * np.sqrt(rng.uniform(size=400))[:, None] * np.column_stack([np.cos(t), np.sin(t)])
         g = dem.height(np.vstack([q, c[j]]))
         assert lo[j] <= g.min() + 1e-9 and g.max() <= hi[j] + 1e-9
-        assert hi[j] - lo[j] <= (g.max() - g.min()) + 2 * 0.6 * 10.0
+        assert hi[j] - lo[j] <= (g.max() - g.min()) + 2 * 0.5 * 0.45 * rad[j] + 0.2
 
 
 def test_localize_on_a_slope_and_a_hill_keeps_every_bound(rasters, tmp_path):
@@ -97,11 +99,11 @@ def test_localize_on_a_slope_and_a_hill_keeps_every_bound(rasters, tmp_path):
     t = res.to_dict()["terrain"]
     assert t["converged"] and t["rounds"] >= 2 and t["dem_accuracy_m"] == 0.1
     assert len(err) == len(truth) and np.all(err <= bound)
-    # the ground each node was given is the DEM around its estimate: within the disc of its bound, plus the
-    # cells the disc touches (5 m pixels, slopes up to ~0.35 here)
+    # the ground each node was given is the DEM around its estimate: over the box of the disc of its bound
+    # (slopes up to ~0.45 here)
     for d in res.nodes:
         lo, hi = d["ground_range_m"]
-        assert lo - 1e-9 <= d["ground_m"] <= hi + 1e-9 and hi - lo < 0.7 * (d["bound_m"] + 2 * 5.0)
+        assert lo - 1e-9 <= d["ground_m"] <= hi + 1e-9 and hi - lo < 2 * 0.45 * 1.42 * d["bound_m"] + 0.2
     # the flat localizer on the same log: the relief (up to 27 m) is far beyond its 2 m node height, so its
     # model refuses most nodes (ranges it cannot explain) -- what --dem changes
     flat = localize_log(tmp_path / "log.csv", LocalizeOptions(), frame=FRAME)

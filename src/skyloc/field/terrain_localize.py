@@ -72,8 +72,8 @@ def localize_on_dem(anchors, z, slants, ground, antenna_nominal: float = 0.0, x0
     return pos, g + antenna_nominal, max_iter
 
 
-def _windows(dem, centres, radii):
-    """Pixel-centre index windows [r0, r1] x [c0, c1] covering each disc (raster bounding box)."""
+def _boxes(dem, centres, radii):
+    """Each disc's bounding box in pixel-centre index coordinates: (v_lo, v_hi, u_lo, u_hi) (rows, columns)."""
     from .terrain import _affine
 
     c = np.asarray(centres, float).reshape(-1, 2)
@@ -87,8 +87,17 @@ def _windows(dem, centres, radii):
     X, Y = dem.raster_xy(pts.reshape(-1, 2))
     col, row = _affine(~dem.transform, np.asarray(X).reshape(len(c), -1), np.asarray(Y).reshape(len(c), -1))
     fc, fr = col - 0.5, row - 0.5  # pixel-centre coordinates (as bilinear)
-    return (np.floor(fr.min(1)).astype(np.int64), np.ceil(fr.max(1)).astype(np.int64),
-            np.floor(fc.min(1)).astype(np.int64), np.ceil(fc.max(1)).astype(np.int64))
+    return fr.min(1), fr.max(1), fc.min(1), fc.max(1)
+
+
+def _bilinear_index(data, v, u):
+    """The bilinear DEM at pixel-centre index coordinates (row v, column u), as :func:`.terrain.bilinear`."""
+    n_r, n_c = data.shape
+    r = np.clip(np.floor(v), 0, n_r - 2).astype(np.int64)
+    c = np.clip(np.floor(u), 0, n_c - 2).astype(np.int64)
+    tv, tu = v - r, u - c
+    return (data[r, c] * (1 - tu) * (1 - tv) + data[r, c + 1] * tu * (1 - tv) + data[r + 1, c] * (1 - tu) * tv
+            + data[r + 1, c + 1] * tu * tv)
 
 
 def _refuse(dem, centres, bad, why: str):
@@ -106,20 +115,24 @@ def _refuse(dem, centres, bad, why: str):
 def ground_range(dem, centres, radii) -> tuple[np.ndarray, np.ndarray]:
     """Least and largest ground height (m AMSL) of the DEM over each disc (centre (n, 2), radius (n,), local m).
 
-    The DEM is bilinear between pixel centres (:func:`~skyloc.field.terrain.bilinear`): on each cell
-    of the centre grid it is a convex combination of the cell's four values, so over any region its
-    range lies within the least and largest value of the centres of the cells the region touches.
-    The region taken is the raster bounding box of the disc (a circumscribed 16-gon mapped to the
-    raster's CRS), so the returned range holds the DEM over the whole disc (exact up to one pixel of
-    slack). Flat ground: its height twice. A disc over nodata or beyond the raster is refused
-    (:class:`~skyloc.exceptions.InputFileError`, the count and the first node). Numpy over blocks of
-    nodes; :func:`ground_range_reference` is the one-disc loop it is tested against.
+    The DEM is bilinear between pixel centres (:func:`~skyloc.field.terrain.bilinear`). Over a rectangle
+    of the pixel-centre index plane, on each cell it meets, it is bilinear over a sub-rectangle, so its
+    extremes there lie at that sub-rectangle's corners: the range over the rectangle is the range of its
+    values at the grid nodes inside it, where the grid lines cross its edges, and at its corners -- the
+    points (clip(i, v_lo, v_hi), clip(k, u_lo, u_hi)) for the integers i, k around it. The rectangle taken
+    is the raster bounding box of the disc (a circumscribed 16-gon mapped to the raster's CRS), so the
+    returned range holds the DEM over the whole disc, exactly for the box. Flat ground: its height twice.
+    A disc over nodata or beyond the raster is refused (:class:`~skyloc.exceptions.InputFileError`, the
+    count and the first node). Numpy over blocks of nodes; :func:`ground_range_reference` is the one-disc
+    loop it is tested against.
     """
     c = np.asarray(centres, float).reshape(-1, 2)
     if getattr(dem, "flat", False) or not hasattr(dem, "transform"):
         g = dem.height(c)
         return g, g.copy()
-    r0, r1, c0, c1 = _windows(dem, c, radii)
+    v_lo, v_hi, u_lo, u_hi = _boxes(dem, c, radii)
+    r0, r1 = np.floor(v_lo).astype(np.int64), np.ceil(v_hi).astype(np.int64)
+    c0, c1 = np.floor(u_lo).astype(np.int64), np.ceil(u_hi).astype(np.int64)
     n_r, n_c = dem.data.shape
     out = (r0 < 0) | (c0 < 0) | (r1 > n_r - 1) | (c1 > n_c - 1)
     if out.any():
@@ -133,10 +146,12 @@ def ground_range(dem, centres, radii) -> tuple[np.ndarray, np.ndarray]:
         step = max(1, _BLOCK_CELLS // int(h * w))
         for s0 in range(0, idx.size, step):
             j = idx[s0:s0 + step]
-            rows = r0[j, None, None] + np.arange(h)[None, :, None]
-            cols = c0[j, None, None] + np.arange(w)[None, None, :]
-            win = dem.data[rows, cols].reshape(len(j), -1)
-            lo[j], hi[j] = win.min(1), win.max(1)
+            # the candidates: each integer row / column of the window clipped into the box
+            V = np.clip(r0[j, None] + np.arange(h)[None, :], v_lo[j, None], v_hi[j, None])
+            U = np.clip(c0[j, None] + np.arange(w)[None, :], u_lo[j, None], u_hi[j, None])
+            vals = _bilinear_index(dem.data, np.broadcast_to(V[:, :, None], (len(j), h, w)),
+                                   np.broadcast_to(U[:, None, :], (len(j), h, w))).reshape(len(j), -1)
+            lo[j], hi[j] = vals.min(1), vals.max(1)
     bad = ~(np.isfinite(lo) & np.isfinite(hi))
     if bad.any():
         raise _refuse(dem, c, bad, "nodata")
@@ -144,7 +159,21 @@ def ground_range(dem, centres, radii) -> tuple[np.ndarray, np.ndarray]:
 
 
 def ground_range_reference(dem, centre, radius: float) -> tuple[float, float]:
-    """One disc, literally: the pixel-centre window of its raster bounding box, min and max (the oracle)."""
-    r0, r1, c0, c1 = (int(v[0]) for v in _windows(dem, np.asarray(centre, float)[None], [radius]))
-    vals = [float(dem.data[i, k]) for i in range(r0, r1 + 1) for k in range(c0, c1 + 1)]
+    """One disc, literally, one point at a time (the oracle of :func:`ground_range`).
+
+    Its raster box, and the bilinear DEM at every grid node inside it, every crossing of its edges with
+    the grid lines and its corners.
+    """
+    v_lo, v_hi, u_lo, u_hi = (float(b[0]) for b in _boxes(dem, np.asarray(centre, float)[None], [radius]))
+    vs = [v_lo, v_hi] + [float(i) for i in range(math.ceil(v_lo), math.floor(v_hi) + 1)]
+    us = [u_lo, u_hi] + [float(k) for k in range(math.ceil(u_lo), math.floor(u_hi) + 1)]
+    n_r, n_c = dem.data.shape
+    vals = []
+    for v in vs:
+        for u in us:
+            r, c = min(max(int(math.floor(v)), 0), n_r - 2), min(max(int(math.floor(u)), 0), n_c - 2)
+            a, b = u - c, v - r
+            q = dem.data[r:r + 2, c:c + 2]
+            vals.append(float(q[0, 0] * (1 - a) * (1 - b) + q[0, 1] * a * (1 - b) + q[1, 0] * (1 - a) * b
+                              + q[1, 1] * a * b))
     return min(vals), max(vals)
