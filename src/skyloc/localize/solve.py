@@ -1190,7 +1190,7 @@ def _pool(workers: int):
     return mp.get_context("fork").Pool(workers, initializer=_warm_up)
 
 
-def localize_log(path: str | os.PathLike, opts: LocalizeOptions | None = None, skip_bad_rows: bool = False,
+def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = None, skip_bad_rows: bool = False,
                  chunk_rows: int = 500_000, bucket_rows: int = 1_000_000,
                  progress: Callable[[str], None] | None = None, check_sample: int = 100,
                  frame: LocalFrame | None = None, workers: int | None = None) -> LocalizeResult:

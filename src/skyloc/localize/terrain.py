@@ -188,6 +188,7 @@ def localize_log_on_dem(path, dem, opts: LocalizeOptions | None = None, *, dem_a
             centres[k[smaller]], radii[k[smaller]] = p[smaller], b[smaller]
         if progress:
             progress(f"height iteration {runs}: certified bounds of {len(loc)} nodes")
+    assert res is not None and used is not None  # the first round always runs (prev is None)
     lo_used, hi_used = used
     loc = [d for d in res.nodes if d["x"] is not None]
     if loc:
@@ -226,8 +227,8 @@ def simulate_log_on_dem(waypoints, z_amsl, nodes, ground, r: float, eps_s: float
     acc = float(ground.accuracy if dem_error is None else dem_error)
     hz = ground.height(P) + acc * rng.uniform(-1, 1, len(P)) + rng.uniform(antenna[0], antenna[1], len(P))
     datum = float(ground.height(np.zeros((1, 2)))[0])
-    wi, ni = np.meshgrid(np.arange(len(W)), np.arange(len(P)), indexing="ij")
-    wi, ni = wi.ravel(), ni.ravel()
+    wi_grid, ni_grid = np.meshgrid(np.arange(len(W)), np.arange(len(P)), indexing="ij")
+    wi, ni = wi_grid.ravel(), ni_grid.ravel()
     rho, phi = gamma_d * np.sqrt(rng.uniform(size=wi.size)), rng.uniform(0, 2 * math.pi, wi.size)
     dx = P[ni, 0] - W[wi, 0] - rho * np.cos(phi)
     dy = P[ni, 1] - W[wi, 1] - rho * np.sin(phi)

@@ -133,7 +133,7 @@ def one_sortie(tp, est, drone, battery_m: float | None = None):
                               constraint="battery")
     s = Sortie(tp.plan, 0, 0, np.arange(tp.plan.n_waypoints), None, est)
     return Sorties(tp.plan, (s,), 1, battery_m, time_limit, "one sortie (a terrain plan is not split)",
-                   home=tuple(map(float, tp.plan.polyline[0])), length_limit_m=length_limit)
+                   home=(float(tp.plan.polyline[0][0]), float(tp.plan.polyline[0][1])), length_limit_m=length_limit)
 
 
 # ---------------------------------------------------------------------------------------------
