@@ -229,7 +229,7 @@ def test_readme_dem_line_is_not_refused(tmp_path):
 #: A public 1-arc-second DEM tile (WGS84, int16, 720 x 360 px: 47.80-47.90 N, 121.40-121.60 W, the Skykomish
 #: valley, Washington): ``tests/test_data/dem.tif`` of github.com/dankluskiewicz/insolation_model at commit
 #: 72a5be7e142c4a9141b467a8147e32ef00088c21 (183 577 bytes). The repository states no licence, so the tile is
-#: not committed here: set SKYLOC_PUBLIC_DEM to its path to run this test (docs/decisions/terrain.md sec. 9).
+#: not committed here: set SKYLOC_PUBLIC_DEM to its path to run this test (docs/decisions/terrain.md sec. 11).
 PUBLIC_DEM = "SKYLOC_PUBLIC_DEM"
 
 

@@ -17,7 +17,8 @@ from .contract import Param
 __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALTITUDE", "RANGE", "EPS_S",
            "GAMMA_D", "GAMMA_H", "PRECISION", "IW", "TSP", "SEED", "PRIOR_PRECISION", "HOME", "BETA_MIN_DEG",
            "PRECISION_FACTOR", "BATTERY_M", "DRONES", "NODES", "MISSIONS", "CELL", "ORIGIN", "NODE_HEIGHT_MAX",
-           "DISTANCE_REDUCTION", "ERROR_BOUND", "HONEST_NODES", "ATTACKS"]
+           "DISTANCE_REDUCTION", "ERROR_BOUND", "HONEST_NODES", "ATTACKS", "DEM", "DEM_ACCURACY",
+           "TERRAIN_MODE"]
 
 AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY: metres, or with units (500mx300m, 0.5kmx0.3km).",
              "m")
@@ -73,3 +74,13 @@ ERROR_BOUND = Param("error_bound", "--error-bound", float, None,
 HONEST_NODES = Param("honest_nodes", "--honest-nodes", int, 2000,
                      "Honest nodes simulated to report the acceptance (0: skip).", ge=0)
 ATTACKS = Param("attacks", "--attacks", int, 10_000, "Number of attacks.", ge=1)
+
+# issue 26: relief (skyloc.field.terrain, skyloc.planning.relief)
+DEM = Param("dem", "--dem", str, None,
+            "Ground elevation model: a GeoTIFF or any raster rasterio reads, any CRS; needs --origin.")
+DEM_ACCURACY = Param("dem_accuracy", "--dem-accuracy", float, None,
+                     "Vertical accuracy of --dem (m); default the file's metadata, else 2 m (Copernicus GLO-30 "
+                     "relative LE90).", "m", ge=0, le=100)
+TERRAIN_MODE = Param("terrain_mode", "--terrain-mode", str, "auto",
+                     "With --dem: follow (each waypoint at DEM + altitude), amsl (one constant altitude) or auto "
+                     "(the feasible one with the shorter flight time).", choices=("auto", "follow", "amsl"))
