@@ -43,8 +43,8 @@ HANG_S = 600
 CASES = {
     # numba: one compiled round per call, ~10 ms at this size
     "two-opt": (1500, {"kicks": 10**6, "time_limit": 120}),
-    # numba: kicks in chunks of 1000 per compiled call
-    "or-opt": (3000, {"kicks": 10**9, "time_limit": 120}),
+    # numba: kicks in chunks of 1000 per compiled call (no patience stop: it must still run at the signal)
+    "or-opt": (3000, {"kicks": 10**9, "patience": 0, "time_limit": 120}),
     # C++ search swallowing exceptions of its callbacks: a flag cancels it at the next solution
     "ortools": (400, {"time_limit": 120}),
     # Rust: polls Python's signal handlers every 50 ms
@@ -60,8 +60,10 @@ def test_ctrl_c_is_a_plain_keyboard_interrupt(method):
     if method not in available_tsp_methods():
         pytest.skip(f"{method} not installed")
     n, opts = CASES[method]
+    # a background job (CI, nohup) may inherit SIGINT ignored: give the child the default, as a terminal would
     child = subprocess.Popen([sys.executable, "-c", CHILD, method, str(n), repr(opts)],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert child.stdout.readline().strip() == "ready"
         time.sleep(0.5)

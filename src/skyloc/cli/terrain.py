@@ -1,8 +1,9 @@
 """``--dem`` on ``plan omni|dir`` (issue 26): the plan over the DEM, its check, flight time and export.
 
 Also ``simulate omni|dir --dem``. Kept apart from cli/planners.py (which only dispatches here when
-``--dem`` is given) so the generated commands stay small; ``export`` (of a saved plan),
-``localize``, ``plan auto`` and ``compare`` do not take ``--dem`` yet (docs/decisions/terrain.md).
+``--dem`` is given) so the generated commands stay small. The design and its check are the application
+layer's (:mod:`skyloc.workflows.terrain`, shared with ``plan auto --dem`` and ``compare --dem``);
+``localize --dem`` is :mod:`skyloc.localize.terrain` (docs/decisions/terrain.md).
 """
 
 from __future__ import annotations
@@ -13,38 +14,29 @@ from typing import Annotated, Any, Optional
 import numpy as np
 import typer
 
-from ..exceptions import CheckFailedError, ParameterError
+from ..exceptions import ParameterError
+from ..planning.params import DEM, DEM_ACCURACY, TERRAIN_MODE
+from ..workflows.terrain import TERRAIN_PLANNERS
+from .common import option
 
 __all__ = ["TERRAIN_OPTS", "SIM_TERRAIN_OPTS", "TERRAIN_PLANNERS", "terrain_plan_run", "terrain_simulate_run",
            "terrain_export_run"]
 
-TERRAIN_PLANNERS = ("omni", "dir")
-TERRAIN_OPTS = (
-    ("dem", Annotated[Optional[Path], typer.Option(
-        "--dem", help="Ground elevation (GeoTIFF or any raster rasterio reads, any CRS); needs --origin.")], None),
-    ("dem_accuracy", Annotated[Optional[float], typer.Option(
-        "--dem-accuracy", min=0.0, max=100.0,
-        help="Vertical accuracy of the DEM (m) [default: the file's metadata, else 2 m, Copernicus GLO-30 "
-             "relative LE90].")], None),
-    ("terrain_mode", Annotated[str, typer.Option(
-        "--terrain-mode", help="With --dem: 'follow' (each waypoint at DEM + altitude), 'amsl' (one constant "
-                               "AMSL altitude) or 'auto' (the feasible one with the shorter flight time).")], "auto"),
+TERRAIN_OPTS = (  # declared once in planning/params.py (DEM, DEM_ACCURACY, TERRAIN_MODE)
+    ("dem", option(DEM), None),
+    ("dem_accuracy", option(DEM_ACCURACY), None),
+    ("terrain_mode", option(TERRAIN_MODE), TERRAIN_MODE.default),
     ("altitude_frame", Annotated[str, typer.Option(
         "--altitude-frame", help="With --dem and --export: amsl, relative or terrain (MAVLink frames 0, 3, 10).")],
      "amsl"),
 )
 
 
-def _mode(value: str, choices) -> None:
-    if value not in choices:
-        raise ParameterError(f"--terrain-mode must be one of {', '.join(choices)}, got {value!r}.")
-
-
 def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_: bool, out, plot) -> None:
     """``plan omni|dir --dem``: plan over the DEM, re-check it there, print / write the result."""
     from ..field.geodesy import LocalFrame
-    from ..field.terrain_export import export_terrain_plan
     from ..planning.relief import terrain_flight_time
+    from ..planning.terrain_mission import export_terrain_mission
     from .output import emit_json, print_table, report_written, write_json
 
     if fld["origin"] is None:
@@ -62,15 +54,13 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
         fmt = {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
         if fmt is None:
             raise ParameterError(f"--export {fld['export']}: a plan over a DEM is written as .plan or .waypoints.")
-        ex = export_terrain_plan(tp, dem, frame, fmt, "px4", ter["altitude_frame"], scenario.drone)
-        from .._io import atomic_write_text
-
-        atomic_write_text(fld["export"], ex.text)
-        payload["export"] = {"path": str(fld["export"]), **ex.to_dict()}
-        written.append(Path(fld["export"]))
+        exports, sorties = export_terrain_mission(tp, dem, frame, fld["export"], fmt, "px4", ter["altitude_frame"],
+                                                  scenario.drone)
+        payload["export"] = _export_payload(exports, sorties)
+        written.extend(Path(ex.path) for ex in exports)
         from .output import err_console
 
-        for w in ex.warnings:
+        for w in dict.fromkeys(w for ex in exports for w in ex.warnings):
             err_console.print(f"warning: {w}", highlight=False)
     if out is not None:
         written.append(write_json(out, payload))
@@ -150,14 +140,19 @@ def terrain_simulate_run(entry, world, params: dict, ter: dict, camp: dict, json
 
 
 def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy, frame, fmt, firmware: str,
-                       altitude_frame: str, drone, json_: bool, max_items: int | None = None) -> None:
-    """``export PLAN --dem``: a plan made with ``plan omni|dir --dem --out`` written with one altitude per vertex."""
+                       altitude_frame: str, drone, json_: bool, max_items: int | None = None,
+                       hover: float | None = None) -> None:
+    """``export PLAN --dem``: a plan made with ``plan omni|dir --dem --out`` as a terrain mission.
+
+    The altitude profile simplified (field/terrain_export.py), in one file or, beyond ``--max-items``,
+    one per sortie (planning/terrain_mission.py).
+    """
     import json
 
     from ..field.terrain import open_dem
-    from ..field.terrain_export import export_terrain_plan
     from ..planning.plan import Plan
     from ..planning.relief import terrain_plan_from_saved
+    from ..planning.terrain_mission import export_terrain_mission
     from .output import emit_json, err_console
 
     plan = Plan.load(plan_file)
@@ -173,34 +168,38 @@ def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy,
     fmt = fmt or {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
     if fmt not in ("qgc", "wpl"):
         raise ParameterError(f"-o {out}: a plan over a DEM is written as .plan or .waypoints (--format qgc|wpl).")
-    ex = export_terrain_plan(tp, dem, frame, fmt, firmware, altitude_frame, drone, max_items)
-    from .._io import atomic_write_text
-
-    atomic_write_text(out, ex.text)
+    exports, sorties = export_terrain_mission(tp, dem, frame, out, fmt, firmware, altitude_frame, drone, max_items,
+                                              hover)
     if json_:
-        emit_json({"path": str(out), **ex.to_dict(), "terrain": tp.terrain})
+        emit_json({**_export_payload(exports, sorties), "terrain": tp.terrain})
     else:
+        ex = exports[0]
         typer.echo(f"altitude frame: {altitude_frame}, MAV_FRAME {ex.frame_code}; minimum clearance above the DEM "
-                   f"{ex.min_clearance_m:.2f} m (read back)")
-        typer.echo(f"wrote {out} ({fmt}, {firmware}, {ex.n_items} mission items)")
-    for w in ex.warnings:
+                   f"{min(e.min_clearance_m for e in exports):.2f} m (read back)")
+        if sorties is not None:
+            typer.echo(f"the mission holds more than {ex.item_limit} items: split into {len(exports)} files "
+                       f"({sorties.method}; check: {sorties.check.constraint})")
+        for e in exports:
+            typer.echo(f"wrote {e.path} ({fmt}, {firmware}, {e.n_items} mission items; "
+                       f"{e.n_items_unsimplified} before the altitude profile was simplified); "
+                       f"flight time {e.flight_time_s:.0f} s")
+    for w in dict.fromkeys(w for e in exports for w in e.warnings):
         err_console.print(f"warning: {w}", highlight=False, soft_wrap=True)
 
 
-def _checked_plan_on_dem(entry, scenario, params, ter, frame, tail):
-    """The DEM over the field (padded by 3 r), the terrain plan and its independent check; a failing check
-    is a CheckFailedError (``tail`` ends its message). Shared by ``plan`` and ``simulate`` ``--dem``."""
-    from ..field.terrain import open_dem
-    from ..planning.relief import MODE_CHOICES, check_terrain_plan, plan_on_terrain_auto
+def _export_payload(exports, sorties) -> dict:
+    """JSON of a terrain export: the (first) file's keys, and with a split every file and the split."""
+    extra = {} if sorties is None else {"exports": [e.to_dict() for e in exports], "split": sorties.to_dict()}
+    return {**exports[0].to_dict(), "n_files": len(exports), **extra}
 
-    pad = 3.0 * scenario.radio.r
-    dem = open_dem(ter["dem"], frame, ter["dem_accuracy"],
-                   bounds=(-pad, -pad, scenario.area.qx + pad, scenario.area.qy + pad))
-    _mode(ter["terrain_mode"], MODE_CHOICES)
-    tp = plan_on_terrain_auto(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
-                              mode=ter["terrain_mode"])
-    check = check_terrain_plan(tp, dem)
-    if not check.ok:
-        raise CheckFailedError(f"The {entry.name} plan over the DEM fails its independent check: "
-                               f"{'; '.join(map(str, check.failures[:2]))}{tail}")
+
+def _checked_plan_on_dem(entry, scenario, params, ter, frame, tail):
+    """The DEM over the field (padded by 3 r), the terrain plan and its independent check
+    (:func:`skyloc.workflows.terrain.checked_plan_on_dem`, shared with ``plan auto`` and ``compare --dem``)."""
+    from ..workflows.terrain import TerrainRequest, checked_plan_on_dem
+
+    req = TerrainRequest(ter["dem"], frame, ter["dem_accuracy"], ter["terrain_mode"])
+    dem = req.ground(scenario.area.qx, scenario.area.qy, scenario.radio.r)
+    tp, check = checked_plan_on_dem(entry.name, scenario, float(params["precision"]), float(params["i_w"]), dem,
+                                    req.mode, tail)
     return dem, tp, check

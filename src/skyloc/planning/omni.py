@@ -36,13 +36,7 @@ from ..model.limits import check_floor
 from ..model.limits import d_max as _model_d_max
 from ..scenario import Area, Drone, Radio, Scenario
 from .plan import Guarantee, Plan
-
-
-def brentq(*args, **kwargs):
-    """scipy.optimize.brentq, imported on first use (scipy costs ~1 s of CLI start-up; issue 27)."""
-    from scipy.optimize import brentq as _brentq
-
-    return _brentq(*args, **kwargs)
+from .roots import brentq  # scipy's brentq without scipy.optimize's start-up (issue 27)
 
 __all__ = [
     "OmniDesign",
@@ -392,6 +386,13 @@ def waypoint_index(design: OmniDesign, scan: ArrayLike, number: ArrayLike) -> np
     return scan * m + np.where(scan % 2 == 0, number, m - 1 - number)
 
 
+def hover_rule() -> dict[str, int]:
+    """OMNI's hover at each waypoint, as its plans carry it: none, beacons are sent on the fly (Sec. 4.3)."""
+    from ..field.route import hover_params
+
+    return hover_params()
+
+
 def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
     """OMNI's static path D (Sec. 4.3.1) as a :class:`Plan`.
 
@@ -439,8 +440,6 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         numbers.append(num)
         poly += [(x, d.y0), (x, top)] if k % 2 == 0 else [(x, top), (x, d.y0)]
     poly.append(d.start)
-    from ..field.route import hover_params
-
     params = {
         "area": [d.qx, d.qy],
         "r": d.r,
@@ -451,7 +450,7 @@ def plan_omni(scenario: Scenario, precision: float, i_w: float) -> Plan:
         "gamma_d": d.gamma_d,
         "gamma_h": d.gamma_h,
         "design": d.to_dict(),
-        **hover_params(),  # beacons on the fly (Sec. 4.3): no hover
+        **hover_rule(),  # beacons on the fly (Sec. 4.3): no hover
         # sorties: cut between scans, a point's triple of Eqs. (4.5)/(4.6) in one sortie; the heading is free
         "scan_rule": "lattice", "scan_overlap": 1, "yaw": "free",
     }
@@ -499,8 +498,8 @@ def design_from_plan(plan: Plan) -> OmniDesign:
     )
     if ok:
         lattice = np.column_stack([np.asarray(design.scans_x)[scan], design.y0 + number * design.i_w])
-        ok = np.allclose(plan.waypoints, lattice, atol=1e-6) and len(np.unique(scan * design.waypoints_per_scan
-                                                                              + number)) == plan.n_waypoints
+        keys = np.sort(scan * design.waypoints_per_scan + number)  # distinct (np.unique loads numpy.ma)
+        ok = np.allclose(plan.waypoints, lattice, atol=1e-6) and bool((keys[1:] != keys[:-1]).all())
     if not ok:
         raise InputFileError(
             "OMNI plan's waypoints do not match its parameters (edited or stale file); "

@@ -3,7 +3,7 @@
 :func:`compare_planners` plans each named planner on one scenario and flies it over the
 deployments of a campaign (:mod:`skyloc.mission.campaign`: mission ``i`` uses the deployment of
 ``task_generator(seed, i, 0)`` and the noise key of ``task_generator(seed, i, 1)`` for every
-planner). Planners whose path is random (tag ``random-path``: ``random-waypoint``, ``rf``) get a
+planner). Planners whose path is random (``random_path`` in their entry: ``random-waypoint``, ``rf``) get a
 fresh path per mission, seeded by ``task_generator(seed, i, 2)``; the others are planned once.
 RF's path is adaptive (the drone stops when every node is localized), so its length is the mean
 of the flown lengths. The result is JSON-able: an object keyed by planner name (the keys of
@@ -44,7 +44,7 @@ PLANNER_KEYS = ("path_length_m", "flight_time_s", "localized_fraction", "mean_er
 
 
 def path_seed(seed: int, mission: int) -> int:
-    """Seed of the random path of mission ``mission`` (planners tagged ``random-path``)."""
+    """Seed of the random path of mission ``mission`` (planners with ``random_path``)."""
     return int(task_generator(seed, mission, 2).integers(0, 2 ** 31 - 1))
 
 
@@ -64,14 +64,14 @@ def _split(options: Mapping[str, Any] | None, names: Sequence[str]) -> tuple[dic
 def _planner_kwargs(entry: PlannerEntry, common: dict, own: dict) -> dict:
     """The parameters ``entry`` takes: common ones it knows, then its own (which must all be known).
 
-    A range-based baseline without an explicit beacon interval ranges every ``i_w`` metres, as
-    OMNI and DIR do (same ranging density along the path).
+    A planner with an ``iw_param`` (the range-based baselines' beacon interval) not given explicitly
+    takes ``i_w``, as OMNI and DIR range (same ranging density along the path).
     """
     known = {p.name for p in entry.params}
     kw = {k: v for k, v in common.items() if k in known}
-    if ("baseline" in entry.tags and "range-free" not in entry.tags and "beacon_interval" in known
-            and "beacon_interval" not in common and "i_w" in common):
-        kw["beacon_interval"] = common["i_w"]
+    spacing = entry.iw_param
+    if spacing is not None and spacing in known and spacing not in common and "i_w" in common:
+        kw[spacing] = common["i_w"]
     kw.update(own)
     return kw
 
@@ -170,7 +170,7 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
                      sim_options: Mapping[str, Any] | None = None, deployment: str = "cells",
                      cell: float = DEFAULT_CELL, fixed_nodes: np.ndarray | None = None,
                      world: Scenario | None = None,
-                     progress: Callable[..., Iterable] | None = None) -> dict[str, Any]:
+                     progress: Callable[..., Iterable] | None = None, terrain: Any = None) -> dict[str, Any]:
     """Plan and fly every planner of ``names`` on the same deployments and noise keys.
 
     Parameters
@@ -186,6 +186,10 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
     deployment, cell, fixed_nodes : as :func:`~skyloc.mission.campaign.run_campaign`.
     world : the scenario the missions fly in (drone position errors), default ``scenario``.
     progress : optional ``progress(iterable, total=, description=)`` wrapper (e.g. a progress bar).
+    terrain : a :class:`~skyloc.workflows.terrain.TerrainRequest` (``--dem``): each planner (those with a
+        terrain design: OMNI, DIR) is planned over the DEM (:func:`~skyloc.workflows.terrain.checked_plan_on_dem`)
+        and flown over it (nodes on the DEM, :func:`~skyloc.workflows.terrain.terrain_source`); its entry
+        then has ``terrain`` (the design) and the flight time over the relief.
 
     Returns
     -------
@@ -193,7 +197,8 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
         ``{name: {...}}`` with at least :data:`PLANNER_KEYS` per planner (and the keys of
         :func:`~skyloc.mission.metrics.summarize_missions`), then ``planners``, ``seed``,
         ``same_deployments``, ``n_nodes``, ``missions`` and, with both OMNI and DIR,
-        ``dir_path_gain`` = 1 - L_DIR / L_OMNI and ``omni_path_excess`` = L_OMNI / L_DIR - 1.
+        ``dir_path_gain`` = 1 - L_DIR / L_OMNI and ``omni_path_excess`` = L_OMNI / L_DIR - 1; ``terrain``: the
+        DEM's statement, or "assumes flat ground at the take-off altitude".
 
     Raises
     ------
@@ -211,30 +216,61 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
     nodes = [(np.asarray(fixed_nodes, float).reshape(-1, 2) if fixed_nodes is not None
               else campaign_deployment(scenario, n_nodes, seed, i, deployment, cell)) for i in range(missions)]
     keys = [campaign_noise_key(seed, i) for i in range(missions)]
+    ground = _terrain_ground(terrain, names, scenario)
     out: dict[str, Any] = {}
     for name in names:
         entry = get_planner(name)
         kwargs = _planner_kwargs(entry, common, per.get(name, {}))
         sim = _sim_kwargs(entry, sim_common, sim_per.get(name, {}))
-        random_path = "random-path" in entry.tags
+        random_path = entry.random_path
         plans: list[Plan] = []
         results: list[MissionResult] = []
         it: Iterable[int] = range(missions)
         if progress is not None:
             it = progress(it, total=missions, description=f"{name} missions")
-        fixed = None if random_path else entry.make_plan(scenario, **kwargs)
+        tp = None
+        if ground is not None:  # the terrain design, checked (skyloc.workflows.terrain)
+            from .terrain import checked_plan_on_dem, terrain_source
+
+            tp, _ = checked_plan_on_dem(name, scenario, kwargs["precision"], kwargs["i_w"], ground, terrain.mode)
+        fixed = None if random_path else (tp.plan if tp is not None else entry.make_plan(scenario, **kwargs))
         for i in it:
             plan = entry.make_plan(scenario, **{**kwargs, "seed": path_seed(seed, i)}) if random_path else fixed
             plans.append(plan)
-            results.append(entry.simulate(plan, nodes[i], world, keys[i], **sim))
+            src = {} if tp is None else {"source": terrain_source(tp, nodes[i], world, keys[i], ground)}
+            results.append(entry.simulate(plan, nodes[i], world, keys[i], **sim, **src))
         out[name] = _summarize(entry, plans, results, scenario, kwargs, sim)
+        if tp is not None:
+            from ..planning.relief import terrain_flight_time
+
+            out[name].update(flight_time_s=float(terrain_flight_time(tp, scenario.drone)["flight_time_s"]),
+                             terrain=tp.to_dict())
     if "omni" in out and "dir" in out:
         lo, ld = out["omni"]["path_length_m"], out["dir"]["path_length_m"]
         out["dir_path_gain"] = 1.0 - ld / lo
         out["omni_path_excess"] = lo / ld - 1.0
     out.update({"planners": names, "seed": int(seed), "same_deployments": True, "n_nodes": int(len(nodes[0])),
-                "missions": missions})
+                "missions": missions, "terrain": ground.statement if ground is not None else _flat_statement()})
     return out
+
+
+def _flat_statement() -> str:
+    from ..field.terrain import FLAT_STATEMENT
+
+    return FLAT_STATEMENT
+
+
+def _terrain_ground(terrain, names: Sequence[str], scenario: Scenario):
+    """The DEM of ``compare --dem`` (None without), refusing planners that have no terrain design."""
+    if terrain is None:
+        return None
+    from .terrain import TERRAIN_PLANNERS
+
+    other = [n for n in names if n not in TERRAIN_PLANNERS]
+    if other:
+        raise ParameterError(f"compare --dem: {', '.join(other)} ha{'s' if len(other) == 1 else 've'} no terrain "
+                             f"design; compare {' and '.join(TERRAIN_PLANNERS)} over the DEM, or drop --dem.")
+    return terrain.ground(scenario.area.qx, scenario.area.qy, scenario.radio.r)
 
 
 def guard_comparison(names: Sequence[str], scenario: Scenario, params: Mapping[str, Any], n_nodes: int,
