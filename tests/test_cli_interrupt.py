@@ -87,3 +87,21 @@ def test_ctrl_c_inside_a_compiled_kernel_is_an_interrupt_not_a_bug(monkeypatch):
     with pytest.raises(SystemExit) as stop:
         cli.main([])
     assert stop.value.code == 130
+
+
+def test_a_dropped_ctrl_c_stops_the_work_at_its_next_step(monkeypatch):
+    """CPython drops a KeyboardInterrupt raised in an import's weakref callback ("Exception ignored"):
+    seen once on a loaded core, after which ``simulate`` ran its 2000 missions. The entry point's flag
+    stops the work at the next progress step instead."""
+    import skyloc.cli.entry as entry
+    from skyloc.cli.output import progress, settings
+
+    monkeypatch.setattr(settings, "quiet", False)
+    monkeypatch.setattr(entry, "_interrupted", False)
+    seen = []
+    with pytest.raises(KeyboardInterrupt):
+        for i in progress(True, every=1e9)(range(100), total=100):
+            seen.append(i)
+            if i == 3:
+                entry._interrupted = True   # what the handler does when its exception is dropped
+    assert seen == [0, 1, 2, 3]

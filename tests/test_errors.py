@@ -54,7 +54,17 @@ def test_worst_case_closed_form_equals_bruteforce(d, h, eps, gd, gh):
 def test_no_realization_exceeds_worst_case(d, h, eps, gd, gh, u):
     rho, phi = gd * np.sqrt(u[0]), 2 * np.pi * u[1]
     g = E.ground_error_signed(d, h, eps * (2 * u[3] - 1), rho * np.cos(phi), rho * np.sin(phi), gh * (2 * u[2] - 1))
-    assert abs(g) <= E.ground_error_worst(d, h, eps, gd, gh) + 1e-9
+    # Floating point: the ground distance sqrt(s^2 - h^2) cancels; an absolute error of a few ulps of
+    # s^2 ~ h^2 becomes up to sqrt(4 eps_mach) * h in it (found by hypothesis: d = 1e-6, h = 38.7, no
+    # error at all gave |g| = 1.7e-7 against a worst case of 6.6e-8).
+    rounding = np.sqrt(4 * np.finfo(float).eps) * (h + d + 1.0)
+    assert abs(g) <= E.ground_error_worst(d, h, eps, gd, gh) + rounding
+
+
+def test_no_realization_exceeds_worst_case_found_by_hypothesis():
+    """The case above that a fresh hypothesis run found: zero errors, 1 um from the drone's foot."""
+    test_no_realization_exceeds_worst_case.hypothesis.inner_test(1e-06, 38.708266826660356, 0.0, 0.0, 0.0,
+                                                                  (0.0, 0.0, 0.0, 0.0))
 
 
 def test_approximation_close_to_exact_far_away():

@@ -21,6 +21,11 @@ def _on_sigint(signum, frame):  # noqa: ARG001  (the signal module's signature)
     raise KeyboardInterrupt
 
 
+def interrupt_pending() -> bool:
+    """True once a Ctrl-C arrived, also one CPython dropped (raised inside a weakref callback of an import)."""
+    return _interrupted
+
+
 def _stop() -> None:
     sys.stderr.write("interrupted\n")
     raise SystemExit(130)

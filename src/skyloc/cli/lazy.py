@@ -53,6 +53,9 @@ def build_module(module: str) -> dict[str, dict[str, Any]]:
             raise
         _BUILT[module] = {}
         return {}
+    from .output import stop_if_interrupted
+
+    stop_if_interrupted()                       # a Ctrl-C the import machinery dropped: stop before the work
     app = typer.Typer(context_settings=_CONTEXT, rich_markup_mode=None)
     app.callback()(lambda: None)                # a group even with one command
     groups = {g: typer.Typer(context_settings=_CONTEXT, rich_markup_mode=None) for g in SHARED_GROUPS}

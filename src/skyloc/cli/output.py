@@ -125,6 +125,17 @@ def progress_line(text: str) -> None:
     out.flush()
 
 
+def stop_if_interrupted() -> None:
+    """Raise, at the next step of the work, a Ctrl-C that CPython dropped (see :mod:`skyloc.cli.entry`).
+
+    A KeyboardInterrupt raised while the import machinery runs a weakref callback is printed as
+    "Exception ignored" and lost; the work would then run to its end before exiting 130.
+    """
+    entry = sys.modules.get("skyloc.cli.entry")
+    if entry is not None and entry.interrupt_pending():
+        raise KeyboardInterrupt
+
+
 def progress(enabled: bool = True, every: float | None = None):
     """A progress factory ``(iterable, total=None, description='') -> iterable`` drawn on stderr.
 
@@ -138,8 +149,10 @@ def progress(enabled: bool = True, every: float | None = None):
         from rich.progress import track
 
         def bar(items, total=None, description=""):
-            return track(items, total=total, description=description or "working", console=_console(True),
-                         transient=True)
+            for item in track(items, total=total, description=description or "working", console=_console(True),
+                              transient=True):
+                stop_if_interrupted()
+                yield item
 
         return bar
 
@@ -148,6 +161,7 @@ def progress(enabled: bool = True, every: float | None = None):
         t0 = last = time.monotonic()
         done = 0
         for item in items:
+            stop_if_interrupted()
             yield item
             done += 1
             now = time.monotonic()
