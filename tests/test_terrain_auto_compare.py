@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 
 import numpy as np
 import pytest
+from cli_helpers import run_cli
 
-from skyloc.cli.main import main
 from skyloc.field.geodesy import LocalFrame
 from skyloc.field.terrain import FLAT_STATEMENT, local_dem, open_dem
 from skyloc.planning.relief import terrain_flight_time
@@ -25,15 +23,7 @@ AUTO = ["plan", "auto", "--area", "120x100", "--range", "60", "--precision", "2"
         "--altitude-max", "10", "--verify", "1", "--verify-nodes", "20", "--search-seconds", "1"]
 
 
-def _run(argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            main(argv)
-            code = 0
-        except SystemExit as e:
-            code = int(e.code or 0)
-    return code, out.getvalue(), err.getvalue()
+_run = run_cli
 
 
 @pytest.fixture(scope="module")

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 
 import numpy as np
 import pytest
+from cli_helpers import run_cli
 
-from skyloc.cli.main import main
 from skyloc.field.geodesy import LocalFrame
 from skyloc.field.terrain import local_dem
 
@@ -17,15 +15,7 @@ ORIGIN = "43.0921,12.3884"
 BASE = ["--area", "120x100", "--range", "60", "--altitude", "10", "--iw", "2"]
 
 
-def _run(argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            main(argv)
-            code = 0
-        except SystemExit as e:
-            code = int(e.code or 0)
-    return code, out.getvalue(), err.getvalue()
+_run = run_cli
 
 
 @pytest.fixture(scope="module")

@@ -7,14 +7,12 @@ its accuracy + an antenna height, the drone within gamma_d / gamma_h of its logg
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 
 import numpy as np
 import pytest
+from cli_helpers import run_cli
 
-from skyloc.cli.main import main
 from skyloc.field.geodesy import LocalFrame
 from skyloc.field.terrain import FLAT_STATEMENT, local_dem, open_dem
 from skyloc.field.terrain_localize import ground_range, ground_range_reference
@@ -31,15 +29,7 @@ def slope_hill(x, y):
     return 300.0 + 0.10 * x + 15.0 * np.exp(-((x - 60) ** 2 + (y - 50) ** 2) / (2 * 30.0 ** 2))
 
 
-def _run(argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            main(argv)
-            code = 0
-        except SystemExit as e:
-            code = int(e.code or 0)
-    return code, out.getvalue(), err.getvalue()
+_run = run_cli
 
 
 @pytest.fixture(scope="module")

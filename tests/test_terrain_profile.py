@@ -256,20 +256,7 @@ def test_a_public_dem_tile(tmp_path):
 
 def test_cli_export_splits_by_max_items(dems, tmp_path):
     """``skyloc export PLAN --dem --max-items N``: one line per file, JSON with every file and the split."""
-    import contextlib
-    import io
-
-    from skyloc.cli.main import main
-
-    def run(argv):
-        out, err = io.StringIO(), io.StringIO()
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                main(argv)
-                code = 0
-            except SystemExit as e:
-                code = int(e.code or 0)
-        return code, out.getvalue(), err.getvalue()
+    from cli_helpers import run_cli as run
 
     dem = local_dem(tmp_path / "r.tif", FRAME, _hill, (-250, -250, 400, 400), pixel=4.0)
     origin = f"{FRAME.origin_lat},{FRAME.origin_lon}"
