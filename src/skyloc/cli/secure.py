@@ -18,13 +18,11 @@ override its parameters) and prints it in its help and as ``assumptions`` in its
 from __future__ import annotations
 
 import inspect
-import time
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import typer
 
-from ..exceptions import InputFileError, ParameterError
 from ..planning.params import (
     ALTITUDE,
     AREA,
@@ -41,36 +39,33 @@ from ..planning.params import (
     HONEST_NODES,
     NODE_HEIGHT_MAX,
     NODES,
+    POINTS,
     PRECISION_FACTOR,
     PRIOR_PRECISION,
     RANGE,
     SEED,
+    TIME_LIMIT,
     TSP,
 )
 from ..secure.threat import threat_model
 from ..workflows.secure import (
     BEES,
+    AttackRequest,
     SecurePlanReport,
     SecurePlanRequest,
+    bee_priors,
     bee_scenario,
-    plan_bee,
+    guard_localizer,
     refuse,
+    secure_attack_run,
+    secure_check_run,
     secure_payload,
     secure_plan_run,
+    tsp_compare,
     verdict,
 )
 from .choices import attack_strategies, completer, tsp_backends
-from .common import (
-    AreaOpt,
-    JsonOpt,
-    NodesFileOpt,
-    OutOpt,
-    PlotOpt,
-    SeedOpt,
-    fixed_option,
-    generated_command,
-    param_option,
-)
+from .common import JsonOpt, NodesFileOpt, OutOpt, PlotOpt, fixed_option, generated_command, param_option
 from .output import emit_json, print_sorties, print_table
 
 # --- the options, each from its one declaration (planning/params.py); commands give defaults and help --------
@@ -117,37 +112,6 @@ def _model(kw: dict[str, Any]):
     return threat_model(kw.pop("threat"), **{k: kw.pop(k) for k in _THREAT_KEYS})
 
 
-def _check_unused(planner: str, nodes_file, prior_precision: float) -> None:
-    """Options a planner does not use are still checked (a typo is never silently ignored)."""
-    PRIOR_PRECISION.check(prior_precision)
-    if planner == "localizer-bee" and nodes_file is not None:
-        raise ParameterError("--nodes-file gives the priors of a verification; localizer-bee covers the area and "
-                             "takes none: drop it, or use --planner verifier-bee.")
-
-
-def _priors(nodes_file: Path | None, n: int, area: str, seed: int):
-    from ..scenario import Area, deploy_uniform, load_deployment_csv
-
-    if nodes_file is not None:
-        return load_deployment_csv(nodes_file)
-    if n < 1:
-        raise ParameterError(f"--nodes must be >= 1. Got {n} instead.")
-    from ..guards import check_waypoints, estimate_verifier_bee_waypoints
-
-    check_waypoints(estimate_verifier_bee_waypoints(n), f"A verification plan of {n:,} priors", "use fewer --nodes")
-    return deploy_uniform(Area.parse(area), n, seed)
-
-
-def _guard_localizer(area, r: float, h: float) -> None:
-    """Refuse a LocalizerBee lattice too large to build, before building it (as the other planners do)."""
-    from ..guards import check_waypoints, estimate_localizer_bee_waypoints
-    from ..scenario import Area
-
-    q = Area.parse(area)
-    check_waypoints(estimate_localizer_bee_waypoints(q.qx, q.qy, r, h), "The LocalizerBee plan",
-                    "plan a smaller --area or use a longer --range")
-
-
 def check_plan(plan) -> dict:
     """The registered checker's verdict on a bee plan (:func:`skyloc.workflows.secure.verdict`)."""
     return verdict(plan)
@@ -166,10 +130,10 @@ def _plan_run(planner: str, kw: dict[str, Any]) -> None:
     run = {k: kw.pop(k) for k in ("error_bound", "honest_nodes", "battery_m", "drones")}
     area, r, h = kw.pop("area"), kw.pop("r"), kw.pop("h")
     if "nodes" in kw:  # a verification: the priors from --nodes-file, or drawn in the area
-        kw["priors"] = _priors(kw.pop("nodes_file"), kw.pop("nodes"), area, kw["seed"])
+        kw["priors"] = bee_priors(kw.pop("nodes_file"), kw.pop("nodes"), area, kw["seed"])
         scenario = bee_scenario(area, r, h, model.eps_s)
     else:
-        _guard_localizer(area, r, h)
+        guard_localizer(area, r, h)
         scenario = bee_scenario(area, r, h)
     report = secure_plan_run(SecurePlanRequest(planner, scenario, kw, model, seed=kw["seed"], **run))
     _emit_plan(report, json_, out, plot, model)
@@ -241,27 +205,6 @@ BEE_HELP = {
 }
 
 
-def _attack_plan(planner, plan_file, area, altitude, range_, nodes, nodes_file, prior_precision, eps_s, seed, tsp):
-    from ..planning.plan import Plan
-
-    if plan_file is not None:
-        plan = Plan.load(plan_file)
-        if plan.algorithm not in BEES:
-            raise InputFileError(f"{plan_file} is a {plan.algorithm} plan; secure attack needs a bee plan.")
-        chk = check_plan(plan)
-        if not chk["ok"]:
-            refuse(plan, chk, f"secure attack --plan {plan_file}")
-        return plan
-    if planner == "localizer-bee":
-        _guard_localizer(area or "500x500", range_ or 100.0, altitude)
-        return plan_bee(planner, bee_scenario(area or "500x500", range_ or 100.0, altitude), seed=seed, tsp=tsp)[0]
-    if planner in ("verifier-bee", "precise-verifier-bee"):
-        pri = _priors(nodes_file, nodes, area or "1000x1000", seed)
-        return plan_bee(planner, bee_scenario(area or "1000x1000", range_ or 150.0, altitude, eps_s), priors=pri,
-                        eps_p=prior_precision, home=None, seed=seed, tsp=tsp)[0]
-    raise ParameterError(f"Unknown planner {planner!r}; use {', '.join(BEES)}.")
-
-
 ATTACK_OPTIONS = (
     fixed_option("planner", Annotated[Literal["localizer-bee", "verifier-bee", "precise-verifier-bee"], typer.Option(
         "--planner", help="The secure planner (BEES).")], "localizer-bee"),
@@ -285,23 +228,10 @@ ATTACK_OPTIONS = (
 
 def _attack_run(kw: dict[str, Any]) -> None:
     """Attack a secure plan in a world obeying the threat model: count rejected, accepted-displaced (must be 0) and accepted-honest positions, with the honest acceptance beside them."""
-    from ..secure.attack import simulate_attacks
-
-    planner, plan_file = kw["planner"], kw["plan_file"]
-    if plan_file is None:
-        _check_unused(planner, kw["nodes_file"], kw["eps_p"])
     model = _model(kw)
-    seed = kw["seed"]
-    plan = _attack_plan(planner, plan_file, kw["area"], kw["h"], kw["r"], kw["nodes"], kw["nodes_file"], kw["eps_p"],
-                        model.eps_s, seed, kw["tsp"])
-    t0 = time.perf_counter()
-    strategy = kw["strategy"]
-    res = simulate_attacks(plan, attacks=kw["attacks"], seed=seed, error_bound=kw["error_bound"],
-                           strategies=tuple(strategy) if strategy else None, certify=not kw["thesis_rule"],
-                           honest=kw["honest_nodes"], model=model)
-    res["seconds"] = time.perf_counter() - t0
-    res["path_length_m"] = plan.length
-    if kw["json_"]:
+    json_, strategy, thesis_rule = kw.pop("json_"), kw.pop("strategy"), kw.pop("thesis_rule")
+    plan, res = secure_attack_run(AttackRequest(model, strategies=strategy, certify=not thesis_rule, **kw))
+    if json_:
         emit_json(res)
         return
     rows = [(k, v) for k, v in res.items() if not isinstance(v, (dict, list))]
@@ -318,31 +248,23 @@ def _attack_run(kw: dict[str, Any]) -> None:
                  for k, v in res["by_strategy"].items()])
 
 
-def cmd_tsp(
-    points: Annotated[int, typer.Option("--points", help="Random waypoints (home included).")] = 100,
-    area: AreaOpt = "500x500",
-    method: Annotated[list[str] | None, typer.Option("--method", autocompletion=completer(tsp_backends), help="Backend (repeat); default all available.")] = None,
-    time_limit: Annotated[float | None, typer.Option(
-        "--time-limit", min=1e-3, max=3600.0, help="Seconds per solve (anytime backends).")] = None,
-    seed: SeedOpt = 0, json_: JsonOpt = False,
-) -> None:
-    """Compare TSP backends on random waypoints: closed tour length from home and CPU time."""
-    from ..planning.tsp import EXACT_MAX_POINTS, available_tsp_methods, solve_tsp
-    from ..scenario import Area, deploy_uniform
+TSP_OPTIONS = (
+    param_option(POINTS), param_option(AREA, "500x500"),
+    fixed_option("method", Annotated[list[str] | None, typer.Option(
+        "--method", autocompletion=completer(tsp_backends), help="Backend (repeat); default all available.")], None),
+    param_option(TIME_LIMIT), _SEED, fixed_option("json_", JsonOpt, False),
+)
 
-    if points < 1:
-        raise ParameterError(f"--points must be >= 1. Got {points} instead.")
-    pts = deploy_uniform(Area.parse(area), points, seed)
-    methods = method or [m for m in available_tsp_methods() if m != "exact" or points <= EXACT_MAX_POINTS]
-    rows = []
-    for m in methods:
-        t = solve_tsp(pts, method=m, seed=seed, time_limit=time_limit)
-        rows.append({"method": m, "length_m": t.length, "cpu_s": t.seconds, "optimal": t.optimal})
+
+def _tsp_run(kw: dict[str, Any]) -> None:
+    """Compare TSP backends on random waypoints: closed tour length from home and CPU time."""
+    json_, points, area = kw.pop("json_"), kw["points"], kw["area"]
+    report = tsp_compare(methods=kw.pop("method"), **kw)
     if json_:
-        emit_json({"points": points, "area": area, "seed": seed, "results": rows})
+        emit_json(report)
         return
     print_table(f"TSP on {points} random points of {area}", ["method", "length_m", "cpu_s", "optimal"],
-                [tuple(r.values()) for r in rows])
+                [tuple(r.values()) for r in report["results"]])
 
 
 CHECK_OPTIONS = (
@@ -354,18 +276,9 @@ CHECK_OPTIONS = (
 
 def _check_run(kw: dict[str, Any]) -> None:
     """Re-check a saved bee plan with the independent checker (coverage or per-node triangles); exit 2 when it fails."""
-    from ..planning.plan import Plan
-
     model = _model(kw)
     plan_file = kw["plan_file"]
-    plan = Plan.load(plan_file)
-    if plan.algorithm not in BEES:
-        raise InputFileError(f"{plan_file} is a {plan.algorithm} plan; secure check needs a bee plan.")
-    chk = check_plan(plan)
-    payload = plan_payload(plan, float(plan.params.get("solve_seconds", 0.0)), chk)
-    payload.pop("waypoints")
-    payload.update({k: chk[k] for k in ("failed_nodes", "reasons", "uncovered") if k in chk})
-    payload["assumptions"] = model.assumptions()
+    plan, chk, payload = secure_check_run(plan_file, model)
     if kw["json_"]:
         emit_json(payload)
     else:
@@ -387,7 +300,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     secure.add_typer(plan, name="plan")
     secure.command("attack", help=(_attack_run.__doc__ or "").strip() + THREAT_HELP)(
         generated_command(lambda **kw: _attack_run(kw), ATTACK_OPTIONS, _attack_run.__doc__ or ""))
-    secure.command("tsp")(cmd_tsp)
+    secure.command("tsp", help=(_tsp_run.__doc__ or "").strip())(
+        generated_command(lambda **kw: _tsp_run(kw), TSP_OPTIONS, _tsp_run.__doc__ or ""))
     secure.command("check", help=(_check_run.__doc__ or "").strip() + THREAT_HELP)(
         generated_command(lambda **kw: _check_run(kw), CHECK_OPTIONS, _check_run.__doc__ or ""))
     app.add_typer(secure, name="secure")

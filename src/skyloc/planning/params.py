@@ -18,7 +18,7 @@ __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALT
            "GAMMA_D", "GAMMA_H", "PRECISION", "IW", "TSP", "SEED", "PRIOR_PRECISION", "HOME", "BETA_MIN_DEG",
            "PRECISION_FACTOR", "BATTERY_M", "DRONES", "NODES", "MISSIONS", "CELL", "ORIGIN", "NODE_HEIGHT_MAX",
            "DISTANCE_REDUCTION", "ERROR_BOUND", "HONEST_NODES", "ATTACKS", "DEM", "DEM_ACCURACY",
-           "TERRAIN_MODE"]
+           "TERRAIN_MODE", "POINTS", "TIME_LIMIT"]
 
 AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY: metres, or with units (500mx300m, 0.5kmx0.3km).",
              "m")
@@ -74,6 +74,10 @@ ERROR_BOUND = Param("error_bound", "--error-bound", float, None,
 HONEST_NODES = Param("honest_nodes", "--honest-nodes", int, 2000,
                      "Honest nodes simulated to report the acceptance (0: skip).", ge=0)
 ATTACKS = Param("attacks", "--attacks", int, 10_000, "Number of attacks.", ge=1)
+# ``secure tsp``: the TSP backends compared on random waypoints
+POINTS = Param("points", "--points", int, 100, "Random waypoints (home included).", ge=1)
+TIME_LIMIT = Param("time_limit", "--time-limit", float, None, "Seconds per solve (anytime backends).", "s",
+                   ge=1e-3, le=3600)
 
 # issue 26: relief (skyloc.field.terrain, skyloc.planning.relief)
 DEM = Param("dem", "--dem", str, None,

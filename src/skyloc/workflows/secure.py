@@ -5,21 +5,26 @@ check`` plan, re-check and describe bee plans through the registered entries
 (:mod:`skyloc.workflows.catalog`): the same planner functions, the same independent checker
 (:mod:`skyloc.secure.verification`), the same ``parse_home`` and summary as every other use of the
 registry. A plan failing its checker is refused (:func:`refuse`), never described as a success.
+:func:`secure_plan_run`, :func:`secure_attack_run`, :func:`secure_check_run` and :func:`tsp_compare`
+are the use cases of the four ``secure`` commands: typed inputs in, a report out, nothing printed.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
-from ..exceptions import CheckFailedError, ParameterError
+from ..exceptions import CheckFailedError, InputFileError, ParameterError
+from ..planning.params import POINTS, PRIOR_PRECISION
 from ..scenario import Area, Drone, Radio, Scenario
 from .registry import get_planner
 
 __all__ = ["BEES", "bee_scenario", "plan_bee", "verdict", "refuse", "secure_payload", "SecurePlanRequest",
-           "SecurePlanReport", "secure_plan_run"]
+           "SecurePlanReport", "secure_plan_run", "bee_priors", "guard_localizer", "AttackRequest", "attack_plan",
+           "secure_attack_run", "secure_check_run", "load_bee_plan", "tsp_compare"]
 
 BEES = ("localizer-bee", "verifier-bee", "precise-verifier-bee")
 
@@ -195,3 +200,235 @@ def secure_plan_run(req: SecurePlanRequest) -> SecurePlanReport:
         payload["honest"] = honest_acceptance(plan, req.honest_nodes, req.seed, req.error_bound, model=req.model)
     payload["assumptions"] = req.model.assumptions()
     return SecurePlanReport(plan, seconds, chk, payload, sorties)
+
+
+def bee_priors(nodes_file: Path | None, n: int, area: str | Area, seed: int) -> Any:
+    """The priors of a verification: the CSV ``nodes_file``, else ``n`` drawn uniformly in ``area``.
+
+    Raises
+    ------
+    ParameterError
+        ``n < 1``, or a verification plan of ``n`` priors too large to build (:mod:`skyloc.guards`).
+    """
+    from ..scenario import deploy_uniform, load_deployment_csv
+
+    if nodes_file is not None:
+        return load_deployment_csv(nodes_file)
+    if n < 1:
+        raise ParameterError(f"--nodes must be >= 1. Got {n} instead.")
+    from ..guards import check_waypoints, estimate_verifier_bee_waypoints
+
+    check_waypoints(estimate_verifier_bee_waypoints(n), f"A verification plan of {n:,} priors", "use fewer --nodes")
+    return deploy_uniform(area if isinstance(area, Area) else Area.parse(area), n, seed)
+
+
+def guard_localizer(area: str | Area, r: float, h: float) -> None:
+    """Refuse a LocalizerBee lattice too large to build, before building it (as the other planners do)."""
+    from ..guards import check_waypoints, estimate_localizer_bee_waypoints
+
+    q = area if isinstance(area, Area) else Area.parse(area)
+    check_waypoints(estimate_localizer_bee_waypoints(q.qx, q.qy, r, h), "The LocalizerBee plan",
+                    "plan a smaller --area or use a longer --range")
+
+
+def load_bee_plan(plan_file: Path, command: str) -> Any:
+    """The bee plan saved in ``plan_file``; :class:`InputFileError` naming ``command`` for any other plan."""
+    from ..planning.plan import Plan
+
+    plan = Plan.load(plan_file)
+    if plan.algorithm not in BEES:
+        raise InputFileError(f"{plan_file} is a {plan.algorithm} plan; {command} needs a bee plan.")
+    return plan
+
+
+#: The defaults of ``secure attack``'s plan: (area, range) of a coverage, of a verification.
+_ATTACK_DEFAULTS = {"localizer-bee": ("500x500", 100.0), "verify": ("1000x1000", 150.0)}
+
+
+@dataclass(frozen=True)
+class AttackRequest:
+    """What ``skyloc secure attack`` asks for: the plan attacked (a file, or planned here) and the campaign.
+
+    Attributes
+    ----------
+    model : ThreatModel
+        The world the attacks happen in (:func:`skyloc.secure.threat.threat_model`); its ``eps_s``
+        is the planned scenario's.
+    planner : str
+        One of :data:`BEES`, planned when ``plan_file`` is None.
+    plan_file : Path, optional
+        Attack this saved bee plan instead (re-checked first; a failing plan is refused).
+    area : str, optional
+        Area QXxQY (None: 500x500 for localizer-bee, 1000x1000 for a verification).
+    h : float
+        Flight altitude (m).
+    r : float, optional
+        Range (m) (None: 100 for localizer-bee, 150 for a verification).
+    nodes : int
+        Random priors of a verification when no ``nodes_file`` is given.
+    nodes_file : Path, optional
+        CSV priors of a verification.
+    eps_p : float
+        Prior precision eps_P (m).
+    seed : int
+        Seed of the plan, the priors and the attacks.
+    tsp : str, optional
+        TSP backend of the plan.
+    attacks : int
+        Number of attacks.
+    error_bound : float, optional
+        Largest certified displacement of an accepted position (None: the model's).
+    strategies : sequence of str, optional
+        Attack strategies (None: all).
+    certify : bool
+        Accept on the certified bound (False: the thesis's rules only).
+    honest_nodes : int, optional
+        Honest nodes for the acceptance (None: min(attacks, 10000)).
+    """
+
+    model: Any
+    planner: str = "localizer-bee"
+    plan_file: Path | None = None
+    area: str | None = None
+    h: float = 30.0
+    r: float | None = None
+    nodes: int = 50
+    nodes_file: Path | None = None
+    eps_p: float = 1.0
+    seed: int = 0
+    tsp: str | None = None
+    attacks: int = 10_000
+    error_bound: float | None = None
+    strategies: Sequence[str] | None = None
+    certify: bool = True
+    honest_nodes: int | None = None
+
+
+def attack_plan(req: AttackRequest) -> Any:
+    """The bee plan ``req`` attacks: its ``plan_file`` re-checked (refused when it fails), or planned.
+
+    Parameters
+    ----------
+    req : AttackRequest
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    CheckFailedError
+        The saved plan fails its independent checker.
+    ParameterError
+        An unknown planner, or options the planner does not take (``--nodes-file`` for localizer-bee).
+    """
+    if req.plan_file is not None:
+        plan = load_bee_plan(req.plan_file, "secure attack")
+        chk = verdict(plan)
+        if not chk["ok"]:
+            refuse(plan, chk, f"secure attack --plan {req.plan_file}")
+        return plan
+    PRIOR_PRECISION.check(req.eps_p)  # options a planner does not use are still checked (no typo ignored)
+    if req.planner == "localizer-bee":
+        if req.nodes_file is not None:
+            raise ParameterError("--nodes-file gives the priors of a verification; localizer-bee covers the area "
+                                 "and takes none: drop it, or use --planner verifier-bee.")
+        area, r = (req.area or _ATTACK_DEFAULTS["localizer-bee"][0], req.r or _ATTACK_DEFAULTS["localizer-bee"][1])
+        guard_localizer(area, r, req.h)
+        return plan_bee(req.planner, bee_scenario(area, r, req.h), seed=req.seed, tsp=req.tsp)[0]
+    if req.planner in BEES:
+        area, r = req.area or _ATTACK_DEFAULTS["verify"][0], req.r or _ATTACK_DEFAULTS["verify"][1]
+        pri = bee_priors(req.nodes_file, req.nodes, area, req.seed)
+        return plan_bee(req.planner, bee_scenario(area, r, req.h, req.model.eps_s), priors=pri, eps_p=req.eps_p,
+                        home=None, seed=req.seed, tsp=req.tsp)[0]
+    raise ParameterError(f"Unknown planner {req.planner!r}; use {', '.join(BEES)}.")
+
+
+def secure_attack_run(req: AttackRequest) -> tuple[Any, dict]:
+    """Attack a bee plan in a world obeying the threat model (``skyloc secure attack``).
+
+    Parameters
+    ----------
+    req : AttackRequest
+
+    Returns
+    -------
+    plan : Plan
+        The plan attacked (:func:`attack_plan`).
+    result : dict
+        :func:`skyloc.secure.attack.simulate_attacks`'s counts (``attacks``, ``rejected``,
+        ``accepted_displaced`` -- the security property: 0 -- ``accepted_honest``, ``by_strategy``,
+        ``honest``) with ``seconds`` (the campaign's time) and ``path_length_m``.
+    """
+    from ..secure.attack import simulate_attacks
+
+    plan = attack_plan(req)
+    t0 = time.perf_counter()
+    res = simulate_attacks(plan, attacks=req.attacks, seed=req.seed, error_bound=req.error_bound,
+                           strategies=tuple(req.strategies) if req.strategies else None, certify=req.certify,
+                           honest=req.honest_nodes, model=req.model)
+    res["seconds"] = time.perf_counter() - t0
+    res["path_length_m"] = plan.length
+    return plan, res
+
+
+def secure_check_run(plan_file: Path, model: Any) -> tuple[Any, dict, dict]:
+    """Re-check a saved bee plan with its independent checker (``skyloc secure check``).
+
+    Parameters
+    ----------
+    plan_file : Path
+        A bee plan (JSON of ``secure plan --out``).
+    model : ThreatModel
+        Printed as the ``assumptions``.
+
+    Returns
+    -------
+    plan : Plan
+    check : dict
+        :func:`verdict`; the caller refuses a failing plan (:func:`refuse`) after showing why.
+    payload : dict
+        The JSON of ``secure check``: :func:`secure_payload` without the waypoints, with the failures.
+    """
+    plan = load_bee_plan(plan_file, "secure check")
+    chk = verdict(plan)
+    payload = secure_payload(plan, float(plan.params.get("solve_seconds", 0.0)), chk)
+    payload.pop("waypoints")
+    payload.update({k: chk[k] for k in ("failed_nodes", "reasons", "uncovered") if k in chk})
+    payload["assumptions"] = model.assumptions()
+    return plan, chk, payload
+
+
+def tsp_compare(points: int = 100, area: str = "500x500", methods: Sequence[str] | None = None,
+                time_limit: float | None = None, seed: int = 0) -> dict:
+    """Compare TSP backends on random waypoints (``skyloc secure tsp``): tour length from home, CPU time.
+
+    Parameters
+    ----------
+    points : int
+        Random waypoints in ``area`` (home included).
+    area : str
+        Area QXxQY.
+    methods : sequence of str, optional
+        Backends (None: every available one; ``exact`` only up to its size limit).
+    time_limit : float, optional
+        Seconds per solve (anytime backends).
+    seed : int
+        Seed of the points and the seeded backends.
+
+    Returns
+    -------
+    dict
+        ``points``, ``area``, ``seed`` and ``results`` (``method``, ``length_m``, ``cpu_s``, ``optimal``).
+    """
+    from ..planning.tsp import EXACT_MAX_POINTS, available_tsp_methods, solve_tsp
+    from ..scenario import deploy_uniform
+
+    points = POINTS.check(points)
+    pts = deploy_uniform(Area.parse(area), points, seed)
+    chosen = methods or [m for m in available_tsp_methods() if m != "exact" or points <= EXACT_MAX_POINTS]
+    rows = []
+    for m in chosen:
+        t = solve_tsp(pts, method=m, seed=seed, time_limit=time_limit)
+        rows.append({"method": m, "length_m": t.length, "cpu_s": t.seconds, "optimal": t.optimal})
+    return {"points": points, "area": area, "seed": seed, "results": rows}
