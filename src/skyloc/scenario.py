@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._validate import check_int, check_nonnegative, check_positive
+from ._validate import Param, check_int, check_nonnegative, check_positive
 from .exceptions import InputFileError, ParameterError
 from .seeding import SeedLike, as_generator
 
@@ -21,7 +21,31 @@ __all__ = [
     "Area", "Radio", "Drone", "Scenario",
     "deploy_cells", "deploy_uniform", "load_deployment_csv", "save_deployment_csv",
     "DEFAULT_CELL", "reach",
+    "AREA", "ALTITUDE", "RANGE", "EPS_S", "GAMMA_D", "GAMMA_H", "SCENARIO_PARAMS", "NODE_HEIGHT_MAX",
+    "DISTANCE_REDUCTION",
 ]
+
+# --- the declarations of the scenario's parameters (listed with all the others in skyloc.planning.params;
+# every CLI option of these names is generated from them) ---
+AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY: metres, or with units (500mx300m, 0.5kmx0.3km).",
+             "m")
+ALTITUDE = Param("h", "--altitude", float, 15.0, "Flight altitude h (m).", "m", ge=0, le=1e4)
+RANGE = Param("r", "--range", float, 150.0, "Communication range r (m).", "m", gt=0, le=1e5, aliases=("-r",))
+EPS_S = Param("eps_s", "--eps-s", float, 0.10, "Instrumental slant precision eps_s (m).", "m", gt=0, le=100)
+GAMMA_D = Param("gamma_d", "--gamma-d", float, 0.0, "Rolling (GPS) precision gamma_d (m).", "m", ge=0, le=1e3)
+GAMMA_H = Param("gamma_h", "--gamma-h", float, 0.0, "Altitude precision gamma_h (m).", "m", ge=0, le=1e3)
+SCENARIO_PARAMS = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
+
+# The world parameters of the threat model (skyloc.secure.threat names its options from them; None keeps
+# the preset's value): declared here, beside the scenario, because secure/ sits below planning/ and
+# importing the skyloc.secure package from planning/params.py would load its numba kernels at start-up.
+NODE_HEIGHT_MAX = Param("node_height_max", "--node-height-max", float, None,
+                        "Highest antenna of a node above the ground z_max (m); field 2, thesis 0.", "m", ge=0, le=1e3,
+                        aliases=("--z-max",))
+DISTANCE_REDUCTION = Param("distance_reduction", "--distance-reduction", float, None,
+                           "PHY-level distance reduction budget delta_r (m): how much an attack on the radio can "
+                           "shorten a distance-bounding measurement; field 0.3 (one 2 ns pulse), thesis 0. Set it "
+                           "from your radio's security analysis.", "m", ge=0, le=1e3, aliases=("--delta-r",))
 
 #: Side (m) of the deployment cells holding at most one sensor.  The thesis says "at most one
 #: sensor in every square of size 25 m" on 500 x 500 with n up to 500; 25 m x 25 m squares would

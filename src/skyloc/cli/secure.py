@@ -47,7 +47,7 @@ from ..planning.params import (
     TIME_LIMIT,
     TSP,
 )
-from ..secure.threat import threat_model
+from ..secure.threat import THREAT_PARAMS, threat_model
 from ..workflows.secure import (
     BEES,
     AttackRequest,
@@ -93,7 +93,7 @@ THREAT_OPTS = (
     param_option(GAMMA_H, None, help="Drone altitude precision gamma_h (m); field 1, thesis 0.", optional=True),
     param_option(DISTANCE_REDUCTION),
 )
-_THREAT_KEYS = ("eps_s", "node_height_max", "gamma_d", "gamma_h", "distance_reduction")
+_THREAT_KEYS = tuple(p.name for p in THREAT_PARAMS)
 #: What a plan is shown to keep: the acceptance of honest nodes and the sorties of one charge.
 _PLAN_RUN = (param_option(ERROR_BOUND), param_option(HONEST_NODES),
              param_option(BATTERY_M, help="Distance one charge flies (m): the waypoints are routed into sorties that "

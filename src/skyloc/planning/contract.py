@@ -10,93 +10,16 @@ planner by name is the application layer's (:mod:`skyloc.workflows.registry`).
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..exceptions import InfeasibleError, ParameterError
+# Param is declared in the lowest layer so that every layer reads the declarations (re-exported here)
+from .._validate import Param
+from ..exceptions import InfeasibleError
 from .plan import Guarantee, Plan
 
 __all__ = ["Param", "Design", "CheckResult", "no_check"]
-
-
-@dataclass(frozen=True)
-class Param:
-    """One parameter of a planner (or of the scenario): name, CLI option, type, constraint, help.
-
-    ``name`` is the keyword the planner functions take (SI units), ``option`` the CLI spelling.
-    ``to_si`` converts a CLI value to the planner's unit (e.g. degrees to radians).
-
-    >>> Param("i_w", "--iw", float, 2.0, "inter-waypoint distance", "m", gt=0).check(5)
-    5.0
-    >>> Param("i_w", "--iw", float, 2.0, "inter-waypoint distance", "m", gt=0).check(-2)
-    Traceback (most recent call last):
-    ...
-    skyloc.exceptions.ParameterError: --iw must be > 0 m. Got -2.
-    """
-
-    name: str
-    option: str
-    kind: type = float
-    default: Any = None
-    help: str = ""
-    unit: str = ""
-    gt: float | None = None
-    ge: float | None = None
-    lt: float | None = None
-    le: float | None = None
-    choices: tuple[str, ...] | None = None
-    aliases: tuple[str, ...] = ()
-    to_si: Callable[[Any], Any] | None = None
-    #: Heavy work grows like 1/value or value^k: the CLI guards refuse values beyond this.
-    soft_max: float | None = None
-
-    def rule(self) -> str:
-        """The constraint in words, e.g. ``"> 0 m"``."""
-        bits = []
-        if self.gt is not None:
-            bits.append(f"> {self.gt:g}")
-        if self.ge is not None:
-            bits.append(f">= {self.ge:g}")
-        if self.lt is not None:
-            bits.append(f"< {self.lt:g}")
-        if self.le is not None:
-            bits.append(f"<= {self.le:g}")
-        if self.choices:
-            bits.append("one of " + ", ".join(self.choices))
-        txt = " and ".join(bits)
-        return f"{txt} {self.unit}".strip() if txt and self.unit and not self.choices else txt
-
-    def check(self, value: Any) -> Any:
-        """Validate and convert ``value`` (CLI units); :class:`ParameterError` names the option."""
-        if value is None:
-            return None
-        if self.choices is not None:
-            choice = str(value)
-            if choice not in self.choices:
-                raise ParameterError(f"{self.option} must be one of {', '.join(self.choices)}. Got {value!r}.")
-            return choice
-        if self.kind in (float, int):
-            try:
-                v = float(value)
-            except (TypeError, ValueError):
-                raise ParameterError(f"{self.option} must be a number{self._unit_txt()}. Got {value!r}.") from None
-            bad = not math.isfinite(v)
-            bad |= self.gt is not None and not v > self.gt
-            bad |= self.ge is not None and not v >= self.ge
-            bad |= self.lt is not None and not v < self.lt
-            bad |= self.le is not None and not v <= self.le
-            if self.kind is int and not bad and v != int(v):
-                raise ParameterError(f"{self.option} must be an integer. Got {value!r}.")
-            if bad:
-                what = f"an integer {self.rule()}".strip() if self.kind is int else (self.rule() or "finite")
-                raise ParameterError(f"{self.option} must be {what}. Got {value!r}.")
-            return int(v) if self.kind is int else v
-        return value
-
-    def _unit_txt(self) -> str:
-        return f" in {self.unit}" if self.unit else ""
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,10 @@
 
 Each :class:`~skyloc.planning.contract.Param` carries the keyword the library takes (SI units),
 the CLI option, the default, the constraint and the help: the one place where a parameter is
-described. Scenario parameters (area, altitude, radio, drone errors) are common to every planner.
+described. Scenario parameters (area, altitude, radio, drone errors) are common to every planner;
+they and the threat model's world parameters (antenna height, distance reduction) are declared in
+:mod:`skyloc.scenario`, below :mod:`skyloc.secure.threat` which names its options from them, and
+listed here with the others.
 Every CLI option of these names is generated from them (:func:`skyloc.cli.common.option`): one
 option, one meaning, one bound in every command; a command may only choose another default (or a
 help sentence saying what the option does *there*), never another bound.
@@ -12,6 +15,17 @@ from __future__ import annotations
 
 import math
 
+from ..scenario import (
+    ALTITUDE,
+    AREA,
+    DISTANCE_REDUCTION,
+    EPS_S,
+    GAMMA_D,
+    GAMMA_H,
+    NODE_HEIGHT_MAX,
+    RANGE,
+    SCENARIO_PARAMS,
+)
 from .contract import Param
 
 __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALTITUDE", "RANGE", "EPS_S",
@@ -20,14 +34,6 @@ __all__ = ["HEADING", "SCAN_DIRECTION", "FIELD", "SCENARIO_PARAMS", "AREA", "ALT
            "DISTANCE_REDUCTION", "ERROR_BOUND", "HONEST_NODES", "ATTACKS", "DEM", "DEM_ACCURACY",
            "TERRAIN_MODE", "POINTS", "TIME_LIMIT"]
 
-AREA = Param("area", "--area", str, "500x500", "Deployment area QXxQY: metres, or with units (500mx300m, 0.5kmx0.3km).",
-             "m")
-ALTITUDE = Param("h", "--altitude", float, 15.0, "Flight altitude h (m).", "m", ge=0, le=1e4)
-RANGE = Param("r", "--range", float, 150.0, "Communication range r (m).", "m", gt=0, le=1e5, aliases=("-r",))
-EPS_S = Param("eps_s", "--eps-s", float, 0.10, "Instrumental slant precision eps_s (m).", "m", gt=0, le=100)
-GAMMA_D = Param("gamma_d", "--gamma-d", float, 0.0, "Rolling (GPS) precision gamma_d (m).", "m", ge=0, le=1e3)
-GAMMA_H = Param("gamma_h", "--gamma-h", float, 0.0, "Altitude precision gamma_h (m).", "m", ge=0, le=1e3)
-SCENARIO_PARAMS = (AREA, ALTITUDE, RANGE, EPS_S, GAMMA_D, GAMMA_H)
 
 PRECISION = Param("precision", "--precision", float, 0.3, "Required localization precision eps_L (m).", "m", gt=0,
                   le=1e3)
@@ -60,14 +66,6 @@ SCAN_DIRECTION = Param("scan_direction", "--scan-direction", str, "auto",
 FIELD = Param("field", "--area-file", object, None,
               "Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) to plan instead of --area.")
 
-# --- the threat model of the secure commands (skyloc.secure.threat; None keeps the preset's value) ---
-NODE_HEIGHT_MAX = Param("node_height_max", "--node-height-max", float, None,
-                        "Highest antenna of a node above the ground z_max (m); field 2, thesis 0.", "m", ge=0, le=1e3,
-                        aliases=("--z-max",))
-DISTANCE_REDUCTION = Param("distance_reduction", "--distance-reduction", float, None,
-                           "PHY-level distance reduction budget delta_r (m): how much an attack on the radio can "
-                           "shorten a distance-bounding measurement; field 0.3 (one 2 ns pulse), thesis 0. Set it "
-                           "from your radio's security analysis.", "m", ge=0, le=1e3, aliases=("--delta-r",))
 ERROR_BOUND = Param("error_bound", "--error-bound", float, None,
                     "Largest certified displacement (m) of an accepted position; default 5 (field) or 1 (thesis).",
                     "m", ge=0, le=1e4)

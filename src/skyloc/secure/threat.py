@@ -43,11 +43,13 @@ from numpy.typing import ArrayLike
 
 from .._validate import check_nonnegative
 from ..exceptions import ParameterError
+from ..scenario import DISTANCE_REDUCTION, EPS_S, GAMMA_D, GAMMA_H, NODE_HEIGHT_MAX
 
 __all__ = [
     "FIELD",
     "PRESETS",
     "THESIS",
+    "THREAT_PARAMS",
     "ThreatModel",
     "default_error_bound",
     "ground_radius",
@@ -55,14 +57,11 @@ __all__ = [
     "over_relief",
 ]
 
-#: CLI option of each parameter (for messages naming what the user typed) and its aliases.
-CLI_OPTIONS = {
-    "eps_s": ("--eps-s",),
-    "node_height_max": ("--node-height-max", "--z-max"),
-    "gamma_d": ("--gamma-d",),
-    "gamma_h": ("--gamma-h",),
-    "distance_reduction": ("--distance-reduction", "--delta-r"),
-}
+#: The declarations of the model's parameters (:mod:`skyloc.scenario`): their options are what the
+#: messages name (what the user typed), and the ``secure`` commands' options are generated from them.
+THREAT_PARAMS = (EPS_S, NODE_HEIGHT_MAX, GAMMA_D, GAMMA_H, DISTANCE_REDUCTION)
+#: The CLI option of each parameter and its aliases, derived from :data:`THREAT_PARAMS`.
+CLI_OPTIONS = {p.name: (p.option, *p.aliases) for p in THREAT_PARAMS}
 
 
 @dataclass(frozen=True)
@@ -124,7 +123,8 @@ class ThreatModel:
         if not float(h) > self.gamma_h + self.node_height_max:
             raise ParameterError(
                 f"Altitude h = {h:g} m is not above gamma_h + node height max = "
-                f"{self.gamma_h:g} + {self.node_height_max:g} m ({where}); fly higher or lower --node-height-max.")
+                f"{self.gamma_h:g} + {self.node_height_max:g} m ({where}); fly higher or lower "
+                f"{NODE_HEIGHT_MAX.option}.")
 
     @property
     def is_thesis(self) -> bool:
