@@ -6,7 +6,13 @@ their commands from the static table :data:`skyloc.cli.commands_table.COMMANDS` 
 module, short help, whether it is a group) and import a module, and run its ``register`` on a scratch app, only when
 one of its commands is invoked (or completed). Help listings show the table's text without
 importing anything. A command module missing from the table still works: an unknown name loads
-every module the table does not cover. Regenerate the table after adding or renaming a command:
+every module the table does not cover. A planner another package registers through the entry point
+group ``skyloc.planners`` is in no table: ``skyloc plan NAME`` / ``skyloc simulate NAME`` of a name
+the table does not know asks the planner registry (which loads the entry points) and, for a
+registered planner, builds the command from its entry (:data:`PLANNER_MODULE`'s ``register`` makes
+one for every registered planner). Listings (``skyloc plan --help``) show the table only: finding the
+entry points costs a scan of every installed package (~0.2 s), too slow for a help screen.
+Regenerate the table after adding or renaming a command:
 
     python -m skyloc.cli.lazy > src/skyloc/cli/commands_table.py
 
@@ -30,6 +36,8 @@ SHARED_GROUPS = ("plan", "simulate")
 _CONTEXT = {"help_option_names": ["-h", "--help"]}
 
 _BUILT: dict[str, dict[str, dict[str, Any]]] = {}      # module -> group ("" = root) -> name -> click command
+#: The command module whose ``register`` builds ``plan NAME`` / ``simulate NAME`` for every registered planner.
+PLANNER_MODULE = "planners"
 
 
 def _modules() -> list[str]:
@@ -120,7 +128,7 @@ class LazyGroup(typer.core.TyperGroup):
             cmd = build_module(m).get(group, {}).get(name)
             if cmd is not None:
                 return cmd
-        return None
+        return _plugin_command(group, name) if entry is None and group in SHARED_GROUPS else None
 
     def format_help(self, ctx: Any, formatter: Any) -> None:
         self._placeholders = True                     # list from the table: import nothing
@@ -136,6 +144,19 @@ class LazyPlanGroup(LazyGroup):
 
 class LazySimulateGroup(LazyGroup):
     lazy_prefix = "simulate "
+
+
+def _plugin_command(group: str, name: str) -> Any:
+    """``plan NAME`` / ``simulate NAME`` of a planner registered by another package (entry point), or None."""
+    from ..workflows.registry import planner_names
+
+    if name not in planner_names():             # loads the built-in planners and the entry points
+        return None
+    cmd = build_module(PLANNER_MODULE).get(group, {}).get(name)
+    if cmd is None and PLANNER_MODULE in _BUILT:  # built before the plugin registered (one process, many runs)
+        del _BUILT[PLANNER_MODULE]
+        cmd = build_module(PLANNER_MODULE).get(group, {}).get(name)
+    return cmd
 
 
 def _covered() -> set[str]:
