@@ -10,7 +10,6 @@ import subprocess
 import sys
 
 import pytest
-
 from cli_helpers import run_cli
 
 #: The package of tests/test_planner_contract.py's plugin, named apart so the two never share a module.
