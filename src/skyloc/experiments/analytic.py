@@ -1,5 +1,7 @@
-"""Analytic figures of the thesis: the angle beta in OMNI's diamonds (Figs. 4.4, 4.5) and DIR's
-beta_min against the half beamwidth theta (Figs. 7.10, 7.11).
+"""Analytic figures of the thesis: OMNI's diamond angles and DIR's beta_min against theta.
+
+The angle beta in OMNI's diamonds (Figs. 4.4, 4.5) and DIR's beta_min against the half beamwidth
+theta (Figs. 7.10, 7.11).
 
 Each figure puts a closed form beside a numerical computation and checks one against the other:
 the closed forms below; the numerical side is :func:`skyloc.model.geometry.beta_min` (the three
@@ -51,8 +53,10 @@ def omni_diamond_waypoints(x_v: float, i_w: float, inter_scan: float) -> np.ndar
 
 
 def beta_at_a(x_v: ArrayLike, i_w: float) -> np.ndarray:
-    """beta(A_V) = 2 arctan((x_V - 2 I_w/sqrt3) / (sqrt3 x_V)) (radians): the smallest angle of
-    Delta(V), Sec. 4.3.2 (Eq. 4.3 when A_V is at d_min/2 from the scan)."""
+    """The smallest angle of Delta(V): beta(A_V) = 2 arctan((x_V - 2 I_w/sqrt3) / (sqrt3 x_V)) (rad).
+
+    Sec. 4.3.2 (Eq. 4.3 when A_V is at d_min/2 from the scan).
+    """
     x = np.asarray(x_v, float)
     return 2.0 * np.arctan((x - 2.0 * i_w / SQRT3) / (SQRT3 * x))
 
@@ -129,7 +133,8 @@ def fig4_5(ctx, results) -> Report:
         for x in xs:
             pts, *_ = _diamond_grid(float(x), i_w, k)
             b = beta_min(pts, np.broadcast_to(omni_diamond_waypoints(float(x), i_w, H), (len(pts), 3, 2)))
-            rows.append({"i_w": i_w, "d_min": d_min, "x_v": float(x), "beta_a_closed_deg": math.degrees(float(beta_at_a(x, i_w))),
+            rows.append({"i_w": i_w, "d_min": d_min, "x_v": float(x),
+                         "beta_a_closed_deg": math.degrees(float(beta_at_a(x, i_w))),
                          "beta_min_numeric_deg": math.degrees(float(b.min()))})
     df = pd.DataFrame(rows)
     ctx.write_table("fig4.5", df)
@@ -178,8 +183,11 @@ def dir_sector_setup(theta: float, h: float = FIG711["h"], r: float = FIG711["r"
 
 
 def dir_polygon_beta(theta: float, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """beta_min (radians) on a k x k grid of the polygon measured by the three sectors of
-    :func:`dir_sector_setup`, and the points; plus the leftmost point P' and beta there."""
+    """beta_min (radians) on a k x k grid of the polygon of :func:`dir_sector_setup`'s sectors.
+
+    The polygon is measured by the three sectors; returns beta_min, the points, the leftmost point
+    P' and beta there.
+    """
     w, psi, d_max = dir_sector_setup(theta)
     xs = np.linspace(0.0, d_max, k)
     ys = np.linspace(-d_max / 2, d_max / 2, k)

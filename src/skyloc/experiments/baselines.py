@@ -1,5 +1,7 @@
-"""Baseline experiments: RF against DIR (Fig. 7.16), the classic trajectories (Fig. 2.4), and every
-planner compared on the same deployments (``tab7.3``, not in the thesis).
+"""Baseline experiments: RF against DIR, the classic trajectories, every planner compared.
+
+RF against DIR (Fig. 7.16), the classic trajectories (Fig. 2.4), and every planner compared on
+the same deployments (``tab7.3``, not in the thesis).
 
 * ``fig7.16`` -- path length of DIR and of RF for n in {50, 100, 250, 500} on 500 x 500 m, r = 150 m,
   h = 15 m, 35 missions: DIR planned for eps_L = 1 m (I_w = 2 m); RF with the settings of Sec. 7.5
@@ -26,10 +28,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .._json import to_jsonable
-from ..workflows.compare import compare_planners, comparison_rows, plot_comparison
-from ..workflows.registry import get_planner
 from ..plotting import plot_plan
 from ..scenario import Area, Drone, Radio, Scenario
+from ..workflows.compare import compare_planners, comparison_rows, plot_comparison
+from ..workflows.registry import get_planner
 
 if TYPE_CHECKING:
     from .runner import Results, RunContext
@@ -80,9 +82,12 @@ def _rf_params(b: float, min_chord: float | None) -> dict:
     return {"rf": rf}
 
 
-def rf_campaign(ctx: RunContext, results: Results, n: int, missions: int, b: float, min_chord: float | None = None) -> dict:
-    """RF missions (Sec. 7.5 settings unless ``min_chord`` is given): the ``rf`` entry of
-    :func:`compare_planners`, from the results of the experiment's tasks."""
+def rf_campaign(ctx: RunContext, results: Results, n: int, missions: int, b: float,
+                min_chord: float | None = None) -> dict:
+    """RF missions (Sec. 7.5 settings unless ``min_chord`` is given).
+
+    The ``rf`` entry of :func:`compare_planners`, from the results of the experiment's tasks.
+    """
     return _compare(ctx, results, ["rf"], _rf_params(b, min_chord), n, missions)["rf"]
 
 
@@ -260,8 +265,9 @@ def fig2_4(ctx, results) -> Report:
     sc = _scenario()
     rows, plans = [], {}
     for name in CLASSIC:
-        entry = get_planner(name)
-        plan = entry.make_plan(sc, **({"seed": int(ctx.rng(24).integers(2 ** 31))} if name == "random-waypoint" else {}))
+        entry = get_planner(name)  # the trajectories themselves (Fig. 2.4): no guarantee to check
+        seeded = {"seed": int(ctx.rng(24).integers(2 ** 31))} if name == "random-waypoint" else {}
+        plan = entry.make_plan(sc, **seeded)
         plans[name] = plan
         s = entry.plan_summary(plan)
         rows.append({"planner": name, "path_length_m": plan.length, "survey_length_m": s["survey_length_m"],

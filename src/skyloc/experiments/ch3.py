@@ -34,6 +34,10 @@ FIELD_GAMMA_D, FIELD_GAMMA_H = 0.6, 0.1
 @experiment("fig3.9", "Localization precision E_L over ground distance and beta_min (instrumental error only)",
             decisions="docs/decisions/ch3.md")
 def fig3_9(ctx, results) -> Report:
+    """``fig3.9``: Localization precision E_L over ground distance and beta_min (instrumental error only).
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     d = np.linspace(1.0 if ctx.quick else 0.5, 60.0, 30 if ctx.quick else 120)
     beta = np.deg2rad(np.linspace(5.0, 60.0, 12 if ctx.quick else 56))
     rows = []
@@ -117,6 +121,10 @@ def fig3_10_errors(seed: int, quick: bool) -> dict:
             tasks=lambda ctx: [task(fig3_10_errors, seed=ctx.seed, quick=ctx.quick)],
             decisions="docs/decisions/ch3.md")
 def fig3_10(ctx, results) -> Report:
+    """``fig3.10``: Pre-arranged antennas: simulated ground error beside the bounds (3.1), (3.2), (3.5), (3.7).
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     d, n = _fig310_sizes(ctx.quick)
     sim = results[task(fig3_10_errors, seed=ctx.seed, quick=ctx.quick)]
     rows, r = [], Report()
@@ -159,8 +167,9 @@ def fig3_10(ctx, results) -> Report:
     ctx.save_figure(fig, "fig3.10")
     r.notes.append("Eqs. (3.2)-(3.7) are first-order in gamma/d. Expanding the exact conversion shows the "
                    "second-order terms they drop: rolling away adds gamma_d^2/(2d) to Eq. (3.2), an uplift adds "
-                   "gamma_h^2/(2d) to Eq. (3.5), and even the instrumental error alone, when it underestimates, exceeds the "
-                   "tangent-line Eq. (3.1) by a second-order term (0.1424 vs 0.1414 m at d = h = 5 m). With the 1 m displacements of this setup and d <= 20 m these terms "
+                   "gamma_h^2/(2d) to Eq. (3.5), and even the instrumental error alone, when it underestimates, "
+                   "exceeds the tangent-line Eq. (3.1) by a second-order term (0.1424 vs 0.1414 m at d = h = 5 m). "
+                   "With the 1 m displacements of this setup and d <= 20 m these terms "
                    "(0.025-0.1 m at d = 5-20 m) exceed the instrumental error, so the simulated maximum can sit "
                    "above Eqs. (3.2), (3.5), (3.7) while never exceeding the exact worst case. The thesis reports its "
                    "measured curves as 'satisfactorily' close, which is what we see for the mean.")
@@ -190,6 +199,10 @@ def _fig312_tasks(ctx):
 @experiment("fig3.12", "Hovering drone: mean ground error with 95% CI beside Eq. (3.7)", tasks=_fig312_tasks,
             decisions="docs/decisions/ch3.md")
 def fig3_12(ctx, results) -> Report:
+    """``fig3.12``: Hovering drone: mean ground error with 95% CI beside Eq. (3.7).
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     d = _fig312_d(ctx.quick)
     n_meas = FIG3_12_MEASUREMENTS
     rows, r = [], Report()
@@ -213,7 +226,8 @@ def fig3_12(ctx, results) -> Report:
         wc = bool(np.all(err.max(1) <= E.ground_error_worst(d, h, EPS_S, FIELD_GAMMA_D, FIELD_GAMMA_H) + 1e-9))
         r.add(f"h = {h:g}: every simulated error <= exact worst case", "—", wc, holds=wc)
         inc = bool(mean[0] > mean[-1])
-        r.add(f"h = {h:g}: error larger at d = 3 than at d = 40", "yes", f"{mean[0]:.3f} vs {mean[-1]:.3f}", "m", holds=inc)
+        r.add(f"h = {h:g}: error larger at d = 3 than at d = 40", "yes", f"{mean[0]:.3f} vs {mean[-1]:.3f}", "m",
+              holds=inc)
     higher = bool(means[30.0][0] > means[15.0][0])
     r.add("error larger at h = 30 than at h = 15 (small d)", "yes",
           f"{means[30.0][0]:.3f} vs {means[15.0][0]:.3f}", "m", holds=higher)
@@ -278,6 +292,10 @@ def _fig314_tasks(ctx):
 @experiment("fig3.14", "Localization error: (a) beta_min = 60 deg over d, (b) d = 40 m over beta_min",
             tasks=_fig314_tasks, decisions="docs/decisions/ch3.md")
 def fig3_14(ctx, results) -> Report:
+    """``fig3.14``: Localization error: (a) beta_min = 60 deg over d, (b) d = 40 m over beta_min.
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     h = FIG3_14_H
     n = 20 if ctx.quick else 200
     r, rows = Report(), []

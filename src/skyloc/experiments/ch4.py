@@ -55,8 +55,12 @@ def omni_campaign(
 
     The thesis's protocol as printed (``recover=False``): this is the reproduction.
     """
+    from ..workflows.registry import get_planner
+    from ..workflows.run import verified
+
     sc = _scenario(h, area)
     plan = plan_omni(sc, precision, i_w)
+    verified(get_planner("omni"), plan)  # the plan whose guarantee is reported passes OMNI's checker
     res = run_campaign(simulate_omni, plan, sc, n, missions, seed=seed, recover=False)
     worst = [r.worst_error for r in res]
     mean, ci = mean_ci95(worst)
@@ -87,7 +91,7 @@ def _config_tasks(h, precision, i_w, n, missions, seed):
     """The mission tasks of one configuration of Sec. 4.4, or the reason it is infeasible (Eq. 4.2)."""
     plan = {"precision": float(precision), "i_w": float(i_w)}
     try:
-        plan_of("omni-direct", _scen(h), plan)
+        plan_of("omni-direct", _scen(h), plan, checked=True)  # the guarantee the table reports: checked
     except InfeasibleError as exc:
         return str(exc)
     return campaign_tasks("omni-direct", _scen(h), plan, n, missions, seed, sim={"recover": False}, errors=True)
@@ -137,7 +141,7 @@ def tab4_1(ctx, results) -> Report:
     )
     # The path lengths of Sec. 7.5 for the same design.
     for iw, km in PATH_LENGTHS_KM.items():
-        plan = plan_omni(_scenario(15.0), 0.3, iw)
+        plan = plan_omni(_scenario(15.0), 0.3, iw)  # the planner's path length itself (no guarantee reported)
         ours = plan.length / 1000
         r.add(
             f"OMNI path length 500x500, h=15, I_w={iw}",
@@ -297,7 +301,7 @@ def fig4_6(ctx, results) -> Report:
     # Trend claim: the gap eps_L - eps_L_bar grows with d_min (and I_w).
     feas = df[df.missions > 0]
     trend = []
-    for (h, e, n), g in feas.groupby(["h", "precision", "n"]):
+    for (_h, e, _n), g in feas.groupby(["h", "precision", "n"]):
         g = g.sort_values("d_min")
         trend.append(bool(np.all(np.diff(e - g["mean"].to_numpy()) >= -1e-3)))
     r.add(

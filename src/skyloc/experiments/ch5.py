@@ -1,5 +1,7 @@
-"""Chapter 5 experiments: TSP backends (Fig. 5.3), the LocalizerBee path (Fig. 5.5) and the three
-bees versus the number of nodes (Fig. 5.7).
+"""Chapter 5 experiments: TSP backends, the LocalizerBee path, the three bees versus n.
+
+TSP backends (Fig. 5.3), the LocalizerBee path (Fig. 5.5) and the three bees versus the number of
+nodes (Fig. 5.7).
 
 Tasks: one per TSP deployment (Fig. 5.3), per prior-position set (Fig. 5.7 and its sensitivity)
 and per attack campaign (a plan under one threat model, Figs. 5.5 and 5.7). CPU times are
@@ -17,6 +19,7 @@ from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
+from .._json import to_jsonable
 from ..planning.bees import (
     DEFAULT_BETA_MIN_DEG,
     localizer_grid,
@@ -28,7 +31,6 @@ from ..planning.plan import Plan
 from ..planning.tsp import EXACT_MAX_POINTS, available_tsp_methods, solve_tsp
 from ..scenario import Area, deploy_uniform
 from ..secure.verification import check_localizer_coverage, check_verification_path
-from .._json import to_jsonable
 from ..seeding import task_generator
 from .registry import Report, experiment
 from .tasks import task
@@ -195,7 +197,8 @@ def fig5_3(ctx, results):
     else:
         rep.notes.append("elkai (LKH-3) is not installed: pip install elkai to add the Lin-Kernighan backend.")
     fastest = summ.loc[summ.groupby("n")["cpu_s"].idxmin()]
-    rep.add("fastest backend per size", "Christofides 2", ", ".join(f"{int(r.n)}: {r.method}" for r in fastest.itertuples()),
+    rep.add("fastest backend per size", "Christofides 2",
+            ", ".join(f"{int(r.n)}: {r.method}" for r in fastest.itertuples()),
             holds=bool((fastest.method == "christofides").all()))
     exc = df.groupby(["n", "method"])["excess"].mean()
     for r in summ.itertuples():
@@ -245,6 +248,7 @@ def fig5_5(ctx, results):
     area, r, h = Area(*FIG55["area"]), FIG55["r"], FIG55["h"]
     tsp = _fig55_tsp()
     t0 = time.perf_counter()
+    # the planner itself is measured (its time); the independent checker's verdict is a reported row below
     plan = plan_localizer_bee(area, r, h, tsp=tsp, seed=ctx.seed)
     seconds = time.perf_counter() - t0
     grid = localizer_grid(area, r, h)
@@ -269,7 +273,7 @@ def fig5_5(ctx, results):
 @lru_cache(maxsize=8)
 def _bee_plan(spec_json: str):
     """The bee plan a :func:`attack_task` attacks, rebuilt from its JSON description (deterministic)."""
-    spec = json.loads(spec_json)
+    spec = json.loads(spec_json)  # the plans fig. 5.5/5.7 measure (and check there); the attacks are measured here
     kind = spec["kind"]
     if kind == "localizer":
         return plan_localizer_bee(Area(*spec["area"]), spec["r"], spec["h"], tsp=spec["tsp"], seed=spec["seed"])
@@ -292,8 +296,10 @@ def attack_task(plan: dict, model: str, attacks: int, seed: int) -> dict:
 
 
 def _security_lines(rep: Report, plan, attacks: int, seed: int) -> dict:
-    """Attack ``plan`` here in the thesis's setting and under the field threat model (every strategy,
-    the optimizing adversary included) and add the lines of :func:`_security_report`."""
+    """Attack ``plan`` in the thesis's setting and under the field threat model; add the lines.
+
+    Every strategy, the optimizing adversary included; the lines are :func:`_security_report`'s.
+    """
     from ..secure.attack import simulate_attacks
     from ..secure.threat import FIELD, THESIS
 
@@ -336,8 +342,10 @@ FIG57_PLANNERS = ("verifier-bee", "precise-verifier-bee")
 
 
 def fig5_7_plan(seed: int, n: int, j: int, area: list, planner: str) -> list:
-    """Task: VerifierBee or PreciseVerifierBee on prior-position set ``j`` of ``n`` nodes, the path
-    checked by the independent checker: ``[length, CPU s, waypoints, ok]``."""
+    """Task: VerifierBee or PreciseVerifierBee on prior-position set ``j`` of ``n`` nodes.
+
+    The path is checked by the independent checker: ``[length, CPU s, waypoints, ok]``.
+    """
     P = FIG57_PARAMS
     r, h, eps_p, eps_s = P["r"], P["h"], P["eps_p"], P["eps_s"]
     pri = deploy_uniform(Area(*area), n, task_generator(seed, n, j))
@@ -346,7 +354,7 @@ def fig5_7_plan(seed: int, n: int, j: int, area: list, planner: str) -> list:
         "precise-verifier-bee": (plan_precise_verifier_bee,
                                  {"eps_s": eps_s, "eps_l": P["eps_l_factor"] * eps_s,
                                   "beta_min": math.radians(P["beta_min_deg"])})}
-    fn, kw = planners[planner]
+    fn, kw = planners[planner]  # the planner itself is measured (CPU time); its checker's verdict is returned
     c0 = time.process_time()
     pl = fn(pri, r, h, eps_p, seed=j, tsp="two-opt", **kw)
     sec = time.process_time() - c0
@@ -379,7 +387,7 @@ def fig5_7(ctx, results):
     eps_l = P["eps_l_factor"] * eps_s
     area, sizes, sets = _fig57_setting(ctx.quick)
     lb_area = area
-    t0 = time.process_time()
+    t0 = time.process_time()  # the planner itself is measured; its coverage check is reported below
     lb = plan_localizer_bee(lb_area, r, h, tsp="two-opt", seed=ctx.seed)
     lb_seconds = time.process_time() - t0
     lb_cov = check_localizer_coverage(lb.waypoints, lb_area.qx, lb_area.qy, r, h, samples=21 if ctx.quick else 41)
@@ -477,9 +485,12 @@ def fig5_7_sensitivity_set(seed: int, n: int, j: int, r: float, eps_p: float, ar
 
 
 def _sensitivity_tasks(ctx):
-    """The sensitivity grid. Its point at Fig. 5.7's own (r, eps_P) is the figure's PreciseVerifierBee
+    """The sensitivity grid.
+
+    Its point at Fig. 5.7's own (r, eps_P) is the figure's PreciseVerifierBee
     run on the same prior-position set (same deployment, seed and arguments): that task is
-    declared instead, so the runner plans it once for both (``_sensitivity_length`` reads it)."""
+    declared instead, so the runner plans it once for both (``_sensitivity_length`` reads it).
+    """
     P = FIG57_PARAMS
     area, sizes, sets = _sensitivity_setting(ctx.quick)
     a = [area.qx, area.qy]
@@ -507,8 +518,11 @@ def _fig57_sensitivity(ctx, rep: Report) -> None:
 
 
 def _fig57_sensitivity_report(ctx, rep: Report, results) -> None:
-    """Where PreciseVerifierBee (mean length) overtakes LocalizerBee, for r in {150, 200} m and
-    eps_P in {1, 4} m (the thesis prints neither r nor eps_P for Fig. 5.7: docs/decisions/ch5.md, Sec. 7)."""
+    """Where PreciseVerifierBee (mean length) overtakes LocalizerBee.
+
+    For r in {150, 200} m and eps_P in {1, 4} m (the thesis prints neither r nor eps_P for Fig. 5.7:
+    docs/decisions/ch5.md, Sec. 7).
+    """
     import matplotlib.pyplot as plt
     import pandas as pd
 

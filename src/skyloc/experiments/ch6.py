@@ -94,15 +94,20 @@ def run_graph(model: str, n: int, m: int, alpha: float | None, c: float, rng: Se
 
 def graph_task(seed: int, exp_code: int, model: str, n: int, m: int, rep: int, alpha: float | None,
                c: float) -> dict:
-    """Task: one graph of :func:`run_graph`, its deployment drawn from
-    ``task_generator(seed, exp_code, model code, n, m, rep)``."""
+    """Task: one graph of :func:`run_graph`.
+
+    Its deployment is drawn from ``task_generator(seed, exp_code, model code, n, m, rep)``.
+    """
     return run_graph(model, n, m, alpha, c, task_generator(seed, exp_code, _MODEL_CODE[model], n, m, rep))
 
 
 def _job(ctx, exp_code: int, model: str, n: int, m: int, rep: int, alpha: float | None, c: float):
-    """The task of one graph. The deployment depends on (experiment, model, n, m, rep) but NOT on
-    the power: the points of one curve share their nodes (common random numbers), so a curve is
-    monotone in power by construction and its shape is not blurred by resampling."""
+    """The task of one graph.
+
+    The deployment depends on (experiment, model, n, m, rep) but NOT on the power: the points of
+    one curve share their nodes (common random numbers), so a curve is monotone in power by
+    construction and its shape is not blurred by resampling.
+    """
     return task(graph_task, cost=float(m), label=f"{model} n={n} m={m}", seed=ctx.seed, exp_code=exp_code,
                 model=model, n=n, m=m, rep=rep, alpha=None if alpha is None else float(alpha), c=float(c))
 
@@ -212,7 +217,8 @@ def fig6_3(ctx, results) -> Report:
           holds=bool(np.all(np.diff(af) < 0)), note="alpha_f* ~ pi/(2n): slope -> -1")
     r.add("alpha_i*(theta) increasing in theta", "yes", bool(np.all(np.diff(ai) > 0)),
           holds=bool(np.all(np.diff(ai) > 0)))
-    r.add("alpha_i*(90 deg)", None, round(ai[-1], 4), note="(pi (1 - cos 90deg) / (2 pi/2))^2 = 1: a half-plane sector needs the omni power")
+    r.add("alpha_i*(90 deg)", None, round(ai[-1], 4),
+          note="(pi (1 - cos 90deg) / (2 pi/2))^2 = 1: a half-plane sector needs the omni power")
     r.add("theta(n) range over Table 6.1 (deg)", "[0.74, 16.74]", f"[{min(tn):.3f}, {max(tn):.3f}]",
           holds=abs(min(tn) - 0.74) < 0.01 and abs(max(tn) - 16.74) < 0.01)
     ratios = [a / b for a, b in zip([alpha_opt_fading(n) for n in TABLE_6_1_N], ai_n)]

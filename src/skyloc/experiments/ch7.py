@@ -23,11 +23,10 @@ import numpy as np
 import pandas as pd
 
 from ..exceptions import InfeasibleError
-from ..mission.campaign import run_campaign
 from ..mission.metrics import mean_ci95
 from ..planning.dir import dir_d_min
-from ..workflows.registry import get_planner
 from ..scenario import Area, Drone, Radio, Scenario
+from ..workflows.registry import get_planner
 from .missions import campaign_stats, campaign_tasks, plan_of
 from .registry import Report, experiment
 
@@ -67,7 +66,7 @@ def _campaign_tasks(ctx, algo: str, h: float, precision: float, i_w: float, n: i
     scen = {"qx": AREA[0], "qy": AREA[1], "r": R, "eps_s": EPS_S, "h": float(h)}
     plan = {"precision": float(precision), "i_w": float(i_w)}
     try:
-        plan_of(algo, scen, plan)
+        plan_of(algo, scen, plan, checked=True)  # the configuration's guarantee is reported: checked
     except InfeasibleError:
         return None
     # OMNI as printed in the thesis (no recovery): this is the reproduction
@@ -121,6 +120,10 @@ def _row(c: dict, **labels) -> dict:
 @experiment("tab7.2", "d_min of DIR from Eq. (7.2) for eps_L, h, I_w (r = 150 m)",
             decisions="docs/decisions/ch7.md#4-table-72-is-eq-72-inverted-exactly-rounded-half-to-even-at-the-second-decimal")
 def tab7_2(ctx, results) -> Report:
+    """``tab7.2``: d_min of DIR from Eq. (7.2) for eps_L, h, I_w (r = 150 m).
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     rep = Report()
     rows = []
     exact = 0
@@ -166,6 +169,10 @@ def _fig712_tasks(ctx):
 @experiment("fig7.12", "Error bound eps_L_bar of DIR over d_min, I_w and altitude", tasks=_fig712_tasks,
             decisions="docs/decisions/ch7.md#11-fig-712-findings-full-run-skyloc-reproduce-fig712")
 def fig7_12(ctx, results) -> Report:
+    """``fig7.12``: Error bound eps_L_bar of DIR over d_min, I_w and altitude.
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     rep = Report()
     eps_list, iws, missions, configs_a, configs_b = _fig712_configs(ctx)
     rows_a, rows_b = [], []
@@ -222,7 +229,8 @@ def fig7_12(ctx, results) -> Report:
                 note=", ".join(f"h={h:g}: {v:.3f}" for h, v in by_h.items()))
     if len(da) and len(iws) > 1:
         g = da.groupby("i_w").eps_L_bar.mean()
-        rep.add("(a) eps_L_bar grows with I_w (at fixed eps_L)", "in general", "yes" if np.all(np.diff(g) > 0) else "no",
+        rep.add("(a) eps_L_bar grows with I_w (at fixed eps_L)", "in general",
+                "yes" if np.all(np.diff(g) > 0) else "no",
                 note=", ".join(f"I_w={k:g}: {v:.3f}" for k, v in g.items()))
     return rep
 
@@ -241,6 +249,10 @@ def _fig713_tasks(ctx):
 @experiment("fig7.13", "OMNI vs DIR: error bound eps_L_bar at eps_L = 0.3", tasks=_fig713_tasks,
             decisions="docs/decisions/ch7.md#1-trilaterate-once-three-orientation-types-are-in-the-register-not-three-orientations")
 def fig7_13(ctx, results) -> Report:
+    """``fig7.13``: OMNI vs DIR: error bound eps_L_bar at eps_L = 0.3.
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     rep = Report()
     iws, missions, configs = _fig713_configs(ctx)
     rows = []
@@ -299,6 +311,10 @@ def _fig714_tasks(ctx):
 @experiment("fig7.14", "OMNI with a perturbed first estimate (P^_err = 0..3 I_w) vs DIR", tasks=_fig714_tasks,
             decisions="docs/decisions/ch7.md#10-fig-714-omni-with-a-perturbed-first-estimate-the-blow-up-is-not-reproduced")
 def fig7_14(ctx, results) -> Report:
+    """``fig7.14``: OMNI with a perturbed first estimate (P^_err = 0..3 I_w) vs DIR.
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     rep = Report()
     iws, mults, missions, configs = _fig714_configs(ctx)
     rows = []
@@ -370,13 +386,17 @@ def fig7_14(ctx, results) -> Report:
 @experiment("fig7.15", "Static path length of OMNI and DIR",
             decisions="docs/decisions/ch7.md#9-the-gain-in-path-length-of-dir-versus-omni-is-above-30--sec-75")
 def fig7_15(ctx, results) -> Report:
+    """``fig7.15``: Static path length of OMNI and DIR.
+
+    The reduce step: the tables, the figure and the comparisons with the thesis.
+    """
     rep = Report()
     rows = []
     for h in (15.0, 30.0):
         for e in THESIS_EPS:
             for iw in (2, 5, 10):
                 for algo in ("omni", "dir"):
-                    try:
+                    try:  # measures the planners' static paths (length, waypoints), reports no guarantee
                         plan = get_planner(algo).make_plan(_scenario(h), precision=e, i_w=iw)
                     except InfeasibleError:
                         continue

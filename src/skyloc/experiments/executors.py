@@ -21,8 +21,8 @@ from __future__ import annotations
 import os
 import socket
 import time
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Iterator, Sequence
 
 from ..exceptions import ParameterError, SkylocError
 
@@ -94,12 +94,13 @@ class Executor:
     name: str = "executor"
 
     def run(self, calls: Sequence[Call]) -> Iterator[tuple[int, Done]]:  # pragma: no cover - interface
+        """Run ``calls``: yield ``(index, Done)`` as each finishes, in any order."""
         raise NotImplementedError
 
     def close(self) -> None:
-        pass
+        """Release the executor's workers (nothing to release here)."""
 
-    def __enter__(self) -> "Executor":
+    def __enter__(self) -> Executor:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -112,6 +113,7 @@ class SerialExecutor(Executor):
     name = "serial"
 
     def run(self, calls: Sequence[Call]) -> Iterator[tuple[int, Done]]:
+        """Run ``calls`` one after the other in this process."""
         for i, c in enumerate(calls):
             yield i, run_call(c)
 
@@ -130,6 +132,7 @@ class ProcessExecutor(Executor):
                                          initializer=_init_worker)
 
     def run(self, calls: Sequence[Call]) -> Iterator[tuple[int, Done]]:
+        """Run ``calls`` on the process pool; yield each result as it arrives."""
         from concurrent.futures import FIRST_COMPLETED, wait
 
         futures = {self._pool.submit(run_call, c): i for i, c in enumerate(calls)}
@@ -144,6 +147,7 @@ class ProcessExecutor(Executor):
                 f.cancel()
 
     def close(self) -> None:
+        """Shut the pool down, cancelling the calls not started."""
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -152,8 +156,11 @@ DASK_RETRIES = 2
 
 
 class DaskExecutor(Executor):
-    """Tasks on a Dask distributed cluster: ``address`` (``tcp://host:8786``), ``scheduler_file``
-    (the scheduler's JSON file) or a new LocalCluster; a failed task is retried ``retries`` times."""
+    """Tasks on a Dask distributed cluster.
+
+    ``address`` (``tcp://host:8786``), ``scheduler_file`` (the scheduler's JSON file) or a new
+    LocalCluster; a failed task is retried ``retries`` times.
+    """
 
     name = "dask"
 
@@ -194,6 +201,7 @@ class DaskExecutor(Executor):
         self.name = f"dask ({address or 'LocalCluster'})"
 
     def run(self, calls: Sequence[Call]) -> Iterator[tuple[int, Done]]:
+        """Run ``calls`` on the Dask cluster; yield each result as it arrives (a failure is retried)."""
         from distributed import as_completed
 
         futures = self._client.map(run_call, list(calls), pure=False, retries=self.retries)
@@ -207,6 +215,7 @@ class DaskExecutor(Executor):
                     f.cancel()
 
     def close(self) -> None:
+        """Close the client (and the LocalCluster this executor started)."""
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()

@@ -21,8 +21,9 @@ missions valid (their code fingerprint is this module's and its dependencies').
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from functools import lru_cache
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -55,9 +56,45 @@ def _plan_cached(planner: str, scenario_json: str, plan_json: str):
     return get_planner(planner).make_plan(sc, **params)
 
 
-def plan_of(planner: str, scenario: dict, plan: dict):
-    """The plan of a mission task (cached per process: every mission of a configuration shares it)."""
-    return _plan_cached(planner, canonical(scenario), canonical(plan))
+#: The configurations whose plan passed its independent checker in this process.
+_CHECKED: set[tuple[str, str, str]] = set()
+
+
+def plan_of(planner: str, scenario: dict, plan: dict, checked: bool = False):
+    """The plan of a mission task (cached per process: every mission of a configuration shares it).
+
+    Parameters
+    ----------
+    planner : str
+        A registered planner, or ``"omni-direct"`` (:func:`~skyloc.planning.omni.plan_omni`).
+    scenario : dict
+        :func:`scenario_of`'s arguments.
+    plan : dict
+        The planner's parameters.
+    checked : bool
+        Run the planner's registered independent checker on it (once per configuration and process;
+        ``"omni-direct"``: OMNI's), as every user run does (:func:`skyloc.workflows.run.verified`).
+        An experiment asks for it where it makes a configuration's tasks and reports its guarantee;
+        the mission tasks rebuild the same (deterministic) plan unchecked.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    CheckFailedError
+        ``checked`` and the plan fails its checker: the experiment stops, never reports it.
+    """
+    key = (planner, canonical(scenario), canonical(plan))
+    p = _plan_cached(*key)
+    if checked and key not in _CHECKED:
+        from ..workflows.registry import get_planner
+        from ..workflows.run import verified
+
+        verified(get_planner("omni" if planner == "omni-direct" else planner), p)
+        _CHECKED.add(key)
+    return p
 
 
 def _simulator(planner: str):

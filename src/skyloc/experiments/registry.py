@@ -13,8 +13,9 @@ the store) and turns the report into ``summary.md``; the experiment never loops 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 from ..exceptions import ParameterError
 
@@ -48,6 +49,7 @@ class Report:
 
     def add(self, quantity: str, thesis: object, ours: object, unit: str = "",
             holds: bool | None = None, note: str = "") -> None:
+        """Add one comparison row: the quantity, the thesis's value, ours, and whether it holds."""
         self.comparisons.append(Comparison(quantity, thesis, ours, unit, holds, note))
 
 
@@ -60,12 +62,12 @@ class Experiment:
 
     id: str
     title: str
-    func: Callable[["RunContext", dict], Report]
+    func: Callable[[RunContext, dict], Report]
     chapter: int
-    tasks: Callable[["RunContext"], list] | None = None
+    tasks: Callable[[RunContext], list] | None = None
     decisions: str = ""
 
-    def __lt__(self, other: "Experiment") -> bool:
+    def __lt__(self, other: Experiment) -> bool:
         return _sort_key(self.id) < _sort_key(other.id)
 
 
@@ -79,9 +81,12 @@ def _sort_key(exp_id: str) -> tuple:
 
 
 def experiment(id: str, title: str, tasks: Callable | None = None, decisions: str = "") -> Callable:
-    """Register the reduce step ``func(ctx, results)`` under ``id`` (``fig<ch>.<n>`` or ``tab<ch>.<n>``),
-    with its task grid ``tasks(ctx) -> list[Task]`` (None: a closed-form experiment, no tasks) and
-    the docs/decisions section that explains it (``"docs/decisions/ch4.md#fig-47"``)."""
+    """Register the reduce step ``func(ctx, results)`` under ``id``.
+
+    ``id`` is ``fig<ch>.<n>`` or ``tab<ch>.<n>``, ``tasks`` the task grid ``tasks(ctx) -> list[Task]``
+    (None: a closed-form experiment, no tasks), ``decisions`` the docs/decisions section that
+    explains it (``"docs/decisions/ch4.md#fig-47"``).
+    """
     m = re.fullmatch(r"(fig|tab)(\d+)\.(\d+)", id)
     if not m:
         raise ValueError(f"experiment id {id!r} must look like fig3.9 or tab4.1")

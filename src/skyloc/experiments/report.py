@@ -22,16 +22,18 @@ import os
 import platform
 import re
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 from .._io import atomic_write_text
 
 if TYPE_CHECKING:
     from .registry import Report
 
-__all__ = ["Verdict", "verdict", "write_report", "report_name", "machine_info", "REPRODUCED", "DIFFERS", "NOT_CHECKABLE"]
+__all__ = ["Verdict", "verdict", "write_report", "report_name", "machine_info", "REPRODUCED", "DIFFERS",
+           "NOT_CHECKABLE"]
 
 REPRODUCED, DIFFERS, NOT_CHECKABLE = "reproduced", "differs", "not checkable"
 _REPO_DOCS = Path(__file__).resolve().parents[3] / "docs"
@@ -48,6 +50,7 @@ class Verdict:
 
     @property
     def counts(self) -> str:
+        """``held/checkable``: how many checkable comparisons hold."""
         return f"{self.held}/{self.checkable}"
 
 
@@ -193,8 +196,11 @@ def write_report(results: Sequence, out: str | Path, command: str, wall_seconds:
 
 
 def report_name(seed: int = 0, quick: bool = False) -> str:
-    """``REPORT`` for the full run at seed 0, ``REPORT-quick``, ``REPORT-seed<k>``... otherwise (as
-    :func:`~skyloc.experiments.runner.run_folder`: a quick run never overwrites the full run's report)."""
+    """The report's file name: ``REPORT`` for the full run at seed 0, ``REPORT-quick``, ...
+
+    ``REPORT-seed<k>``... otherwise (as :func:`~skyloc.experiments.runner.run_folder`: a quick run
+    never overwrites the full run's report).
+    """
     return "REPORT" + (f"-seed{seed}" if seed else "") + ("-quick" if quick else "")
 
 
@@ -235,7 +241,7 @@ def _html(rows, header: list[str], out: Path) -> str:
         parts.append(f"<tr><td><a href='#{_anchor(res.exp_id)}'>{res.exp_id}</a></td><td>{html.escape(exp.title)}</td>"
                      f"<td class='{_class(v.word)}'>{v.word}</td><td>{v.counts}</td><td>{reason}</td></tr>")
     parts.append("</table>")
-    for res, exp, v, link in rows:
+    for res, exp, v, _link in rows:
         parts.append(f"<h2 id='{_anchor(res.exp_id)}'>{res.exp_id}: {html.escape(exp.title)}</h2>"
                      f"<p><span class='{_class(v.word)}'>{v.word}</span> ({v.counts} checks hold); {res.tasks} tasks "
                      f"({res.reused} from the store); data in <code>{html.escape(str(res.outdir))}</code>"

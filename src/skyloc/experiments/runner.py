@@ -21,10 +21,11 @@ import json
 import platform
 import re
 import time
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -101,6 +102,8 @@ class RunContext:
 
 @dataclass
 class RunResult:
+    """What one experiment run produced: its report, files, timing and task counts."""
+
     exp_id: str
     title: str
     outdir: Path
@@ -114,6 +117,7 @@ class RunResult:
     quick: bool = False
 
     def to_dict(self) -> dict:
+        """The JSON of the run (``result.json``)."""
         return {
             "id": self.exp_id, "title": self.title, "outdir": str(self.outdir),
             "seconds": round(self.seconds, 3), "files": self.files,
@@ -144,8 +148,10 @@ def _module_file(name: str) -> Path | None:
 
 
 def _imports_of(path: Path, name: str) -> set[str]:
-    """skyloc modules that ``path`` (module ``name``) imports anywhere (lazy imports included), and
-    module names it names in strings (registries that import by name, e.g. ENTRY_MODULES).
+    """The skyloc modules that ``path`` (module ``name``) imports or names.
+
+    Imports anywhere (lazy ones included), and module names in strings (registries that import by
+    name, e.g. ENTRY_MODULES).
 
     Imports under ``if TYPE_CHECKING:`` are not counted (never run).
     """
@@ -177,7 +183,7 @@ def _imports_of(path: Path, name: str) -> set[str]:
     return {m for m in out if _MODULE_NAME.fullmatch(m)}
 
 
-@lru_cache(maxsize=None)
+@cache
 def module_fingerprint(module: str) -> str:
     """Short hash of the source of ``module`` and of every skyloc module it depends on.
 
@@ -256,9 +262,11 @@ def _markdown(exp_id: str, title: str, seed: int, quick: bool, report: Report, f
 
 
 def run_folder(out: str | Path, exp_id: str, seed: int = 0, quick: bool = False) -> Path:
-    """Where a run goes: ``<out>/<id>`` for the full run at seed 0, ``<id>-quick``, ``<id>-seed<k>``,
-    ``<id>-seed<k>-quick`` otherwise, so that a quick or another seed's run never overwrites (or
-    resumes from) a full run's results."""
+    """Where a run goes: ``<out>/<id>`` for the full run at seed 0, ``<id>-quick``, ...
+
+    ``<id>-seed<k>``, ``<id>-seed<k>-quick`` otherwise, so that a quick or another seed's run never overwrites (or
+    resumes from) a full run's results.
+    """
     name = exp_id + (f"-seed{seed}" if seed else "") + ("-quick" if quick else "")
     return Path(out) / name
 
@@ -278,7 +286,7 @@ class Progress:
         """``exp_id``'s reduce step is done (``seconds`` after the run started)."""
 
     def close(self) -> None:
-        pass
+        """Nothing to close (a progress reporter may override it)."""
 
 
 @dataclass
@@ -287,7 +295,7 @@ class Grid:
 
     name: str
     tasks: list[Task]
-    done: Callable[["Results"], Any]
+    done: Callable[[Results], Any]
     keys: list[str] = field(default_factory=list)
     results: Results = field(default_factory=Results)
     missing: int = 0
@@ -296,15 +304,16 @@ class Grid:
     outcome: Any = None
 
 
-@lru_cache(maxsize=None)
+@cache
 def _task_code(module: str) -> str:
     return module_fingerprint(module)
 
 
 def run_grids(grids: Sequence[Grid], out: str | Path, seed: int = 0, executor: Any = None, force: bool = False,
-              progress: "Progress | None" = None, lock_label: str = "skyloc") -> list[Grid]:
-    """Run every grid's missing tasks on ``executor`` through the store of ``out``; call each
-    grid's ``done`` as soon as its last result is in (in this process). Returns the grids, with
+              progress: Progress | None = None, lock_label: str = "skyloc") -> list[Grid]:
+    """Run every grid's missing tasks on ``executor`` through the store of ``out``.
+
+    Call each grid's ``done`` as soon as its last result is in (in this process). Returns the grids, with
     ``outcome`` = what ``done`` returned.
 
     The tasks of all the grids are sent at once, longest first (``Task.cost``); a task shared by two
@@ -353,7 +362,7 @@ def run_grids(grids: Sequence[Grid], out: str | Path, seed: int = 0, executor: A
 
 
 def run_experiments(ids: Sequence[str], out: str | Path = "results", seed: int = 0, quick: bool = False,
-                    executor: Any = None, force: bool = False, progress: "Progress | None" = None,
+                    executor: Any = None, force: bool = False, progress: Progress | None = None,
                     on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
     """Run the experiments ``ids`` into ``out``: every missing task on ``executor``, then each reduce.
 

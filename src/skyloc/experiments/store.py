@@ -24,9 +24,10 @@ import os
 import sqlite3
 import time
 import warnings
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any, Iterable, Iterator
+from typing import IO, Any
 
 from ..exceptions import SkylocError
 from .tasks import decode
@@ -132,6 +133,7 @@ class Store:
         self._lock_fh = fh
 
     def unlock(self) -> None:
+        """Release the store's lock file."""
         if self._lock_fh is not None:
             import fcntl
 
@@ -184,6 +186,7 @@ class Store:
             yield Record(*row)
 
     def count(self) -> int:
+        """Number of stored results."""
         return int(self._db.execute("SELECT COUNT(*) FROM results").fetchone()[0])
 
     def seconds(self, keys: Iterable[str]) -> dict[str, float]:
@@ -197,11 +200,12 @@ class Store:
         return out
 
     def close(self) -> None:
+        """Unlock and close the database."""
         self.unlock()
         with contextlib.suppress(sqlite3.Error):
             self._db.close()
 
-    def __enter__(self) -> "Store":
+    def __enter__(self) -> Store:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -70,7 +71,8 @@ def _number(text: str, typed: str) -> Decimal:
 def _values(spec: str, typed: str, numeric: bool) -> list:
     spec = spec.strip()
     if not spec:
-        raise ParameterError(f"--param {typed}=: no value; write {typed}=FIRST:LAST:STEP, {typed}=v1,v2,... or {typed}=v.")
+        raise ParameterError(f"--param {typed}=: no value; write {typed}=FIRST:LAST:STEP, {typed}=v1,v2,... "
+                             f"or {typed}=v.")
     if not numeric:
         if ":" in spec:
             raise ParameterError(f"--param {typed}: a range FIRST:LAST:STEP needs a numeric parameter; list the values "
@@ -79,7 +81,8 @@ def _values(spec: str, typed: str, numeric: bool) -> list:
     if ":" in spec:
         parts = spec.split(":")
         if len(parts) != 3:
-            raise ParameterError(f"--param {typed}={spec}: a range is FIRST:LAST:STEP (three numbers), e.g. {typed}=15:60:5.")
+            raise ParameterError(f"--param {typed}={spec}: a range is FIRST:LAST:STEP (three numbers), "
+                                 f"e.g. {typed}=15:60:5.")
         a, b, step = (_number(p, typed) for p in parts)
         if step <= 0:
             raise ParameterError(f"--param {typed}={spec}: STEP must be > 0.")
@@ -94,8 +97,11 @@ def _values(spec: str, typed: str, numeric: bool) -> list:
 
 
 def parse_param(text: str, entry: PlannerEntry) -> SweepAxis:
-    """Parse ``NAME=SPEC`` for planner ``entry``: the name is a planner parameter (its keyword, its
-    option without dashes, or an alias) or a scenario parameter (altitude, range, eps_s)."""
+    """Parse ``NAME=SPEC`` for planner ``entry``.
+
+    The name is a planner parameter (its keyword, its option without dashes, or an alias) or a
+    scenario parameter (altitude, range, eps_s).
+    """
     name, eq, spec = text.partition("=")
     name = name.strip()
     if not eq or not name:
@@ -154,7 +160,7 @@ def sweep_points(axes: Sequence[SweepAxis], scenario: dict, plan: dict) -> list[
 
 def _feasible(planner: str, sc: dict, pl: dict) -> str | None:
     try:
-        plan_of(planner, sc, pl)
+        plan_of(planner, sc, pl, checked=True)  # every row reports its plan's guarantee: checked
     except InfeasibleError as exc:
         return str(exc)
     return None
@@ -199,8 +205,10 @@ def sweep_rows(planner: str, points, n: int, missions: int, seed: int, results, 
 
 
 def plot_sweep(rows: list[dict], axes: Sequence[SweepAxis], planner: str, path: Path) -> Path:
-    """eps_L_bar (95 % CI) and path length against the first swept parameter, one line per
-    combination of the others; the promised precision dashed."""
+    """Plot eps_L_bar (95 % CI) and path length against the first swept parameter.
+
+    One line per combination of the others; the promised precision dashed.
+    """
     from matplotlib.figure import Figure
 
     from .._io import save_figure

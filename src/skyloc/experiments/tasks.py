@@ -18,8 +18,9 @@ from __future__ import annotations
 import hashlib
 import importlib
 import json
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 __all__ = ["Task", "task", "encode", "decode", "canonical", "resolve"]
 
@@ -76,9 +77,11 @@ class Task:
 
     @property
     def module(self) -> str:
+        """The module of the task's function (the part of ``fn`` before the colon)."""
         return self.fn.partition(":")[0]
 
     def params_json(self) -> str:
+        """The task's parameters as canonical JSON (its key in the store)."""
         return canonical(self.params)
 
     def key(self, experiment: str, seed: int, code: str) -> str:

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from ..planning.contract import CheckResult
     from ..planning.plan import Plan
 
-__all__ = ["checked_plan", "plan_payload", "PlanRequest", "PlanReport", "plan_run", "resolve_frame",
+__all__ = ["checked_plan", "verified", "plan_payload", "PlanRequest", "PlanReport", "plan_run", "resolve_frame",
            "guard_campaign", "campaign_payload", "CampaignRequest", "CampaignReport", "simulate_run",
            "write_mission_log", "worst_mission"]
 
@@ -53,13 +53,38 @@ def checked_plan(entry: PlannerEntry, scenario: Scenario, params: Mapping[str, A
         The plan fails its independent check (the message names the constraint and an example).
     """
     plan = entry.make_plan(scenario, **params)
+    return plan, verified(entry, plan)
+
+
+def verified(entry: PlannerEntry, plan: Plan) -> CheckResult:
+    """Run ``entry``'s independent checker on ``plan``; raise when it fails (never a silent success).
+
+    For a plan built some other way than ``entry.make_plan`` (e.g. ch. 4's experiments call
+    :func:`~skyloc.planning.omni.plan_omni` directly), the same verdict :func:`checked_plan` gives.
+
+    Parameters
+    ----------
+    entry : PlannerEntry
+        The planner whose checker judges the plan.
+    plan : Plan
+
+    Returns
+    -------
+    CheckResult
+        The passing verdict.
+
+    Raises
+    ------
+    CheckFailedError
+        The plan fails its independent check (the message names the constraint and an example).
+    """
     check = entry.check(plan)
     if not check.ok:
         example = f" (e.g. {check.failures[0]})" if check.failures else ""
         raise CheckFailedError(
             f"The {entry.name} plan fails its independent check: {check.constraint}{example}; "
             "nothing was written. Change the parameters (e.g. a smaller --iw) or report this as a bug.")
-    return plan, check
+    return check
 
 
 def plan_payload(entry: PlannerEntry, plan: Plan, check: CheckResult | None = None) -> dict:
