@@ -17,10 +17,11 @@ import argparse
 import statistics
 import time
 
-from skyloc.workflows.auto import _verify, plan_auto
-from skyloc.planning.registry import get_planner
 from skyloc.planning.sorties import split_plan
 from skyloc.scenario import Area, Drone, Radio, Scenario
+from skyloc.workflows.auto import _verify, plan_auto
+from skyloc.workflows.registry import get_planner
+from skyloc.workflows.run import checked_plan
 
 
 def _reference(res, area: Area, precision: float, seed: int) -> float:
@@ -30,8 +31,7 @@ def _reference(res, area: Area, precision: float, seed: int) -> float:
     sc = Scenario(area, Radio(150.0, 0.10), Drone(w.h))
     entry = get_planner(w.algorithm)
     entry.make_design(sc, precision=precision, i_w=w.i_w)
-    plan = entry.make_plan(sc, precision=precision, i_w=w.i_w)
-    assert entry.check(plan).ok
+    plan, _ = checked_plan(entry, sc, {"precision": precision, "i_w": w.i_w})  # a user run: the checker runs
     sp = split_plan(plan, sc.drone, home=res.sorties.home, seed=seed)
     ver = _verify(entry, plan, sc, sp, res.verification["missions"], res.verification["nodes_per_mission"], seed)
     assert ver["verified"]

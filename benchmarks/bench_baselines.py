@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     from skyloc.planning.dir import plan_dir
 
     sc = Scenario(Area(a.side, a.side), Radio(150.0, 0.10), Drone(15.0))
-    dplan = plan_dir(sc, 0.3, a.iw)
+    dplan = plan_dir(sc, 0.3, a.iw)  # the simulators' input: their speed is measured, no guarantee reported
     splan = plan_scan(sc, beacon_interval=a.iw)
     nodes = deploy_uniform(sc.area, a.nodes, a.seed)
     print(f"{a.nodes} nodes on {a.side:g} x {a.side:g} m, r = 150 m, h = 15 m; DIR eps_L = 0.3 m, I_w = {a.iw:g} m: "

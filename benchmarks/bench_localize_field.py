@@ -86,7 +86,7 @@ def honest_campaign(nodes: int, seeds: int, side: float = 300.0) -> dict:
 
 def liar_campaign(liars: int, honest: int, seed: int = 3) -> dict:
     """Campaign 2 (module docstring) on a 300 x 300 m LocalizerBee flight at h = 30 m, r = 100 m."""
-    plan = plan_localizer_bee(Area(300.0, 300.0), r=100.0, h=30.0)
+    plan = plan_localizer_bee(Area(300.0, 300.0), r=100.0, h=30.0)  # the flight; localize is measured
     arr = liar_arrays(plan, liars=liars, honest=honest, seed=seed)
     with tempfile.TemporaryDirectory() as tmp:  # through the file, as `skyloc localize LOG --secure` reads it
         log = Path(tmp) / "liars.csv"

@@ -34,7 +34,7 @@ def _algorithms(name: str):
 
     from skyloc.planning.registry import get_planner
 
-    entry = get_planner(name)
+    entry = get_planner(name)  # the simulators are measured; the plan is their input (no guarantee reported)
     ref = getattr(importlib.import_module(f"skyloc.mission.{name}"), f"simulate_{name}_reference")
     return (lambda sc, precision, iw: entry.make_plan(sc, precision=precision, i_w=iw)), entry.simulate, ref
 

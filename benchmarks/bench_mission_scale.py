@@ -45,7 +45,7 @@ if threads != "default":
         sim, kw = f, {"threads": int(threads)}
 def mission(side, n, seed):
     sc = Scenario(Area(side, side), Radio(150.0, 0.10), Drone(15.0))
-    plan = entry.make_plan(sc, precision=0.3, i_w=10.0)
+    plan = entry.make_plan(sc, precision=0.3, i_w=10.0)  # the simulators' input: their speed is measured
     return plan, sc, deploy_uniform(sc.area, n, seed)
 p, sc, nodes = mission(300.0, 200, seed + 1)          # warm-up: numba compilation, imports
 sim(p, nodes, sc, seed, **kw)

@@ -39,7 +39,7 @@ def main() -> None:
                     help="start at this mission index (split a campaign over processes: the missions are keyed)")
     a = ap.parse_args()
     missions = max(1, a.nodes // a.per_mission)
-    for iw in (float(x) for x in a.iw.split(",")):
+    for iw in (float(x) for x in a.iw.split(",")):  # the protocol's losses are measured, on plan_omni's path
         world = Scenario(Area(500, 500), Radio(150, 0.1), Drone(15, a.gamma_d, a.gamma_h))
         plan = plan_omni(world if a.designed else Scenario(Area(500, 500), Radio(150, 0.1), Drone(15)), a.precision, iw)
         modes = a.modes.split(",")

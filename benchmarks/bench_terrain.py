@@ -124,7 +124,7 @@ def run(size=200.0, r=150.0, clearance=15.0, eps=None, nodes=300, missions=2, de
                        amsl_export_min_clearance_m=ex.min_clearance_m, amsl_export_items=ex.n_items,
                        amsl_export_items_unsimplified=ex.n_items_unsimplified)
             out["rows"].append(row)
-        # the flat planner's plan of the same request, flown over the terrain
+        # the flat planner's plan of the same request, flown over the terrain (measured: it is expected to fail)
         flat = (plan_omni if alg == "omni" else plan_dir)(sc, eps[alg], i_w)
         home = float(dem.height(flat.polyline[:1])[0])
         z = np.full(flat.n_waypoints, home + clearance)

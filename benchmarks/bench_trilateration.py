@@ -121,10 +121,10 @@ def main() -> None:
             a, d, off, _ = make_nodes(n, kmode)
             A, D, M = padded(a, d, off, 3 if kmode == "3" else 10)
             if kmode == "3":
-                t_sky, c_sky, res = best_of(lambda: trilaterate(A, D), args.repeat)
+                t_sky, c_sky, res = best_of(lambda A=A, D=D: trilaterate(A, D), args.repeat)
             else:
-                t_sky, c_sky, res = best_of(lambda: trilaterate_csr(a, d, off), args.repeat)
-            t_np, c_np, _ = best_of(lambda: numpy_peer(A, D, M), args.repeat)
+                t_sky, c_sky, res = best_of(lambda a=a, d=d, off=off: trilaterate_csr(a, d, off), args.repeat)
+            t_np, c_np, _ = best_of(lambda A=A, D=D, M=M: numpy_peer(A, D, M), args.repeat)
             m = min(n, args.scipy_nodes)
             t0 = time.perf_counter()
             ref = trilaterate_reference(A[:m], D[:m], mask=M[:m])

@@ -112,7 +112,7 @@ def bench_bees(n: int, sets: int, backends=("two-opt", "fast-tsp")) -> None:
     r, h, eps_p = 150.0, 30.0, 1.0
     print(f"\nBees on 1000 x 1000, r = {r:g}, h = {h:g}, eps_P = {eps_p:g}, n = {n}, {sets} sets, per TSP backend "
           f"(thesis, MATLAB: PreciseVerifierBee ~40 s and max 8.4 km at 100 nodes)")
-    for tsp in backends:
+    for tsp in backends:  # the planners themselves are measured (time, length), not a user run
         t0 = time.perf_counter()
         lb = plan_localizer_bee(Area(1000, 1000), r, h, tsp=tsp)
         print(f"  [{tsp}] localizer-bee         {time.perf_counter() - t0:5.2f} s  length {lb.length:6.0f} m")
@@ -145,8 +145,9 @@ def bench_multilateration(n: int) -> None:
     t0 = time.perf_counter()
     b = verifiable_multilateration_reference(w, s, mask, 30.0, 0.1, 1.0)
     t_ref = time.perf_counter() - t0
+    same = np.array_equal(a.reason, b.reason)
     print(f"\nVerifiable multilateration, {n} nodes x 8 ranges: batched {t_fast * 1e3:.1f} ms, reference "
-          f"{t_ref * 1e3:.1f} ms, speed ratio {t_ref / t_fast:.1f}x, same verdicts: {np.array_equal(a.reason, b.reason)}")
+          f"{t_ref * 1e3:.1f} ms, speed ratio {t_ref / t_fast:.1f}x, same verdicts: {same}")
 
 
 def bench_default(sizes, sets: int, full: bool) -> None:
