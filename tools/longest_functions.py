@@ -1,7 +1,11 @@
 """The longest functions of a source tree (def to last line): ``python tools/longest_functions.py src/skyloc [N]``.
 
 With ``--args``, the widest signatures instead (parameters of the ``def``, ``self``/``cls`` not counted):
-``python tools/longest_functions.py src/skyloc [N] --args``.
+``python tools/longest_functions.py src/skyloc [N] --args``; the count of those with >= 10 is split
+into CLI commands (``cli/``: typer's one parameter per option), compiled kernels (decorated with
+numba's ``njit``/``jit``/``vectorize`` or registered with a ``LazyKernels``: plain arrays in, no
+objects) and the rest of the library. Kernels defined in a factory function and compiled there are
+not recognized (they count as library).
 
 A review aid for keeping functions small (issue 9's before/after list was made with it; issue 22's
 signatures too).
@@ -25,8 +29,13 @@ for f in root.rglob("*.py"):
                 n = len([x for x in names if x not in ("self", "cls")])
             else:
                 n = node.end_lineno - node.lineno + 1
-            rows.append((n, f"{f.relative_to(root)}:{node.name}"))
-for n, name in sorted(rows, reverse=True)[: int(argv[1]) if len(argv) > 1 else 10]:
-    print(n, name)
+            deco = " ".join(ast.unparse(d) for d in node.decorator_list)
+            kernel = any(k in deco for k in ("jit", "vectorize", "KERNELS.register", "kernels.register"))
+            kind = "cli" if f.relative_to(root).parts[0] == "cli" else "kernel" if kernel else "library"
+            rows.append((n, f"{f.relative_to(root)}:{node.name}", kind))
+for n, name, kind in sorted(rows, reverse=True)[: int(argv[1]) if len(argv) > 1 else 10]:
+    print(n, name, f"({kind})" if width else "")
 if width:
-    print(f"functions with >= 10 parameters: {sum(n >= 10 for n, _ in rows)}")
+    wide = [kind for n, _, kind in rows if n >= 10]
+    print(f"functions with >= 10 parameters: {len(wide)} (cli commands {wide.count('cli')}, compiled kernels "
+          f"{wide.count('kernel')}, library {wide.count('library')})")

@@ -25,9 +25,9 @@ atomically. A list of plans (sorties) gives one file each, all checked before th
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ExportResult",
+    "MissionOptions",
     "export_plan",
     "export_plans",
     "render_plan",
@@ -167,22 +168,86 @@ def _wp_props(plan, hover: float, altitude: float, altitude_frame: str) -> list[
     ]
 
 
-def render_plan(
-    plan: Plan,
-    frame: LocalFrame,
-    fmt: str,
-    firmware: str = "px4",
-    altitude_frame: str = "relative",
-    fence=None,
-    field: Polygon | None = None,
-    drone: Drone = Drone(),
-    hover_per_waypoint: float | None = None,
-    fence_margin: float = FENCE_MARGIN_M,
-    max_items: int | None = None,
-    name: str = "skyloc mission",
-    rally=None,
-) -> tuple[str, ExportResult]:
+@dataclass(frozen=True)
+class MissionOptions:
+    """How a plan is written as a mission file: the options of :func:`export_plan` and :func:`render_plan`.
+
+    One object instead of eleven keywords (issue 22); the keywords of the earlier signatures are
+    still accepted, applied over ``options``, for one release.
+
+    Attributes
+    ----------
+    firmware : {"px4", "ardupilot"}
+        ``firmwareType`` 12 / 3; yaw conventions (module :mod:`skyloc.field.mavlink`).
+    altitude_frame : {"relative", "amsl"}
+        Relative to home (frame 3, default) or above mean sea level (frame 0; needs the origin's altitude).
+    fence : None, True or shapely.Polygon
+        True: inclusion fence around the field and the route (:func:`skyloc.field.fence.fence_polygon`);
+        a Polygon (local metres) is used as given after checking it contains the route.
+    field : shapely.Polygon, optional
+        The field for ``fence=True`` (default: :func:`field_from_plan`).
+    drone : Drone
+        Flight model for the estimate and the mission speed.
+    hover_per_waypoint : float, optional
+        Hold (s) at each ranging waypoint; default: the plan's own rule (:func:`~skyloc.field.route.plan_hover_s`).
+    require_battery : bool
+        :func:`export_plan`: raise :class:`InfeasibleError` (nothing written) when the battery does
+        not suffice; otherwise a warning in the result.
+    fence_margin : float
+        Metres between route and fence.
+    max_items : int, optional
+        The flight controller's mission size (default per firmware, ``ITEM_LIMITS``).
+    rally : array_like, optional
+        Rally points (n, 2), local metres (``--rally X,Y``).
+    name : str
+        The mission's name in a map file (:func:`export_plan` names it after the plan and the file).
+
+    Examples
+    --------
+    >>> MissionOptions(firmware="ardupilot").with_keywords({"fence": True}).fence
+    True
+    """
+
+    firmware: str = "px4"
+    altitude_frame: str = "relative"
+    fence: bool | Polygon | None = None
+    field: Polygon | None = None
+    drone: Drone = Drone()
+    hover_per_waypoint: float | None = None
+    require_battery: bool = False
+    fence_margin: float = FENCE_MARGIN_M
+    max_items: int | None = None
+    rally: ArrayLike | None = None
+    name: str = "skyloc mission"
+
+    def with_keywords(self, keywords: dict[str, Any], where: str = "export_plan") -> MissionOptions:
+        """These options with the keywords of the earlier signatures applied (kept for one release).
+
+        Raises
+        ------
+        TypeError
+            A keyword that is no option (as Python's own call would).
+        """
+        unknown = sorted(set(keywords) - {f.name for f in fields(self)})
+        if unknown:
+            raise TypeError(f"{where}() got an unexpected keyword argument {unknown[0]!r}")
+        return replace(self, **keywords) if keywords else self
+
+
+def _options(options: Any, keywords: dict[str, Any], where: str) -> MissionOptions:
+    if options is not None and not isinstance(options, MissionOptions):
+        raise TypeError(f"{where}(): pass the mission options as a MissionOptions or as keywords "
+                        f"(firmware=..., ...), not positionally; got {options!r}")
+    return (options or MissionOptions()).with_keywords(keywords, where)
+
+
+def render_plan(plan: Plan, frame: LocalFrame, fmt: str, options: MissionOptions | None = None,
+                **keywords: Any) -> tuple[str, ExportResult]:
     """The file text of :func:`export_plan` and its result, checked, without writing (see there)."""
+    o = _options(options, keywords, "render_plan")
+    firmware, altitude_frame, fence, field, drone = o.firmware, o.altitude_frame, o.fence, o.field, o.drone
+    hover_per_waypoint, fence_margin, max_items, name, rally = (o.hover_per_waypoint, o.fence_margin,
+                                                                 o.max_items, o.name, o.rally)
     fmt = check_choice("--format", fmt, FORMATS)
     firmware = check_choice("--firmware", firmware, FIRMWARES)
     altitude_frame = check_choice("--altitude-frame", altitude_frame, ALTITUDE_FRAMES)
@@ -379,22 +444,8 @@ def _verify(
     return err
 
 
-def export_plan(
-    plan: Plan,
-    frame: LocalFrame,
-    fmt: str | None,
-    path: str | Path,
-    firmware: str = "px4",
-    altitude_frame: str = "relative",
-    fence: bool | Polygon | None = None,
-    field: Polygon | None = None,
-    drone: Drone = Drone(),
-    hover_per_waypoint: float | None = None,
-    require_battery: bool = False,
-    fence_margin: float = FENCE_MARGIN_M,
-    max_items: int | None = None,
-    rally: ArrayLike | None = None,
-) -> ExportResult:
+def export_plan(plan: Plan, frame: LocalFrame, fmt: str | None, path: str | Path,
+                options: MissionOptions | None = None, **keywords: Any) -> ExportResult:
     """Write ``plan`` as a mission file on the map.
 
     Parameters
@@ -407,6 +458,9 @@ def export_plan(
         None: from the suffix of ``path``.
     path : path
         Output file (written atomically).
+    options : MissionOptions, optional
+        The options below in one object; keywords of the same names are applied over it (the
+        earlier signature, kept for one release).
     firmware : {"px4", "ardupilot"}
         ``firmwareType`` 12 / 3; yaw conventions (module :mod:`skyloc.field.mavlink`).
     altitude_frame : {"relative", "amsl"}
@@ -461,49 +515,34 @@ def export_plan(
     ...     json.load(fh)["fileType"]
     'Plan'
     """
+    o = _options(options, keywords, "export_plan")
     fmt = format_from_suffix(path, fmt)
     check_writable(path, "-o")
-    text, res = render_plan(
-        plan,
-        frame,
-        fmt,
-        firmware,
-        altitude_frame,
-        fence,
-        field,
-        drone,
-        hover_per_waypoint,
-        fence_margin,
-        max_items,
-        name=f"skyloc {plan.algorithm}: {Path(path).stem}",
-        rally=rally,
-    )
-    _require_battery(res, require_battery)
+    text, res = render_plan(plan, frame, fmt, replace(o, name=f"skyloc {plan.algorithm}: {Path(path).stem}"))
+    _require_battery(res, o.require_battery)
     _require_items(res)
     atomic_write_text(path, text)
     return _with_path(res, path)
 
 
-def export_plans(
-    plans: Sequence[Plan], frame: LocalFrame, fmt: str | None, path: str | Path, **kwargs
-) -> list[ExportResult]:
+def export_plans(plans: Sequence[Plan], frame: LocalFrame, fmt: str | None, path: str | Path,
+                 options: MissionOptions | None = None, **keywords: Any) -> list[ExportResult]:
     """One file per plan (sorties): ``stem_1.ext``, ``stem_2.ext``, ...; all checked before any is written.
 
-    Keyword arguments are those of :func:`export_plan`; ``require_battery`` applies to every sortie.
+    ``options`` (and keywords of the same names) are those of :func:`export_plan`;
+    ``require_battery`` applies to every sortie.
     """
+    o = _options(options, keywords, "export_plans")
     plans = list(plans)
     if not plans:
         raise ParameterError("export_plans needs at least one plan.")
     path = Path(path)
     fmt = format_from_suffix(path, fmt)
-    require = kwargs.pop("require_battery", False)
     rendered = []
     for i, (plan, out) in enumerate(zip(plans, sortie_paths(path, len(plans))), start=1):
         out = check_writable(out, "-o")
-        text, res = render_plan(
-            plan, frame, fmt, name=f"skyloc {plan.algorithm}: sortie {i}", **kwargs
-        )
-        _require_battery(res, require, f"sortie {i}: ")
+        text, res = render_plan(plan, frame, fmt, replace(o, name=f"skyloc {plan.algorithm}: sortie {i}"))
+        _require_battery(res, o.require_battery, f"sortie {i}: ")
         _require_items(res, f"sortie {i}: ")
         rendered.append((out, text, res))
     return [_with_path(res, atomic_write_text(out, text)) for out, text, res in rendered]
