@@ -159,3 +159,13 @@ def test_verified_within_is_reported_and_verification_displacements_counted(plan
     assert res["accepted_displaced"] == 0 and res["max_verified_distance_from_prior_m"] <= res["verified_within_m"]
     loc = simulate_attacks(plans["localizer-bee"], attacks=20, seed=2, honest=10, strategies=("random",))
     assert "verified_within_m" not in loc and "verified_within_m" not in loc["honest"]
+
+
+def test_attack_settings_and_the_earlier_keywords_give_the_same_campaign():
+    plan = plan_localizer_bee(Area(200, 200), r=100, h=30)
+    a = simulate_attacks(plan, A.AttackSettings(attacks=60, seed=4, honest=20))
+    b = simulate_attacks(plan, attacks=60, seed=4, honest=20)
+    c = simulate_attacks(plan, 60, seed=4, honest=20)  # the earlier positional ``attacks``
+    assert a == b == c
+    with pytest.raises(TypeError, match="unexpected keyword argument 'atacks'"):
+        simulate_attacks(plan, atacks=60)

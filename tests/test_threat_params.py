@@ -31,3 +31,4 @@ def test_a_message_names_the_declared_option(p):
 def test_the_altitude_message_names_the_declared_option():
     with pytest.raises(ParameterError, match=f"lower {params.NODE_HEIGHT_MAX.option}"):
         FIELD.check_altitude(2.0)
+

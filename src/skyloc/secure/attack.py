@@ -29,7 +29,7 @@ The pipeline per strategy is :func:`draw_victims` -> :func:`observe` -> the stra
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -54,8 +54,8 @@ from .verification import verify_priors
 if TYPE_CHECKING:  # a type only: secure/ sits below planning/ (docs/architecture.md, "Layers")
     from ..planning.plan import Plan
 
-__all__ = ["Campaign", "draw_victims", "honest_acceptance", "localization_strategies", "observe", "simulate_attacks",
-           "strategy_replies", "tally", "verification_strategies", "verify"]
+__all__ = ["AttackSettings", "Campaign", "draw_victims", "honest_acceptance", "localization_strategies", "observe",
+           "simulate_attacks", "strategy_replies", "tally", "verification_strategies", "verify"]
 
 
 def localization_strategies() -> tuple[str, ...]:
@@ -395,10 +395,47 @@ def _summary(c: Campaign, strategies, by: dict, hon: dict) -> dict:
     return out
 
 
-def simulate_attacks(plan: Plan, attacks: int = 10_000, seed: SeedLike = 0, eps_s: float | None = None,
-                     error_bound: float | None = None, strategies: tuple[str, ...] | None = None,
-                     slack: float | None = None, certify: bool = True, honest: int | None = None,
-                     model: ThreatModel | None = None, verifier_model: ThreatModel | None = None) -> dict:
+@dataclass(frozen=True)
+class AttackSettings:
+    """An attack campaign's settings: what :func:`simulate_attacks` takes besides the plan.
+
+    One object instead of ten keywords (issue 22); :func:`simulate_attacks` still takes them as
+    keywords (applied over the object) for one release. Each attribute is the parameter of the same
+    name of :func:`simulate_attacks`.
+
+    Examples
+    --------
+    >>> AttackSettings(attacks=200).with_keywords({"seed": 3})
+    AttackSettings(attacks=200, seed=3, eps_s=None, error_bound=None, strategies=None, slack=None, certify=True, \
+honest=None, model=None, verifier_model=None)
+    """
+
+    attacks: int = 10_000
+    seed: SeedLike = 0
+    eps_s: float | None = None
+    error_bound: float | None = None
+    strategies: tuple[str, ...] | None = None
+    slack: float | None = None
+    certify: bool = True
+    honest: int | None = None
+    model: ThreatModel | None = None
+    verifier_model: ThreatModel | None = None
+
+    def with_keywords(self, keywords: dict[str, Any]) -> AttackSettings:
+        """These settings with keywords of the same names applied (the earlier signature).
+
+        Raises
+        ------
+        TypeError
+            A keyword that is no setting (as Python's own call would).
+        """
+        unknown = sorted(set(keywords) - {f.name for f in fields(self)})
+        if unknown:
+            raise TypeError(f"simulate_attacks() got an unexpected keyword argument {unknown[0]!r}")
+        return replace(self, **keywords) if keywords else self
+
+
+def simulate_attacks(plan: Plan, settings: AttackSettings | int | None = None, **keywords: Any) -> dict:
     """Run ``attacks`` attacks against ``plan`` and count the outcomes (module docstring).
 
     Each attack manipulates a victim's distance-bounding replies under the threat model of
@@ -412,6 +449,9 @@ def simulate_attacks(plan: Plan, attacks: int = 10_000, seed: SeedLike = 0, eps_
     plan : Plan
         A LocalizerBee, VerifierBee or PreciseVerifierBee plan (``params`` holds r, triangles,
         and the priors and eps_P for verification plans).
+    settings : AttackSettings, optional
+        The settings below in one object; keywords of the same names are applied over it (the
+        earlier signature, kept for one release; an int here is ``attacks``, as it was).
     attacks : int, default 10000
         Number of attacks (>= 1), spread evenly over ``strategies``.
     seed : int, numpy.random.Generator or None, default 0
@@ -459,10 +499,16 @@ def simulate_attacks(plan: Plan, attacks: int = 10_000, seed: SeedLike = 0, eps_
     >>> round(out["honest"]["accepted_rate"], 2)
     0.83
     """
-    attacks = check_int("attacks", attacks, "simulate_attacks", 1)
-    c = _campaign(plan, eps_s, error_bound, slack, certify, model, verifier_model)
-    strategies = _check_strategies(c, strategies)
-    rng = as_generator(seed)
+    if isinstance(settings, (int, np.integer)) and not isinstance(settings, bool):  # the earlier positional attacks
+        keywords = {"attacks": int(settings), **keywords}
+        settings = None
+    if settings is not None and not isinstance(settings, AttackSettings):
+        raise TypeError(f"simulate_attacks(): settings must be an AttackSettings (or keywords); got {settings!r}")
+    o = (settings or AttackSettings()).with_keywords(keywords)
+    attacks = check_int("attacks", o.attacks, "simulate_attacks", 1)
+    c = _campaign(plan, o.eps_s, o.error_bound, o.slack, o.certify, o.model, o.verifier_model)
+    strategies = _check_strategies(c, o.strategies)
+    rng = as_generator(o.seed)
     by = {kind: _run(c, kind, n, rng) for kind, n in _split(attacks, strategies)}
-    n_h = min(attacks, 10_000) if honest is None else check_int("honest", honest, "simulate_attacks", 1)
+    n_h = min(attacks, 10_000) if o.honest is None else check_int("honest", o.honest, "simulate_attacks", 1)
     return _summary(c, strategies, by, _run(c, "none", n_h, rng))
