@@ -13,11 +13,12 @@ ArduPilot's ``AP_Logger``), :func:`write_ranges_csv` (the generic ranging CSV).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
     from ..planning.plan import Plan
     from ..scenario import Scenario
 
-__all__ = ["Flight", "fly", "range_nodes", "raw_logs_of", "write_dataflash", "write_ranges_csv",
+__all__ = ["Flight", "FlightSettings", "fly", "range_nodes", "raw_logs_of", "write_dataflash", "write_ranges_csv",
            "write_raw_logs", "write_tlog", "write_ulog"]
 
 
@@ -54,14 +55,79 @@ def _origin_alt(frame: LocalFrame) -> float:
         raise ValueError("a simulated flight's frame needs its origin altitude (AMSL)")
     return frame.origin_alt_amsl
 
-def fly(waypoints: ArrayLike, altitude: float, speed: float = 5.0, hold: float = 1.0, rate: float = 10.0,
-        sigma_h: float = 0.3, sigma_v: float = 0.2, tau_s: float = 30.0, t0: float = 40.0, seed: int = 0,
-        origin: tuple[float, float, float] = (43.0921, 12.3884, 185.0), yaw_deg: float | None = None) -> Flight:
+@dataclass(frozen=True)
+class FlightSettings:
+    """How :func:`fly` flies a path and logs it (module docstring): the simulated autopilot and GPS.
+
+    One object instead of ten keywords (issue 22); :func:`fly` still takes them as keywords
+    (applied over the object) for one release.
+
+    Attributes
+    ----------
+    speed : float
+        Cruise speed between waypoints (m/s).
+    hold : float
+        Seconds held at each waypoint.
+    rate : float
+        Position samples per second (Hz) on the flight clock.
+    sigma_h, sigma_v : float
+        GPS error: horizontal RMS radius and vertical standard deviation (m).
+    tau_s : float
+        Time constant (s) of the first-order Gauss-Markov GPS error.
+    t0 : float
+        Flight-clock time (s) of the take-off.
+    seed : int
+        Seed of the GPS error.
+    origin : (lat, lon, alt_amsl)
+        The take-off point (degrees WGS84, metres AMSL).
+    yaw_deg : float, optional
+        Compass heading held during the flight (as a DIR flight does); None: along the velocity.
+
+    Examples
+    --------
+    >>> FlightSettings(speed=8.0).with_keywords({"seed": 2}).seed
+    2
+    """
+
+    speed: float = 5.0
+    hold: float = 1.0
+    rate: float = 10.0
+    sigma_h: float = 0.3
+    sigma_v: float = 0.2
+    tau_s: float = 30.0
+    t0: float = 40.0
+    seed: int = 0
+    origin: tuple[float, float, float] = (43.0921, 12.3884, 185.0)
+    yaw_deg: float | None = None
+
+    def with_keywords(self, keywords: dict[str, Any]) -> FlightSettings:
+        """These settings with keywords of the same names applied (the earlier signature of :func:`fly`).
+
+        Raises
+        ------
+        TypeError
+            A keyword that is no setting (as Python's own call would).
+        """
+        unknown = sorted(set(keywords) - {f.name for f in dataclasses.fields(self)})
+        if unknown:
+            raise TypeError(f"fly() got an unexpected keyword argument {unknown[0]!r}")
+        return replace(self, **keywords) if keywords else self
+
+
+def fly(waypoints: ArrayLike, altitude: float, settings: FlightSettings | None = None, **keywords: Any) -> Flight:
     """Fly ``waypoints`` (local x, y) at ``altitude``: the actual and the GPS-logged path (module docstring).
 
-    The heading follows the velocity, or is held at ``yaw_deg`` (compass) as a DIR flight does.
+    The heading follows the velocity, or is held at ``settings.yaw_deg`` (compass) as a DIR flight
+    does. ``settings`` (:class:`FlightSettings`; keywords of the same names applied over it) says
+    how the drone flies and how its GPS errs.
     """
     from ..field.geodesy import LocalFrame
+
+    if settings is not None and not isinstance(settings, FlightSettings):
+        raise TypeError(f"fly(): settings must be a FlightSettings (or keywords speed=..., ...); got {settings!r}")
+    o = (settings or FlightSettings()).with_keywords(keywords)
+    speed, hold, rate, sigma_h, sigma_v, tau_s = o.speed, o.hold, o.rate, o.sigma_h, o.sigma_v, o.tau_s
+    t0, seed, origin, yaw_deg = o.t0, o.seed, o.origin, o.yaw_deg
 
     w = np.asarray(waypoints, float).reshape(-1, 2)
     pts = [np.r_[w[0], 0.0], np.r_[w[0], altitude]]
