@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import inspect
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
 import typer
 
@@ -244,18 +244,19 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
               for f, p in DRONE_OPTIONS.items()]
     params = [
         shared[0],
-        kw_only("area_file", Annotated[Optional[Path], typer.Option(
-            "--area-file", help="Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) instead of --area.")],
-                None),
+        kw_only("area_file", Annotated[Path | None, typer.Option(
+            "--area-file", help="Field polygon (GeoJSON, KML/KMZ or ESRI Shapefile; holes allowed) instead of "
+                                "--area.")], None),
         kw_only("origin", option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the local origin (0, 0), for --area-file "
                                               "and --dem."), None),
         kw_only("heading", option(HEADING, help="Compass bearing of the local x axis, degrees; default 90 (x east)."),
                 None),
-        kw_only("polygon", Annotated[Optional[str], typer.Option(
+        kw_only("polygon", Annotated[str | None, typer.Option(
             "--polygon", help="Name of the polygon to plan when the --area-file holds several.")], None),
         *shared[1:],
-        kw_only("antennas", Annotated[str, typer.Option("--antennas", autocompletion=completer(("omni", "dir", "both")), help="omni, dir or both: the algorithms that may "
-                                                                            "fly.")], "both"),
+        kw_only("antennas", Annotated[str, typer.Option(
+            "--antennas", autocompletion=completer(("omni", "dir", "both")),
+            help="omni, dir or both: the algorithms that may fly.")], "both"),
         kw_only("home", option(HOME, help="Take-off point of the sorties: auto, start, center or X,Y."), "auto"),
         kw_only("dem", option(DEM, help="Ground elevation (any raster rasterio reads): the best designs are planned "
                                         "over it (the altitudes become the clearance); needs --origin."), None),
@@ -263,7 +264,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         kw_only("terrain_mode", option(TERRAIN_MODE), TERRAIN_MODE.default),
         *flight,
         kw_only("json_", Annotated[bool, typer.Option("--json", help="Machine-readable JSON on stdout.")], False),
-        kw_only("out", Annotated[Optional[Path], typer.Option(
+        kw_only("out", Annotated[Path | None, typer.Option(
             "--out", "-o", help="Write the winning plan (JSON) to this file.")], None),
     ]
 

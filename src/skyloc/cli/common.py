@@ -12,12 +12,24 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Any, Literal
 
 import typer
 
 from ..planning.contract import Param
-from ..planning.params import ALTITUDE, AREA, CELL, EPS_S, GAMMA_D, GAMMA_H, IW, MISSIONS, NODES, PRECISION, RANGE
+from ..planning.params import (
+    ALTITUDE,
+    AREA,
+    CELL,
+    EPS_S,
+    GAMMA_D,
+    GAMMA_H,
+    IW,
+    MISSIONS,
+    NODES,
+    PRECISION,
+    RANGE,
+)
 from ..planning.params import SEED as _SEED
 from ..scenario import Area, Drone, Radio, Scenario
 from .choices import completer
@@ -73,7 +85,7 @@ def option(p: Param, help: str | None = None, optional: bool = False, names: tup
     if p.kind is bool:
         return Annotated[bool, typer.Option(f"{p.option}/--no-{p.option[2:]}", help=text)]
     kind = p.kind if p.kind in (int, float, str) else str
-    ann = Optional[kind] if (optional or p.default is None) else kind
+    ann = (kind | None) if (optional or p.default is None) else kind
     values = complete if complete is not None else p.choices
     return Annotated[ann, typer.Option(p.option, *p.aliases, *(names or ()), help=text, callback=_checker(p),
                                        autocompletion=completer(values) if values else None)]
@@ -88,14 +100,16 @@ EpsSOpt = option(EPS_S)
 GammaDOpt = option(GAMMA_D)
 GammaHOpt = option(GAMMA_H)
 JsonOpt = Annotated[bool, typer.Option("--json", help="Machine-readable JSON on stdout.")]
-OutOpt = Annotated[Optional[Path], typer.Option("--out", "-o", help="Write the result (JSON) to this file.")]
-PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Write a PNG plot to this file.")]
+OutOpt = Annotated[Path | None, typer.Option("--out", "-o", help="Write the result (JSON) to this file.")]
+PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a PNG plot to this file.")]
 NodesOpt = option(NODES)
 MissionsOpt = option(MISSIONS)
 SeedOpt = option(_SEED, help="Master seed; mission i is reproducible alone.")
-DeploymentOpt = Annotated[Literal["cells", "uniform"], typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")]
+DeploymentOpt = Annotated[Literal["cells", "uniform"], typer.Option(
+    "--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")]
 CellOpt = option(CELL)
-NodesFileOpt = Annotated[Optional[Path], typer.Option("--nodes-file", help="CSV deployment (x,y per line) instead of random ones.")]
+NodesFileOpt = Annotated[Path | None, typer.Option(
+    "--nodes-file", help="CSV deployment (x,y per line) instead of random ones.")]
 
 
 def build_scenario(area: str, altitude: float, range_: float, eps_s: float = 0.10,

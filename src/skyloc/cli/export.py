@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Annotated, Literal, Optional
+from typing import Annotated, Literal
 
 import typer
 
@@ -27,7 +27,7 @@ OriginOpt = option(ORIGIN, help="LAT,LON[,ALT_AMSL] of the plan's local origin (
 HeadingOpt = option(HEADING, help="Compass bearing of the plan's x axis, degrees clockwise from north; default 90 "
                                   "(x east).")
 FormatOpt = Annotated[
-    Optional[Literal["qgc", "wpl", "kml", "geojson", "csv"]],  # field.export.FORMATS (tests/test_cli_choices.py)
+    Literal["qgc", "wpl", "kml", "geojson", "csv"] | None,  # field.export.FORMATS (tests/test_cli_choices.py)
     typer.Option("--format", case_sensitive=False, help="Mission file format [default: from the suffix of -o]."),
 ]
 FirmwareOpt = Annotated[
@@ -43,7 +43,7 @@ AltFrameOpt = Annotated[
     ),
 ]
 RallyOpt = Annotated[
-    Optional[list[str]],
+    list[str] | None,
     typer.Option("--rally", help="Rally point X,Y (m, the plan's local frame) in the .plan; repeat for more."),
 ]
 FenceOpt = Annotated[
@@ -56,21 +56,21 @@ RequireOpt = Annotated[
     ),
 ]
 HoverOpt = Annotated[
-    Optional[float],
+    float | None,
     typer.Option(
         "--hover",
         help="Hold (s) at each ranging waypoint [default: DIR 6 antenna switches, OMNI 0].",
     ),
 ]
 SpeedOpt = Annotated[
-    Optional[float],
+    float | None,
     typer.Option("--speed", help="Mission ground speed (m/s) [default: the drone's]."),
 ]
 EnduranceOpt = Annotated[
-    Optional[float], typer.Option("--endurance", help="Battery endurance (s) [default: 1800].")
+    float | None, typer.Option("--endurance", help="Battery endurance (s) [default: 1800].")
 ]
 MaxItemsOpt = Annotated[
-    Optional[int],
+    int | None,
     typer.Option(
         "--max-items",
         help="Mission items the flight controller stores [default: px4 500, ardupilot 700]; a longer mission "
@@ -78,7 +78,7 @@ MaxItemsOpt = Annotated[
     ),
 ]
 ReserveOpt = Annotated[
-    Optional[float],
+    float | None,
     typer.Option("--reserve", help="Battery fraction kept in reserve [default: 0.2]."),
 ]
 
@@ -122,10 +122,10 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         reserve: ReserveOpt = None,
         max_items: MaxItemsOpt = None,
         json_: JsonOpt = False,
-        dem: Optional[Path] = typer.Option(None, "--dem", help="The DEM a `plan --dem` plan was made with: one "
-                                           "altitude per vertex, altitude frame amsl|relative|terrain."),
-        dem_accuracy: Optional[float] = typer.Option(None, "--dem-accuracy", min=0.0, max=100.0,
-                                                     help="Vertical accuracy of the DEM (m)."),
+        dem: Path | None = typer.Option(None, "--dem", help="The DEM a `plan --dem` plan was made with: one "
+                                                        "altitude per vertex, altitude frame amsl|relative|terrain."),
+        dem_accuracy: float | None = typer.Option(None, "--dem-accuracy", min=0.0, max=100.0,
+                                                  help="Vertical accuracy of the DEM (m)."),
     ) -> None:
         """Write a plan as a flyable mission (QGroundControl .plan, MAVLink WPL) or a map (KML, GeoJSON, CSV)."""
         from ..planning.mission_items import export_mission

@@ -10,7 +10,7 @@ the drone position at its time and the bounds ``gamma_d``, ``gamma_h`` of that p
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -44,17 +44,17 @@ def join_cmd(
     nlos_db: Annotated[float, typer.Option(
         "--nlos-db", help="Leave out rows with rx_power - fp_power above this (dB; APS006: > 10 dB is NLOS).")] = 10.0,
     keep_nlos: Annotated[bool, typer.Option("--keep-nlos", help="Keep the rows --nlos-db would leave out.")] = False,
-    accuracy: Annotated[Optional[str], typer.Option(
+    accuracy: Annotated[str | None, typer.Option(
         "--accuracy", help="H,V 1-sigma metres for flight logs that give no position accuracy.")] = None,
-    nodes: Annotated[Optional[str], typer.Option(
+    nodes: Annotated[str | None, typer.Option(
         "--nodes", help="Comma-separated ids of the deployed nodes: rows of any other node are bad rows.")] = None,
-    origin: Annotated[Optional[str], typer.Option(
+    origin: Annotated[str | None, typer.Option(
         "--origin", help="LAT,LON[,ALT_AMSL] of the local frame (default: the take-off point), e.g. to share "
                          "one frame across sorties.")] = None,
-    plan_file: Annotated[Optional[Path], typer.Option(
+    plan_file: Annotated[Path | None, typer.Option(
         "--plan", help="The plan flown: report the waypoints missed (holes) and how to re-fly them; the joined "
                        "log is then in the plan's frame.")] = None,
-    refly_out: Annotated[Optional[Path], typer.Option(
+    refly_out: Annotated[Path | None, typer.Option(
         "--refly-out", help="With --plan: write the plan of the missed waypoints (JSON) to fly them again.")] = None,
     skip_bad_rows: Annotated[bool, typer.Option(
         "--skip-bad-rows", help="Leave out unusable rows (reported) instead of stopping.")] = False,
@@ -100,7 +100,8 @@ def join_cmd(
         try:
             tau = float(clock_offset)
         except ValueError:
-            raise ParameterError(f"--clock-offset {clock_offset!r} is neither 'auto' nor a number of seconds.") from None
+            raise ParameterError(
+                f"--clock-offset {clock_offset!r} is neither 'auto' nor a number of seconds.") from None
         if tau != tau or abs(tau) == float("inf"):
             raise ParameterError("--clock-offset must be a finite number of seconds.")
         clock = ClockOffset(offset_s=tau, uncertainty_s=0.0, method="given")
@@ -148,8 +149,9 @@ def join_cmd(
                f"gamma_d {c['gamma_d'].min():.2f}-{c['gamma_d'].max():.2f} m, "
                f"gamma_h {c['gamma_h'].min():.2f}-{c['gamma_h'].max():.2f} m.")
     if flown is not None:
-        typer.echo(f"plan: {flown['waypoints']} waypoints, {flown['flown']} flown ({flown['silent']} without a range near), {flown['missed']} "
-                   f"missed in {len(flown['holes'])} hole(s), {len(flown['nodes_at_risk'])} node(s) near them"
+        typer.echo(f"plan: {flown['waypoints']} waypoints, {flown['flown']} flown ({flown['silent']} without a range "
+                   f"near), {flown['missed']} missed in {len(flown['holes'])} hole(s), "
+                   f"{len(flown['nodes_at_risk'])} node(s) near them"
                    + ("" if flown["guarantee_kept"] else
                    f"; the plan's guarantee does not hold there: re-fly them ({flown['refly_length_m']:.0f} m, "
                    "--refly-out)") + ".")

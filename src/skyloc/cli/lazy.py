@@ -24,7 +24,6 @@ import typer.main
 
 from . import coercion
 
-
 #: Groups every command module may add commands to (``groups[name]`` in ``register``).
 SHARED_GROUPS = ("plan", "simulate")
 _CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -113,7 +112,8 @@ class LazyGroup(typer.core.TyperGroup):
             return cmd
         entry = self._entries().get(name)
         if entry is not None and self._placeholders:
-            return (typer.core.TyperGroup if entry[2] else typer.core.TyperCommand)(name=name, help=entry[1], short_help=entry[1])
+            placeholder = typer.core.TyperGroup if entry[2] else typer.core.TyperCommand
+            return placeholder(name=name, help=entry[1], short_help=entry[1])
         group = self.lazy_prefix.strip()
         mods = [entry[0]] if entry is not None else [m for m in _modules() if m not in _covered()]
         for m in mods:

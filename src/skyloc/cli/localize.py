@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -88,11 +88,11 @@ def localize_cmd(
                                   "its logged position (field model: 1; RTK: ~0.05).") = 1.0,
     gamma_h: option(GAMMA_H, help="Altitude precision gamma_h (m): the drone is within it vertically of its "
                                   "logged altitude (field model: 1).") = 1.0,
-    precision: Annotated[Optional[float], typer.Option(
+    precision: Annotated[float | None, typer.Option(
         "--precision", help="Required precision eps_L (m): flag bounds above it and ranges below its d_min.")] = None,
     secure: Annotated[bool, typer.Option(
         "--secure", help="Add the verifiable-multilateration verdict of ch. 5 (distance-bounded ranges).")] = False,
-    error_bound: Annotated[Optional[float], typer.Option(
+    error_bound: Annotated[float | None, typer.Option(
         "--error-bound", max=1e4,
         help="--secure: displacement (m) tolerated on an accepted position; default 5 (field model), 1 when "
              "every drone error, antenna height and --distance-reduction is 0.")] = None,
@@ -105,21 +105,20 @@ def localize_cmd(
         help="--secure: how much a PHY-level attack may shorten a distance-bounded range (m).")] = 0.30,
     skip_bad_rows: Annotated[bool, typer.Option(
         "--skip-bad-rows", help="Leave out unusable rows (reported) instead of stopping.")] = False,
-    origin: Annotated[Optional[str], typer.Option(
+    origin: Annotated[str | None, typer.Option(
         "--origin", help="LAT,LON[,ALT_AMSL] (deg, m) of the local frame of a WGS84 (lat,lon,alt) log.")] = None,
     heading: Annotated[float, typer.Option(
         "--heading", help="Compass bearing (deg clockwise from north) of the local x axis, with --origin.")] = 90.0,
     dem: option(DEM, help="Ground elevation model (GeoTIFF, any CRS): each node's ground from it (iterated), "
                           "the origin being the take-off, the datum of the log's z.") = None,
     dem_accuracy: option(DEM_ACCURACY) = None,
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Write the positions as CSV.")] = None,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Write the positions as CSV.")] = None,
     json_: JsonOpt = False,
 ) -> None:
     """Localize every node of a range log with a certified error bound (Eqs. 3.6-3.9, ch. 5)."""
     from .._io import check_writable
     from ..exceptions import InputFileError, NoResultError
     from ..localize import LocalizeOptions, localize_log
-
     from ..planning.params import HEADING
 
     HEADING.check(heading)

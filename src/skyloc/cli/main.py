@@ -3,9 +3,10 @@
 Each area of the tool adds its commands from its own module (:data:`COMMAND_MODULES`); ``plan``
 and ``simulate`` are groups shared by the planners, whose commands are generated from the planner
 registry (:mod:`skyloc.cli.planners`). A module is imported only when one of its commands runs
-(:mod:`skyloc.cli.lazy`, listing from the generated table :mod:`skyloc.cli.commands_table`). Every user mistake -- a :class:`~skyloc.exceptions.SkylocError`
-or a usage error -- becomes one line on stderr and exit code 2; Ctrl-C exits 130. No traceback
-reaches a user. Heavy modules are imported inside the commands, so ``skyloc --help`` is quick.
+(:mod:`skyloc.cli.lazy`, listing from the generated table :mod:`skyloc.cli.commands_table`). Every user
+mistake -- a :class:`~skyloc.exceptions.SkylocError` or a usage error -- becomes one line on stderr and exit
+code 2; Ctrl-C exits 130. No traceback reaches a user. Heavy modules are imported inside the commands, so
+``skyloc --help`` is quick.
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ except ImportError:  # pragma: no cover - depends on the installed typer
     from click import exceptions as _click_exc  # type: ignore[no-redef]
 
 from ..exceptions import SkylocError, caused_by_interrupt
-from .lazy import LazyGroup, LazyPlanGroup, LazySimulateGroup
 from . import output
+from .lazy import LazyGroup, LazyPlanGroup, LazySimulateGroup
 from .output import settings
 
 __all__ = ["app", "main", "COMMAND_MODULES"]
@@ -142,9 +143,9 @@ def main(argv: list[str] | None = None) -> int:
             _interrupted()
         if os.environ.get("SKYLOC_DEBUG"):
             raise
-        output.err_console.print(f"[red]internal error[/red] ({type(exc).__name__}: {_one_line(exc)}); this is a bug in "
-                          "skyloc: rerun with SKYLOC_DEBUG=1 for the traceback and report it.", highlight=False,
-                          soft_wrap=True)
+        output.err_console.print(f"[red]internal error[/red] ({type(exc).__name__}: {_one_line(exc)}); this is a "
+                                 "bug in skyloc: rerun with SKYLOC_DEBUG=1 for the traceback and report it.",
+                                 highlight=False, soft_wrap=True)
         sys.exit(70)
     return 0
 

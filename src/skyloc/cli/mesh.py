@@ -77,14 +77,17 @@ def antenna_table(
 
 
 def connectivity_cmd(
-    model: Annotated[Literal["fading", "ideal", "omni"], typer.Option("--model", help="Gain model (Sec. 6.2).")] = "fading",
+    model: Annotated[Literal["fading", "ideal", "omni"],
+                     typer.Option("--model", help="Gain model (Sec. 6.2).")] = "fading",
     n: Annotated[int, typer.Option("--n", help="Fading parameter n (even); for ideal: theta = theta(n).")] = 64,
-    theta_deg: Annotated[float | None, typer.Option("--theta-deg", help="Ideal sector half-width (degrees), instead of theta(n).")] = None,
+    theta_deg: Annotated[float | None, typer.Option(
+        "--theta-deg", help="Ideal sector half-width (degrees), instead of theta(n).")] = None,
     nodes: option(NODES, help="Number of nodes m.") = 500_000,
     alpha: Annotated[float | None, typer.Option("--alpha", help="Power level alpha (fraction of P_T^o).")] = None,
     optimal: Annotated[bool, typer.Option("--optimal", help="Use the optimal power alpha* (the default).")] = False,
     c: Annotated[float | None, typer.Option("--c", help="c(m) of Eq. (6.5); default log log m.")] = None,
-    method: Annotated[Literal["fast", "naive", "brute"], typer.Option("--method", help="Edge builder (the same edges).")] = "fast",
+    method: Annotated[Literal["fast", "naive", "brute"],
+                      typer.Option("--method", help="Edge builder (the same edges).")] = "fast",
     seed: option(SEED, help="Seed of the deployment.") = 0,
     json_: JsonOpt = False,
 ) -> None:
@@ -112,9 +115,11 @@ def connectivity_cmd(
     elif model == "omni":
         gain = OmniGain()
     else:
-        raise ParameterError(f"The 'model' parameter of connectivity must be fading, ideal or omni. Got {model!r} instead.")
+        raise ParameterError(
+            f"The 'model' parameter of connectivity must be fading, ideal or omni. Got {model!r} instead.")
     if method not in ("fast", "naive", "brute"):
-        raise ParameterError(f"The 'method' parameter of connectivity must be fast, naive or brute. Got {method!r} instead.")
+        raise ParameterError(
+            f"The 'method' parameter of connectivity must be fast, naive or brute. Got {method!r} instead.")
     cval = math.log(math.log(nodes)) if c is None else c
     if nodes < 3 and c is None:
         cval = 0.0

@@ -40,7 +40,8 @@ def precision(
     el = E.localization_precision(comb, beta)
     el_exact = E.localization_precision(worst, beta)
     rows = [{"d": float(a), "E_d_instrumental": float(b), "E_d_combined": float(c), "E_d_exact_worst": float(w),
-             "E_L": float(x), "E_L_exact_E_d": float(y)} for a, b, c, w, x, y in zip(ds, inst, comb, worst, el, el_exact)]
+             "E_L": float(x), "E_L_exact_E_d": float(y)}
+            for a, b, c, w, x, y in zip(ds, inst, comb, worst, el, el_exact)]
     if json_:
         emit_json({"altitude": altitude, "eps_s": eps_s, "gamma_d": gamma_d, "gamma_h": gamma_h,
                    "beta_min_deg": beta_min_deg, "rows": rows})

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Iterable, Sequence
 from os import PathLike
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 from .._io import atomic_write_text
 from .._json import dumps, to_jsonable
@@ -81,7 +82,8 @@ def print_sorties(sorties: dict) -> None:
     parts = ([] if length is None else [f"{length / 1000:.2f} km"]) + ([] if time_ is None else [f"{time_:.0f} s"])
     limits = " and ".join(parts) or "none"
     print_table(f"{len(sorties['sorties'])} sorties ({sorties.get('method', '')}), "
-                f"makespan {sorties.get('makespan_s', 0):.0f} s; limits per sortie: {limits} (numbered from 1, as the files)",
+                f"makespan {sorties.get('makespan_s', 0):.0f} s; limits per sortie: {limits} "
+                "(numbered from 1, as the files)",
                 ["sortie", "drone", "length (km)", "length margin (km)", "flight time (s)", "time margin (s)",
                  "battery"],
                 [(i, x.get("drone", 0) + 1, f"{x['length_m'] / 1000:.2f}",

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import inspect
 from pathlib import Path
-
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Any, Literal
 
 import typer
 
 from .._io import check_writable
+from ..exceptions import ParameterError
+from ..field.terrain import FLAT_STATEMENT
+from ..planning.contract import Param
 from ..planning.params import (
     ALTITUDE,
     AREA,
@@ -38,8 +40,6 @@ from ..planning.params import (
     SEED,
     TERRAIN_MODE,
 )
-from ..exceptions import ParameterError
-from ..planning.contract import Param
 from ..workflows.registry import PlannerEntry, get_planner, planners
 from ..workflows.run import (
     CampaignRequest,
@@ -51,33 +51,38 @@ from ..workflows.run import (
     simulate_run,
     worst_mission,
 )
-from ..field.terrain import FLAT_STATEMENT
 from .choices import completer, simulated_planners
 from .common import build_scenario, fixed_option, generated_command, option, param_option
-from .terrain import SIM_TERRAIN_OPTS, TERRAIN_OPTS, TERRAIN_PLANNERS, terrain_plan_run, terrain_simulate_run
 from .output import emit_json, print_sorties, print_table, progress, report_written, write_json
+from .terrain import (
+    SIM_TERRAIN_OPTS,
+    TERRAIN_OPTS,
+    TERRAIN_PLANNERS,
+    terrain_plan_run,
+    terrain_simulate_run,
+)
 
 __all__ = ["register", "plan_payload", "campaign_payload", "checked_plan"]
 
 #: Options every generated command shares: (python name, typer annotation, default).
 _JSON = ("json_", Annotated[bool, typer.Option("--json", help="Machine-readable JSON on stdout.")], False)
-_OUT = ("out", Annotated[Optional[Path], typer.Option("--out", "-o", help="Write the result (JSON) to this file.")],
+_OUT = ("out", Annotated[Path | None, typer.Option("--out", "-o", help="Write the result (JSON) to this file.")],
         None)
-_PLOT = ("plot", Annotated[Optional[Path], typer.Option("--plot", help="Write a PNG plot to this file.")], None)
+_PLOT = ("plot", Annotated[Path | None, typer.Option("--plot", help="Write a PNG plot to this file.")], None)
 _CAMPAIGN = (
     ("nodes", option(NODES), NODES.default),
     ("missions", option(MISSIONS), MISSIONS.default),
     ("seed", option(SEED, help="Master seed; mission i is reproducible alone."), 0),
-    ("deployment", Annotated[Literal["cells", "uniform"], typer.Option("--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")],
-     "cells"),
+    ("deployment", Annotated[Literal["cells", "uniform"], typer.Option(
+        "--deployment", help="'cells' (one per cell, Sec. 4.4) or 'uniform'.")], "cells"),
     ("cell", option(CELL), CELL.default),
-    ("nodes_file", Annotated[Optional[Path], typer.Option(
+    ("nodes_file", Annotated[Path | None, typer.Option(
         "--nodes-file", help="CSV deployment (x,y per line) instead of random ones.")], None),
 )
-_LOG_OUT = ("log_out", Annotated[Optional[Path], typer.Option(
+_LOG_OUT = ("log_out", Annotated[Path | None, typer.Option(
     "--log-out", help="Write the ranges mission 0 measured as a range log (the format `skyloc localize` reads), "
                       "and its truth beside it (LOG.truth.csv).")], None)
-_RAW_LOG_OUT = ("raw_log_out", Annotated[Optional[Path], typer.Option(
+_RAW_LOG_OUT = ("raw_log_out", Annotated[Path | None, typer.Option(
     "--raw-log-out", help="Write what a real flight of the plan leaves (flight.tlog/.bin/.ulg with GPS error, "
                           "ranges.csv on a clock a few seconds off, truth.csv) into this folder: `skyloc join`'s "
                           "input.")], None)
@@ -86,10 +91,10 @@ _FIELD_OPTS = (
      None),
     ("heading", option(HEADING, help="Compass bearing of the local x axis, degrees clockwise from north; "
                                       "default 90 (x east)."), None),
-    ("export", Annotated[Optional[Path], typer.Option(
+    ("export", Annotated[Path | None, typer.Option(
         "--export", help="Also write a mission file (.plan, .waypoints, .kml, .geojson, .csv by its suffix).")],
      None),
-    ("export_format", Annotated[Optional[str], typer.Option(
+    ("export_format", Annotated[str | None, typer.Option(
         "--format", help="Format of --export: qgc|wpl|kml|geojson|csv [default: from its suffix; any other "
                          "suffix needs it].")], None),
     ("require_battery", Annotated[bool, typer.Option(
@@ -101,7 +106,7 @@ _FIELD_OPTS = (
                     optional=True), None),
 )
 #: on every command taking --area-file (the planners with the FIELD parameter; `plan auto` declares its own)
-_POLYGON = ("polygon", Annotated[Optional[str], typer.Option(
+_POLYGON = ("polygon", Annotated[str | None, typer.Option(
     "--polygon", help="Name of the polygon to plan when the --area-file holds several (KML/KMZ placemark, "
                       "GeoJSON feature or shapefile record name).")], None)
 _PLAN_SCENARIO = (AREA, ALTITUDE, RANGE, EPS_S)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -17,7 +17,7 @@ __all__ = ["plot_cmd", "register"]
 def plot_cmd(
     plan_file: Annotated[Path, typer.Argument(help="A plan JSON written by `skyloc plan ... --out`.")],
     nodes_file: NodesFileOpt = None,
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="PNG to write (default: beside the plan).")] = None,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="PNG to write (default: beside the plan).")] = None,
     json_: JsonOpt = False,
 ) -> None:
     """PNG of a plan (any algorithm): area, path, waypoints, and the nodes of --nodes-file."""

@@ -12,7 +12,7 @@ import contextlib
 import shlex
 import time
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
 import typer
 
@@ -40,8 +40,14 @@ class RunProgress:
         self._last = 0.0
         self._t0 = time.monotonic()
         if self.enabled and err_console.is_terminal:
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
-                                       TimeRemainingColumn)
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
 
             self._rich = Progress(TextColumn("{task.description:<8}"), BarColumn(), MofNCompleteColumn(),
                                   TextColumn("tasks"), TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
@@ -125,22 +131,24 @@ def running(jobs: int | None, scheduler: str | None, dask_local: bool, what: str
             progress.close()
 
 
-JobsOpt = Annotated[Optional[int], typer.Option("--jobs", "-j", help="Local worker processes (default: every core).",
-                                                min=1)]
-SchedulerOpt = Annotated[Optional[str], typer.Option(
-    "--scheduler", help="Run the tasks on a Dask distributed cluster, e.g. tcp://HOST:8786 (pip install 'skyloc\\[dask]').")]
-SchedulerFileOpt = Annotated[Optional[Path], typer.Option(
+JobsOpt = Annotated[int | None, typer.Option("--jobs", "-j", help="Local worker processes (default: every core).",
+                                             min=1)]
+SchedulerOpt = Annotated[str | None, typer.Option(
+    "--scheduler", help="Run the tasks on a Dask distributed cluster, e.g. tcp://HOST:8786 "
+                        "(pip install 'skyloc\\[dask]').")]
+SchedulerFileOpt = Annotated[Path | None, typer.Option(
     "--scheduler-file", help="Run the tasks on the Dask cluster whose scheduler wrote this file "
                              "(`dask scheduler --scheduler-file PATH`, e.g. on an HPC cluster's shared disk).")]
-RetriesOpt = Annotated[Optional[int], typer.Option(
+RetriesOpt = Annotated[int | None, typer.Option(
     "--retries", min=0, max=100, help="Dask runs: times a task that failed on a worker is run again [default: 2].")]
-DaskLocalOpt = Annotated[bool, typer.Option("--dask-local", help="Run the tasks on a Dask LocalCluster of --jobs workers.")]
+DaskLocalOpt = Annotated[bool, typer.Option(
+    "--dask-local", help="Run the tasks on a Dask LocalCluster of --jobs workers.")]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Recompute every task even if the store has it.")]
 
 
 def reproduce(
-    exp_id: Annotated[Optional[str], typer.Argument(autocompletion=completer(experiment_ids),
-                                                    help="Experiment id (fig3.9, tab4.1, ...) or 'all'.")] = None,
+    exp_id: Annotated[str | None, typer.Argument(autocompletion=completer(experiment_ids),
+                                                 help="Experiment id (fig3.9, tab4.1, ...) or 'all'.")] = None,
     list_: Annotated[bool, typer.Option("--list", help="List the experiments and exit.")] = False,
     out: Annotated[Path, typer.Option("--out", "-o", help="Results folder (holds the task store).")] = Path("results"),
     seed: option(SEED, help="Master seed (recorded in meta.json).") = 0,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated, List, Optional
+from typing import Annotated
 
 import typer
 
@@ -18,16 +18,27 @@ from ..planning.params import ALTITUDE, AREA, EPS_S, MISSIONS, NODES, RANGE, SEE
 from .choices import completer, simulated_planners
 from .common import JsonOpt, option
 from .output import emit_json, err_console, print_table, report_written
-from .reproduce import DaskLocalOpt, ForceOpt, JobsOpt, RetriesOpt, SchedulerFileOpt, SchedulerOpt, _check_out, running
+from .reproduce import (
+    DaskLocalOpt,
+    ForceOpt,
+    JobsOpt,
+    RetriesOpt,
+    SchedulerFileOpt,
+    SchedulerOpt,
+    _check_out,
+    running,
+)
 
 __all__ = ["register", "sweep"]
 
 
 def sweep(
-    planner: Annotated[str, typer.Argument(autocompletion=completer(simulated_planners), help="A registered planner with a simulator (omni, dir, rf, scan, ...).")],
-    param: Annotated[Optional[List[str]], typer.Option(
-        "--param", "-p", help="NAME=FIRST:LAST:STEP, NAME=v1,v2,... or NAME=v; a planner parameter (precision, iw, ...) "
-                              "or altitude, range, eps_s. Repeat for a grid.")] = None,
+    planner: Annotated[str, typer.Argument(
+        autocompletion=completer(simulated_planners),
+        help="A registered planner with a simulator (omni, dir, rf, scan, ...).")],
+    param: Annotated[list[str] | None, typer.Option(
+        "--param", "-p", help="NAME=FIRST:LAST:STEP, NAME=v1,v2,... or NAME=v; a planner parameter (precision, iw, "
+                              "...) or altitude, range, eps_s. Repeat for a grid.")] = None,
     nodes: option(NODES) = NODES.default,
     missions: option(MISSIONS, help="Missions (deployments) per point.") = MISSIONS.default,
     seed: option(SEED, help="Master seed: every point flies the same deployments.") = 0,
@@ -35,8 +46,8 @@ def sweep(
     altitude: option(ALTITUDE, help="Flight altitude h (m), unless swept.") = ALTITUDE.default,
     range_: option(RANGE, help="Communication range r (m), unless swept.") = RANGE.default,
     eps_s: option(EPS_S, help="Instrumental slant precision eps_s (m), unless swept.") = EPS_S.default,
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Folder of the table, plot and task store "
-                                                "(default: results/sweep-PLANNER).")] = None,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Folder of the table, plot and task store "
+                                             "(default: results/sweep-PLANNER).")] = None,
     jobs: JobsOpt = None,
     scheduler: SchedulerOpt = None,
     scheduler_file: SchedulerFileOpt = None,
@@ -51,8 +62,8 @@ def sweep(
     from .._io import atomic_output
     from ..experiments.runner import Grid, run_grids
     from ..experiments.sweep import plot_sweep, sweep_axes, sweep_points, sweep_rows, sweep_tasks
-    from ..workflows.registry import get_planner, planner_names
     from ..scenario import Area
+    from ..workflows.registry import get_planner, planner_names
 
     entry = get_planner(planner.lower())
     if entry.simulate is None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -15,18 +15,18 @@ __all__ = ["register", "view_cmd"]
 
 def view_cmd(
     plan_file: Annotated[Path, typer.Argument(help="A plan JSON written by `skyloc plan ... --out`.")],
-    results: Annotated[Optional[Path], typer.Option(
+    results: Annotated[Path | None, typer.Option(
         "--results", help="SIM.json of `skyloc simulate ... --out` (nodes, estimates, bounds, reasons).")] = None,
-    positions: Annotated[Optional[Path], typer.Option(
+    positions: Annotated[Path | None, typer.Option(
         "--positions", help="positions.csv of `skyloc localize ... -o`.")] = None,
-    nodes_file: Annotated[Optional[Path], typer.Option(
+    nodes_file: Annotated[Path | None, typer.Option(
         "--nodes-file", help="True node positions: node,x,y (matched by id) or x,y.")] = None,
     mission: Annotated[int, typer.Option("--mission", help="Which mission of a SIM.json holding several.")] = 0,
     out: Annotated[Path, typer.Option("--out", "-o", help="HTML file to write.")] = Path("mission.html"),
-    origin: Annotated[Optional[str], typer.Option(
+    origin: Annotated[str | None, typer.Option(
         "--origin", help="LAT,LON of the plan's (0, 0), for the north arrow and the lat/lon readout "
                          "[default: the plan's own, when planned from a map].")] = None,
-    heading: Annotated[Optional[float], typer.Option(
+    heading: Annotated[float | None, typer.Option(
         "--heading", help="Compass bearing of the plan's x axis with --origin [default: 90, x east].")] = None,
     json_: JsonOpt = False,
 ) -> None:
@@ -63,7 +63,8 @@ def view_cmd(
         kw["summary"] = {**kw.get("summary", {}), "flight_time_s": carried}
     path = write_mission_html(out, plan, frame=frame, **kw)
     if json_:
-        n = len(kw["reasons"]) if kw.get("reasons") is not None else (len(kw["nodes"]) if kw.get("nodes") is not None else 0)
+        n = (len(kw["reasons"]) if kw.get("reasons") is not None
+             else len(kw["nodes"]) if kw.get("nodes") is not None else 0)
         emit_json({"html": str(path), "algorithm": plan.algorithm, "waypoints": plan.n_waypoints, "nodes": n,
                    "files": [str(path)]})
     report_written([path])
