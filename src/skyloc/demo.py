@@ -69,7 +69,8 @@ def _error_model(out: Path) -> tuple[list, dict, Path]:
     png = out / "error_model.png"
     save_figure(fig, png, dpi=120)
     plt.close(fig)
-    table = ("Ground error and precision (ch. 3)", ["d (m)", "E_d Eq.3.1", "E_d Eq.3.6", "exact worst", "E_L @60deg"], rows)
+    table = ("Ground error and precision (ch. 3)",
+             ["d (m)", "E_d Eq.3.1", "E_d Eq.3.6", "exact worst", "E_L @60deg"], rows)
     return [table], {"error_model": js}, png
 
 

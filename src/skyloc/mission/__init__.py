@@ -1,1 +1,1 @@
-"""skyloc.mission"""
+"""skyloc.mission: the localization protocols, their range sources, results and campaigns."""

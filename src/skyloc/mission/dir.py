@@ -31,9 +31,22 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import ParameterError
+from ..model.antennas import (
+    N_ORIENTATIONS,
+    ORIENTATIONS,
+    TYPE_INDEX,
+    orientation_angles,
+    orientation_types,
+)
 from ..model.kernels import LazyKernels
-from ..model.antennas import N_ORIENTATIONS, ORIENTATIONS, TYPE_INDEX, orientation_angles, orientation_types
-from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, anchors_collinear, trilaterate, trilaterate_reference
+from ..model.trilateration import (
+    COLLINEAR,
+    NOT_CONVERGED,
+    OK,
+    anchors_collinear,
+    trilaterate,
+    trilaterate_reference,
+)
 from ..planning.dir import waypoint_path_distance
 from ..planning.frames import canonical, transform_of
 from ..planning.plan import Plan
@@ -168,8 +181,10 @@ _PATH_DISTANCE: dict = {}
 
 
 def _path_distance(plan: Plan) -> np.ndarray:
-    """:func:`~skyloc.planning.dir.waypoint_path_distance`, remembered for the last few plans (a
-    mission run in parts asks it once per part; it is a Python loop over the waypoints)."""
+    """:func:`~skyloc.planning.dir.waypoint_path_distance`, remembered for the last few plans.
+
+    A mission run in parts asks it once per part, and it is a Python loop over the waypoints.
+    """
     h = hashlib.blake2b(digest_size=16)
     for a in (plan.waypoints, plan.polyline):
         a = np.ascontiguousarray(a, float)
@@ -310,8 +325,9 @@ _KERNELS = LazyKernels(globals())
 @_KERNELS.register(nogil=True)
 def _register_block(wi, ni, slot, in_range, below, ground, d_min, type_of_slot, slot_wp, slot_dist, done_at,
                     answer_until, heard, acks):
-    """Algorithms 2-3 over one block of pairs (in a sector), node run by node run; returns the
-    distances delivered and kept.
+    """Algorithms 2-3 over one block of pairs (in a sector), node run by node run.
+
+    Returns the distances delivered and kept.
 
     Per node (its pairs are contiguous and in flight order): a beacon in range on orientation d
     is heard; if R[d] was empty at the start of the block it is acked, and the first one whose

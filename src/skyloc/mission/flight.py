@@ -18,8 +18,9 @@ statement (the tests check they yield the same pairs).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Iterator
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -88,7 +89,7 @@ class ScanLayout:
     up: np.ndarray
 
     @classmethod
-    def full(cls, scans_x, y0: float, spacing: float, per_scan: int) -> "ScanLayout":
+    def full(cls, scans_x, y0: float, spacing: float, per_scan: int) -> ScanLayout:
         """Every scan with numbers 0..per_scan-1, even scans up and odd scans down (the full plans)."""
         k = len(scans_x)
         return cls(np.asarray(scans_x, float), float(y0), float(spacing), np.zeros(k, np.int64),
@@ -104,10 +105,13 @@ class ScanLayout:
         return np.concatenate(out) if out else np.zeros((0, 2))
 
     @classmethod
-    def of(cls, plan: Plan, y0: float | None = None, spacing: float | None = None) -> "ScanLayout":
-        """The layout of ``plan`` (in its canonical frame); ParameterError if its waypoints are not
-        runs of consecutive numbers on vertical scans. ``y0``, ``spacing``: the lattice's, when the
-        planner knows them exactly (else fitted to the waypoints)."""
+    def of(cls, plan: Plan, y0: float | None = None, spacing: float | None = None) -> ScanLayout:
+        """The layout of ``plan`` (in its canonical frame).
+
+        Raises ParameterError if its waypoints are not runs of consecutive numbers on vertical scans.
+        ``y0``, ``spacing``: the lattice's, when the planner knows them exactly (else fitted to the
+        waypoints).
+        """
         from ..planning.frames import canonical, scan_segments
 
         cp = canonical(plan)

@@ -44,7 +44,16 @@ from numpy.typing import ArrayLike
 from ..exceptions import ParameterError
 from ..model import kernels, ranging, trilateration
 from ..model.kernels import LazyKernels, parallel_lock, serial_kernels
-from ..model.trilateration import COLLINEAR, MAX_ITER, NOT_CONVERGED, OK, TOL, TOO_FEW, trilaterate, trilaterate_csr
+from ..model.trilateration import (
+    COLLINEAR,
+    MAX_ITER,
+    NOT_CONVERGED,
+    OK,
+    TOL,
+    TOO_FEW,
+    trilaterate,
+    trilaterate_csr,
+)
 from ..model.trilateration import PARALLEL_MIN_NODES as TRILATERATION_PARALLEL_MIN_NODES
 from ..planning.plan import Plan
 from ..reasons import Reason
@@ -140,8 +149,10 @@ def _blank(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _localization(pos, status, used, heard, measurements: int) -> Localization:
-    """The mission's :class:`Localization` from its per-node outputs (``heard``: ranges in range, or
-    whether any was); the reference and both simulators build it here."""
+    """The mission's :class:`Localization` from its per-node outputs.
+
+    ``heard``: the ranges in range, or whether any was. The reference and both simulators build it here.
+    """
     n = len(pos)
     return Localization(estimates=pos, reason=_outcome(status, heard > 0), waypoints_used=np.full((n, 3), -1, np.int64),
                         trilaterations=(used >= 3).astype(np.int64), measurements=measurements,
@@ -150,8 +161,10 @@ def _localization(pos, status, used, heard, measurements: int) -> Localization:
 
 def simulate_least_squares_reference(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int,
                                      d_min: float | None = None) -> MissionResult:
-    """:func:`localize_least_squares` on a :class:`SimulatedSource`: the reference of
-    :func:`simulate_least_squares` (same parameters but ``source`` and ``chunk_pairs``)."""
+    """:func:`localize_least_squares` on a :class:`SimulatedSource`: the reference of :func:`simulate_least_squares`.
+
+    It takes the same parameters, but ``source`` and ``chunk_pairs``.
+    """
     nodes = _checked_nodes(nodes)
     return MissionResult.of(localize_least_squares(plan, SimulatedSource(plan, nodes, scenario, seed), d_min), nodes)
 
@@ -211,8 +224,10 @@ class _WaypointGrid:
                 self.box[:, col] = fn.reduceat(w[:, axis], lo)
 
     def args(self) -> tuple:
-        """The grid as the kernels read it: (xy, first, cell_pieces, cell_start, x0, y0, 1 / cell, margin,
-        nx, ny, box)."""
+        """The grid as the kernels read it.
+
+        Returns (xy, first, cell_pieces, cell_start, x0, y0, 1 / cell, margin, nx, ny, box).
+        """
         return (self.xy, self.first, self.cell_pieces, self.cell_start, float(self.lo[0]), float(self.lo[1]),
                 1.0 / self.cell, self.margin, int(self.nx), int(self.ny), self.box)
 
@@ -277,8 +292,10 @@ def _check_walk(bad: np.ndarray) -> None:
 
 
 def _node_blocks(counts: np.ndarray, chunk_pairs: int) -> tuple[list[int], np.ndarray]:
-    """Cut nodes with ``counts`` candidate pairs into blocks of about ``chunk_pairs`` pairs (at least
-    one node; up to twice the budget to reach the kernels' parallel threshold of nodes).
+    """Cut nodes with ``counts`` candidate pairs into blocks of about ``chunk_pairs`` pairs.
+
+    A block holds at least one node, and up to twice the budget to reach the kernels' parallel
+    threshold of nodes.
 
     Returns the block bounds (node positions, from 0 to ``len(counts)``) and the running pair count.
     """
@@ -319,8 +336,10 @@ _FILL_GROUP = 256
 
 
 def _launch(serial, parallel, n_items: int, *args) -> None:
-    """Run ``parallel`` (launches serialized, see :class:`~skyloc.model.kernels.LazyKernels`) for
-    large jobs outside the worker threads of a parallel mission, else ``serial``."""
+    """Run ``parallel`` for large jobs outside the worker threads of a parallel mission, else ``serial``.
+
+    The parallel launches are serialized, see :class:`~skyloc.model.kernels.LazyKernels`.
+    """
     if n_items >= PARALLEL_MIN_NODES and not serial_kernels():
         with parallel_lock():
             parallel(*args)
@@ -330,8 +349,10 @@ def _launch(serial, parallel, n_items: int, *args) -> None:
 
 @_KERNELS.register(inline="always")
 def _cell_range(p, lo, inv_cell, reach_cells, n_cells):
-    """First and last cell index (clipped to the grid; empty for a non-finite p) touched by
-    [p - reach_cells, p + reach_cells]; clipped before the conversion to an integer."""
+    """First and last cell index touched by [p - reach_cells, p + reach_cells].
+
+    Clipped to the grid before the conversion to an integer; empty for a non-finite p.
+    """
     a = math.floor((p - reach_cells - lo) * inv_cell)
     b = math.floor((p + reach_cells - lo) * inv_cell)
     if not a >= 0.0:
@@ -355,10 +376,12 @@ def _node_cells(G, px, py, radius):
 
 @_KERNELS.register(inline="always")
 def _piece_side(box, pc, px, py, r2):
-    """1 if every waypoint of piece pc passes the test dx^2 + dy^2 <= r2, -1 if none does, 0 if
-    the points must be tested: from the farthest and nearest points of its bounding box. Exact
-    in floating point (subtraction, squares and sums are monotonic), so the three cases give
-    the very pairs of the point-by-point test."""
+    """1 if every waypoint of piece pc passes the test dx^2 + dy^2 <= r2, -1 if none does, 0 if undecided.
+
+    Decided from the farthest and nearest points of the piece's bounding box; 0 means the points
+    must be tested one by one. Exact in floating point (subtraction, squares and sums are
+    monotonic), so the three cases give the very pairs of the point-by-point test.
+    """
     x0 = box[pc, 0]
     x1 = box[pc, 1]
     y0 = box[pc, 2]
@@ -377,7 +400,9 @@ def _piece_side(box, pc, px, py, r2):
 @_KERNELS.register(inline="always")
 def _count_node(G, px, py, radius):
     """Number of waypoints within ``radius`` of (px, py): the candidates of the touched cells.
-    ``G`` is :meth:`_WaypointGrid.args`."""
+
+    ``G`` is :meth:`_WaypointGrid.args`.
+    """
     xy, first, cell_pieces, cell_start, ny = G[0], G[1], G[2], G[3], G[9]
     r2 = radius * radius
     ax, bx, ay, by = _node_cells(G, px, py, radius)
@@ -411,9 +436,11 @@ def _count_parallel(G, P, who, radius, counts):
 
 @_KERNELS.register(inline="always")
 def _gather_pieces(G, px, py, radius, pieces):
-    """The pieces of the cells that the reach of (px, py) touches, into ``pieces[:n]``, sorted by
-    number (pieces are disjoint runs of consecutive waypoint numbers, numbered in flight order);
-    returns n."""
+    """The pieces of the cells that the reach of (px, py) touches, into ``pieces[:n]``; returns n.
+
+    Sorted by number: pieces are disjoint runs of consecutive waypoint numbers, numbered in flight
+    order.
+    """
     cell_pieces, cell_start, ny = G[2], G[3], G[9]
     ax, bx, ay, by = _node_cells(G, px, py, radius)
     n_p = 0
@@ -427,10 +454,12 @@ def _gather_pieces(G, px, py, radius, pieces):
 
 @_KERNELS.register(inline="always")
 def _walk_pieces(G, px, py, radius, pieces, n_p, out, k):
-    """The waypoints of ``pieces[:n_p]`` within ``radius`` of (px, py), in flight order, written to
-    ``out[k:]`` (the very pairs :func:`_count_node` counts); returns the index after the last. Never
+    """The waypoints of ``pieces[:n_p]`` within ``radius`` of (px, py), in flight order, into ``out[k:]``.
+
+    These are the very pairs :func:`_count_node` counts. Returns the index after the last. Never
     writes past ``out``'s end (numba does not check bounds): a caller whose count and walk
-    disagree sees a returned index beyond it."""
+    disagree sees a returned index beyond it.
+    """
     xy, first = G[0], G[1]
     r2 = radius * radius
     for i in range(n_p):
@@ -452,8 +481,10 @@ def _walk_pieces(G, px, py, radius, pieces, n_p, out, k):
 
 @_KERNELS.register(nogil=True)
 def _fill_group(t0, t1, G, P, who, radius, offsets, wp_idx, node_idx, anchors, bad):
-    """Nodes who[t0:t1]: the waypoints counted by :func:`_count_node` at offsets[t]:offsets[t + 1],
-    in flight order (``bad[0]`` set if a node's walk and count disagree)."""
+    """Nodes who[t0:t1]: the waypoints counted by :func:`_count_node` at offsets[t]:offsets[t + 1].
+
+    In flight order; ``bad[0]`` is set if a node's walk and count disagree.
+    """
     xy = G[0]
     pieces = np.empty(G[2].shape[0], np.int64)
     for t in range(t0, t1):
@@ -501,17 +532,21 @@ def _sources_hash(*modules) -> int:
 def _fused_kernels(stamp: int):
     """The fused kernel of one node group and its serial and parallel launchers (module comment above).
 
-    The launchers call the group kernel by its module name, i.e. the compiled one."""
+    The launchers call the group kernel by its module name, i.e. the compiled one.
+    """
 
     def group(t0, t1, G, P, who, radius, khash, gd, gh, h, eps, r, d_min, cap, max_iter, tol, pos, status, heard,
               used, bad):
-        """Nodes who[t0:t1]: their candidate waypoints (:func:`_walk_pieces`, flight order), each pair
-        measured by the keyed model (:func:`skyloc.model.kernels.pair_measurement`, the noise of
+        """Nodes who[t0:t1]: candidate walk, keyed measurement, usable ranges and Eq. (3.8), fused.
+
+        Their candidate waypoints (:func:`_walk_pieces`, flight order), each pair measured by the
+        keyed model (:func:`skyloc.model.kernels.pair_measurement`, the noise of
         :func:`~skyloc.model.ranging.measure_keyed_at`), the usable ranges (in range, s' >= h,
         d >= d_min) kept in order in a scratch array of ``cap`` entries, and Eq. (3.8) solved over
         them by :func:`skyloc.model.kernels.solve_node`, the kernel of
         :func:`~skyloc.model.trilateration.trilaterate_csr`: the arithmetic
-        of the reference, pair by pair and node by node, with nothing written per pair outside."""
+        of the reference, pair by pair and node by node, with nothing written per pair outside.
+        """
         if stamp < 0:   # never: the closure's contents key numba's cache (module comment above)
             return
         xy = G[0]
@@ -665,10 +700,12 @@ def _checked_nodes(nodes) -> np.ndarray:
 
 def _localize_in_blocks(plan: Plan, nodes: np.ndarray, scenario: Scenario, seed: int, d_min: float | None,
                         chunk_pairs: int) -> Localization:
-    """The mission unfused, in blocks of whole nodes: :func:`pairs_by_node`, the source's keyed
-    measurement (any error law), the usable ranges (the others NaN, which the CSR kernel skips:
-    the arithmetic of the compacted ranges) and :func:`~skyloc.model.trilateration.trilaterate_csr`.
-    Memory about ``chunk_pairs`` pairs; the path of the Gaussian law."""
+    """The mission unfused, in blocks of whole nodes (memory: about ``chunk_pairs`` pairs).
+
+    :func:`pairs_by_node`, the source's keyed measurement (any error law), the usable ranges (the
+    others NaN, which the CSR kernel skips: the arithmetic of the compacted ranges) and
+    :func:`~skyloc.model.trilateration.trilaterate_csr`. The path of the Gaussian law.
+    """
     n = len(nodes)
     src = SimulatedSource(plan, nodes, scenario, seed)
     pos, status, used, heard = _blank(n)

@@ -51,7 +51,14 @@ from ..model.errors import ground_error_instrumental, ground_error_worst
 from ..model.geometry import beta_min as _beta_min
 from ..model.kernels import LazyKernels
 from ..model.ranging import keyed_uniforms
-from ..model.trilateration import COLLINEAR, OK, TOO_FEW, trilaterate, trilaterate_csr, trilaterate_reference
+from ..model.trilateration import (
+    COLLINEAR,
+    OK,
+    TOO_FEW,
+    trilaterate,
+    trilaterate_csr,
+    trilaterate_reference,
+)
 from ..planning.frames import canonical, transform_of
 from ..planning.omni import (
     OmniDesign,
@@ -213,9 +220,21 @@ class _Mission:
 
 
 def next_scan_end(scan_of: np.ndarray) -> np.ndarray:
-    """Per waypoint j (flight order), the last waypoint of the scan flown after j's; the last
-    waypoint of the flight when j's scan is the last one. ``scan_of`` (n_wp,): the scan of each
-    waypoint; a scan is a run of equal values. (The literal statement: :meth:`_Reference.next_end`.)"""
+    """Per waypoint j (flight order), the last waypoint of the scan flown after j's.
+
+    The literal statement is :meth:`_Reference.next_end`.
+
+    Parameters
+    ----------
+    scan_of : ndarray, shape (n_wp,)
+        The scan of each waypoint; a scan is a run of equal values.
+
+    Returns
+    -------
+    ndarray of int64, shape (n_wp,)
+        For each waypoint, the last waypoint of the next scan; the last waypoint of the flight when
+        its own scan is the last one.
+    """
     scan_of = np.asarray(scan_of)
     if not scan_of.size:
         return np.zeros(0, np.int64)
@@ -498,8 +517,11 @@ def _recovery_round(st: _OmniState, m: _Mission) -> bool:
 
 
 def _stored_estimates(st: _OmniState, m: _Mission, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Least squares (Eq. 3.8) of every distance >= d_min the drone stored for nodes ``idx``
-    (all waypoints up to each node's ``done_at``). Returns (estimates (k, 2), ok (k,))."""
+    """Least squares (Eq. 3.8) of every distance >= d_min the drone stored for nodes ``idx``.
+
+    The stored distances are those of all waypoints up to each node's ``done_at``.
+    Returns (estimates (k, 2), ok (k,)).
+    """
     if not idx.size:
         return np.zeros((0, 2)), np.zeros(0, bool)
     until = np.full(st.n, -1, np.int64)
@@ -787,9 +809,11 @@ class _Reference:
         self.target[i] = max(max(f), j)
 
     def fail(self, j: int, i: int, why: int, alias: bool = True) -> None:
-        """Node i's protocol failed at waypoint j: the alias of P^ once (option; not after a failed
-        final trilateration), then the recovery (a kept P_f stands, or a new estimate from every
-        stored distance), or give up."""
+        """Node i's protocol failed at waypoint j: try the alias, then the recovery, or give up.
+
+        The alias of P^ is tried once (an option; not after a failed final trilateration), then the
+        recovery (a kept P_f stands, or a new estimate from every stored distance).
+        """
         if alias and self.alias_retry and not self.retried[i] and np.isfinite(self.p_hat[i]).all():
             self.retried[i] = True
             alias = _alias(self.p_hat[i][None], self.wps[self.picks[i]][None])[0]

@@ -1,5 +1,7 @@
-"""What a localization protocol returns (:class:`Localization`, no ground truth) and what a simulated
-mission adds to it (:class:`MissionResult`: the true positions and the errors).
+"""What a localization protocol returns, and what a simulated mission adds to it.
+
+:class:`Localization` holds no ground truth; :class:`MissionResult` adds the true positions and the
+errors.
 
 A protocol (OMNI, DIR, least squares) reads ranges from a :class:`~skyloc.mission.source.RangeSource`
 and returns a :class:`Localization`: per node its estimate, a :class:`~skyloc.reasons.Reason`, the
@@ -68,6 +70,7 @@ class Localization:
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes the protocol reported on (localized or not)."""
         return int(len(self.reason))
 
 
@@ -107,32 +110,38 @@ class MissionResult:
     extra: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def of(cls, localization: Localization, nodes: np.ndarray, **truth_extra: Any) -> "MissionResult":
+    def of(cls, localization: Localization, nodes: np.ndarray, **truth_extra: Any) -> MissionResult:
         """Wrap ``localization`` with the true ``nodes`` and any truth-side diagnostics."""
         return cls(np.asarray(nodes, float), localization, {**localization.extra, **truth_extra})
 
     @property
     def estimates(self) -> np.ndarray:
+        """(n, 2) float: the protocol's final estimates (:attr:`Localization.estimates`), NaN where not localized."""
         return self.localization.estimates
 
     @property
     def reason(self) -> np.ndarray:
+        """(n,) int: the :class:`~skyloc.reasons.Reason` code of each node."""
         return self.localization.reason
 
     @property
     def localized(self) -> np.ndarray:
+        """(n,) bool: the node has a position."""
         return self.localization.localized
 
     @property
     def waypoints_used(self) -> np.ndarray:
+        """(n, 3) int: indices into ``plan.waypoints`` of each node's final trilateration (-1 if none)."""
         return self.localization.waypoints_used
 
     @property
     def trilaterations(self) -> np.ndarray:
+        """(n,) int: how many trilaterations each node performed."""
         return self.localization.trilaterations
 
     @property
     def measurements(self) -> int:
+        """Ranging exchanges (beacon answered and distance delivered) in the mission."""
         return self.localization.measurements
 
     @property
@@ -148,5 +157,6 @@ class MissionResult:
 
     @property
     def localized_fraction(self) -> float:
+        """Fraction of the nodes localized (1.0 for a mission without nodes)."""
         n = len(self.nodes)
         return float(self.localized.sum() / n) if n else 1.0

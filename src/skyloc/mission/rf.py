@@ -253,8 +253,10 @@ def simulate_rf(plan: Plan, nodes: ArrayLike, scenario: Scenario, seed: int, min
 
 
 def _heard_in_block(track, p, active, b0: int, b1: int, reach_: float, scenario: Scenario, key: int):
-    """The (beacon, node) pairs of beacons b0..b1-1 heard by the ``active`` nodes, node-major, in
-    flight order within a node."""
+    """The (beacon, node) pairs of beacons b0..b1-1 heard by the ``active`` nodes.
+
+    Node-major, in flight order within a node.
+    """
     wb = track.at(np.arange(b0, b1))
     wi_l, ni_l = [], []
     for wj, nj in pairs_in_range(wb, p[active], reach_, chunk_waypoints=512, tree=cKDTree(p[active])):
@@ -285,9 +287,12 @@ class _Listening:
         self.kept = {k: np.zeros(0, np.int64) for k in ("node", "event", "a", "b")}
 
     def close_runs(self, wi, ni, b0: int, b1: int, m: int):
-        """The runs of heard beacons (wi, ni: node-major) that closed in block b0..b1-1, joined to the
-        runs left open by the previous block; the runs still open at b1 - 1 stay open (unless the
-        flight ends there). Returns the closed runs' (node, start beacon, end beacon)."""
+        """The runs of heard beacons (wi, ni: node-major) that closed in block b0..b1-1.
+
+        They are joined to the runs left open by the previous block; the runs still open at b1 - 1
+        stay open (unless the flight ends there). Returns the closed runs' (node, start beacon, end
+        beacon).
+        """
         open_start = self.open_start
         # maximal runs of consecutive beacons per node
         new_run = np.ones(len(wi), bool)
@@ -312,8 +317,11 @@ class _Listening:
         return c_node[closed], c_a[closed], c_b[closed]
 
     def take_chords(self, track, c_node, c_a, c_b, chord_min: float, angle_min: float) -> None:
-        """Count the closed runs that are chords, keep the long ones, and localize every node whose
-        new kept chord meets an earlier one at >= ``angle_min`` (:func:`_first_pairs`)."""
+        """Count the closed runs that are chords, keep the long ones, and localize the nodes they complete.
+
+        A node is localized when a new kept chord meets an earlier one at >= ``angle_min``
+        (:func:`_first_pairs`).
+        """
         c_event = c_b + 1
         # a node stops listening once localized: events after its localization do not count
         # (cannot happen here: localized nodes were not active), so every closed run is a candidate
@@ -352,10 +360,10 @@ class _Listening:
 
 
 def _first_pairs(pa, pb, node, new, angle_min):
-    """Per node, its first new chord i (in event order) with an earlier chord j at angle >= angle_min,
-    and among those j the one with the largest angle (ties: the earliest).
+    """Per node, its first new chord i with an earlier chord j at angle >= angle_min, and the best such j.
 
-    Chords (end points ``pa``, ``pb``) sorted by (node, event, start); ``new`` marks the chords
+    i is the first in event order; among its chords j, the one with the largest angle (ties: the
+    earliest). Chords (end points ``pa``, ``pb``) sorted by (node, event, start); ``new`` marks the chords
     closed in this block. Returns (nodes, i, j, angle) index arrays.
     """
     t = len(node)
@@ -469,8 +477,30 @@ def simulate_rf_reference(plan: Plan, nodes: ArrayLike, scenario: Scenario, seed
 def run_rf(scenario: Scenario, nodes: ArrayLike, seed: int, beacon_interval: float = 1.0, max_legs: int = 10000,
            min_chord: float | None = None, min_angle: float = math.radians(15.0), path_seed: int | None = None,
            on_give_up: str = "report") -> tuple[Plan, MissionResult]:
-    """Plan an RF envelope (:func:`~skyloc.planning.baselines.plan_rf`, random path seeded with
-    ``path_seed``, default ``seed``) and fly it; returns (plan, result)."""
+    """Plan an RF envelope (:func:`~skyloc.planning.baselines.plan_rf`) and fly it (:func:`simulate_rf`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        r and h (the hearing circle), gamma_d and gamma_h.
+    nodes : (n, 2) array
+        True node positions.
+    seed : int
+        Key of the mission's noise, and of the random path unless ``path_seed`` is given.
+    beacon_interval, max_legs, min_chord, min_angle
+        As in :func:`~skyloc.planning.baselines.plan_rf`: a beacon every ``beacon_interval`` m, a
+        path of ``max_legs`` random legs, the shortest kept chord (m, default r) and the smallest
+        angle between the two chords (rad).
+    path_seed : int, optional
+        Seed of the random-waypoint path (default ``seed``).
+    on_give_up : {"report", "raise"}
+        What to do when the path ends before every node is localized (:func:`simulate_rf`).
+
+    Returns
+    -------
+    (Plan, MissionResult)
+        The envelope planned and the mission flown on it.
+    """
     from ..planning.baselines import plan_rf
 
     plan = plan_rf(scenario, beacon_interval, max_legs, min_chord, min_angle,
@@ -479,8 +509,11 @@ def run_rf(scenario: Scenario, nodes: ArrayLike, seed: int, beacon_interval: flo
 
 
 def flown_plan(plan: Plan, result: MissionResult) -> Plan:
-    """The path an RF mission actually flew: the plan's polyline up to the stop, then straight back
-    to the start (the whole plan when the mission gave up). Its length is ``extra["path_length_m"]``."""
+    """The path an RF mission actually flew, as a plan.
+
+    The plan's polyline up to the stop, then straight back to the start (the whole plan when the
+    mission gave up). Its length is ``extra["path_length_m"]``.
+    """
     from ..planning.baselines import points_at_arclength
     from ..planning.plan import polyline_length
 
@@ -500,9 +533,12 @@ def flown_plan(plan: Plan, result: MissionResult) -> Plan:
 
 
 def rf_campaign_summary(plan: Plan, results: list) -> dict:
-    """RF's keys of ``simulate rf --json`` and of ``compare``: the missions that gave up at the step
-    limit (``gave_up``) and how many nodes each of them localized (``localized_when_gave_up``), the
-    mean beacons sent and flown length, chords seen and kept per node."""
+    """RF's keys of ``simulate rf --json`` and of ``compare``, over the missions ``results``.
+
+    The missions that gave up at the step limit (``gave_up``) and how many nodes each of them
+    localized (``localized_when_gave_up``), the mean beacons sent and flown length, chords seen and
+    kept per node.
+    """
     ex = [r.extra for r in results]
     if not ex:
         return {"gave_up": 0, "localized_when_gave_up": []}
@@ -517,8 +553,10 @@ def rf_campaign_summary(plan: Plan, results: list) -> dict:
 
 
 def rf_give_up(plan: Plan, results: list) -> str | None:
-    """The one-line reason a campaign of RF missions failed (None if every mission localized every
-    node): the path of ``max_legs`` random legs ended first, with how many nodes were localized."""
+    """The one-line reason a campaign of RF missions failed; None if every mission localized every node.
+
+    The path of ``max_legs`` random legs ended first; the line says how many nodes were localized.
+    """
     gave = [r for r in results if r.extra.get("gave_up")]
     if not gave:
         return None

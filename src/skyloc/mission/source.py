@@ -97,13 +97,63 @@ class RangeSource(Protocol):
     n_nodes: int
 
     def pairs(self, answer_until: np.ndarray, layout: ScanLayout | None = None, chunk_pairs: int = 1_000_000,
-              pad: float = 0.0) -> Iterator[tuple[np.ndarray, np.ndarray]]: ...
+              pad: float = 0.0) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        """Candidate (waypoint, node) pairs, block after block in flight order.
 
-    def near(self, wp: int) -> np.ndarray: ...
+        Parameters
+        ----------
+        answer_until : (n_nodes,) int array
+            Last waypoint each node still answers; pairs (w, j) with w > ``answer_until[j]`` are
+            left out. The protocol updates it between blocks (a node that completed stops).
+        layout : ScanLayout, optional
+            The plan's scans (canonical frame) when it is a scan plan: a source may then cut the
+            blocks scan by scan instead of searching a tree.
+        chunk_pairs : int
+            About how many pairs a block holds (memory bound).
+        pad : float
+            Extra reach (m) around the drone's reach of the candidates.
 
-    def measure(self, wp_idx: ArrayLike, node_idx: ArrayLike) -> RangeBatch: ...
+        Yields
+        ------
+        (wp_idx, node_idx) : tuple of int arrays
+            One block: the pairs of each node contiguous and in flight order. A superset of the pairs
+            in range: :meth:`measure` decides.
+        """
 
-    def sectors(self, wp_idx: ArrayLike, node_idx: ArrayLike, theta: float) -> np.ndarray: ...
+    def near(self, wp: int) -> np.ndarray:
+        """Nodes that may hear waypoint ``wp`` (a superset of those in range; the literal references use it).
+
+        Returns
+        -------
+        (k,) int array
+            Node indices.
+        """
+
+    def measure(self, wp_idx: ArrayLike, node_idx: ArrayLike) -> RangeBatch:
+        """The measurements of the pairs (``wp_idx[i]``, ``node_idx[i]``), broadcast together.
+
+        Returns
+        -------
+        RangeBatch
+            In range or not, the slant range s', the ground distance sqrt(s'^2 - h^2) at the nominal
+            altitude (Sec. 3.2), and ``below`` (s' < h).
+        """
+
+    def sectors(self, wp_idx: ArrayLike, node_idx: ArrayLike, theta: float) -> np.ndarray:
+        """DIR: the register slot (Table 7.1) whose antenna sector heard each pair.
+
+        Parameters
+        ----------
+        wp_idx, node_idx : int arrays
+            The pairs, broadcast together.
+        theta : float
+            Half beamwidth of a sector (rad).
+
+        Returns
+        -------
+        int array
+            The slot of each pair, -1 if it lies between sectors (or was not heard).
+        """
 
 
 @dataclass(frozen=True)
@@ -120,7 +170,7 @@ class RangeRecord:
     altitude: float
     orientation: np.ndarray
 
-    def sorted(self) -> "RangeRecord":
+    def sorted(self) -> RangeRecord:
         """Flight order (waypoint, then node), duplicates removed."""
         n = int(self.node.max()) + 1 if self.node.size else 1
         key = self.wp.astype(np.int64) * n + self.node
@@ -214,8 +264,10 @@ def _pair_offsets(W, P, wi, ni, dx, dy):
 
 @_KERNELS.register(nogil=True)
 def _slots_from_angles(ang, dx, dy, theta, out):
-    """The slot arithmetic of ``sector_index`` (same operations in the same order): the nearest of
-    the six orientations d * pi/3, kept if the wrapped deviation is <= theta and P != w."""
+    """The slot arithmetic of ``sector_index``, the same operations in the same order.
+
+    The nearest of the six orientations d * pi/3, kept if the wrapped deviation is <= theta and P != w.
+    """
     step = math.pi / 3
     two_pi = 2 * np.pi
     for t in range(ang.shape[0]):
@@ -300,7 +352,7 @@ class SimulatedSource:
             return np.arange(self.n_nodes)
         return np.argsort(self._canonical_nodes()[:, 0], kind="stable")
 
-    def subset(self, idx: ArrayLike) -> "SimulatedSource":
+    def subset(self, idx: ArrayLike) -> SimulatedSource:
         """A source over the nodes ``idx`` only (numbered 0..len(idx)-1), each keeping its noise."""
         idx = np.asarray(idx, np.int64)
         return SimulatedSource(self._plan, self._nodes[idx], self._scenario, self._key, node_keys=self.node_keys[idx])
@@ -342,8 +394,10 @@ class SimulatedSource:
         return batch
 
     def sectors(self, wp_idx: ArrayLike, node_idx: ArrayLike, theta: float) -> np.ndarray:
-        """Register slot (Table 7.1) whose sector holds each node, seen from the nominal waypoint
-        (DIR assumes gamma_d = gamma_h = 0, Sec. 7.2), -1 between sectors."""
+        """Register slot (Table 7.1) whose sector holds each node, seen from the nominal waypoint.
+
+        DIR assumes gamma_d = gamma_h = 0 (Sec. 7.2); -1 between sectors.
+        """
         wi, ni = np.broadcast_arrays(np.asarray(wp_idx, np.int64), np.asarray(node_idx, np.int64))
         if self._transform.angle:
             if self._canon_wps is None:
@@ -424,7 +478,7 @@ class ReplaySource:
     @classmethod
     def from_positions(cls, plan: Plan, drone_xy: np.ndarray, node: np.ndarray, slant: np.ndarray,
                        altitude: float, orientation: np.ndarray | None = None, tol: float = 0.5,
-                       n_nodes: int | None = None) -> "ReplaySource":
+                       n_nodes: int | None = None) -> ReplaySource:
         """A source from logged drone positions: each row is matched to the nearest plan waypoint.
 
         Raises :class:`InputFileError` when a logged position lies more than ``tol`` metres from every
@@ -497,8 +551,11 @@ PARALLEL_MIN_NODES = 200_000
 
 
 def default_threads(n_nodes: int) -> int:
-    """Threads for a mission over ``n_nodes`` nodes: the cores this process may use above
-    :data:`PARALLEL_MIN_NODES`, else 1. The environment variable ``SKYLOC_MISSION_THREADS`` overrides it."""
+    """Threads for a mission over ``n_nodes`` nodes.
+
+    The cores this process may use above :data:`PARALLEL_MIN_NODES` nodes, else 1. The environment
+    variable ``SKYLOC_MISSION_THREADS`` overrides it.
+    """
     env = os.environ.get("SKYLOC_MISSION_THREADS")
     if env:
         return max(1, int(env))

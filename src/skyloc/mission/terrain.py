@@ -69,7 +69,7 @@ class TerrainSource(SimulatedSource):
         self._g_belief = belief.height(p_hat)
         self._args = (plan, scenario, key, self._z, truth, belief, antenna, estimate_error, dem_error)
 
-    def subset(self, idx) -> "TerrainSource":
+    def subset(self, idx) -> TerrainSource:
         """A source over the nodes ``idx`` only, each keeping its noise and its drawn heights."""
         idx = np.asarray(idx, np.int64)
         plan, scenario, key, z, truth, belief, antenna, ee, de = self._args

@@ -198,13 +198,13 @@ def measure_keyed_reference(waypoints_xy: ArrayLike, nodes_xy: ArrayLike, wp_ind
 def measure_keyed(waypoints_xy: ArrayLike, nodes_xy: ArrayLike, wp_index: ArrayLike, node_index: ArrayLike,
                   drone: Drone, radio: Radio,
                   key: int) -> Measurements:
-    """The measurement model of :func:`measure` (Secs. 3.2, 4.4, 7.5; Eqs. 3.1-3.7 bound its
-    ground error), with the noise of pair (``wp_index``, ``node_index``) a pure function of ``key``.
+    """The measurement model of :func:`measure`, the noise of pair (``wp_index``, ``node_index``) keyed by ``key``.
 
-    A vectorized simulator and a literal loop-by-loop reference thus see the very same
-    measurement of each pair, whatever their order or batching. The fused kernel (one pass per
-    pair, parallel over pairs); bit-identical to :func:`measure_keyed_reference`, the numpy
-    statement. The Gaussian error law takes the numpy path.
+    The model is that of Secs. 3.2, 4.4 and 7.5; Eqs. 3.1-3.7 bound its ground error. The noise of a
+    pair is a pure function of ``key`` and the pair's indices, so a vectorized simulator and a literal
+    loop-by-loop reference see the very same measurement of each pair, whatever their order or
+    batching. The fused kernel (one pass per pair, parallel over pairs); bit-identical to
+    :func:`measure_keyed_reference`, the numpy statement. The Gaussian error law takes the numpy path.
 
     Parameters
     ----------
@@ -342,8 +342,10 @@ def node_hash(nk):
 
 @KERNELS.register(inline="always")
 def pair_key(khash, wk, nhash):
-    """The key of pair (waypoint key ``wk``, node of :func:`node_hash` ``nhash``) under the hashed
-    mission key ``khash`` (:func:`key_hash`), as :func:`keyed_uniforms`; all uint64."""
+    """The key of pair (waypoint key ``wk``, node of :func:`node_hash` ``nhash``), as :func:`keyed_uniforms`.
+
+    Under the hashed mission key ``khash`` (:func:`key_hash`); all uint64.
+    """
     return khash ^ (wk * _C_WP) ^ nhash
 
 

@@ -153,7 +153,10 @@ def _dir_d_lower(i_w: float, gamma_d: float) -> float:
     lo = SQRT3 * i_w / 2.0
     if gamma_d == 0:
         return lo
-    g = lambda d: math.atan(i_w / (2.0 * d)) + 2.0 * math.asin(min(gamma_d / d, 1.0)) - math.pi / 6
+
+    def g(d: float) -> float:
+        return math.atan(i_w / (2.0 * d)) + 2.0 * math.asin(min(gamma_d / d, 1.0)) - math.pi / 6
+
     a = max(lo, gamma_d)
     b = 2.0 * a + 1.0
     while g(b) >= 0:
@@ -208,7 +211,10 @@ def dir_d_min(precision: float, h: float, i_w: float, eps_s: float = 0.10, gamma
     gamma_h = check_nonnegative("gamma_h", gamma_h, where)
     check_floor(precision, eps_s, gamma_d, "Eq. (7.2)")  # Theorem 1's floor (skyloc.model.limits)
     lo = _dir_d_lower(i_w, gamma_d)
-    f = lambda d: dir_precision(d, h, i_w, eps_s, gamma_d, gamma_h) - precision
+
+    def f(d: float) -> float:
+        return dir_precision(d, h, i_w, eps_s, gamma_d, gamma_h) - precision
+
     a = lo * (1.0 + 1e-12) + 1e-12
     b = max(2.0 * lo, 1.0)
     while f(b) > 0:
@@ -253,10 +259,12 @@ class DirDesign:
 
     @property
     def n_scans(self) -> int:
+        """Number of vertical scans (Sec. 7.3.1)."""
         return len(self.scan_x)
 
     @property
     def theta_deg(self) -> float:
+        """The half beamwidth theta of the antennas, in degrees (:func:`dir_beam`; Eq. 7.1 when gamma_d = 0)."""
         return math.degrees(self.theta)
 
     @property
@@ -268,13 +276,20 @@ class DirDesign:
 
     @property
     def path_length(self) -> float:
-        """Length of the static path of Sec. 7.3.1 without building it: the scans, the links along
-        the border of Q, and the flight back from the end E to the start F = (-F_x, 0)."""
+        """Length of the static path of Sec. 7.3.1, without building it.
+
+        The scans, the links along the border of Q, and the flight back from the end E to the start
+        F = (-F_x, 0).
+        """
         end_y = self.qy if (self.n_scans - 1) % 2 == 0 else 0.0
         back = math.hypot(self.scan_x[-1] - self.scan_x[0], end_y)
         return self.n_scans * self.qy + (self.n_scans - 1) * self.inter_scan + back
 
     def to_dict(self) -> dict:
+        """The design as plain JSON values (the ``details`` of the registry's DIR Design).
+
+        Every field, plus the derived ``n_scans``, ``theta_deg`` and ``path_length_m``.
+        """
         d = asdict(self)
         d["scan_x"] = list(self.scan_x)
         d["n_scans"] = self.n_scans
@@ -537,9 +552,9 @@ def waypoint_path_distance(plan: Plan) -> np.ndarray:
 
 
 def dir_coverage_pairs(plan: Plan, points: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every (point, waypoint, slot) such that the point lies in the sector of that waypoint and
-    orientation and d_min <= |w P| <= d_max (the constraints of Definition 2, noise free).
+    """Every (point, waypoint, slot) meeting the constraints of Definition 2, noise free.
 
+    The point lies in the sector of that waypoint and orientation, and d_min <= |w P| <= d_max.
     This is what Theorem 6 is about; returns index arrays ``(point_idx, wp_idx, slot)``.
     """
     from scipy.spatial import cKDTree

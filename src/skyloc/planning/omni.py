@@ -243,6 +243,7 @@ class OmniDesign:
 
     @property
     def n_scans(self) -> int:
+        """Number of vertical scans v + 1 (S^0..S^v)."""
         return len(self.scans_x)
 
     @property
@@ -252,11 +253,12 @@ class OmniDesign:
 
     @property
     def y0(self) -> float:
-        """y of waypoint number 0 of every scan (= -F_y)."""
+        """The y-coordinate of waypoint number 0 of every scan (= -F_y)."""
         return -self.f_y
 
     @property
     def start(self) -> tuple[float, float]:
+        """The starting point S = (-F_x - H, -F_y) of Sec. 4.3.1; the plan's polyline ends there."""
         return (-self.f_x - self.inter_scan, -self.f_y)
 
     @property
@@ -274,6 +276,11 @@ class OmniDesign:
         return self.n_scans * self.scan_length + v * self.inter_scan + back
 
     def to_dict(self) -> dict[str, Any]:
+        """The design as plain JSON values: ``plan.params["design"]`` and the ``details`` of a registry Design.
+
+        Every field, plus the derived ``beta_min_deg``, ``scans``, ``waypoints_per_scan``,
+        ``waypoints``, ``start`` and ``path_length_m``.
+        """
         return {
             "precision": self.precision,
             "h": self.h,
@@ -607,7 +614,8 @@ def omni_diamond(vertex: ArrayLike, i_w: float) -> np.ndarray:
     return v[:, None, :] + off[None]
 
 
-def omni_ranging_waypoints_reference(point: Sequence[float] | np.ndarray, design: OmniDesign) -> tuple[list[int], list[int]]:
+def omni_ranging_waypoints_reference(point: Sequence[float] | np.ndarray,
+                                     design: OmniDesign) -> tuple[list[int], list[int]]:
     """Literal one-point oracle of :func:`omni_ranging_waypoints`: brute force over the lattice.
 
     Picks the anchor scan by the rule of Eqs. (4.5)/(4.6), then tries every pair of even
