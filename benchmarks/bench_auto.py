@@ -17,10 +17,10 @@ import argparse
 import statistics
 import time
 
-from skyloc.workflows.auto import _verify, plan_auto
 from skyloc.planning.registry import get_planner
 from skyloc.planning.sorties import split_plan
 from skyloc.scenario import Area, Drone, Radio, Scenario
+from skyloc.workflows.auto import _verify, plan_auto
 
 
 def _reference(res, area: Area, precision: float, seed: int) -> float:

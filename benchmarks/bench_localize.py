@@ -86,7 +86,8 @@ def make_log(path: Path, truth_path: Path, rows: int, per_node: int, seed: int =
             ang = rng.uniform(0, 2 * np.pi, (m, per_node))
             ax, ay = wx + roll * np.cos(ang), wy + roll * np.sin(ang)
             az = h + rng.uniform(-gh, gh, (m, per_node))
-            s = np.sqrt((ax - P[:, None, 0]) ** 2 + (ay - P[:, None, 1]) ** 2 + az ** 2) + rng.uniform(-eps, eps, (m, per_node))
+            s = (np.sqrt((ax - P[:, None, 0]) ** 2 + (ay - P[:, None, 1]) ** 2 + az ** 2)
+                 + rng.uniform(-eps, eps, (m, per_node)))
             nlos = rng.random((m, per_node)) < 0.01
             s = s + np.where(nlos, rng.uniform(1, 20, (m, per_node)), 0.0)
             nlos_total += int((nlos & (s >= h)).sum())

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from functools import partial
 
 import numpy as np
 
@@ -120,11 +121,12 @@ def main() -> None:
         for n in args.n:
             a, d, off, _ = make_nodes(n, kmode)
             A, D, M = padded(a, d, off, 3 if kmode == "3" else 10)
+            # partial binds this iteration's arrays (a lambda would read the loop variables when called)
             if kmode == "3":
-                t_sky, c_sky, res = best_of(lambda: trilaterate(A, D), args.repeat)
+                t_sky, c_sky, res = best_of(partial(trilaterate, A, D), args.repeat)
             else:
-                t_sky, c_sky, res = best_of(lambda: trilaterate_csr(a, d, off), args.repeat)
-            t_np, c_np, _ = best_of(lambda: numpy_peer(A, D, M), args.repeat)
+                t_sky, c_sky, res = best_of(partial(trilaterate_csr, a, d, off), args.repeat)
+            t_np, c_np, _ = best_of(partial(numpy_peer, A, D, M), args.repeat)
             m = min(n, args.scipy_nodes)
             t0 = time.perf_counter()
             ref = trilaterate_reference(A[:m], D[:m], mask=M[:m])

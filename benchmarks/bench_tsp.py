@@ -146,7 +146,8 @@ def bench_multilateration(n: int) -> None:
     b = verifiable_multilateration_reference(w, s, mask, 30.0, 0.1, 1.0)
     t_ref = time.perf_counter() - t0
     print(f"\nVerifiable multilateration, {n} nodes x 8 ranges: batched {t_fast * 1e3:.1f} ms, reference "
-          f"{t_ref * 1e3:.1f} ms, speed ratio {t_ref / t_fast:.1f}x, same verdicts: {np.array_equal(a.reason, b.reason)}")
+          f"{t_ref * 1e3:.1f} ms, speed ratio {t_ref / t_fast:.1f}x, "
+          f"same verdicts: {np.array_equal(a.reason, b.reason)}")
 
 
 def bench_default(sizes, sets: int, full: bool) -> None:

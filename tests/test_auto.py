@@ -14,10 +14,10 @@ from typer.testing import CliRunner
 import skyloc.workflows.auto as auto
 from skyloc.exceptions import CheckFailedError, InfeasibleError, ParameterError
 from skyloc.field.flight_time import flight_estimate
-from skyloc.workflows.auto import plan_auto, predict_flight
 from skyloc.planning.plan import Plan
 from skyloc.planning.registry import get_planner
 from skyloc.scenario import Area, Drone, Radio, Scenario
+from skyloc.workflows.auto import plan_auto, predict_flight
 
 SMALL = "320x260"
 

@@ -2,7 +2,6 @@
 claims that hold at any size hold."""
 
 import pandas as pd
-import pytest
 
 from skyloc.experiments import run_experiment
 from skyloc.experiments.registry import all_experiments

@@ -38,7 +38,8 @@ def test_fig5_5_grid():
     assert sides.max() <= g.l_max + 1e-9
 
 
-@pytest.mark.parametrize("qx,qy,r,h", [(500, 500, 100, 30), (1000, 1000, 150, 30), (320, 170, 60, 20), (90, 400, 120, 10)])
+@pytest.mark.parametrize("qx,qy,r,h",
+                         [(500, 500, 100, 30), (1000, 1000, 150, 30), (320, 170, 60, 20), (90, 400, 120, 10)])
 def test_localizer_bee_covers_q(qx, qy, r, h):
     plan = plan_localizer_bee(Area(qx, qy), r, h)
     assert isinstance(plan, Plan) and plan.algorithm == "localizer-bee"
@@ -59,7 +60,10 @@ def test_localizer_coverage_checker_detects_a_hole():
 def test_localizer_bee_tsp_backends_agree_on_waypoints():
     a = plan_localizer_bee(Area(500, 500), 100, 30, tsp="two-opt")
     b = plan_localizer_bee(Area(500, 500), 100, 30, tsp="ortools")
-    key = lambda p: sorted(map(tuple, np.round(p.waypoints, 6)))
+
+    def key(p):
+        return sorted(map(tuple, np.round(p.waypoints, 6)))
+
     assert key(a) == key(b)
     assert a.length < 1.15 * b.length and b.length < 1.15 * a.length
 
@@ -210,7 +214,8 @@ def test_initial_radius_keeps_the_start_feasible_for_large_prior_errors():
     d_min = precise_d_min(0.5, 0.1, 30.0, bmin)
     cons = VerifierConstraints(r_tol=r_tol, d_max=150.0, d_min=d_min, beta_min=bmin)
     p = np.array([[0.0, 0.0]])
-    for rho, ok in ((max(2 * r_tol, d_min + r_tol) * (1 + 1e-6) + 1e-6, False), (initial_radius(r_tol, d_min, bmin), True)):
+    too_far = max(2 * r_tol, d_min + r_tol) * (1 + 1e-6) + 1e-6
+    for rho, ok in ((too_far, False), (initial_radius(r_tol, d_min, bmin), True)):
         t = _initial_waypoints(p, rho)[0]
         assert bool(triangles_feasible(p, t[0:1], t[1:2], t[2:3], cons)[0]) is ok
         assert check_verification_path(t, p, 300, 30, r_tol, d_min, bmin)["ok"] or not ok

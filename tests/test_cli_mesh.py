@@ -73,7 +73,8 @@ def test_connectivity_bad_input_is_a_parameter_error(args):
 
 
 def test_bad_input_exit_code_2_and_one_line():
-    p = subprocess.run([str(SKYLOC), "connectivity", "--n", "3", "--nodes", "100"], capture_output=True, text=True, check=False)
+    p = subprocess.run([str(SKYLOC), "connectivity", "--n", "3", "--nodes", "100"], capture_output=True, text=True,
+                       check=False)
     assert p.returncode == 2
     assert p.stdout == "" and len(p.stderr.strip().splitlines()) == 1 and "'n'" in p.stderr
     p = subprocess.run([str(SKYLOC), "antenna", "table", "--n", "16,x"], capture_output=True, text=True, check=False)

@@ -100,7 +100,8 @@ def files(tmp_path_factory):
     from skyloc.flightlog.simulate import write_raw_logs  # a flight's raw logs for `join`
     write_raw_logs(d / "raw", [(0, 0), (60, 0), (60, 20), (0, 20), (0, 40), (60, 40)], 10.0,
                    [(20, 10), (40, 30), (10, 35)], 50.0, clock_offset=2.0)
-    return {"flight": d / "raw" / "flight.tlog", "ranges": d / "raw" / "ranges.csv","plan": d / "omni.json", "bee": d / "bee.json", "sim": d / "sim.json", "nodes": d / "nodes.csv",
+    return {"flight": d / "raw" / "flight.tlog", "ranges": d / "raw" / "ranges.csv", "plan": d / "omni.json",
+            "bee": d / "bee.json", "sim": d / "sim.json", "nodes": d / "nodes.csv",
             "log": EXAMPLES / "range_log.csv", "field": EXAMPLES / "field.geojson", "dir": d}
 
 

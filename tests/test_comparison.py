@@ -10,7 +10,12 @@ import pytest
 from skyloc._json import to_jsonable
 from skyloc.exceptions import ParameterError
 from skyloc.mission.campaign import run_campaign
-from skyloc.mission.comparison import PLANNER_KEYS, compare_planners, path_seed, save_comparison_plot
+from skyloc.mission.comparison import (
+    PLANNER_KEYS,
+    compare_planners,
+    path_seed,
+    save_comparison_plot,
+)
 from skyloc.mission.dir import simulate_dir
 from skyloc.mission.metrics import summarize_missions
 from skyloc.planning.registry import get_planner
@@ -36,7 +41,8 @@ def test_keys_and_legacy_keys(summary):
         assert LEGACY <= set(summary[name])
         assert summary[name]["guarantee"] == 0.6 and summary[name]["all_within_precision"]
     assert summary["same_deployments"] is True and summary["seed"] == 4
-    assert math.isclose(summary["dir_path_gain"], 1 - summary["dir"]["path_length_m"] / summary["omni"]["path_length_m"])
+    assert math.isclose(summary["dir_path_gain"],
+                        1 - summary["dir"]["path_length_m"] / summary["omni"]["path_length_m"])
     assert math.isclose(summary["omni_path_excess"],
                         summary["omni"]["path_length_m"] / summary["dir"]["path_length_m"] - 1)
     assert summary["scan"]["guarantee"] is None and summary["scan"]["all_within_precision"] is None

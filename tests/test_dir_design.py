@@ -10,12 +10,12 @@ import pytest
 from skyloc.exceptions import InfeasibleError, ParameterError
 from skyloc.model.errors import ground_error_instrumental, localization_precision
 from skyloc.planning.dir import (
-    plan_dir,
     dir_d_min,
     dir_design,
     dir_precision,
     max_feasible_altitude,
     max_feasible_i_w,
+    plan_dir,
 )
 from skyloc.scenario import Area, Drone, Radio, Scenario
 

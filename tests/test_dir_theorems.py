@@ -102,7 +102,7 @@ def test_theorem_7_beta_min_bound(h, iw, e):
     pi, wi, slot = dir_coverage_pairs(plan, pts)
     W = plan.waypoints
     worst = np.inf
-    for trial in range(6):
+    for _trial in range(6):
         choice = np.full((len(pts), 3), -1)
         # A random covering waypoint per type (random order, last write wins).
         order = rng.permutation(len(pi))

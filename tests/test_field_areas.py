@@ -202,7 +202,9 @@ def test_bad_geojson_one_line_each(tmp_path, case):
 def test_unreadable_files_one_line(tmp_path, name, content, word):
     p = tmp_path / name
     if name == "two.kml":
-        extra = f"<Placemark><Polygon><outerBoundaryIs><LinearRing><coordinates>{_kml([SQUARE]).split('<coordinates>')[1].split('</coordinates>')[0]}</coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark>"
+        coords = _kml([SQUARE]).split("<coordinates>")[1].split("</coordinates>")[0]
+        extra = (f"<Placemark><Polygon><outerBoundaryIs><LinearRing><coordinates>{coords}</coordinates>"
+                 "</LinearRing></outerBoundaryIs></Polygon></Placemark>")
         p.write_text(_kml([SQUARE], extra))
     elif isinstance(content, bytes):
         p.write_bytes(content)

@@ -8,7 +8,8 @@ from skyloc.model.geometry import beta_angles, beta_min, collinear_with_point, w
 
 def test_equilateral_surrounding_gives_60_degrees():
     P = np.zeros(2)
-    W = np.array([[np.cos(a), np.sin(a)] for a in (np.pi / 2, np.pi / 2 + 2 * np.pi / 3, np.pi / 2 + 4 * np.pi / 3)]) * 30
+    angles = (np.pi / 2, np.pi / 2 + 2 * np.pi / 3, np.pi / 2 + 4 * np.pi / 3)
+    W = np.array([[np.cos(a), np.sin(a)] for a in angles]) * 30
     assert np.allclose(beta_angles(P, W), np.pi / 3)
 
 

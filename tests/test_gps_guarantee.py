@@ -237,7 +237,10 @@ def _adversary(anchors, p, h, eps_s, gd, gh, refine: bool) -> float:
     best = float(np.nanmax(err))
     if refine:
         start = corners[int(np.nanargmax(err))]
-        f = lambda r: -float(np.linalg.norm(trilaterate_reference(anchors[None], r[None], x0=p[None]).position - p))
+
+        def f(r):
+            return -float(np.linalg.norm(trilaterate_reference(anchors[None], r[None], x0=p[None]).position - p))
+
         res = minimize(f, start, method="L-BFGS-B", bounds=list(zip(lo, hi)))
         best = max(best, -res.fun)
     return best

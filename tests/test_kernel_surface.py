@@ -11,6 +11,7 @@ import pathlib
 
 import numpy as np
 import pytest
+from package_tree import write_package
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / "src" / "skyloc"
 
@@ -69,18 +70,14 @@ def test_no_module_reaches_into_a_private_name_of_model():
 
 
 def test_the_checker_sees_each_kind_of_reach(tmp_path):
-    pkg = tmp_path / "skyloc"
-    (pkg / "model").mkdir(parents=True)
-    (pkg / "mission").mkdir()
-    for d in (pkg, pkg / "model", pkg / "mission"):
-        (d / "__init__.py").write_text("")
-    (pkg / "model" / "ranging.py").write_text("_pair = 1\ndef f():\n    return _pair\n")
-    (pkg / "mission" / "x.py").write_text(
-        "from ..model import ranging\n"
-        "from ..model.ranging import _pair\n"
-        "import skyloc.model.ranging as rg\n"
-        "def f():\n    from skyloc.model.ranging import _mix\n"
-        "    return ranging._C_WP, rg._KERNELS, ranging.__name__\n")
+    pkg = write_package(tmp_path, {
+        "model/ranging.py": "_pair = 1\ndef f():\n    return _pair\n",
+        "mission/x.py": ("from ..model import ranging\n"
+                         "from ..model.ranging import _pair\n"
+                         "import skyloc.model.ranging as rg\n"
+                         "def f():\n    from skyloc.model.ranging import _mix\n"
+                         "    return ranging._C_WP, rg._KERNELS, ranging.__name__\n"),
+    })
     found = sorted(s.split(" ", 1)[1] for s in private_model_reaches(pkg))
     assert found == ["skyloc.model.ranging._C_WP", "skyloc.model.ranging._KERNELS", "skyloc.model.ranging._mix",
                      "skyloc.model.ranging._pair"]

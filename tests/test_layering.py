@@ -12,6 +12,7 @@ import importlib.util
 import pathlib
 
 import pytest
+from package_tree import write_package
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "skyloc"
@@ -56,17 +57,14 @@ def test_planning_never_reaches_into_mission():
 
 def test_the_parser_sees_every_kind_of_import(tmp_path):
     """A module-level, a function-local and a lazy-string import are each found (the guard guards)."""
-    pkg = tmp_path / "skyloc"
-    (pkg / "planning").mkdir(parents=True)
-    (pkg / "mission").mkdir()
-    for d in (pkg, pkg / "planning", pkg / "mission"):
-        (d / "__init__.py").write_text("")
-    (pkg / "planning" / "x.py").write_text(
-        "from ..mission import a\n"
-        "def f():\n    from ..mission.b import c\n"
-        "E = lazy('..mission.d', 'g')\n"
-        "from typing import TYPE_CHECKING\n"
-        "if TYPE_CHECKING:\n    from ..mission.e import T\n")
+    pkg = write_package(tmp_path, {
+        "mission/__init__.py": "",
+        "planning/x.py": ("from ..mission import a\n"
+                          "def f():\n    from ..mission.b import c\n"
+                          "E = lazy('..mission.d', 'g')\n"
+                          "from typing import TYPE_CHECKING\n"
+                          "if TYPE_CHECKING:\n    from ..mission.e import T\n"),
+    })
     found = sorted(d for _, _, d in TOOL.upward(pkg))
     assert found == ["skyloc.mission", "skyloc.mission.b", "skyloc.mission.d"]
 

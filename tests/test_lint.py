@@ -1,4 +1,4 @@
-"""The project's lint rules (pyproject.toml, [tool.ruff]) hold on src/: no ruff finding.
+"""The project's lint rules (pyproject.toml, [tool.ruff]) hold on src/, tests/ and benchmarks/: no ruff finding.
 
 Runs the ruff of the environment that runs the tests (``pip install -e '.[test]'`` installs it),
 with the project's configuration, so a finding fails the suite with ruff's own one-line report.
@@ -23,13 +23,22 @@ def _ruff() -> list[str] | None:
     return [sys.executable, "-m", "ruff"]
 
 
-def test_ruff_check_src_has_no_findings():
+def _check(*paths: str) -> None:
     cmd = _ruff()
     if cmd is None:
         pytest.skip("ruff is not installed: pip install -e '.[test]' (or pip install ruff)")
-    proc = subprocess.run([*cmd, "check", "--no-cache", "--output-format", "concise", "src"],
+    proc = subprocess.run([*cmd, "check", "--no-cache", "--output-format", "concise", *paths],
                           cwd=ROOT, capture_output=True, text=True, timeout=1200)
-    assert proc.returncode == 0, f"ruff check src found:\n{proc.stdout}{proc.stderr}"
+    assert proc.returncode == 0, f"ruff check {' '.join(paths)} found:\n{proc.stdout}{proc.stderr}"
+
+
+def test_ruff_check_src_has_no_findings():
+    _check("src")
+
+
+def test_ruff_check_tests_and_benchmarks_has_no_findings():
+    """The test and benchmark code keeps the same rules (but docstrings, pyproject.toml's per-file-ignores)."""
+    _check("tests", "benchmarks")
 
 
 # --------------------------------------------------------------------------------------------

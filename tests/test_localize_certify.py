@@ -8,9 +8,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skyloc.localize.certify import annulus_bounds, best_triple_kernel, build_constraints, region_kernel, region_reference
+from skyloc.localize.certify import (
+    annulus_bounds,
+    build_constraints,
+    region_kernel,
+    region_reference,
+)
 from skyloc.localize.outliers import select_certifying, select_certifying_reference
-from skyloc.localize.solve import LocalizeOptions, _reference_constraints, best_triples, best_triples_reference
+from skyloc.localize.solve import (
+    LocalizeOptions,
+    _reference_constraints,
+    best_triples,
+    best_triples_reference,
+)
 from skyloc.model.errors import ground_error_combined
 
 

@@ -88,7 +88,7 @@ def test_non_utf8_bytes_and_many_random_mixtures(tmp_path):
                   + ("\n".join(good[20:]) + "\n").encode())
     _same(p, 9)
     rng = np.random.default_rng(5)
-    for trial in range(25):
+    for _trial in range(25):
         rows = list(good)
         for _ in range(rng.integers(0, 4)):
             i, c = rng.integers(len(rows)), rng.integers(8)

@@ -2,19 +2,25 @@
 certified bound or the node flagged; an optimizing single-outlier adversary; fast vs the slow oracle;
 the shipped example regenerated."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from skyloc.localize import LocalizeOptions, localize_log, localize_records, localize_reference, read_range_log
+from skyloc.localize import (
+    LocalizeOptions,
+    localize_log,
+    localize_records,
+    localize_reference,
+    read_range_log,
+)
 from skyloc.localize.certify import annulus_bounds
-from skyloc.localize.simlog import EXAMPLE, read_truth, simulate_log, write_example
 from skyloc.localize.rangelog import RECORD_DTYPE, write_range_log
+from skyloc.localize.simlog import EXAMPLE, read_truth, simulate_log, write_example
 from skyloc.mission.campaign import campaign_deployment
 from skyloc.planning.dir import plan_dir
 from skyloc.planning.omni import plan_omni
 from skyloc.scenario import Area, Drone, Radio, Scenario
-
-from pathlib import Path
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -89,7 +95,8 @@ def test_optimizing_single_outlier_adversary_breaks_no_bound():
     base = np.zeros(len(a["time"]), RECORD_DTYPE)
     base["line"] = np.arange(len(base)) + 2
     base["node"] = [names.index(x) for x in a["node"]]
-    for f, k in (("time", "time"), ("x", "x"), ("y", "y"), ("z", "z"), ("range", "range_"), ("orientation", "orientation")):
+    for f, k in (("time", "time"), ("x", "x"), ("y", "y"), ("z", "z"), ("range", "range_"),
+                 ("orientation", "orientation")):
         base[f] = a[k]
     base["quality"] = np.nan
     deltas = np.r_[np.linspace(0.2, 2, 7), 3.0, 6.0, 12.0, 20.0]

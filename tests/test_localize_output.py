@@ -5,8 +5,8 @@ import pytest
 
 import skyloc.localize.solve as solve
 from skyloc.localize import LocalizeOptions, read_range_log, write_range_log
-from skyloc.mission.campaign import campaign_deployment
 from skyloc.localize.simlog import simulate_log
+from skyloc.mission.campaign import campaign_deployment
 from skyloc.planning.dir import plan_dir
 from skyloc.planning.omni import plan_omni
 from skyloc.scenario import Area, Drone, Radio, Scenario

@@ -9,8 +9,7 @@ import pytest
 
 from skyloc.exceptions import InfeasibleError, ParameterError
 from skyloc.model.errors import ground_error_instrumental, localization_precision
-from skyloc.planning.omni import (omni_beta_min, omni_d_max, omni_d_min, omni_design,
-                                  omni_precision)
+from skyloc.planning.omni import omni_beta_min, omni_d_max, omni_d_min, omni_design, omni_precision
 from skyloc.scenario import Area, Drone, Radio, Scenario
 
 #: Table 4.1 as printed: (h, I_w) -> d_min for eps_L = 0.3, 0.6, 0.9 (r = 150 m, eps_s = 0.10 m).

@@ -5,9 +5,14 @@ import pytest
 
 from skyloc.mission.campaign import run_campaign
 from skyloc.mission.metrics import summarize_missions
-from skyloc.mission.omni import (REASON_LOCALIZED, REASON_NOT_FLOWN, REASON_OUT_OF_RANGE,
-                                 simulate_omni, simulate_omni_reference)
-from skyloc.planning.omni import omni_ranging_waypoints, plan_omni, design_from_plan, waypoint_index
+from skyloc.mission.omni import (
+    REASON_LOCALIZED,
+    REASON_NOT_FLOWN,
+    REASON_OUT_OF_RANGE,
+    simulate_omni,
+    simulate_omni_reference,
+)
+from skyloc.planning.omni import design_from_plan, omni_ranging_waypoints, plan_omni, waypoint_index
 from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
 
 CASES = [((200, 150), 15, 5, 0.6, 0.0), ((200, 150), 15, 2, 0.9, 0.5), ((250, 120), 30, 10, 0.3, 0.0),

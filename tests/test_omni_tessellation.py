@@ -8,8 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from skyloc.model.geometry import beta_min, waypoints_collinear
-from skyloc.planning.omni import (omni_diamond, omni_design, omni_ranging_waypoints,
-                                  omni_ranging_waypoints_reference, plan_omni, waypoint_index)
+from skyloc.planning.omni import (
+    omni_design,
+    omni_diamond,
+    omni_ranging_waypoints,
+    omni_ranging_waypoints_reference,
+    plan_omni,
+    waypoint_index,
+)
 from skyloc.scenario import Area, Drone, Radio, Scenario
 
 CONFIGS = [(h, iw, eps) for h in (15, 30) for iw in (2, 5, 10) for eps in (0.3, 0.6, 0.9)]

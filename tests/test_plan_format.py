@@ -104,7 +104,8 @@ BROKEN = [  # (algorithm, field, value, the named field)
 ]
 
 
-@pytest.mark.parametrize("alg,field,value,needle", BROKEN, ids=[f"{a} {f} {'<missing>' if v is _DROP else repr(v)}"[:60] for a, f, v, _ in BROKEN])
+@pytest.mark.parametrize("alg,field,value,needle", BROKEN,
+                         ids=[f"{a} {f} {'<missing>' if v is _DROP else repr(v)}"[:60] for a, f, v, _ in BROKEN])
 def test_a_broken_field_is_one_line_naming_it(plans, alg, field, value, needle):
     with pytest.raises(InputFileError) as exc:
         Plan.from_dict(_with(plans[alg], field, value))

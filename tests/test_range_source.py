@@ -5,7 +5,11 @@ import pytest
 
 from skyloc.exceptions import InputFileError
 from skyloc.mission.dir import localize_dir, localize_dir_reference, simulate_dir
-from skyloc.mission.least_squares import localize_least_squares, simulate_least_squares, trilaterate_ragged
+from skyloc.mission.least_squares import (
+    localize_least_squares,
+    simulate_least_squares,
+    trilaterate_ragged,
+)
 from skyloc.mission.omni import localize_omni, simulate_omni
 from skyloc.mission.source import ReplaySource, SimulatedSource
 from skyloc.model.trilateration import OK, trilaterate_reference

@@ -6,8 +6,15 @@ import sqlite3
 import pandas as pd
 import pytest
 
-from skyloc.experiments.executors import (Call, CodeMismatchError, DaskExecutor, ProcessExecutor, SerialExecutor,
-                                          make_executor, run_call)
+from skyloc.experiments.executors import (
+    Call,
+    CodeMismatchError,
+    DaskExecutor,
+    ProcessExecutor,
+    SerialExecutor,
+    make_executor,
+    run_call,
+)
 from skyloc.experiments.runner import run_experiments
 
 IDS = ["fig3.14", "fig4.7", "fig7.13"]

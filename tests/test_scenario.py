@@ -2,7 +2,15 @@ import numpy as np
 import pytest
 
 from skyloc.exceptions import InputFileError, ParameterError
-from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform, load_deployment_csv, save_deployment_csv
+from skyloc.scenario import (
+    Area,
+    Drone,
+    Radio,
+    Scenario,
+    deploy_uniform,
+    load_deployment_csv,
+    save_deployment_csv,
+)
 
 
 def test_area_parse_and_errors():

@@ -143,8 +143,8 @@ def test_centre_minimizes_the_bound():
             if not np.isfinite(b[i]):
                 continue
             discs = [(w[i, j, 0], w[i, j, 1], R[i, j]) for j in range(6) if mask[i, j]]
-            best = min(minimize(lambda x, discs=discs: certified_bound_reference(x, discs), c[i] + d, method="Nelder-Mead",
-                                options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 3000}).fun
+            best = min(minimize(lambda x, discs=discs: certified_bound_reference(x, discs), c[i] + d,
+                                method="Nelder-Mead", options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 3000}).fun
                        for d in (np.zeros(2), np.array([0.5, -0.3])))
             assert b[i] <= best * (1 + 1e-4) + 1e-9
 

@@ -12,8 +12,8 @@ from skyloc.field.route import default_hover_s
 from skyloc.planning import sorties as S
 from skyloc.planning.registry import get_planner
 from skyloc.planning.sorties import check_sorties, split_plan
-from skyloc.workflows.sorties import simulate_sorties, split_sorties
 from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
+from skyloc.workflows.sorties import simulate_sorties, split_sorties
 
 SC = Scenario(Area(600, 400), Radio(150, 0.1), Drone(15))
 #: per-charge distances that need 3 to 5 sorties on these plans (8.7 km OMNI, 5.7 km DIR)
@@ -119,7 +119,10 @@ def test_cut_dynamic_programs_equal_brute_force(o):
             return self.time(s, e)
 
     c = Cost()
-    ok = lambda s, e: c.time(s, e) <= 700
+
+    def ok(s, e):
+        return c.time(s, e) <= 700
+
     feasible = [p for p in _partitions(n, o) if all(ok(*x) for x in p)]
     best_total = min(sum(c.time(*x) for x in p) for p in feasible)
     got = S._cuts_min_total(c, n, o, ok)

@@ -93,7 +93,6 @@ from hypothesis import target  # noqa: E402
 import skyloc.model.trilateration as tri  # noqa: E402
 from skyloc.exceptions import ParameterError  # noqa: E402
 from skyloc.model.trilateration import (  # noqa: E402
-    NOT_CONVERGED,
     trilaterate_csr,
     trilaterate_numpy,
 )

@@ -17,8 +17,14 @@ from skyloc.mission.omni import simulate_omni
 from skyloc.planning.omni import plan_omni
 from skyloc.planning.plan import Plan
 from skyloc.scenario import Area, Drone, Radio, Scenario
-from skyloc.viewer import (RESULTS_FORMAT, mission_results_payload, payload_to_view, read_results,
-                           write_mission_html, write_result_html)
+from skyloc.viewer import (
+    RESULTS_FORMAT,
+    mission_results_payload,
+    payload_to_view,
+    read_results,
+    write_mission_html,
+    write_result_html,
+)
 
 EX = Path(__file__).resolve().parents[1] / "examples"
 runner = CliRunner()
@@ -92,10 +98,11 @@ def test_view_cli_results_and_positions(app, mission, tmp_path):
     world = Scenario(Area(*c["area"]), Radio(r=c["r"], eps_s=c["eps_s"]), Drone(c["h"], c["gamma_d"], c["gamma_h"]))
     plan_omni(world, c["precision"], c["i_w"]).save(ex_plan)
     pos = tmp_path / "pos.csv"
-    r = runner.invoke(app, ["localize", str(EX / "range_log.csv"), "--gamma-d", "0.3", "--gamma-h", "0.1", "-o", str(pos)])
+    r = runner.invoke(app, ["localize", str(EX / "range_log.csv"), "--gamma-d", "0.3", "--gamma-h", "0.1",
+                            "-o", str(pos)])
     assert r.exit_code == 0, r.output
-    r = runner.invoke(app, ["view", str(ex_plan), "--positions", str(pos), "--nodes-file", str(EX / "range_log_truth.csv"),
-                            "-o", str(tmp_path / "b.html")])
+    r = runner.invoke(app, ["view", str(ex_plan), "--positions", str(pos),
+                            "--nodes-file", str(EX / "range_log_truth.csv"), "-o", str(tmp_path / "b.html")])
     assert r.exit_code == 0, r.output
     d = _data(tmp_path / "b.html")
     assert d["ids"][0] == "n6" and d["nodes"] is not None and all(b is not None for b in d["bound"])
@@ -119,7 +126,9 @@ def test_field_polygon_and_hold_time(tmp_path):
     field = {"exterior": poly + [poly[0]], "holes": [[[40, 10], [50, 10], [45, 20]]]}
     plan2 = Plan("omni", [[10, 10]], [0], [0], [[10, 10]], 15.0, params={"field": field})
     assert _data(write_mission_html(tmp_path / "g.html", plan2))["polygon"] == [poly + [poly[0]], field["holes"][0]]
-    from skyloc.field.flight_time import flight_estimate  # the plan's speed in the flight model (issue 24)
+    from skyloc.field.flight_time import (
+        flight_estimate,  # the plan's speed in the flight model (issue 24)
+    )
 
     t = flight_estimate(plan, Drone(h=plan.altitude, cruise_speed=5.0)).flight_time_s
     assert dict(d["summary_rows"])["flight time"] == f"{t / 60:.1f} min ({t:.0f} s; flight model, 5 m/s)"

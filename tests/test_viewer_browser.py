@@ -111,7 +111,8 @@ class Chromium:
         for e in self.events:
             m, p = e.get("method"), e.get("params", {})
             if m == "Runtime.exceptionThrown":
-                out.append(p["exceptionDetails"].get("text", "") + " " + str(p["exceptionDetails"].get("exception", "")))
+                details = p["exceptionDetails"]
+                out.append(details.get("text", "") + " " + str(details.get("exception", "")))
             elif m == "Runtime.consoleAPICalled" and p.get("type") in ("error", "assert"):
                 out.append(" ".join(str(a.get("value", a.get("description"))) for a in p.get("args", [])))
             elif m == "Log.entryAdded" and p["entry"].get("level") == "error":
@@ -184,7 +185,8 @@ def test_demo_mission_page(browser, tmp_path):
     assert int(counts["nodes"]) == len(res.nodes)
     assert int(counts["estimates"]) == int(res.localized.sum())
     # every bound drawn, or (below the minimum size, in a cell one already covers) counted as merged
-    assert int(counts["circles"]) + int(counts["circlesMerged"]) == int(np.isfinite(res.extra["bound"][res.localized]).sum())
+    drawn = int(np.isfinite(res.extra["bound"][res.localized]).sum())
+    assert int(counts["circles"]) + int(counts["circlesMerged"]) == drawn
     assert int(counts["notLocalized"]) == int((~res.localized).sum())
     # hover a waypoint: its index, scan and number
     w = plan.waypoints[10]
@@ -200,10 +202,12 @@ def test_demo_mission_page(browser, tmp_path):
 def _screen_js(w):
     """JS expression mapping world point w to canvas pixels with the page's own fit (recomputed)."""
     return (f"(function(){{var D=JSON.parse(document.getElementById('skyloc-data').textContent);"
-            f"var a=[].concat(D.polyline,D.waypoints,D.nodes||[],D.estimates||[]);if(D.area)a=a.concat([0,0,D.area[0],D.area[1]]);"
+            f"var a=[].concat(D.polyline,D.waypoints,D.nodes||[],D.estimates||[]);"
+            f"if(D.area)a=a.concat([0,0,D.area[0],D.area[1]]);"
             f"var x0=1/0,y0=1/0,x1=-1/0,y1=-1/0;for(var i=0;i+1<a.length;i+=2){{if(a[i]===null)continue;"
             f"x0=Math.min(x0,a[i]);x1=Math.max(x1,a[i]);y0=Math.min(y0,a[i+1]);y1=Math.max(y1,a[i+1]);}}"
-            f"var r=document.getElementById('map').getBoundingClientRect(),s=0.94*Math.min(r.width/(x1-x0),r.height/(y1-y0));"
+            f"var r=document.getElementById('map').getBoundingClientRect(),"
+            f"s=0.94*Math.min(r.width/(x1-x0),r.height/(y1-y0));"
             f"return [r.width/2+s*({w[0]}-(x0+x1)/2), r.height/2-s*({w[1]}-(y0+y1)/2)];}})()")
 
 
@@ -247,10 +251,10 @@ def test_large_page_stays_responsive(browser, tmp_path):
 
 def _field_plan_page(tmp_path, heading=60.0, carried=None):
     """An OMNI plan over examples/field.geojson (its own frame, heading 60) with simulated results."""
+    from skyloc import get_planner
     from skyloc.field.areas import load_field
     from skyloc.mission.campaign import campaign_noise_key
     from skyloc.mission.omni import simulate_omni
-    from skyloc import get_planner
     from skyloc.scenario import Area, Drone, Radio, Scenario, deploy_uniform
     from skyloc.viewer import mission_results_payload, payload_to_view
 
