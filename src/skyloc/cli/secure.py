@@ -65,7 +65,15 @@ from ..workflows.secure import (
     verdict,
 )
 from .choices import attack_strategies, completer, tsp_backends
-from .common import JsonOpt, NodesFileOpt, OutOpt, PlotOpt, fixed_option, generated_command, param_option
+from .common import (
+    JsonOpt,
+    NodesFileOpt,
+    OutOpt,
+    PlotOpt,
+    fixed_option,
+    generated_command,
+    param_option,
+)
 from .output import emit_json, print_sorties, print_table
 
 # --- the options, each from its one declaration (planning/params.py); commands give defaults and help --------
@@ -151,7 +159,8 @@ def _emit_plan(report: SecurePlanReport, json_: bool, out, plot, model) -> None:
     rows = [(k, v) for k, v in payload.items() if k not in ("waypoints", "assumptions", "honest")]
     if "honest" in payload:
         h = payload["honest"]
-        rows.append((f"honest nodes accepted (error bound {h['error_bound_m']:g} m)", f"{100 * h['accepted_rate']:.1f} %"))
+        rows.append((f"honest nodes accepted (error bound {h['error_bound_m']:g} m)",
+                     f"{100 * h['accepted_rate']:.1f} %"))
         if "verified_within_m" in h:  # what a verified prior promises (docs/decisions/ch5.md, Sec. 2)
             rows.append(("verified_within_m (eps_P + slack + error bound)", f"{h['verified_within_m']:g}"))
     rows.append(("threat model", model.name))
@@ -226,8 +235,12 @@ ATTACK_OPTIONS = (
 )
 
 
+_ATTACK_HELP = ("Attack a secure plan in a world obeying the threat model: count rejected, accepted-displaced "
+                "(must be 0) and accepted-honest positions, with the honest acceptance beside them.")
+
+
 def _attack_run(kw: dict[str, Any]) -> None:
-    """Attack a secure plan in a world obeying the threat model: count rejected, accepted-displaced (must be 0) and accepted-honest positions, with the honest acceptance beside them."""
+    """``secure attack``: the request from the options, the workflow, the output (:data:`_ATTACK_HELP`)."""
     model = _model(kw)
     json_, strategy, thesis_rule = kw.pop("json_"), kw.pop("strategy"), kw.pop("thesis_rule")
     plan, res = secure_attack_run(AttackRequest(model, strategies=strategy, certify=not thesis_rule, **kw))
@@ -298,8 +311,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         for grp in (plan, groups["plan"]):
             grp.command(name, help=BEE_HELP[name] + THREAT_HELP)(cmd)
     secure.add_typer(plan, name="plan")
-    secure.command("attack", help=(_attack_run.__doc__ or "").strip() + THREAT_HELP)(
-        generated_command(lambda **kw: _attack_run(kw), ATTACK_OPTIONS, _attack_run.__doc__ or ""))
+    secure.command("attack", help=_ATTACK_HELP + THREAT_HELP)(
+        generated_command(lambda **kw: _attack_run(kw), ATTACK_OPTIONS, _ATTACK_HELP))
     secure.command("tsp", help=(_tsp_run.__doc__ or "").strip())(
         generated_command(lambda **kw: _tsp_run(kw), TSP_OPTIONS, _tsp_run.__doc__ or ""))
     secure.command("check", help=(_check_run.__doc__ or "").strip() + THREAT_HELP)(
