@@ -52,10 +52,7 @@ from ..workflows.secure import (
     BEES,
     AttackRequest,
     SecurePlanReport,
-    SecurePlanRequest,
-    bee_priors,
-    bee_scenario,
-    guard_localizer,
+    bee_request,
     refuse,
     secure_attack_run,
     secure_check_run,
@@ -137,13 +134,7 @@ def _plan_run(planner: str, kw: dict[str, Any]) -> None:
     _check_outputs(out, plot)
     run = {k: kw.pop(k) for k in ("error_bound", "honest_nodes", "battery_m", "drones")}
     area, r, h = kw.pop("area"), kw.pop("r"), kw.pop("h")
-    if "nodes" in kw:  # a verification: the priors from --nodes-file, or drawn in the area
-        kw["priors"] = bee_priors(kw.pop("nodes_file"), kw.pop("nodes"), area, kw["seed"])
-        scenario = bee_scenario(area, r, h, model.eps_s)
-    else:
-        guard_localizer(area, r, h)
-        scenario = bee_scenario(area, r, h)
-    report = secure_plan_run(SecurePlanRequest(planner, scenario, kw, model, seed=kw["seed"], **run))
+    report = secure_plan_run(bee_request(planner, area, r, h, model, kw, **run))
     _emit_plan(report, json_, out, plot, model)
 
 

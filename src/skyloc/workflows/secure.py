@@ -23,8 +23,8 @@ from ..scenario import Area, Drone, Radio, Scenario
 from .registry import get_planner
 
 __all__ = ["BEES", "bee_scenario", "plan_bee", "verdict", "refuse", "secure_payload", "SecurePlanRequest",
-           "SecurePlanReport", "secure_plan_run", "bee_priors", "guard_localizer", "AttackRequest", "attack_plan",
-           "secure_attack_run", "secure_check_run", "load_bee_plan", "tsp_compare"]
+           "SecurePlanReport", "secure_plan_run", "bee_request", "bee_priors", "guard_localizer", "AttackRequest",
+           "attack_plan", "secure_attack_run", "secure_check_run", "load_bee_plan", "tsp_compare"]
 
 BEES = ("localizer-bee", "verifier-bee", "precise-verifier-bee")
 
@@ -164,6 +164,45 @@ class SecurePlanReport:
     check: dict
     payload: dict
     sorties: Any = None
+
+
+def bee_request(planner: str, area: str | Area, r: float, h: float, model: Any, params: Mapping[str, Any],
+                **run: Any) -> SecurePlanRequest:
+    """The :class:`SecurePlanRequest` of ``secure plan NAME`` from the command's values.
+
+    Parameters
+    ----------
+    planner : str
+        One of :data:`BEES`.
+    area : str or Area
+        Area QXxQY.
+    r, h : float
+        Range and altitude (m).
+    model : ThreatModel
+        The threat model (its ``eps_s`` is a verification's scenario's).
+    params : mapping
+        The planner's parameters; a verification's ``nodes_file`` / ``nodes`` become its ``priors``
+        (:func:`bee_priors`), and ``seed`` is also the request's.
+    **run
+        ``error_bound``, ``honest_nodes``, ``battery_m``, ``drones`` (:class:`SecurePlanRequest`).
+
+    Returns
+    -------
+    SecurePlanRequest
+
+    Raises
+    ------
+    ParameterError
+        Too many priors, or a LocalizerBee lattice too large to build (:func:`guard_localizer`).
+    """
+    kw = dict(params)
+    if "nodes" in kw:  # a verification: the priors from the CSV, or drawn in the area
+        kw["priors"] = bee_priors(kw.pop("nodes_file"), kw.pop("nodes"), area, kw["seed"])
+        scenario = bee_scenario(area, r, h, model.eps_s)
+    else:
+        guard_localizer(area, r, h)
+        scenario = bee_scenario(area, r, h)
+    return SecurePlanRequest(planner, scenario, kw, model, seed=kw["seed"], **run)
 
 
 def secure_plan_run(req: SecurePlanRequest) -> SecurePlanReport:
