@@ -116,6 +116,11 @@ class InputFileError(SkylocError):
     Deployment file no-such-file.csv does not exist.
     """
 
+    # set only on a range log refused for its bad rows (skyloc.localize.solve.localize_log), absent
+    # otherwise (read with getattr): the BadRow list and their total count
+    bad_rows: list
+    n_bad: int
+
 
 class OutputError(SkylocError):
     """An output file cannot be written (missing folder, a folder in its place, disk full, ...).

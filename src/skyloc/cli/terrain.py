@@ -48,7 +48,7 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
     payload: dict[str, Any] = {**tp.plan.to_dict(), "terrain": tp.to_dict(), "check": check.to_dict(),
                                "coverage_ok": True, **{k: float(v) for k, v in
                                                        terrain_flight_time(tp, scenario.drone).items()}}
-    written = []
+    written: list[Path] = []
     if fld["export"] is not None:
         suffix = Path(fld["export"]).suffix.lower()
         fmt = {".plan": "qgc", ".waypoints": "wpl", ".txt": "wpl"}.get(suffix)
@@ -57,7 +57,9 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
         exports, sorties = export_terrain_mission(tp, dem, frame, fld["export"], fmt, "px4", ter["altitude_frame"],
                                                   scenario.drone)
         payload["export"] = _export_payload(exports, sorties)
-        written.extend(Path(ex.path) for ex in exports)
+        for ex in exports:
+            assert ex.path is not None  # export_terrain_mission sets the path of every file it wrote
+            written.append(Path(ex.path))
         from .output import err_console
 
         for w in dict.fromkeys(w for ex in exports for w in ex.warnings):
@@ -177,8 +179,9 @@ def terrain_export_run(plan_file: Path, out: Path, dem_path: Path, dem_accuracy,
         typer.echo(f"altitude frame: {altitude_frame}, MAV_FRAME {ex.frame_code}; minimum clearance above the DEM "
                    f"{min(e.min_clearance_m for e in exports):.2f} m (read back)")
         if sorties is not None:
+            check = "not run" if sorties.check is None else sorties.check.constraint  # always run by the split
             typer.echo(f"the mission holds more than {ex.item_limit} items: split into {len(exports)} files "
-                       f"({sorties.method}; check: {sorties.check.constraint})")
+                       f"({sorties.method}; check: {check})")
         for e in exports:
             typer.echo(f"wrote {e.path} ({fmt}, {firmware}, {e.n_items} mission items; "
                        f"{e.n_items_unsimplified} before the altitude profile was simplified); "

@@ -34,6 +34,10 @@ import numpy as np
 from ..exceptions import InputFileError, ParameterError
 
 if TYPE_CHECKING:  # an annotation only: pyproj is not loaded by the flat plan commands (issue 27)
+    import rasterio.crs
+    from affine import Affine
+    from pyproj import Transformer
+
     from .geodesy import LocalFrame
 
 __all__ = ["Ground", "DEM", "FlatGround", "FLAT_STATEMENT", "DEFAULT_DEM_ACCURACY", "open_dem", "write_dem",
@@ -96,14 +100,14 @@ class DEM:
     """
 
     data: np.ndarray
-    transform: object
-    crs: object
+    transform: Affine
+    crs: rasterio.crs.CRS  # Any to mypy: rasterio ships no type information
     frame: LocalFrame
     accuracy: float
     source: str = ""
     accuracy_source: str = ""
     flat: bool = False
-    _to_raster: object = field(default=None, repr=False)
+    _to_raster: Transformer = field(init=False, repr=False)  # set by __post_init__ from ``crs``
 
     def __post_init__(self) -> None:
         from pyproj import Transformer

@@ -235,6 +235,7 @@ def _read_back_check(tp, ground, frame, fmt, text, code, altitude_frame, xy, z) 
     if pos_err > TOL_M:
         raise CheckFailedError(f"Read back: positions {pos_err:.3f} m off the plan (> {TOL_M} m); nothing written.")
     b_alt = np.asarray(back.alt, float)[1:]  # item 0 is the take-off
+    assert back.home is not None  # the two formats written here (qgc, wpl) always carry the home position
     amsl_back = {"amsl": b_alt, "relative": b_alt + float(back.home[2]),
                  "terrain": b_alt + ground.height(bxy)}[altitude_frame]
     alt_err = float(np.abs(amsl_back - z).max())

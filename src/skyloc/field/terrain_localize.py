@@ -69,6 +69,7 @@ def localize_on_dem(anchors, z, slants, ground, antenna_nominal: float = 0.0, x0
         g = np.where(ok, ground.height(np.where(ok[:, None], pos, A[:, 0, :])), g)
         if moved <= tol:
             return pos, g + antenna_nominal, it
+    assert pos is not None, f"max_iter must be at least 1, got {max_iter}"
     return pos, g + antenna_nominal, max_iter
 
 

@@ -111,8 +111,9 @@ def annulus_bounds(slant, z, eps_s: float, gamma_d=0.0, gamma_h=0.0, node_height
     return np.maximum(low, 0.0), up
 
 
-def build_constraints(wx, wy, low, up, orientation, sel, gamma_d: float,
-                      half_angle: float = WEDGE_HALF_ANGLE):
+def build_constraints(wx, wy, low, up, orientation, sel, gamma_d: float | np.ndarray,
+                      half_angle: float = WEDGE_HALF_ANGLE
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Flatten the constraints of the selected ranges of each node for :func:`region_kernel`.
 
     Parameters

@@ -33,7 +33,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numba import njit
@@ -56,6 +56,7 @@ from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates
 
 if TYPE_CHECKING:
     from ..field.geodesy import LocalFrame
+    from ..model.trilateration import TrilaterationResult
 
 __all__ = ["LocalizeOptions", "LocalizeResult", "check_bounds", "implied_d_min", "localize_log",
            "localize_records", "localize_reference", "node_heights", "solve_least_squares"]
@@ -64,6 +65,12 @@ __all__ = ["LocalizeOptions", "LocalizeResult", "check_bounds", "implied_d_min",
 TAU = 1e-6
 #: Ranges of the first estimate (picks the certifying sets only).
 START_RANGES = 32
+
+
+class _NodeNames(Protocol):
+    """Node names indexed by node id: the log's list, or one bucket's strided view of it (``_Strided``)."""
+
+    def __getitem__(self, i: int, /) -> str: ...
 
 
 @dataclass(frozen=True)
@@ -167,7 +174,7 @@ class LocalizeOptions:
         """The error model every certified bound rests on (the ``assumptions`` block of ``--json``)."""
         a = self.node_height_max
         field = (self.eps_s, self.gamma_d, self.gamma_h, a) == (0.10, 1.0, 1.0, 2.0)
-        out = {
+        out: dict[str, Any] = {
             "error_model": "field" if field else "custom",
             "parameters": {"eps_s": self.eps_s, "gamma_d": self.gamma_d, "gamma_h": self.gamma_h,
                            "node_height_max": a, "tolerate": self.tolerate},
@@ -246,12 +253,13 @@ def solve_least_squares(wx, wy, ground, offsets, x0, max_batch: int = 2_000_000)
     Returns (position (n, 2), status (n,), residual RMS (n,)).
     """
     offsets = np.asarray(offsets, np.int64)
+    fused: Callable[..., TrilaterationResult] | None
     try:  # the fused CSR kernel of skyloc.model.trilateration, where installed (no padding at all)
-        from ..model.trilateration import trilaterate_csr
+        from ..model.trilateration import trilaterate_csr as fused
     except ImportError:
-        trilaterate_csr = None
-    if trilaterate_csr is not None:
-        res = trilaterate_csr(np.column_stack([wx, wy]), ground, offsets, x0=x0)
+        fused = None
+    if fused is not None:
+        res = fused(np.column_stack([wx, wy]), ground, offsets, x0=x0)
         return res.position, res.status, res.residual
     k = np.diff(offsets)
     n = len(k)
@@ -384,7 +392,7 @@ def _bits(mask: np.ndarray, s: int) -> np.ndarray:
     return ((mask[:, None] >> np.arange(s)[None, :]) & 1).astype(bool)
 
 
-def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[str] | None = None) -> list[dict]:
+def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNames | None = None) -> list[dict]:
     """Localize every node of ``rec`` (:data:`~skyloc.localize.rangelog.RECORD_DTYPE`, all rows of each node).
 
     Returns one dict per node, in node-id order: ``node`` (name), ``x``, ``y``, ``bound_m``
@@ -507,8 +515,9 @@ def row_precisions(rec: np.ndarray, opts: LocalizeOptions) -> tuple[np.ndarray, 
     columns, metres, the meaning of --gamma-d / --gamma-h): the logger knows its GPS fix better than
     a global option (an RTK fix, a lost fix). An empty field means "not known": the option.
     """
-    gd = rec["gamma_d"] if "gamma_d" in rec.dtype.names else np.full(len(rec), np.nan)
-    gh = rec["gamma_h"] if "gamma_h" in rec.dtype.names else np.full(len(rec), np.nan)
+    cols = rec.dtype.names or ()
+    gd = rec["gamma_d"] if "gamma_d" in cols else np.full(len(rec), np.nan)
+    gh = rec["gamma_h"] if "gamma_h" in cols else np.full(len(rec), np.nan)
     return (np.ascontiguousarray(np.where(np.isnan(gd), opts.gamma_d, gd)),
             np.ascontiguousarray(np.where(np.isnan(gh), opts.gamma_h, gh)))
 
@@ -552,7 +561,7 @@ class _Out:
     """Per-node results of :func:`localize_records` (arrays over the batch's nodes) to turn into dicts."""
 
     ids: np.ndarray
-    names: object
+    names: _NodeNames | None
     k: np.ndarray
     offsets: np.ndarray
     line: np.ndarray
@@ -627,10 +636,10 @@ def node_dicts(o: _Out) -> list[dict]:
     t_way = np.stack([o.wx[t], o.wy[t]], -1).tolist()
     t_beta = [math.degrees(v) for v in o.beta.tolist()]
     t_dmin, t_eq39 = o.tdmin.tolist(), o.eq39.tolist()
-    flag_lists = [[] for _ in range(n)]
+    flag_lists: list[list[str]] = [[] for _ in range(n)]
     masks = _flag_masks(o)
-    for j in np.flatnonzero(np.any(np.column_stack([m for _, m in masks]), axis=1)) if n else []:
-        flag_lists[j] = [name for name, m in masks if m[j]]
+    for i in np.flatnonzero(np.any(np.column_stack([m for _, m in masks]), axis=1)) if n else []:
+        flag_lists[i] = [name for name, m in masks if m[i]]
     ls = o.ls_pos.tolist() if o.ls_pos is not None else [[math.nan] * 2] * n
     has_ls = (np.isfinite(o.ls_pos).all(1) if o.ls_pos is not None else np.zeros(n, bool)).tolist()
     dmin_imp = None
@@ -638,8 +647,8 @@ def node_dicts(o: _Out) -> list[dict]:
         zt = np.full(n, np.nan)
         tr = o.trip[:, 0] >= 0
         zt[tr] = o.z[o.trip[tr]].max(1)
-        for j in np.flatnonzero(o.loc & ~tr):
-            zt[j] = float(np.median(o.z[o.offsets[j]:o.offsets[j + 1]]))
+        for i in np.flatnonzero(o.loc & ~tr):
+            zt[i] = float(np.median(o.z[o.offsets[i]:o.offsets[i + 1]]))
         dmin_imp = np.full(n, np.nan)
         dmin_imp[o.loc] = implied_d_min(opts.precision, zt[o.loc], opts.eps_s, opts.gamma_d, opts.gamma_h)
         dmin_imp = dmin_imp.tolist()
@@ -720,10 +729,11 @@ def node_dicts_reference(o: _Out) -> list[dict]:
         if secure is not None:
             d["secure"] = secure[j]
             if loc[j]:
-                replaced = o.ls_pos is not None and bool(np.isfinite(o.ls_pos[j]).all())
-                d["position"] = "secure_centre" if replaced else "least_squares"
-                if replaced:
+                if o.ls_pos is not None and bool(np.isfinite(o.ls_pos[j]).all()):  # replaced by the centre
+                    d["position"] = "secure_centre"
                     d["least_squares"] = {"x": float(o.ls_pos[j, 0]), "y": float(o.ls_pos[j, 1])}
+                else:
+                    d["position"] = "least_squares"
             if not secure[j]["accepted"]:
                 flags.append("secure_rejected")
         d["flags"] = flags
@@ -942,7 +952,7 @@ def localize_reference(rec: np.ndarray, opts: LocalizeOptions, node_names=None) 
     Returns ``{node id: {"x", "y", "bound_m", "outlier_lines", "reason"}}``. Exponential in
     nothing but quadratic in the ranges per node: for small logs (tests).
     """
-    out = {}
+    out: dict[int, dict] = {}
     for nid in np.unique(rec["node"]):
         r = rec[rec["node"] == nid]
         r = r[np.argsort(r["line"])]
@@ -1004,7 +1014,7 @@ def _reference_constraints(w, low, up, o, gamma_d):
     return circles, lines
 
 
-def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, node_names: list[str],
+def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, node_names: _NodeNames,
                  sample: int = 100, seed: int = 0, extra: int = 4) -> int:
     """Independent re-check of the certified bounds of up to ``sample`` localized nodes.
 
@@ -1292,7 +1302,7 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
         bad = sorted(reader.bad_rows, key=lambda b: b.line)
         if reader.n_bad and not skip_bad_rows:
             exc = bad_rows_error(path, bad, reader.n_bad)
-            exc.bad_rows, exc.n_bad = bad, reader.n_bad
+            exc.bad_rows, exc.n_bad = bad, reader.n_bad  # declared on InputFileError (the CLI lists them)
             raise exc
     finally:
         if pool is not None:

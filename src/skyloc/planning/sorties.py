@@ -40,7 +40,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -68,7 +68,17 @@ def scan_rule(plan: Plan) -> tuple[str, int]:
 
 def cut_between_scans(plan: Plan) -> bool:
     """Whether ``plan`` is split between whole scans (a scan rule, and every waypoint on a scan)."""
-    return scan_rule(plan)[0] in SCAN_RULES and (np.asarray(plan.scan) >= 0).all()
+    return scan_rule(plan)[0] in SCAN_RULES and bool((np.asarray(plan.scan) >= 0).all())
+
+
+class _SplitMeta(TypedDict):
+    """The fields every split passes to :class:`Sorties` unchanged (the request's limits)."""
+
+    drones: int
+    battery_m: float | None
+    time_limit_s: float
+    length_limit_m: float | None
+    home: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -271,9 +281,9 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
     h_xy = start if home is None else np.asarray(home, float).reshape(2)
     if not np.isfinite(h_xy).all():
         raise ParameterError(f"--home must be finite. Got {home!r}.")
-    meta = dict(drones=drones, battery_m=None if battery_m is None else float(battery_m), time_limit_s=time_limit_s,
-                length_limit_m=length_limit if math.isfinite(length_limit) else None,
-                home=(float(h_xy[0]), float(h_xy[1])))
+    meta = _SplitMeta(drones=drones, battery_m=None if battery_m is None else float(battery_m),
+                      time_limit_s=time_limit_s, length_limit_m=length_limit if math.isfinite(length_limit) else None,
+                      home=(float(h_xy[0]), float(h_xy[1])))
     fits_items = max_waypoints is None or plan.n_waypoints <= int(max_waypoints)
     if drones == 1 and fits_items:
         one = plan if np.hypot(*(h_xy - start)) <= 1e-9 else _sortie_plan(
@@ -482,7 +492,7 @@ def _assign(times: list[float], drones: int) -> tuple[list[int], list[int]]:
 
 
 def _split_scans(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints, check,
-                 samples, seed, meta, home) -> Sorties:
+                 samples, seed, meta: _SplitMeta, home) -> Sorties:
     table = _scan_table(plan, drone, hover, home)
     cost = _Cost(table)
     n = table.n
@@ -559,7 +569,8 @@ def _choose_cuts(cost: _Cost, n: int, o: int, ok, drones: int) -> list[tuple[int
     return best[1] if best is not None else fewest
 
 
-def _scan_sorties(plan, table: _Scans, cuts, drone, battery_m, hover, drones, overlap, meta) -> Sorties:
+def _scan_sorties(plan, table: _Scans, cuts, drone, battery_m, hover, drones, overlap,
+                  meta: _SplitMeta) -> Sorties:
     from ..field.flight_time import flight_estimate
 
     model = _drone_for(drone, battery_m)
@@ -637,7 +648,7 @@ def _leg_matrix_reference(pts: np.ndarray, v: float, a: float) -> tuple[np.ndarr
 
 
 def _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints, check,
-                     time_limit, meta, home) -> Sorties:
+                     time_limit, meta: _SplitMeta, home) -> Sorties:
     """Capacitated vehicle routing with a distance (or time) limit per vehicle: OR-Tools routing up to
     :data:`ROUTING_MAX_WAYPOINTS` waypoints, above it the optimal cut of the plan's own flight order
     (:func:`_tour_cuts`)."""
@@ -936,6 +947,12 @@ def _omni_uncovered(sorties: Sorties, pts: np.ndarray) -> tuple[int, list]:
     return int(miss.sum()), [(float(x), float(y)) for x, y in transform_of(sorties.parent).to_area(pts[miss][:20])]
 
 
+def _span(s: Sortie) -> tuple[int, int]:
+    """(first, last) scan of a sortie of a split between scans (where they are always set)."""
+    assert s.scans is not None, "a sortie cut between scans has its scans"
+    return s.scans
+
+
 def _dir_uncovered(sorties: Sorties, pts: np.ndarray) -> tuple[int, list]:
     """Points of each sortie's band that its own waypoints do not measure within the guarantee.
 
@@ -947,11 +964,12 @@ def _dir_uncovered(sorties: Sorties, pts: np.ndarray) -> tuple[int, list]:
 
     cp = canonical(sorties.parent)
     x_of = {int(k): float(x) for k, x in zip(cp.scan, cp.waypoints[:, 0])}  # canonical x of each scan
-    ordered = sorted(sorties, key=lambda s: s.scans)
-    cuts = [0.5 * (x_of[b.scans[0]] + x_of[a.scans[1]]) for a, b in zip(ordered[:-1], ordered[1:])]
+    ordered = sorted(sorties, key=_span)
+    cuts = [0.5 * (x_of[_span(b)[0]] + x_of[_span(a)[1]]) for a, b in zip(ordered[:-1], ordered[1:])]
     to_area = transform_of(sorties.parent).to_area
     edges = [-math.inf, *cuts, math.inf]
-    count, examples = 0, []
+    count = 0
+    examples: list = []  # the checker's failures, (x, y) first
     for j, s in enumerate(ordered):
         band = (pts[:, 0] >= edges[j]) & (pts[:, 0] < edges[j + 1])
         if not band.any():

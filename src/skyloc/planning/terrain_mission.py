@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +33,9 @@ from ..field.polyline import densify
 from ..field.terrain_export import TerrainExport, export_terrain_plan
 from ..scenario import Drone
 from .relief import Relief, TerrainPlan, follow_profile
+
+if TYPE_CHECKING:
+    from .sorties import Sorties
 
 __all__ = ["export_terrain_mission", "sortie_terrain_plan"]
 
@@ -53,7 +57,7 @@ def sortie_terrain_plan(tp: TerrainPlan, sortie, ground) -> TerrainPlan:
 def export_terrain_mission(tp: TerrainPlan, ground, frame, path, fmt: str | None = None, firmware: str = "px4",
                            altitude_frame: str = "amsl", drone: Drone | None = None,
                            max_items: int | None = None, hover_s: float | None = None
-                           ) -> tuple[list[TerrainExport], object | None]:
+                           ) -> tuple[list[TerrainExport], Sorties | None]:
     """Write ``tp`` to ``path`` (``.plan`` or ``.waypoints``), or one file per sortie when it holds too many items.
 
     ``hover_s`` replaces the plan's hover rule (s at each ranging waypoint, ``skyloc export --hover``).

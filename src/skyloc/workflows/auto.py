@@ -485,12 +485,12 @@ def plan_auto(request: AutoRequest | Any = "500x500", precision: float | None = 
     CheckFailedError
         every finalist was refuted by its independent check or the Monte Carlo missions.
     """
+    if precision is not None:
+        options["precision"] = precision
     if not isinstance(request, AutoRequest):
-        if precision is not None:
-            options["precision"] = precision
         request = AutoRequest(area=request, **options)
-    elif precision is not None or options:
-        request = replace(request, **({"precision": precision} if precision is not None else {}), **options)
+    elif options:
+        request = replace(request, **options)
     return _plan_auto(request, progress)
 
 
@@ -819,6 +819,7 @@ def _runners_up(ev: _Evaluator, winner: Candidate, final: dict, drones: int) -> 
         if not c.feasible:
             c.status, c.why = "infeasible", f"{c.constraint}: {c.reason}" if c.constraint else str(c.reason)
         elif winner.sorties == 1 and not c.fits:
+            assert c.flight_time_s is not None and c.path_length_m is not None  # set on every feasible one
             over = []
             if c.flight_time_s > ev.time_limit:
                 over.append(f"{c.flight_time_s:.0f} s > {ev.time_limit:.0f} s usable")
@@ -827,6 +828,7 @@ def _runners_up(ev: _Evaluator, winner: Candidate, final: dict, drones: int) -> 
             c.status, c.why = "battery", "one charge: " + ", ".join(over)
         else:
             t = c.mission_time_s if c.mission_time_s is not None else c.flight_time_s
+            assert t is not None  # a feasible candidate has its flight time (predicted or flown)
             c.status = "longer"
             c.why = (f"{t - w_time:+.0f} s ({100 * (t / w_time - 1):+.1f} %)" if w_time
                      else f"{t:.0f} s")
@@ -836,7 +838,8 @@ def _runners_up(ev: _Evaluator, winner: Candidate, final: dict, drones: int) -> 
 
 def _no_configuration(ev: _Evaluator, precision, eps_s, gamma_d, algorithms, h_lo, h_hi, iw_lo, iw_hi) -> InfeasibleError:
     """Why no configuration of the window works, as one line with the numbers."""
-    bits, sugg = [], {}
+    bits: list[str] = []
+    sugg: dict[str, float] = {}
     for alg in algorithms:
         mine = [c for c in ev.memo.values() if c.algorithm == alg]
         best = min(mine, key=lambda c: (c.h, c.i_w))  # lowest and densest: the most favourable corner

@@ -87,8 +87,9 @@ def _sim_kwargs(entry: PlannerEntry, common: dict, own: dict) -> dict:
     out = {}
     for k, v in raw.items():
         v = known[k].check(v)
+        to_si = known[k].to_si
         if v is not None:
-            out[k] = known[k].to_si(v) if known[k].to_si is not None else v
+            out[k] = to_si(v) if to_si is not None else v
     return out
 
 
@@ -234,11 +235,12 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
 
             tp, _ = checked_plan_on_dem(name, scenario, kwargs["precision"], kwargs["i_w"], ground, terrain.mode)
         fixed = None if random_path else (tp.plan if tp is not None else entry.make_plan(scenario, **kwargs))
+        simulate = entry.simulator()  # _check_names kept planners with a simulator only
         for i in it:
-            plan = entry.make_plan(scenario, **{**kwargs, "seed": path_seed(seed, i)}) if random_path else fixed
+            plan = entry.make_plan(scenario, **{**kwargs, "seed": path_seed(seed, i)}) if fixed is None else fixed
             plans.append(plan)
             src = {} if tp is None else {"source": terrain_source(tp, nodes[i], world, keys[i], ground)}
-            results.append(entry.simulate(plan, nodes[i], world, keys[i], **sim, **src))
+            results.append(simulate(plan, nodes[i], world, keys[i], **sim, **src))
         out[name] = _summarize(entry, plans, results, scenario, kwargs, sim)
         if tp is not None:
             from ..planning.relief import terrain_flight_time

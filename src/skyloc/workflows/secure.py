@@ -99,7 +99,9 @@ def secure_payload(plan, seconds: float, chk: dict | None = None) -> dict:
     dict
     """
     chk = verdict(plan) if chk is None else chk
-    s = get_planner(plan.algorithm).summary(plan)
+    summary = get_planner(plan.algorithm).summary
+    assert summary is not None  # every bee planner registers its JSON summary
+    s = summary(plan)
     out = {k: s[k] for k in _HEAD}
     out["solve_seconds"] = seconds
     out.update({"constraints_ok": chk["ok"], "constraint_failures": chk["failures"]})
