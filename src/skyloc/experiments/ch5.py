@@ -225,7 +225,15 @@ def fig5_3(ctx, results):
 # Fig. 5.5
 # --------------------------------------------------------------------------------------------
 
-FIG55 = {"area": (500.0, 500.0), "r": 100.0, "h": 30.0}
+class _Fig55(TypedDict):
+    """The setting of Fig. 5.5: the area's sides (m), r, h."""
+
+    area: tuple[float, float]
+    r: float
+    h: float
+
+
+FIG55: _Fig55 = {"area": (500.0, 500.0), "r": 100.0, "h": 30.0}
 
 
 def _fig55_tsp() -> str:

@@ -25,6 +25,7 @@ RMSE_z ~ 0.1 m) states ``--dem-accuracy``; the design treats the value as a boun
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
@@ -36,6 +37,7 @@ from ..exceptions import InputFileError, ParameterError
 if TYPE_CHECKING:  # an annotation only: pyproj is not loaded by the flat plan commands (issue 27)
     import rasterio.crs
     from affine import Affine
+    from numpy.typing import ArrayLike
     from pyproj import Transformer
 
     from .geodesy import LocalFrame
@@ -56,15 +58,24 @@ _FEET = {"ft", "foot", "feet", "us survey foot", "ftus", "us_survey_foot"}
 class Ground(Protocol):
     """What planning, simulation, export and localization ask of the terrain."""
 
-    accuracy: float
-    flat: bool
+    @property
+    def accuracy(self) -> float:
+        """Vertical accuracy (m) of the heights."""
 
-    def height(self, xy) -> np.ndarray:
+    @property
+    def flat(self) -> bool:
+        """Whether this is the thesis's flat ground (no terrain data)."""
+
+    def height(self, xy: ArrayLike) -> np.ndarray:
         """Ground height (m AMSL) at local-metre points ``xy`` (..., 2)."""
 
     @property
     def statement(self) -> str:
         """What a guarantee made on this ground assumes (``terrain`` in the JSON)."""
+
+    @property
+    def pixel_m(self) -> float:
+        """Spacing (m) of the ground's information (a DEM's pixel; infinite for flat ground)."""
 
 
 @dataclass(frozen=True)
@@ -75,7 +86,7 @@ class FlatGround:
     accuracy: float = 0.0
     flat: bool = True
 
-    def height(self, xy) -> np.ndarray:
+    def height(self, xy: ArrayLike) -> np.ndarray:
         """``altitude`` everywhere."""
         p = np.asarray(xy, float)
         return np.full(p.shape[:-1], float(self.altitude))
@@ -129,12 +140,12 @@ class DEM:
             return max(a * 111_320.0 * math.cos(lat), e * 110_574.0)
         return max(a, e)
 
-    def raster_xy(self, xy) -> tuple[np.ndarray, np.ndarray]:
+    def raster_xy(self, xy: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Local metres -> coordinates in the raster's CRS (through WGS84)."""
         lat, lon = self.frame.to_wgs84(np.asarray(xy, float).reshape(-1, 2))
         return self._to_raster.transform(np.asarray(lon, float), np.asarray(lat, float))
 
-    def height(self, xy) -> np.ndarray:
+    def height(self, xy: ArrayLike) -> np.ndarray:
         """Bilinear ground height (m AMSL) at ``xy`` (..., 2) local metres; refuses nodata with the numbers."""
         p = np.asarray(xy, float)
         shape = p.shape[:-1]
@@ -155,7 +166,7 @@ def _affine(t, x, y):
     return t.a * x + t.b * y + t.c, t.d * x + t.e * y + t.f
 
 
-def bilinear(data: np.ndarray, transform, X, Y) -> np.ndarray:
+def bilinear(data: np.ndarray, transform: Affine, X: ArrayLike, Y: ArrayLike) -> np.ndarray:
     """Bilinear interpolation of ``data`` between pixel centres at raster-CRS points (X, Y).
 
     NaN where any of the four cells is NaN or outside the grid. Hand-written (a few numpy lines)
@@ -178,7 +189,7 @@ def bilinear(data: np.ndarray, transform, X, Y) -> np.ndarray:
     return np.where(ok, out, np.nan)
 
 
-def bilinear_reference(data: np.ndarray, transform, x: float, y: float) -> float:
+def bilinear_reference(data: np.ndarray, transform: Affine, x: float, y: float) -> float:
     """One point, literally: the four pixel centres around (x, y) and the bilinear formula."""
     col, row = _affine(~transform, x, y)
     fc, fr = col - 0.5, row - 0.5
@@ -270,7 +281,8 @@ def open_dem(path: str | Path, frame: LocalFrame, accuracy: float | None = None,
     return DEM(data, transform, crs, frame, float(accuracy), str(p), src)
 
 
-def write_dem(path: str | Path, heights: np.ndarray, transform, crs, nodata: float | None = None,
+def write_dem(path: str | Path, heights: np.ndarray, transform: Affine, crs: str | rasterio.crs.CRS,
+              nodata: float | None = None,
               tags: dict | None = None) -> Path:
     """Write a single-band float32 GeoTIFF (rows north to south as ``transform`` says): tests and demos."""
     import rasterio
@@ -285,7 +297,8 @@ def write_dem(path: str | Path, heights: np.ndarray, transform, crs, nodata: flo
     return Path(path)
 
 
-def local_dem(path: str | Path, frame: LocalFrame, fn, bounds: tuple[float, float, float, float], pixel: float = 5.0,
+def local_dem(path: str | Path, frame: LocalFrame, fn: Callable[[np.ndarray, np.ndarray], ArrayLike],
+              bounds: tuple[float, float, float, float], pixel: float = 5.0,
               crs: str | None = None, nodata: float | None = None, tags: dict | None = None) -> Path:
     """Write a DEM of ``fn(x, y)`` (local metres -> m AMSL) over ``bounds`` in a UTM or given CRS.
 

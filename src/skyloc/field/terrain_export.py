@@ -35,6 +35,7 @@ refused as by the flat exporter (``field.export._require_items``, ``item_budget`
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,6 +50,13 @@ from .readback import TOL_M, read_back
 from .route import build_route, plan_hover_s
 from .terrain import FlatGround
 from .terrain_profile import fixed_vertices, leg_clearance, simplify_profile
+
+if TYPE_CHECKING:  # annotations only (planning and the scenario sit above field)
+    from numpy.typing import ArrayLike
+
+    from ..planning.relief import TerrainPlan
+    from ..scenario import Drone
+    from .terrain import Ground
 
 __all__ = ["TerrainExport", "export_terrain_plan", "design_band", "simplified_route", "FRAMES"]
 
@@ -118,7 +126,7 @@ def _dense_route(tp, drone, hover_s: float | None = None):
     return xy, hold_k, np.interp(s_k, s_tp, tp.route_z)
 
 
-def design_band(tp, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def design_band(tp: TerrainPlan, xy: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arc positions along ``xy`` of ``tp``'s ranging waypoints and the lowest / highest altitude of each.
 
     From the plan's relief at its own altitudes (``relative height = z - ground - antenna`` over the
@@ -130,8 +138,9 @@ def design_band(tp, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return s_w, z - tp.relief.h_lo - tp.h_design, z - tp.relief.h_hi + tp.h_design
 
 
-def simplified_route(tp, ground, drone, step: float | None = None, altitude_frame: str = "amsl",
-                     hover_s: float | None = None):
+def simplified_route(tp: TerrainPlan, ground: Ground, drone: Drone, step: float | None = None,
+                     altitude_frame: str = "amsl", hover_s: float | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """The route exported: dense vertices, hover times, AMSL altitudes, and the dense vertex count (module doc).
 
     In the ``terrain`` frame the autopilot flies each leg at its terrain data plus the height above
@@ -151,8 +160,8 @@ def simplified_route(tp, ground, drone, step: float | None = None, altitude_fram
     return xy[idx], hold[idx], zs, len(xy)
 
 
-def export_terrain_plan(tp, ground, frame: LocalFrame, fmt: str = "qgc", firmware: str = "px4",
-                        altitude_frame: str = "amsl", drone=None, max_items: int | None = None,
+def export_terrain_plan(tp: TerrainPlan, ground: Ground, frame: LocalFrame, fmt: str = "qgc", firmware: str = "px4",
+                        altitude_frame: str = "amsl", drone: Drone | None = None, max_items: int | None = None,
                         simplify: bool = True, require_items: bool = True,
                         hover_s: float | None = None) -> TerrainExport:
     """Write ``tp`` as a QGC ``.plan`` (``fmt="qgc"``) or ``QGC WPL 110`` (``"wpl"``) text (module doc).

@@ -22,10 +22,16 @@ to lie in, exact for the bilinear surface.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..model.trilateration import trilaterate
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .terrain import DEM, Ground
 
 __all__ = ["localize_on_dem", "ground_range", "ground_range_reference"]
 
@@ -35,7 +41,8 @@ _N_CIRCLE = 16
 _BLOCK_CELLS = 4_000_000
 
 
-def localize_on_dem(anchors, z, slants, ground, antenna_nominal: float = 0.0, x0=None, max_iter: int = 20,
+def localize_on_dem(anchors: ArrayLike, z: ArrayLike, slants: ArrayLike, ground: Ground,
+                    antenna_nominal: float = 0.0, x0: ArrayLike | None = None, max_iter: int = 20,
                     tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray, int]:
     """Estimates of nodes from their slant ranges over relief (module doc).
 
@@ -113,7 +120,7 @@ def _refuse(dem, centres, bad, why: str):
         "holes, or fill them (gdal_fillnodata).")
 
 
-def ground_range(dem, centres, radii) -> tuple[np.ndarray, np.ndarray]:
+def ground_range(dem: DEM, centres: ArrayLike, radii: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Least and largest ground height (m AMSL) of the DEM over each disc (centre (n, 2), radius (n,), local m).
 
     The DEM is bilinear between pixel centres (:func:`~skyloc.field.terrain.bilinear`). Over a rectangle
@@ -159,7 +166,7 @@ def ground_range(dem, centres, radii) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def ground_range_reference(dem, centre, radius: float) -> tuple[float, float]:
+def ground_range_reference(dem: DEM, centre: ArrayLike, radius: float) -> tuple[float, float]:
     """One disc, literally, one point at a time (the oracle of :func:`ground_range`).
 
     Its raster box, and the bilinear DEM at every grid node inside it, every crossing of its edges with

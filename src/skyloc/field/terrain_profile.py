@@ -34,10 +34,16 @@ DEM call per point) the tests compare it with.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..exceptions import CheckFailedError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .terrain import Ground
 
 __all__ = ["simplify_profile", "fixed_vertices", "leg_clearance", "leg_clearance_reference", "sample_step",
            "MARGIN_M"]
@@ -47,14 +53,14 @@ __all__ = ["simplify_profile", "fixed_vertices", "leg_clearance", "leg_clearance
 MARGIN_M = 0.005
 
 
-def sample_step(ground, step: float | None = None) -> float:
+def sample_step(ground: Ground, step: float | None = None) -> float:
     """Spacing (m) of the DEM samples along a leg: ``step``, else a quarter of the pixel, at most 1 m."""
     if step is not None:
         return float(step)
     return float(min(ground.pixel_m / 4.0, 1.0))
 
 
-def fixed_vertices(xy, hold=None, tol: float = 1e-9) -> np.ndarray:
+def fixed_vertices(xy: ArrayLike, hold: ArrayLike | None = None, tol: float = 1e-9) -> np.ndarray:
     """Vertices that must stay: the ends, the hover stops (``hold > 0``) and every turn of the path."""
     p = np.asarray(xy, float)
     keep = np.zeros(len(p), bool)
@@ -89,9 +95,10 @@ def _between_samples(g: np.ndarray) -> np.ndarray:
     return MARGIN_M + 0.25 * local
 
 
-def simplify_profile(xy, z, ground, clearance: float, keep=None, band_s=None, band_lo=None, band_hi=None,
-                     floor=None, step: float | None = None, land_at: float | None = None
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def simplify_profile(xy: ArrayLike, z: ArrayLike, ground: Ground, clearance: float, keep: ArrayLike | None = None,
+                     band_s: ArrayLike | None = None, band_lo: ArrayLike | None = None,
+                     band_hi: ArrayLike | None = None, floor: np.ndarray | None = None, step: float | None = None,
+                     land_at: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The fewest vertices (greedily) of the route ``xy`` (k, 2) and their AMSL altitudes (module doc).
 
     Parameters
@@ -232,7 +239,8 @@ def _land(idx, alt, z_end, s, keep, fine_s, need, bs, blo, bhi):
 
     n = len(idx)
     first_free = max([j for j in range(n - 1) if keep[idx[j]]], default=0)  # the tail may start there or later
-    best = (climb(np.asarray(alt[first_free:])) + alt[-1] - z_end, None)  # its landing descends the excess too
+    # (vertical travel, the tail (j, c, z_c) giving it; None: the forward walk's); its landing descends the excess too
+    best: tuple[float, tuple[int, int, float] | None] = (climb(np.asarray(alt[first_free:])) + alt[-1] - z_end, None)
     for c, z_c in cands:
         for j in range(n - 2, first_free - 1, -1):
             a = idx[j]
@@ -251,7 +259,7 @@ def _land(idx, alt, z_end, s, keep, fine_s, need, bs, blo, bhi):
     return idx[:j + 1] + [c, e], alt[:j + 1] + [z_c, z_end]
 
 
-def leg_clearance(xy, z, ground, step: float | None = None) -> float:
+def leg_clearance(xy: ArrayLike, z: ArrayLike, ground: Ground, step: float | None = None) -> float:
     """Smallest height (m) of the straight 3-D legs through ``xy``/``z`` above the ground.
 
     Each leg sampled every ``step`` (:func:`sample_step`) metres at least, its ends included, in one
@@ -270,7 +278,7 @@ def leg_clearance(xy, z, ground, step: float | None = None) -> float:
     return float((pz - ground.height(np.stack([px, py], axis=-1))).min())
 
 
-def leg_clearance_reference(xy, z, ground, step: float) -> float:
+def leg_clearance_reference(xy: np.ndarray, z: np.ndarray, ground: Ground, step: float) -> float:
     """:func:`leg_clearance`, slowly: every leg walked point by point every ``step`` m, one DEM call each."""
     worst = math.inf
     for i in range(len(xy) - 1):

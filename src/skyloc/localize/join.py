@@ -400,7 +400,7 @@ def join_ranges(track, ranges, clock: ClockOffset, sigma_factor: float = SIGMA_F
                              "(1-sigma metres, horizontal and vertical) to use for them.")
     n = len(ranges)
     tf = ranges.time + clock.at(ranges.time)
-    bad = []
+    bad: list[tuple[int, str]] = []  # (log line, why), as JoinResult.bad_rows
     keep = np.ones(n, bool)
 
     def drop(mask, why):

@@ -346,7 +346,7 @@ def _register_block(wi, ni, slot, in_range, below, ground, d_min, type_of_slot, 
                 slot_wp[j, s] = fill_w[s]
                 slot_dist[j, s] = fill_d[s]
         if touched:
-            T = np.int64(-1)
+            T: np.int64 | int = np.int64(-1)  # numba types it int64; ``first`` may be the Python int _BIG
             for k in range(3):
                 first = _BIG
                 for s in range(6):

@@ -211,7 +211,7 @@ def _scan_block(nodes, ni, answer_until, xk, y0, iw, rr, j_min, j_max, first, up
     m = ni.shape[0]
     start = np.empty(m, np.int64)
     cnt = np.empty(m, np.int64)
-    total = 0
+    total: np.int64 | int = 0  # numba types it int64; np.int64(0) in max keeps mypy's type int64 (not a protocol)
     for t in range(m):
         j = ni[t]
         dx = nodes[j, 0] - xk
@@ -225,11 +225,11 @@ def _scan_block(nodes, ni, answer_until, xk, y0, iw, rr, j_min, j_max, first, up
             hi = j_max
         jl = np.int64(lo)
         jh = np.int64(hi)
-        n_t = max(jh - jl + 1, 0)
+        n_t = max(jh - jl + 1, np.int64(0))
         s_t = first + (jl - j_min) if up else first + (j_max - jh)
         until = answer_until[j]
         if until < s_t + n_t - 1:       # written so that answer_until = int64 max cannot overflow
-            n_t = max(until - s_t + 1, 0)
+            n_t = max(until - s_t + 1, np.int64(0))
         start[t] = s_t
         cnt[t] = n_t
         total += n_t

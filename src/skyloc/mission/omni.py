@@ -722,12 +722,12 @@ class _Reference:
         self.lattice = lattice
         self.wps = plan.waypoints
         self.scan_of = [int(s) for s in plan.scan]
-        self.kept = [{} for _ in range(n)]  # waypoint -> kept ground distance (>= d_min)
-        self.measured = [{} for _ in range(n)]  # waypoint -> any ground distance measured
-        self.in_range_at = [set() for _ in range(n)]  # waypoints that heard the node
-        self.picks = [[] for _ in range(n)]  # the rough-estimate measurements
-        self.target = [None] * n  # waypoint at which the node is finished
-        self.final = [None] * n  # its three ranging waypoints
+        self.kept: list[dict[int, float]] = [{} for _ in range(n)]  # waypoint -> kept ground distance (>= d_min)
+        self.measured: list[dict[int, float]] = [{} for _ in range(n)]  # waypoint -> any ground distance measured
+        self.in_range_at: list[set[int]] = [set() for _ in range(n)]  # waypoints that heard the node
+        self.picks: list[list[int]] = [[] for _ in range(n)]  # the rough-estimate measurements
+        self.target: list[int | None] = [None] * n  # waypoint at which the node is finished
+        self.final: list[list[int] | None] = [None] * n  # its three ranging waypoints
         self.finished = [False] * n
         self.retried = [False] * n
         self.reason = np.full(n, -1, np.int64)
@@ -856,6 +856,7 @@ class _Reference:
     def finish(self, j: int, i: int) -> None:
         """All three ranging waypoints flown: final trilateration from the kept distances."""
         f = self.final[i]
+        assert f is not None  # finish runs at the node's target, set with its final waypoints by choose
         if not all(x in self.in_range_at[i] for x in f):
             self.fail(j, i, Reason.OUT_OF_RANGE)
             return
