@@ -44,3 +44,15 @@ def test_the_root_api_is_typed_for_checkers():
                 assert isinstance(imp, ast.ImportFrom) and imp.level == 1, ast.unparse(imp)
                 typed.update({a.name: f".{imp.module}" for a in imp.names if a.asname is None})
     assert typed == skyloc._API
+
+
+#: Public functions (the ``__all__`` of every module) with a parameter or the return value unannotated:
+#: 193 of 446 before issue 28's typing, 78 of 480 after the first pass, 3 now (tools/api_annotations.py
+#: lists them). Lower it when you annotate one; it may not grow.
+MAX_UNANNOTATED = 3
+
+
+def test_public_functions_keep_their_type_hints():
+    proc = subprocess.run([sys.executable, "tools/api_annotations.py", "--max", str(MAX_UNANNOTATED)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"tools/api_annotations.py --max {MAX_UNANNOTATED}:\n{proc.stdout}{proc.stderr}"

@@ -4,10 +4,12 @@
 builds its annotations at run time) and lists, per module, the functions of its ``__all__`` with a
 parameter or the return value unannotated; the last line is the count. The root API
 (``skyloc.__all__``) is checked by mypy through the ``TYPE_CHECKING`` block of skyloc/__init__.py.
+``--max N`` exits 1 above N (tests/test_typing.py holds the count there, so it cannot grow).
 """
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import inspect
 import pkgutil
@@ -39,13 +41,20 @@ def unannotated() -> tuple[int, dict[str, list[str]]]:
     return total, out
 
 
-def main() -> int:
-    """Print the list and the count."""
+def main(argv: list[str] | None = None) -> int:
+    """Print the list and the count; exit 1 when the count is above ``--max N`` (tests/test_typing.py)."""
+    parser = argparse.ArgumentParser(description="Public functions of skyloc without type hints.")
+    parser.add_argument("--max", type=int, default=None, metavar="N",
+                        help="fail (exit 1) when more than N public functions lack a hint")
+    args = parser.parse_args(argv)
     total, missing = unannotated()
     for mod, names in sorted(missing.items()):
         print(f"{mod}: {', '.join(names)}")
     n = sum(len(v) for v in missing.values())
     print(f"{n} of {total} public functions have a parameter or the return value unannotated")
+    if args.max is not None and n > args.max:
+        print(f"more than --max {args.max}: annotate the functions listed above", file=sys.stderr)
+        return 1
     return 0
 
 

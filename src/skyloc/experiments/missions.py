@@ -22,13 +22,17 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from ..mission.metrics import mean_ci95
 from ..scenario import Area, Drone, Radio, Scenario
 from .tasks import Task, canonical, task
+
+if TYPE_CHECKING:
+    from ..mission.result import MissionResult
+    from ..planning.plan import Plan
 
 __all__ = ["scenario_of", "plan_of", "mission_task", "fly_mission", "mission_record", "campaign_stats",
            "campaign_tasks"]
@@ -55,7 +59,7 @@ def _plan_cached(planner: str, scenario_json: str, plan_json: str):
     return get_planner(planner).make_plan(sc, **params)
 
 
-def plan_of(planner: str, scenario: dict, plan: dict):
+def plan_of(planner: str, scenario: dict, plan: dict) -> Plan:
     """The plan of a mission task (cached per process: every mission of a configuration shares it)."""
     return _plan_cached(planner, canonical(scenario), canonical(plan))
 
@@ -70,7 +74,7 @@ def _simulator(planner: str):
     return get_planner(planner).simulate
 
 
-def mission_record(res, precision: float | None = None, errors: bool = False) -> dict:
+def mission_record(res: MissionResult, precision: float | None = None, errors: bool = False) -> dict:
     """Exact summary of one :class:`~skyloc.mission.result.MissionResult` (JSON-able).
 
     Integer-valued statistics are kept as sums and counts (their means are then exact in any

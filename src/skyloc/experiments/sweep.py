@@ -28,7 +28,10 @@ from ..exceptions import InfeasibleError, ParameterError
 from .missions import campaign_stats, campaign_tasks, plan_of
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
     from ..workflows.registry import PlannerEntry
+    from .tasks import Task
 
 __all__ = ["SweepAxis", "parse_param", "sweep_axes", "sweep_points", "sweep_tasks", "sweep_rows",
            "plot_sweep", "SCENARIO_AXES", "MAX_POINTS"]
@@ -160,7 +163,8 @@ def _feasible(planner: str, sc: dict, pl: dict) -> str | None:
     return None
 
 
-def sweep_tasks(planner: str, points, n: int, missions: int, seed: int, sim: dict | None = None) -> list:
+def sweep_tasks(planner: str, points: Sequence[tuple[dict, dict, dict]], n: int, missions: int, seed: int,
+                sim: dict | None = None) -> list[Task]:
     """The mission tasks of every feasible point."""
     out = []
     for _, sc, pl in points:
@@ -169,7 +173,8 @@ def sweep_tasks(planner: str, points, n: int, missions: int, seed: int, sim: dic
     return out
 
 
-def sweep_rows(planner: str, points, n: int, missions: int, seed: int, results, sim: dict | None = None) -> list[dict]:
+def sweep_rows(planner: str, points: Sequence[tuple[dict, dict, dict]], n: int, missions: int, seed: int,
+               results: Mapping[Task, dict], sim: dict | None = None) -> list[dict]:
     """One row per point: the labels, then the campaign's statistics (Sec. 7.5) or why it is infeasible."""
     rows = []
     for labels, sc, pl in points:

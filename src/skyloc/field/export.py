@@ -173,14 +173,14 @@ def render_plan(
     fmt: str,
     firmware: str = "px4",
     altitude_frame: str = "relative",
-    fence=None,
+    fence: bool | Polygon | None = None,
     field: Polygon | None = None,
     drone: Drone = Drone(),
     hover_per_waypoint: float | None = None,
     fence_margin: float = FENCE_MARGIN_M,
     max_items: int | None = None,
     name: str = "skyloc mission",
-    rally=None,
+    rally: ArrayLike | None = None,
 ) -> tuple[str, ExportResult]:
     """The file text of :func:`export_plan` and its result, checked, without writing (see there)."""
     fmt = check_choice("--format", fmt, FORMATS)
@@ -516,7 +516,7 @@ def sortie_paths(path: str | Path, n: int) -> list[Path]:
     return [path.with_name(f"{path.stem}_{i:0{width}d}{path.suffix}") for i in range(1, n + 1)]
 
 
-def item_budget(items, fmt: str, firmware: str, max_items: int | None = None) -> tuple[int, int | None]:
+def item_budget(items: Sequence, fmt: str, firmware: str, max_items: int | None = None) -> tuple[int, int | None]:
     """Mission items the vehicle stores for ``items`` written as ``fmt``, and its limit (None: not a mission).
 
     A WPL file's line 0 (home) is stored too. The limit is ``max_items`` (``--max-items``), else

@@ -22,8 +22,9 @@ the rule by the plan's algorithm name (the one compatibility table,
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -96,7 +97,7 @@ def default_hover_s(algorithm: str, drone: Drone) -> float:
     return hover_s(legacy_plan_params(algorithm), drone)
 
 
-def hover_s(params, drone: Drone) -> float:
+def hover_s(params: Mapping[str, Any], drone: Drone) -> float:
     """Hover time (s) at each ranging waypoint under a hover rule (:func:`hover_params`) flown by ``drone``."""
     return (int(params["antenna_switches"]) * float(drone.antenna_switch_s)
             + int(params["ranging_hovers"]) * float(drone.ranging_hover_s))

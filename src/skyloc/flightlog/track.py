@@ -24,6 +24,8 @@ import numpy as np
 from ..exceptions import InputFileError
 
 if TYPE_CHECKING:
+    import os
+
     from ..field.geodesy import LocalFrame
 
 __all__ = ["FlightTrack", "make_track"]
@@ -78,9 +80,12 @@ def _clean_time(t, *cols):
     return (ts[keep],) + tuple(np.asarray(c, float)[ok][order][keep] for c in cols)
 
 
-def make_track(path, fmt: str, source: str, t, lat=None, lon=None, alt_amsl=None, eph=None, epv=None,
-               origin=None, origin_kind: str = "first-fix", local=None, yaw_t=None, yaw=None,
-               truncated: bool = False, frame=None) -> FlightTrack:
+def make_track(path: str | os.PathLike, fmt: str, source: str, t: np.ndarray, lat: np.ndarray | None = None,
+               lon: np.ndarray | None = None, alt_amsl: np.ndarray | None = None, eph: np.ndarray | None = None,
+               epv: np.ndarray | None = None, origin: tuple[float, float, float] | None = None,
+               origin_kind: str = "first-fix", local: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+               yaw_t: np.ndarray | None = None, yaw: np.ndarray | None = None, truncated: bool = False,
+               frame: LocalFrame | None = None) -> FlightTrack:
     """Build a :class:`FlightTrack` from a reader's raw columns, in one place for every format.
 
     Parameters

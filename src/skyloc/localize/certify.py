@@ -52,9 +52,14 @@ time; the tests check both against a dense grid.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "WEDGE_HALF_ANGLE",
@@ -70,7 +75,8 @@ __all__ = [
 WEDGE_HALF_ANGLE = math.pi / 6
 
 
-def vertical_range(z, gamma_h=0.0, node_height_max=0.0):
+def vertical_range(z: ArrayLike, gamma_h: float | np.ndarray = 0.0, node_height_max: float | np.ndarray = 0.0
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """[v_lo, v_hi]: the least and largest |vertical difference| between the actual drone and the antenna.
 
     The drone is at z +- gamma_h (Sec. 3.2, Eq. 3.5), the antenna anywhere in [0, node_height_max]:
@@ -81,8 +87,9 @@ def vertical_range(z, gamma_h=0.0, node_height_max=0.0):
             np.maximum(z + gamma_h, node_height_max + gamma_h - z))
 
 
-def annulus_bounds(slant, z, eps_s: float, gamma_d=0.0, gamma_h=0.0, node_height_max: float = 0.0,
-                   possible: bool = False):
+def annulus_bounds(slant: ArrayLike, z: ArrayLike, eps_s: float, gamma_d: float | np.ndarray = 0.0,
+                   gamma_h: float | np.ndarray = 0.0, node_height_max: float | np.ndarray = 0.0,
+                   possible: bool = False) -> tuple[np.ndarray, ...]:
     """Exact interval [L, U] of the ground distance |P - w| compatible with one range (module docstring).
 
     Parameters
@@ -111,7 +118,8 @@ def annulus_bounds(slant, z, eps_s: float, gamma_d=0.0, gamma_h=0.0, node_height
     return np.maximum(low, 0.0), up
 
 
-def build_constraints(wx, wy, low, up, orientation, sel, gamma_d: float | np.ndarray,
+def build_constraints(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLike, orientation: ArrayLike,
+                      sel: ArrayLike, gamma_d: float | np.ndarray,
                       half_angle: float = WEDGE_HALF_ANGLE
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Flatten the constraints of the selected ranges of each node for :func:`region_kernel`.
@@ -393,7 +401,10 @@ def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given,
     return bound, outl, unique, feasible
 
 
-def region_reference(circles, lines, ref, given=None, tolerate: int = 1, tau: float = 1e-9):
+def region_reference(circles: Sequence[tuple[float, float, float, float, int]],
+                     lines: Sequence[tuple[float, float, float, int]], ref: Sequence[float] | np.ndarray,
+                     given: int | None = None, tolerate: int = 1, tau: float = 1e-9
+                     ) -> tuple[float, int, bool, bool]:
     """One node in plain Python: the same definition as :func:`region_kernel` (the oracle).
 
     ``circles`` is a list of (cx, cy, R, sense, bit) (bit -1 never dropped), ``lines`` a list of

@@ -22,12 +22,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..seeding import SeedLike, as_generator
 from .rangelog import RECORD_DTYPE
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..planning.plan import Plan
+    from ..secure.threat import ThreatModel
 
 __all__ = ["FieldWorld", "bound_report", "honest_arrays", "lawnmower", "liar_arrays", "records", "secure_report"]
 
@@ -69,8 +75,9 @@ def _sym(rng, n, bound, extreme):
     return np.where(extreme, bound * rng.choice([-1.0, 1.0], n), rng.uniform(-1.0, 1.0, n) * bound)
 
 
-def honest_arrays(waypoints, nodes, world: FieldWorld, seed: SeedLike = 0, extreme: float = 0.5,
-                  per_row_gamma: tuple[float, float] | None = None, heights=None, orientation: bool = False) -> dict:
+def honest_arrays(waypoints: ArrayLike, nodes: ArrayLike, world: FieldWorld, seed: SeedLike = 0, extreme: float = 0.5,
+                  per_row_gamma: tuple[float, float] | None = None, heights: ArrayLike | None = None,
+                  orientation: bool = False) -> dict:
     """The range log of honest nodes in ``world`` (arrays for :func:`~skyloc.localize.rangelog.write_range_log`).
 
     Every waypoint whose true slant to a node is within ``world.r`` logs one range. The drone really
@@ -118,7 +125,8 @@ def honest_arrays(waypoints, nodes, world: FieldWorld, seed: SeedLike = 0, extre
     return out
 
 
-def liar_arrays(plan, liars: int, honest: int = 0, seed: SeedLike = 0, model=None) -> dict:
+def liar_arrays(plan: Plan, liars: int, honest: int = 0, seed: SeedLike = 0, model: ThreatModel | None = None
+                ) -> dict:
     """The range log of a LocalizerBee flight with ``liars`` optimizing liars (and ``honest`` honest nodes).
 
     The world and the adversary are those of :func:`skyloc.secure.attack.simulate_attacks` under

@@ -11,7 +11,15 @@ to them, in the same order, with no guarantee of its own (it completes the origi
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..flightlog.track import FlightTrack
+    from ..planning.plan import Plan
 
 __all__ = ["approximate_nodes", "flown_vs_plan", "refly_plan"]
 
@@ -32,7 +40,7 @@ def approximate_nodes(columns: dict, n_nodes: int) -> np.ndarray:
     return p
 
 
-def flown_vs_plan(plan, track, rows_xy: np.ndarray | None = None, tol_m: float | None = None,
+def flown_vs_plan(plan: Plan, track: FlightTrack, rows_xy: np.ndarray | None = None, tol_m: float | None = None,
                   nodes: dict | None = None) -> dict:
     """Compare a flight with its plan (both in the plan's local frame).
 
@@ -87,7 +95,7 @@ def flown_vs_plan(plan, track, rows_xy: np.ndarray | None = None, tol_m: float |
             "refly_length_m": length, "guarantee_kept": bool(done.all()), "tolerance_m": tol}
 
 
-def refly_plan(plan, missed_index):
+def refly_plan(plan: Plan, missed_index: ArrayLike) -> Plan:
     """The plan restricted to its missed waypoints (same order, altitude and params; no guarantee)."""
     from ..planning.plan import Guarantee, Plan
 

@@ -39,6 +39,8 @@ from ..exceptions import InputFileError, ParameterError
 
 if TYPE_CHECKING:
     from ..field.geodesy import LocalFrame
+    from ..flightlog.ranges import RangeSet
+    from ..flightlog.track import FlightTrack
 
 __all__ = ["SIGMA_FACTOR", "ClockOffset", "JoinResult", "estimate_clock_offset", "join_ranges",
            "write_joined_log", "FRAME_PREFIX"]
@@ -179,8 +181,8 @@ def _fine(track, ranges, idx, lo, hi, step, p0):
     return grid, costs, inside
 
 
-def estimate_clock_offset(track, ranges, step: float = 0.5, fine_step: float = 0.05, max_rows: int = 20_000,
-                          seed: int = 0, drift: bool = True) -> ClockOffset:
+def estimate_clock_offset(track: FlightTrack, ranges: RangeSet, step: float = 0.5, fine_step: float = 0.05,
+                          max_rows: int = 20_000, seed: int = 0, drift: bool = True) -> ClockOffset:
     """The offset flight clock - ranging clock that makes the ranges most consistent with fixed nodes.
 
     Parameters
@@ -369,7 +371,7 @@ def _segment_terms(track, tf):
     return i, j, dt, np.hypot(vx, vy), np.abs(vz), ah * dt * dt / 8, av * dt * dt / 8
 
 
-def join_ranges(track, ranges, clock: ClockOffset, sigma_factor: float = SIGMA_FACTOR,
+def join_ranges(track: FlightTrack, ranges: RangeSet, clock: ClockOffset, sigma_factor: float = SIGMA_FACTOR,
                 nlos_db: float | None = 10.0, nodes: set | None = None, heading_tolerance_deg: float = 5.0,
                 accuracy: tuple[float, float] | None = None) -> JoinResult:
     """The range-log rows of ``ranges`` on ``track`` at the clock offset ``clock`` (module docstring).

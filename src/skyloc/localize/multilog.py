@@ -11,12 +11,17 @@ assumption of the range log, docs/decisions/join.md Sec. 6).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..exceptions import InputFileError
 from .rangelog import BadRow, RangeLogReader
+
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
 
 __all__ = ["LINE_STRIDE", "ChainedReader", "open_range_logs"]
 
@@ -91,7 +96,8 @@ class ChainedReader:
             self.n_bad += r.n_bad - len(r.bad_rows)
 
 
-def open_range_logs(path, chunk_rows: int, frame=None):
+def open_range_logs(path: str | os.PathLike | list | tuple, chunk_rows: int,
+                    frame: LocalFrame | None = None) -> RangeLogReader | ChainedReader:
     """A :class:`RangeLogReader` for one path, a :class:`ChainedReader` for a list of several."""
     if isinstance(path, (list, tuple)):
         if len(path) == 1:

@@ -21,9 +21,13 @@ longer), by 1-20 m in the field, far beyond the error model of Sec. 3.2. Two too
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["N_BINS", "provably_long", "select_certifying", "select_certifying_reference"]
 
@@ -42,7 +46,8 @@ def _keys(node_of, wx, wy, low, up, ground, ref):
     return b, np.where(np.isfinite(key), key, np.inf)
 
 
-def select_certifying(node_of, wx, wy, low, up, ground, ref, per_bin: int = 1, off_line: int = 4):
+def select_certifying(node_of: ArrayLike, wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLike,
+                      ground: ArrayLike, ref: np.ndarray, per_bin: int = 1, off_line: int = 4) -> np.ndarray:
     """The certifying sets (see :func:`select_certifying_reference`), one numba loop per node.
 
     ``node_of`` must be sorted (the rows of each node contiguous); same result as the reference.
@@ -172,7 +177,8 @@ def _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx, my):
         out[j, nb + t] = best
 
 
-def select_certifying_reference(node_of, wx, wy, low, up, ground, ref, per_bin: int = 1, off_line: int = 4):
+def select_certifying_reference(node_of: ArrayLike, wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLike,
+                                ground: ArrayLike, ref: np.ndarray, per_bin: int = 1, off_line: int = 4) -> np.ndarray:
     """Indices of the certifying set S of every node, ``(n, N_BINS * per_bin)`` padded with -1.
 
     Parameters
@@ -239,7 +245,8 @@ def _add_off_line(out, nb, off_line, node_of, wx, wy, key) -> None:
     out[node_of[pick], nb + rr] = pick
 
 
-def provably_long(dist, low, up, bound, tol: float = 1e-6):
+def provably_long(dist: np.ndarray, low: np.ndarray, up: np.ndarray, bound: float | np.ndarray, tol: float = 1e-6
+                  ) -> tuple[np.ndarray, np.ndarray]:
     """(too_long, too_short) masks of ranges given their distance to the estimate and the bound B.
 
     too_long: |P^ - w_i| + B < L_i (NLOS for sure); too_short: |P^ - w_i| - B > U_i (the error

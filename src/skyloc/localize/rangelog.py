@@ -47,6 +47,8 @@ from .._io import atomic_output
 from ..exceptions import InputFileError, ParameterError
 
 if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
     from ..field.geodesy import LocalFrame
 
 __all__ = [
@@ -675,7 +677,7 @@ class RangeLog:
     rows: int
 
 
-def read_range_log(path: str | os.PathLike, chunk_rows: int = 1_000_000, frame=None,
+def read_range_log(path: str | os.PathLike, chunk_rows: int = 1_000_000, frame: LocalFrame | None = None,
                    engine: str = "auto") -> RangeLog:
     """Read a whole range log: usable records, node names and the bad rows (duplicates included)."""
     reader = RangeLogReader(Path(path), chunk_rows, frame, engine)
@@ -698,8 +700,10 @@ def _column(name: str, values, n: int | None) -> np.ndarray:
     return a
 
 
-def write_range_log(path: str | os.PathLike, time, node, x, y, z, range_, orientation=None,
-                    quality=None, chunk_rows: int = 500_000, gamma_d=None, gamma_h=None) -> Path:
+def write_range_log(path: str | os.PathLike, time: ArrayLike, node: ArrayLike, x: ArrayLike, y: ArrayLike,
+                    z: ArrayLike, range_: ArrayLike, orientation: ArrayLike | None = None,
+                    quality: ArrayLike | None = None, chunk_rows: int = 500_000, gamma_d: ArrayLike | None = None,
+                    gamma_h: ArrayLike | None = None) -> Path:
     """Write ranges in the log format (header ``time,node,x,y,z,range[,orientation][,quality][,gamma_d][,gamma_h]``).
 
     Atomically: the file is replaced only once completely written.
@@ -752,9 +756,9 @@ def write_range_log(path: str | os.PathLike, time, node, x, y, z, range_, orient
         cols["orientation"] = o.astype(np.int64)
     if quality is not None:
         cols["quality"] = _column("quality", quality, m)
-    for name, v in (("gamma_d", gamma_d), ("gamma_h", gamma_h)):
-        if v is not None:
-            a = np.asarray(v, float).reshape(-1)
+    for name, g in (("gamma_d", gamma_d), ("gamma_h", gamma_h)):
+        if g is not None:
+            a = np.asarray(g, float).reshape(-1)
             if len(a) != m or np.isinf(a).any() or (a < 0).any():
                 raise ParameterError(f"write_range_log: '{name}' must hold one precision >= 0 (m) or NaN per row.")
             cols[name] = a

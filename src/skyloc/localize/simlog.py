@@ -23,12 +23,18 @@ import numpy as np
 from ..seeding import SeedLike, as_generator
 
 if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
     from ..mission.result import MissionResult
+    from ..mission.source import RangeRecord
+    from ..planning.plan import Plan
+    from ..scenario import Scenario
 
 __all__ = ["SimulatedLog", "EXAMPLE", "record_to_log_arrays", "simulate_log", "write_example"]
 
 
-def record_to_log_arrays(plan, record, speed: float = 5.0, hold: float = 1.0, node_names=None) -> dict:
+def record_to_log_arrays(plan: Plan, record: RangeRecord, speed: float = 5.0, hold: float = 1.0,
+                         node_names: ArrayLike | None = None) -> dict:
     """Arrays for :func:`~skyloc.localize.rangelog.write_range_log` from a protocol's :class:`RangeRecord`.
 
     Parameters
@@ -68,8 +74,9 @@ class SimulatedLog:
     truth: dict               # node name -> (x, y)
 
 
-def simulate_log(plan, nodes, scenario, key: int, protocol: str = "omni", nlos_fraction: float = 0.0,
-                 nlos_range: tuple[float, float] = (1.0, 20.0), seed: SeedLike = 0, speed: float = 5.0) -> SimulatedLog:
+def simulate_log(plan: Plan, nodes: ArrayLike, scenario: Scenario, key: int, protocol: str = "omni",
+                 nlos_fraction: float = 0.0, nlos_range: tuple[float, float] = (1.0, 20.0), seed: SeedLike = 0,
+                 speed: float = 5.0) -> SimulatedLog:
     """Fly ``plan`` with the OMNI or DIR protocol, record its ranges, lengthen a fraction of them.
 
     Parameters

@@ -55,6 +55,8 @@ from .outliers import N_BINS, provably_long, select_certifying
 from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates
 
 if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
     from ..field.geodesy import LocalFrame
     from ..model.trilateration import TrilaterationResult
 
@@ -206,7 +208,8 @@ def _flat_statement() -> str:
     return FLAT_STATEMENT
 
 
-def node_heights(rec: np.ndarray, opts: LocalizeOptions, node_names=None):
+def node_heights(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNames | None = None
+                 ) -> tuple[np.ndarray, float | np.ndarray]:
     """Per row: the logged z above the lowest ground its node may stand on, and the antenna's highest point.
 
     Flat ground (``opts.ground`` None): ``rec["z"]`` and ``opts.node_height_max``, unchanged. Over
@@ -220,7 +223,8 @@ def node_heights(rec: np.ndarray, opts: LocalizeOptions, node_names=None):
     return rec["z"] - lo, opts.node_height_max + span
 
 
-def implied_d_min(precision: float, h, eps_s: float, gamma_d: float = 0.0, gamma_h: float = 0.0):
+def implied_d_min(precision: float, h: ArrayLike, eps_s: float, gamma_d: float = 0.0, gamma_h: float = 0.0
+                  ) -> np.ndarray:
     """Smallest ground distance d with E_d(d) / sin(30 deg) <= precision (Eqs. 3.6, 3.9), per altitude h.
 
     E_d of Eq. (3.6) decreases in d, so bisection on [1e-9, 1e7] m finds it; +inf where no d does.
@@ -242,7 +246,8 @@ def implied_d_min(precision: float, h, eps_s: float, gamma_d: float = 0.0, gamma
 # ---------------------------------------------------------------------------------------------
 # least squares over ragged groups
 
-def solve_least_squares(wx, wy, ground, offsets, x0, max_batch: int = 2_000_000):
+def solve_least_squares(wx: np.ndarray, wy: np.ndarray, ground: np.ndarray, offsets: ArrayLike, x0: np.ndarray,
+                        max_batch: int = 2_000_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (3.8) for each node over its ranges ``offsets[j]:offsets[j+1]`` (CSR).
 
     With ``skyloc.model.trilateration.trilaterate_csr`` (the fused kernel) when it is installed;
@@ -944,7 +949,8 @@ def _secure(rec, sel, keep, loc, opts: LocalizeOptions, gd, gh, a_max=None) -> t
 # ---------------------------------------------------------------------------------------------
 # the slow exact oracle and the independent check
 
-def localize_reference(rec: np.ndarray, opts: LocalizeOptions, node_names=None) -> dict[int, dict]:
+def localize_reference(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNames | None = None
+                       ) -> dict[int, dict]:
     """One node at a time, plain Python: consensus and certified bound over *all* the node's ranges.
 
     Least squares by ``scipy.optimize.least_squares`` (:func:`trilaterate_reference`) over the

@@ -34,15 +34,22 @@ bounded); a log of a flat field converges in two rounds.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..exceptions import ParameterError
 from .solve import LocalizeOptions, LocalizeResult, localize_log, row_precisions
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..field.geodesy import LocalFrame
+    from ..field.terrain import Ground
 
 __all__ = ["NodeGround", "first_discs", "localize_log_on_dem", "simulate_log_on_dem"]
 
@@ -70,7 +77,8 @@ class NodeGround:
         return self.lo[k], self.span[k]
 
 
-def first_discs(paths, opts: LocalizeOptions, frame=None, chunk_rows: int = 500_000
+def first_discs(paths: str | os.PathLike | list | tuple, opts: LocalizeOptions,
+                frame: LocalFrame | None = None, chunk_rows: int = 500_000
                 ) -> tuple[list[str], np.ndarray, np.ndarray]:
     """Per node a disc that holds it whatever the terrain: (names, centres (n, 2), radii (n,)).
 
@@ -116,8 +124,9 @@ def _open(dem, frame, accuracy, centres, radii):
     return open_dem(dem, frame, accuracy, bounds=(lo[0] - 1, lo[1] - 1, hi[0] + 1, hi[1] + 1))
 
 
-def localize_log_on_dem(path, dem, opts: LocalizeOptions | None = None, *, dem_accuracy: float | None = None,
-                        frame=None, tol: float = 0.01, max_iter: int = 12,
+def localize_log_on_dem(path: str | os.PathLike | list, dem: str | os.PathLike | Ground,
+                        opts: LocalizeOptions | None = None, *, dem_accuracy: float | None = None,
+                        frame: LocalFrame | None = None, tol: float = 0.01, max_iter: int = 12,
                         progress: Callable[[str], None] | None = None, **kwargs: Any) -> LocalizeResult:
     """Localize a range log over relief: :func:`~skyloc.localize.solve.localize_log` with each node's DEM ground.
 
@@ -208,7 +217,8 @@ def localize_log_on_dem(path, dem, opts: LocalizeOptions | None = None, *, dem_a
 
 
 
-def simulate_log_on_dem(waypoints, z_amsl, nodes, ground, r: float, eps_s: float = 0.10, gamma_d: float = 0.0,
+def simulate_log_on_dem(waypoints: ArrayLike, z_amsl: ArrayLike, nodes: ArrayLike, ground: Ground, r: float,
+                        eps_s: float = 0.10, gamma_d: float = 0.0,
                         gamma_h: float = 0.0, antenna: tuple[float, float] = (0.0, 0.0), seed: int = 0,
                         dem_error: float | None = None) -> dict:
     """A range log of every (waypoint, node) pair in slant range over relief, inside the error model.

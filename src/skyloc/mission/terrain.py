@@ -21,6 +21,7 @@ Sec. 4.3.3, DIR's Algorithms 2-3) run unchanged on it.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,12 @@ from ..model.ranging import keyed_uniforms
 from ..planning.plan import Plan
 from ..scenario import Scenario
 from .source import RangeBatch, SimulatedSource
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..field.terrain import Ground
+    from ..planning.relief import NodeAntenna
 
 __all__ = ["TerrainSource", "simulate_on_terrain"]
 
@@ -106,7 +113,8 @@ class TerrainSource(SimulatedSource):
         return batch
 
 
-def simulate_on_terrain(plan: Plan, nodes, scenario: Scenario, seed: int, z, truth, belief, antenna,
+def simulate_on_terrain(plan: Plan, nodes: ArrayLike, scenario: Scenario, seed: int, z: ArrayLike, truth: Ground,
+                        belief: Ground, antenna: NodeAntenna,
                         estimate_error: float | None = None, dem_error: float | None = None) -> dict:
     """One mission of the plan's protocol over relief; the errors of the localized nodes.
 

@@ -24,12 +24,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..exceptions import InfeasibleError, ParameterError
 from ..scenario import Area, Scenario
 from .frames import PlanTransform, clip_scans, place
 from .plan import Plan
+
+if TYPE_CHECKING:
+    from shapely.geometry import Polygon
 
 __all__ = ["SCAN_DIRECTIONS", "plan_over_field", "scan_candidates"]
 
@@ -38,7 +41,7 @@ SCAN_DIRECTIONS = ("auto", "y", "x")
 _TIE_M = 1e-6
 
 
-def scan_candidates(polygon, area: Area | None, direction: str) -> list[tuple[str, float]]:
+def scan_candidates(polygon: Polygon | None, area: Area | None, direction: str) -> list[tuple[str, float]]:
     """(label, angle) of the scan directions to try.
 
     ``angle`` is the angle of the canonical frame (rad) such that the scans (canonical y) run

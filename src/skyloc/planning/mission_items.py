@@ -21,12 +21,13 @@ from ..field.export import ExportResult, export_plan, export_plans, format_from_
 from ..field.geodesy import LocalFrame
 from ..field.mavlink import FIRMWARES, ITEM_LIMITS, check_choice
 from ..scenario import Drone
+from .plan import Plan
 from .sorties import Sorties, cut_between_scans, scan_rule, split_plan
 
 __all__ = ["export_mission"]
 
 
-def export_mission(plan, frame: LocalFrame, fmt: str | None, path: str | Path, max_items: int | None = None,
+def export_mission(plan: Plan, frame: LocalFrame, fmt: str | None, path: str | Path, max_items: int | None = None,
                    **kwargs) -> tuple[list[ExportResult], Sorties | None]:
     """:func:`export_plan`, or one file per sortie of at most ``max_items`` items (:func:`export_plans`).
 

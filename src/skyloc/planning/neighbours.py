@@ -12,6 +12,7 @@ tests compare it with, and with ``scipy.spatial.cKDTree.query_ball_point``.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["pairs_within", "pairs_within_reference"]
 
@@ -19,7 +20,7 @@ _K = 8                      # cell side r / (_K - 1/2): a query point's candidat
 _MAX_CELLS = 2.0 ** 30      # per axis, so that the cell keys fit in int64
 
 
-def pairs_within(points, centers, r: float, block: int = 512, r_min: float = -1.0,
+def pairs_within(points: ArrayLike, centers: ArrayLike, r: float, block: int = 512, r_min: float = -1.0,
                  offsets: bool = False) -> tuple[np.ndarray, ...]:
     """Every pair (point i, centre j) with ``r_min <= hypot(points[i] - centers[j]) <= r``.
 
@@ -98,7 +99,8 @@ def _block(p, start, c, order, skeys, lo, side, nx, ny, r, r_min, offsets):
     return (*out, dx[keep], dy[keep]) if offsets else out
 
 
-def pairs_within_reference(points, centers, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pairs_within_reference(points: ArrayLike, centers: ArrayLike, r: float
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All pairs by brute force (the oracle of :func:`pairs_within`), sorted by point then centre."""
     p = np.asarray(points, float).reshape(-1, 2)
     c = np.asarray(centers, float).reshape(-1, 2)

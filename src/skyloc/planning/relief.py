@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy import ndimage
@@ -64,6 +64,11 @@ from ..field.polyline import arc_positions, densify
 from ..scenario import Drone, Scenario
 from .contract import CheckResult
 from .plan import Plan
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..field.terrain import Ground
 
 __all__ = ["NodeAntenna", "Relief", "TerrainPlan", "reach_extremes", "relief_of", "vertical_uncertainty",
            "plan_on_terrain", "check_terrain_plan", "densify", "terrain_flight_time", "MODES", "arc_positions",
@@ -117,7 +122,8 @@ def _step(ground, step: float | None) -> float:
     return float(min(max(ground.pixel_m / 2.0, 1.0), 5.0))
 
 
-def reach_extremes(ground, xy, radius: float, step: float | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+def reach_extremes(ground: Ground, xy: ArrayLike, radius: float, step: float | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, float]:
     """Smallest and largest ground height within ``radius`` of each point ``xy`` (n, 2), and s_max.
 
     On a grid of spacing ``step`` (default half the DEM's pixel, in [1, 5] m) over the points'
@@ -184,7 +190,7 @@ class Relief:
                 "worst_relative_height_m": self.worst, "max_slope": self.slope, "reach_m": self.radius}
 
 
-def relief_of(xy, z, ground, radius: float, antenna: NodeAntenna = NodeAntenna(),
+def relief_of(xy: ArrayLike, z: ArrayLike, ground: Ground, radius: float, antenna: NodeAntenna = NodeAntenna(),
               step: float | None = None) -> Relief:
     """Relative heights z_i - g - a over the disc of ``radius`` around each waypoint (``z`` AMSL)."""
     gmin, gmax, slope = reach_extremes(ground, xy, radius, step)
@@ -247,7 +253,7 @@ def _core(algorithm: str, scenario: Scenario, precision: float, i_w: float) -> P
     raise ParameterError(f"Terrain designs exist for omni and dir, not {algorithm!r}.")
 
 
-def follow_profile(route_xy, ground, clearance: float, samples: int = 8) -> np.ndarray:
+def follow_profile(route_xy: ArrayLike, ground: Ground, clearance: float, samples: int = 8) -> np.ndarray:
     """AMSL altitudes of the route's vertices for terrain following: ground + clearance, lifted.
 
     Lifted so that the straight legs (altitude linear between vertices, as autopilots fly) keep
@@ -276,7 +282,7 @@ def _flight(plan: Plan, ground, mode: str, clearance: float, step: float):
     return np.interp(arc_positions(plan.polyline, plan.waypoints), s_route, rz), route, rz
 
 
-def plan_on_terrain(algorithm: str, scenario: Scenario, precision: float, i_w: float, ground,
+def plan_on_terrain(algorithm: str, scenario: Scenario, precision: float, i_w: float, ground: Ground,
                     mode: str = "follow", antenna: NodeAntenna = NodeAntenna(), step: float | None = None,
                     max_rounds: int = 8) -> TerrainPlan:
     """OMNI or DIR over ``ground`` keeping ``precision`` for every node (module doc).
@@ -349,7 +355,7 @@ def _refusal(e: InfeasibleError, algorithm, scenario, precision, i_w, ground, mo
         constraint="relief", suggestions={**(getattr(e, "suggestions", None) or {}), "h_worst": h_design})
 
 
-def check_terrain_plan(tp: TerrainPlan, ground, samples: int = 600, seed: int = 0) -> CheckResult:
+def check_terrain_plan(tp: TerrainPlan, ground: Ground, samples: int = 600, seed: int = 0) -> CheckResult:
     """Independent check of a terrain plan on sample nodes over the ground (module doc).
 
     For sample nodes P of the area at g(P) + a (a at both ends of the antenna range) and every
@@ -427,7 +433,7 @@ def terrain_flight_time(tp: TerrainPlan, drone: Drone = Drone()) -> dict[str, fl
             "climb_s": climb, "descent_s": descent}
 
 
-def plan_on_terrain_auto(algorithm: str, scenario: Scenario, precision: float, i_w: float, ground,
+def plan_on_terrain_auto(algorithm: str, scenario: Scenario, precision: float, i_w: float, ground: Ground,
                          antenna: NodeAntenna = NodeAntenna(), mode: str = "auto", **kw) -> TerrainPlan:
     """``mode="auto"``: both flights, the feasible one with the shorter flight time (ties: ``follow``).
 
@@ -452,7 +458,7 @@ def plan_on_terrain_auto(algorithm: str, scenario: Scenario, precision: float, i
     return min(found, key=lambda t: (t[0], t[1]))[2]
 
 
-def terrain_plan_from_saved(plan: Plan, terrain: dict, ground, step: float | None = None) -> TerrainPlan:
+def terrain_plan_from_saved(plan: Plan, terrain: dict, ground: Ground, step: float | None = None) -> TerrainPlan:
     """Rebuild a saved terrain plan (``plan --dem --out``: the core plan and its ``terrain`` dict) on ``ground``.
 
     The altitudes are recomputed from the DEM exactly as :func:`plan_on_terrain` did, and the

@@ -38,7 +38,7 @@ sortie that localized a node gives its estimate; every estimate of every sortie 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from typing import Any, TypedDict
 
@@ -60,8 +60,10 @@ MAX_OVERLAP = 6
 
 
 def scan_rule(plan: Plan) -> tuple[str, int]:
-    """``(params["scan_rule"], params["scan_overlap"])`` of ``plan``; a plan file without them gets
-    them by name (:func:`skyloc._compat.plan_params`)."""
+    """``(params["scan_rule"], params["scan_overlap"])`` of ``plan``.
+
+    A plan file without them gets them by name (:func:`skyloc._compat.plan_params`).
+    """
     p = plan_params(plan)
     return str(p["scan_rule"]), int(p["scan_overlap"])
 
@@ -104,13 +106,16 @@ class Sortie:
 
     @property
     def length_m(self) -> float:
+        """Length (m) of the sortie's route, home to home."""
         return float(self.plan.length)
 
     @property
     def flight_time_s(self) -> float:
+        """Flight time (s) of the sortie (its flight estimate)."""
         return float(self.estimate.flight_time_s)
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form of the sortie (one entry of ``sorties`` in ``--json``)."""
         return {"drone": self.drone, "order": self.order, "length_m": self.length_m,
                 "flight_time_s": self.flight_time_s, "n_waypoints": self.plan.n_waypoints,
                 "scans": None if self.scans is None else list(self.scans),
@@ -166,6 +171,7 @@ class Sorties:
 
     @property
     def total_length_m(self) -> float:
+        """Length (m) of all the sorties' routes."""
         return float(sum(s.length_m for s in self.sorties))
 
     @property
@@ -192,6 +198,7 @@ class Sorties:
         return float(max(self.drone_times_s))
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form of the split (the summary, then each sortie)."""
         return {"n_sorties": len(self), "drones": self.drones, "method": self.method, "overlap_scans": self.overlap,
                 "home": None if self.home is None else list(self.home),
                 "battery_m": self.battery_m, "time_limit_s": self.time_limit_s,
@@ -208,8 +215,11 @@ class Sorties:
 # ---------------------------------------------------------------------------------------------
 
 def _limits(drone: Drone, battery_m: float | None) -> tuple[float, float]:
-    """(length limit m, time limit s) of one sortie: the distance (``battery_m``, else the drone's range)
-    and the usable endurance, reserve included -- both apply, ``battery_m`` never replaces the endurance."""
+    """(length limit m, time limit s) of one sortie.
+
+    The distance (``battery_m``, else the drone's range) and the usable endurance, reserve included:
+    both apply, ``battery_m`` never replaces the endurance.
+    """
     if battery_m is not None:
         b = float(battery_m)
         if not (math.isfinite(b) and b > 0):
@@ -234,8 +244,9 @@ def _fixed_s(drone: Drone, h: float) -> float:
 
 def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = None, drones: int = 1,
                hover_per_waypoint: float | None = None, max_waypoints: int | None = None, check: bool = True,
-               samples: int = 2000, seed: int = 0, time_limit: float = 5.0, home=None,
-               pooled_check=None) -> Sorties:
+               samples: int = 2000, seed: int = 0, time_limit: float = 5.0,
+               home: tuple[float, float] | np.ndarray | None = None,
+               pooled_check: Callable[[Plan], CheckResult] | None = None) -> Sorties:
     """Split ``plan`` into sorties that each fit one battery (module docstring).
 
     Parameters
@@ -302,8 +313,10 @@ def split_plan(plan: Plan, drone: Drone = Drone(), battery_m: float | None = Non
 
 
 def _drone_for(drone: Drone, battery_m: float | None) -> Drone:
-    """The drone whose flight estimate judges a sortie: with ``battery_m``, its range is ``battery_m``;
-    its endurance and reserve stay (module docstring)."""
+    """The drone whose flight estimate judges a sortie.
+
+    With ``battery_m``, its range is ``battery_m``; its endurance and reserve stay (module docstring).
+    """
     if battery_m is None:
         return drone
     return replace(drone, range_m=float(battery_m))
@@ -649,9 +662,11 @@ def _leg_matrix_reference(pts: np.ndarray, v: float, a: float) -> tuple[np.ndarr
 
 def _split_waypoints(plan, drone, battery_m, drones, hover, length_limit, time_limit_s, max_waypoints, check,
                      time_limit, meta: _SplitMeta, home) -> Sorties:
-    """Capacitated vehicle routing with a distance (or time) limit per vehicle: OR-Tools routing up to
-    :data:`ROUTING_MAX_WAYPOINTS` waypoints, above it the optimal cut of the plan's own flight order
-    (:func:`_tour_cuts`)."""
+    """Capacitated vehicle routing with a distance (or time) limit per vehicle.
+
+    OR-Tools routing up to :data:`ROUTING_MAX_WAYPOINTS` waypoints, above it the optimal cut of the
+    plan's own flight order (:func:`_tour_cuts`).
+    """
     from ..field.flight_time import _leg_times, flight_estimate
 
     W = np.asarray(plan.waypoints, float)
@@ -731,8 +746,9 @@ def _piece_costs(W, home, v, a, hover):
 
 
 def _tour_cuts(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap) -> list[tuple[int, int]]:
-    """The flight order cut into consecutive pieces (i, j) (waypoints i..j, 0-based), each one sortie
-    within the length, time and waypoint limits, with the least total flight time.
+    """The flight order cut into consecutive pieces (i, j) (waypoints i..j, 0-based).
+
+    Each piece is one sortie within the length, time and waypoint limits, with the least total flight time.
 
     Route first, cluster second: the optimal partition of a giant tour (Beasley 1983, "Route
     first-cluster second methods for vehicle routing", Omega 11(4)) by dynamic programming over
@@ -767,8 +783,11 @@ def _tour_cuts(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap) -> 
 
 
 def _cuts_for_drones(W, home, v, a, hover, fixed, length_limit, time_limit_s, cap, drones, cuts):
-    """At least ``drones`` pieces when the least-time cut has fewer (drones fly at once): the cut with a
-    per-sortie time limit lowered by bisection to the largest that still gives ``drones`` pieces."""
+    """At least ``drones`` pieces when the least-time cut has fewer (drones fly at once).
+
+    The cut with a per-sortie time limit lowered by bisection to the largest that still gives
+    ``drones`` pieces.
+    """
     hi = max(_piece_time(W, home, v, a, hover, fixed, i, j) for i, j in cuts)
     lo = fixed
     best = None
@@ -862,7 +881,8 @@ def _cvrp(dist, legs, hover, fixed, m, length_limit, time_limit_s, max_waypoints
 # the independent check
 # ---------------------------------------------------------------------------------------------
 
-def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0, pooled_check=None) -> CheckResult:
+def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0,
+                  pooled_check: Callable[[Plan], CheckResult] | None = None) -> CheckResult:
     """Check a split against the parent plan's guarantee, independently of the cutting code.
 
     * every sortie fits its battery -- its own flight estimate's verdict *and* both limits of the split
@@ -876,7 +896,6 @@ def check_sorties(sorties: Sorties, samples: int = 2000, seed: int = 0, pooled_c
     * waypoint plans: the parent's own checker on the pooled waypoints (measurements are pooled),
       ``pooled_check(parent) -> CheckResult`` (the registry entry's ``check``; skipped when None).
     """
-
     parent = sorties.parent
     bad: dict[str, list] = {}
     home = np.asarray(parent.polyline[0] if sorties.home is None else sorties.home, float)
@@ -925,8 +944,10 @@ def _lim(sorties: Sorties) -> tuple[float, float]:
 
 
 def _omni_uncovered(sorties: Sorties, pts: np.ndarray) -> tuple[int, list]:
-    """Points (canonical frame) whose OMNI ranging waypoints (Eqs. 4.5/4.6) are not all in one sortie:
-    (count, examples in the area's frame)."""
+    """Points (canonical frame) whose OMNI ranging waypoints (Eqs. 4.5/4.6) are not all in one sortie.
+
+    Returns (count, examples in the area's frame).
+    """
     from .frames import canonical, transform_of
     from .omni import design_from_plan, omni_ranging_waypoints
 

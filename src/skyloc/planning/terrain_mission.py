@@ -35,12 +35,14 @@ from ..scenario import Drone
 from .relief import Relief, TerrainPlan, follow_profile
 
 if TYPE_CHECKING:
-    from .sorties import Sorties
+    from ..field.geodesy import LocalFrame
+    from ..field.terrain import Ground
+    from .sorties import Sortie, Sorties
 
 __all__ = ["export_terrain_mission", "sortie_terrain_plan"]
 
 
-def sortie_terrain_plan(tp: TerrainPlan, sortie, ground) -> TerrainPlan:
+def sortie_terrain_plan(tp: TerrainPlan, sortie: Sortie, ground: Ground) -> TerrainPlan:
     """The terrain plan of one :class:`~skyloc.planning.sorties.Sortie` of ``tp.plan`` (module doc)."""
     idx = np.asarray(sortie.waypoints, int)
     step = float(np.hypot(*np.diff(tp.route_xy, axis=0).T).max())  # the parent's vertex spacing
@@ -54,7 +56,8 @@ def sortie_terrain_plan(tp: TerrainPlan, sortie, ground) -> TerrainPlan:
                    extra={**tp.extra, "sortie": int(sortie.order)})
 
 
-def export_terrain_mission(tp: TerrainPlan, ground, frame, path, fmt: str | None = None, firmware: str = "px4",
+def export_terrain_mission(tp: TerrainPlan, ground: Ground, frame: LocalFrame, path: str | Path,
+                           fmt: str | None = None, firmware: str = "px4",
                            altitude_frame: str = "amsl", drone: Drone | None = None,
                            max_items: int | None = None, hover_s: float | None = None
                            ) -> tuple[list[TerrainExport], Sorties | None]:

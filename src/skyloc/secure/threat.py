@@ -37,11 +37,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validate import check_nonnegative
+
+if TYPE_CHECKING:
+    from ..field.terrain import DEM
 from ..exceptions import ParameterError
 
 __all__ = [
@@ -188,7 +192,8 @@ def _flat_statement() -> str:
     return FLAT_STATEMENT
 
 
-def over_relief(model: ThreatModel, ground, xy, home=(0.0, 0.0)) -> ThreatModel:
+def over_relief(model: ThreatModel, ground: DEM, xy: ArrayLike, home: tuple[float, float] = (0.0, 0.0)
+                ) -> ThreatModel:
     """The threat model over a DEM: z_max = the antenna above the local ground + the relief above the take-off.
 
     ``model.node_height_max`` is then the antenna's height above its *local* ground (a pole, a box); a

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -142,7 +142,7 @@ class AutoResult:
 # the flight time of a design, without the plan
 # ---------------------------------------------------------------------------------------------
 
-def _scan_skeleton(algorithm: str, details) -> tuple[np.ndarray, float, float, int, float] | None:
+def _scan_skeleton(algorithm: str, details: Mapping[str, Any]) -> tuple[np.ndarray, float, float, int, float] | None:
     """The scans of a scan design: (scans_x, y bottom, y top, waypoints per scan, spacing).
 
     The registry entry's ``flight_skeleton`` (OMNI, DIR); None for a planner without one.
@@ -168,7 +168,7 @@ def _flat_statement() -> str:
     return FLAT_STATEMENT
 
 
-def predict_flight(algorithm: str, details, h: float, drone: Drone, hover: float | None = None
+def predict_flight(algorithm: str, details: Mapping[str, Any], h: float, drone: Drone, hover: float | None = None
                    ) -> tuple[float, float] | None:
     """Flight time (s) and path length (m) of the OMNI/DIR plan of a design, without building the plan.
 
@@ -560,7 +560,10 @@ def _terrain_ground(req: AutoRequest, q: Area):
 
 
 def _on_terrain(req: AutoRequest, ev, final, algorithms, ground, say, t_start: float, t_search: float) -> AutoResult:
-    """The terrain designs of the search's best configurations (:func:`skyloc.workflows.terrain.plan_auto_on_terrain`)."""
+    """The terrain designs of the search's best configurations.
+
+    See :func:`skyloc.workflows.terrain.plan_auto_on_terrain`.
+    """
     from .terrain import plan_auto_on_terrain
 
     c, tp, entry, chk, est, sp, ver, others = plan_auto_on_terrain(req, ev, final, algorithms, ground, say)
@@ -836,7 +839,8 @@ def _runners_up(ev: _Evaluator, winner: Candidate, final: dict, drones: int) -> 
     return sorted(out.values(), key=lambda c: (order.get(c.status, 9), c.objective(), c.algorithm, c.h, c.i_w))
 
 
-def _no_configuration(ev: _Evaluator, precision, eps_s, gamma_d, algorithms, h_lo, h_hi, iw_lo, iw_hi) -> InfeasibleError:
+def _no_configuration(ev: _Evaluator, precision, eps_s, gamma_d, algorithms, h_lo, h_hi, iw_lo, iw_hi
+                      ) -> InfeasibleError:
     """Why no configuration of the window works, as one line with the numbers."""
     bits: list[str] = []
     sugg: dict[str, float] = {}

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +32,9 @@ from ..planning.plan import Plan
 from ..scenario import DEFAULT_CELL, Scenario
 from ..seeding import task_generator
 from .registry import PlannerEntry, get_planner, planner_names
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["PLANNER_KEYS", "compare_planners", "guard_comparison", "path_seed", "plot_comparison",
            "save_comparison_plot", "comparison_rows"]
@@ -302,7 +305,7 @@ def comparison_rows(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def plot_comparison(summary: Mapping[str, Any], title: str | None = None):
+def plot_comparison(summary: Mapping[str, Any], title: str | None = None) -> Figure:
     """Bars per planner: path length (km), worst error eps_L_bar, measurements per node.
 
     The worst error has its 95 % CI (log scale, the promised eps_L marked). Returns a matplotlib Figure.

@@ -12,11 +12,14 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..exceptions import CheckFailedError, ParameterError
 from ..scenario import Area, Drone, Radio, Scenario
 from .registry import get_planner
+
+if TYPE_CHECKING:
+    from ..planning.plan import Plan
 
 __all__ = ["BEES", "bee_scenario", "plan_bee", "verdict", "refuse", "secure_payload", "SecurePlanRequest",
            "SecurePlanReport", "secure_plan_run"]
@@ -53,7 +56,7 @@ def plan_bee(name: str, scenario: Scenario, **params: Any) -> tuple[Any, float]:
     return plan, time.perf_counter() - t0
 
 
-def verdict(plan) -> dict:
+def verdict(plan: Plan) -> dict:
     """The registered checker's verdict on a bee plan, in the JSON form of ``secure check``.
 
     ``ok``, ``failures`` (count) and ``uncovered`` sample points (LocalizerBee), or ``failed_nodes``
@@ -66,7 +69,7 @@ def verdict(plan) -> dict:
             "reasons": list(chk.details.get("reasons", []))}
 
 
-def refuse(plan, chk: dict, what: str) -> None:
+def refuse(plan: Plan, chk: dict, what: str) -> None:
     """Raise the one-line error of a plan that failed its checker (never shown as a success)."""
     if "uncovered" in chk:
         detail = f"{chk['failures']} sample points of Q outside every verifiable triangle, e.g. {chk['uncovered'][:1]}"
@@ -82,7 +85,7 @@ def refuse(plan, chk: dict, what: str) -> None:
 _HEAD = ("algorithm", "path_length_m", "n_waypoints", "solve_seconds", "tsp")
 
 
-def secure_payload(plan, seconds: float, chk: dict | None = None) -> dict:
+def secure_payload(plan: Plan, seconds: float, chk: dict | None = None) -> dict:
     """The JSON of a secure plan: the entry's summary, the solve time, the checker's verdict, the waypoints.
 
     Parameters

@@ -22,11 +22,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable
+
+    from numpy.typing import ArrayLike
+
+    from ..field.flight_time import FlightEstimate
+    from ..field.terrain import Ground
+    from ..mission.terrain import TerrainSource
+    from ..planning.contract import CheckResult
+    from ..planning.relief import TerrainPlan
+    from ..planning.sorties import Sorties
+    from ..scenario import Drone, Scenario
+    from .auto import AutoRequest, _Evaluator
 
 __all__ = ["TerrainRequest", "checked_plan_on_dem", "terrain_source", "terrain_estimate", "one_sortie",
            "plan_auto_on_terrain", "TERRAIN_PLANNERS", "NO_SPLIT"]
@@ -70,8 +84,8 @@ class TerrainRequest:
         return open_dem(self.dem, self.frame, self.accuracy, bounds=(-pad, -pad, float(qx) + pad, float(qy) + pad))
 
 
-def checked_plan_on_dem(algorithm: str, scenario, precision: float, i_w: float, ground, mode: str = "auto",
-                        tail: str = "."):
+def checked_plan_on_dem(algorithm: str, scenario: Scenario, precision: float, i_w: float, ground: Ground,
+                        mode: str = "auto", tail: str = ".") -> tuple[TerrainPlan, CheckResult]:
     """The terrain plan of ``algorithm`` over ``ground`` and its independent check: (TerrainPlan, CheckResult).
 
     Raises
@@ -94,7 +108,7 @@ def checked_plan_on_dem(algorithm: str, scenario, precision: float, i_w: float, 
     return tp, check
 
 
-def terrain_source(tp, nodes, world, key: int, ground):
+def terrain_source(tp: TerrainPlan, nodes: ArrayLike, world: Scenario, key: int, ground: Ground) -> TerrainSource:
     """The range source of one mission of the terrain plan ``tp`` over ``ground`` (nodes on it, DEM errors drawn)."""
     from ..mission.terrain import TerrainSource
 
@@ -102,7 +116,7 @@ def terrain_source(tp, nodes, world, key: int, ground):
                          tp.antenna)
 
 
-def terrain_estimate(tp, drone, battery_m: float | None = None):
+def terrain_estimate(tp: TerrainPlan, drone: Drone, battery_m: float | None = None) -> FlightEstimate:
     """The flight estimate of a terrain plan: the flat model's, with the time and 3-D length over the relief.
 
     (:func:`~skyloc.planning.relief.terrain_flight_time`, :func:`~skyloc.planning.relief.path_length_3d`) and
@@ -122,7 +136,7 @@ def terrain_estimate(tp, drone, battery_m: float | None = None):
                    range_margin_m=None if est.range_margin_m is None else length_limit - length)
 
 
-def one_sortie(tp, est, drone, battery_m: float | None = None):
+def one_sortie(tp: TerrainPlan, est: FlightEstimate, drone: Drone, battery_m: float | None = None) -> Sorties:
     """The terrain plan as its single sortie (:class:`~skyloc.planning.sorties.Sorties` of one), or refused."""
     from ..planning.sorties import Sortie, Sorties, _limits
 
@@ -160,7 +174,8 @@ def _configs(ev, final: dict, algorithms, per_algorithm: int = 3) -> list:
     return sorted(out.values(), key=Candidate.objective)
 
 
-def plan_auto_on_terrain(req, ev, final: dict, algorithms, ground, say) -> tuple:
+def plan_auto_on_terrain(req: AutoRequest, ev: _Evaluator, final: dict, algorithms: Iterable[str], ground: Ground,
+                         say: Callable[[str], None]) -> tuple:
     """``plan auto --dem`` after the flat search (module doc).
 
     Returns (winner, tp, entry, check, estimate, sorties, verification, the other terrain candidates).
