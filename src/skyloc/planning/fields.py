@@ -34,6 +34,8 @@ from .plan import Plan
 if TYPE_CHECKING:
     from shapely.geometry import Polygon
 
+    from ..field.areas import Field
+
 __all__ = ["SCAN_DIRECTIONS", "plan_over_field", "scan_candidates"]
 
 SCAN_DIRECTIONS = ("auto", "y", "x")
@@ -101,7 +103,7 @@ def _canonical_rectangle(polygon, area: Area | None, angle: float):
     return Area(maxx - minx, maxy - miny), PlanTransform(angle, offset), shifted
 
 
-def plan_over_field(make: Callable[[Scenario], Plan], scenario: Scenario, field=None,
+def plan_over_field(make: Callable[[Scenario], Plan], scenario: Scenario, field: Field | None = None,
                     scan_direction: str = "auto") -> Plan:
     """The shortest scan plan over ``field`` (a :class:`skyloc.field.Field`) or ``scenario.area``.
 
@@ -143,6 +145,7 @@ def plan_over_field(make: Callable[[Scenario], Plan], scenario: Scenario, field=
             if not near.any():
                 continue
             plan_c = clip_scans(plan_c, near)
+            assert field is not None  # polygon is the field's
             extra.update(field=field.to_dict(), frame=field.frame.to_dict())
         plan = place(plan_c, transform, **extra)
         if best is None or plan.length < best[0] - _TIE_M:

@@ -147,7 +147,8 @@ def _boundary_victims(c: Campaign, n: int, rng):
     return p, fake
 
 
-def draw_victims(c: Campaign, kind: str, n: int, rng):
+def draw_victims(c: Campaign, kind: str, n: int, rng: np.random.Generator
+                 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """True positions p (n, 2), claimed priors (n, 2) or None, and the fake target (n, 2) or None."""
     if c.verification:
         i = rng.integers(0, len(c.priors), n)
@@ -162,6 +163,7 @@ def draw_victims(c: Campaign, kind: str, n: int, rng):
         if c.verification:
             claim = fake.copy()
     elif kind == "liar" or (kind == "optimizing" and c.verification):
+        assert claim is not None  # both on verification plans ("liar" is not in localization_strategies())
         liar = np.ones(n, bool) if kind == "liar" else rng.random(n) < 0.5
         dist = c.verified_within * np.exp(rng.uniform(0.0, math.log(20.0), n))
         if kind == "liar":  # also liars inside the promise, beyond eps_P: the verification displacements
