@@ -258,7 +258,8 @@ def _optimizing(c: Campaign, b: AttackBatch, claim, fake, rng):
     return out.replies, out.drop
 
 
-def strategy_replies(c: Campaign, kind: str, b: AttackBatch, claim, fake, rng) -> tuple[np.ndarray, np.ndarray]:
+def strategy_replies(c: Campaign, kind: str, b: AttackBatch, claim: np.ndarray | None, fake: np.ndarray | None,
+                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """The replies (n, k) and suppressed exchanges (n, k) of strategy ``kind``."""
     n, k = b.mask.shape
     if kind == "none":
@@ -272,7 +273,8 @@ def strategy_replies(c: Campaign, kind: str, b: AttackBatch, claim, fake, rng) -
     if kind == "optimizing":
         return _optimizing(c, b, claim, fake, rng)
     # best-response, boundary, liar: half reply the least they can and keep every exchange
-    return best_response(b, fake, least=rng.random(n) < 0.5)
+    assert fake is not None  # draw_victims draws the fake target of these three
+    return best_response(b, fake, least=rng.random(int(n)) < 0.5)  # int: numpy's stubs see shape's n as Any
 
 
 def _displaced(c: Campaign, b: AttackBatch, position, claim):
