@@ -46,13 +46,6 @@ def test_ruff_check_tests_and_benchmarks_has_no_findings():
 # function), Examples with a runnable ``>>>`` (run by tests/test_doctests.py).
 # --------------------------------------------------------------------------------------------
 
-#: Root-API names whose docstrings live in modules other engineers were editing when this test
-#: was written (mission/, model/ranging.py, planning/omni.py, planning/dir.py, experiments/):
-#: the lead completes them and removes each name from this set (the test fails while a listed
-#: name is already complete, so the set cannot go stale).
-PENDING: set[str] = set()
-
-
 def _missing_sections(obj) -> list[str]:
     import inspect
 
@@ -89,7 +82,4 @@ def test_root_api_docstring_has_numpydoc_sections(name):
     import skyloc
 
     missing = _missing_sections(getattr(skyloc, name))
-    if name in PENDING:
-        assert missing, f"skyloc.{name} is documented now: remove it from PENDING in tests/test_lint.py"
-        pytest.xfail(f"pending (lead): skyloc.{name} lacks {', '.join(missing)}")
     assert not missing, f"skyloc.{name}: the docstring lacks {', '.join(missing)}"
