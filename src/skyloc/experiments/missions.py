@@ -23,13 +23,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..mission.metrics import mean_ci95
 from ..scenario import Area, Drone, Radio, Scenario
 from .tasks import Task, canonical, task
+
+if TYPE_CHECKING:
+    from ..mission.result import MissionResult
+    from ..planning.plan import Plan
 
 __all__ = ["scenario_of", "plan_of", "mission_task", "fly_mission", "mission_record", "campaign_stats",
            "campaign_tasks"]
@@ -60,7 +64,7 @@ def _plan_cached(planner: str, scenario_json: str, plan_json: str):
 _CHECKED: set[tuple[str, str, str]] = set()
 
 
-def plan_of(planner: str, scenario: dict, plan: dict, checked: bool = False):
+def plan_of(planner: str, scenario: dict, plan: dict, checked: bool = False) -> Plan:
     """The plan of a mission task (cached per process: every mission of a configuration shares it).
 
     Parameters
@@ -107,7 +111,7 @@ def _simulator(planner: str):
     return get_planner(planner).simulate
 
 
-def mission_record(res, precision: float | None = None, errors: bool = False) -> dict:
+def mission_record(res: MissionResult, precision: float | None = None, errors: bool = False) -> dict:
     """Exact summary of one :class:`~skyloc.mission.result.MissionResult` (JSON-able).
 
     Integer-valued statistics are kept as sums and counts (their means are then exact in any

@@ -555,7 +555,7 @@ def sortie_paths(path: str | Path, n: int) -> list[Path]:
     return [path.with_name(f"{path.stem}_{i:0{width}d}{path.suffix}") for i in range(1, n + 1)]
 
 
-def item_budget(items, fmt: str, firmware: str, max_items: int | None = None) -> tuple[int, int | None]:
+def item_budget(items: Sequence, fmt: str, firmware: str, max_items: int | None = None) -> tuple[int, int | None]:
     """Mission items the vehicle stores for ``items`` written as ``fmt``, and its limit (None: not a mission).
 
     A WPL file's line 0 (home) is stored too. The limit is ``max_items`` (``--max-items``), else

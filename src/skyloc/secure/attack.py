@@ -147,7 +147,8 @@ def _boundary_victims(c: Campaign, n: int, rng):
     return p, fake
 
 
-def draw_victims(c: Campaign, kind: str, n: int, rng):
+def draw_victims(c: Campaign, kind: str, n: int, rng: np.random.Generator
+                 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """True positions p (n, 2), claimed priors (n, 2) or None, and the fake target (n, 2) or None."""
     if c.verification:
         i = rng.integers(0, len(c.priors), n)
@@ -162,6 +163,7 @@ def draw_victims(c: Campaign, kind: str, n: int, rng):
         if c.verification:
             claim = fake.copy()
     elif kind == "liar" or (kind == "optimizing" and c.verification):
+        assert claim is not None  # both on verification plans ("liar" is not in localization_strategies())
         liar = np.ones(n, bool) if kind == "liar" else rng.random(n) < 0.5
         dist = c.verified_within * np.exp(rng.uniform(0.0, math.log(20.0), n))
         if kind == "liar":  # also liars inside the promise, beyond eps_P: the verification displacements
@@ -256,7 +258,8 @@ def _optimizing(c: Campaign, b: AttackBatch, claim, fake, rng):
     return out.replies, out.drop
 
 
-def strategy_replies(c: Campaign, kind: str, b: AttackBatch, claim, fake, rng) -> tuple[np.ndarray, np.ndarray]:
+def strategy_replies(c: Campaign, kind: str, b: AttackBatch, claim: np.ndarray | None, fake: np.ndarray | None,
+                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """The replies (n, k) and suppressed exchanges (n, k) of strategy ``kind``."""
     n, k = b.mask.shape
     if kind == "none":
@@ -270,7 +273,8 @@ def strategy_replies(c: Campaign, kind: str, b: AttackBatch, claim, fake, rng) -
     if kind == "optimizing":
         return _optimizing(c, b, claim, fake, rng)
     # best-response, boundary, liar: half reply the least they can and keep every exchange
-    return best_response(b, fake, least=rng.random(n) < 0.5)
+    assert fake is not None  # draw_victims draws the fake target of these three
+    return best_response(b, fake, least=rng.random(int(n)) < 0.5)  # int: numpy's stubs see shape's n as Any
 
 
 def _displaced(c: Campaign, b: AttackBatch, position, claim):

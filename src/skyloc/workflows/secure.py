@@ -15,12 +15,15 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..exceptions import CheckFailedError, InputFileError, ParameterError
 from ..planning.params import POINTS, PRIOR_PRECISION
 from ..scenario import Area, Drone, Radio, Scenario
 from .registry import get_planner
+
+if TYPE_CHECKING:
+    from ..planning.plan import Plan
 
 __all__ = ["BEES", "bee_scenario", "plan_bee", "verdict", "refuse", "secure_payload", "SecurePlanRequest",
            "SecurePlanReport", "secure_plan_run", "bee_request", "bee_priors", "guard_localizer", "AttackRequest",
@@ -58,7 +61,7 @@ def plan_bee(name: str, scenario: Scenario, **params: Any) -> tuple[Any, float]:
     return plan, time.perf_counter() - t0
 
 
-def verdict(plan) -> dict:
+def verdict(plan: Plan) -> dict:
     """The registered checker's verdict on a bee plan, in the JSON form of ``secure check``.
 
     ``ok``, ``failures`` (count) and ``uncovered`` sample points (LocalizerBee), or ``failed_nodes``
@@ -71,7 +74,7 @@ def verdict(plan) -> dict:
             "reasons": list(chk.details.get("reasons", []))}
 
 
-def refuse(plan, chk: dict, what: str) -> None:
+def refuse(plan: Plan, chk: dict, what: str) -> None:
     """Raise the one-line error of a plan that failed its checker (never shown as a success)."""
     if "uncovered" in chk:
         detail = f"{chk['failures']} sample points of Q outside every verifiable triangle, e.g. {chk['uncovered'][:1]}"
@@ -87,7 +90,7 @@ def refuse(plan, chk: dict, what: str) -> None:
 _HEAD = ("algorithm", "path_length_m", "n_waypoints", "solve_seconds", "tsp")
 
 
-def secure_payload(plan, seconds: float, chk: dict | None = None) -> dict:
+def secure_payload(plan: Plan, seconds: float, chk: dict | None = None) -> dict:
     """The JSON of a secure plan: the entry's summary, the solve time, the checker's verdict, the waypoints.
 
     Parameters
@@ -104,7 +107,9 @@ def secure_payload(plan, seconds: float, chk: dict | None = None) -> dict:
     dict
     """
     chk = verdict(plan) if chk is None else chk
-    s = get_planner(plan.algorithm).summary(plan)
+    summary = get_planner(plan.algorithm).summary
+    assert summary is not None  # every bee planner registers its JSON summary
+    s = summary(plan)
     out = {k: s[k] for k in _HEAD}
     out["solve_seconds"] = seconds
     out.update({"constraints_ok": chk["ok"], "constraint_failures": chk["failures"]})
