@@ -315,7 +315,7 @@ class _VerifierState:
     """Waypoints in flight order (index 0 = home, never moved or pruned) and one triangle per node."""
 
     def __init__(self, w: np.ndarray, tri: np.ndarray, priors: np.ndarray, cons: VerifierConstraints,
-                 indexed: bool = True):
+                 indexed: bool = True, incremental: bool | None = None):
         self.w = w
         self.tri = tri
         self.p = priors
@@ -329,22 +329,45 @@ class _VerifierState:
         self.ids = np.arange(len(w))
         self.node_ver = np.zeros(len(priors), np.int64)
         self.rt_fail: dict[tuple[int, int], int] = {}
+        # incremental (default: with the k-d trees): a round recomputes only the waypoints whose
+        # inputs may have changed (_RoundCache); False recomputes every waypoint every round
+        self.cache = _RoundCache(len(w)) if (indexed if incremental is None else incremental) else None
 
-    def touch(self, points: np.ndarray) -> None:
-        """Bump the version of every node within d_max of one of ``points`` (k, 2)."""
-        if len(points) == 0:
-            return
-        points = np.asarray(points, float)
+    def near_nodes(self, points: np.ndarray) -> np.ndarray:
+        """The nodes within d_max (+ 1e-6) of one of ``points`` (k, 2): sorted, unique."""
+        points = np.asarray(points, float).reshape(-1, 2)
         lim2 = (self.cons.d_max + 1e-6) ** 2
+        if len(points) == 0:
+            return np.zeros(0, np.int64)
         if not self.indexed:
             d2 = ((self.p[:, None, :] - points[None, :, :]) ** 2).sum(-1)
-            self.node_ver[(d2 <= lim2).any(1)] += 1
-            return
+            return np.flatnonzero((d2 <= lim2).any(1))
         if self._ptree is None:
             self._ptree = _kdtree(self.p)
         rows, cols = _ball_pairs(self._ptree, points, self.cons.d_max + 1e-6)
         d2 = ((self.p[cols] - points[rows]) ** 2).sum(-1)      # the same test as the reference
-        self.node_ver[np.unique(cols[d2 <= lim2])] += 1
+        return np.unique(cols[d2 <= lim2])
+
+    def touch(self, points: np.ndarray) -> np.ndarray:
+        """Bump the version of every node within d_max of one of ``points`` (k, 2); returns those nodes."""
+        nodes = self.near_nodes(points)
+        self.node_ver[nodes] += 1
+        return nodes
+
+    def invalidate(self, nodes: np.ndarray, reassigned: list[int]) -> None:
+        """Mark stale the cached results a round's changes may alter (see :class:`_RoundCache`).
+
+        ``nodes``: the nodes near a moved or pruned waypoint; ``reassigned``: the waypoints a
+        re-assigned node left or joined (their user sets changed). Stale: every waypoint of the
+        current triangle of those nodes and of the nodes near a re-assigned waypoint (their
+        substitutes' user counts changed), and the re-assigned waypoints themselves. A waypoint
+        whose own or tour neighbours' positions changed is found stale by the next round.
+        """
+        assert self.cache is not None
+        wps = np.asarray(reassigned, np.int64)
+        nodes = np.union1d(nodes, self.near_nodes(self.w[wps])) if len(wps) else np.asarray(nodes, np.int64)
+        stale = np.union1d(self.tri[nodes].ravel(), wps)
+        self.cache.valid[self.ids[stale]] = False
 
     def length(self) -> float:
         return polyline_length(np.vstack([self.w, self.w[:1]]))
@@ -355,6 +378,11 @@ class _VerifierState:
         self.w = self.w[order]
         self.ids = self.ids[order]
         self.tri = inv[self.tri]
+        self._reset_cache()            # new tour neighbours, and ties between waypoints break by index
+
+    def _reset_cache(self) -> None:
+        if self.cache is not None:
+            self.cache = _RoundCache(int(self.ids.max()) + 1)
 
     def insert(self, point) -> int:
         """Insert ``point`` where it lengthens the closed tour least; returns its index."""
@@ -366,6 +394,7 @@ class _VerifierState:
         self.w = np.insert(w, at, q, axis=0)
         self.ids = np.insert(self.ids, at, self.ids.max() + 1)
         self.tri = np.where(self.tri >= at, self.tri + 1, self.tri)
+        self._reset_cache()
         return at
 
     def compact(self, alive: np.ndarray) -> None:
@@ -455,8 +484,10 @@ def _retriangulate(w, pts, ks, cons, users, tree=None):
     idx, valid = _nearest_in_range(w, pts, ks, cons, tree)
     combos = _COMBOS[np.all(_COMBOS < kk, axis=1)]
     tri = idx[:, combos]                                         # (R, T, 3)
-    v_ok = valid[:, combos].all(-1)
-    feas = v_ok & triangles_feasible(pts[:, None, :], w[tri[..., 0]], w[tri[..., 1]], w[tri[..., 2]], cons)
+    rows, cols = np.nonzero(valid[:, combos].all(-1))            # most of the _NEAREST are out of range:
+    t = tri[rows, cols]                                          # test only the triangles in range
+    feas = np.zeros(tri.shape[:2], bool)
+    feas[rows, cols] = triangles_feasible(pts[rows], w[t[:, 0]], w[t[:, 1]], w[t[:, 2]], cons)
     score = np.where(feas, users[tri].sum(-1), -1)
     best = np.argmax(score, axis=1)
     has = feas.any(1)
@@ -530,37 +561,45 @@ def _feasible_with(state, rows, vv):
     return triangles_feasible(state.p[rows][:, None, :], vv[..., 0, :], vv[..., 1, :], vv[..., 2, :], state.cons)
 
 
-def _move_candidates(state: _VerifierState, rd: _Round):
+def _move_candidates(state: _VerifierState, rd: _Round, ks: np.ndarray | None = None):
     """Waypoint moving: candidates toward the projection on the segment prev-next (docs/decisions/ch5.md).
 
-    Returns the candidates (m, C, 2), the best feasible one per waypoint and its gain (-inf if none).
+    For the waypoints ``ks`` (default: all m, in index order; each row depends only on its own
+    waypoint, so a subset gives the same rows bit for bit). Returns the candidates (R, C, 2), the
+    best feasible one per waypoint and its gain (-inf if none).
     """
     w = state.w
     m = len(w)
-    a, b = w[rd.prev], w[rd.nxt]
+    ks = np.arange(m) if ks is None else np.asarray(ks, np.int64)
+    R = len(ks)
+    wk, a, b = w[ks], w[rd.prev[ks]], w[rd.nxt[ks]]
     ab = b - a
     L2 = np.sum(ab * ab, 1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.clip(np.where(L2 > 0, np.sum((w - a) * ab, 1) / L2, 0.0), 0.0, 1.0)
-    vec = a + t[:, None] * ab - w                              # (m, 2) toward the projection
+        t = np.clip(np.where(L2 > 0, np.sum((wk - a) * ab, 1) / L2, 0.0), 0.0, 1.0)
+    vec = a + t[:, None] * ab - wk                             # (R, 2) toward the projection
     cosd, sind = np.cos(_DIRS), np.sin(_DIRS)
     rot = np.stack([vec[:, None, 0] * cosd - vec[:, None, 1] * sind,
-                    vec[:, None, 0] * sind + vec[:, None, 1] * cosd], -1)   # (m, D, 2)
-    cand = (w[:, None, None, :] + _STEPS[None, None, :, None] * rot[:, :, None, :]).reshape(m, -1, 2)
+                    vec[:, None, 0] * sind + vec[:, None, 1] * cosd], -1)   # (R, D, 2)
+    cand = (wk[:, None, None, :] + _STEPS[None, None, :, None] * rot[:, :, None, :]).reshape(R, -1, 2)
     C = cand.shape[1]
     new_cost = (np.hypot(*(cand - a[:, None, :]).transpose(2, 0, 1))
                 + np.hypot(*(b[:, None, :] - cand).transpose(2, 0, 1)))
-    gain = rd.cur[:, None] - new_cost                          # (m, C)
-    feas = np.ones((m, C), bool)
-    feas[0] = False                                            # home never moves
+    gain = rd.cur[ks][:, None] - new_cost                      # (R, C)
+    feas = np.ones((R, C), bool)
+    feas[ks == 0] = False                                      # home never moves
     # every (node, slot) using waypoint k must stay feasible with k moved
-    okp = _feasible_with(state, rd.flat_node, _with_vertex(rd.verts, rd.flat_node, rd.flat_slot, cand[rd.flat_wp]))
-    bad = np.zeros((m, C), int)
-    np.add.at(bad, rd.flat_wp, (~okp).astype(int))
+    row = np.full(m, -1, np.int64)
+    row[ks] = np.arange(R)
+    sel = row[rd.flat_wp] >= 0
+    fr, fn = row[rd.flat_wp[sel]], rd.flat_node[sel]
+    okp = _feasible_with(state, fn, _with_vertex(rd.verts, fn, rd.flat_slot[sel], cand[fr]))
+    bad = np.zeros((R, C), int)
+    np.add.at(bad, fr, (~okp).astype(int))
     feas &= bad == 0
     gain = np.where(feas, gain, -np.inf)
     best_c = np.argmax(gain, 1)
-    return cand, best_c, gain[np.arange(m), best_c]
+    return cand, best_c, gain[np.arange(R), best_c]
 
 
 def _single_substitutes(state: _VerifierState, rd: _Round, pi, ps, pk):
@@ -612,21 +651,46 @@ def _retriangulations(state: _VerifierState, rd: _Round, pi, pk, need):
     return rt
 
 
+#: A round's prunes: waypoint -> [(node, its new triangle), ...] for the nodes using the waypoint.
+Substitutions = dict[int, list[tuple[int, tuple[int, ...]]]]
+
+
+def _prune_gains(state: _VerifierState, rd: _Round) -> np.ndarray:
+    """The length saved by removing each waypoint, |W_prev W_k| + |W_k W_next| - |W_prev W_next| (-inf at home)."""
+    w = state.w
+    prune_gain = rd.cur - np.hypot(*(w[rd.nxt] - w[rd.prev]).T)
+    prune_gain[0] = -np.inf
+    return prune_gain
+
+
 def _prune_candidates(state: _VerifierState, rd: _Round, min_gain: float, retriangulate: bool):
     """Waypoint pruning: the gain of removing each waypoint k and the nodes' new triangles.
 
     Every node using k takes another waypoint j in place of k, or is re-triangulated. Returns the
     gain of removing each waypoint and, for the prunable ones, the new triangles
-    {k: [(node, (a, b, c)), ...]} (empty list: an unused waypoint).
+    {k: [(node, (a, b, c)), ...]} (empty list: an unused waypoint), unused waypoints first, then
+    the used ones in index order.
     """
-    tri, w = state.tri, state.w
-    prune_gain = rd.cur - np.hypot(*(w[rd.nxt] - w[rd.prev]).T)
-    prune_gain[0] = -np.inf
+    prune_gain = _prune_gains(state, rd)
     cand_k = np.flatnonzero(prune_gain > min_gain)
-    subst: dict[int, list[tuple[int, tuple[int, ...]]]] = {int(k): [] for k in cand_k if rd.users[k] == 0}
+    subst: Substitutions = {k: [] for k in cand_k[rd.users[cand_k] == 0].tolist()}
     used_k = cand_k[rd.users[cand_k] > 0]
+    for k, choice in zip(used_k.tolist(), _prune_choices(state, rd, used_k, retriangulate)):
+        if choice is not None:
+            subst[k] = choice
+    return prune_gain, subst
+
+
+def _prune_choices(state: _VerifierState, rd: _Round, used_k: np.ndarray, retriangulate: bool):
+    """For each used waypoint k of ``used_k`` (ascending), the new triangles of its nodes, or None.
+
+    None: a node of k has neither a single substitute nor a re-triangulation, so k stays. Each
+    waypoint's answer depends only on its own nodes and their neighbourhoods, so a subset of the
+    waypoints gets the same answers as all of them.
+    """
+    tri = state.tri
     if not len(used_k):
-        return prune_gain, subst
+        return []
     sel = np.isin(rd.flat_wp, used_k)
     pi, ps, pk = rd.flat_node[sel], rd.flat_slot[sel], rd.flat_wp[sel]
     off, sub_js = _single_substitutes(state, rd, pi, ps, pk)
@@ -636,7 +700,8 @@ def _prune_candidates(state: _VerifierState, rd: _Round, min_gain: float, retria
     by_k = np.argsort(pk, kind="stable")                       # rows grouped by waypoint, in row order
     k_start = np.searchsorted(pk[by_k], used_k)
     k_end = np.searchsorted(pk[by_k], used_k, side="right")
-    for k, lo, hi in zip(used_k, k_start, k_end):
+    out: list[list[tuple[int, tuple[int, ...]]] | None] = []
+    for lo, hi in zip(k_start, k_end):
         choice: list[tuple[int, tuple[int, ...]]] = []
         dropped = False   # a node of waypoint k has no substitute: k is not pruned
         for rr in by_k[lo:hi]:
@@ -653,15 +718,15 @@ def _prune_candidates(state: _VerifierState, rd: _Round, min_gain: float, retria
                     dropped = True
                     break
             choice.append((i, tuple(int(v) for v in t)))
-        if not dropped:
-            subst[int(k)] = choice
-    return prune_gain, subst
+        out.append(None if dropped else choice)
+    return out
 
 
-def _apply(state: _VerifierState, rd: _Round, moves, cand, best_c, subst) -> bool:
+def _apply(state: _VerifierState, rd: _Round, moves, best_pt, subst) -> bool:
     """Apply the non-interacting moves and prunes, best first; True if anything changed.
 
-    A change locks its waypoint, its tour neighbours and every waypoint of the nodes it touches.
+    ``best_pt[k]``: where a move of waypoint k takes it. A change locks its waypoint, its tour
+    neighbours and every waypoint of the nodes it touches.
     """
     m, n = len(state.w), len(state.p)
     locked = np.zeros(m, bool)
@@ -683,7 +748,7 @@ def _apply(state: _VerifierState, rd: _Round, moves, cand, best_c, subst) -> boo
             if locked_node[nodes_k].any():
                 continue
             changed_pts.append(state.w[k].copy())
-            state.w[k] = cand[k, best_c[k]]
+            state.w[k] = best_pt[k]
             changed_pts.append(state.w[k].copy())
             touched_nodes = nodes_k
         else:
@@ -707,10 +772,70 @@ def _apply(state: _VerifierState, rd: _Round, moves, cand, best_c, subst) -> boo
         if len(touched_nodes):
             locked_node[touched_nodes] = True
             locked[state.tri[touched_nodes].ravel()] = True
-    state.touch(np.array(changed_pts).reshape(-1, 2))
+    near = state.touch(np.array(changed_pts).reshape(-1, 2))
+    if state.cache is not None:
+        state.invalidate(near, sorted(set(gone) | set(came)))
     if not alive.all():
         state.compact(alive)
     return changed
+
+
+class _RoundCache:
+    """Each waypoint's last move and prune results, by persistent id, and the inputs they came from.
+
+    A round recomputes only the stale waypoints (the don't-look bits of perf.md sec. 9): those
+    whose own or tour neighbours' positions differ from the recorded ones (compared bit for bit)
+    and those :meth:`_VerifierState.invalidate` marked, i.e. where a node using the waypoint saw
+    a waypoint within d_max move, vanish or change its users, or was itself re-assigned. Both
+    results depend on nothing else (:func:`_move_candidates`, :func:`_prune_choices`), so the
+    rounds, and the plans, are those of the full recomputation. Cleared on a reorder or an insert.
+    """
+
+    def __init__(self, size: int):
+        self.valid = np.zeros(size, bool)
+        self.geom = np.zeros((size, 3, 2), np.int64)   # bits of w[k], w[prev], w[next]
+        self.gain = np.full(size, -np.inf)             # best move's gain (-inf: none feasible)
+        self.best = np.zeros((size, 2))                # where that move takes the waypoint
+        self.prunable = np.zeros(size, bool)
+        self.choice: dict[int, list[tuple[int, tuple[int, ...]]]] = {}   # id -> prune's triangles, as ids
+
+
+def _incremental_candidates(state: _VerifierState, rd: _Round, min_gain: float, retriangulate: bool):
+    """The round's moves and prunes, recomputing only the stale waypoints (:class:`_RoundCache`).
+
+    The same lists as :func:`_move_candidates` and :func:`_prune_candidates` over all waypoints.
+
+    Returns the move gains (m,), the moves' targets (m, 2), the prune gains (m,) and the
+    substitutions, in the order :func:`_prune_candidates` lists them.
+    """
+    c, w, ids = state.cache, state.w, state.ids
+    assert c is not None
+    geom = np.ascontiguousarray(np.stack([w, w[rd.prev], w[rd.nxt]], 1)).view(np.int64)
+    stale = ~c.valid[ids] | np.any(c.geom[ids] != geom, axis=(1, 2))
+    ks = np.flatnonzero(stale)
+    if len(ks):
+        sid = ids[ks]
+        cand, best_c, gain = _move_candidates(state, rd, ks)
+        c.gain[sid], c.best[sid] = gain, cand[np.arange(len(ks)), best_c]
+        c.geom[sid], c.valid[sid], c.prunable[sid] = geom[ks], True, False
+        for i in sid.tolist():
+            c.choice.pop(i, None)
+    prune_gain = _prune_gains(state, rd)
+    cand_k = np.flatnonzero(prune_gain > min_gain)
+    subst: Substitutions = {k: [] for k in cand_k[rd.users[cand_k] == 0].tolist()}
+    used_k = cand_k[rd.users[cand_k] > 0]
+    todo = used_k[stale[used_k]]
+    for k, choice in zip(todo.tolist(), _prune_choices(state, rd, todo, retriangulate)):
+        if choice is not None:
+            c.prunable[ids[k]] = True
+            c.choice[int(ids[k])] = [(i, tuple(ids[list(t)].tolist())) for i, t in choice]
+    prunable = used_k[c.prunable[ids[used_k]]]
+    if len(prunable):
+        index = np.full(len(c.valid), -1, np.int64)
+        index[ids] = np.arange(len(ids))
+        for k in prunable.tolist():
+            subst[k] = [(i, tuple(index[list(t)].tolist())) for i, t in c.choice[int(ids[k])]]
+    return c.gain[ids], c.best[ids], prune_gain, subst
 
 
 def _round(state: _VerifierState, min_gain: float, retriangulate: bool = True) -> bool:
@@ -718,18 +843,24 @@ def _round(state: _VerifierState, min_gain: float, retriangulate: bool = True) -
 
     Generate every move (:func:`_move_candidates`) and every prune (:func:`_prune_candidates`),
     then apply the non-interacting improving ones in decreasing order of gain (:func:`_apply`).
+    With the round cache only the stale waypoints' candidates are regenerated
+    (:func:`_incremental_candidates`, the same lists).
     """
     if len(state.w) <= 1:
         return False
     rd = _Round.of(state)
-    cand, best_c, move_gain = _move_candidates(state, rd)
-    prune_gain, subst = _prune_candidates(state, rd, min_gain, retriangulate)
+    if state.cache is not None:
+        move_gain, best_pt, prune_gain, subst = _incremental_candidates(state, rd, min_gain, retriangulate)
+    else:
+        cand, best_c, move_gain = _move_candidates(state, rd)
+        best_pt = cand[np.arange(len(cand)), best_c]
+        prune_gain, subst = _prune_candidates(state, rd, min_gain, retriangulate)
     moves = [(float(move_gain[k]), "move", int(k)) for k in np.flatnonzero(move_gain > min_gain)]
     moves += [(float(prune_gain[k]), "prune", int(k)) for k in subst]
     if not moves:
         return False
     moves.sort(key=lambda x: -x[0])
-    return _apply(state, rd, moves, cand, best_c, subst)
+    return _apply(state, rd, moves, best_pt, subst)
 
 
 def _improve(state: _VerifierState, min_gain: float, max_rounds: int) -> bool:
@@ -862,8 +993,12 @@ def _checked(state: _VerifierState, p, r, h, cons, rho, where):
 
 def _plan_verifier(priors, r, h, eps_p, *, precise: bool, eps_s: float, eps_l: float | None,
                    beta_min: float | None, home, tsp: str | None, seed: SeedLike, max_iterations: int,
-                   min_gain: float, indexed: bool = True) -> Plan:
-    """The planner behind both bees; ``indexed=False`` runs the all-pairs reference searches."""
+                   min_gain: float, indexed: bool = True, incremental: bool | None = None) -> Plan:
+    """The planner behind both bees; ``indexed=False`` runs the all-pairs reference searches.
+
+    ``incremental`` (default: as ``indexed``): regenerate only the stale waypoints' candidates
+    each round (:class:`_RoundCache`); False regenerates all of them (the same plans).
+    """
     where = "plan_precise_verifier_bee" if precise else "plan_verifier_bee"
     p = _check_inputs(priors, r, h, eps_p, where)
     check_int("max_iterations", max_iterations, where, 0)
@@ -873,7 +1008,7 @@ def _plan_verifier(priors, r, h, eps_p, *, precise: bool, eps_s: float, eps_l: f
     t0 = time.perf_counter()
     n = len(p)
     w = np.vstack([home[None], _initial_waypoints(p, rho).reshape(-1, 2)])
-    state = _VerifierState(w, 1 + np.arange(3 * n).reshape(n, 3), p, cons, indexed=indexed)
+    state = _VerifierState(w, 1 + np.arange(3 * n).reshape(n, 3), p, cons, indexed=indexed, incremental=incremental)
     method, iterations, history = _optimize(state, tsp, rng, max_iterations, min_gain)
     repaired = _checked(state, p, r, h, cons, rho, where)
     seconds = time.perf_counter() - t0
