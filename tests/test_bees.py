@@ -289,3 +289,62 @@ def test_indexed_searches_give_the_all_pairs_plans(n, side, seed, precise, eps_p
     assert np.array_equal(fast.waypoints, ref.waypoints)
     assert fast.params["triangles"] == ref.params["triangles"]
     assert fast.params["length_history"] == ref.params["length_history"]
+
+
+def _fig57_priors(n, j):
+    """Prior set j of n nodes as Fig. 5.7 draws it (1000 x 1000 m, seed 0)."""
+    from skyloc.seeding import task_generator
+
+    return deploy_uniform(Area(1000, 1000), n, task_generator(0, n, j))
+
+
+def _same_plan(a, b):
+    return (np.array_equal(a.waypoints, b.waypoints) and a.params["triangles"] == b.params["triangles"]
+            and a.params["length_history"] == b.params["length_history"])
+
+
+@pytest.mark.parametrize("n,j", [(25, 0), (50, 1), (100, 2)])
+@pytest.mark.parametrize("precise", [False, True])
+def test_incremental_rounds_give_the_reference_plans_at_fig5_7_sizes(n, j, precise):
+    """Regenerating only the stale waypoints near the k-d trees' searches (issue 27) gives the plans of
+    the all-pairs reference regenerating everything, bit for bit, on Fig. 5.7's sizes and parameters."""
+    from skyloc.planning.bees import _plan_verifier
+
+    kw = dict(precise=precise, eps_s=0.1, eps_l=0.5 if precise else None,
+              beta_min=math.radians(40) if precise else None, home=None, tsp="two-opt", seed=j,
+              max_iterations=50, min_gain=1e-3)
+    pri = _fig57_priors(n, j)
+    assert _same_plan(_plan_verifier(pri, 150, 30, 1.0, **kw), _plan_verifier(pri, 150, 30, 1.0, indexed=False, **kw))
+
+
+@pytest.mark.parametrize("n,side,seed,precise,eps_p", [(60, 800, 3, False, 3.0), (120, 1900, 5, True, 1.0),
+                                                       (200, 2450, 6, False, 1.0)])
+def test_every_incremental_round_lists_the_full_rounds_moves(monkeypatch, n, side, seed, precise, eps_p):
+    """At every round, the cached lists (moves, targets, prune gains, substitutions in order) equal
+    those regenerated from scratch; then the plan equals the full regeneration's."""
+    import skyloc.planning.bees as bees
+
+    rounds = []
+    plain_round = bees._round
+
+    def checked_round(state, min_gain, retriangulate=True):
+        if len(state.w) > 1 and state.cache is not None:
+            rd = bees._Round.of(state)
+            gain, best, pgain, subst = bees._incremental_candidates(state, rd, min_gain, retriangulate)
+            cand, best_c, full_gain = bees._move_candidates(state, rd)
+            full_pgain, full_subst = bees._prune_candidates(state, rd, min_gain, retriangulate)
+            assert np.array_equal(gain, full_gain)
+            assert np.array_equal(best, cand[np.arange(len(cand)), best_c])
+            assert np.array_equal(pgain, full_pgain)
+            assert list(subst.items()) == list(full_subst.items())
+            rounds.append(len(state.w))
+        return plain_round(state, min_gain, retriangulate)
+
+    kw = dict(precise=precise, eps_s=0.1, eps_l=None, beta_min=None, home=None, tsp="or-opt", seed=seed,
+              max_iterations=50, min_gain=1e-3)
+    pri = deploy_uniform(Area(side, side), n, seed)
+    monkeypatch.setattr(bees, "_round", checked_round)
+    fast = bees._plan_verifier(pri, 150, 30, eps_p, **kw)
+    monkeypatch.setattr(bees, "_round", plain_round)
+    assert len(rounds) > 10
+    assert _same_plan(fast, bees._plan_verifier(pri, 150, 30, eps_p, incremental=False, **kw))
