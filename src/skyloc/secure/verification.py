@@ -44,19 +44,21 @@ def _disc_samples(p, r_tol, rings=(0.5, 1.0), per_ring=32):
 
 
 def _precise_ok(q, tri, d_min, beta_min, tol):
-    """Whether d >= d_min and beta_min >= beta_min at point q, for triangles tri (T, 3, 2).
+    """Whether d >= d_min and beta_min >= beta_min at points q (S, 2), for triangles tri (T, 3, 2): (S, T).
 
-    The angles are computed with arccos.
+    The angles are computed with arccos. Each (point, triangle) is computed on its own, so a block of
+    points gives the same answers as one point at a time.
     """
-    dv = np.linalg.norm(tri - q[None, None, :], axis=2)
-    ok = np.ones(len(tri), bool)
+    rel = tri[None, :, :, :] - q[:, None, None, :]              # (S, T, 3, 2)
+    dv = np.linalg.norm(rel, axis=-1)
+    ok = np.ones(dv.shape[:2], bool)
     if d_min > 0:
-        ok &= np.all(dv >= d_min - tol, axis=1)
+        ok &= np.all(dv >= d_min - tol, axis=-1)
     if beta_min > 0:
-        uvec = (tri - q[None, None, :]) / np.maximum(dv[..., None], 1e-300)
+        uvec = rel / np.maximum(dv[..., None], 1e-300)
         angs = []
         for i, j in ((0, 1), (1, 2), (0, 2)):
-            cosv = np.clip(np.sum(uvec[:, i] * uvec[:, j], axis=1), -1.0, 1.0)
+            cosv = np.clip(np.sum(uvec[..., i, :] * uvec[..., j, :], axis=-1), -1.0, 1.0)
             al = np.arccos(cosv)
             angs.append(np.minimum(al, np.pi - al))
         ok &= np.min(np.stack(angs), axis=0) >= beta_min - 1e-7
@@ -96,11 +98,12 @@ def _triples_ok(p, tri, r_tol, d_max, d_min, beta_min, tol, stage: str = "all"):
         beta_min = 0.0
     if (d_min > 0 or beta_min > 0) and ok.any():
         idx = np.flatnonzero(ok)
-        for q in _disc_samples(p, r_tol):
-            sub = _precise_ok(q, tri[idx], d_min, beta_min, tol)
-            idx = idx[sub]
-            if idx.size == 0:
-                break
+        qs = _disc_samples(p, r_tol)
+        lo = 0
+        while lo < len(qs) and idx.size:    # blocks of sample points, about 2^16 (point, triangle) pairs each
+            hi = lo + max(1, min(len(qs), (1 << 16) // idx.size))
+            idx = idx[_precise_ok(qs[lo:hi], tri[idx], d_min, beta_min, tol).all(axis=0)]
+            lo = hi
         ok[:] = False
         ok[idx] = True
     return ok
