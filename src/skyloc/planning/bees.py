@@ -474,24 +474,32 @@ def _retriangulate(w, pts, ks, cons, users, tree=None):
     For each node pts[r] (R, 2), the triangle is chosen among the waypoints in range, avoiding
     ks[r] and home.
     Searches the ``_NEAREST`` waypoints closest to the node within d_max and prefers the triangle
-    whose vertices already serve the most nodes (merging).
+    whose vertices already serve the most nodes (merging); among equals, the first in
+    ``_COMBOS`` order.
+
+    A node with v waypoints in range (the first v of its list) is tested on the triangles among
+    them only (most nodes have 2-8 of the 14): ``_COMBOS`` restricted to indices < v, in their
+    order, so the first best triangle is the one the full table would pick.
     """
     R, m = len(pts), len(w)
     out = np.full((R, 3), -1, int)
     if R == 0 or m < 4:
         return out
-    kk = min(_NEAREST, m)
     idx, valid = _nearest_in_range(w, pts, ks, cons, tree)
-    combos = _COMBOS[np.all(_COMBOS < kk, axis=1)]
-    tri = idx[:, combos]                                         # (R, T, 3)
-    rows, cols = np.nonzero(valid[:, combos].all(-1))            # most of the _NEAREST are out of range:
-    t = tri[rows, cols]                                          # test only the triangles in range
-    feas = np.zeros(tri.shape[:2], bool)
-    feas[rows, cols] = triangles_feasible(pts[rows], w[t[:, 0]], w[t[:, 1]], w[t[:, 2]], cons)
-    score = np.where(feas, users[tri].sum(-1), -1)
-    best = np.argmax(score, axis=1)
-    has = feas.any(1)
-    out[has] = tri[np.arange(R), best][has]
+    n_in = valid.sum(1)
+    assert np.array_equal(valid, np.arange(valid.shape[1]) < n_in[:, None])   # in range first
+    for v in np.unique(n_in[n_in >= 3]).tolist():
+        combos = _COMBOS[_COMBOS[:, 2] < v]
+        rows_v = np.flatnonzero(n_in == v)
+        step = max(1, (1 << 18) // len(combos))                   # bounded memory
+        for lo in range(0, len(rows_v), step):
+            rows = rows_v[lo:lo + step]
+            tri = idx[rows][:, combos]                             # (r, T, 3)
+            feas = triangles_feasible(pts[rows][:, None, :], w[tri[..., 0]], w[tri[..., 1]], w[tri[..., 2]], cons)
+            score = np.where(feas, users[tri].sum(-1), -1)
+            best = np.argmax(score, axis=1)
+            has = feas.any(1)
+            out[rows[has]] = tri[np.arange(len(rows)), best][has]
     return out
 
 
@@ -696,29 +704,27 @@ def _prune_choices(state: _VerifierState, rd: _Round, used_k: np.ndarray, retria
     off, sub_js = _single_substitutes(state, rd, pi, ps, pk)
     need = np.flatnonzero(np.diff(off) == 0)
     rt = _retriangulations(state, rd, pi, pk, need) if retriangulate else np.full((len(need), 3), -1, int)
-    rt_map = {int(rr): rt[q] for q, rr in enumerate(need)}
+    size = np.diff(off)
+    new_tri = tri[pi]                                          # (R, 3): each row's triangle without k
+    hr = np.flatnonzero(size > 0)
+    if len(hr):
+        # prefer a substitute already serving many nodes (merges waypoints); among equals the last
+        # one (the former argmax of users + 1e-9 * position), by an integer key per CSR segment
+        width = int(size.max()) + 1
+        pos = np.arange(len(sub_js)) - np.repeat(off[:-1], size)
+        best = np.maximum.reduceat(rd.users[sub_js].astype(np.int64) * width + pos, off[hr])
+        new_tri[hr, ps[hr]] = sub_js[off[hr] + best % width]
+    new_tri[need] = rt
+    row_ok = np.ones(len(pi), bool)
+    row_ok[need] = rt[:, 0] >= 0                              # no substitute and no re-triangulation
     by_k = np.argsort(pk, kind="stable")                       # rows grouped by waypoint, in row order
     k_start = np.searchsorted(pk[by_k], used_k)
     k_end = np.searchsorted(pk[by_k], used_k, side="right")
-    out: list[list[tuple[int, tuple[int, ...]]] | None] = []
-    for lo, hi in zip(k_start, k_end):
-        choice: list[tuple[int, tuple[int, ...]]] = []
-        dropped = False   # a node of waypoint k has no substitute: k is not pruned
-        for rr in by_k[lo:hi]:
-            i = int(pi[rr])
-            js = sub_js[off[rr]:off[rr + 1]]
-            if len(js):
-                # prefer a substitute already serving many nodes (merges waypoints)
-                j = int(js[np.argmax(rd.users[js] + 1e-9 * np.arange(len(js)))])
-                t = tri[i].copy()
-                t[ps[rr]] = j
-            else:
-                t = rt_map[int(rr)]
-                if t[0] < 0:
-                    dropped = True
-                    break
-            choice.append((i, tuple(int(v) for v in t)))
-        out.append(None if dropped else choice)
+    k_ok = np.logical_and.reduceat(row_ok[by_k], k_start)      # every used waypoint has a row
+    out: list[list[tuple[int, tuple[int, ...]]] | None] = [None] * len(used_k)
+    for q in np.flatnonzero(k_ok).tolist():
+        rows = by_k[k_start[q]:k_end[q]]
+        out[q] = list(zip(pi[rows].tolist(), map(tuple, new_tri[rows].tolist())))
     return out
 
 
