@@ -38,31 +38,34 @@ def _modules() -> list[str]:
     return list(COMMAND_MODULES)
 
 
-def build_module(module: str) -> dict[str, dict[str, Any]]:
+def build_module(module: str, only: tuple[str, str] | None = None) -> dict[str, dict[str, Any]]:
     """Import ``skyloc.cli.<module>``, run its ``register`` on a scratch app and return its commands.
 
     Returns {group: {name: click command}}, group "" being the root; {} for a module not written yet.
+    ``only=(group, name)``: convert that command alone (typer builds every parameter of every command
+    it converts: about 0.1 s for the 19 commands of ``planners``, as much as importing numpy). The
+    module registers once per process either way, so aliases share their callbacks.
     """
-    got = _BUILT.get(module)
+    key = module if only is None else f"{module}:{only[0]}:{only[1]}"
+    got = _BUILT.get(key) or (_BUILT.get(module) if only is not None else None)
     if got is not None:
         return got
-    try:
-        mod = importlib.import_module(f"{__package__}.{module}")
-    except ModuleNotFoundError as exc:          # a command module not written yet
-        if exc.name != f"{__package__}.{module}":
-            raise
-        _BUILT[module] = {}
-        return {}
-    from .output import stop_if_interrupted
+    if module not in _REGISTERED:
+        try:
+            mod = importlib.import_module(f"{__package__}.{module}")
+        except ModuleNotFoundError as exc:          # a command module not written yet
+            if exc.name != f"{__package__}.{module}":
+                raise
+            _BUILT[module] = {}
+            return {}
+        from .output import stop_if_interrupted
 
-    stop_if_interrupted()                       # a Ctrl-C the import machinery dropped: stop before the work
-    app = typer.Typer(context_settings=_CONTEXT, rich_markup_mode=None)
-    app.callback()(lambda: None)                # a group even with one command
-    groups = {g: typer.Typer(context_settings=_CONTEXT, rich_markup_mode=None) for g in SHARED_GROUPS}
-    for g, sub in groups.items():
-        sub.callback()(lambda: None)
-        app.add_typer(sub, name=g)
-    mod.register(app, groups)
+        stop_if_interrupted()                       # a Ctrl-C the import machinery dropped: stop before the work
+        _REGISTERED[module] = _scratch()
+        mod.register(*_REGISTERED[module])
+    app, groups = _REGISTERED[module]
+    if only is not None:
+        app, groups = _only(app, groups, *only)
     root = coercion.install(typer.main.get_command(app))  # plain values without pydantic (start-up)
     out: dict[str, dict[str, Any]] = {"": {}}
     for name, cmd in cast(Any, root).commands.items():  # typer's app with callback: a click Group
@@ -70,8 +73,37 @@ def build_module(module: str) -> dict[str, dict[str, Any]]:
             out[name] = dict(cmd.commands)
         else:
             out[""][name] = cmd
-    _BUILT[module] = out
+    _BUILT[key] = out
     return out
+
+
+_REGISTERED: dict[str, tuple[typer.Typer, dict[str, typer.Typer]]] = {}   # module -> its scratch app, registered
+
+
+def _scratch() -> tuple[typer.Typer, dict[str, typer.Typer]]:
+    """An empty root app (a group even with one command) holding the shared groups."""
+    app = typer.Typer(context_settings=_CONTEXT, rich_markup_mode=None)
+    app.callback()(lambda: None)
+    groups = {g: typer.Typer(context_settings=_CONTEXT, rich_markup_mode=None) for g in SHARED_GROUPS}
+    for g, sub in groups.items():
+        sub.callback()(lambda: None)
+        app.add_typer(sub, name=g)
+    return app, groups
+
+
+def _only(app: typer.Typer, groups: dict[str, typer.Typer], group: str, name: str):
+    """A scratch app with the one command (or group) ``group name`` of the registered ``app``."""
+    def named(info: Any) -> str | None:
+        return info.name or (typer.main.get_command_name(info.callback.__name__) if info.callback else None)
+
+    new_app, new_groups = _scratch()
+    for g, sub, new in [("", app, new_app), *((g, groups[g], new_groups[g]) for g in SHARED_GROUPS)]:
+        if g != group:
+            continue
+        new.registered_commands = [c for c in sub.registered_commands if named(c) == name]
+        new.registered_groups += [t for t in sub.registered_groups
+                                  if t.name not in (SHARED_GROUPS if g == "" else ()) and t.name in (name, None)]
+    return new_app, new_groups
 
 
 def _table() -> dict[str, tuple[str, str, bool]]:
@@ -117,7 +149,7 @@ class LazyGroup(typer.core.TyperGroup):
         group = self.lazy_prefix.strip()
         mods = [entry[0]] if entry is not None else [m for m in _modules() if m not in _covered()]
         for m in mods:
-            cmd = build_module(m).get(group, {}).get(name)
+            cmd = build_module(m, (group, name)).get(group, {}).get(name)
             if cmd is not None:
                 return cmd
         return None

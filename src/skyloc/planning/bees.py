@@ -819,11 +819,12 @@ def _incremental_candidates(state: _VerifierState, rd: _Round, min_gain: float, 
     geom = np.ascontiguousarray(np.stack([w, w[rd.prev], w[rd.nxt]], 1)).view(np.int64)
     stale = ~c.valid[ids] | np.any(c.geom[ids] != geom, axis=(1, 2))
     ks = np.flatnonzero(stale)
-    if len(ks):
-        sid = ids[ks]
-        cand, best_c, gain = _move_candidates(state, rd, ks)
-        c.gain[sid], c.best[sid] = gain, cand[np.arange(len(ks)), best_c]
-        c.geom[sid], c.valid[sid], c.prunable[sid] = geom[ks], True, False
+    for lo in range(0, len(ks), 4096):                 # blocks: bounded memory on the first round
+        block = ks[lo:lo + 4096]
+        sid = ids[block]
+        cand, best_c, gain = _move_candidates(state, rd, block)
+        c.gain[sid], c.best[sid] = gain, cand[np.arange(len(block)), best_c]
+        c.geom[sid], c.valid[sid], c.prunable[sid] = geom[block], True, False
         for i in sid.tolist():
             c.choice.pop(i, None)
     prune_gain = _prune_gains(state, rd)
@@ -831,10 +832,12 @@ def _incremental_candidates(state: _VerifierState, rd: _Round, min_gain: float, 
     subst: Substitutions = {k: [] for k in cand_k[rd.users[cand_k] == 0].tolist()}
     used_k = cand_k[rd.users[cand_k] > 0]
     todo = used_k[stale[used_k]]
-    for k, choice in zip(todo.tolist(), _prune_choices(state, rd, todo, retriangulate)):
-        if choice is not None:
-            c.prunable[ids[k]] = True
-            c.choice[int(ids[k])] = [(i, tuple(ids[list(t)].tolist())) for i, t in choice]
+    for lo in range(0, len(todo), 4096):
+        block = todo[lo:lo + 4096]
+        for k, choice in zip(block.tolist(), _prune_choices(state, rd, block, retriangulate)):
+            if choice is not None:
+                c.prunable[ids[k]] = True
+                c.choice[int(ids[k])] = [(i, tuple(ids[list(t)].tolist())) for i, t in choice]
     prunable = used_k[c.prunable[ids[used_k]]]
     if len(prunable):
         index = np.full(len(c.valid), -1, np.int64)
