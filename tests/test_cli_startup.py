@@ -83,3 +83,26 @@ def test_a_lazily_loaded_command_runs(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "skyloc", "no-such-command"], capture_output=True, text=True,
                          timeout=300)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_a_command_built_alone_is_the_command_of_its_whole_module(monkeypatch):
+    """A lazy group converts only the command it runs (issue 27): the same parameters, help and callback
+    as when its module's every command is converted."""
+    from skyloc.cli import lazy
+    from skyloc.cli.commands_table import COMMANDS
+
+    paths = [(path.rpartition(" ")[0], path.rpartition(" ")[2], module) for path, (module, _, _) in COMMANDS.items()
+             if path.rpartition(" ")[0] in ("", *lazy.SHARED_GROUPS)]   # not inside a module's own group
+    monkeypatch.setattr(lazy, "_BUILT", {})            # nothing built yet: each command alone, then the modules
+    alone = {(g, n): lazy.build_module(m, (g, n))[g] for g, n, m in paths}
+    for g, n, m in paths:
+        one, full = alone[g, n], lazy.build_module(m)[g][n]
+        assert list(one) == [n], (g, n)
+        cmd = one[n]
+        assert [(p.name, p.opts, p.default) for p in cmd.params] == [(p.name, p.opts, p.default) for p in full.params]
+        def fn(c):
+            return getattr(c.callback, "__wrapped__", c.callback)
+
+        assert cmd.help == full.help and fn(cmd) is fn(full), (g, n)
+        assert sorted(getattr(cmd, "commands", {})) == sorted(getattr(full, "commands", {})), (g, n)
+    assert len(paths) > 20
