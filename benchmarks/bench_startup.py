@@ -33,6 +33,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--baselines", action="store_true", help="also the baselines' plan commands")
     a = ap.parse_args()
+    if sys.flags.dont_write_bytecode:   # every run would compile skyloc's sources: 2-3x the start-up
+        print("warning: PYTHONDONTWRITEBYTECODE is set, so no .pyc is cached and each run compiles the sources; "
+              "unset it (env -u PYTHONDONTWRITEBYTECODE ...) for start-up numbers", file=sys.stderr)
     if a.baselines:
         COMMANDS.update({f"skyloc plan {b} --json": [sys.executable, "-m", "skyloc", "plan", b, "--json"]
                          for b in BASELINES})
