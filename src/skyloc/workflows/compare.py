@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +32,9 @@ from ..planning.plan import Plan
 from ..scenario import DEFAULT_CELL, Scenario
 from ..seeding import task_generator
 from .registry import PlannerEntry, get_planner, planner_names
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["PLANNER_KEYS", "compare_planners", "guard_comparison", "path_seed", "plot_comparison",
            "save_comparison_plot", "comparison_rows"]
@@ -87,8 +90,9 @@ def _sim_kwargs(entry: PlannerEntry, common: dict, own: dict) -> dict:
     out = {}
     for k, v in raw.items():
         v = known[k].check(v)
+        to_si = known[k].to_si
         if v is not None:
-            out[k] = known[k].to_si(v) if known[k].to_si is not None else v
+            out[k] = to_si(v) if to_si is not None else v
     return out
 
 
@@ -234,11 +238,12 @@ def compare_planners(names: Sequence[str], scenario: Scenario, params: Mapping[s
 
             tp, _ = checked_plan_on_dem(name, scenario, kwargs["precision"], kwargs["i_w"], ground, terrain.mode)
         fixed = None if random_path else (tp.plan if tp is not None else entry.make_plan(scenario, **kwargs))
+        simulate = entry.simulator()  # _check_names kept planners with a simulator only
         for i in it:
-            plan = entry.make_plan(scenario, **{**kwargs, "seed": path_seed(seed, i)}) if random_path else fixed
+            plan = entry.make_plan(scenario, **{**kwargs, "seed": path_seed(seed, i)}) if fixed is None else fixed
             plans.append(plan)
             src = {} if tp is None else {"source": terrain_source(tp, nodes[i], world, keys[i], ground)}
-            results.append(entry.simulate(plan, nodes[i], world, keys[i], **sim, **src))
+            results.append(simulate(plan, nodes[i], world, keys[i], **sim, **src))
         out[name] = _summarize(entry, plans, results, scenario, kwargs, sim)
         if tp is not None:
             from ..planning.relief import terrain_flight_time
@@ -300,7 +305,7 @@ def comparison_rows(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def plot_comparison(summary: Mapping[str, Any], title: str | None = None):
+def plot_comparison(summary: Mapping[str, Any], title: str | None = None) -> Figure:
     """Bars per planner: path length (km), worst error eps_L_bar, measurements per node.
 
     The worst error has its 95 % CI (log scale, the promised eps_L marked). Returns a matplotlib Figure.
