@@ -60,9 +60,13 @@ def test_completion_offers_the_values(words, expected):
 
 
 def test_show_completion_prints_a_bash_script():
-    env = dict(os.environ, SHELL="/bin/bash")
+    # typer detects the shell from the process's ancestors (shellingham), not from $SHELL: under
+    # `make` (a recipe run by /bin/sh, or no shell at all) or a job re-parented to init, that finds
+    # no supported shell and prints "Shell  not supported". typer's own test switch turns the
+    # detection off and takes the shell as the option's value, so the test names bash itself.
+    env = dict(os.environ, _TYPER_COMPLETE_TEST_DISABLE_SHELL_DETECTION="1")
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), env.get("PYTHONPATH", "")])
-    proc = subprocess.run([sys.executable, "-m", "skyloc", "--show-completion"], env=env,
+    proc = subprocess.run([sys.executable, "-m", "skyloc", "--show-completion", "bash"], env=env,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "complete -o default -F _skyloc_completion skyloc" in proc.stdout
