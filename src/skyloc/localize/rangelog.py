@@ -34,19 +34,22 @@ from __future__ import annotations
 import io
 import os
 import re
+from collections import deque
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from numba import njit
 
 from .._io import atomic_output
 from ..exceptions import InputFileError, ParameterError
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ..field.geodesy import LocalFrame
 
 __all__ = [
@@ -168,6 +171,7 @@ class RangeLogReader:
         altitude at the origin (``--origin LAT,LON,ALT``), else metres above the ground (like z).
     engine : ``"auto"`` (pyarrow for blocks without a bad row, pandas for the others; see
         :meth:`chunks`) or ``"pandas"`` (the reference reader alone).
+    threads : blocks of a local log parsed by pyarrow at once (1: one at a time, in this thread).
 
     Attributes (valid once :meth:`chunks` is exhausted)
     ----------
@@ -189,6 +193,7 @@ class RangeLogReader:
     chunk_rows: int = 1_000_000
     frame: LocalFrame | None = None
     engine: str = "auto"
+    threads: int = 1
     columns: list[str] = field(init=False)
     kind: str = field(init=False)
     bad_rows: list[BadRow] = field(init=False, default_factory=list)
@@ -226,7 +231,10 @@ class RangeLogReader:
         every one of its rows passes every check; any block with something to report (a bad
         row, a blank line, a quoted line end, an ISO time, ...) is parsed again by the pandas
         reader (:meth:`_pandas_block`, the reference), which lists each bad row with its reason.
-        ``engine="pandas"`` uses the reference for every block.
+        ``engine="pandas"`` uses the reference for every block. With ``threads`` > 1 (a local log)
+        the pyarrow parse and checks of the next blocks run in that many threads while this one is
+        consumed (:func:`_arrow_parse` holds no state of the reader; node ids, counts and the pandas
+        fallback are applied here, in file order): the same records as one thread, in less time.
         """
         if self.kind != "local" and self.frame is None:
             raise InputFileError(
@@ -236,19 +244,25 @@ class RangeLogReader:
         # a file whose last line has no line end was cut short (a copy or a logger interrupted): its
         # last row may be a prefix of the real one, so it is a bad row, not data
         truncated = _last_byte(self.path) not in (b"\n", b"\r")
-        for block, first_line, n_lines, last in _line_blocks(self.path, max(1, self.chunk_rows) * _BYTES_PER_ROW,
-                                                             self.preamble_lines):
-            rec = None
-            if arrow is not None and not (last and truncated):
-                rec = self._arrow_block(block, first_line, n_lines, arrow)
-            if rec is None:
-                rec = self._pandas_block(block, first_line, truncated and last)
-            else:
-                self.n_fast_rows += len(rec)
-            yield rec
+        blocks = _line_blocks(self.path, max(1, self.chunk_rows) * _BYTES_PER_ROW, self.preamble_lines)
+        # pyproj's transformers are not shared across threads: a WGS84 log is parsed in this thread
+        pool = (ThreadPoolExecutor(self.threads) if arrow is not None and self.threads > 1 and self.kind == "local"
+                else None)
+        try:
+            for block, first_line, _, last, parsed in _parsed_blocks(blocks, arrow, self, truncated, pool):
+                rec = None if parsed is None else self._arrow_finish(parsed)
+                if rec is None:
+                    rec = self._pandas_block(block, first_line, truncated and last)
+                else:
+                    self.n_fast_rows += len(rec)
+                yield rec
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
 
     def _pandas_block(self, block: bytes, first_line: int, truncated: bool) -> np.ndarray:
         """The reference reader of one block of lines: pandas' C parser, every check of :meth:`_chunk`."""
+        import pandas as pd  # only for a block with something to report: not loaded otherwise
         names = self.columns + [f"_extra{i}" for i in range(_EXTRA)]
         try:
             df = pd.read_csv(
@@ -273,42 +287,21 @@ class RangeLogReader:
         on) non-numbers, wrong field counts and bytes that are not UTF-8, and skips blank lines
         (caught by the row count), all of which go to the reference.
         """
-        pa, pacsv, read_opts, parse_opts, convert_opts = arrow
-        try:
-            tab = pacsv.read_csv(pa.py_buffer(block), read_options=read_opts, parse_options=parse_opts,
-                                 convert_options=convert_opts)
-        except pa.ArrowInvalid:
-            return None
-        if tab.num_rows != n_lines:
-            return None
-        if any(tab.column(c).null_count for c in self.columns if c not in OPTIONAL_COLUMNS):
-            return None  # a missing value
-        node = tab.column("node").combine_chunks()
-        if len(node) and pa.compute.any(pa.compute.match_substring(node, "\ufffd")).as_py():
-            return None  # U+FFFD: the reference reports it as bytes that are not UTF-8
-        values = {c: tab.column(c).to_numpy() for c in self.columns if c != "node"}
-        present = {c: ~tab.column(c).is_null().to_numpy(zero_copy_only=False) for c in values
-                   if c in OPTIONAL_COLUMNS}
-        ok = _usable(values, present, self.kind, self.frame)
-        if ok is None:
-            return None
-        n = tab.num_rows
-        rec = np.empty(n, RECORD_DTYPE)
-        rec["line"] = first_line + np.arange(n, dtype=np.int64)
-        enc = node.dictionary_encode()
-        rec["node"] = self._map_ids(enc.indices.to_numpy(), enc.dictionary.to_pylist())
-        for c in ("time", "x", "y", "z", "range"):
-            rec[c] = ok[c] + 0.0  # -0.0 becomes 0.0: equal values, equal bits (duplicates hash the bits)
-        o = values.get("orientation")
-        rec["orientation"] = np.nan_to_num(o, nan=-1).astype(np.int8) if o is not None else -1
-        for c in ("quality", *PRECISION_COLUMNS):
-            rec[c] = values[c] + 0.0 if c in values else np.nan
-        self.rows += n
-        self.n_good += n
+        parsed = _arrow_parse(block, first_line, n_lines, arrow, self.columns, self.kind, self.frame)
+        return None if parsed is None else self._arrow_finish(parsed)
+
+    def _arrow_finish(self, parsed) -> np.ndarray:
+        """Number the nodes of a block :func:`_arrow_parse` accepted and count its rows (file order)."""
+        rec, codes, names = parsed
+        rec["node"] = self._map_ids(codes, names)
+        self.rows += len(rec)
+        self.n_good += len(rec)
         return rec
 
     # -- one chunk -------------------------------------------------------------------------
     def _chunk(self, df: pd.DataFrame, line: np.ndarray, truncated: bool = False) -> np.ndarray:
+        import pandas as pd
+
         n = len(df)
         raw = {c: df[c] for c in df.columns}
         present = {c: raw[c].notna().to_numpy() for c in raw}
@@ -393,6 +386,8 @@ class RangeLogReader:
     @staticmethod
     def _numeric(col: str, s: pd.Series, present: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Float values of a column and the mask of present but non-numeric entries."""
+        import pandas as pd
+
         if pd.api.types.is_numeric_dtype(s):
             return s.to_numpy(dtype=float, na_value=np.nan), np.zeros(len(s), bool)
         v = np.array(pd.to_numeric(s, errors="coerce").to_numpy(dtype=float, na_value=np.nan))
@@ -411,6 +406,8 @@ class RangeLogReader:
         return v, failed
 
     def _node_ids(self, s: pd.Series) -> np.ndarray:
+        import pandas as pd
+
         codes, uniques = pd.factorize(s.to_numpy(dtype=object))
         return self._map_ids(codes, uniques)
 
@@ -426,6 +423,74 @@ class RangeLogReader:
                 self.node_names.append(name)
             table[j] = k
         return table[codes] if len(codes) else np.empty(0, np.int32)
+
+
+def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
+    """The stateless part of :meth:`RangeLogReader._arrow_block`: (records, node codes, node names) or None.
+
+    ``records["node"]`` is left unset; ``codes`` index ``names`` (the block's distinct node fields in
+    order of appearance), numbered into the reader's ids by :meth:`RangeLogReader._arrow_finish`.
+    """
+    pa, pacsv, read_opts, parse_opts, convert_opts = arrow
+    try:
+        tab = pacsv.read_csv(pa.py_buffer(block), read_options=read_opts, parse_options=parse_opts,
+                             convert_options=convert_opts)
+    except pa.ArrowInvalid:
+        return None
+    if tab.num_rows != n_lines:
+        return None
+    if any(tab.column(c).null_count for c in columns if c not in OPTIONAL_COLUMNS):
+        return None  # a missing value
+    node = tab.column("node").combine_chunks()
+    if len(node) and pa.compute.any(pa.compute.match_substring(node, "\ufffd")).as_py():
+        return None  # U+FFFD: the reference reports it as bytes that are not UTF-8
+    values = {c: tab.column(c).to_numpy() for c in columns if c != "node"}
+    present = {c: ~tab.column(c).is_null().to_numpy(zero_copy_only=False) for c in values
+               if c in OPTIONAL_COLUMNS}
+    ok = _usable(values, present, kind, frame)
+    if ok is None:
+        return None
+    n = tab.num_rows
+    rec = np.empty(n, RECORD_DTYPE)
+    rec["line"] = first_line + np.arange(n, dtype=np.int64)
+    enc = node.dictionary_encode()
+    for c in ("time", "x", "y", "z", "range"):
+        rec[c] = ok[c] + 0.0  # -0.0 becomes 0.0: equal values, equal bits (duplicates hash the bits)
+    o = values.get("orientation")
+    rec["orientation"] = np.nan_to_num(o, nan=-1).astype(np.int8) if o is not None else -1
+    for c in ("quality", *PRECISION_COLUMNS):
+        rec[c] = values[c] + 0.0 if c in values else np.nan
+    return rec, enc.indices.to_numpy(), enc.dictionary.to_pylist()
+
+
+def _parsed_blocks(blocks, arrow, reader, truncated: bool, pool):
+    """``(block, first line, lines, last, parsed)`` for each block, ``parsed`` from :func:`_arrow_parse`.
+
+    None where pyarrow is not used (no pyarrow, ``engine="pandas"``, a truncated last block) or
+    refused the block. With a thread ``pool`` the next blocks are parsed ahead (at most one more than
+    the threads in flight: memory stays bounded), and yielded in file order.
+    """
+    cols, kind, frame = reader.columns, reader.kind, reader.frame
+
+    def parse(item):
+        block, first_line, n_lines, last = item
+        if arrow is None or (last and truncated):
+            return None
+        return _arrow_parse(block, first_line, n_lines, arrow, cols, kind, frame)
+
+    if pool is None:
+        for item in blocks:
+            yield (*item, parse(item))
+        return
+    ahead: deque = deque()
+    for item in blocks:
+        ahead.append((item, pool.submit(parse, item)))
+        if len(ahead) > reader.threads:
+            item0, fut = ahead.popleft()
+            yield (*item0, fut.result())
+    while ahead:
+        item0, fut = ahead.popleft()
+        yield (*item0, fut.result())
 
 
 def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
@@ -758,6 +823,8 @@ def write_range_log(path: str | os.PathLike, time, node, x, y, z, range_, orient
             if len(a) != m or np.isinf(a).any() or (a < 0).any():
                 raise ParameterError(f"write_range_log: '{name}' must hold one precision >= 0 (m) or NaN per row.")
             cols[name] = a
+    import pandas as pd
+
     df = pd.DataFrame(cols)
     with atomic_output(path, "w") as fh:
         fh.write(",".join(df.columns) + "\n")

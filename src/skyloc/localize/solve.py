@@ -30,7 +30,9 @@ import itertools
 import math
 import os
 import tempfile
+from collections import deque
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -1077,18 +1079,30 @@ class LocalizeResult:
 
 
 class _Buckets:
-    """Rows spilled to one file per bucket of nodes (node id mod B), or kept in memory when B = 1."""
+    """Rows spilled to one file per bucket of nodes (node id mod B), or kept in memory when B = 1.
+
+    Spilling runs in one writer thread (numpy's sort and the file writes release the GIL), so the
+    reader numbers the next block meanwhile; chunks are written in the order they were added, at
+    most two waiting (bounded memory).
+    """
 
     def __init__(self, n_buckets: int, folder: str | None):
         self.n = n_buckets
         self.mem: list[np.ndarray] = []
         self.dir = tempfile.TemporaryDirectory(prefix="skyloc-log-", dir=folder) if n_buckets > 1 else None
         self.paths = [os.path.join(self.dir.name, f"b{i}.bin") for i in range(n_buckets)] if self.dir else []
+        self._writer = ThreadPoolExecutor(1) if self.dir else None
+        self._pending: deque = deque()
 
     def add(self, rec: np.ndarray) -> None:
         if self.dir is None:
             self.mem.append(rec)
             return
+        self._pending.append(self._writer.submit(self._spill, rec))
+        while len(self._pending) > 2:
+            self._pending.popleft().result()
+
+    def _spill(self, rec: np.ndarray) -> None:
         b = (rec["node"] % self.n).astype(np.uint16 if self.n < 1 << 16 else np.int64)
         order = np.argsort(b, kind="stable")  # a radix sort for 16-bit keys; stable keeps the file order
         bounds = np.searchsorted(b[order], np.arange(self.n + 1))
@@ -1098,14 +1112,21 @@ class _Buckets:
                 with open(self.paths[i], "ab") as fh:
                     part.tofile(fh)
 
+    def flush(self) -> None:
+        """Wait until every chunk added is in its file (and raise what a write raised)."""
+        while self._pending:
+            self._pending.popleft().result()
+
     def parts(self) -> list:
         """Each bucket: its records (in memory) or the path of its spill file (read by the solver)."""
         if self.dir is None:
             return [np.concatenate(self.mem) if self.mem else np.empty(0, RECORD_DTYPE)]
+        self.flush()
         return list(self.paths)
 
     def close(self) -> None:
         if self.dir is not None:
+            self._writer.shutdown(wait=True, cancel_futures=True)
             self.dir.cleanup()
 
 
@@ -1222,7 +1243,8 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
         ``lat``/``lon``.
     workers : int, optional
         Processes solving buckets in parallel (default: the machine's cores, at most the number
-        of buckets; 1 solves in this process). A log of one bucket is always solved here.
+        of buckets; 1 solves in this process), and threads parsing the log's blocks ahead. A log of
+        one bucket is always solved here.
 
     Returns
     -------
@@ -1268,6 +1290,8 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
     est_rows = max(1, sum(p.stat().st_size for p in paths) // 40)
     buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None)
     n_workers = min(buckets.n, os.cpu_count() or 1) if workers is None else min(buckets.n, int(workers))
+    for r in getattr(reader, "readers", [reader]):  # pyarrow blocks parsed ahead in threads (RangeLogReader.chunks)
+        r.threads = max(1, (os.cpu_count() or 1) if workers is None else int(workers))
     pool = _pool(n_workers) if buckets.n > 1 else None
     try:
         for rec in reader.chunks():
