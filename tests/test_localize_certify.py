@@ -208,3 +208,21 @@ def test_the_upper_box_holds_every_point_classify_accepts():
             ok, _ = C._classify(px, py, circ, cb, lin, lb, 1e-9)
             if ok:
                 assert x0 <= px <= x1 and y0 <= py <= y1
+
+
+@settings(max_examples=120, deadline=None)
+@given(seed=st.integers(0, 100_000), k=st.integers(1, 9), orient=st.booleans(), outliers=st.integers(0, 3),
+       tol=st.integers(0, 2), use_given=st.booleans())
+def test_numpy_region_check_is_the_plain_python_oracle(seed, k, orient, outliers, tol, use_given):
+    """Issue 27: check_bounds' numpy region_check gives region_reference's masks and bound."""
+    from skyloc.localize.certify import region_check
+
+    rng = np.random.default_rng(seed)
+    P, w, lo, up, o = _instance(rng, k, orient, outliers=min(outliers, k))
+    ref = P + rng.normal(0, 0.5, 2)
+    circles, lines = _reference_constraints(w, lo, up, o, 0.4)
+    given_mask = int(rng.integers(0, 1 << k)) if use_given else None
+    slow = region_reference(circles, lines, ref, given_mask, tol, 1e-9)
+    fast = region_check(circles, lines, ref, given_mask, tol, 1e-9)
+    assert fast[1:] == slow[1:]
+    assert fast[0] == pytest.approx(slow[0], rel=1e-12, abs=1e-12)

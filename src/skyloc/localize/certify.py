@@ -62,6 +62,7 @@ __all__ = [
     "annulus_bounds",
     "build_constraints",
     "vertical_range",
+    "region_check",
     "region_kernel",
     "region_reference",
 ]
@@ -457,6 +458,86 @@ def region_reference(circles, lines, ref, given=None, tolerate: int = 1, tau: fl
     feasible = any(mk & ~best == 0 for _, mk in masks)
     bound = max((math.hypot(px - rx, py - ry) for px, py in kept), default=-1.0)
     return bound, best, unique, feasible
+
+
+def region_check(circles, lines, ref, given=None, tolerate: int = 1, tau: float = 1e-9):
+    """:func:`region_reference`'s definition with numpy over the candidates (the re-check's speed).
+
+    The same candidates (every pair of circles, circle and line, pair of lines, each circle's
+    nearest and farthest point from ``ref``, ``ref`` itself) and the same membership test, as
+    whole-array expressions instead of Python loops; no code shared with :func:`region_kernel`.
+    :func:`~skyloc.localize.solve.check_bounds` runs it (12 ms a node in plain Python, ~1 ms here);
+    tests compare it with :func:`region_reference`. Returns (bound, outliers mask, unique, feasible).
+    """
+    rx, ry = float(ref[0]), float(ref[1])
+    C = np.asarray([c[:4] for c in circles], float).reshape(-1, 4)
+    cbits = np.asarray([c[4] for c in circles], np.int64)
+    L = np.asarray([ln[:3] for ln in lines], float).reshape(-1, 3)
+    lbits = np.asarray([ln[3] for ln in lines], np.int64)
+    xs, ys = [np.array([rx])], [np.array([ry])]
+    a, b = np.triu_indices(len(C), 1)
+    xa, ya, ra = C[a, 0], C[a, 1], C[a, 2]
+    dx, dy = C[b, 0] - xa, C[b, 1] - ya
+    d = np.hypot(dx, dy)
+    k = d > 1e-12
+    xa, ya, ra, dx, dy, d, rb = xa[k], ya[k], ra[k], dx[k], dy[k], d[k], C[b[k], 2]
+    t = (ra * ra - rb * rb + d * d) / (2 * d)
+    h = np.sqrt(np.maximum(ra * ra - t * t, 0.0))
+    ux, uy = dx / d, dy / d
+    xs += [xa + t * ux - h * uy, xa + t * ux + h * uy]
+    ys += [ya + t * uy + h * ux, ya + t * uy - h * ux]
+    if len(L) and len(C):
+        ci, li = np.divmod(np.arange(len(C) * len(L)), len(L))
+        cx, cy, cr = C[ci, 0], C[ci, 1], C[ci, 2]
+        nx, ny, nb = L[li, 0], L[li, 1], L[li, 2]
+        t = nx * cx + ny * cy - nb
+        h = np.sqrt(np.maximum(cr * cr - t * t, 0.0))
+        fx, fy = cx - t * nx, cy - t * ny
+        xs += [fx - h * ny, fx + h * ny]
+        ys += [fy + h * nx, fy - h * nx]
+    e = np.hypot(C[:, 0] - rx, C[:, 1] - ry)
+    far = e > 1e-12
+    ex = np.where(far, (C[:, 0] - rx) / np.where(far, e, 1.0), 1.0)
+    ey = np.where(far, (C[:, 1] - ry) / np.where(far, e, 1.0), 0.0)
+    xs += [C[:, 0] + C[:, 2] * ex, C[:, 0] - C[:, 2] * ex]
+    ys += [C[:, 1] + C[:, 2] * ey, C[:, 1] - C[:, 2] * ey]
+    m, q = np.triu_indices(len(L), 1)
+    det = L[m, 0] * L[q, 1] - L[m, 1] * L[q, 0]
+    k = np.abs(det) > 1e-12
+    m, q, det = m[k], q[k], det[k]
+    xs.append((L[m, 2] * L[q, 1] - L[q, 2] * L[m, 1]) / det)
+    ys.append((L[m, 0] * L[q, 2] - L[q, 0] * L[m, 2]) / det)
+    px, py = np.concatenate(xs), np.concatenate(ys)
+    # membership: bad[i, c] where point i violates constraint c
+    dist = np.hypot(px[:, None] - C[:, 0], py[:, None] - C[:, 1])
+    tol = tau * (1 + C[:, 2])
+    bad_c = np.where(C[:, 3] > 0, dist > C[:, 2] + tol, dist < C[:, 2] - tol)
+    bad_l = L[:, 0] * px[:, None] + L[:, 1] * py[:, None] < L[:, 2] - tau * (1 + np.abs(L[:, 2]))
+    bad = np.concatenate([bad_c, bad_l], axis=1)
+    bits = np.concatenate([cbits, lbits])
+    inside = ~bad[:, bits < 0].any(1)
+    mask = np.zeros(len(px), np.int64)
+    for bit in np.unique(bits[bits >= 0]):
+        mask |= bad[:, bits == bit].any(1).astype(np.int64) << int(bit)
+    mask, px, py = mask[inside], px[inside], py[inside]
+    pop = _popcounts(mask)
+    if given is None:
+        if not len(mask):
+            return -1.0, 0, False, False
+        minimal = np.unique(mask[pop == pop.min()])
+        best, unique = int(minimal[0]), len(minimal) == 1
+    else:
+        best, unique = int(given), True
+    extra = mask & ~best
+    kept = _popcounts(extra) <= tolerate
+    feasible = bool((extra == 0).any())
+    bound = float(np.hypot(px[kept] - rx, py[kept] - ry).max()) if kept.any() else -1.0
+    return bound, best, unique, feasible
+
+
+def _popcounts(mask: np.ndarray) -> np.ndarray:
+    """The number of set bits of each int64 mask (masks use bits 0..61)."""
+    return ((mask[:, None] >> np.arange(63)) & 1).sum(1)
 
 
 @njit(cache=True)

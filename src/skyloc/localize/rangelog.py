@@ -444,9 +444,9 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
     node = tab.column("node").combine_chunks()
     if len(node) and pa.compute.any(pa.compute.match_substring(node, "\ufffd")).as_py():
         return None  # U+FFFD: the reference reports it as bytes that are not UTF-8
-    values = {c: tab.column(c).to_numpy() for c in columns if c != "node"}
-    present = {c: ~tab.column(c).is_null().to_numpy(zero_copy_only=False) for c in values
-               if c in OPTIONAL_COLUMNS}
+    cols = {c: tab.column(c).combine_chunks() for c in columns if c != "node"}
+    values = {c: _floats(a) for c, a in cols.items()}
+    present = {c: _valid(a) for c, a in cols.items() if c in OPTIONAL_COLUMNS}
     ok = _usable(values, present, kind, frame)
     if ok is None:
         return None
@@ -460,7 +460,29 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
     rec["orientation"] = np.nan_to_num(o, nan=-1).astype(np.int8) if o is not None else -1
     for c in ("quality", *PRECISION_COLUMNS):
         rec[c] = values[c] + 0.0 if c in values else np.nan
-    return rec, enc.indices.to_numpy(), enc.dictionary.to_pylist()
+    idx = enc.indices
+    codes = np.frombuffer(idx.buffers()[1], np.int32, len(idx), idx.offset * 4) if len(idx) else np.empty(0, np.int32)
+    return rec, codes, enc.dictionary.to_pylist()
+
+
+# pyarrow's to_numpy goes through its pandas bridge, which imports pandas (~0.5 s per process): the
+# two column kinds the fast path reads (float64, validity bits) are viewed from their buffers instead.
+def _valid(arr) -> np.ndarray:
+    """Where a pyarrow array holds a value (not null), as numpy booleans."""
+    n = len(arr)
+    if not arr.null_count:
+        return np.ones(n, bool)
+    bits = np.unpackbits(np.frombuffer(arr.buffers()[0], np.uint8), bitorder="little")
+    return bits[arr.offset:arr.offset + n].astype(bool)
+
+
+def _floats(arr) -> np.ndarray:
+    """A float64 pyarrow array as numpy, NaN where null (what ``to_numpy(zero_copy_only=False)`` gives)."""
+    n = len(arr)
+    if not n:
+        return np.empty(0)
+    v = np.frombuffer(arr.buffers()[1], np.float64, n, arr.offset * 8)
+    return np.where(_valid(arr), v, np.nan) if arr.null_count else v
 
 
 def _parsed_blocks(blocks, arrow, reader, truncated: bool, pool):

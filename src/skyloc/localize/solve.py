@@ -50,6 +50,7 @@ from .certify import (
     annulus_bounds,
     best_triple_kernel,
     build_constraints,
+    region_check,
     region_kernel,
     region_reference,
 )
@@ -1011,8 +1012,9 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
     """Independent re-check of the certified bounds of up to ``sample`` localized nodes.
 
     For each sampled node the region of its certifying ranges plus up to ``extra`` more of its
-    kept ranges is rebuilt from the log rows in plain Python (:func:`region_reference`, no code
-    shared with the kernel) and its farthest point from the reported estimate recomputed. More
+    kept ranges is rebuilt from the log rows (:func:`_reference_constraints`) and its farthest point
+    from the reported estimate recomputed by :func:`~skyloc.localize.certify.region_check`
+    (:func:`region_reference`'s definition in numpy, no code shared with the kernel). More
     ranges give a smaller region, so the reported bound must be at least that; a bound below it
     by more than 1 mm raises :class:`CheckFailedError`. Returns how many nodes were checked.
     """
@@ -1035,7 +1037,7 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
         zr, a = node_heights(r, opts, node_names)
         low, up = annulus_bounds(r["range"], zr, opts.eps_s, gd, gh, a)
         circles, lines = _reference_constraints(w, low, up, r["orientation"].astype(int), gd)
-        b, _, _, feas = region_reference(circles, lines, (d["x"], d["y"]), 0, opts.tolerate, TAU)
+        b, _, _, feas = region_check(circles, lines, (d["x"], d["y"]), 0, opts.tolerate, TAU)
         if feas and b > d["bound_m"] + 1e-3:
             raise CheckFailedError(f"node {d['node']}: certified bound {d['bound_m']:.4f} m is below the farthest "
                                    f"consistent point {b:.4f} m; not reporting it.")
