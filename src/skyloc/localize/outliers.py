@@ -97,6 +97,11 @@ def _select_kernel(offsets, b, key, wx, wy, per_bin, off_line):
     nb = N_BINS * per_bin
     out = np.full((n, nb + off_line), -1, np.int64)
     slot_key = np.empty(nb)
+    most = 0
+    for j in range(n):
+        most = max(most, offsets[j + 1] - offsets[j])
+    taken = np.zeros(most, np.bool_)
+    score = np.empty(most)
     for j in range(n):
         lo, hi = offsets[j], offsets[j + 1]
         slot_key[:] = np.inf
@@ -124,7 +129,7 @@ def _select_kernel(offsets, b, key, wx, wy, per_bin, off_line):
                 my += wy[out[j, q]]
                 c += 1
         if off_line > 0 and c > 0:
-            _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx / c, my / c)
+            _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx / c, my / c, taken, score)
         # compact: valid entries first, in column order (column = bit index of the region)
         c = 0
         for q in range(nb + off_line):
@@ -137,7 +142,13 @@ def _select_kernel(offsets, b, key, wx, wy, per_bin, off_line):
 
 
 @njit(cache=True)
-def _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx, my):
+def _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
+    """Columns nb.. of node j: the ranges farthest from the principal line of those chosen by bin.
+
+    ``taken`` (all False on entry and on return) and ``score`` are scratch arrays of at least
+    hi - lo entries: each row's score is computed once and a chosen row is marked, instead of
+    rescanning the chosen columns for every row (the same picks, in the same order).
+    """
     sxy = 0.0
     sxx = 0.0
     syy = 0.0
@@ -148,28 +159,28 @@ def _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx, my):
             sxy += dx * dy
             sxx += dx * dx
             syy += dy * dy
+            taken[out[j, q] - lo] = True
     theta = 0.5 * math.atan2(2 * sxy, sxx - syy)
     ux, uy = math.cos(theta), math.sin(theta)
+    for i in range(lo, hi):
+        off = abs((wx[i] - mx) * uy - (wy[i] - my) * ux)
+        score[i - lo] = np.round(off) - 1e-6 * min(key[i], 1e5)
     for t in range(off_line):
         best = -1
         best_s = -np.inf
         for i in range(lo, hi):
-            if key[i] == np.inf:
+            if key[i] == np.inf or taken[i - lo]:
                 continue
-            taken = False
-            for q in range(nb + off_line):
-                if out[j, q] == i:
-                    taken = True
-                    break
-            if taken:
-                continue
-            off = abs((wx[i] - mx) * uy - (wy[i] - my) * ux)
-            sc = np.round(off) - 1e-6 * min(key[i], 1e5)
+            sc = score[i - lo]
             if sc > best_s:
                 best_s, best = sc, i
         if best < 0:
             break
         out[j, nb + t] = best
+        taken[best - lo] = True
+    for q in range(nb + off_line):
+        if out[j, q] >= 0:
+            taken[out[j, q] - lo] = False
 
 
 def select_certifying_reference(node_of, wx, wy, low, up, ground, ref, per_bin: int = 1, off_line: int = 4):

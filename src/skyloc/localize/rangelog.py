@@ -263,6 +263,7 @@ class RangeLogReader:
     def _pandas_block(self, block: bytes, first_line: int, truncated: bool) -> np.ndarray:
         """The reference reader of one block of lines: pandas' C parser, every check of :meth:`_chunk`."""
         import pandas as pd  # only for a block with something to report: not loaded otherwise
+
         names = self.columns + [f"_extra{i}" for i in range(_EXTRA)]
         try:
             df = pd.read_csv(
