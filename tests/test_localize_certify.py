@@ -226,3 +226,30 @@ def test_numpy_region_check_is_the_plain_python_oracle(seed, k, orient, outliers
     fast = region_check(circles, lines, ref, given_mask, tol, 1e-9)
     assert fast[1:] == slow[1:]
     assert fast[0] == pytest.approx(slow[0], rel=1e-12, abs=1e-12)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(1, 6), orient=st.booleans(), tol=st.integers(0, 2),
+       use_given=st.booleans(), snap=st.booleans())
+def test_region_kernel_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol, use_given, snap):
+    """Issue 27: region_kernel's sure-outside pre-test changes no output bit (several nodes per call,
+    of different sizes; ``snap`` puts waypoints and radii on a coarse grid: equal radii, tangencies)."""
+    from skyloc.localize.certify import region_kernel_plain
+
+    rng = np.random.default_rng(seed)
+    ws, los, ups, os_, sel, refs = [], [], [], [], [], []
+    for j in range(n):
+        k = int(rng.integers(1, 12))
+        P, w, lo, up, o = _instance(rng, k, orient, outliers=min(k, int(rng.integers(0, 3))))
+        if snap:
+            w, lo, up = np.round(w), np.round(lo), np.round(up)
+        ref = np.round(P) if snap else P + rng.normal(0, 0.5, 2)
+        sel.append(np.r_[sum(len(x) for x in ws) + np.arange(k), -np.ones(12 - k, int)])
+        ws.append(w), los.append(lo), ups.append(up), os_.append(o), refs.append(ref)
+    w, lo, up, o = np.concatenate(ws), np.concatenate(los), np.concatenate(ups), np.concatenate(os_)
+    C = build_constraints(w[:, 0], w[:, 1], lo, up, o, np.array(sel), 0.4)
+    given_masks = rng.integers(0, 1 << 11, n).astype(np.int64)
+    args = (*C, np.array(refs, float), given_masks, np.full(n, use_given), tol, 1e-9)
+    fast, slow = region_kernel(*args), region_kernel_plain(*args)
+    for a, b in zip(fast, slow):
+        assert a.tobytes() == b.tobytes()

@@ -64,6 +64,7 @@ __all__ = [
     "vertical_range",
     "region_check",
     "region_kernel",
+    "region_kernel_plain",
     "region_reference",
 ]
 
@@ -314,8 +315,132 @@ def _upper_box(circ, cbit, tau):
 
 
 @njit(cache=True)
+def _upper_thresholds(circ, cbit, tau, ux, uy, uthr):
+    """Centres and squared radii of the never-dropped upper discs, for a sure-outside test.
+
+    Fills ``ux, uy, uthr`` (scratch arrays) and returns their count. uthr = (R + tol)^2 (1 + 2e-12):
+    a point with d^2 beyond it is beyond (R + tol)^2 (1 + 1e-12) even with d^2 a few ulps off, so
+    :func:`_beyond` surely reports it outside, and :func:`_classify` refuses it.
+    """
+    nu = 0
+    for a in range(circ.shape[0]):
+        if circ[a, 3] > 0 and cbit[a] < 0:
+            r = circ[a, 2]
+            rt = r + tau * (1.0 + r)
+            ux[nu] = circ[a, 0]
+            uy[nu] = circ[a, 1]
+            uthr[nu] = rt * rt * (1.0 + 2e-12)
+            nu += 1
+    return nu
+
+
+@njit(cache=True)
 def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
     """Consensus and certified bound of every node (module docstring), one loop per node.
+
+    :func:`region_kernel_plain` with a cheaper first test: a candidate farther than
+    (R + tol) sqrt(1 + 2e-12) from the centre of some upper disc, which :func:`_classify` refuses
+    whatever the order of its tests (it decides within 1e-12 of equality only), is dropped by one
+    branch-free pass over the node's upper discs (:func:`_upper_thresholds`; numba vectorises it),
+    instead of :func:`_classify`'s loop that exits at the first disc it fails (86 % of the candidates
+    in the box on the 10^6-row benchmark log). The same results bit for bit, -20 % time.
+
+    Parameters
+    ----------
+    circles, cbit, coff, lines, lbit, loff : from :func:`build_constraints`.
+    ref : (n, 2) estimates P^ the bound is measured from.
+    given : (n,) int64 outlier bitmasks used where ``use_given`` (else found by consensus).
+    use_given : (n,) bool.
+    tolerate : t, undetected outliers tolerated among the ranges kept.
+    tau : relative membership tolerance (a constraint of radius R holds within tau (1 + R) m).
+
+    Returns
+    -------
+    bound (n,) : max |Q - P^| over R_t(S, O) (-1 where no candidate is in every disc);
+    outliers (n,) : the bitmask O (consensus, or ``given``);
+    unique (n,) : the consensus O is the only minimal one (True where ``given``);
+    feasible (n,) : some point lies in every upper disc and satisfies every kept constraint.
+    """
+    n = ref.shape[0]
+    bound = np.full(n, -1.0)
+    outl = np.zeros(n, np.int64)
+    unique = np.zeros(n, np.bool_)
+    feasible = np.zeros(n, np.bool_)
+    most = 0
+    for j in range(n):
+        most = max(most, coff[j + 1] - coff[j])
+    ux = np.empty(most)
+    uy = np.empty(most)
+    uthr = np.empty(most)
+    for j in range(n):
+        circ = circles[coff[j]:coff[j + 1]]
+        cb = cbit[coff[j]:coff[j + 1]]
+        lin = lines[loff[j]:loff[j + 1]]
+        lb = lbit[loff[j]:loff[j + 1]]
+        rx, ry = ref[j, 0], ref[j, 1]
+        cand = _node_candidates(circ, lin, rx, ry)
+        m = cand.shape[0]
+        ok = np.zeros(m, np.bool_)
+        masks = np.zeros(m, np.int64)
+        x0, x1, y0, y1 = _upper_box(circ, cb, tau)
+        nu = _upper_thresholds(circ, cb, tau, ux, uy, uthr)
+        for c in range(m):
+            px, py = cand[c, 0], cand[c, 1]
+            if px < x0 or px > x1 or py < y0 or py > y1:
+                continue        # outside an upper disc: _classify would return (False, 0)
+            out = False
+            for u in range(nu):  # no early exit: a vectorised pass
+                dx = px - ux[u]
+                dy = py - uy[u]
+                out |= dx * dx + dy * dy > uthr[u]
+            if out:
+                continue        # surely outside an upper disc: _classify would return (False, 0)
+            o, mk = _classify(px, py, circ, cb, lin, lb, tau)
+            ok[c] = o
+            masks[c] = mk
+        if use_given[j]:
+            best = given[j]
+            uniq = True
+        else:
+            best = -1
+            bestn = 1 << 30
+            uniq = False
+            for c in range(m):
+                if not ok[c]:
+                    continue
+                pc = _popcount(masks[c])
+                if pc < bestn:
+                    bestn, best, uniq = pc, masks[c], True
+                elif pc == bestn and masks[c] != best:
+                    uniq = False
+                    best = min(best, masks[c])  # deterministic: the smallest minimal mask
+            if best < 0:
+                continue
+        outl[j] = best
+        unique[j] = uniq
+        far = -1.0
+        for c in range(m):
+            if not ok[c]:
+                continue
+            extra = masks[c] & ~best
+            if extra == 0:
+                feasible[j] = True
+            if _popcount(extra) <= tolerate:
+                dx = cand[c, 0] - rx
+                dy = cand[c, 1] - ry
+                d = math.sqrt(dx * dx + dy * dy)
+                if d > far:
+                    far = d
+        bound[j] = far
+    return bound, outl, unique, feasible
+
+
+@njit(cache=True)
+def region_kernel_plain(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
+    """Consensus and certified bound of every node (module docstring), one loop per node.
+
+    Every candidate in the box is classified in full: the bit-for-bit reference of
+    :func:`region_kernel` (tests compare them).
 
     Parameters
     ----------
