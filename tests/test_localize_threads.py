@@ -65,3 +65,19 @@ def test_threads_and_spill_writer_change_no_result(tmp_path):
     one = localize_log(p, opts, chunk_rows=1_000_000, bucket_rows=10_000_000, workers=1)
     many = localize_log(p, opts, chunk_rows=37, bucket_rows=100, workers=3)
     assert many.nodes == one.nodes and many.rows == one.rows and many.bad_rows == one.bad_rows
+
+
+@settings(max_examples=50, deadline=None)
+@given(n=st.integers(0, 300), seed=st.integers(0, 1000), step=st.integers(1, 3))
+def test_take_records_is_fancy_indexing(n, seed, step):
+    """Issue 27: the byte-row gather of records equals ``rec[idx]`` (a strided view falls back to it)."""
+    from skyloc.localize.rangelog import RECORD_DTYPE, take_records
+
+    rng = np.random.default_rng(seed)
+    rec = np.zeros(n, RECORD_DTYPE)
+    for f in RECORD_DTYPE.names:
+        rec[f] = rng.integers(-5, 5, n) if RECORD_DTYPE[f].kind in "iu" else rng.normal(size=n)
+    rec = rec[::step]
+    idx = rng.integers(0, len(rec), 2 * len(rec)) if len(rec) else np.zeros(0, np.int64)
+    out = take_records(rec, idx)
+    assert out.dtype == RECORD_DTYPE and out.tobytes() == rec[idx].tobytes()

@@ -55,7 +55,7 @@ from .certify import (
     region_reference,
 )
 from .outliers import N_BINS, provably_long, select_certifying
-from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates
+from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates, take_records
 
 if TYPE_CHECKING:
     from ..field.geodesy import LocalFrame
@@ -400,7 +400,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: list[st
     ``"least_squares"``).
     """
     if len(rec):
-        rec = rec[_by_node_then_line(rec)]
+        rec = take_records(rec, _by_node_then_line(rec))
     node_col = rec["node"]
     start = np.flatnonzero(np.r_[True, node_col[1:] != node_col[:-1]]) if len(rec) else np.zeros(0, np.int64)
     ids = node_col[start]
@@ -1108,11 +1108,11 @@ class _Buckets:
         b = (rec["node"] % self.n).astype(np.uint16 if self.n < 1 << 16 else np.int64)
         order = np.argsort(b, kind="stable")  # a radix sort for 16-bit keys; stable keeps the file order
         bounds = np.searchsorted(b[order], np.arange(self.n + 1))
+        rec = take_records(rec, order)
         for i in range(self.n):
-            part = rec[order[bounds[i]:bounds[i + 1]]]
-            if len(part):
+            if bounds[i + 1] > bounds[i]:
                 with open(self.paths[i], "ab") as fh:
-                    part.tofile(fh)
+                    rec[bounds[i]:bounds[i + 1]].tofile(fh)
 
     def flush(self) -> None:
         """Wait until every chunk added is in its file (and raise what a write raised)."""
