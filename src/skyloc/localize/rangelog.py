@@ -457,11 +457,16 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
     rec["line"] = first_line + np.arange(n, dtype=np.int64)
     enc = node.dictionary_encode()
     for c in ("time", "x", "y", "z", "range"):
-        rec[c] = ok[c] + 0.0  # -0.0 becomes 0.0: equal values, equal bits (duplicates hash the bits)
+        # -0.0 becomes 0.0: equal values, equal bits (duplicates hash the bits); written in place
+        # (out=: no temporary, half the time of rec[c] = ok[c] + 0.0 on these unaligned fields)
+        np.add(ok[c], 0.0, out=rec[c])
     o = values.get("orientation")
     rec["orientation"] = np.nan_to_num(o, nan=-1).astype(np.int8) if o is not None else -1
     for c in ("quality", *PRECISION_COLUMNS):
-        rec[c] = values[c] + 0.0 if c in values else np.nan
+        if c in values:
+            np.add(values[c], 0.0, out=rec[c])
+        else:
+            rec[c] = np.nan
     idx = enc.indices
     codes = np.frombuffer(idx.buffers()[1], np.int32, len(idx), idx.offset * 4) if len(idx) else np.empty(0, np.int32)
     return rec, codes, enc.dictionary.to_pylist()
