@@ -444,7 +444,9 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
     if any(tab.column(c).null_count for c in columns if c not in OPTIONAL_COLUMNS):
         return None  # a missing value
     node = tab.column("node").combine_chunks()
-    if len(node) and pa.compute.any(pa.compute.match_substring(node, "\ufffd")).as_py():
+    enc = node.dictionary_encode()
+    names = enc.dictionary  # the distinct node fields: one holds U+FFFD iff some row's does
+    if len(names) and pa.compute.any(pa.compute.match_substring(names, "\ufffd")).as_py():
         return None  # U+FFFD: the reference reports it as bytes that are not UTF-8
     cols = {c: tab.column(c).combine_chunks() for c in columns if c != "node"}
     values = {c: _floats(a) for c, a in cols.items()}
@@ -455,7 +457,6 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
     n = tab.num_rows
     rec = np.empty(n, RECORD_DTYPE)
     rec["line"] = first_line + np.arange(n, dtype=np.int64)
-    enc = node.dictionary_encode()
     for c in ("time", "x", "y", "z", "range"):
         # -0.0 becomes 0.0: equal values, equal bits (duplicates hash the bits); written in place
         # (out=: no temporary, half the time of rec[c] = ok[c] + 0.0 on these unaligned fields)
@@ -469,7 +470,7 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
             rec[c] = np.nan
     idx = enc.indices
     codes = np.frombuffer(idx.buffers()[1], np.int32, len(idx), idx.offset * 4) if len(idx) else np.empty(0, np.int32)
-    return rec, codes, enc.dictionary.to_pylist()
+    return rec, codes, names.to_pylist()
 
 
 # pyarrow's to_numpy goes through its pandas bridge, which imports pandas (~0.5 s per process): the
