@@ -248,7 +248,7 @@ def test_region_kernel_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol, use
 
     rng = np.random.default_rng(seed)
     ws, los, ups, os_, sel, refs = [], [], [], [], [], []
-    for j in range(n):
+    for _ in range(n):
         k = int(rng.integers(1, 12))
         P, w, lo, up, o = _instance(rng, k, orient, outliers=min(k, int(rng.integers(0, 3))))
         if snap:
