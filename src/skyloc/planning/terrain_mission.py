@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,10 +34,15 @@ from ..field.terrain_export import TerrainExport, export_terrain_plan
 from ..scenario import Drone
 from .relief import Relief, TerrainPlan, follow_profile
 
+if TYPE_CHECKING:
+    from ..field.geodesy import LocalFrame
+    from ..field.terrain import Ground
+    from .sorties import Sortie, Sorties
+
 __all__ = ["export_terrain_mission", "sortie_terrain_plan"]
 
 
-def sortie_terrain_plan(tp: TerrainPlan, sortie, ground) -> TerrainPlan:
+def sortie_terrain_plan(tp: TerrainPlan, sortie: Sortie, ground: Ground) -> TerrainPlan:
     """The terrain plan of one :class:`~skyloc.planning.sorties.Sortie` of ``tp.plan`` (module doc)."""
     idx = np.asarray(sortie.waypoints, int)
     step = float(np.hypot(*np.diff(tp.route_xy, axis=0).T).max())  # the parent's vertex spacing
@@ -50,10 +56,11 @@ def sortie_terrain_plan(tp: TerrainPlan, sortie, ground) -> TerrainPlan:
                    extra={**tp.extra, "sortie": int(sortie.order)})
 
 
-def export_terrain_mission(tp: TerrainPlan, ground, frame, path, fmt: str | None = None, firmware: str = "px4",
+def export_terrain_mission(tp: TerrainPlan, ground: Ground, frame: LocalFrame, path: str | Path,
+                           fmt: str | None = None, firmware: str = "px4",
                            altitude_frame: str = "amsl", drone: Drone | None = None,
                            max_items: int | None = None, hover_s: float | None = None
-                           ) -> tuple[list[TerrainExport], object | None]:
+                           ) -> tuple[list[TerrainExport], Sorties | None]:
     """Write ``tp`` to ``path`` (``.plan`` or ``.waypoints``), or one file per sortie when it holds too many items.
 
     ``hover_s`` replaces the plan's hover rule (s at each ranging waypoint, ``skyloc export --hover``).

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -142,7 +142,7 @@ class AutoResult:
 # the flight time of a design, without the plan
 # ---------------------------------------------------------------------------------------------
 
-def _scan_skeleton(algorithm: str, details) -> tuple[np.ndarray, float, float, int, float] | None:
+def _scan_skeleton(algorithm: str, details: Mapping[str, Any]) -> tuple[np.ndarray, float, float, int, float] | None:
     """The scans of a scan design: (scans_x, y bottom, y top, waypoints per scan, spacing).
 
     The registry entry's ``flight_skeleton`` (OMNI, DIR); None for a planner without one.
@@ -168,7 +168,7 @@ def _flat_statement() -> str:
     return FLAT_STATEMENT
 
 
-def predict_flight(algorithm: str, details, h: float, drone: Drone, hover: float | None = None
+def predict_flight(algorithm: str, details: Mapping[str, Any], h: float, drone: Drone, hover: float | None = None
                    ) -> tuple[float, float] | None:
     """Flight time (s) and path length (m) of the OMNI/DIR plan of a design, without building the plan.
 
@@ -485,12 +485,12 @@ def plan_auto(request: AutoRequest | Any = "500x500", precision: float | None = 
     CheckFailedError
         every finalist was refuted by its independent check or the Monte Carlo missions.
     """
+    if precision is not None:
+        options["precision"] = precision
     if not isinstance(request, AutoRequest):
-        if precision is not None:
-            options["precision"] = precision
         request = AutoRequest(area=request, **options)
-    elif precision is not None or options:
-        request = replace(request, **({"precision": precision} if precision is not None else {}), **options)
+    elif options:
+        request = replace(request, **options)
     return _plan_auto(request, progress)
 
 
@@ -560,7 +560,10 @@ def _terrain_ground(req: AutoRequest, q: Area):
 
 
 def _on_terrain(req: AutoRequest, ev, final, algorithms, ground, say, t_start: float, t_search: float) -> AutoResult:
-    """The terrain designs of the search's best configurations (:func:`skyloc.workflows.terrain.plan_auto_on_terrain`)."""
+    """The terrain designs of the search's best configurations.
+
+    See :func:`skyloc.workflows.terrain.plan_auto_on_terrain`.
+    """
     from .terrain import plan_auto_on_terrain
 
     c, tp, entry, chk, est, sp, ver, others = plan_auto_on_terrain(req, ev, final, algorithms, ground, say)
@@ -819,6 +822,7 @@ def _runners_up(ev: _Evaluator, winner: Candidate, final: dict, drones: int) -> 
         if not c.feasible:
             c.status, c.why = "infeasible", f"{c.constraint}: {c.reason}" if c.constraint else str(c.reason)
         elif winner.sorties == 1 and not c.fits:
+            assert c.flight_time_s is not None and c.path_length_m is not None  # set on every feasible one
             over = []
             if c.flight_time_s > ev.time_limit:
                 over.append(f"{c.flight_time_s:.0f} s > {ev.time_limit:.0f} s usable")
@@ -827,6 +831,7 @@ def _runners_up(ev: _Evaluator, winner: Candidate, final: dict, drones: int) -> 
             c.status, c.why = "battery", "one charge: " + ", ".join(over)
         else:
             t = c.mission_time_s if c.mission_time_s is not None else c.flight_time_s
+            assert t is not None  # a feasible candidate has its flight time (predicted or flown)
             c.status = "longer"
             c.why = (f"{t - w_time:+.0f} s ({100 * (t / w_time - 1):+.1f} %)" if w_time
                      else f"{t:.0f} s")
@@ -834,9 +839,11 @@ def _runners_up(ev: _Evaluator, winner: Candidate, final: dict, drones: int) -> 
     return sorted(out.values(), key=lambda c: (order.get(c.status, 9), c.objective(), c.algorithm, c.h, c.i_w))
 
 
-def _no_configuration(ev: _Evaluator, precision, eps_s, gamma_d, algorithms, h_lo, h_hi, iw_lo, iw_hi) -> InfeasibleError:
+def _no_configuration(ev: _Evaluator, precision, eps_s, gamma_d, algorithms, h_lo, h_hi, iw_lo, iw_hi
+                      ) -> InfeasibleError:
     """Why no configuration of the window works, as one line with the numbers."""
-    bits, sugg = [], {}
+    bits: list[str] = []
+    sugg: dict[str, float] = {}
     for alg in algorithms:
         mine = [c for c in ev.memo.values() if c.algorithm == alg]
         best = min(mine, key=lambda c: (c.h, c.i_w))  # lowest and densest: the most favourable corner
