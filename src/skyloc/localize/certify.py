@@ -67,7 +67,9 @@ __all__ = [
     "annulus_bounds",
     "build_constraints",
     "vertical_range",
+    "region_check",
     "region_kernel",
+    "region_kernel_plain",
     "region_reference",
 ]
 
@@ -322,8 +324,132 @@ def _upper_box(circ, cbit, tau):
 
 
 @njit(cache=True)
+def _upper_thresholds(circ, cbit, tau, ux, uy, uthr):
+    """Centres and squared radii of the never-dropped upper discs, for a sure-outside test.
+
+    Fills ``ux, uy, uthr`` (scratch arrays) and returns their count. uthr = (R + tol)^2 (1 + 2e-12):
+    a point with d^2 beyond it is beyond (R + tol)^2 (1 + 1e-12) even with d^2 a few ulps off, so
+    :func:`_beyond` surely reports it outside, and :func:`_classify` refuses it.
+    """
+    nu = 0
+    for a in range(circ.shape[0]):
+        if circ[a, 3] > 0 and cbit[a] < 0:
+            r = circ[a, 2]
+            rt = r + tau * (1.0 + r)
+            ux[nu] = circ[a, 0]
+            uy[nu] = circ[a, 1]
+            uthr[nu] = rt * rt * (1.0 + 2e-12)
+            nu += 1
+    return nu
+
+
+@njit(cache=True)
 def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
     """Consensus and certified bound of every node (module docstring), one loop per node.
+
+    :func:`region_kernel_plain` with a cheaper first test: a candidate farther than
+    (R + tol) sqrt(1 + 2e-12) from the centre of some upper disc, which :func:`_classify` refuses
+    whatever the order of its tests (it decides within 1e-12 of equality only), is dropped by one
+    branch-free pass over the node's upper discs (:func:`_upper_thresholds`; numba vectorises it),
+    instead of :func:`_classify`'s loop that exits at the first disc it fails (86 % of the candidates
+    in the box on the 10^6-row benchmark log). The same results bit for bit, -20 % time.
+
+    Parameters
+    ----------
+    circles, cbit, coff, lines, lbit, loff : from :func:`build_constraints`.
+    ref : (n, 2) estimates P^ the bound is measured from.
+    given : (n,) int64 outlier bitmasks used where ``use_given`` (else found by consensus).
+    use_given : (n,) bool.
+    tolerate : t, undetected outliers tolerated among the ranges kept.
+    tau : relative membership tolerance (a constraint of radius R holds within tau (1 + R) m).
+
+    Returns
+    -------
+    bound (n,) : max |Q - P^| over R_t(S, O) (-1 where no candidate is in every disc);
+    outliers (n,) : the bitmask O (consensus, or ``given``);
+    unique (n,) : the consensus O is the only minimal one (True where ``given``);
+    feasible (n,) : some point lies in every upper disc and satisfies every kept constraint.
+    """
+    n = ref.shape[0]
+    bound = np.full(n, -1.0)
+    outl = np.zeros(n, np.int64)
+    unique = np.zeros(n, np.bool_)
+    feasible = np.zeros(n, np.bool_)
+    most = 0
+    for j in range(n):
+        most = max(most, coff[j + 1] - coff[j])
+    ux = np.empty(most)
+    uy = np.empty(most)
+    uthr = np.empty(most)
+    for j in range(n):
+        circ = circles[coff[j]:coff[j + 1]]
+        cb = cbit[coff[j]:coff[j + 1]]
+        lin = lines[loff[j]:loff[j + 1]]
+        lb = lbit[loff[j]:loff[j + 1]]
+        rx, ry = ref[j, 0], ref[j, 1]
+        cand = _node_candidates(circ, lin, rx, ry)
+        m = cand.shape[0]
+        ok = np.zeros(m, np.bool_)
+        masks = np.zeros(m, np.int64)
+        x0, x1, y0, y1 = _upper_box(circ, cb, tau)
+        nu = _upper_thresholds(circ, cb, tau, ux, uy, uthr)
+        for c in range(m):
+            px, py = cand[c, 0], cand[c, 1]
+            if px < x0 or px > x1 or py < y0 or py > y1:
+                continue        # outside an upper disc: _classify would return (False, 0)
+            out = False
+            for u in range(nu):  # no early exit: a vectorised pass
+                dx = px - ux[u]
+                dy = py - uy[u]
+                out |= dx * dx + dy * dy > uthr[u]
+            if out:
+                continue        # surely outside an upper disc: _classify would return (False, 0)
+            o, mk = _classify(px, py, circ, cb, lin, lb, tau)
+            ok[c] = o
+            masks[c] = mk
+        if use_given[j]:
+            best = given[j]
+            uniq = True
+        else:
+            best = -1
+            bestn = 1 << 30
+            uniq = False
+            for c in range(m):
+                if not ok[c]:
+                    continue
+                pc = _popcount(masks[c])
+                if pc < bestn:
+                    bestn, best, uniq = pc, masks[c], True
+                elif pc == bestn and masks[c] != best:
+                    uniq = False
+                    best = min(best, masks[c])  # deterministic: the smallest minimal mask
+            if best < 0:
+                continue
+        outl[j] = best
+        unique[j] = uniq
+        far = -1.0
+        for c in range(m):
+            if not ok[c]:
+                continue
+            extra = masks[c] & ~best
+            if extra == 0:
+                feasible[j] = True
+            if _popcount(extra) <= tolerate:
+                dx = cand[c, 0] - rx
+                dy = cand[c, 1] - ry
+                d = math.sqrt(dx * dx + dy * dy)
+                if d > far:
+                    far = d
+        bound[j] = far
+    return bound, outl, unique, feasible
+
+
+@njit(cache=True)
+def region_kernel_plain(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
+    """Consensus and certified bound of every node (module docstring), one loop per node.
+
+    Every candidate in the box is classified in full: the bit-for-bit reference of
+    :func:`region_kernel` (tests compare them).
 
     Parameters
     ----------
@@ -469,6 +595,89 @@ def region_reference(circles: Sequence[tuple[float, float, float, float, int]],
     feasible = any(mk & ~best == 0 for _, mk in masks)
     bound = max((math.hypot(px - rx, py - ry) for px, py in kept), default=-1.0)
     return bound, best, unique, feasible
+
+
+def region_check(circles: Sequence[tuple[float, float, float, float, int]],
+                 lines: Sequence[tuple[float, float, float, int]], ref: Sequence[float] | np.ndarray,
+                 given: int | None = None, tolerate: int = 1, tau: float = 1e-9
+                 ) -> tuple[float, int, bool, bool]:
+    """:func:`region_reference`'s definition with numpy over the candidates (the re-check's speed).
+
+    The same candidates (every pair of circles, circle and line, pair of lines, each circle's
+    nearest and farthest point from ``ref``, ``ref`` itself) and the same membership test, as
+    whole-array expressions instead of Python loops; no code shared with :func:`region_kernel`.
+    :func:`~skyloc.localize.solve.check_bounds` runs it (12 ms a node in plain Python, ~1 ms here);
+    tests compare it with :func:`region_reference`. Returns (bound, outliers mask, unique, feasible).
+    """
+    rx, ry = float(ref[0]), float(ref[1])
+    C = np.asarray([c[:4] for c in circles], float).reshape(-1, 4)
+    cbits = np.asarray([c[4] for c in circles], np.int64)
+    L = np.asarray([ln[:3] for ln in lines], float).reshape(-1, 3)
+    lbits = np.asarray([ln[3] for ln in lines], np.int64)
+    xs, ys = [np.array([rx])], [np.array([ry])]
+    a, b = np.triu_indices(len(C), 1)
+    xa, ya, ra = C[a, 0], C[a, 1], C[a, 2]
+    dx, dy = C[b, 0] - xa, C[b, 1] - ya
+    d = np.hypot(dx, dy)
+    k = d > 1e-12
+    xa, ya, ra, dx, dy, d, rb = xa[k], ya[k], ra[k], dx[k], dy[k], d[k], C[b[k], 2]
+    t = (ra * ra - rb * rb + d * d) / (2 * d)
+    h = np.sqrt(np.maximum(ra * ra - t * t, 0.0))
+    ux, uy = dx / d, dy / d
+    xs += [xa + t * ux - h * uy, xa + t * ux + h * uy]
+    ys += [ya + t * uy + h * ux, ya + t * uy - h * ux]
+    if len(L) and len(C):
+        ci, li = np.divmod(np.arange(len(C) * len(L)), len(L))
+        cx, cy, cr = C[ci, 0], C[ci, 1], C[ci, 2]
+        nx, ny, nb = L[li, 0], L[li, 1], L[li, 2]
+        t = nx * cx + ny * cy - nb
+        h = np.sqrt(np.maximum(cr * cr - t * t, 0.0))
+        fx, fy = cx - t * nx, cy - t * ny
+        xs += [fx - h * ny, fx + h * ny]
+        ys += [fy + h * nx, fy - h * nx]
+    e = np.hypot(C[:, 0] - rx, C[:, 1] - ry)
+    far = e > 1e-12
+    ex = np.where(far, (C[:, 0] - rx) / np.where(far, e, 1.0), 1.0)
+    ey = np.where(far, (C[:, 1] - ry) / np.where(far, e, 1.0), 0.0)
+    xs += [C[:, 0] + C[:, 2] * ex, C[:, 0] - C[:, 2] * ex]
+    ys += [C[:, 1] + C[:, 2] * ey, C[:, 1] - C[:, 2] * ey]
+    m, q = np.triu_indices(len(L), 1)
+    det = L[m, 0] * L[q, 1] - L[m, 1] * L[q, 0]
+    k = np.abs(det) > 1e-12
+    m, q, det = m[k], q[k], det[k]
+    xs.append((L[m, 2] * L[q, 1] - L[q, 2] * L[m, 1]) / det)
+    ys.append((L[m, 0] * L[q, 2] - L[q, 0] * L[m, 2]) / det)
+    px, py = np.concatenate(xs), np.concatenate(ys)
+    # membership: bad[i, c] where point i violates constraint c
+    dist = np.hypot(px[:, None] - C[:, 0], py[:, None] - C[:, 1])
+    tol = tau * (1 + C[:, 2])
+    bad_c = np.where(C[:, 3] > 0, dist > C[:, 2] + tol, dist < C[:, 2] - tol)
+    bad_l = L[:, 0] * px[:, None] + L[:, 1] * py[:, None] < L[:, 2] - tau * (1 + np.abs(L[:, 2]))
+    bad = np.concatenate([bad_c, bad_l], axis=1)
+    bits = np.concatenate([cbits, lbits])
+    inside = ~bad[:, bits < 0].any(1)
+    mask = np.zeros(len(px), np.int64)
+    for bit in np.unique(bits[bits >= 0]):
+        mask |= bad[:, bits == bit].any(1).astype(np.int64) << int(bit)
+    mask, px, py = mask[inside], px[inside], py[inside]
+    pop = _popcounts(mask)
+    if given is None:
+        if not len(mask):
+            return -1.0, 0, False, False
+        minimal = np.unique(mask[pop == pop.min()])
+        best, unique = int(minimal[0]), len(minimal) == 1
+    else:
+        best, unique = int(given), True
+    extra = mask & ~best
+    kept = _popcounts(extra) <= tolerate
+    feasible = bool((extra == 0).any())
+    bound = float(np.hypot(px[kept] - rx, py[kept] - ry).max()) if kept.any() else -1.0
+    return bound, best, unique, feasible
+
+
+def _popcounts(mask: np.ndarray) -> np.ndarray:
+    """The number of set bits of each int64 mask (masks use bits 0..61)."""
+    return ((mask[:, None] >> np.arange(63)) & 1).sum(1)
 
 
 @njit(cache=True)

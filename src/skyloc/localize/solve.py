@@ -30,7 +30,9 @@ import itertools
 import math
 import os
 import tempfile
+from collections import deque
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -48,11 +50,12 @@ from .certify import (
     annulus_bounds,
     best_triple_kernel,
     build_constraints,
+    region_check,
     region_kernel,
     region_reference,
 )
 from .outliers import N_BINS, provably_long, select_certifying
-from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates
+from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates, take_records
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -410,7 +413,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     ``"least_squares"``).
     """
     if len(rec):
-        rec = rec[_by_node_then_line(rec)]
+        rec = take_records(rec, _by_node_then_line(rec))
     node_col = rec["node"]
     start = np.flatnonzero(np.r_[True, node_col[1:] != node_col[:-1]]) if len(rec) else np.zeros(0, np.int64)
     ids = node_col[start]
@@ -1025,8 +1028,9 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
     """Independent re-check of the certified bounds of up to ``sample`` localized nodes.
 
     For each sampled node the region of its certifying ranges plus up to ``extra`` more of its
-    kept ranges is rebuilt from the log rows in plain Python (:func:`region_reference`, no code
-    shared with the kernel) and its farthest point from the reported estimate recomputed. More
+    kept ranges is rebuilt from the log rows (:func:`_reference_constraints`) and its farthest point
+    from the reported estimate recomputed by :func:`~skyloc.localize.certify.region_check`
+    (:func:`region_reference`'s definition in numpy, no code shared with the kernel). More
     ranges give a smaller region, so the reported bound must be at least that; a bound below it
     by more than 1 mm raises :class:`CheckFailedError`. Returns how many nodes were checked.
     """
@@ -1049,7 +1053,7 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
         zr, a = node_heights(r, opts, node_names)
         low, up = annulus_bounds(r["range"], zr, opts.eps_s, gd, gh, a)
         circles, lines = _reference_constraints(w, low, up, r["orientation"].astype(int), gd)
-        b, _, _, feas = region_reference(circles, lines, (d["x"], d["y"]), 0, opts.tolerate, TAU)
+        b, _, _, feas = region_check(circles, lines, (d["x"], d["y"]), 0, opts.tolerate, TAU)
         if feas and b > d["bound_m"] + 1e-3:
             raise CheckFailedError(f"node {d['node']}: certified bound {d['bound_m']:.4f} m is below the farthest "
                                    f"consistent point {b:.4f} m; not reporting it.")
@@ -1093,34 +1097,54 @@ class LocalizeResult:
 
 
 class _Buckets:
-    """Rows spilled to one file per bucket of nodes (node id mod B), or kept in memory when B = 1."""
+    """Rows spilled to one file per bucket of nodes (node id mod B), or kept in memory when B = 1.
+
+    Spilling runs in one writer thread (numpy's sort and the file writes release the GIL), so the
+    reader numbers the next block meanwhile; chunks are written in the order they were added, at
+    most two waiting (bounded memory).
+    """
 
     def __init__(self, n_buckets: int, folder: str | None):
         self.n = n_buckets
         self.mem: list[np.ndarray] = []
         self.dir = tempfile.TemporaryDirectory(prefix="skyloc-log-", dir=folder) if n_buckets > 1 else None
         self.paths = [os.path.join(self.dir.name, f"b{i}.bin") for i in range(n_buckets)] if self.dir else []
+        self._writer = ThreadPoolExecutor(1) if self.dir else None
+        self._pending: deque = deque()
 
     def add(self, rec: np.ndarray) -> None:
-        if self.dir is None:
+        if self._writer is None:
             self.mem.append(rec)
             return
+        self._pending.append(self._writer.submit(self._spill, rec))
+        while len(self._pending) > 2:
+            self._pending.popleft().result()
+
+    def _spill(self, rec: np.ndarray) -> None:
         b = (rec["node"] % self.n).astype(np.uint16 if self.n < 1 << 16 else np.int64)
         order = np.argsort(b, kind="stable")  # a radix sort for 16-bit keys; stable keeps the file order
         bounds = np.searchsorted(b[order], np.arange(self.n + 1))
+        rec = take_records(rec, order)
         for i in range(self.n):
-            part = rec[order[bounds[i]:bounds[i + 1]]]
-            if len(part):
+            if bounds[i + 1] > bounds[i]:
                 with open(self.paths[i], "ab") as fh:
-                    part.tofile(fh)
+                    rec[bounds[i]:bounds[i + 1]].tofile(fh)
+
+    def flush(self) -> None:
+        """Wait until every chunk added is in its file (and raise what a write raised)."""
+        while self._pending:
+            self._pending.popleft().result()
 
     def parts(self) -> list:
         """Each bucket: its records (in memory) or the path of its spill file (read by the solver)."""
         if self.dir is None:
             return [np.concatenate(self.mem) if self.mem else np.empty(0, RECORD_DTYPE)]
+        self.flush()
         return list(self.paths)
 
     def close(self) -> None:
+        if self._writer is not None:
+            self._writer.shutdown(wait=True, cancel_futures=True)
         if self.dir is not None:
             self.dir.cleanup()
 
@@ -1238,7 +1262,8 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
         ``lat``/``lon``.
     workers : int, optional
         Processes solving buckets in parallel (default: the machine's cores, at most the number
-        of buckets; 1 solves in this process). A log of one bucket is always solved here.
+        of buckets; 1 solves in this process), and threads parsing the log's blocks ahead. A log of
+        one bucket is always solved here.
 
     Returns
     -------
@@ -1284,6 +1309,8 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
     est_rows = max(1, sum(p.stat().st_size for p in paths) // 40)
     buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None)
     n_workers = min(buckets.n, os.cpu_count() or 1) if workers is None else min(buckets.n, int(workers))
+    for r in getattr(reader, "readers", [reader]):  # pyarrow blocks parsed ahead in threads (RangeLogReader.chunks)
+        r.threads = max(1, (os.cpu_count() or 1) if workers is None else int(workers))
     pool = _pool(n_workers) if buckets.n > 1 else None
     try:
         for rec in reader.chunks():
