@@ -9,7 +9,7 @@ layer's (:mod:`skyloc.workflows.terrain`, shared with ``plan auto --dem`` and ``
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
 import numpy as np
 import typer
@@ -91,7 +91,7 @@ def terrain_plan_run(entry, scenario, params: dict, ter: dict, fld: dict, json_:
 
 #: ``simulate omni|dir`` takes the DEM options and the origin that places the area on the DEM
 SIM_TERRAIN_OPTS = TERRAIN_OPTS[:3] + (
-    ("origin", Annotated[Optional[str], typer.Option(
+    ("origin", Annotated[str | None, typer.Option(
         "--origin", help="With --dem: LAT,LON of the area's corner (0, 0) on the DEM.")], None),
 )
 
