@@ -51,6 +51,7 @@ def plugin(tmp_path, monkeypatch):
     monkeypatch.setattr(registry, "_ORIGIN", dict(registry._ORIGIN))
     monkeypatch.setattr(registry, "_loaded", False)
     monkeypatch.setattr(lazy, "_BUILT", dict(lazy._BUILT))
+    monkeypatch.setattr(lazy, "_REGISTERED", dict(lazy._REGISTERED))
     monkeypatch.delitem(sys.modules, "skyloc_cli_square", raising=False)
     yield
     sys.modules.pop("skyloc_cli_square", None)

@@ -48,7 +48,7 @@ def _modules() -> list[str]:
 def build_module(module: str, only: tuple[str, str] | None = None) -> dict[str, dict[str, Any]]:
     """Import ``skyloc.cli.<module>``, run its ``register`` on a scratch app and return its commands.
 
-    Returns {group: {name: click command}}, group "" being the root; {} for a module not written yet.
+    Returns {group: {name: click command}}, group "" being the root.
     ``only=(group, name)``: convert that command alone (typer builds every parameter of every command
     it converts: about 0.1 s for the 19 commands of ``planners``, as much as importing numpy). The
     module registers once per process either way, so aliases share their callbacks.
@@ -58,13 +58,7 @@ def build_module(module: str, only: tuple[str, str] | None = None) -> dict[str, 
     if got is not None:
         return got
     if module not in _REGISTERED:
-        try:
-            mod = importlib.import_module(f"{__package__}.{module}")
-        except ModuleNotFoundError as exc:          # a command module not written yet
-            if exc.name != f"{__package__}.{module}":
-                raise
-            _BUILT[module] = {}
-            return {}
+        mod = importlib.import_module(f"{__package__}.{module}")
         from .output import stop_if_interrupted
 
         stop_if_interrupted()                       # a Ctrl-C the import machinery dropped: stop before the work
@@ -185,8 +179,10 @@ def _plugin_command(group: str, name: str) -> Any:
     if name not in planner_names():             # loads the built-in planners and the entry points
         return None
     cmd = build_module(PLANNER_MODULE).get(group, {}).get(name)
-    if cmd is None and PLANNER_MODULE in _BUILT:  # built before the plugin registered (one process, many runs)
-        del _BUILT[PLANNER_MODULE]
+    if cmd is None and PLANNER_MODULE in _REGISTERED:  # built before the plugin registered (one process, many runs)
+        for key in [k for k in _BUILT if k.split(":")[0] == PLANNER_MODULE]:
+            del _BUILT[key]
+        del _REGISTERED[PLANNER_MODULE]                 # register again: the registry has the plugin now
         cmd = build_module(PLANNER_MODULE).get(group, {}).get(name)
     return cmd
 
