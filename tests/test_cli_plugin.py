@@ -87,3 +87,14 @@ def test_plugin_command_in_a_fresh_process(tmp_path):
     p = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)["algorithm"] == "cli-square"
+
+
+def test_plan_help_lists_the_plugin_planner(plugin):
+    code, stdout, _ = run_cli(["plan", "--help"])
+    assert code == 0
+    line = next(ln for ln in stdout.splitlines() if ln.strip().startswith("cli-square"))
+    assert "from skyloc_cli_square" in line
+    assert any(ln.strip().startswith("omni") for ln in stdout.splitlines())  # the table's commands too
+    # no simulator registered: not offered under simulate
+    code, stdout, _ = run_cli(["simulate", "--help"])
+    assert code == 0 and "cli-square" not in stdout

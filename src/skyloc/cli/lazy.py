@@ -133,11 +133,13 @@ class LazyGroup(typer.core.TyperGroup):
         return coercion.fill(super().get_params(ctx))  # plain values without pydantic (start-up)
 
     def list_commands(self, ctx: Any) -> list[str]:
-        # the eager order: commands, then groups (the app's own, then the modules')
+        # the eager order: commands, then groups (the app's own, then the modules'), then plugins' planners
         entries = self._entries()
         own = list(super().list_commands(ctx))
         names = [n for n, e in entries.items() if not e[2] and n not in own]
         names += own + [n for n, e in entries.items() if e[2] and n not in own]
+        if self._placeholders:
+            names += [n for n in _plugin_listing(self.lazy_prefix.strip()) if n not in names]
         return names
 
     def get_command(self, ctx: Any, name: str) -> Any:
@@ -148,6 +150,9 @@ class LazyGroup(typer.core.TyperGroup):
         if entry is not None and self._placeholders:
             placeholder = typer.core.TyperGroup if entry[2] else typer.core.TyperCommand
             return placeholder(name=name, help=entry[1], short_help=entry[1])
+        plugin = _plugin_listing(self.lazy_prefix.strip()).get(name) if self._placeholders else None
+        if plugin is not None:
+            return typer.core.TyperCommand(name=name, help=plugin, short_help=plugin)
         group = self.lazy_prefix.strip()
         mods = [entry[0]] if entry is not None else [m for m in _modules() if m not in _covered()]
         for m in mods:
@@ -170,6 +175,27 @@ class LazyPlanGroup(LazyGroup):
 
 class LazySimulateGroup(LazyGroup):
     lazy_prefix = "simulate "
+
+
+def _plugin_listing(group: str) -> dict[str, str]:
+    """{name: short help} of the planners other packages register, for the ``plan``/``simulate`` listings.
+
+    Help screens only: it loads the registry and the entry points (~0.2 s), which a command run
+    never pays unless it names a planner the table does not know. The text is the one
+    :mod:`skyloc.cli.planners` gives the command, with the package that registered it.
+    """
+    if group not in SHARED_GROUPS:
+        return {}
+    from ..workflows.registry import get_planner, planner_names, planner_origin
+
+    known = {k.split(" ", 1)[1] for k in _table() if k.startswith(group + " ")}
+    out = {}
+    for name in planner_names():
+        entry = get_planner(name)
+        if name in known or entry.has("secure") or (group == "simulate" and entry.simulate is None):
+            continue
+        out[name] = f"{entry.title or name} ({entry.section or 'plugin'}), from {planner_origin(name)}."
+    return out
 
 
 def _plugin_command(group: str, name: str) -> Any:

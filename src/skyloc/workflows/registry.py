@@ -40,7 +40,7 @@ from ..planning.plan import Plan
 
 __all__ = [
     "ENTRY_MODULES", "ENTRY_POINT_GROUP", "Param", "Design", "CheckResult", "PlannerEntry",
-    "register_planner", "get_planner", "planner_names", "planners", "lazy",
+    "register_planner", "get_planner", "planner_names", "planner_origin", "planners", "lazy",
 ]
 
 #: Modules whose import registers planners (explicit discovery).
@@ -352,6 +352,18 @@ def planner_names(tag: str | None = None) -> list[str]:
     """
     _load()
     return [n for n, e in _REGISTRY.items() if tag is None or tag in e.tags]
+
+
+def planner_origin(name: str) -> str:
+    """The module that registered planner ``name`` (for a plugin, its entry point's module).
+
+    Examples
+    --------
+    >>> planner_origin("omni")
+    'skyloc.workflows.catalog'
+    """
+    _load()
+    return _ORIGIN.get(name, "")
 
 
 def planners(tag: str | None = None) -> list[PlannerEntry]:
