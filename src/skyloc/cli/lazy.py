@@ -10,8 +10,9 @@ every module the table does not cover. A planner another package registers throu
 group ``skyloc.planners`` is in no table: ``skyloc plan NAME`` / ``skyloc simulate NAME`` of a name
 the table does not know asks the planner registry (which loads the entry points) and, for a
 registered planner, builds the command from its entry (:data:`PLANNER_MODULE`'s ``register`` makes
-one for every registered planner). Listings (``skyloc plan --help``) show the table only: finding the
-entry points costs a scan of every installed package (~0.2 s), too slow for a help screen.
+one for every registered planner). The ``plan``/``simulate`` help listings add those planners after the
+table's commands (:func:`_plugin_listing`; loading the entry points, ~0.2 s, is paid by those two help
+screens only).
 Regenerate the table after adding or renaming a command:
 
     python -m skyloc.cli.lazy > src/skyloc/cli/commands_table.py
