@@ -344,6 +344,58 @@ def _upper_thresholds(circ, cbit, tau, ux, uy, uthr):
 
 
 @njit(cache=True)
+def _consensus_bound(ok, masks, cand, rx, ry, given_j, use_given_j, tolerate):
+    """One node's outlier set O and certified bound from its classified candidates.
+
+    Shared by :func:`region_kernel` and its reference :func:`region_kernel_plain` (they differ only
+    in which candidates they classify). O is ``given_j`` where ``use_given_j``, else the consensus:
+    the smallest of the minimal masks of the candidates in every upper disc (``unique`` when no
+    other mask has that size). The bound is the distance from (rx, ry) to the farthest candidate
+    whose mask exceeds O by at most ``tolerate`` constraints; ``feasible``: some candidate's mask
+    is within O.
+
+    Returns
+    -------
+    (found, O, unique, feasible, bound); found is False when no candidate is in every disc (no
+    consensus), and the node keeps its defaults.
+    """
+    m = cand.shape[0]
+    if use_given_j:
+        best = given_j
+        uniq = True
+    else:
+        best = -1
+        bestn = 1 << 30
+        uniq = False
+        for c in range(m):
+            if not ok[c]:
+                continue
+            pc = _popcount(masks[c])
+            if pc < bestn:
+                bestn, best, uniq = pc, masks[c], True
+            elif pc == bestn and masks[c] != best:
+                uniq = False
+                best = min(best, masks[c])  # deterministic: the smallest minimal mask
+        if best < 0:
+            return False, best, uniq, False, -1.0
+    feasible = False
+    far = -1.0
+    for c in range(m):
+        if not ok[c]:
+            continue
+        extra = masks[c] & ~best
+        if extra == 0:
+            feasible = True
+        if _popcount(extra) <= tolerate:
+            dx = cand[c, 0] - rx
+            dy = cand[c, 1] - ry
+            d = math.sqrt(dx * dx + dy * dy)
+            if d > far:
+                far = d
+    return True, best, uniq, feasible, far
+
+
+@njit(cache=True)
 def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
     """Consensus and certified bound of every node (module docstring), one loop per node.
 
@@ -407,39 +459,12 @@ def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given,
             o, mk = _classify(px, py, circ, cb, lin, lb, tau)
             ok[c] = o
             masks[c] = mk
-        if use_given[j]:
-            best = given[j]
-            uniq = True
-        else:
-            best = -1
-            bestn = 1 << 30
-            uniq = False
-            for c in range(m):
-                if not ok[c]:
-                    continue
-                pc = _popcount(masks[c])
-                if pc < bestn:
-                    bestn, best, uniq = pc, masks[c], True
-                elif pc == bestn and masks[c] != best:
-                    uniq = False
-                    best = min(best, masks[c])  # deterministic: the smallest minimal mask
-            if best < 0:
-                continue
+        found, best, uniq, feas, far = _consensus_bound(ok, masks, cand, rx, ry, given[j], use_given[j], tolerate)
+        if not found:
+            continue
         outl[j] = best
         unique[j] = uniq
-        far = -1.0
-        for c in range(m):
-            if not ok[c]:
-                continue
-            extra = masks[c] & ~best
-            if extra == 0:
-                feasible[j] = True
-            if _popcount(extra) <= tolerate:
-                dx = cand[c, 0] - rx
-                dy = cand[c, 1] - ry
-                d = math.sqrt(dx * dx + dy * dy)
-                if d > far:
-                    far = d
+        feasible[j] = feas
         bound[j] = far
     return bound, outl, unique, feasible
 
@@ -490,39 +515,12 @@ def region_kernel_plain(circles, cbit, coff, lines, lbit, loff, ref, given, use_
             o, mk = _classify(px, py, circ, cb, lin, lb, tau)
             ok[c] = o
             masks[c] = mk
-        if use_given[j]:
-            best = given[j]
-            uniq = True
-        else:
-            best = -1
-            bestn = 1 << 30
-            uniq = False
-            for c in range(m):
-                if not ok[c]:
-                    continue
-                pc = _popcount(masks[c])
-                if pc < bestn:
-                    bestn, best, uniq = pc, masks[c], True
-                elif pc == bestn and masks[c] != best:
-                    uniq = False
-                    best = min(best, masks[c])  # deterministic: the smallest minimal mask
-            if best < 0:
-                continue
+        found, best, uniq, feas, far = _consensus_bound(ok, masks, cand, rx, ry, given[j], use_given[j], tolerate)
+        if not found:
+            continue
         outl[j] = best
         unique[j] = uniq
-        far = -1.0
-        for c in range(m):
-            if not ok[c]:
-                continue
-            extra = masks[c] & ~best
-            if extra == 0:
-                feasible[j] = True
-            if _popcount(extra) <= tolerate:
-                dx = cand[c, 0] - rx
-                dy = cand[c, 1] - ry
-                d = math.sqrt(dx * dx + dy * dy)
-                if d > far:
-                    far = d
+        feasible[j] = feas
         bound[j] = far
     return bound, outl, unique, feasible
 
