@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, fields, replace
+from typing import Any, ClassVar, TypeVar
 
 from .exceptions import ParameterError
 
-__all__ = ["check_positive", "check_nonnegative", "check_range", "check_int", "Param"]
+__all__ = ["check_positive", "check_nonnegative", "check_range", "check_int", "Param", "KeywordSettings"]
 
 
 def _fail(name: str, where: str, rule: str, value: object) -> None:
@@ -137,3 +137,31 @@ class Param:
 
     def _unit_txt(self) -> str:
         return f" in {self.unit}" if self.unit else ""
+
+
+_S = TypeVar("_S", bound="KeywordSettings")
+
+
+class KeywordSettings:
+    """Base of a frozen settings dataclass that replaced a wide signature (issue 22).
+
+    The function taking the settings still accepts the keywords of its earlier signature for one
+    release; :meth:`with_keywords` applies them over the object. ``_where`` names that function
+    for the error, as Python's own call would.
+    """
+
+    _where: ClassVar[str] = ""
+
+    def with_keywords(self: _S, keywords: dict[str, Any], where: str | None = None) -> _S:
+        """These settings with the keywords of the same names applied (the earlier signature).
+
+        Raises
+        ------
+        TypeError
+            A keyword that is no setting.
+        """
+        dc: Any = self  # a dataclass: every subclass is one
+        unknown = sorted(set(keywords) - {f.name for f in fields(dc)})
+        if unknown:
+            raise TypeError(f"{where or self._where}() got an unexpected keyword argument {unknown[0]!r}")
+        return replace(dc, **keywords) if keywords else self

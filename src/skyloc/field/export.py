@@ -25,9 +25,9 @@ atomically. A list of plans (sorties) gives one file each, all checked before th
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -35,6 +35,7 @@ from shapely.geometry import Point, Polygon, box
 
 from .._compat import plan_params
 from .._io import atomic_write_text, check_writable
+from .._validate import KeywordSettings
 from ..exceptions import CheckFailedError, InfeasibleError, ParameterError
 from ..scenario import Drone
 from .areas import polygon_from_dict
@@ -169,7 +170,7 @@ def _wp_props(plan, hover: float, altitude: float, altitude_frame: str) -> list[
 
 
 @dataclass(frozen=True)
-class MissionOptions:
+class MissionOptions(KeywordSettings):
     """How a plan is written as a mission file: the options of :func:`export_plan` and :func:`render_plan`.
 
     One object instead of eleven keywords (issue 22); the keywords of the earlier signatures are
@@ -208,6 +209,8 @@ class MissionOptions:
     True
     """
 
+    _where: ClassVar[str] = "export_plan"
+
     firmware: str = "px4"
     altitude_frame: str = "relative"
     fence: bool | Polygon | None = None
@@ -219,19 +222,6 @@ class MissionOptions:
     max_items: int | None = None
     rally: ArrayLike | None = None
     name: str = "skyloc mission"
-
-    def with_keywords(self, keywords: dict[str, Any], where: str = "export_plan") -> MissionOptions:
-        """These options with the keywords of the earlier signatures applied (kept for one release).
-
-        Raises
-        ------
-        TypeError
-            A keyword that is no option (as Python's own call would).
-        """
-        unknown = sorted(set(keywords) - {f.name for f in fields(self)})
-        if unknown:
-            raise TypeError(f"{where}() got an unexpected keyword argument {unknown[0]!r}")
-        return replace(self, **keywords) if keywords else self
 
 
 def _options(options: Any, keywords: dict[str, Any], where: str) -> MissionOptions:

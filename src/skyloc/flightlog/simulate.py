@@ -13,17 +13,17 @@ ArduPilot's ``AP_Logger``), :func:`write_ranges_csv` (the generic ranging CSV).
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import struct
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._io import atomic_output
+from .._validate import KeywordSettings
 
 if TYPE_CHECKING:
     from ..field.geodesy import LocalFrame
@@ -48,7 +48,6 @@ class Flight:
     boot_unix_s: float = 1.7e9
 
 
-
 def _origin_alt(frame: LocalFrame) -> float:
     """The origin's altitude AMSL, which the frame of a simulated flight always has."""
     if frame.origin_alt_amsl is None:
@@ -56,7 +55,7 @@ def _origin_alt(frame: LocalFrame) -> float:
     return frame.origin_alt_amsl
 
 @dataclass(frozen=True)
-class FlightSettings:
+class FlightSettings(KeywordSettings):
     """How :func:`fly` flies a path and logs it (module docstring): the simulated autopilot and GPS.
 
     One object instead of ten keywords (issue 22); :func:`fly` still takes them as keywords
@@ -89,6 +88,8 @@ class FlightSettings:
     2
     """
 
+    _where: ClassVar[str] = "fly"
+
     speed: float = 5.0
     hold: float = 1.0
     rate: float = 10.0
@@ -99,19 +100,6 @@ class FlightSettings:
     seed: int = 0
     origin: tuple[float, float, float] = (43.0921, 12.3884, 185.0)
     yaw_deg: float | None = None
-
-    def with_keywords(self, keywords: dict[str, Any]) -> FlightSettings:
-        """These settings with keywords of the same names applied (the earlier signature of :func:`fly`).
-
-        Raises
-        ------
-        TypeError
-            A keyword that is no setting (as Python's own call would).
-        """
-        unknown = sorted(set(keywords) - {f.name for f in dataclasses.fields(self)})
-        if unknown:
-            raise TypeError(f"fly() got an unexpected keyword argument {unknown[0]!r}")
-        return replace(self, **keywords) if keywords else self
 
 
 def fly(waypoints: ArrayLike, altitude: float, settings: FlightSettings | None = None, **keywords: Any) -> Flight:

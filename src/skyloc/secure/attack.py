@@ -29,13 +29,13 @@ The pipeline per strategy is :func:`draw_victims` -> :func:`observe` -> the stra
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .._validate import check_int, check_nonnegative, check_positive
+from .._validate import KeywordSettings, check_int, check_nonnegative, check_positive
 from ..exceptions import ParameterError
 from ..seeding import SeedLike, as_generator
 from .adversaries import (
@@ -400,7 +400,7 @@ def _summary(c: Campaign, strategies, by: dict, hon: dict) -> dict:
 
 
 @dataclass(frozen=True)
-class AttackSettings:
+class AttackSettings(KeywordSettings):
     """An attack campaign's settings: what :func:`simulate_attacks` takes besides the plan.
 
     One object instead of ten keywords (issue 22); :func:`simulate_attacks` still takes them as
@@ -414,6 +414,8 @@ class AttackSettings:
 honest=None, model=None, verifier_model=None)
     """
 
+    _where: ClassVar[str] = "simulate_attacks"
+
     attacks: int = 10_000
     seed: SeedLike = 0
     eps_s: float | None = None
@@ -424,19 +426,6 @@ honest=None, model=None, verifier_model=None)
     honest: int | None = None
     model: ThreatModel | None = None
     verifier_model: ThreatModel | None = None
-
-    def with_keywords(self, keywords: dict[str, Any]) -> AttackSettings:
-        """These settings with keywords of the same names applied (the earlier signature).
-
-        Raises
-        ------
-        TypeError
-            A keyword that is no setting (as Python's own call would).
-        """
-        unknown = sorted(set(keywords) - {f.name for f in fields(self)})
-        if unknown:
-            raise TypeError(f"simulate_attacks() got an unexpected keyword argument {unknown[0]!r}")
-        return replace(self, **keywords) if keywords else self
 
 
 def simulate_attacks(plan: Plan, settings: AttackSettings | int | None = None, **keywords: Any) -> dict:
