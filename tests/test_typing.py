@@ -49,8 +49,8 @@ def test_the_root_api_is_typed_for_checkers():
 #: Public functions (the ``__all__`` of every module) with a parameter or the return value unannotated:
 #: 193 of 446 before issue 28's typing, 78 of 480 after the first pass, none now (tools/api_annotations.py
 #: lists any). Public methods of public classes (the rule is in the tool's docstring) are counted too:
-#: 43 of 364 when they were first counted. A new public function or method comes with its hints.
-MAX_UNANNOTATED = 43
+#: 43 of 364 when they were first counted, none now. A new public function or method comes with its hints.
+MAX_UNANNOTATED = 0
 
 
 def test_public_functions_keep_their_type_hints():

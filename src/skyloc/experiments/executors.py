@@ -123,7 +123,7 @@ class ProcessExecutor(Executor):
 
     name = "processes"
 
-    def __init__(self, jobs: int):
+    def __init__(self, jobs: int) -> None:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
@@ -165,7 +165,7 @@ class DaskExecutor(Executor):
     name = "dask"
 
     def __init__(self, address: str | None = None, jobs: int | None = None, processes: bool = True,
-                 scheduler_file: str | os.PathLike | None = None, retries: int = DASK_RETRIES):
+                 scheduler_file: str | os.PathLike | None = None, retries: int = DASK_RETRIES) -> None:
         try:
             from distributed import Client, LocalCluster
         except ModuleNotFoundError:

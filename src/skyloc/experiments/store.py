@@ -79,7 +79,7 @@ class Store:
     folder : the results folder (``--out``); the database is ``folder/tasks.sqlite``.
     """
 
-    def __init__(self, folder: str | os.PathLike):
+    def __init__(self, folder: str | os.PathLike) -> None:
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.path = self.folder / STORE_NAME

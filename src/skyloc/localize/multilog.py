@@ -12,6 +12,7 @@ assumption of the range log, docs/decisions/join.md Sec. 6).
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -43,7 +44,7 @@ def _frame(meta):
 class ChainedReader:
     """The :class:`RangeLogReader` interface over several logs sharing one node numbering."""
 
-    def __init__(self, paths, chunk_rows: int, frame=None) -> None:
+    def __init__(self, paths: Iterable[str | os.PathLike], chunk_rows: int, frame: LocalFrame | None = None) -> None:
         self.paths = [Path(p) for p in paths]
         self.readers = [RangeLogReader(p, chunk_rows, frame) for p in self.paths]
         first = self.readers[0]
@@ -59,16 +60,47 @@ class ChainedReader:
         self.bad_rows: list[BadRow] = []
         self.n_bad = 0
 
-    frame_meta = property(lambda self: self.readers[0].frame_meta)
-    node_names = property(lambda self: self.readers[0].node_names)
-    rows = property(lambda self: sum(r.rows for r in self.readers))
-    n_good = property(lambda self: sum(r.n_good for r in self.readers))
-    n_fast_rows = property(lambda self: sum(r.n_fast_rows for r in self.readers))
-    has_orientation = property(lambda self: any(r.has_orientation for r in self.readers))
-    kind = property(lambda self: self.readers[0].kind)
-    columns = property(lambda self: self.readers[0].columns)
+    @property
+    def frame_meta(self) -> dict | None:
+        """The first log's ``# skyloc-frame`` dict (or None); the others are carried into its frame."""
+        return self.readers[0].frame_meta
 
-    def add_bad(self, lines, reasons) -> None:
+    @property
+    def node_names(self) -> list[str]:
+        """Node id strings, one numbering shared by every log."""
+        return self.readers[0].node_names
+
+    @property
+    def rows(self) -> int:
+        """Data rows read, over all the logs."""
+        return sum(r.rows for r in self.readers)
+
+    @property
+    def n_good(self) -> int:
+        """Usable rows, over all the logs."""
+        return sum(r.n_good for r in self.readers)
+
+    @property
+    def n_fast_rows(self) -> int:
+        """Rows read by the fast (pyarrow) path, over all the logs."""
+        return sum(r.n_fast_rows for r in self.readers)
+
+    @property
+    def has_orientation(self) -> bool:
+        """Whether any log has DIR's ``orientation`` column."""
+        return any(r.has_orientation for r in self.readers)
+
+    @property
+    def kind(self) -> str:
+        """The first log's kind (``"local"``/``"wgs84"``)."""
+        return self.readers[0].kind
+
+    @property
+    def columns(self) -> list[str]:
+        """The first log's column names."""
+        return self.readers[0].columns
+
+    def add_bad(self, lines: Iterable[int], reasons: Iterable[str]) -> None:
         """Record bad rows found later (duplicates), lines in the chained numbering."""
         for ln, why in zip(lines, reasons):
             self.n_bad += 1
@@ -76,7 +108,7 @@ class ChainedReader:
                 k = int(ln) // LINE_STRIDE
                 self.bad_rows.append(BadRow(int(ln), f"{self.paths[k].name}: {why}"))
 
-    def chunks(self):
+    def chunks(self) -> Iterator[np.ndarray]:
         """The records of every log in turn (lines offset, x, y in the first log's frame)."""
         f0 = self.frames[0]
         for k, r in enumerate(self.readers):

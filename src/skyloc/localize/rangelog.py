@@ -35,7 +35,7 @@ import io
 import os
 import re
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -218,7 +218,7 @@ class RangeLogReader:
         """Whether the log has DIR's ``orientation`` column (register slot, Tab. 7.1)."""
         return "orientation" in self.columns
 
-    def add_bad(self, lines, reasons) -> None:
+    def add_bad(self, lines: Iterable[int], reasons: Iterable[str]) -> None:
         """Record bad rows (``lines`` and ``reasons`` sequences of equal length)."""
         for ln, why in zip(lines, reasons):
             self.n_bad += 1

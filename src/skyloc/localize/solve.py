@@ -62,6 +62,7 @@ if TYPE_CHECKING:
 
     from ..field.geodesy import LocalFrame
     from ..model.trilateration import TrilaterationResult
+    from ..secure.threat import ThreatModel
 
 __all__ = ["LocalizeOptions", "LocalizeResult", "check_bounds", "implied_d_min", "localize_log",
            "localize_records", "localize_reference", "node_heights", "solve_least_squares"]
@@ -151,7 +152,7 @@ class LocalizeOptions:
         check_nonnegative("distance_reduction", self.distance_reduction, where)
 
     def threat_model(self, gamma_d: float | None = None, gamma_h: float | None = None,
-                     node_height_max: float | None = None):
+                     node_height_max: float | None = None) -> ThreatModel:
         """The threat model of the --secure verdict (module docstring of skyloc.secure.threat).
 
         ``gamma_d``, ``gamma_h`` replace the options' (the largest per-row value of a group of nodes),

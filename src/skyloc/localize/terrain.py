@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -63,7 +63,7 @@ class NodeGround:
     span: np.ndarray
     statement: str = ""
 
-    def rows(self, node_ids, node_names=None) -> tuple[np.ndarray, np.ndarray]:
+    def rows(self, node_ids: ArrayLike, node_names: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(lo, span) of each row's node (``node_ids`` into ``node_names``; None: the ids as names)."""
         ids = np.asarray(node_ids)
         u, inv = np.unique(ids, return_inverse=True)

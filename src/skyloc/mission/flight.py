@@ -18,7 +18,7 @@ statement (the tests check they yield the same pairs).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -89,7 +89,7 @@ class ScanLayout:
     up: np.ndarray
 
     @classmethod
-    def full(cls, scans_x, y0: float, spacing: float, per_scan: int) -> ScanLayout:
+    def full(cls, scans_x: Sequence[float] | np.ndarray, y0: float, spacing: float, per_scan: int) -> ScanLayout:
         """Every scan with numbers 0..per_scan-1, even scans up and odd scans down (the full plans)."""
         k = len(scans_x)
         return cls(np.asarray(scans_x, float), float(y0), float(spacing), np.zeros(k, np.int64),

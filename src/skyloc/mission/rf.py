@@ -79,7 +79,7 @@ class BeaconTrack:
     plan the beacons are its ranging waypoints.
     """
 
-    def __init__(self, plan: Plan):
+    def __init__(self, plan: Plan) -> None:
         p = plan.params
         self._interval = None
         if p.get("waypoints_are") == "vertices":
@@ -94,13 +94,13 @@ class BeaconTrack:
             self._arc = (np.arange(self.count) * float(p["beacon_interval"]) if "beacon_interval" in p
                          else _path_distance(plan))
 
-    def at(self, idx) -> np.ndarray:
+    def at(self, idx: ArrayLike) -> np.ndarray:
         """Positions (..., 2) of beacons ``idx``."""
         if self._interval is None:
             return self._w[np.asarray(idx, np.int64)]
         return self._path.at(np.asarray(idx, np.int64) * self._interval)
 
-    def arclength(self, idx) -> np.ndarray:
+    def arclength(self, idx: ArrayLike) -> np.ndarray:
         """Distance flown from the start to beacons ``idx`` (m)."""
         if self._interval is None:
             return self._arc[np.asarray(idx, np.int64)]

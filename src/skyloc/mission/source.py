@@ -318,7 +318,7 @@ class SimulatedSource:
     """
 
     def __init__(self, plan: Plan, nodes: np.ndarray, scenario: Scenario, key: int, record: bool = False,
-                 node_keys: np.ndarray | None = None):
+                 node_keys: np.ndarray | None = None) -> None:
         self._plan = plan
         self._nodes = np.ascontiguousarray(nodes, dtype=float).reshape(-1, 2)
         self._node_keys = None if node_keys is None else np.ascontiguousarray(node_keys, np.int64)
@@ -457,7 +457,7 @@ class ReplaySource:
     True
     """
 
-    def __init__(self, plan: Plan, record: RangeRecord, n_nodes: int | None = None):
+    def __init__(self, plan: Plan, record: RangeRecord, n_nodes: int | None = None) -> None:
         rec = record.sorted()
         self._plan = plan
         self.n_nodes = int(n_nodes if n_nodes is not None else (rec.node.max() + 1 if rec.node.size else 0))

@@ -57,9 +57,9 @@ class TerrainSource(SimulatedSource):
     dem_error : largest DEM error drawn per node (default ``truth.accuracy``).
     """
 
-    def __init__(self, plan: Plan, nodes, scenario: Scenario, key: int, z, truth, belief, antenna,
-                 estimate_error: float | None = None, dem_error: float | None = None, record: bool = False,
-                 node_keys=None):
+    def __init__(self, plan: Plan, nodes: np.ndarray, scenario: Scenario, key: int, z: ArrayLike, truth: Ground,
+                 belief: Ground, antenna: NodeAntenna, estimate_error: float | None = None,
+                 dem_error: float | None = None, record: bool = False, node_keys: np.ndarray | None = None) -> None:
         super().__init__(plan, nodes, scenario, key, record=record, node_keys=node_keys)
         self._z = np.asarray(z, float)
         self._truth, self._belief, self._antenna = truth, belief, antenna
@@ -76,7 +76,7 @@ class TerrainSource(SimulatedSource):
         self._g_belief = belief.height(p_hat)
         self._args = (plan, scenario, key, self._z, truth, belief, antenna, estimate_error, dem_error)
 
-    def subset(self, idx) -> TerrainSource:
+    def subset(self, idx: ArrayLike) -> TerrainSource:
         """A source over the nodes ``idx`` only, each keeping its noise and its drawn heights."""
         idx = np.asarray(idx, np.int64)
         plan, scenario, key, z, truth, belief, antenna, ee, de = self._args
@@ -88,7 +88,7 @@ class TerrainSource(SimulatedSource):
         """(n,) AMSL height of each node's antenna (truth side, for diagnostics)."""
         return self._g_true + self._a_true
 
-    def measure(self, wp_idx, node_idx) -> RangeBatch:
+    def measure(self, wp_idx: ArrayLike, node_idx: ArrayLike) -> RangeBatch:
         """Measurements of the pairs with the true 3-D geometry and the believed relative height."""
         wi, ni = np.broadcast_arrays(np.asarray(wp_idx, np.int64), np.asarray(node_idx, np.int64))
         d, radio = self._scenario.drone, self._scenario.radio

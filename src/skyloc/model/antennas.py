@@ -103,7 +103,7 @@ class Sector:
         check_positive("radius", self.radius, "Sector")
         check_range("theta", self.theta, "Sector", 0.0, math.pi, lo_open=True)
 
-    def contains(self, center, points) -> np.ndarray:
+    def contains(self, center: ArrayLike, points: ArrayLike) -> np.ndarray:
         """True where ``points`` (n, 2) lie in the sector centred at ``center`` (2,) or (n, 2)."""
         return in_sector(center, points, self.psi, self.theta, self.radius)
 

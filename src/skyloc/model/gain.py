@@ -192,11 +192,11 @@ class FadingGain:
         """Peak gain ``G_f^n(0)`` (Eq. (6.3))."""
         return fading_g0(self.n)
 
-    def __call__(self, psi):
+    def __call__(self, psi: ArrayLike) -> np.ndarray | float:
         """Gain at relative angle ``psi`` (Eq. (6.2))."""
         return fading_gain(psi, self.n)
 
-    def inverse(self, x):
+    def inverse(self, x: ArrayLike) -> np.ndarray | float:
         """``G^{-1}(x) >= 0`` (the thesis's convention); NaN where ``x > G(0)``, pi/2 where ``x <= 0``."""
         x = np.asarray(x, dtype=float)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -240,7 +240,7 @@ class FadingGain:
         val, _ = integrate.quad(inner, -b, b, limit=200, epsabs=0.0, epsrel=1e-11)
         return val / (2 * math.pi ** 2)
 
-    def pair_probability(self, r, alpha: float, r_o: float):
+    def pair_probability(self, r: ArrayLike, alpha: float, r_o: float) -> np.ndarray | float:
         """Connection probability ``g_G(r)`` of two nodes at distance ``r`` (Eq. (6.9), quadrature)."""
         rmax = max_range(alpha, self.g0, r_o)
         f = np.vectorize(lambda x: self.pair_probability_normalized(x / rmax), otypes=[float])
@@ -293,7 +293,7 @@ class IdealGain:
         """Uniform in-beam gain ``2 / (1 - cos theta)`` (Eq. (6.4))."""
         return ideal_g0(self.theta)
 
-    def __call__(self, psi):
+    def __call__(self, psi: ArrayLike) -> np.ndarray | float:
         """Gain at relative angle ``psi`` (Eq. (6.4))."""
         return ideal_gain(psi, self.theta)
 
@@ -307,7 +307,7 @@ class IdealGain:
         """Optimal power level ``alpha_i*(theta)`` (Eq. (6.14))."""
         return alpha_opt_ideal(self.theta)
 
-    def pair_probability(self, r, alpha: float, r_o: float):
+    def pair_probability(self, r: ArrayLike, alpha: float, r_o: float) -> np.ndarray | float:
         """``g(r) = theta^2/pi^2`` for ``0 < r <= r_i(alpha)``, else 0 (Eq. (6.10))."""
         rmax = max_range(alpha, self.g0, r_o)
         r = np.asarray(r, dtype=float)
@@ -349,7 +349,7 @@ class OmniGain:
         """G(0) = 1."""
         return 1.0
 
-    def __call__(self, psi):
+    def __call__(self, psi: ArrayLike) -> np.ndarray | float:
         """G(psi) = 1 for every angle psi (float or array)."""
         out = np.ones_like(np.asarray(psi, dtype=float))
         return out if out.ndim else float(out)

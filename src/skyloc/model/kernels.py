@@ -62,7 +62,7 @@ class LazyKernels:
     Parallel launches are serialized by :func:`parallel_lock`.
     """
 
-    def __init__(self, namespace: dict[str, Any]):
+    def __init__(self, namespace: dict[str, Any]) -> None:
         self._ns = namespace
         self._todo: list[tuple[str, dict[str, Any]]] = []
         self._ready = False

@@ -82,13 +82,13 @@ def _dedupe(v: ArrayLike) -> np.ndarray:
 class PolylineArc:
     """A polyline parametrized by arc length: :meth:`at` maps distances flown to points."""
 
-    def __init__(self, vertices):
+    def __init__(self, vertices: ArrayLike) -> None:
         self.vertices = _dedupe(vertices)
         self.segments = np.diff(self.vertices, axis=0)
         self.cum = np.concatenate([[0.0], np.cumsum(np.hypot(self.segments[:, 0], self.segments[:, 1]))])
         self.length = float(self.cum[-1])
 
-    def at(self, s) -> np.ndarray:
+    def at(self, s: ArrayLike) -> np.ndarray:
         """Points at arc lengths ``s`` (m, from the first vertex; clipped to the ends), shape (..., 2)."""
         s = np.asarray(s, float)
         v, seg, cum = self.vertices, self.segments, self.cum

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .plan import Plan, thaw
 
@@ -50,17 +51,17 @@ class PlanTransform:
         c, s = math.cos(self.angle), math.sin(self.angle)
         return np.array([[c, -s], [s, c]])
 
-    def to_area(self, q) -> np.ndarray:
+    def to_area(self, q: ArrayLike) -> np.ndarray:
         """Canonical points (..., 2) in the area's frame."""
         q = np.asarray(q, float)
         return q if self.is_identity else q @ self._r().T + np.asarray(self.offset)
 
-    def to_canonical(self, p) -> np.ndarray:
+    def to_canonical(self, p: ArrayLike) -> np.ndarray:
         """Area points (..., 2) in the canonical frame."""
         p = np.asarray(p, float)
         return p if self.is_identity else (p - np.asarray(self.offset)) @ self._r()
 
-    def rotate_to_canonical(self, v) -> np.ndarray:
+    def rotate_to_canonical(self, v: ArrayLike) -> np.ndarray:
         """Directions (..., 2) in the canonical frame (the translation does not apply)."""
         v = np.asarray(v, float)
         return v if self.angle == 0.0 else v @ self._r()
@@ -70,7 +71,7 @@ class PlanTransform:
         return {"angle_rad": self.angle, "offset": list(self.offset)}
 
     @classmethod
-    def from_dict(cls, d) -> PlanTransform:
+    def from_dict(cls, d: dict[str, Any] | None) -> PlanTransform:
         """Inverse of :meth:`to_dict`; an empty or missing form is the identity."""
         if not d:
             return cls()

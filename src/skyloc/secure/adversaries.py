@@ -43,6 +43,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .bounding import delay_to_distance, relay_enlargement
 from .threat import ThreatModel
@@ -90,11 +91,11 @@ class AttackBatch:
         """The least reply the adversary can produce: s_true - eps_s - delta_r."""
         return self.s_true - self.model.eps_s - self.model.distance_reduction
 
-    def clip(self, replies) -> np.ndarray:
+    def clip(self, replies: ArrayLike) -> np.ndarray:
         """Replies as distance bounding lets them through: never below :attr:`s_min`."""
         return np.maximum(np.asarray(replies, float), self.s_min)
 
-    def take(self, rows) -> AttackBatch:
+    def take(self, rows: np.ndarray) -> AttackBatch:
         """The sub-batch of the given attack rows (index array or boolean mask)."""
         return AttackBatch(p=self.p[rows], z=self.z[rows], w=self.w[rows], mask=self.mask[rows],
                            w_true=self.w_true[rows], h_true=self.h_true[rows], s_true=self.s_true[rows],

@@ -74,7 +74,7 @@ class TerrainRequest:
         if isinstance(self.dem, (str, Path)) and self.frame is None:
             raise ParameterError("--dem needs --origin LAT,LON (where the area's corner (0, 0) is on the DEM).")
 
-    def ground(self, qx: float, qy: float, r: float):
+    def ground(self, qx: float, qy: float, r: float) -> Ground:
         """The DEM over the area padded by 3 r (the reach of any waypoint and more), or the given ``Ground``."""
         if not isinstance(self.dem, (str, Path)):
             return self.dem
