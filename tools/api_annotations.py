@@ -7,9 +7,9 @@ or the return value unannotated; the last lines are the counts. Counted:
 - functions: the functions of a module's ``__all__`` defined in that module;
 - methods: of each class of a module's ``__all__`` defined in that module, the members the class
   itself defines (``vars(cls)``; inherited ones are counted where they are defined) in that module:
-  plain, static and class methods and properties (getter, setter, deleter), named without a leading
-  ``_``, plus ``__init__`` and ``__call__``; other dunders, and members generated elsewhere (e.g.
-  by ``typing.Protocol``), are not. ``self``/``cls`` need no hint. A dataclass's generated
+  plain, static and class methods, properties (getter, setter, deleter) and cached properties,
+  named without a leading ``_``, plus ``__init__`` and ``__call__``; other dunders, and members
+  generated elsewhere (e.g. by ``typing.Protocol``), are not. ``self``/``cls`` need no hint. A dataclass's generated
   ``__init__`` is annotated from its fields.
 
 The root API (``skyloc.__all__``) is checked by mypy through the ``TYPE_CHECKING`` block of
@@ -20,6 +20,7 @@ skyloc/__init__.py. ``--max N`` exits 1 when functions and methods together are 
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import inspect
 import pkgutil
@@ -52,6 +53,8 @@ def _methods(cls: type) -> Iterator[tuple[str, Callable, bool]]:
             fn, bound = member.__func__, False
         elif isinstance(member, classmethod):
             fn, bound = member.__func__, True
+        elif isinstance(member, functools.cached_property):
+            fn, bound = member.func, True
         elif inspect.isfunction(member):
             fn, bound = member, True
         else:
