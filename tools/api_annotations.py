@@ -9,8 +9,8 @@ or the return value unannotated; the last lines are the counts. Counted:
   itself defines (``vars(cls)``; inherited ones are counted where they are defined) in that module:
   plain, static and class methods, properties (getter, setter, deleter) and cached properties,
   named without a leading ``_``, plus ``__init__`` and ``__call__``; other dunders, and members
-  generated elsewhere (e.g. by ``typing.Protocol``), are not. ``self``/``cls`` need no hint. A dataclass's generated
-  ``__init__`` is annotated from its fields.
+  generated elsewhere (e.g. by ``typing.Protocol``), are not. ``self``/``cls`` need no hint. A
+  dataclass's generated ``__init__`` is annotated from its fields.
 
 The root API (``skyloc.__all__``) is checked by mypy through the ``TYPE_CHECKING`` block of
 skyloc/__init__.py. ``--max N`` exits 1 when functions and methods together are above N
