@@ -2,8 +2,11 @@
 
 Format (borrowed from scikit-learn): ``The 'i_w' parameter of plan_omni must be > 0. Got -2 instead.``
 :class:`Param` (re-exported by :mod:`skyloc.planning.contract`) lives in this lowest layer so that
-every layer can read the declarations: the scenario's in :mod:`skyloc.scenario`, the threat model's
-in :mod:`skyloc.secure.threat`, the rest in :mod:`skyloc.planning.params` (which lists them all).
+every layer can read the declarations: the scenario's and the threat model's in :mod:`skyloc.scenario`
+(:data:`skyloc.secure.threat.THREAT_PARAMS` names five of them), the rest in
+:mod:`skyloc.planning.params` (which lists them all). :class:`KeywordSettings` is the base of the
+settings objects that replaced wide signatures (``MissionOptions``, ``AttackSettings``,
+``FlightSettings``): the earlier keywords applied over the object.
 """
 
 from __future__ import annotations
