@@ -24,9 +24,11 @@ shorter than the altitude is *not* a bad row: an elevated antenna right below th
 A wrong header or an empty file is an :class:`InputFileError`.
 Lines with no field at all are blank lines and ignored.
 
-:class:`RangeLogReader` streams the file with pandas in chunks of ``chunk_rows`` rows, so memory
-stays bounded whatever the size of the log; :func:`read_range_log` reads a whole (small) log;
-:func:`write_range_log` writes the format from plain arrays, atomically.
+:class:`RangeLogReader` streams the file in blocks of about ``chunk_rows`` rows (pyarrow; with
+``threads`` > 1 the next blocks of a local log parsed ahead in threads; pandas, the reference, for
+a block with something to report), so memory stays bounded whatever the size of the log;
+:func:`read_range_log` reads a whole (small) log; :func:`write_range_log` writes the format from
+plain arrays, atomically.
 """
 
 from __future__ import annotations
