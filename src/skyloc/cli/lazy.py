@@ -11,8 +11,9 @@ group ``skyloc.planners`` is in no table: ``skyloc plan NAME`` / ``skyloc simula
 the table does not know asks the planner registry (which loads the entry points) and, for a
 registered planner, builds the command from its entry (:data:`PLANNER_MODULE`'s ``register`` makes
 one for every registered planner). The ``plan``/``simulate`` help listings add those planners after the
-table's commands (:func:`_plugin_listing`; loading the entry points, ~0.2 s, is paid by those two help
-screens only).
+table's commands (:func:`_plugin_listing`; loading the registry and its entry points, ~0.2 s, is paid
+by those two help screens; ``skyloc --help`` and commands that use no planner never load them, a
+``plan``/``simulate`` run loads the registry anyway).
 Regenerate the table after adding or renaming a command:
 
     python -m skyloc.cli.lazy > src/skyloc/cli/commands_table.py
@@ -181,8 +182,9 @@ class LazySimulateGroup(LazyGroup):
 def _plugin_listing(group: str) -> dict[str, str]:
     """{name: short help} of the planners other packages register, for the ``plan``/``simulate`` listings.
 
-    Help screens only: it loads the registry and the entry points (~0.2 s), which a command run
-    never pays unless it names a planner the table does not know. The text is the one
+    Help screens only: it loads the registry and the entry points (~0.2 s), which ``skyloc --help``
+    and the commands that use no planner never pay (a ``plan``/``simulate`` run loads the registry
+    for its own command anyway). The text is the one
     :mod:`skyloc.cli.planners` gives the command, with the package that registered it.
     """
     if group not in SHARED_GROUPS:
