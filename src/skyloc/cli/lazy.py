@@ -5,7 +5,7 @@ The root app and the shared groups (``plan``, ``simulate``) are :class:`LazyGrou
 their commands from the static table :data:`skyloc.cli.commands_table.COMMANDS` (path ->
 module, short help, whether it is a group) and import a module, and run its ``register`` on a scratch app, only when
 one of its commands is invoked (or completed). Help listings show the table's text without
-importing anything. A command module missing from the table still works: an unknown name loads
+importing any command module. A command module missing from the table still works: an unknown name loads
 every module the table does not cover. A planner another package registers through the entry point
 group ``skyloc.planners`` is in no table: ``skyloc plan NAME`` / ``skyloc simulate NAME`` of a name
 the table does not know asks the planner registry (which loads the entry points) and, for a
