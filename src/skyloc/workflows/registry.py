@@ -16,7 +16,8 @@ package names in the entry point group :data:`ENTRY_POINT_GROUP` (``skyloc.plann
 
 The registry is the application layer's (it binds a planner to its mission protocol, simulator and
 CLI table, all above ``planning/``); :class:`Param`, :class:`Design` and :class:`CheckResult` are
-the planning layer's data (:mod:`skyloc.planning.contract`), re-exported here.
+the planning layer's data (:mod:`skyloc.planning.contract`; :class:`Param` is declared in
+:mod:`skyloc._validate`, the lowest layer, and re-exported there), re-exported here.
 
 Adding a planner: write ``plan_x(scenario, ...) -> Plan`` and a checker, then register a
 ``PlannerEntry(name="x", params=(...), plan=..., design=..., check=..., summary=...)`` in an
