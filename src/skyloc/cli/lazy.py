@@ -5,14 +5,15 @@ The root app and the shared groups (``plan``, ``simulate``) are :class:`LazyGrou
 their commands from the static table :data:`skyloc.cli.commands_table.COMMANDS` (path ->
 module, short help, whether it is a group) and import a module, and run its ``register`` on a scratch app, only when
 one of its commands is invoked (or completed). Help listings show the table's text without
-importing anything. A command module missing from the table still works: an unknown name loads
+importing any command module. A command module missing from the table still works: an unknown name loads
 every module the table does not cover. A planner another package registers through the entry point
 group ``skyloc.planners`` is in no table: ``skyloc plan NAME`` / ``skyloc simulate NAME`` of a name
 the table does not know asks the planner registry (which loads the entry points) and, for a
 registered planner, builds the command from its entry (:data:`PLANNER_MODULE`'s ``register`` makes
 one for every registered planner). The ``plan``/``simulate`` help listings add those planners after the
-table's commands (:func:`_plugin_listing`; loading the entry points, ~0.2 s, is paid by those two help
-screens only).
+table's commands (:func:`_plugin_listing`; loading the registry and its entry points, ~0.2 s, is paid
+by those two help screens; ``skyloc --help`` and commands that use no planner never load them, a
+``plan``/``simulate`` run loads the registry anyway).
 Regenerate the table after adding or renaming a command:
 
     python -m skyloc.cli.lazy > src/skyloc/cli/commands_table.py
@@ -181,8 +182,9 @@ class LazySimulateGroup(LazyGroup):
 def _plugin_listing(group: str) -> dict[str, str]:
     """{name: short help} of the planners other packages register, for the ``plan``/``simulate`` listings.
 
-    Help screens only: it loads the registry and the entry points (~0.2 s), which a command run
-    never pays unless it names a planner the table does not know. The text is the one
+    Help screens only: it loads the registry and the entry points (~0.2 s), which ``skyloc --help``
+    and the commands that use no planner never pay (a ``plan``/``simulate`` run loads the registry
+    for its own command anyway). The text is the one
     :mod:`skyloc.cli.planners` gives the command, with the package that registered it.
     """
     if group not in SHARED_GROUPS:
