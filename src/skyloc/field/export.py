@@ -190,16 +190,20 @@ class MissionOptions(KeywordSettings):
     drone : Drone
         Flight model for the estimate and the mission speed.
     hover_per_waypoint : float, optional
-        Hold (s) at each ranging waypoint; default: the plan's own rule (:func:`~skyloc.field.route.plan_hover_s`).
+        Hold (s) at each ranging waypoint; default: the plan's own rule (:func:`~skyloc.field.route.plan_hover_s`:
+        DIR 6 antenna switches, OMNI 0).
     require_battery : bool
         :func:`export_plan`: raise :class:`InfeasibleError` (nothing written) when the battery does
-        not suffice; otherwise a warning in the result.
+        not suffice; otherwise a warning in the result and ``estimate.battery_ok`` False.
     fence_margin : float
         Metres between route and fence.
     max_items : int, optional
-        The flight controller's mission size (default per firmware, ``ITEM_LIMITS``).
+        The flight controller's mission size (default per firmware, ``ITEM_LIMITS``): a mission file
+        holding more is refused (nothing written; :func:`export_mission` splits it).
     rally : array_like, optional
-        Rally points (n, 2), local metres (``--rally X,Y``).
+        Rally points (n, 2), local metres (``--rally X,Y``): where the vehicle may return instead of
+        home; written in the QGroundControl ``.plan`` at the plan's altitude above home, and
+        refused outside the geofence or in a format without rally points.
     name : str
         The mission's name in a map file (:func:`export_plan` names it after the plan and the file).
 
@@ -449,34 +453,9 @@ def export_plan(plan: Plan, frame: LocalFrame, fmt: str | None, path: str | Path
     path : path
         Output file (written atomically).
     options : MissionOptions, optional
-        The options below in one object; keywords of the same names are applied over it (the
-        earlier signature, kept for one release).
-    firmware : {"px4", "ardupilot"}
-        ``firmwareType`` 12 / 3; yaw conventions (module :mod:`skyloc.field.mavlink`).
-    altitude_frame : {"relative", "amsl"}
-        Relative to home (frame 3, default) or above mean sea level (frame 0; needs the origin's altitude).
-    fence : None, True or shapely.Polygon
-        True: inclusion fence around the field and the route (:func:`skyloc.field.fence.fence_polygon`);
-        a Polygon (local metres) is used as given after checking it contains the route.
-    field : shapely.Polygon, optional
-        The field for ``fence=True`` (default: :func:`field_from_plan`).
-    drone : Drone
-        Flight model for the estimate and the mission speed.
-    hover_per_waypoint : float, optional
-        Hold (s) at each ranging waypoint; default: the plan's own rule (:func:`~skyloc.field.route.plan_hover_s`:
-        DIR 6 antenna switches, OMNI 0).
-    require_battery : bool
-        Raise :class:`InfeasibleError` (nothing written) when the battery does not suffice;
-        otherwise a warning in the result and ``estimate.battery_ok`` False.
-    fence_margin : float
-        Metres between route and fence.
-    max_items : int, optional
-        The flight controller's mission size (default per firmware, ``ITEM_LIMITS``): a mission file
-        holding more is refused (nothing written; :func:`export_mission` splits it).
-    rally : array_like, optional
-        Rally points (n, 2), local metres (``--rally X,Y``): where the vehicle may return instead of
-        home; written in the QGroundControl ``.plan`` at the plan's altitude above home, and
-        refused outside the geofence or in a format without rally points.
+        How the mission is written: firmware, altitude frame, fence, drone, hover, battery rule,
+        item limit, rally points, name (each described in :class:`MissionOptions`). Keywords of the
+        same names are applied over it (the earlier signature, kept for one release).
 
     Returns
     -------
