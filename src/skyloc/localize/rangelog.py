@@ -44,7 +44,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from .._io import atomic_output
 from ..exceptions import InputFileError, ParameterError
@@ -673,62 +676,152 @@ def find_duplicates(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows equal in every field to an earlier row (by line): their mask and the line they repeat.
 
     Returns ``(dup, first_line)`` over ``rec`` (any order); ``first_line[i]`` is the line of the
-    earliest equal row (meaningful where ``dup``). NaN qualities compare equal. One pass in line
-    order over a hash table of the rows seen (:func:`_dup_kernel`, linear time; equal hashes
-    confirmed field by field); :func:`find_duplicates_reference` (sort by hash) is its oracle.
+    earliest equal row (-1 where not ``dup``). NaN qualities, gamma_d, gamma_h compare equal. Two
+    numba passes over the records themselves (no copy of their fields): the hash of each row
+    (:func:`_record_hashes`, the hash of :func:`_row_hash`), then one pass in line order over a hash
+    table of the rows seen (:func:`_dup_kernel`, linear time; equal hashes confirmed field by
+    field); :func:`find_duplicates_reference` (sort by hash) is its oracle.
     """
     n = len(rec)
-    dup = np.zeros(n, bool)
-    first = np.full(n, -1, np.int64)
     if n < 2:
-        return dup, first
-    line = rec["line"]
-    order = np.arange(n) if np.all(line[1:] > line[:-1]) else np.argsort(line, kind="stable")
-    fields = np.empty((len(_KEY_FIELDS), n))
-    for i, f in enumerate(_KEY_FIELDS):
-        fields[i] = np.nan_to_num(rec[f], nan=np.inf) if f in _NAN_FIELDS else rec[f]
-    _dup_kernel(fields, fields.view(np.uint64), np.ascontiguousarray(line), order, dup, first)
+        return np.zeros(n, bool), np.full(n, -1, np.int64)
+    if n >= _ROW_BITS:  # beyond the table's 32-bit row numbers (never in memory): the oracle
+        return find_duplicates_reference(rec)
+    h, in_line_order = _record_hashes(rec)
+    # rows in file order (as the reader and the spill keep them) need no sort: an empty order
+    order = np.empty(0, np.int64) if in_line_order else np.argsort(rec["line"], kind="stable")
+    slot = np.zeros(1 << (2 * n - 1).bit_length(), np.uint64)  # 2^k >= 2n slots: load factor <= 1/2
+    dup, first = np.empty(n, bool), np.empty(n, np.int64)
+    _dup_kernel(rec, h, order, slot, dup, first)
     return dup, first
 
 
-@njit(cache=True)
-def _dup_kernel(fields, bits, line, order, dup, first):
-    """Open addressing on a 64-bit hash of each row's field bits (SplitMix64 finalizer, as :func:`_row_hash`).
+#: A slot of :func:`_dup_kernel`'s table: the high 32 bits of its row's hash | (row + 1) in these; 0 is empty.
+_ROW_BITS = 0xFFFFFFFF
+#: Rows ahead whose slot :func:`_dup_kernel` prefetches (the table is larger than the caches).
+_PREFETCH_AHEAD = 16
 
-    Rows are visited in line order, so the row a duplicate matches is the earliest equal one.
+
+@intrinsic
+def _prefetch(typingctx, arr, i):
+    """Hint the CPU to load ``arr[i]`` into the caches (LLVM's ``llvm.prefetch``; numba has none).
+
+    A hash table's slots are random accesses: loading the slot of a row a few rows ahead overlaps
+    the cache misses (2x faster table passes at 10^6 rows).
     """
-    nf, n = fields.shape
-    size = 1
-    while size < 2 * n:
-        size *= 2
-    mask = np.uint64(size - 1)
-    slot = np.full(size, -1, np.int64)
-    h = np.zeros(n, np.uint64)
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+        i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+        fn = builder.module.declare_intrinsic("llvm.prefetch", [i8p], fnty)
+        # read, keep in all cache levels, data cache
+        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+    return types.void(arr, types.intp), codegen
+
+
+@intrinsic
+def _float_bits(typingctx, x):
+    """The IEEE 754 bits of a float64 as a uint64 (numba has no scalar ``view``: a register bitcast)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.uint64))
+    return types.uint64(types.float64), codegen
+
+
+@njit(inline="always")
+def _mix(h, bits):
+    """One step of :func:`_row_hash`: the SplitMix64 finalizer of ``h ^ (bits + golden ratio)``."""
+    x = h ^ (bits + np.uint64(0x9E3779B97F4A7C15))
+    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+_MAX_FLOAT = float(np.finfo(np.float64).max)
+
+
+@njit(inline="always")
+def _absent(v):
+    """A value of :data:`_NAN_FIELDS` as hashed and compared: ``np.nan_to_num(v, nan=np.inf)``.
+
+    NaN (absent) becomes +inf and, as in numpy, +-inf the largest finite float of its sign.
+    """
+    if v != v:
+        return np.inf
+    if v == np.inf:
+        return _MAX_FLOAT
+    if v == -np.inf:
+        return -_MAX_FLOAT
+    return v
+
+
+@njit(inline="always")
+def _record_hash(r):
+    """:func:`_row_hash` of one record: the fields of :data:`_KEY_FIELDS` in order, as float64 bits."""
+    h = _mix(np.uint64(0), _float_bits(float(r.node)))
+    h = _mix(h, _float_bits(r.time))
+    h = _mix(h, _float_bits(r.x))
+    h = _mix(h, _float_bits(r.y))
+    h = _mix(h, _float_bits(r.z))
+    h = _mix(h, _float_bits(r.range))
+    h = _mix(h, _float_bits(float(r.orientation)))
+    h = _mix(h, _float_bits(_absent(r.quality)))
+    h = _mix(h, _float_bits(_absent(r.gamma_d)))
+    return _mix(h, _float_bits(_absent(r.gamma_h)))
+
+
+@njit(inline="always")
+def _same_key(r, q):
+    """Whether two records are equal in every field of :data:`_KEY_FIELDS` (compared as the reference does)."""
+    return (r.node == q.node and r.time == q.time and r.x == q.x and r.y == q.y and r.z == q.z
+            and r.range == q.range and r.orientation == q.orientation and _absent(r.quality) == _absent(q.quality)
+            and _absent(r.gamma_d) == _absent(q.gamma_d) and _absent(r.gamma_h) == _absent(q.gamma_h))
+
+
+@njit(cache=True)
+def _record_hashes(rec):
+    """:func:`_row_hash` of every record, and whether the lines increase (rows in file order)."""
+    n = len(rec)
+    h = np.empty(n, np.uint64)
+    in_order = True
     for i in range(n):
-        x = np.uint64(0)
-        for f in range(nf):
-            x = x ^ (bits[f, i] + np.uint64(0x9E3779B97F4A7C15))
-            x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-            x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-            x = x ^ (x >> np.uint64(31))
-        h[i] = x
+        h[i] = _record_hash(rec[i])
+        if i and rec[i].line <= rec[i - 1].line:
+            in_order = False
+    return h, in_order
+
+
+@njit(cache=True)
+def _dup_kernel(rec, h, order, slot, dup, first):
+    """Open addressing (linear probing) over the row hashes ``h``; ``slot`` (all 0) is the table.
+
+    Rows are visited in line order (``order``, or the array's when empty), so the row a duplicate
+    matches is the earliest equal one; only rows that are not duplicates enter the table. A slot
+    holds the high half of its row's hash beside the row (:data:`_ROW_BITS`): other rows in a
+    probe chain are told apart without loading their hash (one cache miss per row, prefetched).
+    """
+    n = len(rec)
+    mask = np.uint64(len(slot) - 1)
+    low = np.uint64(_ROW_BITS)
     for t in range(n):
-        i = order[t]
+        if t + _PREFETCH_AHEAD < n:
+            ahead = order[t + _PREFETCH_AHEAD] if len(order) else t + _PREFETCH_AHEAD
+            _prefetch(slot, np.intp(h[ahead] & mask))
+        i = order[t] if len(order) else t
+        dup[i], first[i] = False, -1
+        tag = h[i] & ~low
         s = h[i] & mask
         while True:
-            j = slot[s]
-            if j < 0:
-                slot[s] = i
+            e = slot[s]
+            if e == 0:
+                slot[s] = tag | np.uint64(i + 1)
                 break
-            if h[j] == h[i]:
-                same = True
-                for f in range(nf):
-                    if fields[f, i] != fields[f, j]:
-                        same = False
-                        break
-                if same:
-                    dup[i] = True
-                    first[i] = line[j]
+            if e & ~low == tag:
+                j = np.int64(e & low) - 1
+                if h[j] == h[i] and _same_key(rec[i], rec[j]):
+                    dup[i], first[i] = True, rec[j].line
                     break
             s = (s + np.uint64(1)) & mask
 
