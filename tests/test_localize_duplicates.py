@@ -61,7 +61,7 @@ def test_duplicates_of_many_equal_rows_in_a_large_array():
     r["node"] = rng.integers(0, 50, m)
     r["time"] = rng.integers(0, 100, m)
     r["quality"] = np.where(rng.random(m) < 0.5, np.nan, 1.0)
-    for rows in (r, r[rng.permutation(m)]):
+    for rows in (r, r[rng.permutation(m)], r[::3]):  # in line order, shuffled, a strided view
         dup, first = find_duplicates(rows)
         dup_r, first_r = find_duplicates_reference(rows)
         assert 0 < dup.sum() < m
@@ -72,9 +72,10 @@ def test_negative_zero_and_absent_values_in_a_log_are_duplicates_whatever_the_pa
     """-0 is 0 and an empty quality equals an empty one, on the pyarrow path and the pandas one."""
     p = tmp_path / "log.csv"
     p.write_text("time,node,x,y,z,range,quality\n1,A,0,0,10,20,\n1,A,-0,0,10,20,\n1,A,0.0,-0.0,10,20,\n"
-                 "1,A,0,0,10,20,1\n1,A,0,0,10,20,1.0\n")
+                 "1,A,0,0,10,20,1\n1,A,0,0,10,20,1.0\n1,A,0,0,10,20,0\n1,A,0,0,10,20,-0\n")
     for engine in ("auto", "pandas"):
         log = read_range_log(p, engine=engine)
         assert [(b.line, b.reason) for b in log.bad_rows] == [
-            (3, "duplicate of line 2"), (4, "duplicate of line 2"), (6, "duplicate of line 5")], engine
-        assert not np.signbit(log.records["x"]).any() and not np.signbit(log.records["y"]).any()
+            (3, "duplicate of line 2"), (4, "duplicate of line 2"), (6, "duplicate of line 5"),
+            (8, "duplicate of line 7")], engine
+        assert not any(np.signbit(log.records[f]).any() for f in ("x", "y", "quality"))

@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from llvmlite import ir
+from llvmlite import ir  # type: ignore[import-untyped]  # numba's own dependency, no stubs
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -760,7 +760,7 @@ def _absent(v):
 @njit(inline="always")
 def _record_hash(r):
     """:func:`_row_hash` of one record: the fields of :data:`_KEY_FIELDS` in order, as float64 bits."""
-    h = _mix(np.uint64(0), _float_bits(float(r.node)))
+    h = _mix(np.uint64(0), _float_bits(float(r.node)))  # type: ignore[call-arg]  # typingctx: numba's
     h = _mix(h, _float_bits(r.time))
     h = _mix(h, _float_bits(r.x))
     h = _mix(h, _float_bits(r.y))
@@ -808,7 +808,7 @@ def _dup_kernel(rec, h, order, slot, dup, first):
     for t in range(n):
         if t + _PREFETCH_AHEAD < n:
             ahead = order[t + _PREFETCH_AHEAD] if len(order) else t + _PREFETCH_AHEAD
-            _prefetch(slot, np.intp(h[ahead] & mask))
+            _prefetch(slot, np.intp(h[ahead] & mask))  # type: ignore[call-arg]  # typingctx: numba's
         i = order[t] if len(order) else t
         dup[i], first[i] = False, -1
         tag = h[i] & ~low
