@@ -685,7 +685,7 @@ def find_duplicates(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n = len(rec)
     if n < 2:
         return np.zeros(n, bool), np.full(n, -1, np.int64)
-    if n >= _ROW_BITS:  # beyond the table's 32-bit row numbers (never in memory): the oracle
+    if n >= _ROW_BITS:  # more rows than a slot's 32 bits number (never in memory): the oracle
         return find_duplicates_reference(rec)
     h, in_line_order = _record_hashes(rec)
     # rows in file order (as the reader and the spill keep them) need no sort: an empty order
@@ -696,7 +696,8 @@ def find_duplicates(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return dup, first
 
 
-#: A slot of :func:`_dup_kernel`'s table: the high 32 bits of its row's hash | (row + 1) in these; 0 is empty.
+#: The low 32 bits of a slot of :func:`_dup_kernel`'s table: its row + 1 (a slot of 0 is empty); the high
+#: 32 bits are those of the row's hash.
 _ROW_BITS = 0xFFFFFFFF
 #: Rows ahead whose slot :func:`_dup_kernel` prefetches (the table is larger than the caches).
 _PREFETCH_AHEAD = 16
@@ -818,7 +819,7 @@ def _dup_kernel(rec, h, order, slot, dup, first):
             if e == 0:
                 slot[s] = tag | np.uint64(i + 1)
                 break
-            if e & ~low == tag:
+            if (e & ~low) == tag:
                 j = np.int64(e & low) - 1
                 if h[j] == h[i] and _same_key(rec[i], rec[j]):
                     dup[i], first[i] = True, rec[j].line
