@@ -31,8 +31,11 @@ t = time.perf_counter()
 if sys.argv[1] == "localize":
     from skyloc.localize import LocalizeOptions, localize_log
     workers = None if sys.argv[4] == "auto" else int(sys.argv[4])
+    t_imp, marks = time.perf_counter(), []
     res = localize_log(sys.argv[2], LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2), skip_bad_rows=False,
-                       workers=workers)
+                       workers=workers, progress=lambda msg: marks.append((time.perf_counter(), msg)))
+    t_end = time.perf_counter()
+    t_read = max((m[0] for m in marks if m[1].startswith("read")), default=t_imp)
     truth = json.load(open(sys.argv[3]))
     worst, loc, viol = 0.0, 0, 0
     for d in res.nodes:
@@ -44,7 +47,8 @@ if sys.argv[1] == "localize":
         viol += e > d["bound_m"]
         worst = max(worst, d["bound_m"])
     out = {"nodes": len(res.nodes), "localized": loc, "violations": viol, "worst_bound_m": worst,
-           "outliers": sum(d["outliers"] for d in res.nodes), "rechecked": res.checked}
+           "outliers": sum(d["outliers"] for d in res.nodes), "rechecked": res.checked,
+           "phases_s": [t_imp - t, t_read - t_imp, t_end - t_read]}
 elif sys.argv[1] == "arrow":
     import pyarrow.csv as pacsv
     out = {"rows": pacsv.read_csv(sys.argv[2]).num_rows}
@@ -135,6 +139,8 @@ def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False, repeat
         print(f"  skyloc localize_log          : {loc['seconds']:7.1f} s ({loc['cpu_s']:.1f} s CPU: "
               f"{loc['cpu_self_s']:.1f} s this process, {loc['cpu_workers_s']:.1f} s workers), peak RSS "
               f"{loc['peak_rss_mb']:7.0f} MB + largest worker {loc['peak_rss_worker_mb']:.0f} MB (workers={workers})")
+        imp, rd, sv = loc["phases_s"]
+        print(f"  phases: imports {imp:.2f} s, read and spill {rd:.2f} s, solve {sv:.2f} s")
         print(f"  {loc['localized']:,}/{loc['nodes']:,} nodes localized, {loc['outliers']:,} outliers found, "
               f"{loc['violations']} truths outside their bound, worst bound {loc['worst_bound_m']:.3f} m, "
               f"{loc['rechecked']} bounds re-checked")
