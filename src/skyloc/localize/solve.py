@@ -35,7 +35,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 from numba import njit
@@ -424,17 +424,12 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     offsets = np.r_[start, len(rec)].astype(np.int64)
     k = np.diff(offsets)
     node_of = np.repeat(np.arange(n), k)
-    wx, wy, z, s, o = (np.ascontiguousarray(rec[f]) for f in ("x", "y", "z", "range", "orientation"))
-    o = o.astype(np.int64)
     if opts.ground is not None:  # over relief: z above each node's lowest ground (node_heights)
         rec = rec.copy()
         rec["z"], a_max = node_heights(rec, opts, node_names)
-        z = np.ascontiguousarray(rec["z"])
     else:
         a_max = opts.node_height_max
-    gd, gh = row_precisions(rec, opts)
-    ground = ground_estimate(s, z, opts, a_max)
-    low, up, possible = annulus_bounds(s, z, opts.eps_s, gd, gh, a_max, possible=True)
+    wx, wy, z, s, o, gd, gh, ground, low, up, possible = row_columns(rec, opts, a_max)
     reason = np.full(n, int(Reason.LOCALIZED), np.int64)
     why: dict[int, str] = {}
     reason[k < 3] = Reason.TOO_FEW
@@ -488,12 +483,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     loc = reason == Reason.LOCALIZED
     pos[~loc] = np.nan
     bound[~loc] = np.nan
-    # residual RMS over the used ranges, at the final estimate
-    dist_all = np.hypot(pos[node_of, 0] - wx, pos[node_of, 1] - wy)
-    r2 = np.where(used, (dist_all - ground) ** 2, 0.0)
-    n_used = np.bincount(node_of, weights=used.astype(float), minlength=n)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rms = np.sqrt(np.bincount(node_of, weights=r2, minlength=n) / n_used)
+    n_used, rms = residual_rms(offsets, pos, wx, wy, ground, used)
     keep_s = (sel >= 0) & ~_bits(omask, s_cols)
     trip, beta, tdmin, eq39, edmax = best_triples(np.where(loc[:, None], pos, 0.0), sel, keep_s & loc[:, None],
                                                    wx, wy, z, opts, gd, gh)
@@ -515,6 +505,47 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
                sel=sel, keep_s=keep_s, trip=trip, beta=beta, tdmin=tdmin, eq39=eq39, edmax=edmax,
                secure=secure, opts=opts, ls_pos=ls_pos)
     return node_dicts(out)
+
+
+def residual_rms(offsets: np.ndarray, pos: np.ndarray, wx: np.ndarray, wy: np.ndarray, ground: np.ndarray,
+                 used: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per node (CSR ``offsets``): the used ranges' count and the RMS of the residuals of Eq. (3.8) at ``pos``.
+
+    The residual of a range is |pos - w_i| - d_i. One numba loop (:func:`_rms_kernel`, sums in row
+    order as ``np.bincount`` does); :func:`residual_rms_reference` is its numpy oracle. NaN where
+    a node has no used range or no position.
+    """
+    return _rms_kernel(offsets, np.ascontiguousarray(pos, float), wx, wy, ground, used)
+
+
+@njit(cache=True, error_model="numpy")
+def _rms_kernel(offsets, pos, wx, wy, ground, used):
+    n = offsets.shape[0] - 1
+    n_used, rms = np.zeros(n), np.empty(n)
+    for j in range(n):
+        px, py = pos[j, 0], pos[j, 1]
+        acc, cnt = 0.0, 0.0
+        for i in range(offsets[j], offsets[j + 1]):
+            if used[i]:  # np.hypot is libm's hypot, as math.hypot in numba
+                r = math.hypot(px - wx[i], py - wy[i]) - ground[i]
+                acc += r * r
+                cnt += 1.0
+        n_used[j] = cnt
+        rms[j] = math.sqrt(acc / cnt)
+    return n_used, rms
+
+
+def residual_rms_reference(offsets, pos, wx, wy, ground, used) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy form of :func:`residual_rms` (its oracle)."""
+    k = np.diff(offsets)
+    n = len(k)
+    node_of = np.repeat(np.arange(n), k)
+    dist_all = np.hypot(pos[node_of, 0] - wx, pos[node_of, 1] - wy)
+    r2 = np.where(used, (dist_all - ground) ** 2, 0.0)
+    n_used = np.bincount(node_of, weights=used.astype(float), minlength=n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(np.bincount(node_of, weights=r2, minlength=n) / n_used)
+    return n_used, rms
 
 
 def row_precisions(rec: np.ndarray, opts: LocalizeOptions) -> tuple[np.ndarray, np.ndarray]:
@@ -543,6 +574,98 @@ def ground_estimate(slant, z, opts: LocalizeOptions, node_height_max=None) -> np
     dz = np.asarray(z, float) - 0.5 * np.asarray(a, float)
     s = np.asarray(slant, float)
     return np.sqrt(np.maximum(s * s - dz * dz, 0.0))
+
+
+class _Rows(NamedTuple):
+    """The per-row columns of one batch (:func:`row_columns`), each (m,) contiguous."""
+
+    wx: np.ndarray
+    wy: np.ndarray
+    z: np.ndarray
+    s: np.ndarray
+    o: np.ndarray
+    gd: np.ndarray
+    gh: np.ndarray
+    ground: np.ndarray
+    low: np.ndarray
+    up: np.ndarray
+    possible: np.ndarray
+
+
+def row_columns(rec: np.ndarray, opts: LocalizeOptions, node_height_max: float | np.ndarray) -> _Rows:
+    """The columns of ``rec`` and each row's gamma_d, gamma_h, ground distance and annulus, in one pass.
+
+    :func:`row_precisions`, :func:`ground_estimate` and
+    :func:`~skyloc.localize.certify.annulus_bounds` fused in one numba loop over the records
+    (:func:`_rows_kernel`: the same floating-point operations in the same order, so the same bits;
+    five strided field copies and a dozen temporaries over every row otherwise);
+    :func:`row_columns_reference` is its numpy oracle. ``node_height_max``: a_max, a number or one
+    value per row (:func:`node_heights`).
+    """
+    cols = rec.dtype.names or ()
+    absent = np.full(1, np.nan)  # read for every row (stride 0): the option, as for an empty field
+    a = np.asarray(node_height_max, float)
+    return _Rows(*_rows_kernel(rec["x"], rec["y"], rec["z"], rec["range"], rec["orientation"],
+                               rec["gamma_d"] if "gamma_d" in cols else absent,
+                               rec["gamma_h"] if "gamma_h" in cols else absent,
+                               np.ascontiguousarray(a.reshape(-1)), float(opts.eps_s), float(opts.gamma_d),
+                               float(opts.gamma_h)))
+
+
+def row_columns_reference(rec: np.ndarray, opts: LocalizeOptions, node_height_max: float | np.ndarray) -> _Rows:
+    """The numpy form of :func:`row_columns` (its oracle): the functions it fuses, one after another."""
+    wx, wy, z, s, o = (np.ascontiguousarray(rec[f]) for f in ("x", "y", "z", "range", "orientation"))
+    gd, gh = row_precisions(rec, opts)
+    ground = ground_estimate(s, z, opts, node_height_max)
+    low, up, possible = annulus_bounds(s, z, opts.eps_s, gd, gh, node_height_max, possible=True)
+    return _Rows(wx, wy, z, s, o.astype(np.int64), gd, gh, ground, low, up, possible)
+
+
+@njit(cache=True, inline="always")
+def _np_max(x, y):
+    """``np.maximum`` of two floats: NaN if either is, else the larger (y when equal)."""
+    if x != x or x > y:
+        return x
+    return y
+
+
+@njit(cache=True)
+def _rows_kernel(x, y, z, slant, orient, gdc, ghc, a, eps_s, gamma_d, gamma_h):
+    """One loop over the records: the numpy operations of :func:`row_columns_reference`, in its order.
+
+    Ground distance sqrt(s'^2 - (z - a_max / 2)^2) (:func:`ground_estimate`); the annulus of the
+    exact form of Eq. (3.6) (:func:`~skyloc.localize.certify.annulus_bounds` with
+    :func:`~skyloc.localize.certify.vertical_range`). ``gdc``, ``ghc`` and ``a`` have one value per
+    row or a single one (read for every row); a NaN gamma is the option's.
+    """
+    m = x.shape[0]
+    sd = 1 if gdc.shape[0] == m else 0
+    sh = 1 if ghc.shape[0] == m else 0
+    sa = 1 if a.shape[0] == m else 0
+    wx, wy, zc, s = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    o = np.empty(m, np.int64)
+    gd, gh, ground, low, up = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    possible = np.empty(m, np.bool_)
+    for i in range(m):
+        zi, si, ai = z[i], slant[i], a[i * sa]
+        g = gdc[i * sd]
+        gdi = gamma_d if g != g else g
+        g = ghc[i * sh]
+        ghi = gamma_h if g != g else g
+        wx[i], wy[i], zc[i], s[i], o[i], gd[i], gh[i] = x[i], y[i], zi, si, orient[i], gdi, ghi
+        dz = zi - 0.5 * ai
+        ground[i] = math.sqrt(_np_max(si * si - dz * dz, 0.0))
+        v_lo = _np_max(zi - ghi - ai, 0.0)
+        v_hi = _np_max(zi + ghi, ai + ghi - zi)
+        t = si + eps_s
+        reach = t * t - v_lo * v_lo
+        up[i] = gdi + math.sqrt(_np_max(reach, 0.0))
+        t = si - eps_s
+        q = t * t - v_hi * v_hi
+        lo = math.sqrt(_np_max(q, 0.0)) - gdi if si > eps_s and q > 0 else 0.0
+        low[i] = _np_max(lo, 0.0)
+        possible[i] = reach >= 0
+    return wx, wy, zc, s, o, gd, gh, ground, low, up, possible
 
 
 def _impossible_ranges(possible, node_of, n, line, reason, why) -> None:
