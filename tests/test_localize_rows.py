@@ -109,3 +109,59 @@ def test_residual_rms_on_many_nodes():
     ref = solve.residual_rms_reference(offsets, pos, wx, wy, ground, used)
     assert np.isnan(got[1]).sum() >= len(k) // 17
     assert same_bits(got[0], ref[0]) and same_bits(got[1], ref[1])
+
+
+def _triple_instance(rng, n, s, m, ties):
+    wx, wy = rng.uniform(-80, 80, m), rng.uniform(-80, 80, m)
+    if ties:  # waypoints on a few directions and E_d on a few values: equal angles and equal values
+        wx, wy = np.round(wx / 40) * 40, np.round(wy / 40) * 40
+    sel = rng.permutation(m)[:n * s].reshape(n, s)
+    sel[::5, s - 3:] = -1
+    keep = (sel >= 0) & (rng.random((n, s)) < 0.85)
+    ref = rng.uniform(-20, 20, (n, 2))
+    ref[::7] = 0.0
+    ed = rng.uniform(0.5, 1.5, m)
+    if ties:
+        ed = np.round(ed, 1)
+    ed[rng.random(m) < 0.05] = np.inf
+    return ref, sel, keep, wx, wy, ed
+
+
+def test_pruned_triple_search_equals_the_kernel():
+    from skyloc.localize.certify import best_triple_kernel
+
+    rng = np.random.default_rng(4)
+    for trial in range(8):
+        ties = trial % 2 == 1
+        args = _triple_instance(rng, 300, 16, 300 * 16 + 7, ties)
+        got = solve._best_triple_pruned(*args)
+        ref = best_triple_kernel(*args)
+        assert (got[0][:, 0] >= 0).sum() > 200
+        assert all(same_bits(a, b) for a, b in zip(got, ref))
+
+
+@settings(max_examples=150)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 20), st.integers(3, 12), st.booleans())
+def test_pruned_triple_search_equals_the_kernel_hypothesis(seed, n, s, ties):
+    from skyloc.localize.certify import best_triple_kernel
+
+    args = _triple_instance(np.random.default_rng(seed), n, s, n * s, ties)
+    got = solve._best_triple_pruned(*args)
+    ref = best_triple_kernel(*args)
+    assert all(same_bits(a, b) for a, b in zip(got, ref))
+
+
+def test_records_in_order_are_not_sorted_again():
+    rng = np.random.default_rng(1)
+    r = np.zeros(500, RECORD_DTYPE)
+    r["line"] = np.cumsum(rng.integers(1, 3, len(r)))
+    r["node"] = np.sort(rng.integers(0, 9, len(r)))   # a log written node by node
+    assert solve._in_node_line_order(r)
+    assert np.array_equal(solve._by_node_then_line(r), np.arange(len(r)))
+    for broken in ("node", "line"):
+        s = r.copy()
+        s[broken][[10, 11]] = s[broken][[11, 10]] if s[broken][10] != s[broken][11] else (s[broken][11] + 1, 0)
+        assert not solve._in_node_line_order(s)
+    s = r.copy()
+    s["line"][5] = s["line"][4]   # equal lines: the general sort decides
+    assert not solve._in_node_line_order(s)

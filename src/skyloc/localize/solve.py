@@ -48,7 +48,6 @@ from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, tri
 from ..reasons import Reason
 from .certify import (
     annulus_bounds,
-    best_triple_kernel,
     build_constraints,
     region_check,
     region_kernel,
@@ -317,26 +316,102 @@ def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, gd=None, gh=N
     """Per node the triple of kept certifying ranges with the smallest Eq. (3.9) value at ``ref``.
 
     Returns (rows (n, 3) range indices or -1, beta_min (n,), d_min (n,), eq39 (n,), E_d max (n,)).
-    (:func:`~skyloc.localize.certify.best_triple_kernel`; :func:`best_triples_reference` is its oracle.)
+    E_d (Eq. 3.6) is evaluated at the kept certifying ranges only (+inf elsewhere: never read);
+    the search is :func:`_best_triple_pruned` (the same answer as
+    :func:`~skyloc.localize.certify.best_triple_kernel`, fewer sines); :func:`best_triples_reference`
+    is the oracle.
     """
     n = len(sel)
     safe = np.where(sel >= 0, sel, 0)
+    rows = sel[keep]
+    owner = np.broadcast_to(np.arange(n)[:, None], sel.shape)[keep]
+    dist_all = np.full(len(wx), np.nan)
+    ed = np.full(len(wx), np.inf)
     with np.errstate(divide="ignore", invalid="ignore"):
-        dist_all = np.full(len(wx), np.nan)
-        rows = sel[keep]
-        owner = np.broadcast_to(np.arange(n)[:, None], sel.shape)[keep]
-        dist_all[rows] = np.hypot(wx[rows] - ref[owner, 0], wy[rows] - ref[owner, 1])
-        ed = ground_error_combined(dist_all, z, opts.eps_s, opts.gamma_d if gd is None else gd,
-                                   opts.gamma_h if gh is None else gh)
-    ed = np.where(np.isfinite(ed), ed, np.inf)
-    cols, beta, val = best_triple_kernel(np.ascontiguousarray(ref, float), np.ascontiguousarray(sel),
-                                         np.ascontiguousarray(keep), wx, wy, ed)
+        dist = np.hypot(wx[rows] - ref[owner, 0], wy[rows] - ref[owner, 1])
+        dist_all[rows] = dist
+        e = ground_error_combined(dist, z[rows], opts.eps_s, _at(gd, opts.gamma_d, rows, z.shape),
+                                  _at(gh, opts.gamma_h, rows, z.shape))
+    ed[rows] = np.where(np.isfinite(e), e, np.inf)
+    cols, beta, val = _best_triple_pruned(np.ascontiguousarray(ref, float), np.ascontiguousarray(sel),
+                                          np.ascontiguousarray(keep), wx, wy, ed)
     has = cols[:, 0] >= 0
     r = np.where(has[:, None], np.take_along_axis(safe, np.maximum(cols, 0), 1), -1)
     rr = np.maximum(r, 0)
     dmin = np.where(has, dist_all[rr].min(1), np.nan)
     edmax = np.where(has, ed[rr].max(1), np.nan)
     return r, np.where(has, beta, np.nan), dmin, val, edmax
+
+
+def _at(g, default: float, rows: np.ndarray, shape: tuple) -> float | np.ndarray:
+    """A per-row precision (or None: the option ``default``) at ``rows``."""
+    return default if g is None else np.broadcast_to(np.asarray(g, float), shape)[rows]
+
+
+@njit(cache=True)
+def _best_triple_pruned(ref, sel, keep, wx, wy, ed):
+    """:func:`~skyloc.localize.certify.best_triple_kernel` (its oracle), skipping triples that cannot win.
+
+    A triple's beta_min is at most 60 deg (its three angles sum to 180) and sin(x) <= x, so its
+    Eq. (3.9) value E_d / sin(beta_min / 2) is at least 2 E_d and at least 2 E_d / beta_min: a pair
+    (or triple) whose lower bound already reaches the best value so far can only tie or lose, and the
+    oracle keeps the first strict minimum. Same visiting order, same arithmetic where evaluated, so the
+    same result; the margin 1e-9 covers the rounding of the computed beta_min and sine. ``ed`` has
+    no NaN (:func:`best_triples` gives +inf where E_d is not finite).
+    """
+    n, s = sel.shape
+    cols = np.full((n, 3), -1, np.int64)
+    beta = np.full(n, np.nan)
+    val = np.full(n, np.inf)
+    th = np.empty(s)
+    shrink = 1.0 - 1e-9
+    for j in range(n):
+        px, py = ref[j, 0], ref[j, 1]
+        for a in range(s):
+            if keep[j, a]:
+                r = sel[j, a]
+                dx, dy = wx[r] - px, wy[r] - py
+                if dx == 0.0 and dy == 0.0:
+                    th[a] = np.nan
+                else:
+                    t = math.atan2(dy, dx)
+                    th[a] = t % math.pi
+        for a in range(s):
+            if not keep[j, a] or th[a] != th[a]:
+                continue
+            ea = ed[sel[j, a]]
+            if 2.0 * ea * shrink >= val[j]:
+                continue
+            for b in range(a + 1, s):
+                if not keep[j, b] or th[b] != th[b]:
+                    continue
+                eab = max(ea, ed[sel[j, b]])
+                if 2.0 * eab * shrink >= val[j]:
+                    continue
+                for c in range(b + 1, s):
+                    if not keep[j, c] or th[c] != th[c]:
+                        continue
+                    e = max(ed[sel[j, a]], ed[sel[j, b]], ed[sel[j, c]])
+                    if 2.0 * e * shrink >= val[j]:
+                        continue
+                    t1, t2, t3 = th[a], th[b], th[c]
+                    if t1 > t2:
+                        t1, t2 = t2, t1
+                    if t2 > t3:
+                        t2, t3 = t3, t2
+                    if t1 > t2:
+                        t1, t2 = t2, t1
+                    bmin = min(t2 - t1, t3 - t2, math.pi - (t3 - t1))
+                    if bmin <= 1e-9:
+                        continue
+                    if 2.0 * e * shrink >= val[j] * bmin:
+                        continue
+                    v = e / math.sin(bmin / 2.0)
+                    if v < val[j]:
+                        val[j] = v
+                        beta[j] = bmin
+                        cols[j, 0], cols[j, 1], cols[j, 2] = a, b, c
+    return cols, beta, val
 
 
 def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chunk: int = 2000, gd=None, gh=None):
@@ -396,6 +471,23 @@ def _by_node_then_line(rec: np.ndarray) -> np.ndarray:
     return np.lexsort((line, rec["node"]))
 
 
+def _in_node_line_order(rec: np.ndarray) -> bool:
+    """Whether ``rec`` is already in the order of :func:`_by_node_then_line` (a log written node by node).
+
+    Node ids non-decreasing and lines increasing; one pass over both fields that stops at the first
+    row out of order (:func:`_in_order_kernel`).
+    """
+    return bool(_in_order_kernel(rec["node"], rec["line"]))
+
+
+@njit(cache=True)
+def _in_order_kernel(node, line):
+    for i in range(1, node.shape[0]):
+        if node[i] < node[i - 1] or line[i] <= line[i - 1]:
+            return False
+    return True
+
+
 def _bits(mask: np.ndarray, s: int) -> np.ndarray:
     """(n, s) bool of the bits of each int64 mask."""
     return ((mask[:, None] >> np.arange(s)[None, :]) & 1).astype(bool)
@@ -413,7 +505,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     certified centre of an accepted verdict, the least squares under ``least_squares``; else
     ``"least_squares"``).
     """
-    if len(rec):
+    if len(rec) and not _in_node_line_order(rec):
         rec = take_records(rec, _by_node_then_line(rec))
     node_col = rec["node"]
     start = np.flatnonzero(np.r_[True, node_col[1:] != node_col[:-1]]) if len(rec) else np.zeros(0, np.int64)
@@ -605,11 +697,14 @@ def row_columns(rec: np.ndarray, opts: LocalizeOptions, node_height_max: float |
     cols = rec.dtype.names or ()
     absent = np.full(1, np.nan)  # read for every row (stride 0): the option, as for an empty field
     a = np.asarray(node_height_max, float)
-    return _Rows(*_rows_kernel(rec["x"], rec["y"], rec["z"], rec["range"], rec["orientation"],
-                               rec["gamma_d"] if "gamma_d" in cols else absent,
-                               rec["gamma_h"] if "gamma_h" in cols else absent,
-                               np.ascontiguousarray(a.reshape(-1)), float(opts.eps_s), float(opts.gamma_d),
-                               float(opts.gamma_h)))
+    m = len(rec)
+    # the outputs are numpy's: numpy asks for huge pages for large arrays (numba's own allocations
+    # fault in 4 KiB pages, which cost 5x the loop itself here)
+    out = _Rows(*(np.empty(m, t) for t in (float,) * 4 + (np.int64,) + (float,) * 5 + (bool,)))
+    _rows_kernel(rec["x"], rec["y"], rec["z"], rec["range"], rec["orientation"],
+                 rec["gamma_d"] if "gamma_d" in cols else absent, rec["gamma_h"] if "gamma_h" in cols else absent,
+                 np.ascontiguousarray(a.reshape(-1)), float(opts.eps_s), float(opts.gamma_d), float(opts.gamma_h), *out)
+    return out
 
 
 def row_columns_reference(rec: np.ndarray, opts: LocalizeOptions, node_height_max: float | np.ndarray) -> _Rows:
@@ -630,22 +725,19 @@ def _np_max(x, y):
 
 
 @njit(cache=True)
-def _rows_kernel(x, y, z, slant, orient, gdc, ghc, a, eps_s, gamma_d, gamma_h):
+def _rows_kernel(x, y, z, slant, orient, gdc, ghc, a, eps_s, gamma_d, gamma_h,
+                 wx, wy, zc, s, o, gd, gh, ground, low, up, possible):
     """One loop over the records: the numpy operations of :func:`row_columns_reference`, in its order.
 
     Ground distance sqrt(s'^2 - (z - a_max / 2)^2) (:func:`ground_estimate`); the annulus of the
     exact form of Eq. (3.6) (:func:`~skyloc.localize.certify.annulus_bounds` with
     :func:`~skyloc.localize.certify.vertical_range`). ``gdc``, ``ghc`` and ``a`` have one value per
-    row or a single one (read for every row); a NaN gamma is the option's.
+    row or a single one (read for every row); a NaN gamma is the option's. Fills ``wx`` ... ``possible``.
     """
     m = x.shape[0]
     sd = 1 if gdc.shape[0] == m else 0
     sh = 1 if ghc.shape[0] == m else 0
     sa = 1 if a.shape[0] == m else 0
-    wx, wy, zc, s = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-    o = np.empty(m, np.int64)
-    gd, gh, ground, low, up = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-    possible = np.empty(m, np.bool_)
     for i in range(m):
         zi, si, ai = z[i], slant[i], a[i * sa]
         g = gdc[i * sd]
@@ -665,7 +757,6 @@ def _rows_kernel(x, y, z, slant, orient, gdc, ghc, a, eps_s, gamma_d, gamma_h):
         lo = math.sqrt(_np_max(q, 0.0)) - gdi if si > eps_s and q > 0 else 0.0
         low[i] = _np_max(lo, 0.0)
         possible[i] = reach >= 0
-    return wx, wy, zc, s, o, gd, gh, ground, low, up, possible
 
 
 def _impossible_ranges(possible, node_of, n, line, reason, why) -> None:
@@ -738,6 +829,17 @@ def _flag_masks(o: _Out) -> list[tuple[str, np.ndarray]]:
     return flags
 
 
+def _flag_lists(masks: list[tuple[str, np.ndarray]], n: int) -> list[list[str]]:
+    """Each node's flag names, in the order of ``masks``: one list per distinct combination, copied per node."""
+    if not n:
+        return []
+    code = np.zeros(n, np.int64)
+    for b, (_, m) in enumerate(masks):
+        code |= m.astype(np.int64) << b
+    names = {c: tuple(name for b, (name, _) in enumerate(masks) if c >> b & 1) for c in np.unique(code).tolist()}
+    return [list(names[c]) for c in code.tolist()]
+
+
 def node_dicts(o: _Out) -> list[dict]:
     """The result dict of every node (see :func:`localize_records`), built from whole arrays.
 
@@ -749,9 +851,10 @@ def node_dicts(o: _Out) -> list[dict]:
     n = len(o.k)
     opts = o.opts
     names = o.names
-    node = ([names[int(i)] for i in o.ids] if names is not None else [str(int(i)) for i in o.ids])
+    ids = o.ids.tolist()
+    node = [names[i] for i in ids] if names is not None else [str(i) for i in ids]
     labels = {int(r): r.label for r in Reason}
-    reason = [labels[int(r)] for r in o.reason]
+    reason = [labels[r] for r in o.reason.tolist()]
     loc = o.loc.tolist()
     x, y = o.pos[:, 0].tolist(), o.pos[:, 1].tolist()
     bound, rms = o.bound.tolist(), o.rms.tolist()
@@ -766,12 +869,9 @@ def node_dicts(o: _Out) -> list[dict]:
     has_trip = (o.trip[:, 0] >= 0).tolist()
     t_lines = o.line[t].tolist()
     t_way = np.stack([o.wx[t], o.wy[t]], -1).tolist()
-    t_beta = [math.degrees(v) for v in o.beta.tolist()]
+    t_beta = np.degrees(o.beta).tolist()  # x * (180 / pi), as math.degrees
     t_dmin, t_eq39 = o.tdmin.tolist(), o.eq39.tolist()
-    flag_lists: list[list[str]] = [[] for _ in range(n)]
-    masks = _flag_masks(o)
-    for i in np.flatnonzero(np.any(np.column_stack([m for _, m in masks]), axis=1)) if n else []:
-        flag_lists[i] = [name for name, m in masks if m[i]]
+    flag_lists = _flag_lists(_flag_masks(o), n)
     ls = o.ls_pos.tolist() if o.ls_pos is not None else [[math.nan] * 2] * n
     has_ls = (np.isfinite(o.ls_pos).all(1) if o.ls_pos is not None else np.zeros(n, bool)).tolist()
     dmin_imp = None
