@@ -46,6 +46,8 @@ def test_node_dicts_equal_the_per_node_reference(tmp_path, monkeypatch, protocol
     got = solve.localize_records(log.records, opts, log.node_names)
     ref = solve.node_dicts_reference(seen[0])
     assert got == ref
+    assert [list(d) for d in got] == [list(d) for d in ref]  # the same keys in the same order (the JSON)
+    assert [list(d.get("triple", ())) for d in got] == [list(d.get("triple", ())) for d in ref]
     flags = {f for d in got for f in d["flags"]}
     reasons = {d["reason"] for d in got}
     assert {"outliers" if nlos else "too_few_ranges", "too_few_ranges"} <= flags and len(reasons) >= 3

@@ -26,6 +26,8 @@ squares).
 
 from __future__ import annotations
 
+import functools
+import gc
 import itertools
 import math
 import os
@@ -840,6 +842,26 @@ def _flag_lists(masks: list[tuple[str, np.ndarray]], n: int) -> list[list[str]]:
     return [list(names[c]) for c in code.tolist()]
 
 
+def _gc_paused(f: Callable) -> Callable:
+    """Run ``f`` with Python's cyclic garbage collector paused (then restored as it was).
+
+    Building ~10^5 lists and dicts triggers a young-generation collection every 700 of them, each
+    scanning objects that cannot be garbage yet (20 % of :func:`node_dicts`); the dicts hold no
+    cycles, so nothing is left for the collector to find later.
+    """
+    @functools.wraps(f)
+    def paused(*args: Any, **kwargs: Any) -> Any:
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            return f(*args, **kwargs)
+        finally:
+            if was:
+                gc.enable()
+    return paused
+
+
+@_gc_paused
 def node_dicts(o: _Out) -> list[dict]:
     """The result dict of every node (see :func:`localize_records`), built from whole arrays.
 
@@ -856,13 +878,14 @@ def node_dicts(o: _Out) -> list[dict]:
     labels = {int(r): r.label for r in Reason}
     reason = [labels[r] for r in o.reason.tolist()]
     loc = o.loc.tolist()
-    x, y = o.pos[:, 0].tolist(), o.pos[:, 1].tolist()
-    bound, rms = o.bound.tolist(), o.rms.tolist()
+    x, y, bound, rms = (_or_none(v, o.loc) for v in (o.pos[:, 0], o.pos[:, 1], o.bound, o.rms))
     k = o.k.tolist()
-    n_used = o.n_used.astype(np.int64).tolist()
+    n_used = np.where(o.loc, o.n_used.astype(np.int64), 0).tolist()
     out_lines = o.line[o.is_out].tolist()
     n_out = np.add.reduceat(o.is_out.astype(np.int64), o.offsets[:-1]) if len(o.is_out) else np.zeros(n, np.int64)
     out_off = np.r_[0, np.cumsum(n_out)].tolist()
+    n_out_l = n_out.tolist()
+    out_l = [out_lines[a:b] for a, b in zip(out_off, out_off[1:])]
     cert = o.line[o.sel[o.keep_s & o.loc[:, None]]].tolist()
     cert_off = np.r_[0, np.cumsum((o.keep_s & o.loc[:, None]).sum(1))].tolist()
     t = np.maximum(o.trip, 0)
@@ -884,32 +907,38 @@ def node_dicts(o: _Out) -> list[dict]:
         dmin_imp = np.full(n, np.nan)
         dmin_imp[o.loc] = implied_d_min(opts.precision, zt[o.loc], opts.eps_s, opts.gamma_d, opts.gamma_h)
         dmin_imp = dmin_imp.tolist()
-    out = []
-    why = o.why
-    for j in range(n):
-        lj = loc[j]
-        d = {"node": node[j], "x": x[j] if lj else None, "y": y[j] if lj else None,
-             "bound_m": bound[j] if lj else None, "ranges": k[j], "ranges_used": n_used[j] if lj else 0,
-             "outliers": out_off[j + 1] - out_off[j], "outlier_lines": out_lines[out_off[j]:out_off[j + 1]],
-             "reason": reason[j], "residual_rms_m": rms[j] if lj else None}
-        if j in why:
-            d["why"] = why[j]
-        if lj:
-            d["certifying_lines"] = cert[cert_off[j]:cert_off[j + 1]]
-            if has_trip[j]:
-                d["triple"] = {"lines": t_lines[j], "waypoints": t_way[j], "beta_min_deg": t_beta[j],
-                               "d_min_m": t_dmin[j], "eq39_m": t_eq39[j]}
-            if dmin_imp is not None:
-                d["d_min_implied_m"] = dmin_imp[j]
-        if o.secure is not None:
+    # the keys of every dict in the reference's order: the common ones in one comprehension, then
+    # the optional ones pass by pass (each pass appends after the keys of the one before)
+    out = [{"node": a, "x": b, "y": c, "bound_m": d, "ranges": e, "ranges_used": f, "outliers": g,
+            "outlier_lines": h, "reason": i, "residual_rms_m": r}
+           for a, b, c, d, e, f, g, h, i, r in zip(node, x, y, bound, k, n_used, n_out_l, out_l, reason, rms)]
+    for j, text in sorted(o.why.items()):
+        out[j]["why"] = text
+    for j in np.flatnonzero(o.loc).tolist():
+        d = out[j]
+        d["certifying_lines"] = cert[cert_off[j]:cert_off[j + 1]]
+        if has_trip[j]:
+            d["triple"] = {"lines": t_lines[j], "waypoints": t_way[j], "beta_min_deg": t_beta[j],
+                           "d_min_m": t_dmin[j], "eq39_m": t_eq39[j]}
+        if dmin_imp is not None:
+            d["d_min_implied_m"] = dmin_imp[j]
+    if o.secure is not None:
+        for j, (d, lj) in enumerate(zip(out, loc)):
             d["secure"] = o.secure[j]
             if lj:
                 d["position"] = "secure_centre" if has_ls[j] else "least_squares"
                 if has_ls[j]:
                     d["least_squares"] = {"x": ls[j][0], "y": ls[j][1]}
-        d["flags"] = flag_lists[j]
-        out.append(d)
+    for d, f in zip(out, flag_lists):
+        d["flags"] = f
     return out
+
+
+def _or_none(values: np.ndarray, keep: np.ndarray) -> list:
+    """``values.tolist()`` with None where not ``keep``."""
+    v = values.astype(object)
+    v[~keep] = None
+    return v.tolist()
 
 
 def node_dicts_reference(o: _Out) -> list[dict]:
