@@ -151,17 +151,45 @@ def test_pruned_triple_search_equals_the_kernel_hypothesis(seed, n, s, ties):
     assert all(same_bits(a, b) for a, b in zip(got, ref))
 
 
+def _starts(node):
+    return np.flatnonzero(np.r_[True, node[1:] != node[:-1]]) if len(node) else np.zeros(0, np.int64)
+
+
 def test_records_in_order_are_not_sorted_again():
     rng = np.random.default_rng(1)
-    r = np.zeros(500, RECORD_DTYPE)
-    r["line"] = np.cumsum(rng.integers(1, 3, len(r)))
-    r["node"] = np.sort(rng.integers(0, 9, len(r)))   # a log written node by node
-    assert solve._in_node_line_order(r)
-    assert np.array_equal(solve._by_node_then_line(r), np.arange(len(r)))
+    for m in (0, 1, 2, 500, 5000):
+        r = np.zeros(m, RECORD_DTYPE)
+        r["line"] = np.cumsum(rng.integers(1, 3, m))
+        r["node"] = np.sort(rng.integers(0, 3000, m))   # a log written node by node (runs of 1 to many)
+        start = solve._node_runs(r)
+        assert start is not None and np.array_equal(start, _starts(r["node"]))
+        assert np.array_equal(solve._by_node_then_line(r), np.arange(m))
     for broken in ("node", "line"):
         s = r.copy()
         s[broken][[10, 11]] = s[broken][[11, 10]] if s[broken][10] != s[broken][11] else (s[broken][11] + 1, 0)
-        assert not solve._in_node_line_order(s)
+        assert solve._node_runs(s) is None
+        assert np.array_equal(solve._node_runs(s, check=False), _starts(s["node"]))
     s = r.copy()
     s["line"][5] = s["line"][4]   # equal lines: the general sort decides
-    assert not solve._in_node_line_order(s)
+    assert solve._node_runs(s) is None
+
+
+def test_records_in_any_order_give_the_same_results():
+    rng = np.random.default_rng(6)
+    nodes = rng.uniform(0, 200, (30, 2))
+    wp = np.stack(np.meshgrid(np.arange(0, 201, 40.0), np.arange(0, 201, 40.0)), -1).reshape(-1, 2)
+    node = np.repeat(np.arange(30), len(wp)).astype(np.int32)
+    w = np.tile(wp, (30, 1))
+    rec = np.zeros(len(node), RECORD_DTYPE)
+    rec["line"], rec["node"] = np.arange(len(node)) + 2, node
+    rec["x"], rec["y"], rec["z"] = w[:, 0], w[:, 1], 15.0
+    d = np.hypot(*(w - nodes[node]).T)
+    rec["range"] = np.hypot(d, 14.0) + rng.uniform(-0.1, 0.1, len(d)) + np.where(rng.random(len(d)) < 0.05, 9.0, 0)
+    rec["orientation"], rec["quality"], rec["gamma_d"], rec["gamma_h"] = -1, np.nan, np.nan, np.nan
+    opts = LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2)
+    names = [f"n{i}" for i in range(30)]
+    assert solve._node_runs(rec) is not None
+    in_order = solve.localize_records(rec, opts, names)
+    shuffled = solve.localize_records(rec[rng.permutation(len(rec))], opts, names)
+    assert sum(r["x"] is not None for r in in_order) >= 25 and sum(r["outliers"] for r in in_order) > 10
+    assert shuffled == in_order

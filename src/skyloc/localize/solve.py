@@ -473,21 +473,33 @@ def _by_node_then_line(rec: np.ndarray) -> np.ndarray:
     return np.lexsort((line, rec["node"]))
 
 
-def _in_node_line_order(rec: np.ndarray) -> bool:
-    """Whether ``rec`` is already in the order of :func:`_by_node_then_line` (a log written node by node).
+def _node_runs(rec: np.ndarray, check: bool = True) -> np.ndarray | None:
+    """The first row of each run of equal node ids: ``np.flatnonzero(np.r_[True, node[1:] != node[:-1]])``.
 
-    Node ids non-decreasing and lines increasing; one pass over both fields that stops at the first
-    row out of order (:func:`_in_order_kernel`).
+    With ``check``, None unless ``rec`` is already in the order of :func:`_by_node_then_line` (node
+    ids non-decreasing, lines increasing: a log written node by node). One pass over the records
+    that stops at the first row out of order (:func:`_runs_kernel`).
     """
-    return bool(_in_order_kernel(rec["node"], rec["line"]))
+    ok, start = _runs_kernel(rec["node"], rec["line"], check)
+    return start if ok else None
 
 
 @njit(cache=True)
-def _in_order_kernel(node, line):
-    for i in range(1, node.shape[0]):
-        if node[i] < node[i - 1] or line[i] <= line[i - 1]:
-            return False
-    return True
+def _runs_kernel(node, line, check):
+    m = node.shape[0]
+    start = np.empty(min(m, 1024), np.int64)
+    cnt = 0
+    for i in range(m):
+        if i > 0 and check and (node[i] < node[i - 1] or line[i] <= line[i - 1]):
+            return False, start[:0]
+        if i == 0 or node[i] != node[i - 1]:
+            if cnt == start.shape[0]:
+                grown = np.empty(2 * cnt, np.int64)
+                grown[:cnt] = start
+                start = grown
+            start[cnt] = i
+            cnt += 1
+    return True, start[:cnt].copy()
 
 
 def _bits(mask: np.ndarray, s: int) -> np.ndarray:
@@ -507,11 +519,11 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     certified centre of an accepted verdict, the least squares under ``least_squares``; else
     ``"least_squares"``).
     """
-    if len(rec) and not _in_node_line_order(rec):
+    start = _node_runs(rec)
+    if start is None:
         rec = take_records(rec, _by_node_then_line(rec))
-    node_col = rec["node"]
-    start = np.flatnonzero(np.r_[True, node_col[1:] != node_col[:-1]]) if len(rec) else np.zeros(0, np.int64)
-    ids = node_col[start]
+        start = _node_runs(rec, check=False)
+    ids = rec["node"][start]
     n = len(ids)
     if n == 0:
         return []
