@@ -354,12 +354,13 @@ def _at(g, default: float, rows: np.ndarray, shape: tuple) -> float | np.ndarray
 def _best_triple_pruned(ref, sel, keep, wx, wy, ed):
     """:func:`~skyloc.localize.certify.best_triple_kernel` (its oracle), skipping triples that cannot win.
 
-    A triple's beta_min is at most 60 deg (its three angles sum to 180) and sin(x) <= x, so its
-    Eq. (3.9) value E_d / sin(beta_min / 2) is at least 2 E_d and at least 2 E_d / beta_min: a pair
-    (or triple) whose lower bound already reaches the best value so far can only tie or lose, and the
-    oracle keeps the first strict minimum. Same visiting order, same arithmetic where evaluated, so the
-    same result; the margin 1e-9 covers the rounding of the computed beta_min and sine. ``ed`` has
-    no NaN (:func:`best_triples` gives +inf where E_d is not finite).
+    A triple's beta_min is at most 60 deg (its three angles sum to 180) and at most the angle
+    between any two of its lines, and sin(x) <= x, so its Eq. (3.9) value E_d / sin(beta_min / 2)
+    is at least 2 E_d and at least 2 E_d / beta_min: a pair (or triple) whose lower bound already
+    reaches the best value so far can only tie or lose, and the oracle keeps the first strict
+    minimum. Same visiting order, same arithmetic where evaluated, so the same result; the margins
+    (1e-9 relative, 1e-12 rad) cover the rounding of the computed angles and sine. ``ed`` has no
+    NaN (:func:`best_triples` gives +inf where E_d is not finite).
     """
     n, s = sel.shape
     cols = np.full((n, 3), -1, np.int64)
@@ -388,7 +389,9 @@ def _best_triple_pruned(ref, sel, keep, wx, wy, ed):
                 if not keep[j, b] or th[b] != th[b]:
                     continue
                 eab = max(ea, ed[sel[j, b]])
-                if 2.0 * eab * shrink >= val[j]:
+                gap = abs(th[a] - th[b])
+                gap = min(gap, math.pi - gap)  # beta_min of a triple with a and b is at most this
+                if 2.0 * eab * shrink >= val[j] * (gap + 1e-12):
                     continue
                 for c in range(b + 1, s):
                     if not keep[j, c] or th[c] != th[c]:
@@ -480,26 +483,29 @@ def _node_runs(rec: np.ndarray, check: bool = True) -> np.ndarray | None:
     ids non-decreasing, lines increasing: a log written node by node). One pass over the records
     that stops at the first row out of order (:func:`_runs_kernel`).
     """
-    ok, start = _runs_kernel(rec["node"], rec["line"], check)
-    return start if ok else None
+    buf = np.empty(len(rec), np.int64)  # numpy's (lazily mapped pages): only the runs' pages are touched
+    cnt = _runs_kernel(rec["node"], rec["line"], check, buf)
+    return buf[:cnt].copy() if cnt >= 0 else None
 
 
 @njit(cache=True)
-def _runs_kernel(node, line, check):
+def _runs_kernel(node, line, check, start):
+    """Fill ``start`` with the first row of each run of equal ids; their count, or -1 (``check``) out of order."""
     m = node.shape[0]
-    start = np.empty(min(m, 1024), np.int64)
     cnt = 0
-    for i in range(m):
-        if i > 0 and check and (node[i] < node[i - 1] or line[i] <= line[i - 1]):
-            return False, start[:0]
-        if i == 0 or node[i] != node[i - 1]:
-            if cnt == start.shape[0]:
-                grown = np.empty(2 * cnt, np.int64)
-                grown[:cnt] = start
-                start = grown
+    if m:
+        start[0] = 0
+        cnt = 1
+    for i in range(1, m):
+        a, b = node[i - 1], node[i]
+        if b != a:
+            if check and b < a:
+                return -1
             start[cnt] = i
             cnt += 1
-    return True, start[:cnt].copy()
+        if check and line[i] <= line[i - 1]:
+            return -1
+    return cnt
 
 
 def _bits(mask: np.ndarray, s: int) -> np.ndarray:
@@ -535,7 +541,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
         rec["z"], a_max = node_heights(rec, opts, node_names)
     else:
         a_max = opts.node_height_max
-    wx, wy, z, s, o, gd, gh, ground, low, up, possible = row_columns(rec, opts, a_max)
+    wx, wy, z, o, gd, gh, ground, low, up, possible = row_columns(rec, opts, a_max)
     reason = np.full(n, int(Reason.LOCALIZED), np.int64)
     why: dict[int, str] = {}
     reason[k < 3] = Reason.TOO_FEW
@@ -683,12 +689,16 @@ def ground_estimate(slant, z, opts: LocalizeOptions, node_height_max=None) -> np
 
 
 class _Rows(NamedTuple):
-    """The per-row columns of one batch (:func:`row_columns`), each (m,) contiguous."""
+    """The per-row columns of one batch (:func:`row_columns`), each (m,) contiguous.
+
+    The log's x, y, z (over relief: above the node's lowest ground), the orientation (int64, -1
+    none), each row's gamma_d and gamma_h, the ground distance of the estimator and the annulus
+    [low, up] with whether the range is possible at all.
+    """
 
     wx: np.ndarray
     wy: np.ndarray
     z: np.ndarray
-    s: np.ndarray
     o: np.ndarray
     gd: np.ndarray
     gh: np.ndarray
@@ -714,7 +724,7 @@ def row_columns(rec: np.ndarray, opts: LocalizeOptions, node_height_max: float |
     m = len(rec)
     # the outputs are numpy's: numpy asks for huge pages for large arrays (numba's own allocations
     # fault in 4 KiB pages, which cost 5x the loop itself here)
-    out = _Rows(*(np.empty(m, t) for t in (float,) * 4 + (np.int64,) + (float,) * 5 + (bool,)))
+    out = _Rows(*(np.empty(m, t) for t in (float,) * 3 + (np.int64,) + (float,) * 5 + (bool,)))
     _rows_kernel(rec["x"], rec["y"], rec["z"], rec["range"], rec["orientation"],
                  rec["gamma_d"] if "gamma_d" in cols else absent, rec["gamma_h"] if "gamma_h" in cols else absent,
                  np.ascontiguousarray(a.reshape(-1)), float(opts.eps_s), float(opts.gamma_d), float(opts.gamma_h), *out)
@@ -727,7 +737,7 @@ def row_columns_reference(rec: np.ndarray, opts: LocalizeOptions, node_height_ma
     gd, gh = row_precisions(rec, opts)
     ground = ground_estimate(s, z, opts, node_height_max)
     low, up, possible = annulus_bounds(s, z, opts.eps_s, gd, gh, node_height_max, possible=True)
-    return _Rows(wx, wy, z, s, o.astype(np.int64), gd, gh, ground, low, up, possible)
+    return _Rows(wx, wy, z, o.astype(np.int64), gd, gh, ground, low, up, possible)
 
 
 @njit(cache=True, inline="always")
@@ -740,7 +750,7 @@ def _np_max(x, y):
 
 @njit(cache=True)
 def _rows_kernel(x, y, z, slant, orient, gdc, ghc, a, eps_s, gamma_d, gamma_h,
-                 wx, wy, zc, s, o, gd, gh, ground, low, up, possible):
+                 wx, wy, zc, o, gd, gh, ground, low, up, possible):
     """One loop over the records: the numpy operations of :func:`row_columns_reference`, in its order.
 
     Ground distance sqrt(s'^2 - (z - a_max / 2)^2) (:func:`ground_estimate`); the annulus of the
@@ -758,7 +768,7 @@ def _rows_kernel(x, y, z, slant, orient, gdc, ghc, a, eps_s, gamma_d, gamma_h,
         gdi = gamma_d if g != g else g
         g = ghc[i * sh]
         ghi = gamma_h if g != g else g
-        wx[i], wy[i], zc[i], s[i], o[i], gd[i], gh[i] = x[i], y[i], zi, si, orient[i], gdi, ghi
+        wx[i], wy[i], zc[i], o[i], gd[i], gh[i] = x[i], y[i], zi, orient[i], gdi, ghi
         dz = zi - 0.5 * ai
         ground[i] = math.sqrt(_np_max(si * si - dz * dz, 0.0))
         v_lo = _np_max(zi - ghi - ai, 0.0)
