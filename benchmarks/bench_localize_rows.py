@@ -16,7 +16,7 @@ reference that a test compares it with bit for bit:
 
 Prints each ratio (fused / reference; the machine is shared, so the ratio is the number to read).
 Issue 27's figure (old main vs this code on the same bucket: 246 ms -> 78 ms of these pieces plus the
-sort) is in docs/decisions/perf.md sec. 13.
+sort) is in docs/decisions/perf.md sec. 12c.
 """
 
 from __future__ import annotations
