@@ -11,11 +11,12 @@ reference that a test compares it with bit for bit:
 - ``row_columns`` (columns, gamma_d / gamma_h, ground distance, annulus: one numba pass) vs
   ``row_columns_reference`` (the numpy functions row_precisions, ground_estimate, annulus_bounds);
 - ``residual_rms`` vs ``residual_rms_reference`` (bincounts);
-- ``_best_triple_pruned`` vs ``certify.best_triple_kernel`` (every triple);
+- ``best_triples`` (one fused loop, pruned search) vs ``best_triples_numpy`` (numpy E_d and
+  ``certify.best_triple_kernel``, every triple);
 - ``node_dicts`` vs ``node_dicts_reference`` (the per-node loop).
 
 Prints each ratio (fused / reference; the machine is shared, so the ratio is the number to read).
-Issue 27's figure (old main vs this code on the same bucket: 246 ms -> 78 ms of these pieces plus the
+Issue 27's figure (old main vs this code on the same bucket: 238 ms -> 69 ms of these pieces plus the
 sort) is in docs/decisions/perf.md sec. 12c.
 """
 
@@ -43,7 +44,6 @@ def main(rows: int = 1_000_000, per_node: int = 300, repeat: int = 5) -> None:
     from bench_localize import make_log
 
     from skyloc.localize import LocalizeOptions, solve
-    from skyloc.localize.certify import best_triple_kernel
     from skyloc.localize.rangelog import RangeLogReader
 
     folder = Path(tempfile.gettempdir()) / "skyloc-bench-localize"
@@ -55,7 +55,7 @@ def main(rows: int = 1_000_000, per_node: int = 300, repeat: int = 5) -> None:
     rec = np.concatenate(list(reader.chunks()))
     opts = LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2)
     seen: dict = {}
-    originals = {name: getattr(solve, name) for name in ("_best_triple_pruned", "node_dicts", "residual_rms")}
+    originals = {name: getattr(solve, name) for name in ("best_triples", "node_dicts", "residual_rms")}
 
     def recording(name):
         def call(*a, **k):
@@ -71,13 +71,14 @@ def main(rows: int = 1_000_000, per_node: int = 300, repeat: int = 5) -> None:
         for name, f in originals.items():
             setattr(solve, name, f)
     a_max = opts.node_height_max
-    targs = seen["_best_triple_pruned"][0]
+    targs, tkw = seen["best_triples"]
     pieces = {
         "row_columns": (lambda: solve.row_columns(rec, opts, a_max),
                         lambda: solve.row_columns_reference(rec, opts, a_max)),
         "residual_rms": (lambda: solve.residual_rms(*seen["residual_rms"][0]),
                          lambda: solve.residual_rms_reference(*seen["residual_rms"][0])),
-        "best triple": (lambda: originals["_best_triple_pruned"](*targs), lambda: best_triple_kernel(*targs)),
+        "best_triples": (lambda: originals["best_triples"](*targs, **tkw),
+                         lambda: solve.best_triples_numpy(*targs, **tkw)),
         "node_dicts": (lambda: solve.node_dicts(*seen["node_dicts"][0]),
                        lambda: solve.node_dicts_reference(*seen["node_dicts"][0])),
     }

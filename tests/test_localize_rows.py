@@ -113,42 +113,50 @@ def test_residual_rms_on_many_nodes():
 
 def _triple_instance(rng, n, s, m, ties):
     wx, wy = rng.uniform(-80, 80, m), rng.uniform(-80, 80, m)
-    if ties:  # waypoints on a few directions and E_d on a few values: equal angles and equal values
+    if ties:  # waypoints on a coarse grid: equal angles, equal distances, a node right on a waypoint
         wx, wy = np.round(wx / 40) * 40, np.round(wy / 40) * 40
     sel = rng.permutation(m)[:n * s].reshape(n, s)
     sel[::5, s - 3:] = -1
     keep = (sel >= 0) & (rng.random((n, s)) < 0.85)
     ref = rng.uniform(-20, 20, (n, 2))
     ref[::7] = 0.0
-    ed = rng.uniform(0.5, 1.5, m)
-    if ties:
-        ed = np.round(ed, 1)
-    ed[rng.random(m) < 0.05] = np.inf
-    return ref, sel, keep, wx, wy, ed
+    z = rng.choice([0.0, 15.0, 40.0], m) if ties else rng.uniform(0, 60, m)
+    return ref, sel, keep, wx, wy, z
 
 
-def test_pruned_triple_search_equals_the_kernel():
-    from skyloc.localize.certify import best_triple_kernel
+def _precisions(rng, m, kind):
+    """gd, gh as best_triples takes them: None (the options), or one value per range (some 0, ties)."""
+    if kind == 0:
+        return None, None
+    return np.round(rng.uniform(0, 1, m), kind), np.round(rng.uniform(0, 1, m), kind)
 
+
+def test_fused_triple_search_equals_numpy_and_the_kernel():
     rng = np.random.default_rng(4)
     for trial in range(8):
         ties = trial % 2 == 1
-        args = _triple_instance(rng, 300, 16, 300 * 16 + 7, ties)
-        got = solve._best_triple_pruned(*args)
-        ref = best_triple_kernel(*args)
+        ref, sel, keep, wx, wy, z = _triple_instance(rng, 300, 16, 300 * 16 + 7, ties)
+        opts = LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2)
+        gd, gh = _precisions(rng, len(wx), trial % 3)
+        got = solve.best_triples(ref, sel, keep, wx, wy, z, opts, gd, gh)
+        with np.errstate(all="ignore"):
+            ref_ = solve.best_triples_numpy(ref, sel, keep, wx, wy, z, opts, gd, gh)
         assert (got[0][:, 0] >= 0).sum() > 200
-        assert all(same_bits(a, b) for a, b in zip(got, ref))
+        assert all(same_bits(a, b) for a, b in zip(got, ref_))
 
 
 @settings(max_examples=150)
-@given(st.integers(0, 2**32 - 1), st.integers(1, 20), st.integers(3, 12), st.booleans())
-def test_pruned_triple_search_equals_the_kernel_hypothesis(seed, n, s, ties):
-    from skyloc.localize.certify import best_triple_kernel
-
-    args = _triple_instance(np.random.default_rng(seed), n, s, n * s, ties)
-    got = solve._best_triple_pruned(*args)
-    ref = best_triple_kernel(*args)
-    assert all(same_bits(a, b) for a, b in zip(got, ref))
+@given(st.integers(0, 2**32 - 1), st.integers(1, 20), st.integers(3, 12), st.booleans(), st.integers(0, 2),
+       st.sampled_from([0.0, 0.3, 1.0]))
+def test_fused_triple_search_equals_numpy_hypothesis(seed, n, s, ties, kind, gamma):
+    rng = np.random.default_rng(seed)
+    ref, sel, keep, wx, wy, z = _triple_instance(rng, n, s, n * s, ties)
+    opts = LocalizeOptions(eps_s=0.1, gamma_d=gamma, gamma_h=gamma)
+    gd, gh = _precisions(rng, len(wx), kind)
+    got = solve.best_triples(ref, sel, keep, wx, wy, z, opts, gd, gh)
+    with np.errstate(all="ignore"):
+        ref_ = solve.best_triples_numpy(ref, sel, keep, wx, wy, z, opts, gd, gh)
+    assert all(same_bits(a, b) for a, b in zip(got, ref_))
 
 
 def _starts(node):

@@ -50,6 +50,7 @@ from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, tri
 from ..reasons import Reason
 from .certify import (
     annulus_bounds,
+    best_triple_kernel,
     build_constraints,
     region_check,
     region_kernel,
@@ -318,10 +319,28 @@ def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, gd=None, gh=N
     """Per node the triple of kept certifying ranges with the smallest Eq. (3.9) value at ``ref``.
 
     Returns (rows (n, 3) range indices or -1, beta_min (n,), d_min (n,), eq39 (n,), E_d max (n,)).
-    E_d (Eq. 3.6) is evaluated at the kept certifying ranges only (+inf elsewhere: never read);
-    the search is :func:`_best_triple_pruned` (the same answer as
-    :func:`~skyloc.localize.certify.best_triple_kernel`, fewer sines); :func:`best_triples_reference`
-    is the oracle.
+    One numba loop per node (:func:`_best_triple_fused`): the distances and E_d (Eq. 3.6) of its
+    kept certifying ranges, then the search of
+    :func:`~skyloc.localize.certify.best_triple_kernel` skipping the triples that cannot win.
+    :func:`best_triples_numpy` (numpy E_d and that kernel) is compared with it bit for bit;
+    :func:`best_triples_reference` (every triple in numpy) is the oracle of both.
+    """
+    m = len(wx)
+    g_d = np.full(1, float(opts.gamma_d)) if gd is None else np.ascontiguousarray(np.broadcast_to(gd, (m,)), float)
+    g_h = np.full(1, float(opts.gamma_h)) if gh is None else np.ascontiguousarray(np.broadcast_to(gh, (m,)), float)
+    cols, beta, val, dmin, edmax = _best_triple_fused(
+        np.ascontiguousarray(ref, float), np.ascontiguousarray(sel), np.ascontiguousarray(keep), wx, wy,
+        np.ascontiguousarray(z, float), g_d, g_h, float(opts.eps_s))
+    has = cols[:, 0] >= 0
+    r = np.where(has[:, None], np.take_along_axis(np.where(sel >= 0, sel, 0), np.maximum(cols, 0), 1), -1)
+    return r, np.where(has, beta, np.nan), np.where(has, dmin, np.nan), val, np.where(has, edmax, np.nan)
+
+
+def best_triples_numpy(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, gd=None, gh=None):
+    """:func:`best_triples` in numpy and :func:`~skyloc.localize.certify.best_triple_kernel` (its reference).
+
+    E_d by :func:`~skyloc.model.errors.ground_error_combined` at the kept certifying ranges; the
+    fused loop of :func:`best_triples` equals it bit for bit (tests).
     """
     n = len(sel)
     safe = np.where(sel >= 0, sel, 0)
@@ -335,8 +354,8 @@ def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, gd=None, gh=N
         e = ground_error_combined(dist, z[rows], opts.eps_s, _at(gd, opts.gamma_d, rows, z.shape),
                                   _at(gh, opts.gamma_h, rows, z.shape))
     ed[rows] = np.where(np.isfinite(e), e, np.inf)
-    cols, beta, val = _best_triple_pruned(np.ascontiguousarray(ref, float), np.ascontiguousarray(sel),
-                                          np.ascontiguousarray(keep), wx, wy, ed)
+    cols, beta, val = best_triple_kernel(np.ascontiguousarray(ref, float), np.ascontiguousarray(sel),
+                                         np.ascontiguousarray(keep), wx, wy, ed)
     has = cols[:, 0] >= 0
     r = np.where(has[:, None], np.take_along_axis(safe, np.maximum(cols, 0), 1), -1)
     rr = np.maximum(r, 0)
@@ -350,23 +369,41 @@ def _at(g, default: float, rows: np.ndarray, shape: tuple) -> float | np.ndarray
     return default if g is None else np.broadcast_to(np.asarray(g, float), shape)[rows]
 
 
-@njit(cache=True)
-def _best_triple_pruned(ref, sel, keep, wx, wy, ed):
-    """:func:`~skyloc.localize.certify.best_triple_kernel` (its oracle), skipping triples that cannot win.
+@njit(cache=True, inline="always")
+def _ground_error(d, h, eps_s, gamma_d, gamma_h):
+    """Eq. (3.6) as :func:`~skyloc.model.errors.ground_error_combined` computes it (same operations, same order)."""
+    if d > 0:
+        r = h / d
+        ratio = r * r
+    else:
+        ratio = math.inf if h > 0 else 0.0
+    return abs(gamma_d) + abs(gamma_h) * h / d + abs(eps_s) * math.sqrt(1.0 + ratio)
 
-    A triple's beta_min is at most 60 deg (its three angles sum to 180) and at most the angle
-    between any two of its lines, and sin(x) <= x, so its Eq. (3.9) value E_d / sin(beta_min / 2)
-    is at least 2 E_d and at least 2 E_d / beta_min: a pair (or triple) whose lower bound already
-    reaches the best value so far can only tie or lose, and the oracle keeps the first strict
-    minimum. Same visiting order, same arithmetic where evaluated, so the same result; the margins
-    (1e-9 relative, 1e-12 rad) cover the rounding of the computed angles and sine. ``ed`` has no
-    NaN (:func:`best_triples` gives +inf where E_d is not finite).
+
+@njit(cache=True, error_model="numpy")
+def _best_triple_fused(ref, sel, keep, wx, wy, z, gdc, ghc, eps_s):
+    """Per node: its kept ranges' distances and E_d, then the best triple, skipping triples that cannot win.
+
+    The search is :func:`~skyloc.localize.certify.best_triple_kernel`'s (its oracle): a triple's
+    beta_min is at most 60 deg (its three angles sum to 180) and at most the angle between any two
+    of its lines, and sin(x) <= x, so its Eq. (3.9) value E_d / sin(beta_min / 2) is at least
+    2 E_d and at least 2 E_d / beta_min: a pair (or triple) whose lower bound already reaches the
+    best value so far can only tie or lose, and the oracle keeps the first strict minimum. Same
+    visiting order, same arithmetic where evaluated, so the same result; the margins (1e-9
+    relative, 1e-12 rad) cover the rounding of the computed angles and sine. ``gdc``, ``ghc``: one
+    value per range or a single one. Returns (columns (n, 3) or -1, beta_min, value, d_min, E_d max).
     """
     n, s = sel.shape
+    sd = 1 if gdc.shape[0] == wx.shape[0] else 0
+    sh = 1 if ghc.shape[0] == wx.shape[0] else 0
     cols = np.full((n, 3), -1, np.int64)
     beta = np.full(n, np.nan)
     val = np.full(n, np.inf)
+    dmin = np.full(n, np.nan)
+    edmax = np.full(n, np.nan)
     th = np.empty(s)
+    ed = np.empty(s)
+    dist = np.empty(s)
     shrink = 1.0 - 1e-9
     for j in range(n):
         px, py = ref[j, 0], ref[j, 1]
@@ -379,16 +416,20 @@ def _best_triple_pruned(ref, sel, keep, wx, wy, ed):
                 else:
                     t = math.atan2(dy, dx)
                     th[a] = t % math.pi
+                d = math.hypot(wx[r] - px, wy[r] - py)  # np.hypot is libm's hypot, as math.hypot here
+                e = _ground_error(d, z[r], eps_s, gdc[r * sd], ghc[r * sh])
+                dist[a] = d
+                ed[a] = e if abs(e) < math.inf else math.inf  # np.isfinite, else +inf
         for a in range(s):
             if not keep[j, a] or th[a] != th[a]:
                 continue
-            ea = ed[sel[j, a]]
+            ea = ed[a]
             if 2.0 * ea * shrink >= val[j]:
                 continue
             for b in range(a + 1, s):
                 if not keep[j, b] or th[b] != th[b]:
                     continue
-                eab = max(ea, ed[sel[j, b]])
+                eab = max(ea, ed[b])
                 gap = abs(th[a] - th[b])
                 gap = min(gap, math.pi - gap)  # beta_min of a triple with a and b is at most this
                 if 2.0 * eab * shrink >= val[j] * (gap + 1e-12):
@@ -396,7 +437,7 @@ def _best_triple_pruned(ref, sel, keep, wx, wy, ed):
                 for c in range(b + 1, s):
                     if not keep[j, c] or th[c] != th[c]:
                         continue
-                    e = max(ed[sel[j, a]], ed[sel[j, b]], ed[sel[j, c]])
+                    e = max(ed[a], ed[b], ed[c])
                     if 2.0 * e * shrink >= val[j]:
                         continue
                     t1, t2, t3 = th[a], th[b], th[c]
@@ -416,7 +457,11 @@ def _best_triple_pruned(ref, sel, keep, wx, wy, ed):
                         val[j] = v
                         beta[j] = bmin
                         cols[j, 0], cols[j, 1], cols[j, 2] = a, b, c
-    return cols, beta, val
+        if cols[j, 0] >= 0:
+            a, b, c = cols[j, 0], cols[j, 1], cols[j, 2]
+            dmin[j] = _np_min(_np_min(dist[a], dist[b]), dist[c])
+            edmax[j] = max(ed[a], ed[b], ed[c])
+    return cols, beta, val, dmin, edmax
 
 
 def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chunk: int = 2000, gd=None, gh=None):
@@ -744,6 +789,14 @@ def row_columns_reference(rec: np.ndarray, opts: LocalizeOptions, node_height_ma
 def _np_max(x, y):
     """``np.maximum`` of two floats: NaN if either is, else the larger (y when equal)."""
     if x != x or x > y:
+        return x
+    return y
+
+
+@njit(cache=True, inline="always")
+def _np_min(x, y):
+    """``np.minimum`` of two floats: NaN if either is, else the smaller (y when equal)."""
+    if x != x or x < y:
         return x
     return y
 
