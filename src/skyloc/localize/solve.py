@@ -26,6 +26,8 @@ squares).
 
 from __future__ import annotations
 
+import functools
+import gc
 import itertools
 import math
 import os
@@ -35,7 +37,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 from numba import njit
@@ -317,18 +319,41 @@ def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, gd=None, gh=N
     """Per node the triple of kept certifying ranges with the smallest Eq. (3.9) value at ``ref``.
 
     Returns (rows (n, 3) range indices or -1, beta_min (n,), d_min (n,), eq39 (n,), E_d max (n,)).
-    (:func:`~skyloc.localize.certify.best_triple_kernel`; :func:`best_triples_reference` is its oracle.)
+    One numba loop per node (:func:`_best_triple_fused`): the distances and E_d (Eq. 3.6) of its
+    kept certifying ranges, then the search of
+    :func:`~skyloc.localize.certify.best_triple_kernel` skipping the triples that cannot win.
+    :func:`best_triples_numpy` (numpy E_d and that kernel) is compared with it bit for bit;
+    :func:`best_triples_reference` (every triple in numpy) is the oracle of both.
+    """
+    m = len(wx)
+    g_d = np.full(1, float(opts.gamma_d)) if gd is None else np.ascontiguousarray(np.broadcast_to(gd, (m,)), float)
+    g_h = np.full(1, float(opts.gamma_h)) if gh is None else np.ascontiguousarray(np.broadcast_to(gh, (m,)), float)
+    cols, beta, val, dmin, edmax = _best_triple_fused(
+        np.ascontiguousarray(ref, float), np.ascontiguousarray(sel), np.ascontiguousarray(keep), wx, wy,
+        np.ascontiguousarray(z, float), g_d, g_h, float(opts.eps_s))
+    has = cols[:, 0] >= 0
+    r = np.where(has[:, None], np.take_along_axis(np.where(sel >= 0, sel, 0), np.maximum(cols, 0), 1), -1)
+    return r, np.where(has, beta, np.nan), np.where(has, dmin, np.nan), val, np.where(has, edmax, np.nan)
+
+
+def best_triples_numpy(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, gd=None, gh=None):
+    """:func:`best_triples` in numpy and :func:`~skyloc.localize.certify.best_triple_kernel` (its reference).
+
+    E_d by :func:`~skyloc.model.errors.ground_error_combined` at the kept certifying ranges; the
+    fused loop of :func:`best_triples` equals it bit for bit (tests).
     """
     n = len(sel)
     safe = np.where(sel >= 0, sel, 0)
+    rows = sel[keep]
+    owner = np.broadcast_to(np.arange(n)[:, None], sel.shape)[keep]
+    dist_all = np.full(len(wx), np.nan)
+    ed = np.full(len(wx), np.inf)
     with np.errstate(divide="ignore", invalid="ignore"):
-        dist_all = np.full(len(wx), np.nan)
-        rows = sel[keep]
-        owner = np.broadcast_to(np.arange(n)[:, None], sel.shape)[keep]
-        dist_all[rows] = np.hypot(wx[rows] - ref[owner, 0], wy[rows] - ref[owner, 1])
-        ed = ground_error_combined(dist_all, z, opts.eps_s, opts.gamma_d if gd is None else gd,
-                                   opts.gamma_h if gh is None else gh)
-    ed = np.where(np.isfinite(ed), ed, np.inf)
+        dist = np.hypot(wx[rows] - ref[owner, 0], wy[rows] - ref[owner, 1])
+        dist_all[rows] = dist
+        e = ground_error_combined(dist, z[rows], opts.eps_s, _at(gd, opts.gamma_d, rows, z.shape),
+                                  _at(gh, opts.gamma_h, rows, z.shape))
+    ed[rows] = np.where(np.isfinite(e), e, np.inf)
     cols, beta, val = best_triple_kernel(np.ascontiguousarray(ref, float), np.ascontiguousarray(sel),
                                          np.ascontiguousarray(keep), wx, wy, ed)
     has = cols[:, 0] >= 0
@@ -337,6 +362,106 @@ def best_triples(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, gd=None, gh=N
     dmin = np.where(has, dist_all[rr].min(1), np.nan)
     edmax = np.where(has, ed[rr].max(1), np.nan)
     return r, np.where(has, beta, np.nan), dmin, val, edmax
+
+
+def _at(g, default: float, rows: np.ndarray, shape: tuple) -> float | np.ndarray:
+    """A per-row precision (or None: the option ``default``) at ``rows``."""
+    return default if g is None else np.broadcast_to(np.asarray(g, float), shape)[rows]
+
+
+@njit(cache=True, inline="always")
+def _ground_error(d, h, eps_s, gamma_d, gamma_h):
+    """Eq. (3.6) as :func:`~skyloc.model.errors.ground_error_combined` computes it (same operations, same order)."""
+    if d > 0:
+        r = h / d
+        ratio = r * r
+    else:
+        ratio = math.inf if h > 0 else 0.0
+    return abs(gamma_d) + abs(gamma_h) * h / d + abs(eps_s) * math.sqrt(1.0 + ratio)
+
+
+@njit(cache=True, error_model="numpy")
+def _best_triple_fused(ref, sel, keep, wx, wy, z, gdc, ghc, eps_s):
+    """Per node: its kept ranges' distances and E_d, then the best triple, skipping triples that cannot win.
+
+    The search is :func:`~skyloc.localize.certify.best_triple_kernel`'s (its oracle): a triple's
+    beta_min is at most 60 deg (its three angles sum to 180) and at most the angle between any two
+    of its lines, and sin(x) <= x, so its Eq. (3.9) value E_d / sin(beta_min / 2) is at least
+    2 E_d and at least 2 E_d / beta_min: a pair (or triple) whose lower bound already reaches the
+    best value so far can only tie or lose, and the oracle keeps the first strict minimum. Same
+    visiting order, same arithmetic where evaluated, so the same result; the margins (1e-9
+    relative, 1e-12 rad) cover the rounding of the computed angles and sine. ``gdc``, ``ghc``: one
+    value per range or a single one. Returns (columns (n, 3) or -1, beta_min, value, d_min, E_d max).
+    """
+    n, s = sel.shape
+    sd = 1 if gdc.shape[0] == wx.shape[0] else 0
+    sh = 1 if ghc.shape[0] == wx.shape[0] else 0
+    cols = np.full((n, 3), -1, np.int64)
+    beta = np.full(n, np.nan)
+    val = np.full(n, np.inf)
+    dmin = np.full(n, np.nan)
+    edmax = np.full(n, np.nan)
+    th = np.empty(s)
+    ed = np.empty(s)
+    dist = np.empty(s)
+    shrink = 1.0 - 1e-9
+    for j in range(n):
+        px, py = ref[j, 0], ref[j, 1]
+        for a in range(s):
+            if keep[j, a]:
+                r = sel[j, a]
+                dx, dy = wx[r] - px, wy[r] - py
+                if dx == 0.0 and dy == 0.0:
+                    th[a] = np.nan
+                else:
+                    t = math.atan2(dy, dx)
+                    th[a] = t % math.pi
+                d = math.hypot(wx[r] - px, wy[r] - py)  # np.hypot is libm's hypot, as math.hypot here
+                e = _ground_error(d, z[r], eps_s, gdc[r * sd], ghc[r * sh])
+                dist[a] = d
+                ed[a] = e if abs(e) < math.inf else math.inf  # np.isfinite, else +inf
+        for a in range(s):
+            if not keep[j, a] or th[a] != th[a]:
+                continue
+            ea = ed[a]
+            if 2.0 * ea * shrink >= val[j]:
+                continue
+            for b in range(a + 1, s):
+                if not keep[j, b] or th[b] != th[b]:
+                    continue
+                eab = max(ea, ed[b])
+                gap = abs(th[a] - th[b])
+                gap = min(gap, math.pi - gap)  # beta_min of a triple with a and b is at most this
+                if 2.0 * eab * shrink >= val[j] * (gap + 1e-12):
+                    continue
+                for c in range(b + 1, s):
+                    if not keep[j, c] or th[c] != th[c]:
+                        continue
+                    e = max(ed[a], ed[b], ed[c])
+                    if 2.0 * e * shrink >= val[j]:
+                        continue
+                    t1, t2, t3 = th[a], th[b], th[c]
+                    if t1 > t2:
+                        t1, t2 = t2, t1
+                    if t2 > t3:
+                        t2, t3 = t3, t2
+                    if t1 > t2:
+                        t1, t2 = t2, t1
+                    bmin = min(t2 - t1, t3 - t2, math.pi - (t3 - t1))
+                    if bmin <= 1e-9:
+                        continue
+                    if 2.0 * e * shrink >= val[j] * bmin:
+                        continue
+                    v = e / math.sin(bmin / 2.0)
+                    if v < val[j]:
+                        val[j] = v
+                        beta[j] = bmin
+                        cols[j, 0], cols[j, 1], cols[j, 2] = a, b, c
+        if cols[j, 0] >= 0:
+            a, b, c = cols[j, 0], cols[j, 1], cols[j, 2]
+            dmin[j] = _np_min(_np_min(dist[a], dist[b]), dist[c])
+            edmax[j] = max(ed[a], ed[b], ed[c])
+    return cols, beta, val, dmin, edmax
 
 
 def best_triples_reference(ref, sel, keep, wx, wy, z, opts: LocalizeOptions, chunk: int = 2000, gd=None, gh=None):
@@ -396,6 +521,38 @@ def _by_node_then_line(rec: np.ndarray) -> np.ndarray:
     return np.lexsort((line, rec["node"]))
 
 
+def _node_runs(rec: np.ndarray, check: bool = True) -> np.ndarray | None:
+    """The first row of each run of equal node ids: ``np.flatnonzero(np.r_[True, node[1:] != node[:-1]])``.
+
+    With ``check``, None unless ``rec`` is already in the order of :func:`_by_node_then_line` (node
+    ids non-decreasing, lines increasing: a log written node by node). One pass over the records
+    that stops at the first row out of order (:func:`_runs_kernel`).
+    """
+    buf = np.empty(len(rec), np.int64)  # numpy's (lazily mapped pages): only the runs' pages are touched
+    cnt = _runs_kernel(rec["node"], rec["line"], check, buf)
+    return buf[:cnt].copy() if cnt >= 0 else None
+
+
+@njit(cache=True)
+def _runs_kernel(node, line, check, start):
+    """Fill ``start`` with the first row of each run of equal ids; their count, or -1 (``check``) out of order."""
+    m = node.shape[0]
+    cnt = 0
+    if m:
+        start[0] = 0
+        cnt = 1
+    for i in range(1, m):
+        a, b = node[i - 1], node[i]
+        if b != a:
+            if check and b < a:
+                return -1
+            start[cnt] = i
+            cnt += 1
+        if check and line[i] <= line[i - 1]:
+            return -1
+    return cnt
+
+
 def _bits(mask: np.ndarray, s: int) -> np.ndarray:
     """(n, s) bool of the bits of each int64 mask."""
     return ((mask[:, None] >> np.arange(s)[None, :]) & 1).astype(bool)
@@ -413,28 +570,23 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     certified centre of an accepted verdict, the least squares under ``least_squares``; else
     ``"least_squares"``).
     """
-    if len(rec):
+    start = _node_runs(rec)
+    if start is None:
         rec = take_records(rec, _by_node_then_line(rec))
-    node_col = rec["node"]
-    start = np.flatnonzero(np.r_[True, node_col[1:] != node_col[:-1]]) if len(rec) else np.zeros(0, np.int64)
-    ids = node_col[start]
+        start = _node_runs(rec, check=False)
+    ids = rec["node"][start]
     n = len(ids)
     if n == 0:
         return []
     offsets = np.r_[start, len(rec)].astype(np.int64)
     k = np.diff(offsets)
     node_of = np.repeat(np.arange(n), k)
-    wx, wy, z, s, o = (np.ascontiguousarray(rec[f]) for f in ("x", "y", "z", "range", "orientation"))
-    o = o.astype(np.int64)
     if opts.ground is not None:  # over relief: z above each node's lowest ground (node_heights)
         rec = rec.copy()
         rec["z"], a_max = node_heights(rec, opts, node_names)
-        z = np.ascontiguousarray(rec["z"])
     else:
         a_max = opts.node_height_max
-    gd, gh = row_precisions(rec, opts)
-    ground = ground_estimate(s, z, opts, a_max)
-    low, up, possible = annulus_bounds(s, z, opts.eps_s, gd, gh, a_max, possible=True)
+    wx, wy, z, o, gd, gh, ground, low, up, possible = row_columns(rec, opts, a_max)
     reason = np.full(n, int(Reason.LOCALIZED), np.int64)
     why: dict[int, str] = {}
     reason[k < 3] = Reason.TOO_FEW
@@ -488,12 +640,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     loc = reason == Reason.LOCALIZED
     pos[~loc] = np.nan
     bound[~loc] = np.nan
-    # residual RMS over the used ranges, at the final estimate
-    dist_all = np.hypot(pos[node_of, 0] - wx, pos[node_of, 1] - wy)
-    r2 = np.where(used, (dist_all - ground) ** 2, 0.0)
-    n_used = np.bincount(node_of, weights=used.astype(float), minlength=n)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rms = np.sqrt(np.bincount(node_of, weights=r2, minlength=n) / n_used)
+    n_used, rms = residual_rms(offsets, pos, wx, wy, ground, used)
     keep_s = (sel >= 0) & ~_bits(omask, s_cols)
     trip, beta, tdmin, eq39, edmax = best_triples(np.where(loc[:, None], pos, 0.0), sel, keep_s & loc[:, None],
                                                    wx, wy, z, opts, gd, gh)
@@ -515,6 +662,47 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
                sel=sel, keep_s=keep_s, trip=trip, beta=beta, tdmin=tdmin, eq39=eq39, edmax=edmax,
                secure=secure, opts=opts, ls_pos=ls_pos)
     return node_dicts(out)
+
+
+def residual_rms(offsets: np.ndarray, pos: np.ndarray, wx: np.ndarray, wy: np.ndarray, ground: np.ndarray,
+                 used: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per node (CSR ``offsets``): the used ranges' count and the RMS of the residuals of Eq. (3.8) at ``pos``.
+
+    The residual of a range is |pos - w_i| - d_i. One numba loop (:func:`_rms_kernel`, sums in row
+    order as ``np.bincount`` does); :func:`residual_rms_reference` is its numpy oracle. NaN where
+    a node has no used range or no position.
+    """
+    return _rms_kernel(offsets, np.ascontiguousarray(pos, float), wx, wy, ground, used)
+
+
+@njit(cache=True, error_model="numpy")
+def _rms_kernel(offsets, pos, wx, wy, ground, used):
+    n = offsets.shape[0] - 1
+    n_used, rms = np.zeros(n), np.empty(n)
+    for j in range(n):
+        px, py = pos[j, 0], pos[j, 1]
+        acc, cnt = 0.0, 0.0
+        for i in range(offsets[j], offsets[j + 1]):
+            if used[i]:  # np.hypot is libm's hypot, as math.hypot in numba
+                r = math.hypot(px - wx[i], py - wy[i]) - ground[i]
+                acc += r * r
+                cnt += 1.0
+        n_used[j] = cnt
+        rms[j] = math.sqrt(acc / cnt)
+    return n_used, rms
+
+
+def residual_rms_reference(offsets, pos, wx, wy, ground, used) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy form of :func:`residual_rms` (its oracle)."""
+    k = np.diff(offsets)
+    n = len(k)
+    node_of = np.repeat(np.arange(n), k)
+    dist_all = np.hypot(pos[node_of, 0] - wx, pos[node_of, 1] - wy)
+    r2 = np.where(used, (dist_all - ground) ** 2, 0.0)
+    n_used = np.bincount(node_of, weights=used.astype(float), minlength=n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(np.bincount(node_of, weights=r2, minlength=n) / n_used)
+    return n_used, rms
 
 
 def row_precisions(rec: np.ndarray, opts: LocalizeOptions) -> tuple[np.ndarray, np.ndarray]:
@@ -543,6 +731,109 @@ def ground_estimate(slant, z, opts: LocalizeOptions, node_height_max=None) -> np
     dz = np.asarray(z, float) - 0.5 * np.asarray(a, float)
     s = np.asarray(slant, float)
     return np.sqrt(np.maximum(s * s - dz * dz, 0.0))
+
+
+class _Rows(NamedTuple):
+    """The per-row columns of one batch (:func:`row_columns`), each (m,) contiguous.
+
+    The log's x, y, z (over relief: above the node's lowest ground), the orientation (int64, -1
+    none), each row's gamma_d and gamma_h, the ground distance of the estimator and the annulus
+    [low, up] with whether the range is possible at all.
+    """
+
+    wx: np.ndarray
+    wy: np.ndarray
+    z: np.ndarray
+    o: np.ndarray
+    gd: np.ndarray
+    gh: np.ndarray
+    ground: np.ndarray
+    low: np.ndarray
+    up: np.ndarray
+    possible: np.ndarray
+
+
+def row_columns(rec: np.ndarray, opts: LocalizeOptions, node_height_max: float | np.ndarray) -> _Rows:
+    """The columns of ``rec`` and each row's gamma_d, gamma_h, ground distance and annulus, in one pass.
+
+    :func:`row_precisions`, :func:`ground_estimate` and
+    :func:`~skyloc.localize.certify.annulus_bounds` fused in one numba loop over the records
+    (:func:`_rows_kernel`: the same floating-point operations in the same order, so the same bits;
+    five strided field copies and a dozen temporaries over every row otherwise);
+    :func:`row_columns_reference` is its numpy oracle. ``node_height_max``: a_max, a number or one
+    value per row (:func:`node_heights`).
+    """
+    cols = rec.dtype.names or ()
+    absent = np.full(1, np.nan)  # read for every row (stride 0): the option, as for an empty field
+    a = np.asarray(node_height_max, float)
+    m = len(rec)
+    # the outputs are numpy's: numpy asks for huge pages for large arrays (numba's own allocations
+    # fault in 4 KiB pages, which cost 5x the loop itself here)
+    out = _Rows(*(np.empty(m, t) for t in (float,) * 3 + (np.int64,) + (float,) * 5 + (bool,)))
+    _rows_kernel(rec["x"], rec["y"], rec["z"], rec["range"], rec["orientation"],
+                 rec["gamma_d"] if "gamma_d" in cols else absent, rec["gamma_h"] if "gamma_h" in cols else absent,
+                 np.ascontiguousarray(a.reshape(-1)), float(opts.eps_s), float(opts.gamma_d), float(opts.gamma_h), *out)
+    return out
+
+
+def row_columns_reference(rec: np.ndarray, opts: LocalizeOptions, node_height_max: float | np.ndarray) -> _Rows:
+    """The numpy form of :func:`row_columns` (its oracle): the functions it fuses, one after another."""
+    wx, wy, z, s, o = (np.ascontiguousarray(rec[f]) for f in ("x", "y", "z", "range", "orientation"))
+    gd, gh = row_precisions(rec, opts)
+    ground = ground_estimate(s, z, opts, node_height_max)
+    low, up, possible = annulus_bounds(s, z, opts.eps_s, gd, gh, node_height_max, possible=True)
+    return _Rows(wx, wy, z, o.astype(np.int64), gd, gh, ground, low, up, possible)
+
+
+@njit(cache=True, inline="always")
+def _np_max(x, y):
+    """``np.maximum`` of two floats: NaN if either is, else the larger (y when equal)."""
+    if x != x or x > y:
+        return x
+    return y
+
+
+@njit(cache=True, inline="always")
+def _np_min(x, y):
+    """``np.minimum`` of two floats: NaN if either is, else the smaller (y when equal)."""
+    if x != x or x < y:
+        return x
+    return y
+
+
+@njit(cache=True)
+def _rows_kernel(x, y, z, slant, orient, gdc, ghc, a, eps_s, gamma_d, gamma_h,
+                 wx, wy, zc, o, gd, gh, ground, low, up, possible):
+    """One loop over the records: the numpy operations of :func:`row_columns_reference`, in its order.
+
+    Ground distance sqrt(s'^2 - (z - a_max / 2)^2) (:func:`ground_estimate`); the annulus of the
+    exact form of Eq. (3.6) (:func:`~skyloc.localize.certify.annulus_bounds` with
+    :func:`~skyloc.localize.certify.vertical_range`). ``gdc``, ``ghc`` and ``a`` have one value per
+    row or a single one (read for every row); a NaN gamma is the option's. Fills ``wx`` ... ``possible``.
+    """
+    m = x.shape[0]
+    sd = 1 if gdc.shape[0] == m else 0
+    sh = 1 if ghc.shape[0] == m else 0
+    sa = 1 if a.shape[0] == m else 0
+    for i in range(m):
+        zi, si, ai = z[i], slant[i], a[i * sa]
+        g = gdc[i * sd]
+        gdi = gamma_d if g != g else g
+        g = ghc[i * sh]
+        ghi = gamma_h if g != g else g
+        wx[i], wy[i], zc[i], o[i], gd[i], gh[i] = x[i], y[i], zi, orient[i], gdi, ghi
+        dz = zi - 0.5 * ai
+        ground[i] = math.sqrt(_np_max(si * si - dz * dz, 0.0))
+        v_lo = _np_max(zi - ghi - ai, 0.0)
+        v_hi = _np_max(zi + ghi, ai + ghi - zi)
+        t = si + eps_s
+        reach = t * t - v_lo * v_lo
+        up[i] = gdi + math.sqrt(_np_max(reach, 0.0))
+        t = si - eps_s
+        q = t * t - v_hi * v_hi
+        lo = math.sqrt(_np_max(q, 0.0)) - gdi if si > eps_s and q > 0 else 0.0
+        low[i] = _np_max(lo, 0.0)
+        possible[i] = reach >= 0
 
 
 def _impossible_ranges(possible, node_of, n, line, reason, why) -> None:
@@ -615,6 +906,37 @@ def _flag_masks(o: _Out) -> list[tuple[str, np.ndarray]]:
     return flags
 
 
+def _flag_lists(masks: list[tuple[str, np.ndarray]], n: int) -> list[list[str]]:
+    """Each node's flag names, in the order of ``masks``: one list per distinct combination, copied per node."""
+    if not n:
+        return []
+    code = np.zeros(n, np.int64)
+    for b, (_, m) in enumerate(masks):
+        code |= m.astype(np.int64) << b
+    names = {c: tuple(name for b, (name, _) in enumerate(masks) if c >> b & 1) for c in np.unique(code).tolist()}
+    return [list(names[c]) for c in code.tolist()]
+
+
+def _gc_paused(f: Callable) -> Callable:
+    """Run ``f`` with Python's cyclic garbage collector paused (then restored as it was).
+
+    Building ~10^5 lists and dicts triggers a young-generation collection every 700 of them, each
+    scanning objects that cannot be garbage yet (20 % of :func:`node_dicts`); the dicts hold no
+    cycles, so nothing is left for the collector to find later.
+    """
+    @functools.wraps(f)
+    def paused(*args: Any, **kwargs: Any) -> Any:
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            return f(*args, **kwargs)
+        finally:
+            if was:
+                gc.enable()
+    return paused
+
+
+@_gc_paused
 def node_dicts(o: _Out) -> list[dict]:
     """The result dict of every node (see :func:`localize_records`), built from whole arrays.
 
@@ -626,29 +948,28 @@ def node_dicts(o: _Out) -> list[dict]:
     n = len(o.k)
     opts = o.opts
     names = o.names
-    node = ([names[int(i)] for i in o.ids] if names is not None else [str(int(i)) for i in o.ids])
+    ids = o.ids.tolist()
+    node = [names[i] for i in ids] if names is not None else [str(i) for i in ids]
     labels = {int(r): r.label for r in Reason}
-    reason = [labels[int(r)] for r in o.reason]
+    reason = [labels[r] for r in o.reason.tolist()]
     loc = o.loc.tolist()
-    x, y = o.pos[:, 0].tolist(), o.pos[:, 1].tolist()
-    bound, rms = o.bound.tolist(), o.rms.tolist()
+    x, y, bound, rms = (_or_none(v, o.loc) for v in (o.pos[:, 0], o.pos[:, 1], o.bound, o.rms))
     k = o.k.tolist()
-    n_used = o.n_used.astype(np.int64).tolist()
+    n_used = np.where(o.loc, o.n_used.astype(np.int64), 0).tolist()
     out_lines = o.line[o.is_out].tolist()
     n_out = np.add.reduceat(o.is_out.astype(np.int64), o.offsets[:-1]) if len(o.is_out) else np.zeros(n, np.int64)
     out_off = np.r_[0, np.cumsum(n_out)].tolist()
+    n_out_l = n_out.tolist()
+    out_l = [out_lines[a:b] for a, b in zip(out_off, out_off[1:])]
     cert = o.line[o.sel[o.keep_s & o.loc[:, None]]].tolist()
     cert_off = np.r_[0, np.cumsum((o.keep_s & o.loc[:, None]).sum(1))].tolist()
     t = np.maximum(o.trip, 0)
     has_trip = (o.trip[:, 0] >= 0).tolist()
     t_lines = o.line[t].tolist()
     t_way = np.stack([o.wx[t], o.wy[t]], -1).tolist()
-    t_beta = [math.degrees(v) for v in o.beta.tolist()]
+    t_beta = np.degrees(o.beta).tolist()  # x * (180 / pi), as math.degrees
     t_dmin, t_eq39 = o.tdmin.tolist(), o.eq39.tolist()
-    flag_lists: list[list[str]] = [[] for _ in range(n)]
-    masks = _flag_masks(o)
-    for i in np.flatnonzero(np.any(np.column_stack([m for _, m in masks]), axis=1)) if n else []:
-        flag_lists[i] = [name for name, m in masks if m[i]]
+    flag_lists = _flag_lists(_flag_masks(o), n)
     ls = o.ls_pos.tolist() if o.ls_pos is not None else [[math.nan] * 2] * n
     has_ls = (np.isfinite(o.ls_pos).all(1) if o.ls_pos is not None else np.zeros(n, bool)).tolist()
     dmin_imp = None
@@ -661,32 +982,38 @@ def node_dicts(o: _Out) -> list[dict]:
         dmin_imp = np.full(n, np.nan)
         dmin_imp[o.loc] = implied_d_min(opts.precision, zt[o.loc], opts.eps_s, opts.gamma_d, opts.gamma_h)
         dmin_imp = dmin_imp.tolist()
-    out = []
-    why = o.why
-    for j in range(n):
-        lj = loc[j]
-        d = {"node": node[j], "x": x[j] if lj else None, "y": y[j] if lj else None,
-             "bound_m": bound[j] if lj else None, "ranges": k[j], "ranges_used": n_used[j] if lj else 0,
-             "outliers": out_off[j + 1] - out_off[j], "outlier_lines": out_lines[out_off[j]:out_off[j + 1]],
-             "reason": reason[j], "residual_rms_m": rms[j] if lj else None}
-        if j in why:
-            d["why"] = why[j]
-        if lj:
-            d["certifying_lines"] = cert[cert_off[j]:cert_off[j + 1]]
-            if has_trip[j]:
-                d["triple"] = {"lines": t_lines[j], "waypoints": t_way[j], "beta_min_deg": t_beta[j],
-                               "d_min_m": t_dmin[j], "eq39_m": t_eq39[j]}
-            if dmin_imp is not None:
-                d["d_min_implied_m"] = dmin_imp[j]
-        if o.secure is not None:
+    # the keys of every dict in the reference's order: the common ones in one comprehension, then
+    # the optional ones pass by pass (each pass appends after the keys of the one before)
+    out = [{"node": a, "x": b, "y": c, "bound_m": d, "ranges": e, "ranges_used": f, "outliers": g,
+            "outlier_lines": h, "reason": i, "residual_rms_m": r}
+           for a, b, c, d, e, f, g, h, i, r in zip(node, x, y, bound, k, n_used, n_out_l, out_l, reason, rms)]
+    for j, text in sorted(o.why.items()):
+        out[j]["why"] = text
+    for j in np.flatnonzero(o.loc).tolist():
+        d = out[j]
+        d["certifying_lines"] = cert[cert_off[j]:cert_off[j + 1]]
+        if has_trip[j]:
+            d["triple"] = {"lines": t_lines[j], "waypoints": t_way[j], "beta_min_deg": t_beta[j],
+                           "d_min_m": t_dmin[j], "eq39_m": t_eq39[j]}
+        if dmin_imp is not None:
+            d["d_min_implied_m"] = dmin_imp[j]
+    if o.secure is not None:
+        for j, (d, lj) in enumerate(zip(out, loc)):
             d["secure"] = o.secure[j]
             if lj:
                 d["position"] = "secure_centre" if has_ls[j] else "least_squares"
                 if has_ls[j]:
                     d["least_squares"] = {"x": ls[j][0], "y": ls[j][1]}
-        d["flags"] = flag_lists[j]
-        out.append(d)
+    for d, f in zip(out, flag_lists):
+        d["flags"] = f
     return out
+
+
+def _or_none(values: np.ndarray, keep: np.ndarray) -> list:
+    """``values.tolist()`` with None where not ``keep``."""
+    v = values.astype(object)
+    v[~keep] = None
+    return v.tolist()
 
 
 def node_dicts_reference(o: _Out) -> list[dict]:
