@@ -29,7 +29,7 @@ from numba import njit
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-__all__ = ["N_BINS", "provably_long", "select_certifying", "select_certifying_reference"]
+__all__ = ["N_BINS", "provably_long", "select_certifying", "select_certifying_reference", "select_certifying_rows"]
 
 #: Direction bins of 30 deg over the full turn.
 N_BINS = 12
@@ -61,38 +61,65 @@ def select_certifying(node_of: ArrayLike, wx: ArrayLike, wy: ArrayLike, low: Arr
     return _select_kernel(offsets, b, key, wx, wy, per_bin, off_line)
 
 
+def select_certifying_rows(offsets: np.ndarray, nodes: ArrayLike, is_out: np.ndarray, wx: np.ndarray,
+                           wy: np.ndarray, low: np.ndarray, up: np.ndarray, ground: np.ndarray, ref: np.ndarray,
+                           per_bin: int = 1, off_line: int = 4) -> np.ndarray:
+    """:func:`select_certifying` of the live rows of some nodes of a CSR batch, as global row indices.
+
+    Parameters
+    ----------
+    offsets : (N + 1,) int, the rows of node j are ``offsets[j]:offsets[j + 1]`` of the row arrays.
+    nodes : (n,) int, the nodes to select for.
+    is_out : (m,) bool, rows left out (outliers already proved): never selected.
+    wx, wy, low, up, ground : (m,) the row arrays of the whole batch (see :func:`select_certifying`).
+    ref : (n, 2) the current estimate of each of ``nodes``.
+    per_bin, off_line : as in :func:`select_certifying`.
+
+    Returns
+    -------
+    (n, N_BINS * per_bin + off_line) int64, rows of ``wx`` padded with -1: the same sets as
+    ``select_certifying`` on the gathered live rows ``rl`` (ascending) mapped back through ``rl``,
+    in one loop per node over its rows in place (no gathered copies of the batch).
+    """
+    return _select_rows_kernel(np.asarray(offsets, np.int64), np.asarray(nodes, np.int64), is_out, wx, wy, low, up,
+                               ground, np.ascontiguousarray(ref, float), per_bin, off_line)
+
+
 @njit(cache=True)
-def _keys_kernel(offsets, wx, wy, low, up, ground, ref):
-    """:func:`_keys` in one loop over the rows (no temporaries); the same operations in the same order.
+def _key_bin(rx, ry, x, y, lo, u, g):
+    """Direction bin and rank key of one range (:func:`_keys`): the row body of :func:`_keys_kernel`.
 
     ``math.atan2`` may differ from numpy's (vectorized) ``arctan2`` in the last bit, which can move a
     range across a bin boundary only when its direction is within 1e-16 rad of one (any choice of
     bin is sound; the tests compare both).
     """
+    dx = rx - x
+    dy = ry - y
+    dist = math.hypot(dx, dy)
+    ang = math.atan2(dy, dx)
+    if ang < 0.0:
+        ang += 2 * math.pi  # np.mod(ang, 2 pi) for ang in [-pi, pi]
+    elif ang == 0.0:
+        ang = 0.0  # np.mod gives +0.0 for -0.0
+    q = int(ang / (2 * math.pi / N_BINS))
+    width = u - lo
+    excess = abs(g - dist) - width / 2.0
+    if excess < 0.0:
+        excess = 0.0
+    v = width + 2.0 * excess
+    return (q if q < N_BINS - 1 else N_BINS - 1), (v if math.isfinite(v) else np.inf)
+
+
+@njit(cache=True)
+def _keys_kernel(offsets, wx, wy, low, up, ground, ref):
+    """:func:`_keys` in one loop over the rows (no temporaries); the same operations in the same order."""
     m = wx.shape[0]
     b = np.empty(m, np.int64)
     key = np.empty(m)
-    two_pi = 2 * math.pi
-    step = 2 * math.pi / N_BINS
     for j in range(offsets.shape[0] - 1):
         rx, ry = ref[j, 0], ref[j, 1]
         for i in range(offsets[j], offsets[j + 1]):
-            dx = rx - wx[i]
-            dy = ry - wy[i]
-            dist = math.hypot(dx, dy)
-            ang = math.atan2(dy, dx)
-            if ang < 0.0:
-                ang += two_pi  # np.mod(ang, 2 pi) for ang in [-pi, pi]
-            elif ang == 0.0:
-                ang = 0.0  # np.mod gives +0.0 for -0.0
-            q = int(ang / step)
-            b[i] = q if q < N_BINS - 1 else N_BINS - 1
-            width = up[i] - low[i]
-            excess = abs(ground[i] - dist) - width / 2.0
-            if excess < 0.0:
-                excess = 0.0
-            v = width + 2.0 * excess
-            key[i] = v if math.isfinite(v) else np.inf
+            b[i], key[i] = _key_bin(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
     return b, key
 
 
@@ -101,54 +128,96 @@ def _select_kernel(offsets, b, key, wx, wy, per_bin, off_line):
     n = len(offsets) - 1
     nb = N_BINS * per_bin
     out = np.full((n, nb + off_line), -1, np.int64)
-    slot_key = np.empty(nb)
     most = 0
     for j in range(n):
         most = max(most, offsets[j + 1] - offsets[j])
     taken = np.zeros(most, np.bool_)
     score = np.empty(most)
+    slot_key = np.empty(nb)
     for j in range(n):
-        lo, hi = offsets[j], offsets[j + 1]
-        slot_key[:] = np.inf
-        for i in range(lo, hi):
-            base = b[i] * per_bin
-            # insert into the bin's sorted slots (stable: after equal keys)
-            pos = -1
-            for q in range(per_bin):
-                if out[j, base + q] < 0 or key[i] < slot_key[base + q]:
-                    pos = q
-                    break
-            if pos < 0:
-                continue
-            for q in range(per_bin - 1, pos, -1):
-                out[j, base + q] = out[j, base + q - 1]
-                slot_key[base + q] = slot_key[base + q - 1]
-            out[j, base + pos] = i
-            slot_key[base + pos] = key[i]
-        c = 0
-        mx = 0.0
-        my = 0.0
-        for q in range(nb):
-            if out[j, q] >= 0:
-                mx += wx[out[j, q]]
-                my += wy[out[j, q]]
-                c += 1
-        if off_line > 0 and c > 0:
-            _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx / c, my / c, taken, score)
-        # compact: valid entries first, in column order (column = bit index of the region)
-        c = 0
-        for q in range(nb + off_line):
-            v = out[j, q]
-            if v >= 0:
-                out[j, q] = -1
-                out[j, c] = v
-                c += 1
+        _select_node(out[j], offsets[j], offsets[j + 1], b, key, wx, wy, per_bin, off_line, taken, score, slot_key)
     return out
 
 
 @njit(cache=True)
-def _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
-    """Columns nb.. of node j: the ranges farthest from the principal line of those chosen by bin.
+def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, per_bin, off_line):
+    """:func:`select_certifying_rows`: per node, its live rows' keys into scratch, then :func:`_select_node`."""
+    n = nodes.shape[0]
+    nb = N_BINS * per_bin
+    out = np.full((n, nb + off_line), -1, np.int64)
+    most = 0
+    for t in range(n):
+        most = max(most, offsets[nodes[t] + 1] - offsets[nodes[t]])
+    rows = np.empty(most, np.int64)  # the node's live rows (ascending), then its local arrays
+    b = np.empty(most, np.int64)
+    key = np.empty(most)
+    x = np.empty(most)
+    y = np.empty(most)
+    taken = np.zeros(most, np.bool_)
+    score = np.empty(most)
+    slot_key = np.empty(nb)
+    for t in range(n):
+        j = nodes[t]
+        rx, ry = ref[t, 0], ref[t, 1]
+        c = 0
+        for i in range(offsets[j], offsets[j + 1]):
+            if is_out[i]:
+                continue
+            rows[c] = i
+            x[c], y[c] = wx[i], wy[i]
+            b[c], key[c] = _key_bin(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
+            c += 1
+        o = out[t]
+        _select_node(o, 0, c, b, key, x, y, per_bin, off_line, taken, score, slot_key)
+        for q in range(nb + off_line):
+            if o[q] >= 0:
+                o[q] = rows[o[q]]
+    return out
+
+
+@njit(cache=True)
+def _select_node(out, lo, hi, b, key, wx, wy, per_bin, off_line, taken, score, slot_key):
+    """Columns of one node (``out``, all -1 on entry) from its rows lo..hi of ``b``, ``key``, ``wx``, ``wy``."""
+    nb = N_BINS * per_bin
+    slot_key[:] = np.inf
+    for i in range(lo, hi):
+        base = b[i] * per_bin
+        # insert into the bin's sorted slots (stable: after equal keys)
+        pos = -1
+        for q in range(per_bin):
+            if out[base + q] < 0 or key[i] < slot_key[base + q]:
+                pos = q
+                break
+        if pos < 0:
+            continue
+        for q in range(per_bin - 1, pos, -1):
+            out[base + q] = out[base + q - 1]
+            slot_key[base + q] = slot_key[base + q - 1]
+        out[base + pos] = i
+        slot_key[base + pos] = key[i]
+    c = 0
+    mx = 0.0
+    my = 0.0
+    for q in range(nb):
+        if out[q] >= 0:
+            mx += wx[out[q]]
+            my += wy[out[q]]
+            c += 1
+    if off_line > 0 and c > 0:
+        _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx / c, my / c, taken, score)
+    # compact: valid entries first, in column order (column = bit index of the region)
+    c = 0
+    for q in range(nb + off_line):
+        v = out[q]
+        if v >= 0:
+            out[q] = -1
+            out[c] = v
+            c += 1
+
+
+@njit(cache=True)
+def _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
+    """Columns nb.. of one node's ``out``: the ranges farthest from the principal line of those chosen by bin.
 
     ``taken`` (all False on entry and on return) and ``score`` are scratch arrays of at least
     hi - lo entries: each row's score is computed once and a chosen row is marked, instead of
@@ -158,13 +227,13 @@ def _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
     sxx = 0.0
     syy = 0.0
     for q in range(nb):
-        if out[j, q] >= 0:
-            dx = wx[out[j, q]] - mx
-            dy = wy[out[j, q]] - my
+        if out[q] >= 0:
+            dx = wx[out[q]] - mx
+            dy = wy[out[q]] - my
             sxy += dx * dy
             sxx += dx * dx
             syy += dy * dy
-            taken[out[j, q] - lo] = True
+            taken[out[q] - lo] = True
     theta = 0.5 * math.atan2(2 * sxy, sxx - syy)
     ux, uy = math.cos(theta), math.sin(theta)
     for i in range(lo, hi):
@@ -181,11 +250,11 @@ def _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
                 best_s, best = sc, i
         if best < 0:
             break
-        out[j, nb + t] = best
+        out[nb + t] = best
         taken[best - lo] = True
     for q in range(nb + off_line):
-        if out[j, q] >= 0:
-            taken[out[j, q] - lo] = False
+        if out[q] >= 0:
+            taken[out[q] - lo] = False
 
 
 def select_certifying_reference(node_of: ArrayLike, wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLike,

@@ -54,7 +54,7 @@ from .certify import (
     region_kernel,
     region_reference,
 )
-from .outliers import N_BINS, provably_long, select_certifying
+from .outliers import N_BINS, provably_long, select_certifying_rows
 from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates, take_records
 
 if TYPE_CHECKING:
@@ -781,13 +781,9 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     """
     opts = e.opts
     s_cols = sel.shape[1]
-    rows_ok = _sub_csr(e.offsets, ok)[1]
-    local = np.repeat(np.arange(ok.size), e.k[ok])
-    live = ~is_out[rows_ok]
-    rl, local = rows_ok[live], local[live]  # the live rows of the nodes ok: gathered once
-    ssel = select_certifying(local, e.wx[rl], e.wy[rl], e.low[rl], e.up[rl], e.ground[rl], pos[ok], opts.per_bin,
-                             opts.off_line)
-    sel[ok] = np.where(ssel >= 0, rl[np.maximum(ssel, 0)], -1)
+    # over the live rows of the nodes ok, in place (no gathered copies), as global row indices
+    sel[ok] = select_certifying_rows(e.offsets, ok, is_out, e.wx, e.wy, e.low, e.up, e.ground, pos[ok], opts.per_bin,
+                                     opts.off_line)
     cons = build_constraints(e.wx, e.wy, e.low, e.up, e.o, sel[ok], e.gd)
     b0, om, uniq, _ = region_kernel(*cons, pos[ok], np.zeros(ok.size, np.int64), np.zeros(ok.size, bool),
                                     opts.tolerate, TAU)

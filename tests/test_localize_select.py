@@ -1,0 +1,81 @@
+"""The certification pass's in-place selection against the gathered one and the numpy reference, bit for bit."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skyloc.localize.outliers import select_certifying, select_certifying_reference, select_certifying_rows
+
+
+def _gathered(select, offsets, nodes, is_out, wx, wy, low, up, g, ref, pb, ol):
+    """What ``_certify_pass`` did before: gather the live rows of ``nodes``, select, map back."""
+    k = offsets[nodes + 1] - offsets[nodes]
+    rows = np.concatenate([np.arange(offsets[j], offsets[j + 1]) for j in nodes]) if len(nodes) else np.zeros(0, int)
+    local = np.repeat(np.arange(len(nodes)), k)
+    live = ~is_out[rows]
+    rl, local = rows[live], local[live]
+    if not rl.size:  # (the reference's gathers need a row)
+        return np.full((len(nodes), 12 * pb + ol), -1, np.int64)
+    with np.errstate(invalid="ignore"):  # infinite upper bounds (the reference's keys)
+        s = select(local, wx[rl], wy[rl], low[rl], up[rl], g[rl], ref, pb, ol)
+    return np.where(s >= 0, rl[np.maximum(s, 0)], -1)
+
+
+@st.composite
+def _batches(draw):
+    n = draw(st.integers(1, 7))
+    k = np.array(draw(st.lists(st.integers(0, 25), min_size=n, max_size=n)), np.int64)
+    offsets = np.r_[0, np.cumsum(k)].astype(np.int64)
+    m = int(offsets[-1])
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    grid = draw(st.sampled_from([1.0, 5.0, 0.0]))  # waypoints on a coarse grid: ties of keys and of directions
+    wx, wy = rng.uniform(-40, 40, m), rng.uniform(-40, 40, m)
+    if grid:
+        wx, wy = np.round(wx / grid) * grid, np.round(wy / grid) * grid
+    low = np.round(rng.uniform(0, 50, m), int(draw(st.integers(0, 3))))
+    up = low + np.round(rng.uniform(0, 2, m), 1)
+    up[rng.random(m) < draw(st.sampled_from([0.0, 0.1, 0.5]))] = np.inf  # infinite keys
+    g = (low + up) / 2 + rng.normal(0, 0.3, m)
+    g[~np.isfinite(g)] = low[~np.isfinite(g)]
+    is_out = rng.random(m) < draw(st.sampled_from([0.0, 0.2, 0.7, 1.0]))  # dead rows
+    nodes = np.flatnonzero(rng.random(n) < 0.8)
+    ref = np.round(rng.uniform(-40, 40, (len(nodes), 2)))
+    on = np.flatnonzero((rng.random(len(nodes)) < 0.2) & (k[nodes] > 0))
+    ref[on, 0], ref[on, 1] = wx[offsets[nodes[on]]], wy[offsets[nodes[on]]]  # on a waypoint: dx = dy = 0
+    pb = draw(st.integers(1, 3))
+    ol = draw(st.sampled_from([0, 1, 4]))
+    return offsets, nodes, is_out, wx, wy, low, up, g, ref, pb, ol
+
+
+@settings(max_examples=400, deadline=None)
+@given(_batches())
+def test_in_place_selection_equals_the_gathered_selection_and_its_reference(batch):
+    offsets, nodes, is_out, wx, wy, low, up, g, ref, pb, ol = batch
+    got = select_certifying_rows(offsets, nodes, is_out, wx, wy, low, up, g, ref, pb, ol)
+    assert got.shape == (len(nodes), 12 * pb + ol) and got.dtype == np.int64
+    np.testing.assert_array_equal(got, _gathered(select_certifying, *batch))
+    np.testing.assert_array_equal(got, _gathered(select_certifying_reference, *batch))
+    assert not is_out[got[got >= 0]].any()
+
+
+def test_in_place_selection_on_a_large_batch():
+    rng = np.random.default_rng(5)
+    n = 400
+    k = rng.integers(0, 120, n)
+    offsets = np.r_[0, np.cumsum(k)].astype(np.int64)
+    m = int(offsets[-1])
+    wx, wy = np.round(rng.uniform(-100, 100, m)), rng.uniform(-100, 100, m)
+    low = rng.uniform(0, 80, m)
+    up = low + rng.uniform(0, 2, m)
+    up[::37] = np.inf
+    g = (low + up) / 2 + rng.normal(0, 0.5, m)
+    g[::37] = low[::37]
+    is_out = rng.random(m) < 0.1
+    nodes = np.flatnonzero(rng.random(n) < 0.9)
+    ref = rng.uniform(-60, 60, (len(nodes), 2))
+    for pb, ol in ((1, 4), (2, 3), (1, 0)):
+        batch = (offsets, nodes, is_out, wx, wy, low, up, g, ref, pb, ol)
+        got = select_certifying_rows(*batch)
+        assert (got >= 0).sum() > 5 * len(nodes)
+        np.testing.assert_array_equal(got, _gathered(select_certifying, *batch))
