@@ -4,7 +4,13 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skyloc.localize.outliers import select_certifying, select_certifying_reference, select_certifying_rows
+from skyloc.localize.outliers import (
+    _key_bin,
+    _key_bin_fast,
+    select_certifying,
+    select_certifying_reference,
+    select_certifying_rows,
+)
 
 
 def _gathered(select, offsets, nodes, is_out, wx, wy, low, up, g, ref, pb, ol):
@@ -79,3 +85,45 @@ def test_in_place_selection_on_a_large_batch():
         got = select_certifying_rows(*batch)
         assert (got >= 0).sum() > 5 * len(nodes)
         np.testing.assert_array_equal(got, _gathered(select_certifying, *batch))
+
+
+_finite = st.floats(-1e3, 1e3, allow_nan=False)
+_any = st.one_of(_finite, st.sampled_from([0.0, -0.0, np.inf, -np.inf, np.nan, 1e-160, 1e200]))
+
+
+@settings(max_examples=3000, deadline=None)
+@given(rx=_finite, ry=_finite, r=st.one_of(st.floats(0.0, 300.0), st.sampled_from([0.0, 1e-300, 1e-155, 1e155])),
+       sector=st.integers(-1, 12), eps=st.sampled_from([0.0, 1e-16, -1e-16, 1e-13, -1e-13, 1e-10, -1e-10, 1e-8, -1e-8,
+                                                        0.3, -0.2]),
+       lo=st.one_of(st.floats(0.0, 300.0), _any), width=st.one_of(st.floats(0.0, 3.0), _any),
+       gap=st.sampled_from([0.0, 1e-15, -1e-15, 1e-11, -1e-11, 1e-7, -1e-7, 0.4, -0.3]), side=st.sampled_from([1, -1]),
+       g_raw=st.one_of(st.none(), _any))
+def test_fast_key_and_bin_are_the_exact_ones_wherever_sure(rx, ry, r, sector, eps, lo, width, gap, side, g_raw):
+    """Directions on and a hair off the bin boundaries, distances a hair inside and outside the clamp."""
+    ang = sector * np.pi / 6 + eps
+    x, y = rx - r * np.cos(ang), ry - r * np.sin(ang)
+    with np.errstate(invalid="ignore", over="ignore"):
+        dist = float(np.hypot(rx - x, ry - y))
+        up = lo + width
+        g = g_raw if g_raw is not None else dist + side * (width / 2 + gap)
+    q, v, sure = _key_bin_fast(rx, ry, x, y, lo, up, g)
+    if sure:
+        assert (q, v) == _key_bin(rx, ry, x, y, lo, up, g)
+
+
+def test_fast_key_and_bin_are_sure_for_most_ranges_and_exact_there():
+    rng = np.random.default_rng(3)
+    m = 20_000
+    rx, ry = rng.uniform(-1e3, 1e3, (2, m))
+    ang = rng.uniform(0, 2 * np.pi, m)
+    ang[::5] = np.pi / 6 * rng.integers(0, 12, len(ang[::5])) + rng.normal(0, 1e-9, len(ang[::5]))  # near boundaries
+    r = rng.uniform(0, 150, m)
+    x, y = rx - r * np.cos(ang), ry - r * np.sin(ang)
+    lo = rng.uniform(0, 150, m)
+    up = lo + rng.uniform(0, 2, m)
+    g = r + rng.normal(0, 0.5, m)
+    got = [_key_bin_fast(*a) for a in zip(rx, ry, x, y, lo, up, g)]
+    sure = np.array([s for _, _, s in got])
+    assert 0.4 < sure.mean() < 0.99
+    for t in np.flatnonzero(sure):
+        assert got[t][:2] == _key_bin(rx[t], ry[t], x[t], y[t], lo[t], up[t], g[t])

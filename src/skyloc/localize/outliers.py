@@ -87,27 +87,79 @@ def select_certifying_rows(offsets: np.ndarray, nodes: ArrayLike, is_out: np.nda
 
 @njit(cache=True)
 def _key_bin(rx, ry, x, y, lo, u, g):
-    """Direction bin and rank key of one range (:func:`_keys`): the row body of :func:`_keys_kernel`.
+    """Direction bin and rank key of one range (:func:`_keys`): the row body of :func:`_keys_kernel`."""
+    dx = rx - x
+    dy = ry - y
+    return _bin_of(dx, dy), _key_of(math.hypot(dx, dy), lo, u, g)
+
+
+@njit(cache=True)
+def _bin_of(dx, dy):
+    """The 30-deg bin of the direction (dx, dy): ``floor(mod(atan2(dy, dx), 2 pi) / (2 pi / 12))``, at most 11.
 
     ``math.atan2`` may differ from numpy's (vectorized) ``arctan2`` in the last bit, which can move a
     range across a bin boundary only when its direction is within 1e-16 rad of one (any choice of
     bin is sound; the tests compare both).
     """
-    dx = rx - x
-    dy = ry - y
-    dist = math.hypot(dx, dy)
     ang = math.atan2(dy, dx)
     if ang < 0.0:
         ang += 2 * math.pi  # np.mod(ang, 2 pi) for ang in [-pi, pi]
     elif ang == 0.0:
         ang = 0.0  # np.mod gives +0.0 for -0.0
     q = int(ang / (2 * math.pi / N_BINS))
+    return q if q < N_BINS - 1 else N_BINS - 1
+
+
+@njit(cache=True)
+def _key_of(dist, lo, u, g):
+    """The rank key width + 2 max(|g - dist| - width/2, 0) (inf where not finite)."""
     width = u - lo
     excess = abs(g - dist) - width / 2.0
     if excess < 0.0:
         excess = 0.0
     v = width + 2.0 * excess
-    return (q if q < N_BINS - 1 else N_BINS - 1), (v if math.isfinite(v) else np.inf)
+    return v if math.isfinite(v) else np.inf
+
+
+#: Relative margin of the fast paths' decisions (:func:`_key_bin_fast`): ~1e6 times their rounding errors.
+_MARGIN = 1e-9
+_SQRT3 = math.sqrt(3.0)
+
+
+@njit(cache=True)
+def _key_bin_fast(rx, ry, x, y, lo, u, g):
+    """:func:`_key_bin` without ``atan2`` and ``hypot``, and whether it is sure to be bit for bit the same.
+
+    Returns (bin, key, sure); where not ``sure`` (a direction near a bin boundary, a clamp in
+    doubt, an infinite or NaN input: rare) the caller takes :func:`_key_bin`. Branch-free (no
+    mispredictions on the bins, no ``atan2`` call the compiler might compute speculatively).
+
+    The bin: with phi = atan(|dy| / |dx|) the angle to the x axis, the signs of dx, dy (the
+    quadrant) and of sqrt(3) |dy| - |dx| (phi > 30 deg) and |dy| - sqrt(3) |dx| (phi > 60 deg)
+    give the 30-deg bin. It is sure when each of the four exceeds 1e-9 (|dx| + |dy|): the
+    direction is then > 4e-10 rad from every bin boundary, while ``atan2``, the turn and the
+    division of :func:`_bin_of` err by < 1e-14 rad, so they give the same bin.
+    The key: ``sqrt(dx^2 + dy^2)`` errs from ``hypot`` by a few ulps; where |g - dist| < width/2
+    with a margin of 1e-9 (|g| + dist + width) the excess is negative with either distance,
+    clamped to 0, and the key is the width whatever the distance.
+    """
+    dx = rx - x
+    dy = ry - y
+    ax, ay = abs(dx), abs(dy)
+    tol = _MARGIN * (ax + ay)
+    scaled = (ax + ay > 1e-150) & (ax + ay < 1e150)  # no squares underflow or overflow (false for NaN)
+    c30 = _SQRT3 * ay - ax
+    c60 = ay - _SQRT3 * ax
+    sub = np.int64(c30 > 0.0) + np.int64(c60 > 0.0)
+    mirror = np.int64((dx < 0.0) != (dy < 0.0))  # quadrants 2, 4: the angle is 180 or 360 deg - phi
+    q = 6 * np.int64(dy < 0.0) + sub + mirror * (5 - 2 * sub)
+    width = u - lo
+    dist = math.sqrt(dx * dx + dy * dy)
+    excess = 0.0
+    v = width + 2.0 * excess  # the same operations as _key_of's (width + 0.0 is not width for -0.0)
+    sure = (scaled & (ax > tol) & (ay > tol) & (abs(c30) > tol) & (abs(c60) > tol)
+            & (abs(g - dist) < width / 2.0 - _MARGIN * (abs(g) + dist + width)))  # false for inf, NaN
+    return q, (v if math.isfinite(v) else np.inf), sure
 
 
 @njit(cache=True)
@@ -149,6 +201,7 @@ def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, pe
     for t in range(n):
         most = max(most, offsets[nodes[t] + 1] - offsets[nodes[t]])
     rows = np.empty(most, np.int64)  # the node's live rows (ascending), then its local arrays
+    late = np.empty(most, np.int64)  # where _key_bin_fast is not sure
     b = np.empty(most, np.int64)
     key = np.empty(most)
     x = np.empty(most)
@@ -160,13 +213,18 @@ def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, pe
         j = nodes[t]
         rx, ry = ref[t, 0], ref[t, 1]
         c = 0
-        for i in range(offsets[j], offsets[j + 1]):
-            if is_out[i]:
-                continue
+        n_late = 0
+        for i in range(offsets[j], offsets[j + 1]):  # branch-free: a dead row is overwritten by the next
             rows[c] = i
             x[c], y[c] = wx[i], wy[i]
-            b[c], key[c] = _key_bin(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
-            c += 1
+            b[c], key[c], sure = _key_bin_fast(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
+            late[n_late] = c
+            live = not is_out[i]
+            n_late += np.int64(live & (not sure))
+            c += np.int64(live)
+        for h in late[:n_late]:
+            i = rows[h]
+            b[h], key[h] = _key_bin(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
         o = out[t]
         _select_node(o, 0, c, b, key, x, y, per_bin, off_line, taken, score, slot_key)
         for q in range(nb + off_line):
