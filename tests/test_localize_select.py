@@ -4,6 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from skyloc.localize import solve
 from skyloc.localize.outliers import (
     _key_bin,
     _key_bin_fast,
@@ -122,8 +123,68 @@ def test_fast_key_and_bin_are_sure_for_most_ranges_and_exact_there():
     lo = rng.uniform(0, 150, m)
     up = lo + rng.uniform(0, 2, m)
     g = r + rng.normal(0, 0.5, m)
+    edge = np.hypot(rx - x, ry - y) + (up - lo) / 2.0  # the clamp's edge, to the last bit (libm's hypot)
+    g[1::3] = np.nextafter(edge, np.where(rng.random(m) < 0.5, np.inf, -np.inf))[1::3]
+    g[2::9] = edge[2::9]
     got = [_key_bin_fast(*a) for a in zip(rx, ry, x, y, lo, up, g)]
     sure = np.array([s for _, _, s in got])
-    assert 0.4 < sure.mean() < 0.99
+    assert 0.3 < sure.mean() < 0.99
     for t in np.flatnonzero(sure):
         assert got[t][:2] == _key_bin(rx[t], ry[t], x[t], y[t], lo[t], up[t], g[t])
+
+
+@settings(max_examples=400, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), gap=st.sampled_from([0.0, 1e-15, -1e-15, 1e-12, -1e-12, 1e-8, -1e-8, 0.5]),
+       b=st.one_of(st.floats(0.0, 5.0), st.sampled_from([0.0, np.inf, np.nan])),
+       special=st.sampled_from([None, 0.0, np.inf, np.nan, 1e-200]))
+def test_long_rows_kernel_equals_its_reference_a_hair_from_the_bounds(seed, gap, b, special):
+    """Lower and upper bounds placed a hair (gap) from dist + B and dist - B: the fast test must defer."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 6))
+    k = rng.integers(0, 30, n)
+    offsets = np.r_[0, np.cumsum(k)].astype(np.int64)
+    m = int(offsets[-1])
+    est = np.round(rng.uniform(-50, 50, (n, 2)), 1)
+    node = np.repeat(np.arange(n), k)
+    wx, wy = est[node, 0] + rng.uniform(-80, 80, m), est[node, 1] + rng.uniform(-80, 80, m)
+    if special is not None and m:
+        wx[rng.integers(0, m)] = special if special != 1e-200 else est[node[0], 0] + special
+    bnd = np.full(n, b)
+    bnd[rng.random(n) < 0.3] = rng.uniform(0, 2)
+    with np.errstate(invalid="ignore"):
+        dist = np.hypot(est[node, 0] - wx, est[node, 1] - wy)
+        up = rng.uniform(0, 200, m)
+        low = up - rng.uniform(0, 3, m)
+        at_low, at_up = rng.random(m) < 0.4, rng.random(m) < 0.4
+        low[at_low] = (dist + bnd[node])[at_low] * (1 + 1e-6) + 1e-6 + gap  # ~ dist + B = low - slack
+        up[at_up] = (dist - bnd[node])[at_up] * (1 - 1e-6) - 1e-6 + gap  # ~ dist - B = up + slack
+    good = np.flatnonzero(rng.random(n) < 0.8)
+    in_s, is_out = rng.random(m) < 0.1, rng.random(m) < 0.1
+    with np.errstate(invalid="ignore"):
+        a = solve._provably_long_rows(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up)
+        r = solve._provably_long_rows_reference(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up)
+    assert np.array_equal(a[0], r[0]) and np.array_equal(a[1], r[1])
+
+
+def test_long_rows_kernel_on_the_bounds_to_the_last_bit():
+    """L - slack and U + slack equal to dist + B and dist - B, or one ulp off (slack 0): sqrt is not hypot there."""
+    rng = np.random.default_rng(9)
+    n, k = 200, 50
+    offsets = np.arange(0, n * k + 1, k, dtype=np.int64)
+    node = np.repeat(np.arange(n), k)
+    est = rng.uniform(-500, 500, (n, 2))
+    wx, wy = est[node, 0] + rng.normal(0, 80, n * k), est[node, 1] + rng.normal(0, 80, n * k)
+    bnd = rng.uniform(0, 2, n)
+    dist = np.hypot(est[node, 0] - wx, est[node, 1] - wy)  # numpy's hypot is libm's, as numba's math.hypot
+    step = rng.integers(-1, 2, (2, n * k))  # one ulp down, on, one ulp up
+    to = np.where(step > 0, np.inf, -np.inf)
+    low = np.where(step[0] == 0, dist + bnd[node], np.nextafter(dist + bnd[node], to[0]))
+    up = np.where(step[1] == 0, dist - bnd[node], np.nextafter(dist - bnd[node], to[1]))
+    far = rng.random(n * k) < 0.97
+    up[far] = low[far] + 1.0  # most rows far from too short
+    good = np.arange(n)
+    none = np.zeros(n * k, bool)
+    long_, short = solve._long_rows_kernel(offsets, good, none, none, est, bnd, wx, wy, low, up, 0.0)
+    assert np.array_equal(long_, dist + bnd[node] < low)
+    assert np.array_equal(short, np.bincount(node, weights=dist - bnd[node] > up, minlength=n) > 0)
+    assert 0 < long_.mean() < 0.5 and 0 < short.mean() < 1

@@ -844,14 +844,38 @@ def _provably_long_rows(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up):
 
 @njit(cache=True)
 def _long_rows_kernel(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up, tol):
+    """:func:`_provably_long_rows`: ``hypot`` only where the tests are in doubt.
+
+    Most rows are clearly neither: with ``sqrt(dx^2 + dy^2)`` (a few ulps from ``hypot``),
+    dist + B >= L - slack + m and dist - B <= U + slack - m for m = 1e-9 (|dist| + |B| + |L - slack|
+    + |U + slack|), ~1e6 times the rounding errors, so ``hypot`` would fail both tests too. A
+    branch-free first loop lists the others (in doubt, infinite or NaN: few), which take
+    ``hypot`` and the tests themselves.
+    """
     long_ = np.zeros(wx.shape[0], np.bool_)
     short = np.zeros(good.shape[0], np.bool_)
+    most = 0
+    for t in range(good.shape[0]):
+        most = max(most, offsets[good[t] + 1] - offsets[good[t]])
+    late = np.empty(most, np.int64)
     for t in range(good.shape[0]):
         j = good[t]
         ex, ey, b = est[j, 0], est[j, 1], bnd[j]
+        n_late = 0
         for i in range(offsets[j], offsets[j + 1]):
-            if in_s[i] or is_out[i]:
-                continue
+            dx = ex - wx[i]
+            dy = ey - wy[i]
+            s = abs(dx) + abs(dy)
+            dist = math.sqrt(dx * dx + dy * dy)
+            slack = tol * (1.0 + up[i])
+            lo_s = low[i] - slack
+            up_s = up[i] + slack
+            m = 1e-9 * (dist + abs(b) + abs(lo_s) + abs(up_s))
+            clear = (s < 1e150) & ((s > 1e-150) | (s == 0.0)) & (m < np.inf) & (dist + b >= lo_s + m) & (
+                dist - b <= up_s - m)
+            late[n_late] = i
+            n_late += np.int64(not (in_s[i] | is_out[i] | clear))
+        for i in late[:n_late]:
             dist = math.hypot(ex - wx[i], ey - wy[i])
             slack = tol * (1.0 + up[i])
             if dist + b < low[i] - slack:
