@@ -46,10 +46,15 @@ def _batches(draw):
     g = (low + up) / 2 + rng.normal(0, 0.3, m)
     g[~np.isfinite(g)] = low[~np.isfinite(g)]
     is_out = rng.random(m) < draw(st.sampled_from([0.0, 0.2, 0.7, 1.0]))  # dead rows
+    ref = np.round(rng.uniform(-40, 40, (n, 2)))
+    on = np.flatnonzero((rng.random(n) < 0.2) & (k > 0))
+    ref[on, 0], ref[on, 1] = wx[offsets[on]], wy[offsets[on]]  # on a waypoint: dx = dy = 0
+    if draw(st.booleans()):  # every key the same (width 1, no excess): ties in every bin and off-line score
+        node = np.repeat(np.arange(n), k)
+        low = np.round(low)
+        up, g = low + 1.0, np.hypot(ref[node, 0] - wx, ref[node, 1] - wy)
     nodes = np.flatnonzero(rng.random(n) < 0.8)
-    ref = np.round(rng.uniform(-40, 40, (len(nodes), 2)))
-    on = np.flatnonzero((rng.random(len(nodes)) < 0.2) & (k[nodes] > 0))
-    ref[on, 0], ref[on, 1] = wx[offsets[nodes[on]]], wy[offsets[nodes[on]]]  # on a waypoint: dx = dy = 0
+    ref = ref[nodes]
     pb = draw(st.integers(1, 3))
     ol = draw(st.sampled_from([0, 1, 4]))
     return offsets, nodes, is_out, wx, wy, low, up, g, ref, pb, ol

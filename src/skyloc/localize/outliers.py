@@ -277,9 +277,10 @@ def _select_node(out, lo, hi, b, key, wx, wy, per_bin, off_line, taken, score, s
 def _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
     """Columns nb.. of one node's ``out``: the ranges farthest from the principal line of those chosen by bin.
 
-    ``taken`` (all False on entry and on return) and ``score`` are scratch arrays of at least
-    hi - lo entries: each row's score is computed once and a chosen row is marked, instead of
-    rescanning the chosen columns for every row (the same picks, in the same order).
+    ``taken`` (all False on entry and on return) is a scratch array of at least hi - lo entries
+    marking the rows chosen by bin. One scan keeps the off_line best scores in order (ties: the
+    first row), the picks of off_line scans for the largest score not yet taken, in the same order.
+    ``score`` is unused (kept for the callers' scratch layout).
     """
     sxy = 0.0
     sxx = 0.0
@@ -294,23 +295,32 @@ def _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
             taken[out[q] - lo] = True
     theta = 0.5 * math.atan2(2 * sxy, sxx - syy)
     ux, uy = math.cos(theta), math.sin(theta)
+    top_s = np.empty(off_line)
+    top_i = np.empty(off_line, np.int64)
+    n_top = 0
     for i in range(lo, hi):
+        if key[i] == np.inf or taken[i - lo]:
+            continue
         off = abs((wx[i] - mx) * uy - (wy[i] - my) * ux)
-        score[i - lo] = np.round(off) - 1e-6 * min(key[i], 1e5)
-    for t in range(off_line):
-        best = -1
-        best_s = -np.inf
-        for i in range(lo, hi):
-            if key[i] == np.inf or taken[i - lo]:
+        sc = np.round(off) - 1e-6 * min(key[i], 1e5)
+        if n_top < off_line:
+            if not sc > -np.inf:  # NaN: never the largest
                 continue
-            sc = score[i - lo]
-            if sc > best_s:
-                best_s, best = sc, i
-        if best < 0:
-            break
-        out[nb + t] = best
-        taken[best - lo] = True
-    for q in range(nb + off_line):
+            p = n_top
+            n_top += 1
+        elif sc > top_s[off_line - 1]:
+            p = off_line - 1
+        else:
+            continue
+        while p > 0 and sc > top_s[p - 1]:  # strictly larger only: an equal score keeps the first row first
+            top_s[p] = top_s[p - 1]
+            top_i[p] = top_i[p - 1]
+            p -= 1
+        top_s[p] = sc
+        top_i[p] = i
+    for t in range(n_top):
+        out[nb + t] = top_i[t]
+    for q in range(nb):
         if out[q] >= 0:
             taken[out[q] - lo] = False
 
