@@ -193,3 +193,18 @@ def test_long_rows_kernel_on_the_bounds_to_the_last_bit():
     assert np.array_equal(long_, dist + bnd[node] < low)
     assert np.array_equal(short, np.bincount(node, weights=dist - bnd[node] > up, minlength=n) > 0)
     assert 0 < long_.mean() < 0.5 and 0 < short.mean() < 1
+
+
+@settings(max_examples=300, deadline=None)
+@given(k=st.lists(st.integers(0, 6), min_size=1, max_size=12), data=st.data())
+def test_sub_csr_equals_the_concatenated_runs(k, data):
+    """Any node list (consecutive runs take the range shortcut, others the general repeat)."""
+    offsets = np.r_[0, np.cumsum(k)].astype(np.int64)
+    n = len(k)
+    a = data.draw(st.integers(0, n - 1))
+    nodes = np.array(data.draw(st.one_of(st.just(list(range(a, data.draw(st.integers(a, n))))),
+                                         st.lists(st.integers(0, n - 1), max_size=8))), np.int64)
+    off, rows = solve._sub_csr(offsets, nodes)
+    want = [np.arange(offsets[j], offsets[j + 1]) for j in nodes]
+    assert np.array_equal(off, np.r_[0, np.cumsum([len(w) for w in want])])
+    assert rows.dtype == np.int64 and np.array_equal(rows, np.concatenate(want) if want else np.zeros(0))

@@ -184,10 +184,9 @@ def _select_kernel(offsets, b, key, wx, wy, per_bin, off_line):
     for j in range(n):
         most = max(most, offsets[j + 1] - offsets[j])
     taken = np.zeros(most, np.bool_)
-    score = np.empty(most)
     slot_key = np.empty(nb)
     for j in range(n):
-        _select_node(out[j], offsets[j], offsets[j + 1], b, key, wx, wy, per_bin, off_line, taken, score, slot_key)
+        _select_node(out[j], offsets[j], offsets[j + 1], b, key, wx, wy, per_bin, off_line, taken, slot_key)
     return out
 
 
@@ -207,7 +206,6 @@ def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, pe
     x = np.empty(most)
     y = np.empty(most)
     taken = np.zeros(most, np.bool_)
-    score = np.empty(most)
     slot_key = np.empty(nb)
     for t in range(n):
         j = nodes[t]
@@ -226,7 +224,7 @@ def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, pe
             i = rows[h]
             b[h], key[h] = _key_bin(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
         o = out[t]
-        _select_node(o, 0, c, b, key, x, y, per_bin, off_line, taken, score, slot_key)
+        _select_node(o, 0, c, b, key, x, y, per_bin, off_line, taken, slot_key)
         for q in range(nb + off_line):
             if o[q] >= 0:
                 o[q] = rows[o[q]]
@@ -234,7 +232,7 @@ def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, pe
 
 
 @njit(cache=True)
-def _select_node(out, lo, hi, b, key, wx, wy, per_bin, off_line, taken, score, slot_key):
+def _select_node(out, lo, hi, b, key, wx, wy, per_bin, off_line, taken, slot_key):
     """Columns of one node (``out``, all -1 on entry) from its rows lo..hi of ``b``, ``key``, ``wx``, ``wy``."""
     nb = N_BINS * per_bin
     slot_key[:] = np.inf
@@ -262,7 +260,7 @@ def _select_node(out, lo, hi, b, key, wx, wy, per_bin, off_line, taken, score, s
             my += wy[out[q]]
             c += 1
     if off_line > 0 and c > 0:
-        _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx / c, my / c, taken, score)
+        _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx / c, my / c, taken)
     # compact: valid entries first, in column order (column = bit index of the region)
     c = 0
     for q in range(nb + off_line):
@@ -274,13 +272,12 @@ def _select_node(out, lo, hi, b, key, wx, wy, per_bin, off_line, taken, score, s
 
 
 @njit(cache=True)
-def _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
+def _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx, my, taken):
     """Columns nb.. of one node's ``out``: the ranges farthest from the principal line of those chosen by bin.
 
     ``taken`` (all False on entry and on return) is a scratch array of at least hi - lo entries
     marking the rows chosen by bin. One scan keeps the off_line best scores in order (ties: the
     first row), the picks of off_line scans for the largest score not yet taken, in the same order.
-    ``score`` is unused (kept for the callers' scratch layout).
     """
     sxy = 0.0
     sxx = 0.0

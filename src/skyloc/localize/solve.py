@@ -912,9 +912,15 @@ def _spread_csr(offsets: np.ndarray, nodes: np.ndarray, most: int) -> tuple[np.n
 
 
 def _sub_csr(offsets: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets and row indices of the sub-CSR of ``nodes``."""
+    """Offsets and row indices of the sub-CSR of ``nodes``.
+
+    Consecutive ascending nodes (often every node of the batch) are one run of rows: a range,
+    without the per-row repeat of the general case.
+    """
     k = offsets[nodes + 1] - offsets[nodes]
     off = np.r_[0, np.cumsum(k)].astype(np.int64)
+    if len(nodes) and nodes[-1] - nodes[0] == len(nodes) - 1 and np.all(np.diff(nodes) == 1):
+        return off, np.arange(offsets[nodes[0]], offsets[nodes[-1] + 1], dtype=np.int64)
     rows = np.repeat(offsets[nodes] - off[:-1], k) + np.arange(off[-1])
     return off, rows
 
