@@ -112,9 +112,9 @@ def test_fast_key_and_bin_are_the_exact_ones_wherever_sure(rx, ry, r, sector, ep
         dist = float(np.hypot(rx - x, ry - y))
         up = lo + width
         g = g_raw if g_raw is not None else dist + side * (width / 2 + gap)
-    q, v, sure = _key_bin_fast(rx, ry, x, y, lo, up, g)
-    if sure:
-        assert (q, v) == _key_bin(rx, ry, x, y, lo, up, g)
+    q, v, bin_sure, key_sure = _key_bin_fast(rx, ry, x, y, lo, up, g)
+    want = _key_bin(rx, ry, x, y, lo, up, g)
+    assert (not bin_sure or q == want[0]) and (not key_sure or v == want[1])
 
 
 def test_fast_key_and_bin_are_sure_for_most_ranges_and_exact_there():
@@ -132,10 +132,11 @@ def test_fast_key_and_bin_are_sure_for_most_ranges_and_exact_there():
     g[1::3] = np.nextafter(edge, np.where(rng.random(m) < 0.5, np.inf, -np.inf))[1::3]
     g[2::9] = edge[2::9]
     got = [_key_bin_fast(*a) for a in zip(rx, ry, x, y, lo, up, g)]
-    sure = np.array([s for _, _, s in got])
-    assert 0.3 < sure.mean() < 0.99
-    for t in np.flatnonzero(sure):
-        assert got[t][:2] == _key_bin(rx[t], ry[t], x[t], y[t], lo[t], up[t], g[t])
+    bin_sure, key_sure = np.array([s[2:] for s in got]).T
+    assert 0.7 < bin_sure.mean() < 0.99 and 0.3 < key_sure.mean() < 0.99
+    for t in range(m):
+        want = _key_bin(rx[t], ry[t], x[t], y[t], lo[t], up[t], g[t])
+        assert (not bin_sure[t] or got[t][0] == want[0]) and (not key_sure[t] or got[t][1] == want[1])
 
 
 @settings(max_examples=400, deadline=None)

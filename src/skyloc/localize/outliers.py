@@ -128,11 +128,12 @@ _SQRT3 = math.sqrt(3.0)
 
 @njit(cache=True)
 def _key_bin_fast(rx, ry, x, y, lo, u, g):
-    """:func:`_key_bin` without ``atan2`` and ``hypot``, and whether it is sure to be bit for bit the same.
+    """:func:`_key_bin` without ``atan2`` and ``hypot``, and whether each is sure to be bit for bit the same.
 
-    Returns (bin, key, sure); where not ``sure`` (a direction near a bin boundary, a clamp in
-    doubt, an infinite or NaN input: rare) the caller takes :func:`_key_bin`. Branch-free (no
-    mispredictions on the bins, no ``atan2`` call the compiler might compute speculatively).
+    Returns (bin, key, bin_sure, key_sure); where not sure (a direction near a bin boundary, a
+    clamp in doubt, an infinite or NaN input: rare) the caller takes :func:`_bin_of` or
+    :func:`_key_of` with ``hypot``. Branch-free (no mispredictions on the bins, no ``atan2`` call
+    the compiler might compute speculatively).
 
     The bin: with phi = atan(|dy| / |dx|) the angle to the x axis, the signs of dx, dy (the
     quadrant) and of sqrt(3) |dy| - |dx| (phi > 30 deg) and |dy| - sqrt(3) |dx| (phi > 60 deg)
@@ -157,9 +158,9 @@ def _key_bin_fast(rx, ry, x, y, lo, u, g):
     dist = math.sqrt(dx * dx + dy * dy)
     excess = 0.0
     v = width + 2.0 * excess  # the same operations as _key_of's (width + 0.0 is not width for -0.0)
-    sure = (scaled & (ax > tol) & (ay > tol) & (abs(c30) > tol) & (abs(c60) > tol)
-            & (abs(g - dist) < width / 2.0 - _MARGIN * (abs(g) + dist + width)))  # false for inf, NaN
-    return q, (v if math.isfinite(v) else np.inf), sure
+    bin_sure = scaled & (ax > tol) & (ay > tol) & (abs(c30) > tol) & (abs(c60) > tol)  # false for inf, NaN
+    key_sure = scaled & (abs(g - dist) < width / 2.0 - _MARGIN * (abs(g) + dist + width))
+    return q, (v if math.isfinite(v) else np.inf), bin_sure, key_sure
 
 
 @njit(cache=True)
@@ -215,14 +216,19 @@ def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, pe
         for i in range(offsets[j], offsets[j + 1]):  # branch-free: a dead row is overwritten by the next
             rows[c] = i
             x[c], y[c] = wx[i], wy[i]
-            b[c], key[c], sure = _key_bin_fast(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
+            b[c], key[c], bin_sure, key_sure = _key_bin_fast(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
             late[n_late] = c
             live = not is_out[i]
-            n_late += np.int64(live & (not sure))
+            n_late += np.int64(live & (not (bin_sure & key_sure)))
             c += np.int64(live)
-        for h in late[:n_late]:
+        for h in late[:n_late]:  # the exact bin or key (whichever is in doubt), as _key_bin computes it
             i = rows[h]
-            b[h], key[h] = _key_bin(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
+            dx, dy = rx - wx[i], ry - wy[i]
+            bin_sure, key_sure = _key_bin_fast(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])[2:]
+            if not bin_sure:
+                b[h] = _bin_of(dx, dy)
+            if not key_sure:
+                key[h] = _key_of(math.hypot(dx, dy), low[i], up[i], ground[i])
         o = out[t]
         _select_node(o, 0, c, b, key, x, y, per_bin, off_line, taken, slot_key)
         for q in range(nb + off_line):
