@@ -219,8 +219,8 @@ def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, pe
             b[c], key[c], bin_sure, key_sure = _key_bin_fast(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
             late[n_late] = c
             live = not is_out[i]
-            n_late += np.int64(live & (not (bin_sure & key_sure)))
-            c += np.int64(live)
+            n_late += int(live & (not (bin_sure & key_sure)))
+            c += int(live)
         for h in late[:n_late]:  # the exact bin or key (whichever is in doubt), as _key_bin computes it
             i = rows[h]
             dx, dy = rx - wx[i], ry - wy[i]

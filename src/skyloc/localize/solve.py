@@ -874,7 +874,7 @@ def _long_rows_kernel(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up, to
             clear = (s < 1e150) & ((s > 1e-150) | (s == 0.0)) & (m < np.inf) & (dist + b >= lo_s + m) & (
                 dist - b <= up_s - m)
             late[n_late] = i
-            n_late += np.int64(not (in_s[i] | is_out[i] | clear))
+            n_late += int(not (in_s[i] | is_out[i] | clear))
         for i in late[:n_late]:
             dist = math.hypot(ex - wx[i], ey - wy[i])
             slack = tol * (1.0 + up[i])
