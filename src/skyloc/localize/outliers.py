@@ -193,17 +193,23 @@ def _select_kernel(offsets, b, key, wx, wy, per_bin, off_line):
 
 @njit(cache=True)
 def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, per_bin, off_line):
-    """:func:`select_certifying_rows`: per node, its live rows' keys into scratch, then :func:`_select_node`."""
+    """:func:`select_certifying_rows`: per node, its rows' keys into scratch, its live rows, :func:`_select_node`.
+
+    The keys loop has no branch and no data-dependent store (it vectorizes); the rows where
+    :func:`_key_bin_fast` is not sure are redone exactly after it, then the dead rows (if any)
+    are squeezed out, keeping the live ones in ascending order.
+    """
     n = nodes.shape[0]
     nb = N_BINS * per_bin
     out = np.full((n, nb + off_line), -1, np.int64)
     most = 0
     for t in range(n):
         most = max(most, offsets[nodes[t] + 1] - offsets[nodes[t]])
-    rows = np.empty(most, np.int64)  # the node's live rows (ascending), then its local arrays
-    late = np.empty(most, np.int64)  # where _key_bin_fast is not sure
     b = np.empty(most, np.int64)
     key = np.empty(most)
+    bin_sure = np.empty(most, np.bool_)
+    key_sure = np.empty(most, np.bool_)
+    rows = np.empty(most, np.int64)  # the node's live rows (ascending) and their waypoints, with dead rows
     x = np.empty(most)
     y = np.empty(most)
     taken = np.zeros(most, np.bool_)
@@ -211,25 +217,30 @@ def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, pe
     for t in range(n):
         j = nodes[t]
         rx, ry = ref[t, 0], ref[t, 1]
-        c = 0
-        n_late = 0
-        for i in range(offsets[j], offsets[j + 1]):  # branch-free: a dead row is overwritten by the next
-            rows[c] = i
-            x[c], y[c] = wx[i], wy[i]
-            b[c], key[c], bin_sure, key_sure = _key_bin_fast(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
-            late[n_late] = c
-            live = not is_out[i]
-            n_late += int(live & (not (bin_sure & key_sure)))
-            c += int(live)
-        for h in late[:n_late]:  # the exact bin or key (whichever is in doubt), as _key_bin computes it
-            i = rows[h]
-            dx, dy = rx - wx[i], ry - wy[i]
-            bin_sure, key_sure = _key_bin_fast(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])[2:]
-            if not bin_sure:
-                b[h] = _bin_of(dx, dy)
-            if not key_sure:
-                key[h] = _key_of(math.hypot(dx, dy), low[i], up[i], ground[i])
+        lo, hi = offsets[j], offsets[j + 1]
+        for i in range(lo, hi):
+            b[i - lo], key[i - lo], bin_sure[i - lo], key_sure[i - lo] = _key_bin_fast(
+                rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
+        dead = 0
+        for u in range(hi - lo):
+            i = lo + u
+            dead += int(is_out[i])
+            if not bin_sure[u]:  # the exact bin or key (whichever is in doubt), as _key_bin computes it
+                b[u] = _bin_of(rx - wx[i], ry - wy[i])
+            if not key_sure[u]:
+                key[u] = _key_of(math.hypot(rx - wx[i], ry - wy[i]), low[i], up[i], ground[i])
         o = out[t]
+        if dead == 0:
+            _select_node(o, 0, hi - lo, b, key, wx[lo:hi], wy[lo:hi], per_bin, off_line, taken, slot_key)
+            for q in range(nb + off_line):
+                if o[q] >= 0:
+                    o[q] += lo
+            continue
+        c = 0
+        for u in range(hi - lo):  # in place (c <= u); a dead row is overwritten by the next live one
+            i = lo + u
+            rows[c], b[c], key[c], x[c], y[c] = i, b[u], key[u], wx[i], wy[i]
+            c += int(not is_out[i])
         _select_node(o, 0, c, b, key, x, y, per_bin, off_line, taken, slot_key)
         for q in range(nb + off_line):
             if o[q] >= 0:

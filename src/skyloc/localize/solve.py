@@ -849,7 +849,7 @@ def _long_rows_kernel(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up, to
     Most rows are clearly neither: with ``sqrt(dx^2 + dy^2)`` (a few ulps from ``hypot``),
     dist + B >= L - slack + m and dist - B <= U + slack - m for m = 1e-9 (|dist| + |B| + |L - slack|
     + |U + slack|), ~1e6 times the rounding errors, so ``hypot`` would fail both tests too. A
-    branch-free first loop lists the others (in doubt, infinite or NaN: few), which take
+    branch-free first loop marks the others (in doubt, infinite or NaN: few), which take
     ``hypot`` and the tests themselves.
     """
     long_ = np.zeros(wx.shape[0], np.bool_)
@@ -857,12 +857,12 @@ def _long_rows_kernel(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up, to
     most = 0
     for t in range(good.shape[0]):
         most = max(most, offsets[good[t] + 1] - offsets[good[t]])
-    late = np.empty(most, np.int64)
+    doubt = np.empty(most, np.bool_)
     for t in range(good.shape[0]):
         j = good[t]
         ex, ey, b = est[j, 0], est[j, 1], bnd[j]
-        n_late = 0
-        for i in range(offsets[j], offsets[j + 1]):
+        lo, hi = offsets[j], offsets[j + 1]
+        for i in range(lo, hi):  # no branch, no data-dependent store: it vectorizes
             dx = ex - wx[i]
             dy = ey - wy[i]
             s = abs(dx) + abs(dy)
@@ -873,15 +873,15 @@ def _long_rows_kernel(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up, to
             m = 1e-9 * (dist + abs(b) + abs(lo_s) + abs(up_s))
             clear = (s < 1e150) & ((s > 1e-150) | (s == 0.0)) & (m < np.inf) & (dist + b >= lo_s + m) & (
                 dist - b <= up_s - m)
-            late[n_late] = i
-            n_late += int(not (in_s[i] | is_out[i] | clear))
-        for i in late[:n_late]:
-            dist = math.hypot(ex - wx[i], ey - wy[i])
-            slack = tol * (1.0 + up[i])
-            if dist + b < low[i] - slack:
-                long_[i] = True
-            if dist - b > up[i] + slack:
-                short[t] = True
+            doubt[i - lo] = not (in_s[i] | is_out[i] | clear)
+        for i in range(lo, hi):
+            if doubt[i - lo]:
+                dist = math.hypot(ex - wx[i], ey - wy[i])
+                slack = tol * (1.0 + up[i])
+                if dist + b < low[i] - slack:
+                    long_[i] = True
+                if dist - b > up[i] + slack:
+                    short[t] = True
     return long_, short
 
 
