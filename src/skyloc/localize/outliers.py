@@ -29,7 +29,7 @@ from numba import njit
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-__all__ = ["N_BINS", "provably_long", "select_certifying", "select_certifying_reference"]
+__all__ = ["N_BINS", "provably_long", "select_certifying", "select_certifying_reference", "select_certifying_rows"]
 
 #: Direction bins of 30 deg over the full turn.
 N_BINS = 12
@@ -61,38 +61,118 @@ def select_certifying(node_of: ArrayLike, wx: ArrayLike, wy: ArrayLike, low: Arr
     return _select_kernel(offsets, b, key, wx, wy, per_bin, off_line)
 
 
+def select_certifying_rows(offsets: np.ndarray, nodes: ArrayLike, is_out: np.ndarray, wx: np.ndarray,
+                           wy: np.ndarray, low: np.ndarray, up: np.ndarray, ground: np.ndarray, ref: np.ndarray,
+                           per_bin: int = 1, off_line: int = 4) -> np.ndarray:
+    """:func:`select_certifying` of the live rows of some nodes of a CSR batch, as global row indices.
+
+    Parameters
+    ----------
+    offsets : (N + 1,) int, the rows of node j are ``offsets[j]:offsets[j + 1]`` of the row arrays.
+    nodes : (n,) int, the nodes to select for.
+    is_out : (m,) bool, rows left out (outliers already proved): never selected.
+    wx, wy, low, up, ground : (m,) the row arrays of the whole batch (see :func:`select_certifying`).
+    ref : (n, 2) the current estimate of each of ``nodes``.
+    per_bin, off_line : as in :func:`select_certifying`.
+
+    Returns
+    -------
+    (n, N_BINS * per_bin + off_line) int64, rows of ``wx`` padded with -1: the same sets as
+    ``select_certifying`` on the gathered live rows ``rl`` (ascending) mapped back through ``rl``,
+    in one loop per node over its rows in place (no gathered copies of the batch).
+    """
+    return _select_rows_kernel(np.asarray(offsets, np.int64), np.asarray(nodes, np.int64), is_out, wx, wy, low, up,
+                               ground, np.ascontiguousarray(ref, float), per_bin, off_line)
+
+
 @njit(cache=True)
-def _keys_kernel(offsets, wx, wy, low, up, ground, ref):
-    """:func:`_keys` in one loop over the rows (no temporaries); the same operations in the same order.
+def _key_bin(rx, ry, x, y, lo, u, g):
+    """Direction bin and rank key of one range (:func:`_keys`): the row body of :func:`_keys_kernel`."""
+    dx = rx - x
+    dy = ry - y
+    return _bin_of(dx, dy), _key_of(math.hypot(dx, dy), lo, u, g)
+
+
+@njit(cache=True)
+def _bin_of(dx, dy):
+    """The 30-deg bin of the direction (dx, dy): ``floor(mod(atan2(dy, dx), 2 pi) / (2 pi / 12))``, at most 11.
 
     ``math.atan2`` may differ from numpy's (vectorized) ``arctan2`` in the last bit, which can move a
     range across a bin boundary only when its direction is within 1e-16 rad of one (any choice of
     bin is sound; the tests compare both).
     """
+    ang = math.atan2(dy, dx)
+    if ang < 0.0:
+        ang += 2 * math.pi  # np.mod(ang, 2 pi) for ang in [-pi, pi]
+    elif ang == 0.0:
+        ang = 0.0  # np.mod gives +0.0 for -0.0
+    q = int(ang / (2 * math.pi / N_BINS))
+    return q if q < N_BINS - 1 else N_BINS - 1
+
+
+@njit(cache=True)
+def _key_of(dist, lo, u, g):
+    """The rank key width + 2 max(|g - dist| - width/2, 0) (inf where not finite)."""
+    width = u - lo
+    excess = abs(g - dist) - width / 2.0
+    if excess < 0.0:
+        excess = 0.0
+    v = width + 2.0 * excess
+    return v if math.isfinite(v) else np.inf
+
+
+#: Relative margin of the fast paths' decisions (:func:`_key_bin_fast`): ~1e6 times their rounding errors.
+_MARGIN = 1e-9
+_SQRT3 = math.sqrt(3.0)
+
+
+@njit(cache=True)
+def _key_bin_fast(rx, ry, x, y, lo, u, g):
+    """:func:`_key_bin` without ``atan2`` and ``hypot``, and whether each is sure to be bit for bit the same.
+
+    Returns (bin, key, bin_sure, key_sure); where not sure (a direction near a bin boundary, a
+    clamp in doubt, an infinite or NaN input: rare) the caller takes :func:`_bin_of` or
+    :func:`_key_of` with ``hypot``. Branch-free (no mispredictions on the bins, no ``atan2`` call
+    the compiler might compute speculatively).
+
+    The bin: with phi = atan(|dy| / |dx|) the angle to the x axis, the signs of dx, dy (the
+    quadrant) and of sqrt(3) |dy| - |dx| (phi > 30 deg) and |dy| - sqrt(3) |dx| (phi > 60 deg)
+    give the 30-deg bin. It is sure when each of the four exceeds 1e-9 (|dx| + |dy|): the
+    direction is then > 4e-10 rad from every bin boundary, while ``atan2``, the turn and the
+    division of :func:`_bin_of` err by < 1e-14 rad, so they give the same bin.
+    The key: ``sqrt(dx^2 + dy^2)`` errs from ``hypot`` by a few ulps; where |g - dist| < width/2
+    with a margin of 1e-9 (|g| + dist + width) the excess is negative with either distance,
+    clamped to 0, and the key is the width whatever the distance.
+    """
+    dx = rx - x
+    dy = ry - y
+    ax, ay = abs(dx), abs(dy)
+    tol = _MARGIN * (ax + ay)
+    scaled = (ax + ay > 1e-150) & (ax + ay < 1e150)  # no squares underflow or overflow (false for NaN)
+    c30 = _SQRT3 * ay - ax
+    c60 = ay - _SQRT3 * ax
+    sub = np.int64(c30 > 0.0) + np.int64(c60 > 0.0)
+    mirror = np.int64((dx < 0.0) != (dy < 0.0))  # quadrants 2, 4: the angle is 180 or 360 deg - phi
+    q = 6 * np.int64(dy < 0.0) + sub + mirror * (5 - 2 * sub)
+    width = u - lo
+    dist = math.sqrt(dx * dx + dy * dy)
+    excess = 0.0
+    v = width + 2.0 * excess  # the same operations as _key_of's (width + 0.0 is not width for -0.0)
+    bin_sure = scaled & (ax > tol) & (ay > tol) & (abs(c30) > tol) & (abs(c60) > tol)  # false for inf, NaN
+    key_sure = scaled & (abs(g - dist) < width / 2.0 - _MARGIN * (abs(g) + dist + width))
+    return q, (v if math.isfinite(v) else np.inf), bin_sure, key_sure
+
+
+@njit(cache=True)
+def _keys_kernel(offsets, wx, wy, low, up, ground, ref):
+    """:func:`_keys` in one loop over the rows (no temporaries); the same operations in the same order."""
     m = wx.shape[0]
     b = np.empty(m, np.int64)
     key = np.empty(m)
-    two_pi = 2 * math.pi
-    step = 2 * math.pi / N_BINS
     for j in range(offsets.shape[0] - 1):
         rx, ry = ref[j, 0], ref[j, 1]
         for i in range(offsets[j], offsets[j + 1]):
-            dx = rx - wx[i]
-            dy = ry - wy[i]
-            dist = math.hypot(dx, dy)
-            ang = math.atan2(dy, dx)
-            if ang < 0.0:
-                ang += two_pi  # np.mod(ang, 2 pi) for ang in [-pi, pi]
-            elif ang == 0.0:
-                ang = 0.0  # np.mod gives +0.0 for -0.0
-            q = int(ang / step)
-            b[i] = q if q < N_BINS - 1 else N_BINS - 1
-            width = up[i] - low[i]
-            excess = abs(ground[i] - dist) - width / 2.0
-            if excess < 0.0:
-                excess = 0.0
-            v = width + 2.0 * excess
-            key[i] = v if math.isfinite(v) else np.inf
+            b[i], key[i] = _key_bin(rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
     return b, key
 
 
@@ -101,91 +181,162 @@ def _select_kernel(offsets, b, key, wx, wy, per_bin, off_line):
     n = len(offsets) - 1
     nb = N_BINS * per_bin
     out = np.full((n, nb + off_line), -1, np.int64)
-    slot_key = np.empty(nb)
     most = 0
     for j in range(n):
         most = max(most, offsets[j + 1] - offsets[j])
     taken = np.zeros(most, np.bool_)
-    score = np.empty(most)
+    slot_key = np.empty(nb)
     for j in range(n):
-        lo, hi = offsets[j], offsets[j + 1]
-        slot_key[:] = np.inf
-        for i in range(lo, hi):
-            base = b[i] * per_bin
-            # insert into the bin's sorted slots (stable: after equal keys)
-            pos = -1
-            for q in range(per_bin):
-                if out[j, base + q] < 0 or key[i] < slot_key[base + q]:
-                    pos = q
-                    break
-            if pos < 0:
-                continue
-            for q in range(per_bin - 1, pos, -1):
-                out[j, base + q] = out[j, base + q - 1]
-                slot_key[base + q] = slot_key[base + q - 1]
-            out[j, base + pos] = i
-            slot_key[base + pos] = key[i]
-        c = 0
-        mx = 0.0
-        my = 0.0
-        for q in range(nb):
-            if out[j, q] >= 0:
-                mx += wx[out[j, q]]
-                my += wy[out[j, q]]
-                c += 1
-        if off_line > 0 and c > 0:
-            _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx / c, my / c, taken, score)
-        # compact: valid entries first, in column order (column = bit index of the region)
-        c = 0
-        for q in range(nb + off_line):
-            v = out[j, q]
-            if v >= 0:
-                out[j, q] = -1
-                out[j, c] = v
-                c += 1
+        _select_node(out[j], offsets[j], offsets[j + 1], b, key, wx, wy, per_bin, off_line, taken, slot_key)
     return out
 
 
 @njit(cache=True)
-def _off_line(out, j, nb, off_line, lo, hi, key, wx, wy, mx, my, taken, score):
-    """Columns nb.. of node j: the ranges farthest from the principal line of those chosen by bin.
+def _select_rows_kernel(offsets, nodes, is_out, wx, wy, low, up, ground, ref, per_bin, off_line):
+    """:func:`select_certifying_rows`: per node, its rows' keys into scratch, its live rows, :func:`_select_node`.
 
-    ``taken`` (all False on entry and on return) and ``score`` are scratch arrays of at least
-    hi - lo entries: each row's score is computed once and a chosen row is marked, instead of
-    rescanning the chosen columns for every row (the same picks, in the same order).
+    The keys loop has no branch and no data-dependent store (it vectorizes); the rows where
+    :func:`_key_bin_fast` is not sure are redone exactly after it, then the dead rows (if any)
+    are squeezed out, keeping the live ones in ascending order.
+    """
+    n = nodes.shape[0]
+    nb = N_BINS * per_bin
+    out = np.full((n, nb + off_line), -1, np.int64)
+    most = 0
+    for t in range(n):
+        most = max(most, offsets[nodes[t] + 1] - offsets[nodes[t]])
+    b = np.empty(most, np.int64)
+    key = np.empty(most)
+    bin_sure = np.empty(most, np.bool_)
+    key_sure = np.empty(most, np.bool_)
+    rows = np.empty(most, np.int64)  # the node's live rows (ascending) and their waypoints, with dead rows
+    x = np.empty(most)
+    y = np.empty(most)
+    taken = np.zeros(most, np.bool_)
+    slot_key = np.empty(nb)
+    for t in range(n):
+        j = nodes[t]
+        rx, ry = ref[t, 0], ref[t, 1]
+        lo, hi = offsets[j], offsets[j + 1]
+        for i in range(lo, hi):
+            b[i - lo], key[i - lo], bin_sure[i - lo], key_sure[i - lo] = _key_bin_fast(
+                rx, ry, wx[i], wy[i], low[i], up[i], ground[i])
+        dead = 0
+        for u in range(hi - lo):
+            i = lo + u
+            dead += int(is_out[i])
+            if not bin_sure[u]:  # the exact bin or key (whichever is in doubt), as _key_bin computes it
+                b[u] = _bin_of(rx - wx[i], ry - wy[i])
+            if not key_sure[u]:
+                key[u] = _key_of(math.hypot(rx - wx[i], ry - wy[i]), low[i], up[i], ground[i])
+        o = out[t]
+        if dead == 0:
+            _select_node(o, 0, hi - lo, b, key, wx[lo:hi], wy[lo:hi], per_bin, off_line, taken, slot_key)
+            for q in range(nb + off_line):
+                if o[q] >= 0:
+                    o[q] += lo
+            continue
+        c = 0
+        for u in range(hi - lo):  # in place (c <= u); a dead row is overwritten by the next live one
+            i = lo + u
+            rows[c], b[c], key[c], x[c], y[c] = i, b[u], key[u], wx[i], wy[i]
+            c += int(not is_out[i])
+        _select_node(o, 0, c, b, key, x, y, per_bin, off_line, taken, slot_key)
+        for q in range(nb + off_line):
+            if o[q] >= 0:
+                o[q] = rows[o[q]]
+    return out
+
+
+@njit(cache=True)
+def _select_node(out, lo, hi, b, key, wx, wy, per_bin, off_line, taken, slot_key):
+    """Columns of one node (``out``, all -1 on entry) from its rows lo..hi of ``b``, ``key``, ``wx``, ``wy``."""
+    nb = N_BINS * per_bin
+    slot_key[:] = np.inf
+    for i in range(lo, hi):
+        base = b[i] * per_bin
+        # insert into the bin's sorted slots (stable: after equal keys)
+        pos = -1
+        for q in range(per_bin):
+            if out[base + q] < 0 or key[i] < slot_key[base + q]:
+                pos = q
+                break
+        if pos < 0:
+            continue
+        for q in range(per_bin - 1, pos, -1):
+            out[base + q] = out[base + q - 1]
+            slot_key[base + q] = slot_key[base + q - 1]
+        out[base + pos] = i
+        slot_key[base + pos] = key[i]
+    c = 0
+    mx = 0.0
+    my = 0.0
+    for q in range(nb):
+        if out[q] >= 0:
+            mx += wx[out[q]]
+            my += wy[out[q]]
+            c += 1
+    if off_line > 0 and c > 0:
+        _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx / c, my / c, taken)
+    # compact: valid entries first, in column order (column = bit index of the region)
+    c = 0
+    for q in range(nb + off_line):
+        v = out[q]
+        if v >= 0:
+            out[q] = -1
+            out[c] = v
+            c += 1
+
+
+@njit(cache=True)
+def _off_line(out, nb, off_line, lo, hi, key, wx, wy, mx, my, taken):
+    """Columns nb.. of one node's ``out``: the ranges farthest from the principal line of those chosen by bin.
+
+    ``taken`` (all False on entry and on return) is a scratch array of at least hi - lo entries
+    marking the rows chosen by bin. One scan keeps the off_line best scores in order (ties: the
+    first row), the picks of off_line scans for the largest score not yet taken, in the same order.
     """
     sxy = 0.0
     sxx = 0.0
     syy = 0.0
     for q in range(nb):
-        if out[j, q] >= 0:
-            dx = wx[out[j, q]] - mx
-            dy = wy[out[j, q]] - my
+        if out[q] >= 0:
+            dx = wx[out[q]] - mx
+            dy = wy[out[q]] - my
             sxy += dx * dy
             sxx += dx * dx
             syy += dy * dy
-            taken[out[j, q] - lo] = True
+            taken[out[q] - lo] = True
     theta = 0.5 * math.atan2(2 * sxy, sxx - syy)
     ux, uy = math.cos(theta), math.sin(theta)
+    top_s = np.empty(off_line)
+    top_i = np.empty(off_line, np.int64)
+    n_top = 0
     for i in range(lo, hi):
+        if key[i] == np.inf or taken[i - lo]:
+            continue
         off = abs((wx[i] - mx) * uy - (wy[i] - my) * ux)
-        score[i - lo] = np.round(off) - 1e-6 * min(key[i], 1e5)
-    for t in range(off_line):
-        best = -1
-        best_s = -np.inf
-        for i in range(lo, hi):
-            if key[i] == np.inf or taken[i - lo]:
+        sc = np.round(off) - 1e-6 * min(key[i], 1e5)
+        if n_top < off_line:
+            if not sc > -np.inf:  # NaN: never the largest
                 continue
-            sc = score[i - lo]
-            if sc > best_s:
-                best_s, best = sc, i
-        if best < 0:
-            break
-        out[j, nb + t] = best
-        taken[best - lo] = True
-    for q in range(nb + off_line):
-        if out[j, q] >= 0:
-            taken[out[j, q] - lo] = False
+            p = n_top
+            n_top += 1
+        elif sc > top_s[off_line - 1]:
+            p = off_line - 1
+        else:
+            continue
+        while p > 0 and sc > top_s[p - 1]:  # strictly larger only: an equal score keeps the first row first
+            top_s[p] = top_s[p - 1]
+            top_i[p] = top_i[p - 1]
+            p -= 1
+        top_s[p] = sc
+        top_i[p] = i
+    for t in range(n_top):
+        out[nb + t] = top_i[t]
+    for q in range(nb):
+        if out[q] >= 0:
+            taken[out[q] - lo] = False
 
 
 def select_certifying_reference(node_of: ArrayLike, wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLike,

@@ -56,7 +56,7 @@ from .certify import (
     region_kernel,
     region_reference,
 )
-from .outliers import N_BINS, provably_long, select_certifying
+from .outliers import N_BINS, provably_long, select_certifying_rows
 from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates, take_records
 
 if TYPE_CHECKING:
@@ -1108,13 +1108,9 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     """
     opts = e.opts
     s_cols = sel.shape[1]
-    rows_ok = _sub_csr(e.offsets, ok)[1]
-    local = np.repeat(np.arange(ok.size), e.k[ok])
-    live = ~is_out[rows_ok]
-    rl, local = rows_ok[live], local[live]  # the live rows of the nodes ok: gathered once
-    ssel = select_certifying(local, e.wx[rl], e.wy[rl], e.low[rl], e.up[rl], e.ground[rl], pos[ok], opts.per_bin,
-                             opts.off_line)
-    sel[ok] = np.where(ssel >= 0, rl[np.maximum(ssel, 0)], -1)
+    # over the live rows of the nodes ok, in place (no gathered copies), as global row indices
+    sel[ok] = select_certifying_rows(e.offsets, ok, is_out, e.wx, e.wy, e.low, e.up, e.ground, pos[ok], opts.per_bin,
+                                     opts.off_line)
     cons = build_constraints(e.wx, e.wy, e.low, e.up, e.o, sel[ok], e.gd)
     b0, om, uniq, _ = region_kernel(*cons, pos[ok], np.zeros(ok.size, np.int64), np.zeros(ok.size, bool),
                                     opts.tolerate, TAU)
@@ -1175,20 +1171,44 @@ def _provably_long_rows(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up):
 
 @njit(cache=True)
 def _long_rows_kernel(offsets, good, in_s, is_out, est, bnd, wx, wy, low, up, tol):
+    """:func:`_provably_long_rows`: ``hypot`` only where the tests are in doubt.
+
+    Most rows are clearly neither: with ``sqrt(dx^2 + dy^2)`` (a few ulps from ``hypot``),
+    dist + B >= L - slack + m and dist - B <= U + slack - m for m = 1e-9 (|dist| + |B| + |L - slack|
+    + |U + slack|), ~1e6 times the rounding errors, so ``hypot`` would fail both tests too. A
+    branch-free first loop marks the others (in doubt, infinite or NaN: few), which take
+    ``hypot`` and the tests themselves.
+    """
     long_ = np.zeros(wx.shape[0], np.bool_)
     short = np.zeros(good.shape[0], np.bool_)
+    most = 0
+    for t in range(good.shape[0]):
+        most = max(most, offsets[good[t] + 1] - offsets[good[t]])
+    doubt = np.empty(most, np.bool_)
     for t in range(good.shape[0]):
         j = good[t]
         ex, ey, b = est[j, 0], est[j, 1], bnd[j]
-        for i in range(offsets[j], offsets[j + 1]):
-            if in_s[i] or is_out[i]:
-                continue
-            dist = math.hypot(ex - wx[i], ey - wy[i])
+        lo, hi = offsets[j], offsets[j + 1]
+        for i in range(lo, hi):  # no branch, no data-dependent store: it vectorizes
+            dx = ex - wx[i]
+            dy = ey - wy[i]
+            s = abs(dx) + abs(dy)
+            dist = math.sqrt(dx * dx + dy * dy)
             slack = tol * (1.0 + up[i])
-            if dist + b < low[i] - slack:
-                long_[i] = True
-            if dist - b > up[i] + slack:
-                short[t] = True
+            lo_s = low[i] - slack
+            up_s = up[i] + slack
+            m = 1e-9 * (dist + abs(b) + abs(lo_s) + abs(up_s))
+            clear = (s < 1e150) & ((s > 1e-150) | (s == 0.0)) & (m < np.inf) & (dist + b >= lo_s + m) & (
+                dist - b <= up_s - m)
+            doubt[i - lo] = not (in_s[i] | is_out[i] | clear)
+        for i in range(lo, hi):
+            if doubt[i - lo]:
+                dist = math.hypot(ex - wx[i], ey - wy[i])
+                slack = tol * (1.0 + up[i])
+                if dist + b < low[i] - slack:
+                    long_[i] = True
+                if dist - b > up[i] + slack:
+                    short[t] = True
     return long_, short
 
 
@@ -1219,9 +1239,15 @@ def _spread_csr(offsets: np.ndarray, nodes: np.ndarray, most: int) -> tuple[np.n
 
 
 def _sub_csr(offsets: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets and row indices of the sub-CSR of ``nodes``."""
+    """Offsets and row indices of the sub-CSR of ``nodes``.
+
+    Consecutive ascending nodes (often every node of the batch) are one run of rows: a range,
+    without the per-row repeat of the general case.
+    """
     k = offsets[nodes + 1] - offsets[nodes]
     off = np.r_[0, np.cumsum(k)].astype(np.int64)
+    if len(nodes) and nodes[-1] - nodes[0] == len(nodes) - 1 and np.all(np.diff(nodes) == 1):
+        return off, np.arange(offsets[nodes[0]], offsets[nodes[-1] + 1], dtype=np.int64)
     rows = np.repeat(offsets[nodes] - off[:-1], k) + np.arange(off[-1])
     return off, rows
 
