@@ -263,3 +263,86 @@ def test_region_kernel_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol, use
     fast, slow = region_kernel(*args), region_kernel_plain(*args)
     for a, b in zip(fast, slow):
         assert a.tobytes() == b.tobytes()
+
+
+def _several_nodes(rng, n, orient, snap):
+    """Constraints of n random nodes (as in the bit-for-bit test): build_constraints' arrays, refs."""
+    ws, los, ups, os_, sel, refs = [], [], [], [], [], []
+    for _ in range(n):
+        k = int(rng.integers(1, 12))
+        P, w, lo, up, o = _instance(rng, k, orient, outliers=min(k, int(rng.integers(0, 3))))
+        if snap:
+            w, lo, up = np.round(w), np.round(lo), np.round(up)
+        ref = np.round(P) if snap else P + rng.normal(0, 0.5, 2)
+        sel.append(np.r_[sum(len(x) for x in ws) + np.arange(k), -np.ones(12 - k, int)])
+        ws.append(w), los.append(lo), ups.append(up), os_.append(o), refs.append(ref)
+    w, lo, up, o = np.concatenate(ws), np.concatenate(los), np.concatenate(ups), np.concatenate(os_)
+    return w, lo, up, o, np.array(sel), np.array(refs, float)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(1, 6), orient=st.booleans(), tol=st.integers(0, 2),
+       snap=st.booleans(), move=st.floats(0.0, 3.0))
+def test_region_memo_bound_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol, snap, move):
+    """Issue 27: the final bound from the remembered consensus (RegionMemo, region_bound_memo: only the
+    reference candidates classified again) is region_kernel_plain's with the outliers given, bit for bit;
+    the consensus it runs is the plain kernel's too."""
+    from skyloc.localize.certify import RegionMemo, region_kernel_memo, region_kernel_plain
+
+    rng = np.random.default_rng(seed)
+    w, lo, up, o, sel, refs = _several_nodes(rng, n, orient, snap)
+    gd = np.full(len(w), 0.4)
+    C = build_constraints(w[:, 0], w[:, 1], lo, up, o, sel, gd)
+    zeros, no = np.zeros(n, np.int64), np.zeros(n, bool)
+    memo = region_kernel_memo(*C, refs, zeros, no, tol, 1e-9)
+    for a, b in zip(memo[:4], region_kernel_plain(*C, refs, zeros, no, tol, 1e-9)):
+        assert a.tobytes() == b.tobytes()
+    # from moved references, with the consensus outliers (the final call of localize_records)
+    new_ref = refs + (np.round(rng.normal(0, move, refs.shape)) if snap else rng.normal(0, move, refs.shape))
+    slow = region_kernel_plain(*C, new_ref, memo[1], np.ones(n, bool), tol, 1e-9)
+    rm = RegionMemo()
+    nodes = np.arange(n)
+    cons = rm.consensus(w[:, 0], w[:, 1], lo, up, o, sel, nodes, refs, gd, tol, 1e-9)
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(cons, memo[:4]))
+    b, f = rm.bound(w[:, 0], w[:, 1], lo, up, o, sel, nodes, new_ref, memo[1], gd, tol, 1e-9)
+    assert b.tobytes() == slow[0].tobytes() and f.tobytes() == slow[3].tobytes()
+    # a node whose certifying set changed since is measured afresh (the same definition)
+    sel2 = sel.copy()
+    sel2[0, 0] = -1 if sel2[0, 1] >= 0 else sel2[0, 0]
+    C2 = build_constraints(w[:, 0], w[:, 1], lo, up, o, sel2, gd)
+    slow2 = region_kernel_plain(*C2, new_ref, memo[1], np.ones(n, bool), tol, 1e-9)
+    b2, f2 = rm.bound(w[:, 0], w[:, 1], lo, up, o, sel2, nodes, new_ref, memo[1], gd, tol, 1e-9)
+    assert b2.tobytes() == slow2[0].tobytes() and f2.tobytes() == slow2[3].tobytes()
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 100_000), k=st.integers(1, 12), orient=st.booleans(), snap=st.booleans(),
+       general=st.booleans())
+def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, general):
+    """Issue 27: _classify_all (box, branch-free threshold passes, _classify only near a threshold) gives
+    every candidate _classify's (ok, mask), also for points put exactly on and 1 ulp around the radii
+    (``snap``) and for nodes with droppable upper circles (``general``: _classify's general path)."""
+    from skyloc.localize import certify as C
+
+    rng = np.random.default_rng(seed)
+    P, w, lo, up, o = _instance(rng, k, orient, outliers=min(k, int(rng.integers(0, 3))))
+    if snap:
+        w, lo, up = np.round(w), np.round(lo), np.round(up)
+    circ, cb, _, lin, lb, _ = build_constraints(w[:, 0], w[:, 1], lo, up, o, np.arange(k)[None], 0.4)
+    if general:
+        cb = cb.copy()
+        cb[0] = 11      # an upper bound that may be dropped
+    ref = P + rng.normal(0, 0.5, 2)
+    cand = C._node_candidates(circ, lin, ref[0], ref[1])
+    # points on each circle's tolerance radius, and the floats just inside and outside
+    tau = 1e-9
+    phi = rng.uniform(0, 2 * np.pi, len(circ))
+    rad = circ[:, 2] + np.where(circ[:, 3] > 0, 1, -1) * tau * (1 + circ[:, 2])
+    on = np.column_stack([circ[:, 0] + rad * np.cos(phi), circ[:, 1] + rad * np.sin(phi)])
+    cand = np.ascontiguousarray(np.r_[cand, on, np.nextafter(on, np.inf), np.nextafter(on, -np.inf)])
+    m = len(cand)
+    ok, masks = np.empty(m, bool), np.empty(m, np.int64)
+    C._classify_all(cand, 0, m, ok, masks, circ, cb, lin, lb, tau, np.empty((9, len(circ))))
+    for c in range(m):
+        o_, mk = C._classify(cand[c, 0], cand[c, 1], circ, cb, lin, lb, tau)
+        assert ok[c] == o_ and masks[c] == (mk if o_ else 0)

@@ -63,12 +63,15 @@ if TYPE_CHECKING:
 
 __all__ = [
     "WEDGE_HALF_ANGLE",
+    "RegionMemo",
     "best_triple_kernel",
     "annulus_bounds",
     "build_constraints",
     "vertical_range",
     "region_check",
+    "region_bound_memo",
     "region_kernel",
+    "region_kernel_memo",
     "region_kernel_plain",
     "region_reference",
 ]
@@ -295,12 +298,7 @@ def _classify(px, py, circ, cbit, lines, lbit, tau):
                 mask |= 1 << cbit[a]
         elif r - tol > 0.0 and _beyond(r - tol, d2, True):
             mask |= 1 << cbit[a]
-    for m in range(lines.shape[0]):
-        if lines[m, 0] * px + lines[m, 1] * py < lines[m, 2] - tau * (1.0 + abs(lines[m, 2])):
-            if lbit[m] < 0:
-                return False, 0
-            mask |= 1 << lbit[m]
-    return True, mask
+    return _line_mask(px, py, lines, lbit, tau, mask)
 
 
 @njit(cache=True)
@@ -324,23 +322,179 @@ def _upper_box(circ, cbit, tau):
 
 
 @njit(cache=True)
-def _upper_thresholds(circ, cbit, tau, ux, uy, uthr):
-    """Centres and squared radii of the never-dropped upper discs, for a sure-outside test.
+def _line_mask(px, py, lines, lbit, tau, mask):
+    """:func:`_classify`'s half-plane tests: (no never-dropped one violated, ``mask`` with the dropped bits)."""
+    for m in range(lines.shape[0]):
+        if lines[m, 0] * px + lines[m, 1] * py < lines[m, 2] - tau * (1.0 + abs(lines[m, 2])):
+            if lbit[m] < 0:
+                return False, 0
+            mask |= 1 << lbit[m]
+    return True, mask
 
-    Fills ``ux, uy, uthr`` (scratch arrays) and returns their count. uthr = (R + tol)^2 (1 + 2e-12):
-    a point with d^2 beyond it is beyond (R + tol)^2 (1 + 1e-12) even with d^2 a few ulps off, so
-    :func:`_beyond` surely reports it outside, and :func:`_classify` refuses it.
+
+@njit(cache=True)
+def _pair_candidates(circ, lines, out):
+    """The candidates of one node that do not depend on the reference point: every pairwise intersection.
+
+    The circle-circle, circle-line and line-line points of :func:`_node_candidates`, with the same
+    floating-point operations (so the same values bit for bit), written to ``out``; returns their count.
     """
-    nu = 0
+    nc = circ.shape[0]
+    nl = lines.shape[0]
+    k = 0
+    for a in range(nc):
+        xa, ya, ra = circ[a, 0], circ[a, 1], circ[a, 2]
+        for b in range(a + 1, nc):
+            dx = circ[b, 0] - xa
+            dy = circ[b, 1] - ya
+            d = math.sqrt(dx * dx + dy * dy)
+            if d <= 1e-12:
+                continue
+            rb = circ[b, 2]
+            along = (ra * ra - rb * rb + d * d) / (2.0 * d)
+            h2 = ra * ra - along * along
+            h = math.sqrt(h2) if h2 > 0.0 else 0.0
+            mx = xa + along * dx / d
+            my = ya + along * dy / d
+            out[k, 0] = mx - h * dy / d
+            out[k, 1] = my + h * dx / d
+            out[k + 1, 0] = mx + h * dy / d
+            out[k + 1, 1] = my - h * dx / d
+            k += 2
+        for m in range(nl):
+            nx, ny, nb = lines[m, 0], lines[m, 1], lines[m, 2]
+            t = nx * xa + ny * ya - nb
+            fx = xa - t * nx
+            fy = ya - t * ny
+            h2 = ra * ra - t * t
+            h = math.sqrt(h2) if h2 > 0.0 else 0.0
+            out[k, 0] = fx - h * ny
+            out[k, 1] = fy + h * nx
+            out[k + 1, 0] = fx + h * ny
+            out[k + 1, 1] = fy - h * nx
+            k += 2
+    for m in range(nl):
+        for q in range(m + 1, nl):
+            det = lines[m, 0] * lines[q, 1] - lines[m, 1] * lines[q, 0]
+            if abs(det) <= 1e-12:
+                continue
+            out[k, 0] = (lines[m, 2] * lines[q, 1] - lines[q, 2] * lines[m, 1]) / det
+            out[k, 1] = (lines[m, 0] * lines[q, 2] - lines[q, 0] * lines[m, 2]) / det
+            k += 1
+    return k
+
+
+@njit(cache=True)
+def _ref_candidates(circ, refx, refy, out, k):
+    """The candidates that depend on the reference: each circle's farthest and nearest point, the reference.
+
+    :func:`_node_candidates`' operations, written to ``out`` from row k; returns the new count.
+    """
     for a in range(circ.shape[0]):
-        if circ[a, 3] > 0 and cbit[a] < 0:
-            r = circ[a, 2]
-            rt = r + tau * (1.0 + r)
-            ux[nu] = circ[a, 0]
-            uy[nu] = circ[a, 1]
-            uthr[nu] = rt * rt * (1.0 + 2e-12)
-            nu += 1
-    return nu
+        xa, ya, ra = circ[a, 0], circ[a, 1], circ[a, 2]
+        ex = xa - refx
+        ey = ya - refy
+        e = math.sqrt(ex * ex + ey * ey)
+        if e <= 1e-12:
+            ex, ey, e = 1.0, 0.0, 1.0
+        out[k, 0] = xa + ra * ex / e
+        out[k, 1] = ya + ra * ey / e
+        out[k + 1, 0] = xa - ra * ex / e
+        out[k + 1, 1] = ya - ra * ey / e
+        k += 2
+    out[k, 0] = refx
+    out[k, 1] = refy
+    return k + 1
+
+
+@njit(cache=True)
+def _sure_tests(circ, cbit, tau, t):
+    """One node's circles as squared-distance thresholds for :func:`_classify_all`, into ``t``.
+
+    ``t`` is (9, most): rows 0-3 x, y, lo, hi of the never-dropped upper discs, rows 4-7 of the
+    droppable lower circles, row 8 their bits; lo, hi = R^2 (1 -+ 2e-12) for :func:`_classify`'s
+    radius R (r + tol, or r - tol; lo = hi = -inf where r - tol <= 0: never violated). Outside
+    [lo, hi], :func:`_beyond` (which decides within 1e-12 of R^2 only) surely answers by the side of
+    d^2; inside, the point is left to :func:`_classify`. Returns (count upper, count lower, general);
+    ``general``: the node has another kind of circle (a droppable upper one, a never-dropped lower
+    one), which only :func:`_classify` handles.
+    """
+    nh = 0
+    ns = 0
+    general = False
+    for a in range(circ.shape[0]):
+        r = circ[a, 2]
+        tol = tau * (1.0 + r)
+        if circ[a, 3] > 0:
+            if cbit[a] >= 0:
+                general = True
+                continue
+            rr = r + tol
+            row, i = 0, nh
+            nh += 1
+        else:
+            if cbit[a] < 0:
+                general = True
+                continue
+            rr = r - tol
+            t[8, ns] = cbit[a]
+            row, i = 4, ns
+            ns += 1
+        t[row, i], t[row + 1, i] = circ[a, 0], circ[a, 1]
+        if row == 4 and not rr > 0.0:
+            t[row + 2, i], t[row + 3, i] = -np.inf, -np.inf
+        else:
+            r2 = rr * rr
+            t[row + 2, i], t[row + 3, i] = r2 * (1.0 - 2e-12), r2 * (1.0 + 2e-12)
+    return nh, ns, general
+
+
+@njit(cache=True)
+def _classify_all(cand, lo, hi, ok, masks, circ, cb, lin, lb, tau, t):
+    """:func:`_classify` of the candidates ``lo:hi`` into ``ok``, ``masks``, by the cheapest sure test.
+
+    Outside the box of :func:`_upper_box`: refused. Else branch-free passes (numba vectorises them)
+    over the squared-distance thresholds :func:`_sure_tests` puts in the scratch ``t`` (the squared
+    distances are :func:`_classify`'s own expressions): beyond an upper disc's hi, refused; within
+    every lo and no lower circle's [lo, hi] band: accepted, with the bits of the lower circles
+    it is inside (below lo) and the half-planes (:func:`_line_mask`). Only the rest (within
+    2e-12 of a threshold) and nodes with other kinds of circles go through :func:`_classify`.
+    """
+    x0, x1, y0, y1 = _upper_box(circ, cb, tau)
+    nh, ns, general = _sure_tests(circ, cb, tau, t)
+    hx, hy, hlo, hhi = t[0, :nh], t[1, :nh], t[2, :nh], t[3, :nh]
+    sx, sy, slo, shi = t[4, :ns], t[5, :ns], t[6, :ns], t[7, :ns]
+    sbit = t[8, :ns].astype(np.int64)
+    ok[lo:hi] = False
+    masks[lo:hi] = 0
+    for c in range(lo, hi):
+        px, py = cand[c, 0], cand[c, 1]
+        if px < x0 or px > x1 or py < y0 or py > y1:
+            continue        # outside an upper disc: _classify would return (False, 0)
+        if general:
+            ok[c], masks[c] = _classify(px, py, circ, cb, lin, lb, tau)
+            continue
+        out = False
+        amb = False
+        for u in range(nh):
+            dx = px - hx[u]
+            dy = py - hy[u]
+            d2 = dx * dx + dy * dy
+            out |= d2 > hhi[u]
+            amb |= d2 >= hlo[u]
+        if out:
+            continue        # surely outside an upper disc: _classify would return (False, 0)
+        mk = 0
+        for v in range(ns):
+            dx = px - sx[v]
+            dy = py - sy[v]
+            d2 = dx * dx + dy * dy
+            mk |= np.int64(d2 < slo[v]) << sbit[v]
+            amb |= (d2 >= slo[v]) & (d2 <= shi[v])
+        if amb:
+            ok[c], masks[c] = _classify(px, py, circ, cb, lin, lb, tau)
+        else:
+            ok[c], masks[c] = _line_mask(px, py, lin, lb, tau, mk)
 
 
 @njit(cache=True)
@@ -396,15 +550,92 @@ def _consensus_bound(ok, masks, cand, rx, ry, given_j, use_given_j, tolerate):
 
 
 @njit(cache=True)
+def _capacity(nc, nl):
+    """The most candidates a node of nc circles and nl lines has (:func:`_node_candidates`)."""
+    return nc * (nc - 1) + 2 * nc * nl + (nl * (nl - 1)) // 2 + 2 * nc + 1
+
+
+@njit(cache=True)
+def _store(kxy, kmask, nk, cand, ok, masks, mf):
+    """Append the accepted candidates among the first ``mf`` to the store (kxy, kmask, nk); returns it.
+
+    Grown as needed. A function of its own: growing the store inside the node loop of
+    :func:`_region` cost that loop 60 % (the arrays it reassigns being possible aliases).
+    """
+    cnt = 0
+    for c in range(mf):
+        cnt += ok[c]
+    if nk + cnt > kxy.shape[0]:
+        size = 2 * (nk + cnt) + 64
+        kxy2 = np.empty((size, 2))
+        kmask2 = np.empty(size, np.int64)
+        kxy2[:nk] = kxy[:nk]
+        kmask2[:nk] = kmask[:nk]
+        kxy, kmask = kxy2, kmask2
+    for c in range(mf):
+        if ok[c]:
+            kxy[nk, 0], kxy[nk, 1] = cand[c, 0], cand[c, 1]
+            kmask[nk] = masks[c]
+            nk += 1
+    return kxy, kmask, nk
+
+
+@njit(cache=True)
+def _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau, memo):
+    """:func:`region_kernel`, and with ``memo`` what :func:`region_kernel_memo` returns besides.
+
+    The accepted reference-free candidates of each node: coordinates, masks, CSR offsets.
+    """
+    n = ref.shape[0]
+    bound = np.full(n, -1.0)
+    outl = np.zeros(n, np.int64)
+    unique = np.zeros(n, np.bool_)
+    feasible = np.zeros(n, np.bool_)
+    most, cap = 0, 1
+    for j in range(n):
+        nc = coff[j + 1] - coff[j]
+        most = max(most, nc)
+        cap = max(cap, _capacity(nc, loff[j + 1] - loff[j]))
+    cand = np.empty((cap, 2))   # scratch, reused by every node
+    ok = np.empty(cap, np.bool_)
+    masks = np.empty(cap, np.int64)
+    tests = np.empty((9, most))
+    kxy = np.empty((64 * n if memo else 0, 2))
+    kmask = np.empty(kxy.shape[0], np.int64)
+    koff = np.zeros(n + 1, np.int64)
+    nk = 0
+    for j in range(n):
+        circ = circles[coff[j]:coff[j + 1]]
+        cb = cbit[coff[j]:coff[j + 1]]
+        lin = lines[loff[j]:loff[j + 1]]
+        lb = lbit[loff[j]:loff[j + 1]]
+        rx, ry = ref[j, 0], ref[j, 1]
+        mf = _pair_candidates(circ, lin, cand)
+        m = _ref_candidates(circ, rx, ry, cand, mf)
+        _classify_all(cand, 0, m, ok, masks, circ, cb, lin, lb, tau, tests)
+        if memo:
+            kxy, kmask, nk = _store(kxy, kmask, nk, cand, ok, masks, mf)
+            koff[j + 1] = nk
+        found, best, uniq, feas, far = _consensus_bound(ok[:m], masks[:m], cand[:m], rx, ry, given[j],
+                                                        use_given[j], tolerate)
+        if not found:
+            continue
+        outl[j] = best
+        unique[j] = uniq
+        feasible[j] = feas
+        bound[j] = far
+    return bound, outl, unique, feasible, kxy[:nk], kmask[:nk], koff
+
+
+@njit(cache=True)
 def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
     """Consensus and certified bound of every node (module docstring), one loop per node.
 
-    :func:`region_kernel_plain` with a cheaper first test: a candidate farther than
-    (R + tol) sqrt(1 + 2e-12) from the centre of some upper disc, which :func:`_classify` refuses
-    whatever the order of its tests (it decides within 1e-12 of equality only), is dropped by one
-    branch-free pass over the node's upper discs (:func:`_upper_thresholds`; numba vectorises it),
-    instead of :func:`_classify`'s loop that exits at the first disc it fails (86 % of the candidates
-    in the box on the 10^6-row benchmark log). The same results bit for bit, -20 % time.
+    :func:`region_kernel_plain` with cheaper tests (:func:`_classify_all`): a candidate outside the
+    box of the never-dropped upper discs is refused; else branch-free passes over squared-distance
+    thresholds (:func:`_sure_classify`; numba vectorises them) decide it where no distance is
+    within 2e-12 (relative) of a radius, which :func:`_classify` decides by the same side of the same
+    squares; only the rest goes through :func:`_classify`'s loop. The same results bit for bit.
 
     Parameters
     ----------
@@ -422,51 +653,156 @@ def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given,
     unique (n,) : the consensus O is the only minimal one (True where ``given``);
     feasible (n,) : some point lies in every upper disc and satisfies every kept constraint.
     """
-    n = ref.shape[0]
-    bound = np.full(n, -1.0)
-    outl = np.zeros(n, np.int64)
-    unique = np.zeros(n, np.bool_)
-    feasible = np.zeros(n, np.bool_)
-    most = 0
-    for j in range(n):
-        most = max(most, coff[j + 1] - coff[j])
-    ux = np.empty(most)
-    uy = np.empty(most)
-    uthr = np.empty(most)
-    for j in range(n):
+    b, o, u, f, _, _, _ = _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau,
+                                  False)
+    return b, o, u, f
+
+
+@njit(cache=True)
+def region_kernel_memo(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
+    """:func:`region_kernel`, and what :func:`region_bound_memo` needs to measure the bound again.
+
+    That is, the bound of the same constraints from another reference point.
+
+    Returns
+    -------
+    bound, outliers, unique, feasible : :func:`region_kernel`'s.
+    kxy (K, 2), kmask (K,), koff (n+1,) : per node (CSR), the pairwise intersections (the candidates
+    that do not depend on ``ref``) that are in every never-dropped disc, and their masks.
+    """
+    return _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau, True)
+
+
+@njit(cache=True)
+def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, idx, ref, given, tolerate, tau):
+    """:func:`region_kernel` with ``given`` outliers from new references, for constraints seen before.
+
+    The candidates are the pairwise intersections, which do not depend on the reference, and the
+    circles' extremes from it and the reference itself (:func:`_node_candidates`); the first ones'
+    classification is :func:`region_kernel_memo`'s (``kxy``, ``kmask``, ``koff``, on the same
+    constraints and ``tau``), so only the 2 nc + 1 others are classified here. The bound is a max
+    and feasibility an any over the candidates: their order does not matter, and the results are
+    :func:`region_kernel`'s with ``use_given`` bit for bit (tests compare).
+
+    Parameters
+    ----------
+    circles, cbit, coff, lines, lbit, loff : the constraints given to :func:`region_kernel_memo`.
+    kxy, kmask, koff : its candidates.
+    idx : (q,) int64 the nodes (rows of its ``ref``) to measure.
+    ref : (q, 2) the new references; given : (q,) int64 the outlier bitmasks.
+    tolerate, tau : as for :func:`region_kernel` (``tau`` the memo's).
+
+    Returns
+    -------
+    bound (q,), feasible (q,) : as :func:`region_kernel`'s.
+    """
+    q = idx.shape[0]
+    bound = np.full(q, -1.0)
+    feasible = np.zeros(q, np.bool_)
+    most, cap = 0, 1
+    for t in range(q):
+        j = idx[t]
+        nc = coff[j + 1] - coff[j]
+        most = max(most, nc)
+        cap = max(cap, koff[j + 1] - koff[j] + 2 * nc + 1)
+    cand = np.empty((cap, 2))
+    ok = np.empty(cap, np.bool_)
+    masks = np.empty(cap, np.int64)
+    tests = np.empty((9, most))
+    for t in range(q):
+        j = idx[t]
         circ = circles[coff[j]:coff[j + 1]]
         cb = cbit[coff[j]:coff[j + 1]]
         lin = lines[loff[j]:loff[j + 1]]
         lb = lbit[loff[j]:loff[j + 1]]
-        rx, ry = ref[j, 0], ref[j, 1]
-        cand = _node_candidates(circ, lin, rx, ry)
-        m = cand.shape[0]
-        ok = np.zeros(m, np.bool_)
-        masks = np.zeros(m, np.int64)
-        x0, x1, y0, y1 = _upper_box(circ, cb, tau)
-        nu = _upper_thresholds(circ, cb, tau, ux, uy, uthr)
-        for c in range(m):
-            px, py = cand[c, 0], cand[c, 1]
-            if px < x0 or px > x1 or py < y0 or py > y1:
-                continue        # outside an upper disc: _classify would return (False, 0)
-            out = False
-            for u in range(nu):  # no early exit: a vectorised pass
-                dx = px - ux[u]
-                dy = py - uy[u]
-                out |= dx * dx + dy * dy > uthr[u]
-            if out:
-                continue        # surely outside an upper disc: _classify would return (False, 0)
-            o, mk = _classify(px, py, circ, cb, lin, lb, tau)
-            ok[c] = o
-            masks[c] = mk
-        found, best, uniq, feas, far = _consensus_bound(ok, masks, cand, rx, ry, given[j], use_given[j], tolerate)
-        if not found:
-            continue
-        outl[j] = best
-        unique[j] = uniq
-        feasible[j] = feas
-        bound[j] = far
-    return bound, outl, unique, feasible
+        rx, ry = ref[t, 0], ref[t, 1]
+        mf = koff[j + 1] - koff[j]
+        for c in range(mf):
+            cand[c, 0], cand[c, 1] = kxy[koff[j] + c, 0], kxy[koff[j] + c, 1]
+            ok[c] = True
+            masks[c] = kmask[koff[j] + c]
+        m = _ref_candidates(circ, rx, ry, cand, mf)
+        _classify_all(cand, mf, m, ok, masks, circ, cb, lin, lb, tau, tests)
+        _, _, _, feas, far = _consensus_bound(ok[:m], masks[:m], cand[:m], rx, ry, given[t], True, tolerate)
+        feasible[t] = feas
+        bound[t] = far
+    return bound, feasible
+
+
+class RegionMemo:
+    """Each node's last consensus (constraints, accepted pairwise intersections), to re-measure its bound.
+
+    ``localize_records`` measures the final bound of every node from its final least-squares
+    estimate with the certifying set and outliers of the node's last pass: the same constraints as
+    that pass's consensus, only the reference moves. :meth:`consensus` runs
+    :func:`region_kernel_memo` and keeps what it found; :meth:`bound` then classifies only the
+    2 nc + 1 reference candidates per node (:func:`region_bound_memo`), and falls back to
+    :func:`build_constraints` + :func:`region_kernel` for a node whose inputs are not the
+    remembered ones (another ``sel`` row, other arrays or ``tau``): the same results either way.
+    """
+
+    def __init__(self) -> None:
+        self._passes: list[tuple] = []
+        self._pass = np.zeros(0, np.int64)    # per node: its last pass (-1 none), its row there
+        self._row = np.zeros(0, np.int64)
+
+    def consensus(self, wx: np.ndarray, wy: np.ndarray, low: np.ndarray, up: np.ndarray, orientation: np.ndarray,
+                  sel: np.ndarray, nodes: np.ndarray, ref: np.ndarray, gamma_d: np.ndarray, tolerate: int,
+                  tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`region_kernel`'s consensus (no given outliers) of the nodes ``nodes``, remembered.
+
+        Certifying sets ``sel[nodes]``, references ``ref``; :meth:`bound` uses what it remembers.
+        Returns the kernel's 4 arrays.
+        """
+        nodes = np.asarray(nodes, np.int64)
+        rows = np.asarray(sel)[nodes]
+        cons = build_constraints(wx, wy, low, up, orientation, rows, gamma_d)
+        q = nodes.size
+        b, om, un, fe, kxy, kmask, koff = region_kernel_memo(*cons, np.ascontiguousarray(ref, float),
+                                                             np.zeros(q, np.int64), np.zeros(q, np.bool_),
+                                                             tolerate, tau)
+        need = int(nodes.max()) + 1 if q else 0
+        if need > self._pass.size:
+            self._pass = np.r_[self._pass, np.full(need - self._pass.size, -1, np.int64)]
+            self._row = np.r_[self._row, np.zeros(need - self._row.size, np.int64)]
+        self._pass[nodes] = len(self._passes)
+        self._row[nodes] = np.arange(q)
+        self._passes.append(((wx, wy, low, up, orientation, gamma_d), tau, rows, cons, kxy, kmask, koff))
+        return b, om, un, fe
+
+    def bound(self, wx: np.ndarray, wy: np.ndarray, low: np.ndarray, up: np.ndarray, orientation: np.ndarray,
+              sel: np.ndarray, nodes: np.ndarray, ref: np.ndarray, given: np.ndarray, gamma_d: np.ndarray,
+              tolerate: int, tau: float) -> tuple[np.ndarray, np.ndarray]:
+        """(bound, feasible) of :func:`region_kernel` with the outliers ``given`` (``use_given``).
+
+        For the nodes ``nodes`` of certifying sets ``sel[nodes]``, from the references ``ref``.
+        """
+        nodes = np.asarray(nodes, np.int64)
+        ref = np.ascontiguousarray(ref, float)
+        given = np.asarray(given, np.int64)
+        bound = np.full(nodes.size, -1.0)
+        feasible = np.zeros(nodes.size, np.bool_)
+        todo = np.ones(nodes.size, np.bool_)
+        known = nodes < self._pass.size
+        last = np.full(nodes.size, -1, np.int64)
+        last[known] = self._pass[nodes[known]]
+        arrays = (wx, wy, low, up, orientation, gamma_d)
+        for p, (inputs, tau_p, rows, cons, kxy, kmask, koff) in enumerate(self._passes):
+            if tau_p != tau or any(a is not b for a, b in zip(inputs, arrays)):
+                continue
+            t = np.flatnonzero(last == p)
+            r = self._row[nodes[t]]
+            same = (rows[r] == np.asarray(sel)[nodes[t]]).all(1)
+            t, r = t[same], r[same]
+            if t.size:
+                bound[t], feasible[t] = region_bound_memo(*cons, kxy, kmask, koff, r, ref[t], given[t], tolerate, tau)
+                todo[t] = False
+        if todo.any():
+            t = np.flatnonzero(todo)
+            cons = build_constraints(wx, wy, low, up, orientation, np.asarray(sel)[nodes[t]], gamma_d)
+            b, _, _, f = region_kernel(*cons, ref[t], given[t], np.ones(t.size, np.bool_), tolerate, tau)
+            bound[t], feasible[t] = b, f
+        return bound, feasible
 
 
 @njit(cache=True)

@@ -47,6 +47,7 @@ from ..model.geometry import beta_min as _beta_min
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, trilaterate_reference
 from ..reasons import Reason
 from .certify import (
+    RegionMemo,
     annulus_bounds,
     best_triple_kernel,
     build_constraints,
@@ -477,8 +478,8 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
         p, st, _ = solve_least_squares(wx[r2], wy[r2], ground[r2], new_off, hint[fin])
         fine = (st == OK) & np.isfinite(p).all(1)
         pos[fin[fine]] = p[fine]  # else: the certifying set's estimate stays
-        c2 = build_constraints(wx, wy, low, up, o, sel[fin], gd)
-        b1, _, _, feas = region_kernel(*c2, pos[fin], omask[fin], np.ones(fin.size, bool), opts.tolerate, TAU)
+        # the constraints of each node's last consensus: only the reference moved (RegionMemo)
+        b1, feas = env.regions.bound(wx, wy, low, up, o, sel, fin, pos[fin], omask[fin], gd, opts.tolerate, TAU)
         good = feas & (b1 >= 0)
         bound[fin] = np.where(good, b1, np.nan)
         for j in fin[~good]:
@@ -767,6 +768,7 @@ class _Env:
     hint: np.ndarray
     gd: np.ndarray
     opts: LocalizeOptions
+    regions: RegionMemo = field(default_factory=RegionMemo)  # each node's last consensus, for the final bound
 
 
 def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
@@ -788,9 +790,7 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     ssel = select_certifying(local, e.wx[rl], e.wy[rl], e.low[rl], e.up[rl], e.ground[rl], pos[ok], opts.per_bin,
                              opts.off_line)
     sel[ok] = np.where(ssel >= 0, rl[np.maximum(ssel, 0)], -1)
-    cons = build_constraints(e.wx, e.wy, e.low, e.up, e.o, sel[ok], e.gd)
-    b0, om, uniq, _ = region_kernel(*cons, pos[ok], np.zeros(ok.size, np.int64), np.zeros(ok.size, bool),
-                                    opts.tolerate, TAU)
+    b0, om, uniq, _ = e.regions.consensus(e.wx, e.wy, e.low, e.up, e.o, sel, ok, pos[ok], e.gd, opts.tolerate, TAU)
     n_sel = (sel[ok] >= 0).sum(1)
     kept = n_sel - _bits(om, s_cols).sum(1)  # popcount of each outlier mask
     bad = (b0 < 0) | ~uniq | (kept < 3)
