@@ -319,9 +319,10 @@ def test_region_memo_bound_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol,
 @given(seed=st.integers(0, 100_000), k=st.integers(1, 12), orient=st.booleans(), snap=st.booleans(),
        general=st.booleans())
 def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, general):
-    """Issue 27: _classify_all (box, branch-free threshold passes, _classify only near a threshold) gives
-    every candidate _classify's (ok, mask), also for points put exactly on and 1 ulp around the radii
-    (``snap``) and for nodes with droppable upper circles (``general``: _classify's general path)."""
+    """Issue 27: _accept (boxes, branch-free threshold passes, _classify only near a threshold) accepts
+    exactly the candidates _classify accepts, with its masks, also points put exactly on and 1 ulp
+    around the radii (``snap``) and nodes with droppable upper circles (``general``: _classify's path);
+    and the slots of _pair_slots/_ref_slots are _node_candidates' points."""
     from skyloc.localize import certify as C
 
     rng = np.random.default_rng(seed)
@@ -333,16 +334,29 @@ def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, gene
         cb = cb.copy()
         cb[0] = 11      # an upper bound that may be dropped
     ref = P + rng.normal(0, 0.5, 2)
+    nc, nl = len(circ), len(lin)
+    cap = C._capacity(nc, nl)
+    X, Y, V, Cs, t, G, GI, out, amb, K, KM, KI, _ = C._scratch(cap + 3 * nc, max(nc, 1))
+    mf = C._pair_slots(circ, lin, Cs, X, Y, V)
+    m = C._ref_slots(circ, ref[0], ref[1], X, Y, V, mf)
     cand = C._node_candidates(circ, lin, ref[0], ref[1])
+    slots = np.column_stack([X[:m], Y[:m]])[V[:m]]
+    key = lambda a: sorted(map(tuple, a.tolist()))  # noqa: E731
+    assert key(slots) == key(cand)  # the same points (bit for bit), in another order
     # points on each circle's tolerance radius, and the floats just inside and outside
     tau = 1e-9
-    phi = rng.uniform(0, 2 * np.pi, len(circ))
+    phi = rng.uniform(0, 2 * np.pi, nc)
     rad = circ[:, 2] + np.where(circ[:, 3] > 0, 1, -1) * tau * (1 + circ[:, 2])
     on = np.column_stack([circ[:, 0] + rad * np.cos(phi), circ[:, 1] + rad * np.sin(phi)])
-    cand = np.ascontiguousarray(np.r_[cand, on, np.nextafter(on, np.inf), np.nextafter(on, -np.inf)])
-    m = len(cand)
-    ok, masks = np.empty(m, bool), np.empty(m, np.int64)
-    C._classify_all(cand, 0, m, ok, masks, circ, cb, lin, lb, tau, np.empty((9, len(circ))))
+    extra = np.r_[on, np.nextafter(on, np.inf), np.nextafter(on, -np.inf)]
+    X[m:m + len(extra)], Y[m:m + len(extra)], V[m:m + len(extra)] = extra[:, 0], extra[:, 1], True
+    m += len(extra)
+    na = C._accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, 0)
+    want = {}
     for c in range(m):
-        o_, mk = C._classify(cand[c, 0], cand[c, 1], circ, cb, lin, lb, tau)
-        assert ok[c] == o_ and masks[c] == (mk if o_ else 0)
+        if V[c]:
+            o_, mk = C._classify(X[c], Y[c], circ, cb, lin, lb, tau)
+            if o_:
+                want[c] = mk
+    assert dict(zip(KI[:na].tolist(), KM[:na].tolist())) == want
+    assert all(K[e, 0] == X[KI[e]] and K[e, 1] == Y[KI[e]] for e in range(na))

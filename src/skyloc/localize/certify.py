@@ -332,35 +332,49 @@ def _line_mask(px, py, lines, lbit, tau, mask):
     return True, mask
 
 
-@njit(cache=True)
-def _pair_candidates(circ, lines, out):
-    """The candidates of one node that do not depend on the reference point: every pairwise intersection.
+@njit(cache=True, error_model="numpy")
+def _pair_slots(circ, lines, C, X, Y, V):
+    """The candidates of one node that do not depend on the reference: every pairwise intersection.
 
-    The circle-circle, circle-line and line-line points of :func:`_node_candidates`, with the same
-    floating-point operations (so the same values bit for bit), written to ``out``; returns their count.
+    The circle-circle, circle-line and line-line points of :func:`_node_candidates` with the same
+    floating-point operations (the same values bit for bit), each pair in a fixed slot of ``X``, ``Y``
+    (``V`` False where :func:`_node_candidates` skips the pair: concentric circles, parallel lines),
+    so that numba vectorises the loops (``error_model="numpy"``: a skipped pair's division by zero
+    gives inf or nan, flagged by ``V``, instead of a check before every division); ``C`` is
+    scratch for the circles' columns. Returns the number of slots.
     """
     nc = circ.shape[0]
     nl = lines.shape[0]
-    k = 0
     for a in range(nc):
-        xa, ya, ra = circ[a, 0], circ[a, 1], circ[a, 2]
+        C[0, a], C[1, a], C[2, a] = circ[a, 0], circ[a, 1], circ[a, 2]
+    cx, cy, cr = C[0], C[1], C[2]
+    npair = nc * (nc - 1) // 2
+    base = 0
+    for a in range(nc):
+        xa, ya, ra = cx[a], cy[a], cr[a]
         for b in range(a + 1, nc):
-            dx = circ[b, 0] - xa
-            dy = circ[b, 1] - ya
+            i = base + b - a - 1
+            dx = cx[b] - xa
+            dy = cy[b] - ya
             d = math.sqrt(dx * dx + dy * dy)
-            if d <= 1e-12:
-                continue
-            rb = circ[b, 2]
+            V[i] = V[npair + i] = not d <= 1e-12
+            rb = cr[b]
             along = (ra * ra - rb * rb + d * d) / (2.0 * d)
             h2 = ra * ra - along * along
+            # Clamped: a near-tangent pair still yields its (approximate) contact point; points
+            # that are not in the region are discarded by the membership test anyway.
             h = math.sqrt(h2) if h2 > 0.0 else 0.0
             mx = xa + along * dx / d
             my = ya + along * dy / d
-            out[k, 0] = mx - h * dy / d
-            out[k, 1] = my + h * dx / d
-            out[k + 1, 0] = mx + h * dy / d
-            out[k + 1, 1] = my - h * dx / d
-            k += 2
+            X[i] = mx - h * dy / d
+            Y[i] = my + h * dx / d
+            X[npair + i] = mx + h * dy / d
+            Y[npair + i] = my - h * dx / d
+        base += nc - a - 1
+    k = 2 * npair
+    ncl = nc * nl
+    for a in range(nc):
+        xa, ya, ra = cx[a], cy[a], cr[a]
         for m in range(nl):
             nx, ny, nb = lines[m, 0], lines[m, 1], lines[m, 2]
             t = nx * xa + ny * ya - nb
@@ -368,27 +382,28 @@ def _pair_candidates(circ, lines, out):
             fy = ya - t * ny
             h2 = ra * ra - t * t
             h = math.sqrt(h2) if h2 > 0.0 else 0.0
-            out[k, 0] = fx - h * ny
-            out[k, 1] = fy + h * nx
-            out[k + 1, 0] = fx + h * ny
-            out[k + 1, 1] = fy - h * nx
-            k += 2
+            i = k + a * nl + m
+            X[i] = fx - h * ny
+            Y[i] = fy + h * nx
+            X[i + ncl] = fx + h * ny
+            Y[i + ncl] = fy - h * nx
+            V[i] = V[i + ncl] = True
+    k += 2 * ncl
     for m in range(nl):
         for q in range(m + 1, nl):
             det = lines[m, 0] * lines[q, 1] - lines[m, 1] * lines[q, 0]
-            if abs(det) <= 1e-12:
-                continue
-            out[k, 0] = (lines[m, 2] * lines[q, 1] - lines[q, 2] * lines[m, 1]) / det
-            out[k, 1] = (lines[m, 0] * lines[q, 2] - lines[q, 0] * lines[m, 2]) / det
+            V[k] = not abs(det) <= 1e-12
+            X[k] = (lines[m, 2] * lines[q, 1] - lines[q, 2] * lines[m, 1]) / det
+            Y[k] = (lines[m, 0] * lines[q, 2] - lines[q, 0] * lines[m, 2]) / det
             k += 1
     return k
 
 
-@njit(cache=True)
-def _ref_candidates(circ, refx, refy, out, k):
+@njit(cache=True, error_model="numpy")
+def _ref_slots(circ, refx, refy, X, Y, V, k):
     """The candidates that depend on the reference: each circle's farthest and nearest point, the reference.
 
-    :func:`_node_candidates`' operations, written to ``out`` from row k; returns the new count.
+    :func:`_node_candidates`' operations, written to ``X``, ``Y`` from slot k; returns the new count.
     """
     for a in range(circ.shape[0]):
         xa, ya, ra = circ[a, 0], circ[a, 1], circ[a, 2]
@@ -397,13 +412,11 @@ def _ref_candidates(circ, refx, refy, out, k):
         e = math.sqrt(ex * ex + ey * ey)
         if e <= 1e-12:
             ex, ey, e = 1.0, 0.0, 1.0
-        out[k, 0] = xa + ra * ex / e
-        out[k, 1] = ya + ra * ey / e
-        out[k + 1, 0] = xa - ra * ex / e
-        out[k + 1, 1] = ya - ra * ey / e
+        X[k], Y[k] = xa + ra * ex / e, ya + ra * ey / e
+        X[k + 1], Y[k + 1] = xa - ra * ex / e, ya - ra * ey / e
+        V[k] = V[k + 1] = True
         k += 2
-    out[k, 0] = refx
-    out[k, 1] = refy
+    X[k], Y[k], V[k] = refx, refy, True
     return k + 1
 
 
@@ -447,54 +460,6 @@ def _sure_tests(circ, cbit, tau, t):
             r2 = rr * rr
             t[row + 2, i], t[row + 3, i] = r2 * (1.0 - 2e-12), r2 * (1.0 + 2e-12)
     return nh, ns, general
-
-
-@njit(cache=True)
-def _classify_all(cand, lo, hi, ok, masks, circ, cb, lin, lb, tau, t):
-    """:func:`_classify` of the candidates ``lo:hi`` into ``ok``, ``masks``, by the cheapest sure test.
-
-    Outside the box of :func:`_upper_box`: refused. Else branch-free passes (numba vectorises them)
-    over the squared-distance thresholds :func:`_sure_tests` puts in the scratch ``t`` (the squared
-    distances are :func:`_classify`'s own expressions): beyond an upper disc's hi, refused; within
-    every lo and no lower circle's [lo, hi] band: accepted, with the bits of the lower circles
-    it is inside (below lo) and the half-planes (:func:`_line_mask`). Only the rest (within
-    2e-12 of a threshold) and nodes with other kinds of circles go through :func:`_classify`.
-    """
-    x0, x1, y0, y1 = _upper_box(circ, cb, tau)
-    nh, ns, general = _sure_tests(circ, cb, tau, t)
-    hx, hy, hlo, hhi = t[0, :nh], t[1, :nh], t[2, :nh], t[3, :nh]
-    sx, sy, slo, shi = t[4, :ns], t[5, :ns], t[6, :ns], t[7, :ns]
-    sbit = t[8, :ns].astype(np.int64)
-    ok[lo:hi] = False
-    masks[lo:hi] = 0
-    for c in range(lo, hi):
-        px, py = cand[c, 0], cand[c, 1]
-        if px < x0 or px > x1 or py < y0 or py > y1:
-            continue        # outside an upper disc: _classify would return (False, 0)
-        if general:
-            ok[c], masks[c] = _classify(px, py, circ, cb, lin, lb, tau)
-            continue
-        out = False
-        amb = False
-        for u in range(nh):
-            dx = px - hx[u]
-            dy = py - hy[u]
-            d2 = dx * dx + dy * dy
-            out |= d2 > hhi[u]
-            amb |= d2 >= hlo[u]
-        if out:
-            continue        # surely outside an upper disc: _classify would return (False, 0)
-        mk = 0
-        for v in range(ns):
-            dx = px - sx[v]
-            dy = py - sy[v]
-            d2 = dx * dx + dy * dy
-            mk |= np.int64(d2 < slo[v]) << sbit[v]
-            amb |= (d2 >= slo[v]) & (d2 <= shi[v])
-        if amb:
-            ok[c], masks[c] = _classify(px, py, circ, cb, lin, lb, tau)
-        else:
-            ok[c], masks[c] = _line_mask(px, py, lin, lb, tau, mk)
 
 
 @njit(cache=True)
@@ -550,34 +515,122 @@ def _consensus_bound(ok, masks, cand, rx, ry, given_j, use_given_j, tolerate):
 
 
 @njit(cache=True)
-def _capacity(nc, nl):
-    """The most candidates a node of nc circles and nl lines has (:func:`_node_candidates`)."""
-    return nc * (nc - 1) + 2 * nc * nl + (nl * (nl - 1)) // 2 + 2 * nc + 1
+def _upper_diagonals(circ, cbit, tau):
+    """:func:`_upper_box` turned by 45 degrees: bounds on x + y and x - y of every point _classify accepts.
+
+    The never-dropped upper disc of centre c and widened radius g (:func:`_upper_box`'s) holds
+    |(x + y) - (cx + cy)| <= sqrt(2) g and the same for x - y; the margin adds 1e-9 (1 + |cx| + |cy|)
+    for the rounding of the sums (a few 1e-16 relative), so only refused points fall outside.
+    Returns (s0, s1, d0, d1): s0 <= x + y <= s1, d0 <= x - y <= d1.
+    """
+    s0, s1, d0, d1 = -np.inf, np.inf, -np.inf, np.inf
+    for a in range(circ.shape[0]):
+        if circ[a, 3] > 0 and cbit[a] < 0:
+            r = circ[a, 2]
+            cx, cy = circ[a, 0], circ[a, 1]
+            g = (r + tau * (1.0 + r)) * (1.0 + 1e-9) + 1e-9
+            g2 = g * math.sqrt(2.0) * (1.0 + 1e-9) + 1e-9 * (1.0 + abs(cx) + abs(cy))
+            s0 = max(s0, cx + cy - g2)
+            s1 = min(s1, cx + cy + g2)
+            d0 = max(d0, cx - cy - g2)
+            d1 = min(d1, cx - cy + g2)
+    return s0, s1, d0, d1
 
 
 @njit(cache=True)
-def _store(kxy, kmask, nk, cand, ok, masks, mf):
-    """Append the accepted candidates among the first ``mf`` to the store (kxy, kmask, nk); returns it.
+def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, nk):
+    """:func:`_classify` of the candidate slots ``lo:hi``; appends the accepted ones to K, KM, KI.
 
-    Grown as needed. A function of its own: growing the store inside the node loop of
-    :func:`_region` cost that loop 60 % (the arrays it reassigns being possible aliases).
+    The same (accepted, mask) as :func:`_classify` for every slot, by the cheapest sure test. Out of
+    the box of :func:`_upper_box` or its turned twin (:func:`_upper_diagonals`): refused. The rest,
+    gathered (``G``, ``GI``), meets branch-free passes (numba vectorises them over the candidates)
+    over the squared-distance thresholds :func:`_sure_tests` puts in ``t`` (the squared distances
+    are :func:`_classify`'s own expressions): beyond an upper disc's hi, refused; within every lo
+    and no lower circle's [lo, hi] band: accepted with the bits of the lower circles it is inside
+    (below lo) and of the half-planes (:func:`_line_mask`). Only the rest (within 2e-12 of a
+    threshold), and every point of a node with other kinds of circles, goes through
+    :func:`_classify`. ``K`` (x, y), ``KM`` (mask), ``KI`` (slot) from row ``nk``; returns the new nk.
     """
-    cnt = 0
-    for c in range(mf):
-        cnt += ok[c]
-    if nk + cnt > kxy.shape[0]:
-        size = 2 * (nk + cnt) + 64
+    x0, x1, y0, y1 = _upper_box(circ, cb, tau)
+    s0, s1, d0, d1 = _upper_diagonals(circ, cb, tau)
+    n = 0
+    for c in range(lo, hi):  # branch-free compaction of the slots in the box
+        px, py = X[c], Y[c]
+        sp, dp = px + py, px - py
+        G[0, n], G[1, n], GI[n] = px, py, c
+        n += V[c] & ~((px < x0) | (px > x1) | (py < y0) | (py > y1) | (sp < s0) | (sp > s1) | (dp < d0) | (dp > d1))
+    nh, ns, general = _sure_tests(circ, cb, tau, t)
+    gx, gy = G[0, :n], G[1, :n]
+    out[:n] = general
+    amb[:n] = general
+    for u in range(nh):
+        ux, uy, ulo, uhi = t[0, u], t[1, u], t[2, u], t[3, u]
+        for i in range(n):
+            dx = gx[i] - ux
+            dy = gy[i] - uy
+            d2 = dx * dx + dy * dy
+            out[i] |= d2 > uhi
+            amb[i] |= d2 >= ulo
+    for i in range(n):
+        px, py = gx[i], gy[i]
+        if general:
+            o, mk = _classify(px, py, circ, cb, lin, lb, tau)
+        elif out[i]:
+            continue        # surely outside an upper disc: _classify would return (False, 0)
+        else:
+            mk = 0
+            am = amb[i]
+            for v in range(ns):
+                dx = px - t[4, v]
+                dy = py - t[5, v]
+                d2 = dx * dx + dy * dy
+                mk |= np.int64(d2 < t[6, v]) << np.int64(t[8, v])
+                am |= (d2 >= t[6, v]) & (d2 <= t[7, v])
+            if am:
+                o, mk = _classify(px, py, circ, cb, lin, lb, tau)
+            else:
+                o, mk = _line_mask(px, py, lin, lb, tau, mk)
+        if o:
+            K[nk, 0], K[nk, 1], KM[nk], KI[nk] = px, py, mk, GI[i]
+            nk += 1
+    return nk
+
+
+@njit(cache=True)
+def _scratch(cap, most):
+    """Scratch arrays of :func:`_accept` for nodes of at most ``cap`` candidates and ``most`` circles."""
+    return (np.empty(cap), np.empty(cap), np.empty(cap, np.bool_), np.empty((3, most)), np.empty((9, most)),
+            np.empty((2, cap)), np.empty(cap, np.int64), np.empty(cap, np.bool_), np.empty(cap, np.bool_),
+            np.empty((cap, 2)), np.empty(cap, np.int64), np.empty(cap, np.int64), np.ones(cap, np.bool_))
+
+
+@njit(cache=True)
+def _store(kxy, kmask, nk, K, KM, KI, na, mf):
+    """Append the accepted candidates of slots below ``mf`` to the store (kxy, kmask, nk); returns it.
+
+    K, KM, KI hold ``na`` rows (:func:`_accept`); the store grows as needed. A function of its
+    own: growing the store inside the node loop of :func:`_region` cost that loop 60 % (the arrays
+    it reassigns being possible aliases).
+    """
+    if nk + na > kxy.shape[0]:
+        size = 2 * (nk + na) + 64
         kxy2 = np.empty((size, 2))
         kmask2 = np.empty(size, np.int64)
         kxy2[:nk] = kxy[:nk]
         kmask2[:nk] = kmask[:nk]
         kxy, kmask = kxy2, kmask2
-    for c in range(mf):
-        if ok[c]:
-            kxy[nk, 0], kxy[nk, 1] = cand[c, 0], cand[c, 1]
-            kmask[nk] = masks[c]
+    for e in range(na):
+        if KI[e] < mf:
+            kxy[nk, 0], kxy[nk, 1] = K[e, 0], K[e, 1]
+            kmask[nk] = KM[e]
             nk += 1
     return kxy, kmask, nk
+
+
+@njit(cache=True)
+def _capacity(nc, nl):
+    """The most candidates a node of nc circles and nl lines has (:func:`_node_candidates`)."""
+    return nc * (nc - 1) + 2 * nc * nl + (nl * (nl - 1)) // 2 + 2 * nc + 1
 
 
 @njit(cache=True)
@@ -591,15 +644,12 @@ def _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, toler
     outl = np.zeros(n, np.int64)
     unique = np.zeros(n, np.bool_)
     feasible = np.zeros(n, np.bool_)
-    most, cap = 0, 1
+    most, cap = 1, 1
     for j in range(n):
         nc = coff[j + 1] - coff[j]
         most = max(most, nc)
         cap = max(cap, _capacity(nc, loff[j + 1] - loff[j]))
-    cand = np.empty((cap, 2))   # scratch, reused by every node
-    ok = np.empty(cap, np.bool_)
-    masks = np.empty(cap, np.int64)
-    tests = np.empty((9, most))
+    X, Y, V, C, t, G, GI, out, amb, K, KM, KI, yes = _scratch(cap, most)
     kxy = np.empty((64 * n if memo else 0, 2))
     kmask = np.empty(kxy.shape[0], np.int64)
     koff = np.zeros(n + 1, np.int64)
@@ -610,13 +660,13 @@ def _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, toler
         lin = lines[loff[j]:loff[j + 1]]
         lb = lbit[loff[j]:loff[j + 1]]
         rx, ry = ref[j, 0], ref[j, 1]
-        mf = _pair_candidates(circ, lin, cand)
-        m = _ref_candidates(circ, rx, ry, cand, mf)
-        _classify_all(cand, 0, m, ok, masks, circ, cb, lin, lb, tau, tests)
+        mf = _pair_slots(circ, lin, C, X, Y, V)
+        m = _ref_slots(circ, rx, ry, X, Y, V, mf)
+        na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, 0)
         if memo:
-            kxy, kmask, nk = _store(kxy, kmask, nk, cand, ok, masks, mf)
+            kxy, kmask, nk = _store(kxy, kmask, nk, K, KM, KI, na, mf)
             koff[j + 1] = nk
-        found, best, uniq, feas, far = _consensus_bound(ok[:m], masks[:m], cand[:m], rx, ry, given[j],
+        found, best, uniq, feas, far = _consensus_bound(yes[:na], KM[:na], K[:na], rx, ry, given[j],
                                                         use_given[j], tolerate)
         if not found:
             continue
@@ -699,16 +749,13 @@ def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, 
     q = idx.shape[0]
     bound = np.full(q, -1.0)
     feasible = np.zeros(q, np.bool_)
-    most, cap = 0, 1
+    most, cap = 1, 1
     for t in range(q):
         j = idx[t]
         nc = coff[j + 1] - coff[j]
         most = max(most, nc)
         cap = max(cap, koff[j + 1] - koff[j] + 2 * nc + 1)
-    cand = np.empty((cap, 2))
-    ok = np.empty(cap, np.bool_)
-    masks = np.empty(cap, np.int64)
-    tests = np.empty((9, most))
+    X, Y, V, _, tests, G, GI, out, amb, K, KM, KI, yes = _scratch(cap, most)
     for t in range(q):
         j = idx[t]
         circ = circles[coff[j]:coff[j + 1]]
@@ -718,12 +765,11 @@ def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, 
         rx, ry = ref[t, 0], ref[t, 1]
         mf = koff[j + 1] - koff[j]
         for c in range(mf):
-            cand[c, 0], cand[c, 1] = kxy[koff[j] + c, 0], kxy[koff[j] + c, 1]
-            ok[c] = True
-            masks[c] = kmask[koff[j] + c]
-        m = _ref_candidates(circ, rx, ry, cand, mf)
-        _classify_all(cand, mf, m, ok, masks, circ, cb, lin, lb, tau, tests)
-        _, _, _, feas, far = _consensus_bound(ok[:m], masks[:m], cand[:m], rx, ry, given[t], True, tolerate)
+            K[c, 0], K[c, 1] = kxy[koff[j] + c, 0], kxy[koff[j] + c, 1]
+            KM[c] = kmask[koff[j] + c]
+        m = _ref_slots(circ, rx, ry, X, Y, V, 0)
+        na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, tests, G, GI, out, amb, K, KM, KI, mf)
+        _, _, _, feas, far = _consensus_bound(yes[:na], KM[:na], K[:na], rx, ry, given[t], True, tolerate)
         feasible[t] = feas
         bound[t] = far
     return bound, feasible
