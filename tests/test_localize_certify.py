@@ -360,3 +360,24 @@ def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, gene
                 want[c] = mk
     assert dict(zip(KI[:na].tolist(), KM[:na].tolist())) == want
     assert all(K[e, 0] == X[KI[e]] and K[e, 1] == Y[KI[e]] for e in range(na))
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(0, 8), s=st.integers(1, 12), per_row=st.booleans())
+def test_build_constraints_is_its_numpy_reference(seed, n, s, per_row):
+    """Issue 27: build_constraints (its circles in one numba pass) gives build_constraints_reference's
+    arrays, bit for bit: padding, ranges without a lower bound or a wedge, gamma_d per range or one."""
+    from skyloc.localize.certify import build_constraints_reference
+
+    rng = np.random.default_rng(seed)
+    m = 40
+    wx, wy = rng.uniform(-100, 100, (2, m))
+    up = rng.uniform(1, 80, m)
+    low = np.where(rng.random(m) < 0.3, 0.0, up - rng.uniform(0, 3, m))
+    o = np.where(rng.random(m) < 0.5, -1, rng.integers(0, 6, m))
+    sel = np.where(rng.random((n, s)) < 0.25, -1, rng.integers(0, m, (n, s)))
+    gd = rng.uniform(0, 1, m) if per_row else 0.4
+    fast = build_constraints(wx, wy, low, up, o, sel, gd)
+    slow = build_constraints_reference(wx, wy, low, up, o, sel, gd)
+    for a, b in zip(fast, slow):
+        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()

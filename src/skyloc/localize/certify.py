@@ -67,6 +67,7 @@ __all__ = [
     "best_triple_kernel",
     "annulus_bounds",
     "build_constraints",
+    "build_constraints_reference",
     "vertical_range",
     "region_check",
     "region_bound_memo",
@@ -142,6 +143,58 @@ def build_constraints(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLik
     lines (Ml, 3) [nx, ny, b] meaning nx x + ny y >= b, line bits (Ml,), line offsets (n+1,).
     sense +1: inside the circle (an upper bound, bit -1: never dropped); -1: outside (a lower bound).
     """
+    sel = np.ascontiguousarray(sel, np.int64)
+    n, s = sel.shape
+    valid = sel >= 0
+    idx = np.where(valid, sel, 0)
+    bit = np.broadcast_to(np.arange(s), (n, s))
+    # upper circles: one per valid range, lower circles where L > 0 (one numba pass: 10x the
+    # numpy of build_constraints_reference); wedges where oriented
+    circles, cbit, coff = _circle_rows(np.asarray(wx, float), np.asarray(wy, float), np.asarray(low, float),
+                                       np.asarray(up, float), sel)
+    o = np.asarray(orientation)[idx]
+    has_wedge = valid & (o >= 0)
+    nl = 2 * has_wedge.sum(1)
+    loff = np.r_[0, np.cumsum(nl)].astype(np.int64)
+    w_rows, w_cols = np.nonzero(has_wedge)
+    rw = idx[w_rows, w_cols]
+    psi = np.asarray(orientation)[rw].astype(float) * (math.pi / 3)
+    ax, ay = np.cos(psi - half_angle), np.sin(psi - half_angle)
+    bx, by = np.cos(psi + half_angle), np.sin(psi + half_angle)
+    n1 = np.column_stack([-ay, ax])      # cross(a, Q - w) >= -gamma_d
+    n2 = np.column_stack([by, -bx])      # cross(Q - w, b) >= -gamma_d
+    w = np.column_stack([np.asarray(wx)[rw], np.asarray(wy)[rw]])
+    gd = np.broadcast_to(np.asarray(gamma_d, float), np.shape(wx))[rw]
+    b1 = np.sum(n1 * w, 1) - gd
+    b2 = np.sum(n2 * w, 1) - gd
+    lines = np.empty((2 * len(rw), 3))
+    lines[0::2, :2], lines[0::2, 2] = n1, b1
+    lines[1::2, :2], lines[1::2, 2] = n2, b2
+    lbit = np.repeat(bit[w_rows, w_cols], 2).astype(np.int64)
+    # lines must be grouped by node: rows are already in node order from np.nonzero
+    return (np.ascontiguousarray(circles, float), cbit, coff,
+            np.ascontiguousarray(lines, float), lbit, loff)
+
+
+def build_constraints_reference(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLike, orientation: ArrayLike,
+                      sel: ArrayLike, gamma_d: float | np.ndarray,
+                      half_angle: float = WEDGE_HALF_ANGLE
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`build_constraints` in numpy (its reference: tests compare them).
+
+    Parameters
+    ----------
+    wx, wy, low, up : (m,) arrays over all ranges (ground waypoint, annulus bounds).
+    orientation : (m,) int, register index 0..5 or -1 (no wedge).
+    sel : (n, s) int indices into the ranges, -1 padding; column j of node i is bit j.
+    gamma_d : rolling precision (the wedge apex may be off by that much): a number or (m,) per range.
+
+    Returns
+    -------
+    circles (Mc, 4) [cx, cy, R, sense], circle bits (Mc,), circle offsets (n+1,),
+    lines (Ml, 3) [nx, ny, b] meaning nx x + ny y >= b, line bits (Ml,), line offsets (n+1,).
+    sense +1: inside the circle (an upper bound, bit -1: never dropped); -1: outside (a lower bound).
+    """
     sel = np.asarray(sel, np.int64)
     n, s = sel.shape
     valid = sel >= 0
@@ -185,6 +238,41 @@ def build_constraints(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLik
     # lines must be grouped by node: rows are already in node order from np.nonzero
     return (np.ascontiguousarray(circles, float), cbit, coff,
             np.ascontiguousarray(lines, float), lbit, loff)
+
+
+@njit(cache=True)
+def _circle_rows(wx, wy, low, up, sel):
+    """The circles of :func:`build_constraints`, their bits and offsets.
+
+    Per node (row of ``sel``) its upper circles, then its lower ones (L > 0), each in column order;
+    bit -1 for an upper one, the column for a lower one.
+    """
+    n, s = sel.shape
+    coff = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        c = 0
+        for j in range(s):
+            r = sel[i, j]
+            if r >= 0:
+                c += 1 + (low[r] > 0)
+        coff[i + 1] = coff[i] + c
+    circles = np.empty((coff[n], 4))
+    cbit = np.empty(coff[n], np.int64)
+    for i in range(n):
+        k = coff[i]
+        for j in range(s):
+            r = sel[i, j]
+            if r >= 0:
+                circles[k, 0], circles[k, 1], circles[k, 2], circles[k, 3] = wx[r], wy[r], up[r], 1.0
+                cbit[k] = -1
+                k += 1
+        for j in range(s):
+            r = sel[i, j]
+            if r >= 0 and low[r] > 0:
+                circles[k, 0], circles[k, 1], circles[k, 2], circles[k, 3] = wx[r], wy[r], low[r], -1.0
+                cbit[k] = j
+                k += 1
+    return circles, cbit, coff
 
 
 @njit(cache=True)
