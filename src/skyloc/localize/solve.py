@@ -50,9 +50,7 @@ from .certify import (
     RegionMemo,
     annulus_bounds,
     best_triple_kernel,
-    build_constraints,
     region_check,
-    region_kernel,
     region_reference,
 )
 from .outliers import N_BINS, provably_long, select_certifying
@@ -508,8 +506,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
         if acc.size:
             ls_pos[acc] = pos[acc]
             pos[acc] = centre[acc]
-            c3 = build_constraints(wx, wy, low, up, o, sel[acc], gd)
-            b3, _, _, _ = region_kernel(*c3, pos[acc], omask[acc], np.ones(acc.size, bool), opts.tolerate, TAU)
+            b3, _ = env.regions.bound(wx, wy, low, up, o, sel, acc, pos[acc], omask[acc], gd, opts.tolerate, TAU)
             bound[acc] = b3
     out = _Out(ids=ids, names=node_names, k=k, offsets=offsets, line=rec["line"], wx=wx, wy=wy, z=z,
                reason=reason, why=why, is_out=is_out, loc=loc, pos=pos, bound=bound, n_used=n_used, rms=rms,
