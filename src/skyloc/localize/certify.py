@@ -929,7 +929,9 @@ class RegionMemo:
             same = (rows[r] == np.asarray(sel)[nodes[t]]).all(1)
             t, r = t[same], r[same]
             if t.size:
-                bound[t], feasible[t] = region_bound_memo(*cons, kxy, kmask, koff, r, ref[t], given[t], tolerate, tau)
+                circles, cbit, coff, lines, lbit, loff = cons
+                bound[t], feasible[t] = region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, r,
+                                                          ref[t], given[t], tolerate, tau)
                 todo[t] = False
         if todo.any():
             t = np.flatnonzero(todo)
