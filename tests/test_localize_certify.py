@@ -284,9 +284,9 @@ def _several_nodes(rng, n, orient, snap):
 @given(seed=st.integers(0, 100_000), n=st.integers(1, 6), orient=st.booleans(), tol=st.integers(0, 2),
        snap=st.booleans(), move=st.floats(0.0, 3.0))
 def test_region_memo_bound_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol, snap, move):
-    """Issue 27: the final bound from the remembered consensus (RegionMemo, region_bound_memo: only the
-    reference candidates classified again) is region_kernel_plain's with the outliers given, bit for bit;
-    the consensus it runs is the plain kernel's too."""
+    """Issue 27: the final bound and a second consensus from the remembered one (RegionMemo,
+    region_bound_memo: only the reference candidates classified again) are region_kernel_plain's, bit
+    for bit, with the outliers given or by consensus, for remembered and changed certifying sets."""
     from skyloc.localize.certify import RegionMemo, region_kernel_memo, region_kernel_plain
 
     rng = np.random.default_rng(seed)
@@ -313,6 +313,15 @@ def test_region_memo_bound_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol,
     slow2 = region_kernel_plain(*C2, new_ref, memo[1], np.ones(n, bool), tol, 1e-9)
     b2, f2 = rm.bound(w[:, 0], w[:, 1], lo, up, o, sel2, nodes, new_ref, memo[1], gd, tol, 1e-9)
     assert b2.tobytes() == slow2[0].tobytes() and f2.tobytes() == slow2[3].tobytes()
+    # a second pass: the consensus from the moved references (node 0 afresh, the others remembered), then
+    # the final bound from other references again, over the stores of both passes
+    again = rm.consensus(w[:, 0], w[:, 1], lo, up, o, sel2, nodes, new_ref, gd, tol, 1e-9)
+    slow3 = region_kernel_plain(*C2, new_ref, zeros, no, tol, 1e-9)
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(again, slow3))
+    last_ref = new_ref + rng.normal(0, 1.0, refs.shape)
+    b4, f4 = rm.bound(w[:, 0], w[:, 1], lo, up, o, sel2, nodes, last_ref, again[1], gd, tol, 1e-9)
+    slow4 = region_kernel_plain(*C2, last_ref, again[1], np.ones(n, bool), tol, 1e-9)
+    assert b4.tobytes() == slow4[0].tobytes() and f4.tobytes() == slow4[3].tobytes()
 
 
 @settings(max_examples=100, deadline=None)

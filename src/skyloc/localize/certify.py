@@ -812,30 +812,33 @@ def region_kernel_memo(circles, cbit, coff, lines, lbit, loff, ref, given, use_g
 
 
 @njit(cache=True)
-def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, idx, ref, given, tolerate, tau):
-    """:func:`region_kernel` with ``given`` outliers from new references, for constraints seen before.
+def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, idx, ref, given, use_given, tolerate,
+                      tau):
+    """:func:`region_kernel` from new references, for constraints :func:`region_kernel_memo` has seen.
 
     The candidates are the pairwise intersections, which do not depend on the reference, and the
     circles' extremes from it and the reference itself (:func:`_node_candidates`); the first ones'
     classification is :func:`region_kernel_memo`'s (``kxy``, ``kmask``, ``koff``, on the same
-    constraints and ``tau``), so only the 2 nc + 1 others are classified here. The bound is a max
-    and feasibility an any over the candidates: their order does not matter, and the results are
-    :func:`region_kernel`'s with ``use_given`` bit for bit (tests compare).
+    constraints and ``tau``), so only the 2 nc + 1 others are classified here. The consensus, the
+    bound (a max) and feasibility (an any) do not depend on the candidates' order
+    (:func:`_consensus_bound`): the results are :func:`region_kernel`'s bit for bit (tests compare).
 
     Parameters
     ----------
     circles, cbit, coff, lines, lbit, loff : the constraints given to :func:`region_kernel_memo`.
     kxy, kmask, koff : its candidates.
     idx : (q,) int64 the nodes (rows of its ``ref``) to measure.
-    ref : (q, 2) the new references; given : (q,) int64 the outlier bitmasks.
+    ref : (q, 2) the new references; given, use_given : (q,) as for :func:`region_kernel`.
     tolerate, tau : as for :func:`region_kernel` (``tau`` the memo's).
 
     Returns
     -------
-    bound (q,), feasible (q,) : as :func:`region_kernel`'s.
+    bound, outliers, unique, feasible (q,) : as :func:`region_kernel`'s.
     """
     q = idx.shape[0]
     bound = np.full(q, -1.0)
+    outl = np.zeros(q, np.int64)
+    unique = np.zeros(q, np.bool_)
     feasible = np.zeros(q, np.bool_)
     most, cap = 1, 1
     for t in range(q):
@@ -857,52 +860,91 @@ def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, 
             KM[c] = kmask[koff[j] + c]
         m = _ref_slots(circ, rx, ry, X, Y, V, 0)
         na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, tests, G, GI, out, amb, K, KM, KI, mf)
-        _, _, _, feas, far = _consensus_bound(yes[:na], KM[:na], K[:na], rx, ry, given[t], True, tolerate)
+        found, best, uniq, feas, far = _consensus_bound(yes[:na], KM[:na], K[:na], rx, ry, given[t], use_given[t],
+                                                        tolerate)
+        if not found:
+            continue
+        outl[t] = best
+        unique[t] = uniq
         feasible[t] = feas
         bound[t] = far
-    return bound, feasible
+    return bound, outl, unique, feasible
 
 
 class RegionMemo:
-    """Each node's last consensus (constraints, accepted pairwise intersections), to re-measure its bound.
+    """Each node's last consensus (constraints, accepted pairwise intersections), to measure it again.
 
-    ``localize_records`` measures the final bound of every node from its final least-squares
-    estimate with the certifying set and outliers of the node's last pass: the same constraints as
-    that pass's consensus, only the reference moves. :meth:`consensus` runs
-    :func:`region_kernel_memo` and keeps what it found; :meth:`bound` then classifies only the
-    2 nc + 1 reference candidates per node (:func:`region_bound_memo`), and falls back to
-    :func:`build_constraints` + :func:`region_kernel` for a node whose inputs are not the
-    remembered ones (another ``sel`` row, other arrays or ``tau``): the same results either way.
+    The candidates of a node's region are its pairwise intersections, which do not depend on the
+    reference point, and 2 nc + 1 that do (:func:`_node_candidates`). ``localize_records`` measures
+    the final bound of every node from its final estimate with the certifying set and outliers of
+    the node's last pass: that pass's constraints, only the reference moved; and a second pass often
+    picks the same certifying set again around the new estimate (2041 of 3163 nodes on the 10^6-row
+    benchmark log). :meth:`consensus` and :meth:`bound` classify only the reference candidates of a
+    node whose ``sel`` row, arrays and ``tau`` are the remembered ones (:func:`region_bound_memo`),
+    and run :func:`build_constraints` + :func:`region_kernel_memo` for the others (remembering them):
+    the same results either way.
     """
 
     def __init__(self) -> None:
         self._passes: list[tuple] = []
-        self._pass = np.zeros(0, np.int64)    # per node: its last pass (-1 none), its row there
+        self._pass = np.zeros(0, np.int64)    # per node: the store holding its constraints (-1 none), its row
         self._row = np.zeros(0, np.int64)
+
+    def _measure(self, arrays: tuple, sel: np.ndarray, nodes: np.ndarray, ref: np.ndarray, given: np.ndarray,
+                 use_given: np.ndarray, tolerate: int, tau: float, memo: bool) -> tuple[np.ndarray, ...]:
+        """:func:`region_kernel`'s 4 arrays for ``nodes``, from the stores where they match."""
+        nodes = np.asarray(nodes, np.int64)
+        ref = np.ascontiguousarray(ref, float)
+        sel = np.asarray(sel)
+        q = nodes.size
+        res = (np.full(q, -1.0), np.zeros(q, np.int64), np.zeros(q, np.bool_), np.zeros(q, np.bool_))
+        todo = np.ones(q, np.bool_)
+        last = np.full(q, -1, np.int64)
+        known = nodes < self._pass.size
+        last[known] = self._pass[nodes[known]]
+        for p, (inputs, tau_p, rows, cons, kxy, kmask, koff) in enumerate(self._passes):
+            if tau_p != tau or any(a is not b for a, b in zip(inputs, arrays)):
+                continue
+            t = np.flatnonzero(last == p)
+            r = self._row[nodes[t]]
+            same = (rows[r] == sel[nodes[t]]).all(1)
+            t, r = t[same], r[same]
+            if t.size:
+                circles, cbit, coff, lines, lbit, loff = cons
+                out = region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, r, ref[t],
+                                        given[t], use_given[t], tolerate, tau)
+                for a, b in zip(res, out):
+                    a[t] = b
+                todo[t] = False
+        if todo.any():
+            t = np.flatnonzero(todo)
+            fresh = nodes[t]
+            rows = sel[fresh]
+            cons = build_constraints(*arrays[:5], rows, arrays[5])
+            out = region_kernel_memo(*cons, ref[t], given[t], use_given[t], tolerate, tau)
+            for a, b in zip(res, out[:4]):
+                a[t] = b
+            if memo:
+                need = int(fresh.max()) + 1
+                if need > self._pass.size:
+                    self._pass = np.r_[self._pass, np.full(need - self._pass.size, -1, np.int64)]
+                    self._row = np.r_[self._row, np.zeros(need - self._row.size, np.int64)]
+                self._pass[fresh] = len(self._passes)
+                self._row[fresh] = np.arange(fresh.size)
+                self._passes.append((arrays, tau, rows, cons, *out[4:]))
+        return res
 
     def consensus(self, wx: np.ndarray, wy: np.ndarray, low: np.ndarray, up: np.ndarray, orientation: np.ndarray,
                   sel: np.ndarray, nodes: np.ndarray, ref: np.ndarray, gamma_d: np.ndarray, tolerate: int,
-                  tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                  tau: float) -> tuple[np.ndarray, ...]:
         """:func:`region_kernel`'s consensus (no given outliers) of the nodes ``nodes``, remembered.
 
-        Certifying sets ``sel[nodes]``, references ``ref``; :meth:`bound` uses what it remembers.
-        Returns the kernel's 4 arrays.
+        Certifying sets ``sel[nodes]``, references ``ref``, the other arguments those of
+        :func:`build_constraints` and :func:`region_kernel`. Returns the kernel's 4 arrays.
         """
-        nodes = np.asarray(nodes, np.int64)
-        rows = np.asarray(sel)[nodes]
-        cons = build_constraints(wx, wy, low, up, orientation, rows, gamma_d)
-        q = nodes.size
-        b, om, un, fe, kxy, kmask, koff = region_kernel_memo(*cons, np.ascontiguousarray(ref, float),
-                                                             np.zeros(q, np.int64), np.zeros(q, np.bool_),
-                                                             tolerate, tau)
-        need = int(nodes.max()) + 1 if q else 0
-        if need > self._pass.size:
-            self._pass = np.r_[self._pass, np.full(need - self._pass.size, -1, np.int64)]
-            self._row = np.r_[self._row, np.zeros(need - self._row.size, np.int64)]
-        self._pass[nodes] = len(self._passes)
-        self._row[nodes] = np.arange(q)
-        self._passes.append(((wx, wy, low, up, orientation, gamma_d), tau, rows, cons, kxy, kmask, koff))
-        return b, om, un, fe
+        q = np.size(nodes)
+        return self._measure((wx, wy, low, up, orientation, gamma_d), sel, nodes, ref, np.zeros(q, np.int64),
+                             np.zeros(q, np.bool_), tolerate, tau, True)
 
     def bound(self, wx: np.ndarray, wy: np.ndarray, low: np.ndarray, up: np.ndarray, orientation: np.ndarray,
               sel: np.ndarray, nodes: np.ndarray, ref: np.ndarray, given: np.ndarray, gamma_d: np.ndarray,
@@ -911,34 +953,10 @@ class RegionMemo:
 
         For the nodes ``nodes`` of certifying sets ``sel[nodes]``, from the references ``ref``.
         """
-        nodes = np.asarray(nodes, np.int64)
-        ref = np.ascontiguousarray(ref, float)
-        given = np.asarray(given, np.int64)
-        bound = np.full(nodes.size, -1.0)
-        feasible = np.zeros(nodes.size, np.bool_)
-        todo = np.ones(nodes.size, np.bool_)
-        known = nodes < self._pass.size
-        last = np.full(nodes.size, -1, np.int64)
-        last[known] = self._pass[nodes[known]]
-        arrays = (wx, wy, low, up, orientation, gamma_d)
-        for p, (inputs, tau_p, rows, cons, kxy, kmask, koff) in enumerate(self._passes):
-            if tau_p != tau or any(a is not b for a, b in zip(inputs, arrays)):
-                continue
-            t = np.flatnonzero(last == p)
-            r = self._row[nodes[t]]
-            same = (rows[r] == np.asarray(sel)[nodes[t]]).all(1)
-            t, r = t[same], r[same]
-            if t.size:
-                circles, cbit, coff, lines, lbit, loff = cons
-                bound[t], feasible[t] = region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, r,
-                                                          ref[t], given[t], tolerate, tau)
-                todo[t] = False
-        if todo.any():
-            t = np.flatnonzero(todo)
-            cons = build_constraints(wx, wy, low, up, orientation, np.asarray(sel)[nodes[t]], gamma_d)
-            b, _, _, f = region_kernel(*cons, ref[t], given[t], np.ones(t.size, np.bool_), tolerate, tau)
-            bound[t], feasible[t] = b, f
-        return bound, feasible
+        q = np.size(nodes)
+        b, _, _, f = self._measure((wx, wy, low, up, orientation, gamma_d), sel, nodes, ref,
+                                   np.asarray(given, np.int64), np.ones(q, np.bool_), tolerate, tau, False)
+        return b, f
 
 
 @njit(cache=True)
