@@ -7,8 +7,10 @@ Writes ``bench_localize.py``'s synthetic log (kept in /tmp/skyloc-bench-localize
 each region call, then times, alternating in this process, best of 5 CPU times (the machine is
 shared: the ratio is the number to compare):
 
-- each pass's consensus: ``region_kernel_memo`` (what ``localize_records`` runs) vs
-  ``region_kernel_plain`` (the bit-for-bit reference: every candidate in the box classified in full);
+- each pass's consensus: ``region_kernel_memo`` (what ``localize_records`` runs for a new certifying
+  set) vs ``region_kernel_plain`` (the bit-for-bit reference: every candidate in the box classified in
+  full); for the second pass also ``RegionMemo`` (the first pass's classification reused where the
+  certifying set is the same) vs the reference kernels from scratch;
 - the final bound: ``RegionMemo.bound`` (the last consensus remembered, only the reference candidates
   classified again) vs ``build_constraints_reference`` + ``region_kernel_plain`` from scratch;
 - ``build_constraints`` vs ``build_constraints_reference``.
@@ -64,7 +66,7 @@ def main(rows: int = 300_000) -> None:
 
     class Recording(C.RegionMemo):
         def consensus(self, *a):
-            calls.append(("consensus", a))
+            calls.append(("consensus", (*a[:5], a[5].copy(), *a[6:]), self))  # sel: changed in place later
             return super().consensus(*a)
 
         def bound(self, *a):
@@ -78,9 +80,11 @@ def main(rows: int = 300_000) -> None:
     finally:
         S._Env = env
     print(f"rows {len(rec)}, region calls: {[c[0] for c in calls]}")
-    for c in list(calls):  # (the timed calls below are recorded too)
+    for i, c in enumerate(list(calls)):  # (the timed calls below are recorded too)
         if c[0] == "consensus":
             _consensus(C, *c[1])
+            if i:
+                _second(C, calls[0][1], c[1])
         else:
             _final(C, c[2], c[1])
 
@@ -96,6 +100,26 @@ def _consensus(C, wx, wy, low, up, o, sel, nodes, ref, gd, tol, tau) -> None:
     assert _same(C.build_constraints(*bc), C.build_constraints_reference(*bc)), "constraints differ"
     t = _best({"new": partial(C.build_constraints, *bc), "ref": partial(C.build_constraints_reference, *bc)})
     print(f"  build_constraints {t['new'] * 1e3:.1f} ms, build_constraints_reference "
+          f"{t['ref'] * 1e3:.1f} ms: ratio {t['new'] / t['ref']:.3f}")
+
+
+def _second(C, first, args) -> None:
+    """A later pass's consensus with RegionMemo as in the run: primed with the first pass only."""
+    wx, wy, low, up, o, sel, nodes, ref, gd, tol, tau = args
+
+    def primed():
+        m = C.RegionMemo()
+        m.consensus(*first)
+        return m
+
+    memos = [primed() for _ in range(7)]  # one per timed call: a call remembers its new sets
+    mine = lambda: memos.pop().consensus(*args)  # noqa: E731
+    z, f = np.zeros(nodes.size, np.int64), np.zeros(nodes.size, bool)
+    cons = C.build_constraints_reference(wx, wy, low, up, o, sel[nodes], gd)
+    ref_ = partial(C.region_kernel_plain, *cons, np.ascontiguousarray(ref), z, f, tol, tau)
+    assert _same(mine(), ref_()), "second consensus differs"
+    t = _best({"new": mine, "ref": ref_})
+    print(f"  with the first pass remembered (RegionMemo): {t['new'] * 1e3:.1f} ms, reference kernels from scratch "
           f"{t['ref'] * 1e3:.1f} ms: ratio {t['new'] / t['ref']:.3f}")
 
 
