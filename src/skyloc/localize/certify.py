@@ -427,9 +427,10 @@ def _pair_slots(circ, lines, C, X, Y, V):
     The circle-circle, circle-line and line-line points of :func:`_node_candidates` with the same
     floating-point operations (the same values bit for bit), each pair in a fixed slot of ``X``, ``Y``
     (``V`` False where :func:`_node_candidates` skips the pair: concentric circles, parallel lines),
-    so that numba vectorises the loops (``error_model="numpy"``: a skipped pair's division by zero
-    gives inf or nan, flagged by ``V``, instead of a check before every division); ``C`` is
-    scratch for the circles' columns. Returns the number of slots.
+    so that the loops have no branch (``error_model="numpy"``: a skipped pair's division by zero
+    gives inf or nan, flagged by ``V``, and no check precedes every division; numba does not
+    vectorise them, and forcing it was slower); ``C`` is scratch for the circles' columns.
+    Returns the number of slots.
     """
     nc = circ.shape[0]
     nl = lines.shape[0]
@@ -510,7 +511,7 @@ def _ref_slots(circ, refx, refy, X, Y, V, k):
 
 @njit(cache=True)
 def _sure_tests(circ, cbit, tau, t):
-    """One node's circles as squared-distance thresholds for :func:`_classify_all`, into ``t``.
+    """One node's circles as squared-distance thresholds for :func:`_accept`, into ``t``.
 
     ``t`` is (9, most): rows 0-3 x, y, lo, hi of the never-dropped upper discs, rows 4-7 of the
     droppable lower circles, row 8 their bits; lo, hi = R^2 (1 -+ 2e-12) for :func:`_classify`'s
@@ -769,11 +770,12 @@ def _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, toler
 def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
     """Consensus and certified bound of every node (module docstring), one loop per node.
 
-    :func:`region_kernel_plain` with cheaper tests (:func:`_classify_all`): a candidate outside the
-    box of the never-dropped upper discs is refused; else branch-free passes over squared-distance
-    thresholds (:func:`_sure_classify`; numba vectorises them) decide it where no distance is
-    within 2e-12 (relative) of a radius, which :func:`_classify` decides by the same side of the same
-    squares; only the rest goes through :func:`_classify`'s loop. The same results bit for bit.
+    :func:`region_kernel_plain` with cheaper steps, the same results bit for bit: the candidates in
+    fixed slots (:func:`_pair_slots`, :func:`_ref_slots`), those in the box of the never-dropped upper
+    discs and its 45-degree twin gathered, then branch-free passes over squared-distance thresholds
+    (:func:`_accept`; numba vectorises them) decide each one where no distance is within 2e-12
+    (relative) of a radius, which :func:`_classify` decides by the same side of the same squares;
+    only the rest goes through :func:`_classify`'s loop (docs/decisions/region-kernel.md).
 
     Parameters
     ----------
