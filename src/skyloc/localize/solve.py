@@ -765,7 +765,7 @@ class _Env:
     hint: np.ndarray
     gd: np.ndarray
     opts: LocalizeOptions
-    regions: RegionMemo = field(default_factory=RegionMemo)  # each node's last consensus, for the final bound
+    regions: RegionMemo = field(default_factory=RegionMemo)  # each node's last consensus, measured again cheaply
 
 
 def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
