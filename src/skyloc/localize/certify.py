@@ -922,7 +922,8 @@ class RegionMemo:
             t = np.flatnonzero(todo)
             fresh = nodes[t]
             rows = sel[fresh]
-            cons = build_constraints(*arrays[:5], rows, arrays[5])
+            wx, wy, low, up, orientation, gamma_d = arrays
+            cons = build_constraints(wx, wy, low, up, orientation, rows, gamma_d)
             out = region_kernel_memo(*cons, ref[t], given[t], use_given[t], tolerate, tau)
             for a, b in zip(res, out[:4]):
                 a[t] = b
