@@ -263,3 +263,130 @@ def test_region_kernel_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol, use
     fast, slow = region_kernel(*args), region_kernel_plain(*args)
     for a, b in zip(fast, slow):
         assert a.tobytes() == b.tobytes()
+
+
+def _several_nodes(rng, n, orient, snap):
+    """Constraints of n random nodes (as in the bit-for-bit test): build_constraints' arrays, refs."""
+    ws, los, ups, os_, sel, refs = [], [], [], [], [], []
+    for _ in range(n):
+        k = int(rng.integers(1, 12))
+        P, w, lo, up, o = _instance(rng, k, orient, outliers=min(k, int(rng.integers(0, 3))))
+        if snap:
+            w, lo, up = np.round(w), np.round(lo), np.round(up)
+        ref = np.round(P) if snap else P + rng.normal(0, 0.5, 2)
+        sel.append(np.r_[sum(len(x) for x in ws) + np.arange(k), -np.ones(12 - k, int)])
+        ws.append(w), los.append(lo), ups.append(up), os_.append(o), refs.append(ref)
+    w, lo, up, o = np.concatenate(ws), np.concatenate(los), np.concatenate(ups), np.concatenate(os_)
+    return w, lo, up, o, np.array(sel), np.array(refs, float)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(1, 6), orient=st.booleans(), tol=st.integers(0, 2),
+       snap=st.booleans(), move=st.floats(0.0, 3.0))
+def test_region_memo_bound_is_the_plain_kernel_bit_for_bit(seed, n, orient, tol, snap, move):
+    """Issue 27: the final bound and a second consensus from the remembered one (RegionMemo,
+    region_bound_memo: only the reference candidates classified again) are region_kernel_plain's, bit
+    for bit, with the outliers given or by consensus, for remembered and changed certifying sets."""
+    from skyloc.localize.certify import RegionMemo, region_kernel_memo, region_kernel_plain
+
+    rng = np.random.default_rng(seed)
+    w, lo, up, o, sel, refs = _several_nodes(rng, n, orient, snap)
+    gd = np.full(len(w), 0.4)
+    C = build_constraints(w[:, 0], w[:, 1], lo, up, o, sel, gd)
+    zeros, no = np.zeros(n, np.int64), np.zeros(n, bool)
+    memo = region_kernel_memo(*C, refs, zeros, no, tol, 1e-9)
+    for a, b in zip(memo[:4], region_kernel_plain(*C, refs, zeros, no, tol, 1e-9)):
+        assert a.tobytes() == b.tobytes()
+    # from moved references, with the consensus outliers (the final call of localize_records)
+    new_ref = refs + (np.round(rng.normal(0, move, refs.shape)) if snap else rng.normal(0, move, refs.shape))
+    slow = region_kernel_plain(*C, new_ref, memo[1], np.ones(n, bool), tol, 1e-9)
+    rm = RegionMemo()
+    nodes = np.arange(n)
+    cons = rm.consensus(w[:, 0], w[:, 1], lo, up, o, sel, nodes, refs, gd, tol, 1e-9)
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(cons, memo[:4]))
+    b, f = rm.bound(w[:, 0], w[:, 1], lo, up, o, sel, nodes, new_ref, memo[1], gd, tol, 1e-9)
+    assert b.tobytes() == slow[0].tobytes() and f.tobytes() == slow[3].tobytes()
+    # a node whose certifying set changed since is measured afresh (the same definition)
+    sel2 = sel.copy()
+    sel2[0, 0] = -1 if sel2[0, 1] >= 0 else sel2[0, 0]
+    C2 = build_constraints(w[:, 0], w[:, 1], lo, up, o, sel2, gd)
+    slow2 = region_kernel_plain(*C2, new_ref, memo[1], np.ones(n, bool), tol, 1e-9)
+    b2, f2 = rm.bound(w[:, 0], w[:, 1], lo, up, o, sel2, nodes, new_ref, memo[1], gd, tol, 1e-9)
+    assert b2.tobytes() == slow2[0].tobytes() and f2.tobytes() == slow2[3].tobytes()
+    # a second pass: the consensus from the moved references (node 0 afresh, the others remembered), then
+    # the final bound from other references again, over the stores of both passes
+    again = rm.consensus(w[:, 0], w[:, 1], lo, up, o, sel2, nodes, new_ref, gd, tol, 1e-9)
+    slow3 = region_kernel_plain(*C2, new_ref, zeros, no, tol, 1e-9)
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(again, slow3))
+    last_ref = new_ref + rng.normal(0, 1.0, refs.shape)
+    b4, f4 = rm.bound(w[:, 0], w[:, 1], lo, up, o, sel2, nodes, last_ref, again[1], gd, tol, 1e-9)
+    slow4 = region_kernel_plain(*C2, last_ref, again[1], np.ones(n, bool), tol, 1e-9)
+    assert b4.tobytes() == slow4[0].tobytes() and f4.tobytes() == slow4[3].tobytes()
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 100_000), k=st.integers(1, 12), orient=st.booleans(), snap=st.booleans(),
+       general=st.booleans())
+def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, general):
+    """Issue 27: _accept (boxes, branch-free threshold passes, _classify only near a threshold) accepts
+    exactly the candidates _classify accepts, with its masks, also points put exactly on and 1 ulp
+    around the radii (``snap``) and nodes with droppable upper circles (``general``: _classify's path);
+    and the slots of _pair_slots/_ref_slots are _node_candidates' points."""
+    from skyloc.localize import certify as C
+
+    rng = np.random.default_rng(seed)
+    P, w, lo, up, o = _instance(rng, k, orient, outliers=min(k, int(rng.integers(0, 3))))
+    if snap:
+        w, lo, up = np.round(w), np.round(lo), np.round(up)
+    circ, cb, _, lin, lb, _ = build_constraints(w[:, 0], w[:, 1], lo, up, o, np.arange(k)[None], 0.4)
+    if general:
+        cb = cb.copy()
+        cb[0] = 11      # an upper bound that may be dropped
+    ref = P + rng.normal(0, 0.5, 2)
+    nc, nl = len(circ), len(lin)
+    cap = C._capacity(nc, nl)
+    X, Y, V, Cs, t, G, GI, out, amb, K, KM, KI, _ = C._scratch(cap + 3 * nc, max(nc, 1))
+    mf = C._pair_slots(circ, lin, Cs, X, Y, V)
+    m = C._ref_slots(circ, ref[0], ref[1], X, Y, V, mf)
+    cand = C._node_candidates(circ, lin, ref[0], ref[1])
+    slots = np.column_stack([X[:m], Y[:m]])[V[:m]]
+    key = lambda a: sorted(map(tuple, a.tolist()))  # noqa: E731
+    assert key(slots) == key(cand)  # the same points (bit for bit), in another order
+    # points on each circle's tolerance radius, and the floats just inside and outside
+    tau = 1e-9
+    phi = rng.uniform(0, 2 * np.pi, nc)
+    rad = circ[:, 2] + np.where(circ[:, 3] > 0, 1, -1) * tau * (1 + circ[:, 2])
+    on = np.column_stack([circ[:, 0] + rad * np.cos(phi), circ[:, 1] + rad * np.sin(phi)])
+    extra = np.r_[on, np.nextafter(on, np.inf), np.nextafter(on, -np.inf)]
+    X[m:m + len(extra)], Y[m:m + len(extra)], V[m:m + len(extra)] = extra[:, 0], extra[:, 1], True
+    m += len(extra)
+    na = C._accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, 0)
+    want = {}
+    for c in range(m):
+        if V[c]:
+            o_, mk = C._classify(X[c], Y[c], circ, cb, lin, lb, tau)
+            if o_:
+                want[c] = mk
+    assert dict(zip(KI[:na].tolist(), KM[:na].tolist())) == want
+    assert all(K[e, 0] == X[KI[e]] and K[e, 1] == Y[KI[e]] for e in range(na))
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(0, 8), s=st.integers(1, 12), per_row=st.booleans())
+def test_build_constraints_is_its_numpy_reference(seed, n, s, per_row):
+    """Issue 27: build_constraints (its circles in one numba pass) gives build_constraints_reference's
+    arrays, bit for bit: padding, ranges without a lower bound or a wedge, gamma_d per range or one."""
+    from skyloc.localize.certify import build_constraints_reference
+
+    rng = np.random.default_rng(seed)
+    m = 40
+    wx, wy = rng.uniform(-100, 100, (2, m))
+    up = rng.uniform(1, 80, m)
+    low = np.where(rng.random(m) < 0.3, 0.0, up - rng.uniform(0, 3, m))
+    o = np.where(rng.random(m) < 0.5, -1, rng.integers(0, 6, m))
+    sel = np.where(rng.random((n, s)) < 0.25, -1, rng.integers(0, m, (n, s)))
+    gd = rng.uniform(0, 1, m) if per_row else 0.4
+    fast = build_constraints(wx, wy, low, up, o, sel, gd)
+    slow = build_constraints_reference(wx, wy, low, up, o, sel, gd)
+    for a, b in zip(fast, slow):
+        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()

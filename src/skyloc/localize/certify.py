@@ -63,12 +63,16 @@ if TYPE_CHECKING:
 
 __all__ = [
     "WEDGE_HALF_ANGLE",
+    "RegionMemo",
     "best_triple_kernel",
     "annulus_bounds",
     "build_constraints",
+    "build_constraints_reference",
     "vertical_range",
     "region_check",
+    "region_bound_memo",
     "region_kernel",
+    "region_kernel_memo",
     "region_kernel_plain",
     "region_reference",
 ]
@@ -139,6 +143,58 @@ def build_constraints(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLik
     lines (Ml, 3) [nx, ny, b] meaning nx x + ny y >= b, line bits (Ml,), line offsets (n+1,).
     sense +1: inside the circle (an upper bound, bit -1: never dropped); -1: outside (a lower bound).
     """
+    sel = np.ascontiguousarray(sel, np.int64)
+    n, s = sel.shape
+    valid = sel >= 0
+    idx = np.where(valid, sel, 0)
+    bit = np.broadcast_to(np.arange(s), (n, s))
+    # upper circles: one per valid range, lower circles where L > 0 (one numba pass: 10x the
+    # numpy of build_constraints_reference); wedges where oriented
+    circles, cbit, coff = _circle_rows(np.asarray(wx, float), np.asarray(wy, float), np.asarray(low, float),
+                                       np.asarray(up, float), sel)
+    o = np.asarray(orientation)[idx]
+    has_wedge = valid & (o >= 0)
+    nl = 2 * has_wedge.sum(1)
+    loff = np.r_[0, np.cumsum(nl)].astype(np.int64)
+    w_rows, w_cols = np.nonzero(has_wedge)
+    rw = idx[w_rows, w_cols]
+    psi = np.asarray(orientation)[rw].astype(float) * (math.pi / 3)
+    ax, ay = np.cos(psi - half_angle), np.sin(psi - half_angle)
+    bx, by = np.cos(psi + half_angle), np.sin(psi + half_angle)
+    n1 = np.column_stack([-ay, ax])      # cross(a, Q - w) >= -gamma_d
+    n2 = np.column_stack([by, -bx])      # cross(Q - w, b) >= -gamma_d
+    w = np.column_stack([np.asarray(wx)[rw], np.asarray(wy)[rw]])
+    gd = np.broadcast_to(np.asarray(gamma_d, float), np.shape(wx))[rw]
+    b1 = np.sum(n1 * w, 1) - gd
+    b2 = np.sum(n2 * w, 1) - gd
+    lines = np.empty((2 * len(rw), 3))
+    lines[0::2, :2], lines[0::2, 2] = n1, b1
+    lines[1::2, :2], lines[1::2, 2] = n2, b2
+    lbit = np.repeat(bit[w_rows, w_cols], 2).astype(np.int64)
+    # lines must be grouped by node: rows are already in node order from np.nonzero
+    return (np.ascontiguousarray(circles, float), cbit, coff,
+            np.ascontiguousarray(lines, float), lbit, loff)
+
+
+def build_constraints_reference(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLike, orientation: ArrayLike,
+                      sel: ArrayLike, gamma_d: float | np.ndarray,
+                      half_angle: float = WEDGE_HALF_ANGLE
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`build_constraints` in numpy (its reference: tests compare them).
+
+    Parameters
+    ----------
+    wx, wy, low, up : (m,) arrays over all ranges (ground waypoint, annulus bounds).
+    orientation : (m,) int, register index 0..5 or -1 (no wedge).
+    sel : (n, s) int indices into the ranges, -1 padding; column j of node i is bit j.
+    gamma_d : rolling precision (the wedge apex may be off by that much): a number or (m,) per range.
+
+    Returns
+    -------
+    circles (Mc, 4) [cx, cy, R, sense], circle bits (Mc,), circle offsets (n+1,),
+    lines (Ml, 3) [nx, ny, b] meaning nx x + ny y >= b, line bits (Ml,), line offsets (n+1,).
+    sense +1: inside the circle (an upper bound, bit -1: never dropped); -1: outside (a lower bound).
+    """
     sel = np.asarray(sel, np.int64)
     n, s = sel.shape
     valid = sel >= 0
@@ -182,6 +238,41 @@ def build_constraints(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLik
     # lines must be grouped by node: rows are already in node order from np.nonzero
     return (np.ascontiguousarray(circles, float), cbit, coff,
             np.ascontiguousarray(lines, float), lbit, loff)
+
+
+@njit(cache=True)
+def _circle_rows(wx, wy, low, up, sel):
+    """The circles of :func:`build_constraints`, their bits and offsets.
+
+    Per node (row of ``sel``) its upper circles, then its lower ones (L > 0), each in column order;
+    bit -1 for an upper one, the column for a lower one.
+    """
+    n, s = sel.shape
+    coff = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        c = 0
+        for j in range(s):
+            r = sel[i, j]
+            if r >= 0:
+                c += 1 + (low[r] > 0)
+        coff[i + 1] = coff[i] + c
+    circles = np.empty((coff[n], 4))
+    cbit = np.empty(coff[n], np.int64)
+    for i in range(n):
+        k = coff[i]
+        for j in range(s):
+            r = sel[i, j]
+            if r >= 0:
+                circles[k, 0], circles[k, 1], circles[k, 2], circles[k, 3] = wx[r], wy[r], up[r], 1.0
+                cbit[k] = -1
+                k += 1
+        for j in range(s):
+            r = sel[i, j]
+            if r >= 0 and low[r] > 0:
+                circles[k, 0], circles[k, 1], circles[k, 2], circles[k, 3] = wx[r], wy[r], low[r], -1.0
+                cbit[k] = j
+                k += 1
+    return circles, cbit, coff
 
 
 @njit(cache=True)
@@ -295,12 +386,7 @@ def _classify(px, py, circ, cbit, lines, lbit, tau):
                 mask |= 1 << cbit[a]
         elif r - tol > 0.0 and _beyond(r - tol, d2, True):
             mask |= 1 << cbit[a]
-    for m in range(lines.shape[0]):
-        if lines[m, 0] * px + lines[m, 1] * py < lines[m, 2] - tau * (1.0 + abs(lines[m, 2])):
-            if lbit[m] < 0:
-                return False, 0
-            mask |= 1 << lbit[m]
-    return True, mask
+    return _line_mask(px, py, lines, lbit, tau, mask)
 
 
 @njit(cache=True)
@@ -324,23 +410,145 @@ def _upper_box(circ, cbit, tau):
 
 
 @njit(cache=True)
-def _upper_thresholds(circ, cbit, tau, ux, uy, uthr):
-    """Centres and squared radii of the never-dropped upper discs, for a sure-outside test.
+def _line_mask(px, py, lines, lbit, tau, mask):
+    """:func:`_classify`'s half-plane tests: (no never-dropped one violated, ``mask`` with the dropped bits)."""
+    for m in range(lines.shape[0]):
+        if lines[m, 0] * px + lines[m, 1] * py < lines[m, 2] - tau * (1.0 + abs(lines[m, 2])):
+            if lbit[m] < 0:
+                return False, 0
+            mask |= 1 << lbit[m]
+    return True, mask
 
-    Fills ``ux, uy, uthr`` (scratch arrays) and returns their count. uthr = (R + tol)^2 (1 + 2e-12):
-    a point with d^2 beyond it is beyond (R + tol)^2 (1 + 1e-12) even with d^2 a few ulps off, so
-    :func:`_beyond` surely reports it outside, and :func:`_classify` refuses it.
+
+@njit(cache=True, error_model="numpy")
+def _pair_slots(circ, lines, C, X, Y, V):
+    """The candidates of one node that do not depend on the reference: every pairwise intersection.
+
+    The circle-circle, circle-line and line-line points of :func:`_node_candidates` with the same
+    floating-point operations (the same values bit for bit), each pair in a fixed slot of ``X``, ``Y``
+    (``V`` False where :func:`_node_candidates` skips the pair: concentric circles, parallel lines),
+    so that the loops have no branch (``error_model="numpy"``: a skipped pair's division by zero
+    gives inf or nan, flagged by ``V``, and no check precedes every division; numba does not
+    vectorise them, and forcing it was slower); ``C`` is scratch for the circles' columns.
+    Returns the number of slots.
     """
-    nu = 0
+    nc = circ.shape[0]
+    nl = lines.shape[0]
+    for a in range(nc):
+        C[0, a], C[1, a], C[2, a] = circ[a, 0], circ[a, 1], circ[a, 2]
+    cx, cy, cr = C[0], C[1], C[2]
+    npair = nc * (nc - 1) // 2
+    base = 0
+    for a in range(nc):
+        xa, ya, ra = cx[a], cy[a], cr[a]
+        for b in range(a + 1, nc):
+            i = base + b - a - 1
+            dx = cx[b] - xa
+            dy = cy[b] - ya
+            d = math.sqrt(dx * dx + dy * dy)
+            V[i] = V[npair + i] = not d <= 1e-12
+            rb = cr[b]
+            along = (ra * ra - rb * rb + d * d) / (2.0 * d)
+            h2 = ra * ra - along * along
+            # Clamped: a near-tangent pair still yields its (approximate) contact point; points
+            # that are not in the region are discarded by the membership test anyway.
+            h = math.sqrt(h2) if h2 > 0.0 else 0.0
+            mx = xa + along * dx / d
+            my = ya + along * dy / d
+            X[i] = mx - h * dy / d
+            Y[i] = my + h * dx / d
+            X[npair + i] = mx + h * dy / d
+            Y[npair + i] = my - h * dx / d
+        base += nc - a - 1
+    k = 2 * npair
+    ncl = nc * nl
+    for a in range(nc):
+        xa, ya, ra = cx[a], cy[a], cr[a]
+        for m in range(nl):
+            nx, ny, nb = lines[m, 0], lines[m, 1], lines[m, 2]
+            t = nx * xa + ny * ya - nb
+            fx = xa - t * nx
+            fy = ya - t * ny
+            h2 = ra * ra - t * t
+            h = math.sqrt(h2) if h2 > 0.0 else 0.0
+            i = k + a * nl + m
+            X[i] = fx - h * ny
+            Y[i] = fy + h * nx
+            X[i + ncl] = fx + h * ny
+            Y[i + ncl] = fy - h * nx
+            V[i] = V[i + ncl] = True
+    k += 2 * ncl
+    for m in range(nl):
+        for q in range(m + 1, nl):
+            det = lines[m, 0] * lines[q, 1] - lines[m, 1] * lines[q, 0]
+            V[k] = not abs(det) <= 1e-12
+            X[k] = (lines[m, 2] * lines[q, 1] - lines[q, 2] * lines[m, 1]) / det
+            Y[k] = (lines[m, 0] * lines[q, 2] - lines[q, 0] * lines[m, 2]) / det
+            k += 1
+    return k
+
+
+@njit(cache=True, error_model="numpy")
+def _ref_slots(circ, refx, refy, X, Y, V, k):
+    """The candidates that depend on the reference: each circle's farthest and nearest point, the reference.
+
+    :func:`_node_candidates`' operations, written to ``X``, ``Y`` from slot k; returns the new count.
+    """
     for a in range(circ.shape[0]):
-        if circ[a, 3] > 0 and cbit[a] < 0:
-            r = circ[a, 2]
-            rt = r + tau * (1.0 + r)
-            ux[nu] = circ[a, 0]
-            uy[nu] = circ[a, 1]
-            uthr[nu] = rt * rt * (1.0 + 2e-12)
-            nu += 1
-    return nu
+        xa, ya, ra = circ[a, 0], circ[a, 1], circ[a, 2]
+        ex = xa - refx
+        ey = ya - refy
+        e = math.sqrt(ex * ex + ey * ey)
+        if e <= 1e-12:
+            ex, ey, e = 1.0, 0.0, 1.0
+        X[k], Y[k] = xa + ra * ex / e, ya + ra * ey / e
+        X[k + 1], Y[k + 1] = xa - ra * ex / e, ya - ra * ey / e
+        V[k] = V[k + 1] = True
+        k += 2
+    X[k], Y[k], V[k] = refx, refy, True
+    return k + 1
+
+
+@njit(cache=True)
+def _sure_tests(circ, cbit, tau, t):
+    """One node's circles as squared-distance thresholds for :func:`_accept`, into ``t``.
+
+    ``t`` is (9, most): rows 0-3 x, y, lo, hi of the never-dropped upper discs, rows 4-7 of the
+    droppable lower circles, row 8 their bits; lo, hi = R^2 (1 -+ 2e-12) for :func:`_classify`'s
+    radius R (r + tol, or r - tol; lo = hi = -inf where r - tol <= 0: never violated). Outside
+    [lo, hi], :func:`_beyond` (which decides within 1e-12 of R^2 only) surely answers by the side of
+    d^2; inside, the point is left to :func:`_classify`. Returns (count upper, count lower, general);
+    ``general``: the node has another kind of circle (a droppable upper one, a never-dropped lower
+    one), which only :func:`_classify` handles.
+    """
+    nh = 0
+    ns = 0
+    general = False
+    for a in range(circ.shape[0]):
+        r = circ[a, 2]
+        tol = tau * (1.0 + r)
+        if circ[a, 3] > 0:
+            if cbit[a] >= 0:
+                general = True
+                continue
+            rr = r + tol
+            row, i = 0, nh
+            nh += 1
+        else:
+            if cbit[a] < 0:
+                general = True
+                continue
+            rr = r - tol
+            t[8, ns] = cbit[a]
+            row, i = 4, ns
+            ns += 1
+        t[row, i], t[row + 1, i] = circ[a, 0], circ[a, 1]
+        if row == 4 and not rr > 0.0:
+            t[row + 2, i], t[row + 3, i] = -np.inf, -np.inf
+        else:
+            r2 = rr * rr
+            t[row + 2, i], t[row + 3, i] = r2 * (1.0 - 2e-12), r2 * (1.0 + 2e-12)
+    return nh, ns, general
 
 
 @njit(cache=True)
@@ -396,15 +604,178 @@ def _consensus_bound(ok, masks, cand, rx, ry, given_j, use_given_j, tolerate):
 
 
 @njit(cache=True)
+def _upper_diagonals(circ, cbit, tau):
+    """:func:`_upper_box` turned by 45 degrees: bounds on x + y and x - y of every point _classify accepts.
+
+    The never-dropped upper disc of centre c and widened radius g (:func:`_upper_box`'s) holds
+    |(x + y) - (cx + cy)| <= sqrt(2) g and the same for x - y; the margin adds 1e-9 (1 + |cx| + |cy|)
+    for the rounding of the sums (a few 1e-16 relative), so only refused points fall outside.
+    Returns (s0, s1, d0, d1): s0 <= x + y <= s1, d0 <= x - y <= d1.
+    """
+    s0, s1, d0, d1 = -np.inf, np.inf, -np.inf, np.inf
+    for a in range(circ.shape[0]):
+        if circ[a, 3] > 0 and cbit[a] < 0:
+            r = circ[a, 2]
+            cx, cy = circ[a, 0], circ[a, 1]
+            g = (r + tau * (1.0 + r)) * (1.0 + 1e-9) + 1e-9
+            g2 = g * math.sqrt(2.0) * (1.0 + 1e-9) + 1e-9 * (1.0 + abs(cx) + abs(cy))
+            s0 = max(s0, cx + cy - g2)
+            s1 = min(s1, cx + cy + g2)
+            d0 = max(d0, cx - cy - g2)
+            d1 = min(d1, cx - cy + g2)
+    return s0, s1, d0, d1
+
+
+@njit(cache=True)
+def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, nk):
+    """:func:`_classify` of the candidate slots ``lo:hi``; appends the accepted ones to K, KM, KI.
+
+    The same (accepted, mask) as :func:`_classify` for every slot, by the cheapest sure test. Out of
+    the box of :func:`_upper_box` or its turned twin (:func:`_upper_diagonals`): refused. The rest,
+    gathered (``G``, ``GI``), meets branch-free passes (numba vectorises them over the candidates)
+    over the squared-distance thresholds :func:`_sure_tests` puts in ``t`` (the squared distances
+    are :func:`_classify`'s own expressions): beyond an upper disc's hi, refused; within every lo
+    and no lower circle's [lo, hi] band: accepted with the bits of the lower circles it is inside
+    (below lo) and of the half-planes (:func:`_line_mask`). Only the rest (within 2e-12 of a
+    threshold), and every point of a node with other kinds of circles, goes through
+    :func:`_classify`. ``K`` (x, y), ``KM`` (mask), ``KI`` (slot) from row ``nk``; returns the new nk.
+    """
+    x0, x1, y0, y1 = _upper_box(circ, cb, tau)
+    s0, s1, d0, d1 = _upper_diagonals(circ, cb, tau)
+    n = 0
+    for c in range(lo, hi):  # branch-free compaction of the slots in the box
+        px, py = X[c], Y[c]
+        sp, dp = px + py, px - py
+        G[0, n], G[1, n], GI[n] = px, py, c
+        n += V[c] & ~((px < x0) | (px > x1) | (py < y0) | (py > y1) | (sp < s0) | (sp > s1) | (dp < d0) | (dp > d1))
+    nh, ns, general = _sure_tests(circ, cb, tau, t)
+    gx, gy = G[0, :n], G[1, :n]
+    out[:n] = general
+    amb[:n] = general
+    for u in range(nh):
+        ux, uy, ulo, uhi = t[0, u], t[1, u], t[2, u], t[3, u]
+        for i in range(n):
+            dx = gx[i] - ux
+            dy = gy[i] - uy
+            d2 = dx * dx + dy * dy
+            out[i] |= d2 > uhi
+            amb[i] |= d2 >= ulo
+    for i in range(n):
+        px, py = gx[i], gy[i]
+        if general:
+            o, mk = _classify(px, py, circ, cb, lin, lb, tau)
+        elif out[i]:
+            continue        # surely outside an upper disc: _classify would return (False, 0)
+        else:
+            mk = 0
+            am = amb[i]
+            for v in range(ns):
+                dx = px - t[4, v]
+                dy = py - t[5, v]
+                d2 = dx * dx + dy * dy
+                mk |= np.int64(d2 < t[6, v]) << np.int64(t[8, v])
+                am |= (d2 >= t[6, v]) & (d2 <= t[7, v])
+            if am:
+                o, mk = _classify(px, py, circ, cb, lin, lb, tau)
+            else:
+                o, mk = _line_mask(px, py, lin, lb, tau, mk)
+        if o:
+            K[nk, 0], K[nk, 1], KM[nk], KI[nk] = px, py, mk, GI[i]
+            nk += 1
+    return nk
+
+
+@njit(cache=True)
+def _scratch(cap, most):
+    """Scratch arrays of :func:`_accept` for nodes of at most ``cap`` candidates and ``most`` circles."""
+    return (np.empty(cap), np.empty(cap), np.empty(cap, np.bool_), np.empty((3, most)), np.empty((9, most)),
+            np.empty((2, cap)), np.empty(cap, np.int64), np.empty(cap, np.bool_), np.empty(cap, np.bool_),
+            np.empty((cap, 2)), np.empty(cap, np.int64), np.empty(cap, np.int64), np.ones(cap, np.bool_))
+
+
+@njit(cache=True)
+def _store(kxy, kmask, nk, K, KM, KI, na, mf):
+    """Append the accepted candidates of slots below ``mf`` to the store (kxy, kmask, nk); returns it.
+
+    K, KM, KI hold ``na`` rows (:func:`_accept`); the store grows as needed. A function of its
+    own: growing the store inside the node loop of :func:`_region` cost that loop 60 % (the arrays
+    it reassigns being possible aliases).
+    """
+    if nk + na > kxy.shape[0]:
+        size = 2 * (nk + na) + 64
+        kxy2 = np.empty((size, 2))
+        kmask2 = np.empty(size, np.int64)
+        kxy2[:nk] = kxy[:nk]
+        kmask2[:nk] = kmask[:nk]
+        kxy, kmask = kxy2, kmask2
+    for e in range(na):
+        if KI[e] < mf:
+            kxy[nk, 0], kxy[nk, 1] = K[e, 0], K[e, 1]
+            kmask[nk] = KM[e]
+            nk += 1
+    return kxy, kmask, nk
+
+
+@njit(cache=True)
+def _capacity(nc, nl):
+    """The most candidates a node of nc circles and nl lines has (:func:`_node_candidates`)."""
+    return nc * (nc - 1) + 2 * nc * nl + (nl * (nl - 1)) // 2 + 2 * nc + 1
+
+
+@njit(cache=True)
+def _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau, memo):
+    """:func:`region_kernel`, and with ``memo`` what :func:`region_kernel_memo` returns besides.
+
+    The accepted reference-free candidates of each node: coordinates, masks, CSR offsets.
+    """
+    n = ref.shape[0]
+    bound = np.full(n, -1.0)
+    outl = np.zeros(n, np.int64)
+    unique = np.zeros(n, np.bool_)
+    feasible = np.zeros(n, np.bool_)
+    most, cap = 1, 1
+    for j in range(n):
+        nc = coff[j + 1] - coff[j]
+        most = max(most, nc)
+        cap = max(cap, _capacity(nc, loff[j + 1] - loff[j]))
+    X, Y, V, C, t, G, GI, out, amb, K, KM, KI, yes = _scratch(cap, most)
+    kxy = np.empty((64 * n if memo else 0, 2))
+    kmask = np.empty(kxy.shape[0], np.int64)
+    koff = np.zeros(n + 1, np.int64)
+    nk = 0
+    for j in range(n):
+        circ = circles[coff[j]:coff[j + 1]]
+        cb = cbit[coff[j]:coff[j + 1]]
+        lin = lines[loff[j]:loff[j + 1]]
+        lb = lbit[loff[j]:loff[j + 1]]
+        rx, ry = ref[j, 0], ref[j, 1]
+        mf = _pair_slots(circ, lin, C, X, Y, V)
+        m = _ref_slots(circ, rx, ry, X, Y, V, mf)
+        na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, 0)
+        if memo:
+            kxy, kmask, nk = _store(kxy, kmask, nk, K, KM, KI, na, mf)
+            koff[j + 1] = nk
+        found, best, uniq, feas, far = _consensus_bound(yes[:na], KM[:na], K[:na], rx, ry, given[j],
+                                                        use_given[j], tolerate)
+        if not found:
+            continue
+        outl[j] = best
+        unique[j] = uniq
+        feasible[j] = feas
+        bound[j] = far
+    return bound, outl, unique, feasible, kxy[:nk], kmask[:nk], koff
+
+
+@njit(cache=True)
 def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
     """Consensus and certified bound of every node (module docstring), one loop per node.
 
-    :func:`region_kernel_plain` with a cheaper first test: a candidate farther than
-    (R + tol) sqrt(1 + 2e-12) from the centre of some upper disc, which :func:`_classify` refuses
-    whatever the order of its tests (it decides within 1e-12 of equality only), is dropped by one
-    branch-free pass over the node's upper discs (:func:`_upper_thresholds`; numba vectorises it),
-    instead of :func:`_classify`'s loop that exits at the first disc it fails (86 % of the candidates
-    in the box on the 10^6-row benchmark log). The same results bit for bit, -20 % time.
+    :func:`region_kernel_plain` with cheaper steps, the same results bit for bit: the candidates in
+    fixed slots (:func:`_pair_slots`, :func:`_ref_slots`), those in the box of the never-dropped upper
+    discs and its 45-degree twin gathered, then branch-free passes over squared-distance thresholds
+    (:func:`_accept`; numba vectorises them) decide each one where no distance is within 2e-12
+    (relative) of a radius, which :func:`_classify` decides by the same side of the same squares;
+    only the rest goes through :func:`_classify`'s loop (docs/decisions/region-kernel.md).
 
     Parameters
     ----------
@@ -422,51 +793,173 @@ def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given,
     unique (n,) : the consensus O is the only minimal one (True where ``given``);
     feasible (n,) : some point lies in every upper disc and satisfies every kept constraint.
     """
-    n = ref.shape[0]
-    bound = np.full(n, -1.0)
-    outl = np.zeros(n, np.int64)
-    unique = np.zeros(n, np.bool_)
-    feasible = np.zeros(n, np.bool_)
-    most = 0
-    for j in range(n):
-        most = max(most, coff[j + 1] - coff[j])
-    ux = np.empty(most)
-    uy = np.empty(most)
-    uthr = np.empty(most)
-    for j in range(n):
+    b, o, u, f, _, _, _ = _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau,
+                                  False)
+    return b, o, u, f
+
+
+@njit(cache=True)
+def region_kernel_memo(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau):
+    """:func:`region_kernel`, and what :func:`region_bound_memo` needs to measure the bound again.
+
+    That is, the bound of the same constraints from another reference point.
+
+    Returns
+    -------
+    bound, outliers, unique, feasible : :func:`region_kernel`'s.
+    kxy (K, 2), kmask (K,), koff (n+1,) : per node (CSR), the pairwise intersections (the candidates
+    that do not depend on ``ref``) that are in every never-dropped disc, and their masks.
+    """
+    return _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, tolerate, tau, True)
+
+
+@njit(cache=True)
+def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, idx, ref, given, use_given, tolerate,
+                      tau):
+    """:func:`region_kernel` from new references, for constraints :func:`region_kernel_memo` has seen.
+
+    The candidates are the pairwise intersections, which do not depend on the reference, and the
+    circles' extremes from it and the reference itself (:func:`_node_candidates`); the first ones'
+    classification is :func:`region_kernel_memo`'s (``kxy``, ``kmask``, ``koff``, on the same
+    constraints and ``tau``), so only the 2 nc + 1 others are classified here. The consensus, the
+    bound (a max) and feasibility (an any) do not depend on the candidates' order
+    (:func:`_consensus_bound`): the results are :func:`region_kernel`'s bit for bit (tests compare).
+
+    Parameters
+    ----------
+    circles, cbit, coff, lines, lbit, loff : the constraints given to :func:`region_kernel_memo`.
+    kxy, kmask, koff : its candidates.
+    idx : (q,) int64 the nodes (rows of its ``ref``) to measure.
+    ref : (q, 2) the new references; given, use_given : (q,) as for :func:`region_kernel`.
+    tolerate, tau : as for :func:`region_kernel` (``tau`` the memo's).
+
+    Returns
+    -------
+    bound, outliers, unique, feasible (q,) : as :func:`region_kernel`'s.
+    """
+    q = idx.shape[0]
+    bound = np.full(q, -1.0)
+    outl = np.zeros(q, np.int64)
+    unique = np.zeros(q, np.bool_)
+    feasible = np.zeros(q, np.bool_)
+    most, cap = 1, 1
+    for t in range(q):
+        j = idx[t]
+        nc = coff[j + 1] - coff[j]
+        most = max(most, nc)
+        cap = max(cap, koff[j + 1] - koff[j] + 2 * nc + 1)
+    X, Y, V, _, tests, G, GI, out, amb, K, KM, KI, yes = _scratch(cap, most)
+    for t in range(q):
+        j = idx[t]
         circ = circles[coff[j]:coff[j + 1]]
         cb = cbit[coff[j]:coff[j + 1]]
         lin = lines[loff[j]:loff[j + 1]]
         lb = lbit[loff[j]:loff[j + 1]]
-        rx, ry = ref[j, 0], ref[j, 1]
-        cand = _node_candidates(circ, lin, rx, ry)
-        m = cand.shape[0]
-        ok = np.zeros(m, np.bool_)
-        masks = np.zeros(m, np.int64)
-        x0, x1, y0, y1 = _upper_box(circ, cb, tau)
-        nu = _upper_thresholds(circ, cb, tau, ux, uy, uthr)
-        for c in range(m):
-            px, py = cand[c, 0], cand[c, 1]
-            if px < x0 or px > x1 or py < y0 or py > y1:
-                continue        # outside an upper disc: _classify would return (False, 0)
-            out = False
-            for u in range(nu):  # no early exit: a vectorised pass
-                dx = px - ux[u]
-                dy = py - uy[u]
-                out |= dx * dx + dy * dy > uthr[u]
-            if out:
-                continue        # surely outside an upper disc: _classify would return (False, 0)
-            o, mk = _classify(px, py, circ, cb, lin, lb, tau)
-            ok[c] = o
-            masks[c] = mk
-        found, best, uniq, feas, far = _consensus_bound(ok, masks, cand, rx, ry, given[j], use_given[j], tolerate)
+        rx, ry = ref[t, 0], ref[t, 1]
+        mf = koff[j + 1] - koff[j]
+        for c in range(mf):
+            K[c, 0], K[c, 1] = kxy[koff[j] + c, 0], kxy[koff[j] + c, 1]
+            KM[c] = kmask[koff[j] + c]
+        m = _ref_slots(circ, rx, ry, X, Y, V, 0)
+        na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, tests, G, GI, out, amb, K, KM, KI, mf)
+        found, best, uniq, feas, far = _consensus_bound(yes[:na], KM[:na], K[:na], rx, ry, given[t], use_given[t],
+                                                        tolerate)
         if not found:
             continue
-        outl[j] = best
-        unique[j] = uniq
-        feasible[j] = feas
-        bound[j] = far
+        outl[t] = best
+        unique[t] = uniq
+        feasible[t] = feas
+        bound[t] = far
     return bound, outl, unique, feasible
+
+
+class RegionMemo:
+    """Each node's last consensus (constraints, accepted pairwise intersections), to measure it again.
+
+    The candidates of a node's region are its pairwise intersections, which do not depend on the
+    reference point, and 2 nc + 1 that do (:func:`_node_candidates`). ``localize_records`` measures
+    the final bound of every node from its final estimate with the certifying set and outliers of
+    the node's last pass: that pass's constraints, only the reference moved; and a second pass often
+    picks the same certifying set again around the new estimate (2041 of 3163 nodes on the 10^6-row
+    benchmark log). :meth:`consensus` and :meth:`bound` classify only the reference candidates of a
+    node whose ``sel`` row, arrays and ``tau`` are the remembered ones (:func:`region_bound_memo`),
+    and run :func:`build_constraints` + :func:`region_kernel_memo` for the others (remembering them):
+    the same results either way.
+    """
+
+    def __init__(self) -> None:
+        self._passes: list[tuple] = []
+        self._pass = np.zeros(0, np.int64)    # per node: the store holding its constraints (-1 none), its row
+        self._row = np.zeros(0, np.int64)
+
+    def _measure(self, arrays: tuple, sel: np.ndarray, nodes: np.ndarray, ref: np.ndarray, given: np.ndarray,
+                 use_given: np.ndarray, tolerate: int, tau: float, memo: bool) -> tuple[np.ndarray, ...]:
+        """:func:`region_kernel`'s 4 arrays for ``nodes``, from the stores where they match."""
+        nodes = np.asarray(nodes, np.int64)
+        ref = np.ascontiguousarray(ref, float)
+        sel = np.asarray(sel)
+        q = nodes.size
+        res = (np.full(q, -1.0), np.zeros(q, np.int64), np.zeros(q, np.bool_), np.zeros(q, np.bool_))
+        todo = np.ones(q, np.bool_)
+        last = np.full(q, -1, np.int64)
+        known = nodes < self._pass.size
+        last[known] = self._pass[nodes[known]]
+        for p, (inputs, tau_p, rows, cons, kxy, kmask, koff) in enumerate(self._passes):
+            if tau_p != tau or any(a is not b for a, b in zip(inputs, arrays)):
+                continue
+            t = np.flatnonzero(last == p)
+            r = self._row[nodes[t]]
+            same = (rows[r] == sel[nodes[t]]).all(1)
+            t, r = t[same], r[same]
+            if t.size:
+                circles, cbit, coff, lines, lbit, loff = cons
+                out = region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, r, ref[t],
+                                        given[t], use_given[t], tolerate, tau)
+                for a, b in zip(res, out):
+                    a[t] = b
+                todo[t] = False
+        if todo.any():
+            t = np.flatnonzero(todo)
+            fresh = nodes[t]
+            rows = sel[fresh]
+            wx, wy, low, up, orientation, gamma_d = arrays
+            cons = build_constraints(wx, wy, low, up, orientation, rows, gamma_d)
+            out = region_kernel_memo(*cons, ref[t], given[t], use_given[t], tolerate, tau)
+            for a, b in zip(res, out[:4]):
+                a[t] = b
+            if memo:
+                need = int(fresh.max()) + 1
+                if need > self._pass.size:
+                    self._pass = np.r_[self._pass, np.full(need - self._pass.size, -1, np.int64)]
+                    self._row = np.r_[self._row, np.zeros(need - self._row.size, np.int64)]
+                self._pass[fresh] = len(self._passes)
+                self._row[fresh] = np.arange(fresh.size)
+                self._passes.append((arrays, tau, rows, cons, *out[4:]))
+        return res
+
+    def consensus(self, wx: np.ndarray, wy: np.ndarray, low: np.ndarray, up: np.ndarray, orientation: np.ndarray,
+                  sel: np.ndarray, nodes: np.ndarray, ref: np.ndarray, gamma_d: np.ndarray, tolerate: int,
+                  tau: float) -> tuple[np.ndarray, ...]:
+        """:func:`region_kernel`'s consensus (no given outliers) of the nodes ``nodes``, remembered.
+
+        Certifying sets ``sel[nodes]``, references ``ref``, the other arguments those of
+        :func:`build_constraints` and :func:`region_kernel`. Returns the kernel's 4 arrays.
+        """
+        q = np.size(nodes)
+        return self._measure((wx, wy, low, up, orientation, gamma_d), sel, nodes, ref, np.zeros(q, np.int64),
+                             np.zeros(q, np.bool_), tolerate, tau, True)
+
+    def bound(self, wx: np.ndarray, wy: np.ndarray, low: np.ndarray, up: np.ndarray, orientation: np.ndarray,
+              sel: np.ndarray, nodes: np.ndarray, ref: np.ndarray, given: np.ndarray, gamma_d: np.ndarray,
+              tolerate: int, tau: float) -> tuple[np.ndarray, np.ndarray]:
+        """(bound, feasible) of :func:`region_kernel` with the outliers ``given`` (``use_given``).
+
+        For the nodes ``nodes`` of certifying sets ``sel[nodes]``, from the references ``ref``.
+        """
+        q = np.size(nodes)
+        b, _, _, f = self._measure((wx, wy, low, up, orientation, gamma_d), sel, nodes, ref,
+                                   np.asarray(given, np.int64), np.ones(q, np.bool_), tolerate, tau, False)
+        return b, f
 
 
 @njit(cache=True)
