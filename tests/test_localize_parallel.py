@@ -63,3 +63,44 @@ print(fresh, solve._fork_is_safe() == (layer == "tbb"), a.nodes == b.nodes)
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.split() == ["True", "True", "True"]
+
+
+def test_a_mapped_bucket_file_is_the_file_read(tmp_path):
+    """The workers map their bucket's file (copy-on-write) instead of reading it: same records,
+    writable without touching the file; a missing file is an empty bucket."""
+    import numpy as np
+
+    from skyloc.localize import solve
+    from skyloc.localize.rangelog import RECORD_DTYPE
+
+    rec = np.zeros(1000, RECORD_DTYPE)
+    rng = np.random.default_rng(1)
+    for f in RECORD_DTYPE.names:
+        rec[f] = rng.uniform(-1e3, 1e3, len(rec)).astype(RECORD_DTYPE[f])
+    rec["quality"][::7] = np.nan
+    path = tmp_path / "b0.bin"
+    rec.tofile(path)
+    got = solve._load_bucket(str(path))
+    assert type(got) is np.ndarray and got.dtype == RECORD_DTYPE
+    assert got.tobytes() == np.fromfile(path, RECORD_DTYPE).tobytes() == rec.tobytes()
+    got["x"][:] = 0.0                                   # the solve's own copy, not the file
+    assert np.fromfile(path, RECORD_DTYPE).tobytes() == rec.tobytes()
+    missing = solve._load_bucket(str(tmp_path / "b1.bin"))
+    assert missing.dtype == RECORD_DTYPE and len(missing) == 0
+
+
+def test_pool_workers_run_the_serial_kernels():
+    """The pool's processes are the parallelism: each runs the serial least squares (no OpenMP
+    threads of its own), which gives the parallel kernel's bits (tests/test_trilateration.py)."""
+    from skyloc.localize import solve
+    from skyloc.model.kernels import serial_kernels
+
+    pool = solve._pool(2, OPTS)
+    if pool is None:
+        pytest.skip("no fork here (or numba's threads already run in this process)")
+    try:
+        assert [pool.apply(serial_kernels) for _ in range(4)] == [True] * 4
+    finally:
+        pool.terminate()
+        pool.join()
+    assert not serial_kernels()                         # the caller keeps its parallel kernels

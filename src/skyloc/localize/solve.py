@@ -44,6 +44,7 @@ from .._validate import check_int, check_nonnegative, check_positive
 from ..exceptions import CheckFailedError, ParameterError
 from ..model.errors import ground_error_combined
 from ..model.geometry import beta_min as _beta_min
+from ..model.kernels import serial_kernels_here
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, trilaterate_reference
 from ..reasons import Reason
 from .certify import (
@@ -1170,7 +1171,7 @@ def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]
     """
     part, b, n, names, opts, solve, skip_bad_rows, sample = task
     if isinstance(part, str):
-        part = np.fromfile(part, RECORD_DTYPE) if os.path.exists(part) else np.empty(0, RECORD_DTYPE)
+        part = _load_bucket(part)
     dup, first = find_duplicates(part)
     dup_lines, first_lines = part["line"][dup], first[dup]
     if not solve or (dup.any() and not skip_bad_rows):
@@ -1183,15 +1184,46 @@ def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]
     return dup_lines, first_lines, res, checked
 
 
-def _warm_up() -> None:
-    """Load the numba kernels in a fresh worker (from numba's cache) while the parent reads the log."""
+def _load_bucket(path: str) -> np.ndarray:
+    """A bucket's spill file as records (none when no row went to it).
+
+    Mapped copy-on-write instead of read (``np.fromfile``): the pages come straight from the page
+    cache where the parent wrote them, no copy into this process (~13 ms less CPU per 10^6 rows);
+    the solve copies the records it sorts anyway. A plain ndarray view, so numba and numpy see
+    the same array type as before.
+    """
+    if not os.path.exists(path) or os.path.getsize(path) == 0:
+        return np.empty(0, RECORD_DTYPE)
+    return np.memmap(path, RECORD_DTYPE, mode="c").view(np.ndarray)
+
+
+def _worker_init(opts: LocalizeOptions) -> None:
+    """A pool worker: serial numba kernels (the pool's processes are the parallelism), then warm up.
+
+    The parallel least squares (``trilaterate_csr`` above ``PARALLEL_MIN_NODES`` nodes) would start
+    one OpenMP thread per core in every worker: on a machine the workers already fill, the threads
+    only contend (and spin); the serial kernel gives the same bits (``tests/test_trilateration.py``)
+    for ~6 % less CPU per bucket (docs/decisions/localize.md).
+    """
+    serial_kernels_here(True)
+    _warm_up(opts)
+
+
+def _warm_up(opts: LocalizeOptions | None = None) -> None:
+    """Load the numba kernels in a fresh worker (from numba's cache) while the parent reads the log.
+
+    Every kernel a bucket runs: the duplicate test, the solve and the re-check (with the run's
+    options, so ``secure`` loads its region kernel too).
+    """
     ang = np.radians(np.arange(0, 360, 60))
     rec = np.zeros(6, RECORD_DTYPE)
     rec["line"] = np.arange(2, 8)
     rec["x"], rec["y"] = 50 + 30 * np.cos(ang), 40 + 30 * np.sin(ang)
     rec["z"], rec["range"], rec["orientation"], rec["quality"] = 15.0, math.hypot(30.0, 15.0), -1, np.nan
+    opts = opts or LocalizeOptions()
     try:
-        check_bounds(rec, localize_records(rec, LocalizeOptions(), ["A"]), LocalizeOptions(), ["A"], sample=1)
+        find_duplicates(rec)
+        check_bounds(rec, localize_records(rec, opts, ["A"]), opts, ["A"], sample=1)
     except Exception:  # noqa: BLE001 - only a warm-up: a real failure surfaces in the real task
         pass
 
@@ -1214,7 +1246,7 @@ def _fork_is_safe() -> bool:
     return numba.threading_layer() == "tbb"
 
 
-def _pool(workers: int):
+def _pool(workers: int, opts: LocalizeOptions | None = None):
     """A pool of ``workers`` processes forked now (before pyarrow starts its threads), or None.
 
     Fork, not spawn: the workers need no import of the caller's main module (a script without a
@@ -1228,7 +1260,7 @@ def _pool(workers: int):
         return None
     if not _fork_is_safe():
         return None
-    return mp.get_context("fork").Pool(workers, initializer=_warm_up)
+    return mp.get_context("fork").Pool(workers, initializer=_worker_init, initargs=(opts,))
 
 
 def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = None, skip_bad_rows: bool = False,
@@ -1312,7 +1344,7 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
     n_workers = min(buckets.n, os.cpu_count() or 1) if workers is None else min(buckets.n, int(workers))
     for r in getattr(reader, "readers", [reader]):  # pyarrow blocks parsed ahead in threads (RangeLogReader.chunks)
         r.threads = max(1, (os.cpu_count() or 1) if workers is None else int(workers))
-    pool = _pool(n_workers) if buckets.n > 1 else None
+    pool = _pool(n_workers, opts) if buckets.n > 1 else None
     try:
         for rec in reader.chunks():
             buckets.add(rec)
