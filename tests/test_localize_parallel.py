@@ -104,3 +104,31 @@ def test_pool_workers_run_the_serial_kernels():
         pool.terminate()
         pool.join()
     assert not serial_kernels()                         # the caller keeps its parallel kernels
+
+
+def test_spilled_buckets_hold_each_nodes_rows_in_file_order():
+    """Chunks of changing sizes (the writer's reused buffer grows and is reused): each bucket's
+    file = that bucket's rows of every chunk, in order, as ``rec[node % n == b]`` gives them."""
+    import numpy as np
+
+    from skyloc.localize import solve
+    from skyloc.localize.rangelog import RECORD_DTYPE
+
+    rng = np.random.default_rng(2)
+    chunks = []
+    for size in (500, 2000, 30, 1999, 0, 700):
+        rec = np.zeros(size, RECORD_DTYPE)
+        rec["line"] = rng.integers(0, 1 << 40, size)
+        rec["node"] = rng.integers(0, 50, size)
+        rec["x"] = rng.normal(size=size)
+        chunks.append(rec)
+    b = solve._Buckets(7, None)
+    try:
+        for rec in chunks:
+            b.add(rec)
+        parts = b.parts()
+        for i, path in enumerate(parts):
+            want = np.concatenate([rec[rec["node"] % 7 == i] for rec in chunks])
+            assert solve._load_bucket(path).tobytes() == want.tobytes()
+    finally:
+        b.close()
