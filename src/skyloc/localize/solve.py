@@ -1041,7 +1041,8 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
         return 0
     rng = np.random.default_rng(seed)
     pick = [loc[i] for i in rng.choice(len(loc), size=min(sample, len(loc)), replace=False)]
-    ids = {node_names[int(i)]: int(i) for i in np.unique(rec["node"])}
+    # the ids present, ascending: np.unique's sort costs a bucket ~8 ms more (node ids index node_names)
+    ids = {node_names[i]: i for i in np.flatnonzero(np.bincount(rec["node"])).tolist()}
     wanted = np.array([ids[d["node"]] for d in pick], np.int64)
     sub = rec[np.isin(rec["node"], wanted)]
     for d in pick:
