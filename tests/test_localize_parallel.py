@@ -132,3 +132,21 @@ def test_spilled_buckets_hold_each_nodes_rows_in_file_order():
             assert solve._load_bucket(path).tobytes() == want.tobytes()
     finally:
         b.close()
+
+
+def test_results_come_back_unpickled_and_the_collector_as_it_was():
+    import gc
+    import pickle
+
+    from skyloc.localize import solve
+
+    res = localize_log(LOG, OPTS).nodes
+    blob = pickle.dumps(res, pickle.HIGHEST_PROTOCOL)
+    was = gc.isenabled()
+    try:
+        for on in (True, False):
+            gc.enable() if on else gc.disable()
+            assert solve._unpickle_results(blob) == res
+            assert gc.isenabled() == on
+    finally:
+        gc.enable() if was else gc.disable()
