@@ -91,19 +91,24 @@ def test_a_mapped_bucket_file_is_the_file_read(tmp_path):
 
 def test_pool_workers_run_the_serial_kernels():
     """The pool's processes are the parallelism: each runs the serial least squares (no OpenMP
-    threads of its own), which gives the parallel kernel's bits (tests/test_trilateration.py)."""
-    from skyloc.localize import solve
-    from skyloc.model.kernels import serial_kernels
+    threads of its own), which gives the parallel kernel's bits (tests/test_trilateration.py).
+    In a fresh process: here numba's threads may already run (then no pool is forked)."""
+    code = """
+from skyloc.localize import LocalizeOptions, solve
+from skyloc.model.kernels import serial_kernels
+pool = solve._pool(2, LocalizeOptions())
+try:
+    print([pool.apply(serial_kernels) for _ in range(4)], serial_kernels())
+finally:
+    pool.terminate()
+    pool.join()
+"""
+    import subprocess
+    import sys
 
-    pool = solve._pool(2, OPTS)
-    if pool is None:
-        pytest.skip("no fork here (or numba's threads already run in this process)")
-    try:
-        assert [pool.apply(serial_kernels) for _ in range(4)] == [True] * 4
-    finally:
-        pool.terminate()
-        pool.join()
-    assert not serial_kernels()                         # the caller keeps its parallel kernels
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1200)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split() == ["[True,", "True,", "True,", "True]", "False"]   # the caller keeps its own
 
 
 def test_spilled_buckets_hold_each_nodes_rows_in_file_order():
