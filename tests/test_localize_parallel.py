@@ -63,3 +63,95 @@ print(fresh, solve._fork_is_safe() == (layer == "tbb"), a.nodes == b.nodes)
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.split() == ["True", "True", "True"]
+
+
+def test_a_mapped_bucket_file_is_the_file_read(tmp_path):
+    """The workers map their bucket's file (copy-on-write) instead of reading it: same records,
+    writable without touching the file; a missing file is an empty bucket."""
+    import numpy as np
+
+    from skyloc.localize import solve
+    from skyloc.localize.rangelog import RECORD_DTYPE
+
+    rec = np.zeros(1000, RECORD_DTYPE)
+    rng = np.random.default_rng(1)
+    for f in RECORD_DTYPE.names:
+        rec[f] = rng.uniform(-1e3, 1e3, len(rec)).astype(RECORD_DTYPE[f])
+    rec["quality"][::7] = np.nan
+    path = tmp_path / "b0.bin"
+    rec.tofile(path)
+    got = solve._load_bucket(str(path))
+    assert type(got) is np.ndarray and got.dtype == RECORD_DTYPE
+    assert got.tobytes() == np.fromfile(path, RECORD_DTYPE).tobytes() == rec.tobytes()
+    got["x"][:] = 0.0                                   # the solve's own copy, not the file
+    assert np.fromfile(path, RECORD_DTYPE).tobytes() == rec.tobytes()
+    missing = solve._load_bucket(str(tmp_path / "b1.bin"))
+    assert missing.dtype == RECORD_DTYPE and len(missing) == 0
+
+
+def test_pool_workers_run_the_serial_kernels():
+    """The pool's processes are the parallelism: each runs the serial least squares (no OpenMP
+    threads of its own), which gives the parallel kernel's bits (tests/test_trilateration.py).
+    In a fresh process: here numba's threads may already run (then no pool is forked)."""
+    code = """
+from skyloc.localize import LocalizeOptions, solve
+from skyloc.model.kernels import serial_kernels
+pool = solve._pool(2, LocalizeOptions())
+try:
+    print([pool.apply(serial_kernels) for _ in range(4)], serial_kernels())
+finally:
+    pool.terminate()
+    pool.join()
+"""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1200)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split() == ["[True,", "True,", "True,", "True]", "False"]   # the caller keeps its own
+
+
+def test_spilled_buckets_hold_each_nodes_rows_in_file_order():
+    """Chunks of changing sizes (the writer's reused buffer grows and is reused): each bucket's
+    file = that bucket's rows of every chunk, in order, as ``rec[node % n == b]`` gives them."""
+    import numpy as np
+
+    from skyloc.localize import solve
+    from skyloc.localize.rangelog import RECORD_DTYPE
+
+    rng = np.random.default_rng(2)
+    chunks = []
+    for size in (500, 2000, 30, 1999, 0, 700):
+        rec = np.zeros(size, RECORD_DTYPE)
+        rec["line"] = rng.integers(0, 1 << 40, size)
+        rec["node"] = rng.integers(0, 50, size)
+        rec["x"] = rng.normal(size=size)
+        chunks.append(rec)
+    b = solve._Buckets(7, None)
+    try:
+        for rec in chunks:
+            b.add(rec)
+        parts = b.parts()
+        for i, path in enumerate(parts):
+            want = np.concatenate([rec[rec["node"] % 7 == i] for rec in chunks])
+            assert solve._load_bucket(path).tobytes() == want.tobytes()
+    finally:
+        b.close()
+
+
+def test_results_come_back_unpickled_and_the_collector_as_it_was():
+    import gc
+    import pickle
+
+    from skyloc.localize import solve
+
+    res = localize_log(LOG, OPTS).nodes
+    blob = pickle.dumps(res, pickle.HIGHEST_PROTOCOL)
+    was = gc.isenabled()
+    try:
+        for on in (True, False):
+            gc.enable() if on else gc.disable()
+            assert solve._unpickle_results(blob) == res
+            assert gc.isenabled() == on
+    finally:
+        gc.enable() if was else gc.disable()
