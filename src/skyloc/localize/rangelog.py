@@ -34,6 +34,8 @@ plain arrays, atomically.
 from __future__ import annotations
 
 import io
+import math
+import mmap
 import os
 import re
 from collections import deque
@@ -264,7 +266,7 @@ class RangeLogReader:
             if pool is not None:
                 pool.shutdown(wait=True, cancel_futures=True)
 
-    def _pandas_block(self, block: bytes, first_line: int, truncated: bool) -> np.ndarray:
+    def _pandas_block(self, block: bytes | memoryview, first_line: int, truncated: bool) -> np.ndarray:
         """The reference reader of one block of lines: pandas' C parser, every check of :meth:`_chunk`."""
         import pandas as pd  # only for a block with something to report: not loaded otherwise
 
@@ -284,7 +286,7 @@ class RangeLogReader:
                 f"{','.join(self.columns)}.".replace("Error tokenizing data. C error: ", "")) from None
         return self._chunk(df, first_line + np.arange(len(df), dtype=np.int64), truncated)
 
-    def _arrow_block(self, block: bytes, first_line: int, n_lines: int, arrow) -> np.ndarray | None:
+    def _arrow_block(self, block: bytes | memoryview, first_line: int, n_lines: int, arrow) -> np.ndarray | None:
         """One block by pyarrow, or None unless every line is a row that passes every check.
 
         The acceptance test is the conjunction of the reference's checks (:meth:`_chunk`), so an
@@ -430,11 +432,12 @@ class RangeLogReader:
         return table[codes] if len(codes) else np.empty(0, np.int32)
 
 
-def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
-    """The stateless part of :meth:`RangeLogReader._arrow_block`: (records, node codes, node names) or None.
+def _arrow_table(block, n_lines: int, arrow, columns: list[str]):
+    """The pyarrow parse of a block and its node dictionary: ``(table, encoded nodes)``, or None if refused.
 
-    ``records["node"]`` is left unset; ``codes`` index ``names`` (the block's distinct node fields in
-    order of appearance), numbered into the reader's ids by :meth:`RangeLogReader._arrow_finish`.
+    Refused: what pyarrow cannot parse (non-numbers, wrong field counts, bytes that are not UTF-8),
+    a row count other than the block's lines (blank lines), a missing value of a required column,
+    a node field holding U+FFFD (the reference reports it as bytes that are not UTF-8).
     """
     pa, pacsv, read_opts, parse_opts, convert_opts = arrow
     try:
@@ -446,11 +449,121 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
         return None
     if any(tab.column(c).null_count for c in columns if c not in OPTIONAL_COLUMNS):
         return None  # a missing value
-    node = tab.column("node").combine_chunks()
-    enc = node.dictionary_encode()
+    enc = tab.column("node").combine_chunks().dictionary_encode()
     names = enc.dictionary  # the distinct node fields: one holds U+FFFD iff some row's does
     if len(names) and pa.compute.any(pa.compute.match_substring(names, "\ufffd")).as_py():
         return None  # U+FFFD: the reference reports it as bytes that are not UTF-8
+    return tab, enc
+
+
+def _node_codes(enc) -> tuple[np.ndarray, list]:
+    """The int32 codes of a dictionary-encoded node column (viewed, not copied) and its distinct names."""
+    idx = enc.indices
+    codes = np.frombuffer(idx.buffers()[1], np.int32, len(idx), idx.offset * 4) if len(idx) else np.empty(0, np.int32)
+    return codes, enc.dictionary.to_pylist()
+
+
+def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
+    """The stateless part of :meth:`RangeLogReader._arrow_block`: (records, node codes, node names) or None.
+
+    ``records["node"]`` is left unset; ``codes`` index ``names`` (the block's distinct node fields in
+    order of appearance), numbered into the reader's ids by :meth:`RangeLogReader._arrow_finish`.
+    The checks and the records are those of :func:`_arrow_parse_reference` (numpy, column by column),
+    done here in one pass per record batch of pyarrow's table (:func:`_fill_batch`, numba): no
+    combined column copies, no temporaries, each 77-byte record written once.
+    """
+    parsed = _arrow_table(block, n_lines, arrow, columns)
+    if parsed is None:
+        return None
+    tab, enc = parsed
+    geo = kind == "wgs84"
+    alt0 = getattr(frame, "origin_alt_amsl", None) if geo else None
+    names = ("lat", "lon", "alt") if geo else ("x", "y", "z")
+    rec = np.empty(tab.num_rows, RECORD_DTYPE)
+    row = 0
+    for batch in tab.to_batches():
+        col = {c: batch.column(c) for c in columns if c != "node"}
+        opt = []
+        for c in OPTIONAL_COLUMNS:
+            a = col.get(c)
+            opt += [_EMPTY_F8, _EMPTY_B1] if a is None else \
+                [_floats_raw(a), _valid(a) if a.null_count else _EMPTY_B1]
+        if not _fill_batch(rec, row, first_line, _floats_raw(col["time"]), _floats_raw(col[names[0]]),
+                           _floats_raw(col[names[1]]), _floats_raw(col[names[2]]), _floats_raw(col["range"]),
+                           geo, 0.0 if alt0 is None else float(alt0), *opt):
+            return None
+        row += batch.num_rows
+    if geo and len(rec):
+        xy = frame.from_wgs84(*(_floats(tab.column(c).combine_chunks()) for c in ("lat", "lon")))
+        np.add(xy[:, 0], 0.0, out=rec["x"])
+        np.add(xy[:, 1], 0.0, out=rec["y"])
+    return (rec, *_node_codes(enc))
+
+
+@njit(cache=True, nogil=True)
+def _fill_batch(rec, row0, line0, t, a, b, c, s, geo, alt0, o, ov, q, qv, gd, gdv, gh, ghv):
+    """Check and write the records ``rec[row0:row0 + len(t)]`` of one record batch; False at the first failing row.
+
+    The same yes/no as :func:`_usable` (finite values; range, altitude, precisions not negative;
+    latitude, longitude in range; orientation a register 0..5 of Tab. 7.1) and the same records as
+    :func:`_arrow_parse_reference`: the same IEEE operations (``z = alt - alt0``, ``+ 0.0`` turns
+    -0.0 into 0.0), NaN for an absent or empty optional value, orientation -1. ``a, b, c`` are
+    x, y, z of a local log, lat, lon, alt of a WGS84 one (``geo``: x, y are left to the caller).
+    Optional columns come as (values, validity), empty arrays for an absent column / no empty value.
+    """
+    # written out per column with the presence tests hoisted: a helper returning (ok, value) per
+    # optional value made the loop 10x slower (34 vs 3 ms per 500 000 rows)
+    ho, hq, hd, hh = len(o) > 0, len(q) > 0, len(gd) > 0, len(gh) > 0
+    for i in range(len(t)):
+        ti, ai, bi, si = t[i], a[i], b[i], s[i]
+        z = c[i] - alt0 if geo else c[i]
+        if not (math.isfinite(ti) and math.isfinite(ai) and math.isfinite(bi) and math.isfinite(c[i])
+                and math.isfinite(si)):
+            return False
+        if si < 0 or z < 0 or (geo and (abs(ai) > 90 or abs(bi) > 180)):
+            return False
+        oi = -1
+        if ho and (len(ov) == 0 or ov[i]):
+            x = o[i]
+            # an integer (the reference's o == round(o)) register of Tab. 7.1
+            if not (math.isfinite(x) and x == math.floor(x) and x >= 0 and x < N_ORIENTATIONS):
+                return False
+            oi = int(x)
+        pq = hq and (len(qv) == 0 or qv[i])
+        pd = hd and (len(gdv) == 0 or gdv[i])
+        ph = hh and (len(ghv) == 0 or ghv[i])
+        vq = q[i] if pq else math.nan
+        vd = gd[i] if pd else math.nan
+        vh = gh[i] if ph else math.nan
+        if ((pq and not math.isfinite(vq)) or (pd and not (math.isfinite(vd) and vd >= 0))
+                or (ph and not (math.isfinite(vh) and vh >= 0))):
+            return False
+        r = rec[row0 + i]
+        r["line"] = line0 + row0 + i
+        r["time"] = ti + 0.0
+        if not geo:
+            r["x"] = ai + 0.0
+            r["y"] = bi + 0.0
+        r["z"] = z + 0.0
+        r["range"] = si + 0.0
+        r["orientation"] = oi
+        r["quality"] = vq + 0.0
+        r["gamma_d"] = vd + 0.0
+        r["gamma_h"] = vh + 0.0
+    return True
+
+
+_EMPTY_F8 = np.empty(0)
+_EMPTY_F8.flags.writeable = False  # typed as _floats_raw's views: one numba signature
+_EMPTY_B1 = np.empty(0, bool)
+
+
+def _arrow_parse_reference(block, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
+    """:func:`_arrow_parse` in numpy, column by column (combined columns, :func:`_usable`): its oracle."""
+    parsed = _arrow_table(block, n_lines, arrow, columns)
+    if parsed is None:
+        return None
+    tab, enc = parsed
     cols = {c: tab.column(c).combine_chunks() for c in columns if c != "node"}
     values = {c: _floats(a) for c, a in cols.items()}
     present = {c: _valid(a) for c, a in cols.items() if c in OPTIONAL_COLUMNS}
@@ -471,9 +584,7 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
             np.add(values[c], 0.0, out=rec[c])
         else:
             rec[c] = np.nan
-    idx = enc.indices
-    codes = np.frombuffer(idx.buffers()[1], np.int32, len(idx), idx.offset * 4) if len(idx) else np.empty(0, np.int32)
-    return rec, codes, names.to_pylist()
+    return (rec, *_node_codes(enc))
 
 
 # pyarrow's to_numpy goes through its pandas bridge, which imports pandas (~0.5 s per process): the
@@ -494,6 +605,15 @@ def _floats(arr) -> np.ndarray:
         return np.empty(0)
     v = np.frombuffer(arr.buffers()[1], np.float64, n, arr.offset * 8)
     return np.where(_valid(arr), v, np.nan) if arr.null_count else v
+
+
+def _floats_raw(arr) -> np.ndarray:
+    """The value buffer of a float64 pyarrow array, viewed (read-only; undefined where null)."""
+    if not len(arr):
+        return _EMPTY_F8
+    v = np.frombuffer(arr.buffers()[1], np.float64, len(arr), arr.offset * 8)
+    v.flags.writeable = False  # whether pyarrow's buffer is mutable or not: one numba signature
+    return v
 
 
 def _parsed_blocks(blocks, arrow, reader, truncated: bool, pool):
@@ -570,12 +690,47 @@ def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
 _BYTES_PER_ROW = 48
 
 
-def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[bytes, int, int, bool]]:
+def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[memoryview, int, int, bool]]:
     """Cut the data lines of ``path`` (all but the header) into blocks of whole lines of about ``size`` bytes.
 
     Yields ``(block, first line number, lines in it, is the last block)``. Lines end with LF (or
-    CR LF); the last line may have no line end.
+    CR LF); the last line may have no line end. The blocks are those of :func:`_line_blocks_reference`
+    (its reads of ``size`` bytes, each cut after its last line end), as zero-copy views of the file
+    mapped in memory: pyarrow parses the page cache itself, no block is copied or joined, and the line
+    ends are counted by :func:`_count_newlines` (bytes.count scans 6x slower).
     """
+    with path.open("rb") as fh:
+        for _ in range(skip + 1):  # preamble lines, the header (checked by _header)
+            fh.readline()
+        start = fh.tell()
+        mm = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+    view, octets = memoryview(mm), np.frombuffer(mm, np.uint8)
+    end, line, window = len(mm), 2 + skip, start
+    while start < end:
+        window = min(window + size, end)  # the end of the reference's next read
+        cut = mm.rfind(b"\n", start, window) + 1
+        if cut == 0:
+            if window == end:  # the rest is one line with no line end: the last block
+                yield view[start:end], line, 1, True
+                return
+            continue  # one line longer than the block: read on
+        n = int(_count_newlines(octets[start:cut]))
+        yield view[start:cut], line, n, cut == end
+        line += n
+        start = cut
+
+
+@njit(cache=True, nogil=True)
+def _count_newlines(octets) -> int:
+    """The LF bytes in ``octets`` (a uint8 array)."""
+    n = 0
+    for b in octets:
+        n += b == 10
+    return n
+
+
+def _line_blocks_reference(path: Path, size: int, skip: int = 0) -> Iterator[tuple[bytes, int, int, bool]]:
+    """:func:`_line_blocks` by reads and bytes copies: its oracle."""
     eol = b"\n"
     with path.open("rb") as fh:
         for _ in range(skip):  # preamble lines
