@@ -1,0 +1,109 @@
+"""Issue 27: the reader's fast parts against their references, bit for bit.
+
+:func:`_line_blocks` (memory-mapped views, numba line count) against :func:`_line_blocks_reference`
+(reads and bytes copies); :func:`_arrow_parse` (one numba pass per record batch) against
+:func:`_arrow_parse_reference` (numpy, column by column): the same refusals, the same records.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skyloc.localize.rangelog import (
+    _arrow_options,
+    _arrow_parse,
+    _arrow_parse_reference,
+    _line_blocks,
+    _line_blocks_reference,
+)
+
+pytest.importorskip("pyarrow")
+
+LINES = ["1,n1,0,0,10,30", "", "\r", "2,n2,1,1,10,31\r", "# c", "3,n3,-0,0,10,32," + "7" * 300, "x"]
+
+
+@settings(max_examples=150, deadline=None)
+@given(lines=st.lists(st.sampled_from(LINES), max_size=30), end=st.sampled_from(["", "\n", "\r", "\r\n"]),
+       size=st.integers(1, 400), skip=st.integers(0, 2))
+def test_line_blocks_are_the_reference_blocks(tmp_path_factory, lines, end, size, skip):
+    """Every cut (long lines, blank lines, CR, no final line end, preamble lines) as the reads cut it."""
+    p = tmp_path_factory.mktemp("blocks") / "log.csv"
+    p.write_bytes(("# skyloc-frame {}\n" * skip + "time,node,x,y,z,range\n" + "\n".join(lines) + end).encode())
+    fast = [(bytes(b), first, n, last) for b, first, n, last in _line_blocks(p, size, skip)]
+    assert fast == list(_line_blocks_reference(p, size, skip))
+
+
+GOOD = {"time": ["0", "1.5", "-3", "1e5", "-0"], "x": ["0", "-0", "12.25", "-40.5"],
+        "y": ["0", "-0", "7.125", "-1e3"], "z": ["0", "-0", "10", "200.5"], "range": ["0", "-0", "30.5", "44"],
+        "orientation": ["", "0", "5", "3", "2.0"], "quality": ["", "0.5", "-2", "-0"],
+        "gamma_d": ["", "0", "-0", "1.5"], "gamma_h": ["", "0.25", "3"]}
+WGS84 = {"lat": ["43.0921", "-0", "89.9", "-90"], "lon": ["12.3884", "180", "-179.5", "-0"],
+         "alt": ["185", "200.5", "1e3"]}
+BAD = ["nan", "inf", "-inf", "1e400", "-1", "-0.5", "6", "2.5", "91", "-181", "-200", ""]
+
+
+def _columns(draw, geo):
+    opt = [c for c in ("orientation", "quality", "gamma_d", "gamma_h") if draw(st.booleans())]
+    return (["time", "node", "lat", "lon", "alt", "range"] if geo else ["time", "node", "x", "y", "z", "range"]) + opt
+
+
+@st.composite
+def blocks(draw):
+    """A block of rows of a local or WGS84 log, mostly good; some fields replaced by a bad token."""
+    geo = draw(st.booleans())
+    cols = _columns(draw, geo)
+    pool = {**GOOD, **WGS84}
+    n = draw(st.integers(1, 60))
+    rows = [[draw(st.sampled_from(["n1", "n2", " n3 ", "b"])) if c == "node" else draw(st.sampled_from(pool[c]))
+             for c in cols] for _ in range(n)]
+    for _ in range(draw(st.integers(0, 2)) if draw(st.booleans()) else 0):
+        i, j = draw(st.integers(0, n - 1)), draw(st.integers(0, len(cols) - 1))
+        if cols[j] != "node":
+            rows[i][j] = draw(st.sampled_from(BAD))
+    return geo, cols, ("\n".join(",".join(r) for r in rows) + "\n").encode(), n
+
+
+@settings(max_examples=300, deadline=None)
+@given(case=blocks(), block_size=st.sampled_from([64, 200, 1 << 22]), first_line=st.integers(2, 10**9))
+def test_arrow_parse_is_the_reference(case, block_size, first_line):
+    """The numba pass refuses exactly the blocks the numpy checks refuse, and writes the same bytes.
+
+    Small pyarrow block sizes give tables of several record batches (a kernel call each).
+    """
+    import pyarrow.csv as pacsv
+
+    from skyloc.field.geodesy import LocalFrame
+
+    geo, cols, block, n = case
+    pa, _, ro, po, co = _arrow_options(cols)
+    arrow = (pa, pacsv, pacsv.ReadOptions(column_names=cols, use_threads=False, block_size=block_size), po, co)
+    frame = LocalFrame(43.0921, 12.3884, 185.0, heading_deg=30.0) if geo else None
+    kind = "wgs84" if geo else "local"
+    fast = _arrow_parse(block, first_line, n, arrow, cols, kind, frame)
+    ref = _arrow_parse_reference(block, first_line, n, arrow, cols, kind, frame)
+    assert (fast is None) == (ref is None)
+    if fast is not None:
+        for rec in (fast[0], ref[0]):
+            rec["node"] = 0  # left to RangeLogReader._arrow_finish
+        assert fast[0].tobytes() == ref[0].tobytes()
+        assert np.array_equal(fast[1], ref[1]) and fast[2] == ref[2]
+
+
+def test_arrow_parse_accepts_good_blocks_of_many_batches():
+    """Not only refusals: a clean block of every optional column is accepted, over several batches."""
+    import pyarrow.csv as pacsv
+
+    cols = ["time", "node", "x", "y", "z", "range", "orientation", "quality", "gamma_d", "gamma_h"]
+    block = "".join(f"{i},n{i % 3},{i * 0.5},-0,10,{30 + i},{i % 6},{'' if i % 4 else i},{i % 5},\n"
+                    for i in range(200)).encode()
+    pa, _, ro, po, co = _arrow_options(cols)
+    arrow = (pa, pacsv, pacsv.ReadOptions(column_names=cols, use_threads=False, block_size=512), po, co)
+    assert pacsv.read_csv(pa.py_buffer(block), read_options=arrow[2], parse_options=po,
+                          convert_options=co).column("time").num_chunks > 3
+    fast = _arrow_parse(block, 2, 200, arrow, cols, "local", None)
+    ref = _arrow_parse_reference(block, 2, 200, arrow, cols, "local", None)
+    assert fast is not None and ref is not None
+    fast[0]["node"], ref[0]["node"] = 0, 0
+    assert fast[0].tobytes() == ref[0].tobytes() and fast[2] == ref[2] == ["n0", "n1", "n2"]
+    assert list(fast[0]["line"][:3]) == [2, 3, 4] and np.isnan(fast[0]["gamma_h"]).all()
