@@ -107,3 +107,35 @@ def test_arrow_parse_accepts_good_blocks_of_many_batches():
     fast[0]["node"], ref[0]["node"] = 0, 0
     assert fast[0].tobytes() == ref[0].tobytes() and fast[2] == ref[2] == ["n0", "n1", "n2"]
     assert list(fast[0]["line"][:3]) == [2, 3, 4] and np.isnan(fast[0]["gamma_h"]).all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(words=st.lists(st.text(min_size=1, max_size=12), min_size=1, max_size=40),
+       picks=st.lists(st.integers(0, 39), max_size=3000), cut=st.integers(0, 5))
+def test_string_codes_are_arrows_dictionary_encode(words, picks, cut):
+    """Codes in order of first appearance and the first rows, as ``dictionary_encode`` (runs, long strings, slices)."""
+    import pyarrow as pa
+
+    from skyloc.localize.rangelog import _string_codes
+
+    arr = pa.array([words[i % len(words)] for i in picks], pa.string())[cut:]
+    codes, first = _string_codes(arr)
+    enc = arr.dictionary_encode()
+    assert codes.dtype == np.int32 and np.array_equal(codes, enc.indices.to_numpy(zero_copy_only=False))
+    assert arr.take(pa.array(first, pa.int64())).equals(enc.dictionary)
+
+
+def test_string_codes_grow_the_table():
+    """Many distinct strings (the table doubles several times), short and long, in random order."""
+    import pyarrow as pa
+
+    from skyloc.localize.rangelog import _string_codes
+
+    rng = np.random.default_rng(7)
+    names = [f"n{i}" for i in range(3000)] + [f"sensor-{i:06d}-long" for i in range(3000)]
+    arr = pa.array([names[i] for i in rng.integers(0, len(names), 40_000)])
+    codes, first = _string_codes(arr)
+    enc = arr.dictionary_encode()
+    assert len(first) > 5000 and np.array_equal(codes, enc.indices.to_numpy())
+    assert arr.take(pa.array(first)).equals(enc.dictionary)
+    assert [len(x) for x in _string_codes(arr[:0])] == [0, 0]

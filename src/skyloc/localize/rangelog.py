@@ -449,18 +449,104 @@ def _arrow_table(block, n_lines: int, arrow, columns: list[str]):
         return None
     if any(tab.column(c).null_count for c in columns if c not in OPTIONAL_COLUMNS):
         return None  # a missing value
-    enc = tab.column("node").combine_chunks().dictionary_encode()
-    names = enc.dictionary  # the distinct node fields: one holds U+FFFD iff some row's does
+    node = tab.column("node").combine_chunks()
+    codes, first = _string_codes(node)
+    names = node.take(pa.array(first))  # the distinct node fields: one holds U+FFFD iff some row's does
     if len(names) and pa.compute.any(pa.compute.match_substring(names, "\ufffd")).as_py():
         return None  # U+FFFD: the reference reports it as bytes that are not UTF-8
-    return tab, enc
+    return tab, (codes, names)
 
 
 def _node_codes(enc) -> tuple[np.ndarray, list]:
-    """The int32 codes of a dictionary-encoded node column (viewed, not copied) and its distinct names."""
-    idx = enc.indices
-    codes = np.frombuffer(idx.buffers()[1], np.int32, len(idx), idx.offset * 4) if len(idx) else np.empty(0, np.int32)
-    return codes, enc.dictionary.to_pylist()
+    """The int32 codes of the node column and its distinct names (``(codes, names)`` of :func:`_arrow_table`)."""
+    codes, names = enc
+    return codes, names.to_pylist()
+
+
+def _string_codes(arr) -> tuple[np.ndarray, np.ndarray]:
+    """The ``dictionary_encode()`` of a pyarrow string array without nulls, as numpy.
+
+    Returns ``(codes, first)``: int32 codes numbering the distinct strings in order of first
+    appearance (arrow's dictionary order) and the row of each one's first appearance, so that
+    ``arr.take(first)`` is the dictionary. One pass of :func:`_string_codes_kernel`: 2x faster than
+    arrow's on a log's node column (runs of one node's rows), as fast without runs; arrow's
+    ``dictionary_encode`` is the reference its test compares with.
+    """
+    n = len(arr)
+    if not n:
+        return np.empty(0, np.int32), np.empty(0, np.int64)
+    _, off, data = arr.buffers()
+    offsets = np.frombuffer(off, np.int32, n + 1, arr.offset * 4)
+    octets = np.frombuffer(data, np.uint8) if data is not None else np.empty(0, np.uint8)
+    codes = np.empty(n, np.int32)
+    first = _string_codes_kernel(offsets, octets, codes)
+    return codes, first
+
+
+@njit(cache=True, nogil=True)
+def _string_codes_kernel(offsets, octets, codes):
+    """Open addressing on each string's first 8 bytes and length (hashed by the SplitMix64 finalizer).
+
+    Fills ``codes``; returns the first row of each distinct string. A string of at most 8 bytes is
+    equal to a distinct one iff its packed bytes and length are (no look-up of the earlier row);
+    longer ones are compared byte by byte. The table doubles at half full.
+    """
+    n = len(offsets) - 1
+    size = 1024
+    slot = np.full(size, -1, np.int32)
+    first = np.empty(n, np.int64)
+    keys = np.empty(n, np.uint64)
+    lens = np.empty(n, np.int64)
+    k = 0
+    mask = np.uint64(size - 1)
+    for i in range(n):
+        a, m = offsets[i], offsets[i + 1] - offsets[i]
+        key = np.uint64(0)
+        for j in range(min(m, 8)):
+            key |= np.uint64(octets[a + j]) << np.uint64(8 * j)
+        if m <= 8 and i and key == keys[codes[i - 1]] and m == lens[codes[i - 1]]:
+            codes[i] = codes[i - 1]  # a run of one node's ranges: the previous row's string
+            continue
+        h = key ^ (np.uint64(m) * np.uint64(0x9E3779B97F4A7C15))
+        h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        h = h ^ (h >> np.uint64(31))
+        s = h & mask
+        while True:
+            u = slot[s]
+            if u < 0:
+                slot[s] = k
+                first[k] = i
+                keys[k] = key
+                lens[k] = m
+                codes[i] = k
+                k += 1
+                break
+            if keys[u] == key and lens[u] == m:
+                same = True
+                fa = offsets[first[u]]
+                for j in range(8, m):
+                    if octets[fa + j] != octets[a + j]:
+                        same = False
+                        break
+                if same:
+                    codes[i] = u
+                    break
+            s = (s + np.uint64(1)) & mask
+        if 2 * k > size:  # grow: reinsert the distinct strings
+            size *= 2
+            slot = np.full(size, -1, np.int32)
+            mask = np.uint64(size - 1)
+            for u in range(k):
+                h = keys[u] ^ (np.uint64(lens[u]) * np.uint64(0x9E3779B97F4A7C15))
+                h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+                h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+                h = h ^ (h >> np.uint64(31))
+                s = h & mask
+                while slot[s] >= 0:
+                    s = (s + np.uint64(1)) & mask
+                slot[s] = u
+    return first[:k]
 
 
 def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
