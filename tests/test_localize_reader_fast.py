@@ -139,3 +139,21 @@ def test_string_codes_grow_the_table():
     assert len(first) > 5000 and np.array_equal(codes, enc.indices.to_numpy())
     assert arr.take(pa.array(first)).equals(enc.dictionary)
     assert [len(x) for x in _string_codes(arr[:0])] == [0, 0]
+
+
+def test_a_new_reader_has_its_kernels_loaded(tmp_path):
+    """Made before localize_log forks its workers, a reader leaves numba set up (the workers inherit it),
+    each kernel with the one signature its real inputs have."""
+    from skyloc.localize.rangelog import (
+        RangeLogReader,
+        _count_newlines,
+        _fill_batch,
+        _string_codes_kernel,
+    )
+
+    p = tmp_path / "log.csv"
+    p.write_text("time,node,x,y,z,range,quality\n1,a,0,0,10,30,\n2,b,0,1,10,30,0.5\n")
+    r = RangeLogReader(p)
+    kernels = (_count_newlines, _fill_batch, _string_codes_kernel)
+    assert all(len(k.signatures) == 1 for k in kernels)
+    assert len(next(r.chunks())) == 2 and all(len(k.signatures) == 1 for k in kernels)

@@ -216,6 +216,7 @@ class RangeLogReader:
         self.columns, self.kind = _header(self.path)
         self.preamble_lines, self.frame_meta = _preamble(self.path)
         self._ids: dict[str, int] = {}
+        _warm_kernels()
 
     @property
     def has_orientation(self) -> bool:
@@ -476,8 +477,8 @@ def _string_codes(arr) -> tuple[np.ndarray, np.ndarray]:
     if not n:
         return np.empty(0, np.int32), np.empty(0, np.int64)
     _, off, data = arr.buffers()
-    offsets = np.frombuffer(off, np.int32, n + 1, arr.offset * 4)
-    octets = np.frombuffer(data, np.uint8) if data is not None else np.empty(0, np.uint8)
+    offsets = _readonly(np.frombuffer(off, np.int32, n + 1, arr.offset * 4))
+    octets = _readonly(np.frombuffer(data, np.uint8) if data is not None else np.empty(0, np.uint8))
     codes = np.empty(n, np.int32)
     first = _string_codes_kernel(offsets, octets, codes)
     return codes, first
@@ -640,7 +641,7 @@ def _fill_batch(rec, row0, line0, t, a, b, c, s, geo, alt0, o, ov, q, qv, gd, gd
 
 
 _EMPTY_F8 = np.empty(0)
-_EMPTY_F8.flags.writeable = False  # typed as _floats_raw's views: one numba signature
+_EMPTY_F8.flags.writeable = False  # typed as _floats_raw's views (_readonly): one numba signature
 _EMPTY_B1 = np.empty(0, bool)
 
 
@@ -697,9 +698,26 @@ def _floats_raw(arr) -> np.ndarray:
     """The value buffer of a float64 pyarrow array, viewed (read-only; undefined where null)."""
     if not len(arr):
         return _EMPTY_F8
-    v = np.frombuffer(arr.buffers()[1], np.float64, len(arr), arr.offset * 8)
-    v.flags.writeable = False  # whether pyarrow's buffer is mutable or not: one numba signature
-    return v
+    return _readonly(np.frombuffer(arr.buffers()[1], np.float64, len(arr), arr.offset * 8))
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """``a`` marked read-only, whether pyarrow's buffer under it is mutable or not: one numba signature per kernel."""
+    a.flags.writeable = False
+    return a
+
+
+def _warm_kernels() -> None:
+    """Dispatch the reader's numba kernels once, on tiny inputs typed as the real ones (numba's cache).
+
+    Called when a reader is made, before it reads: numba's first dispatch in a process (~0.4 s CPU,
+    its compiler set up) then happens before :func:`skyloc.localize.solve.localize_log` forks its
+    workers, which inherit it (a forked worker's warm-up: 0.43 -> 0.05 s CPU). Later calls: microseconds.
+    """
+    f8, b1 = _readonly(np.zeros(1)), np.ones(1, bool)
+    _count_newlines(_readonly(np.zeros(1, np.uint8)))
+    _string_codes_kernel(_readonly(np.array([0, 1], np.int32)), _readonly(np.zeros(1, np.uint8)), np.empty(1, np.int32))
+    _fill_batch(np.empty(1, RECORD_DTYPE), 0, 2, f8, f8, f8, f8, f8, False, 0.0, f8, b1, f8, b1, f8, b1, f8, b1)
 
 
 def _parsed_blocks(blocks, arrow, reader, truncated: bool, pool):
