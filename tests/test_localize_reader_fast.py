@@ -148,12 +148,86 @@ def test_a_new_reader_has_its_kernels_loaded(tmp_path):
         RangeLogReader,
         _count_newlines,
         _fill_batch,
+        _scan_kernel,
         _string_codes_kernel,
     )
 
     p = tmp_path / "log.csv"
     p.write_text("time,node,x,y,z,range,quality\n1,a,0,0,10,30,\n2,b,0,1,10,30,0.5\n")
     r = RangeLogReader(p)
-    kernels = (_count_newlines, _fill_batch, _string_codes_kernel)
+    kernels = (_count_newlines, _fill_batch, _string_codes_kernel, _scan_kernel)
     assert all(len(k.signatures) == 1 for k in kernels)
     assert len(next(r.chunks())) == 2 and all(len(k.signatures) == 1 for k in kernels)
+
+
+def _plain_number(draw, negative_ok=True, long_ok=False):
+    """A decimal as loggers write it, up to 17 digits (beyond the scanner's 15: pyarrow's turn)."""
+    long = long_ok and draw(st.integers(0, 9)) == 0
+    whole = draw(st.text("0123456789", min_size=1, max_size=9 if long else 5))
+    frac = draw(st.text("0123456789", max_size=8 if long else 4))
+    sign = "-" if negative_ok and draw(st.booleans()) else ""
+    return sign + whole + ("." + frac if frac else "")
+
+
+@st.composite
+def plain_blocks(draw):
+    """Blocks of a local log in plain form (mostly accepted by the scanner), some with a twist."""
+    cols = [c for c in _columns(draw, False)]
+    if draw(st.booleans()):  # any column order
+        cols = draw(st.permutations(cols))
+    n = draw(st.integers(1, 40))
+    long_ok = draw(st.integers(0, 3)) == 0
+    twists = ["", "+1", "1e3", "nan", ".5", "5.", "-", "1.5e-3", '"7"', " 7", "0x1f", "-1", "\r", "6", "2.5"]
+    rows = []
+    for _ in range(n):
+        row = []
+        for c in cols:
+            if c == "node":
+                row.append(draw(st.sampled_from(["n1", "n2", " n3 ", "node-with-a-long-name", "b#1", "x"])))
+            elif c == "orientation":
+                row.append(draw(st.sampled_from(["", "0", "5", "3", "2.0", "04"])))
+            elif c in ("z", "range", "gamma_d", "gamma_h"):
+                row.append("" if c.startswith("gamma") and draw(st.booleans()) else _plain_number(draw, False, long_ok))
+            elif c == "quality" and draw(st.booleans()):
+                row.append("")
+            else:
+                row.append(_plain_number(draw, True, long_ok))
+        rows.append(row)
+    if draw(st.integers(0, 3)) == 0:
+        i, j = draw(st.integers(0, n - 1)), draw(st.integers(0, len(cols) - 1))
+        rows[i][j] = draw(st.sampled_from(twists))
+    return list(cols), ("\n".join(",".join(r) for r in rows) + "\n").encode(), n
+
+
+@settings(max_examples=400, deadline=None)
+@given(case=plain_blocks(), first_line=st.integers(2, 10**9))
+def test_scanned_blocks_are_the_reference(case, first_line):
+    """What the scanner accepts, pyarrow and the numpy checks accept too, with the same bits (Clinger's
+    fast path is correctly rounded like pyarrow's fast_float); what it leaves, pyarrow decides."""
+    from skyloc.localize.rangelog import _scan_parse
+
+    cols, block, n = case
+    arrow = _arrow_options(cols)
+    scanned = _scan_parse(block, first_line, n, cols)
+    ref = _arrow_parse_reference(block, first_line, n, arrow, cols, "local", None)
+    if scanned is not None:
+        assert ref is not None
+        scanned[0]["node"], ref[0]["node"] = 0, 0
+        assert scanned[0].tobytes() == ref[0].tobytes()
+        assert np.array_equal(scanned[1], ref[1]) and scanned[2] == ref[2]
+    assert _arrow_parse(block, first_line, n, arrow, cols, "local", None) is not None or ref is None
+
+
+def test_scanner_reads_plain_logs_and_leaves_the_rest():
+    from skyloc.localize.rangelog import _scan_parse
+
+    cols = ["time", "node", "x", "y", "z", "range", "gamma_d"]
+    good = b"0.5,n1,-0,12.25,10,30.0001,\n1,n2,007,-3.5,0,44,0.2\n"
+    rec, codes, names = _scan_parse(good, 5, 2, cols)
+    assert names == ["n1", "n2"] and list(codes) == [0, 1] and list(rec["line"]) == [5, 6]
+    assert not np.signbit(rec["x"][0]) and rec["x"][1] == 7.0 and np.isnan(rec["gamma_d"][0])
+    others = [b"0.5,n1,1e2,1,10,30,\n", b"0.5,n1,0,1,10,30,\r\n", b"0.5,n1,0,1,10,-30,\n",
+              b"0.5,n\xc3\xa9,0,1,10,30,\n", b"0.5,n1,0,1,10,30,0.1\n\n", b"0.5,n1,0,1,10,30\n",
+              b"0.5,n1,0,1,10,1234567890.123456,\n", b"0.5,,0,1,10,30,\n", b"0.5,n1,0,1,10,30,", b"0.5,n1,0,1,,30,\n"]
+    for other in others:
+        assert _scan_parse(other, 5, max(1, other.count(b"\n")), cols) is None, other

@@ -557,8 +557,14 @@ def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str]
     order of appearance), numbered into the reader's ids by :meth:`RangeLogReader._arrow_finish`.
     The checks and the records are those of :func:`_arrow_parse_reference` (numpy, column by column),
     done here in one pass per record batch of pyarrow's table (:func:`_fill_batch`, numba): no
-    combined column copies, no temporaries, each 77-byte record written once.
+    combined column copies, no temporaries, each 77-byte record written once. A block of a local log
+    in the plain form a logger writes is first tried by :func:`_scan_parse` (3x less CPU than pyarrow's
+    parse); pyarrow reads whatever it leaves.
     """
+    if kind == "local":
+        scanned = _scan_parse(block, first_line, n_lines, columns)
+        if scanned is not None:
+            return scanned
     parsed = _arrow_table(block, n_lines, arrow, columns)
     if parsed is None:
         return None
@@ -640,6 +646,181 @@ def _fill_batch(rec, row0, line0, t, a, b, c, s, geo, alt0, o, ov, q, qv, gd, gd
     return True
 
 
+#: The value slots of :func:`_scan_kernel`: the five required values, then the optional columns.
+_SCAN_SLOTS = ("time", "x", "y", "z", "range", *OPTIONAL_COLUMNS)
+#: 10^k, exact in float64 for k <= 22 (5^22 < 2^53).
+_P10 = 10.0 ** np.arange(23)
+#: Most significant digits a scanned number may have: its integer m <= 10^15 < 2^53 is exact.
+_SCAN_DIGITS = 15
+
+
+def _scan_parse(block, first_line: int, n_lines: int, columns: list[str]):
+    """(records, node codes, node names) of a block of a local log in plain form, or None: pyarrow's turn.
+
+    Plain form: ASCII, LF line ends, no quotes, every field present but optional ones (empty:
+    absent), numbers written ``-?digits[.digits]`` with at most :data:`_SCAN_DIGITS` digits, and
+    every row passing the checks. Such a number is m / 10^f with m and 10^f exact doubles, so one
+    IEEE division is its correctly rounded value (Clinger's fast path), the value pyarrow's parser
+    (fast_float, correctly rounded) gives: the records, codes and names are those of
+    :func:`_arrow_parse_reference` (the test compares them). Anything else (an exponent, a '+',
+    "nan", a CR, a blank line, a bad row, ...) returns None, and pyarrow and the reference decide.
+    """
+    octets = _readonly(np.frombuffer(block, np.uint8))
+    kinds = np.array([-1 if c == "node" else _SCAN_SLOTS.index(c) for c in columns], np.int64)
+    rec = np.empty(n_lines, RECORD_DTYPE)
+    codes = np.empty(n_lines, np.int32)
+    spans = np.empty((n_lines, 2), np.int64)
+    k = _scan_kernel(octets, kinds, rec, first_line, codes, spans, _P10, _SCAN_DIGITS)
+    if k < 0:
+        return None
+    return rec, codes, [bytes(octets[a:b]).decode("ascii") for a, b in spans[:k]]
+
+
+@njit(cache=True, nogil=True)
+def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits):
+    """Parse, check and write the ``len(rec)`` lines of ``octets``; the number of distinct nodes, or -1.
+
+    ``kinds[f]``: -1 for the node column, else the slot of :data:`_SCAN_SLOTS`. The checks and the
+    records are those of :func:`_fill_batch` (z >= 0, range >= 0, precisions >= 0, orientation a
+    register of Tab. 7.1; ``+ 0.0`` turns -0.0 into 0.0). Nodes are numbered in order of first
+    appearance as :func:`_string_codes_kernel` numbers them (``spans``: each one's first bytes).
+    """
+    n, nf, end = len(rec), len(kinds), len(octets)
+    vals = np.empty(9)  # by slot of _SCAN_SLOTS
+    pres = np.zeros(9, np.bool_)
+    size = 1024
+    slot = np.full(size, -1, np.int32)
+    mask = np.uint64(size - 1)
+    keys = np.empty(n, np.uint64)
+    lens = np.empty(n, np.int64)
+    k = 0
+    pos = 0
+    if end == 0 or octets[end - 1] != 10:
+        return -1
+    # the last byte is a LF: every scan below stops at it, no other bound to test
+    for i in range(n):
+        if pos >= end:
+            return -1
+        code = -1
+        for f in range(nf):
+            stop = 10 if f == nf - 1 else 44  # LF after the last field, else a comma
+            kind = kinds[f]
+            if kind < 0:  # the node: printable ASCII but '"' and ','
+                a = pos
+                key = np.uint64(0)
+                ch = octets[pos]
+                while ch != stop:
+                    if ch < 32 or ch > 126 or ch == 34 or ch == 44:
+                        return -1
+                    if pos - a < 8:
+                        key |= np.uint64(ch) << np.uint64(8 * (pos - a))
+                    pos += 1
+                    ch = octets[pos]
+                m = pos - a
+                if m == 0:
+                    return -1
+                if i and m <= 8 and key == keys[codes[i - 1]] and m == lens[codes[i - 1]]:
+                    code = codes[i - 1]  # a run of one node's ranges
+                else:
+                    h = key ^ (np.uint64(m) * np.uint64(0x9E3779B97F4A7C15))
+                    h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+                    h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+                    h = h ^ (h >> np.uint64(31))
+                    s = h & mask
+                    while True:
+                        u = slot[s]
+                        if u < 0:
+                            slot[s] = k
+                            spans[k, 0], spans[k, 1] = a, pos
+                            keys[k], lens[k] = key, m
+                            code = k
+                            k += 1
+                            break
+                        if keys[u] == key and lens[u] == m:
+                            same = True
+                            fa = spans[u, 0]
+                            for j in range(8, m):
+                                if octets[fa + j] != octets[a + j]:
+                                    same = False
+                                    break
+                            if same:
+                                code = u
+                                break
+                        s = (s + np.uint64(1)) & mask
+                    if 2 * k > size:  # grow: reinsert the distinct nodes
+                        size *= 2
+                        slot = np.full(size, -1, np.int32)
+                        mask = np.uint64(size - 1)
+                        for u in range(k):
+                            h = keys[u] ^ (np.uint64(lens[u]) * np.uint64(0x9E3779B97F4A7C15))
+                            h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+                            h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+                            h = h ^ (h >> np.uint64(31))
+                            s = h & mask
+                            while slot[s] >= 0:
+                                s = (s + np.uint64(1)) & mask
+                            slot[s] = u
+            else:  # a number -?digits[.digits], or nothing in an optional column
+                neg = octets[pos] == 45
+                if neg:
+                    pos += 1
+                mant = 0
+                digits = 0
+                frac = 0
+                ch = octets[pos]
+                while 48 <= ch <= 57:
+                    mant = mant * 10 + (ch - 48)
+                    digits += 1
+                    pos += 1
+                    ch = octets[pos]
+                if digits and ch == 46:
+                    pos += 1
+                    ch = octets[pos]
+                    while 48 <= ch <= 57:
+                        mant = mant * 10 + (ch - 48)
+                        frac += 1
+                        pos += 1
+                        ch = octets[pos]
+                    if frac == 0:
+                        return -1
+                    digits += frac
+                if ch != stop or digits > max_digits:
+                    return -1
+                if digits == 0:
+                    if neg or kind < 5:  # '-' alone, or a required value missing
+                        return -1
+                    pres[kind] = False
+                else:
+                    v = mant / p10[frac]  # one correctly rounded division (Clinger)
+                    vals[kind] = -v if neg else v
+                    pres[kind] = True
+            pos += 1  # the comma or line end
+        t, x, y, z, s_ = vals[0], vals[1], vals[2], vals[3], vals[4]
+        if s_ < 0 or z < 0:
+            return -1
+        oi = -1
+        if pres[5]:
+            o = vals[5]
+            if not (o == math.floor(o) and o >= 0 and o < N_ORIENTATIONS):
+                return -1
+            oi = int(o)
+        if (pres[7] and vals[7] < 0) or (pres[8] and vals[8] < 0):
+            return -1
+        r = rec[i]
+        r["line"] = line0 + i
+        r["time"] = t + 0.0
+        r["x"] = x + 0.0
+        r["y"] = y + 0.0
+        r["z"] = z + 0.0
+        r["range"] = s_ + 0.0
+        r["orientation"] = oi
+        r["quality"] = vals[6] + 0.0 if pres[6] else math.nan
+        r["gamma_d"] = vals[7] + 0.0 if pres[7] else math.nan
+        r["gamma_h"] = vals[8] + 0.0 if pres[8] else math.nan
+        codes[i] = code
+    return k if pos == end else -1
+
+
 _EMPTY_F8 = np.empty(0)
 _EMPTY_F8.flags.writeable = False  # typed as _floats_raw's views (_readonly): one numba signature
 _EMPTY_B1 = np.empty(0, bool)
@@ -718,6 +899,7 @@ def _warm_kernels() -> None:
     _count_newlines(_readonly(np.zeros(1, np.uint8)))
     _string_codes_kernel(_readonly(np.array([0, 1], np.int32)), _readonly(np.zeros(1, np.uint8)), np.empty(1, np.int32))
     _fill_batch(np.empty(1, RECORD_DTYPE), 0, 2, f8, f8, f8, f8, f8, False, 0.0, f8, b1, f8, b1, f8, b1, f8, b1)
+    _scan_parse(b"1,a,0,0,1,2\n", 2, 1, list(LOCAL_COLUMNS))
 
 
 def _parsed_blocks(blocks, arrow, reader, truncated: bool, pool):
