@@ -24,7 +24,8 @@ shorter than the altitude is *not* a bad row: an elevated antenna right below th
 A wrong header or an empty file is an :class:`InputFileError`.
 Lines with no field at all are blank lines and ignored.
 
-:class:`RangeLogReader` streams the file in blocks of about ``chunk_rows`` rows (pyarrow; with
+:class:`RangeLogReader` streams the file in blocks of about ``chunk_rows`` rows (views of the file
+mapped in memory; a numba scanner for a local log's plain blocks, pyarrow for the others; with
 ``threads`` > 1 the next blocks of a local log parsed ahead in threads; pandas, the reference, for
 a block with something to report), so memory stays bounded whatever the size of the log;
 :func:`read_range_log` reads a whole (small) log; :func:`write_range_log` writes the format from
@@ -576,7 +577,7 @@ def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str]
     row = 0
     for batch in tab.to_batches():
         col = {c: batch.column(c) for c in columns if c != "node"}
-        opt = []
+        opt: list[np.ndarray] = []
         for c in OPTIONAL_COLUMNS:
             a = col.get(c)
             opt += [_EMPTY_F8, _EMPTY_B1] if a is None else \
