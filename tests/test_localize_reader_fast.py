@@ -34,6 +34,19 @@ def test_line_blocks_are_the_reference_blocks(tmp_path_factory, lines, end, size
     assert fast == list(_line_blocks_reference(p, size, skip))
 
 
+
+def test_line_blocks_past_the_first_pages(tmp_path):
+    """Blocks mapped from offsets beyond the first page (maps start on a page boundary)."""
+    rng = np.random.default_rng(3)
+    lines = [LINES[i] for i in rng.integers(0, len(LINES), 3000)]
+    p = tmp_path / "log.csv"
+    p.write_bytes(("time,node,x,y,z,range\n" + "\n".join(lines)).encode())
+    for size in (1000, 4095, 4096, 5000, 70_000, 10**6):
+        fast = [(bytes(b), first, n, last) for b, first, n, last in _line_blocks(p, size)]
+        assert fast == list(_line_blocks_reference(p, size)), size
+        assert len(fast) > 1 or size == 10**6
+
+
 GOOD = {"time": ["0", "1.5", "-3", "1e5", "-0"], "x": ["0", "-0", "12.25", "-40.5"],
         "y": ["0", "-0", "7.125", "-1e3"], "z": ["0", "-0", "10", "200.5"], "range": ["0", "-0", "30.5", "44"],
         "orientation": ["", "0", "5", "3", "2.0"], "quality": ["", "0.5", "-2", "-0"],

@@ -983,28 +983,29 @@ def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[memoryv
     Yields ``(block, first line number, lines in it, is the last block)``. Lines end with LF (or
     CR LF); the last line may have no line end. The blocks are those of :func:`_line_blocks_reference`
     (its reads of ``size`` bytes, each cut after its last line end), as zero-copy views of the file
-    mapped in memory: pyarrow parses the page cache itself, no block is copied or joined, and the line
-    ends are counted by :func:`_count_newlines` (bytes.count scans 6x slower).
+    mapped in memory, one map per block (unmapped with its last view: memory stays bounded): pyarrow
+    parses the page cache itself, no block is copied or joined, and the line ends are counted by
+    :func:`_count_newlines` (bytes.count scans 6x slower).
     """
     with path.open("rb") as fh:
         for _ in range(skip + 1):  # preamble lines, the header (checked by _header)
             fh.readline()
-        start = fh.tell()
-        mm = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
-    view, octets = memoryview(mm), np.frombuffer(mm, np.uint8)
-    end, line, window = len(mm), 2 + skip, start
-    while start < end:
-        window = min(window + size, end)  # the end of the reference's next read
-        cut = mm.rfind(b"\n", start, window) + 1
-        if cut == 0:
-            if window == end:  # the rest is one line with no line end: the last block
-                yield view[start:end], line, 1, True
-                return
-            continue  # one line longer than the block: read on
-        n = int(_count_newlines(octets[start:cut]))
-        yield view[start:cut], line, n, cut == end
-        line += n
-        start = cut
+        start, end = fh.tell(), os.fstat(fh.fileno()).st_size
+        line, window = 2 + skip, start
+        while start < end:
+            window = min(window + size, end)  # the end of the reference's next read
+            base = start - start % mmap.ALLOCATIONGRANULARITY  # a map starts on a page
+            mm = mmap.mmap(fh.fileno(), window - base, access=mmap.ACCESS_READ, offset=base)
+            cut = mm.rfind(b"\n", start - base) + 1
+            if cut == 0:
+                if window == end:  # the rest is one line with no line end: the last block
+                    yield memoryview(mm)[start - base:], line, 1, True
+                    return
+                continue  # one line longer than the block: read on
+            n = int(_count_newlines(np.frombuffer(mm, np.uint8, cut - (start - base), start - base)))
+            yield memoryview(mm)[start - base:cut], line, n, base + cut == end
+            line += n
+            start = base + cut
 
 
 @njit(cache=True, nogil=True)
