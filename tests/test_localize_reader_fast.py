@@ -161,6 +161,7 @@ def test_a_new_reader_has_its_kernels_loaded(tmp_path):
         RangeLogReader,
         _count_newlines,
         _fill_batch,
+        _put_nodes,
         _scan_kernel,
         _string_codes_kernel,
     )
@@ -168,7 +169,7 @@ def test_a_new_reader_has_its_kernels_loaded(tmp_path):
     p = tmp_path / "log.csv"
     p.write_text("time,node,x,y,z,range,quality\n1,a,0,0,10,30,\n2,b,0,1,10,30,0.5\n")
     r = RangeLogReader(p)
-    kernels = (_count_newlines, _fill_batch, _string_codes_kernel, _scan_kernel)
+    kernels = (_count_newlines, _fill_batch, _string_codes_kernel, _scan_kernel, _put_nodes)
     assert all(len(k.signatures) == 1 for k in kernels)
     assert len(next(r.chunks())) == 2 and all(len(k.signatures) == 1 for k in kernels)
 

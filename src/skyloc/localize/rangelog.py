@@ -302,7 +302,7 @@ class RangeLogReader:
     def _arrow_finish(self, parsed) -> np.ndarray:
         """Number the nodes of a block :func:`_arrow_parse` accepted and count its rows (file order)."""
         rec, codes, names = parsed
-        rec["node"] = self._map_ids(codes, names)
+        _put_nodes(rec, self._id_table(names), codes)  # rec["node"] = table[codes], in one pass
         self.rows += len(rec)
         self.n_good += len(rec)
         return rec
@@ -422,6 +422,10 @@ class RangeLogReader:
 
     def _map_ids(self, codes: np.ndarray, uniques) -> np.ndarray:
         """Integer ids of the names ``uniques[codes]`` (stripped), new names numbered in order of appearance."""
+        return self._id_table(uniques)[codes] if len(codes) else np.empty(0, np.int32)
+
+    def _id_table(self, uniques) -> np.ndarray:
+        """The integer id of each of the names ``uniques`` (stripped), new names numbered in order."""
         ids = self._ids
         table = np.empty(len(uniques), np.int32)
         for j, name in enumerate(uniques):
@@ -431,7 +435,7 @@ class RangeLogReader:
                 k = ids[name] = len(self.node_names)
                 self.node_names.append(name)
             table[j] = k
-        return table[codes] if len(codes) else np.empty(0, np.int32)
+        return table
 
 
 def _arrow_table(block, n_lines: int, arrow, columns: list[str]):
@@ -901,6 +905,7 @@ def _warm_kernels() -> None:
     _string_codes_kernel(_readonly(np.array([0, 1], np.int32)), _readonly(np.zeros(1, np.uint8)), np.empty(1, np.int32))
     _fill_batch(np.empty(1, RECORD_DTYPE), 0, 2, f8, f8, f8, f8, f8, False, 0.0, f8, b1, f8, b1, f8, b1, f8, b1)
     _scan_parse(b"1,a,0,0,1,2\n", 2, 1, list(LOCAL_COLUMNS))
+    _put_nodes(np.empty(1, RECORD_DTYPE), np.zeros(1, np.int32), np.zeros(1, np.int32))
 
 
 def _parsed_blocks(blocks, arrow, reader, truncated: bool, pool):
@@ -1006,6 +1011,13 @@ def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[memoryv
             yield memoryview(mm)[start - base:cut], line, n, base + cut == end
             line += n
             start = base + cut
+
+
+@njit(cache=True, nogil=True)
+def _put_nodes(rec, table, codes) -> None:
+    """``rec["node"] = table[codes]`` without the gathered temporary and the 77-byte strided write."""
+    for i in range(len(codes)):
+        rec[i]["node"] = table[codes[i]]
 
 
 @njit(cache=True, nogil=True)
