@@ -232,6 +232,24 @@ def test_scanned_blocks_are_the_reference(case, first_line):
     assert _arrow_parse(block, first_line, n, arrow, cols, "local", None) is not None or ref is None
 
 
+@pytest.mark.parametrize("token", ["9007199254740992", "9007199254740993", "900719925474099.2", "0.9007199254740993",
+                                   "1700000000.123456", "999999999999999999", "1234567890123456789", "0.1", "0.3",
+                                   "2.675", "1e-3", "000000000000000000001.5"])
+def test_scanner_numbers_near_the_exact_limit(token):
+    """Around m = 2^53 and at 18-19 digits: scanned values are pyarrow's bits, or the block is pyarrow's."""
+    from skyloc.localize.rangelog import _scan_parse
+
+    cols = ["time", "node", "x", "y", "z", "range"]
+    block = f"{token},n1,-{token},0,1,{token}\n".encode()
+    ref = _arrow_parse_reference(block, 2, 1, _arrow_options(cols), cols, "local", None)
+    scanned = _scan_parse(block, 2, 1, cols)
+    if scanned is not None:
+        scanned[0]["node"], ref[0]["node"] = 0, 0
+        assert scanned[0].tobytes() == ref[0].tobytes()
+    m = int(token.replace(".", "")) if token.replace(".", "").isdigit() else None
+    assert (scanned is not None) == (m is not None and m <= 2**53 and len(token.replace(".", "")) <= 18)
+
+
 def test_scanner_reads_plain_logs_and_leaves_the_rest():
     from skyloc.localize.rangelog import _scan_parse
 
@@ -242,6 +260,6 @@ def test_scanner_reads_plain_logs_and_leaves_the_rest():
     assert not np.signbit(rec["x"][0]) and rec["x"][1] == 7.0 and np.isnan(rec["gamma_d"][0])
     others = [b"0.5,n1,1e2,1,10,30,\n", b"0.5,n1,0,1,10,30,\r\n", b"0.5,n1,0,1,10,-30,\n",
               b"0.5,n\xc3\xa9,0,1,10,30,\n", b"0.5,n1,0,1,10,30,0.1\n\n", b"0.5,n1,0,1,10,30\n",
-              b"0.5,n1,0,1,10,1234567890.123456,\n", b"0.5,,0,1,10,30,\n", b"0.5,n1,0,1,10,30,", b"0.5,n1,0,1,,30,\n"]
+              b"0.5,n1,0,1,10,12345678901.1234567,\n", b"0.5,,0,1,10,30,\n", b"0.5,n1,0,1,10,30,", b"0.5,n1,0,1,,30,\n"]
     for other in others:
         assert _scan_parse(other, 5, max(1, other.count(b"\n")), cols) is None, other

@@ -655,15 +655,17 @@ def _fill_batch(rec, row0, line0, t, a, b, c, s, geo, alt0, o, ov, q, qv, gd, gd
 _SCAN_SLOTS = ("time", "x", "y", "z", "range", *OPTIONAL_COLUMNS)
 #: 10^k, exact in float64 for k <= 22 (5^22 < 2^53).
 _P10 = 10.0 ** np.arange(23)
-#: Most significant digits a scanned number may have: its integer m <= 10^15 < 2^53 is exact.
-_SCAN_DIGITS = 15
+#: Most digits a scanned number may have (its integer m < 10^18 fits int64); m must also be <= 2^53.
+_SCAN_DIGITS = 18
+#: The largest integer m of a scanned number m / 10^f: every integer up to 2^53 is an exact double.
+_SCAN_MAX_MANTISSA = 2**53
 
 
 def _scan_parse(block, first_line: int, n_lines: int, columns: list[str]):
     """(records, node codes, node names) of a block of a local log in plain form, or None: pyarrow's turn.
 
     Plain form: ASCII, LF line ends, no quotes, every field present but optional ones (empty:
-    absent), numbers written ``-?digits[.digits]`` with at most :data:`_SCAN_DIGITS` digits, and
+    absent), numbers written ``-?digits[.digits]`` whose digits make an integer m <= 2^53, and
     every row passing the checks. Such a number is m / 10^f with m and 10^f exact doubles, so one
     IEEE division is its correctly rounded value (Clinger's fast path), the value pyarrow's parser
     (fast_float, correctly rounded) gives: the records, codes and names are those of
@@ -675,14 +677,14 @@ def _scan_parse(block, first_line: int, n_lines: int, columns: list[str]):
     rec = np.empty(n_lines, RECORD_DTYPE)
     codes = np.empty(n_lines, np.int32)
     spans = np.empty((n_lines, 2), np.int64)
-    k = _scan_kernel(octets, kinds, rec, first_line, codes, spans, _P10, _SCAN_DIGITS)
+    k = _scan_kernel(octets, kinds, rec, first_line, codes, spans, _P10, _SCAN_DIGITS, _SCAN_MAX_MANTISSA)
     if k < 0:
         return None
     return rec, codes, [bytes(octets[a:b]).decode("ascii") for a, b in spans[:k]]
 
 
 @njit(cache=True, nogil=True)
-def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits):
+def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_mantissa):
     """Parse, check and write the ``len(rec)`` lines of ``octets``; the number of distinct nodes, or -1.
 
     ``kinds[f]``: -1 for the node column, else the slot of :data:`_SCAN_SLOTS`. The checks and the
@@ -789,7 +791,7 @@ def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits):
                     if frac == 0:
                         return -1
                     digits += frac
-                if ch != stop or digits > max_digits:
+                if ch != stop or digits > max_digits or mant > max_mantissa:
                     return -1
                 if digits == 0:
                     if neg or kind < 5:  # '-' alone, or a required value missing
