@@ -210,7 +210,8 @@ def plain_blocks(draw):
     if draw(st.integers(0, 3)) == 0:
         i, j = draw(st.integers(0, n - 1)), draw(st.integers(0, len(cols) - 1))
         rows[i][j] = draw(st.sampled_from(twists))
-    return list(cols), ("\n".join(",".join(r) for r in rows) + "\n").encode(), n
+    eol = draw(st.sampled_from(["\n", "\r\n"]))
+    return list(cols), (eol.join(",".join(r) for r in rows) + eol).encode(), n
 
 
 @settings(max_examples=400, deadline=None)
@@ -258,8 +259,10 @@ def test_scanner_reads_plain_logs_and_leaves_the_rest():
     rec, codes, names = _scan_parse(good, 5, 2, cols)
     assert names == ["n1", "n2"] and list(codes) == [0, 1] and list(rec["line"]) == [5, 6]
     assert not np.signbit(rec["x"][0]) and rec["x"][1] == 7.0 and np.isnan(rec["gamma_d"][0])
-    others = [b"0.5,n1,1e2,1,10,30,\n", b"0.5,n1,0,1,10,30,\r\n", b"0.5,n1,0,1,10,-30,\n",
+    others = [b"0.5,n1,1e2,1,10,30,\n", b"0.5,n1,0,1,10,30,\r0\n", b"0.5,n1\r,0,1,10,30,\n", b"0.5,n1,0,1,10,-30,\n",
               b"0.5,n\xc3\xa9,0,1,10,30,\n", b"0.5,n1,0,1,10,30,0.1\n\n", b"0.5,n1,0,1,10,30\n",
               b"0.5,n1,0,1,10,12345678901.1234567,\n", b"0.5,,0,1,10,30,\n", b"0.5,n1,0,1,10,30,", b"0.5,n1,0,1,,30,\n"]
+    rec2, _, _ = _scan_parse(good.replace(b"\n", b"\r\n"), 5, 2, cols)
+    assert rec2.tobytes() == rec.tobytes()
     for other in others:
         assert _scan_parse(other, 5, max(1, other.count(b"\n")), cols) is None, other

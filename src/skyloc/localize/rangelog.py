@@ -664,7 +664,7 @@ _SCAN_MAX_MANTISSA = 2**53
 def _scan_parse(block, first_line: int, n_lines: int, columns: list[str]):
     """(records, node codes, node names) of a block of a local log in plain form, or None: pyarrow's turn.
 
-    Plain form: ASCII, LF line ends, no quotes, every field present but optional ones (empty:
+    Plain form: ASCII, LF or CR LF line ends, no quotes, every field present but optional ones (empty:
     absent), numbers written ``-?digits[.digits]`` whose digits make an integer m <= 2^53, and
     every row passing the checks. Such a number is m / 10^f with m and 10^f exact doubles, so one
     IEEE division is its correctly rounded value (Clinger's fast path), the value pyarrow's parser
@@ -717,6 +717,8 @@ def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_m
                 key = np.uint64(0)
                 ch = octets[pos]
                 while ch != stop:
+                    if ch == 13 and stop == 10 and octets[pos + 1] == 10:
+                        break  # CR LF
                     if ch < 32 or ch > 126 or ch == 34 or ch == 44:
                         return -1
                     if pos - a < 8:
@@ -791,7 +793,9 @@ def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_m
                     if frac == 0:
                         return -1
                     digits += frac
-                if ch != stop or digits > max_digits or mant > max_mantissa:
+                if ch != stop and not (ch == 13 and stop == 10 and octets[pos + 1] == 10):
+                    return -1  # not the field's end (a CR only as CR LF)
+                if digits > max_digits or mant > max_mantissa:
                     return -1
                 if digits == 0:
                     if neg or kind < 5:  # '-' alone, or a required value missing
@@ -801,7 +805,7 @@ def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_m
                     v = mant / p10[frac]  # one correctly rounded division (Clinger)
                     vals[kind] = -v if neg else v
                     pres[kind] = True
-            pos += 1  # the comma or line end
+            pos += 1 + (octets[pos] == 13)  # the comma or line end (CR LF)
         t, x, y, z, s_ = vals[0], vals[1], vals[2], vals[3], vals[4]
         if s_ < 0 or z < 0:
             return -1
