@@ -263,6 +263,7 @@ def test_scanner_reads_plain_logs_and_leaves_the_rest():
               b"0.5,n\xc3\xa9,0,1,10,30,\n", b"0.5,n1,0,1,10,30,0.1\n\n", b"0.5,n1,0,1,10,30\n",
               b"0.5,n1,0,1,10,12345678901.1234567,\n", b"0.5,,0,1,10,30,\n", b"0.5,n1,0,1,10,30,", b"0.5,n1,0,1,,30,\n"]
     rec2, _, _ = _scan_parse(good.replace(b"\n", b"\r\n"), 5, 2, cols)
+    rec["node"], rec2["node"] = 0, 0  # left to RangeLogReader._arrow_finish
     assert rec2.tobytes() == rec.tobytes()
     for other in others:
         assert _scan_parse(other, 5, max(1, other.count(b"\n")), cols) is None, other
