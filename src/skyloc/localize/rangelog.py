@@ -35,7 +35,6 @@ plain arrays, atomically.
 from __future__ import annotations
 
 import io
-import math
 import mmap
 import os
 import re
@@ -51,6 +50,14 @@ from numba import njit
 
 from .._io import atomic_output
 from ..exceptions import InputFileError, ParameterError
+from ._readkernels import (
+    N_ORIENTATIONS,
+    _count_newlines,
+    _fill_batch,
+    _put_nodes,
+    _scan_kernel,
+    _string_codes_kernel,
+)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -80,7 +87,6 @@ OPTIONAL_COLUMNS = ("orientation", "quality", "gamma_d", "gamma_h")
 PRECISION_COLUMNS = ("gamma_d", "gamma_h")
 #: A first line ``# skyloc-frame {json}`` gives the local frame of x, y (``skyloc join`` writes it).
 FRAME_PREFIX = "# skyloc-frame "
-N_ORIENTATIONS = 6  # registers R[0..5] of Tab. 7.1
 
 #: One range, as the localizer stores it (node as an integer id into ``node_names``;
 #: orientation -1 when absent, quality, gamma_d, gamma_h NaN when absent).
@@ -489,72 +495,6 @@ def _string_codes(arr) -> tuple[np.ndarray, np.ndarray]:
     return codes, first
 
 
-@njit(cache=True, nogil=True)
-def _string_codes_kernel(offsets, octets, codes):
-    """Open addressing on each string's first 8 bytes and length (hashed by the SplitMix64 finalizer).
-
-    Fills ``codes``; returns the first row of each distinct string. A string of at most 8 bytes is
-    equal to a distinct one iff its packed bytes and length are (no look-up of the earlier row);
-    longer ones are compared byte by byte. The table doubles at half full.
-    """
-    n = len(offsets) - 1
-    size = 1024
-    slot = np.full(size, -1, np.int32)
-    first = np.empty(n, np.int64)
-    keys = np.empty(n, np.uint64)
-    lens = np.empty(n, np.int64)
-    k = 0
-    mask = np.uint64(size - 1)
-    for i in range(n):
-        a, m = offsets[i], offsets[i + 1] - offsets[i]
-        key = np.uint64(0)
-        for j in range(min(m, 8)):
-            key |= np.uint64(octets[a + j]) << np.uint64(8 * j)
-        if m <= 8 and i and key == keys[codes[i - 1]] and m == lens[codes[i - 1]]:
-            codes[i] = codes[i - 1]  # a run of one node's ranges: the previous row's string
-            continue
-        h = key ^ (np.uint64(m) * np.uint64(0x9E3779B97F4A7C15))
-        h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-        h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-        h = h ^ (h >> np.uint64(31))
-        s = h & mask
-        while True:
-            u = slot[s]
-            if u < 0:
-                slot[s] = k
-                first[k] = i
-                keys[k] = key
-                lens[k] = m
-                codes[i] = k
-                k += 1
-                break
-            if keys[u] == key and lens[u] == m:
-                same = True
-                fa = offsets[first[u]]
-                for j in range(8, m):
-                    if octets[fa + j] != octets[a + j]:
-                        same = False
-                        break
-                if same:
-                    codes[i] = u
-                    break
-            s = (s + np.uint64(1)) & mask
-        if 2 * k > size:  # grow: reinsert the distinct strings
-            size *= 2
-            slot = np.full(size, -1, np.int32)
-            mask = np.uint64(size - 1)
-            for u in range(k):
-                h = keys[u] ^ (np.uint64(lens[u]) * np.uint64(0x9E3779B97F4A7C15))
-                h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-                h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-                h = h ^ (h >> np.uint64(31))
-                s = h & mask
-                while slot[s] >= 0:
-                    s = (s + np.uint64(1)) & mask
-                slot[s] = u
-    return first[:k]
-
-
 def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
     """The stateless part of :meth:`RangeLogReader._arrow_block`: (records, node codes, node names) or None.
 
@@ -598,59 +538,6 @@ def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str]
     return (rec, *_node_codes(enc))
 
 
-@njit(cache=True, nogil=True)
-def _fill_batch(rec, row0, line0, t, a, b, c, s, geo, alt0, o, ov, q, qv, gd, gdv, gh, ghv):
-    """Check and write the records ``rec[row0:row0 + len(t)]`` of one record batch; False at the first failing row.
-
-    The same yes/no as :func:`_usable` (finite values; range, altitude, precisions not negative;
-    latitude, longitude in range; orientation a register 0..5 of Tab. 7.1) and the same records as
-    :func:`_arrow_parse_reference`: the same IEEE operations (``z = alt - alt0``, ``+ 0.0`` turns
-    -0.0 into 0.0), NaN for an absent or empty optional value, orientation -1. ``a, b, c`` are
-    x, y, z of a local log, lat, lon, alt of a WGS84 one (``geo``: x, y are left to the caller).
-    Optional columns come as (values, validity), empty arrays for an absent column / no empty value.
-    """
-    # written out per column with the presence tests hoisted: a helper returning (ok, value) per
-    # optional value made the loop 10x slower (34 vs 3 ms per 500 000 rows)
-    ho, hq, hd, hh = len(o) > 0, len(q) > 0, len(gd) > 0, len(gh) > 0
-    for i in range(len(t)):
-        ti, ai, bi, si = t[i], a[i], b[i], s[i]
-        z = c[i] - alt0 if geo else c[i]
-        if not (math.isfinite(ti) and math.isfinite(ai) and math.isfinite(bi) and math.isfinite(c[i])
-                and math.isfinite(si)):
-            return False
-        if si < 0 or z < 0 or (geo and (abs(ai) > 90 or abs(bi) > 180)):
-            return False
-        oi = -1
-        if ho and (len(ov) == 0 or ov[i]):
-            x = o[i]
-            # an integer (the reference's o == round(o)) register of Tab. 7.1
-            if not (math.isfinite(x) and x == math.floor(x) and x >= 0 and x < N_ORIENTATIONS):
-                return False
-            oi = int(x)
-        pq = hq and (len(qv) == 0 or qv[i])
-        pd = hd and (len(gdv) == 0 or gdv[i])
-        ph = hh and (len(ghv) == 0 or ghv[i])
-        vq = q[i] if pq else math.nan
-        vd = gd[i] if pd else math.nan
-        vh = gh[i] if ph else math.nan
-        if ((pq and not math.isfinite(vq)) or (pd and not (math.isfinite(vd) and vd >= 0))
-                or (ph and not (math.isfinite(vh) and vh >= 0))):
-            return False
-        r = rec[row0 + i]
-        r["line"] = line0 + row0 + i
-        r["time"] = ti + 0.0
-        if not geo:
-            r["x"] = ai + 0.0
-            r["y"] = bi + 0.0
-        r["z"] = z + 0.0
-        r["range"] = si + 0.0
-        r["orientation"] = oi
-        r["quality"] = vq + 0.0
-        r["gamma_d"] = vd + 0.0
-        r["gamma_h"] = vh + 0.0
-    return True
-
-
 #: The value slots of :func:`_scan_kernel`: the five required values, then the optional columns.
 _SCAN_SLOTS = ("time", "x", "y", "z", "range", *OPTIONAL_COLUMNS)
 #: 10^k, exact in float64 for k <= 22 (5^22 < 2^53).
@@ -681,155 +568,6 @@ def _scan_parse(block, first_line: int, n_lines: int, columns: list[str]):
     if k < 0:
         return None
     return rec, codes, [bytes(octets[a:b]).decode("ascii") for a, b in spans[:k]]
-
-
-@njit(cache=True, nogil=True)
-def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_mantissa):
-    """Parse, check and write the ``len(rec)`` lines of ``octets``; the number of distinct nodes, or -1.
-
-    ``kinds[f]``: -1 for the node column, else the slot of :data:`_SCAN_SLOTS`. The checks and the
-    records are those of :func:`_fill_batch` (z >= 0, range >= 0, precisions >= 0, orientation a
-    register of Tab. 7.1; ``+ 0.0`` turns -0.0 into 0.0). Nodes are numbered in order of first
-    appearance as :func:`_string_codes_kernel` numbers them (``spans``: each one's first bytes).
-    """
-    n, nf, end = len(rec), len(kinds), len(octets)
-    vals = np.empty(9)  # by slot of _SCAN_SLOTS
-    pres = np.zeros(9, np.bool_)
-    size = 1024
-    slot = np.full(size, -1, np.int32)
-    mask = np.uint64(size - 1)
-    keys = np.empty(n, np.uint64)
-    lens = np.empty(n, np.int64)
-    k = 0
-    pos = 0
-    if end == 0 or octets[end - 1] != 10:
-        return -1
-    # the last byte is a LF: every scan below stops at it, no other bound to test
-    for i in range(n):
-        if pos >= end:
-            return -1
-        code = -1
-        for f in range(nf):
-            stop = 10 if f == nf - 1 else 44  # LF after the last field, else a comma
-            kind = kinds[f]
-            if kind < 0:  # the node: printable ASCII but '"' and ','
-                a = pos
-                key = np.uint64(0)
-                ch = octets[pos]
-                while ch != stop:
-                    if ch == 13 and stop == 10 and octets[pos + 1] == 10:
-                        break  # CR LF
-                    if ch < 32 or ch > 126 or ch == 34 or ch == 44:
-                        return -1
-                    if pos - a < 8:
-                        key |= np.uint64(ch) << np.uint64(8 * (pos - a))
-                    pos += 1
-                    ch = octets[pos]
-                m = pos - a
-                if m == 0:
-                    return -1
-                if i and m <= 8 and key == keys[codes[i - 1]] and m == lens[codes[i - 1]]:
-                    code = codes[i - 1]  # a run of one node's ranges
-                else:
-                    h = key ^ (np.uint64(m) * np.uint64(0x9E3779B97F4A7C15))
-                    h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-                    h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-                    h = h ^ (h >> np.uint64(31))
-                    s = h & mask
-                    while True:
-                        u = slot[s]
-                        if u < 0:
-                            slot[s] = k
-                            spans[k, 0], spans[k, 1] = a, pos
-                            keys[k], lens[k] = key, m
-                            code = k
-                            k += 1
-                            break
-                        if keys[u] == key and lens[u] == m:
-                            same = True
-                            fa = spans[u, 0]
-                            for j in range(8, m):
-                                if octets[fa + j] != octets[a + j]:
-                                    same = False
-                                    break
-                            if same:
-                                code = u
-                                break
-                        s = (s + np.uint64(1)) & mask
-                    if 2 * k > size:  # grow: reinsert the distinct nodes
-                        size *= 2
-                        slot = np.full(size, -1, np.int32)
-                        mask = np.uint64(size - 1)
-                        for u in range(k):
-                            h = keys[u] ^ (np.uint64(lens[u]) * np.uint64(0x9E3779B97F4A7C15))
-                            h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-                            h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-                            h = h ^ (h >> np.uint64(31))
-                            s = h & mask
-                            while slot[s] >= 0:
-                                s = (s + np.uint64(1)) & mask
-                            slot[s] = u
-            else:  # a number -?digits[.digits], or nothing in an optional column
-                neg = octets[pos] == 45
-                if neg:
-                    pos += 1
-                mant = 0
-                digits = 0
-                frac = 0
-                ch = octets[pos]
-                while 48 <= ch <= 57:
-                    mant = mant * 10 + (ch - 48)
-                    digits += 1
-                    pos += 1
-                    ch = octets[pos]
-                if digits and ch == 46:
-                    pos += 1
-                    ch = octets[pos]
-                    while 48 <= ch <= 57:
-                        mant = mant * 10 + (ch - 48)
-                        frac += 1
-                        pos += 1
-                        ch = octets[pos]
-                    if frac == 0:
-                        return -1
-                    digits += frac
-                if ch != stop and not (ch == 13 and stop == 10 and octets[pos + 1] == 10):
-                    return -1  # not the field's end (a CR only as CR LF)
-                if digits > max_digits or mant > max_mantissa:
-                    return -1
-                if digits == 0:
-                    if neg or kind < 5:  # '-' alone, or a required value missing
-                        return -1
-                    pres[kind] = False
-                else:
-                    v = mant / p10[frac]  # one correctly rounded division (Clinger)
-                    vals[kind] = -v if neg else v
-                    pres[kind] = True
-            pos += 1 + (octets[pos] == 13)  # the comma or line end (CR LF)
-        t, x, y, z, s_ = vals[0], vals[1], vals[2], vals[3], vals[4]
-        if s_ < 0 or z < 0:
-            return -1
-        oi = -1
-        if pres[5]:
-            o = vals[5]
-            if not (o == math.floor(o) and o >= 0 and o < N_ORIENTATIONS):
-                return -1
-            oi = int(o)
-        if (pres[7] and vals[7] < 0) or (pres[8] and vals[8] < 0):
-            return -1
-        r = rec[i]
-        r["line"] = line0 + i
-        r["time"] = t + 0.0
-        r["x"] = x + 0.0
-        r["y"] = y + 0.0
-        r["z"] = z + 0.0
-        r["range"] = s_ + 0.0
-        r["orientation"] = oi
-        r["quality"] = vals[6] + 0.0 if pres[6] else math.nan
-        r["gamma_d"] = vals[7] + 0.0 if pres[7] else math.nan
-        r["gamma_h"] = vals[8] + 0.0 if pres[8] else math.nan
-        codes[i] = code
-    return k if pos == end else -1
 
 
 _EMPTY_F8 = np.empty(0)
@@ -1017,22 +755,6 @@ def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[memoryv
             yield memoryview(mm)[start - base:cut], line, n, base + cut == end
             line += n
             start = base + cut
-
-
-@njit(cache=True, nogil=True)
-def _put_nodes(rec, table, codes) -> None:
-    """``rec["node"] = table[codes]`` without the gathered temporary and the 77-byte strided write."""
-    for i in range(len(codes)):
-        rec[i]["node"] = table[codes[i]]
-
-
-@njit(cache=True, nogil=True)
-def _count_newlines(octets) -> int:
-    """The LF bytes in ``octets`` (a uint8 array)."""
-    n = 0
-    for b in octets:
-        n += b == 10
-    return n
 
 
 def _line_blocks_reference(path: Path, size: int, skip: int = 0) -> Iterator[tuple[bytes, int, int, bool]]:
