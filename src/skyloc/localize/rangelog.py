@@ -24,7 +24,8 @@ shorter than the altitude is *not* a bad row: an elevated antenna right below th
 A wrong header or an empty file is an :class:`InputFileError`.
 Lines with no field at all are blank lines and ignored.
 
-:class:`RangeLogReader` streams the file in blocks of about ``chunk_rows`` rows (pyarrow; with
+:class:`RangeLogReader` streams the file in blocks of about ``chunk_rows`` rows (views of the file
+mapped in memory; a numba scanner for a local log's plain blocks, pyarrow for the others; with
 ``threads`` > 1 the next blocks of a local log parsed ahead in threads; pandas, the reference, for
 a block with something to report), so memory stays bounded whatever the size of the log;
 :func:`read_range_log` reads a whole (small) log; :func:`write_range_log` writes the format from
@@ -34,6 +35,7 @@ plain arrays, atomically.
 from __future__ import annotations
 
 import io
+import mmap
 import os
 import re
 from collections import deque
@@ -51,6 +53,14 @@ from numba.extending import intrinsic
 
 from .._io import atomic_output
 from ..exceptions import InputFileError, ParameterError
+from ._readkernels import (
+    N_ORIENTATIONS,
+    _count_newlines,
+    _fill_batch,
+    _put_nodes,
+    _scan_kernel,
+    _string_codes_kernel,
+)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -80,7 +90,6 @@ OPTIONAL_COLUMNS = ("orientation", "quality", "gamma_d", "gamma_h")
 PRECISION_COLUMNS = ("gamma_d", "gamma_h")
 #: A first line ``# skyloc-frame {json}`` gives the local frame of x, y (``skyloc join`` writes it).
 FRAME_PREFIX = "# skyloc-frame "
-N_ORIENTATIONS = 6  # registers R[0..5] of Tab. 7.1
 
 #: One range, as the localizer stores it (node as an integer id into ``node_names``;
 #: orientation -1 when absent, quality, gamma_d, gamma_h NaN when absent).
@@ -217,6 +226,7 @@ class RangeLogReader:
         self.columns, self.kind = _header(self.path)
         self.preamble_lines, self.frame_meta = _preamble(self.path)
         self._ids: dict[str, int] = {}
+        _warm_kernels()
 
     @property
     def has_orientation(self) -> bool:
@@ -267,7 +277,7 @@ class RangeLogReader:
             if pool is not None:
                 pool.shutdown(wait=True, cancel_futures=True)
 
-    def _pandas_block(self, block: bytes, first_line: int, truncated: bool) -> np.ndarray:
+    def _pandas_block(self, block: bytes | memoryview, first_line: int, truncated: bool) -> np.ndarray:
         """The reference reader of one block of lines: pandas' C parser, every check of :meth:`_chunk`."""
         import pandas as pd  # only for a block with something to report: not loaded otherwise
 
@@ -287,7 +297,7 @@ class RangeLogReader:
                 f"{','.join(self.columns)}.".replace("Error tokenizing data. C error: ", "")) from None
         return self._chunk(df, first_line + np.arange(len(df), dtype=np.int64), truncated)
 
-    def _arrow_block(self, block: bytes, first_line: int, n_lines: int, arrow) -> np.ndarray | None:
+    def _arrow_block(self, block: bytes | memoryview, first_line: int, n_lines: int, arrow) -> np.ndarray | None:
         """One block by pyarrow, or None unless every line is a row that passes every check.
 
         The acceptance test is the conjunction of the reference's checks (:meth:`_chunk`), so an
@@ -301,7 +311,7 @@ class RangeLogReader:
     def _arrow_finish(self, parsed) -> np.ndarray:
         """Number the nodes of a block :func:`_arrow_parse` accepted and count its rows (file order)."""
         rec, codes, names = parsed
-        rec["node"] = self._map_ids(codes, names)
+        _put_nodes(rec, self._id_table(names), codes)  # rec["node"] = table[codes], in one pass
         self.rows += len(rec)
         self.n_good += len(rec)
         return rec
@@ -421,6 +431,10 @@ class RangeLogReader:
 
     def _map_ids(self, codes: np.ndarray, uniques) -> np.ndarray:
         """Integer ids of the names ``uniques[codes]`` (stripped), new names numbered in order of appearance."""
+        return self._id_table(uniques)[codes] if len(codes) else np.empty(0, np.int32)
+
+    def _id_table(self, uniques) -> np.ndarray:
+        """The integer id of each of the names ``uniques`` (stripped), new names numbered in order."""
         ids = self._ids
         table = np.empty(len(uniques), np.int32)
         for j, name in enumerate(uniques):
@@ -430,14 +444,15 @@ class RangeLogReader:
                 k = ids[name] = len(self.node_names)
                 self.node_names.append(name)
             table[j] = k
-        return table[codes] if len(codes) else np.empty(0, np.int32)
+        return table
 
 
-def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
-    """The stateless part of :meth:`RangeLogReader._arrow_block`: (records, node codes, node names) or None.
+def _arrow_table(block, n_lines: int, arrow, columns: list[str]):
+    """The pyarrow parse of a block and its node dictionary: ``(table, encoded nodes)``, or None if refused.
 
-    ``records["node"]`` is left unset; ``codes`` index ``names`` (the block's distinct node fields in
-    order of appearance), numbered into the reader's ids by :meth:`RangeLogReader._arrow_finish`.
+    Refused: what pyarrow cannot parse (non-numbers, wrong field counts, bytes that are not UTF-8),
+    a row count other than the block's lines (blank lines), a missing value of a required column,
+    a node field holding U+FFFD (the reference reports it as bytes that are not UTF-8).
     """
     pa, pacsv, read_opts, parse_opts, convert_opts = arrow
     try:
@@ -450,10 +465,125 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
     if any(tab.column(c).null_count for c in columns if c not in OPTIONAL_COLUMNS):
         return None  # a missing value
     node = tab.column("node").combine_chunks()
-    enc = node.dictionary_encode()
-    names = enc.dictionary  # the distinct node fields: one holds U+FFFD iff some row's does
+    codes, first = _string_codes(node)
+    names = node.take(pa.array(first))  # the distinct node fields: one holds U+FFFD iff some row's does
     if len(names) and pa.compute.any(pa.compute.match_substring(names, "\ufffd")).as_py():
         return None  # U+FFFD: the reference reports it as bytes that are not UTF-8
+    return tab, (codes, names)
+
+
+def _node_codes(enc) -> tuple[np.ndarray, list]:
+    """The int32 codes of the node column and its distinct names (``(codes, names)`` of :func:`_arrow_table`)."""
+    codes, names = enc
+    return codes, names.to_pylist()
+
+
+def _string_codes(arr) -> tuple[np.ndarray, np.ndarray]:
+    """The ``dictionary_encode()`` of a pyarrow string array without nulls, as numpy.
+
+    Returns ``(codes, first)``: int32 codes numbering the distinct strings in order of first
+    appearance (arrow's dictionary order) and the row of each one's first appearance, so that
+    ``arr.take(first)`` is the dictionary. One pass of :func:`_string_codes_kernel`: 2x faster than
+    arrow's on a log's node column (runs of one node's rows), as fast without runs; arrow's
+    ``dictionary_encode`` is the reference its test compares with.
+    """
+    n = len(arr)
+    if not n:
+        return np.empty(0, np.int32), np.empty(0, np.int64)
+    _, off, data = arr.buffers()
+    offsets = _readonly(np.frombuffer(off, np.int32, n + 1, arr.offset * 4))
+    octets = _readonly(np.frombuffer(data, np.uint8) if data is not None else np.empty(0, np.uint8))
+    codes = np.empty(n, np.int32)
+    first = _string_codes_kernel(offsets, octets, codes)
+    return codes, first
+
+
+def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
+    """The stateless part of :meth:`RangeLogReader._arrow_block`: (records, node codes, node names) or None.
+
+    ``records["node"]`` is left unset; ``codes`` index ``names`` (the block's distinct node fields in
+    order of appearance), numbered into the reader's ids by :meth:`RangeLogReader._arrow_finish`.
+    The checks and the records are those of :func:`_arrow_parse_reference` (numpy, column by column),
+    done here in one pass per record batch of pyarrow's table (:func:`_fill_batch`, numba): no
+    combined column copies, no temporaries, each 77-byte record written once. A block of a local log
+    in the plain form a logger writes is first tried by :func:`_scan_parse` (3x less CPU than pyarrow's
+    parse); pyarrow reads whatever it leaves.
+    """
+    if kind == "local":
+        scanned = _scan_parse(block, first_line, n_lines, columns)
+        if scanned is not None:
+            return scanned
+    parsed = _arrow_table(block, n_lines, arrow, columns)
+    if parsed is None:
+        return None
+    tab, enc = parsed
+    geo = kind == "wgs84"
+    alt0 = getattr(frame, "origin_alt_amsl", None) if geo else None
+    names = ("lat", "lon", "alt") if geo else ("x", "y", "z")
+    rec = np.empty(tab.num_rows, RECORD_DTYPE)
+    row = 0
+    for batch in tab.to_batches():
+        col = {c: batch.column(c) for c in columns if c != "node"}
+        opt: list[np.ndarray] = []
+        for c in OPTIONAL_COLUMNS:
+            a = col.get(c)
+            opt += [_EMPTY_F8, _EMPTY_B1] if a is None else \
+                [_floats_raw(a), _valid(a) if a.null_count else _EMPTY_B1]
+        if not _fill_batch(rec, row, first_line, _floats_raw(col["time"]), _floats_raw(col[names[0]]),
+                           _floats_raw(col[names[1]]), _floats_raw(col[names[2]]), _floats_raw(col["range"]),
+                           geo, 0.0 if alt0 is None else float(alt0), *opt):
+            return None
+        row += batch.num_rows
+    if geo and len(rec):
+        xy = frame.from_wgs84(*(_floats(tab.column(c).combine_chunks()) for c in ("lat", "lon")))
+        np.add(xy[:, 0], 0.0, out=rec["x"])
+        np.add(xy[:, 1], 0.0, out=rec["y"])
+    return (rec, *_node_codes(enc))
+
+
+#: The value slots of :func:`_scan_kernel`: the five required values, then the optional columns.
+_SCAN_SLOTS = ("time", "x", "y", "z", "range", *OPTIONAL_COLUMNS)
+#: 10^k, exact in float64 for k <= 22 (5^22 < 2^53).
+_P10 = 10.0 ** np.arange(23)
+#: Most digits a scanned number may have (its integer m < 10^18 fits int64); m must also be <= 2^53.
+_SCAN_DIGITS = 18
+#: The largest integer m of a scanned number m / 10^f: every integer up to 2^53 is an exact double.
+_SCAN_MAX_MANTISSA = 2**53
+
+
+def _scan_parse(block, first_line: int, n_lines: int, columns: list[str]):
+    """(records, node codes, node names) of a block of a local log in plain form, or None: pyarrow's turn.
+
+    Plain form: ASCII, LF or CR LF line ends, no quotes, every field present but optional ones (empty:
+    absent), numbers written ``-?digits[.digits]`` whose digits make an integer m <= 2^53, and
+    every row passing the checks. Such a number is m / 10^f with m and 10^f exact doubles, so one
+    IEEE division is its correctly rounded value (Clinger's fast path), the value pyarrow's parser
+    (fast_float, correctly rounded) gives: the records, codes and names are those of
+    :func:`_arrow_parse_reference` (the test compares them). Anything else (an exponent, a '+',
+    "nan", a CR, a blank line, a bad row, ...) returns None, and pyarrow and the reference decide.
+    """
+    octets = _readonly(np.frombuffer(block, np.uint8))
+    kinds = np.array([-1 if c == "node" else _SCAN_SLOTS.index(c) for c in columns], np.int64)
+    rec = np.empty(n_lines, RECORD_DTYPE)
+    codes = np.empty(n_lines, np.int32)
+    spans = np.empty((n_lines, 2), np.int64)
+    k = _scan_kernel(octets, kinds, rec, first_line, codes, spans, _P10, _SCAN_DIGITS, _SCAN_MAX_MANTISSA)
+    if k < 0:
+        return None
+    return rec, codes, [bytes(octets[a:b]).decode("ascii") for a, b in spans[:k]]
+
+
+_EMPTY_F8 = np.empty(0)
+_EMPTY_F8.flags.writeable = False  # typed as _floats_raw's views (_readonly): one numba signature
+_EMPTY_B1 = np.empty(0, bool)
+
+
+def _arrow_parse_reference(block, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
+    """:func:`_arrow_parse` in numpy, column by column (combined columns, :func:`_usable`): its oracle."""
+    parsed = _arrow_table(block, n_lines, arrow, columns)
+    if parsed is None:
+        return None
+    tab, enc = parsed
     cols = {c: tab.column(c).combine_chunks() for c in columns if c != "node"}
     values = {c: _floats(a) for c, a in cols.items()}
     present = {c: _valid(a) for c, a in cols.items() if c in OPTIONAL_COLUMNS}
@@ -474,9 +604,7 @@ def _arrow_parse(block: bytes, first_line: int, n_lines: int, arrow, columns: li
             np.add(values[c], 0.0, out=rec[c])
         else:
             rec[c] = np.nan
-    idx = enc.indices
-    codes = np.frombuffer(idx.buffers()[1], np.int32, len(idx), idx.offset * 4) if len(idx) else np.empty(0, np.int32)
-    return rec, codes, names.to_pylist()
+    return (rec, *_node_codes(enc))
 
 
 # pyarrow's to_numpy goes through its pandas bridge, which imports pandas (~0.5 s per process): the
@@ -497,6 +625,34 @@ def _floats(arr) -> np.ndarray:
         return np.empty(0)
     v = np.frombuffer(arr.buffers()[1], np.float64, n, arr.offset * 8)
     return np.where(_valid(arr), v, np.nan) if arr.null_count else v
+
+
+def _floats_raw(arr) -> np.ndarray:
+    """The value buffer of a float64 pyarrow array, viewed (read-only; undefined where null)."""
+    if not len(arr):
+        return _EMPTY_F8
+    return _readonly(np.frombuffer(arr.buffers()[1], np.float64, len(arr), arr.offset * 8))
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """``a`` marked read-only, whether pyarrow's buffer under it is mutable or not: one numba signature per kernel."""
+    a.flags.writeable = False
+    return a
+
+
+def _warm_kernels() -> None:
+    """Dispatch the reader's numba kernels once, on tiny inputs typed as the real ones (numba's cache).
+
+    Called when a reader is made, before it reads: numba's first dispatch in a process (~0.4 s CPU,
+    its compiler set up) then happens before :func:`skyloc.localize.solve.localize_log` forks its
+    workers, which inherit it (a forked worker's warm-up: 0.43 -> 0.05 s CPU). Later calls: microseconds.
+    """
+    f8, b1 = _readonly(np.zeros(1)), np.ones(1, bool)
+    _count_newlines(_readonly(np.zeros(1, np.uint8)))
+    _string_codes_kernel(_readonly(np.array([0, 1], np.int32)), _readonly(np.zeros(1, np.uint8)), np.empty(1, np.int32))
+    _fill_batch(np.empty(1, RECORD_DTYPE), 0, 2, f8, f8, f8, f8, f8, False, 0.0, f8, b1, f8, b1, f8, b1, f8, b1)
+    _scan_parse(b"1,a,0,0,1,2\n", 2, 1, list(LOCAL_COLUMNS))
+    _put_nodes(np.empty(1, RECORD_DTYPE), np.zeros(1, np.int32), np.zeros(1, np.int32))
 
 
 def _parsed_blocks(blocks, arrow, reader, truncated: bool, pool):
@@ -573,12 +729,39 @@ def _usable(values: dict, present: dict, kind: str, frame) -> dict | None:
 _BYTES_PER_ROW = 48
 
 
-def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[bytes, int, int, bool]]:
+def _line_blocks(path: Path, size: int, skip: int = 0) -> Iterator[tuple[memoryview, int, int, bool]]:
     """Cut the data lines of ``path`` (all but the header) into blocks of whole lines of about ``size`` bytes.
 
     Yields ``(block, first line number, lines in it, is the last block)``. Lines end with LF (or
-    CR LF); the last line may have no line end.
+    CR LF); the last line may have no line end. The blocks are those of :func:`_line_blocks_reference`
+    (its reads of ``size`` bytes, each cut after its last line end), as zero-copy views of the file
+    mapped in memory, one map per block (unmapped with its last view: memory stays bounded): pyarrow
+    parses the page cache itself, no block is copied or joined, and the line ends are counted by
+    :func:`_count_newlines` (bytes.count scans 6x slower).
     """
+    with path.open("rb") as fh:
+        for _ in range(skip + 1):  # preamble lines, the header (checked by _header)
+            fh.readline()
+        start, end = fh.tell(), os.fstat(fh.fileno()).st_size
+        line, window = 2 + skip, start
+        while start < end:
+            window = min(window + size, end)  # the end of the reference's next read
+            base = start - start % mmap.ALLOCATIONGRANULARITY  # a map starts on a page
+            mm = mmap.mmap(fh.fileno(), window - base, access=mmap.ACCESS_READ, offset=base)
+            cut = mm.rfind(b"\n", start - base) + 1
+            if cut == 0:
+                if window == end:  # the rest is one line with no line end: the last block
+                    yield memoryview(mm)[start - base:], line, 1, True
+                    return
+                continue  # one line longer than the block: read on
+            n = int(_count_newlines(np.frombuffer(mm, np.uint8, cut - (start - base), start - base)))
+            yield memoryview(mm)[start - base:cut], line, n, base + cut == end
+            line += n
+            start = base + cut
+
+
+def _line_blocks_reference(path: Path, size: int, skip: int = 0) -> Iterator[tuple[bytes, int, int, bool]]:
+    """:func:`_line_blocks` by reads and bytes copies: its oracle."""
     eol = b"\n"
     with path.open("rb") as fh:
         for _ in range(skip):  # preamble lines
