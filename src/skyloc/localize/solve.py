@@ -1392,8 +1392,11 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
         return 0
     rng = np.random.default_rng(seed)
     pick = [loc[i] for i in rng.choice(len(loc), size=min(sample, len(loc)), replace=False)]
-    # the ids present, ascending: np.unique's sort costs a bucket ~8 ms more (node ids index node_names)
-    ids = {node_names[i]: i for i in np.flatnonzero(np.bincount(rec["node"])).tolist()}
+    index = getattr(node_names, "index", None)  # a list or _Strided: the id of a name without a dict of all
+    if index is not None:
+        ids = {d["node"]: index(d["node"]) for d in pick}
+    else:  # the ids present, ascending (node ids index node_names)
+        ids = {node_names[i]: i for i in np.flatnonzero(np.bincount(rec["node"])).tolist()}
     wanted = np.array([ids[d["node"]] for d in pick], np.int64)
     sub = rec[np.isin(rec["node"], wanted)]
     for d in pick:
@@ -1511,6 +1514,10 @@ class _Strided:
 
     def __getitem__(self, i: int) -> str:
         return self.names[(int(i) - self.b) // self.n]
+
+    def index(self, name: str) -> int:
+        """The node id of ``name`` (as ``list.index`` of the whole list of names)."""
+        return self.b + self.n * self.names.index(name)
 
 
 def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]:
