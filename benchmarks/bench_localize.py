@@ -48,7 +48,8 @@ if sys.argv[1] == "localize":
         worst = max(worst, d["bound_m"])
     out = {"nodes": len(res.nodes), "localized": loc, "violations": viol, "worst_bound_m": worst,
            "outliers": sum(d["outliers"] for d in res.nodes), "rechecked": res.checked,
-           "phases_s": [t_imp - t, t_read - t_imp, t_end - t_read]}
+           "phases_s": [t_imp - t, t_read - t_imp, t_end - t_read],
+           "seconds": t_end - t}  # imports and localize_log; not the truth check above
 elif sys.argv[1] == "arrow":
     import pyarrow.csv as pacsv
     out = {"rows": pacsv.read_csv(sys.argv[2]).num_rows}
@@ -56,7 +57,7 @@ else:
     import pandas as pd
     df = pd.read_csv(sys.argv[2])
     out = {"rows": len(df)}
-out["seconds"] = time.perf_counter() - t
+out.setdefault("seconds", time.perf_counter() - t)
 out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 out["peak_rss_worker_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 cpu = {w: resource.getrusage(w).ru_utime + resource.getrusage(w).ru_stime
