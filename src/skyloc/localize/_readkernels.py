@@ -70,6 +70,28 @@ def _fill_batch(rec, row0, line0, t, a, b, c, s, geo, alt0, o, ov, q, qv, gd, gd
 
 
 @njit(cache=True, nogil=True)
+def _key_hash(key, m):
+    """SplitMix64's finalizer of a string's first 8 bytes (packed) and its length: its slot's hash."""
+    h = key ^ (np.uint64(m) * np.uint64(0x9E3779B97F4A7C15))
+    h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return h ^ (h >> np.uint64(31))
+
+
+@njit(cache=True, nogil=True)
+def _rehash(keys, lens, k, size):
+    """A table of ``size`` slots (a power of 2) holding the first ``k`` distinct strings (linear probing)."""
+    slot = np.full(size, -1, np.int32)
+    mask = np.uint64(size - 1)
+    for u in range(k):
+        s = _key_hash(keys[u], lens[u]) & mask
+        while slot[s] >= 0:
+            s = (s + np.uint64(1)) & mask
+        slot[s] = u
+    return slot
+
+
+@njit(cache=True, nogil=True)
 def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_mantissa):
     """Parse, check and write the ``len(rec)`` lines of ``octets``; the number of distinct nodes, or -1.
 
@@ -117,10 +139,7 @@ def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_m
                 if i and m <= 8 and key == keys[codes[i - 1]] and m == lens[codes[i - 1]]:
                     code = codes[i - 1]  # a run of one node's ranges
                 else:
-                    h = key ^ (np.uint64(m) * np.uint64(0x9E3779B97F4A7C15))
-                    h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-                    h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-                    h = h ^ (h >> np.uint64(31))
+                    h = _key_hash(key, m)
                     s = h & mask
                     while True:
                         u = slot[s]
@@ -144,17 +163,8 @@ def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_m
                         s = (s + np.uint64(1)) & mask
                     if 2 * k > size:  # grow: reinsert the distinct nodes
                         size *= 2
-                        slot = np.full(size, -1, np.int32)
+                        slot = _rehash(keys, lens, k, size)
                         mask = np.uint64(size - 1)
-                        for u in range(k):
-                            h = keys[u] ^ (np.uint64(lens[u]) * np.uint64(0x9E3779B97F4A7C15))
-                            h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-                            h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-                            h = h ^ (h >> np.uint64(31))
-                            s = h & mask
-                            while slot[s] >= 0:
-                                s = (s + np.uint64(1)) & mask
-                            slot[s] = u
             else:  # a number -?digits[.digits], or nothing in an optional column
                 neg = octets[pos] == 45
                 if neg:
@@ -242,10 +252,7 @@ def _string_codes_kernel(offsets, octets, codes):
         if m <= 8 and i and key == keys[codes[i - 1]] and m == lens[codes[i - 1]]:
             codes[i] = codes[i - 1]  # a run of one node's ranges: the previous row's string
             continue
-        h = key ^ (np.uint64(m) * np.uint64(0x9E3779B97F4A7C15))
-        h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-        h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-        h = h ^ (h >> np.uint64(31))
+        h = _key_hash(key, m)
         s = h & mask
         while True:
             u = slot[s]
@@ -270,17 +277,8 @@ def _string_codes_kernel(offsets, octets, codes):
             s = (s + np.uint64(1)) & mask
         if 2 * k > size:  # grow: reinsert the distinct strings
             size *= 2
-            slot = np.full(size, -1, np.int32)
+            slot = _rehash(keys, lens, k, size)
             mask = np.uint64(size - 1)
-            for u in range(k):
-                h = keys[u] ^ (np.uint64(lens[u]) * np.uint64(0x9E3779B97F4A7C15))
-                h = (h ^ (h >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-                h = (h ^ (h >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-                h = h ^ (h >> np.uint64(31))
-                s = h & mask
-                while slot[s] >= 0:
-                    s = (s + np.uint64(1)) & mask
-                slot[s] = u
     return first[:k]
 
 

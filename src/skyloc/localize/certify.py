@@ -156,6 +156,16 @@ def build_constraints(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLik
     has_wedge = valid & (o >= 0)
     nl = 2 * has_wedge.sum(1)
     loff = np.r_[0, np.cumsum(nl)].astype(np.int64)
+    lines, lbit = _wedge_lines(wx, wy, orientation, idx, has_wedge, bit, gamma_d, half_angle)
+    return (np.ascontiguousarray(circles, float), cbit, coff,
+            np.ascontiguousarray(lines, float), lbit, loff)
+
+
+def _wedge_lines(wx, wy, orientation, idx, has_wedge, bit, gamma_d, half_angle):
+    """The two half-planes of each oriented range's wedge (Tab. 7.1), as lines and their bits.
+
+    Shared by :func:`build_constraints` and its reference (their circles differ, not their wedges).
+    """
     w_rows, w_cols = np.nonzero(has_wedge)
     rw = idx[w_rows, w_cols]
     psi = np.asarray(orientation)[rw].astype(float) * (math.pi / 3)
@@ -172,8 +182,7 @@ def build_constraints(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLik
     lines[1::2, :2], lines[1::2, 2] = n2, b2
     lbit = np.repeat(bit[w_rows, w_cols], 2).astype(np.int64)
     # lines must be grouped by node: rows are already in node order from np.nonzero
-    return (np.ascontiguousarray(circles, float), cbit, coff,
-            np.ascontiguousarray(lines, float), lbit, loff)
+    return lines, lbit
 
 
 def build_constraints_reference(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLike, orientation: ArrayLike,
@@ -220,22 +229,7 @@ def build_constraints_reference(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up
     circles = np.column_stack([np.asarray(wx)[r], np.asarray(wy)[r],
                                np.where(kind > 0, np.asarray(up)[r], np.asarray(low)[r]), kind])
     cbit = np.where(kind > 0, -1, bit[rows, cols]).astype(np.int64)
-    w_rows, w_cols = np.nonzero(has_wedge)
-    rw = idx[w_rows, w_cols]
-    psi = np.asarray(orientation)[rw].astype(float) * (math.pi / 3)
-    ax, ay = np.cos(psi - half_angle), np.sin(psi - half_angle)
-    bx, by = np.cos(psi + half_angle), np.sin(psi + half_angle)
-    n1 = np.column_stack([-ay, ax])      # cross(a, Q - w) >= -gamma_d
-    n2 = np.column_stack([by, -bx])      # cross(Q - w, b) >= -gamma_d
-    w = np.column_stack([np.asarray(wx)[rw], np.asarray(wy)[rw]])
-    gd = np.broadcast_to(np.asarray(gamma_d, float), np.shape(wx))[rw]
-    b1 = np.sum(n1 * w, 1) - gd
-    b2 = np.sum(n2 * w, 1) - gd
-    lines = np.empty((2 * len(rw), 3))
-    lines[0::2, :2], lines[0::2, 2] = n1, b1
-    lines[1::2, :2], lines[1::2, 2] = n2, b2
-    lbit = np.repeat(bit[w_rows, w_cols], 2).astype(np.int64)
-    # lines must be grouped by node: rows are already in node order from np.nonzero
+    lines, lbit = _wedge_lines(wx, wy, orientation, idx, has_wedge, bit, gamma_d, half_angle)
     return (np.ascontiguousarray(circles, float), cbit, coff,
             np.ascontiguousarray(lines, float), lbit, loff)
 
@@ -1172,6 +1166,14 @@ def _popcounts(mask: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
+def _line_angle(dx, dy):
+    """The direction in [0, pi) of the line through P and a waypoint at (dx, dy) from it; NaN on P."""
+    if dx == 0.0 and dy == 0.0:
+        return np.nan
+    return math.atan2(dy, dx) % math.pi
+
+
+@njit(cache=True)
 def best_triple_kernel(ref, sel, keep, wx, wy, ed):
     """Per node, the triple of kept certifying ranges minimizing Eq. (3.9), E_d / sin(beta_min / 2).
 
@@ -1189,13 +1191,7 @@ def best_triple_kernel(ref, sel, keep, wx, wy, ed):
         px, py = ref[j, 0], ref[j, 1]
         for a in range(s):
             if keep[j, a]:
-                r = sel[j, a]
-                dx, dy = wx[r] - px, wy[r] - py
-                if dx == 0.0 and dy == 0.0:
-                    th[a] = np.nan
-                else:
-                    t = math.atan2(dy, dx)
-                    th[a] = t % math.pi
+                th[a] = _line_angle(wx[sel[j, a]] - px, wy[sel[j, a]] - py)
         for a in range(s):
             if not keep[j, a] or th[a] != th[a]:
                 continue

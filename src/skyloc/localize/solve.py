@@ -52,6 +52,7 @@ from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, tri
 from ..reasons import Reason
 from .certify import (
     RegionMemo,
+    _line_angle,
     annulus_bounds,
     best_triple_kernel,
     region_check,
@@ -411,12 +412,7 @@ def _best_triple_fused(ref, sel, keep, wx, wy, z, gdc, ghc, eps_s):
         for a in range(s):
             if keep[j, a]:
                 r = sel[j, a]
-                dx, dy = wx[r] - px, wy[r] - py
-                if dx == 0.0 and dy == 0.0:
-                    th[a] = np.nan
-                else:
-                    t = math.atan2(dy, dx)
-                    th[a] = t % math.pi
+                th[a] = _line_angle(wx[r] - px, wy[r] - py)
                 d = math.hypot(wx[r] - px, wy[r] - py)  # np.hypot is libm's hypot, as math.hypot here
                 e = _ground_error(d, z[r], eps_s, gdc[r * sd], ghc[r * sh])
                 dist[a] = d
