@@ -8,11 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from skyloc import Area, Drone, Radio, Scenario
-from skyloc.exceptions import InfeasibleError
+from skyloc.exceptions import InfeasibleError, ParameterError
 from skyloc.field.geodesy import LocalFrame
 from skyloc.field.terrain import FlatGround, local_dem, open_dem
 from skyloc.mission.terrain import simulate_on_terrain
@@ -145,6 +145,8 @@ def test_densify():
 @given(s=st.floats(0.0, 0.2), hill=st.floats(-20.0, 30.0), cx=st.floats(0, 120), cy=st.floats(0, 100),
        mode=st.sampled_from(["amsl", "follow"]), algorithm=st.sampled_from(["omni", "dir"]),
        seed=st.integers(0, 1000))
+# a valley that needs so fine a DIR grid that the waypoint guard refuses it (found by a CI run)
+@example(s=0.07015624046277928, hill=-16.51953125, cx=0.0, cy=1.0, mode="amsl", algorithm="dir", seed=0)
 def test_property_within_eps_or_refused(s, hill, cx, cy, mode, algorithm, seed):
     """Random slopes and hills: the simulated worst error is within eps_L, or the design refuses."""
     g = Analytic(slope_hill(s, hill, cx, cy, 25.0), accuracy=0.05)
@@ -153,6 +155,9 @@ def test_property_within_eps_or_refused(s, hill, cx, cy, mode, algorithm, seed):
         tp = plan_on_terrain(algorithm, sc, eps, 2.0, g, mode)
     except InfeasibleError as e:
         assert "worst relative height" in str(e)
+        return
+    except ParameterError as e:  # the design is too fine for a flyable plan: refused by guards.check_waypoints
+        assert "waypoints (limit" in str(e)
         return
     nodes = np.random.default_rng(seed).uniform([0, 0], [120, 100], (60, 2))
     res = simulate_on_terrain(tp.plan, nodes, sc, seed, tp.z, g, g, tp.antenna)
