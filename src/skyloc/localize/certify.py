@@ -189,21 +189,7 @@ def build_constraints_reference(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up
                       sel: ArrayLike, gamma_d: float | np.ndarray,
                       half_angle: float = WEDGE_HALF_ANGLE
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`build_constraints` in numpy (its reference: tests compare them).
-
-    Parameters
-    ----------
-    wx, wy, low, up : (m,) arrays over all ranges (ground waypoint, annulus bounds).
-    orientation : (m,) int, register index 0..5 or -1 (no wedge).
-    sel : (n, s) int indices into the ranges, -1 padding; column j of node i is bit j.
-    gamma_d : rolling precision (the wedge apex may be off by that much): a number or (m,) per range.
-
-    Returns
-    -------
-    circles (Mc, 4) [cx, cy, R, sense], circle bits (Mc,), circle offsets (n+1,),
-    lines (Ml, 3) [nx, ny, b] meaning nx x + ny y >= b, line bits (Ml,), line offsets (n+1,).
-    sense +1: inside the circle (an upper bound, bit -1: never dropped); -1: outside (a lower bound).
-    """
+    """:func:`build_constraints` in numpy (its reference: tests compare them); same parameters and returns."""
     sel = np.asarray(sel, np.int64)
     n, s = sel.shape
     valid = sel >= 0
@@ -961,23 +947,7 @@ def region_kernel_plain(circles, cbit, coff, lines, lbit, loff, ref, given, use_
     """Consensus and certified bound of every node (module docstring), one loop per node.
 
     Every candidate in the box is classified in full: the bit-for-bit reference of
-    :func:`region_kernel` (tests compare them).
-
-    Parameters
-    ----------
-    circles, cbit, coff, lines, lbit, loff : from :func:`build_constraints`.
-    ref : (n, 2) estimates P^ the bound is measured from.
-    given : (n,) int64 outlier bitmasks used where ``use_given`` (else found by consensus).
-    use_given : (n,) bool.
-    tolerate : t, undetected outliers tolerated among the ranges kept.
-    tau : relative membership tolerance (a constraint of radius R holds within tau (1 + R) m).
-
-    Returns
-    -------
-    bound (n,) : max |Q - P^| over R_t(S, O) (-1 where no candidate is in every disc);
-    outliers (n,) : the bitmask O (consensus, or ``given``);
-    unique (n,) : the consensus O is the only minimal one (True where ``given``);
-    feasible (n,) : some point lies in every upper disc and satisfies every kept constraint.
+    :func:`region_kernel` (tests compare them); its parameters and returns are :func:`region_kernel`'s.
     """
     n = ref.shape[0]
     bound = np.full(n, -1.0)
