@@ -38,6 +38,7 @@ import io
 import mmap
 import os
 import re
+import threading
 from collections import deque
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -101,6 +102,55 @@ RECORD_DTYPE = np.dtype([("line", "<i8"), ("node", "<i4"), ("time", "<f8"), ("x"
 _EXTRA = 4
 #: At most this many bad rows are kept with their reason (all are counted).
 MAX_LISTED = 100_000
+
+
+class RecordPool:
+    """Arrays a consumer is done with, written again by the next blocks (thread-safe).
+
+    Memory new to a process is zeroed by the kernel page by page as it is first written: a
+    10^7-row log's blocks are ~1 GB of records, node codes and name spans, ~0.4 s CPU of page
+    faults and zeroing alone (perf; docs/decisions/perf.md §12e). :meth:`take` returns ``n`` rows
+    of an array given back (or of a new one, with some room: blocks differ a little in rows);
+    :meth:`give` takes back an array ``take`` returned and ignores any other. It holds no more
+    arrays than were out at once. ``reuse=False``: every ``take`` is new memory of ``n`` rows
+    exactly, ``give`` does nothing (the arrays are the caller's to keep).
+    """
+
+    def __init__(self, reuse: bool = True) -> None:
+        self.reuse = reuse
+        self._lock = threading.Lock()
+        self._free: dict[tuple, list[np.ndarray]] = {}
+        self._made: list[np.ndarray] = []
+
+    def take(self, n: int, dtype=RECORD_DTYPE, width: int = 0) -> np.ndarray:
+        """``n`` rows (of ``width`` columns if > 0) of ``dtype``, contents undefined."""
+        if not self.reuse:
+            return np.empty((n, width) if width else n, dtype)
+        key = (np.dtype(dtype), width)
+        with self._lock:
+            free = self._free.setdefault(key, [])
+            while free:
+                base = free.pop()
+                if len(base) >= n:
+                    return base[:n]
+                self._made = [b for b in self._made if b is not base]  # too small: let it go
+            m = n + n // 16 + 16
+            base = np.empty((m, width) if width else m, dtype)
+            self._made.append(base)
+        return base[:n]
+
+    def give(self, arr: np.ndarray) -> None:
+        """Take back an array :meth:`take` returned (no one may use it any more); others are ignored."""
+        base = arr.base if arr.base is not None else arr
+        with self._lock:
+            if any(base is b for b in self._made):
+                free = self._free[(base.dtype, base.shape[1] if base.ndim == 2 else 0)]
+                if not any(base is b for b in free):
+                    free.append(base)
+
+
+#: Arrays for a reader without a pool: new ones, the caller's to keep.
+_NEW_ARRAYS = RecordPool(reuse=False)
 
 
 @dataclass(frozen=True)
@@ -188,6 +238,8 @@ class RangeLogReader:
     engine : ``"auto"`` (pyarrow for blocks without a bad row, pandas for the others; see
         :meth:`chunks`) or ``"pandas"`` (the reference reader alone).
     threads : blocks of a local log parsed by pyarrow at once (1: one at a time, in this thread).
+    buffers : a :class:`RecordPool` the blocks' records are taken from; the consumer of :meth:`chunks`
+        gives each chunk back to it once done with it (default: none, every chunk is new memory).
 
     Attributes (valid once :meth:`chunks` is exhausted)
     ----------
@@ -210,6 +262,7 @@ class RangeLogReader:
     frame: LocalFrame | None = None
     engine: str = "auto"
     threads: int = 1
+    buffers: RecordPool | None = None
     columns: list[str] = field(init=False)
     kind: str = field(init=False)
     bad_rows: list[BadRow] = field(init=False, default_factory=list)
@@ -257,7 +310,7 @@ class RangeLogReader:
             raise InputFileError(
                 f"{self.path} is a WGS84 log (lat,lon,alt): give --origin LAT,LON[,ALT_AMSL] of the local frame "
                 "(and --heading), or convert it to local metres (time,node,x,y,z,range).")
-        arrow = _arrow_options(self.columns) if self.engine != "pandas" else None
+        arrow = _LazyArrow(self.columns) if self.engine != "pandas" else None
         # a file whose last line has no line end was cut short (a copy or a logger interrupted): its
         # last row may be a prefix of the real one, so it is a bad row, not data
         truncated = _last_byte(self.path) not in (b"\n", b"\r")
@@ -312,6 +365,8 @@ class RangeLogReader:
         """Number the nodes of a block :func:`_arrow_parse` accepted and count its rows (file order)."""
         rec, codes, names = parsed
         _put_nodes(rec, self._id_table(names), codes)  # rec["node"] = table[codes], in one pass
+        if self.buffers is not None:
+            self.buffers.give(codes)
         self.rows += len(rec)
         self.n_good += len(rec)
         return rec
@@ -454,6 +509,9 @@ def _arrow_table(block, n_lines: int, arrow, columns: list[str]):
     a row count other than the block's lines (blank lines), a missing value of a required column,
     a node field holding U+FFFD (the reference reports it as bytes that are not UTF-8).
     """
+    arrow = arrow.get() if isinstance(arrow, _LazyArrow) else arrow
+    if arrow is None:  # pragma: no cover - pyarrow is a dependency; the reference reads alone
+        return None
     pa, pacsv, read_opts, parse_opts, convert_opts = arrow
     try:
         tab = pacsv.read_csv(pa.py_buffer(block), read_options=read_opts, parse_options=parse_opts,
@@ -498,7 +556,8 @@ def _string_codes(arr) -> tuple[np.ndarray, np.ndarray]:
     return codes, first
 
 
-def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame):
+def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str], kind: str, frame,
+                 buffers: RecordPool | None = None):
     """The stateless part of :meth:`RangeLogReader._arrow_block`: (records, node codes, node names) or None.
 
     ``records["node"]`` is left unset; ``codes`` index ``names`` (the block's distinct node fields in
@@ -507,10 +566,10 @@ def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str]
     done here in one pass per record batch of pyarrow's table (:func:`_fill_batch`, numba): no
     combined column copies, no temporaries, each 77-byte record written once. A block of a local log
     in the plain form a logger writes is first tried by :func:`_scan_parse` (3x less CPU than pyarrow's
-    parse); pyarrow reads whatever it leaves.
+    parse); pyarrow reads whatever it leaves. The records are taken from ``buffers`` where given.
     """
     if kind == "local":
-        scanned = _scan_parse(block, first_line, n_lines, columns)
+        scanned = _scan_parse(block, first_line, n_lines, columns, buffers)
         if scanned is not None:
             return scanned
     parsed = _arrow_table(block, n_lines, arrow, columns)
@@ -520,7 +579,8 @@ def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str]
     geo = kind == "wgs84"
     alt0 = getattr(frame, "origin_alt_amsl", None) if geo else None
     names = ("lat", "lon", "alt") if geo else ("x", "y", "z")
-    rec = np.empty(tab.num_rows, RECORD_DTYPE)
+    pool = buffers if buffers is not None else _NEW_ARRAYS
+    rec = pool.take(tab.num_rows)
     row = 0
     for batch in tab.to_batches():
         col = {c: batch.column(c) for c in columns if c != "node"}
@@ -532,6 +592,7 @@ def _arrow_parse(block, first_line: int, n_lines: int, arrow, columns: list[str]
         if not _fill_batch(rec, row, first_line, _floats_raw(col["time"]), _floats_raw(col[names[0]]),
                            _floats_raw(col[names[1]]), _floats_raw(col[names[2]]), _floats_raw(col["range"]),
                            geo, 0.0 if alt0 is None else float(alt0), *opt):
+            pool.give(rec)
             return None
         row += batch.num_rows
     if geo and len(rec):
@@ -551,7 +612,7 @@ _SCAN_DIGITS = 18
 _SCAN_MAX_MANTISSA = 2**53
 
 
-def _scan_parse(block, first_line: int, n_lines: int, columns: list[str]):
+def _scan_parse(block, first_line: int, n_lines: int, columns: list[str], buffers: RecordPool | None = None):
     """(records, node codes, node names) of a block of a local log in plain form, or None: pyarrow's turn.
 
     Plain form: ASCII, LF or CR LF line ends, no quotes, every field present but optional ones (empty:
@@ -564,14 +625,17 @@ def _scan_parse(block, first_line: int, n_lines: int, columns: list[str]):
     """
     octets = _readonly(np.frombuffer(block, np.uint8))
     kinds = np.array([-1 if c == "node" else _SCAN_SLOTS.index(c) for c in columns], np.int64)
-    rec = np.empty(n_lines, RECORD_DTYPE)
-    codes = np.empty(n_lines, np.int32)
-    spans = np.empty((n_lines, 2), np.int64)
+    pool = buffers if buffers is not None else _NEW_ARRAYS
+    rec, codes, spans = pool.take(n_lines), pool.take(n_lines, np.int32), pool.take(n_lines, np.int64, 2)
     k = _scan_kernel(octets, kinds, rec, first_line, codes, spans, _P10, _SCAN_DIGITS, _SCAN_MAX_MANTISSA)
-    if k < 0:
-        return None
     raw = memoryview(block)  # its slices' bytes: 5x cheaper than numpy's per name (this holds the GIL)
-    return rec, codes, [raw[a:b].tobytes().decode("ascii") for a, b in spans[:k].tolist()]
+    names = [raw[a:b].tobytes().decode("ascii") for a, b in spans[:k].tolist()] if k >= 0 else []
+    pool.give(spans)
+    if k < 0:
+        pool.give(rec)
+        pool.give(codes)
+        return None
+    return rec, codes, names
 
 
 _EMPTY_F8 = np.empty(0)
@@ -669,7 +733,7 @@ def _parsed_blocks(blocks, arrow, reader, truncated: bool, pool):
         block, first_line, n_lines, last = item
         if arrow is None or (last and truncated):
             return None
-        return _arrow_parse(block, first_line, n_lines, arrow, cols, kind, frame)
+        return _arrow_parse(block, first_line, n_lines, arrow, cols, kind, frame, reader.buffers)
 
     if pool is None:
         for item in blocks:
@@ -806,6 +870,23 @@ def _arrow_options(columns: list[str]):
                                  quoted_strings_can_be_null=True, check_utf8=True))
 
 
+class _LazyArrow:
+    """:func:`_arrow_options`, made when a block first needs pyarrow (parse threads may ask at once).
+
+    A log in the plain form a logger writes is all read by the scanner: importing pyarrow would only
+    add ~85 ms before its first block.
+    """
+
+    def __init__(self, columns: list[str]) -> None:
+        self.columns, self._lock, self._made, self._opts = columns, threading.Lock(), False, None
+
+    def get(self):
+        with self._lock:
+            if not self._made:
+                self._opts, self._made = _arrow_options(self.columns), True
+        return self._opts
+
+
 def _last_byte(path: Path) -> bytes:
     with open(path, "rb") as fh:
         fh.seek(-1, os.SEEK_END)
@@ -844,16 +925,25 @@ def _row_hash(rec: np.ndarray) -> np.ndarray:
     return h
 
 
-def take_records(rec: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """``rec[idx]`` for a contiguous record array, gathered as rows of raw bytes.
+def take_records(rec: np.ndarray, idx: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``rec[idx]`` for a contiguous record array, gathered as rows of raw bytes (into ``out`` if given).
 
     numpy's fancy indexing copies a structured array field by field (5x slower than ``np.take``
     of the same rows as bytes: 0.10 vs 0.02 s for 500 000 records); the result is the same bytes.
+    ``out``: a contiguous record array of ``len(idx)`` rows of the same dtype.
     """
     if not rec.flags.c_contiguous or rec.dtype.hasobject:
-        return rec[idx]
+        if out is None:
+            return rec[idx]
+        out[...] = rec[idx]
+        return out
     raw = rec.view(np.uint8).reshape(len(rec), rec.dtype.itemsize)
-    return np.take(raw, idx, axis=0).view(rec.dtype).reshape(-1)
+    if out is None:
+        return np.take(raw, idx, axis=0).view(rec.dtype).reshape(-1)
+    # mode="clip": with mode="raise", numpy gathers into a temporary and copies it to ``out``;
+    # valid indices are taken the same in every mode
+    np.take(raw, idx, axis=0, out=out.view(np.uint8).reshape(len(idx), rec.dtype.itemsize), mode="clip")
+    return out
 
 
 def find_duplicates(rec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

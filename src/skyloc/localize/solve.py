@@ -26,6 +26,7 @@ squares).
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import gc
 import itertools
@@ -59,7 +60,14 @@ from .certify import (
     region_reference,
 )
 from .outliers import N_BINS, provably_long, select_certifying_rows
-from .rangelog import RECORD_DTYPE, BadRow, bad_rows_error, find_duplicates, take_records
+from .rangelog import (
+    RECORD_DTYPE,
+    BadRow,
+    RecordPool,
+    bad_rows_error,
+    find_duplicates,
+    take_records,
+)
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -1454,16 +1462,20 @@ class _Buckets:
 
     Spilling runs in one writer thread (numpy's sort and the file writes release the GIL), so the
     reader numbers the next block meanwhile; chunks are written in the order they were added, at
-    most two waiting (bounded memory).
+    most two waiting (bounded memory). A spilled chunk goes back to ``buffers`` (the reader's
+    :class:`~skyloc.localize.rangelog.RecordPool`), and its rows are sorted into one array reused
+    for every chunk: no new memory per chunk (its first writes cost page faults and zeroing).
     """
 
-    def __init__(self, n_buckets: int, folder: str | None):
+    def __init__(self, n_buckets: int, folder: str | None, buffers: RecordPool | None = None):
         self.n = n_buckets
         self.mem: list[np.ndarray] = []
         self.dir = tempfile.TemporaryDirectory(prefix="skyloc-log-", dir=folder) if n_buckets > 1 else None
         self.paths = [os.path.join(self.dir.name, f"b{i}.bin") for i in range(n_buckets)] if self.dir else []
         self._writer = ThreadPoolExecutor(1) if self.dir else None
         self._pending: deque = deque()
+        self._buffers = buffers
+        self._sorted = np.empty(0, RECORD_DTYPE)  # the writer thread's
 
     def add(self, rec: np.ndarray) -> None:
         if self._writer is None:
@@ -1477,11 +1489,15 @@ class _Buckets:
         b = (rec["node"] % self.n).astype(np.uint16 if self.n < 1 << 16 else np.int64)
         order = np.argsort(b, kind="stable")  # a radix sort for 16-bit keys; stable keeps the file order
         bounds = np.searchsorted(b[order], np.arange(self.n + 1))
-        rec = take_records(rec, order)
+        if len(self._sorted) < len(rec):
+            self._sorted = np.empty(len(rec) + len(rec) // 16, RECORD_DTYPE)
+        srt = take_records(rec, order, self._sorted[:len(rec)])
+        if self._buffers is not None:
+            self._buffers.give(rec)
         for i in range(self.n):
             if bounds[i + 1] > bounds[i]:
                 with open(self.paths[i], "ab") as fh:
-                    rec[bounds[i]:bounds[i + 1]].tofile(fh)
+                    srt[bounds[i]:bounds[i + 1]].tofile(fh)
 
     def flush(self) -> None:
         """Wait until every chunk added is in its file (and raise what a write raised)."""
@@ -1589,7 +1605,24 @@ def _worker_init(opts: LocalizeOptions) -> None:
     for ~6 % less CPU per bucket (docs/decisions/localize.md).
     """
     serial_kernels_here(True)
+    _keep_freed_memory()
     _warm_up(opts)
+
+
+def _keep_freed_memory() -> None:
+    """In a pool worker, glibc's malloc keeps freed arrays in its heap, for the next bucket's to reuse.
+
+    By default a large array is mapped anew and unmapped when freed (or the heap's top given back),
+    and the kernel zeroes the pages again at their first write: ~1-2 % of a worker's CPU (perf,
+    docs/decisions/perf.md §12e). The worker is ours and short-lived: it keeps what it freed (at
+    most its peak) until it exits. Elsewhere (not glibc), the allocator stays as it is.
+    """
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        libc.mallopt(-1, 1 << 30)  # M_TRIM_THRESHOLD: keep up to 1 GiB of freed heap
+        libc.mallopt(-3, 1 << 25)  # M_MMAP_THRESHOLD: map only arrays above 32 MiB (glibc's maximum)
+    except (OSError, AttributeError):
+        pass
 
 
 def _warm_up(opts: LocalizeOptions | None = None) -> None:
@@ -1723,10 +1756,12 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
     if frame is None:  # a joined log names its frame: the nodes get lat/lon too
         frame = frame_of(reader.readers[0] if hasattr(reader, "readers") else reader)
     est_rows = max(1, sum(p.stat().st_size for p in paths) // 40)
-    buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None)
+    buffers = RecordPool()
+    buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None, buffers)
     n_workers = min(buckets.n, os.cpu_count() or 1) if workers is None else min(buckets.n, int(workers))
     for r in getattr(reader, "readers", [reader]):  # pyarrow blocks parsed ahead in threads (RangeLogReader.chunks)
         r.threads = max(1, (os.cpu_count() or 1) if workers is None else int(workers))
+        r.buffers = buffers if buckets.n > 1 else None  # one bucket keeps every chunk
     pool = _pool(n_workers, opts) if buckets.n > 1 else None
     try:
         for rec in reader.chunks():
