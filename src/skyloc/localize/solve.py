@@ -263,10 +263,15 @@ def implied_d_min(precision: float, h: ArrayLike, eps_s: float, gamma_d: float =
 # least squares over ragged groups
 
 def solve_least_squares(wx: np.ndarray, wy: np.ndarray, ground: np.ndarray, offsets: ArrayLike, x0: np.ndarray,
-                        max_batch: int = 2_000_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                        max_batch: int = 2_000_000, rows: np.ndarray | None = None
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (3.8) for each node over its ranges ``offsets[j]:offsets[j+1]`` (CSR).
 
-    With ``skyloc.model.trilateration.trilaterate_csr`` (the fused kernel) when it is installed;
+    With ``rows``, node j's ranges are the rows ``rows[offsets[j]:offsets[j+1]]`` of the columns
+    ``wx``, ``wy``, ``ground`` (same results as passing ``wx[rows]``, ... without ``rows``, with no
+    gathered copy: the fused kernel reads through them).
+
+    With ``skyloc.model.trilateration.trilaterate_rows`` (the fused kernel) when it is installed;
     otherwise nodes are sorted by their number of ranges and solved in batches padded to the batch's
     largest count with :func:`~skyloc.model.trilateration.trilaterate` (at most ``max_batch``
     padded entries each), so padding wastes little and memory stays bounded.
@@ -276,12 +281,15 @@ def solve_least_squares(wx: np.ndarray, wy: np.ndarray, ground: np.ndarray, offs
     offsets = np.asarray(offsets, np.int64)
     fused: Callable[..., TrilaterationResult] | None
     try:  # the fused CSR kernel of skyloc.model.trilateration, where installed (no padding at all)
-        from ..model.trilateration import trilaterate_csr as fused
+        from ..model.trilateration import trilaterate_rows as fused
     except ImportError:
         fused = None
+    if rows is None:
+        rows = np.arange(len(ground), dtype=np.int64)
     if fused is not None:
-        res = fused(np.column_stack([wx, wy]), ground, offsets, x0=x0)
+        res = fused(wx, wy, ground, rows, offsets, x0=x0)
         return res.position, res.status, res.residual
+    wx, wy, ground = wx[rows], wy[rows], ground[rows]
     k = np.diff(offsets)
     n = len(k)
     pos = np.full((n, 2), np.nan)
@@ -602,7 +610,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
         # a first estimate from at most START_RANGES ranges spread over each node's flight: it only
         # picks the certifying sets; the position reported is the least squares over all ranges
         sub_off, sub_rows = _spread_csr(offsets, act, START_RANGES)
-        p, st, _ = solve_least_squares(wx[sub_rows], wy[sub_rows], ground[sub_rows], sub_off, hint[act])
+        p, st, _ = solve_least_squares(wx, wy, ground, sub_off, hint[act], rows=sub_rows)
         pos0[act] = p
         reason[act[st == COLLINEAR]] = Reason.DEGENERATE
         reason[act[st == NOT_CONVERGED]] = Reason.NOT_CONVERGED
@@ -631,7 +639,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
         kk = np.add.reduceat(keep_rows.astype(np.int64), sub_off[:-1])
         new_off = np.r_[0, np.cumsum(kk)].astype(np.int64)
         r2 = sub_rows[keep_rows]
-        p, st, _ = solve_least_squares(wx[r2], wy[r2], ground[r2], new_off, hint[fin])
+        p, st, _ = solve_least_squares(wx, wy, ground, new_off, hint[fin], rows=r2)
         fine = (st == OK) & np.isfinite(p).all(1)
         pos[fin[fine]] = p[fine]  # else: the certifying set's estimate stays
         # the constraints of each node's last consensus: only the reference moved (RegionMemo)
@@ -1138,7 +1146,7 @@ def _certify_pass(e: _Env, ok, pos, reason, why, sel, omask, is_out) -> None:
     cnt = keep_s.sum(1)
     off = np.r_[0, np.cumsum(cnt)].astype(np.int64)
     rs = sel[good][keep_s]
-    p1, st1, _ = solve_least_squares(e.wx[rs], e.wy[rs], e.ground[rs], off, e.hint[good])
+    p1, st1, _ = solve_least_squares(e.wx, e.wy, e.ground, off, e.hint[good], rows=rs)
     use1 = (st1 == OK) & np.isfinite(p1).all(1)
     ref = np.where(use1[:, None], p1, pos[good])
     # the region's farthest point from ref is within b0 + |ref - pos| (triangle inequality)

@@ -46,8 +46,8 @@ from numpy.typing import ArrayLike
 from ..exceptions import ParameterError
 from .kernels import LazyKernels, parallel_lock, serial_kernels
 
-__all__ = ["TrilaterationResult", "trilaterate", "trilaterate_csr", "trilaterate_numpy",
-           "trilaterate_reference", "anchors_collinear",
+__all__ = ["TrilaterationResult", "trilaterate", "trilaterate_csr", "trilaterate_rows", "trilaterate_numpy",
+           "trilaterate_reference", "trilaterate_csr_reference", "anchors_collinear",
            "OK", "COLLINEAR", "NOT_CONVERGED", "TOO_FEW", "STATUS_NAMES"]
 
 OK, COLLINEAR, NOT_CONVERGED, TOO_FEW = 0, 1, 2, 3
@@ -106,12 +106,45 @@ class TrilaterationResult:
 
 #: This module's numba kernels (:func:`skyloc.model.kernels.ensure_compiled` jits them).
 KERNELS = LazyKernels(globals())
+#: The previous kernels, the tests' oracles of the ones above (compiled only when a test asks).
+REFERENCE_KERNELS = LazyKernels(globals())
 _prange = range          # rebound to numba.prange when compiled
 
 
+#: Rows of a node's scratch array (see :func:`_load_node`): its usable anchors (centred) and ranges,
+#: then the 13 per-range terms of the sums of :func:`_eval_node`.
+_COORDS, _TERMS = 3, 13
+
+
 @KERNELS.register()
-def _eval_node(a, d, lo, hi, cx, cy, x, y):
-    """Everything the step needs at the centred point (x, y), in one pass over the node's ranges.
+def _load_node(xs, ys, d, rows, lo, hi, buf):
+    """Copy the usable ranges of the entries ``lo:hi`` into ``buf[0:3, :k]``; return k and the anchor sums.
+
+    Entry t is row ``rows[t]`` of ``xs``, ``ys``, ``d`` (row t itself when ``rows`` is empty: the
+    plain CSR case), so a caller holding a bucket's columns gathers nothing. A range is usable when
+    finite; the sums run in row order, as :func:`solve_node_reference`'s first pass.
+    """
+    has_rows = rows.shape[0] > 0
+    k = 0
+    cx = cy = 0.0
+    for t in range(lo, hi):
+        i = rows[t] if has_rows else t
+        di = d[i]
+        if math.isfinite(di):
+            ax = xs[i]
+            ay = ys[i]
+            buf[0, k] = ax
+            buf[1, k] = ay
+            buf[2, k] = di
+            k += 1
+            cx += ax
+            cy += ay
+    return k, cx, cy
+
+
+@KERNELS.register()
+def _eval_node(buf, k, x, y):
+    """Everything the step needs at the centred point (x, y), over the node's k loaded ranges.
 
     With r_i = rho_i - d_i, rho_i = |P - w_i|, u_i = (P - w_i) / rho_i and u_i^perp its normal:
     c = sum r_i^2; g = J^T r = sum r_i u_i; J^T J = sum u_i u_i^T; the residual curvature
@@ -119,54 +152,65 @@ def _eval_node(a, d, lo, hi, cx, cy, x, y):
     Hessian of F is J^T J + E); and the third moments t_pq = sum_i u_x^p u_y^q / rho_i (p + q = 3),
     from which J^T r''_v = sum_i u_i (u_i^perp . v)^2 / rho_i (the residuals' second derivative
     along a step v, for the geodesic acceleration) follows for any v without another pass.
+
+    Two loops, the arithmetic of :func:`_eval_node_reference` term by term: the first computes every
+    range's 13 terms into ``buf[3:16]`` (no sum, no branch: LLVM vectorizes its square roots and
+    divisions), the second adds them up in range order. A range at the node's point (rho = 0, not
+    differentiable: no gradient from it, as numpy) contributes only to c; its other terms are stored
+    as -0.0 (+0.0 for the subtracted e12), which leaves a sum bitwise unchanged.
     """
-    c = g1 = g2 = a11 = a12 = a22 = e11 = e12 = e22 = t30 = t21 = t12 = t03 = 0.0
-    for i in range(lo, hi):
-        di = d[i]
-        if not math.isfinite(di):
-            continue
-        dx = x - (a[i, 0] - cx)
-        dy = y - (a[i, 1] - cy)
+    for j in range(k):
+        dx = x - buf[0, j]
+        dy = y - buf[1, j]
         rho = math.sqrt(dx * dx + dy * dy)
-        r = rho - di
-        c += r * r
-        if rho > 0.0:   # at an anchor rho is not differentiable: no gradient from it (as numpy)
-            inv = 1.0 / rho
-            ux = dx * inv
-            uy = dy * inv
-            g1 += r * ux
-            g2 += r * uy
-            a11 += ux * ux
-            a12 += ux * uy
-            a22 += uy * uy
-            s = r * inv
-            e11 += s * uy * uy
-            e12 -= s * ux * uy
-            e22 += s * ux * ux
-            wx = ux * inv
-            wy = uy * inv
-            t30 += wx * ux * ux
-            t21 += wx * ux * uy
-            t12 += wx * uy * uy
-            t03 += wy * uy * uy
+        r = rho - buf[2, j]
+        inv = 1.0 / rho
+        ux = dx * inv
+        uy = dy * inv
+        s = r * inv
+        wx = ux * inv
+        wy = uy * inv
+        p = rho > 0.0
+        buf[3, j] = r * r
+        buf[4, j] = r * ux if p else -0.0
+        buf[5, j] = r * uy if p else -0.0
+        buf[6, j] = ux * ux if p else -0.0
+        buf[7, j] = ux * uy if p else -0.0
+        buf[8, j] = uy * uy if p else -0.0
+        buf[9, j] = s * uy * uy if p else -0.0
+        buf[10, j] = s * ux * uy if p else 0.0
+        buf[11, j] = s * ux * ux if p else -0.0
+        buf[12, j] = wx * ux * ux if p else -0.0
+        buf[13, j] = wx * ux * uy if p else -0.0
+        buf[14, j] = wx * uy * uy if p else -0.0
+        buf[15, j] = wy * uy * uy if p else -0.0
+    c = g1 = g2 = a11 = a12 = a22 = e11 = e12 = e22 = t30 = t21 = t12 = t03 = 0.0
+    for j in range(k):
+        c += buf[3, j]
+        g1 += buf[4, j]
+        g2 += buf[5, j]
+        a11 += buf[6, j]
+        a12 += buf[7, j]
+        a22 += buf[8, j]
+        e11 += buf[9, j]
+        e12 -= buf[10, j]
+        e22 += buf[11, j]
+        t30 += buf[12, j]
+        t21 += buf[13, j]
+        t12 += buf[14, j]
+        t03 += buf[15, j]
     return c, g1, g2, a11, a12, a22, e11, e12, e22, t30, t21, t12, t03
 
 
 @KERNELS.register()
-def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
-    """One node, Eq. (3.8): classify, linear guess (or hint), damped Newton / LM.
+def _solve_loaded(buf, k, cx, cy, hx, hy, max_iter, tol):
+    """Eq. (3.8) of one node from its loaded ranges (:func:`_load_node`): classify, start, refine.
 
+    The algorithm of the module docstring, the arithmetic of :func:`solve_node_reference`; the
+    anchors are centred in place once (the value ``a[i, 0] - cx`` the reference computes per pass).
     Returns (x, y, residual_rms, status, iterations); x, y are NaN unless status is OK.
     """
     nan = math.nan
-    # -- usable ranges and the anchors' mean
-    k = 0
-    cx = cy = 0.0
-    for i in range(lo, hi):
-        if math.isfinite(d[i]):
-            k += 1
-            cx += a[i, 0]
-            cy += a[i, 1]
     if k < 3:
         return nan, nan, nan, TOO_FEW, 0
     cx /= k
@@ -174,12 +218,12 @@ def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
     # -- scatter matrix (collinearity) and the linear guess's normal equations, centred
     sxx = syy = sxy = sq = qx = qy = sax = say = 0.0
     scale = 1.0
-    for i in range(lo, hi):
-        di = d[i]
-        if not math.isfinite(di):
-            continue
-        ux = a[i, 0] - cx
-        uy = a[i, 1] - cy
+    for j in range(k):
+        di = buf[2, j]
+        ux = buf[0, j] - cx
+        uy = buf[1, j] - cy
+        buf[0, j] = ux
+        buf[1, j] = uy
         sxx += ux * ux
         syy += uy * uy
         sxy += ux * uy
@@ -209,7 +253,7 @@ def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
         x = (syy * b1 - sxy * b2) / det
         y = (sxx * b2 - sxy * b1) / det
     # -- damped Newton / Levenberg-Marquardt, Nielsen's damping, geodesic acceleration
-    c, g1, g2, a11, a12, a22, e11, e12, e22, t30, t21, t12, t03 = _eval_node(a, d, lo, hi, cx, cy, x, y)
+    c, g1, g2, a11, a12, a22, e11, e12, e22, t30, t21, t12, t03 = _eval_node(buf, k, x, y)
     if not math.isfinite(c):
         return nan, nan, nan, NOT_CONVERGED, 0
     mu = -1.0
@@ -254,7 +298,7 @@ def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
             sx += 0.5 * ax
             sy += 0.5 * ay
         cn, n1, n2, m11, m12, m22, f11, f12, f22, u30, u21, u12, u03 = \
-            _eval_node(a, d, lo, hi, cx, cy, x + sx, y + sy)
+            _eval_node(buf, k, x + sx, y + sy)
         # gain ratio: actual reduction of F = c/2 over the model's, L(0) - L(v) = v.(mu v - g)/2
         pred = 0.5 * (mu * vv2 - (vx * g1 + vy * g2))
         gain = 0.5 * (c - cn) / pred if pred > 0.0 else -1.0
@@ -275,13 +319,35 @@ def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
     return x + cx, y + cy, math.sqrt(c / k), status, it
 
 
+@KERNELS.register()
+def _solve_rows(xs, ys, d, rows, lo, hi, hx, hy, max_iter, tol, buf):
+    """One node over the entries ``lo:hi`` (through ``rows``, see :func:`_load_node`), scratch ``buf``."""
+    k, cx, cy = _load_node(xs, ys, d, rows, lo, hi, buf)
+    return _solve_loaded(buf, k, cx, cy, hx, hy, max_iter, tol)
+
+
+@KERNELS.register()
+def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
+    """One node, Eq. (3.8): classify, linear guess (or hint), damped Newton / LM.
+
+    The node owns ``a[lo:hi]``, ``d[lo:hi]``. Returns (x, y, residual_rms, status, iterations);
+    x, y are NaN unless status is OK. Bit for bit :func:`solve_node_reference`.
+    """
+    buf = np.empty((_COORDS + _TERMS, max(hi - lo, 0)))
+    return _solve_rows(a[:, 0], a[:, 1], d, np.empty(0, np.int64), lo, hi, hx, hy, max_iter, tol, buf)
+
+
 @KERNELS.register(nogil=True)   # GIL-free: the strips of a mission run it on several threads
-def _solve_serial(a, d, offsets, hint, max_iter, tol, pos, resid, status, iters):
+def _solve_serial(xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
     has_hint = hint.shape[0] > 0
+    most = 0
+    for j in range(offsets.shape[0] - 1):
+        most = max(most, offsets[j + 1] - offsets[j])
+    buf = np.empty((_COORDS + _TERMS, most))     # one scratch array for every node
     for j in range(offsets.shape[0] - 1):
         hx = hint[j, 0] if has_hint else math.nan
         hy = hint[j, 1] if has_hint else math.nan
-        x, y, r, s, it = solve_node(a, d, offsets[j], offsets[j + 1], hx, hy, max_iter, tol)
+        x, y, r, s, it = _solve_rows(xs, ys, d, rows, offsets[j], offsets[j + 1], hx, hy, max_iter, tol, buf)
         pos[j, 0] = x
         pos[j, 1] = y
         resid[j] = r
@@ -290,12 +356,13 @@ def _solve_serial(a, d, offsets, hint, max_iter, tol, pos, resid, status, iters)
 
 
 @KERNELS.register(parallel=True)
-def _solve_parallel(a, d, offsets, hint, max_iter, tol, pos, resid, status, iters):
+def _solve_parallel(xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
     has_hint = hint.shape[0] > 0
     for j in _prange(offsets.shape[0] - 1):
         hx = hint[j, 0] if has_hint else math.nan
         hy = hint[j, 1] if has_hint else math.nan
-        x, y, r, s, it = solve_node(a, d, offsets[j], offsets[j + 1], hx, hy, max_iter, tol)
+        buf = np.empty((_COORDS + _TERMS, offsets[j + 1] - offsets[j]))
+        x, y, r, s, it = _solve_rows(xs, ys, d, rows, offsets[j], offsets[j + 1], hx, hy, max_iter, tol, buf)
         pos[j, 0] = x
         pos[j, 1] = y
         resid[j] = r
@@ -339,25 +406,85 @@ def trilaterate_csr(anchors: ArrayLike, ranges: ArrayLike, offsets: ArrayLike, x
     ParameterError
         On inconsistent shapes or offsets.
     """
+    a, d, off, hint = _csr_arrays(anchors, ranges, offsets, x0)
+    return _solve(a[:, 0], a[:, 1], d, np.empty(0, np.int64), off, hint, max_iter, tol)
+
+
+def trilaterate_rows(xs: ArrayLike, ys: ArrayLike, ranges: ArrayLike, rows: ArrayLike, offsets: ArrayLike,
+                     x0: ArrayLike | None = None, max_iter: int = MAX_ITER, tol: float = TOL) -> TrilaterationResult:
+    """:func:`trilaterate_csr` of the rows ``rows`` of columns, without gathering them.
+
+    Node j owns the rows ``rows[offsets[j]:offsets[j + 1]]`` of ``xs``, ``ys`` (its ground
+    waypoints) and ``ranges``: the result is bit for bit that of ``trilaterate_csr(column_stack([xs[rows],
+    ys[rows]]), ranges[rows], offsets, x0)``, with no gathered copy (the kernel reads through ``rows``).
+
+    Parameters
+    ----------
+    xs, ys, ranges : (m,) float
+        Columns of the waypoints and ground distances (a non-finite range is skipped).
+    rows : (r,) int
+        Row indices into the columns, node after node (each in ``0 <= rows < m``).
+    offsets : (n + 1,) int
+        Non-decreasing, ``offsets[0] == 0`` and ``offsets[-1] == r``.
+    x0 : (n, 2) float, optional
+        Side hint for collinear anchors (see :func:`trilaterate`).
+    max_iter : int
+        Iterations per node before NOT_CONVERGED (see :func:`trilaterate_csr`).
+    tol : float
+        Relative step tolerance (see :func:`trilaterate_csr`).
+
+    Returns
+    -------
+    TrilaterationResult
+
+    Raises
+    ------
+    ParameterError
+        On inconsistent shapes, offsets or row indices.
+    """
+    x = np.ascontiguousarray(xs, dtype=np.float64)
+    y = np.ascontiguousarray(ys, dtype=np.float64)
+    d = np.ascontiguousarray(ranges, dtype=np.float64)
+    r = np.ascontiguousarray(rows, dtype=np.int64)
+    if x.ndim != 1 or y.shape != x.shape or d.shape != x.shape or r.ndim != 1:
+        raise ParameterError(f"trilaterate_rows needs columns (m,) and rows (r,); got {x.shape}, {y.shape}, "
+                             f"{d.shape} and {r.shape}.")
+    if r.size and (r.min() < 0 or r.max() >= x.size):
+        raise ParameterError("trilaterate_rows's rows must index the columns (0 <= rows < len(ranges)).")
+    off, hint = _offsets_and_hint(offsets, x0, r.size, "trilaterate_rows")
+    # (an empty ``rows`` reads as "the identity" in the kernel: harmless, every node then has no entry)
+    return _solve(x, y, d, r, off, hint, max_iter, tol)
+
+
+def _offsets_and_hint(offsets, x0, m, who):
+    off = np.ascontiguousarray(offsets, dtype=np.int64)
+    if off.ndim != 1 or off.size < 1 or off[0] != 0 or off[-1] != m or np.any(np.diff(off) < 0):
+        raise ParameterError(f"{who}'s offsets must start at 0, never decrease and end at len(ranges).")
+    n = off.size - 1
+    hint = np.empty((0, 2)) if x0 is None else np.ascontiguousarray(x0, dtype=np.float64).reshape(n, 2)
+    return off, hint
+
+
+def _csr_arrays(anchors, ranges, offsets, x0):
+    """The checked, contiguous float64 / int64 arrays of :func:`trilaterate_csr`'s arguments."""
     a = np.ascontiguousarray(anchors, dtype=np.float64)
     d = np.ascontiguousarray(ranges, dtype=np.float64)
-    off = np.ascontiguousarray(offsets, dtype=np.int64)
     if a.ndim != 2 or a.shape[1] != 2 or d.shape != (a.shape[0],):
         raise ParameterError(f"trilaterate_csr needs anchors (m, 2) and ranges (m,); got {a.shape} and {d.shape}.")
-    if off.ndim != 1 or off.size < 1 or off[0] != 0 or off[-1] != a.shape[0] or np.any(np.diff(off) < 0):
-        raise ParameterError("trilaterate_csr's offsets must start at 0, never decrease and end at len(ranges).")
+    off, hint = _offsets_and_hint(offsets, x0, a.shape[0], "trilaterate_csr")
+    return a, d, off, hint
+
+
+def _solve(xs, ys, d, rows, off, hint, max_iter, tol):
+    """Run the kernel on node entries (rows of ``xs``, ``ys``, ``d`` through ``rows``, or themselves)."""
     n = off.size - 1
-    if x0 is None:
-        hint = np.empty((0, 2))
-    else:
-        hint = np.ascontiguousarray(x0, dtype=np.float64).reshape(n, 2)
     pos = np.empty((n, 2))
     resid = np.empty(n)
     status = np.empty(n, np.int8)
     iters = np.empty(n, np.int32)
     if n:
         KERNELS.ensure()
-        args = (a, d, off, hint, int(max_iter), float(tol), pos, resid, status, iters)
+        args = (xs, ys, d, rows, off, hint, int(max_iter), float(tol), pos, resid, status, iters)
         # a strip of a mission on its own thread (serial_kernels_here) runs the serial kernel:
         # the parallel one would queue the strips behind parallel_lock()
         if n >= PARALLEL_MIN_NODES and not serial_kernels():
@@ -643,4 +770,201 @@ def trilaterate_reference(anchors: ArrayLike, ranges: ArrayLike, mask: ArrayLike
             pos[i] = sol.x
         else:
             status[i] = NOT_CONVERGED
+    return TrilaterationResult(position=pos, residual=resid, status=status, iterations=iters)
+
+
+# --------------------------------------------------------------------------------------------
+# the previous fused kernel: one pass over a node's rows per evaluation (the oracle of the above)
+# --------------------------------------------------------------------------------------------
+
+@REFERENCE_KERNELS.register()
+def _eval_node_reference(a, d, lo, hi, cx, cy, x, y):
+    """The oracle of :func:`_eval_node`: the same sums, in one pass over the rows ``lo:hi``.
+
+    With r_i = rho_i - d_i, rho_i = |P - w_i|, u_i = (P - w_i) / rho_i and u_i^perp its normal:
+    c = sum r_i^2; g = J^T r = sum r_i u_i; J^T J = sum u_i u_i^T; the residual curvature
+    E = sum_i (r_i / rho_i) u_i^perp u_i^perp^T (grad^2 rho_i = u^perp u^perp^T / rho_i, so the exact
+    Hessian of F is J^T J + E); and the third moments t_pq = sum_i u_x^p u_y^q / rho_i (p + q = 3),
+    from which J^T r''_v = sum_i u_i (u_i^perp . v)^2 / rho_i (the residuals' second derivative
+    along a step v, for the geodesic acceleration) follows for any v without another pass.
+    """
+    c = g1 = g2 = a11 = a12 = a22 = e11 = e12 = e22 = t30 = t21 = t12 = t03 = 0.0
+    for i in range(lo, hi):
+        di = d[i]
+        if not math.isfinite(di):
+            continue
+        dx = x - (a[i, 0] - cx)
+        dy = y - (a[i, 1] - cy)
+        rho = math.sqrt(dx * dx + dy * dy)
+        r = rho - di
+        c += r * r
+        if rho > 0.0:   # at an anchor rho is not differentiable: no gradient from it (as numpy)
+            inv = 1.0 / rho
+            ux = dx * inv
+            uy = dy * inv
+            g1 += r * ux
+            g2 += r * uy
+            a11 += ux * ux
+            a12 += ux * uy
+            a22 += uy * uy
+            s = r * inv
+            e11 += s * uy * uy
+            e12 -= s * ux * uy
+            e22 += s * ux * ux
+            wx = ux * inv
+            wy = uy * inv
+            t30 += wx * ux * ux
+            t21 += wx * ux * uy
+            t12 += wx * uy * uy
+            t03 += wy * uy * uy
+    return c, g1, g2, a11, a12, a22, e11, e12, e22, t30, t21, t12, t03
+
+
+@REFERENCE_KERNELS.register()
+def solve_node_reference(a, d, lo, hi, hx, hy, max_iter, tol):
+    """The oracle of :func:`solve_node` (one pass over the rows per evaluation), kept for the tests.
+
+    Returns (x, y, residual_rms, status, iterations); x, y are NaN unless status is OK.
+    """
+    nan = math.nan
+    # -- usable ranges and the anchors' mean
+    k = 0
+    cx = cy = 0.0
+    for i in range(lo, hi):
+        if math.isfinite(d[i]):
+            k += 1
+            cx += a[i, 0]
+            cy += a[i, 1]
+    if k < 3:
+        return nan, nan, nan, TOO_FEW, 0
+    cx /= k
+    cy /= k
+    # -- scatter matrix (collinearity) and the linear guess's normal equations, centred
+    sxx = syy = sxy = sq = qx = qy = sax = say = 0.0
+    scale = 1.0
+    for i in range(lo, hi):
+        di = d[i]
+        if not math.isfinite(di):
+            continue
+        ux = a[i, 0] - cx
+        uy = a[i, 1] - cy
+        sxx += ux * ux
+        syy += uy * uy
+        sxy += ux * uy
+        q = ux * ux + uy * uy - di * di
+        sq += q
+        qx += ux * q
+        qy += uy * q
+        sax += ux
+        say += uy
+        scale = max(scale, abs(ux), abs(uy), abs(di))
+    tr = sxx + syy
+    disc = math.sqrt(max((sxx - syy) ** 2 + 4.0 * sxy * sxy, 0.0))
+    lmax = 0.5 * (tr + disc)
+    lmin = 0.5 * (tr - disc)
+    ratio = math.sqrt(max(lmin, 0.0) / lmax) if lmax > 0.0 else nan
+    if not ratio > COLLINEAR_TOL:
+        if not (math.isfinite(hx) and math.isfinite(hy)):
+            return nan, nan, nan, COLLINEAR, 0
+        x = hx - cx
+        y = hy - cy
+    else:
+        # 2 (w_i - w_bar) . x = q_i - q_bar  =>  S x = (sum u_i q_i - q_bar sum u_i) / 2
+        qbar = sq / k
+        b1 = 0.5 * (qx - qbar * sax)
+        b2 = 0.5 * (qy - qbar * say)
+        det = sxx * syy - sxy * sxy
+        x = (syy * b1 - sxy * b2) / det
+        y = (sxx * b2 - sxy * b1) / det
+    # -- damped Newton / Levenberg-Marquardt, Nielsen's damping, geodesic acceleration
+    c, g1, g2, a11, a12, a22, e11, e12, e22, t30, t21, t12, t03 = _eval_node_reference(a, d, lo, hi, cx, cy, x, y)
+    if not math.isfinite(c):
+        return nan, nan, nan, NOT_CONVERGED, 0
+    mu = -1.0
+    nu = 2.0
+    it = 0
+    status = NOT_CONVERGED
+    last2 = math.inf                                # squared length of the last accepted step
+    tol2 = (tol * scale) ** 2
+    while it < max_iter:
+        it += 1
+        # exact Hessian when positive definite, else Gauss-Newton's J^T J
+        h11 = a11 + e11
+        h12 = a12 + e12
+        h22 = a22 + e22
+        if not (h11 > 0.0 and h11 * h22 - h12 * h12 > 0.0):
+            h11, h12, h22 = a11, a12, a22
+        if mu < 0.0:
+            mu = max(LM_TAU * max(h11, h22), 1e-300)
+        b11 = h11 + mu
+        b22 = h22 + mu
+        idet = 1.0 / (b11 * b22 - h12 * h12)        # one division for both solves below
+        vx = -(b22 * g1 - h12 * g2) * idet          # the damped Newton step ("velocity")
+        vy = -(b11 * g2 - h12 * g1) * idet
+        vv2 = vx * vx + vy * vy                     # squared lengths: no sqrt on the chain
+        if not (vv2 > tol2):                        # small (or NaN) step: done
+            status = OK if math.isfinite(vx + vy) else NOT_CONVERGED
+            break
+        if last2 < math.inf and vv2 < 0.25 * last2 and vv2 * vv2 <= tol2 * last2:
+            # contracting steps: what remains after this one is about |v|^2 / |v_prev| (exact
+            # for linear convergence, an overestimate for quadratic), below tol: take it, stop
+            x += vx
+            y += vy
+            status = OK
+            break
+        # geodesic acceleration (Transtrum & Sethna 2012): bend the step along a curved valley
+        q1 = vy * vy * t30 - 2.0 * vx * vy * t21 + vx * vx * t12      # J^T r''_v
+        q2 = vy * vy * t21 - 2.0 * vx * vy * t12 + vx * vx * t03
+        ax = -(b22 * q1 - h12 * q2) * idet
+        ay = -(b11 * q2 - h12 * q1) * idet
+        sx, sy = vx, vy
+        if 4.0 * (ax * ax + ay * ay) <= GEODESIC_ALPHA * GEODESIC_ALPHA * vv2:
+            sx += 0.5 * ax
+            sy += 0.5 * ay
+        cn, n1, n2, m11, m12, m22, f11, f12, f22, u30, u21, u12, u03 = \
+            _eval_node_reference(a, d, lo, hi, cx, cy, x + sx, y + sy)
+        # gain ratio: actual reduction of F = c/2 over the model's, L(0) - L(v) = v.(mu v - g)/2
+        pred = 0.5 * (mu * vv2 - (vx * g1 + vy * g2))
+        gain = 0.5 * (c - cn) / pred if pred > 0.0 else -1.0
+        if gain > 0.0 and math.isfinite(cn):
+            x, y, c = x + sx, y + sy, cn
+            g1, g2, a11, a12, a22, e11, e12, e22 = n1, n2, m11, m12, m22, f11, f12, f22
+            t30, t21, t12, t03 = u30, u21, u12, u03
+            t = 2.0 * gain - 1.0
+            mu *= max(1.0 / 3.0, 1.0 - t * t * t)
+            nu = 2.0
+            last2 = sx * sx + sy * sy
+        else:
+            mu *= nu
+            nu *= 2.0
+            last2 = math.inf
+    if status != OK:
+        return nan, nan, math.sqrt(c / k), status, it
+    return x + cx, y + cy, math.sqrt(c / k), status, it
+
+
+@REFERENCE_KERNELS.register()
+def _solve_serial_reference(a, d, offsets, hint, max_iter, tol, pos, resid, status, iters):
+    has_hint = hint.shape[0] > 0
+    for j in range(offsets.shape[0] - 1):
+        hx = hint[j, 0] if has_hint else math.nan
+        hy = hint[j, 1] if has_hint else math.nan
+        x, y, r, s, it = solve_node_reference(a, d, offsets[j], offsets[j + 1], hx, hy, max_iter, tol)
+        pos[j, 0] = x
+        pos[j, 1] = y
+        resid[j] = r
+        status[j] = s
+        iters[j] = it
+
+
+def trilaterate_csr_reference(anchors: ArrayLike, ranges: ArrayLike, offsets: ArrayLike,
+                              x0: ArrayLike | None = None, max_iter: int = MAX_ITER,
+                              tol: float = TOL) -> TrilaterationResult:
+    """:func:`trilaterate_csr` with the previous kernel (:func:`solve_node_reference`), serial: its oracle."""
+    a, d, off, hint = _csr_arrays(anchors, ranges, offsets, x0)
+    n = off.size - 1
+    pos, resid, status, iters = np.empty((n, 2)), np.empty(n), np.empty(n, np.int8), np.empty(n, np.int32)
+    if n:
+        REFERENCE_KERNELS.ensure()
+        _solve_serial_reference(a, d, off, hint, int(max_iter), float(tol), pos, resid, status, iters)
     return TrilaterationResult(position=pos, residual=resid, status=status, iterations=iters)

@@ -1,0 +1,125 @@
+"""The fused kernel (split evaluation, rows read through indices) is bit for bit its previous form.
+
+``trilaterate_csr`` / ``trilaterate_rows`` / ``solve_node`` against ``trilaterate_csr_reference`` /
+``solve_node_reference`` (the kernel as it was: one pass over a node's rows per evaluation), on
+ragged nodes with NaN and infinite ranges, too few rows, anchors on a line (with and without a side
+hint), repeated anchors and nodes exactly on an anchor (rho = 0 at the solution).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skyloc.exceptions import ParameterError
+from skyloc.model import trilateration as tri
+from skyloc.model.kernels import serial_kernels_here
+
+FIELDS = ("position", "residual", "status", "iterations")
+
+
+def _assert_bits(a, b):
+    for f in FIELDS:
+        x, y = getattr(a, f), getattr(b, f)
+        assert x.dtype == y.dtype and x.shape == y.shape, f
+        assert x.tobytes() == y.tobytes(), f      # bit for bit (NaN payloads and signed zeros too)
+
+
+@st.composite
+def _node(draw):
+    """One node's anchors, ranges and hint: exact, noisy, unusable, collinear or degenerate."""
+    k = draw(st.integers(0, 9))
+    kind = draw(st.sampled_from(["plain", "line", "repeat", "on_anchor", "big"]))
+    grid = st.integers(-6, 6)
+    px, py = draw(grid), draw(grid)
+    if kind == "line":      # collinear anchors: COLLINEAR unless hinted
+        sx, sy = draw(st.sampled_from([(1, 0), (0, 1), (1, 1), (2, -1)]))
+        t = np.array([draw(grid) for _ in range(k)], float)
+        a = np.column_stack([sx * t, sy * t]) * 10.0
+    elif kind == "repeat":  # few distinct anchors
+        pts = [(draw(grid), draw(grid)) for _ in range(2)]
+        a = np.array([pts[draw(st.integers(0, 1))] for _ in range(k)], float).reshape(k, 2) * 10.0
+    else:
+        a = np.array([(draw(grid), draw(grid)) for _ in range(k)], float).reshape(k, 2) * 10.0
+    if kind == "on_anchor" and k:
+        px, py = a[0] / 10.0
+    if kind == "big":       # UTM-sized coordinates
+        a = a + [512_345.0, 4_987_654.0]
+        px, py = px + 51_234.5, py + 498_765.4
+    d = np.hypot(a[:, 0] - 10.0 * px, a[:, 1] - 10.0 * py)
+    noise = draw(st.sampled_from([0.0, 0.0, 0.5, 5.0]))
+    if noise:
+        d = d + noise * np.array([draw(st.floats(-1, 1)) for _ in range(k)])
+    for i in range(k):      # unusable ranges, skipped by the kernel
+        d[i] = draw(st.sampled_from([d[i]] * 6 + [math.nan, math.inf, -math.inf]))
+    hint = draw(st.sampled_from([(math.nan, math.nan), (10.0 * px + 3.0, 10.0 * py - 2.0),
+                                 (10.0 * px + 3.0, math.nan)]))
+    return a, d, hint
+
+
+def _csr(nodes):
+    a = np.concatenate([n[0] for n in nodes]).reshape(-1, 2)
+    d = np.concatenate([n[1] for n in nodes])
+    off = np.r_[0, np.cumsum([len(n[1]) for n in nodes])].astype(np.int64)
+    return a, d, off, np.array([n[2] for n in nodes], float).reshape(-1, 2)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_node(), min_size=1, max_size=12), st.booleans(), st.randoms(use_true_random=False))
+def test_kernel_bit_identical_to_reference(nodes, hinted, rnd):
+    a, d, off, hint = _csr(nodes)
+    x0 = hint if hinted else None
+    ref = tri.trilaterate_csr_reference(a, d, off, x0=x0)
+    _assert_bits(tri.trilaterate_csr(a, d, off, x0=x0), ref)
+    # the same nodes as rows of shuffled columns, read through the indices
+    perm = np.arange(len(d))
+    rnd.shuffle(perm)
+    cols = np.empty_like(a)
+    dcol = np.empty_like(d)
+    cols[perm], dcol[perm] = a, d
+    _assert_bits(tri.trilaterate_rows(cols[:, 0], cols[:, 1], dcol, perm, off, x0=x0), ref)
+    # the one-node solver the fused mission kernel calls
+    tri.KERNELS.ensure()
+    tri.REFERENCE_KERNELS.ensure()
+    for j in range(len(nodes)):
+        hx, hy = hint[j] if hinted else (math.nan, math.nan)
+        got = tri.solve_node(a, d, off[j], off[j + 1], hx, hy, tri.MAX_ITER, tri.TOL)
+        want = tri.solve_node_reference(a, d, off[j], off[j + 1], hx, hy, tri.MAX_ITER, tri.TOL)
+        assert np.array(got, float).tobytes() == np.array(want, float).tobytes()
+
+
+@pytest.mark.parametrize("serial", [True, False])
+def test_many_nodes_serial_and_parallel_match_reference(serial):
+    """Above PARALLEL_MIN_NODES (the parallel kernel unless serial), ragged random nodes."""
+    rng = np.random.default_rng(7)
+    n = tri.PARALLEL_MIN_NODES + 100
+    k = rng.integers(0, 40, n)
+    off = np.r_[0, np.cumsum(k)].astype(np.int64)
+    a = rng.uniform(0, 400, (off[-1], 2))
+    p = np.repeat(rng.uniform(0, 400, (n, 2)), k, axis=0)
+    d = np.hypot(*(a - p).T) + rng.normal(0, 0.3, off[-1])
+    d[rng.random(off[-1]) < 0.05] = np.nan
+    rows = rng.permutation(off[-1])
+    cols, dcol = np.empty_like(a), np.empty_like(d)
+    cols[rows], dcol[rows] = a, d
+    serial_kernels_here(serial)
+    try:
+        ref = tri.trilaterate_csr_reference(a, d, off)
+        _assert_bits(tri.trilaterate_csr(a, d, off), ref)
+        _assert_bits(tri.trilaterate_rows(cols[:, 0], cols[:, 1], dcol, rows, off), ref)
+    finally:
+        serial_kernels_here(False)
+
+
+def test_rows_checks_its_arguments():
+    x = np.zeros(4)
+    with pytest.raises(ParameterError, match="rows must index"):
+        tri.trilaterate_rows(x, x, x, np.array([0, 1, 4]), [0, 3])
+    with pytest.raises(ParameterError, match="offsets"):
+        tri.trilaterate_rows(x, x, x, np.array([0, 1, 2]), [0, 2])
+    with pytest.raises(ParameterError, match="columns"):
+        tri.trilaterate_rows(x, x[:3], x, np.array([0]), [0, 1])
+    empty = tri.trilaterate_rows(x, x, x, np.zeros(0, np.int64), [0, 0, 0])
+    assert (empty.status == tri.TOO_FEW).all()
