@@ -337,14 +337,15 @@ def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
     return _solve_rows(a[:, 0], a[:, 1], d, np.empty(0, np.int64), lo, hi, hx, hy, max_iter, tol, buf)
 
 
-@KERNELS.register(nogil=True)   # GIL-free: the strips of a mission run it on several threads
-def _solve_serial(xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
+@KERNELS.register()
+def _solve_nodes(j0, j1, xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
+    """Nodes j0:j1, with one scratch array for all of them (sized to the largest)."""
     has_hint = hint.shape[0] > 0
     most = 0
-    for j in range(offsets.shape[0] - 1):
+    for j in range(j0, j1):
         most = max(most, offsets[j + 1] - offsets[j])
-    buf = np.empty((_COORDS + _TERMS, most))     # one scratch array for every node
-    for j in range(offsets.shape[0] - 1):
+    buf = np.empty((_COORDS + _TERMS, most))
+    for j in range(j0, j1):
         hx = hint[j, 0] if has_hint else math.nan
         hy = hint[j, 1] if has_hint else math.nan
         x, y, r, s, it = _solve_rows(xs, ys, d, rows, offsets[j], offsets[j + 1], hx, hy, max_iter, tol, buf)
@@ -353,21 +354,23 @@ def _solve_serial(xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, sta
         resid[j] = r
         status[j] = s
         iters[j] = it
+
+
+@KERNELS.register(nogil=True)   # GIL-free: the strips of a mission run it on several threads
+def _solve_serial(xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
+    _solve_nodes(0, offsets.shape[0] - 1, xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters)
+
+
+#: Nodes per task of the parallel kernel (each task allocates its scratch array once).
+_NODE_GROUP = 256
 
 
 @KERNELS.register(parallel=True)
 def _solve_parallel(xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
-    has_hint = hint.shape[0] > 0
-    for j in _prange(offsets.shape[0] - 1):
-        hx = hint[j, 0] if has_hint else math.nan
-        hy = hint[j, 1] if has_hint else math.nan
-        buf = np.empty((_COORDS + _TERMS, offsets[j + 1] - offsets[j]))
-        x, y, r, s, it = _solve_rows(xs, ys, d, rows, offsets[j], offsets[j + 1], hx, hy, max_iter, tol, buf)
-        pos[j, 0] = x
-        pos[j, 1] = y
-        resid[j] = r
-        status[j] = s
-        iters[j] = it
+    n = offsets.shape[0] - 1
+    for g in _prange((n + _NODE_GROUP - 1) // _NODE_GROUP):
+        _solve_nodes(g * _NODE_GROUP, min(n, (g + 1) * _NODE_GROUP), xs, ys, d, rows, offsets, hint, max_iter, tol,
+                     pos, resid, status, iters)
 
 
 def trilaterate_csr(anchors: ArrayLike, ranges: ArrayLike, offsets: ArrayLike, x0: ArrayLike | None = None,
