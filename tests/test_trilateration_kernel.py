@@ -3,7 +3,8 @@
 ``trilaterate_csr`` / ``trilaterate_rows`` / ``solve_node`` against ``trilaterate_csr_reference`` /
 ``solve_node_reference`` (the kernel as it was: one pass over a node's rows per evaluation), on
 ragged nodes with NaN and infinite ranges, too few rows, anchors on a line (with and without a side
-hint), repeated anchors and nodes exactly on an anchor (rho = 0 at the solution).
+hint), repeated anchors, nodes exactly on an anchor (rho = 0 at the solution) and rows left out by a
+``skip`` mask.
 """
 
 import math
@@ -80,6 +81,12 @@ def test_kernel_bit_identical_to_reference(nodes, hinted, rnd):
     dcol = np.empty_like(d)
     cols[perm], dcol[perm] = a, d
     _assert_bits(tri.trilaterate_rows(cols[:, 0], cols[:, 1], dcol, perm, off, x0=x0), ref)
+    # rows left out by a mask (a log's outliers) are as unusable ranges to the previous kernel
+    out = np.array([rnd.random() < 0.2 for _ in range(len(d))], bool)
+    skip = np.empty_like(out)
+    skip[perm] = out
+    _assert_bits(tri.trilaterate_rows(cols[:, 0], cols[:, 1], dcol, perm, off, x0=x0, skip=skip),
+                 tri.trilaterate_csr_reference(a, np.where(out, np.nan, d), off, x0=x0))
     # the one-node solver the fused mission kernel calls
     tri.KERNELS.ensure()
     tri.REFERENCE_KERNELS.ensure()
@@ -109,6 +116,11 @@ def test_many_nodes_serial_and_parallel_match_reference(serial):
         ref = tri.trilaterate_csr_reference(a, d, off)
         _assert_bits(tri.trilaterate_csr(a, d, off), ref)
         _assert_bits(tri.trilaterate_rows(cols[:, 0], cols[:, 1], dcol, rows, off), ref)
+        out = rng.random(off[-1]) < 0.1
+        skip = np.empty_like(out)
+        skip[rows] = out
+        _assert_bits(tri.trilaterate_rows(cols[:, 0], cols[:, 1], dcol, rows, off, skip=skip),
+                     tri.trilaterate_csr_reference(a, np.where(out, np.nan, d), off))
     finally:
         serial_kernels_here(False)
 
@@ -119,6 +131,8 @@ def test_rows_checks_its_arguments():
         tri.trilaterate_rows(x, x, x, np.array([0, 1, 4]), [0, 3])
     with pytest.raises(ParameterError, match="offsets"):
         tri.trilaterate_rows(x, x, x, np.array([0, 1, 2]), [0, 2])
+    with pytest.raises(ParameterError, match="skip"):
+        tri.trilaterate_rows(x, x, x, np.array([0, 1, 2]), [0, 3], skip=np.zeros(3, bool))
     with pytest.raises(ParameterError, match="columns"):
         tri.trilaterate_rows(x, x[:3], x, np.array([0]), [0, 1])
     empty = tri.trilaterate_rows(x, x, x, np.zeros(0, np.int64), [0, 0, 0])

@@ -263,13 +263,14 @@ def implied_d_min(precision: float, h: ArrayLike, eps_s: float, gamma_d: float =
 # least squares over ragged groups
 
 def solve_least_squares(wx: np.ndarray, wy: np.ndarray, ground: np.ndarray, offsets: ArrayLike, x0: np.ndarray,
-                        max_batch: int = 2_000_000, rows: np.ndarray | None = None
+                        max_batch: int = 2_000_000, rows: np.ndarray | None = None, skip: np.ndarray | None = None
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (3.8) for each node over its ranges ``offsets[j]:offsets[j+1]`` (CSR).
 
     With ``rows``, node j's ranges are the rows ``rows[offsets[j]:offsets[j+1]]`` of the columns
     ``wx``, ``wy``, ``ground`` (same results as passing ``wx[rows]``, ... without ``rows``, with no
-    gathered copy: the fused kernel reads through them).
+    gathered copy: the fused kernel reads through them); rows marked in ``skip`` (one flag per row of
+    the columns) are left out, as a non-finite range.
 
     With ``skyloc.model.trilateration.trilaterate_rows`` (the fused kernel) when it is installed;
     otherwise nodes are sorted by their number of ranges and solved in batches padded to the batch's
@@ -287,8 +288,10 @@ def solve_least_squares(wx: np.ndarray, wy: np.ndarray, ground: np.ndarray, offs
     if rows is None:
         rows = np.arange(len(ground), dtype=np.int64)
     if fused is not None:
-        res = fused(wx, wy, ground, rows, offsets, x0=x0)
+        res = fused(wx, wy, ground, rows, offsets, x0=x0, skip=skip)
         return res.position, res.status, res.residual
+    if skip is not None:
+        ground = np.where(skip, np.nan, ground)
     wx, wy, ground = wx[rows], wy[rows], ground[rows]
     k = np.diff(offsets)
     n = len(k)
@@ -635,11 +638,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     if fin.size:
         # Eq. (3.8) over every range that is not an outlier
         sub_off, sub_rows = _sub_csr(offsets, fin)
-        keep_rows = ~is_out[sub_rows]
-        kk = np.add.reduceat(keep_rows.astype(np.int64), sub_off[:-1])
-        new_off = np.r_[0, np.cumsum(kk)].astype(np.int64)
-        r2 = sub_rows[keep_rows]
-        p, st, _ = solve_least_squares(wx, wy, ground, new_off, hint[fin], rows=r2)
+        p, st, _ = solve_least_squares(wx, wy, ground, sub_off, hint[fin], rows=sub_rows, skip=is_out)
         fine = (st == OK) & np.isfinite(p).all(1)
         pos[fin[fine]] = p[fine]  # else: the certifying set's estimate stays
         # the constraints of each node's last consensus: only the reference moved (RegionMemo)

@@ -24,9 +24,15 @@ Every solver here does the same three things per node:
 Implementations (same contract, same statuses):
 
 * :func:`trilaterate_csr` -- ragged input in CSR form (anchors and ranges of all nodes
-  concatenated, ``offsets`` delimiting each node), one fused numba kernel per node, everything in
-  registers, parallel over nodes. numba is imported (and the kernel loaded from its on-disk cache,
-  or compiled once) on the first call only, so importing this module stays cheap.
+  concatenated, ``offsets`` delimiting each node), one fused numba kernel per node, parallel over
+  nodes. The kernel copies a node's usable ranges once into a scratch array (centred once), then
+  evaluates each iterate in two loops: every range's terms (vectorized), then their sums in range
+  order. numba is imported (and the kernel loaded from its on-disk cache, or compiled once) on the
+  first call only, so importing this module stays cheap.
+* :func:`trilaterate_rows` -- the same for nodes given as row indices into columns (a range log's
+  bucket): the kernel reads through the indices, nothing is gathered.
+* :func:`trilaterate_csr_reference` -- the previous kernel (one pass over a node's rows per
+  evaluation, :func:`solve_node_reference`): the bit-for-bit oracle of the two above.
 * :func:`trilaterate` -- the padded ``(n, k, 2)`` API with a ``mask``; a thin wrapper that views
   the padded arrays as CSR (masked ranges become NaN, which the kernel skips) and calls the kernel.
 * :func:`trilaterate_numpy` -- the same algorithm vectorized in numpy over the node axis: the
@@ -117,20 +123,22 @@ _COORDS, _TERMS = 3, 13
 
 
 @KERNELS.register()
-def _load_node(xs, ys, d, rows, lo, hi, buf):
+def _load_node(xs, ys, d, rows, skip, lo, hi, buf):
     """Copy the usable ranges of the entries ``lo:hi`` into ``buf[0:3, :k]``; return k and the anchor sums.
 
     Entry t is row ``rows[t]`` of ``xs``, ``ys``, ``d`` (row t itself when ``rows`` is empty: the
     plain CSR case), so a caller holding a bucket's columns gathers nothing. A range is usable when
-    finite; the sums run in row order, as :func:`solve_node_reference`'s first pass.
+    finite and its row not marked in ``skip`` (when given, i.e. non-empty); the sums run in row
+    order, as :func:`solve_node_reference`'s first pass.
     """
     has_rows = rows.shape[0] > 0
+    has_skip = skip.shape[0] > 0
     k = 0
     cx = cy = 0.0
     for t in range(lo, hi):
         i = rows[t] if has_rows else t
         di = d[i]
-        if math.isfinite(di):
+        if math.isfinite(di) and not (has_skip and skip[i]):
             ax = xs[i]
             ay = ys[i]
             buf[0, k] = ax
@@ -320,9 +328,9 @@ def _solve_loaded(buf, k, cx, cy, hx, hy, max_iter, tol):
 
 
 @KERNELS.register()
-def _solve_rows(xs, ys, d, rows, lo, hi, hx, hy, max_iter, tol, buf):
+def _solve_rows(xs, ys, d, rows, skip, lo, hi, hx, hy, max_iter, tol, buf):
     """One node over the entries ``lo:hi`` (through ``rows``, see :func:`_load_node`), scratch ``buf``."""
-    k, cx, cy = _load_node(xs, ys, d, rows, lo, hi, buf)
+    k, cx, cy = _load_node(xs, ys, d, rows, skip, lo, hi, buf)
     return _solve_loaded(buf, k, cx, cy, hx, hy, max_iter, tol)
 
 
@@ -334,11 +342,12 @@ def solve_node(a, d, lo, hi, hx, hy, max_iter, tol):
     x, y are NaN unless status is OK. Bit for bit :func:`solve_node_reference`.
     """
     buf = np.empty((_COORDS + _TERMS, max(hi - lo, 0)))
-    return _solve_rows(a[:, 0], a[:, 1], d, np.empty(0, np.int64), lo, hi, hx, hy, max_iter, tol, buf)
+    return _solve_rows(a[:, 0], a[:, 1], d, np.empty(0, np.int64), np.empty(0, np.bool_), lo, hi, hx, hy,
+                       max_iter, tol, buf)
 
 
 @KERNELS.register()
-def _solve_nodes(j0, j1, xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
+def _solve_nodes(j0, j1, xs, ys, d, rows, skip, offsets, hint, max_iter, tol, pos, resid, status, iters):
     """Nodes j0:j1, with one scratch array for all of them (sized to the largest)."""
     has_hint = hint.shape[0] > 0
     most = 0
@@ -348,7 +357,7 @@ def _solve_nodes(j0, j1, xs, ys, d, rows, offsets, hint, max_iter, tol, pos, res
     for j in range(j0, j1):
         hx = hint[j, 0] if has_hint else math.nan
         hy = hint[j, 1] if has_hint else math.nan
-        x, y, r, s, it = _solve_rows(xs, ys, d, rows, offsets[j], offsets[j + 1], hx, hy, max_iter, tol, buf)
+        x, y, r, s, it = _solve_rows(xs, ys, d, rows, skip, offsets[j], offsets[j + 1], hx, hy, max_iter, tol, buf)
         pos[j, 0] = x
         pos[j, 1] = y
         resid[j] = r
@@ -357,8 +366,9 @@ def _solve_nodes(j0, j1, xs, ys, d, rows, offsets, hint, max_iter, tol, pos, res
 
 
 @KERNELS.register(nogil=True)   # GIL-free: the strips of a mission run it on several threads
-def _solve_serial(xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
-    _solve_nodes(0, offsets.shape[0] - 1, xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters)
+def _solve_serial(xs, ys, d, rows, skip, offsets, hint, max_iter, tol, pos, resid, status, iters):
+    _solve_nodes(0, offsets.shape[0] - 1, xs, ys, d, rows, skip, offsets, hint, max_iter, tol, pos, resid, status,
+                 iters)
 
 
 #: Nodes per task of the parallel kernel (each task allocates its scratch array once).
@@ -366,11 +376,11 @@ _NODE_GROUP = 256
 
 
 @KERNELS.register(parallel=True)
-def _solve_parallel(xs, ys, d, rows, offsets, hint, max_iter, tol, pos, resid, status, iters):
+def _solve_parallel(xs, ys, d, rows, skip, offsets, hint, max_iter, tol, pos, resid, status, iters):
     n = offsets.shape[0] - 1
     for g in _prange((n + _NODE_GROUP - 1) // _NODE_GROUP):
-        _solve_nodes(g * _NODE_GROUP, min(n, (g + 1) * _NODE_GROUP), xs, ys, d, rows, offsets, hint, max_iter, tol,
-                     pos, resid, status, iters)
+        _solve_nodes(g * _NODE_GROUP, min(n, (g + 1) * _NODE_GROUP), xs, ys, d, rows, skip, offsets, hint, max_iter,
+                     tol, pos, resid, status, iters)
 
 
 def trilaterate_csr(anchors: ArrayLike, ranges: ArrayLike, offsets: ArrayLike, x0: ArrayLike | None = None,
@@ -410,16 +420,18 @@ def trilaterate_csr(anchors: ArrayLike, ranges: ArrayLike, offsets: ArrayLike, x
         On inconsistent shapes or offsets.
     """
     a, d, off, hint = _csr_arrays(anchors, ranges, offsets, x0)
-    return _solve(a[:, 0], a[:, 1], d, np.empty(0, np.int64), off, hint, max_iter, tol)
+    return _solve(a[:, 0], a[:, 1], d, np.empty(0, np.int64), np.empty(0, np.bool_), off, hint, max_iter, tol)
 
 
 def trilaterate_rows(xs: ArrayLike, ys: ArrayLike, ranges: ArrayLike, rows: ArrayLike, offsets: ArrayLike,
-                     x0: ArrayLike | None = None, max_iter: int = MAX_ITER, tol: float = TOL) -> TrilaterationResult:
+                     x0: ArrayLike | None = None, max_iter: int = MAX_ITER, tol: float = TOL,
+                     skip: ArrayLike | None = None) -> TrilaterationResult:
     """:func:`trilaterate_csr` of the rows ``rows`` of columns, without gathering them.
 
     Node j owns the rows ``rows[offsets[j]:offsets[j + 1]]`` of ``xs``, ``ys`` (its ground
     waypoints) and ``ranges``: the result is bit for bit that of ``trilaterate_csr(column_stack([xs[rows],
     ys[rows]]), ranges[rows], offsets, x0)``, with no gathered copy (the kernel reads through ``rows``).
+    Rows marked in ``skip`` are left out as an unusable (non-finite) range would be.
 
     Parameters
     ----------
@@ -435,6 +447,8 @@ def trilaterate_rows(xs: ArrayLike, ys: ArrayLike, ranges: ArrayLike, rows: Arra
         Iterations per node before NOT_CONVERGED (see :func:`trilaterate_csr`).
     tol : float
         Relative step tolerance (see :func:`trilaterate_csr`).
+    skip : (m,) bool, optional
+        Rows to leave out (e.g. a range log's outliers), without building new offsets.
 
     Returns
     -------
@@ -454,9 +468,12 @@ def trilaterate_rows(xs: ArrayLike, ys: ArrayLike, ranges: ArrayLike, rows: Arra
                              f"{d.shape} and {r.shape}.")
     if r.size and (r.min() < 0 or r.max() >= x.size):
         raise ParameterError("trilaterate_rows's rows must index the columns (0 <= rows < len(ranges)).")
+    sk = np.empty(0, np.bool_) if skip is None else np.ascontiguousarray(skip, dtype=np.bool_)
+    if skip is not None and sk.shape != x.shape:
+        raise ParameterError(f"trilaterate_rows's skip must be one flag per row of the columns; got {sk.shape}.")
     off, hint = _offsets_and_hint(offsets, x0, r.size, "trilaterate_rows")
     # (an empty ``rows`` reads as "the identity" in the kernel: harmless, every node then has no entry)
-    return _solve(x, y, d, r, off, hint, max_iter, tol)
+    return _solve(x, y, d, r, sk, off, hint, max_iter, tol)
 
 
 def _offsets_and_hint(offsets, x0, m, who):
@@ -478,8 +495,8 @@ def _csr_arrays(anchors, ranges, offsets, x0):
     return a, d, off, hint
 
 
-def _solve(xs, ys, d, rows, off, hint, max_iter, tol):
-    """Run the kernel on node entries (rows of ``xs``, ``ys``, ``d`` through ``rows``, or themselves)."""
+def _solve(xs, ys, d, rows, skip, off, hint, max_iter, tol):
+    """Run the kernel on node entries (rows of ``xs``, ``ys``, ``d`` through ``rows``, or themselves; ``skip``)."""
     n = off.size - 1
     pos = np.empty((n, 2))
     resid = np.empty(n)
@@ -487,7 +504,7 @@ def _solve(xs, ys, d, rows, off, hint, max_iter, tol):
     iters = np.empty(n, np.int32)
     if n:
         KERNELS.ensure()
-        args = (xs, ys, d, rows, off, hint, int(max_iter), float(tol), pos, resid, status, iters)
+        args = (xs, ys, d, rows, skip, off, hint, int(max_iter), float(tol), pos, resid, status, iters)
         # a strip of a mission on its own thread (serial_kernels_here) runs the serial kernel:
         # the parallel one would queue the strips behind parallel_lock()
         if n >= PARALLEL_MIN_NODES and not serial_kernels():
