@@ -137,3 +137,33 @@ def test_rows_checks_its_arguments():
         tri.trilaterate_rows(x, x[:3], x, np.array([0]), [0, 1])
     empty = tri.trilaterate_rows(x, x, x, np.zeros(0, np.int64), [0, 0, 0])
     assert (empty.status == tri.TOO_FEW).all()
+
+
+@pytest.mark.parametrize("fused", [True, False])
+def test_solve_least_squares_rows_and_skip_are_the_gathered_solve(monkeypatch, fused):
+    """localize's caller: columns + rows + skip give the bytes of the gathered, outlier-free solve.
+
+    Without the fused kernel (``fused=False``: ``trilaterate_rows`` missing) the padded fallback runs.
+    """
+    from skyloc.localize.solve import solve_least_squares
+
+    rng = np.random.default_rng(11)
+    n, m = 400, 30_000
+    wx, wy = rng.uniform(0, 300, m), rng.uniform(0, 300, m)
+    ground = rng.uniform(5, 200, m)
+    ground[rng.random(m) < 0.02] = np.nan
+    k = rng.integers(0, 25, n)
+    off = np.r_[0, np.cumsum(k)].astype(np.int64)
+    rows = rng.integers(0, m, off[-1])
+    skip = rng.random(m) < 0.2
+    hint = np.full((n, 2), np.nan)
+    keep = ~skip[rows]
+    kept_off = np.r_[0, np.cumsum(np.bincount(np.repeat(np.arange(n), k)[keep], minlength=n))].astype(np.int64)
+    r = rows[keep]
+    want = tri.trilaterate_csr_reference(np.column_stack([wx[r], wy[r]]), ground[r], kept_off, x0=hint)
+    if not fused:
+        monkeypatch.delattr(tri, "trilaterate_rows")
+    pos, status, resid = solve_least_squares(wx, wy, ground, off, hint, rows=rows, skip=skip)
+    assert pos.tobytes() == want.position.tobytes()
+    assert status.tobytes() == want.status.tobytes()
+    assert resid.tobytes() == want.residual.tobytes()
