@@ -11,6 +11,7 @@ time and memory of just *reading* the log with pandas in one piece (``pandas.rea
 and after each localization, and with pyarrow (``pyarrow.csv.read_csv``, issue 27's reference)
 (the machine is shared: the ratio is the number to compare, with the
 load average printed beside it). Every node's truth is checked against its certified bound.
+skyloc's modules are compiled to bytecode first, as an installed copy's are (:func:`compiled_bytecode`).
 """
 
 from __future__ import annotations
@@ -108,6 +109,20 @@ def make_log(path: Path, truth_path: Path, rows: int, per_node: int, seed: int =
     return {"nodes": n, "rows": n * per_node, "nlos": nlos_total}  # rows: before the below-altitude ones
 
 
+def compiled_bytecode() -> None:
+    """Compile skyloc's modules to bytecode once, as ``pip install`` does for an installed package.
+
+    A checkout run with PYTHONDONTWRITEBYTECODE set (as in some sandboxes) would otherwise compile
+    every skyloc source again in each fresh process (~0.08 s of the imports), which no installed
+    copy does; numpy, numba and pyarrow are compiled at their install.
+    """
+    import compileall
+
+    import skyloc
+
+    compileall.compile_dir(Path(skyloc.__file__).parent, quiet=1)
+
+
 def run(kind: str, log: Path, truth: Path, workers: str = "auto") -> dict:
     r = subprocess.run([sys.executable, "-c", CHILD, kind, str(log), str(truth), workers], capture_output=True,
                        text=True)
@@ -126,6 +141,7 @@ def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False, repeat
         info = make_log(log, truth, rows, per_node)
         print(f"wrote {log} ({info['rows']:,} rows, {info['nodes']:,} nodes, {info['nlos']:,} NLOS) "
               f"in {time.perf_counter() - t:.0f} s; {log.stat().st_size / 1e6:.0f} MB")
+    compiled_bytecode()
     for rep in range(repeat):
         load0 = os.getloadavg()[0]
         ref = run("read", log, truth)
