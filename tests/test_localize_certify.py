@@ -345,7 +345,7 @@ def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, gene
     ref = P + rng.normal(0, 0.5, 2)
     nc, nl = len(circ), len(lin)
     cap = C._capacity(nc, nl)
-    X, Y, V, Cs, t, G, GI, out, amb, K, KM, KI, _ = C._scratch(cap + 3 * nc, max(nc, 1))
+    X, Y, V, Cs, t, G, GI, out, amb, MK, K, KM, KI, _ = C._scratch(cap + 3 * nc, max(nc, 1))
     mf = C._pair_slots(circ, lin, Cs, X, Y, V)
     m = C._ref_slots(circ, ref[0], ref[1], X, Y, V, mf)
     cand = C._node_candidates(circ, lin, ref[0], ref[1])
@@ -360,7 +360,7 @@ def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, gene
     extra = np.r_[on, np.nextafter(on, np.inf), np.nextafter(on, -np.inf)]
     X[m:m + len(extra)], Y[m:m + len(extra)], V[m:m + len(extra)] = extra[:, 0], extra[:, 1], True
     m += len(extra)
-    na = C._accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, 0)
+    na = C._accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, t, G, GI, out, amb, MK, K, KM, KI, 0)
     want = {}
     for c in range(m):
         if V[c]:

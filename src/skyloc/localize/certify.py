@@ -408,42 +408,44 @@ def _pair_slots(circ, lines, C, X, Y, V):
     floating-point operations (the same values bit for bit), each pair in a fixed slot of ``X``, ``Y``
     (``V`` False where :func:`_node_candidates` skips the pair: concentric circles, parallel lines),
     so that the loops have no branch (``error_model="numpy"``: a skipped pair's division by zero
-    gives inf or nan, flagged by ``V``, and no check precedes every division; numba does not
-    vectorise them, and forcing it was slower); ``C`` is scratch for the circles' columns.
-    Returns the number of slots.
+    gives inf or nan, flagged by ``V``, and no check precedes every division). The circle pairs
+    first get their operands in columns of ``C`` (scratch, (6, >= nc (nc - 1) / 2)), then one flat
+    loop over all of them computes the points: it vectorises (its square roots and divisions 4
+    at a time), where a loop per circle (~16 pairs) did not pay. Returns the number of slots.
     """
     nc = circ.shape[0]
     nl = lines.shape[0]
-    for a in range(nc):
-        C[0, a], C[1, a], C[2, a] = circ[a, 0], circ[a, 1], circ[a, 2]
-    cx, cy, cr = C[0], C[1], C[2]
     npair = nc * (nc - 1) // 2
+    pxa, pya, pra, pdx, pdy, prb = C[0], C[1], C[2], C[3], C[4], C[5]
     base = 0
     for a in range(nc):
-        xa, ya, ra = cx[a], cy[a], cr[a]
+        xa, ya, ra = circ[a, 0], circ[a, 1], circ[a, 2]
         for b in range(a + 1, nc):
             i = base + b - a - 1
-            dx = cx[b] - xa
-            dy = cy[b] - ya
-            d = math.sqrt(dx * dx + dy * dy)
-            V[i] = V[npair + i] = not d <= 1e-12
-            rb = cr[b]
-            along = (ra * ra - rb * rb + d * d) / (2.0 * d)
-            h2 = ra * ra - along * along
-            # Clamped: a near-tangent pair still yields its (approximate) contact point; points
-            # that are not in the region are discarded by the membership test anyway.
-            h = math.sqrt(h2) if h2 > 0.0 else 0.0
-            mx = xa + along * dx / d
-            my = ya + along * dy / d
-            X[i] = mx - h * dy / d
-            Y[i] = my + h * dx / d
-            X[npair + i] = mx + h * dy / d
-            Y[npair + i] = my - h * dx / d
+            pxa[i], pya[i], pra[i] = xa, ya, ra
+            pdx[i] = circ[b, 0] - xa
+            pdy[i] = circ[b, 1] - ya
+            prb[i] = circ[b, 2]
         base += nc - a - 1
+    for i in range(npair):
+        xa, ya, ra, dx, dy, rb = pxa[i], pya[i], pra[i], pdx[i], pdy[i], prb[i]
+        d = math.sqrt(dx * dx + dy * dy)
+        V[i] = V[npair + i] = not d <= 1e-12
+        along = (ra * ra - rb * rb + d * d) / (2.0 * d)
+        h2 = ra * ra - along * along
+        # Clamped: a near-tangent pair still yields its (approximate) contact point; points
+        # that are not in the region are discarded by the membership test anyway.
+        h = math.sqrt(h2) if h2 > 0.0 else 0.0
+        mx = xa + along * dx / d
+        my = ya + along * dy / d
+        X[i] = mx - h * dy / d
+        Y[i] = my + h * dx / d
+        X[npair + i] = mx + h * dy / d
+        Y[npair + i] = my - h * dx / d
     k = 2 * npair
     ncl = nc * nl
     for a in range(nc):
-        xa, ya, ra = cx[a], cy[a], cr[a]
+        xa, ya, ra = circ[a, 0], circ[a, 1], circ[a, 2]
         for m in range(nl):
             nx, ny, nb = lines[m, 0], lines[m, 1], lines[m, 2]
             t = nx * xa + ny * ya - nb
@@ -607,7 +609,7 @@ def _upper_diagonals(circ, cbit, tau):
 
 
 @njit(cache=True)
-def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, nk):
+def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, MK, K, KM, KI, nk):
     """:func:`_classify` of the candidate slots ``lo:hi``; appends the accepted ones to K, KM, KI.
 
     The same (accepted, mask) as :func:`_classify` for every slot, by the cheapest sure test. Out of
@@ -622,12 +624,14 @@ def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, 
     """
     x0, x1, y0, y1 = _upper_box(circ, cb, tau)
     s0, s1, d0, d1 = _upper_diagonals(circ, cb, tau)
-    n = 0
-    for c in range(lo, hi):  # branch-free compaction of the slots in the box
+    for c in range(lo, hi):  # the slots in the boxes (``amb`` as scratch: it vectorises)
         px, py = X[c], Y[c]
         sp, dp = px + py, px - py
-        G[0, n], G[1, n], GI[n] = px, py, c
-        n += V[c] & ~((px < x0) | (px > x1) | (py < y0) | (py > y1) | (sp < s0) | (sp > s1) | (dp < d0) | (dp > d1))
+        amb[c] = V[c] & ~((px < x0) | (px > x1) | (py < y0) | (py > y1) | (sp < s0) | (sp > s1) | (dp < d0) | (dp > d1))
+    n = 0
+    for c in range(lo, hi):  # branch-free compaction
+        G[0, n], G[1, n], GI[n] = X[c], Y[c], c
+        n += amb[c]
     nh, ns, general = _sure_tests(circ, cb, tau, t)
     gx, gy = G[0, :n], G[1, :n]
     out[:n] = general
@@ -640,27 +644,35 @@ def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, 
             d2 = dx * dx + dy * dy
             out[i] |= d2 > uhi
             amb[i] |= d2 >= ulo
-    for i in range(n):
+    if general:
+        for i in range(n):
+            o, mk = _classify(gx[i], gy[i], circ, cb, lin, lb, tau)
+            if o:
+                K[nk, 0], K[nk, 1], KM[nk], KI[nk] = gx[i], gy[i], mk, GI[i]
+                nk += 1
+        return nk
+    n2 = 0
+    for i in range(n):  # in place, branch-free: the points not surely outside an upper disc
+        gx[n2], gy[n2], GI[n2], amb[n2] = gx[i], gy[i], GI[i], amb[i]
+        n2 += not out[i]
+    mk = MK[:n2]
+    mk[:] = 0
+    for v in range(ns):  # the lower circles' mask bits and bands, one circle at a time (vectorises)
+        vx, vy, vlo, vhi, vb = t[4, v], t[5, v], t[6, v], t[7, v], np.int64(t[8, v])
+        for i in range(n2):
+            dx = gx[i] - vx
+            dy = gy[i] - vy
+            d2 = dx * dx + dy * dy
+            mk[i] |= np.int64(d2 < vlo) << vb
+            amb[i] |= (d2 >= vlo) & (d2 <= vhi)
+    for i in range(n2):
         px, py = gx[i], gy[i]
-        if general:
-            o, mk = _classify(px, py, circ, cb, lin, lb, tau)
-        elif out[i]:
-            continue        # surely outside an upper disc: _classify would return (False, 0)
+        if amb[i]:
+            o, m_ = _classify(px, py, circ, cb, lin, lb, tau)
         else:
-            mk = 0
-            am = amb[i]
-            for v in range(ns):
-                dx = px - t[4, v]
-                dy = py - t[5, v]
-                d2 = dx * dx + dy * dy
-                mk |= np.int64(d2 < t[6, v]) << np.int64(t[8, v])
-                am |= (d2 >= t[6, v]) & (d2 <= t[7, v])
-            if am:
-                o, mk = _classify(px, py, circ, cb, lin, lb, tau)
-            else:
-                o, mk = _line_mask(px, py, lin, lb, tau, mk)
+            o, m_ = _line_mask(px, py, lin, lb, tau, mk[i])
         if o:
-            K[nk, 0], K[nk, 1], KM[nk], KI[nk] = px, py, mk, GI[i]
+            K[nk, 0], K[nk, 1], KM[nk], KI[nk] = px, py, m_, GI[i]
             nk += 1
     return nk
 
@@ -668,9 +680,11 @@ def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, 
 @njit(cache=True)
 def _scratch(cap, most):
     """Scratch arrays of :func:`_accept` for nodes of at most ``cap`` candidates and ``most`` circles."""
-    return (np.empty(cap), np.empty(cap), np.empty(cap, np.bool_), np.empty((3, most)), np.empty((9, most)),
+    return (np.empty(cap), np.empty(cap), np.empty(cap, np.bool_), np.empty((6, most * (most - 1) // 2)),
+            np.empty((9, most)),
             np.empty((2, cap)), np.empty(cap, np.int64), np.empty(cap, np.bool_), np.empty(cap, np.bool_),
-            np.empty((cap, 2)), np.empty(cap, np.int64), np.empty(cap, np.int64), np.ones(cap, np.bool_))
+            np.empty(cap, np.int64), np.empty((cap, 2)), np.empty(cap, np.int64), np.empty(cap, np.int64),
+            np.ones(cap, np.bool_))
 
 
 @njit(cache=True)
@@ -718,7 +732,7 @@ def _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, toler
         nc = coff[j + 1] - coff[j]
         most = max(most, nc)
         cap = max(cap, _capacity(nc, loff[j + 1] - loff[j]))
-    X, Y, V, C, t, G, GI, out, amb, K, KM, KI, yes = _scratch(cap, most)
+    X, Y, V, C, t, G, GI, out, amb, MK, K, KM, KI, yes = _scratch(cap, most)
     kxy = np.empty((64 * n if memo else 0, 2))
     kmask = np.empty(kxy.shape[0], np.int64)
     koff = np.zeros(n + 1, np.int64)
@@ -731,7 +745,7 @@ def _region(circles, cbit, coff, lines, lbit, loff, ref, given, use_given, toler
         rx, ry = ref[j, 0], ref[j, 1]
         mf = _pair_slots(circ, lin, C, X, Y, V)
         m = _ref_slots(circ, rx, ry, X, Y, V, mf)
-        na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, t, G, GI, out, amb, K, KM, KI, 0)
+        na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, t, G, GI, out, amb, MK, K, KM, KI, 0)
         if memo:
             kxy, kmask, nk = _store(kxy, kmask, nk, K, KM, KI, na, mf)
             koff[j + 1] = nk
@@ -828,7 +842,7 @@ def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, 
         nc = coff[j + 1] - coff[j]
         most = max(most, nc)
         cap = max(cap, koff[j + 1] - koff[j] + 2 * nc + 1)
-    X, Y, V, _, tests, G, GI, out, amb, K, KM, KI, yes = _scratch(cap, most)
+    X, Y, V, _, tests, G, GI, out, amb, MK, K, KM, KI, yes = _scratch(cap, most)
     for t in range(q):
         j = idx[t]
         circ = circles[coff[j]:coff[j + 1]]
@@ -841,7 +855,7 @@ def region_bound_memo(circles, cbit, coff, lines, lbit, loff, kxy, kmask, koff, 
             K[c, 0], K[c, 1] = kxy[koff[j] + c, 0], kxy[koff[j] + c, 1]
             KM[c] = kmask[koff[j] + c]
         m = _ref_slots(circ, rx, ry, X, Y, V, 0)
-        na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, tests, G, GI, out, amb, K, KM, KI, mf)
+        na = _accept(X, Y, V, 0, m, circ, cb, lin, lb, tau, tests, G, GI, out, amb, MK, K, KM, KI, mf)
         found, best, uniq, feas, far = _consensus_bound(yes[:na], KM[:na], K[:na], rx, ry, given[t], use_given[t],
                                                         tolerate)
         if not found:
