@@ -345,7 +345,7 @@ def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, gene
     ref = P + rng.normal(0, 0.5, 2)
     nc, nl = len(circ), len(lin)
     cap = C._capacity(nc, nl)
-    X, Y, V, Cs, t, G, GI, out, amb, MK, K, KM, KI, _ = C._scratch(cap + 3 * nc, max(nc, 1))
+    X, Y, V, Cs, t, G, GI, out, amb, MK, K, KM, KI, _ = C._scratch(cap + 51 * nc, max(nc, 1))
     mf = C._pair_slots(circ, lin, Cs, X, Y, V)
     m = C._ref_slots(circ, ref[0], ref[1], X, Y, V, mf)
     cand = C._node_candidates(circ, lin, ref[0], ref[1])
@@ -357,6 +357,12 @@ def test_sure_classification_is_classify_bit_for_bit(seed, k, orient, snap, gene
     phi = rng.uniform(0, 2 * np.pi, nc)
     rad = circ[:, 2] + np.where(circ[:, 3] > 0, 1, -1) * tau * (1 + circ[:, 2])
     on = np.column_stack([circ[:, 0] + rad * np.cos(phi), circ[:, 1] + rad * np.sin(phi)])
+    # and where the boxes of _accept touch the discs: the normals of the 16-gon (_upper_box,
+    # _upper_diagonals, _upper_skews)
+    normals = np.arctan2(*np.array([[0, 1], [1, 0], [1, 1], [1, -1], [1, 2], [2, 1], [-1, 2], [-2, 1]]).T)
+    ang = np.r_[normals, normals + np.pi]
+    on = np.r_[on, (circ[:, None, :2] + rad[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], 1)[None]
+                    ).reshape(-1, 2)]
     extra = np.r_[on, np.nextafter(on, np.inf), np.nextafter(on, -np.inf)]
     X[m:m + len(extra)], Y[m:m + len(extra)], V[m:m + len(extra)] = extra[:, 0], extra[:, 1], True
     m += len(extra)

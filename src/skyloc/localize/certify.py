@@ -609,6 +609,30 @@ def _upper_diagonals(circ, cbit, tau):
 
 
 @njit(cache=True)
+def _upper_skews(circ, cbit, tau):
+    """:func:`_upper_box` turned by about 26.6 and 63.4 degrees: bounds on 2x + y, x + 2y, 2x - y, x - 2y.
+
+    With :func:`_upper_box` and :func:`_upper_diagonals` a 16-gon around the never-dropped upper
+    discs (152 instead of 264 points per node left on the benchmark log). The disc of centre c and
+    widened radius g holds |(2x + y) - (2cx + cy)| <= sqrt(5) g (and the like); the margin adds
+    1e-9 (1 + 2|cx| + 2|cy| + g) for the rounding of the sums (a few 1e-16 relative), so only
+    refused points fall outside. Returns the lower bounds of the four, then the upper ones.
+    """
+    k0 = k1 = k2 = k3 = -np.inf
+    h0 = h1 = h2 = h3 = np.inf
+    for a in range(circ.shape[0]):
+        if circ[a, 3] > 0 and cbit[a] < 0:
+            r = circ[a, 2]
+            cx, cy = circ[a, 0], circ[a, 1]
+            g = (r + tau * (1.0 + r)) * (1.0 + 1e-9) + 1e-9
+            g5 = g * math.sqrt(5.0) * (1.0 + 1e-9) + 1e-9 * (1.0 + 2.0 * abs(cx) + 2.0 * abs(cy) + g)
+            p0, p1, p2, p3 = 2.0 * cx + cy, cx + 2.0 * cy, 2.0 * cx - cy, cx - 2.0 * cy
+            k0, k1, k2, k3 = max(k0, p0 - g5), max(k1, p1 - g5), max(k2, p2 - g5), max(k3, p3 - g5)
+            h0, h1, h2, h3 = min(h0, p0 + g5), min(h1, p1 + g5), min(h2, p2 + g5), min(h3, p3 + g5)
+    return k0, k1, k2, k3, h0, h1, h2, h3
+
+
+@njit(cache=True)
 def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, MK, K, KM, KI, nk):
     """:func:`_classify` of the candidate slots ``lo:hi``; appends the accepted ones to K, KM, KI.
 
@@ -624,10 +648,14 @@ def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, MK, K, 
     """
     x0, x1, y0, y1 = _upper_box(circ, cb, tau)
     s0, s1, d0, d1 = _upper_diagonals(circ, cb, tau)
+    k0, k1, k2, k3, h0, h1, h2, h3 = _upper_skews(circ, cb, tau)
     for c in range(lo, hi):  # the slots in the boxes (``amb`` as scratch: it vectorises)
         px, py = X[c], Y[c]
         sp, dp = px + py, px - py
-        amb[c] = V[c] & ~((px < x0) | (px > x1) | (py < y0) | (py > y1) | (sp < s0) | (sp > s1) | (dp < d0) | (dp > d1))
+        q0, q1, q2, q3 = 2.0 * px + py, px + 2.0 * py, 2.0 * px - py, px - 2.0 * py
+        amb[c] = V[c] & ~((px < x0) | (px > x1) | (py < y0) | (py > y1) | (sp < s0) | (sp > s1) | (dp < d0)
+                          | (dp > d1) | (q0 < k0) | (q0 > h0) | (q1 < k1) | (q1 > h1) | (q2 < k2) | (q2 > h2)
+                          | (q3 < k3) | (q3 > h3))
     n = 0
     for c in range(lo, hi):  # branch-free compaction
         G[0, n], G[1, n], GI[n] = X[c], Y[c], c

@@ -253,21 +253,28 @@ def _select_node(out, lo, hi, b, key, wx, wy, per_bin, off_line, taken, slot_key
     """Columns of one node (``out``, all -1 on entry) from its rows lo..hi of ``b``, ``key``, ``wx``, ``wy``."""
     nb = N_BINS * per_bin
     slot_key[:] = np.inf
-    for i in range(lo, hi):
-        base = b[i] * per_bin
-        # insert into the bin's sorted slots (stable: after equal keys)
-        pos = -1
-        for q in range(per_bin):
-            if out[base + q] < 0 or key[i] < slot_key[base + q]:
-                pos = q
-                break
-        if pos < 0:
-            continue
-        for q in range(per_bin - 1, pos, -1):
-            out[base + q] = out[base + q - 1]
-            slot_key[base + q] = slot_key[base + q - 1]
-        out[base + pos] = i
-        slot_key[base + pos] = key[i]
+    if per_bin == 1:  # one slot per bin (the default): the insertion below, cut down (the same picks)
+        for i in range(lo, hi):
+            q = b[i]
+            if key[i] < slot_key[q] or out[q] < 0:
+                out[q] = i
+                slot_key[q] = key[i]
+    else:
+        for i in range(lo, hi):
+            base = b[i] * per_bin
+            # insert into the bin's sorted slots (stable: after equal keys)
+            pos = -1
+            for q in range(per_bin):
+                if out[base + q] < 0 or key[i] < slot_key[base + q]:
+                    pos = q
+                    break
+            if pos < 0:
+                continue
+            for q in range(per_bin - 1, pos, -1):
+                out[base + q] = out[base + q - 1]
+                slot_key[base + q] = slot_key[base + q - 1]
+            out[base + pos] = i
+            slot_key[base + pos] = key[i]
     c = 0
     mx = 0.0
     my = 0.0
