@@ -637,14 +637,15 @@ def _accept(X, Y, V, lo, hi, circ, cb, lin, lb, tau, t, G, GI, out, amb, MK, K, 
     """:func:`_classify` of the candidate slots ``lo:hi``; appends the accepted ones to K, KM, KI.
 
     The same (accepted, mask) as :func:`_classify` for every slot, by the cheapest sure test. Out of
-    the box of :func:`_upper_box` or its turned twin (:func:`_upper_diagonals`): refused. The rest,
-    gathered (``G``, ``GI``), meets branch-free passes (numba vectorises them over the candidates)
-    over the squared-distance thresholds :func:`_sure_tests` puts in ``t`` (the squared distances
-    are :func:`_classify`'s own expressions): beyond an upper disc's hi, refused; within every lo
-    and no lower circle's [lo, hi] band: accepted with the bits of the lower circles it is inside
-    (below lo) and of the half-planes (:func:`_line_mask`). Only the rest (within 2e-12 of a
-    threshold), and every point of a node with other kinds of circles, goes through
-    :func:`_classify`. ``K`` (x, y), ``KM`` (mask), ``KI`` (slot) from row ``nk``; returns the new nk.
+    the box of :func:`_upper_box` or its turned twins (:func:`_upper_diagonals`, :func:`_upper_skews`:
+    a 16-gon): refused. The rest, gathered (``G``, ``GI``), meets branch-free passes (numba vectorises
+    them over the candidates) over the squared-distance thresholds :func:`_sure_tests` puts in ``t``
+    (the squared distances are :func:`_classify`'s own expressions): beyond an upper disc's hi,
+    refused; the others (compacted in place) within every lo and no lower circle's [lo, hi] band:
+    accepted with the bits of the lower circles it is inside (below lo, ``MK``: scratch) and of the
+    half-planes (:func:`_line_mask`). Only the rest (within 2e-12 of a threshold), and every point of
+    a node with other kinds of circles, goes through :func:`_classify`. ``K`` (x, y), ``KM`` (mask),
+    ``KI`` (slot) from row ``nk``; returns the new nk.
     """
     x0, x1, y0, y1 = _upper_box(circ, cb, tau)
     s0, s1, d0, d1 = _upper_diagonals(circ, cb, tau)
@@ -793,8 +794,8 @@ def region_kernel(circles, cbit, coff, lines, lbit, loff, ref, given, use_given,
     """Consensus and certified bound of every node (module docstring), one loop per node.
 
     :func:`region_kernel_plain` with cheaper steps, the same results bit for bit: the candidates in
-    fixed slots (:func:`_pair_slots`, :func:`_ref_slots`), those in the box of the never-dropped upper
-    discs and its 45-degree twin gathered, then branch-free passes over squared-distance thresholds
+    fixed slots (:func:`_pair_slots`, :func:`_ref_slots`), those in a 16-gon around the never-dropped
+    upper discs gathered, then branch-free passes over squared-distance thresholds
     (:func:`_accept`; numba vectorises them) decide each one where no distance is within 2e-12
     (relative) of a radius, which :func:`_classify` decides by the same side of the same squares;
     only the rest goes through :func:`_classify`'s loop (docs/decisions/region-kernel.md).
