@@ -225,21 +225,16 @@ def _circle_rows(wx, wy, low, up, sel):
     """The circles of :func:`build_constraints`, their bits and offsets.
 
     Per node (row of ``sel``) its upper circles, then its lower ones (L > 0), each in column order;
-    bit -1 for an upper one, the column for a lower one.
+    bit -1 for an upper one, the column for a lower one. One pass over ``sel`` (the rows' values are
+    gathered from all over the batch: a counting pass first cost a quarter more), into arrays of
+    the largest size, returned as their filled part.
     """
     n, s = sel.shape
     coff = np.zeros(n + 1, np.int64)
+    circles = np.empty((2 * n * s, 4))
+    cbit = np.empty(2 * n * s, np.int64)
+    k = 0
     for i in range(n):
-        c = 0
-        for j in range(s):
-            r = sel[i, j]
-            if r >= 0:
-                c += 1 + (low[r] > 0)
-        coff[i + 1] = coff[i] + c
-    circles = np.empty((coff[n], 4))
-    cbit = np.empty(coff[n], np.int64)
-    for i in range(n):
-        k = coff[i]
         for j in range(s):
             r = sel[i, j]
             if r >= 0:
@@ -252,7 +247,8 @@ def _circle_rows(wx, wy, low, up, sel):
                 circles[k, 0], circles[k, 1], circles[k, 2], circles[k, 3] = wx[r], wy[r], low[r], -1.0
                 cbit[k] = j
                 k += 1
-    return circles, cbit, coff
+        coff[i + 1] = k
+    return circles[:k], cbit[:k], coff
 
 
 @njit(cache=True)
