@@ -150,10 +150,9 @@ def build_constraints(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up: ArrayLik
     bit = np.broadcast_to(np.arange(s), (n, s))
     # upper circles: one per valid range, lower circles where L > 0 (one numba pass: 10x the
     # numpy of build_constraints_reference); wedges where oriented
-    circles, cbit, coff = _circle_rows(np.asarray(wx, float), np.asarray(wy, float), np.asarray(low, float),
-                                       np.asarray(up, float), sel)
-    o = np.asarray(orientation)[idx]
-    has_wedge = valid & (o >= 0)
+    circles, cbit, coff, has_wedge = _circle_rows(np.asarray(wx, float), np.asarray(wy, float),
+                                                  np.asarray(low, float), np.asarray(up, float),
+                                                  np.asarray(orientation), sel)
     nl = 2 * has_wedge.sum(1)
     loff = np.r_[0, np.cumsum(nl)].astype(np.int64)
     lines, lbit = _wedge_lines(wx, wy, orientation, idx, has_wedge, bit, gamma_d, half_angle)
@@ -221,11 +220,12 @@ def build_constraints_reference(wx: ArrayLike, wy: ArrayLike, low: ArrayLike, up
 
 
 @njit(cache=True)
-def _circle_rows(wx, wy, low, up, sel):
+def _circle_rows(wx, wy, low, up, orientation, sel):
     """The circles of :func:`build_constraints`, their bits and offsets.
 
     Per node (row of ``sel``) its upper circles, then its lower ones (L > 0), each in column order;
-    bit -1 for an upper one, the column for a lower one. One pass over ``sel`` (the rows' values are
+    bit -1 for an upper one, the column for a lower one; and which ranges have a wedge (oriented).
+    One pass over ``sel`` (the rows' values are
     gathered from all over the batch: a counting pass first cost a quarter more), into arrays of
     the largest size, returned as their filled part.
     """
@@ -233,6 +233,7 @@ def _circle_rows(wx, wy, low, up, sel):
     coff = np.zeros(n + 1, np.int64)
     circles = np.empty((2 * n * s, 4))
     cbit = np.empty(2 * n * s, np.int64)
+    has_wedge = np.zeros((n, s), np.bool_)
     k = 0
     for i in range(n):
         for j in range(s):
@@ -241,6 +242,7 @@ def _circle_rows(wx, wy, low, up, sel):
                 circles[k, 0], circles[k, 1], circles[k, 2], circles[k, 3] = wx[r], wy[r], up[r], 1.0
                 cbit[k] = -1
                 k += 1
+                has_wedge[i, j] = orientation[r] >= 0
         for j in range(s):
             r = sel[i, j]
             if r >= 0 and low[r] > 0:
@@ -248,7 +250,7 @@ def _circle_rows(wx, wy, low, up, sel):
                 cbit[k] = j
                 k += 1
         coff[i + 1] = k
-    return circles[:k], cbit[:k], coff
+    return circles[:k], cbit[:k], coff, has_wedge
 
 
 @njit(cache=True)
