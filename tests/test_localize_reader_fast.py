@@ -267,3 +267,72 @@ def test_scanner_reads_plain_logs_and_leaves_the_rest():
     assert rec2.tobytes() == rec.tobytes()
     for other in others:
         assert _scan_parse(other, 5, max(1, other.count(b"\n")), cols) is None, other
+
+
+def _scan_both(block, cols, n, first_line=2):
+    """``(k, records, codes, spans)`` of :func:`_scan_kernel` and of :func:`_scan_kernel_reference` on one block."""
+    from skyloc.localize._readkernels import _scan_kernel, _scan_kernel_reference
+    from skyloc.localize.rangelog import (
+        _P10,
+        _SCAN_DIGITS,
+        _SCAN_MAX_MANTISSA,
+        _SCAN_SLOTS,
+        RECORD_DTYPE,
+    )
+
+    octets = np.frombuffer(block, np.uint8)
+    kinds = np.array([-1 if c == "node" else _SCAN_SLOTS.index(c) for c in cols], np.int64)
+    out = []
+    for kernel in (_scan_kernel, _scan_kernel_reference):
+        rec, codes, spans = np.zeros(n, RECORD_DTYPE), np.zeros(n, np.int32), np.zeros((n, 2), np.int64)
+        k = kernel(octets, kinds, rec, first_line, codes, spans, _P10, _SCAN_DIGITS, _SCAN_MAX_MANTISSA)
+        out.append((k, rec.tobytes(), codes.tobytes(), spans[:max(k, 0)].tobytes()) if k >= 0 else k)
+    return out
+
+
+#: Node names that share their first 8 bytes, are 8 bytes long or just under / over, repeat in runs.
+_NAMES = ["n1", "n2", "node-wit", "node-with", "node-with-a-long-name", "node-with-a-long-nam", "node-wi", "x",
+          "b#1", " n3 "]
+
+
+@st.composite
+def scanner_blocks(draw):
+    """Blocks for the scanner: runs of one node, names alike in their first 8 bytes, LF or CR LF, twists."""
+    cols, block, n = draw(plain_blocks())
+    if "node" in cols and draw(st.booleans()):  # rewrite the node column: runs of look-alike names
+        j = cols.index("node")
+        eol = b"\r\n" if block.endswith(b"\r\n") else b"\n"
+        rows = [r.split(b",") for r in block[:-len(eol)].split(eol)]
+        name = draw(st.sampled_from(_NAMES))
+        for r in rows:
+            if len(r) == len(cols):
+                if draw(st.integers(0, 3)) == 0:
+                    name = draw(st.sampled_from(_NAMES))
+                r[j] = name.encode()
+        block = eol.join(b",".join(r) for r in rows) + eol
+    if draw(st.integers(0, 5)) == 0:  # a twist anywhere: a byte changed or cut off
+        i = draw(st.integers(0, len(block) - 1))
+        byte = draw(st.sampled_from([b"", b"\r", b"\n", b",", b"-", b".", b"\xff", b"\x00"]))
+        block = block[:i] + byte + block[i + 1:]
+    return cols, block, n
+
+
+@settings(max_examples=500, deadline=None)
+@given(case=scanner_blocks(), first_line=st.integers(2, 10**9))
+def test_scan_kernel_is_its_reference(case, first_line):
+    """The fast scanner (no negative-index tests, the previous node kept in registers) gives its reference's
+    results bit for bit: the same refusals, records, codes and name spans."""
+    cols, block, n = case
+    fast, ref = _scan_both(block, cols, n, first_line)
+    assert fast == ref
+
+
+def test_scan_kernel_is_its_reference_on_a_bench_log_slice():
+    """A slice of the benchmark's synthetic log (long runs of one node, many nodes), and the same with CR LF."""
+    rng = np.random.default_rng(7)
+    rows = [f"{t}.0,n{t // 40},{rng.integers(0, 400) * 5}.000,{rng.integers(0, 400) * 5}.000,15.0,"
+            f"{rng.integers(100, 2_000_000) / 10_000:.4f}" for t in range(3000)]
+    for eol in ("\n", "\r\n"):
+        block = (eol.join(rows) + eol).encode()
+        fast, ref = _scan_both(block, ["time", "node", "x", "y", "z", "range"], len(rows))
+        assert fast == ref and fast[0] == 75

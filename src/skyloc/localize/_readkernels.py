@@ -1,4 +1,5 @@
-"""The range-log reader's numba kernels (:mod:`skyloc.localize.rangelog` calls them; their references are there).
+"""The range-log reader's numba kernels (:mod:`skyloc.localize.rangelog` calls them; their references are there,
+but the scanner's, :func:`_scan_kernel_reference`, which is here).
 
 One pass each over a block's bytes or a record batch's column buffers: count line ends, scan a
 plain block into records (Clinger's fast path for the numbers), check and fill a pyarrow batch,
@@ -11,7 +12,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 N_ORIENTATIONS = 6  # registers R[0..5] of Tab. 7.1
 
@@ -91,9 +94,169 @@ def _rehash(keys, lens, k, size):
     return slot
 
 
+@intrinsic
+def _byte(typingctx, arr, i):
+    """``arr[i]`` for an index known to be >= 0 (and < len): without numba's test for a negative one.
+
+    numba indexes with a signed integer as Python does (``arr[-1]`` is the last item): a compare,
+    a conditional move and an add per byte read, a quarter of the scanner's time (the test is
+    folded away for unsigned indices only, and mixing those with int64 makes float64 in numba).
+    """
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        return builder.load(cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False))
+    return arr.dtype(arr, types.intp), codegen
+
+
 @njit(cache=True, nogil=True)
 def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_mantissa):
     """Parse, check and write the ``len(rec)`` lines of ``octets``; the number of distinct nodes, or -1.
+
+    ``kinds[f]``: -1 for the node column, else the slot of :data:`_SCAN_SLOTS`. The checks and the
+    records are those of :func:`_fill_batch` (z >= 0, range >= 0, precisions >= 0, orientation a
+    register of Tab. 7.1; ``+ 0.0`` turns -0.0 into 0.0). Nodes are numbered in order of first
+    appearance as :func:`_string_codes_kernel` numbers them (``spans``: each one's first bytes).
+
+    The operations of :func:`_scan_kernel_reference` (the test compares them), less work per byte:
+    the block's bytes are read by :func:`_byte` (every index here is >= 0), the byte after a field
+    is the one its scan stopped at (not read again), the previous row's node is kept in registers.
+    """
+    n, nf, end = len(rec), len(kinds), len(octets)
+    vals = np.empty(9)  # by slot of _SCAN_SLOTS
+    pres = np.zeros(9, np.bool_)
+    size = 1024
+    slot = np.full(size, -1, np.int32)
+    mask = np.uint64(size - 1)
+    keys = np.empty(n, np.uint64)
+    lens = np.empty(n, np.int64)
+    k = 0
+    pos = 0
+    if end == 0 or _byte(octets, end - 1) != 10:
+        return -1
+    # the last byte is a LF: every scan below stops at it, no other bound to test
+    prev_key, prev_len, prev_code = np.uint64(0), 0, -1
+    for i in range(n):
+        if pos >= end:
+            return -1
+        code = -1
+        for f in range(nf):
+            stop = 10 if f == nf - 1 else 44  # LF after the last field, else a comma
+            kind = kinds[f]
+            if kind < 0:  # the node: printable ASCII but '"' and ','
+                a = pos
+                key = np.uint64(0)
+                ch = _byte(octets, pos)
+                while ch != stop:
+                    if ch == 13 and stop == 10 and _byte(octets, pos + 1) == 10:
+                        break  # CR LF
+                    if ch < 32 or ch > 126 or ch == 34 or ch == 44:
+                        return -1
+                    if pos - a < 8:
+                        key |= np.uint64(ch) << np.uint64(8 * (pos - a))
+                    pos += 1
+                    ch = _byte(octets, pos)
+                m = pos - a
+                if m == 0:
+                    return -1
+                if m <= 8 and key == prev_key and m == prev_len:
+                    code = prev_code  # a run of one node's ranges
+                else:
+                    h = _key_hash(key, m)
+                    s = h & mask
+                    while True:
+                        u = slot[s]
+                        if u < 0:
+                            slot[s] = k
+                            spans[k, 0], spans[k, 1] = a, pos
+                            keys[k], lens[k] = key, m
+                            code = k
+                            k += 1
+                            break
+                        if keys[u] == key and lens[u] == m:
+                            same = True
+                            fa = spans[u, 0]
+                            for j in range(8, m):
+                                if _byte(octets, fa + j) != _byte(octets, a + j):
+                                    same = False
+                                    break
+                            if same:
+                                code = u
+                                break
+                        s = (s + np.uint64(1)) & mask
+                    if 2 * k > size:  # grow: reinsert the distinct nodes
+                        size *= 2
+                        slot = _rehash(keys, lens, k, size)
+                        mask = np.uint64(size - 1)
+                    prev_key, prev_len, prev_code = key, m, code
+            else:  # a number -?digits[.digits], or nothing in an optional column
+                neg = _byte(octets, pos) == 45
+                if neg:
+                    pos += 1
+                mant = 0
+                digits = 0
+                frac = 0
+                ch = _byte(octets, pos)
+                while 48 <= ch <= 57:
+                    mant = mant * 10 + (ch - 48)
+                    digits += 1
+                    pos += 1
+                    ch = _byte(octets, pos)
+                if digits and ch == 46:
+                    pos += 1
+                    ch = _byte(octets, pos)
+                    while 48 <= ch <= 57:
+                        mant = mant * 10 + (ch - 48)
+                        frac += 1
+                        pos += 1
+                        ch = _byte(octets, pos)
+                    if frac == 0:
+                        return -1
+                    digits += frac
+                if ch != stop and not (ch == 13 and stop == 10 and _byte(octets, pos + 1) == 10):
+                    return -1  # not the field's end (a CR only as CR LF)
+                if digits > max_digits or mant > max_mantissa:
+                    return -1
+                if digits == 0:
+                    if neg or kind < 5:  # '-' alone, or a required value missing
+                        return -1
+                    pres[kind] = False
+                else:
+                    v = mant / p10[frac]  # one correctly rounded division (Clinger)
+                    vals[kind] = -v if neg else v
+                    pres[kind] = True
+            pos += 2 if ch == 13 else 1  # the comma or line end (CR LF): ch, where the scan stopped
+        t, x, y, z, s_ = vals[0], vals[1], vals[2], vals[3], vals[4]
+        if s_ < 0 or z < 0:
+            return -1
+        oi = -1
+        if pres[5]:
+            o = vals[5]
+            if not (o == math.floor(o) and o >= 0 and o < N_ORIENTATIONS):
+                return -1
+            oi = int(o)
+        if (pres[7] and vals[7] < 0) or (pres[8] and vals[8] < 0):
+            return -1
+        r = rec[i]
+        r["line"] = line0 + i
+        r["time"] = t + 0.0
+        r["x"] = x + 0.0
+        r["y"] = y + 0.0
+        r["z"] = z + 0.0
+        r["range"] = s_ + 0.0
+        r["orientation"] = oi
+        r["quality"] = vals[6] + 0.0 if pres[6] else math.nan
+        r["gamma_d"] = vals[7] + 0.0 if pres[7] else math.nan
+        r["gamma_h"] = vals[8] + 0.0 if pres[8] else math.nan
+        codes[i] = code
+    return k if pos == end else -1
+
+
+@njit(cache=True, nogil=True)
+def _scan_kernel_reference(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_mantissa):
+    """:func:`_scan_kernel` as first written (numpy indexing): its oracle, the same results and refusals.
+
+    Parse, check and write the ``len(rec)`` lines of ``octets``; the number of distinct nodes, or -1.
 
     ``kinds[f]``: -1 for the node column, else the slot of :data:`_SCAN_SLOTS`. The checks and the
     records are those of :func:`_fill_batch` (z >= 0, range >= 0, precisions >= 0, orientation a
