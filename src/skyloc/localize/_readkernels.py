@@ -10,6 +10,8 @@ them at once); ``cache=True``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 from numba import njit, types
@@ -94,8 +96,7 @@ def _rehash(keys, lens, k, size):
     return slot
 
 
-@intrinsic
-def _byte(typingctx, arr, i):
+def _byte_typing(typingctx, arr, i):
     """``arr[i]`` for an index known to be >= 0 (and < len): without numba's test for a negative one.
 
     numba indexes with a signed integer as Python does (``arr[-1]`` is the last item): a compare,
@@ -107,6 +108,10 @@ def _byte(typingctx, arr, i):
         ary = context.make_array(aryty)(context, builder, args[0])
         return builder.load(cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False))
     return arr.dtype(arr, types.intp), codegen
+
+
+#: :func:`_byte_typing` as numba's intrinsic ``_byte(arr, i)`` (mypy would see the typing context as an argument)
+_byte = cast("Callable[[np.ndarray, int], int]", intrinsic(_byte_typing))
 
 
 @njit(cache=True, nogil=True)
