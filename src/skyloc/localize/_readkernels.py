@@ -10,10 +10,12 @@ them at once); ``cache=True``.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from typing import cast
 
 import numpy as np
+from llvmlite import ir  # type: ignore[import-untyped]  # numba's own dependency, no stubs
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -114,6 +116,25 @@ def _byte_typing(typingctx, arr, i):
 _byte = cast("Callable[[np.ndarray, int], int]", intrinsic(_byte_typing))
 
 
+def _word_typing(typingctx, arr, i):
+    """The 8 bytes ``arr[i:i + 8]`` of a uint8 array (``i + 8 <= len``) as one uint64, ``arr[i]`` its lowest byte.
+
+    One unaligned load: a node's first 8 bytes, its hash key, read once its end is known instead of
+    gathered byte by byte while its end is searched.
+    """
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+        word = builder.load(builder.bitcast(ptr, ir.IntType(64).as_pointer()), align=1)
+        return word if sys.byteorder == "little" else builder.bswap(word)
+    return types.uint64(arr, types.intp), codegen
+
+
+#: :func:`_word_typing` as numba's intrinsic ``_word(arr, i)``
+_word = cast("Callable[[np.ndarray, int], np.uint64]", intrinsic(_word_typing))
+
+
 @njit(cache=True, nogil=True)
 def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_mantissa):
     """Parse, check and write the ``len(rec)`` lines of ``octets``; the number of distinct nodes, or -1.
@@ -125,7 +146,8 @@ def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_m
 
     The operations of :func:`_scan_kernel_reference` (the test compares them), less work per byte:
     the block's bytes are read by :func:`_byte` (every index here is >= 0), the byte after a field
-    is the one its scan stopped at (not read again), the previous row's node is kept in registers.
+    is the one its scan stopped at (not read again), a node's key (its first 8 bytes) is one load
+    (:func:`_word`) once its end is found, the previous row's node is kept in registers.
     """
     n, nf, end = len(rec), len(kinds), len(octets)
     vals = np.empty(9)  # by slot of _SCAN_SLOTS
@@ -157,11 +179,15 @@ def _scan_kernel(octets, kinds, rec, line0, codes, spans, p10, max_digits, max_m
                         break  # CR LF
                     if ch < 32 or ch > 126 or ch == 34 or ch == 44:
                         return -1
-                    if pos - a < 8:
-                        key |= np.uint64(ch) << np.uint64(8 * (pos - a))
                     pos += 1
                     ch = _byte(octets, pos)
                 m = pos - a
+                if a + 8 <= end:  # the key: the name's first 8 bytes, zeros after a shorter one
+                    s = np.uint64(4 * min(m, 8))  # two shifts by 4m: one by 64 would be undefined
+                    key = _word(octets, a) & (((np.uint64(1) << s) << s) - np.uint64(1))
+                else:
+                    for j in range(min(m, 8)):
+                        key |= np.uint64(_byte(octets, a + j)) << np.uint64(8 * j)
                 if m == 0:
                     return -1
                 if m <= 8 and key == prev_key and m == prev_len:
