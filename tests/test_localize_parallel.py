@@ -139,19 +139,22 @@ def test_spilled_buckets_hold_each_nodes_rows_in_file_order():
         b.close()
 
 
-def test_results_come_back_unpickled_and_the_collector_as_it_was():
+def test_results_come_back_as_columns_and_the_collector_as_it_was():
     import gc
     import pickle
 
-    from skyloc.localize import solve
+    from skyloc.localize import read_range_log, solve
 
-    res = localize_log(LOG, OPTS).nodes
-    blob = pickle.dumps(res, pickle.HIGHEST_PROTOCOL)
+    log = read_range_log(LOG)
+    want = solve.localize_records(log.records, OPTS, log.node_names)
+    _, _, cols, checked = solve._solve_bucket((log.records, 0, 1, log.node_names, OPTS, True, False, 5))
+    cols = pickle.loads(pickle.dumps(cols, pickle.HIGHEST_PROTOCOL))  # as a pool worker sends them
+    assert checked == 5
     was = gc.isenabled()
     try:
         for on in (True, False):
             gc.enable() if on else gc.disable()
-            assert solve._unpickle_results(blob) == res
+            assert solve.columns_dicts(cols, log.node_names) == want
             assert gc.isenabled() == on
     finally:
         gc.enable() if was else gc.disable()

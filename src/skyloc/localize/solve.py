@@ -32,7 +32,6 @@ import gc
 import itertools
 import math
 import os
-import pickle
 import tempfile
 from collections import deque
 from collections.abc import Callable
@@ -575,6 +574,12 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     certified centre of an accepted verdict, the least squares under ``least_squares``; else
     ``"least_squares"``).
     """
+    out = _localize_out(rec, opts, node_names)
+    return node_dicts(out) if out is not None else []
+
+
+def _localize_out(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNames | None = None) -> _Out | None:
+    """:func:`localize_records`' per-node results as arrays (None: no node in ``rec``)."""
     start = _node_runs(rec)
     if start is None:
         rec = take_records(rec, _by_node_then_line(rec))
@@ -582,7 +587,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
     ids = rec["node"][start]
     n = len(ids)
     if n == 0:
-        return []
+        return None
     offsets = np.r_[start, len(rec)].astype(np.int64)
     k = np.diff(offsets)
     node_of = np.repeat(np.arange(n), k)
@@ -665,7 +670,7 @@ def localize_records(rec: np.ndarray, opts: LocalizeOptions, node_names: _NodeNa
                reason=reason, why=why, is_out=is_out, loc=loc, pos=pos, bound=bound, n_used=n_used, rms=rms,
                sel=sel, keep_s=keep_s, trip=trip, beta=beta, tdmin=tdmin, eq39=eq39, edmax=edmax,
                secure=secure, opts=opts, ls_pos=ls_pos)
-    return node_dicts(out)
+    return out
 
 
 def residual_rms(offsets: np.ndarray, pos: np.ndarray, wx: np.ndarray, wy: np.ndarray, ground: np.ndarray,
@@ -892,11 +897,10 @@ class _Out:
     ls_pos: np.ndarray | None = None
 
 
-def _flag_masks(o: _Out) -> list[tuple[str, np.ndarray]]:
-    """The flags of every node, in the order they are listed, as (name, mask over the nodes)."""
+def _flag_masks(o: _Out, n_out: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """The flags of every node, in the order they are listed, as (name, mask over the nodes); ``n_out``: outliers."""
     opts = o.opts
     loc = o.loc
-    n_out = np.add.reduceat(o.is_out.astype(np.int64), o.offsets[:-1]) if len(o.is_out) else np.zeros(len(o.k), int)
     no_trip = o.trip[:, 0] < 0
     flags = [("too_few_ranges", o.reason == Reason.TOO_FEW), ("degenerate_geometry", o.reason == Reason.DEGENERATE),
              ("inconsistent", o.reason == Reason.INCONSISTENT), ("outliers", n_out > 0),
@@ -910,15 +914,104 @@ def _flag_masks(o: _Out) -> list[tuple[str, np.ndarray]]:
     return flags
 
 
-def _flag_lists(masks: list[tuple[str, np.ndarray]], n: int) -> list[list[str]]:
-    """Each node's flag names, in the order of ``masks``: one list per distinct combination, copied per node."""
-    if not n:
-        return []
+class _Columns(NamedTuple):
+    """Every per-node result of :func:`localize_records` as arrays, without :class:`_Out`'s per-row ones.
+
+    What :func:`columns_dicts` turns into the result dicts. A pool worker sends these (~0.35 kB a
+    node, as numpy buffers: pickling them costs ~nothing) and the caller builds the dicts: building
+    them once there costs less CPU than building them in the worker, pickling, sending and unpickling
+    them, and the dicts come out cheaper for the caller's garbage collector to scan (issue 27;
+    docs/decisions/perf.md). Arrays are over the nodes unless said otherwise; two CSRs give the
+    line lists (node j's: ``lines[off[j]:off[j + 1]]``).
+    """
+
+    ids: np.ndarray           # node ids (into the node names)
+    reason: np.ndarray        # Reason codes
+    why: dict                 # node index -> why not localized
+    loc: np.ndarray           # localized
+    values: np.ndarray        # (n, 4): x, y, bound_m, residual_rms_m (read where localized)
+    k: np.ndarray             # ranges
+    n_used: np.ndarray        # ranges used (0 where not localized)
+    out_off: np.ndarray       # CSR of the outlier lines
+    out_lines: np.ndarray
+    cert_off: np.ndarray      # CSR of the certifying lines (none where not localized)
+    cert_lines: np.ndarray
+    has_trip: np.ndarray      # localized, with a triple
+    trip_lines: np.ndarray    # (n, 3) (read where has_trip)
+    trip_way: np.ndarray      # (n, 3, 2) its waypoints
+    trip_values: np.ndarray   # (n, 3): beta_min_deg, d_min_m, eq39_m
+    flag_code: np.ndarray     # bit b set: flag flag_names[b]
+    flag_names: tuple
+    d_min_implied: np.ndarray | None  # with a precision (read where localized)
+    secure: list | None       # the verdicts' dicts (opts.secure)
+    ls_pos: np.ndarray | None  # (n, 2) the least squares of a node moved to its secure centre, else NaN
+
+
+#: the columns of no node (a bucket no row went to)
+_EMPTY = _Columns._make([np.empty(0, np.int64)] * len(_Columns._fields))._replace(
+    why={}, flag_names=(), d_min_implied=None, secure=None, ls_pos=None)
+
+#: the fields of :class:`_Columns` indexed by node (the rest: CSRs, ``why``, ``secure``, ``flag_names``)
+_PER_NODE = ("ids", "reason", "loc", "values", "k", "n_used", "has_trip", "trip_lines", "trip_way", "trip_values",
+             "flag_code", "d_min_implied", "ls_pos")
+
+
+def node_columns(o: _Out) -> _Columns:
+    """The per-node results of ``o`` as :class:`_Columns` (every array operation of the dicts, no per-node Python)."""
+    n = len(o.k)
+    opts = o.opts
+    out_rows = np.flatnonzero(o.is_out)
+    n_out = np.bincount(np.searchsorted(o.offsets, out_rows, "right") - 1, minlength=n)
+    keep = o.keep_s & o.loc[:, None]
+    tr = o.trip[:, 0] >= 0
+    t = np.maximum(o.trip, 0)
+    masks = _flag_masks(o, n_out)
     code = np.zeros(n, np.int64)
     for b, (_, m) in enumerate(masks):
         code |= m.astype(np.int64) << b
-    names = {c: tuple(name for b, (name, _) in enumerate(masks) if c >> b & 1) for c in np.unique(code).tolist()}
-    return [list(names[c]) for c in code.tolist()]
+    dmin_imp = None
+    if opts.precision is not None:
+        zt = np.full(n, np.nan)
+        zt[tr] = o.z[o.trip[tr]].max(1)
+        for i in np.flatnonzero(o.loc & ~tr):
+            zt[i] = float(np.median(o.z[o.offsets[i]:o.offsets[i + 1]]))
+        dmin_imp = np.full(n, np.nan)
+        dmin_imp[o.loc] = implied_d_min(opts.precision, zt[o.loc], opts.eps_s, opts.gamma_d, opts.gamma_h)
+    return _Columns(
+        ids=o.ids, reason=o.reason, why=o.why, loc=o.loc,
+        values=np.column_stack([o.pos[:, 0], o.pos[:, 1], o.bound, o.rms]), k=o.k,
+        n_used=np.where(o.loc, o.n_used.astype(np.int64), 0),
+        out_off=np.r_[0, np.cumsum(n_out)], out_lines=o.line[out_rows],
+        cert_off=np.r_[0, np.cumsum(keep.sum(1))], cert_lines=o.line[o.sel[keep]],
+        has_trip=o.loc & tr, trip_lines=o.line[t], trip_way=np.stack([o.wx[t], o.wy[t]], -1),
+        trip_values=np.column_stack([np.degrees(o.beta), o.tdmin, o.eq39]),  # degrees: x * (180 / pi), as math.degrees
+        flag_code=code, flag_names=tuple(name for name, _ in masks), d_min_implied=dmin_imp, secure=o.secure,
+        ls_pos=o.ls_pos)
+
+
+def _take_columns(c: _Columns, idx: ArrayLike) -> _Columns:
+    """The columns of the nodes ``idx`` (ascending) alone: ``columns_dicts`` of it = those nodes' dicts."""
+    idx = np.asarray(idx, np.int64)
+    where = {j: i for i, j in enumerate(idx.tolist())}
+    per_node = {f: None if getattr(c, f) is None else getattr(c, f)[idx] for f in _PER_NODE}
+    out_off, out_lines = _csr_take(c.out_off, c.out_lines, idx)
+    cert_off, cert_lines = _csr_take(c.cert_off, c.cert_lines, idx)
+    return c._replace(**per_node, out_off=out_off, out_lines=out_lines, cert_off=cert_off, cert_lines=cert_lines,
+                      why={where[j]: text for j, text in c.why.items() if j in where},
+                      secure=None if c.secure is None else [c.secure[j] for j in idx.tolist()])
+
+
+def _csr_take(off: np.ndarray, values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The CSR (``off``, ``values``) of the rows ``idx`` only."""
+    a, b = off[idx], off[idx + 1]
+    new = np.r_[0, np.cumsum(b - a)].astype(np.int64)
+    return new, values[np.repeat(a - new[:-1], b - a) + np.arange(new[-1])]
+
+
+def _csr_lists(off: np.ndarray, values: np.ndarray) -> list[list]:
+    """Row j of the CSR (``off``, ``values``) as the list ``values[off[j]:off[j + 1]].tolist()``, for every j."""
+    v, o = values.tolist(), off.tolist()
+    return [v[a:b] for a, b in zip(o, o[1:])]
 
 
 def _gc_paused(f: Callable) -> Callable:
@@ -940,84 +1033,64 @@ def _gc_paused(f: Callable) -> Callable:
     return paused
 
 
-@_gc_paused
-def node_dicts(o: _Out) -> list[dict]:
-    """The result dict of every node (see :func:`localize_records`), built from whole arrays.
+#: the label of each Reason code, indexed by the code
+_LABELS = np.array([Reason(i).label for i in range(max(Reason) + 1)], dtype=object)
 
-    Every per-node quantity is computed over all nodes at once (counts by ``reduceat``, line
-    lists by one ``tolist`` and slices, flags as masks, ``implied_d_min`` on the array of
-    altitudes); only the dicts themselves are made one by one. :func:`node_dicts_reference`, the
-    per-node loop it replaces, is its oracle (tests compare them).
+
+@_gc_paused
+def columns_dicts(c: _Columns, names: _NodeNames | None) -> list[dict]:
+    """The result dict of every node of ``c`` (see :func:`localize_records`); ``names`` indexed by node id.
+
+    Every value comes out of one ``tolist`` of a column (line lists by slicing one list, flags one
+    list per distinct combination); the dicts are made by one display of the keys every node has,
+    then one pass per optional key over the nodes that have it, in the order the keys are listed.
+    :func:`node_dicts_reference`, the per-node loop it replaces, is its oracle (tests compare them).
     """
-    n = len(o.k)
-    opts = o.opts
-    names = o.names
-    ids = o.ids.tolist()
+    n = len(c.ids)
+    if not n:
+        return []
+    ids = c.ids.tolist()
     node = [names[i] for i in ids] if names is not None else [str(i) for i in ids]
-    labels = {int(r): r.label for r in Reason}
-    reason = [labels[r] for r in o.reason.tolist()]
-    loc = o.loc.tolist()
-    x, y, bound, rms = (_or_none(v, o.loc) for v in (o.pos[:, 0], o.pos[:, 1], o.bound, o.rms))
-    k = o.k.tolist()
-    n_used = np.where(o.loc, o.n_used.astype(np.int64), 0).tolist()
-    out_lines = o.line[o.is_out].tolist()
-    n_out = np.add.reduceat(o.is_out.astype(np.int64), o.offsets[:-1]) if len(o.is_out) else np.zeros(n, np.int64)
-    out_off = np.r_[0, np.cumsum(n_out)].tolist()
-    n_out_l = n_out.tolist()
-    out_l = [out_lines[a:b] for a, b in zip(out_off, out_off[1:])]
-    cert = o.line[o.sel[o.keep_s & o.loc[:, None]]].tolist()
-    cert_off = np.r_[0, np.cumsum((o.keep_s & o.loc[:, None]).sum(1))].tolist()
-    t = np.maximum(o.trip, 0)
-    has_trip = (o.trip[:, 0] >= 0).tolist()
-    t_lines = o.line[t].tolist()
-    t_way = np.stack([o.wx[t], o.wy[t]], -1).tolist()
-    t_beta = np.degrees(o.beta).tolist()  # x * (180 / pi), as math.degrees
-    t_dmin, t_eq39 = o.tdmin.tolist(), o.eq39.tolist()
-    flag_lists = _flag_lists(_flag_masks(o), n)
-    ls = o.ls_pos.tolist() if o.ls_pos is not None else [[math.nan] * 2] * n
-    has_ls = (np.isfinite(o.ls_pos).all(1) if o.ls_pos is not None else np.zeros(n, bool)).tolist()
-    dmin_imp = None
-    if opts.precision is not None:
-        zt = np.full(n, np.nan)
-        tr = o.trip[:, 0] >= 0
-        zt[tr] = o.z[o.trip[tr]].max(1)
-        for i in np.flatnonzero(o.loc & ~tr):
-            zt[i] = float(np.median(o.z[o.offsets[i]:o.offsets[i + 1]]))
-        dmin_imp = np.full(n, np.nan)
-        dmin_imp[o.loc] = implied_d_min(opts.precision, zt[o.loc], opts.eps_s, opts.gamma_d, opts.gamma_h)
-        dmin_imp = dmin_imp.tolist()
-    # the keys of every dict in the reference's order: the common ones in one comprehension, then
-    # the optional ones pass by pass (each pass appends after the keys of the one before)
-    out = [{"node": a, "x": b, "y": c, "bound_m": d, "ranges": e, "ranges_used": f, "outliers": g,
+    v = c.values.astype(object)
+    v[~c.loc] = None
+    x, y, bound, rms = v.T.tolist()
+    out = [{"node": a, "x": b, "y": c_, "bound_m": d, "ranges": e, "ranges_used": f, "outliers": g,
             "outlier_lines": h, "reason": i, "residual_rms_m": r}
-           for a, b, c, d, e, f, g, h, i, r in zip(node, x, y, bound, k, n_used, n_out_l, out_l, reason, rms)]
-    for j, text in sorted(o.why.items()):
+           for a, b, c_, d, e, f, g, h, i, r in zip(node, x, y, bound, c.k.tolist(), c.n_used.tolist(),
+                                                    np.diff(c.out_off).tolist(), _csr_lists(c.out_off, c.out_lines),
+                                                    _LABELS[c.reason].tolist(), rms)]
+    for j, text in sorted(c.why.items()):
         out[j]["why"] = text
-    for j in np.flatnonzero(o.loc).tolist():
-        d = out[j]
-        d["certifying_lines"] = cert[cert_off[j]:cert_off[j + 1]]
-        if has_trip[j]:
-            d["triple"] = {"lines": t_lines[j], "waypoints": t_way[j], "beta_min_deg": t_beta[j],
-                           "d_min_m": t_dmin[j], "eq39_m": t_eq39[j]}
-        if dmin_imp is not None:
-            d["d_min_implied_m"] = dmin_imp[j]
-    if o.secure is not None:
-        for j, (d, lj) in enumerate(zip(out, loc)):
-            d["secure"] = o.secure[j]
-            if lj:
-                d["position"] = "secure_centre" if has_ls[j] else "least_squares"
-                if has_ls[j]:
-                    d["least_squares"] = {"x": ls[j][0], "y": ls[j][1]}
-    for d, f in zip(out, flag_lists):
-        d["flags"] = f
+    loc_flags = c.loc.tolist()
+    loc = list(itertools.compress(out, loc_flags))
+    for d, lines in zip(loc, itertools.compress(_csr_lists(c.cert_off, c.cert_lines), loc_flags)):
+        d["certifying_lines"] = lines
+    has = c.has_trip
+    for d, lines, way, (beta, d_min, eq39) in zip(itertools.compress(out, has.tolist()), c.trip_lines[has].tolist(),
+                                                  c.trip_way[has].tolist(), c.trip_values[has].tolist()):
+        d["triple"] = {"lines": lines, "waypoints": way, "beta_min_deg": beta, "d_min_m": d_min, "eq39_m": eq39}
+    if c.d_min_implied is not None:
+        for d, val in zip(loc, c.d_min_implied[c.loc].tolist()):
+            d["d_min_implied_m"] = val
+    if c.secure is not None:
+        for d, verdict in zip(out, c.secure):
+            d["secure"] = verdict
+        has_ls = (np.isfinite(c.ls_pos).all(1) if c.ls_pos is not None else np.zeros(n, bool))[c.loc]
+        for d, moved, (lx, ly) in zip(loc, has_ls.tolist(),
+                                      (c.ls_pos[c.loc] if c.ls_pos is not None else np.zeros((len(loc), 2))).tolist()):
+            d["position"] = "secure_centre" if moved else "least_squares"
+            if moved:
+                d["least_squares"] = {"x": lx, "y": ly}
+    combos = {code: tuple(name for b, name in enumerate(c.flag_names) if code >> b & 1)
+              for code in np.unique(c.flag_code).tolist()}
+    for d, flags in zip(out, map(combos.__getitem__, c.flag_code.tolist())):
+        d["flags"] = list(flags)
     return out
 
 
-def _or_none(values: np.ndarray, keep: np.ndarray) -> list:
-    """``values.tolist()`` with None where not ``keep``."""
-    v = values.astype(object)
-    v[~keep] = None
-    return v.tolist()
+def node_dicts(o: _Out) -> list[dict]:
+    """The result dict of every node (see :func:`localize_records`): :func:`columns_dicts` of :func:`node_columns`."""
+    return columns_dicts(node_columns(o), o.names)
 
 
 def node_dicts_reference(o: _Out) -> list[dict]:
@@ -1532,13 +1605,14 @@ class _Strided:
         return self.b + self.n * self.names.index(name)
 
 
-def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]:
+def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, _Columns | None, int]:
     """Deduplicate and localize one bucket (in a worker process or inline).
 
     ``task`` = (records or the bucket's spill file, bucket index, buckets, the bucket's node names
     (ids b, b + n, ...), options, solve, check sample). Returns the duplicates' lines and the
-    lines they repeat, the nodes' results (None when not solved: bad rows stop the run unless
-    skipped, and a bucket with duplicates is not solved then) and how many bounds were re-checked.
+    lines they repeat, the nodes' results as :class:`_Columns` (the caller makes the dicts,
+    :func:`columns_dicts`; None when not solved: bad rows stop the run unless skipped, and a
+    bucket with duplicates is not solved then) and how many bounds were re-checked.
     """
     part, b, n, names, opts, solve, skip_bad_rows, sample = task
     if isinstance(part, str):
@@ -1550,9 +1624,12 @@ def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]
     if dup.any():
         part = part[~dup]
     names = _Strided(names, b, n) if n > 1 else names
-    res = localize_records(part, opts, names)
-    checked = check_bounds(part, res, opts, names, sample=sample) if sample else 0
-    return dup_lines, first_lines, res, checked
+    out = _localize_out(part, opts, names)
+    if out is None:
+        return dup_lines, first_lines, _EMPTY, 0
+    cols = node_columns(out)
+    checked = check_bounds(part, _lazy_dicts(cols, names), opts, names, sample=sample) if sample else 0
+    return dup_lines, first_lines, cols, checked
 
 
 def _load_bucket(path: str) -> np.ndarray:
@@ -1568,32 +1645,31 @@ def _load_bucket(path: str) -> np.ndarray:
     return np.memmap(path, RECORD_DTYPE, mode="c").view(np.ndarray)
 
 
-def _solve_bucket_pickled(task) -> tuple[np.ndarray, np.ndarray, bytes | None, int]:
-    """:func:`_solve_bucket` in a pool worker: the result dicts sent pickled, as one bytes object.
+class _LazyDict:
+    """One node's result dict as :func:`check_bounds` reads it: ``x`` of every node, the rest of a sampled few.
 
-    So the parent unpickles them in its own thread with :func:`_unpickle_results`, instead of the
-    pool's result thread with the cyclic garbage collector running.
+    The dict itself is made on first use (:func:`columns_dicts` of that node alone), so a worker
+    checking 9 nodes of a bucket makes 9 dicts, not ~2,800 (the caller makes them all, once).
     """
-    dup_lines, first_lines, res, checked = _solve_bucket(task)
-    return dup_lines, first_lines, None if res is None else pickle.dumps(res, pickle.HIGHEST_PROTOCOL), checked
+
+    __slots__ = ("cols", "names", "j", "x", "d")
+
+    def __init__(self, cols: _Columns, names: _NodeNames | None, j: int, x: float | None):
+        self.cols, self.names, self.j, self.x, self.d = cols, names, j, x, None
+
+    def __getitem__(self, key: str) -> Any:
+        if key == "x":
+            return self.x
+        if self.d is None:
+            self.d = columns_dicts(_take_columns(self.cols, [self.j]), self.names)[0]
+        return self.d[key]
 
 
-def _unpickle_results(blob: bytes) -> list[dict]:
-    """A worker's result dicts, unpickled with Python's cyclic garbage collector paused meanwhile.
-
-    Unpickling 10 buckets' dicts (33,330 nodes) cost 0.43 s CPU with the collector on: the
-    collections their allocations trigger soon include full ones, each scanning every dict
-    received so far; 0.12 s with it paused during each bucket's ``pickle.loads`` only (~15 ms; the
-    dicts hold no reference cycle, reference counting frees them as before).
-    """
-    paused = gc.isenabled()
-    if paused:
-        gc.disable()
-    try:
-        return pickle.loads(blob)
-    finally:
-        if paused:
-            gc.enable()
+def _lazy_dicts(cols: _Columns, names: _NodeNames | None) -> list:
+    """The nodes' result dicts, each made only when a key other than ``x`` is read (:class:`_LazyDict`)."""
+    x = cols.values[:, 0].astype(object)
+    x[~cols.loc] = None
+    return [_LazyDict(cols, names, j, v) for j, v in enumerate(x.tolist())]
 
 
 def _worker_init(opts: LocalizeOptions) -> None:
@@ -1774,14 +1850,12 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
         solve = skip_bad_rows or not reader.n_bad  # else keep scanning for duplicates, solve nothing
         tasks = [(part, b, buckets.n, reader.node_names[b::buckets.n] if buckets.n > 1 else reader.node_names,
                   opts, solve, skip_bad_rows, per_bucket) for b, part in enumerate(buckets.parts())]
-        done = pool.imap(_solve_bucket_pickled, tasks) if pool is not None else map(_solve_bucket, tasks)
-        for dup_lines, first_lines, res, n_checked in done:
-            if isinstance(res, bytes):
-                res = _unpickle_results(res)
+        done = pool.imap(_solve_bucket, tasks) if pool is not None else map(_solve_bucket, tasks)
+        for dup_lines, first_lines, cols, n_checked in done:
             if len(dup_lines):
                 reader.add_bad(dup_lines, [f"duplicate of line {f}" for f in first_lines])
-            if res is not None and not (reader.n_bad and not skip_bad_rows):
-                results += res
+            if cols is not None and not (reader.n_bad and not skip_bad_rows):
+                results += columns_dicts(cols, reader.node_names)  # the dicts made here, once (_Columns)
                 checked += n_checked
                 if progress:
                     progress(f"localized {len(results):,} nodes")
