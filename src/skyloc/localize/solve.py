@@ -993,7 +993,7 @@ def _take_columns(c: _Columns, idx: ArrayLike) -> _Columns:
     """The columns of the nodes ``idx`` (ascending) alone: ``columns_dicts`` of it = those nodes' dicts."""
     idx = np.asarray(idx, np.int64)
     where = {j: i for i, j in enumerate(idx.tolist())}
-    per_node = {f: None if getattr(c, f) is None else getattr(c, f)[idx] for f in _PER_NODE}
+    per_node: dict[str, Any] = {f: None if getattr(c, f) is None else getattr(c, f)[idx] for f in _PER_NODE}
     out_off, out_lines = _csr_take(c.out_off, c.out_lines, idx)
     cert_off, cert_lines = _csr_take(c.cert_off, c.cert_lines, idx)
     return c._replace(**per_node, out_off=out_off, out_lines=out_lines, cert_off=cert_off, cert_lines=cert_lines,
@@ -1655,14 +1655,16 @@ class _LazyDict:
     __slots__ = ("cols", "names", "j", "x", "d")
 
     def __init__(self, cols: _Columns, names: _NodeNames | None, j: int, x: float | None):
-        self.cols, self.names, self.j, self.x, self.d = cols, names, j, x, None
+        self.cols, self.names, self.j, self.x = cols, names, j, x
+        self.d: dict | None = None
 
     def __getitem__(self, key: str) -> Any:
         if key == "x":
             return self.x
-        if self.d is None:
-            self.d = columns_dicts(_take_columns(self.cols, [self.j]), self.names)[0]
-        return self.d[key]
+        d = self.d
+        if d is None:
+            d = self.d = columns_dicts(_take_columns(self.cols, [self.j]), self.names)[0]
+        return d[key]
 
 
 def _lazy_dicts(cols: _Columns, names: _NodeNames | None) -> list:
