@@ -1847,6 +1847,7 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
             if progress:
                 progress(f"read {reader.rows:,} rows")
         results: list[dict] = []
+        ids = [np.empty(0, np.int64)]  # the results' node ids, bucket after bucket
         checked = 0
         per_bucket = max(1, math.ceil(check_sample / buckets.n)) if check_sample else 0
         solve = skip_bad_rows or not reader.n_bad  # else keep scanning for duplicates, solve nothing
@@ -1858,6 +1859,7 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
                 reader.add_bad(dup_lines, [f"duplicate of line {f}" for f in first_lines])
             if cols is not None and not (reader.n_bad and not skip_bad_rows):
                 results += columns_dicts(cols, reader.node_names)  # the dicts made here, once (_Columns)
+                ids.append(cols.ids)
                 checked += n_checked
                 if progress:
                     progress(f"localized {len(results):,} nodes")
@@ -1871,8 +1873,8 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
             pool.terminate()
             pool.join()
         buckets.close()
-    order = {name: i for i, name in enumerate(reader.node_names)}
-    results.sort(key=lambda d: order[d["node"]])
+    # in the log's node order: node id i is node_names[i] (one id a name), so by id
+    results = [results[i] for i in np.argsort(np.concatenate(ids), kind="stable").tolist()]
     if frame is not None:  # positions also on the map
         loc = [d for d in results if d["x"] is not None]
         if loc:
