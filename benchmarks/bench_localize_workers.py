@@ -65,7 +65,7 @@ def two_workers(after: bool, path: str, names: list, opts) -> tuple[float, float
 
 
 def main(rows: int = 1_000_000, repeat: int = 3) -> None:
-    from skyloc.localize import LocalizeOptions
+    from skyloc.localize import LocalizeOptions, solve
     from skyloc.localize.multilog import open_range_logs
 
     folder = Path(tempfile.gettempdir()) / "skyloc-bench-localize"
@@ -86,7 +86,8 @@ def main(rows: int = 1_000_000, repeat: int = 3) -> None:
             for after in (False, True):
                 wall, cpu, outs[after] = two_workers(after, path, reader.node_names, opts)
                 best[after] = min(best.get(after, (wall, cpu)), (wall, cpu), key=lambda x: x[1])
-    if pickle.loads(outs[True]) != pickle.loads(outs[False]):
+    if solve.columns_dicts(pickle.loads(outs[True]), reader.node_names) != solve.columns_dicts(
+            pickle.loads(outs[False]), reader.node_names):  # a bucket's results come as columns
         raise SystemExit("the results differ")
     print(f"two workers x 2 buckets of {len(reader.node_names):,} nodes / {reader.rows:,} rows, "
           f"load average {os.getloadavg()[0]:.1f} (best CPU of {repeat}):")
