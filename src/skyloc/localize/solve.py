@@ -33,10 +33,8 @@ import itertools
 import math
 import os
 import pickle
-import tempfile
-from collections import deque
+import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
@@ -51,6 +49,9 @@ from ..model.geometry import beta_min as _beta_min
 from ..model.kernels import serial_kernels_here
 from ..model.trilateration import COLLINEAR, NOT_CONVERGED, OK, trilaterate, trilaterate_reference
 from ..reasons import Reason
+from ._buckets import Buckets as _Buckets
+from ._buckets import in_memory_rows
+from ._buckets import load_bucket as _load_bucket
 from .certify import (
     RegionMemo,
     _line_angle,
@@ -1457,67 +1458,6 @@ class LocalizeResult:
                 "terrain": self.extra.get("terrain", _flat_statement())}
 
 
-class _Buckets:
-    """Rows spilled to one file per bucket of nodes (node id mod B), or kept in memory when B = 1.
-
-    Spilling runs in one writer thread (numpy's sort and the file writes release the GIL), so the
-    reader numbers the next block meanwhile; chunks are written in the order they were added, at
-    most two waiting (bounded memory). A spilled chunk goes back to ``buffers`` (the reader's
-    :class:`~skyloc.localize.rangelog.RecordPool`), and its rows are sorted into one array reused
-    for every chunk: no new memory per chunk (its first writes cost page faults and zeroing).
-    """
-
-    def __init__(self, n_buckets: int, folder: str | None, buffers: RecordPool | None = None):
-        self.n = n_buckets
-        self.mem: list[np.ndarray] = []
-        self.dir = tempfile.TemporaryDirectory(prefix="skyloc-log-", dir=folder) if n_buckets > 1 else None
-        self.paths = [os.path.join(self.dir.name, f"b{i}.bin") for i in range(n_buckets)] if self.dir else []
-        self._writer = ThreadPoolExecutor(1) if self.dir else None
-        self._pending: deque = deque()
-        self._buffers = buffers
-        self._sorted = np.empty(0, RECORD_DTYPE)  # the writer thread's
-
-    def add(self, rec: np.ndarray) -> None:
-        if self._writer is None:
-            self.mem.append(rec)
-            return
-        self._pending.append(self._writer.submit(self._spill, rec))
-        while len(self._pending) > 2:
-            self._pending.popleft().result()
-
-    def _spill(self, rec: np.ndarray) -> None:
-        b = (rec["node"] % self.n).astype(np.uint16 if self.n < 1 << 16 else np.int64)
-        order = np.argsort(b, kind="stable")  # a radix sort for 16-bit keys; stable keeps the file order
-        bounds = np.searchsorted(b[order], np.arange(self.n + 1))
-        if len(self._sorted) < len(rec):
-            self._sorted = np.empty(len(rec) + len(rec) // 16, RECORD_DTYPE)
-        srt = take_records(rec, order, self._sorted[:len(rec)])
-        if self._buffers is not None:
-            self._buffers.give(rec)
-        for i in range(self.n):
-            if bounds[i + 1] > bounds[i]:
-                with open(self.paths[i], "ab") as fh:
-                    srt[bounds[i]:bounds[i + 1]].tofile(fh)
-
-    def flush(self) -> None:
-        """Wait until every chunk added is in its file (and raise what a write raised)."""
-        while self._pending:
-            self._pending.popleft().result()
-
-    def parts(self) -> list:
-        """Each bucket: its records (in memory) or the path of its spill file (read by the solver)."""
-        if self.dir is None:
-            return [np.concatenate(self.mem) if self.mem else np.empty(0, RECORD_DTYPE)]
-        self.flush()
-        return list(self.paths)
-
-    def close(self) -> None:
-        if self._writer is not None:
-            self._writer.shutdown(wait=True, cancel_futures=True)
-        if self.dir is not None:
-            self.dir.cleanup()
-
-
 class _Strided:
     """The names of bucket ``b`` of ``n`` (node ids b, b + n, b + 2n, ...) indexed by node id."""
 
@@ -1541,8 +1481,7 @@ def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]
     skipped, and a bucket with duplicates is not solved then) and how many bounds were re-checked.
     """
     part, b, n, names, opts, solve, skip_bad_rows, sample = task
-    if isinstance(part, str):
-        part = _load_bucket(part)
+    part = _load_bucket(_INHERITED_PARTS[b] if part is None else part)  # None: the pool's, inherited
     dup, first = find_duplicates(part)
     dup_lines, first_lines = part["line"][dup], first[dup]
     if not solve or (dup.any() and not skip_bad_rows):
@@ -1553,19 +1492,6 @@ def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]
     res = localize_records(part, opts, names)
     checked = check_bounds(part, res, opts, names, sample=sample) if sample else 0
     return dup_lines, first_lines, res, checked
-
-
-def _load_bucket(path: str) -> np.ndarray:
-    """A bucket's spill file as records (none when no row went to it).
-
-    Mapped copy-on-write instead of read (``np.fromfile``): the pages come straight from the page
-    cache where the parent wrote them, no copy into this process (~13 ms less CPU per 10^6 rows);
-    the solve copies the records it sorts anyway. A plain ndarray view, so numba and numpy see
-    the same array type as before.
-    """
-    if not os.path.exists(path) or os.path.getsize(path) == 0:
-        return np.empty(0, RECORD_DTYPE)
-    return np.memmap(path, RECORD_DTYPE, mode="c").view(np.ndarray)
 
 
 def _solve_bucket_pickled(task) -> tuple[np.ndarray, np.ndarray, bytes | None, int]:
@@ -1596,14 +1522,24 @@ def _unpickle_results(blob: bytes) -> list[dict]:
             gc.enable()
 
 
-def _worker_init(opts: LocalizeOptions) -> None:
+#: A pool worker's buckets (:meth:`_Buckets.parts`), inherited at the fork (not pickled): a task of
+#: bucket ``b`` without its part solves ``_INHERITED_PARTS[b]``.
+_INHERITED_PARTS: list = []
+
+
+def _worker_init(opts: LocalizeOptions, parts: list | None = None) -> None:
     """A pool worker: serial numba kernels (the pool's processes are the parallelism), then warm up.
+
+    ``parts``: the buckets, in the parent's memory at the fork (``initargs`` of a forked pool are
+    inherited, not pickled), so a worker reads its bucket's rows without a copy.
 
     The parallel least squares (``trilaterate_csr`` above ``PARALLEL_MIN_NODES`` nodes) would start
     one OpenMP thread per core in every worker: on a machine the workers already fill, the threads
     only contend (and spin); the serial kernel gives the same bits (``tests/test_trilateration.py``)
     for ~6 % less CPU per bucket (docs/decisions/localize.md).
     """
+    global _INHERITED_PARTS
+    _INHERITED_PARTS = parts or []
     serial_kernels_here(True)
     _keep_freed_memory()
     _warm_up(opts)
@@ -1662,21 +1598,49 @@ def _fork_is_safe() -> bool:
     return numba.threading_layer() == "tbb"
 
 
-def _pool(workers: int, opts: LocalizeOptions | None = None):
-    """A pool of ``workers`` processes forked now (before pyarrow starts its threads), or None.
+def _can_fork(workers: int) -> bool:
+    """Whether :func:`_pool` would fork ``workers`` processes here now."""
+    import multiprocessing as mp
+
+    return (workers >= 2 and "fork" in mp.get_all_start_methods() and not mp.current_process().daemon
+            and _fork_is_safe())
+
+
+def _warm_up_here(opts: LocalizeOptions) -> threading.Thread:
+    """:func:`_warm_up` of the workers' (serial) kernels in this process, in a thread started now.
+
+    Run while the log is read: the workers, forked after the read, inherit the loaded kernels
+    (~0.1 s CPU once, instead of once per worker after the fork). Only serial kernels run, so
+    :func:`_fork_is_safe` stays true.
+    """
+    def warm() -> None:
+        serial_kernels_here(True)
+        _warm_up(opts)
+
+    thread = threading.Thread(target=warm, name="skyloc-warm-up", daemon=True)
+    thread.start()
+    return thread
+
+
+def _pool(workers: int, opts: LocalizeOptions | None = None, parts: list | None = None):
+    """A pool of ``workers`` processes forked now, with the buckets ``parts`` (:func:`_worker_init`), or None.
 
     Fork, not spawn: the workers need no import of the caller's main module (a script without a
-    ``__main__`` guard works) and start in milliseconds; they use numpy and numba only. None (the
-    buckets are then solved in this process) where fork is unavailable, in a daemonic process (a
-    pool's worker may not have children) and once numba's threads run here (:func:`_fork_is_safe`).
+    ``__main__`` guard works), start in milliseconds and see the parent's memory as it is now:
+    :func:`localize_log` forks them after the read, so buckets kept in memory reach them without a
+    copy. They use numpy and numba only (no thread of ours runs at the fork; pyarrow's, where a
+    block needed it, are never used by a worker). None (the buckets are then solved in this
+    process) where fork is unavailable or fails (no memory for the child), in a daemonic process
+    (a pool's worker may not have children) and once numba's threads run here (:func:`_fork_is_safe`).
     """
     import multiprocessing as mp
 
-    if workers < 2 or "fork" not in mp.get_all_start_methods() or mp.current_process().daemon:
+    if not _can_fork(workers):
         return None
-    if not _fork_is_safe():
+    try:
+        return mp.get_context("fork").Pool(workers, initializer=_worker_init, initargs=(opts, parts))
+    except OSError:  # fork refused (e.g. strict overcommit): solve here
         return None
-    return mp.get_context("fork").Pool(workers, initializer=_worker_init, initargs=(opts,))
 
 
 def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = None, skip_bad_rows: bool = False,
@@ -1755,25 +1719,32 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
     path = reader.path
     if frame is None:  # a joined log names its frame: the nodes get lat/lon too
         frame = frame_of(reader.readers[0] if hasattr(reader, "readers") else reader)
-    est_rows = max(1, sum(p.stat().st_size for p in paths) // 40)
+    log_bytes = sum(p.stat().st_size for p in paths)
+    est_rows = max(1, log_bytes // 40)
     buffers = RecordPool()
-    buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None, buffers)
+    buckets = _Buckets(max(1, math.ceil(est_rows / bucket_rows)), None, buffers, in_memory_rows(log_bytes))
     n_workers = min(buckets.n, os.cpu_count() or 1) if workers is None else min(buckets.n, int(workers))
     for r in getattr(reader, "readers", [reader]):  # pyarrow blocks parsed ahead in threads (RangeLogReader.chunks)
         r.threads = max(1, (os.cpu_count() or 1) if workers is None else int(workers))
         r.buffers = buffers if buckets.n > 1 else None  # one bucket keeps every chunk
-    pool = _pool(n_workers, opts) if buckets.n > 1 else None
+    pool = None
+    warm = _warm_up_here(opts) if buckets.n > 1 and _can_fork(n_workers) else None
     try:
         for rec in reader.chunks():
             buckets.add(rec)
             if progress:
                 progress(f"read {reader.rows:,} rows")
+        parts = buckets.parts()
+        if warm is not None:
+            warm.join()
+        pool = _pool(n_workers, opts, parts) if buckets.n > 1 else None  # forked now: they see the parts
         results: list[dict] = []
         checked = 0
         per_bucket = max(1, math.ceil(check_sample / buckets.n)) if check_sample else 0
         solve = skip_bad_rows or not reader.n_bad  # else keep scanning for duplicates, solve nothing
-        tasks = [(part, b, buckets.n, reader.node_names[b::buckets.n] if buckets.n > 1 else reader.node_names,
-                  opts, solve, skip_bad_rows, per_bucket) for b, part in enumerate(buckets.parts())]
+        tasks = [(None if pool is not None else part, b, buckets.n,
+                  reader.node_names[b::buckets.n] if buckets.n > 1 else reader.node_names,
+                  opts, solve, skip_bad_rows, per_bucket) for b, part in enumerate(parts)]
         done = pool.imap(_solve_bucket_pickled, tasks) if pool is not None else map(_solve_bucket, tasks)
         for dup_lines, first_lines, res, n_checked in done:
             if isinstance(res, bytes):
@@ -1794,6 +1765,8 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
         if pool is not None:
             pool.terminate()
             pool.join()
+        if warm is not None:
+            warm.join()
         buckets.close()
     order = {name: i for i, name in enumerate(reader.node_names)}
     results.sort(key=lambda d: order[d["node"]])
