@@ -50,7 +50,7 @@ def two_workers(after: bool, path: str, names: list, opts) -> tuple[float, float
                 solve._warm_up(opts)
             for _ in range(2):
                 part = path if after else np.fromfile(path, RECORD_DTYPE)
-                res = solve._solve_bucket((part, 0, 1, names, opts, True, False, 9))
+                res = solve._solve_bucket((part, 0, 1, names, opts, True, False, 9, False))
             with os.fdopen(wr, "wb") as fh:
                 fh.write(pickle.dumps(res[2]))
             os._exit(0)

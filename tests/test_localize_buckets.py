@@ -127,3 +127,42 @@ print(got == [(True, hashlib.sha256(p.tobytes()).hexdigest()) for p in parts])
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.split() == ["True"]
+
+
+@needs_memory
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(2, 6), sizes=st.lists(st.integers(0, 300), min_size=1, max_size=4),
+       sort=st.booleans(), seed=st.integers(0, 2**32 - 1))
+def test_buckets_know_when_their_node_ids_never_decrease(n, sizes, sort, seed):
+    rng = np.random.default_rng(seed)
+    chunks = [_chunk(rng, size, 40) for size in sizes]
+    if sort:  # a log written node by node
+        whole = np.sort(np.concatenate(chunks), order="node", kind="stable")
+        chunks = np.split(whole, np.cumsum(sizes)[:-1])
+    b = Buckets(n, None, None, sum(sizes) + 1)
+    try:
+        for rec in chunks:
+            b.add(rec)
+        parts = b.parts()
+        assert b.node_sorted() == [bool(np.all(np.diff(p["node"]) >= 0)) for p in parts]
+    finally:
+        b.close()
+
+
+@settings(max_examples=60, deadline=None)
+@given(size=st.integers(0, 2000), nodes=st.integers(1, 80), k=st.integers(0, 12), sort=st.booleans(),
+       seed=st.integers(0, 2**32 - 1))
+def test_check_bounds_selects_the_rows_np_isin_selects(size, nodes, k, sort, seed):
+    """The re-check's rows of its sampled nodes: one numba pass, or binary search in a node-sorted
+    bucket, give the rows ``np.isin`` gives (the reference), in order, bit for bit; absent ids none."""
+    from skyloc.localize import solve
+
+    rng = np.random.default_rng(seed)
+    rec = _chunk(rng, size, nodes)
+    if sort:
+        rec = np.sort(rec, order="node", kind="stable")
+    wanted = rng.choice(nodes + 5, size=min(k, nodes + 5), replace=False).astype(np.int64)
+    want = [r.tobytes() for r in solve._node_rows_reference(rec, wanted)]
+    assert [r.tobytes() for r in solve._node_rows(rec, wanted, False)] == want
+    if sort:
+        assert [r.tobytes() for r in solve._node_rows(rec, wanted, True)] == want

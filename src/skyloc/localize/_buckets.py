@@ -86,19 +86,24 @@ def _reserve(n: int, rows: int) -> tuple[mmap.mmap, np.ndarray] | None:
 
 
 @njit(cache=True, nogil=True)
-def _scatter_kernel(rec, n, rows, fill):  # pragma: no cover - numba
+def _scatter_kernel(rec, n, rows, fill, last, ordered):  # pragma: no cover - numba
     """Append each row of ``rec`` to bucket ``node % n`` of ``rows`` (at ``fill``, in order).
 
+    ``last``/``ordered``: each bucket's last node id and whether its ids never decreased so far.
     Returns -1, or the row that found its bucket full (nothing of it or after it stored).
     """
     cap = rows.shape[1]
     for i in range(rec.shape[0]):
-        b = rec[i].node % n
+        node = rec[i].node
+        b = node % n
         j = fill[b]
         if j == cap:
             return i
         rows[b, j] = rec[i]
         fill[b] = j + 1
+        if node < last[b]:
+            ordered[b] = False
+        last[b] = node
     return -1
 
 
@@ -122,6 +127,8 @@ class Buckets:
         reserved = _reserve(n_buckets, rows) if n_buckets > 1 and rows else None
         self._map, self._rows = reserved if reserved is not None else (None, None)
         self._fill = np.zeros(n_buckets, np.int64)
+        self._last = np.full(n_buckets, -1, np.int64)
+        self._ordered = np.ones(n_buckets, np.bool_)
         self.in_memory = reserved is not None
         files = n_buckets > 1 and not self.in_memory
         self.dir = tempfile.TemporaryDirectory(prefix="skyloc-log-", dir=folder) if files else None
@@ -141,7 +148,8 @@ class Buckets:
 
     def _spill(self, rec: np.ndarray) -> None:
         if self._rows is not None:
-            full = _scatter_kernel(np.ascontiguousarray(rec), self.n, self._rows, self._fill)
+            full = _scatter_kernel(np.ascontiguousarray(rec), self.n, self._rows, self._fill, self._last,
+                                   self._ordered)
             if full >= 0:  # pragma: no cover - in_memory_rows bounds the rows of any log
                 raise RuntimeError(f"a bucket is full ({self._rows.shape[1]} rows): rows of log line "
                                    f"{rec['line'][full]} on are lost; please report this")
@@ -176,6 +184,14 @@ class Buckets:
         if self._rows is not None:
             return [self._rows[b, :self._fill[b]] for b in range(self.n)]
         return list(self.paths)
+
+    def node_sorted(self) -> list[bool]:
+        """Per bucket (after :meth:`parts`): whether its rows are known to come in non-decreasing node id
+        order (a log written node by node), so a node's rows are one run (:func:`~skyloc.localize.solve.check_bounds`
+        finds them by binary search). Known in memory; False for files and one bucket (not tracked)."""
+        if self.in_memory:
+            return self._ordered.tolist()
+        return [False] * self.n
 
     def close(self) -> None:
         if self._writer is not None:

@@ -26,6 +26,7 @@ squares).
 
 from __future__ import annotations
 
+import bisect
 import ctypes
 import functools
 import gc
@@ -1382,7 +1383,7 @@ def _reference_constraints(w, low, up, o, gamma_d):
 
 
 def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, node_names: _NodeNames,
-                 sample: int = 100, seed: int = 0, extra: int = 4) -> int:
+                 sample: int = 100, seed: int = 0, extra: int = 4, node_sorted: bool = False) -> int:
     """Independent re-check of the certified bounds of up to ``sample`` localized nodes.
 
     For each sampled node the region of its certifying ranges plus up to ``extra`` more of its
@@ -1391,6 +1392,9 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
     (:func:`region_reference`'s definition in numpy, no code shared with the kernel). More
     ranges give a smaller region, so the reported bound must be at least that; a bound below it
     by more than 1 mm raises :class:`CheckFailedError`. Returns how many nodes were checked.
+    ``node_sorted``: the caller knows ``rec``'s node ids never decrease (the buckets' spill tracks
+    it, not the solver): a node's rows are then found by binary search, not a pass over ``rec``
+    (:func:`_rows_of_nodes`); the same rows either way.
     """
     loc = [d for d in results if d["x"] is not None]
     if not loc:
@@ -1403,9 +1407,7 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
     else:  # the ids present, ascending (node ids index node_names)
         ids = {node_names[i]: i for i in np.flatnonzero(np.bincount(rec["node"])).tolist()}
     wanted = np.array([ids[d["node"]] for d in pick], np.int64)
-    sub = rec[np.isin(rec["node"], wanted)]
-    for d in pick:
-        r = sub[sub["node"] == ids[d["node"]]]
+    for d, r in zip(pick, _node_rows(rec, wanted, node_sorted)):
         cert = np.isin(r["line"], d["certifying_lines"])
         others = np.flatnonzero(~cert & ~np.isin(r["line"], d["outlier_lines"]))
         more = rng.choice(others, size=min(extra, len(others)), replace=False) if len(others) else others
@@ -1420,6 +1422,48 @@ def check_bounds(rec: np.ndarray, results: list[dict], opts: LocalizeOptions, no
             raise CheckFailedError(f"node {d['node']}: certified bound {d['bound_m']:.4f} m is below the farthest "
                                    f"consistent point {b:.4f} m; not reporting it.")
     return len(pick)
+
+
+def _node_rows(rec: np.ndarray, wanted: np.ndarray, node_sorted: bool = False) -> list[np.ndarray]:
+    """The rows of each node id of ``wanted``, in ``rec``'s order: ``rec[rec["node"] == w]`` for each ``w``.
+
+    ``node_sorted`` (ids never decrease): each node's rows are one run, found by binary search.
+    Else one pass over the ids (:func:`_rows_of_nodes`; ``np.isin`` over a 10^6-row bucket costs
+    ~2x more: a strided scan of the 77-byte records is memory-bound, numpy's makes more of them).
+    """
+    node = rec["node"]
+    if node_sorted:
+        return [rec[bisect.bisect_left(node, w):bisect.bisect_right(node, w)] for w in wanted.tolist()]
+    sub = take_records(rec, _rows_of_nodes(node, wanted))
+    return [sub[sub["node"] == w] for w in wanted.tolist()]
+
+
+def _node_rows_reference(rec: np.ndarray, wanted: np.ndarray) -> list[np.ndarray]:
+    """:func:`_node_rows` as ``check_bounds`` selected them before (``np.isin``, then by node)."""
+    sub = rec[np.isin(rec["node"], wanted)]
+    return [sub[sub["node"] == w] for w in wanted.tolist()]
+
+
+def _rows_of_nodes(node: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """The rows (ascending) whose node id is one of ``wanted`` (ids >= 0): ``np.flatnonzero(np.isin(node, wanted))``."""
+    top = int(wanted.max()) + 1 if len(wanted) else 0
+    hit = np.zeros(top, np.bool_)
+    hit[wanted] = True
+    out = np.empty(len(node), np.int64)  # lazily mapped pages: only the hits' are touched
+    return out[:_rows_of_kernel(node, hit, out)].copy()
+
+
+@njit(cache=True, nogil=True)
+def _rows_of_kernel(node, hit, out):  # pragma: no cover - numba
+    """Write the rows ``i`` with ``hit[node[i]]`` (ids past ``hit`` miss) into ``out``; their count."""
+    top = hit.shape[0]
+    k = 0
+    for i in range(node.shape[0]):
+        v = node[i]
+        if 0 <= v < top and hit[v]:
+            out[k] = i
+            k += 1
+    return k
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1480,7 +1524,7 @@ def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]
     lines they repeat, the nodes' results (None when not solved: bad rows stop the run unless
     skipped, and a bucket with duplicates is not solved then) and how many bounds were re-checked.
     """
-    part, b, n, names, opts, solve, skip_bad_rows, sample = task
+    part, b, n, names, opts, solve, skip_bad_rows, sample, node_sorted = task
     part = _load_bucket(_INHERITED_PARTS[b] if part is None else part)  # None: the pool's, inherited
     dup, first = find_duplicates(part)
     dup_lines, first_lines = part["line"][dup], first[dup]
@@ -1490,7 +1534,7 @@ def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]
         part = part[~dup]
     names = _Strided(names, b, n) if n > 1 else names
     res = localize_records(part, opts, names)
-    checked = check_bounds(part, res, opts, names, sample=sample) if sample else 0
+    checked = check_bounds(part, res, opts, names, sample=sample, node_sorted=node_sorted) if sample else 0
     return dup_lines, first_lines, res, checked
 
 
@@ -1744,7 +1788,8 @@ def localize_log(path: str | os.PathLike | list, opts: LocalizeOptions | None = 
         solve = skip_bad_rows or not reader.n_bad  # else keep scanning for duplicates, solve nothing
         tasks = [(None if pool is not None else part, b, buckets.n,
                   reader.node_names[b::buckets.n] if buckets.n > 1 else reader.node_names,
-                  opts, solve, skip_bad_rows, per_bucket) for b, part in enumerate(parts)]
+                  opts, solve, skip_bad_rows, per_bucket, ordered)
+                 for b, (part, ordered) in enumerate(zip(parts, buckets.node_sorted()))]
         done = pool.imap(_solve_bucket_pickled, tasks) if pool is not None else map(_solve_bucket, tasks)
         for dup_lines, first_lines, res, n_checked in done:
             if isinstance(res, bytes):
