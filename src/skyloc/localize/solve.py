@@ -18,8 +18,9 @@ For every node of the log (docs/decisions/localize.md has the why of each step):
 7. with ``secure``: the verifiable-multilateration verdict of ch. 5 on S.
 
 :func:`localize_records` does this batched over the nodes of an array of records;
-:func:`localize_log` streams a CSV log (bounded memory: rows are spilled to per-bucket files by
-node, buckets are solved one at a time per worker process); :func:`localize_reference` is the
+:func:`localize_log` streams a CSV log (bounded memory: rows are kept per bucket of nodes, in
+memory when the log fits or in files, :mod:`~skyloc.localize._buckets`; buckets are solved one at a
+time per worker process); :func:`localize_reference` is the
 slow exact oracle (one node at a time, the consensus and bound over *all* its ranges, scipy least
 squares).
 """
@@ -1519,8 +1520,9 @@ class _Strided:
 def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]:
     """Deduplicate and localize one bucket (in a worker process or inline).
 
-    ``task`` = (records or the bucket's spill file, bucket index, buckets, the bucket's node names
-    (ids b, b + n, ...), options, solve, check sample). Returns the duplicates' lines and the
+    ``task`` = (records, the bucket's spill file or None (a pool worker's inherited bucket ``b``),
+    bucket index ``b``, buckets, the bucket's node names (ids b, b + n, ...), options, solve, skip bad
+    rows, check sample, node ids known non-decreasing (:func:`check_bounds`)). Returns the duplicates' lines and the
     lines they repeat, the nodes' results (None when not solved: bad rows stop the run unless
     skipped, and a bucket with duplicates is not solved then) and how many bounds were re-checked.
     """
@@ -1606,7 +1608,10 @@ def _keep_freed_memory() -> None:
 
 
 def _warm_up(opts: LocalizeOptions | None = None) -> None:
-    """Load the numba kernels in a fresh worker (from numba's cache) while the parent reads the log.
+    """Load the numba kernels a bucket runs (from numba's cache), in the parent and in each worker.
+
+    In the parent during the read (:func:`_warm_up_here`; the workers inherit them), then in each
+    worker (nearly free).
 
     Every kernel a bucket runs: the duplicate test, the solve and the re-check (with the run's
     options, so ``secure`` loads its region kernel too).
