@@ -125,7 +125,8 @@ class Buckets:
         self.n = n_buckets
         self.mem: list[np.ndarray] = []
         reserved = _reserve(n_buckets, rows) if n_buckets > 1 and rows else None
-        self._map, self._rows = reserved if reserved is not None else (None, None)
+        self._map: mmap.mmap | None = reserved[0] if reserved is not None else None
+        self._rows: np.ndarray | None = reserved[1] if reserved is not None else None
         self._fill = np.zeros(n_buckets, np.int64)
         self._last = np.full(n_buckets, -1, np.int64)
         self._ordered = np.ones(n_buckets, np.bool_)
