@@ -166,3 +166,24 @@ def test_check_bounds_selects_the_rows_np_isin_selects(size, nodes, k, sort, see
     assert [r.tobytes() for r in solve._node_rows(rec, wanted, False)] == want
     if sort:
         assert [r.tobytes() for r in solve._node_rows(rec, wanted, True)] == want
+
+
+def test_a_cgroup_limit_bounds_the_memory_taken(tmp_path):
+    """In a container the machine's free memory is not ours: the room under the memory cgroup's
+    limit (v2 or v1) caps what counts as available; no limit (or "max") leaves it alone."""
+    from skyloc.localize._buckets import _cgroup_room
+
+    proc = tmp_path / "cgroup"
+    (tmp_path / "fs" / "job").mkdir(parents=True)
+    proc.write_text("0::/job\n")
+    (tmp_path / "fs" / "job" / "memory.max").write_text("4000000000\n")
+    (tmp_path / "fs" / "job" / "memory.current").write_text("1000000000\n")
+    assert _cgroup_room(str(proc), str(tmp_path / "fs")) == 3_000_000_000
+    (tmp_path / "fs" / "job" / "memory.max").write_text("max\n")
+    assert _cgroup_room(str(proc), str(tmp_path / "fs")) is None
+    proc.write_text("4:memory:/box\n0::/\n")                                     # v1
+    (tmp_path / "fs" / "memory" / "box").mkdir(parents=True)
+    (tmp_path / "fs" / "memory" / "box" / "memory.limit_in_bytes").write_text("2000000000\n")
+    (tmp_path / "fs" / "memory" / "box" / "memory.usage_in_bytes").write_text("500000000\n")
+    assert _cgroup_room(str(proc), str(tmp_path / "fs")) == 1_500_000_000
+    assert _cgroup_room(str(tmp_path / "missing"), str(tmp_path / "fs")) is None

@@ -37,18 +37,54 @@ _MAP_NORESERVE = 0x4000 if sys.platform.startswith("linux") and platform.machine
 
 
 def memory_available() -> int | None:
-    """Bytes of memory available now (Linux's ``MemAvailable``; else the free pages), or None."""
+    """Bytes of memory available now, or None: Linux's ``MemAvailable`` (else the free pages), and
+    no more than the room left under this process's cgroup memory limit (:func:`_cgroup_room`: in a
+    container the machine's memory is not ours)."""
+    avail = None
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
+                    avail = int(line.split()[1]) * 1024
+                    break
     except (OSError, ValueError, IndexError):
         pass
+    if avail is None:
+        try:
+            avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (OSError, ValueError, AttributeError):
+            return None
+    room = _cgroup_room()
+    return avail if room is None else min(avail, room)
+
+
+def _cgroup_room(proc_cgroup: str = "/proc/self/cgroup", root: str = "/sys/fs/cgroup") -> int | None:
+    """The limit minus the usage of this process's memory cgroup (v2 ``memory.max``/``memory.current``,
+    v1 ``memory.limit_in_bytes``/``memory.usage_in_bytes``), or None: no limit found."""
     try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, AttributeError):
+        with open(proc_cgroup) as fh:
+            lines = fh.read().splitlines()
+    except OSError:
         return None
+    where = []
+    for line in lines:
+        _, ctrl, path = (line.split(":", 2) + ["", ""])[:3]
+        if ctrl == "":  # v2
+            where.append((os.path.join(root, path.lstrip("/")), "memory.max", "memory.current"))
+        elif "memory" in ctrl.split(","):  # v1
+            for base in (os.path.join(root, "memory", path.lstrip("/")), os.path.join(root, "memory")):
+                where.append((base, "memory.limit_in_bytes", "memory.usage_in_bytes"))
+    for base, lim, use in where:
+        try:
+            with open(os.path.join(base, lim)) as fh:
+                text = fh.read().strip()
+            if text == "max" or int(text) >= 1 << 60:
+                continue
+            with open(os.path.join(base, use)) as fh:
+                return max(0, int(text) - int(fh.read().strip()))
+        except (OSError, ValueError):
+            continue
+    return None
 
 
 def in_memory_rows(log_bytes: int, available: int | None = None) -> int | None:
