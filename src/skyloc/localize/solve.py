@@ -1520,11 +1520,12 @@ class _Strided:
 def _solve_bucket(task) -> tuple[np.ndarray, np.ndarray, list[dict] | None, int]:
     """Deduplicate and localize one bucket (in a worker process or inline).
 
-    ``task`` = (records, the bucket's spill file or None (a pool worker's inherited bucket ``b``),
-    bucket index ``b``, buckets, the bucket's node names (ids b, b + n, ...), options, solve, skip bad
-    rows, check sample, node ids known non-decreasing (:func:`check_bounds`)). Returns the duplicates' lines and the
-    lines they repeat, the nodes' results (None when not solved: bad rows stop the run unless
-    skipped, and a bucket with duplicates is not solved then) and how many bounds were re-checked.
+    ``task`` = (the bucket: its records, its spill file, or None for a pool worker's inherited
+    bucket ``b``; bucket index ``b``; buckets; the bucket's node names (ids b, b + n, ...); options;
+    solve; skip bad rows; check sample; node ids known non-decreasing, :func:`check_bounds`).
+    Returns the duplicates' lines and the lines they repeat, the nodes' results (None when not
+    solved: bad rows stop the run unless skipped, and a bucket with duplicates is not solved then)
+    and how many bounds were re-checked.
     """
     part, b, n, names, opts, solve, skip_bad_rows, sample, node_sorted = task
     part = _load_bucket(_INHERITED_PARTS[b] if part is None else part)  # None: the pool's, inherited
