@@ -74,7 +74,7 @@ def main(rows: int = 1_000_000, per_node: int = 300, repeat: int = 5) -> None:
         calls.append((a, k))
         return new(*a, **k)
 
-    task = (rec, 0, 1, reader.node_names, opts, True, False, 9)
+    task = (rec, 0, 1, reader.node_names, opts, True, False, 9, False)
     solve.solve_least_squares = recording
     try:
         solve._solve_bucket(task)

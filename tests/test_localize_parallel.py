@@ -147,7 +147,7 @@ def test_results_come_back_as_columns_and_the_collector_as_it_was():
 
     log = read_range_log(LOG)
     want = solve.localize_records(log.records, OPTS, log.node_names)
-    _, _, cols, checked = solve._solve_bucket((log.records, 0, 1, log.node_names, OPTS, True, False, 5))
+    _, _, cols, checked = solve._solve_bucket((log.records, 0, 1, log.node_names, OPTS, True, False, 5, False))
     cols = pickle.loads(pickle.dumps(cols, pickle.HIGHEST_PROTOCOL))  # as a pool worker sends them
     assert checked == 5
     was = gc.isenabled()
