@@ -109,6 +109,27 @@ def make_log(path: Path, truth_path: Path, rows: int, per_node: int, seed: int =
     return {"nodes": n, "rows": n * per_node, "nlos": nlos_total}  # rows: before the below-altitude ones
 
 
+def bench_log(rows: int, per_node: int = 300) -> Path:
+    """The synthetic log of ``rows`` rows in the temp folder (written by :func:`make_log` if absent, then kept)."""
+    folder = Path(tempfile.gettempdir()) / "skyloc-bench-localize"
+    folder.mkdir(exist_ok=True)
+    log = folder / f"log_{rows}_{per_node}.csv"
+    if not log.exists():
+        t = time.perf_counter()
+        info = make_log(log, folder / f"truth_{rows}_{per_node}.json", rows, per_node)
+        print(f"wrote {log} ({info['rows']:,} rows, {info['nodes']:,} nodes, {info['nlos']:,} NLOS) "
+              f"in {time.perf_counter() - t:.0f} s; {log.stat().st_size / 1e6:.0f} MB")
+    return log
+
+
+def bench_records(rows: int, per_node: int = 300) -> tuple[np.ndarray, list[str]]:
+    """The records of :func:`bench_log`'s log in one array, and its node names (the benchmarks of a bucket)."""
+    from skyloc.localize.rangelog import RangeLogReader
+
+    reader = RangeLogReader(bench_log(rows, per_node), 500_000)
+    return np.concatenate(list(reader.chunks())), reader.node_names
+
+
 def compiled_bytecode() -> None:
     """Compile skyloc's modules to bytecode once, as ``pip install`` does for an installed package.
 
@@ -133,14 +154,8 @@ def run(kind: str, log: Path, truth: Path, workers: str = "auto") -> dict:
 
 def main(rows: int = 10_000_000, per_node: int = 300, keep: bool = False, repeat: int = 1,
          workers: str = "auto") -> None:
-    folder = Path(tempfile.gettempdir()) / "skyloc-bench-localize"
-    folder.mkdir(exist_ok=True)
-    log, truth = folder / f"log_{rows}_{per_node}.csv", folder / f"truth_{rows}_{per_node}.json"
-    if not log.exists():
-        t = time.perf_counter()
-        info = make_log(log, truth, rows, per_node)
-        print(f"wrote {log} ({info['rows']:,} rows, {info['nodes']:,} nodes, {info['nlos']:,} NLOS) "
-              f"in {time.perf_counter() - t:.0f} s; {log.stat().st_size / 1e6:.0f} MB")
+    log = bench_log(rows, per_node)
+    truth = log.with_name(f"truth_{rows}_{per_node}.json")
     compiled_bytecode()
     for rep in range(repeat):
         load0 = os.getloadavg()[0]

@@ -24,7 +24,6 @@ from __future__ import annotations
 import gc
 import pickle
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -69,19 +68,11 @@ def _caller(make, blob: bytes, buckets: int) -> tuple[float, float, float]:
 
 def main(rows: int = 1_000_000, per_node: int = 300, buckets: int = 12, repeat: int = 5) -> None:
     sys.path.insert(0, str(Path(__file__).parent))
-    from bench_localize import make_log
+    from bench_localize import bench_records
 
     from skyloc.localize import LocalizeOptions, solve
-    from skyloc.localize.rangelog import RangeLogReader
 
-    folder = Path(tempfile.gettempdir()) / "skyloc-bench-localize"
-    folder.mkdir(exist_ok=True)
-    log = folder / f"log_{rows}_{per_node}.csv"
-    if not log.exists():
-        make_log(log, folder / f"truth_{rows}_{per_node}.json", rows, per_node)
-    reader = RangeLogReader(log, 500_000)
-    rec = np.concatenate(list(reader.chunks()))
-    names = reader.node_names
+    rec, names = bench_records(rows, per_node)
     o = solve._localize_out(rec, LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2), names)
     empty = np.empty(0, np.int64)
 

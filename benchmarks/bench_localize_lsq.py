@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import pickle
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -53,18 +52,11 @@ def _cpu(f) -> float:
 
 def main(rows: int = 1_000_000, per_node: int = 300, repeat: int = 5) -> None:
     sys.path.insert(0, str(Path(__file__).parent))
-    from bench_localize import make_log
+    from bench_localize import bench_records
 
     from skyloc.localize import LocalizeOptions, solve
-    from skyloc.localize.rangelog import RangeLogReader
 
-    folder = Path(tempfile.gettempdir()) / "skyloc-bench-localize"
-    folder.mkdir(exist_ok=True)
-    log = folder / f"log_{rows}_{per_node}.csv"
-    if not log.exists():
-        make_log(log, folder / f"truth_{rows}_{per_node}.json", rows, per_node)
-    reader = RangeLogReader(log, 500_000)
-    rec = np.concatenate(list(reader.chunks()))
+    rec, names = bench_records(rows, per_node)
     opts = LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2)
     solve._worker_init(opts)              # as a pool worker: serial kernels, loaded
     new = solve.solve_least_squares
@@ -74,7 +66,7 @@ def main(rows: int = 1_000_000, per_node: int = 300, repeat: int = 5) -> None:
         calls.append((a, k))
         return new(*a, **k)
 
-    task = (rec, 0, 1, reader.node_names, opts, True, False, 9, False)
+    task = (rec, 0, 1, names, opts, True, False, 9, False)
     solve.solve_least_squares = recording
     try:
         solve._solve_bucket(task)

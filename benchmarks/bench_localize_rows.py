@@ -23,11 +23,8 @@ sort) is in docs/decisions/perf.md sec. 12c.
 from __future__ import annotations
 
 import sys
-import tempfile
 import time
 from pathlib import Path
-
-import numpy as np
 
 
 def _cpu(f, repeat: int) -> float:
@@ -41,18 +38,11 @@ def _cpu(f, repeat: int) -> float:
 
 def main(rows: int = 1_000_000, per_node: int = 300, repeat: int = 5) -> None:
     sys.path.insert(0, str(Path(__file__).parent))
-    from bench_localize import make_log
+    from bench_localize import bench_records
 
     from skyloc.localize import LocalizeOptions, solve
-    from skyloc.localize.rangelog import RangeLogReader
 
-    folder = Path(tempfile.gettempdir()) / "skyloc-bench-localize"
-    folder.mkdir(exist_ok=True)
-    log = folder / f"log_{rows}_{per_node}.csv"
-    if not log.exists():
-        make_log(log, folder / f"truth_{rows}_{per_node}.json", rows, per_node)
-    reader = RangeLogReader(log, 500_000)
-    rec = np.concatenate(list(reader.chunks()))
+    rec, names = bench_records(rows, per_node)
     opts = LocalizeOptions(eps_s=0.1, gamma_d=0.5, gamma_h=0.2)
     seen: dict = {}
     originals = {name: getattr(solve, name) for name in ("best_triples", "node_dicts", "residual_rms")}
@@ -66,7 +56,7 @@ def main(rows: int = 1_000_000, per_node: int = 300, repeat: int = 5) -> None:
     for name in originals:  # the arguments of one real run
         setattr(solve, name, recording(name))
     try:
-        solve.localize_records(rec, opts, reader.node_names)
+        solve.localize_records(rec, opts, names)
     finally:
         for name, f in originals.items():
             setattr(solve, name, f)
