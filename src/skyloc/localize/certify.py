@@ -1185,6 +1185,18 @@ def _line_angle(dx, dy):
 
 
 @njit(cache=True)
+def _triple_beta_min(t1, t2, t3):
+    """beta_min (Sec. 2.5, Fig. 2.9; Eq. 3.9) of three line directions in [0, pi): their smallest gap, mod pi."""
+    if t1 > t2:
+        t1, t2 = t2, t1
+    if t2 > t3:
+        t2, t3 = t3, t2
+    if t1 > t2:
+        t1, t2 = t2, t1
+    return min(t2 - t1, t3 - t2, math.pi - (t3 - t1))
+
+
+@njit(cache=True)
 def best_triple_kernel(ref, sel, keep, wx, wy, ed):
     """Per node, the triple of kept certifying ranges minimizing Eq. (3.9), E_d / sin(beta_min / 2).
 
@@ -1212,14 +1224,7 @@ def best_triple_kernel(ref, sel, keep, wx, wy, ed):
                 for c in range(b + 1, s):
                     if not keep[j, c] or th[c] != th[c]:
                         continue
-                    t1, t2, t3 = th[a], th[b], th[c]
-                    if t1 > t2:
-                        t1, t2 = t2, t1
-                    if t2 > t3:
-                        t2, t3 = t3, t2
-                    if t1 > t2:
-                        t1, t2 = t2, t1
-                    bmin = min(t2 - t1, t3 - t2, math.pi - (t3 - t1))
+                    bmin = _triple_beta_min(th[a], th[b], th[c])
                     if bmin <= 1e-9:
                         continue
                     e = max(ed[sel[j, a]], ed[sel[j, b]], ed[sel[j, c]])

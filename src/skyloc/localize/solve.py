@@ -56,6 +56,7 @@ from ._buckets import load_bucket as _load_bucket
 from .certify import (
     RegionMemo,
     _line_angle,
+    _triple_beta_min,
     annulus_bounds,
     best_triple_kernel,
     region_check,
@@ -458,14 +459,7 @@ def _best_triple_fused(ref, sel, keep, wx, wy, z, gdc, ghc, eps_s):
                     e = max(ed[a], ed[b], ed[c])
                     if 2.0 * e * shrink >= val[j]:
                         continue
-                    t1, t2, t3 = th[a], th[b], th[c]
-                    if t1 > t2:
-                        t1, t2 = t2, t1
-                    if t2 > t3:
-                        t2, t3 = t3, t2
-                    if t1 > t2:
-                        t1, t2 = t2, t1
-                    bmin = min(t2 - t1, t3 - t2, math.pi - (t3 - t1))
+                    bmin = _triple_beta_min(th[a], th[b], th[c])
                     if bmin <= 1e-9:
                         continue
                     if 2.0 * e * shrink >= val[j] * bmin:
